@@ -1,0 +1,54 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""NPR Anatomy: non-photorealistic volume rendering of CT/MRI scans in Blender.
+
+The same package runs as
+1. part of the installed extension (``bl_ext.<repo>.npr_anatomy.npr_anatomy_addon``, registered by
+   the extension's top-level ``__init__.py``),
+2. a plain package under pytest or scripts with the ``bpy`` module (repository root on ``sys.path``),
+3. ``python -m npr_anatomy_addon ...`` (see ``__main__.py``).
+``shader_nodes`` is its sibling package in every case; ``_sibling`` finds it.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+
+def _sibling(name: str):
+    parent = __package__.rpartition(".")[0]
+    return importlib.import_module(f"{parent}.{name}" if parent else name)
+
+
+shader_nodes = _sibling("shader_nodes")
+
+__version__ = "0.1.0"
+
+_registered = []
+
+
+def _modules():
+    from . import operators, prefs
+
+    return (prefs, operators)
+
+
+def register():
+    """Register every class of every module (each module's ``CLASSES`` list) and menu entries."""
+    import bpy
+
+    for mod in _modules():
+        for cls in mod.CLASSES:
+            bpy.utils.register_class(cls)
+            _registered.append(cls)
+        if hasattr(mod, "register_extra"):
+            mod.register_extra()
+
+
+def unregister():
+    import bpy
+
+    for mod in reversed(_modules()):
+        if hasattr(mod, "unregister_extra"):
+            mod.unregister_extra()
+    while _registered:
+        bpy.utils.unregister_class(_registered.pop())

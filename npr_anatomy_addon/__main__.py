@@ -1,0 +1,124 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Command line: ``python -m npr_anatomy_addon COMMAND ...`` (with the ``bpy`` module).
+
+Commands
+  demo     render the demo illustration of a bundled sample scan to a PNG
+  import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
+
+Bad input prints one clear line on stderr and exits with status 1; the user's files are not touched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+
+def _parser():
+    from .samples import DEFAULT_SAMPLE, SAMPLES
+
+    ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    demo = sub.add_parser("demo", help="render the demo illustration from a bundled sample scan")
+    demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
+    demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
+    demo.add_argument("--size", type=int, default=512, help="image width and height in pixels")
+    demo.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
+    demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
+    imp = sub.add_parser("import", help="import scans into the cache; print a summary per scan")
+    imp.add_argument("scans", nargs="+", help="scan files or DICOM folders")
+    imp.add_argument("--orientation", default="", help="override the file's axes, e.g. LPI")
+    imp.add_argument("--series-id", default="", help="DICOM series to read (default: the largest)")
+    imp.add_argument("--scale", type=float, default=0.001, help="Blender units per mm (default 0.001)")
+    imp.add_argument("--cache-dir", default=None)
+    imp.add_argument("--blend", default=None, help="also save a .blend with the imported objects")
+    del DEFAULT_SAMPLE
+    return ap
+
+
+def _fail(msg: str) -> int:
+    print(f"npr_anatomy: error: {msg}", file=sys.stderr)
+    return 1
+
+
+def _check_output(path: str):
+    folder = os.path.dirname(os.path.abspath(path)) or "."
+    probe = folder
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
+        raise PermissionError(f"cannot write {path}: folder {probe} is not writable")
+
+
+def cmd_demo(args) -> int:
+    import bpy
+
+    from . import pipeline, scene
+    from .look import ImportSettings
+    from .samples import SAMPLES
+
+    _check_output(args.output)
+    sample = SAMPLES[args.sample]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    t0 = time.perf_counter()
+    prepared = pipeline.prepare_volume(sample.path, ImportSettings(orientation=sample.orientation),
+                                       args.cache_dir, pipeline.Progress(_print_progress))
+    obj = scene.create_scan_object(prepared, sc.collection)
+    sc.render.resolution_x = sc.render.resolution_y = args.size
+    scene.configure_render(sc, obj, args.quality)
+    scene.frame_camera(sc, obj, "ANTERIOR")
+    t1 = time.perf_counter()
+    scene.render_to_file(sc, os.path.abspath(args.output))
+    print(f"\nwrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
+          f"render {time.perf_counter() - t1:.1f} s)")
+    return 0
+
+
+def _print_progress(fraction, message):
+    sys.stdout.write(f"\r{message:<40} {fraction * 100:5.1f}%")
+    sys.stdout.flush()
+
+
+def cmd_import(args) -> int:
+    import bpy
+
+    from . import pipeline, scene
+    from .look import ImportSettings
+
+    settings = ImportSettings(orientation=args.orientation, series_id=args.series_id, scale=args.scale)
+    settings.validate()
+    if args.blend:
+        _check_output(args.blend)
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+    for path in args.scans:
+        t = time.perf_counter()
+        prepared = pipeline.prepare_volume(path, settings, args.cache_dir)
+        m = prepared.meta
+        for w in prepared.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        print(f"{path}: {'x'.join(map(str, m['size']))} voxels, spacing {m['spacing']} mm, "
+              f"{m['mapping']['mode']} {m['mapping']['low']:g}..{m['mapping']['high']:g} "
+              f"-> {prepared.vdb_path} ({'cache' if prepared.from_cache else f'{time.perf_counter() - t:.1f} s'})")
+        if args.blend:
+            scene.create_scan_object(prepared, bpy.context.scene.collection)
+    if args.blend:
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.blend))
+    return 0
+
+
+def main(argv=None) -> int:
+    from .errors import NprAnatomyError
+
+    args = _parser().parse_args(argv)
+    try:
+        return {"demo": cmd_demo, "import": cmd_import}[args.command](args)
+    except (NprAnatomyError, PermissionError) as exc:
+        return _fail(str(exc))
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,35 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Errors the add-on reports to the user.
+
+Every failure that comes from the user's input is a :class:`ScanError`: it names the file and the
+problem in one sentence that can go straight into Blender's report or onto stderr.
+"""
+
+from __future__ import annotations
+
+import os
+
+
+class NprAnatomyError(Exception):
+    """Base class of the add-on's own, user-facing errors."""
+
+
+class ScanError(NprAnatomyError):
+    """A scan could not be read or turned into a volume."""
+
+    def __init__(self, path, problem: str):
+        self.path = os.fspath(path) if path is not None else None
+        self.problem = problem
+        where = f"{self.path}: " if self.path else ""
+        super().__init__(f"{where}{problem}")
+
+
+class CacheError(NprAnatomyError):
+    """The cache folder cannot be used (missing, unwritable, full)."""
+
+
+class Cancelled(NprAnatomyError):
+    """The user cancelled a long-running job."""
+
+    def __init__(self, message: str = "cancelled by the user"):
+        super().__init__(message)

@@ -1,0 +1,214 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Scan file -> cached .vdb + metadata: the import pipeline without Blender.
+
+``prepare_volume`` is what the import operator runs on its worker thread, what scripts call, and
+what the tests and the benchmark measure. The cache key covers the source (path, size and
+modification time of every file it is read from), the import settings and ``PIPELINE_VERSION``:
+change any of them and the grids are recomputed; otherwise the existing .vdb is reused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CacheError
+from .look import ImportSettings
+from .volume import Progress, compute_grids, patient_bounds, patient_to_object
+
+PIPELINE_VERSION = 2
+
+
+def user_cache_dir() -> str:
+    """Per-user cache folder used when no .blend is saved and no preference is set."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    if os.name == "nt":
+        base = os.environ.get("LOCALAPPDATA", base)
+    elif os.uname().sysname == "Darwin":
+        base = os.path.join(os.path.expanduser("~"), "Library", "Caches")
+    return os.path.join(base, "npr_anatomy")
+
+
+def ensure_cache_dir(folder) -> str:
+    folder = os.path.abspath(os.path.expanduser(os.fspath(folder)))
+    try:
+        os.makedirs(folder, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe-", dir=folder)
+        os.close(fd)
+        os.remove(probe)
+    except OSError as exc:
+        raise CacheError(f"cache folder {folder} is not writable ({exc.strerror or exc}); "
+                         "choose another one in the add-on preferences (or pass --cache-dir)") from None
+    return folder
+
+
+def _source_files(path: Path) -> list[Path]:
+    if path.is_dir():
+        return sorted(p for p in path.iterdir() if p.is_file())
+    files = [path]
+    lower = path.name.lower()
+    if lower.endswith((".mhd", ".nhdr")):
+        try:
+            text = path.read_text("latin-1", errors="replace")[:65536]
+        except OSError:
+            text = ""
+        m = re.search(r"^\s*(?:ElementDataFile\s*=|data file\s*:)\s*(.+?)\s*$", text, re.M | re.I)
+        if m and (path.parent / m.group(1)).is_file():
+            files.append(path.parent / m.group(1))
+    return files
+
+
+def cache_key(path, settings: ImportSettings) -> str:
+    path = Path(os.fspath(path)).expanduser().resolve()
+    h = hashlib.sha256()
+    h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path),
+                         "settings": settings.cache_fields()}, sort_keys=True).encode())
+    for f in _source_files(path):
+        try:
+            st = f.stat()
+            h.update(f"{f.name}:{st.st_size}:{st.st_mtime_ns};".encode())
+        except OSError:
+            pass
+    return h.hexdigest()[:20]
+
+
+def cache_paths(path, settings: ImportSettings, cache_dir) -> tuple[str, str]:
+    stem = Path(os.fspath(path).rstrip("/\\")).name
+    for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
+        if stem.lower().endswith(ext):
+            stem = stem[: -len(ext)]
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem) or "scan"
+    key = cache_key(path, settings)
+    base = os.path.join(os.fspath(cache_dir), f"{stem}-{key}")
+    return base + ".vdb", base + ".json"
+
+
+@dataclass
+class PreparedVolume:
+    vdb_path: str
+    meta: dict
+    from_cache: bool = False
+    warnings: list = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.meta.get("name", "Scan")
+
+
+def _meta(scan, settings: ImportSettings, grids) -> dict:
+    image = scan.image
+    bounds = patient_bounds(image)
+    p2o = patient_to_object(image, settings)
+    obj_bounds = (p2o[:3, :3] @ bounds.T).T + p2o[:3, 3]
+    spacing = [float(s) for s in image.GetSpacing()]
+    lo_i, hi_i = grids.tissue_index_box
+    corners = np.array([[x, y, z, 1.0] for x in (lo_i[0] - 0.5, hi_i[0] + 0.5) for y in (lo_i[1] - 0.5, hi_i[1] + 0.5)
+                        for z in (lo_i[2] - 0.5, hi_i[2] + 0.5)])
+    tissue = (grids.index_to_object @ corners.T).T[:, :3]
+    name = Path(scan.path.rstrip("/\\")).name
+    for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
+        if name.lower().endswith(ext):
+            name = name[: -len(ext)]
+    return {
+        "version": PIPELINE_VERSION,
+        "name": name or "Scan",
+        "source": os.path.abspath(scan.path),
+        "series_id": scan.series_id,
+        "modality": scan.modality,
+        "size": [int(s) for s in image.GetSize()],
+        "spacing": spacing,
+        "origin": [float(s) for s in image.GetOrigin()],
+        "direction": [float(s) for s in image.GetDirection()],
+        "scale": settings.scale,
+        "voxel_size": min(spacing) * settings.scale,
+        "bounds": [list(map(float, obj_bounds.min(axis=0))), list(map(float, obj_bounds.max(axis=0)))],
+        "tissue_bounds": [list(map(float, tissue.min(axis=0))), list(map(float, tissue.max(axis=0)))],
+        "value_min": scan.value_min,
+        "value_max": scan.value_max,
+        "calibrated_hu": scan.calibrated_hu,
+        "mapping": grids.mapping.to_dict(),
+        "gradient_scale": grids.gradient_scale,
+        "active_fraction": grids.active_fraction,
+        "histogram": grids.histogram,
+        "settings": settings.to_dict(),
+        "warnings": list(scan.warnings),
+    }
+
+
+def prepare_volume(path, settings: ImportSettings | None = None, cache_dir=None,
+                   progress: Progress | None = None, use_cache: bool = True) -> PreparedVolume:
+    """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
+
+    Raises ScanError (bad input), CacheError (cache folder unusable) or Cancelled.
+    """
+    from .scan_io import read_scan
+    from .vdb import write_vdb
+
+    settings = (settings or ImportSettings()).validate()
+    progress = progress or Progress()
+    path = os.path.abspath(os.path.expanduser(os.fspath(path)))
+    if not os.path.exists(path):
+        from .errors import ScanError
+
+        raise ScanError(path, "file not found")
+    cache_dir = ensure_cache_dir(cache_dir or user_cache_dir())
+    vdb_path, meta_path = cache_paths(path, settings, cache_dir)
+    if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
+        try:
+            with open(meta_path, encoding="utf-8") as fh:
+                meta = json.load(fh)
+            if meta.get("version") == PIPELINE_VERSION:
+                progress.stage(0.0, 1.0, "Loaded from cache")
+                progress.update(1.0)
+                return PreparedVolume(vdb_path, meta, from_cache=True, warnings=meta.get("warnings", []))
+        except (OSError, ValueError):
+            pass  # unreadable cache entry: recompute and overwrite it
+
+    progress.stage(0.0, 0.15, "Reading scan")
+    scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation)
+    progress.check()
+    grids_progress = _SubProgress(progress, 0.15, 0.75)
+    grids = compute_grids(scan, settings, grids_progress)
+    meta = _meta(scan, settings, grids)
+    del scan
+    progress.stage(0.75, 1.0, "Writing OpenVDB grids")
+    write_vdb(vdb_path, grids, meta, progress)
+    del grids
+    tmp = meta_path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(meta, fh, indent=1)
+    os.replace(tmp, meta_path)
+    return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
+
+
+class _SubProgress(Progress):
+    """Maps a child's 0..1 stages into [start, end] of a parent's progress."""
+
+    def __init__(self, parent: Progress, start: float, end: float):
+        super().__init__()
+        self._parent, self._a, self._b = parent, start, end
+
+    @property
+    def cancelled(self):
+        return self._parent.cancelled
+
+    @cancelled.setter
+    def cancelled(self, value):
+        if value:
+            self._parent.cancel()
+
+    def update(self, local, message=None):
+        super().update(local, message)
+        self._parent._span = (self._a, self._b)
+        self._parent.update(self.fraction, message)
+
+
+def histogram_of(meta: dict) -> np.ndarray:
+    return np.asarray(meta.get("histogram") or [0.0] * 64, dtype=np.float32)

@@ -1,0 +1,223 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Blender side of the flow: volume object from a prepared .vdb, its material, camera and render settings.
+
+Plain functions over ``bpy.data`` (no operator context), so operators, scripts and tests share them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import bpy
+from mathutils import Matrix, Vector
+
+from . import shader_nodes
+from .errors import ScanError
+from .look import TransferFunction
+
+META_KEY = "npr_anatomy"          # JSON of the import metadata, on the volume datablock
+CAMERA_NAME = "NPR Anatomy Camera"
+
+# Render quality presets: Cycles samples, step factor (x voxel size), EEVEE volumetric samples/tile.
+QUALITY = {
+    "DRAFT": {"samples": 4, "step": 2.0, "eevee_samples": 32, "eevee_tile": "4"},
+    "FINAL": {"samples": 32, "step": 1.0, "eevee_samples": 128, "eevee_tile": "2"},
+}
+
+
+def scan_meta(obj) -> dict:
+    """The import metadata of a scan object (or {} for other objects)."""
+    data = getattr(obj, "data", None)
+    if not isinstance(data, bpy.types.Volume) or META_KEY not in data:
+        return {}
+    try:
+        return json.loads(data[META_KEY])
+    except (TypeError, ValueError):
+        return {}
+
+
+def is_scan_object(obj) -> bool:
+    return bool(scan_meta(obj))
+
+
+def _blend_relative(path: str) -> str:
+    """A ``//`` path when the .blend is saved and the file is on the same drive, else absolute."""
+    if bpy.data.filepath:
+        try:
+            return bpy.path.relpath(path)
+        except ValueError:  # other drive (Windows)
+            pass
+    return path
+
+
+def create_scan_object(prepared, collection=None, name: str | None = None,
+                       transfer_function: TransferFunction | None = None):
+    """Make a volume object for a :class:`~.pipeline.PreparedVolume` and link it into ``collection``.
+
+    Loads the grids and checks that ``density``, ``normal`` and ``gradient`` are there; on any failure
+    every datablock made here is removed again and ScanError is raised.
+    """
+    meta = prepared.meta
+    name = name or meta.get("name", "Scan")
+    collection = collection or bpy.context.scene.collection
+    created = []
+    try:
+        vol = bpy.data.volumes.new(name)
+        created.append(vol)
+        vol.filepath = _blend_relative(prepared.vdb_path)
+        vol.sequence_mode = "REPEAT"
+        if not vol.grids.load():
+            raise ScanError(prepared.vdb_path, f"Blender could not load the grids: {vol.grids.error_message}")
+        names = {g.name for g in vol.grids}
+        missing = {"density", "normal", "gradient"} - names
+        if missing:
+            raise ScanError(prepared.vdb_path, f"grid(s) {', '.join(sorted(missing))} missing from the file")
+        vol[META_KEY] = json.dumps(meta)
+        vol.render.space = "OBJECT"
+        vol.render.step_size = float(meta["voxel_size"])
+        vol.display.density = 0.5
+
+        tf = transfer_function or TransferFunction()
+        mat = shader_nodes.build_dvr_material(f"{name} DVR", tf.points(), tf.opacity_scale, meta["scale"])
+        created.append(mat)
+        vol.materials.append(mat)
+
+        obj = bpy.data.objects.new(name, vol)
+        created.append(obj)
+        collection.objects.link(obj)
+    except BaseException:
+        remove_datablocks(created)
+        raise
+    return obj
+
+
+def remove_datablocks(blocks):
+    for block in reversed(blocks):
+        try:
+            if isinstance(block, bpy.types.Object):
+                bpy.data.objects.remove(block)
+            elif isinstance(block, bpy.types.Volume):
+                bpy.data.volumes.remove(block)
+            elif isinstance(block, bpy.types.Material):
+                bpy.data.materials.remove(block)
+            elif isinstance(block, bpy.types.Camera):
+                bpy.data.cameras.remove(block)
+        except ReferenceError:
+            pass
+
+
+def world_bounds(obj, key: str = "bounds") -> tuple[Vector, Vector]:
+    """World-space box of a scan object from its metadata (exact, unlike bound_box before evaluation).
+
+    ``key``: "bounds" (the whole grid) or "tissue_bounds" (voxels above the air threshold).
+    """
+    meta = scan_meta(obj)
+    lo, hi = meta.get(key) or meta["bounds"]
+    corners = [obj.matrix_world @ Vector((x, y, z)) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+               for z in (lo[2], hi[2])]
+    return (Vector(tuple(min(c[i] for c in corners) for i in range(3))),
+            Vector(tuple(max(c[i] for c in corners) for i in range(3))))
+
+
+# View directions: where the camera sits, seen from the scan's centre (Blender axes: patient
+# left = +X, posterior = +Y, superior = +Z).
+VIEWS = {
+    "ANTERIOR": Vector((0, -1, 0)), "POSTERIOR": Vector((0, 1, 0)),
+    "LEFT": Vector((1, 0, 0)), "RIGHT": Vector((-1, 0, 0)),
+    "SUPERIOR": Vector((0, 0, 1)), "INFERIOR": Vector((0, 0, -1)),
+}
+
+
+def frame_camera(scene, obj, view: str = "ANTERIOR", margin: float = 1.08, camera=None):
+    """Point a camera at ``obj`` from ``view`` so the whole scan fits the frame; returns the camera.
+
+    Works at any Blender scale: distance and clipping follow the scan's size.
+    """
+    lo, hi = world_bounds(obj, "tissue_bounds")
+    centre = (lo + hi) / 2
+    if camera is None:
+        camera = scene.objects.get(CAMERA_NAME)
+    if camera is None:
+        cam_data = bpy.data.cameras.new(CAMERA_NAME)
+        camera = bpy.data.objects.new(CAMERA_NAME, cam_data)
+        scene.collection.objects.link(camera)
+    cam = camera.data
+    cam.type = "PERSP"
+    cam.lens = 50.0
+    cam.sensor_fit = "AUTO"
+    width = scene.render.resolution_x * scene.render.pixel_aspect_x
+    height = scene.render.resolution_y * scene.render.pixel_aspect_y
+    # half field-of-view tangents; with AUTO fit the sensor width spans the longer image side
+    t_long = cam.sensor_width / (2 * cam.lens)
+    tx, ty = (t_long, t_long * height / width) if width >= height else (t_long * width / height, t_long)
+    direction = VIEWS[view].copy()
+    # horizontal views keep the head up; views along the body axis keep the face at the top
+    up = Vector((0, 0, 1)) if abs(direction.z) < 0.9 else Vector((0, -1, 0))
+    rot = _look_rotation(-direction, up)
+    # fit the box's corners: in camera axes (right, up, back), each needs |x| <= tx * depth
+    corners = [Vector((x, y, z)) - centre for x in (lo.x, hi.x) for y in (lo.y, hi.y) for z in (lo.z, hi.z)]
+    inv = rot.transposed()
+    cam_pts = [inv @ c for c in corners]
+    distance = max(max(abs(p.x) / tx + p.z, abs(p.y) / ty + p.z) for p in cam_pts) * margin
+    camera.location = centre + direction * distance
+    camera.rotation_euler = rot.to_euler()
+    radius = (hi - lo).length / 2
+    cam.clip_start = max(distance - radius * 1.5, distance * 0.01)
+    cam.clip_end = distance + radius * 1.5
+    scene.camera = camera
+    return camera
+
+
+def _look_rotation(forward: Vector, up: Vector) -> Matrix:
+    f = forward.normalized()
+    r = f.cross(up).normalized()
+    u = r.cross(f)
+    return Matrix((r, u, -f)).transposed()
+
+
+def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYCLES"):
+    """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size."""
+    q = QUALITY[quality]
+    scene.render.engine = "CYCLES" if engine == "CYCLES" else "BLENDER_EEVEE"
+    scene.render.film_transparent = True
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.sequencer_colorspace_settings.name = "sRGB"
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = q["samples"]
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.volume_biased = True          # ray marching: 5-8x faster and far less noisy than null scattering
+    c.volume_step_rate = q["step"]
+    c.volume_bounces = 0
+    c.max_bounces = 0
+    c.transparent_max_bounces = 8
+    c.seed = 0
+    if obj is not None:
+        meta = scan_meta(obj)
+        obj.data.render.step_size = float(meta["voxel_size"])
+        size = max(meta["size"]) * 1.8 / q["step"]
+        c.volume_max_steps = int(min(4096, max(256, size)))
+    e = scene.eevee
+    e.volumetric_samples = q["eevee_samples"]
+    e.volumetric_tile_size = q["eevee_tile"]
+    return scene
+
+
+def render_to_file(scene, path: str, size: tuple[int, int] | None = None):
+    """Render the scene's camera to an RGBA PNG at ``path`` (folders are created)."""
+    if size:
+        scene.render.resolution_x, scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.image_settings.color_depth = "8"
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    scene.render.filepath = path
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+    return path

@@ -1,0 +1,233 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Scan -> normalised volume (numpy): density, normals, gradient magnitude, placement.
+
+Second step of the flow. Pure numpy/SimpleITK, no Blender, no files.
+
+Conventions
+- Arrays are in SimpleITK/numpy order ``[z, y, x]``.
+- Object space of the Blender volume object = LPS patient space in millimetres times ``scale``
+  (Blender +X = patient left, +Y = posterior, +Z = superior, so a head faces Blender's front view, -Y),
+  shifted so the scan's centre sits at the origin unless ``keep_origin``.
+- ``normal`` is the unit vector -grad(density)/|grad(density)| in object space (it points out of dense
+  tissue); ``gradient`` is |grad(density)| divided by its 99.5th percentile inside the active region,
+  clipped to [0, 1].
+- Sparsity: voxels whose density is below ``air_threshold`` and that do not touch such a voxel
+  (1-voxel dilation) are set to exactly 0 in every grid; the .vdb writer makes them inactive.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import Cancelled
+from .look import ImportSettings
+from .scan_io import Scan, stats_sample
+
+
+class Progress:
+    """Progress and cancellation shared between a worker and whoever shows it.
+
+    ``update(fraction, message)`` may be called from any thread; ``cancel()`` asks the worker to stop,
+    which it does at its next ``check()`` (or, inside a SimpleITK filter, at the filter's next
+    progress event).
+    """
+
+    def __init__(self, callback=None):
+        self.fraction = 0.0
+        self.message = ""
+        self.cancelled = False
+        self._callback = callback
+        self._span = (0.0, 1.0)
+
+    def stage(self, start: float, end: float, message: str):
+        self._span = (start, end)
+        self.update(0.0, message)
+
+    def update(self, local: float, message: str | None = None):
+        a, b = self._span
+        self.fraction = a + (b - a) * max(0.0, min(1.0, local))
+        if message is not None:
+            self.message = message
+        if self._callback is not None:
+            self._callback(self.fraction, self.message)
+
+    def cancel(self):
+        self.cancelled = True
+
+    def check(self):
+        if self.cancelled:
+            raise Cancelled()
+
+    def watch_filter(self, filt):
+        """Report a SimpleITK filter's progress and abort it when cancelled."""
+        import SimpleITK as sitk
+
+        def on_progress():
+            if self.cancelled:
+                filt.Abort()
+            else:
+                self.update(filt.GetProgress())
+
+        filt.AddCommand(sitk.sitkProgressEvent, on_progress)
+
+
+@dataclass
+class IntensityMapping:
+    """Original units -> density in [0, 1]: density = (value - low) / (high - low), clipped."""
+
+    mode: str          # "HU" or "PERCENTILE"
+    low: float
+    high: float
+    unit: str = ""     # "HU" for calibrated CT, "" for scanner units
+
+    def to_density(self, value):
+        return np.clip((np.asarray(value, dtype=np.float64) - self.low) / (self.high - self.low), 0.0, 1.0)
+
+    def to_original(self, density):
+        return self.low + np.asarray(density, dtype=np.float64) * (self.high - self.low)
+
+    def to_dict(self):
+        return {"mode": self.mode, "low": self.low, "high": self.high, "unit": self.unit}
+
+
+def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
+    mode = settings.intensity
+    if mode == "AUTO":
+        mode = "HU" if scan.calibrated_hu else "PERCENTILE"
+    if mode == "HU":
+        return IntensityMapping("HU", float(settings.hu_low), float(settings.hu_high), "HU")
+    sample = stats_sample(scan)
+    lo, hi = (float(v) for v in np.percentile(sample, [settings.percentile_low, settings.percentile_high]))
+    if hi <= lo:  # very peaked histograms: fall back to the full range
+        lo, hi = scan.value_min, scan.value_max
+    return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
+
+
+@dataclass
+class VolumeGrids:
+    density: np.ndarray            # [z, y, x] float32 in [0, 1]
+    normal: np.ndarray             # [z, y, x, 3] float32, unit or 0, object space
+    gradient: np.ndarray           # [z, y, x] float32 in [0, 1]
+    index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
+    mapping: IntensityMapping
+    active_fraction: float
+    histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
+    tissue_index_box: tuple = ((0, 0, 0), (0, 0, 0))  # ITK index (x, y, z) min/max of voxels above air
+    gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
+
+
+def index_to_patient(image) -> np.ndarray:
+    """4x4 (column vectors): LPS millimetres = M @ (x, y, z, 1) for ITK voxel index (x, y, z)."""
+    d = np.array(image.GetDirection(), dtype=np.float64).reshape(3, 3)
+    s = np.array(image.GetSpacing(), dtype=np.float64)
+    m = np.eye(4)
+    m[:3, :3] = d * s[None, :]
+    m[:3, 3] = image.GetOrigin()
+    return m
+
+
+def patient_to_object(image, settings: ImportSettings) -> np.ndarray:
+    """4x4: object space = scale * (LPS - centre), centre = 0 when keep_origin."""
+    m = np.eye(4) * settings.scale
+    m[3, 3] = 1.0
+    if not settings.keep_origin:
+        centre = patient_bounds(image).mean(axis=0)
+        m[:3, 3] = -settings.scale * centre
+    return m
+
+
+def patient_bounds(image) -> np.ndarray:
+    """(2, 3) min/max corners, in LPS mm, of the box covered by the voxels (half a voxel beyond centres)."""
+    m = index_to_patient(image)
+    size = np.array(image.GetSize(), dtype=np.float64)
+    corners = np.array([[x, y, z, 1.0] for x in (-0.5, size[0] - 0.5) for y in (-0.5, size[1] - 0.5)
+                        for z in (-0.5, size[2] - 0.5)])
+    pts = (m @ corners.T).T[:, :3]
+    return np.stack([pts.min(axis=0), pts.max(axis=0)])
+
+
+def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | None = None) -> VolumeGrids:
+    import SimpleITK as sitk
+
+    progress = progress or Progress()
+    image = scan.image
+    mapping = intensity_mapping(scan, settings)
+
+    progress.stage(0.0, 0.1, "Normalising intensities")
+    density = sitk.GetArrayFromImage(image).astype(np.float32, copy=False)
+    if density.base is not None or not density.flags.writeable:
+        density = density.copy()
+    density -= np.float32(mapping.low)
+    density *= np.float32(1.0 / (mapping.high - mapping.low))
+    np.clip(density, 0.0, 1.0, out=density)
+    progress.check()
+
+    progress.stage(0.1, 0.2, "Finding air")
+    solid = (density >= np.float32(settings.air_threshold)).view(np.uint8)
+    solid_img = sitk.GetImageFromArray(solid)
+    del solid
+    active = sitk.GetArrayFromImage(sitk.BinaryDilate(solid_img, [1, 1, 1], sitk.sitkBox, 0, 1)).astype(bool)
+    del solid_img
+    active_fraction = float(np.count_nonzero(active)) / active.size
+    box = _index_box(active)
+    progress.check()
+
+    progress.stage(0.2, 0.75, "Computing gradients")
+    dimg = sitk.GetImageFromArray(density)
+    dimg.CopyInformation(image)
+    sigma_mm = float(settings.smoothing) * min(image.GetSpacing())
+    filt = sitk.GradientRecursiveGaussianImageFilter()
+    filt.SetSigma(sigma_mm)
+    filt.SetUseImageDirection(True)   # components along LPS axes, not index axes
+    filt.SetNormalizeAcrossScale(False)
+    progress.watch_filter(filt)
+    try:
+        grad_img = filt.Execute(dimg)
+    except RuntimeError:
+        progress.check()
+        raise
+    del dimg
+    progress.check()
+
+    progress.stage(0.75, 0.95, "Normals and gradient magnitude")
+    normal = sitk.GetArrayFromImage(grad_img)   # [z, y, x, 3] float32, copy we own
+    del grad_img
+    mag = np.sqrt(np.einsum("...i,...i->...", normal, normal))
+    progress.check()
+    inv = np.zeros_like(mag)
+    np.divide(np.float32(-1.0), mag, out=inv, where=mag > np.float32(1e-12))
+    inv[~active] = 0.0
+    normal *= inv[..., None]
+    del inv
+    progress.check()
+    act_mag = mag[active]
+    g99 = float(np.percentile(act_mag[:: max(1, act_mag.size // 4_000_000)], 99.5)) if act_mag.size else 0.0
+    del act_mag
+    gscale = g99 if g99 > 0 else 1.0
+    mag *= np.float32(1.0 / gscale)
+    np.clip(mag, 0.0, 1.0, out=mag)
+    mag[~active] = 0.0
+    density[~active] = 0.0
+
+    hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
+                           bins=64, range=(0.0, 1.0))
+    hist = (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
+    del active
+
+    m = patient_to_object(image, settings) @ index_to_patient(image)
+    progress.update(1.0)
+    return VolumeGrids(density=density, normal=normal, gradient=mag, index_to_object=m, mapping=mapping,
+                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
+                       tissue_index_box=box)
+
+
+def _index_box(mask: np.ndarray) -> tuple:
+    """ITK-order (x, y, z) min/max index of the True voxels of a [z, y, x] mask (whole grid if none)."""
+    spans = []
+    for axis in (2, 1, 0):  # x, y, z
+        other = tuple(a for a in range(3) if a != axis)
+        hit = np.flatnonzero(mask.any(axis=other))
+        spans.append((int(hit[0]), int(hit[-1])) if hit.size else (0, mask.shape[axis] - 1))
+    return tuple(s[0] for s in spans), tuple(s[1] for s in spans)

@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Volume shader node trees built from Python.
+
+Small builder functions, one per node tree, taking plain values (no Blender properties): the add-on,
+the scripts and the tests call the same builders. Each builder returns the datablock it made; each
+``update_*`` function changes node values in place (no rebuild).
+"""
+
+from .dvr import DVR_NODE_NAMES, build_dvr_material, update_dvr_material
+
+__all__ = ["DVR_NODE_NAMES", "build_dvr_material", "update_dvr_material"]

@@ -1,0 +1,109 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Default scan material: emission-absorption direct volume rendering through a transfer function.
+
+    density grid -> ColorRamp (transfer function: colour + alpha = opacity)
+                 -> extinction = opacity * opacity_scale / scale     (1/mm -> 1/Blender unit)
+                 -> Emission(colour, extinction) + Volume Absorption(black, extinction)
+
+Along a ray the emitted and absorbed amounts match, so an opaque region shows exactly its colour
+(with view transform Standard), and because extinction is per millimetre the look does not change
+with the voxel size, the step size or the Blender scale.
+"""
+
+from __future__ import annotations
+
+import bpy
+
+# Names of the nodes other code reads or updates (panel, tests).
+DVR_NODE_NAMES = {
+    "density": "NPR Density",
+    "tf": "NPR Transfer Function",
+    "extinction": "NPR Extinction",
+    "scale": "NPR Opacity Scale",
+}
+
+
+def _clear(tree):
+    for node in list(tree.nodes):
+        tree.nodes.remove(node)
+
+
+def build_dvr_material(name: str, points, opacity_scale: float, scale: float, material=None):
+    """Create (or rebuild in place) the DVR material.
+
+    ``points``: iterable of objects with ``density``, ``color`` (r, g, b) and ``opacity`` (the
+    transfer function's control points, sorted); ``opacity_scale``: extinction per mm at opacity 1;
+    ``scale``: Blender units per millimetre of the scan.
+    """
+    mat = material or bpy.data.materials.new(name)
+    tree = mat.node_tree
+    if tree is None:  # Blender < 5 creates the tree on demand
+        mat.use_nodes = True
+        tree = mat.node_tree
+    _clear(tree)
+    nodes, links = tree.nodes, tree.links
+
+    attr = nodes.new("ShaderNodeAttribute")
+    attr.name = attr.label = DVR_NODE_NAMES["density"]
+    attr.attribute_type = "GEOMETRY"
+    attr.attribute_name = "density"
+    attr.location = (-900, 0)
+
+    ramp = nodes.new("ShaderNodeValToRGB")
+    ramp.name = ramp.label = DVR_NODE_NAMES["tf"]
+    ramp.location = (-650, 0)
+    links.new(attr.outputs["Factor"], ramp.inputs["Fac"])
+
+    k = nodes.new("ShaderNodeValue")
+    k.name = k.label = DVR_NODE_NAMES["scale"]
+    k.location = (-650, -300)
+
+    ext = nodes.new("ShaderNodeMath")
+    ext.operation = "MULTIPLY"
+    ext.name = ext.label = DVR_NODE_NAMES["extinction"]
+    ext.location = (-350, -150)
+    links.new(ramp.outputs["Alpha"], ext.inputs[0])
+    links.new(k.outputs[0], ext.inputs[1])
+
+    emit = nodes.new("ShaderNodeEmission")
+    emit.location = (-150, 100)
+    links.new(ramp.outputs["Color"], emit.inputs["Color"])
+    links.new(ext.outputs[0], emit.inputs["Strength"])
+
+    absorb = nodes.new("ShaderNodeVolumeAbsorption")
+    absorb.location = (-150, -150)
+    absorb.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)  # absorbs all wavelengths alike
+    links.new(ext.outputs[0], absorb.inputs["Density"])
+
+    add = nodes.new("ShaderNodeAddShader")
+    add.location = (80, 0)
+    links.new(emit.outputs[0], add.inputs[0])
+    links.new(absorb.outputs[0], add.inputs[1])
+
+    out = nodes.new("ShaderNodeOutputMaterial")
+    out.location = (300, 0)
+    links.new(add.outputs[0], out.inputs["Volume"])
+
+    update_dvr_material(mat, points, opacity_scale, scale)
+    return mat
+
+
+def update_dvr_material(mat, points, opacity_scale: float, scale: float):
+    """Change the transfer function and opacity scale in place (node values only)."""
+    tree = mat.node_tree
+    ramp = tree.nodes[DVR_NODE_NAMES["tf"]].color_ramp
+    ramp.interpolation = "LINEAR"
+    ramp.color_mode = "RGB"
+    points = list(points)
+    if len(points) > 32:
+        raise ValueError(f"a transfer function holds at most 32 points, got {len(points)}")
+    elements = ramp.elements
+    while len(elements) > 1:
+        elements.remove(elements[-1])
+    first = elements[0]
+    first.position = float(points[0].density)
+    first.color = (*map(float, points[0].color), float(points[0].opacity))
+    for p in points[1:]:
+        el = elements.new(float(p.density))
+        el.color = (*map(float, p.color), float(p.opacity))
+    tree.nodes[DVR_NODE_NAMES["scale"]].outputs[0].default_value = float(opacity_scale) / float(scale)

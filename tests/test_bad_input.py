@@ -1,0 +1,177 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Bad input: a clear message naming the file and the problem; the scene and the user's files untouched."""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+import numpy as np
+import pytest
+import SimpleITK as sitk
+
+from conftest import HEAD_SMALL, copy_sample, scene_counts, tree_digest
+from npr_anatomy_addon.errors import CacheError, ScanError
+from npr_anatomy_addon.look import ImportSettings
+from npr_anatomy_addon.pipeline import prepare_volume
+from npr_anatomy_addon.scan_io import read_scan
+
+
+def _expect_scan_error(path, *words, **kw):
+    with pytest.raises(ScanError) as info:
+        read_scan(path, **kw)
+    msg = str(info.value)
+    assert os.path.basename(str(path).rstrip("/")) in msg, msg
+    for w in words:
+        assert w in msg, msg
+    return msg
+
+
+def test_truncated_raw(tmp_path):
+    src = copy_sample(tmp_path)
+    with open(src / "headsq.raw", "r+b") as fh:
+        fh.truncate(500_000)
+    msg = _expect_scan_error(src / "headsq.mhd", "truncated", "500000", "761856")
+    assert "headsq.raw" in msg
+
+
+def test_header_that_lies_about_sizes(tmp_path):
+    src = copy_sample(tmp_path)
+    hdr = src / "headsq.mhd"
+    hdr.write_text(hdr.read_text().replace("DimSize = 64 64 93", "DimSize = 128 128 93"))
+    _expect_scan_error(hdr, "truncated", "128x128x93")
+    # NRRD detached header with a wrong type (4-byte ints over 2-byte data)
+    nhdr = src / "head.nhdr"
+    nhdr.write_text("NRRD0004\ntype: int\ndimension: 3\nsizes: 64 64 93\nspacings: 3.2 3.2 1.5\n"
+                    "encoding: raw\nendian: little\ndata file: headsq.raw\n")
+    _expect_scan_error(nhdr, "truncated", "int")
+
+
+def test_missing_data_file(tmp_path):
+    src = copy_sample(tmp_path)
+    os.remove(src / "headsq.raw")
+    _expect_scan_error(src / "headsq.mhd", "missing", "headsq.raw")
+
+
+def test_2d_image(tmp_path):
+    path = tmp_path / "slice.mha"
+    sitk.WriteImage(sitk.ReadImage(HEAD_SMALL)[:, :, 40], str(path))
+    _expect_scan_error(path, "2D image", "64x64")
+
+
+def test_single_slice_volume_is_2d(tmp_path):
+    path = tmp_path / "one.nii.gz"
+    sitk.WriteImage(sitk.ReadImage(HEAD_SMALL)[:, :, 40:41], str(path))
+    _expect_scan_error(path, "2D image")
+
+
+def test_4d_series(tmp_path):
+    vols = [sitk.ReadImage(HEAD_SMALL)[:, :, 0:20] for _ in range(3)]
+    path = tmp_path / "series4d.nii.gz"
+    sitk.WriteImage(sitk.JoinSeries(vols), str(path))
+    _expect_scan_error(path, "4D series", "3 volumes")
+
+
+def test_nan_and_inf_are_reported_and_replaced(tmp_path):
+    arr = sitk.GetArrayFromImage(sitk.ReadImage(HEAD_SMALL)).astype(np.float32)
+    arr[10:12] = np.nan
+    arr[50, 5, 5] = np.inf
+    img = sitk.GetImageFromArray(arr)
+    path = tmp_path / "nan.mha"
+    sitk.WriteImage(img, str(path))
+    scan = read_scan(path)
+    assert len(scan.warnings) == 1 and "nan.mha" in scan.warnings[0] and "NaN/Inf" in scan.warnings[0]
+    assert np.isfinite(sitk.GetArrayViewFromImage(scan.image)).all()
+    arr[:] = np.nan
+    sitk.WriteImage(sitk.GetImageFromArray(arr), str(path))
+    _expect_scan_error(path, "only NaN/Inf")
+
+
+def test_constant_image(tmp_path):
+    path = tmp_path / "flat.mha"
+    sitk.WriteImage(sitk.Image(32, 32, 32, sitk.sitkInt16) + 7, str(path))
+    _expect_scan_error(path, "same value", "7")
+
+
+def test_missing_file(tmp_path):
+    _expect_scan_error(tmp_path / "nothing.mhd", "file not found")
+
+
+def test_unreadable_garbage_file(tmp_path):
+    path = tmp_path / "garbage.mha"
+    path.write_bytes(b"\x00\x01 this is not a scan" * 100)
+    _expect_scan_error(path, "could not be read")
+    other = tmp_path / "notes.txt"
+    other.write_text("hello")
+    _expect_scan_error(other, "not a scan format")
+
+
+@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root can read any file")
+def test_file_without_read_permission(tmp_path):
+    src = copy_sample(tmp_path)
+    os.chmod(src / "headsq.mhd", 0)
+    _expect_scan_error(src / "headsq.mhd", "permission denied")
+
+
+def test_empty_dicom_folder(tmp_path):
+    folder = tmp_path / "empty_dicom"
+    folder.mkdir()
+    _expect_scan_error(folder, "no DICOM series")
+    (folder / "readme.txt").write_text("not dicom")
+    _expect_scan_error(folder, "no DICOM series")
+
+
+def test_unknown_dicom_series(tmp_path):
+    from conftest import shared
+
+    _expect_scan_error(shared("ct_abdomen", "dicom_slab"), "not in this folder", series_id="1.2.3")
+
+
+def test_unwritable_cache_folder(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    with pytest.raises(CacheError) as info:
+        prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir=blocker / "cache")
+    assert "not writable" in str(info.value) and str(blocker) in str(info.value)
+
+
+@pytest.mark.parametrize("damage", ["truncate", "lie", "missing", "2d", "cache"])
+def test_operator_reports_and_leaves_scene_and_files_alone(addon, tmp_path, damage, monkeypatch):
+    src = copy_sample(tmp_path)
+    target = src / "headsq.mhd"
+    if damage == "truncate":
+        with open(src / "headsq.raw", "r+b") as fh:
+            fh.truncate(1000)
+    elif damage == "lie":
+        target.write_text(target.read_text().replace("MET_SHORT", "MET_DOUBLE"))
+    elif damage == "missing":
+        target = src / "gone.mhd"
+    elif damage == "2d":
+        target = src / "slice.mha"
+        sitk.WriteImage(sitk.ReadImage(HEAD_SMALL)[:, :, 3], str(target))
+    elif damage == "cache":
+        blocker = tmp_path / "blocker"
+        blocker.write_text("x")
+        from npr_anatomy_addon import prefs
+
+        monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(blocker / "cache"))
+    before_files = tree_digest(src)
+    before_scene = scene_counts()
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.npr_anatomy.import_scan(filepath=str(target))
+    msg = str(info.value)
+    assert (target.name in msg) or ("blocker" in msg), msg
+    assert scene_counts() == before_scene
+    assert tree_digest(src) == before_files
+    assert bpy.context.scene.camera is None
+
+
+def test_settings_out_of_range_are_named():
+    from npr_anatomy_addon.look import LookError
+
+    with pytest.raises(LookError, match="hu_high"):
+        ImportSettings(hu_low=100, hu_high=0).validate()
+    with pytest.raises(LookError, match="orientation"):
+        ImportSettings(orientation="XYZ").validate()
+    with pytest.raises(LookError, match="unknown key.*'scael'"):
+        ImportSettings.from_dict({"scael": 1})

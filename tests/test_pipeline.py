@@ -1,0 +1,133 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Grids in .vdb files: content, sparsity, cache behaviour, progress and cancelling."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+
+import numpy as np
+import pytest
+
+from conftest import HEAD, HEAD_SMALL, copy_sample
+from npr_anatomy_addon.errors import Cancelled
+from npr_anatomy_addon.look import ImportSettings
+from npr_anatomy_addon.operators import ImportJob
+from npr_anatomy_addon.pipeline import cache_paths, prepare_volume
+from npr_anatomy_addon.vdb import openvdb_module, read_vdb_metadata
+from npr_anatomy_addon.volume import Progress
+
+
+def test_vdb_holds_three_grids_in_object_space(cache_dir):
+    pv = prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI"), cache_dir)
+    vdb = openvdb_module()
+    grids, meta = vdb.readAll(pv.vdb_path)
+    by_name = {g.name: g for g in grids}
+    assert set(by_name) == {"density", "normal", "gradient"}
+    assert by_name["density"].valueTypeName == "float"
+    assert by_name["normal"].valueTypeName == "vec3s"
+    lo, hi = by_name["density"].evalMinMax()
+    assert lo >= 0.0 and 0.99 <= hi <= 1.0
+    # the world position of the grid's centre voxel is the scan's centre (centred at the origin)
+    centre = by_name["density"].transform.indexToWorld((46, 31.5, 31.5))
+    assert np.allclose(centre, (0, 0, 0), atol=1e-3)
+    assert read_vdb_metadata(pv.vdb_path)["size"] == [64, 64, 93]
+    del grids, by_name
+
+
+def test_ct_head_vdb_is_sparse(cache_dir):
+    """Air is inactive: the .vdb is at most 30% of the dense float32 size of its three grids."""
+    pv = prepare_volume(HEAD, ImportSettings(orientation="LPI"), cache_dir)
+    voxels = 256 * 256 * 113
+    dense = voxels * 4 * (1 + 3 + 1)
+    ratio = os.path.getsize(pv.vdb_path) / dense
+    assert ratio <= 0.30, f".vdb is {ratio:.1%} of the dense size"
+    vdb = openvdb_module()
+    g = vdb.read(pv.vdb_path, "density")
+    assert g.activeVoxelCount() < 0.5 * voxels
+    assert 0.2 < pv.meta["active_fraction"] < 0.5
+    del g
+
+
+def test_cache_reuses_and_invalidates(cache_dir, tmp_path):
+    src = copy_sample(tmp_path)
+    path = src / "headsq.mhd"
+    settings = ImportSettings(orientation="LPI")
+    first = prepare_volume(path, settings, cache_dir)
+    assert not first.from_cache
+    mtime = os.stat(first.vdb_path).st_mtime_ns
+    t = time.perf_counter()
+    again = prepare_volume(path, settings, cache_dir)
+    assert again.from_cache and again.vdb_path == first.vdb_path
+    assert os.stat(first.vdb_path).st_mtime_ns == mtime
+    assert time.perf_counter() - t < 0.5
+    other = prepare_volume(path, ImportSettings(orientation="LPI", smoothing=2.0), cache_dir)
+    assert not other.from_cache and other.vdb_path != first.vdb_path
+    # editing the source invalidates the entry
+    os.utime(src / "headsq.raw", ns=(mtime + 10**9, mtime + 10**9))
+    assert cache_paths(path, settings, cache_dir)[0] != first.vdb_path
+    assert not prepare_volume(path, settings, cache_dir).from_cache
+    # the import never writes into the data folder
+    assert sorted(p.name for p in src.iterdir()) == ["COPYRIGHT.txt", "headsq.mhd", "headsq.raw"]
+
+
+def test_metadata_records_original_units(cache_dir):
+    pv = prepare_volume(HEAD, ImportSettings(orientation="LPI"), cache_dir)
+    m = pv.meta
+    assert m["value_min"] == 0 and m["value_max"] == 3272
+    assert m["mapping"]["mode"] == "PERCENTILE" and m["mapping"]["low"] == 0.0
+    assert m["spacing"] == [1.0, 1.0, 2.0] and m["size"] == [256, 256, 113]
+    assert m["voxel_size"] == pytest.approx(0.001)
+    assert len(m["histogram"]) == 64 and max(m["histogram"]) == 1.0
+    assert m["settings"]["orientation"] == "LPI"
+
+
+def test_progress_is_reported(cache_dir):
+    seen = []
+    prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, Progress(lambda f, msg: seen.append((f, msg))))
+    fractions = [f for f, _ in seen]
+    assert fractions[-1] == pytest.approx(1.0)
+    assert all(b >= a - 1e-9 for a, b in zip(fractions, fractions[1:])), "progress never goes back"
+    messages = {m for _, m in seen}
+    assert {"Reading scan", "Computing gradients", "Writing OpenVDB grids"} <= messages
+
+
+def test_cancel_leaves_no_cache_files(cache_dir):
+    job = ImportJob([HEAD], ImportSettings(), cache_dir)
+    job.progress._callback = lambda f, m: job.cancel() if f > 0.3 else None
+    job.start()
+    job.thread.join(60)
+    job.finish()
+    assert isinstance(job.error, Cancelled)
+    assert os.listdir(cache_dir) == []
+
+
+def test_worker_thread_keeps_main_thread_free(cache_dir):
+    """The import runs on a thread; the main thread (Blender's UI) keeps getting time slices."""
+    job = ImportJob([HEAD], ImportSettings(), cache_dir).start()
+    gaps, last = [], time.perf_counter()
+    while not job.done:
+        time.sleep(0.01)
+        now = time.perf_counter()
+        gaps.append(now - last)
+        last = now
+    job.finish()
+    assert job.error is None and job.results[0].vdb_path
+    assert len(gaps) > 20
+    assert np.percentile(gaps, 95) < 0.1, f"main thread starved: 95th percentile gap {np.percentile(gaps, 95):.3f} s"
+
+
+def test_unreadable_cache_entry_is_recomputed(cache_dir):
+    pv = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir)
+    with open(pv.vdb_path[:-4] + ".json", "w") as fh:
+        fh.write("{broken")
+    again = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir)
+    assert not again.from_cache and os.path.getsize(again.vdb_path) > 0
+
+
+def test_cache_default_is_per_user_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    pv = prepare_volume(HEAD_SMALL, ImportSettings())
+    assert pv.vdb_path.startswith(str(tmp_path / "xdg" / "npr_anatomy"))
+    shutil.rmtree(tmp_path / "xdg")

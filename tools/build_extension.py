@@ -1,0 +1,130 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Build the installable extension zip: ``python tools/build_extension.py [--output-dir dist]``.
+
+1. Downloads the SimpleITK wheels for Blender's Python (3.11) and every platform in the manifest from
+   PyPI into ``wheels/`` (kept there as a download cache, never committed).
+2. Checks that ``blender_manifest.toml``'s ``platforms`` and ``wheels`` are in step with
+   ``PLATFORM_TAGS`` / ``SIMPLEITK_VERSION`` here and with the downloaded file names.
+3. Runs Blender's own extension builder (``blender_ext.py build``, shipped with the ``bpy`` module),
+   which validates the manifest and writes ``dist/npr_anatomy-<version>.zip``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import importlib.util
+import os
+import subprocess
+import sys
+import tomllib
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SIMPLEITK_VERSION = "2.5.8"
+PYTHON_VERSION = "3.11"     # Blender 5.0's Python
+# Blender platform -> pip --platform tag of the wheel to fetch.
+PLATFORM_TAGS = {
+    "linux-x64": "manylinux_2_17_x86_64",
+    "windows-x64": "win_amd64",
+    "macos-arm64": "macosx_11_0_arm64",
+    "macos-x64": "macosx_10_9_x86_64",
+}
+
+
+def fail(msg: str):
+    print(f"build_extension: error: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
+def blender_ext_script() -> str:
+    """Blender's extension command-line tool, from the ``bpy`` module or the running Blender."""
+    try:
+        import bpy  # noqa: F401  (inside Blender, or the bpy module already imported)
+
+        scripts = bpy.utils.system_resource("SCRIPTS")
+    except ImportError:
+        spec = importlib.util.find_spec("bpy")
+        if spec is None or not spec.submodule_search_locations:
+            fail("the 'bpy' module is needed to build (pip install bpy==5.0.1), or run this inside Blender")
+        base = list(spec.submodule_search_locations)[0]
+        candidates = glob.glob(os.path.join(base, "*", "scripts"))
+        if not candidates:
+            fail(f"no Blender scripts folder inside {base}")
+        scripts = sorted(candidates)[-1]
+    path = os.path.join(scripts, "addons_core", "bl_pkg", "cli", "blender_ext.py")
+    if not os.path.isfile(path):
+        fail(f"Blender's extension tool is missing: {path}")
+    return path
+
+
+def read_manifest() -> dict:
+    with open(os.path.join(ROOT, "blender_manifest.toml"), "rb") as fh:
+        return tomllib.load(fh)
+
+
+def download_wheels(platforms, wheel_dir) -> dict[str, str]:
+    os.makedirs(wheel_dir, exist_ok=True)
+    found = {}
+    for plat in platforms:
+        tag = PLATFORM_TAGS[plat]
+        pattern = os.path.join(wheel_dir, f"simpleitk-{SIMPLEITK_VERSION}-*{tag}*.whl")
+        have = glob.glob(pattern)
+        if not have:
+            print(f"downloading SimpleITK {SIMPLEITK_VERSION} for {plat} ({tag})", flush=True)
+            cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
+                   "--python-version", PYTHON_VERSION, "--platform", tag, "--dest", wheel_dir,
+                   f"SimpleITK=={SIMPLEITK_VERSION}"]
+            r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            if r.returncode != 0:
+                fail(f"pip could not download the SimpleITK wheel for {plat}:\n{r.stdout[-2000:]}")
+            have = glob.glob(pattern)
+        if len(have) != 1:
+            fail(f"expected one SimpleITK wheel for {plat} in {wheel_dir}, found {have}")
+        found[plat] = os.path.basename(have[0])
+    return found
+
+
+def check_manifest(manifest: dict, wheels: dict[str, str]):
+    platforms = manifest.get("platforms", [])
+    if sorted(platforms) != sorted(PLATFORM_TAGS):
+        fail(f"manifest platforms {platforms} != build platforms {sorted(PLATFORM_TAGS)}")
+    listed = sorted(os.path.basename(w) for w in manifest.get("wheels", []))
+    if listed != sorted(wheels.values()):
+        fail("manifest 'wheels' is out of step with the downloaded wheels:\n  manifest: "
+             + "\n            ".join(listed) + "\n  wheels/:  " + "\n            ".join(sorted(wheels.values())))
+    perms = manifest.get("permissions", {})
+    if set(perms) != {"files"}:
+        fail(f"the manifest must ask for the 'files' permission only, not {sorted(perms)}")
+    if manifest.get("license") != ["SPDX:GPL-3.0-or-later"]:
+        fail("licence must be SPDX:GPL-3.0-or-later")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--output-dir", default=os.path.join(ROOT, "dist"))
+    ap.add_argument("--wheel-dir", default=os.path.join(ROOT, "wheels"))
+    ap.add_argument("--split-platforms", action="store_true",
+                    help="one smaller zip per platform instead of one zip for all")
+    args = ap.parse_args(argv)
+
+    manifest = read_manifest()
+    wheels = download_wheels(manifest.get("platforms", []), args.wheel_dir)
+    check_manifest(manifest, wheels)
+    if os.path.abspath(args.wheel_dir) != os.path.join(ROOT, "wheels"):
+        fail("the manifest references ./wheels/: keep --wheel-dir at its default")
+    os.makedirs(args.output_dir, exist_ok=True)
+    cmd = [sys.executable, blender_ext_script(), "build", "--source-dir", ROOT, "--output-dir", args.output_dir]
+    if args.split_platforms:
+        cmd.append("--split-platforms")
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    print(r.stdout.strip())
+    if r.returncode != 0 or "FATAL_ERROR" in r.stdout or "ERROR" in r.stdout.split("\n")[-1]:
+        fail("Blender's extension builder failed (see above)")
+    zips = sorted(glob.glob(os.path.join(args.output_dir, f"{manifest['id']}-{manifest['version']}*.zip")))
+    for z in zips:
+        print(f"built {z} ({os.path.getsize(z) / 1e6:.1f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
