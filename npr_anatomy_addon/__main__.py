@@ -73,14 +73,19 @@ def cmd_demo(args) -> int:
     scene.frame_camera(sc, obj, "ANTERIOR")
     t1 = time.perf_counter()
     scene.render_to_file(sc, os.path.abspath(args.output))
-    print(f"\nwrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
+    print(f"wrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
           f"render {time.perf_counter() - t1:.1f} s)")
     return 0
 
 
+_last_progress = [None]
+
+
 def _print_progress(fraction, message):
-    sys.stdout.write(f"\r{message:<40} {fraction * 100:5.1f}%")
-    sys.stdout.flush()
+    """One line per stage (and the end), so logs stay readable."""
+    if message != _last_progress[0] or fraction >= 1.0:
+        _last_progress[0] = message
+        print(f"  {fraction * 100:5.1f}%  {message}", flush=True)
 
 
 def cmd_import(args) -> int:

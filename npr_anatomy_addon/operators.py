@@ -108,27 +108,30 @@ def add_scan_objects(context, results, setup_scene: bool):
 # --------------------------------------------------------------------------------------------
 
 
+_DEFAULTS = ImportSettings()
+
+
 class ImportSettingsProps:
     """The :class:`~.look.ImportSettings` fields as operator properties (same names)."""
 
     scale: FloatProperty(name="Scale", description="Blender units per millimetre (0.001: real size)",
-                         default=0.001, min=1e-6, max=1000.0, precision=4, step=0.01)
+                         default=_DEFAULTS.scale, min=1e-6, max=1000.0, precision=4, step=0.01)
     intensity: EnumProperty(
         name="Intensities", default="AUTO",
         items=[("AUTO", "Automatic", "Hounsfield window for CT in HU, robust percentiles otherwise"),
                ("HU", "HU window", "CT in Hounsfield units: map the HU window to density 0..1"),
                ("PERCENTILE", "Percentiles", "Uncalibrated data: map two percentiles of the values to 0..1")])
-    hu_low: FloatProperty(name="HU low", default=-1024.0, min=-5000, max=5000)
-    hu_high: FloatProperty(name="HU high", default=1700.0, min=-5000, max=5000)
-    percentile_low: FloatProperty(name="Low percentile", default=0.5, min=0.0, max=100.0)
-    percentile_high: FloatProperty(name="High percentile", default=99.9, min=0.0, max=100.0)
+    hu_low: FloatProperty(name="HU low", default=_DEFAULTS.hu_low, min=-5000, max=5000)
+    hu_high: FloatProperty(name="HU high", default=_DEFAULTS.hu_high, min=-5000, max=5000)
+    percentile_low: FloatProperty(name="Low percentile", default=_DEFAULTS.percentile_low, min=0.0, max=100.0)
+    percentile_high: FloatProperty(name="High percentile", default=_DEFAULTS.percentile_high, min=0.0, max=100.0)
     air_threshold: FloatProperty(name="Air threshold", description="Density below this is empty air "
-                                 "(inactive voxels, not stored)", default=0.1, min=0.0, max=0.9)
+                                 "(inactive voxels, not stored)", default=_DEFAULTS.air_threshold, min=0.0, max=0.9)
     smoothing: FloatProperty(name="Normal smoothing", description="Gaussian sigma of the gradient, in voxels",
-                             default=1.0, min=0.3, max=5.0)
+                             default=_DEFAULTS.smoothing, min=0.3, max=5.0)
     orientation: EnumProperty(name="Orientation", items=_ORIENTATIONS, default="FILE",
                               description="Override the file's axis directions (for files whose metadata is wrong)")
-    keep_origin: BoolProperty(name="Keep scanner origin", default=False,
+    keep_origin: BoolProperty(name="Keep scanner origin", default=_DEFAULTS.keep_origin,
                               description="Place the scan at its patient coordinates instead of the world origin")
     setup_scene: BoolProperty(name="Set up scene", default=True,
                               description="Set render settings for volume NPR and add a framing camera if there is none")
@@ -292,6 +295,8 @@ class NPR_ANATOMY_OT_import_scan(_ModalImport, ImportSettingsProps, bpy.types.Op
         return [bpy.path.abspath(self.filepath)] if self.filepath else []
 
     def invoke(self, context, event):
+        if not self.properties.is_property_set("scale"):
+            self.scale = prefs.default_scale(context)
         if self.filepath or (self.directory and len(self.files)):
             # dropped on the viewport (FileHandler): show the options, then import
             return context.window_manager.invoke_props_dialog(self, confirm_text="Import")

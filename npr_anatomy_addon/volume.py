@@ -165,11 +165,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.check()
 
     progress.stage(0.1, 0.2, "Finding air")
-    solid = (density >= np.float32(settings.air_threshold)).view(np.uint8)
-    solid_img = sitk.GetImageFromArray(solid)
-    del solid
-    active = sitk.GetArrayFromImage(sitk.BinaryDilate(solid_img, [1, 1, 1], sitk.sitkBox, 0, 1)).astype(bool)
-    del solid_img
+    active = _dilate(density >= np.float32(settings.air_threshold))
     active_fraction = float(np.count_nonzero(active)) / active.size
     box = _index_box(active)
     progress.check()
@@ -221,6 +217,19 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     return VolumeGrids(density=density, normal=normal, gradient=mag, index_to_object=m, mapping=mapping,
                        active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
                        tissue_index_box=box)
+
+
+def _dilate(mask: np.ndarray) -> np.ndarray:
+    """3x3x3 box dilation of a boolean array (separable: one pass per axis)."""
+    for axis in range(3):
+        src = mask
+        mask = src.copy()
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(1, None), slice(None, -1)
+        mask[tuple(lo)] |= src[tuple(hi)]
+        mask[tuple(hi)] |= src[tuple(lo)]
+    return mask
 
 
 def _index_box(mask: np.ndarray) -> tuple:

@@ -1,0 +1,37 @@
+# NPR Anatomy developer commands. Each target sets up what it needs on first use:
+# Debian packages (tools/setup_system.sh) and the virtual environment .venv/ (requirements-dev.txt).
+#   make demo    render the demo illustration (demo/ct_head.png) from the bundled sample scan
+#   make test    run the test suite (real Blender via the bpy module, real scans)
+#   make build   build the installable extension zip into dist/
+#   make bench   run the import benchmark (prints timings and ratios)
+
+VENV   := .venv
+PY     := $(VENV)/bin/python
+
+.PHONY: demo test build bench system clean
+
+$(VENV)/.installed: requirements-dev.txt
+	@bash tools/setup_system.sh
+	@py=$$(command -v python3.11 || command -v python3); \
+	  $$py -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else "Python 3.11 is needed (bpy 5.0.1), found " + sys.version)' && \
+	  echo "creating $(VENV) with $$py" && $$py -m venv $(VENV)
+	$(PY) -m pip install --quiet -r requirements-dev.txt
+	@touch $@
+
+system:
+	bash tools/setup_system.sh
+
+demo: $(VENV)/.installed
+	$(PY) -m npr_anatomy_addon demo --output demo/ct_head.png
+
+test: $(VENV)/.installed
+	$(PY) -m pytest
+
+build: $(VENV)/.installed
+	$(PY) tools/build_extension.py
+
+bench: $(VENV)/.installed
+	$(PY) bench/bench_import.py
+
+clean:
+	rm -rf dist build demo .pytest_cache

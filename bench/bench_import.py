@@ -1,0 +1,122 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Import benchmark: ``python bench/bench_import.py [--skip-512]`` (or ``make bench``).
+
+For the bundled ``ct_head`` and a synthetic 512^3 int16 CT-like scan, each step in a fresh process:
+- import: ``pipeline.prepare_volume`` (read, normalise, gradients/normals, sparse .vdb write), no cache;
+- floor: SimpleITK read + cast to float + GradientRecursiveGaussian (sigma 1 voxel) on the same file,
+  the least any importer computing smoothed gradients must do.
+Prints wall time, peak RSS, .vdb size and the ratio import/floor measured in this same run.
+Targets (2 cores): ratio <= 3.0 for ct_head; 512^3 in <= 90 s with peak RSS <= 6 GB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+CT_HEAD = os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha")
+
+
+def make_synthetic(path: str, n: int = 512):
+    """A CT-like head phantom in HU: air, soft-tissue ellipsoid with noise, a bone shell, bright spots."""
+    import numpy as np
+    import SimpleITK as sitk
+
+    rng = np.random.default_rng(0)
+    vol = np.full((n, n, n), -1000, dtype=np.int16)
+    c = (n - 1) / 2
+    ax = np.arange(n, dtype=np.float32)
+    zz = ((ax - c) / (0.42 * n))[:, None, None] ** 2
+    yy = ((ax - c) / (0.38 * n))[None, :, None] ** 2
+    xx = ((ax - c) / (0.32 * n))[None, None, :] ** 2
+    for z in range(n):
+        r = np.sqrt(zz[z] + yy[0] + xx[0])            # (y, x) slice of the ellipsoid radius
+        sl = vol[z]
+        sl[r < 1.0] = 40
+        sl[(r < 0.93) & (r > 0.85)] = 1100            # skull
+        sl[r < 1.0] += rng.normal(0, 25, size=(r < 1.0).sum()).astype(np.int16)
+    img = sitk.GetImageFromArray(vol)
+    img.SetSpacing((0.5, 0.5, 0.5))
+    sitk.WriteImage(img, path)
+
+
+def _one(mode: str, path: str, orientation: str) -> dict:
+    # Modules are loaded before the clock starts (inside Blender they already are): both sides time
+    # the work only.
+    import SimpleITK as sitk
+
+    out = {}
+    if mode == "import":
+        from npr_anatomy_addon.look import ImportSettings
+        from npr_anatomy_addon.pipeline import prepare_volume
+        from npr_anatomy_addon.vdb import openvdb_module
+
+        openvdb_module()
+    t = time.perf_counter()
+    if mode == "import":
+        with tempfile.TemporaryDirectory() as cache:
+            pv = prepare_volume(path, ImportSettings(orientation=orientation), cache, use_cache=False)
+            out["vdb_bytes"] = os.path.getsize(pv.vdb_path)
+            out["voxels"] = int(pv.meta["size"][0] * pv.meta["size"][1] * pv.meta["size"][2])
+            out["wall"] = time.perf_counter() - t
+    else:
+        img = sitk.Cast(sitk.ReadImage(path), sitk.sitkFloat32)
+        g = sitk.GradientRecursiveGaussian(img, min(img.GetSpacing()))
+        del g, img
+        out["wall"] = time.perf_counter() - t
+    out["peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return out
+
+
+def run(mode, path, orientation=""):
+    r = subprocess.run([sys.executable, __file__, "--one", mode, path, "--orientation", orientation],
+                       capture_output=True, text=True)
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("BENCH ")]
+    if r.returncode != 0 or not lines:
+        raise SystemExit(f"{mode} of {path} failed:\n{r.stderr[-3000:]}")
+    return json.loads(lines[-1][6:])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--one", nargs=2, metavar=("MODE", "PATH"), help=argparse.SUPPRESS)
+    ap.add_argument("--orientation", default="", help=argparse.SUPPRESS)
+    ap.add_argument("--skip-512", action="store_true", help="only ct_head (quick)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (the median is shown)")
+    args = ap.parse_args()
+    if args.one:
+        print("BENCH " + json.dumps(_one(args.one[0], args.one[1], args.orientation)))
+        return
+
+    cases = [("ct_head 256x256x113", CT_HEAD, "LPI", args.repeat)]
+    tmp = tempfile.mkdtemp(prefix="npr-bench-")
+    if not args.skip_512:
+        synth = os.path.join(tmp, "synthetic512.mha")
+        t = time.perf_counter()
+        make_synthetic(synth)
+        print(f"(made synthetic 512^3 int16 scan in {time.perf_counter() - t:.1f} s)")
+        cases.append(("synthetic 512^3 int16", synth, "", 1))
+    print(f"{'scan':24} {'import s':>9} {'floor s':>8} {'ratio':>6} {'peak RSS':>9} {'floor RSS':>9} "
+          f"{'.vdb MB':>8} {'vdb/dense':>9}")
+    for name, path, orient, reps in cases:
+        imp = sorted((run("import", path, orient) for _ in range(reps)), key=lambda r: r["wall"])[reps // 2]
+        flo = sorted((run("floor", path) for _ in range(reps)), key=lambda r: r["wall"])[reps // 2]
+        dense = imp["voxels"] * 4 * 5
+        print(f"{name:24} {imp['wall']:9.2f} {flo['wall']:8.2f} {imp['wall'] / flo['wall']:6.2f} "
+              f"{imp['peak_rss'] / 2**30:8.2f}G {flo['peak_rss'] / 2**30:8.2f}G "
+              f"{imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}", flush=True)
+    for f in os.listdir(tmp):
+        os.remove(os.path.join(tmp, f))
+    os.rmdir(tmp)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,107 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Build the extension zip and install it into a fresh Blender through Blender's own extension API."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import tomllib
+import zipfile
+
+import pytest
+
+from conftest import ROOT
+
+INSTALL_SCRIPT = textwrap.dedent('''
+    import json, os, sys
+    import bpy, addon_utils
+    zip_path, cache = sys.argv[1], sys.argv[2]
+    out = {}
+    r = bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default", enable_on_install=True)
+    out["install"] = sorted(r)
+    mod = "bl_ext.user_default.npr_anatomy"
+    out["enabled"] = mod in bpy.context.preferences.addons
+    out["module_file"] = sys.modules[mod].__file__
+    out["user_extensions"] = bpy.utils.user_resource("EXTENSIONS")
+    site = os.path.join(out["user_extensions"], ".local", "lib", "python3.11", "site-packages")
+    out["wheel_installed"] = os.path.isdir(os.path.join(site, "SimpleITK"))
+    prefs = bpy.context.preferences.addons[mod].preferences
+    prefs.cache_dir = cache
+    bpy.ops.wm.read_factory_settings(use_empty=True, use_factory_startup_app_template_only=True)
+    r = bpy.ops.npr_anatomy.add_sample(sample="CT_HEAD_SMALL")
+    out["import"] = sorted(r)
+    ob = bpy.context.active_object
+    out["object"] = ob.name if ob else None
+    out["grids"] = sorted(g.name for g in ob.data.grids)
+    out["vdb"] = bpy.path.abspath(ob.data.filepath)
+    out["operator_from"] = bpy.types.NPR_ANATOMY_OT_import_scan.__module__
+    menus = [bpy.types.TOPBAR_MT_file_import, bpy.types.VIEW3D_MT_add]
+    out["menu_entries_enabled"] = [getattr(f, "__module__", "") for m in menus
+                                   for f in getattr(m.draw, "_draw_funcs", [])
+                                   if str(getattr(f, "__module__", "")).startswith(mod)]
+    bpy.ops.preferences.addon_disable(module=mod)
+    out["still_enabled"] = mod in bpy.context.preferences.addons
+    out["leftover_types"] = [n for n in dir(bpy.types) if n.startswith("NPR_ANATOMY")]
+    out["our_handlers"] = [f"{k}:{getattr(f, '__module__', '')}" for k in dir(bpy.app.handlers)
+                           if isinstance(getattr(bpy.app.handlers, k), list)
+                           for f in getattr(bpy.app.handlers, k)
+                           if str(getattr(f, "__module__", "")).startswith(mod)]
+    out["our_menu_entries"] = [getattr(f, "__module__", "") for m in menus
+                               for f in getattr(m.draw, "_draw_funcs", [])
+                               if str(getattr(f, "__module__", "")).startswith(mod)]
+    print("RESULT " + json.dumps(out))
+''')
+
+
+@pytest.fixture(scope="module")
+def built_zip(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dist")
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "build_extension.py"), "--output-dir", str(out)],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    with open(os.path.join(ROOT, "blender_manifest.toml"), "rb") as fh:
+        manifest = tomllib.load(fh)
+    path = out / f"{manifest['id']}-{manifest['version']}.zip"
+    assert path.exists(), os.listdir(out)
+    return path, manifest
+
+
+def test_zip_content_matches_manifest(built_zip):
+    path, manifest = built_zip
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+    assert "blender_manifest.toml" in names and "__init__.py" in names
+    assert "npr_anatomy_addon/operators.py" in names and "shader_nodes/dvr.py" in names
+    assert "npr_anatomy_addon/data/samples/ct_head_small/COPYRIGHT.txt" in names
+    assert "npr_anatomy_addon/data/samples/ct_head/CThead.info" in names
+    for wheel in manifest["wheels"]:
+        assert wheel[2:] in names
+    assert not any(n.startswith(("tests/", ".venv/", "bench/", "tools/", ".git")) for n in names)
+    assert sorted(manifest["platforms"]) == ["linux-x64", "macos-arm64", "macos-x64", "windows-x64"]
+    assert list(manifest["permissions"]) == ["files"]
+    assert manifest["license"] == ["SPDX:GPL-3.0-or-later"]
+
+
+def test_install_enable_import_disable(built_zip, tmp_path):
+    path, _ = built_zip
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    script = tmp_path / "install.py"
+    script.write_text(INSTALL_SCRIPT)
+    r = subprocess.run([sys.executable, str(script), str(path), str(tmp_path / "cache")], env=env,
+                       capture_output=True, text=True, timeout=600, cwd=str(tmp_path))
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("RESULT ")]
+    assert r.returncode == 0 and lines, r.stdout[-3000:] + r.stderr[-3000:]
+    out = json.loads(lines[-1][7:])
+    assert out["install"] == ["FINISHED"] and out["enabled"]
+    assert out["module_file"].startswith(out["user_extensions"]), "the installed copy is the one running"
+    assert out["operator_from"].startswith("bl_ext.user_default.npr_anatomy.")
+    assert out["wheel_installed"], "the bundled SimpleITK wheel was installed by Blender"
+    assert out["import"] == ["FINISHED"] and out["object"] == "headsq"
+    assert out["grids"] == ["density", "gradient", "normal"]
+    assert out["vdb"].startswith(str(tmp_path / "cache")), "the cache-folder preference is honoured"
+    assert len(out["menu_entries_enabled"]) == 2, out["menu_entries_enabled"]
+    assert not out["still_enabled"]
+    assert out["leftover_types"] == [] and out["our_handlers"] == [] and out["our_menu_entries"] == []
