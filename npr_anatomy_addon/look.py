@@ -236,3 +236,317 @@ def _from_dict_peak(d, name):
 
 def _from_dict_point(d, name):
     return _from_dict(TFPoint, d, name)
+
+
+# --------------------------------------------------------------------------------------------
+# Styles (one stack per level)
+# --------------------------------------------------------------------------------------------
+
+SHADING_STYLES = ("NONE", "PHONG", "TOON", "TWO_TONE", "HATCHING", "XTOON")
+XTOON_TEXTURES = ("warm_depth", "charcoal", "cool_warm", "banded")
+
+
+def _color(name, value):
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise LookError(f"{name}: expected a colour of 3 components (r, g, b), got {value!r}")
+    return tuple(_number(name, c, 0.0, 1.0) for c in value)
+
+
+def _flag(name, value):
+    if not isinstance(value, bool):
+        raise LookError(f"{name}: expected true or false, got {value!r}")
+    return value
+
+
+def _thresholds(name, value, count=(1, 4)):
+    if not isinstance(value, (list, tuple)) or not count[0] <= len(value) <= count[1]:
+        raise LookError(f"{name}: expected {count[0]} to {count[1]} numbers, got {value!r}")
+    vals = [_number(name, v, 0.0, 1.0) for v in value]
+    return vals
+
+
+@dataclass
+class Contours:
+    """Darken samples whose normal turns away from the viewer: |n.v| <= threshold."""
+
+    enabled: bool = True
+    threshold: float = 0.3
+    color: tuple = (0.06, 0.04, 0.03)
+    strength: float = 0.9
+    gradient_gate: float = 0.12     # only where the normalised gradient magnitude exceeds this
+
+    def validate(self):
+        _flag("enabled", self.enabled)
+        _number("threshold", self.threshold, 0.0, 1.0)
+        self.color = _color("color", self.color)
+        _number("strength", self.strength, 0.0, 1.0)
+        _number("gradient_gate", self.gradient_gate, 0.0, 1.0)
+        return self
+
+
+@dataclass
+class Phong:
+    ambient: float = 0.3
+    diffuse: float = 0.75
+    specular: float = 0.25
+    shininess: float = 24.0
+
+    def validate(self):
+        _number("ambient", self.ambient, 0.0, 2.0)
+        _number("diffuse", self.diffuse, 0.0, 2.0)
+        _number("specular", self.specular, 0.0, 2.0)
+        _number("shininess", self.shininess, 1.0, 512.0)
+        return self
+
+
+@dataclass
+class Toon:
+    """Hard bands of n.l: a tone (multiplier of the tissue colour) per band.
+
+    ``thresholds`` (1 to 4, ascending) split n.l into len+1 bands; ``tones`` holds one value per band.
+    Default tones follow the dissertation: brighter bands change less.
+    """
+
+    thresholds: list = field(default_factory=lambda: [0.15, 0.35, 0.6, 0.85])
+    tones: list = field(default_factory=lambda: [0.3, 0.55, 0.75, 0.9, 1.0])
+
+    def validate(self):
+        self.thresholds = _thresholds("thresholds", self.thresholds)
+        if self.thresholds != sorted(self.thresholds):
+            raise LookError(f"thresholds: must ascend, got {self.thresholds!r}")
+        if not isinstance(self.tones, (list, tuple)) or len(self.tones) != len(self.thresholds) + 1:
+            raise LookError(f"tones: expected {len(self.thresholds) + 1} values (one per band), got {self.tones!r}")
+        self.tones = [_number("tones", t, 0.0, 2.0) for t in self.tones]
+        return self
+
+
+@dataclass
+class TwoTone:
+    """Gooch-style: mix(cool, warm, (1 + n.l) / 2) + specular, clamped to 1."""
+
+    cool: tuple = (0.12, 0.25, 0.78)
+    warm: tuple = (0.98, 0.62, 0.18)
+    specular: float = 0.25
+    shininess: float = 24.0
+
+    def validate(self):
+        self.cool = _color("cool", self.cool)
+        self.warm = _color("warm", self.warm)
+        _number("specular", self.specular, 0.0, 2.0)
+        _number("shininess", self.shininess, 1.0, 512.0)
+        return self
+
+
+@dataclass
+class Hatching:
+    """Screen-space cross-hatching: stroke layer k is drawn where n.l < thresholds[k].
+
+    Layers run at angle, angle + 90, angle + 45 and angle - 45 degrees; spacing is in image pixels.
+    """
+
+    spacing: float = 6.0
+    angle: float = 45.0
+    width: float = 0.35              # stroke width as a fraction of the spacing
+    thresholds: list = field(default_factory=lambda: [0.6, 0.42, 0.26, 0.12])
+    color: tuple = (0.08, 0.06, 0.05)
+    strength: float = 0.85
+
+    def validate(self):
+        _number("spacing", self.spacing, 2.0, 200.0)
+        _number("angle", self.angle, -360.0, 360.0)
+        _number("width", self.width, 0.05, 0.95)
+        self.thresholds = _thresholds("thresholds", self.thresholds)
+        self.color = _color("color", self.color)
+        _number("strength", self.strength, 0.0, 1.0)
+        return self
+
+
+@dataclass
+class XToon:
+    """2D tone texture looked up at (n.l, D); D = 1 - log(z/zmin)/log(zmax/zmin) from the depth z.
+
+    ``texture``: one of the shipped textures (XTOON_TEXTURES) or a path to an image file.
+    ``tint``: 0 = the texture's colours, 1 = multiplied by the tissue colour.
+    """
+
+    texture: str = "warm_depth"
+    tint: float = 0.0
+
+    def validate(self):
+        if not isinstance(self.texture, str) or not self.texture:
+            raise LookError(f"texture: expected one of {', '.join(XTOON_TEXTURES)} or an image path, "
+                            f"got {self.texture!r}")
+        _number("tint", self.tint, 0.0, 1.0)
+        return self
+
+
+@dataclass
+class Abstraction:
+    """Saturation variation: HSV saturation divided by ``saturation_factor``."""
+
+    saturation: bool = False
+    saturation_factor: float = 2.0
+
+    def validate(self):
+        _flag("saturation", self.saturation)
+        _number("saturation_factor", self.saturation_factor, 1.0, 100.0)
+        return self
+
+
+_STYLE_PARTS = {"contours": Contours, "phong": Phong, "toon": Toon, "two_tone": TwoTone,
+                "hatching": Hatching, "xtoon": XToon, "abstraction": Abstraction}
+
+
+@dataclass
+class LevelStyle:
+    """The complete style stack of one level: edges + one stylised shading + abstraction."""
+
+    name: str = "bone"
+    min_density: float = 0.46        # the level holds samples from here up to the next level's min
+    shading: str = "PHONG"
+    contours: Contours = field(default_factory=Contours)
+    phong: Phong = field(default_factory=Phong)
+    toon: Toon = field(default_factory=Toon)
+    two_tone: TwoTone = field(default_factory=TwoTone)
+    hatching: Hatching = field(default_factory=Hatching)
+    xtoon: XToon = field(default_factory=XToon)
+    abstraction: Abstraction = field(default_factory=Abstraction)
+
+    def validate(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise LookError(f"name: expected a non-empty string, got {self.name!r}")
+        _number("min_density", self.min_density, 0.0, 1.0)
+        if self.shading not in SHADING_STYLES:
+            raise LookError(f"shading: {self.shading!r} is not one of {', '.join(SHADING_STYLES)}")
+        for key, cls in _STYLE_PARTS.items():
+            part = getattr(self, key)
+            if isinstance(part, dict):
+                part = _from_dict(cls, part, key)
+            elif not isinstance(part, cls):
+                raise LookError(f"{key}: expected a table of settings, got {part!r}")
+            try:
+                part.validate()
+            except LookError as exc:
+                raise LookError(f"{key}.{exc}") from None
+            setattr(self, key, part)
+        return self
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+
+LIGHT_MODES = ("HEADLIGHT", "OBJECT")
+
+
+@dataclass
+class Lighting:
+    """HEADLIGHT: a light that follows the camera, from a direction offset up/left of the view axis
+    (``headlight_offset`` = (right, up) in units of the view distance; (0, 0) = exactly from the camera).
+    OBJECT: from the light object named ``light`` (sun: along its axis; others: from its position)."""
+
+    mode: str = "HEADLIGHT"
+    light: str = ""
+    headlight_offset: tuple = (-0.35, 0.45)
+
+    def validate(self):
+        if not isinstance(self.headlight_offset, (list, tuple)) or len(self.headlight_offset) != 2:
+            raise LookError(f"headlight_offset: expected (right, up), got {self.headlight_offset!r}")
+        self.headlight_offset = tuple(_number("headlight_offset", v, -5.0, 5.0) for v in self.headlight_offset)
+        if self.mode not in LIGHT_MODES:
+            raise LookError(f"mode: {self.mode!r} is not one of {', '.join(LIGHT_MODES)}")
+        if not isinstance(self.light, str):
+            raise LookError(f"light: expected the name of a light object, got {self.light!r}")
+        if self.mode == "OBJECT" and not self.light:
+            raise LookError("light: mode OBJECT needs the name of a light object")
+        return self
+
+
+ENGINES = ("CYCLES", "EEVEE")
+QUALITIES = ("DRAFT", "FINAL")
+
+
+@dataclass
+class RenderSettings:
+    engine: str = "CYCLES"
+    quality: str = "FINAL"
+
+    def validate(self):
+        if self.engine not in ENGINES:
+            raise LookError(f"engine: {self.engine!r} is not one of {', '.join(ENGINES)}")
+        if self.quality not in QUALITIES:
+            raise LookError(f"quality: {self.quality!r} is not one of {', '.join(QUALITIES)}")
+        return self
+
+
+def default_levels() -> list:
+    """Focus + context: bone with Phong and contours; skin desaturated, unshaded, no contours."""
+    bone = LevelStyle(name="bone", min_density=0.46, shading="PHONG")
+    skin = LevelStyle(name="skin", min_density=0.0, shading="PHONG",
+                      contours=Contours(enabled=False), abstraction=Abstraction(saturation=True, saturation_factor=1.6))
+    return [bone, skin]
+
+
+@dataclass
+class Look:
+    """One illustration's look: transfer function, levels (focus first) and their styles, lighting, render.
+
+    Levels are ordered from the densest down; level i holds samples with
+    ``levels[i].min_density <= density < levels[i-1].min_density`` (smoothed over ``level_blend``),
+    and the last level's ``min_density`` is 0. The default threshold 0.46 sits between soft tissue
+    (0.38-0.41) and bone (from 0.48) in the import's density scale.
+    """
+
+    transfer_function: TransferFunction = field(default_factory=TransferFunction)
+    levels: list = field(default_factory=default_levels)
+    level_blend: float = 0.02
+    lighting: Lighting = field(default_factory=Lighting)
+    render: RenderSettings = field(default_factory=RenderSettings)
+
+    def validate(self):
+        if isinstance(self.transfer_function, dict):
+            self.transfer_function = _from_dict(TransferFunction, self.transfer_function, "transfer_function")
+        self.transfer_function.validate()
+        if not isinstance(self.levels, (list, tuple)) or not 1 <= len(self.levels) <= 8:
+            raise LookError(f"levels: expected 1 to 8 levels, got {self.levels!r}")
+        levels = []
+        for i, lv in enumerate(self.levels):
+            where = f"levels[{i}]"
+            lv = _from_dict(LevelStyle, lv, where) if isinstance(lv, dict) else lv
+            try:
+                lv.validate()
+            except LookError as exc:
+                raise LookError(f"{where}.{exc}") from None
+            levels.append(lv)
+        mins = [lv.min_density for lv in levels]
+        if mins != sorted(mins, reverse=True) or len(set(mins)) != len(mins):
+            raise LookError(f"levels: min_density must strictly decrease from the first level, got {mins}")
+        if mins[-1] != 0.0:
+            raise LookError(f"levels[{len(levels) - 1}].min_density: the last level must start at 0, got {mins[-1]}")
+        self.levels = levels
+        _number("level_blend", self.level_blend, 0.0, 0.2)
+        for key, cls in (("lighting", Lighting), ("render", RenderSettings)):
+            part = getattr(self, key)
+            if isinstance(part, dict):
+                part = _from_dict(cls, part, key)
+            try:
+                part.validate()
+            except LookError as exc:
+                raise LookError(f"{key}.{exc}") from None
+            setattr(self, key, part)
+        return self
+
+    def level(self, name: str) -> LevelStyle:
+        for lv in self.levels:
+            if lv.name == name:
+                return lv
+        raise KeyError(name)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data, where="look"):
+        return _from_dict(cls, data, where)
+
+    def copy(self) -> "Look":
+        return Look.from_dict(self.to_dict())

@@ -23,7 +23,7 @@ from .errors import CacheError
 from .look import ImportSettings
 from .volume import Progress, compute_grids, patient_bounds, patient_to_object
 
-PIPELINE_VERSION = 2
+PIPELINE_VERSION = 3
 
 
 def user_cache_dir() -> str:

@@ -15,7 +15,7 @@ from mathutils import Matrix, Vector
 
 from . import shader_nodes
 from .errors import ScanError
-from .look import TransferFunction
+from .look import Look
 
 META_KEY = "npr_anatomy"          # JSON of the import metadata, on the volume datablock
 CAMERA_NAME = "NPR Anatomy Camera"
@@ -52,9 +52,10 @@ def _blend_relative(path: str) -> str:
     return path
 
 
-def create_scan_object(prepared, collection=None, name: str | None = None,
-                       transfer_function: TransferFunction | None = None):
+def create_scan_object(prepared, collection=None, name: str | None = None, look: Look | None = None):
     """Make a volume object for a :class:`~.pipeline.PreparedVolume` and link it into ``collection``.
+
+    Its material is the NPR material of ``look`` (default: :class:`~.look.Look`, focus + context).
 
     Loads the grids and checks that ``density``, ``normal`` and ``gradient`` are there; on any failure
     every datablock made here is removed again and ScanError is raised.
@@ -79,9 +80,10 @@ def create_scan_object(prepared, collection=None, name: str | None = None,
         vol.render.step_size = float(meta["voxel_size"])
         vol.display.density = 0.5
 
-        tf = transfer_function or TransferFunction()
-        mat = shader_nodes.build_dvr_material(f"{name} DVR", tf.points(), tf.opacity_scale, meta["scale"])
+        look = (look or Look()).validate()
+        mat = bpy.data.materials.new(f"{name} NPR")
         created.append(mat)
+        shader_nodes.build_npr_material(mat.name, look, meta, material=mat)
         vol.materials.append(mat)
 
         obj = bpy.data.objects.new(name, vol)
@@ -93,8 +95,19 @@ def create_scan_object(prepared, collection=None, name: str | None = None,
     return obj
 
 
+def apply_look(obj, look: Look):
+    """Apply a look to a scan object's material (values only; a changed style rebuilds its level)."""
+    look.validate()
+    mat = obj.data.materials[0]
+    shader_nodes.update_npr_material(mat, look, scan_meta(obj))
+    return mat
+
+
 def remove_datablocks(blocks):
     for block in reversed(blocks):
+        if isinstance(block, bpy.types.Material):
+            for g in [g for g in bpy.data.node_groups if g.get("npr_material") == block.name]:
+                bpy.data.node_groups.remove(g)
         try:
             if isinstance(block, bpy.types.Object):
                 bpy.data.objects.remove(block)
@@ -177,8 +190,12 @@ def _look_rotation(forward: Vector, up: Vector) -> Matrix:
     return Matrix((r, u, -f)).transposed()
 
 
-def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYCLES"):
-    """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size."""
+def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYCLES", look: Look | None = None):
+    """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size.
+
+    EEVEE evaluates volumes per froxel (``volumetric_tile_size`` pixels): screen-space hatching
+    needs tiles of 1 px (final) or 2 px (draft), so those are set whenever a level uses hatching.
+    """
     q = QUALITY[quality]
     scene.render.engine = "CYCLES" if engine == "CYCLES" else "BLENDER_EEVEE"
     scene.render.film_transparent = True
@@ -206,6 +223,8 @@ def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYC
     e = scene.eevee
     e.volumetric_samples = q["eevee_samples"]
     e.volumetric_tile_size = q["eevee_tile"]
+    if look is not None and any(lv.shading == "HATCHING" for lv in look.levels):
+        e.volumetric_tile_size = "1" if quality == "FINAL" else "2"
     return scene
 
 

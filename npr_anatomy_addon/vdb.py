@@ -29,21 +29,40 @@ def openvdb_module():
     return openvdb
 
 
-def vdb_transform_rows(index_to_object: np.ndarray) -> list[list[float]]:
-    """OpenVDB's row-vector matrix for grids indexed like numpy arrays ``[z, y, x]``.
+def needs_flip(index_to_object: np.ndarray) -> bool:
+    """True when indexing the grid like numpy ``[z, y, x]`` would give a mirrored (det < 0) transform.
 
-    ``index_to_object`` maps ITK index (x, y, z) with column vectors; the grid's (i, j, k) is (z, y, x).
+    Blender renders nothing for grids with a mirrored index-to-world transform, so then the grid's
+    first index runs the other way: i = -z.
+    """
+    m = np.asarray(index_to_object, dtype=np.float64)[:3, :3]
+    return float(np.linalg.det(m[:, [2, 1, 0]])) < 0.0
+
+
+def vdb_transform_rows(index_to_object: np.ndarray) -> list[list[float]]:
+    """OpenVDB's row-vector matrix for grids indexed like numpy arrays: (i, j, k) = (+-z, y, x).
+
+    ``index_to_object`` maps ITK index (x, y, z) with column vectors. The grid's transform always
+    has a positive determinant (see :func:`needs_flip`).
     """
     m = np.asarray(index_to_object, dtype=np.float64)
-    return [list(m[:3, 2]) + [0.0], list(m[:3, 1]) + [0.0], list(m[:3, 0]) + [0.0], list(m[:3, 3]) + [1.0]]
+    sign = -1.0 if needs_flip(m) else 1.0
+    return [list(sign * m[:3, 2]) + [0.0], list(m[:3, 1]) + [0.0], list(m[:3, 0]) + [0.0],
+            list(m[:3, 3]) + [1.0]]
 
 
-def _fill(grid, array, progress=None, done=0.0, share=1.0):
+def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0):
     n = array.shape[0]
     tol = (0.0, 0.0, 0.0) if array.ndim == 4 else 0.0
     for z0 in range(0, n, _SLAB):
-        slab = np.ascontiguousarray(array[z0:z0 + _SLAB], dtype=np.float32)
-        grid.copyFromArray(slab, ijk=(z0, 0, 0), tolerance=tol)
+        z1 = min(n, z0 + _SLAB)
+        if flip:   # slab z0..z1-1 goes to i = -(z1-1) .. -z0, in that order
+            slab = np.ascontiguousarray(array[z0:z1][::-1], dtype=np.float32)
+            start = -(z1 - 1)
+        else:
+            slab = np.ascontiguousarray(array[z0:z1], dtype=np.float32)
+            start = z0
+        grid.copyFromArray(slab, ijk=(start, 0, 0), tolerance=tol)
         if progress is not None:
             progress.update(done + share * min(1.0, (z0 + _SLAB) / n))
             progress.check()
@@ -58,6 +77,7 @@ def write_vdb(path, grids, metadata: dict | None = None, progress=None) -> str:
     vdb = openvdb_module()
     path = os.fspath(path)
     xform = vdb.createLinearTransform(vdb_transform_rows(grids.index_to_object))
+    flip = needs_flip(grids.index_to_object)
     out = []
     specs = (("density", vdb.FloatGrid, grids.density, False),
              ("normal", vdb.Vec3SGrid, grids.normal, True),
@@ -67,7 +87,7 @@ def write_vdb(path, grids, metadata: dict | None = None, progress=None) -> str:
         g.name = name
         g.transform = xform
         g.saveFloatAsHalf = half
-        _fill(g, array, progress, k / 4.0, 1 / 4.0)
+        _fill(g, array, flip, progress, k / 4.0, 1 / 4.0)
         out.append(g)
     meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     folder = os.path.dirname(path) or "."

@@ -6,6 +6,8 @@ the scripts and the tests call the same builders. Each builder returns the datab
 ``update_*`` function changes node values in place (no rebuild).
 """
 
-from .dvr import DVR_NODE_NAMES, build_dvr_material, update_dvr_material
+from .dvr import DVR_NODE_NAMES, build_dvr_material, set_transfer_function, update_dvr_material
+from .npr import build_npr_material, level_values, material_look, update_npr_material, xtoon_image
 
-__all__ = ["DVR_NODE_NAMES", "build_dvr_material", "update_dvr_material"]
+__all__ = ["DVR_NODE_NAMES", "build_dvr_material", "set_transfer_function", "update_dvr_material",
+           "build_npr_material", "update_npr_material", "level_values", "material_look", "xtoon_image"]

@@ -88,22 +88,28 @@ def build_dvr_material(name: str, points, opacity_scale: float, scale: float, ma
     return mat
 
 
-def update_dvr_material(mat, points, opacity_scale: float, scale: float):
-    """Change the transfer function and opacity scale in place (node values only)."""
-    tree = mat.node_tree
-    ramp = tree.nodes[DVR_NODE_NAMES["tf"]].color_ramp
+def set_transfer_function(ramp, points):
+    """Make a ColorRamp hold exactly the transfer function's control points (colour + alpha = opacity)."""
     ramp.interpolation = "LINEAR"
     ramp.color_mode = "RGB"
     points = list(points)
     if len(points) > 32:
         raise ValueError(f"a transfer function holds at most 32 points, got {len(points)}")
     elements = ramp.elements
+    current = [(e.position, tuple(e.color)) for e in elements]
+    wanted = [(float(p.density), (*map(float, p.color), float(p.opacity))) for p in points]
+    if len(current) == len(wanted) and all(abs(a[0] - b[0]) < 1e-7 and all(abs(x - y) < 1e-7 for x, y in zip(a[1], b[1]))
+                                           for a, b in zip(current, wanted)):
+        return
     while len(elements) > 1:
         elements.remove(elements[-1])
-    first = elements[0]
-    first.position = float(points[0].density)
-    first.color = (*map(float, points[0].color), float(points[0].opacity))
-    for p in points[1:]:
-        el = elements.new(float(p.density))
-        el.color = (*map(float, p.color), float(p.opacity))
+    elements[0].position, elements[0].color = wanted[0]
+    for pos, color in wanted[1:]:
+        elements.new(pos).color = color
+
+
+def update_dvr_material(mat, points, opacity_scale: float, scale: float):
+    """Change the transfer function and opacity scale in place (node values only)."""
+    tree = mat.node_tree
+    set_transfer_function(tree.nodes[DVR_NODE_NAMES["tf"]].color_ramp, points)
     tree.nodes[DVR_NODE_NAMES["scale"]].outputs[0].default_value = float(opacity_scale) / float(scale)

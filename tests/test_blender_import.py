@@ -11,7 +11,7 @@ import pytest
 
 from conftest import HEAD, HEAD_SMALL, tree_digest
 from npr_anatomy_addon import scene as scene_mod
-from npr_anatomy_addon.look import ImportSettings, TransferFunction
+from npr_anatomy_addon.look import ImportSettings, Look
 from npr_anatomy_addon.pipeline import prepare_volume
 
 
@@ -86,20 +86,41 @@ def test_transfer_function_edits_node_values_only(fresh):
     obj = scene_mod.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings()))
     mat = obj.data.materials[0]
     nodes_before = [n.name for n in mat.node_tree.nodes]
-    tf = TransferFunction()
-    tf.bone.opacity = 0.3
-    tf.extra_points = [{"density": 0.6, "color": (1, 0, 0), "opacity": 0.5}]
-    tf.validate()
-    from npr_anatomy_addon import shader_nodes
-
-    shader_nodes.update_dvr_material(mat, tf.points(), 4.0, 0.001)
+    look = Look()
+    look.transfer_function.bone.opacity = 0.3
+    look.transfer_function.opacity_scale = 4.0
+    look.transfer_function.extra_points = [{"density": 0.6, "color": (1, 0, 0), "opacity": 0.5}]
+    scene_mod.apply_look(obj, look)
     assert [n.name for n in mat.node_tree.nodes] == nodes_before
     ramp = mat.node_tree.nodes["NPR Transfer Function"].color_ramp
     positions = [e.position for e in ramp.elements]
-    assert positions == sorted(positions) and len(positions) == len(tf.points())
+    assert positions == sorted(positions) and len(positions) == len(look.transfer_function.points())
     red = [e for e in ramp.elements if abs(e.position - 0.6) < 1e-6]
     assert red and tuple(red[0].color)[:3] == (1.0, 0.0, 0.0)
     assert mat.node_tree.nodes["NPR Opacity Scale"].outputs[0].default_value == pytest.approx(4000.0)
+
+
+@pytest.mark.parametrize("scan", ["nifti", "dicom", "identity"])
+def test_every_orientation_renders(fresh, tmp_path, scan):
+    """Grids whose numpy-order transform would be mirrored (identity/RAS directions) still render."""
+    import SimpleITK as sitk
+
+    from conftest import shared
+
+    if scan == "nifti":
+        path = shared("ct_abdomen", "example_ct.nii.gz")
+    elif scan == "dicom":
+        path = shared("ct_abdomen", "dicom_slab")
+    else:
+        path = str(tmp_path / "identity.mha")
+        sitk.WriteImage(sitk.ReadImage(HEAD_SMALL), path)   # identity direction, no override
+    obj = scene_mod.create_scan_object(prepare_volume(path, ImportSettings()))
+    sc = bpy.context.scene
+    sc.render.resolution_x = sc.render.resolution_y = 64
+    scene_mod.configure_render(sc, obj, "DRAFT")
+    scene_mod.frame_camera(sc, obj, "ANTERIOR")
+    px = _render(sc, tmp_path / "o.png", 64)
+    assert px[..., 3].max() > 0.9 and px[..., 3].mean() > 0.02, "the scan must be visible"
 
 
 def test_saved_blend_references_cache_relatively_and_reloads(addon, tmp_path):

@@ -1,0 +1,103 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A small helper for writing node trees in Python: nodes laid out in columns, constants or sockets
+accepted wherever an input goes."""
+
+from __future__ import annotations
+
+import bpy
+
+
+class TreeBuilder:
+    def __init__(self, tree):
+        self.tree = tree
+        self.nodes = tree.nodes
+        self.links = tree.links
+        self._col = 0
+        self._row = 0
+
+    # layout: callers move to a new column with ``column()``; nodes stack downwards
+    def column(self):
+        self._col += 1
+        self._row = 0
+
+    def node(self, idname, name=None, **props):
+        n = self.nodes.new(idname)
+        if name:
+            n.name = n.label = name
+        for k, v in props.items():
+            setattr(n, k, v)
+        n.location = (self._col * 220, -self._row * 180)
+        self._row += 1
+        return n
+
+    def feed(self, socket, value):
+        """Link ``value`` into ``socket`` when it is a socket, else set it as the socket's value."""
+        if isinstance(value, bpy.types.NodeSocket):
+            self.links.new(value, socket)
+        elif value is not None:
+            if socket.type == "RGBA" and len(value) == 3:
+                value = (*value, 1.0)
+            socket.default_value = value
+
+    def math(self, op, a, b=0.0, c=None, clamp=False, name=None):
+        n = self.node("ShaderNodeMath", name, operation=op, use_clamp=clamp)
+        self.feed(n.inputs[0], a)
+        self.feed(n.inputs[1], b)
+        if c is not None:
+            self.feed(n.inputs[2], c)
+        return n.outputs[0]
+
+    def vmath(self, op, a, b=None, c=None, scale=None, name=None):
+        n = self.node("ShaderNodeVectorMath", name, operation=op)
+        self.feed(n.inputs[0], a)
+        if b is not None:
+            self.feed(n.inputs[1], b)
+        if c is not None:
+            self.feed(n.inputs[2], c)
+        if scale is not None:
+            self.feed(n.inputs["Scale"], scale)
+        return n.outputs["Value"] if op in ("DOT_PRODUCT", "LENGTH", "DISTANCE") else n.outputs["Vector"]
+
+    def mix(self, fac, a, b, data_type="RGBA", blend="MIX", clamp=False, name=None):
+        n = self.node("ShaderNodeMix", name, data_type=data_type, blend_type=blend, clamp_result=clamp)
+        sockets = {"RGBA": (0, 6, 7, 2), "VECTOR": (0, 4, 5, 1), "FLOAT": (0, 2, 3, 0)}[data_type]
+        self.feed(n.inputs[sockets[0]], fac)
+        self.feed(n.inputs[sockets[1]], a)
+        self.feed(n.inputs[sockets[2]], b)
+        return n.outputs[sockets[3]]
+
+    def combine(self, x, y, z, name=None):
+        n = self.node("ShaderNodeCombineXYZ", name)
+        for s, v in zip(n.inputs, (x, y, z)):
+            self.feed(s, v)
+        return n.outputs[0]
+
+    def smoothstep(self, value, lo, hi, name=None):
+        n = self.node("ShaderNodeMapRange", name, interpolation_type="SMOOTHSTEP", clamp=True)
+        self.feed(n.inputs["Value"], value)
+        self.feed(n.inputs["From Min"], lo)
+        self.feed(n.inputs["From Max"], hi)
+        return n.outputs["Result"]
+
+    def value(self, v, name=None):
+        n = self.node("ShaderNodeValue", name)
+        n.outputs[0].default_value = v
+        return n.outputs[0]
+
+
+def new_group(name: str, inputs, outputs):
+    """A shader node group with the given (name, socket_type, default) inputs and (name, type) outputs."""
+    tree = bpy.data.node_groups.new(name, "ShaderNodeTree")
+    for sock_name, sock_type, default in inputs:
+        s = tree.interface.new_socket(sock_name, in_out="INPUT", socket_type=sock_type)
+        if default is not None:
+            s.default_value = (*default, 1.0) if sock_type == "NodeSocketColor" and len(default) == 3 else default
+        if sock_type == "NodeSocketFloat":
+            s.min_value, s.max_value = -1e6, 1e6
+    for sock_name, sock_type in outputs:
+        tree.interface.new_socket(sock_name, in_out="OUTPUT", socket_type=sock_type)
+    gin = tree.nodes.new("NodeGroupInput")
+    gin.location = (-300, 0)
+    gout = tree.nodes.new("NodeGroupOutput")
+    gout.location = (2400, 0)
+    return tree, gin, gout

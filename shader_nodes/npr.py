@@ -1,0 +1,453 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The two-level (N-level) NPR volume material.
+
+Material tree (shared per-sample quantities, then one node group per level, then DVR):
+
+    density, normal, gradient grids
+    n = normalize(object->world(normal))      v = Incoming (towards the camera)
+    l = headlight (v) or a light object (sun: its +Z axis; point/spot/area: towards its position)
+    n.l, n.v, r.v (r = reflect(-l, n)), pixel = Window * resolution, D = X-Toon depth
+    transfer function (ColorRamp): colour, opacity -> extinction = opacity * opacity_scale / scale
+    level i colour = "NPR Level i" group(colour, n.l, n.v, r.v, gradient, pixel, D, parameters)
+    colour = levels mixed by smoothsteps of density at each level's min_density
+    Emission(colour, extinction) + Volume Absorption(black, extinction)
+
+Each level group holds one complete style stack: stylised shading (NONE/PHONG/TOON/TWO_TONE/
+HATCHING/XTOON) -> contours -> saturation variation. Every parameter is an input socket of the group
+node, so editing a parameter sets a value (``update_npr_material``); switching a level's shading
+rebuilds that level's group only.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import bpy
+
+from .build import TreeBuilder, new_group
+from .dvr import set_transfer_function
+
+TEXTURE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "textures")
+LOOK_KEY = "npr_anatomy_look"
+STYLE_KEY = "npr_anatomy_style"
+
+F, C, V = "NodeSocketFloat", "NodeSocketColor", "NodeSocketVector"
+
+COMMON_INPUTS = [
+    ("Color", C, (1.0, 1.0, 1.0)), ("NdotL", F, 0.0), ("NdotV", F, 1.0), ("RdotV", F, 0.0),
+    ("Gradient", F, 0.0), ("Pixel", V, (0.0, 0.0, 0.0)), ("Depth", F, 0.5),
+    ("Contour Threshold", F, 0.3), ("Contour Color", C, (0.0, 0.0, 0.0)), ("Contour Strength", F, 0.0),
+    ("Contour Gate", F, 0.1), ("Saturation Scale", F, 1.0),
+]
+STYLE_INPUTS = {
+    "NONE": [],
+    "PHONG": [("Ambient", F, 0.3), ("Diffuse", F, 0.7), ("Specular", F, 0.3), ("Shininess", F, 20.0)],
+    "TOON": [(f"Threshold {i}", F, 2.0) for i in range(1, 5)] + [(f"Tone {i}", F, 1.0) for i in range(5)],
+    "TWO_TONE": [("Cool", C, (0.1, 0.2, 0.8)), ("Warm", C, (1.0, 0.6, 0.2)), ("Specular", F, 0.3),
+                 ("Shininess", F, 20.0)],
+    "HATCHING": [("Spacing", F, 6.0), ("Angle", F, 45.0), ("Width", F, 0.3)]
+    + [(f"Hatch Threshold {i}", F, -1.0) for i in range(1, 5)] + [("Ink", C, (0.0, 0.0, 0.0)), ("Hatch Strength", F, 1.0)],
+    "XTOON": [("Tint", F, 0.0)],
+}
+XTOON_NODE = "NPR XToon Texture"
+
+
+# --------------------------------------------------------------------------------------------
+# Parameter values (the only thing a slider changes)
+# --------------------------------------------------------------------------------------------
+
+def level_values(level) -> dict:
+    """Socket name -> value for a level group node, from a :class:`LevelStyle`."""
+    c, a = level.contours, level.abstraction
+    vals = {
+        "Contour Threshold": c.threshold, "Contour Color": c.color,
+        "Contour Strength": c.strength if c.enabled else 0.0, "Contour Gate": c.gradient_gate,
+        "Saturation Scale": 1.0 / a.saturation_factor if a.saturation else 1.0,
+    }
+    s = level.shading
+    if s == "PHONG":
+        p = level.phong
+        vals.update({"Ambient": p.ambient, "Diffuse": p.diffuse, "Specular": p.specular, "Shininess": p.shininess})
+    elif s == "TOON":
+        t = level.toon
+        th = list(t.thresholds) + [2.0] * (4 - len(t.thresholds))
+        tones = list(t.tones) + [t.tones[-1]] * (5 - len(t.tones))
+        vals.update({f"Threshold {i + 1}": th[i] for i in range(4)})
+        vals.update({f"Tone {i}": tones[i] for i in range(5)})
+    elif s == "TWO_TONE":
+        t = level.two_tone
+        vals.update({"Cool": t.cool, "Warm": t.warm, "Specular": t.specular, "Shininess": t.shininess})
+    elif s == "HATCHING":
+        h = level.hatching
+        th = list(h.thresholds) + [-1.0] * (4 - len(h.thresholds))
+        vals.update({"Spacing": h.spacing, "Angle": h.angle, "Width": h.width, "Ink": h.color,
+                     "Hatch Strength": h.strength})
+        vals.update({f"Hatch Threshold {i + 1}": th[i] for i in range(4)})
+    elif s == "XTOON":
+        vals["Tint"] = level.xtoon.tint
+    return vals
+
+
+def set_socket(socket, value):
+    if socket.type == "RGBA":
+        value = (*value, 1.0) if len(value) == 3 else tuple(value)
+        if tuple(socket.default_value) != tuple(value):
+            socket.default_value = value
+    elif socket.type == "VECTOR":
+        socket.default_value = value
+    elif socket.default_value != value:
+        socket.default_value = value
+
+
+def xtoon_image(texture: str):
+    """The image for an X-Toon texture name (shipped) or path (the user's); loaded once, packed."""
+    path = os.path.join(TEXTURE_DIR, f"{texture}.png") if os.sep not in texture and "." not in texture \
+        else bpy.path.abspath(texture)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"X-Toon texture not found: {path}")
+    img = bpy.data.images.load(path, check_existing=True)
+    img.colorspace_settings.name = "sRGB"
+    if img.packed_file is None:
+        img.pack()   # travels with the .blend
+    return img
+
+
+# --------------------------------------------------------------------------------------------
+# Level groups
+# --------------------------------------------------------------------------------------------
+
+def _shade_phong(b, gi, spec_color=None):
+    d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
+    k = b.math("MULTIPLY_ADD", d, gi.outputs["Diffuse"], gi.outputs["Ambient"])
+    base = b.vmath("SCALE", gi.outputs["Color"], scale=k)
+    return _add_specular(b, gi, base)
+
+
+def _add_specular(b, gi, base):
+    r = b.math("MAXIMUM", gi.outputs["RdotV"], 0.0)
+    s = b.math("MULTIPLY", b.math("POWER", r, gi.outputs["Shininess"]), gi.outputs["Specular"])
+    return b.mix(1.0, base, b.combine(s, s, s), blend="ADD", clamp=True)
+
+
+def _shade_toon(b, gi):
+    d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
+    k = gi.outputs["Tone 0"]
+    for i in range(1, 5):
+        step = b.math("GREATER_THAN", d, gi.outputs[f"Threshold {i}"])
+        delta = b.math("SUBTRACT", gi.outputs[f"Tone {i}"], gi.outputs[f"Tone {i - 1}"])
+        k = b.math("MULTIPLY_ADD", step, delta, k)
+    return b.mix(1.0, b.vmath("SCALE", gi.outputs["Color"], scale=k), (0.0, 0.0, 0.0), blend="ADD", clamp=True)
+
+
+def _shade_two_tone(b, gi):
+    k = b.math("MULTIPLY_ADD", gi.outputs["NdotL"], 0.5, 0.5, clamp=True)
+    base = b.mix(k, gi.outputs["Cool"], gi.outputs["Warm"])
+    return _add_specular(b, gi, base)
+
+
+def _shade_hatching(b, gi):
+    light = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
+    sep = b.node("ShaderNodeSeparateXYZ")
+    b.feed(sep.inputs[0], gi.outputs["Pixel"])
+    strokes = None
+    for j, offset in enumerate((0.0, 90.0, 45.0, -45.0)):
+        ang = b.math("RADIANS", b.math("ADD", gi.outputs["Angle"], offset))
+        u = b.math("MULTIPLY_ADD", sep.outputs["X"], b.math("COSINE", ang),
+                   b.math("MULTIPLY", sep.outputs["Y"], b.math("SINE", ang)))
+        frac = b.math("FRACT", b.math("DIVIDE", u, gi.outputs["Spacing"]))
+        line = b.math("LESS_THAN", frac, gi.outputs["Width"])
+        active = b.math("LESS_THAN", light, gi.outputs[f"Hatch Threshold {j + 1}"])
+        layer = b.math("MULTIPLY", line, active)
+        strokes = layer if strokes is None else b.math("MAXIMUM", strokes, layer)
+    w = b.math("MULTIPLY", strokes, gi.outputs["Hatch Strength"])
+    return b.mix(w, gi.outputs["Color"], gi.outputs["Ink"])
+
+
+def _shade_xtoon(b, gi):
+    x = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0, clamp=True)
+    y = b.math("MAXIMUM", gi.outputs["Depth"], 0.0, clamp=True)
+    tex = b.node("ShaderNodeTexImage", XTOON_NODE, extension="EXTEND", interpolation="Linear")
+    b.feed(tex.inputs["Vector"], b.combine(x, y, 0.0))
+    tinted = b.mix(1.0, tex.outputs["Color"], gi.outputs["Color"], blend="MULTIPLY")
+    return b.mix(gi.outputs["Tint"], tex.outputs["Color"], tinted)
+
+
+_SHADERS = {"NONE": lambda b, gi: gi.outputs["Color"], "PHONG": _shade_phong, "TOON": _shade_toon,
+            "TWO_TONE": _shade_two_tone, "HATCHING": _shade_hatching, "XTOON": _shade_xtoon}
+
+
+def build_level_group(name: str, shading: str):
+    """Node group of one level's style stack: shading -> contours -> saturation variation."""
+    tree, gi, go = new_group(name, COMMON_INPUTS + STYLE_INPUTS[shading], [("Color", C)])
+    tree[STYLE_KEY] = shading
+    b = TreeBuilder(tree)
+    col = _SHADERS[shading](b, gi)
+    b.column()
+    # contours: |n.v| <= t, gated by the gradient magnitude (no lines in noisy soft tissue)
+    edge = b.math("LESS_THAN", b.math("ABSOLUTE", gi.outputs["NdotV"]), gi.outputs["Contour Threshold"])
+    gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
+                        b.math("ADD", gi.outputs["Contour Gate"], 0.1))
+    w = b.math("MULTIPLY", b.math("MULTIPLY", edge, gate), gi.outputs["Contour Strength"])
+    col = b.mix(w, col, gi.outputs["Contour Color"])
+    b.column()
+    # saturation variation in HSV
+    sep = b.node("ShaderNodeSeparateColor", mode="HSV")
+    b.feed(sep.inputs[0], col)
+    comb = b.node("ShaderNodeCombineColor", mode="HSV")
+    b.feed(comb.inputs[0], sep.outputs[0])
+    b.feed(comb.inputs[1], b.math("MULTIPLY", sep.outputs[1], gi.outputs["Saturation Scale"], clamp=True))
+    b.feed(comb.inputs[2], sep.outputs[2])
+    tree.links.new(comb.outputs[0], go.inputs["Color"])
+    return tree
+
+
+# --------------------------------------------------------------------------------------------
+# Material
+# --------------------------------------------------------------------------------------------
+
+def _level_node_name(i):
+    return f"NPR Level {i}"
+
+
+def _level_weight_name(i):
+    return f"NPR Level Weight {i}"
+
+
+def _driver(socket, id_type, target, path, expression=None, extra=()):
+    socket.driver_remove("default_value")
+    fc = socket.driver_add("default_value")
+    d = fc.driver
+    d.type = "SCRIPTED" if expression else "AVERAGE"
+    for var_name, var_path in ((("a", path),) + tuple(extra)):
+        var = d.variables.new()
+        var.name = var_name
+        var.type = "SINGLE_PROP"
+        var.targets[0].id_type = id_type
+        var.targets[0].id = target
+        var.targets[0].data_path = var_path
+    if expression:
+        d.expression = expression
+    return fc
+
+
+def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
+    """Create (or rebuild in place) the NPR material of a scan from a :class:`Look` and import metadata."""
+    mat = material or bpy.data.materials.new(name)
+    tree = mat.node_tree
+    if tree is None:
+        mat.use_nodes = True
+        tree = mat.node_tree
+    for node in list(tree.nodes):
+        tree.nodes.remove(node)
+    old_groups = [g for g in bpy.data.node_groups if g.get("npr_material") == mat.name]
+    b = TreeBuilder(tree)
+
+    attr = {}
+    for grid in ("density", "normal", "gradient"):
+        a = b.node("ShaderNodeAttribute", f"NPR {grid}", attribute_type="GEOMETRY", attribute_name=grid)
+        attr[grid] = a
+    geo = b.node("ShaderNodeNewGeometry", "NPR Geometry")
+    cam = b.node("ShaderNodeCameraData", "NPR Camera")
+    texco = b.node("ShaderNodeTexCoord", "NPR TexCoord")
+    b.column()
+
+    vt = b.node("ShaderNodeVectorTransform", "NPR Normal To World", vector_type="VECTOR",
+                convert_from="OBJECT", convert_to="WORLD")
+    b.feed(vt.inputs[0], attr["normal"].outputs["Vector"])
+    n = b.vmath("NORMALIZE", vt.outputs[0])
+    v = geo.outputs["Incoming"]
+    # light: headlight (v) or a light object (drivers fill these in)
+    sun = b.combine(0.0, 0.0, 1.0, name="NPR Light Axis")
+    pos = b.combine(0.0, 0.0, 0.0, name="NPR Light Position")
+    to_point = b.vmath("SUBTRACT", pos, geo.outputs["Position"])
+    is_point = b.value(0.0, "NPR Light Is Point")
+    l_obj = b.vmath("NORMALIZE", b.mix(is_point, sun, to_point, data_type="VECTOR"))
+    use_obj = b.value(0.0, "NPR Use Light Object")
+    # headlight: a fixed direction in camera space (+Z looks into the scene), so it follows the view
+    head_cam = b.combine(0.35, -0.45, -1.0, name="NPR Headlight")
+    head = b.node("ShaderNodeVectorTransform", "NPR Headlight To World", vector_type="VECTOR",
+                  convert_from="CAMERA", convert_to="WORLD")
+    b.feed(head.inputs[0], b.vmath("NORMALIZE", head_cam))
+    l = b.vmath("NORMALIZE", b.mix(use_obj, head.outputs[0], l_obj, data_type="VECTOR"))
+    b.column()
+    ndotl = b.vmath("DOT_PRODUCT", n, l)
+    ndotv = b.vmath("DOT_PRODUCT", n, v)
+    r = b.vmath("REFLECT", b.vmath("SCALE", l, scale=-1.0), n)
+    rdotv = b.vmath("DOT_PRODUCT", r, v)
+    res = b.combine(512.0, 512.0, 0.0, name="NPR Resolution")
+    pixel = b.vmath("MULTIPLY", texco.outputs["Window"], res)
+    b.column()
+    # X-Toon depth D = 1 - log(z / zmin) / log(zmax / zmin), zmin/zmax from the scan's bounding sphere
+    centre_obj = b.combine(0.0, 0.0, 0.0, name="NPR Scan Centre")
+    ctr = b.node("ShaderNodeVectorTransform", vector_type="POINT", convert_from="OBJECT", convert_to="WORLD")
+    b.feed(ctr.inputs[0], centre_obj)
+    rad_obj = b.combine(0.1, 0.0, 0.0, name="NPR Scan Radius")
+    rad = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="OBJECT", convert_to="WORLD")
+    b.feed(rad.inputs[0], rad_obj)
+    radius = b.vmath("LENGTH", rad.outputs[0])
+    z = cam.outputs["View Distance"]
+    cam_pos = b.vmath("MULTIPLY_ADD", v, b.combine(z, z, z), geo.outputs["Position"])
+    dist = b.vmath("DISTANCE", cam_pos, ctr.outputs[0])
+    zmin = b.math("MAXIMUM", b.math("SUBTRACT", dist, radius), b.math("MULTIPLY", radius, 0.05))
+    zmax = b.math("ADD", dist, radius)
+    depth = b.math("SUBTRACT", 1.0, b.math("LOGARITHM", b.math("DIVIDE", z, zmin), b.math("DIVIDE", zmax, zmin)),
+                   clamp=True)
+    b.column()
+
+    ramp = b.node("ShaderNodeValToRGB", "NPR Transfer Function")
+    b.feed(ramp.inputs["Fac"], attr["density"].outputs["Factor"])
+    k = b.value(1.0, "NPR Opacity Scale")
+    ext = b.math("MULTIPLY", ramp.outputs["Alpha"], k, name="NPR Extinction")
+    b.column()
+
+    colours = []
+    for i, level in enumerate(look.levels):
+        grp = build_level_group(f"{mat.name} · {level.name} ({level.shading})", level.shading)
+        grp["npr_material"] = mat.name
+        node = b.node("ShaderNodeGroup", _level_node_name(i))
+        node.node_tree = grp
+        for sock, val in ((("Color", ramp.outputs["Color"]), ("NdotL", ndotl), ("NdotV", ndotv),
+                           ("RdotV", rdotv), ("Gradient", attr["gradient"].outputs["Factor"]),
+                           ("Pixel", pixel), ("Depth", depth))):
+            b.feed(node.inputs[sock], val)
+        colours.append(node.outputs["Color"])
+    b.column()
+    col = colours[-1]
+    for i in range(len(look.levels) - 2, -1, -1):
+        w = b.smoothstep(attr["density"].outputs["Factor"], 0.0, 1.0, name=_level_weight_name(i))
+        col = b.mix(w, col, colours[i])
+    b.column()
+    emit = b.node("ShaderNodeEmission")
+    b.feed(emit.inputs["Color"], col)
+    b.feed(emit.inputs["Strength"], ext)
+    absorb = b.node("ShaderNodeVolumeAbsorption")
+    b.feed(absorb.inputs["Color"], (0.0, 0.0, 0.0))
+    b.feed(absorb.inputs["Density"], ext)
+    b.column()
+    add = b.node("ShaderNodeAddShader")
+    b.feed(add.inputs[0], emit.outputs[0])
+    b.feed(add.inputs[1], absorb.outputs[0])
+    out = b.node("ShaderNodeOutputMaterial")
+    b.feed(out.inputs["Volume"], add.outputs[0])
+
+    for g in old_groups:
+        if g.users == 0:
+            bpy.data.node_groups.remove(g)
+    scene = scene or bpy.context.scene
+    for i, axis in enumerate("xy"):
+        _driver(tree.nodes["NPR Resolution"].inputs[i], "SCENE", scene, f"render.resolution_{axis}",
+                expression="a * p / 100", extra=(("p", "render.resolution_percentage"),))
+    update_npr_material(mat, look, meta)
+    return mat
+
+
+def update_npr_material(mat, look, meta: dict):
+    """Apply ``look`` to a material built by :func:`build_npr_material`.
+
+    Parameter changes set node values only; a level whose shading style changed gets its group
+    rebuilt (only that one); a different number of levels rebuilds the material.
+    """
+    tree = mat.node_tree
+    nodes = tree.nodes
+    if sum(1 for nd in nodes if nd.name.startswith("NPR Level ") and nd.type == "GROUP") != len(look.levels):
+        return build_npr_material(mat.name, look, meta, material=mat)
+    tf = look.transfer_function
+    set_transfer_function(nodes["NPR Transfer Function"].color_ramp, tf.points())
+    set_socket(nodes["NPR Opacity Scale"].outputs[0], float(tf.opacity_scale) / float(meta["scale"]))
+    lo, hi = meta.get("tissue_bounds") or meta["bounds"]
+    centre = [(a + c) / 2 for a, c in zip(lo, hi)]
+    radius = math.dist(lo, hi) / 2
+    for i, v in enumerate(centre):
+        set_socket(nodes["NPR Scan Centre"].inputs[i], v)
+    set_socket(nodes["NPR Scan Radius"].inputs[0], radius)
+    half = look.level_blend / 2
+    for i, level in enumerate(look.levels[:-1]):
+        w = nodes[_level_weight_name(i)]
+        set_socket(w.inputs["From Min"], level.min_density - half)
+        set_socket(w.inputs["From Max"], level.min_density + half + 1e-6)
+    rebuilt = False
+    for i, level in enumerate(look.levels):
+        node = nodes[_level_node_name(i)]
+        if node.node_tree.get(STYLE_KEY) != level.shading:
+            rebuilt = True
+            grp = build_level_group(f"{mat.name} · {level.name} ({level.shading})", level.shading)
+            grp["npr_material"] = mat.name
+            node = _replace_group_node(tree, node, grp)
+        for name, value in level_values(level).items():
+            set_socket(node.inputs[name], value)
+        if level.shading == "XTOON":
+            tex = node.node_tree.nodes[XTOON_NODE]
+            img = xtoon_image(level.xtoon.texture)
+            if tex.image != img:
+                tex.image = img
+    _apply_lighting(mat, look.lighting)
+    mat[LOOK_KEY] = json.dumps(look.to_dict())
+    if rebuilt:
+        tree.update_tag()   # a swapped group is not seen by the depsgraph otherwise
+    return mat
+
+
+def _replace_group_node(tree, node, group):
+    """A new group node for ``group`` in place of ``node``, with the same links.
+
+    (Swapping ``node.node_tree`` leaves the node's sockets to be re-synced later, which drops the
+    values set right after; a fresh node has its sockets at once.)
+    """
+    incoming = [(lk.to_socket.name, lk.from_socket) for lk in tree.links if lk.to_node == node]
+    outgoing = [(lk.from_socket.name, lk.to_socket) for lk in tree.links if lk.from_node == node]
+    name, location, old = node.name, tuple(node.location), node.node_tree
+    tree.nodes.remove(node)
+    new = tree.nodes.new("ShaderNodeGroup")
+    new.node_tree = group
+    new.name = new.label = name
+    new.location = location
+    for sock, src in incoming:
+        tree.links.new(src, new.inputs[sock])
+    for sock, dst in outgoing:
+        tree.links.new(new.outputs[sock], dst)
+    if old is not None and old.users == 0:
+        bpy.data.node_groups.remove(old)
+    return new
+
+
+def _apply_lighting(mat, lighting):
+    nodes = mat.node_tree.nodes
+    light = bpy.data.objects.get(lighting.light) if lighting.mode == "OBJECT" else None
+    if lighting.mode == "OBJECT" and (light is None or light.type != "LIGHT"):
+        raise ValueError(f"lighting.light: no light object named {lighting.light!r} in this file")
+    set_socket(nodes["NPR Use Light Object"].outputs[0], 1.0 if light else 0.0)
+    ox, oy = lighting.headlight_offset
+    head = nodes["NPR Headlight"]
+    for i, val in enumerate((ox, oy, -1.0)):
+        set_socket(head.inputs[i], float(val))
+    axis, pos = nodes["NPR Light Axis"], nodes["NPR Light Position"]
+    if light is None:
+        for s in list(axis.inputs) + list(pos.inputs):
+            s.driver_remove("default_value")
+        return
+    set_socket(nodes["NPR Light Is Point"].outputs[0], 0.0 if light.data.type == "SUN" else 1.0)
+    for i in range(3):
+        current = _current_driver_target(mat, f'nodes["NPR Light Axis"].inputs[{i}].default_value')
+        if current is not light:
+            _driver(axis.inputs[i], "OBJECT", light, f"matrix_world[2][{i}]")
+            _driver(pos.inputs[i], "OBJECT", light, f"matrix_world[3][{i}]")
+
+
+def _current_driver_target(mat, path):
+    ad = mat.node_tree.animation_data
+    if ad is None:
+        return None
+    for fc in ad.drivers:
+        if fc.data_path == path and fc.driver.variables:
+            return fc.driver.variables[0].targets[0].id
+    return None
+
+
+def material_look(mat) -> dict:
+    """The look a material was last built/updated with (as a dict), or {}."""
+    try:
+        return json.loads(mat[LOOK_KEY])
+    except (KeyError, TypeError, ValueError):
+        return {}

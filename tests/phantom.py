@@ -1,0 +1,27 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A synthetic CT phantom (HU) for style tests: a bone sphere (left) and a soft-tissue sphere (right)
+side by side in air, with partial-volume boundaries like a real scanner's (Gaussian blur)."""
+
+from __future__ import annotations
+
+import numpy as np
+import SimpleITK as sitk
+
+SHAPE = (64, 64, 128)        # z, y, x voxels of 1 mm
+RADIUS = 24.0
+BONE_CENTRE = (32.0, 32.0, 33.0)    # z, y, x
+SOFT_CENTRE = (32.0, 32.0, 95.0)
+
+
+def write_phantom(path) -> str:
+    z, y, x = np.indices(SHAPE, dtype=np.float32)
+    vol = np.full(SHAPE, -1000.0, dtype=np.float32)
+    for centre, hu in ((BONE_CENTRE, 1300.0), (SOFT_CENTRE, 40.0)):
+        r = np.sqrt((z - centre[0]) ** 2 + (y - centre[1]) ** 2 + (x - centre[2]) ** 2)
+        vol[r <= RADIUS] = hu
+    img = sitk.GetImageFromArray(vol)
+    img = sitk.SmoothingRecursiveGaussian(img, 1.0)
+    img = sitk.Cast(sitk.Round(img), sitk.sitkInt16)
+    img.SetSpacing((1.0, 1.0, 1.0))
+    sitk.WriteImage(img, str(path))
+    return str(path)
