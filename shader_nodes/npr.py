@@ -58,6 +58,14 @@ XTOON_NODE = "NPR XToon Texture"
 # Parameter values (the only thing a slider changes)
 # --------------------------------------------------------------------------------------------
 
+def level_structure(level) -> str:
+    """What a level group's nodes depend on: its shading style and which optional stages it has.
+
+    Parts that are off are left out of the group (no cost per sample); toggling them rebuilds the
+    level's group, like a style switch. Everything else is a socket value."""
+    return f"{level.shading}|contours={int(level.contours.enabled)}|saturation={int(level.abstraction.saturation)}"
+
+
 def level_values(level) -> dict:
     """Socket name -> value for a level group node, from a :class:`LevelStyle`."""
     c, a = level.contours, level.abstraction
@@ -178,28 +186,32 @@ _SHADERS = {"NONE": lambda b, gi: gi.outputs["Color"], "PHONG": _shade_phong, "T
             "TWO_TONE": _shade_two_tone, "HATCHING": _shade_hatching, "XTOON": _shade_xtoon}
 
 
-def build_level_group(name: str, shading: str):
+def build_level_group(name: str, level):
     """Node group of one level's style stack: shading -> contours -> saturation variation."""
+    shading = level.shading
     tree, gi, go = new_group(name, COMMON_INPUTS + STYLE_INPUTS[shading], [("Color", C)])
-    tree[STYLE_KEY] = shading
+    tree[STYLE_KEY] = level_structure(level)
     b = TreeBuilder(tree)
     col = _SHADERS[shading](b, gi)
     b.column()
-    # contours: |n.v| <= t, gated by the gradient magnitude (no lines in noisy soft tissue)
-    edge = b.math("LESS_THAN", b.math("ABSOLUTE", gi.outputs["NdotV"]), gi.outputs["Contour Threshold"])
-    gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
-                        b.math("ADD", gi.outputs["Contour Gate"], 0.1))
-    w = b.math("MULTIPLY", b.math("MULTIPLY", edge, gate), gi.outputs["Contour Strength"])
-    col = b.mix(w, col, gi.outputs["Contour Color"])
+    if level.contours.enabled:
+        # contours: |n.v| <= t, gated by the gradient magnitude (no lines in noisy soft tissue)
+        edge = b.math("LESS_THAN", b.math("ABSOLUTE", gi.outputs["NdotV"]), gi.outputs["Contour Threshold"])
+        gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
+                            b.math("ADD", gi.outputs["Contour Gate"], 0.1))
+        w = b.math("MULTIPLY", b.math("MULTIPLY", edge, gate), gi.outputs["Contour Strength"])
+        col = b.mix(w, col, gi.outputs["Contour Color"])
     b.column()
-    # saturation variation in HSV
-    sep = b.node("ShaderNodeSeparateColor", mode="HSV")
-    b.feed(sep.inputs[0], col)
-    comb = b.node("ShaderNodeCombineColor", mode="HSV")
-    b.feed(comb.inputs[0], sep.outputs[0])
-    b.feed(comb.inputs[1], b.math("MULTIPLY", sep.outputs[1], gi.outputs["Saturation Scale"], clamp=True))
-    b.feed(comb.inputs[2], sep.outputs[2])
-    tree.links.new(comb.outputs[0], go.inputs["Color"])
+    if level.abstraction.saturation:
+        # saturation variation in HSV
+        sep = b.node("ShaderNodeSeparateColor", mode="HSV")
+        b.feed(sep.inputs[0], col)
+        comb = b.node("ShaderNodeCombineColor", mode="HSV")
+        b.feed(comb.inputs[0], sep.outputs[0])
+        b.feed(comb.inputs[1], b.math("MULTIPLY", sep.outputs[1], gi.outputs["Saturation Scale"], clamp=True))
+        b.feed(comb.inputs[2], sep.outputs[2])
+        col = comb.outputs[0]
+    b.feed(go.inputs["Color"], col)
     return tree
 
 
@@ -304,7 +316,7 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
 
     colours = []
     for i, level in enumerate(look.levels):
-        grp = build_level_group(f"{mat.name} · {level.name} ({level.shading})", level.shading)
+        grp = build_level_group(f"{mat.name} · {level.name} ({level.shading})", level)
         grp["npr_material"] = mat.name
         node = b.node("ShaderNodeGroup", _level_node_name(i))
         node.node_tree = grp
@@ -314,23 +326,38 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
             b.feed(node.inputs[sock], val)
         colours.append(node.outputs["Color"])
     b.column()
-    col = colours[-1]
+    # One Emission per level, mixed as closures: outside the thin blend band a sample's weight is
+    # exactly 0 or 1, and Cycles then skips the other levels' nodes entirely.
+    emissions = []
+    for i, colour in enumerate(colours):
+        emit = b.node("ShaderNodeEmission", f"NPR Emission {i}")
+        b.feed(emit.inputs["Color"], colour)
+        b.feed(emit.inputs["Strength"], ext)
+        emissions.append(emit.outputs[0])
+    b.column()
+    shader = emissions[-1]
     for i in range(len(look.levels) - 2, -1, -1):
         w = b.smoothstep(attr["density"].outputs["Factor"], 0.0, 1.0, name=_level_weight_name(i))
-        col = b.mix(w, col, colours[i])
-    b.column()
-    emit = b.node("ShaderNodeEmission")
-    b.feed(emit.inputs["Color"], col)
-    b.feed(emit.inputs["Strength"], ext)
+        mix = b.node("ShaderNodeMixShader")
+        b.feed(mix.inputs["Fac"], w)
+        b.feed(mix.inputs[1], shader)
+        b.feed(mix.inputs[2], emissions[i])
+        shader = mix.outputs[0]
     absorb = b.node("ShaderNodeVolumeAbsorption")
     b.feed(absorb.inputs["Color"], (0.0, 0.0, 0.0))
     b.feed(absorb.inputs["Density"], ext)
     b.column()
     add = b.node("ShaderNodeAddShader")
-    b.feed(add.inputs[0], emit.outputs[0])
+    b.feed(add.inputs[0], shader)
     b.feed(add.inputs[1], absorb.outputs[0])
+    # Transparent samples (air, clear soft tissue) skip the style stacks: Cycles does not evaluate
+    # the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations.
+    visible = b.math("GREATER_THAN", ext, 0.0, name="NPR Visible")
+    gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
+    b.feed(gate.inputs["Fac"], visible)
+    b.feed(gate.inputs[2], add.outputs[0])
     out = b.node("ShaderNodeOutputMaterial")
-    b.feed(out.inputs["Volume"], add.outputs[0])
+    b.feed(out.inputs["Volume"], gate.outputs[0])
 
     for g in old_groups:
         if g.users == 0:
@@ -370,9 +397,9 @@ def update_npr_material(mat, look, meta: dict):
     rebuilt = False
     for i, level in enumerate(look.levels):
         node = nodes[_level_node_name(i)]
-        if node.node_tree.get(STYLE_KEY) != level.shading:
+        if node.node_tree.get(STYLE_KEY) != level_structure(level):
             rebuilt = True
-            grp = build_level_group(f"{mat.name} · {level.name} ({level.shading})", level.shading)
+            grp = build_level_group(f"{mat.name} · {level.name} ({level.shading})", level)
             grp["npr_material"] = mat.name
             node = _replace_group_node(tree, node, grp)
         for name, value in level_values(level).items():

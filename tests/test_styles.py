@@ -1,0 +1,295 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Each NPR style does what it claims, measured on renders of a synthetic phantom (Cycles)."""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+from bpy_extras.object_utils import world_to_camera_view
+from mathutils import Matrix, Vector
+from PIL import Image
+
+from npr_anatomy_addon import scene as scene_mod
+from npr_anatomy_addon.look import ImportSettings, Look
+from npr_anatomy_addon.pipeline import prepare_volume
+from phantom import BONE_CENTRE, RADIUS, SHAPE, SOFT_CENTRE, write_phantom
+
+W, H = 256, 128
+
+
+@pytest.fixture(scope="module")
+def phantom(tmp_path_factory):
+    d = tmp_path_factory.mktemp("phantom")
+    return prepare_volume(write_phantom(d / "phantom.mha"), ImportSettings(), d / "cache")
+
+
+def srgb_to_linear(c):
+    c = np.asarray(c, dtype=np.float64) / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+class Stage:
+    """A fresh file with the phantom, a framing camera and Cycles set up; renders looks."""
+
+    def __init__(self, prepared, tmp_path, engine="CYCLES"):
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        self.scene = bpy.context.scene
+        self.obj = scene_mod.create_scan_object(prepared)
+        self.scene.render.resolution_x, self.scene.render.resolution_y = W, H
+        self.engine = engine
+        scene_mod.configure_render(self.scene, self.obj, "FINAL", engine)
+        self.camera = scene_mod.frame_camera(self.scene, self.obj, "ANTERIOR")
+        self.tmp = tmp_path
+        self.count = 0
+        self.meta = scene_mod.scan_meta(self.obj)
+
+    def render(self, look: Look):
+        scene_mod.apply_look(self.obj, look)
+        scene_mod.configure_render(self.scene, self.obj, "FINAL", self.engine, look)
+        self.count += 1
+        path = self.tmp / f"r{self.count}.png"
+        scene_mod.render_to_file(self.scene, str(path))
+        return np.asarray(Image.open(path).convert("RGBA"))
+
+    def world(self, zyx):
+        """World position of a phantom voxel index (z, y, x)."""
+        lo = np.array(self.meta["bounds"][0])
+        p = lo + (np.array(zyx[::-1]) + 0.5) * 0.001
+        return self.obj.matrix_world @ Vector(p)
+
+    def disc(self, centre_zyx):
+        """Pixel centre (col, row from top) and pixel radius of a phantom sphere."""
+        c = self.world(centre_zyx)
+        cam_right = self.camera.matrix_world.to_3x3() @ Vector((1, 0, 0))
+        edge = c + cam_right * RADIUS * 0.001
+        pc = world_to_camera_view(self.scene, self.camera, c)
+        pe = world_to_camera_view(self.scene, self.camera, edge)
+        col, row = pc.x * W, (1 - pc.y) * H
+        return col, row, abs(pe.x - pc.x) * W
+
+    def mask(self, centre_zyx, r0, r1):
+        col, row, rad = self.disc(centre_zyx)
+        yy, xx = np.mgrid[0:H, 0:W]
+        r = np.hypot(xx + 0.5 - col, yy + 0.5 - row) / rad
+        return (r >= r0) & (r < r1), r
+
+    def add_sun(self, direction):
+        """A sun light whose +Z axis (the direction towards the light) is ``direction``."""
+        data = bpy.data.lights.new("Key", "SUN")
+        ob = bpy.data.objects.new("Key", data)
+        self.scene.collection.objects.link(ob)
+        ob.rotation_euler = Vector(direction).to_track_quat("Z", "Y").to_euler()
+        return ob
+
+
+def base_look(**bone) -> Look:
+    look = Look()
+    look.transfer_function.skin.opacity = 0.0 if bone.pop("no_skin", False) else look.transfer_function.skin.opacity
+    lv = look.levels[0]
+    lv.contours.enabled = bone.pop("contours", False)
+    lv.shading = bone.pop("shading", "NONE")
+    look.lighting.headlight_offset = (0.0, 0.0)
+    for k, v in bone.items():
+        setattr(lv, k, v)
+    return look.validate()
+
+
+def lum(px):
+    lin = srgb_to_linear(px[..., :3])
+    return lin @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def test_toon_has_at_most_n_plus_1_tones_in_nl_order(phantom, tmp_path):
+    st = Stage(phantom, tmp_path)
+    look = base_look(shading="TOON", no_skin=True)
+    look.levels[0].toon.thresholds = [0.45, 0.75, 0.92]
+    look.levels[0].toon.tones = [0.35, 0.6, 0.8, 1.0]
+    px = st.render(look.validate())
+    inside, r = st.mask(BONE_CENTRE, 0.0, 0.88)
+    colour = np.array(look.transfer_function.bone.color) @ np.array([0.2126, 0.7152, 0.0722])
+    tone = lum(px)[inside] / colour
+    tones = np.array([0.35, 0.6, 0.8, 1.0])
+    nearest = np.abs(tone[:, None] - tones[None, :]).min(axis=1)
+    # band boundaries are antialiased by the pixel filter (1.5 px), so a few pixels sit between tones
+    assert (nearest < 0.04).mean() > 0.85, f"only {(nearest < 0.04).mean():.1%} of pixels sit on a tone"
+    # distinct tones: runs of adjacent 0.02-wide bins that each hold more than 3% of the pixels
+    hist, _ = np.histogram(tone, bins=np.arange(0.0, 1.2, 0.02))
+    above = np.concatenate([[0], (hist > 0.03 * tone.size).astype(int), [0]])
+    clusters = int((np.diff(above) == 1).sum())
+    assert 3 <= clusters <= 4, f"{clusters} tones, at most N+1 = 4"
+    assert len({int(np.argmin(np.abs(tones - t))) for t in tone[nearest < 0.04]}) >= 3
+    # n.l falls from the centre (facing the headlight) to the rim: tones must fall with it
+    rings = [tone[(r[inside] >= a) & (r[inside] < a + 0.15)].mean() for a in np.arange(0.0, 0.88, 0.15)]
+    assert all(b <= a + 0.01 for a, b in zip(rings, rings[1:])), rings
+    assert rings[0] > 0.95 and rings[-1] < 0.8
+
+
+def test_contours_darken_the_silhouette(phantom, tmp_path):
+    st = Stage(phantom, tmp_path)
+    on = st.render(base_look(contours=True, no_skin=True))
+    off = st.render(base_look(contours=False, no_skin=True))
+    # |n.v| <= 0.3 on a sphere seen from the front is the outer ring r > sin(acos(0.3)) = 0.95 R
+    rim, _ = st.mask(BONE_CENTRE, 0.93, 1.0)
+    rim &= off[..., 3] > 200
+    core, _ = st.mask(BONE_CENTRE, 0.0, 0.6)
+    assert rim.sum() > 50
+    assert lum(on)[rim].mean() < 0.5 * lum(off)[rim].mean(), "contour line along the silhouette"
+    assert lum(off)[rim].mean() > 0.8 * lum(off)[core].mean(), "no line when contours are off"
+    assert np.abs(lum(on)[core] - lum(off)[core]).max() < 0.02, "the interior is untouched"
+
+
+def test_hatching_strokes_at_set_spacing_only_in_shadow(phantom, tmp_path):
+    st = Stage(phantom, tmp_path)
+    sun = st.add_sun((-1.0, -0.3, 0.0))          # light from the patient's right (image left)
+    look = base_look(shading="HATCHING", no_skin=True)
+    look.levels[0].hatching.spacing = 8.0
+    look.lighting.mode, look.lighting.light = "OBJECT", sun.name
+    px = st.render(look.validate())
+    col, row, rad = st.disc(BONE_CENTRE)
+    L = lum(px)
+
+    def patch(cx, half=16):
+        p = L[int(row) - half:int(row) + half, int(cx) - half:int(cx) + half]
+        return p - p.mean()
+
+    def spectrum_peak(p):
+        win = np.hanning(p.shape[0])[:, None] * np.hanning(p.shape[1])[None, :]
+        f = np.abs(np.fft.fftshift(np.fft.fft2(p * win)))
+        f[p.shape[0] // 2, p.shape[1] // 2] = 0
+        iy, ix = np.unravel_index(np.argmax(f), f.shape)
+        fy, fx = (iy - p.shape[0] // 2) / p.shape[0], (ix - p.shape[1] // 2) / p.shape[1]
+        return math.hypot(fx, fy), f.max()
+
+    shadow = patch(col + 0.42 * rad)
+    lit = patch(col - 0.72 * rad, half=6)       # n.l > 0.75 there: above every hatch threshold
+    freq, power = spectrum_peak(shadow)
+    assert abs(1 / freq - 8.0) < 8.0 * 0.2, f"stroke period {1 / freq:.1f} px, set 8"
+    assert shadow.std() > 5 * lit.std(), "no strokes where the light is bright"
+    # EEVEE needs 1-2 px froxels for screen-space strokes: chosen automatically with hatching
+    scene_mod.configure_render(st.scene, st.obj, "FINAL", "EEVEE", look)
+    assert st.scene.eevee.volumetric_tile_size == "1"
+    scene_mod.configure_render(st.scene, st.obj, "DRAFT", "EEVEE", look)
+    assert st.scene.eevee.volumetric_tile_size == "2"
+
+
+def _spearman(a, b):
+    ra, rb = np.argsort(np.argsort(a)), np.argsort(np.argsort(b))
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def test_two_tone_hue_moves_from_cool_to_warm_with_light(phantom, tmp_path):
+    st = Stage(phantom, tmp_path)
+    sun = st.add_sun((-1.0, -0.3, 0.0))
+    look = base_look(shading="TWO_TONE", no_skin=True)
+    look.levels[0].two_tone.specular = 0.0
+    look.lighting.mode, look.lighting.light = "OBJECT", sun.name
+    px = st.render(look.validate())
+    col, row, rad = st.disc(BONE_CENTRE)
+    xs = np.arange(int(col - 0.85 * rad), int(col + 0.85 * rad))
+    lin = srgb_to_linear(px[int(row), xs, :3])
+    warmth = lin[:, 0] - lin[:, 2]
+    assert _spearman(xs, warmth) < -0.9, "warm on the lit (left) side, cool on the far side"
+    assert warmth[:5].mean() > 0.3 and warmth[-5:].mean() < -0.1
+    # the light object drives the shading: turn it round and the warm side follows
+    sun.rotation_euler = Vector((1.0, -0.3, 0.0)).to_track_quat("Z", "Y").to_euler()
+    px2 = st.render(look)
+    lin2 = srgb_to_linear(px2[int(row), xs, :3])
+    assert _spearman(xs, lin2[:, 0] - lin2[:, 2]) > 0.9
+
+
+def test_saturation_variation_divides_context_saturation(phantom, tmp_path):
+    st = Stage(phantom, tmp_path)
+    look = base_look()
+    skin = look.levels[1]
+    skin.shading = "NONE"
+    skin.abstraction.saturation = False
+    plain = st.render(look.validate())
+    skin.abstraction.saturation, skin.abstraction.saturation_factor = True, 2.0
+    faded = st.render(look.validate())
+    disc, _ = st.mask(SOFT_CENTRE, 0.0, 0.97)
+    disc &= plain[..., 3] > 20
+
+    def saturation(px):
+        lin = srgb_to_linear(px[..., :3])[disc]
+        mx, mn = lin.max(axis=1), lin.min(axis=1)
+        return ((mx - mn) / np.maximum(mx, 1e-6)).mean()
+
+    ratio = saturation(plain) / saturation(faded)
+    assert 1.7 < ratio < 2.3, f"saturation dropped by {ratio:.2f}, set 2"
+    bone, _ = st.mask(BONE_CENTRE, 0.0, 0.8)
+    assert np.abs(plain[bone].astype(int) - faded[bone].astype(int)).max() <= 4, "focus level untouched"
+
+
+def test_levels_have_independent_style_stacks(phantom, tmp_path):
+    st = Stage(phantom, tmp_path)
+    look = base_look()
+    look.levels[1].shading = "NONE"
+    ref = st.render(look.validate()).astype(int)
+    skin_disc, _ = st.mask(SOFT_CENTRE, 0.0, 1.1)
+    bone_core, _ = st.mask(BONE_CENTRE, 0.0, 0.8)
+    # level A (bone) changes: the skin-only sphere is unchanged, the bone changes
+    a = base_look(shading="TWO_TONE")
+    a.levels[1].shading = "NONE"
+    changed_a = st.render(a.validate()).astype(int)
+    assert np.abs(changed_a[skin_disc] - ref[skin_disc]).max() <= 1
+    assert np.abs(changed_a[bone_core] - ref[bone_core]).mean() > 20
+    # level B (skin) changes, to a loud blue-green: the bone barely moves. What moves is the
+    # partial-volume layer on the bone's surface, whose densities (0..0.46) belong to level B by
+    # definition (about 3% of the opacity in front of the bone), so the bound is a fraction of
+    # the skin's change, not zero.
+    b = base_look()
+    b.levels[1].shading = "TWO_TONE"
+    b.levels[1].two_tone.cool, b.levels[1].two_tone.warm = (0.0, 0.2, 1.0), (0.0, 1.0, 0.2)
+    changed_b = st.render(b.validate()).astype(int)
+    bone_change = np.abs(changed_b[bone_core] - ref[bone_core])
+    skin_change = np.abs(changed_b[skin_disc] - ref[skin_disc])
+    assert skin_change.mean() > 10 and skin_change.max() > 80
+    assert bone_change.max() <= 8 and bone_change.mean() <= 2.0
+    assert bone_change.max() < 0.1 * skin_change.max()
+
+
+def test_rotated_and_scaled_volume_shades_the_same(phantom, tmp_path):
+    """Normals go object -> world: turning and scaling scan and camera together changes nothing."""
+    st = Stage(phantom, tmp_path)
+    look = base_look(shading="PHONG", contours=True)
+    look.lighting.headlight_offset = (-0.35, 0.45)
+    ref = st.render(look.validate()).astype(int)
+    m = Matrix.Rotation(math.radians(90), 4, "Z") @ Matrix.Rotation(math.radians(180), 4, "Y") @ Matrix.Scale(2.0, 4)
+    st.obj.matrix_world = m @ st.obj.matrix_world
+    st.camera.matrix_world = m @ st.camera.matrix_world
+    cam = st.camera.data
+    cam.clip_start, cam.clip_end = cam.clip_start * 2, cam.clip_end * 2
+    turned = st.render(look).astype(int)
+    diff = np.abs(turned - ref)
+    assert (diff > 8).any(axis=2).mean() < 0.02, f"{(diff > 8).any(axis=2).mean():.1%} pixels differ"
+    assert diff.mean() < 1.5
+
+
+def test_xtoon_reads_texture_at_light_and_depth(phantom, tmp_path):
+    """A texture black on the far half (D < 0.5) and white near: near tissue white, far tissue black."""
+    st = Stage(phantom, tmp_path)
+    img = np.zeros((32, 32, 3), dtype=np.uint8)
+    img[:16] = 255              # top rows = D near 1 (near side)
+    path = tmp_path / "near_white.png"
+    Image.fromarray(img).save(path)
+    # look from the right: the soft-tissue sphere is nearer to the camera than the bone sphere
+    st.camera = scene_mod.frame_camera(st.scene, st.obj, "RIGHT")
+    look = base_look(shading="XTOON")
+    look.levels[0].xtoon.texture = str(path)
+    look.levels[1].shading = "XTOON"
+    look.levels[1].xtoon.texture = str(path)
+    look.transfer_function.skin.opacity = 0.6
+    px = st.render(look.validate())
+    near = lum(px)[px[..., 3] > 200]
+    assert near.size > 100
+    # with both spheres on the view axis, the near one hides the far: the visible colour comes from
+    # the near (white) half of the texture; now swap the texture's halves and it turns black
+    flipped = tmp_path / "near_black.png"
+    Image.fromarray(255 - img).save(flipped)
+    look.levels[0].xtoon.texture = look.levels[1].xtoon.texture = str(flipped)
+    px2 = st.render(look.validate())
+    assert lum(px)[px[..., 3] > 200].mean() > 0.6
+    assert lum(px2)[px2[..., 3] > 200].mean() < 0.2
