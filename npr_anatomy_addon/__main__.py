@@ -3,6 +3,7 @@
 
 Commands
   demo     render the demo illustration of a bundled sample scan to a PNG
+  gallery  render every style on the bundled CT head into one contact sheet
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
 
 Bad input prints one clear line on stderr and exits with status 1; the user's files are not touched.
@@ -28,6 +29,13 @@ def _parser():
     demo.add_argument("--size", type=int, default=512, help="image width and height in pixels")
     demo.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
     demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
+    gal = sub.add_parser("gallery", help="render every style into one contact sheet PNG")
+    gal.add_argument("--output", default="demo/gallery.png")
+    gal.add_argument("--size", type=int, default=320, help="pixels per panel")
+    gal.add_argument("--engine", choices=("CYCLES", "EEVEE"), default="CYCLES")
+    gal.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
+    gal.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
+    gal.add_argument("--cache-dir", default=None)
     imp = sub.add_parser("import", help="import scans into the cache; print a summary per scan")
     imp.add_argument("scans", nargs="+", help="scan files or DICOM folders")
     imp.add_argument("--orientation", default="", help="override the file's axes, e.g. LPI")
@@ -88,6 +96,15 @@ def _print_progress(fraction, message):
         print(f"  {fraction * 100:5.1f}%  {message}", flush=True)
 
 
+def cmd_gallery(args) -> int:
+    from .gallery import render_gallery
+
+    _check_output(args.output)
+    render_gallery(args.output, args.size, args.engine, args.quality, args.sample, args.cache_dir)
+    print(f"wrote {args.output}")
+    return 0
+
+
 def cmd_import(args) -> int:
     import bpy
 
@@ -120,7 +137,7 @@ def main(argv=None) -> int:
 
     args = _parser().parse_args(argv)
     try:
-        return {"demo": cmd_demo, "import": cmd_import}[args.command](args)
+        return {"demo": cmd_demo, "gallery": cmd_gallery, "import": cmd_import}[args.command](args)
     except (NprAnatomyError, PermissionError) as exc:
         return _fail(str(exc))
 

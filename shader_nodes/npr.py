@@ -126,7 +126,7 @@ def xtoon_image(texture: str):
 # Level groups
 # --------------------------------------------------------------------------------------------
 
-def _shade_phong(b, gi, spec_color=None):
+def _shade_phong(b, gi):
     d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
     k = b.math("MULTIPLY_ADD", d, gi.outputs["Diffuse"], gi.outputs["Ambient"])
     base = b.vmath("SCALE", gi.outputs["Color"], scale=k)
@@ -378,6 +378,10 @@ def update_npr_material(mat, look, meta: dict):
     """
     tree = mat.node_tree
     nodes = tree.nodes
+    _light_object(look.lighting)   # fail before changing anything
+    for level in look.levels:
+        if level.shading == "XTOON":
+            xtoon_image(level.xtoon.texture)
     if sum(1 for nd in nodes if nd.name.startswith("NPR Level ") and nd.type == "GROUP") != len(look.levels):
         return build_npr_material(mat.name, look, meta, material=mat)
     tf = look.transfer_function
@@ -439,11 +443,16 @@ def _replace_group_node(tree, node, group):
     return new
 
 
-def _apply_lighting(mat, lighting):
-    nodes = mat.node_tree.nodes
+def _light_object(lighting):
     light = bpy.data.objects.get(lighting.light) if lighting.mode == "OBJECT" else None
     if lighting.mode == "OBJECT" and (light is None or light.type != "LIGHT"):
         raise ValueError(f"lighting.light: no light object named {lighting.light!r} in this file")
+    return light
+
+
+def _apply_lighting(mat, lighting):
+    nodes = mat.node_tree.nodes
+    light = _light_object(lighting)
     set_socket(nodes["NPR Use Light Object"].outputs[0], 1.0 if light else 0.0)
     ox, oy = lighting.headlight_offset
     head = nodes["NPR Headlight"]

@@ -74,7 +74,8 @@ def test_zip_content_matches_manifest(built_zip):
     with zipfile.ZipFile(path) as z:
         names = set(z.namelist())
     assert "blender_manifest.toml" in names and "__init__.py" in names
-    assert "npr_anatomy_addon/operators.py" in names and "shader_nodes/dvr.py" in names
+    assert "npr_anatomy_addon/operators.py" in names and "shader_nodes/npr.py" in names
+    assert {f"shader_nodes/textures/{t}.png" for t in ("warm_depth", "charcoal", "cool_warm", "banded")} <= names
     assert "npr_anatomy_addon/data/samples/ct_head_small/COPYRIGHT.txt" in names
     assert "npr_anatomy_addon/data/samples/ct_head/CThead.info" in names
     for wheel in manifest["wheels"]:

@@ -1,0 +1,72 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Style benchmark: ``python bench/bench_styles.py [--size 512] [--quality FINAL] [--engines CYCLES,EEVEE]``.
+
+Renders the bundled CThead with each shading style on the bone level (default look otherwise) and
+with the plain transfer-function DVR material (shader_nodes.dvr), same scene and render settings,
+in one process; each render is done twice and the second is timed (the first compiles shaders).
+Prints seconds and the ratio style / plain DVR per engine. Target: every style <= 1.3x.
+EEVEE here runs on the CPU through Mesa (llvmpipe): its times are not GPU times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
+    ap.add_argument("--engines", default="CYCLES,EEVEE")
+    ap.add_argument("--sample", default="CT_HEAD")
+    args = ap.parse_args()
+
+    import bpy
+
+    from npr_anatomy_addon import pipeline, scene, shader_nodes
+    from npr_anatomy_addon.look import SHADING_STYLES, ImportSettings, Look
+    from npr_anatomy_addon.samples import SAMPLES
+
+    s = SAMPLES[args.sample]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    obj = scene.create_scan_object(pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation)))
+    sc.render.resolution_x = sc.render.resolution_y = args.size
+    scene.frame_camera(sc, obj, "ANTERIOR")
+    npr_mat = obj.data.materials[0]
+    tf = Look().transfer_function
+    dvr_mat = shader_nodes.build_dvr_material("plain DVR", tf.points(), tf.opacity_scale,
+                                              scene.scan_meta(obj)["scale"])
+    out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
+
+    def timed(engine, look, material):
+        obj.data.materials[0] = material
+        if look is not None:
+            scene.apply_look(obj, look)
+        scene.configure_render(sc, obj, args.quality, engine, look)
+        scene.render_to_file(sc, out)
+        t = time.perf_counter()
+        scene.render_to_file(sc, out)
+        return time.perf_counter() - t
+
+    print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}")
+    for engine in args.engines.split(","):
+        base = timed(engine, None, dvr_mat)
+        print(f"{engine:7} {'plain DVR':10} {base:7.2f} s  1.00x", flush=True)
+        for style in SHADING_STYLES:
+            look = Look()
+            look.levels[0].shading = style
+            t = timed(engine, look.validate(), npr_mat)
+            # EEVEE with hatching uses smaller froxels (tile 1-2 px) by design; its ratio includes that
+            print(f"{engine:7} {style:10} {t:7.2f} s  {t / base:4.2f}x", flush=True)
+
+
+if __name__ == "__main__":
+    main()

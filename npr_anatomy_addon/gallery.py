@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The style gallery: the dissertation's figures re-made on the bundled CT head, as one contact sheet.
+
+``python -m npr_anatomy_addon gallery [--output gallery.png] [--size 320] [--engine CYCLES|EEVEE]``
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from .look import Look
+
+
+def _look(bone="NONE", contours=False, skin=None, **kw) -> Look:
+    look = Look()
+    lv = look.levels[0]
+    lv.shading = bone
+    lv.contours.enabled = contours
+    if skin is not None:
+        look.levels[1].shading = skin
+    for key, value in kw.items():
+        obj, attr = key.split("__")
+        target = {"tf": look.transfer_function.skin, "bone": lv, "toon": lv.toon, "skin": look.levels[1],
+                  "skinx": look.levels[1].xtoon}[obj]
+        setattr(target, attr, value)
+    return look.validate()
+
+
+def panels() -> list[tuple[str, Look]]:
+    """(caption, look) for each panel, in the order of the dissertation's figures."""
+    toon = []
+    for th, tones in (([0.5], [0.45, 1.0]), ([0.35, 0.7], [0.4, 0.75, 1.0]),
+                      ([0.15, 0.35, 0.6, 0.85], [0.3, 0.55, 0.75, 0.9, 1.0])):
+        toon.append((f"Toon, {len(th)} threshold{'s' if len(th) > 1 else ''} (fig. 13-15)",
+                     _look("TOON", True, toon__thresholds=th, toon__tones=tones)))
+    return [
+        ("Contours (fig. 11)", _look("NONE", True)),
+        ("Phong (fig. 12)", _look("PHONG", False)),
+        *toon,
+        ("Two-tone (fig. 16)", _look("TWO_TONE", True)),
+        ("Hatching (fig. 19)", _look("HATCHING", True)),
+        ("X-Toon (fig. 20)", _look("XTOON", True)),
+        ("X-Toon skin, opacity 0.02 (fig. 22)", _look("PHONG", True, skin="XTOON", tf__opacity=0.02)),
+        ("X-Toon skin, opacity 0.08 (fig. 23)", _look("PHONG", True, skin="XTOON", tf__opacity=0.08)),
+        ("X-Toon skin, opacity 0.25 (fig. 24)", _look("PHONG", True, skin="XTOON", tf__opacity=0.25)),
+        ("Focus + context (default)", Look().validate()),
+    ]
+
+
+def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
+                   sample: str = "CT_HEAD", cache_dir=None, columns: int = 4, log=print) -> str:
+    import bpy
+
+    from . import pipeline, scene
+    from .look import ImportSettings
+    from .samples import SAMPLES
+
+    s = SAMPLES[sample]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    prepared = pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation), cache_dir)
+    obj = scene.create_scan_object(prepared, sc.collection)
+    sc.render.resolution_x = sc.render.resolution_y = size
+    scene.frame_camera(sc, obj, "ANTERIOR")
+    tiles = []
+    tmp = os.path.join(os.path.dirname(os.path.abspath(output)), ".gallery-tiles")
+    os.makedirs(tmp, exist_ok=True)
+    items = panels()
+    for i, (caption, look) in enumerate(items):
+        t = time.perf_counter()
+        scene.apply_look(obj, look)
+        scene.configure_render(sc, obj, quality, engine, look)
+        path = os.path.join(tmp, f"{i:02d}.png")
+        scene.render_to_file(sc, path)
+        tiles.append((caption, path))
+        log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
+    _contact_sheet(tiles, output, size, columns)
+    for _, path in tiles:
+        os.remove(path)
+    os.rmdir(tmp)
+    return output
+
+
+def _contact_sheet(tiles, output, size, columns):
+    from PIL import Image, ImageDraw
+
+    rows = (len(tiles) + columns - 1) // columns
+    label = 22
+    sheet = Image.new("RGB", (columns * size, rows * (size + label)), (38, 40, 46))
+    draw = ImageDraw.Draw(sheet)
+    for i, (caption, path) in enumerate(tiles):
+        x, y = (i % columns) * size, (i // columns) * (size + label)
+        tile = Image.open(path).convert("RGBA")
+        bg = Image.new("RGBA", tile.size, (38, 40, 46, 255))
+        sheet.paste(Image.alpha_composite(bg, tile).convert("RGB"), (x, y))
+        draw.text((x + 6, y + size + 4), caption, fill=(225, 225, 225))
+    os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
+    sheet.save(output, optimize=True)
+    return np.asarray(sheet).shape
