@@ -45,6 +45,38 @@ def _number(name, value, lo=-math.inf, hi=math.inf):
     return float(value)
 
 
+def num(default, lo, hi):
+    """A number field with its valid range (checked by ``check_fields``; the panel uses it too)."""
+    return field(default=default, metadata={"range": (lo, hi)})
+
+
+def colour(default):
+    return field(default=default, metadata={"colour": True})
+
+
+def flag(default):
+    return field(default=default, metadata={"flag": True})
+
+
+def choice(default, options):
+    return field(default=default, metadata={"choices": tuple(options)})
+
+
+def check_fields(obj):
+    """Validate and normalise every field declared with num/colour/flag/choice; returns ``obj``."""
+    for f in dataclasses.fields(obj):
+        m, value = f.metadata, getattr(obj, f.name)
+        if "range" in m:
+            setattr(obj, f.name, _number(f.name, value, *m["range"]))
+        elif m.get("colour"):
+            setattr(obj, f.name, _color(f.name, value))
+        elif m.get("flag"):
+            _flag(f.name, value)
+        elif "choices" in m and value not in m["choices"]:
+            raise LookError(f"{f.name}: {value!r} is not one of {', '.join(m['choices'])}")
+    return obj
+
+
 # --------------------------------------------------------------------------------------------
 # Import
 # --------------------------------------------------------------------------------------------
@@ -65,34 +97,24 @@ class ImportSettings:
     - ``AUTO``: HU when the file says CT (DICOM) or its air sits near -1000, otherwise PERCENTILE.
     """
 
-    scale: float = 0.001              # Blender units per millimetre (real size: 1 mm = 0.001 m)
-    intensity: str = "AUTO"
-    hu_low: float = -1024.0
-    hu_high: float = 1700.0
-    percentile_low: float = 0.5
-    percentile_high: float = 99.9
-    air_threshold: float = 0.1        # density below this (after a 1-voxel dilation) is inactive air
-    smoothing: float = 1.0            # Gaussian sigma of the gradient, in voxels (of the finest axis)
+    scale: float = num(0.001, 1e-6, 1e3)        # Blender units per millimetre (real size: 1 mm = 0.001 m)
+    intensity: str = choice("AUTO", INTENSITY_MODES)
+    hu_low: float = num(-1024.0, -5000, 5000)
+    hu_high: float = num(1700.0, -5000, 5000)
+    percentile_low: float = num(0.5, 0, 100)
+    percentile_high: float = num(99.9, 0, 100)
+    air_threshold: float = num(0.1, 0.0, 0.9)   # density below this (after a 1-voxel dilation) is inactive air
+    smoothing: float = num(1.0, 0.3, 5.0)       # Gaussian sigma of the gradient, in voxels (of the finest axis)
     orientation: str = ""             # "" = from the file; else e.g. "LPI" (see scan_io.read_scan)
-    keep_origin: bool = False         # False: centre the scan on the world origin
+    keep_origin: bool = flag(False)   # False: centre the scan on the world origin
     series_id: str = ""               # DICOM series; "" = the largest in the folder
 
     def validate(self):
-        _number("scale", self.scale, 1e-6, 1e3)
-        if self.scale <= 0:
-            raise LookError("scale: must be > 0")
-        if self.intensity not in INTENSITY_MODES:
-            raise LookError(f"intensity: {self.intensity!r} is not one of {', '.join(INTENSITY_MODES)}")
-        _number("hu_low", self.hu_low, -5000, 5000)
-        _number("hu_high", self.hu_high, -5000, 5000)
+        check_fields(self)
         if self.hu_high <= self.hu_low:
             raise LookError(f"hu_high: {self.hu_high!r} must be above hu_low ({self.hu_low!r})")
-        _number("percentile_low", self.percentile_low, 0, 100)
-        _number("percentile_high", self.percentile_high, 0, 100)
         if self.percentile_high <= self.percentile_low:
             raise LookError(f"percentile_high: {self.percentile_high!r} must be above percentile_low")
-        _number("air_threshold", self.air_threshold, 0.0, 0.9)
-        _number("smoothing", self.smoothing, 0.3, 5.0)
         if not isinstance(self.orientation, str):
             raise LookError(f"orientation: expected a string such as 'LPS', got {self.orientation!r}")
         if self.orientation:
@@ -101,8 +123,6 @@ class ImportSettings:
                 orientation_direction(self.orientation)
             except ValueError as exc:
                 raise LookError(f"orientation: {exc}") from None
-        if not isinstance(self.keep_origin, bool):
-            raise LookError(f"keep_origin: expected true or false, got {self.keep_origin!r}")
         if not isinstance(self.series_id, str):
             raise LookError(f"series_id: expected a string, got {self.series_id!r}")
         return self
@@ -269,34 +289,25 @@ def _thresholds(name, value, count=(1, 4)):
 class Contours:
     """Darken samples whose normal turns away from the viewer: |n.v| <= threshold."""
 
-    enabled: bool = True
-    threshold: float = 0.3
-    color: tuple = (0.06, 0.04, 0.03)
-    strength: float = 0.9
-    gradient_gate: float = 0.12     # only where the normalised gradient magnitude exceeds this
+    enabled: bool = flag(True)
+    threshold: float = num(0.3, 0.0, 1.0)
+    color: tuple = colour((0.06, 0.04, 0.03))
+    strength: float = num(0.9, 0.0, 1.0)
+    gradient_gate: float = num(0.12, 0.0, 1.0)   # only where the normalised gradient magnitude exceeds this
 
     def validate(self):
-        _flag("enabled", self.enabled)
-        _number("threshold", self.threshold, 0.0, 1.0)
-        self.color = _color("color", self.color)
-        _number("strength", self.strength, 0.0, 1.0)
-        _number("gradient_gate", self.gradient_gate, 0.0, 1.0)
-        return self
+        return check_fields(self)
 
 
 @dataclass
 class Phong:
-    ambient: float = 0.3
-    diffuse: float = 0.75
-    specular: float = 0.25
-    shininess: float = 24.0
+    ambient: float = num(0.3, 0.0, 2.0)
+    diffuse: float = num(0.75, 0.0, 2.0)
+    specular: float = num(0.25, 0.0, 2.0)
+    shininess: float = num(24.0, 1.0, 512.0)
 
     def validate(self):
-        _number("ambient", self.ambient, 0.0, 2.0)
-        _number("diffuse", self.diffuse, 0.0, 2.0)
-        _number("specular", self.specular, 0.0, 2.0)
-        _number("shininess", self.shininess, 1.0, 512.0)
-        return self
+        return check_fields(self)
 
 
 @dataclass
@@ -324,17 +335,13 @@ class Toon:
 class TwoTone:
     """Gooch-style: mix(cool, warm, (1 + n.l) / 2) + specular, clamped to 1."""
 
-    cool: tuple = (0.12, 0.25, 0.78)
-    warm: tuple = (0.98, 0.62, 0.18)
-    specular: float = 0.25
-    shininess: float = 24.0
+    cool: tuple = colour((0.12, 0.25, 0.78))
+    warm: tuple = colour((0.98, 0.62, 0.18))
+    specular: float = num(0.25, 0.0, 2.0)
+    shininess: float = num(24.0, 1.0, 512.0)
 
     def validate(self):
-        self.cool = _color("cool", self.cool)
-        self.warm = _color("warm", self.warm)
-        _number("specular", self.specular, 0.0, 2.0)
-        _number("shininess", self.shininess, 1.0, 512.0)
-        return self
+        return check_fields(self)
 
 
 @dataclass
@@ -344,20 +351,16 @@ class Hatching:
     Layers run at angle, angle + 90, angle + 45 and angle - 45 degrees; spacing is in image pixels.
     """
 
-    spacing: float = 6.0
-    angle: float = 45.0
-    width: float = 0.35              # stroke width as a fraction of the spacing
+    spacing: float = num(6.0, 2.0, 200.0)
+    angle: float = num(45.0, -360.0, 360.0)
+    width: float = num(0.35, 0.05, 0.95)           # stroke width as a fraction of the spacing
     thresholds: list = field(default_factory=lambda: [0.6, 0.42, 0.26, 0.12])
-    color: tuple = (0.08, 0.06, 0.05)
-    strength: float = 0.85
+    color: tuple = colour((0.08, 0.06, 0.05))
+    strength: float = num(0.85, 0.0, 1.0)
 
     def validate(self):
-        _number("spacing", self.spacing, 2.0, 200.0)
-        _number("angle", self.angle, -360.0, 360.0)
-        _number("width", self.width, 0.05, 0.95)
+        check_fields(self)
         self.thresholds = _thresholds("thresholds", self.thresholds)
-        self.color = _color("color", self.color)
-        _number("strength", self.strength, 0.0, 1.0)
         return self
 
 
@@ -370,27 +373,24 @@ class XToon:
     """
 
     texture: str = "warm_depth"
-    tint: float = 0.0
+    tint: float = num(0.0, 0.0, 1.0)
 
     def validate(self):
         if not isinstance(self.texture, str) or not self.texture:
             raise LookError(f"texture: expected one of {', '.join(XTOON_TEXTURES)} or an image path, "
                             f"got {self.texture!r}")
-        _number("tint", self.tint, 0.0, 1.0)
-        return self
+        return check_fields(self)
 
 
 @dataclass
 class Abstraction:
     """Saturation variation: HSV saturation divided by ``saturation_factor``."""
 
-    saturation: bool = False
-    saturation_factor: float = 2.0
+    saturation: bool = flag(False)
+    saturation_factor: float = num(2.0, 1.0, 100.0)
 
     def validate(self):
-        _flag("saturation", self.saturation)
-        _number("saturation_factor", self.saturation_factor, 1.0, 100.0)
-        return self
+        return check_fields(self)
 
 
 _STYLE_PARTS = {"contours": Contours, "phong": Phong, "toon": Toon, "two_tone": TwoTone,
@@ -402,8 +402,8 @@ class LevelStyle:
     """The complete style stack of one level: edges + one stylised shading + abstraction."""
 
     name: str = "bone"
-    min_density: float = 0.46        # the level holds samples from here up to the next level's min
-    shading: str = "PHONG"
+    min_density: float = num(0.46, 0.0, 1.0)   # the level holds samples from here up to the next level's min
+    shading: str = choice("PHONG", SHADING_STYLES)
     contours: Contours = field(default_factory=Contours)
     phong: Phong = field(default_factory=Phong)
     toon: Toon = field(default_factory=Toon)
@@ -415,9 +415,7 @@ class LevelStyle:
     def validate(self):
         if not isinstance(self.name, str) or not self.name:
             raise LookError(f"name: expected a non-empty string, got {self.name!r}")
-        _number("min_density", self.min_density, 0.0, 1.0)
-        if self.shading not in SHADING_STYLES:
-            raise LookError(f"shading: {self.shading!r} is not one of {', '.join(SHADING_STYLES)}")
+        check_fields(self)
         for key, cls in _STYLE_PARTS.items():
             part = getattr(self, key)
             if isinstance(part, dict):
@@ -444,7 +442,7 @@ class Lighting:
     (``headlight_offset`` = (right, up) in units of the view distance; (0, 0) = exactly from the camera).
     OBJECT: from the light object named ``light`` (sun: along its axis; others: from its position)."""
 
-    mode: str = "HEADLIGHT"
+    mode: str = choice("HEADLIGHT", LIGHT_MODES)
     light: str = ""
     headlight_offset: tuple = (-0.35, 0.45)
 
@@ -452,8 +450,7 @@ class Lighting:
         if not isinstance(self.headlight_offset, (list, tuple)) or len(self.headlight_offset) != 2:
             raise LookError(f"headlight_offset: expected (right, up), got {self.headlight_offset!r}")
         self.headlight_offset = tuple(_number("headlight_offset", v, -5.0, 5.0) for v in self.headlight_offset)
-        if self.mode not in LIGHT_MODES:
-            raise LookError(f"mode: {self.mode!r} is not one of {', '.join(LIGHT_MODES)}")
+        check_fields(self)
         if not isinstance(self.light, str):
             raise LookError(f"light: expected the name of a light object, got {self.light!r}")
         if self.mode == "OBJECT" and not self.light:
@@ -467,15 +464,11 @@ QUALITIES = ("DRAFT", "FINAL")
 
 @dataclass
 class RenderSettings:
-    engine: str = "CYCLES"
-    quality: str = "FINAL"
+    engine: str = choice("CYCLES", ENGINES)
+    quality: str = choice("FINAL", QUALITIES)
 
     def validate(self):
-        if self.engine not in ENGINES:
-            raise LookError(f"engine: {self.engine!r} is not one of {', '.join(ENGINES)}")
-        if self.quality not in QUALITIES:
-            raise LookError(f"quality: {self.quality!r} is not one of {', '.join(QUALITIES)}")
-        return self
+        return check_fields(self)
 
 
 def default_levels() -> list:

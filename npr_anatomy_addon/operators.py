@@ -109,26 +109,33 @@ def add_scan_objects(context, results, setup_scene: bool):
 
 
 _DEFAULTS = ImportSettings()
+_FIELDS = {f.name: f for f in dataclasses.fields(ImportSettings)}
+
+
+def _schema(name: str) -> dict:
+    """Default and range of an ImportSettings field, for its operator property (one schema)."""
+    lo, hi = _FIELDS[name].metadata["range"]
+    return {"default": getattr(_DEFAULTS, name), "min": lo, "max": hi}
 
 
 class ImportSettingsProps:
     """The :class:`~.look.ImportSettings` fields as operator properties (same names)."""
 
     scale: FloatProperty(name="Scale", description="Blender units per millimetre (0.001: real size)",
-                         default=_DEFAULTS.scale, min=1e-6, max=1000.0, precision=4, step=0.01)
+                         **_schema("scale"), precision=4, step=0.01)
     intensity: EnumProperty(
         name="Intensities", default="AUTO",
         items=[("AUTO", "Automatic", "Hounsfield window for CT in HU, robust percentiles otherwise"),
                ("HU", "HU window", "CT in Hounsfield units: map the HU window to density 0..1"),
                ("PERCENTILE", "Percentiles", "Uncalibrated data: map two percentiles of the values to 0..1")])
-    hu_low: FloatProperty(name="HU low", default=_DEFAULTS.hu_low, min=-5000, max=5000)
-    hu_high: FloatProperty(name="HU high", default=_DEFAULTS.hu_high, min=-5000, max=5000)
-    percentile_low: FloatProperty(name="Low percentile", default=_DEFAULTS.percentile_low, min=0.0, max=100.0)
-    percentile_high: FloatProperty(name="High percentile", default=_DEFAULTS.percentile_high, min=0.0, max=100.0)
+    hu_low: FloatProperty(name="HU low", **_schema("hu_low"))
+    hu_high: FloatProperty(name="HU high", **_schema("hu_high"))
+    percentile_low: FloatProperty(name="Low percentile", **_schema("percentile_low"))
+    percentile_high: FloatProperty(name="High percentile", **_schema("percentile_high"))
     air_threshold: FloatProperty(name="Air threshold", description="Density below this is empty air "
-                                 "(inactive voxels, not stored)", default=_DEFAULTS.air_threshold, min=0.0, max=0.9)
+                                 "(inactive voxels, not stored)", **_schema("air_threshold"))
     smoothing: FloatProperty(name="Normal smoothing", description="Gaussian sigma of the gradient, in voxels",
-                             default=_DEFAULTS.smoothing, min=0.3, max=5.0)
+                             **_schema("smoothing"))
     orientation: EnumProperty(name="Orientation", items=_ORIENTATIONS, default="FILE",
                               description="Override the file's axis directions (for files whose metadata is wrong)")
     keep_origin: BoolProperty(name="Keep scanner origin", default=_DEFAULTS.keep_origin,
@@ -189,6 +196,7 @@ class _ModalImport:
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel()
             self._status(context, "Cancelling import...")
+            return {"RUNNING_MODAL"}   # Esc is ours while importing
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         if not job.done:
