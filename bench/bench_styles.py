@@ -3,7 +3,7 @@
 
 Renders the bundled CThead with each shading style on the bone level (default look otherwise) and
 with the plain transfer-function DVR material (shader_nodes.dvr), same scene and render settings,
-in one process; each render is done twice and the second is timed (the first compiles shaders).
+in one process; each case is rendered once untimed (shader compilation), then ``--repeat`` times.
 Prints seconds and the ratio style / plain DVR per engine. Target: every style <= 1.3x.
 EEVEE here runs on the CPU through Mesa (llvmpipe): its times are not GPU times.
 """
@@ -26,6 +26,7 @@ def main():
     ap.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
     ap.add_argument("--engines", default="CYCLES,EEVEE")
     ap.add_argument("--sample", default="CT_HEAD")
+    ap.add_argument("--repeat", type=int, default=3, help="timed renders per case (the median is shown)")
     args = ap.parse_args()
 
     import bpy
@@ -46,26 +47,41 @@ def main():
                                               scene.scan_meta(obj)["scale"])
     out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
 
-    def timed(engine, look, material):
+    def setup(engine, look, material):
         obj.data.materials[0] = material
         if look is not None:
             scene.apply_look(obj, look)
         scene.configure_render(sc, obj, args.quality, engine, look)
-        scene.render_to_file(sc, out)
+
+    def once():
         t = time.perf_counter()
         scene.render_to_file(sc, out)
         return time.perf_counter() - t
 
-    print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}")
+    def compare(engine, look):
+        """Median times of plain DVR and of ``look``, rendered alternately (the machine's drift
+        hits both alike); each is rendered once untimed first (shader compilation)."""
+        dvr_t, npr_t = [], []
+        for i in range(args.repeat + 1):
+            setup(engine, None, dvr_mat)
+            t = once()
+            if i:
+                dvr_t.append(t)
+            setup(engine, look, npr_mat)
+            t = once()
+            if i:
+                npr_t.append(t)
+        return sorted(dvr_t)[len(dvr_t) // 2], sorted(npr_t)[len(npr_t) // 2]
+
+    print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}, median of {args.repeat}")
+    print(f"{'engine':7} {'style':10} {'DVR s':>7} {'style s':>8} {'ratio':>6}")
     for engine in args.engines.split(","):
-        base = timed(engine, None, dvr_mat)
-        print(f"{engine:7} {'plain DVR':10} {base:7.2f} s  1.00x", flush=True)
         for style in SHADING_STYLES:
             look = Look()
             look.levels[0].shading = style
-            t = timed(engine, look.validate(), npr_mat)
+            base, t = compare(engine, look.validate())
             # EEVEE with hatching uses smaller froxels (tile 1-2 px) by design; its ratio includes that
-            print(f"{engine:7} {style:10} {t:7.2f} s  {t / base:4.2f}x", flush=True)
+            print(f"{engine:7} {style:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x", flush=True)
 
 
 if __name__ == "__main__":

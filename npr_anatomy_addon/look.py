@@ -473,8 +473,9 @@ class RenderSettings:
 
 def default_levels() -> list:
     """Focus + context: bone with Phong and contours; skin desaturated, unshaded, no contours."""
-    bone = LevelStyle(name="bone", min_density=0.46, shading="PHONG")
-    skin = LevelStyle(name="skin", min_density=0.0, shading="PHONG",
+    # bone surfaces are clean: no gradient gate needed (and the gradient grid is then not read)
+    bone = LevelStyle(name="bone", min_density=0.46, shading="PHONG", contours=Contours(gradient_gate=0.0))
+    skin = LevelStyle(name="skin", min_density=0.0, shading="NONE",
                       contours=Contours(enabled=False), abstraction=Abstraction(saturation=True, saturation_factor=1.6))
     return [bone, skin]
 

@@ -63,7 +63,9 @@ def level_structure(level) -> str:
 
     Parts that are off are left out of the group (no cost per sample); toggling them rebuilds the
     level's group, like a style switch. Everything else is a socket value."""
-    return f"{level.shading}|contours={int(level.contours.enabled)}|saturation={int(level.abstraction.saturation)}"
+    c = level.contours
+    gated = int(c.enabled and c.gradient_gate > 0)
+    return f"{level.shading}|contours={int(c.enabled)}|gate={gated}|saturation={int(level.abstraction.saturation)}"
 
 
 def level_values(level) -> dict:
@@ -197,9 +199,11 @@ def build_level_group(name: str, level):
     if level.contours.enabled:
         # contours: |n.v| <= t, gated by the gradient magnitude (no lines in noisy soft tissue)
         edge = b.math("LESS_THAN", b.math("ABSOLUTE", gi.outputs["NdotV"]), gi.outputs["Contour Threshold"])
-        gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
-                            b.math("ADD", gi.outputs["Contour Gate"], 0.1))
-        w = b.math("MULTIPLY", b.math("MULTIPLY", edge, gate), gi.outputs["Contour Strength"])
+        if level.contours.gradient_gate > 0:   # with gate 0 the gradient grid is not even read
+            gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
+                                b.math("ADD", gi.outputs["Contour Gate"], 0.1))
+            edge = b.math("MULTIPLY", edge, gate)
+        w = b.math("MULTIPLY", edge, gi.outputs["Contour Strength"])
         col = b.mix(w, col, gi.outputs["Contour Color"])
     b.column()
     if level.abstraction.saturation:
@@ -352,7 +356,7 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
     b.feed(add.inputs[1], absorb.outputs[0])
     # Transparent samples (air, clear soft tissue) skip the style stacks: Cycles does not evaluate
     # the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations.
-    visible = b.math("GREATER_THAN", ext, 0.0, name="NPR Visible")
+    visible = b.math("GREATER_THAN", ramp.outputs["Alpha"], 0.01, name="NPR Visible")
     gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
     b.feed(gate.inputs["Fac"], visible)
     b.feed(gate.inputs[2], add.outputs[0])
