@@ -27,6 +27,7 @@ def main():
     ap.add_argument("--engines", default="CYCLES,EEVEE")
     ap.add_argument("--sample", default="CT_HEAD")
     ap.add_argument("--repeat", type=int, default=3, help="timed renders per case (the median is shown)")
+    ap.add_argument("--styles", default=None, help="comma-separated subset of the shading styles")
     args = ap.parse_args()
 
     import bpy
@@ -47,10 +48,11 @@ def main():
                                               scene.scan_meta(obj)["scale"])
     out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
 
-    def setup(engine, look, material):
+    def setup(engine, look, material, apply=True):
         obj.data.materials[0] = material
-        if look is not None:
+        if apply:
             scene.apply_look(obj, look)
+        # the same render settings for both (e.g. EEVEE's 1-2 px froxels when the look hatches)
         scene.configure_render(sc, obj, args.quality, engine, look)
 
     def once():
@@ -63,7 +65,7 @@ def main():
         hits both alike); each is rendered once untimed first (shader compilation)."""
         dvr_t, npr_t = [], []
         for i in range(args.repeat + 1):
-            setup(engine, None, dvr_mat)
+            setup(engine, look, dvr_mat, apply=False)
             t = once()
             if i:
                 dvr_t.append(t)
@@ -76,11 +78,10 @@ def main():
     print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}, median of {args.repeat}")
     print(f"{'engine':7} {'style':10} {'DVR s':>7} {'style s':>8} {'ratio':>6}")
     for engine in args.engines.split(","):
-        for style in SHADING_STYLES:
+        for style in (args.styles.split(",") if args.styles else SHADING_STYLES):
             look = Look()
             look.levels[0].shading = style
             base, t = compare(engine, look.validate())
-            # EEVEE with hatching uses smaller froxels (tile 1-2 px) by design; its ratio includes that
             print(f"{engine:7} {style:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x", flush=True)
 
 
