@@ -77,6 +77,13 @@ def check_fields(obj):
     return obj
 
 
+class Checked:
+    """Settings whose every rule is in their field declarations."""
+
+    def validate(self):
+        return check_fields(self)
+
+
 # --------------------------------------------------------------------------------------------
 # Import
 # --------------------------------------------------------------------------------------------
@@ -286,7 +293,7 @@ def _thresholds(name, value, count=(1, 4)):
 
 
 @dataclass
-class Contours:
+class Contours(Checked):
     """Darken samples whose normal turns away from the viewer: |n.v| <= threshold."""
 
     enabled: bool = flag(True)
@@ -295,19 +302,13 @@ class Contours:
     strength: float = num(0.9, 0.0, 1.0)
     gradient_gate: float = num(0.12, 0.0, 1.0)   # only where the normalised gradient magnitude exceeds this
 
-    def validate(self):
-        return check_fields(self)
-
 
 @dataclass
-class Phong:
+class Phong(Checked):
     ambient: float = num(0.3, 0.0, 2.0)
     diffuse: float = num(0.75, 0.0, 2.0)
     specular: float = num(0.25, 0.0, 2.0)
     shininess: float = num(24.0, 1.0, 512.0)
-
-    def validate(self):
-        return check_fields(self)
 
 
 @dataclass
@@ -332,16 +333,13 @@ class Toon:
 
 
 @dataclass
-class TwoTone:
+class TwoTone(Checked):
     """Gooch-style: mix(cool, warm, (1 + n.l) / 2) + specular, clamped to 1."""
 
     cool: tuple = colour((0.12, 0.25, 0.78))
     warm: tuple = colour((0.98, 0.62, 0.18))
     specular: float = num(0.25, 0.0, 2.0)
     shininess: float = num(24.0, 1.0, 512.0)
-
-    def validate(self):
-        return check_fields(self)
 
 
 @dataclass
@@ -383,14 +381,11 @@ class XToon:
 
 
 @dataclass
-class Abstraction:
+class Abstraction(Checked):
     """Saturation variation: HSV saturation divided by ``saturation_factor``."""
 
     saturation: bool = flag(False)
     saturation_factor: float = num(2.0, 1.0, 100.0)
-
-    def validate(self):
-        return check_fields(self)
 
 
 _STYLE_PARTS = {"contours": Contours, "phong": Phong, "toon": Toon, "two_tone": TwoTone,
@@ -463,12 +458,9 @@ QUALITIES = ("DRAFT", "FINAL")
 
 
 @dataclass
-class RenderSettings:
+class RenderSettings(Checked):
     engine: str = choice("CYCLES", ENGINES)
     quality: str = choice("FINAL", QUALITIES)
-
-    def validate(self):
-        return check_fields(self)
 
 
 def default_levels() -> list:
