@@ -2,6 +2,7 @@
 """Command line: ``python -m npr_anatomy_addon COMMAND ...`` (with the ``bpy`` module).
 
 Commands
+  render   render illustration config files (TOML, see sample_configs/), optionally for other scans
   demo     render the demo illustration of a bundled sample scan to a PNG
   gallery  render every style on the bundled CT head into one contact sheet
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
@@ -16,6 +17,8 @@ import os
 import sys
 import time
 
+from .errors import NprAnatomyError
+
 
 def _parser():
     from .samples import DEFAULT_SAMPLE, SAMPLES
@@ -23,6 +26,17 @@ def _parser():
     ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
+    ren = sub.add_parser("render", help="render config files; --scan applies each look to other scans")
+    ren.add_argument("configs", nargs="+", help="config files (.toml)")
+    ren.add_argument("--scan", action="append", default=[], metavar="PATH",
+                     help="render for this scan instead of the config's (repeatable: one look, many scans)")
+    ren.add_argument("--output", default=None,
+                     help="PNG path (one image) or folder (several); default: beside each config")
+    ren.add_argument("--size", default="1024x1024", help="WxH in pixels (default %(default)s)")
+    ren.add_argument("--view", default="ANTERIOR",
+                     choices=("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR"))
+    ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
+    ren.add_argument("--cache-dir", default=None)
     demo = sub.add_parser("demo", help="render the demo illustration from a bundled sample scan")
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
@@ -96,6 +110,64 @@ def _print_progress(fraction, message):
         print(f"  {fraction * 100:5.1f}%  {message}", flush=True)
 
 
+def _size(text: str):
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+        if w < 8 or h < 8 or w > 16384 or h > 16384:
+            raise ValueError
+    except ValueError:
+        raise NprAnatomyError(f"--size {text!r}: expected WxH, e.g. 1024x768 (8 to 16384 pixels)") from None
+    return w, h
+
+
+def cmd_render(args) -> int:
+    import bpy
+
+    from . import config, pipeline, scene
+
+    size = _size(args.size)
+    jobs = []
+    for cfg in args.configs:
+        ill = config.load(cfg)
+        for scan in (args.scan or [ill.scan]):
+            jobs.append((cfg, ill, os.path.abspath(scan)))
+    for i, (cfg, ill, scan) in enumerate(jobs):
+        stem = os.path.splitext(os.path.basename(cfg))[0]
+        if args.scan:
+            stem += "-" + os.path.basename(scan.rstrip("/\\")).split(".")[0]
+        if args.output and (len(jobs) == 1 and args.output.lower().endswith(".png")):
+            out = args.output
+        else:
+            folder = args.output or os.path.dirname(os.path.abspath(cfg))
+            out = os.path.join(folder, stem + ".png")
+        jobs[i] = (cfg, ill, scan, out)
+        _check_output(out)
+    failures = []
+    t_all = time.perf_counter()
+    for n, (cfg, ill, scan, out) in enumerate(jobs, 1):
+        t = time.perf_counter()
+        try:
+            bpy.ops.wm.read_factory_settings(use_empty=True)
+            sc = bpy.context.scene
+            prepared = pipeline.prepare_volume(scan, ill.import_settings, args.cache_dir)
+            obj = scene.create_scan_object(prepared, sc.collection, look=ill.look)
+            sc.render.resolution_x, sc.render.resolution_y = size
+            scene.configure_render(sc, obj, ill.look.render.quality, ill.look.render.engine, ill.look)
+            scene.frame_camera(sc, obj, args.view)
+            scene.render_to_file(sc, os.path.abspath(out))
+        except NprAnatomyError as exc:
+            if not args.keep_going:
+                raise
+            failures.append(f"{cfg} x {scan}: {exc}")
+            print(f"[{n}/{len(jobs)}] FAILED {cfg} x {scan}: {exc}", file=sys.stderr, flush=True)
+            continue
+        print(f"[{n}/{len(jobs)}] {out} ({os.path.basename(cfg)} x {os.path.basename(scan.rstrip('/'))}, "
+              f"{time.perf_counter() - t:.1f} s)", flush=True)
+    print(f"rendered {len(jobs) - len(failures)} of {len(jobs)} images in {time.perf_counter() - t_all:.1f} s"
+          + (f"; {len(failures)} failed" if failures else ""))
+    return 1 if failures else 0
+
+
 def cmd_gallery(args) -> int:
     from .gallery import render_gallery
 
@@ -133,11 +205,10 @@ def cmd_import(args) -> int:
 
 
 def main(argv=None) -> int:
-    from .errors import NprAnatomyError
-
     args = _parser().parse_args(argv)
     try:
-        return {"demo": cmd_demo, "gallery": cmd_gallery, "import": cmd_import}[args.command](args)
+        return {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery,
+                "import": cmd_import}[args.command](args)
     except (NprAnatomyError, PermissionError) as exc:
         return _fail(str(exc))
 

@@ -1,0 +1,108 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Config files: the shipped samples load and round-trip; bad files say which key is wrong."""
+
+from __future__ import annotations
+
+import glob
+import os
+
+import pytest
+
+from conftest import ROOT
+from npr_anatomy_addon import config
+from npr_anatomy_addon.look import LookError
+
+SAMPLES = sorted(glob.glob(os.path.join(ROOT, "sample_configs", "*.toml")))
+BASE = os.path.join(ROOT, "sample_configs", "focus_context_skull.toml")
+
+
+def test_samples_exist_load_and_round_trip(tmp_path):
+    assert len(SAMPLES) >= 8
+    for path in SAMPLES:
+        ill = config.load(path)
+        assert os.path.exists(ill.scan), ill.scan
+        copy = tmp_path / os.path.basename(path)
+        config.save(ill, copy)
+        again = config.load(copy)
+        assert again.look.to_dict() == ill.look.to_dict()
+        assert again.import_settings.to_dict() == ill.import_settings.to_dict()
+        assert again.scan == ill.scan
+
+
+def _bad(tmp_path, old, new):
+    text = open(BASE, encoding="utf-8").read()
+    assert old in text, old
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(LookError) as info:
+        config.load(path)
+    msg = str(info.value)
+    assert str(path) in msg
+    return msg
+
+
+def test_bad_values_name_the_key(tmp_path):
+    assert "look.levels[0].shading: 'TOOM'" in _bad(tmp_path, 'shading = "PHONG"', 'shading = "TOOM"')
+    msg = _bad(tmp_path, "color = [0.06, 0.04, 0.03]", "color = [0.06, 0.04]")
+    assert "contours.color: expected a colour of 3 components" in msg
+    assert "contours.threshold: 1.5 is out of range" in _bad(tmp_path, "threshold = 0.3", "threshold = 1.5")
+    assert "unknown key(s) 'colour'" in _bad(tmp_path, "strength = 0.9", "colour = 0.9")
+    assert "scan: unknown key(s) 'file'" in _bad(tmp_path, 'path = "', 'file = "')
+    assert "scan.path: missing" in _bad(tmp_path, 'path = "../npr_anatomy_addon/data/samples/ct_head/CThead.mha"\n', "")
+    assert "not valid TOML" in _bad(tmp_path, "[look]", "[look")
+    assert "scan.import.orientation" in _bad(tmp_path, 'orientation = "LPI"', 'orientation = "LPX"')
+
+
+def test_relative_scan_path_resolves_against_config_folder(tmp_path):
+    sub = tmp_path / "figs"
+    sub.mkdir()
+    text = open(BASE, encoding="utf-8").read().replace(
+        'path = "../npr_anatomy_addon/data/samples/ct_head/CThead.mha"', 'path = "scans/head.mha"')
+    (sub / "fig.toml").write_text(text)
+    assert config.load(sub / "fig.toml").scan == str(sub / "scans" / "head.mha")
+    with pytest.raises(LookError, match="config file not found"):
+        config.load(tmp_path / "none.toml")
+
+
+def _cli(*args, cwd=ROOT):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "npr_anatomy_addon", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_render_batch_two_configs_two_scans(tmp_path):
+    from conftest import HEAD_SMALL
+    from PIL import Image
+
+    import numpy as np
+
+    head_copy = tmp_path / "other" / "head2.mha"
+    head_copy.parent.mkdir()
+    import SimpleITK as sitk
+
+    sitk.WriteImage(sitk.ReadImage(HEAD_SMALL)[:, :, 10:80], str(head_copy))
+    configs = [os.path.join(ROOT, "sample_configs", n) for n in ("toon_bone.toml", "two_tone_head.toml")]
+    r = _cli("render", *configs, "--scan", HEAD_SMALL, "--scan", str(head_copy), "--output", str(tmp_path / "out"),
+             "--size", "48x40", "--cache-dir", str(tmp_path / "cache"))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "[4/4]" in r.stdout and "rendered 4 of 4 images" in r.stdout
+    names = sorted(os.listdir(tmp_path / "out"))
+    assert names == ["toon_bone-head2.png", "toon_bone-headsq.png", "two_tone_head-head2.png",
+                     "two_tone_head-headsq.png"]
+    im = np.asarray(Image.open(tmp_path / "out" / "toon_bone-headsq.png"))
+    assert im.shape == (40, 48, 4) and im[..., 3].max() == 255 and im[0, 0, 3] == 0
+
+
+def test_render_bad_input_exits_non_zero_with_message(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(open(BASE, encoding="utf-8").read().replace('shading = "PHONG"', 'shading = "TOOM"', 1))
+    r = _cli("render", str(bad), "--output", str(tmp_path / "x.png"))
+    assert r.returncode == 1 and "bad.toml" in r.stderr and "'TOOM'" in r.stderr
+    assert not (tmp_path / "x.png").exists()
+    r = _cli("render", BASE, "--scan", str(tmp_path / "missing.mha"), "--output", str(tmp_path / "o"),
+             "--size", "32x32", "--keep-going")
+    assert r.returncode == 1 and "missing.mha: file not found" in r.stderr and "0 of 1" in r.stdout
+    r = _cli("render", BASE, "--size", "big")
+    assert r.returncode == 1 and "--size 'big'" in r.stderr

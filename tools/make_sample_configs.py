@@ -1,0 +1,47 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Write sample_configs/*.toml: the dissertation's looks on the bundled CT head.
+
+    python tools/make_sample_configs.py
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from npr_anatomy_addon.config import Illustration, save  # noqa: E402
+from npr_anatomy_addon.gallery import _look  # noqa: E402
+from npr_anatomy_addon.look import ImportSettings, Look  # noqa: E402
+from npr_anatomy_addon.samples import SAMPLES  # noqa: E402
+
+OUT = os.path.join(ROOT, "sample_configs")
+
+
+def looks():
+    hatched = _look("HATCHING", True)
+    hatched.levels[0].hatching.spacing = 5.0
+    return {
+        "focus_context_skull": Look().validate(),
+        "toon_bone": _look("TOON", True, tf__opacity=0.0),
+        "two_tone_head": _look("TWO_TONE", True, skin="TWO_TONE"),
+        "hatched_skull": hatched,
+        "xtoon_skin_opacity_0.02": _look("PHONG", True, skin="XTOON", tf__opacity=0.02),
+        "xtoon_skin_opacity_0.08": _look("PHONG", True, skin="XTOON", tf__opacity=0.08),
+        "xtoon_skin_opacity_0.25": _look("PHONG", True, skin="XTOON", tf__opacity=0.25),
+        "phong_bone_xtoon_skin": _look("PHONG", True, skin="XTOON"),
+    }
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    head = SAMPLES["CT_HEAD"]
+    for name, look in looks().items():
+        ill = Illustration(head.path, ImportSettings(orientation=head.orientation), look)
+        print("wrote", save(ill, os.path.join(OUT, f"{name}.toml")))
+
+
+if __name__ == "__main__":
+    main()
