@@ -32,8 +32,8 @@ def _parser():
                      help="render for this scan instead of the config's (repeatable: one look, many scans)")
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
-    ren.add_argument("--size", default="1024x1024", help="WxH in pixels (default %(default)s)")
-    ren.add_argument("--view", default="ANTERIOR",
+    ren.add_argument("--size", default=None, help="WxH in pixels (default: the config's [output] size)")
+    ren.add_argument("--view", default=None, help="view preset (default: the config's [camera] view)",
                      choices=("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR"))
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
     ren.add_argument("--cache-dir", default=None)
@@ -125,7 +125,7 @@ def cmd_render(args) -> int:
 
     from . import config, pipeline, scene
 
-    size = _size(args.size)
+    size = _size(args.size) if args.size else None
     jobs = []
     for cfg in args.configs:
         ill = config.load(cfg)
@@ -151,10 +151,16 @@ def cmd_render(args) -> int:
             sc = bpy.context.scene
             prepared = pipeline.prepare_volume(scan, ill.import_settings, args.cache_dir)
             obj = scene.create_scan_object(prepared, sc.collection, look=ill.look)
-            sc.render.resolution_x, sc.render.resolution_y = size
+            sc.render.resolution_x, sc.render.resolution_y = size or ill.output.size
             scene.configure_render(sc, obj, ill.look.render.quality, ill.look.render.engine, ill.look)
-            scene.frame_camera(sc, obj, args.view)
-            scene.render_to_file(sc, os.path.abspath(out))
+            scene.set_background(sc, ill.output.background)
+            cam = ill.camera
+            scene.frame_camera(sc, obj, args.view or cam.view, azimuth=cam.azimuth, elevation=cam.elevation,
+                               zoom=cam.zoom)
+            # the image records how it was made: the config as applied, with this scan
+            made = config.Illustration(scan, ill.import_settings, ill.look, ill.camera, ill.output)
+            note = config.dumps(config.to_dict(made))
+            scene.render_to_file(sc, os.path.abspath(out), note=note, dpi=ill.output.dpi)
         except NprAnatomyError as exc:
             if not args.keep_going:
                 raise

@@ -18,14 +18,48 @@ config file's folder.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import tomllib
 from dataclasses import dataclass, field
 
-from .look import ImportSettings, Look, LookError
+from .look import ImportSettings, Look, LookError, _color, _from_dict, check_fields, choice, num
 
 FORMAT_VERSION = 1
+VIEWS = ("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR")
+
+
+@dataclass
+class Camera:
+    """A view preset, then an orbit around the scan (degrees) and a zoom (2 = twice as close)."""
+
+    view: str = choice("ANTERIOR", VIEWS)
+    azimuth: float = num(0.0, -360.0, 360.0)      # about the body axis, positive towards the patient's left
+    elevation: float = num(0.0, -89.0, 89.0)      # up (towards superior)
+    zoom: float = num(1.0, 0.1, 20.0)
+
+    def validate(self):
+        return check_fields(self)
+
+
+@dataclass
+class Output:
+    """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour)."""
+
+    size: list = field(default_factory=lambda: [1024, 1024])
+    dpi: float = num(300.0, 1.0, 10000.0)
+    background: object = "TRANSPARENT"
+
+    def validate(self):
+        check_fields(self)
+        if (not isinstance(self.size, (list, tuple)) or len(self.size) != 2
+                or not all(isinstance(v, int) and not isinstance(v, bool) and 8 <= v <= 16384 for v in self.size)):
+            raise LookError(f"size: expected [width, height] in pixels (8 to 16384), got {self.size!r}")
+        self.size = list(self.size)
+        if self.background != "TRANSPARENT":
+            self.background = _color("background", self.background)
+        return self
 
 
 @dataclass
@@ -33,12 +67,19 @@ class Illustration:
     scan: str = ""                                   # absolute path after loading
     import_settings: ImportSettings = field(default_factory=ImportSettings)
     look: Look = field(default_factory=Look)
+    camera: Camera = field(default_factory=Camera)
+    output: Output = field(default_factory=Output)
 
     def validate(self):
         if not isinstance(self.scan, str) or not self.scan:
             raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
         self.import_settings.validate()
         self.look.validate()
+        for key in ("camera", "output"):
+            try:
+                getattr(self, key).validate()
+            except LookError as exc:
+                raise LookError(f"{key}.{exc}") from None
         return self
 
 
@@ -59,7 +100,7 @@ def load(path) -> Illustration:
 
 
 def from_dict(data: dict, base_dir: str) -> Illustration:
-    known = {"format", "scan", "look"}
+    known = {"format", "scan", "look", "camera", "output"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise LookError(f"unknown key(s) {', '.join(map(repr, unknown))}; known keys: {', '.join(sorted(known))}")
@@ -76,7 +117,9 @@ def from_dict(data: dict, base_dir: str) -> Illustration:
     scan_path = os.path.normpath(os.path.join(base_dir, os.path.expanduser(scan["path"])))
     imp = ImportSettings.from_dict(scan.get("import", {}), "scan.import")
     look = Look.from_dict(data.get("look", {}), "look")
-    return Illustration(scan_path, imp, look).validate()
+    camera = _from_dict(Camera, data.get("camera", {}), "camera")
+    output = _from_dict(Output, data.get("output", {}), "output")
+    return Illustration(scan_path, imp, look, camera, output).validate()
 
 
 def to_dict(ill: Illustration, base_dir: str | None = None) -> dict:
@@ -88,7 +131,9 @@ def to_dict(ill: Illustration, base_dir: str | None = None) -> dict:
             pass
     return {"format": FORMAT_VERSION,
             "scan": {"path": scan.replace(os.sep, "/"), "import": ill.import_settings.to_dict()},
-            "look": ill.look.to_dict()}
+            "look": ill.look.to_dict(),
+            "camera": dataclasses.asdict(ill.camera),
+            "output": {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(ill.output).items()}}
 
 
 def save(ill: Illustration, path) -> str:

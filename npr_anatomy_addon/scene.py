@@ -143,10 +143,12 @@ VIEWS = {
 }
 
 
-def frame_camera(scene, obj, view: str = "ANTERIOR", margin: float = 1.08, camera=None):
+def frame_camera(scene, obj, view: str = "ANTERIOR", margin: float = 1.08, camera=None,
+                 azimuth: float = 0.0, elevation: float = 0.0, zoom: float = 1.0):
     """Point a camera at ``obj`` from ``view`` so the whole scan fits the frame; returns the camera.
 
-    Works at any Blender scale: distance and clipping follow the scan's size.
+    ``azimuth``/``elevation`` (degrees) orbit from the preset about the vertical axis and upwards;
+    ``zoom`` > 1 moves closer. Works at any Blender scale: distance and clipping follow the scan's size.
     """
     lo, hi = world_bounds(obj, "tissue_bounds")
     centre = (lo + hi) / 2
@@ -168,12 +170,16 @@ def frame_camera(scene, obj, view: str = "ANTERIOR", margin: float = 1.08, camer
     direction = VIEWS[view].copy()
     # horizontal views keep the head up; views along the body axis keep the face at the top
     up = Vector((0, 0, 1)) if abs(direction.z) < 0.9 else Vector((0, -1, 0))
+    if azimuth or elevation:
+        direction = Matrix.Rotation(math.radians(azimuth), 3, up) @ direction
+        side = direction.cross(up).normalized()
+        direction = Matrix.Rotation(math.radians(elevation), 3, side) @ direction
     rot = _look_rotation(-direction, up)
     # fit the box's corners: in camera axes (right, up, back), each needs |x| <= tx * depth
     corners = [Vector((x, y, z)) - centre for x in (lo.x, hi.x) for y in (lo.y, hi.y) for z in (lo.z, hi.z)]
     inv = rot.transposed()
     cam_pts = [inv @ c for c in corners]
-    distance = max(max(abs(p.x) / tx + p.z, abs(p.y) / ty + p.z) for p in cam_pts) * margin
+    distance = max(max(abs(p.x) / tx + p.z, abs(p.y) / ty + p.z) for p in cam_pts) * margin / zoom
     camera.location = centre + direction * distance
     camera.rotation_euler = rot.to_euler()
     radius = (hi - lo).length / 2
@@ -228,10 +234,38 @@ def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYC
     return scene
 
 
-def render_to_file(scene, path: str, size: tuple[int, int] | None = None):
-    """Render the scene's camera to an RGBA PNG at ``path`` (folders are created)."""
+def set_background(scene, background):
+    """"TRANSPARENT" (film transparency, for compositing) or an (r, g, b) colour, exact in the image."""
+    if background == "TRANSPARENT":
+        scene.render.film_transparent = True
+        return
+    scene.render.film_transparent = False
+    world = scene.world or bpy.data.worlds.new("NPR Anatomy Background")
+    scene.world = world
+    tree = world.node_tree
+    if tree is None:
+        world.use_nodes = True
+        tree = world.node_tree
+    bg = next((n for n in tree.nodes if n.type == "BACKGROUND"), None) or tree.nodes.new("ShaderNodeBackground")
+    out = next((n for n in tree.nodes if n.type == "OUTPUT_WORLD"), None) or tree.nodes.new("ShaderNodeOutputWorld")
+    tree.links.new(bg.outputs[0], out.inputs["Surface"])
+    bg.inputs["Color"].default_value = (*background, 1.0)
+    bg.inputs["Strength"].default_value = 1.0
+
+
+def render_to_file(scene, path: str, size: tuple[int, int] | None = None, note: str | None = None,
+                   dpi: float | None = None):
+    """Render the scene's camera to an RGBA PNG at ``path`` (folders are created).
+
+    ``note`` goes into the PNG's metadata (an iTXt chunk "npr_anatomy_config", e.g. the config the
+    image was made from); ``dpi`` sets its print resolution.
+    """
     if size:
         scene.render.resolution_x, scene.render.resolution_y = size
+    r = scene.render
+    r.use_stamp = False          # never burn text into the picture
+    if dpi:
+        r.ppm_factor, r.ppm_base = dpi / 0.0254, 1.0
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_mode = "RGBA"
@@ -239,4 +273,8 @@ def render_to_file(scene, path: str, size: tuple[int, int] | None = None):
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     scene.render.filepath = path
     bpy.ops.render.render(write_still=True, scene=scene.name)
+    if note is not None:
+        from .pngmeta import CONFIG_KEY, add_text
+
+        add_text(path, CONFIG_KEY, note)
     return path

@@ -106,3 +106,60 @@ def test_render_bad_input_exits_non_zero_with_message(tmp_path):
     assert r.returncode == 1 and "missing.mha: file not found" in r.stderr and "0 of 1" in r.stdout
     r = _cli("render", BASE, "--size", "big")
     assert r.returncode == 1 and "--size 'big'" in r.stderr
+
+
+def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
+    import tomllib
+
+    from PIL import Image
+
+    import numpy as np
+
+    text = open(BASE, encoding="utf-8").read()
+    text = text.replace('background = "TRANSPARENT"', "background = [0.2, 0.4, 0.6]")
+    text = text.replace("dpi = 300.0", "dpi = 600.0").replace("size = [1024, 1024]", "size = [40, 32]")
+    text = text.replace('path = "../npr_anatomy_addon', 'path = "' + ROOT + '/npr_anatomy_addon')
+    text = text.replace("ct_head/CThead.mha", "ct_head_small/headsq.mhd")
+    cfg = tmp_path / "fig.toml"
+    cfg.write_text(text)
+    out = tmp_path / "fig.png"
+    r = _cli("render", str(cfg), "--output", str(out), "--cache-dir", str(tmp_path / "c"))
+    assert r.returncode == 0, r.stderr[-2000:]
+    im = Image.open(out)
+    assert im.size == (40, 32) and round(im.info["dpi"][0]) == 600
+    px = np.asarray(im.convert("RGBA"))
+    assert np.abs(px[0, 0].astype(int) - (124, 170, 203, 255)).max() <= 1, "sRGB of (0.2, 0.4, 0.6), opaque"
+    from npr_anatomy_addon.pngmeta import CONFIG_KEY, read_text
+
+    assert im.text[CONFIG_KEY] == read_text(out)[CONFIG_KEY]   # a standard chunk other tools read
+    made = config.from_dict(tomllib.loads(read_text(out)[CONFIG_KEY]), str(tmp_path))
+    again = config.load(cfg)
+    assert made.look.to_dict() == again.look.to_dict() and made.scan == again.scan
+    # the same config renders the same image again (fixed seeds)
+    out2 = tmp_path / "fig2.png"
+    assert _cli("render", str(cfg), "--output", str(out2), "--cache-dir", str(tmp_path / "c")).returncode == 0
+    assert np.array_equal(np.asarray(Image.open(out2)), np.asarray(Image.open(out)))
+
+
+def test_camera_orbit_matches_the_view_presets(fresh):
+    """Azimuth 90 from the front is the view from the patient's left; elevation 89 looks from above."""
+    import bpy
+    from mathutils import Vector
+
+    from conftest import HEAD_SMALL
+    from npr_anatomy_addon import scene as scene_mod
+    from npr_anatomy_addon.look import ImportSettings
+    from npr_anatomy_addon.pipeline import prepare_volume
+
+    obj = scene_mod.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI")))
+    sc = bpy.context.scene
+    lo, hi = scene_mod.world_bounds(obj, "tissue_bounds")
+    centre = (lo + hi) / 2
+    cam = scene_mod.frame_camera(sc, obj, "ANTERIOR", azimuth=90.0)
+    d = (cam.location - centre).normalized()
+    assert (d - Vector((1, 0, 0))).length < 1e-6
+    cam = scene_mod.frame_camera(sc, obj, "ANTERIOR", elevation=89.0)
+    assert (cam.location - centre).normalized().z > 0.99
+    far = (scene_mod.frame_camera(sc, obj, "LEFT").location - centre).length
+    near = (scene_mod.frame_camera(sc, obj, "LEFT", zoom=2.0).location - centre).length
+    assert abs(near - far / 2) < 1e-6
