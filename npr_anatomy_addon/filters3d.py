@@ -38,6 +38,20 @@ def _summed(a: np.ndarray) -> np.ndarray:
     return s
 
 
+def _box_sum(t, lo, hi, shape):
+    """Sums over the boxes [lo + i, hi + i) (per axis, i = every voxel) from a summed-volume table."""
+    total = 0.0
+    for cz in (0, 1):
+        for cy in (0, 1):
+            for cx in (0, 1):
+                z0 = hi[0] if cz else lo[0]
+                y0 = hi[1] if cy else lo[1]
+                x0 = hi[2] if cx else lo[2]
+                sign = -1.0 if (3 - cz - cy - cx) % 2 else 1.0
+                total = total + sign * t[z0:z0 + shape[0], y0:y0 + shape[1], x0:x0 + shape[2]]
+    return total
+
+
 def kuwahara(volume: np.ndarray, radius: int) -> np.ndarray:
     """3D Kuwahara (octant regions of side radius+1), vectorised."""
     r = int(radius)
@@ -55,20 +69,8 @@ def kuwahara(volume: np.ndarray, radius: int) -> np.ndarray:
         lo = [r - r * (1 - s) for s in octant]
         hi = [l + r + 1 for l in lo]   # exclusive upper bound in the summed table
 
-        def box_sum(t):
-            total = 0.0
-            for cz in (0, 1):
-                for cy in (0, 1):
-                    for cx in (0, 1):
-                        z0 = hi[0] if cz else lo[0]
-                        y0 = hi[1] if cy else lo[1]
-                        x0 = hi[2] if cx else lo[2]
-                        sign = -1.0 if (3 - cz - cy - cx) % 2 else 1.0
-                        total = total + sign * t[z0:z0 + shape[0], y0:y0 + shape[1], x0:x0 + shape[2]]
-            return total
-
-        mean = box_sum(s1) / n
-        var = box_sum(s2) / n - mean * mean
+        mean = _box_sum(s1, lo, hi, shape) / n
+        var = _box_sum(s2, lo, hi, shape) / n - mean * mean
         better = var < best_var
         best_var = np.where(better, var, best_var)
         out = np.where(better, mean, out)

@@ -15,7 +15,7 @@ from PIL import Image
 from npr_anatomy_addon import scene as scene_mod
 from npr_anatomy_addon.look import ImportSettings, Look
 from npr_anatomy_addon.pipeline import prepare_volume
-from phantom import BONE_CENTRE, RADIUS, SHAPE, SOFT_CENTRE, write_phantom
+from phantom import BONE_CENTRE, RADIUS, SOFT_CENTRE, write_phantom
 
 W, H = 256, 128
 
