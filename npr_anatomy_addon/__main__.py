@@ -21,7 +21,8 @@ from .errors import NprAnatomyError
 
 
 def _parser():
-    from .samples import DEFAULT_SAMPLE, SAMPLES
+    from .config import VIEWS
+    from .samples import SAMPLES
 
     ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -34,7 +35,7 @@ def _parser():
                      help="PNG path (one image) or folder (several); default: beside each config")
     ren.add_argument("--size", default=None, help="WxH in pixels (default: the config's [output] size)")
     ren.add_argument("--view", default=None, help="view preset (default: the config's [camera] view)",
-                     choices=("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR"))
+                     choices=VIEWS)
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
     ren.add_argument("--cache-dir", default=None)
     demo = sub.add_parser("demo", help="render the demo illustration from a bundled sample scan")
@@ -57,7 +58,6 @@ def _parser():
     imp.add_argument("--scale", type=float, default=0.001, help="Blender units per mm (default 0.001)")
     imp.add_argument("--cache-dir", default=None)
     imp.add_argument("--blend", default=None, help="also save a .blend with the imported objects")
-    del DEFAULT_SAMPLE
     return ap
 
 
