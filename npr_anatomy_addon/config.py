@@ -24,7 +24,7 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 
-from .look import ImportSettings, Look, LookError, _color, _from_dict, check_fields, choice, num
+from .look import ImportSettings, Look, LookError, _color, _from_dict, check_fields, choice, num, validate_parts
 
 FORMAT_VERSION = 1
 VIEWS = ("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR")
@@ -75,12 +75,7 @@ class Illustration:
             raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
         self.import_settings.validate()
         self.look.validate()
-        for key in ("camera", "output"):
-            try:
-                getattr(self, key).validate()
-            except LookError as exc:
-                raise LookError(f"{key}.{exc}") from None
-        return self
+        return validate_parts(self, {"camera": Camera, "output": Output})
 
 
 def load(path) -> Illustration:

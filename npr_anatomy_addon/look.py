@@ -37,6 +37,23 @@ def _from_dict(cls, data, where: str):
     return obj
 
 
+def validate_parts(obj, parts: dict):
+    """Validate nested settings ``{attribute: class}`` of ``obj`` (dicts become instances), with the
+    attribute's name in front of any error."""
+    for key, cls in parts.items():
+        part = getattr(obj, key)
+        if isinstance(part, dict):
+            part = _from_dict(cls, part, key)
+        elif not isinstance(part, cls):
+            raise LookError(f"{key}: expected a table of settings, got {part!r}")
+        try:
+            part.validate()
+        except LookError as exc:
+            raise LookError(f"{key}.{exc}") from None
+        setattr(obj, key, part)
+    return obj
+
+
 def _number(name, value, lo=-math.inf, hi=math.inf):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise LookError(f"{name}: expected a number, got {value!r}")
@@ -411,18 +428,7 @@ class LevelStyle:
         if not isinstance(self.name, str) or not self.name:
             raise LookError(f"name: expected a non-empty string, got {self.name!r}")
         check_fields(self)
-        for key, cls in _STYLE_PARTS.items():
-            part = getattr(self, key)
-            if isinstance(part, dict):
-                part = _from_dict(cls, part, key)
-            elif not isinstance(part, cls):
-                raise LookError(f"{key}: expected a table of settings, got {part!r}")
-            try:
-                part.validate()
-            except LookError as exc:
-                raise LookError(f"{key}.{exc}") from None
-            setattr(self, key, part)
-        return self
+        return validate_parts(self, _STYLE_PARTS)
 
     def to_dict(self):
         return dataclasses.asdict(self)
@@ -510,16 +516,7 @@ class Look:
             raise LookError(f"levels[{len(levels) - 1}].min_density: the last level must start at 0, got {mins[-1]}")
         self.levels = levels
         _number("level_blend", self.level_blend, 0.0, 0.2)
-        for key, cls in (("lighting", Lighting), ("render", RenderSettings)):
-            part = getattr(self, key)
-            if isinstance(part, dict):
-                part = _from_dict(cls, part, key)
-            try:
-                part.validate()
-            except LookError as exc:
-                raise LookError(f"{key}.{exc}") from None
-            setattr(self, key, part)
-        return self
+        return validate_parts(self, {"lighting": Lighting, "render": RenderSettings})
 
     def level(self, name: str) -> LevelStyle:
         for lv in self.levels:
