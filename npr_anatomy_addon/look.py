@@ -151,10 +151,6 @@ class ImportSettings:
             raise LookError(f"series_id: expected a string, got {self.series_id!r}")
         return self
 
-    def cache_fields(self) -> dict:
-        """The settings that change the grids (scale and placement only change the transform)."""
-        return dataclasses.asdict(self)
-
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 

@@ -69,7 +69,7 @@ def cache_key(path, settings: ImportSettings) -> str:
     path = Path(os.fspath(path)).expanduser().resolve()
     h = hashlib.sha256()
     h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path),
-                         "settings": settings.cache_fields()}, sort_keys=True).encode())
+                         "settings": settings.to_dict()}, sort_keys=True).encode())
     for f in _source_files(path):
         try:
             st = f.stat()
@@ -209,6 +209,3 @@ class _SubProgress(Progress):
         self._parent._span = (self._a, self._b)
         self._parent.update(self.fraction, message)
 
-
-def histogram_of(meta: dict) -> np.ndarray:
-    return np.asarray(meta.get("histogram") or [0.0] * 64, dtype=np.float32)

@@ -38,10 +38,6 @@ def scan_meta(obj) -> dict:
         return {}
 
 
-def is_scan_object(obj) -> bool:
-    return bool(scan_meta(obj))
-
-
 def _blend_relative(path: str) -> str:
     """A ``//`` path when the .blend is saved and the file is on the same drive, else absolute."""
     if bpy.data.filepath:

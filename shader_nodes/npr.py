@@ -483,11 +483,3 @@ def _current_driver_target(mat, path):
         if fc.data_path == path and fc.driver.variables:
             return fc.driver.variables[0].targets[0].id
     return None
-
-
-def material_look(mat) -> dict:
-    """The look a material was last built/updated with (as a dict), or {}."""
-    try:
-        return json.loads(mat[LOOK_KEY])
-    except (KeyError, TypeError, ValueError):
-        return {}
