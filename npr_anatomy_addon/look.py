@@ -79,6 +79,17 @@ def choice(default, options):
     return field(default=default, metadata={"choices": tuple(options)})
 
 
+def vector(factory, size, lo, hi, count=None):
+    """A list of up to ``size`` numbers in [lo, hi]. ``count`` = (name, min, max, shift): the panel
+    keeps ``size`` values and an integer ``name`` (min..max); the list holds its first name+shift."""
+    return field(default_factory=factory, metadata={"vector": (size, lo, hi), "count": count})
+
+
+def text(default=""):
+    """A free-text field (a name, a path)."""
+    return field(default=default, metadata={"text": True})
+
+
 def check_fields(obj):
     """Validate and normalise every field declared with num/colour/flag/choice; returns ``obj``."""
     for f in dataclasses.fields(obj):
@@ -163,39 +174,34 @@ class ImportSettings:
 # Transfer function
 # --------------------------------------------------------------------------------------------
 
+def _check_named(obj, name):
+    try:
+        return check_fields(obj)
+    except LookError as exc:
+        raise LookError(f"{name}.{exc}" if name else str(exc)) from None
+
+
 @dataclass
 class TFPoint:
-    density: float = 0.0
-    color: tuple = (1.0, 1.0, 1.0)
-    opacity: float = 0.0
+    density: float = num(0.0, 0.0, 1.0)
+    color: tuple = colour((1.0, 1.0, 1.0))
+    opacity: float = num(0.0, 0.0, 1.0)
 
     def validate(self, name=""):
-        p = f"{name}." if name else ""
-        _number(f"{p}density", self.density, 0.0, 1.0)
-        if (not isinstance(self.color, (list, tuple)) or len(self.color) != 3):
-            raise LookError(f"{p}color: expected 3 components (r, g, b), got {self.color!r}")
-        for c in self.color:
-            _number(f"{p}color", c, 0.0, 1.0)
-        self.color = tuple(float(c) for c in self.color)
-        _number(f"{p}opacity", self.opacity, 0.0, 1.0)
-        return self
+        return _check_named(self, name)
 
 
 @dataclass
 class Peak:
     """One tissue peak of the transfer function: a trapezoid in density with a colour."""
 
-    center: float = 0.4
-    width: float = 0.06
-    opacity: float = 0.5
-    color: tuple = (1.0, 1.0, 1.0)
+    center: float = num(0.4, 0.0, 1.0)
+    width: float = num(0.06, 0.0, 1.0)
+    opacity: float = num(0.5, 0.0, 1.0)
+    color: tuple = colour((1.0, 1.0, 1.0))
 
     def validate(self, name=""):
-        p = f"{name}." if name else ""
-        _number(f"{p}center", self.center, 0.0, 1.0)
-        _number(f"{p}width", self.width, 0.0, 1.0)
-        self.color = TFPoint(self.center, self.color, self.opacity).validate(name).color
-        return self
+        return _check_named(self, name)
 
 
 @dataclass
@@ -216,7 +222,7 @@ class TransferFunction:
     bone: Peak = field(default_factory=lambda: Peak(0.74, 0.46, 0.90, (0.96, 0.93, 0.84)))
     other: Peak = field(default_factory=lambda: Peak(0.985, 0.015, 1.0, (1.0, 1.0, 0.97)))
     extra_points: list = field(default_factory=list)
-    opacity_scale: float = 2.0        # extinction per mm at opacity 1
+    opacity_scale: float = num(2.0, 0.0, 1e4)   # extinction per mm at opacity 1
 
     def validate(self):
         for name in ("skin", "bone", "other"):
@@ -232,24 +238,69 @@ class TransferFunction:
             p.validate(f"extra_points[{i}]")
             pts.append(p)
         self.extra_points = pts
-        _number("opacity_scale", self.opacity_scale, 0.0, 1e4)
-        return self
+        return check_fields(self)
+
+    def peak_corners(self, peak: Peak) -> list[tuple[float, float]]:
+        """(density, opacity) corners of one peak's trapezoid; ramps of 0.01-0.04 on either side."""
+        half = peak.width / 2.0
+        ramp = max(0.01, min(0.04, half))
+        lo, hi = peak.center - half, peak.center + half
+        left = [(lo - ramp, 0.0), (lo, peak.opacity)] if lo - ramp > 0.0 else [(0.0, peak.opacity)]
+        right = [(hi, peak.opacity), (hi + ramp, 0.0)] if hi + ramp < 1.0 else [(1.0, peak.opacity)]
+        return left + right   # a peak that reaches either end stays opaque up to it
 
     def points(self) -> list[TFPoint]:
-        """Control points, sorted by density, piecewise-linear in between (what the shader evaluates)."""
-        pts: list[TFPoint] = [TFPoint(0.0, (0.0, 0.0, 0.0), 0.0)]
-        for peak in (self.skin, self.bone, self.other):
-            half = peak.width / 2.0
-            ramp = max(0.01, min(0.04, half))
-            lo, hi = peak.center - half, peak.center + half
-            pts += [TFPoint(max(0.0, lo - ramp), peak.color, 0.0),
-                    TFPoint(max(0.0, lo), peak.color, peak.opacity),
-                    TFPoint(min(1.0, hi), peak.color, peak.opacity)]
-            if hi + ramp < 1.0:
-                pts.append(TFPoint(hi + ramp, peak.color, 0.0))
-        pts += list(self.extra_points)
-        pts.sort(key=lambda p: p.density)
-        return pts
+        """Control points, sorted by density, piecewise-linear in between (what the shader evaluates).
+
+        Where peaks overlap the higher one wins (the opacity is the maximum of the trapezoids, with
+        the colour of the peak that gives it), so raising one peak never carves a dip into another;
+        ``extra_points`` are then added as given.
+        """
+        peaks = (self.skin, self.bone, self.other)
+        corners = [self.peak_corners(p) for p in peaks]
+
+        def opacity(i, d):
+            xs, ys = zip(*corners[i])
+            return 0.0 if d < xs[0] or d > xs[-1] else float(_interp(d, xs, ys))
+
+        def best(d):
+            vals = [opacity(i, d) for i in range(len(peaks))]
+            top = max(vals)
+            if top <= 0.0:   # between peaks: the nearest one's colour
+                return min(range(len(peaks)), key=lambda i: abs(peaks[i].center - d)), 0.0
+            return vals.index(top), top
+
+        xs = sorted({min(1.0, max(0.0, x)) for c in corners for x, _ in c} | {0.0, 1.0})
+        # where the winning peak changes between two corners, add the crossing of their slopes
+        full = []
+        for a, b in zip(xs, xs[1:]):
+            full.append(a)
+            ia, ib = best(a)[0], best(b)[0]
+            if ia != ib:
+                fa = opacity(ia, a) - opacity(ib, a)
+                fb = opacity(ia, b) - opacity(ib, b)
+                if fa != fb:
+                    t = fa / (fa - fb)
+                    if 0.0 < t < 1.0:
+                        full.append(a + (b - a) * t)
+        full.append(xs[-1])
+        pts: list[TFPoint] = []
+        for d in full:
+            i, op = best(d)
+            pts.append(TFPoint(d, peaks[i].color if d > 0.0 else (0.0, 0.0, 0.0), op))
+        pts[0] = TFPoint(0.0, (0.0, 0.0, 0.0), 0.0) if pts[0].opacity == 0.0 else pts[0]
+        # drop points that lie on the straight line through their neighbours (ColorRamp holds 32)
+        keep = [pts[0]]
+        for p, q in zip(pts[1:-1], pts[2:]):
+            r = keep[-1]
+            t = (p.density - r.density) / (q.density - r.density) if q.density > r.density else 0.0
+            same = r.color == p.color == q.color
+            if not (same and abs(r.opacity + (q.opacity - r.opacity) * t - p.opacity) < 1e-9):
+                keep.append(p)
+        keep.append(pts[-1])
+        keep += list(self.extra_points)
+        keep.sort(key=lambda p: p.density)
+        return keep
 
     def evaluate(self, density: float) -> tuple[tuple, float]:
         pts = self.points()
@@ -268,6 +319,13 @@ class TransferFunction:
     @classmethod
     def from_dict(cls, data, where="transfer_function"):
         return _from_dict(cls, data, where)
+
+
+def _interp(x, xs, ys):
+    for (x0, y0), (x1, y1) in zip(zip(xs, ys), zip(xs[1:], ys[1:])):
+        if x0 <= x <= x1:
+            return y0 if x1 == x0 else y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    return 0.0
 
 
 def _from_dict_peak(d, name):
@@ -332,8 +390,8 @@ class Toon:
     Default tones follow the dissertation: brighter bands change less.
     """
 
-    thresholds: list = field(default_factory=lambda: [0.15, 0.35, 0.6, 0.85])
-    tones: list = field(default_factory=lambda: [0.3, 0.55, 0.75, 0.9, 1.0])
+    thresholds: list = vector(lambda: [0.15, 0.35, 0.6, 0.85], 4, 0.0, 1.0, count=("bands", 2, 5, -1))
+    tones: list = vector(lambda: [0.3, 0.55, 0.75, 0.9, 1.0], 5, 0.0, 2.0, count=("bands", 2, 5, 0))
 
     def validate(self):
         self.thresholds = _thresholds("thresholds", self.thresholds)
@@ -365,7 +423,7 @@ class Hatching:
     spacing: float = num(6.0, 2.0, 200.0)
     angle: float = num(45.0, -360.0, 360.0)
     width: float = num(0.35, 0.05, 0.95)           # stroke width as a fraction of the spacing
-    thresholds: list = field(default_factory=lambda: [0.6, 0.42, 0.26, 0.12])
+    thresholds: list = vector(lambda: [0.6, 0.42, 0.26, 0.12], 4, 0.0, 1.0, count=("layers", 1, 4, 0))
     color: tuple = colour((0.08, 0.06, 0.05))
     strength: float = num(0.85, 0.0, 1.0)
 
@@ -383,7 +441,7 @@ class XToon:
     ``tint``: 0 = the texture's colours, 1 = multiplied by the tissue colour.
     """
 
-    texture: str = "warm_depth"
+    texture: str = field(default="warm_depth", metadata={"texture": XTOON_TEXTURES})
     tint: float = num(0.0, 0.0, 1.0)
 
     def validate(self):
@@ -409,7 +467,7 @@ _STYLE_PARTS = {"contours": Contours, "phong": Phong, "toon": Toon, "two_tone": 
 class LevelStyle:
     """The complete style stack of one level: edges + one stylised shading + abstraction."""
 
-    name: str = "bone"
+    name: str = text("bone")
     min_density: float = num(0.46, 0.0, 1.0)   # the level holds samples from here up to the next level's min
     shading: str = choice("PHONG", SHADING_STYLES)
     contours: Contours = field(default_factory=Contours)
@@ -440,8 +498,8 @@ class Lighting:
     OBJECT: from the light object named ``light`` (sun: along its axis; others: from its position)."""
 
     mode: str = choice("HEADLIGHT", LIGHT_MODES)
-    light: str = ""
-    headlight_offset: tuple = (-0.35, 0.45)
+    light: str = text("")
+    headlight_offset: tuple = vector(lambda: (-0.35, 0.45), 2, -5.0, 5.0)
 
     def validate(self):
         if not isinstance(self.headlight_offset, (list, tuple)) or len(self.headlight_offset) != 2:
@@ -486,7 +544,7 @@ class Look:
 
     transfer_function: TransferFunction = field(default_factory=TransferFunction)
     levels: list = field(default_factory=default_levels)
-    level_blend: float = 0.02
+    level_blend: float = num(0.02, 0.0, 0.2)
     lighting: Lighting = field(default_factory=Lighting)
     render: RenderSettings = field(default_factory=RenderSettings)
 
