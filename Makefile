@@ -3,7 +3,7 @@
 #   make demo    render the demo illustration (demo/ct_head.png) from the bundled sample scan
 #   make test    run the test suite (real Blender via the bpy module, real scans)
 #   make build   build the installable extension zip into dist/
-#   make bench   run the import benchmark (prints timings and ratios)
+#   make bench   run the import and panel benchmarks (print timings and ratios)
 
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -32,6 +32,7 @@ build: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(PY) bench/bench_import.py
+	$(PY) bench/bench_panel.py
 
 clean:
 	rm -rf dist build demo .pytest_cache

@@ -27,9 +27,9 @@ _registered = []
 
 
 def _modules():
-    from . import operators, prefs
+    from . import operators, panel, prefs, props
 
-    return (prefs, operators)
+    return (prefs, props, operators, panel)
 
 
 def register():

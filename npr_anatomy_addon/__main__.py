@@ -13,6 +13,7 @@ Bad input prints one clear line on stderr and exits with status 1; the user's fi
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -151,16 +152,12 @@ def cmd_render(args) -> int:
             sc = bpy.context.scene
             prepared = pipeline.prepare_volume(scan, ill.import_settings, args.cache_dir)
             obj = scene.create_scan_object(prepared, sc.collection, look=ill.look)
-            sc.render.resolution_x, sc.render.resolution_y = size or ill.output.size
-            scene.configure_render(sc, obj, ill.look.render.quality, ill.look.render.engine, ill.look)
-            scene.set_background(sc, ill.output.background)
-            cam = ill.camera
-            scene.frame_camera(sc, obj, args.view or cam.view, azimuth=cam.azimuth, elevation=cam.elevation,
-                               zoom=cam.zoom)
             # the image records how it was made: the config as applied, with this scan
-            made = config.Illustration(scan, ill.import_settings, ill.look, ill.camera, ill.output)
-            note = config.dumps(config.to_dict(made))
-            scene.render_to_file(sc, os.path.abspath(out), note=note, dpi=ill.output.dpi)
+            made = config.Illustration(
+                scan, ill.import_settings, ill.look,
+                dataclasses.replace(ill.camera, view=args.view) if args.view else ill.camera,
+                dataclasses.replace(ill.output, size=list(size)) if size else ill.output)
+            scene.render_illustration(sc, obj, made, out)
         except NprAnatomyError as exc:
             if not args.keep_going:
                 raise

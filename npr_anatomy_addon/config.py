@@ -70,16 +70,18 @@ class Illustration:
     camera: Camera = field(default_factory=Camera)
     output: Output = field(default_factory=Output)
 
-    def validate(self):
-        if not isinstance(self.scan, str) or not self.scan:
+    def validate(self, need_scan: bool = True):
+        if not isinstance(self.scan, str) or (need_scan and not self.scan):
             raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
         self.import_settings.validate()
         self.look.validate()
         return validate_parts(self, {"camera": Camera, "output": Output})
 
 
-def load(path) -> Illustration:
-    """Read and validate a config file; raises LookError naming the file, the key and the bad value."""
+def load(path, need_scan: bool = True) -> Illustration:
+    """Read and validate a config file; raises LookError naming the file, the key and the bad value.
+
+    ``need_scan=False`` accepts a file without ``[scan]`` (a look to apply to a scan already loaded)."""
     path = os.path.abspath(os.fspath(path))
     try:
         with open(path, "rb") as fh:
@@ -89,12 +91,12 @@ def load(path) -> Illustration:
     except tomllib.TOMLDecodeError as exc:
         raise LookError(f"{path}: not valid TOML: {exc}") from None
     try:
-        return from_dict(data, os.path.dirname(path))
+        return from_dict(data, os.path.dirname(path), need_scan)
     except LookError as exc:
         raise LookError(f"{path}: {exc}") from None
 
 
-def from_dict(data: dict, base_dir: str) -> Illustration:
+def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration:
     known = {"format", "scan", "look", "camera", "output"}
     unknown = sorted(set(data) - known)
     if unknown:
@@ -107,14 +109,16 @@ def from_dict(data: dict, base_dir: str) -> Illustration:
     bad = sorted(set(scan) - {"path", "import"})
     if bad:
         raise LookError(f"scan: unknown key(s) {', '.join(map(repr, bad))}; known keys: path, import")
-    if "path" not in scan or not isinstance(scan["path"], str) or not scan["path"]:
+    if need_scan and ("path" not in scan or not isinstance(scan["path"], str) or not scan["path"]):
         raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
-    scan_path = os.path.normpath(os.path.join(base_dir, os.path.expanduser(scan["path"])))
+    if not isinstance(scan.get("path", ""), str):
+        raise LookError(f"scan.path: expected a path, got {scan['path']!r}")
+    scan_path = os.path.normpath(os.path.join(base_dir, os.path.expanduser(scan["path"]))) if scan.get("path") else ""
     imp = ImportSettings.from_dict(scan.get("import", {}), "scan.import")
     look = Look.from_dict(data.get("look", {}), "look")
     camera = _from_dict(Camera, data.get("camera", {}), "camera")
     output = _from_dict(Output, data.get("output", {}), "output")
-    return Illustration(scan_path, imp, look, camera, output).validate()
+    return Illustration(scan_path, imp, look, camera, output).validate(need_scan)
 
 
 def to_dict(ill: Illustration, base_dir: str | None = None) -> dict:

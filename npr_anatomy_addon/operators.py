@@ -20,7 +20,8 @@ from bpy_extras.io_utils import ImportHelper
 
 from . import prefs, samples, scene as scene_mod
 from .errors import Cancelled, NprAnatomyError
-from .look import ImportSettings
+from .config import Camera, Output
+from .look import ImportSettings, Look
 from .pipeline import prepare_volume
 from .scan_io import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
 from .volume import Progress
@@ -85,10 +86,15 @@ def error_text(exc: BaseException) -> str:
 
 def add_scan_objects(context, results, setup_scene: bool):
     """Main-thread step: objects from prepared volumes; selects the last one. Returns the objects."""
+    from . import props
+
     objs = []
     try:
         for prepared in results:
-            objs.append(scene_mod.create_scan_object(prepared, context.collection))
+            obj = scene_mod.create_scan_object(prepared, context.collection)
+            objs.append(obj)
+            if hasattr(obj, props.ROOT):   # the panel's properties start from the look just built
+                props.store(obj, Look(), Camera(), Output(), apply_now=False)
     except BaseException:
         scene_mod.remove_datablocks([b for o in objs for b in (o.data.materials[0], o.data, o)])
         raise
@@ -187,6 +193,9 @@ class _ModalImport:
         self._status(context, "Importing scan...")
         return {"RUNNING_MODAL"}
 
+    def finish_import(self, context, results):
+        return add_scan_objects(context, results, self.setup_scene)
+
     def _status(self, context, text):
         if context.workspace is not None:
             context.workspace.status_text_set(text)
@@ -229,7 +238,7 @@ class _ModalImport:
             self.report({"ERROR"}, error_text(job.error))
             return {"CANCELLED"}
         try:
-            objs = add_scan_objects(context, job.results, self.setup_scene)
+            objs = self.finish_import(context, job.results)
         except NprAnatomyError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
@@ -352,6 +361,53 @@ class NPR_ANATOMY_OT_add_sample(_ModalImport, bpy.types.Operator):
         return self.start(context, [s.path], settings)
 
 
+class NPR_ANATOMY_OT_reimport_scan(_ModalImport, ImportSettingsProps, bpy.types.Operator):
+    """Import the active scan again with other settings (intensity window, smoothing, orientation...),
+    keeping its look and place"""
+
+    bl_idname = "npr_anatomy.reimport_scan"
+    bl_label = "Re-import with Other Settings"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and bool(scene_mod.scan_meta(obj).get("source"))
+
+    def invoke(self, context, event):
+        current = scene_mod.scan_meta(context.active_object).get("settings", {})
+        for key, value in current.items():
+            if key == "orientation":
+                value = value or "FILE"
+            if key in self.bl_rna.properties.keys() and key != "series_id":
+                setattr(self, key, value)
+        self.setup_scene = False
+        return context.window_manager.invoke_props_dialog(self, confirm_text="Re-import")
+
+    def draw(self, context):
+        self.draw_settings(self.layout)
+
+    def execute(self, context):
+        obj = context.active_object
+        meta = scene_mod.scan_meta(obj)
+        self._target = obj.name
+        try:
+            settings = self.import_settings(meta.get("settings", {}).get("series_id", ""))
+        except NprAnatomyError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        return self.start(context, [meta["source"]], settings)
+
+    def finish_import(self, context, results):
+        from . import props
+
+        obj = bpy.data.objects.get(self._target)
+        if obj is None:
+            raise NprAnatomyError(f"the object {self._target!r} was removed during the re-import")
+        look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
+        return [scene_mod.replace_scan_data(obj, results[0], look)]
+
+
 class NPR_ANATOMY_FH_scan(bpy.types.FileHandler):
     bl_idname = "NPR_ANATOMY_FH_scan"
     bl_label = "Medical scan (NPR Anatomy)"
@@ -381,7 +437,7 @@ def _menu_add(self, context):
     self.layout.menu(NPR_ANATOMY_MT_add_sample.bl_idname, icon="VOLUME_DATA")
 
 
-CLASSES = [NPR_ANATOMY_OT_import_scan, NPR_ANATOMY_OT_add_sample, NPR_ANATOMY_FH_scan,
+CLASSES = [NPR_ANATOMY_OT_import_scan, NPR_ANATOMY_OT_add_sample, NPR_ANATOMY_OT_reimport_scan, NPR_ANATOMY_FH_scan,
            NPR_ANATOMY_MT_add_sample]
 
 

@@ -61,21 +61,8 @@ def create_scan_object(prepared, collection=None, name: str | None = None, look:
     collection = collection or bpy.context.scene.collection
     created = []
     try:
-        vol = bpy.data.volumes.new(name)
+        vol = _new_volume(prepared, name)
         created.append(vol)
-        vol.filepath = _blend_relative(prepared.vdb_path)
-        vol.sequence_mode = "REPEAT"
-        if not vol.grids.load():
-            raise ScanError(prepared.vdb_path, f"Blender could not load the grids: {vol.grids.error_message}")
-        names = {g.name for g in vol.grids}
-        missing = {"density", "normal", "gradient"} - names
-        if missing:
-            raise ScanError(prepared.vdb_path, f"grid(s) {', '.join(sorted(missing))} missing from the file")
-        vol[META_KEY] = json.dumps(meta)
-        vol.render.space = "OBJECT"
-        vol.render.step_size = float(meta["voxel_size"])
-        vol.display.density = 0.5
-
         look = (look or Look()).validate()
         mat = bpy.data.materials.new(f"{name} NPR")
         created.append(mat)
@@ -91,11 +78,48 @@ def create_scan_object(prepared, collection=None, name: str | None = None, look:
     return obj
 
 
-def apply_look(obj, look: Look):
-    """Apply a look to a scan object's material (values only; a changed style rebuilds its level)."""
+def _new_volume(prepared, name):
+    meta = prepared.meta
+    vol = bpy.data.volumes.new(name)
+    try:
+        vol.filepath = _blend_relative(prepared.vdb_path)
+        vol.sequence_mode = "REPEAT"
+        if not vol.grids.load():
+            raise ScanError(prepared.vdb_path, f"Blender could not load the grids: {vol.grids.error_message}")
+        names = {g.name for g in vol.grids}
+        missing = {"density", "normal", "gradient"} - names
+        if missing:
+            raise ScanError(prepared.vdb_path, f"grid(s) {', '.join(sorted(missing))} missing from the file")
+    except BaseException:
+        bpy.data.volumes.remove(vol)
+        raise
+    vol[META_KEY] = json.dumps(meta)
+    vol.render.space = "OBJECT"
+    vol.render.step_size = float(meta["voxel_size"])
+    vol.display.density = 0.5
+    return vol
+
+
+def replace_scan_data(obj, prepared, look: Look):
+    """Re-import: the object gets a volume of ``prepared`` (other import settings), keeping its
+    material, look, transform and name. The old volume datablock is removed if nothing else uses it."""
+    old = obj.data
+    vol = _new_volume(prepared, old.name)
+    for mat in old.materials:
+        vol.materials.append(mat)
+    obj.data = vol
+    if old.users == 0:
+        bpy.data.volumes.remove(old)
+    apply_look(obj, look)
+    return obj
+
+
+def apply_look(obj, look: Look, parts=None):
+    """Apply a look to a scan object's material (values only; a changed style rebuilds its level).
+    ``parts``: only what an edit touched (see ``shader_nodes.update_npr_material``)."""
     look.validate()
     mat = obj.data.materials[0]
-    shader_nodes.update_npr_material(mat, look, scan_meta(obj))
+    shader_nodes.update_npr_material(mat, look, scan_meta(obj), parts)
     return mat
 
 
@@ -274,3 +298,32 @@ def render_to_file(scene, path: str, size: tuple[int, int] | None = None, note: 
 
         add_text(path, CONFIG_KEY, note)
     return path
+
+
+def illustration_note(ill) -> str:
+    """The config text an image records: how it was made (the config as applied, with its scan)."""
+    from . import config
+
+    return config.dumps(config.to_dict(ill))
+
+
+def setup_illustration(scene, obj, ill, size=None, view=None):
+    """Render settings, background and camera of an :class:`~.config.Illustration` for ``obj``."""
+    look = ill.look
+    scene.render.resolution_x, scene.render.resolution_y = size or ill.output.size
+    scene.render.resolution_percentage = 100
+    configure_render(scene, obj, look.render.quality, look.render.engine, look)
+    set_background(scene, ill.output.background)
+    cam = ill.camera
+    frame_camera(scene, obj, view or cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
+    r = scene.render
+    r.ppm_factor, r.ppm_base = ill.output.dpi / 0.0254, 1.0
+    return scene
+
+
+def render_illustration(scene, obj, ill, path, size=None, view=None):
+    """Apply ``ill``'s look to ``obj``, set up the scene for it and render an RGBA PNG to ``path``
+    that records the illustration in its metadata. The panel, the CLI and scripts all come here."""
+    apply_look(obj, ill.look)
+    setup_illustration(scene, obj, ill, size, view)
+    return render_to_file(scene, os.path.abspath(path), note=illustration_note(ill), dpi=ill.output.dpi)

@@ -7,7 +7,8 @@ the scripts and the tests call the same builders. Each builder returns the datab
 """
 
 from .dvr import DVR_NODE_NAMES, build_dvr_material, set_transfer_function, update_dvr_material
-from .npr import build_npr_material, level_values, update_npr_material, xtoon_image
+from .npr import LOOK_KEY, TEXTURE_DIR, build_npr_material, level_values, update_npr_material, xtoon_image
 
 __all__ = ["DVR_NODE_NAMES", "build_dvr_material", "set_transfer_function", "update_dvr_material",
-           "build_npr_material", "update_npr_material", "level_values", "xtoon_image"]
+           "build_npr_material", "update_npr_material", "level_values", "xtoon_image", "LOOK_KEY",
+           "TEXTURE_DIR"]

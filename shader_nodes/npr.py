@@ -374,36 +374,47 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
     return mat
 
 
-def update_npr_material(mat, look, meta: dict):
+def update_npr_material(mat, look, meta: dict, parts=None):
     """Apply ``look`` to a material built by :func:`build_npr_material`.
 
     Parameter changes set node values only; a level whose shading style changed gets its group
     rebuilt (only that one); a different number of levels rebuilds the material.
+    ``parts`` limits the work to what an edit touched (the panel knows): a set of "tf" (transfer
+    function), "weights" (level thresholds and blend), "lighting" and ``("level", i)``; None = all,
+    and records the look on the material.
     """
     tree = mat.node_tree
     nodes = tree.nodes
-    _light_object(look.lighting)   # fail before changing anything
-    for level in look.levels:
-        if level.shading == "XTOON":
+    everything = parts is None
+    parts = parts or ()
+    if everything or "lighting" in parts:
+        _light_object(look.lighting)   # fail before changing anything
+    for i, level in enumerate(look.levels):
+        if level.shading == "XTOON" and (everything or ("level", i) in parts):
             xtoon_image(level.xtoon.texture)
     if sum(1 for nd in nodes if nd.name.startswith("NPR Level ") and nd.type == "GROUP") != len(look.levels):
         return build_npr_material(mat.name, look, meta, material=mat)
-    tf = look.transfer_function
-    set_transfer_function(nodes["NPR Transfer Function"].color_ramp, tf.points())
-    set_socket(nodes["NPR Opacity Scale"].outputs[0], float(tf.opacity_scale) / float(meta["scale"]))
-    lo, hi = meta.get("tissue_bounds") or meta["bounds"]
-    centre = [(a + c) / 2 for a, c in zip(lo, hi)]
-    radius = math.dist(lo, hi) / 2
-    for i, v in enumerate(centre):
-        set_socket(nodes["NPR Scan Centre"].inputs[i], v)
-    set_socket(nodes["NPR Scan Radius"].inputs[0], radius)
-    half = look.level_blend / 2
-    for i, level in enumerate(look.levels[:-1]):
-        w = nodes[_level_weight_name(i)]
-        set_socket(w.inputs["From Min"], level.min_density - half)
-        set_socket(w.inputs["From Max"], level.min_density + half + 1e-6)
+    if everything or "tf" in parts:
+        tf = look.transfer_function
+        set_transfer_function(nodes["NPR Transfer Function"].color_ramp, tf.points())
+        set_socket(nodes["NPR Opacity Scale"].outputs[0], float(tf.opacity_scale) / float(meta["scale"]))
+    if everything:
+        lo, hi = meta.get("tissue_bounds") or meta["bounds"]
+        centre = [(a + c) / 2 for a, c in zip(lo, hi)]
+        radius = math.dist(lo, hi) / 2
+        for i, v in enumerate(centre):
+            set_socket(nodes["NPR Scan Centre"].inputs[i], v)
+        set_socket(nodes["NPR Scan Radius"].inputs[0], radius)
+    if everything or "weights" in parts:
+        half = look.level_blend / 2
+        for i, level in enumerate(look.levels[:-1]):
+            w = nodes[_level_weight_name(i)]
+            set_socket(w.inputs["From Min"], level.min_density - half)
+            set_socket(w.inputs["From Max"], level.min_density + half + 1e-6)
     rebuilt = False
     for i, level in enumerate(look.levels):
+        if not (everything or ("level", i) in parts):
+            continue
         node = nodes[_level_node_name(i)]
         if node.node_tree.get(STYLE_KEY) != level_structure(level):
             rebuilt = True
@@ -417,8 +428,10 @@ def update_npr_material(mat, look, meta: dict):
             img = xtoon_image(level.xtoon.texture)
             if tex.image != img:
                 tex.image = img
-    _apply_lighting(mat, look.lighting)
-    mat[LOOK_KEY] = json.dumps(look.to_dict())
+    if everything or "lighting" in parts:
+        _apply_lighting(mat, look.lighting)
+    if everything:
+        mat[LOOK_KEY] = json.dumps(look.to_dict())
     if rebuilt:
         tree.update_tag()   # a swapped group is not seen by the depsgraph otherwise
     return mat
