@@ -1,8 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Command line: ``python -m npr_anatomy_addon COMMAND ...`` (with the ``bpy`` module).
 
+Inside Blender: blender -b -P npr_anatomy_addon/blender_cli.py -- COMMAND ...
+
 Commands
-  render   render illustration config files (TOML, see sample_configs/), optionally for other scans
+  render   render illustration config files (TOML, see sample_configs/), optionally for other scans;
+           --turntable N frames orbiting the scan, --exr multilayer EXR (beauty, focus, context, depth)
   demo     render the demo illustration of a bundled sample scan to a PNG
   gallery  render every style on the bundled CT head into one contact sheet
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
@@ -37,6 +40,11 @@ def _parser():
     ren.add_argument("--size", default=None, help="WxH in pixels (default: the config's [output] size)")
     ren.add_argument("--view", default=None, help="view preset (default: the config's [camera] view)",
                      choices=VIEWS)
+    ren.add_argument("--turntable", type=int, default=None, metavar="N",
+                     help="render N frames orbiting the scan (NAME_0001.png ...) and an animated GIF preview "
+                          "(default: the config's [output] turntable)")
+    ren.add_argument("--exr", action="store_true",
+                     help="also write a multilayer EXR (beauty, focus, context, depth) beside each PNG")
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
     ren.add_argument("--cache-dir", default=None)
     demo = sub.add_parser("demo", help="render the demo illustration from a bundled sample scan")
@@ -124,9 +132,11 @@ def _size(text: str):
 def cmd_render(args) -> int:
     import bpy
 
-    from . import config, pipeline, scene
+    from . import config, outputs, pipeline, scene
 
     size = _size(args.size) if args.size else None
+    if args.turntable is not None and not 0 <= args.turntable <= 3600:
+        raise NprAnatomyError(f"--turntable {args.turntable}: expected 0 to 3600 frames")
     jobs = []
     for cfg in args.configs:
         ill = config.load(cfg)
@@ -153,22 +163,32 @@ def cmd_render(args) -> int:
             prepared = pipeline.prepare_volume(scan, ill.import_settings, args.cache_dir)
             obj = scene.create_scan_object(prepared, sc.collection, look=ill.look)
             # the image records how it was made: the config as applied, with this scan
+            output = ill.output
+            if size or args.exr or args.turntable is not None:
+                output = dataclasses.replace(
+                    output, size=list(size or output.size), exr=output.exr or args.exr,
+                    turntable=output.turntable if args.turntable is None else args.turntable).validate()
             made = config.Illustration(
                 scan, ill.import_settings, ill.look,
-                dataclasses.replace(ill.camera, view=args.view) if args.view else ill.camera,
-                dataclasses.replace(ill.output, size=list(size)) if size else ill.output)
-            scene.render_illustration(sc, obj, made, out)
+                dataclasses.replace(ill.camera, view=args.view) if args.view else ill.camera, output)
+            written = outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
         except NprAnatomyError as exc:
             if not args.keep_going:
                 raise
             failures.append(f"{cfg} x {scan}: {exc}")
             print(f"[{n}/{len(jobs)}] FAILED {cfg} x {scan}: {exc}", file=sys.stderr, flush=True)
             continue
-        print(f"[{n}/{len(jobs)}] {out} ({os.path.basename(cfg)} x {os.path.basename(scan.rstrip('/'))}, "
-              f"{time.perf_counter() - t:.1f} s)", flush=True)
+        more = f" + {len(written) - 1} more file(s)" if len(written) > 1 else ""
+        print(f"[{n}/{len(jobs)}] {written[0]}{more} ({os.path.basename(cfg)} x "
+              f"{os.path.basename(scan.rstrip('/'))}, {time.perf_counter() - t:.1f} s)", flush=True)
     print(f"rendered {len(jobs) - len(failures)} of {len(jobs)} images in {time.perf_counter() - t_all:.1f} s"
           + (f"; {len(failures)} failed" if failures else ""))
     return 1 if failures else 0
+
+
+def _frame_progress(done, total, path):
+    if total > 1:
+        print(f"    frame {done}/{total}: {path}", flush=True)
 
 
 def cmd_gallery(args) -> int:

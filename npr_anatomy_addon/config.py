@@ -24,7 +24,8 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 
-from .look import ImportSettings, Look, LookError, _color, _from_dict, check_fields, choice, num, validate_parts
+from .look import (ImportSettings, Look, LookError, _color, _from_dict, check_fields, choice, flag, integer, num,
+                   validate_parts)
 
 FORMAT_VERSION = 1
 VIEWS = ("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR")
@@ -45,11 +46,17 @@ class Camera:
 
 @dataclass
 class Output:
-    """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour)."""
+    """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour), and the
+    extra outputs: ``exr`` = also a multilayer EXR (beauty, focus, context, depth) beside the PNG;
+    ``turntable`` = that many frames orbiting the scan (numbered PNGs) instead of one image, with an
+    animated GIF preview when ``preview`` is on."""
 
     size: list = field(default_factory=lambda: [1024, 1024])
     dpi: float = num(300.0, 1.0, 10000.0)
     background: object = "TRANSPARENT"
+    exr: bool = flag(False)
+    turntable: int = integer(0, 0, 3600)
+    preview: bool = flag(True)
 
     def validate(self):
         check_fields(self)

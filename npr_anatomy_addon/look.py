@@ -67,6 +67,11 @@ def num(default, lo, hi):
     return field(default=default, metadata={"range": (lo, hi)})
 
 
+def integer(default, lo, hi):
+    """A whole-number field with its valid range."""
+    return field(default=default, metadata={"int_range": (lo, hi)})
+
+
 def colour(default):
     return field(default=default, metadata={"colour": True})
 
@@ -96,6 +101,10 @@ def check_fields(obj):
         m, value = f.metadata, getattr(obj, f.name)
         if "range" in m:
             setattr(obj, f.name, _number(f.name, value, *m["range"]))
+        elif "int_range" in m:
+            lo, hi = m["int_range"]
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+                raise LookError(f"{f.name}: expected a whole number from {lo} to {hi}, got {value!r}")
         elif m.get("colour"):
             setattr(obj, f.name, _color(f.name, value))
         elif m.get("flag"):

@@ -311,6 +311,10 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.prop(p.output, "transparent")
         if not p.output.transparent:
             col.prop(p.output, "background_color")
+        col.prop(p.output, "exr")
+        col.prop(p.output, "turntable")
+        if p.output.turntable:
+            col.prop(p.output, "preview")
         col.prop(p, "output_path")
         layout.operator("npr_anatomy.render_illustration", icon="RENDER_STILL")
 
@@ -547,26 +551,32 @@ def output_file(obj, path: str) -> str:
 
 
 class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
-    """Render this scan's illustration (look, camera, size, background) to the output PNG"""
+    """Render this scan's illustration (look, camera, size, background) to the output PNG, with the
+    multilayer EXR and turntable frames when the Render settings ask for them"""
 
     bl_idname = "npr_anatomy.render_illustration"
     bl_label = "Render Illustration"
     bl_options = {"REGISTER"}
 
     def execute(self, context):
+        from . import outputs
+
         obj = active_scan(context)
         try:
             path = output_file(obj, obj.npr_anatomy.output_path)
             ill = props.read(obj)
             if bpy.app.background or context.window is None:
-                scene_mod.render_illustration(context.scene, obj, ill, path)
-                self.report({"INFO"}, f"Wrote {path}")
+                written = outputs.render_outputs(context.scene, obj, ill, path)
+                self.report({"INFO"}, f"Wrote {', '.join(written)}")
                 return {"FINISHED"}
             scene_mod.apply_look(obj, ill.look)
             scene_mod.setup_illustration(context.scene, obj, ill)
-        except (NprAnatomyError, ValueError) as exc:
+        except (NprAnatomyError, ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
+        if ill.output.exr or ill.output.turntable:
+            return self._start_frames(context, obj, ill, path)
+        # one still: Blender's own render job (render window, progress, Esc), saved when complete
         s = context.scene.render.image_settings
         s.file_format, s.color_mode, s.color_depth = "PNG", "RGBA", "8"
         context.scene.render.use_stamp = False
@@ -575,6 +585,59 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
         bpy.app.handlers.render_cancel.append(_render_cancelled)
         bpy.ops.render.render("INVOKE_DEFAULT")
         self.report({"INFO"}, f"Rendering to {path}")
+        return {"FINISHED"}
+
+    # several images (turntable frames, EXR layers): one per timer tick, so the UI answers between
+    # them, the status bar counts, and Esc stops after the current image
+    def _start_frames(self, context, obj, ill, path):
+        from . import outputs
+
+        self._obj_name, self._ill, self._path = obj.name, ill, path
+        self._plan, self._done, self._written = outputs.output_plan(ill, path), 0, []
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.05, window=context.window)
+        wm.progress_begin(0, len(self._plan))
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _end(self, context, text):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+        self.report({"INFO"} if text.startswith("Wrote") else {"WARNING"}, text)
+
+    def modal(self, context, event):
+        from . import outputs
+
+        if event.type == "ESC" and event.value == "PRESS":
+            self._end(context, f"Render stopped after {self._done} of {len(self._plan)} images")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        obj = bpy.data.objects.get(self._obj_name)
+        if obj is None:
+            self._end(context, "The scan object was removed: render stopped")
+            return {"CANCELLED"}
+        frame, png, exr = self._plan[self._done]
+        try:
+            self._written += outputs.render_one(context.scene, obj, frame, png, exr)
+            self._done += 1
+            if self._done == len(self._plan) and self._ill.output.turntable and self._ill.output.preview:
+                self._written.append(outputs.write_preview([p for _, p, _ in self._plan],
+                                                           outputs.preview_path(self._path),
+                                                           self._ill.output.background))
+        except (NprAnatomyError, ValueError, OSError) as exc:
+            self._end(context, f"Render failed: {exc}")
+            return {"CANCELLED"}
+        context.window_manager.progress_update(self._done)
+        if context.workspace is not None:
+            context.workspace.status_text_set(f"NPR Anatomy: rendered {self._done} of {len(self._plan)} "
+                                              "images  -  Esc to stop")
+        if self._done < len(self._plan):
+            return {"RUNNING_MODAL"}
+        self._end(context, f"Wrote {len(self._written)} files: {self._written[0]} ...")
         return {"FINISHED"}
 
 

@@ -54,7 +54,11 @@ _DOCS = {
     "elevation": "Orbit upwards from the view preset, degrees",
     "zoom": "2 = twice as close",
     "dpi": "Print resolution stored in the image",
+    "exr": "Also write a multilayer EXR: beauty, focus level only, context levels only, depth",
+    "turntable": "Frames of a turntable orbiting the scan (numbered PNGs); 0 = one image",
+    "preview": "With a turntable, also write an animated GIF preview",
 }
+_LABELS.update({"exr": "Multilayer EXR", "turntable": "Turntable frames", "preview": "GIF preview"})
 _SOFT = {"opacity_scale": (0.0, 20.0), "saturation_factor": (1.0, 10.0), "spacing": (2.0, 40.0),
          "angle": (-180.0, 180.0), "shininess": (1.0, 128.0), "zoom": (0.3, 5.0), "dpi": (72.0, 1200.0)}
 # Lists of settings tables, and what each item is.
@@ -187,6 +191,8 @@ def _props_for(cls, section: str) -> dict:
             if name in _SOFT:
                 extra.update(soft_min=_SOFT[name][0], soft_max=_SOFT[name][1])
             ann[name] = FloatProperty(default=default, min=lo, max=hi, **extra, **common)
+        elif "int_range" in m:
+            ann[name] = IntProperty(default=default, min=m["int_range"][0], max=m["int_range"][1], **common)
         elif m.get("colour"):
             ann[name] = FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR", **common)
         elif m.get("flag"):

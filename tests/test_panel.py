@@ -5,6 +5,7 @@ keyframed, round-trip through config files, and every panel draws for every styl
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import bpy
 import numpy as np
@@ -253,7 +254,8 @@ def test_every_panel_draws_for_every_style(scan):
                         assert not names & drawn, (style, other)
                 assert ("gradient_gate" in drawn) == flag
                 assert ("saturation_factor" in drawn) == flag
-                assert {"opacity", "center", "width", "opacity_scale", "engine", "quality", "view", "size",
+                assert {"opacity", "center", "width", "opacity_scale", "engine", "quality", "view", "size", "exr",
+                        "turntable",
                         "level_tab", "threshold_value" if i == 0 else "name"} <= drawn
     p.look.levels[0].xtoon.texture = props.CUSTOM_TEXTURE
     p.look.levels[0].shading = "XTOON"
@@ -370,6 +372,18 @@ def test_panel_render_equals_script_render_of_saved_look(scan, tmp_path):
     a = np.asarray(panel_img).astype(int)
     b = np.asarray(Image.open(tmp_path / "cli.png")).astype(int)
     assert np.abs(a - b).max() <= 2
+
+
+def test_panel_renders_exr_and_turntable(scan, tmp_path):
+    p = scan.npr_anatomy
+    p.look.render.quality = "DRAFT"
+    p.output.size = (24, 24)
+    p.output.exr = True
+    p.output.turntable = 2
+    p.output_path = str(tmp_path / "out" / "spin.png")
+    assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
+    assert sorted(os.listdir(tmp_path / "out")) == ["spin_0001.exr", "spin_0001.png", "spin_0002.exr", "spin_0002.png",
+                                            "spin_turntable.gif"]
 
 
 def test_render_illustration_needs_a_writable_place(scan):

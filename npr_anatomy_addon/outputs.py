@@ -1,0 +1,269 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Outputs made for compositing: multilayer EXR with per-level and depth layers, and turntables.
+
+Volume shaders cannot write AOVs, and Blender's depth/normal passes are empty for volumes (5.0), so
+the extra layers are **additional renders with material variants**, same scene, camera and seed:
+
+- ``focus``: the focus level alone (level 0): its extinction x its level weight, the rest clear;
+- ``context``: every other level: extinction x (1 - level-0 weight);
+- ``depth``: the volume emits its camera distance instead of its colour; divided by the render's
+  alpha this is the opacity-weighted mean distance along each ray (Blender units; 1e10 where empty,
+  as Blender's own Z pass).
+
+Since the two level variants split one extinction in two, their transmittances multiply to the
+beauty's: ``1 - A_beauty = (1 - A_focus) (1 - A_context)`` per pixel (what the tests check).
+The layers go into one EXR file with Blender's multilayer channel names (``beauty.Combined.R`` ...,
+``depth.Depth.Z``), which Blender's compositor and image editors read as layers, and the
+illustration config in the header (``npr_anatomy_config``). Written with OpenImageIO, bundled with
+Blender.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import tempfile
+
+import bpy
+import numpy as np
+
+from . import scene as scene_mod
+from .pngmeta import CONFIG_KEY
+
+LAYERS = ("beauty", "focus", "context", "depth")
+EMPTY_DEPTH = 1e10
+
+
+def _oiio():
+    try:
+        import OpenImageIO as oiio
+    except ImportError:
+        bpy.utils.expose_bundled_modules()
+        import OpenImageIO as oiio
+    return oiio
+
+
+def _relink(tree, socket, new_socket, skip=None):
+    for link in [lk for lk in tree.links if lk.from_socket == socket]:
+        if link.to_node != skip:
+            tree.links.new(new_socket, link.to_socket)
+
+
+def variant_material(mat, mode: str):
+    """A copy of the NPR material ``mat`` for an extra layer: "focus", "context" or "depth"."""
+    var = mat.copy()
+    var.name = f"{mat.name} [{mode}]"
+    tree = var.node_tree
+    nodes = tree.nodes
+    if mode in ("focus", "context"):
+        ext = nodes["NPR Extinction"].outputs[0]
+        weight = nodes.get("NPR Level Weight 0")
+        mul = nodes.new("ShaderNodeMath")
+        mul.operation = "MULTIPLY"
+        mul.name = "NPR Layer Extinction"
+        if weight is None:   # one level: it is the focus, there is no context
+            mul.inputs[1].default_value = 1.0 if mode == "focus" else 0.0
+        elif mode == "focus":
+            tree.links.new(weight.outputs[0], mul.inputs[1])
+        else:
+            inv = nodes.new("ShaderNodeMath")
+            inv.operation = "SUBTRACT"
+            inv.inputs[0].default_value = 1.0
+            tree.links.new(weight.outputs[0], inv.inputs[1])
+            tree.links.new(inv.outputs[0], mul.inputs[1])
+        _relink(tree, ext, mul.outputs[0])
+        tree.links.new(ext, mul.inputs[0])
+    elif mode == "depth":
+        dist = nodes["NPR Camera"].outputs["View Distance"]
+        comb = nodes.new("ShaderNodeCombineColor")
+        for i in range(3):
+            tree.links.new(dist, comb.inputs[i])
+        for node in nodes:
+            if node.name.startswith("NPR Emission"):
+                tree.links.new(comb.outputs[0], node.inputs["Color"])
+    else:
+        raise ValueError(f"unknown layer {mode!r}")
+    return var
+
+
+def _render_exr(scene, path):
+    s = scene.render.image_settings
+    saved = (s.file_format, s.color_mode, s.color_depth)
+    s.file_format, s.color_mode, s.color_depth = "OPEN_EXR", "RGBA", "32"
+    s.exr_codec = "ZIP"
+    scene.render.use_stamp = False
+    scene.render.filepath = path
+    try:
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+    finally:
+        s.file_format, s.color_mode, s.color_depth = saved
+    return read_rgba(path)
+
+
+def read_rgba(path) -> np.ndarray:
+    """(h, w, 4) float32 of a single-layer EXR, top row first."""
+    oiio = _oiio()
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise OSError(f"cannot read {path}: {oiio.geterror()}")
+    try:
+        return np.asarray(inp.read_image("float"), dtype=np.float32)[..., :4]
+    finally:
+        inp.close()
+
+
+def render_layers(scene, obj) -> dict:
+    """Beauty, focus, context and depth images (float, scene-linear, premultiplied) of ``obj`` as
+    the scene is set up now. Leaves the object's material as it was."""
+    mat = obj.data.materials[0]
+    tmp = tempfile.mkdtemp(prefix="npr-anatomy-layers-")
+    out = {}
+    try:
+        out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"))
+        for mode in ("focus", "context", "depth"):
+            var = variant_material(mat, mode)
+            try:
+                obj.data.materials[0] = var
+                out[mode] = _render_exr(scene, os.path.join(tmp, f"{mode}.exr"))
+            finally:
+                obj.data.materials[0] = mat
+                bpy.data.materials.remove(var)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    rgba = out["depth"]
+    alpha = rgba[..., 3]
+    out["depth"] = np.where(alpha > 1e-4, rgba[..., 0] / np.maximum(alpha, 1e-4), EMPTY_DEPTH).astype(np.float32)
+    return out
+
+
+def write_multilayer_exr(path, layers: dict, note: str | None = None, dpi: float | None = None):
+    """One EXR with Blender's multilayer channel names; ``note`` in the header as npr_anatomy_config."""
+    oiio = _oiio()
+    h, w = layers["beauty"].shape[:2]
+    names, planes = [], []
+    for layer in LAYERS:
+        img = layers[layer]
+        if layer == "depth":
+            names.append("depth.Depth.Z")
+            planes.append(img)
+        else:
+            for c, ch in enumerate("RGBA"):
+                names.append(f"{layer}.Combined.{ch}")
+                planes.append(img[..., c])
+    spec = oiio.ImageSpec(w, h, len(names), "float")
+    spec.channelnames = tuple(names)
+    spec.attribute("compression", "zip")
+    spec.attribute("BlenderMultiChannel", "Blender V2.55.1 and newer")
+    if note is not None:
+        spec.attribute(CONFIG_KEY, note)
+    if dpi:
+        spec.attribute("XResolution", float(dpi))
+        spec.attribute("YResolution", float(dpi))
+        spec.attribute("ResolutionUnit", "in")
+    tmp = path + ".tmp.exr"
+    out = oiio.ImageOutput.create(tmp)
+    if out is None or not out.open(tmp, spec):
+        raise OSError(f"cannot write {path}: {oiio.geterror()}")
+    try:
+        if not out.write_image(np.ascontiguousarray(np.stack(planes, axis=-1), dtype=np.float32)):
+            raise OSError(f"cannot write {path}: {out.geterror()}")
+    finally:
+        out.close()
+    os.replace(tmp, path)
+    return path
+
+
+def read_multilayer_exr(path) -> tuple[dict, dict]:
+    """Layers ``{name: array}`` (RGBA or, for depth, 2D) and header attributes of a file written by
+    :func:`write_multilayer_exr` (or any EXR with layer.pass.channel names)."""
+    oiio = _oiio()
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise OSError(f"cannot read {path}: {oiio.geterror()}")
+    try:
+        spec = inp.spec()
+        data = np.asarray(inp.read_image("float"), dtype=np.float32)
+        header = {a.name: a.value for a in spec.extra_attribs}
+        names = list(spec.channelnames)
+    finally:
+        inp.close()
+    layers: dict = {}
+    for layer in {n.split(".")[0] for n in names}:
+        chans = [(i, n) for i, n in enumerate(names) if n.startswith(layer + ".")]
+        if len(chans) == 1:
+            layers[layer] = data[..., chans[0][0]]
+        else:
+            order = {n.rsplit(".", 1)[1]: i for i, n in chans}
+            layers[layer] = np.stack([data[..., order[c]] for c in "RGBA" if c in order], axis=-1)
+    return layers, header
+
+
+def render_exr(scene, obj, ill, path):
+    """The multilayer EXR of an illustration (scene set up with ``scene.setup_illustration``)."""
+    layers = render_layers(scene, obj)
+    return write_multilayer_exr(path, layers, scene_mod.illustration_note(ill), ill.output.dpi)
+
+
+def turntable_frames(ill) -> list:
+    """The illustrations of a turntable: ``ill.output.turntable`` azimuths, a full turn from the
+    config's camera."""
+    n = ill.output.turntable
+    out = []
+    for k in range(n):
+        az = (ill.camera.azimuth + 360.0 * k / n) % 360.0
+        az = az - 360.0 if az > 180.0 else az
+        out.append(dataclasses.replace(ill, camera=dataclasses.replace(ill.camera, azimuth=round(az, 6))))
+    return out
+
+
+def output_plan(ill, png_path: str) -> list:
+    """``[(illustration, png_path, exr_path or None)]``: one entry per image an illustration makes.
+
+    A still writes ``png_path`` (and ``.exr`` beside it); a turntable writes ``<stem>_0001.png``...
+    in the PNG's folder."""
+    stem, _ = os.path.splitext(png_path)
+    frames = turntable_frames(ill) if ill.output.turntable else [ill]
+    plan = []
+    for k, frame in enumerate(frames, 1):
+        png = f"{stem}_{k:04d}.png" if ill.output.turntable else png_path
+        plan.append((frame, png, os.path.splitext(png)[0] + ".exr" if ill.output.exr else None))
+    return plan
+
+
+def preview_path(png_path: str) -> str:
+    return os.path.splitext(png_path)[0] + "_turntable.gif"
+
+
+def render_one(scene, obj, ill, png, exr=None):
+    scene_mod.render_illustration(scene, obj, ill, png)
+    if exr:
+        render_exr(scene, obj, ill, exr)
+    return [p for p in (png, exr) if p]
+
+
+def write_preview(frames: list, path: str, background=None, fps: float = 12.0) -> str:
+    """An animated GIF of the turntable PNGs, over the background (white when transparent)."""
+    from PIL import Image
+
+    bg = tuple(int(round(c * 255)) for c in background) if background not in (None, "TRANSPARENT") else (255,) * 3
+    images = []
+    for f in frames:
+        im = Image.open(f).convert("RGBA")
+        base = Image.new("RGBA", im.size, (*bg, 255))
+        images.append(Image.alpha_composite(base, im).convert("RGB").quantize(colors=255))
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0)
+    return path
+
+
+def render_outputs(scene, obj, ill, png_path: str, progress=None) -> list:
+    """Everything ``ill.output`` asks for; returns the files written. ``progress(done, total, path)``."""
+    plan = output_plan(ill, png_path)
+    written = []
+    for k, (frame, png, exr) in enumerate(plan, 1):
+        written += render_one(scene, obj, frame, png, exr)
+        if progress:
+            progress(k, len(plan), png)
+    if ill.output.turntable and ill.output.preview:
+        written.append(write_preview([p for _, p, _ in plan], preview_path(png_path), ill.output.background))
+    return written
