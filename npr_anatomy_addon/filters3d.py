@@ -95,3 +95,15 @@ def kuwahara_reference(volume: np.ndarray, radius: int) -> np.ndarray:
                         best = (var, region.mean())
                 out[z, y, x] = best[1]
     return out.astype(np.float32)
+
+
+def apply(volume: np.ndarray, method: str, radius: float) -> np.ndarray:
+    """The import's 3D filter by name (``ImportSettings.filter``): BOX / KUWAHARA with an integer
+    radius (rounded), BILATERAL with spatial sigma ``radius`` voxels and range sigma 0.08."""
+    if method == "BOX":
+        return box(volume, max(1, int(round(radius))))
+    if method == "KUWAHARA":
+        return kuwahara(volume, max(1, int(round(radius))))
+    if method == "BILATERAL":
+        return bilateral(volume, float(radius), 0.08)
+    raise ValueError(f"unknown 3D filter {method!r}")

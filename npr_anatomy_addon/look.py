@@ -126,6 +126,7 @@ class Checked:
 # --------------------------------------------------------------------------------------------
 
 INTENSITY_MODES = ("AUTO", "HU", "PERCENTILE")
+FILTERS_3D = ("NONE", "BOX", "BILATERAL", "KUWAHARA")
 
 
 @dataclass
@@ -152,6 +153,12 @@ class ImportSettings:
     orientation: str = ""             # "" = from the file; else e.g. "LPI" (see scan_io.read_scan)
     keep_origin: bool = flag(False)   # False: centre the scan on the world origin
     series_id: str = ""               # DICOM series; "" = the largest in the folder
+    # 3D abstraction filter on the density, computed once: an extra grid ``density_filtered`` (and
+    # ``normal_filtered`` from it when filter_normals) that each level can use (LevelStyle.filtered).
+    # radius: box / Kuwahara half-size in voxels; bilateral: the spatial sigma in voxels.
+    filter: str = choice("NONE", FILTERS_3D)
+    filter_radius: float = num(2.0, 1.0, 6.0)
+    filter_normals: bool = flag(True)
 
     def validate(self):
         check_fields(self)
@@ -479,6 +486,7 @@ class LevelStyle:
     name: str = text("bone")
     min_density: float = num(0.46, 0.0, 1.0)   # the level holds samples from here up to the next level's min
     shading: str = choice("PHONG", SHADING_STYLES)
+    filtered: bool = flag(False)               # use the import's 3D-filtered density and normals
     contours: Contours = field(default_factory=Contours)
     phong: Phong = field(default_factory=Phong)
     toon: Toon = field(default_factory=Toon)

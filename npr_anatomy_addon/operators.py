@@ -146,6 +146,17 @@ class ImportSettingsProps:
                               description="Override the file's axis directions (for files whose metadata is wrong)")
     keep_origin: BoolProperty(name="Keep scanner origin", default=_DEFAULTS.keep_origin,
                               description="Place the scan at its patient coordinates instead of the world origin")
+    filter: EnumProperty(
+        name="3D filter", default="NONE",
+        description="Abstraction filter on the density, computed once at import into an extra grid that "
+                    "levels can use (Levels > Abstraction > 3D-filtered)",
+        items=[("NONE", "None", "No filtered grid"), ("BOX", "Box blur", "Mean over a cube"),
+               ("BILATERAL", "Bilateral", "Edge-preserving blur (slow on large scans)"),
+               ("KUWAHARA", "Kuwahara", "Mean of the most uniform of 8 octant cubes: flattens, keeps edges")])
+    filter_radius: FloatProperty(name="Filter radius", description="Voxels (bilateral: spatial sigma)",
+                                 **_schema("filter_radius"))
+    filter_normals: BoolProperty(name="Normals from filtered", default=_DEFAULTS.filter_normals,
+                                 description="Also recompute normals from the filtered density")
     setup_scene: BoolProperty(name="Set up scene", default=True,
                               description="Set render settings for volume NPR and add a framing camera if there is none")
 
@@ -173,6 +184,10 @@ class ImportSettingsProps:
         col.prop(self, "smoothing")
         col.prop(self, "orientation")
         col.prop(self, "keep_origin")
+        col.prop(self, "filter")
+        if self.filter != "NONE":
+            col.prop(self, "filter_radius")
+            col.prop(self, "filter_normals")
         col.prop(self, "setup_scene")
 
 

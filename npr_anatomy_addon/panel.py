@@ -154,6 +154,11 @@ def draw_level(layout, obj, level, index, count):
     box.prop(a, "saturation")
     if a.saturation:
         draw_fields(box, a, Abstraction, skip=("saturation",))
+    if "density_filtered" in meta.get("filtered_grids", []):
+        f = meta.get("settings", {})
+        box.prop(level, "filtered", text=f"3D-filtered ({f.get('filter', '').lower()} r={f.get('filter_radius', 0):g})")
+    else:
+        box.label(text="3D filter: re-import with a 3D filter to use one", icon="INFO")
 
 
 # --------------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from .errors import CacheError
 from .look import ImportSettings
 from .volume import Progress, compute_grids, patient_bounds, patient_to_object
 
-PIPELINE_VERSION = 3
+PIPELINE_VERSION = 4
 
 
 def user_cache_dir() -> str:
@@ -137,6 +137,8 @@ def _meta(scan, settings: ImportSettings, grids) -> dict:
         "gradient_scale": grids.gradient_scale,
         "active_fraction": grids.active_fraction,
         "histogram": grids.histogram,
+        "filtered_grids": [n for n, a in (("density_filtered", grids.density_filtered),
+                                          ("normal_filtered", grids.normal_filtered)) if a is not None],
         "settings": settings.to_dict(),
         "warnings": list(scan.warnings),
     }

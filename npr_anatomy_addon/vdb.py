@@ -2,7 +2,8 @@
 """Normalised volume (numpy) -> OpenVDB grids in a .vdb file. Third step of the flow.
 
 Uses the ``openvdb`` module that ships inside Blender (and the ``bpy`` wheel). Grids:
-``density`` (float), ``normal`` (vec3, saved as half floats), ``gradient`` (float, half).
+``density`` (float), ``normal`` (vec3, saved as half floats), ``gradient`` (float, half), and with a
+3D filter at import ``density_filtered`` (float) and ``normal_filtered`` (vec3, half).
 Voxels equal to the background (exactly 0) are inactive, which is what makes the file sparse.
 """
 
@@ -14,7 +15,6 @@ import tempfile
 
 import numpy as np
 
-GRID_NAMES = ("density", "normal", "gradient")
 _SLAB = 8  # z-slices per copyFromArray call: keeps the GIL free often enough for Blender's UI
 
 
@@ -79,15 +79,19 @@ def write_vdb(path, grids, metadata: dict | None = None, progress=None) -> str:
     xform = vdb.createLinearTransform(vdb_transform_rows(grids.index_to_object))
     flip = needs_flip(grids.index_to_object)
     out = []
-    specs = (("density", vdb.FloatGrid, grids.density, False),
+    specs = [("density", vdb.FloatGrid, grids.density, False),
              ("normal", vdb.Vec3SGrid, grids.normal, True),
-             ("gradient", vdb.FloatGrid, grids.gradient, True))
+             ("gradient", vdb.FloatGrid, grids.gradient, True)]
+    if getattr(grids, "density_filtered", None) is not None:
+        specs.append(("density_filtered", vdb.FloatGrid, grids.density_filtered, False))
+    if getattr(grids, "normal_filtered", None) is not None:
+        specs.append(("normal_filtered", vdb.Vec3SGrid, grids.normal_filtered, True))
     for k, (name, cls, array, half) in enumerate(specs):
         g = cls()
         g.name = name
         g.transform = xform
         g.saveFloatAsHalf = half
-        _fill(g, array, flip, progress, k / 4.0, 1 / 4.0)
+        _fill(g, array, flip, progress, k / (len(specs) + 1.0), 1 / (len(specs) + 1.0))
         out.append(g)
     meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     folder = os.path.dirname(path) or "."

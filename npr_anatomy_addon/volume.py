@@ -116,6 +116,8 @@ class VolumeGrids:
     histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
     tissue_index_box: tuple = ((0, 0, 0), (0, 0, 0))  # ITK index (x, y, z) min/max of voxels above air
     gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
+    density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
+    normal_filtered: np.ndarray | None = None    # normals of the filtered density
 
 
 def index_to_patient(image) -> np.ndarray:
@@ -171,6 +173,44 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.check()
 
     progress.stage(0.2, 0.75, "Computing gradients")
+    normal, mag = _normals(density, image, settings, active, progress)
+    act_mag = mag[active]
+    g99 = float(np.percentile(act_mag[:: max(1, act_mag.size // 4_000_000)], 99.5)) if act_mag.size else 0.0
+    del act_mag
+    gscale = g99 if g99 > 0 else 1.0
+    mag *= np.float32(1.0 / gscale)
+    np.clip(mag, 0.0, 1.0, out=mag)
+    mag[~active] = 0.0
+    density[~active] = 0.0
+
+    hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
+                           bins=64, range=(0.0, 1.0))
+    hist = (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
+
+    dens_f = norm_f = None
+    if settings.filter != "NONE":
+        from . import filters3d
+
+        progress.stage(0.95, 0.99, f"3D {settings.filter.lower()} filter")
+        dens_f = filters3d.apply(density, settings.filter, settings.filter_radius)
+        np.clip(dens_f, 0.0, 1.0, out=dens_f)
+        progress.check()
+        if settings.filter_normals:
+            norm_f, _ = _normals(dens_f, image, settings, active, progress)
+        dens_f[~active] = 0.0
+    del active
+
+    m = patient_to_object(image, settings) @ index_to_patient(image)
+    progress.update(1.0)
+    return VolumeGrids(density=density, normal=normal, gradient=mag, index_to_object=m, mapping=mapping,
+                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
+                       tissue_index_box=box, density_filtered=dens_f, normal_filtered=norm_f)
+
+
+def _normals(density, image, settings, active, progress):
+    """Unit normals (-gradient direction, LPS components, 0 in air) and |gradient| of a density."""
+    import SimpleITK as sitk
+
     dimg = sitk.GetImageFromArray(density)
     dimg.CopyInformation(image)
     sigma_mm = float(settings.smoothing) * min(image.GetSpacing())
@@ -186,8 +226,6 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         raise
     del dimg
     progress.check()
-
-    progress.stage(0.75, 0.95, "Normals and gradient magnitude")
     normal = sitk.GetArrayFromImage(grad_img)   # [z, y, x, 3] float32, copy we own
     del grad_img
     mag = np.sqrt(np.einsum("...i,...i->...", normal, normal))
@@ -198,25 +236,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     normal *= inv[..., None]
     del inv
     progress.check()
-    act_mag = mag[active]
-    g99 = float(np.percentile(act_mag[:: max(1, act_mag.size // 4_000_000)], 99.5)) if act_mag.size else 0.0
-    del act_mag
-    gscale = g99 if g99 > 0 else 1.0
-    mag *= np.float32(1.0 / gscale)
-    np.clip(mag, 0.0, 1.0, out=mag)
-    mag[~active] = 0.0
-    density[~active] = 0.0
-
-    hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
-                           bins=64, range=(0.0, 1.0))
-    hist = (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
-    del active
-
-    m = patient_to_object(image, settings) @ index_to_patient(image)
-    progress.update(1.0)
-    return VolumeGrids(density=density, normal=normal, gradient=mag, index_to_object=m, mapping=mapping,
-                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
-                       tissue_index_box=box)
+    return normal, mag
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:

@@ -3,7 +3,8 @@
 
 Material tree (shared per-sample quantities, then one node group per level, then DVR):
 
-    density, normal, gradient grids
+    density, normal, gradient grids (+ density_filtered, normal_filtered after a 3D filter: blended
+    in per level by membership, for the levels that use them)
     n = normalize(object->world(normal))      v = Incoming (towards the camera)
     l = headlight (v) or a light object (sun: its +Z axis; point/spot/area: towards its position)
     n.l, n.v, r.v (r = reflect(-l, n)), pixel = Window * resolution, D = X-Toon depth
@@ -231,6 +232,10 @@ def _level_weight_name(i):
     return f"NPR Level Weight {i}"
 
 
+def _level_filtered_name(i):
+    return f"NPR Level Filtered {i}"
+
+
 def _driver(socket, id_type, target, path, expression=None, extra=()):
     socket.driver_remove("default_value")
     fc = socket.driver_add("default_value")
@@ -269,9 +274,43 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
     texco = b.node("ShaderNodeTexCoord", "NPR TexCoord")
     b.column()
 
+    # level membership from the raw density: level 0 = w0, level i = (1-w0)..(1-w[i-1]) w[i]
+    raw = attr["density"].outputs["Factor"]
+    n_levels = len(look.levels)
+    weights = [b.smoothstep(raw, 0.0, 1.0, name=_level_weight_name(i)) for i in range(n_levels - 1)]
+    density, normal = raw, attr["normal"].outputs["Vector"]
+    filtered = set(meta.get("filtered_grids", []))
+    if "density_filtered" in filtered:
+        # levels that use the 3D-filtered field: density (and normals) blended by their membership
+        af = b.node("ShaderNodeAttribute", "NPR density_filtered", attribute_type="GEOMETRY",
+                    attribute_name="density_filtered")
+        # density = raw + sum_i member_i * use_i * (clamp(filtered, level i's range) - raw): the
+        # filtered field never carries a sample into another level's densities (no bone-coloured
+        # halo around a skull when only the skin is smoothed)
+        share, rest, delta = None, None, None
+        for i in range(n_levels):
+            if i < n_levels - 1:
+                member = weights[i] if rest is None else b.math("MULTIPLY", rest, weights[i])
+                left = b.math("SUBTRACT", 1.0, weights[i])
+                rest = left if rest is None else b.math("MULTIPLY", rest, left)
+            else:
+                member = rest if rest is not None else 1.0
+            m = b.math("MULTIPLY", member, b.value(0.0, _level_filtered_name(i)))
+            lo = b.value(0.0, f"NPR Level Range Lo {i}")
+            hi = b.value(1.0, f"NPR Level Range Hi {i}")
+            clamped = b.math("MINIMUM", b.math("MAXIMUM", af.outputs["Factor"], lo), hi)
+            d = b.math("MULTIPLY", m, b.math("SUBTRACT", clamped, raw))
+            share = m if share is None else b.math("ADD", share, m)
+            delta = d if delta is None else b.math("ADD", delta, d)
+        density = b.math("ADD", raw, delta)
+        if "normal_filtered" in filtered:
+            nf = b.node("ShaderNodeAttribute", "NPR normal_filtered", attribute_type="GEOMETRY",
+                        attribute_name="normal_filtered")
+            normal = b.mix(share, normal, nf.outputs["Vector"], data_type="VECTOR")
+    b.column()
     vt = b.node("ShaderNodeVectorTransform", "NPR Normal To World", vector_type="VECTOR",
                 convert_from="OBJECT", convert_to="WORLD")
-    b.feed(vt.inputs[0], attr["normal"].outputs["Vector"])
+    b.feed(vt.inputs[0], normal)
     n = b.vmath("NORMALIZE", vt.outputs[0])
     v = geo.outputs["Incoming"]
     # light: headlight (v) or a light object (drivers fill these in)
@@ -313,7 +352,7 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
     b.column()
 
     ramp = b.node("ShaderNodeValToRGB", "NPR Transfer Function")
-    b.feed(ramp.inputs["Fac"], attr["density"].outputs["Factor"])
+    b.feed(ramp.inputs["Fac"], density)
     k = b.value(1.0, "NPR Opacity Scale")
     ext = b.math("MULTIPLY", ramp.outputs["Alpha"], k, name="NPR Extinction")
     b.column()
@@ -341,9 +380,8 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
     b.column()
     shader = emissions[-1]
     for i in range(len(look.levels) - 2, -1, -1):
-        w = b.smoothstep(attr["density"].outputs["Factor"], 0.0, 1.0, name=_level_weight_name(i))
         mix = b.node("ShaderNodeMixShader")
-        b.feed(mix.inputs["Fac"], w)
+        b.feed(mix.inputs["Fac"], weights[i])
         b.feed(mix.inputs[1], shader)
         b.feed(mix.inputs[2], emissions[i])
         shader = mix.outputs[0]
@@ -411,6 +449,11 @@ def update_npr_material(mat, look, meta: dict, parts=None):
             w = nodes[_level_weight_name(i)]
             set_socket(w.inputs["From Min"], level.min_density - half)
             set_socket(w.inputs["From Max"], level.min_density + half + 1e-6)
+        for i, level in enumerate(look.levels):
+            lo, hi = nodes.get(f"NPR Level Range Lo {i}"), nodes.get(f"NPR Level Range Hi {i}")
+            if lo is not None:
+                set_socket(lo.outputs[0], level.min_density)
+                set_socket(hi.outputs[0], look.levels[i - 1].min_density - 1e-4 if i else 1.0)
     rebuilt = False
     for i, level in enumerate(look.levels):
         if not (everything or ("level", i) in parts):
@@ -423,6 +466,9 @@ def update_npr_material(mat, look, meta: dict, parts=None):
             node = _replace_group_node(tree, node, grp)
         for name, value in level_values(level).items():
             set_socket(node.inputs[name], value)
+        use = nodes.get(_level_filtered_name(i))
+        if use is not None:
+            set_socket(use.outputs[0], 1.0 if level.filtered else 0.0)
         if level.shading == "XTOON":
             tex = node.node_tree.nodes[XTOON_NODE]
             img = xtoon_image(level.xtoon.texture)
