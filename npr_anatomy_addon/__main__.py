@@ -60,6 +60,8 @@ def _parser():
     gal.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
     gal.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     gal.add_argument("--cache-dir", default=None)
+    gal.add_argument("--filters", action="store_true",
+                     help="the 3D-filter (fig. 25) and image-space effects sheet instead of the styles")
     imp = sub.add_parser("import", help="import scans into the cache; print a summary per scan")
     imp.add_argument("scans", nargs="+", help="scan files or DICOM folders")
     imp.add_argument("--orientation", default="", help="override the file's axes, e.g. LPI")
@@ -192,10 +194,11 @@ def _frame_progress(done, total, path):
 
 
 def cmd_gallery(args) -> int:
-    from .gallery import render_gallery
+    from .gallery import render_filter_gallery, render_gallery
 
     _check_output(args.output)
-    render_gallery(args.output, args.size, args.engine, args.quality, args.sample, args.cache_dir)
+    (render_filter_gallery if args.filters else render_gallery)(args.output, args.size, args.engine, args.quality,
+                                                                args.sample, args.cache_dir)
     print(f"wrote {args.output}")
     return 0
 

@@ -2,6 +2,9 @@
 """The style gallery: the dissertation's figures re-made on the bundled CT head, as one contact sheet.
 
 ``python -m npr_anatomy_addon gallery [--output gallery.png] [--size 320] [--engine CYCLES|EEVEE]``
+``python -m npr_anatomy_addon gallery --filters [--output gallery_filters.png]``: the dissertation's
+figure 25 (original, Kuwahara-, bilateral- and box-filtered skin, 3D filters at import) and the
+image-space stack (edges and abstraction in the compositor) on the same head.
 """
 
 from __future__ import annotations
@@ -48,6 +51,74 @@ def panels() -> list[tuple[str, Look]]:
         ("X-Toon skin, opacity 0.25 (fig. 24)", _look("PHONG", True, skin="XTOON", tf__opacity=0.25)),
         ("Focus + context (default)", Look().validate()),
     ]
+
+
+def _filter_look(filtered: bool) -> Look:
+    look = Look()
+    skin = look.levels[1]
+    skin.shading, skin.filtered = "PHONG", filtered
+    skin.abstraction.saturation = False
+    look.transfer_function.skin.opacity = 0.12
+    return look.validate()
+
+
+def filter_panels() -> list[tuple[str, dict, Look]]:
+    """(caption, import settings overrides, look): figure 25, then image-space effects."""
+    def post(**parts):
+        look = _filter_look(False)
+        for part, values in parts.items():
+            for k, v in values.items():
+                setattr(getattr(look.post, part), k, v)
+        return look.validate()
+
+    return [
+        ("Original (fig. 25a)", {}, _filter_look(False)),
+        ("3D Kuwahara r=2 skin (fig. 25b)", {"filter": "KUWAHARA", "filter_radius": 2.0}, _filter_look(True)),
+        ("3D bilateral s=1.5 skin (fig. 25c)", {"filter": "BILATERAL", "filter_radius": 1.5}, _filter_look(True)),
+        ("3D box r=2 skin (fig. 25d)", {"filter": "BOX", "filter_radius": 2.0}, _filter_look(True)),
+        ("2D Sobel outline of the bone", {}, post(edges={"method": "SOBEL", "source": "FOCUS_MASK",
+                                                         "threshold": 0.2, "color": (0.1, 0.05, 0.02)})),
+        ("2D DoG lines on depth", {}, post(edges={"method": "DOG", "source": "DEPTH", "width": 1.2,
+                                                  "threshold": 0.1})),
+        ("2D Kuwahara on the skin", {}, post(abstraction={"method": "KUWAHARA", "where": "CONTEXT", "size": 6})),
+        ("2D anisotropic Kuwahara + outline", {}, post(
+            abstraction={"method": "ANISOTROPIC_KUWAHARA", "where": "ALL", "size": 6},
+            edges={"method": "SOBEL", "source": "FOCUS_MASK", "threshold": 0.2})),
+    ]
+
+
+def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
+                          sample: str = "CT_HEAD", cache_dir=None, columns: int = 4, log=print) -> str:
+    import bpy
+
+    from . import config, pipeline, scene
+    from .look import ImportSettings
+    from .samples import SAMPLES
+
+    s = SAMPLES[sample]
+    tmp = os.path.join(os.path.dirname(os.path.abspath(output)), ".gallery-tiles")
+    os.makedirs(tmp, exist_ok=True)
+    tiles = []
+    items = filter_panels()
+    for i, (caption, imp, look) in enumerate(items):
+        t = time.perf_counter()
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        sc = bpy.context.scene
+        settings = ImportSettings(orientation=s.orientation, **imp)
+        prepared = pipeline.prepare_volume(s.path, settings, cache_dir)
+        obj = scene.create_scan_object(prepared, sc.collection, look=look)
+        look.render.engine, look.render.quality = engine, quality
+        ill = config.Illustration(s.path, settings, look)
+        ill.output.size = [size, size]
+        path = os.path.join(tmp, f"{i:02d}.png")
+        scene.render_illustration(sc, obj, ill, path)
+        tiles.append((caption, path))
+        log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
+    _contact_sheet(tiles, output, size, columns)
+    for _, path in tiles:
+        os.remove(path)
+    os.rmdir(tmp)
+    return output
 
 
 def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",

@@ -530,6 +530,70 @@ class Lighting:
         return self
 
 
+# --------------------------------------------------------------------------------------------
+# Image-space (multi-pass) stage: a compositor stack after the render
+# --------------------------------------------------------------------------------------------
+
+POST_WHERE = ("ALL", "FOCUS", "CONTEXT")
+ABSTRACTION_2D = ("NONE", "KUWAHARA", "ANISOTROPIC_KUWAHARA", "BILATERAL")
+EDGES_2D = ("NONE", "SOBEL", "PREWITT", "DOG")
+EDGE_SOURCES = ("IMAGE", "DEPTH", "NORMAL", "FOCUS_MASK")
+
+
+@dataclass
+class ImageAbstraction(Checked):
+    """Kuwahara (classic / anisotropic, ``size`` px) or bilateral blur (``size`` px, colour
+    ``threshold``) of the rendered image, where ``where`` says: ALL, FOCUS (the first level's
+    pixels) or CONTEXT (the other levels')."""
+
+    method: str = choice("NONE", ABSTRACTION_2D)
+    size: float = num(6.0, 1.0, 50.0)
+    threshold: float = num(0.1, 0.01, 1.0)
+    where: str = choice("CONTEXT", POST_WHERE)
+
+
+@dataclass
+class ImageEdges(Checked):
+    """Lines found in image space on ``source`` (the image, a depth image, a normal image, or the
+    focus level's mask): Sobel / Prewitt gradient magnitude above ``threshold``, or a difference of
+    Gaussians of widths ``width`` and 1.6 x ``width`` px; drawn in ``color`` where ``where`` says."""
+
+    method: str = choice("NONE", EDGES_2D)
+    source: str = choice("IMAGE", EDGE_SOURCES)
+    width: float = num(1.0, 0.3, 10.0)
+    threshold: float = num(0.1, 0.0, 1.0)
+    color: tuple = colour((0.05, 0.03, 0.02))
+    strength: float = num(1.0, 0.0, 1.0)
+    where: str = choice("ALL", POST_WHERE)
+
+
+@dataclass
+class PostStack:
+    """The optional image-space stage (off unless a method is chosen): abstraction, then edges."""
+
+    abstraction: ImageAbstraction = field(default_factory=ImageAbstraction)
+    edges: ImageEdges = field(default_factory=ImageEdges)
+
+    def validate(self):
+        return validate_parts(self, {"abstraction": ImageAbstraction, "edges": ImageEdges})
+
+    @property
+    def enabled(self) -> bool:
+        return self.abstraction.method != "NONE" or self.edges.method != "NONE"
+
+    def aux_modes(self) -> set:
+        """The auxiliary images the stack needs: "FOCUS_MASK", "DEPTH", "NORMAL"."""
+        need = set()
+        if self.abstraction.method != "NONE" and self.abstraction.where != "ALL":
+            need.add("FOCUS_MASK")
+        if self.edges.method != "NONE":
+            if self.edges.where != "ALL":
+                need.add("FOCUS_MASK")
+            if self.edges.source != "IMAGE":
+                need.add(self.edges.source)
+        return need
+
+
 ENGINES = ("CYCLES", "EEVEE")
 QUALITIES = ("DRAFT", "FINAL")
 
@@ -564,6 +628,7 @@ class Look:
     level_blend: float = num(0.02, 0.0, 0.2)
     lighting: Lighting = field(default_factory=Lighting)
     render: RenderSettings = field(default_factory=RenderSettings)
+    post: PostStack = field(default_factory=PostStack)
 
     def validate(self):
         if isinstance(self.transfer_function, dict):
@@ -587,7 +652,7 @@ class Look:
             raise LookError(f"levels[{len(levels) - 1}].min_density: the last level must start at 0, got {mins[-1]}")
         self.levels = levels
         _number("level_blend", self.level_blend, 0.0, 0.2)
-        return validate_parts(self, {"lighting": Lighting, "render": RenderSettings})
+        return validate_parts(self, {"lighting": Lighting, "render": RenderSettings, "post": PostStack})
 
     def level(self, name: str) -> LevelStyle:
         for lv in self.levels:

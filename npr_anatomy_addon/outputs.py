@@ -115,11 +115,17 @@ def read_rgba(path) -> np.ndarray:
 
 def render_layers(scene, obj) -> dict:
     """Beauty, focus, context and depth images (float, scene-linear, premultiplied) of ``obj`` as
-    the scene is set up now. Leaves the object's material as it was."""
+    the scene is set up now, without the image-space stage (raw layers are what compositing wants).
+    Leaves the object's material and the scene as they were."""
     mat = obj.data.materials[0]
     tmp = tempfile.mkdtemp(prefix="npr-anatomy-layers-")
     out = {}
+    aux = [(vl, vl.use) for vl in scene_mod.aux_layers(scene)]
+    compositing = scene.render.use_compositing
     try:
+        scene.render.use_compositing = False
+        for vl, _ in aux:
+            vl.use = False
         out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"))
         for mode in ("focus", "context", "depth"):
             var = variant_material(mat, mode)
@@ -131,6 +137,9 @@ def render_layers(scene, obj) -> dict:
                 bpy.data.materials.remove(var)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        scene.render.use_compositing = compositing
+        for vl, use in aux:
+            vl.use = use
     rgba = out["depth"]
     alpha = rgba[..., 3]
     out["depth"] = np.where(alpha > 1e-4, rgba[..., 0] / np.maximum(alpha, 1e-4), EMPTY_DEPTH).astype(np.float32)

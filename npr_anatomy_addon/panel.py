@@ -19,8 +19,8 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from . import config, props, scene as scene_mod
 from .errors import NprAnatomyError
-from .look import (Abstraction, Contours, Hatching, LevelStyle, Lighting, Look, LookError, Phong, TFPoint, Toon,
-                   TwoTone, XToon)
+from .look import (Abstraction, Contours, Hatching, ImageAbstraction, ImageEdges, LevelStyle, Lighting, Look,
+                   LookError, Phong, TFPoint, Toon, TwoTone, XToon)
 
 CATEGORY = "NPR Anatomy"
 SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "sample_configs")
@@ -293,6 +293,27 @@ class NPR_ANATOMY_PT_lighting(_ScanPanel, bpy.types.Panel):
         else:
             col.prop(lighting, "headlight_offset")
         draw_fields(layout, lighting, Lighting, skip=("mode", "light", "headlight_offset"))
+
+
+class NPR_ANATOMY_PT_post(_ScanPanel, bpy.types.Panel):
+    bl_label = "Image Effects"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        post = active_scan(context).npr_anatomy.look.post
+        for title, icon, pg, cls in (("Abstraction (image space)", "MOD_SMOOTH", post.abstraction, ImageAbstraction),
+                                     ("Edges (image space)", "MOD_EDGESPLIT", post.edges, ImageEdges)):
+            box = layout.box()
+            box.label(text=title, icon=icon)
+            box.prop(pg, "method", text="")
+            if pg.method != "NONE":
+                skip = ("method",) if not (cls is ImageAbstraction and pg.method != "BILATERAL") else ("method", "threshold")
+                if cls is ImageEdges and pg.method != "DOG":
+                    skip = (*skip, "width")
+                draw_fields(box, pg, cls, skip=skip)
+        if post.abstraction.method != "NONE" or post.edges.method != "NONE":
+            layout.label(text="Shows in renders (F12, Render Illustration), not in the viewport", icon="INFO")
 
 
 class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
@@ -650,7 +671,7 @@ CLASSES = [NPR_ANATOMY_UL_points, NPR_ANATOMY_MT_presets, NPR_ANATOMY_OT_use_set
            NPR_ANATOMY_OT_point_remove, NPR_ANATOMY_OT_level_add, NPR_ANATOMY_OT_level_remove,
            NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look, NPR_ANATOMY_OT_render_illustration,
            NPR_ANATOMY_PT_main, NPR_ANATOMY_PT_transfer, NPR_ANATOMY_PT_levels, NPR_ANATOMY_PT_lighting,
-           NPR_ANATOMY_PT_render, NPR_ANATOMY_PT_presets]
+           NPR_ANATOMY_PT_post, NPR_ANATOMY_PT_render, NPR_ANATOMY_PT_presets]
 
 
 def unregister_extra():

@@ -126,6 +126,27 @@ def _on_render(self, context):
             scene_mod.configure_render(context.scene, obj, look.render.quality, look.render.engine, look)
 
 
+def _on_post(self, context):
+    if not _suspended[0]:
+        obj = _owner(self)
+        if obj is not None:
+            apply(obj)
+            post_to_scene(context.scene, obj)
+
+
+def _on_output(self, context):
+    if not _suspended[0]:
+        obj = _owner(self)
+        if obj is not None and read_look(obj).post.enabled:
+            post_to_scene(context.scene, obj)
+
+
+def post_to_scene(scene, obj):
+    """The object's image-space stack on the scene's compositor (or none)."""
+    out = to_schema(getattr(obj, ROOT).output, Output)
+    scene_mod.setup_post(scene, read_look(obj), out.background)
+
+
 def _on_camera(self, context):
     if not _suspended[0]:
         obj = _owner(self)
@@ -133,7 +154,7 @@ def _on_camera(self, context):
             frame(context.scene, obj)
 
 
-_UPDATES = {"look": _on_look, "render": _on_render, "camera": _on_camera, "output": None}
+_UPDATES = {"look": _on_look, "render": _on_render, "post": _on_post, "camera": _on_camera, "output": _on_output}
 
 
 # --------------------------------------------------------------------------------------------
@@ -182,7 +203,7 @@ def _props_for(cls, section: str) -> dict:
         common = {"name": label(name), "description": _DOCS.get(name, ""), **upd}
         sub = _nested(f)
         if sub is not None:
-            ann[name] = PointerProperty(type=make_group(sub, "render" if name == "render" else section))
+            ann[name] = PointerProperty(type=make_group(sub, name if name in ("render", "post") else section))
         elif name in _COLLECTIONS:
             ann[name] = CollectionProperty(type=make_group(_COLLECTIONS[name], section))
         elif "range" in m:
@@ -218,10 +239,10 @@ def _props_for(cls, section: str) -> dict:
             ann[name] = IntVectorProperty(name="Size", default=default, size=2, min=8, max=16384,
                                           description="Image width and height in pixels")
         elif cls is Output and name == "background":
-            ann["transparent"] = BoolProperty(name="Transparent", default=True,
+            ann["transparent"] = BoolProperty(name="Transparent", default=True, **upd,
                                               description="Transparent background (for compositing)")
             ann["background_color"] = FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,
-                                                          min=0.0, max=1.0, subtype="COLOR")
+                                                          min=0.0, max=1.0, subtype="COLOR", **upd)
         else:
             raise TypeError(f"{cls.__name__}.{name}: no property kind declared for this field")
     return ann
@@ -420,6 +441,9 @@ def store(obj, look: Look | None = None, camera: Camera | None = None, output: O
         p.active_level = min(p.active_level, len(p.look.levels) - 1)
     if apply_now:
         apply(obj)
+        scene = bpy.context.scene
+        if read_look(obj).post.enabled or scene_mod.aux_layers(scene):
+            post_to_scene(scene, obj)
 
 
 def ensure(obj):

@@ -314,6 +314,7 @@ def setup_illustration(scene, obj, ill, size=None, view=None):
     scene.render.resolution_percentage = 100
     configure_render(scene, obj, look.render.quality, look.render.engine, look)
     set_background(scene, ill.output.background)
+    setup_post(scene, look, ill.output.background)
     cam = ill.camera
     frame_camera(scene, obj, view or cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
     r = scene.render
@@ -327,3 +328,64 @@ def render_illustration(scene, obj, ill, path, size=None, view=None):
     apply_look(obj, ill.look)
     setup_illustration(scene, obj, ill, size, view)
     return render_to_file(scene, os.path.abspath(path), note=illustration_note(ill), dpi=ill.output.dpi)
+
+
+AUX_FLAG = "npr_anatomy_aux"
+
+
+def beauty_layer(scene):
+    return next(vl for vl in scene.view_layers if not vl.get(AUX_FLAG))
+
+
+def aux_layers(scene) -> list:
+    return [vl for vl in scene.view_layers if vl.get(AUX_FLAG)]
+
+
+def setup_post(scene, look: Look, background="TRANSPARENT"):
+    """Set up (or remove) the image-space stage of ``look.post`` on ``scene``: the compositor tree
+    and the auxiliary view layers it reads (focus mask, depth or normal image; each renders the same
+    scene, its material switching on the view layer's ``npr_layer_mode``). Works for F12 in the UI
+    and background renders, in Cycles and EEVEE; the viewport's live preview shows the beauty only.
+
+    The stack needs alpha in every layer, so the film is transparent while it is on and a coloured
+    background is composited at the end instead."""
+    from shader_nodes import npr as npr_nodes, post as post_nodes
+
+    post = look.post
+    tree = scene.compositing_node_group
+    ours = tree is not None and tree.get(post_nodes.TREE_KEY)
+    if not post.enabled:
+        for vl in aux_layers(scene):
+            scene.view_layers.remove(vl)
+        if ours:
+            scene.compositing_node_group = None
+            if tree.users == 0:
+                bpy.data.node_groups.remove(tree)
+        return None
+    need = post.aux_modes()
+    want = {}
+    if "FOCUS_MASK" in need:
+        want[post_nodes.FOCUS_LAYER] = npr_nodes.LAYER_MODES["FOCUS_MASK"]
+    for mode in ("DEPTH", "NORMAL"):
+        if mode in need:
+            want[post_nodes.AUX_LAYER] = npr_nodes.LAYER_MODES[mode]
+    for vl in aux_layers(scene):
+        if vl.name not in want:
+            scene.view_layers.remove(vl)
+    beauty = beauty_layer(scene)
+    beauty[npr_nodes.LAYER_MODE] = 0
+    layers = {"BEAUTY": beauty.name}
+    for name, mode in want.items():
+        vl = scene.view_layers.get(name) or scene.view_layers.new(name)
+        vl[AUX_FLAG] = 1
+        vl[npr_nodes.LAYER_MODE] = mode
+        vl.use = True
+        # masks and depth need few samples: a quarter of the beauty's, 1 to 4 (DRAFT 1, FINAL 4;
+        # Cycles only: EEVEE renders every view layer with the scene's samples)
+        vl.samples = min(4, max(1, scene.cycles.samples // 4))
+        layers["FOCUS_MASK" if name == post_nodes.FOCUS_LAYER else "AUX"] = name
+    tree = post_nodes.build_post_tree("NPR Anatomy Post", post, background, layers, tree if ours else None)
+    scene.compositing_node_group = tree
+    scene.render.use_compositing = True
+    scene.render.film_transparent = True
+    return tree

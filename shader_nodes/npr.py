@@ -53,6 +53,54 @@ STYLE_INPUTS = {
     "XTOON": [("Tint", F, 0.0)],
 }
 XTOON_NODE = "NPR XToon Texture"
+AUX_KEY = "npr_anatomy_aux_layers"
+LAYER_MODE = "npr_layer_mode"        # view-layer property read by the material (see _aux_branch)
+LAYER_MODES = {"BEAUTY": 0, "FOCUS_MASK": 1, "DEPTH": 2, "NORMAL": 3}
+
+
+def aux_layers(look) -> bool:
+    """Whether the material needs the auxiliary-image branch (the look's image-space stack uses
+    a mask, depth or normal image)."""
+    post = getattr(look, "post", None)
+    return bool(post is not None and post.aux_modes())
+
+
+def _aux_branch(b, beauty, ext, weights, depth, normal, visible):
+    """Auxiliary images for the compositor, chosen per view layer by its ``npr_layer_mode``:
+    0 the beauty, 1 the focus mask (white, the first level's share of the extinction), 2 depth
+    (X-Toon D: 1 near, 0 far), 3 the normal in camera space (0.5 + n/2); depth and normal with 8x
+    the extinction (the first surface met). The beauty's nodes are
+    behind a closure weight of 0 in the auxiliary layers, so those renders skip the styles."""
+    mode = b.node("ShaderNodeAttribute", "NPR Layer Mode", attribute_type="VIEW_LAYER", attribute_name=LAYER_MODE)
+    m = mode.outputs["Fac"]
+    cam_n = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="CAMERA")
+    b.feed(cam_n.inputs[0], normal)
+    ncol = b.vmath("MULTIPLY_ADD", cam_n.outputs[0], b.combine(0.5, 0.5, 0.5), b.combine(0.5, 0.5, 0.5))
+    dcol = b.combine(depth, depth, depth)
+    col = b.mix(b.math("GREATER_THAN", m, 2.5), dcol, ncol)
+    col = b.mix(b.math("GREATER_THAN", m, 1.5), (1.0, 1.0, 1.0, 1.0), col)
+    focus_share = weights[0] if weights else 1.0
+    # depth and normal images: 8x the extinction, so they show the first surface the eye meets
+    # (a translucent shell's front, not an average of front and back: sharper lines, less noise)
+    share = b.mix(b.math("GREATER_THAN", m, 1.5), focus_share, 8.0, data_type="FLOAT")
+    aux_ext = b.math("MULTIPLY", ext, share)
+    emit = b.node("ShaderNodeEmission", "NPR Aux Emission")
+    b.feed(emit.inputs["Color"], col)
+    b.feed(emit.inputs["Strength"], aux_ext)
+    absorb = b.node("ShaderNodeVolumeAbsorption")
+    b.feed(absorb.inputs["Color"], (0.0, 0.0, 0.0))
+    b.feed(absorb.inputs["Density"], aux_ext)
+    add = b.node("ShaderNodeAddShader")
+    b.feed(add.inputs[0], emit.outputs[0])
+    b.feed(add.inputs[1], absorb.outputs[0])
+    gate = b.node("ShaderNodeMixShader", "NPR Aux Skip Transparent")   # as the beauty: no closure in air
+    b.feed(gate.inputs["Fac"], visible)
+    b.feed(gate.inputs[2], add.outputs[0])
+    pick = b.node("ShaderNodeMixShader", "NPR Layer Pick")
+    b.feed(pick.inputs["Fac"], b.math("GREATER_THAN", m, 0.5))
+    b.feed(pick.inputs[1], beauty)
+    b.feed(pick.inputs[2], gate.outputs[0])
+    return pick.outputs[0]
 
 
 # --------------------------------------------------------------------------------------------
@@ -398,8 +446,12 @@ def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
     gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
     b.feed(gate.inputs["Fac"], visible)
     b.feed(gate.inputs[2], add.outputs[0])
+    final = gate.outputs[0]
+    if aux_layers(look):
+        final = _aux_branch(b, final, ext, weights, depth, n, visible)
     out = b.node("ShaderNodeOutputMaterial")
-    b.feed(out.inputs["Volume"], gate.outputs[0])
+    b.feed(out.inputs["Volume"], final)
+    tree[AUX_KEY] = int(aux_layers(look))
 
     for g in old_groups:
         if g.users == 0:
@@ -430,7 +482,8 @@ def update_npr_material(mat, look, meta: dict, parts=None):
     for i, level in enumerate(look.levels):
         if level.shading == "XTOON" and (everything or ("level", i) in parts):
             xtoon_image(level.xtoon.texture)
-    if sum(1 for nd in nodes if nd.name.startswith("NPR Level ") and nd.type == "GROUP") != len(look.levels):
+    if (sum(1 for nd in nodes if nd.name.startswith("NPR Level ") and nd.type == "GROUP") != len(look.levels)
+            or bool(tree.get(AUX_KEY, 0)) != aux_layers(look)):
         return build_npr_material(mat.name, look, meta, material=mat)
     if everything or "tf" in parts:
         tf = look.transfer_function
