@@ -110,7 +110,8 @@ def replace_scan_data(obj, prepared, look: Look):
     obj.data = vol
     if old.users == 0:
         bpy.data.volumes.remove(old)
-    apply_look(obj, look)
+    # the new grids may differ (a 3D filter added or dropped): rebuild the material for them
+    shader_nodes.build_npr_material(vol.materials[0].name, look.validate(), prepared.meta, material=vol.materials[0])
     return obj
 
 
@@ -349,8 +350,7 @@ def setup_post(scene, look: Look, background="TRANSPARENT"):
 
     The stack needs alpha in every layer, so the film is transparent while it is on and a coloured
     background is composited at the end instead."""
-    from shader_nodes import npr as npr_nodes, post as post_nodes
-
+    npr_nodes, post_nodes = shader_nodes.npr, shader_nodes.post
     post = look.post
     tree = scene.compositing_node_group
     ours = tree is not None and tree.get(post_nodes.TREE_KEY)

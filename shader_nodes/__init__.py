@@ -6,9 +6,10 @@ the scripts and the tests call the same builders. Each builder returns the datab
 ``update_*`` function changes node values in place (no rebuild).
 """
 
+from . import npr, post
 from .dvr import DVR_NODE_NAMES, build_dvr_material, set_transfer_function, update_dvr_material
 from .npr import LOOK_KEY, TEXTURE_DIR, build_npr_material, level_values, update_npr_material, xtoon_image
 
-__all__ = ["DVR_NODE_NAMES", "build_dvr_material", "set_transfer_function", "update_dvr_material",
+__all__ = ["npr", "post", "DVR_NODE_NAMES", "build_dvr_material", "set_transfer_function", "update_dvr_material",
            "build_npr_material", "update_npr_material", "level_values", "xtoon_image", "LOOK_KEY",
            "TEXTURE_DIR"]

@@ -38,6 +38,13 @@ INSTALL_SCRIPT = textwrap.dedent('''
     out["grids"] = sorted(g.name for g in ob.data.grids)
     out["vdb"] = bpy.path.abspath(ob.data.filepath)
     out["operator_from"] = bpy.types.NPR_ANATOMY_OT_import_scan.__module__
+    out["panel"] = hasattr(bpy.types, "NPR_ANATOMY_PT_main") and ob.npr_anatomy.initialized
+    ob.npr_anatomy.look.levels[0].shading = "TOON"            # the panel's properties drive the material
+    out["toon"] = "TOON" in ob.data.materials[0].node_tree.nodes["NPR Level 0"].node_tree.name
+    ob.npr_anatomy.look.post.edges.method = "SOBEL"            # the image-space stack on the scene
+    ob.npr_anatomy.look.post.edges.source = "FOCUS_MASK"
+    out["layers"] = [vl.name for vl in bpy.context.scene.view_layers]
+    out["shipped_looks"] = len(sys.modules[mod + ".npr_anatomy_addon.panel"].shipped_looks())
     menus = [bpy.types.TOPBAR_MT_file_import, bpy.types.VIEW3D_MT_add]
     out["menu_entries_enabled"] = [getattr(f, "__module__", "") for m in menus
                                    for f in getattr(m.draw, "_draw_funcs", [])
@@ -102,6 +109,9 @@ def test_install_enable_import_disable(built_zip, tmp_path):
     assert out["wheel_installed"], "the bundled SimpleITK wheel was installed by Blender"
     assert out["import"] == ["FINISHED"] and out["object"] == "headsq"
     assert out["grids"] == ["density", "gradient", "normal"]
+    assert out["panel"] and out["toon"]
+    assert out["layers"] == ["ViewLayer", "NPR Focus Mask"]
+    assert out["shipped_looks"] >= 8, "sample_configs travel with the extension (the presets menu)"
     assert out["vdb"].startswith(str(tmp_path / "cache")), "the cache-folder preference is honoured"
     assert len(out["menu_entries_enabled"]) == 2, out["menu_entries_enabled"]
     assert not out["still_enabled"]

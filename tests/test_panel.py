@@ -263,6 +263,29 @@ def test_every_panel_draws_for_every_style(scan):
     assert "texture_path" in layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
 
 
+def test_image_effects_panel_and_scene_follow_the_properties(scan):
+    post = scan.npr_anatomy.look.post
+    sc = bpy.context.scene
+    for method in ("KUWAHARA", "ANISOTROPIC_KUWAHARA", "BILATERAL"):
+        post.abstraction.method = method
+        drawn = layout_check.draw(panel.NPR_ANATOMY_PT_post, bpy.context).props_drawn()
+        assert {"size", "where"} <= drawn and (("threshold" in drawn) == (method == "BILATERAL"))
+    assert sc.compositing_node_group is not None and sc.render.use_compositing
+    post.abstraction.where = "ALL"
+    assert [vl.name for vl in sc.view_layers] == ["ViewLayer"]        # no mask needed
+    for method in ("SOBEL", "PREWITT", "DOG"):
+        post.edges.method = method
+        post.edges.source = "DEPTH"
+        drawn = layout_check.draw(panel.NPR_ANATOMY_PT_post, bpy.context).props_drawn()
+        assert {"source", "threshold", "color", "strength", "where"} <= drawn
+        assert ("width" in drawn) == (method == "DOG")
+    assert "NPR Aux" in sc.view_layers and sc.view_layers["NPR Aux"]["npr_layer_mode"] == 2
+    assert nodes(scan).get("NPR Layer Mode") is not None          # the material reads the layer mode
+    post.edges.method = post.abstraction.method = "NONE"
+    assert [vl.name for vl in sc.view_layers] == ["ViewLayer"] and sc.compositing_node_group is None
+    assert nodes(scan).get("NPR Layer Mode") is None
+
+
 def test_panel_without_a_scan_offers_import(addon):
     lay = layout_check.draw(panel.NPR_ANATOMY_PT_main, bpy.context)
     assert ("operator", "npr_anatomy.import_scan") in lay.calls
@@ -402,6 +425,16 @@ def test_reimport_with_other_settings_keeps_look_and_object(scan, cache_dir):
     assert obj.npr_anatomy.look.levels[0].shading == "HATCHING"
     assert "HATCHING" in nodes(obj)["NPR Level 0"].node_tree.name
     assert len(bpy.data.volumes) == 1
+    drawn = layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
+    assert "filtered" not in drawn
+    # on demand: a 3D filter by re-importing; then each level can use it
+    assert bpy.ops.npr_anatomy.reimport_scan("EXEC_DEFAULT", filter="BOX", filter_radius=2.0,
+                                             orientation="LPI") == {"FINISHED"}
+    obj = bpy.data.objects["headsq"]
+    assert "density_filtered" in {g.name for g in obj.data.grids}
+    assert "filtered" in layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
+    obj.npr_anatomy.look.levels[0].filtered = True
+    assert nodes(obj)["NPR Level Filtered 0"].outputs[0].default_value == 1.0
 
 
 def test_objects_made_by_scripts_get_panel_settings_from_their_material(addon, cache_dir):
