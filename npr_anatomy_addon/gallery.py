@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import time
 
-import numpy as np
 
 from .look import Look
 
@@ -114,11 +113,7 @@ def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", 
         scene.render_illustration(sc, obj, ill, path)
         tiles.append((caption, path))
         log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
-    _contact_sheet(tiles, output, size, columns)
-    for _, path in tiles:
-        os.remove(path)
-    os.rmdir(tmp)
-    return output
+    return _contact_sheet(tiles, output, size, columns, tmp)
 
 
 def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
@@ -148,14 +143,11 @@ def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality
         scene.render_to_file(sc, path)
         tiles.append((caption, path))
         log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
-    _contact_sheet(tiles, output, size, columns)
-    for _, path in tiles:
-        os.remove(path)
-    os.rmdir(tmp)
-    return output
+    return _contact_sheet(tiles, output, size, columns, tmp)
 
 
-def _contact_sheet(tiles, output, size, columns):
+def _contact_sheet(tiles, output, size, columns, tmp):
+    """The sheet of ``tiles`` [(caption, png)] at ``output``; the tiles and their folder are removed."""
     from PIL import Image, ImageDraw
 
     rows = (len(tiles) + columns - 1) // columns
@@ -170,4 +162,7 @@ def _contact_sheet(tiles, output, size, columns):
         draw.text((x + 6, y + size + 4), caption, fill=(225, 225, 225))
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     sheet.save(output, optimize=True)
-    return np.asarray(sheet).shape
+    for _, path in tiles:
+        os.remove(path)
+    os.rmdir(tmp)
+    return output

@@ -308,26 +308,27 @@ def illustration_note(ill) -> str:
     return config.dumps(config.to_dict(ill))
 
 
-def setup_illustration(scene, obj, ill, size=None, view=None):
-    """Render settings, background and camera of an :class:`~.config.Illustration` for ``obj``."""
+def setup_illustration(scene, obj, ill):
+    """Render settings, background, image-space stack and camera of an
+    :class:`~.config.Illustration` for ``obj``."""
     look = ill.look
-    scene.render.resolution_x, scene.render.resolution_y = size or ill.output.size
+    scene.render.resolution_x, scene.render.resolution_y = ill.output.size
     scene.render.resolution_percentage = 100
     configure_render(scene, obj, look.render.quality, look.render.engine, look)
     set_background(scene, ill.output.background)
     setup_post(scene, look, ill.output.background)
     cam = ill.camera
-    frame_camera(scene, obj, view or cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
+    frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
     r = scene.render
     r.ppm_factor, r.ppm_base = ill.output.dpi / 0.0254, 1.0
     return scene
 
 
-def render_illustration(scene, obj, ill, path, size=None, view=None):
+def render_illustration(scene, obj, ill, path):
     """Apply ``ill``'s look to ``obj``, set up the scene for it and render an RGBA PNG to ``path``
     that records the illustration in its metadata. The panel, the CLI and scripts all come here."""
     apply_look(obj, ill.look)
-    setup_illustration(scene, obj, ill, size, view)
+    setup_illustration(scene, obj, ill)
     return render_to_file(scene, os.path.abspath(path), note=illustration_note(ill), dpi=ill.output.dpi)
 
 
