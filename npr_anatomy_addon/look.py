@@ -556,11 +556,13 @@ class ImageAbstraction(Checked):
 class ImageEdges(Checked):
     """Lines found in image space on ``source`` (the image, a depth image, a normal image, or the
     focus level's mask): Sobel / Prewitt gradient magnitude above ``threshold``, or a difference of
-    Gaussians of widths ``width`` and 1.6 x ``width`` px; drawn in ``color`` where ``where`` says."""
+    Gaussians of widths ``width`` and ``width_ratio`` x ``width`` px; drawn in ``color`` where
+    ``where`` says."""
 
     method: str = choice("NONE", EDGES_2D)
     source: str = choice("IMAGE", EDGE_SOURCES)
     width: float = num(1.0, 0.3, 10.0)
+    width_ratio: float = num(1.6, 1.1, 5.0)
     threshold: float = num(0.1, 0.0, 1.0)
     color: tuple = colour((0.05, 0.03, 0.02))
     strength: float = num(1.0, 0.0, 1.0)

@@ -310,7 +310,7 @@ class NPR_ANATOMY_PT_post(_ScanPanel, bpy.types.Panel):
             if pg.method != "NONE":
                 skip = ("method",) if not (cls is ImageAbstraction and pg.method != "BILATERAL") else ("method", "threshold")
                 if cls is ImageEdges and pg.method != "DOG":
-                    skip = (*skip, "width")
+                    skip = (*skip, "width", "width_ratio")
                 draw_fields(box, pg, cls, skip=skip)
         if post.abstraction.method != "NONE" or post.edges.method != "NONE":
             layout.label(text="Shows in renders (F12, Render Illustration), not in the viewport", icon="INFO")

@@ -46,6 +46,7 @@ _DOCS = {
     "headlight_offset": "Light direction offset from the view axis (right, up), in view distances",
     "saturation_factor": "HSV saturation is divided by this",
     "spacing": "Distance between hatching strokes, in image pixels",
+    "width_ratio": "Difference of Gaussians: the outer Gaussian's width over the inner one's",
     "tint": "0: the texture's colours; 1: multiplied by the tissue colour",
     "light": "Name of the light object that lights the scan",
     "bands": "Number of tones (bands of n.l)",
@@ -58,7 +59,7 @@ _DOCS = {
     "turntable": "Frames of a turntable orbiting the scan (numbered PNGs); 0 = one image",
     "preview": "With a turntable, also write an animated GIF preview",
 }
-_LABELS.update({"exr": "Multilayer EXR", "turntable": "Turntable frames", "preview": "GIF preview"})
+_LABELS.update({"width_ratio": "Outer width ratio", "exr": "Multilayer EXR", "turntable": "Turntable frames", "preview": "GIF preview"})
 _SOFT = {"opacity_scale": (0.0, 20.0), "saturation_factor": (1.0, 10.0), "spacing": (2.0, 40.0),
          "angle": (-180.0, 180.0), "shininess": (1.0, 128.0), "zoom": (0.3, 5.0), "dpi": (72.0, 1200.0)}
 # Lists of settings tables, and what each item is.

@@ -123,7 +123,7 @@ def build_post_tree(name: str, post, background, layers: dict, tree=None):
                "FOCUS_MASK": mask_image if focus is not None else None}[e.source]
         if e.method == "DOG":
             g1 = c.luminance(c.blur(src, e.width))
-            g2 = c.luminance(c.blur(src, 1.6 * e.width))
+            g2 = c.luminance(c.blur(src, e.width_ratio * e.width))
             # > 0 on the dark side of an edge; x8 puts a unit step's response near 0.5-1, like
             # Sobel's, so one threshold scale serves both
             response = c.math("MULTIPLY", c.math("SUBTRACT", g2, g1), 8.0)

@@ -23,6 +23,9 @@ OUT = os.path.join(ROOT, "sample_configs")
 def looks():
     hatched = _look("HATCHING", True)
     hatched.levels[0].hatching.spacing = 5.0
+    outlined = Look()     # beyond the dissertation: image-space outline of the bone, abstracted skin
+    outlined.post.edges.method, outlined.post.edges.source, outlined.post.edges.threshold = "SOBEL", "FOCUS_MASK", 0.2
+    outlined.post.abstraction.method, outlined.post.abstraction.where = "KUWAHARA", "CONTEXT"
     return {
         "focus_context_skull": Look().validate(),
         "toon_bone": _look("TOON", True, tf__opacity=0.0),
@@ -32,6 +35,7 @@ def looks():
         "xtoon_skin_opacity_0.08": _look("PHONG", True, skin="XTOON", tf__opacity=0.08),
         "xtoon_skin_opacity_0.25": _look("PHONG", True, skin="XTOON", tf__opacity=0.25),
         "phong_bone_xtoon_skin": _look("PHONG", True, skin="XTOON"),
+        "outlined_skull_abstract_skin": outlined.validate(),
     }
 
 
