@@ -78,12 +78,9 @@ def _fail(msg: str) -> int:
 
 
 def _check_output(path: str):
-    folder = os.path.dirname(os.path.abspath(path)) or "."
-    probe = folder
-    while not os.path.exists(probe):
-        probe = os.path.dirname(probe)
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
-        raise PermissionError(f"cannot write {path}: folder {probe} is not writable")
+    from .outputs import check_writable
+
+    check_writable(path)
 
 
 def cmd_demo(args) -> int:

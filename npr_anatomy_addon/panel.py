@@ -567,13 +567,9 @@ def output_file(obj, path: str) -> str:
     path = os.path.abspath(bpy.path.abspath(path))
     if not path.lower().endswith(".png"):
         path += ".png"
-    folder = os.path.dirname(path)
-    probe = folder
-    while not os.path.exists(probe):
-        probe = os.path.dirname(probe)
-    if not os.access(probe, os.W_OK):
-        raise NprAnatomyError(f"cannot write {path}: folder {probe} is not writable")
-    return path
+    from .outputs import check_writable
+
+    return check_writable(path)
 
 
 class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):

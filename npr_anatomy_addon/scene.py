@@ -274,19 +274,13 @@ def set_background(scene, background):
     bg.inputs["Strength"].default_value = 1.0
 
 
-def render_to_file(scene, path: str, size: tuple[int, int] | None = None, note: str | None = None,
-                   dpi: float | None = None):
+def render_to_file(scene, path: str, note: str | None = None):
     """Render the scene's camera to an RGBA PNG at ``path`` (folders are created).
 
     ``note`` goes into the PNG's metadata (an iTXt chunk "npr_anatomy_config", e.g. the config the
-    image was made from); ``dpi`` sets its print resolution.
+    image was made from). Size and print resolution are the scene's (``setup_illustration``).
     """
-    if size:
-        scene.render.resolution_x, scene.render.resolution_y = size
-    r = scene.render
-    r.use_stamp = False          # never burn text into the picture
-    if dpi:
-        r.ppm_factor, r.ppm_base = dpi / 0.0254, 1.0
+    scene.render.use_stamp = False          # never burn text into the picture
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_mode = "RGBA"
@@ -329,7 +323,7 @@ def render_illustration(scene, obj, ill, path):
     that records the illustration in its metadata. The panel, the CLI and scripts all come here."""
     apply_look(obj, ill.look)
     setup_illustration(scene, obj, ill)
-    return render_to_file(scene, os.path.abspath(path), note=illustration_note(ill), dpi=ill.output.dpi)
+    return render_to_file(scene, os.path.abspath(path), note=illustration_note(ill))
 
 
 AUX_FLAG = "npr_anatomy_aux"
