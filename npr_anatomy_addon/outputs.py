@@ -35,6 +35,18 @@ LAYERS = ("beauty", "focus", "context", "depth")
 EMPTY_DEPTH = 1e10
 
 
+def check_writable(path):
+    """Fail early, before any work, when ``path`` cannot be written: PermissionError naming the
+    nearest existing folder (folders that do not exist yet are created later)."""
+    folder = os.path.dirname(os.path.abspath(path)) or "."
+    probe = folder
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
+        raise PermissionError(f"cannot write {path}: folder {probe} is not writable")
+    return path
+
+
 def _oiio():
     try:
         import OpenImageIO as oiio
@@ -87,7 +99,8 @@ def variant_material(mat, mode: str):
     return var
 
 
-def _render_exr(scene, path):
+def _render_exr(scene, path, render=True):
+    """Render (or, with ``render=False``, take the last render's result) as a float EXR; read it."""
     s = scene.render.image_settings
     saved = (s.file_format, s.color_mode, s.color_depth)
     s.file_format, s.color_mode, s.color_depth = "OPEN_EXR", "RGBA", "32"
@@ -95,7 +108,10 @@ def _render_exr(scene, path):
     scene.render.use_stamp = False
     scene.render.filepath = path
     try:
-        bpy.ops.render.render(write_still=True, scene=scene.name)
+        if render:
+            bpy.ops.render.render(write_still=True, scene=scene.name)
+        else:
+            bpy.data.images["Render Result"].save_render(path, scene=scene)
     finally:
         s.file_format, s.color_mode, s.color_depth = saved
     return read_rgba(path)
@@ -113,10 +129,11 @@ def read_rgba(path) -> np.ndarray:
         inp.close()
 
 
-def render_layers(scene, obj) -> dict:
+def render_layers(scene, obj, beauty_rendered: bool = False) -> dict:
     """Beauty, focus, context and depth images (float, scene-linear, premultiplied) of ``obj`` as
     the scene is set up now, without the image-space stage (raw layers are what compositing wants).
-    Leaves the object's material and the scene as they were."""
+    ``beauty_rendered``: the last render (still in Render Result) is the beauty: it is not rendered
+    again. Leaves the object's material and the scene as they were."""
     mat = obj.data.materials[0]
     tmp = tempfile.mkdtemp(prefix="npr-anatomy-layers-")
     out = {}
@@ -126,7 +143,7 @@ def render_layers(scene, obj) -> dict:
         scene.render.use_compositing = False
         for vl, _ in aux:
             vl.use = False
-        out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"))
+        out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"), render=not beauty_rendered)
         for mode in ("focus", "context", "depth"):
             var = variant_material(mat, mode)
             try:
@@ -208,9 +225,9 @@ def read_multilayer_exr(path) -> tuple[dict, dict]:
     return layers, header
 
 
-def render_exr(scene, obj, ill, path):
+def render_exr(scene, obj, ill, path, beauty_rendered: bool = False):
     """The multilayer EXR of an illustration (scene set up with ``scene.setup_illustration``)."""
-    layers = render_layers(scene, obj)
+    layers = render_layers(scene, obj, beauty_rendered)
     return write_multilayer_exr(path, layers, scene_mod.illustration_note(ill), ill.output.dpi)
 
 
@@ -247,7 +264,8 @@ def preview_path(png_path: str) -> str:
 def render_one(scene, obj, ill, png, exr=None):
     scene_mod.render_illustration(scene, obj, ill, png)
     if exr:
-        render_exr(scene, obj, ill, exr)
+        # without an image-space stack the PNG's render is the beauty layer: not rendered twice
+        render_exr(scene, obj, ill, exr, beauty_rendered=not ill.look.post.enabled)
     return [p for p in (png, exr) if p]
 
 

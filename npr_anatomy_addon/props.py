@@ -119,10 +119,10 @@ def _on_look(self, context):
 
 
 def _on_render(self, context):
+    """Engine and quality are scene settings: the material does not depend on them."""
     if not _suspended[0]:
         obj = _owner(self)
         if obj is not None:
-            apply(obj)
             look = read_look(obj)
             scene_mod.configure_render(context.scene, obj, look.render.quality, look.render.engine, look)
 
@@ -131,21 +131,24 @@ def _on_post(self, context):
     if not _suspended[0]:
         obj = _owner(self)
         if obj is not None:
-            apply(obj)
-            post_to_scene(context.scene, obj)
+            look = read_look(obj)
+            apply(obj, look=look)      # the material gains or loses its auxiliary-image branch
+            post_to_scene(context.scene, obj, look)
 
 
 def _on_output(self, context):
     if not _suspended[0]:
         obj = _owner(self)
-        if obj is not None and read_look(obj).post.enabled:
-            post_to_scene(context.scene, obj)
+        if obj is not None:
+            look = read_look(obj)
+            if look.post.enabled:      # the stack composites a coloured background
+                post_to_scene(context.scene, obj, look)
 
 
-def post_to_scene(scene, obj):
+def post_to_scene(scene, obj, look: Look | None = None):
     """The object's image-space stack on the scene's compositor (or none)."""
     out = to_schema(getattr(obj, ROOT).output, Output)
-    scene_mod.setup_post(scene, read_look(obj), out.background)
+    scene_mod.setup_post(scene, look or read_look(obj), out.background)
 
 
 def _on_camera(self, context):
@@ -441,10 +444,11 @@ def store(obj, look: Look | None = None, camera: Camera | None = None, output: O
         p.initialized = True
         p.active_level = min(p.active_level, len(p.look.levels) - 1)
     if apply_now:
-        apply(obj)
+        look = read_look(obj)
+        apply(obj, look=look)
         scene = bpy.context.scene
-        if read_look(obj).post.enabled or scene_mod.aux_layers(scene):
-            post_to_scene(scene, obj)
+        if look.post.enabled or scene_mod.aux_layers(scene):
+            post_to_scene(scene, obj, look)
 
 
 def ensure(obj):
@@ -462,13 +466,13 @@ def ensure(obj):
     store(obj, look, Camera(), Output())
 
 
-def apply(obj, parts=None) -> bool:
-    """Apply the properties' look to the material; False (and a message for the panel) if it can't.
-    ``parts``: only what an edit touched (None: everything)."""
+def apply(obj, parts=None, look: Look | None = None) -> bool:
+    """Apply the properties' look (or ``look``, already read from them) to the material; False (and
+    a message for the panel) if it can't. ``parts``: only what an edit touched (None: everything)."""
     if parts is not None and obj.name in _errors:
         parts = None   # the last edit failed: the material may lag behind in any part
     try:
-        scene_mod.apply_look(obj, read_look(obj), parts)
+        scene_mod.apply_look(obj, look or read_look(obj), parts)
     except (LookError, NprAnatomyError, ValueError, FileNotFoundError) as exc:
         _errors[obj.name] = str(exc)
         return False
