@@ -2,13 +2,15 @@
 # Debian packages (tools/setup_system.sh) and the virtual environment .venv/ (requirements-dev.txt).
 #   make demo    render the demo illustration (demo/ct_head.png) from the bundled sample scan
 #   make test    run the test suite (real Blender via the bpy module, real scans)
+#   make test-fast  the pure modules' tests only, without Blender (seconds)
+#   make lint    ruff (pyflakes, pycodestyle, import order, naming; settings in pyproject.toml)
 #   make build   build the installable extension zip into dist/
 #   make bench   run the import and panel benchmarks (print timings and ratios)
 
 VENV   := .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: demo test build bench system clean
+.PHONY: demo test test-fast lint build bench system clean
 
 $(VENV)/.installed: requirements-dev.txt
 	@bash tools/setup_system.sh
@@ -26,6 +28,12 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	$(PY) -m pytest
+
+test-fast: $(VENV)/.installed
+	$(PY) -m pytest tests/fast --confcutdir=tests/fast -p no:cacheprovider
+
+lint: $(VENV)/.installed
+	$(VENV)/bin/ruff check .
 
 build: $(VENV)/.installed
 	$(PY) tools/build_extension.py

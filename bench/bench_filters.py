@@ -16,7 +16,7 @@ sys.path.insert(0, ROOT)
 
 def main():
     from npr_anatomy_addon import filters3d
-    from npr_anatomy_addon.look import ImportSettings
+    from npr_anatomy_addon.import_settings import ImportSettings
     from npr_anatomy_addon.samples import SAMPLES
     from npr_anatomy_addon.scan_io import read_scan
     from npr_anatomy_addon.volume import compute_grids

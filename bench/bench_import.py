@@ -55,7 +55,7 @@ def _one(mode: str, path: str, orientation: str) -> dict:
 
     out = {}
     if mode == "import":
-        from npr_anatomy_addon.look import ImportSettings
+        from npr_anatomy_addon.import_settings import ImportSettings
         from npr_anatomy_addon.pipeline import prepare_volume
         from npr_anatomy_addon.vdb import openvdb_module
 

@@ -23,10 +23,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="npr-bench-"))
 
-import bpy  # noqa: E402
+import bpy
 
-import npr_anatomy_addon  # noqa: E402
-from npr_anatomy_addon.look import SHADING_STYLES  # noqa: E402
+import npr_anatomy_addon
+from npr_anatomy_addon.look import SHADING_STYLES
 
 
 def sliders(obj):

@@ -24,11 +24,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="npr-bench-"))
 
-import bpy  # noqa: E402
+import bpy
 
-from npr_anatomy_addon import config, pipeline, scene  # noqa: E402
-from npr_anatomy_addon.look import ImportSettings  # noqa: E402
-from npr_anatomy_addon.samples import SAMPLES  # noqa: E402
+from npr_anatomy_addon import illustration, pipeline, scan_object
+from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.samples import SAMPLES
 
 
 def stacks():
@@ -61,15 +62,15 @@ def main(argv=None):
     sc = bpy.context.scene
     s = SAMPLES["CT_HEAD"]
     prep = pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation))
-    obj = scene.create_scan_object(prep)
-    base = config.Illustration(s.path)
+    obj = scan_object.create_scan_object(prep)
+    base = illustration.Illustration(s.path)
     base.look.render.quality, base.look.render.engine = args.quality, args.engine
     base.output.size = [args.size, args.size]
     out = tempfile.mkdtemp(prefix="npr-bench-post-")
 
     def timed(ill):
         t = time.perf_counter()
-        scene.render_illustration(sc, obj, ill, os.path.join(out, "img.png"))
+        render_mod.render_illustration(sc, obj, ill, os.path.join(out, "img.png"))
         return time.perf_counter() - t
 
     timed(base)   # warm-up (loads grids, compiles kernels)

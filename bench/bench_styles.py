@@ -32,32 +32,36 @@ def main():
 
     import bpy
 
-    from npr_anatomy_addon import pipeline, scene, shader_nodes
-    from npr_anatomy_addon.look import SHADING_STYLES, ImportSettings, Look
+    from npr_anatomy_addon import camera as camera_mod
+    from npr_anatomy_addon import pipeline, scan_object
+    from npr_anatomy_addon import render as render_mod
+    from npr_anatomy_addon.import_settings import ImportSettings
+    from npr_anatomy_addon.look import SHADING_STYLES, Look
     from npr_anatomy_addon.samples import SAMPLES
+    from shader_nodes import dvr
 
     s = SAMPLES[args.sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
-    obj = scene.create_scan_object(pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation)))
+    obj = scan_object.create_scan_object(pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation)))
     sc.render.resolution_x = sc.render.resolution_y = args.size
-    scene.frame_camera(sc, obj, "ANTERIOR")
+    camera_mod.frame_camera(sc, obj, "ANTERIOR")
     npr_mat = obj.data.materials[0]
     tf = Look().transfer_function
-    dvr_mat = shader_nodes.build_dvr_material("plain DVR", tf.points(), tf.opacity_scale,
-                                              scene.scan_meta(obj)["scale"])
+    dvr_mat = dvr.build_dvr_material("plain DVR", tf.points(), tf.opacity_scale,
+                                              scan_object.scan_meta(obj)["scale"])
     out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
 
     def setup(engine, look, material, apply=True):
         obj.data.materials[0] = material
         if apply:
-            scene.apply_look(obj, look)
+            scan_object.apply_look(obj, look)
         # the same render settings for both (e.g. EEVEE's 1-2 px froxels when the look hatches)
-        scene.configure_render(sc, obj, args.quality, engine, look)
+        render_mod.configure_render(sc, obj, args.quality, engine, look)
 
     def once():
         t = time.perf_counter()
-        scene.render_to_file(sc, out)
+        render_mod.render_to_file(sc, out)
         return time.perf_counter() - t
 
     def compare(engine, look):

@@ -6,33 +6,23 @@ The same package runs as
    the extension's top-level ``__init__.py``),
 2. a plain package under pytest or scripts with the ``bpy`` module (repository root on ``sys.path``),
 3. ``python -m npr_anatomy_addon ...`` (see ``__main__.py``).
-``shader_nodes`` is its sibling package in every case; ``_sibling`` finds it.
+``shader_nodes`` is its sibling package in every case; ``siblings`` finds it (the one place).
 """
 
 from __future__ import annotations
-
-import importlib
-
-
-def _sibling(name: str):
-    parent = __package__.rpartition(".")[0]
-    return importlib.import_module(f"{parent}.{name}" if parent else name)
-
-
-shader_nodes = _sibling("shader_nodes")
 
 __version__ = "0.1.0"
 
 _registered = []
 
 
-def _modules():
-    from . import operators, panel, prefs, props
+def _modules() -> tuple:
+    from . import prefs, props, ui
 
-    return (prefs, props, operators, panel)
+    return (prefs, props, *ui.modules())
 
 
-def register():
+def register() -> None:
     """Register every class of every module (each module's ``CLASSES`` list) and menu entries."""
     import bpy
 
@@ -44,7 +34,7 @@ def register():
             mod.register_extra()
 
 
-def unregister():
+def unregister() -> None:
     import bpy
 
     for mod in reversed(_modules()):

@@ -25,7 +25,7 @@ from .errors import NprAnatomyError
 
 
 def _parser():
-    from .config import VIEWS
+    from .illustration import VIEWS
     from .samples import SAMPLES
 
     ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
@@ -86,8 +86,10 @@ def _check_output(path: str):
 def cmd_demo(args) -> int:
     import bpy
 
-    from . import pipeline, scene
-    from .look import ImportSettings
+    from . import camera as camera_mod
+    from . import pipeline, scan_object
+    from . import render as render_mod
+    from .import_settings import ImportSettings
     from .samples import SAMPLES
 
     _check_output(args.output)
@@ -97,12 +99,12 @@ def cmd_demo(args) -> int:
     t0 = time.perf_counter()
     prepared = pipeline.prepare_volume(sample.path, ImportSettings(orientation=sample.orientation),
                                        args.cache_dir, pipeline.Progress(_print_progress))
-    obj = scene.create_scan_object(prepared, sc.collection)
+    obj = scan_object.create_scan_object(prepared, sc.collection)
     sc.render.resolution_x = sc.render.resolution_y = args.size
-    scene.configure_render(sc, obj, args.quality)
-    scene.frame_camera(sc, obj, "ANTERIOR")
+    render_mod.configure_render(sc, obj, args.quality)
+    camera_mod.frame_camera(sc, obj, "ANTERIOR")
     t1 = time.perf_counter()
-    scene.render_to_file(sc, os.path.abspath(args.output))
+    render_mod.render_to_file(sc, os.path.abspath(args.output))
     print(f"wrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
           f"render {time.perf_counter() - t1:.1f} s)")
     return 0
@@ -131,7 +133,7 @@ def _size(text: str):
 def cmd_render(args) -> int:
     import bpy
 
-    from . import config, outputs, pipeline, scene
+    from . import config, illustration, outputs, pipeline, scan_object
 
     size = _size(args.size) if args.size else None
     if args.turntable is not None and not 0 <= args.turntable <= 3600:
@@ -160,14 +162,14 @@ def cmd_render(args) -> int:
             bpy.ops.wm.read_factory_settings(use_empty=True)
             sc = bpy.context.scene
             prepared = pipeline.prepare_volume(scan, ill.import_settings, args.cache_dir)
-            obj = scene.create_scan_object(prepared, sc.collection, look=ill.look)
+            obj = scan_object.create_scan_object(prepared, sc.collection, look=ill.look)
             # the image records how it was made: the config as applied, with this scan
             output = ill.output
             if size or args.exr or args.turntable is not None:
                 output = dataclasses.replace(
                     output, size=list(size or output.size), exr=output.exr or args.exr,
                     turntable=output.turntable if args.turntable is None else args.turntable).validate()
-            made = config.Illustration(
+            made = illustration.Illustration(
                 scan, ill.import_settings, ill.look,
                 dataclasses.replace(ill.camera, view=args.view) if args.view else ill.camera, output)
             written = outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
@@ -203,8 +205,8 @@ def cmd_gallery(args) -> int:
 def cmd_import(args) -> int:
     import bpy
 
-    from . import pipeline, scene
-    from .look import ImportSettings
+    from . import pipeline, scan_object
+    from .import_settings import ImportSettings
 
     settings = ImportSettings(orientation=args.orientation, series_id=args.series_id, scale=args.scale)
     settings.validate()
@@ -221,7 +223,7 @@ def cmd_import(args) -> int:
               f"{m['mapping']['mode']} {m['mapping']['low']:g}..{m['mapping']['high']:g} "
               f"-> {prepared.vdb_path} ({'cache' if prepared.from_cache else f'{time.perf_counter() - t:.1f} s'})")
         if args.blend:
-            scene.create_scan_object(prepared, bpy.context.scene.collection)
+            scan_object.create_scan_object(prepared, bpy.context.scene.collection)
     if args.blend:
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.blend))
     return 0

@@ -1,16 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Illustration config files (TOML): one scan, its import settings and a look.
+"""Illustration config files (TOML): reading and writing only.
 
-TOML because it is readable and commented by hand, Python 3.11 reads it without extra packages
-(``tomllib``), and its tables map one-to-one onto the dataclasses of ``look.py``. Nothing in a config
-is ever executed. Unknown keys are errors naming the key; relative paths resolve against the
-config file's folder.
+TOML because it is readable and commented by hand; Python 3.11 reads it (``tomllib``) and the
+well-kept ``tomli-w`` writes it; its tables map one-to-one onto the settings classes
+(``illustration.Illustration``). Nothing in a config is ever executed. Unknown keys are errors
+naming the key; relative paths resolve against the config file's folder.
 
     [scan]
     path = "../npr_anatomy_addon/data/samples/ct_head/CThead.mha"
     [scan.import]            # ImportSettings
     orientation = "LPI"
-    [look]                   # Look: transfer_function, levels, level_blend, lighting, render
+    [look]                   # Look: transfer_function, levels, level_blend, lighting, render, post
     [[look.levels]]
     name = "bone"
     ...
@@ -21,68 +21,17 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import tempfile
 import tomllib
-from dataclasses import dataclass, field
 
-from .look import (ImportSettings, Look, LookError, _color, _from_dict, check_fields, choice, flag, integer, num,
-                   validate_parts)
+import tomli_w
 
+from .illustration import Illustration
+from .siblings import schema
+
+LookError = schema.LookError
 FORMAT_VERSION = 1
-VIEWS = ("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR")
-
-
-@dataclass
-class Camera:
-    """A view preset, then an orbit around the scan (degrees) and a zoom (2 = twice as close)."""
-
-    view: str = choice("ANTERIOR", VIEWS)
-    azimuth: float = num(0.0, -360.0, 360.0)      # about the body axis, positive towards the patient's left
-    elevation: float = num(0.0, -89.0, 89.0)      # up (towards superior)
-    zoom: float = num(1.0, 0.1, 20.0)
-
-    def validate(self):
-        return check_fields(self)
-
-
-@dataclass
-class Output:
-    """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour), and the
-    extra outputs: ``exr`` = also a multilayer EXR (beauty, focus, context, depth) beside the PNG;
-    ``turntable`` = that many frames orbiting the scan (numbered PNGs) instead of one image, with an
-    animated GIF preview when ``preview`` is on."""
-
-    size: list = field(default_factory=lambda: [1024, 1024])
-    dpi: float = num(300.0, 1.0, 10000.0)
-    background: object = "TRANSPARENT"
-    exr: bool = flag(False)
-    turntable: int = integer(0, 0, 3600)
-    preview: bool = flag(True)
-
-    def validate(self):
-        check_fields(self)
-        if (not isinstance(self.size, (list, tuple)) or len(self.size) != 2
-                or not all(isinstance(v, int) and not isinstance(v, bool) and 8 <= v <= 16384 for v in self.size)):
-            raise LookError(f"size: expected [width, height] in pixels (8 to 16384), got {self.size!r}")
-        self.size = list(self.size)
-        if self.background != "TRANSPARENT":
-            self.background = _color("background", self.background)
-        return self
-
-
-@dataclass
-class Illustration:
-    scan: str = ""                                   # absolute path after loading
-    import_settings: ImportSettings = field(default_factory=ImportSettings)
-    look: Look = field(default_factory=Look)
-    camera: Camera = field(default_factory=Camera)
-    output: Output = field(default_factory=Output)
-
-    def validate(self, need_scan: bool = True):
-        if not isinstance(self.scan, str) or (need_scan and not self.scan):
-            raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
-        self.import_settings.validate()
-        self.look.validate()
-        return validate_parts(self, {"camera": Camera, "output": Output})
+_TOP = ("format", "scan", "look", "camera", "output")
 
 
 def load(path, need_scan: bool = True) -> Illustration:
@@ -103,14 +52,7 @@ def load(path, need_scan: bool = True) -> Illustration:
         raise LookError(f"{path}: {exc}") from None
 
 
-def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration:
-    known = {"format", "scan", "look", "camera", "output"}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise LookError(f"unknown key(s) {', '.join(map(repr, unknown))}; known keys: {', '.join(sorted(known))}")
-    if data.get("format", FORMAT_VERSION) != FORMAT_VERSION:
-        raise LookError(f"format: {data['format']!r} is not supported (this version reads {FORMAT_VERSION})")
-    scan = data.get("scan", {})
+def _scan_path(scan: dict, base_dir: str, need_scan: bool) -> str:
     if not isinstance(scan, dict):
         raise LookError("scan: expected a table with 'path'")
     bad = sorted(set(scan) - {"path", "import"})
@@ -120,12 +62,34 @@ def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration
         raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
     if not isinstance(scan.get("path", ""), str):
         raise LookError(f"scan.path: expected a path, got {scan['path']!r}")
-    scan_path = os.path.normpath(os.path.join(base_dir, os.path.expanduser(scan["path"]))) if scan.get("path") else ""
-    imp = ImportSettings.from_dict(scan.get("import", {}), "scan.import")
-    look = Look.from_dict(data.get("look", {}), "look")
-    camera = _from_dict(Camera, data.get("camera", {}), "camera")
-    output = _from_dict(Output, data.get("output", {}), "output")
-    return Illustration(scan_path, imp, look, camera, output).validate(need_scan)
+    return os.path.normpath(os.path.join(base_dir, os.path.expanduser(scan["path"]))) if scan.get("path") else ""
+
+
+def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration:
+    unknown = sorted(set(data) - set(_TOP))
+    if unknown:
+        raise LookError(f"unknown key(s) {', '.join(map(repr, unknown))}; known keys: {', '.join(sorted(_TOP))}")
+    if data.get("format", FORMAT_VERSION) != FORMAT_VERSION:
+        raise LookError(f"format: {data['format']!r} is not supported (this version reads {FORMAT_VERSION})")
+    scan = data.get("scan", {})
+    scan_path = _scan_path(scan, base_dir, need_scan)
+    # tables as read: the illustration validates (and converts) each of them, once
+    ill = Illustration(scan_path, scan.get("import", {}), data.get("look", {}), data.get("camera", {}),
+                       data.get("output", {}))
+    return ill.validate(need_scan)
+
+
+def _plain(value):
+    """The dict of a settings tree in TOML's types (tuples become arrays; floats rounded to 6 digits)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"cannot write {value!r} to TOML")
+        return round(value, 6)
+    return value
 
 
 def to_dict(ill: Illustration, base_dir: str | None = None) -> dict:
@@ -135,65 +99,28 @@ def to_dict(ill: Illustration, base_dir: str | None = None) -> dict:
             scan = os.path.relpath(scan, base_dir)
         except ValueError:  # other drive
             pass
-    return {"format": FORMAT_VERSION,
-            "scan": {"path": scan.replace(os.sep, "/"), "import": ill.import_settings.to_dict()},
-            "look": ill.look.to_dict(),
-            "camera": dataclasses.asdict(ill.camera),
-            "output": {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(ill.output).items()}}
+    return _plain({"format": FORMAT_VERSION,
+                   "scan": {"path": scan.replace(os.sep, "/"), "import": ill.import_settings.to_dict()},
+                   "look": ill.look.to_dict(),
+                   "camera": dataclasses.asdict(ill.camera),
+                   "output": dataclasses.asdict(ill.output)})
+
+
+def dumps(data: dict) -> str:
+    return tomli_w.dumps(_plain(data))
 
 
 def save(ill: Illustration, path) -> str:
     """Write a config file (paths relative to its folder); the file appears only when complete."""
     path = os.path.abspath(os.fspath(path))
     text = dumps(to_dict(ill.validate(), os.path.dirname(path)))
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=".toml", dir=os.path.dirname(path))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
     return path
-
-
-# --------------------------------------------------------------------------------------------
-# A small TOML writer for these dicts (tomllib only reads)
-# --------------------------------------------------------------------------------------------
-
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise ValueError(f"cannot write {v!r} to TOML")
-        return repr(round(v, 6))
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
-def _is_table(v):
-    return isinstance(v, dict)
-
-
-def _is_table_array(v):
-    return isinstance(v, (list, tuple)) and v and all(isinstance(x, dict) for x in v)
-
-
-def dumps(data: dict, prefix: str = "") -> str:
-    lines = []
-    scalars = {k: v for k, v in data.items() if not _is_table(v) and not _is_table_array(v)}
-    for k, v in scalars.items():
-        lines.append(f"{k} = {_value(v)}")
-    for k, v in data.items():
-        name = f"{prefix}.{k}" if prefix else k
-        if _is_table(v):
-            body = dumps(v, name)
-            lines.append(f"\n[{name}]" + ("\n" + body if body.strip() and not body.startswith("\n") else body))
-        elif _is_table_array(v):
-            for item in v:
-                body = dumps(item, name)
-                lines.append(f"\n[[{name}]]" + ("\n" + body if body.strip() and not body.startswith("\n") else body))
-    return "\n".join(lines).lstrip("\n") + ("\n" if not prefix else "")
-

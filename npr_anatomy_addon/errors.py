@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import os
 
+from .siblings import schema
 
-class NprAnatomyError(Exception):
-    """Base class of the add-on's own, user-facing errors."""
+NprAnatomyError = schema.NprAnatomyError    # the base, declared in the lowest layer (the schema)
+LookError = schema.LookError                # a bad key or value in a look, config or panel
 
 
 class ScanError(NprAnatomyError):

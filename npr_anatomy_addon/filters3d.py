@@ -67,7 +67,7 @@ def kuwahara(volume: np.ndarray, radius: int) -> np.ndarray:
     for octant in OCTANTS:
         # box of voxel i along one axis, in padded coordinates: [i + r - r*(1-s), i + r + r*s]
         lo = [r - r * (1 - s) for s in octant]
-        hi = [l + r + 1 for l in lo]   # exclusive upper bound in the summed table
+        hi = [lo_i + r + 1 for lo_i in lo]   # exclusive upper bound in the summed table
 
         mean = _box_sum(s1, lo, hi, shape) / n
         var = _box_sum(s2, lo, hi, shape) / n - mean * mean

@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import time
 
-
 from .look import Look
 
 
@@ -90,8 +89,9 @@ def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", 
                           sample: str = "CT_HEAD", cache_dir=None, columns: int = 4, log=print) -> str:
     import bpy
 
-    from . import config, pipeline, scene
-    from .look import ImportSettings
+    from . import illustration, pipeline, scan_object
+    from . import render as render_mod
+    from .import_settings import ImportSettings
     from .samples import SAMPLES
 
     s = SAMPLES[sample]
@@ -105,12 +105,12 @@ def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", 
         sc = bpy.context.scene
         settings = ImportSettings(orientation=s.orientation, **imp)
         prepared = pipeline.prepare_volume(s.path, settings, cache_dir)
-        obj = scene.create_scan_object(prepared, sc.collection, look=look)
+        obj = scan_object.create_scan_object(prepared, sc.collection, look=look)
         look.render.engine, look.render.quality = engine, quality
-        ill = config.Illustration(s.path, settings, look)
+        ill = illustration.Illustration(s.path, settings, look)
         ill.output.size = [size, size]
         path = os.path.join(tmp, f"{i:02d}.png")
-        scene.render_illustration(sc, obj, ill, path)
+        render_mod.render_illustration(sc, obj, ill, path)
         tiles.append((caption, path))
         log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
     return _contact_sheet(tiles, output, size, columns, tmp)
@@ -120,27 +120,29 @@ def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality
                    sample: str = "CT_HEAD", cache_dir=None, columns: int = 4, log=print) -> str:
     import bpy
 
-    from . import pipeline, scene
-    from .look import ImportSettings
+    from . import camera as camera_mod
+    from . import pipeline, scan_object
+    from . import render as render_mod
+    from .import_settings import ImportSettings
     from .samples import SAMPLES
 
     s = SAMPLES[sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     prepared = pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation), cache_dir)
-    obj = scene.create_scan_object(prepared, sc.collection)
+    obj = scan_object.create_scan_object(prepared, sc.collection)
     sc.render.resolution_x = sc.render.resolution_y = size
-    scene.frame_camera(sc, obj, "ANTERIOR")
+    camera_mod.frame_camera(sc, obj, "ANTERIOR")
     tiles = []
     tmp = os.path.join(os.path.dirname(os.path.abspath(output)), ".gallery-tiles")
     os.makedirs(tmp, exist_ok=True)
     items = panels()
     for i, (caption, look) in enumerate(items):
         t = time.perf_counter()
-        scene.apply_look(obj, look)
-        scene.configure_render(sc, obj, quality, engine, look)
+        scan_object.apply_look(obj, look)
+        render_mod.configure_render(sc, obj, quality, engine, look)
         path = os.path.join(tmp, f"{i:02d}.png")
-        scene.render_to_file(sc, path)
+        render_mod.render_to_file(sc, path)
         tiles.append((caption, path))
         log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
     return _contact_sheet(tiles, output, size, columns, tmp)

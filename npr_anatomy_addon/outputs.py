@@ -28,8 +28,12 @@ import tempfile
 import bpy
 import numpy as np
 
-from . import scene as scene_mod
+from . import compositor
+from . import render as render_mod
 from .pngmeta import CONFIG_KEY
+from .siblings import nodes
+
+NprMaterial = nodes("handle").NprMaterial
 
 LAYERS = ("beauty", "focus", "context", "depth")
 EMPTY_DEPTH = 1e10
@@ -66,12 +70,12 @@ def variant_material(mat, mode: str):
     """A copy of the NPR material ``mat`` for an extra layer: "focus", "context" or "depth"."""
     var = mat.copy()
     var.name = f"{mat.name} [{mode}]"
-    tree = var.node_tree
-    nodes = tree.nodes
+    h = NprMaterial(var)
+    tree = h.tree
     if mode in ("focus", "context"):
-        ext = nodes["NPR Extinction"].outputs[0]
-        weight = nodes.get("NPR Level Weight 0")
-        mul = nodes.new("ShaderNodeMath")
+        ext = h.extinction
+        weight = h.weight(0)
+        mul = tree.nodes.new("ShaderNodeMath")
         mul.operation = "MULTIPLY"
         mul.name = "NPR Layer Extinction"
         if weight is None:   # one level: it is the focus, there is no context
@@ -79,7 +83,7 @@ def variant_material(mat, mode: str):
         elif mode == "focus":
             tree.links.new(weight.outputs[0], mul.inputs[1])
         else:
-            inv = nodes.new("ShaderNodeMath")
+            inv = tree.nodes.new("ShaderNodeMath")
             inv.operation = "SUBTRACT"
             inv.inputs[0].default_value = 1.0
             tree.links.new(weight.outputs[0], inv.inputs[1])
@@ -87,13 +91,11 @@ def variant_material(mat, mode: str):
         _relink(tree, ext, mul.outputs[0])
         tree.links.new(ext, mul.inputs[0])
     elif mode == "depth":
-        dist = nodes["NPR Camera"].outputs["View Distance"]
-        comb = nodes.new("ShaderNodeCombineColor")
+        comb = tree.nodes.new("ShaderNodeCombineColor")
         for i in range(3):
-            tree.links.new(dist, comb.inputs[i])
-        for node in nodes:
-            if node.name.startswith("NPR Emission"):
-                tree.links.new(comb.outputs[0], node.inputs["Color"])
+            tree.links.new(h.view_distance, comb.inputs[i])
+        for node in h.emissions():
+            tree.links.new(comb.outputs[0], node.inputs["Color"])
     else:
         raise ValueError(f"unknown layer {mode!r}")
     return var
@@ -137,7 +139,7 @@ def render_layers(scene, obj, beauty_rendered: bool = False) -> dict:
     mat = obj.data.materials[0]
     tmp = tempfile.mkdtemp(prefix="npr-anatomy-layers-")
     out = {}
-    aux = [(vl, vl.use) for vl in scene_mod.aux_layers(scene)]
+    aux = [(vl, vl.use) for vl in compositor.aux_layers(scene)]
     compositing = scene.render.use_compositing
     try:
         scene.render.use_compositing = False
@@ -187,7 +189,8 @@ def write_multilayer_exr(path, layers: dict, note: str | None = None, dpi: float
         spec.attribute("XResolution", float(dpi))
         spec.attribute("YResolution", float(dpi))
         spec.attribute("ResolutionUnit", "in")
-    tmp = path + ".tmp.exr"
+    fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=".exr", dir=os.path.dirname(os.path.abspath(path)))
+    os.close(fd)
     out = oiio.ImageOutput.create(tmp)
     if out is None or not out.open(tmp, spec):
         raise OSError(f"cannot write {path}: {oiio.geterror()}")
@@ -226,9 +229,9 @@ def read_multilayer_exr(path) -> tuple[dict, dict]:
 
 
 def render_exr(scene, obj, ill, path, beauty_rendered: bool = False):
-    """The multilayer EXR of an illustration (scene set up with ``scene.setup_illustration``)."""
+    """The multilayer EXR of an illustration (scene set up with ``render_mod.setup_illustration``)."""
     layers = render_layers(scene, obj, beauty_rendered)
-    return write_multilayer_exr(path, layers, scene_mod.illustration_note(ill), ill.output.dpi)
+    return write_multilayer_exr(path, layers, render_mod.illustration_note(ill), ill.output.dpi)
 
 
 def turntable_frames(ill) -> list:
@@ -262,7 +265,7 @@ def preview_path(png_path: str) -> str:
 
 
 def render_one(scene, obj, ill, png, exr=None):
-    scene_mod.render_illustration(scene, obj, ill, png)
+    render_mod.render_illustration(scene, obj, ill, png)
     if exr:
         # without an image-space stack the PNG's render is the beauty layer: not rendered twice
         render_exr(scene, obj, ill, exr, beauty_rendered=not ill.look.post.enabled)

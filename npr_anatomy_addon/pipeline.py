@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import CacheError
-from .look import ImportSettings
+from .import_settings import ImportSettings
 from .volume import Progress, compute_grids, patient_bounds, patient_to_object
 
 PIPELINE_VERSION = 4

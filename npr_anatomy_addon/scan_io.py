@@ -247,9 +247,11 @@ def _read_file(path: Path):
         msg = _itk_message(exc)
         if "Could not create IO object" in str(exc) or "Unable to determine ImageIO" in str(exc):
             if has_scan_extension(path):
-                raise _scan_error(path, "could not be read: its contents are not a valid "
-                                  f"{_FORMAT_NAMES.get(path.suffix.lower(), 'scan')} file (damaged, or not a scan)") from None
-            msg = "is not a scan format SimpleITK can read (supported: " + ", ".join(SCAN_EXTENSIONS) + ", DICOM folders)"
+                kind = _FORMAT_NAMES.get(path.suffix.lower(), "scan")
+                raise _scan_error(path, f"could not be read: its contents are not a valid {kind} file "
+                                        "(damaged, or not a scan)") from None
+            msg = ("is not a scan format SimpleITK can read (supported: " + ", ".join(SCAN_EXTENSIONS)
+                   + ", DICOM folders)")
             raise _scan_error(path, msg) from None
         raise _scan_error(path, f"could not be read: {msg}") from None
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import Cancelled
-from .look import ImportSettings
+from .import_settings import ImportSettings
 from .scan_io import Scan, stats_sample
 
 

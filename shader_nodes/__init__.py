@@ -1,15 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Volume shader node trees built from Python.
+"""Volume and compositor node trees built from Python, and the schema and style registry they are
+built from.
 
-Small builder functions, one per node tree, taking plain values (no Blender properties): the add-on,
-the scripts and the tests call the same builders. Each builder returns the datablock it made; each
-``update_*`` function changes node values in place (no rebuild).
+The lower layer of the add-on: nothing here imports ``npr_anatomy_addon``.
+
+Pure (no Blender): ``schema`` (field kinds), ``styles`` (one module per shading style and level part).
+Blender-facing: ``build`` (a small tree builder), ``material`` (the NPR material), ``handle`` (the
+typed handle to its nodes), ``lighting``, ``textures``, ``dvr`` (plain DVR), ``post`` (the
+image-space compositor stack). Builders take plain values and return the datablock they made;
+``update_*`` functions change node values in place. This ``__init__`` imports nothing, so the pure
+modules load without ``bpy``.
 """
-
-from . import npr, post
-from .dvr import DVR_NODE_NAMES, build_dvr_material, set_transfer_function, update_dvr_material
-from .npr import LOOK_KEY, TEXTURE_DIR, build_npr_material, level_values, update_npr_material, xtoon_image
-
-__all__ = ["npr", "post", "DVR_NODE_NAMES", "build_dvr_material", "set_transfer_function", "update_dvr_material",
-           "build_npr_material", "update_npr_material", "level_values", "xtoon_image", "LOOK_KEY",
-           "TEXTURE_DIR"]

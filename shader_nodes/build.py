@@ -101,3 +101,34 @@ def new_group(name: str, inputs, outputs):
     gout = tree.nodes.new("NodeGroupOutput")
     gout.location = (2400, 0)
     return tree, gin, gout
+
+
+def add_driver(socket, id_type: str, target, path: str, expression: str | None = None, extra=()):
+    """Drive ``socket.default_value`` by ``target``'s property ``path`` (variable ``a``; ``extra``:
+    more (name, path) variables of the same target for ``expression``)."""
+    socket.driver_remove("default_value")
+    fc = socket.driver_add("default_value")
+    d = fc.driver
+    d.type = "SCRIPTED" if expression else "AVERAGE"
+    for var_name, var_path in ((("a", path),) + tuple(extra)):
+        var = d.variables.new()
+        var.name = var_name
+        var.type = "SINGLE_PROP"
+        var.targets[0].id_type = id_type
+        var.targets[0].id = target
+        var.targets[0].data_path = var_path
+    if expression:
+        d.expression = expression
+    return fc
+
+
+def set_socket(socket, value):
+    """Set a socket's value only when it differs (colours take 3 or 4 components)."""
+    if socket.type == "RGBA":
+        value = (*value, 1.0) if len(value) == 3 else tuple(value)
+        if tuple(socket.default_value) != tuple(value):
+            socket.default_value = value
+    elif socket.type == "VECTOR":
+        socket.default_value = value
+    elif socket.default_value != value:
+        socket.default_value = value

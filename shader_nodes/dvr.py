@@ -98,7 +98,8 @@ def set_transfer_function(ramp, points):
     elements = ramp.elements
     current = [(e.position, tuple(e.color)) for e in elements]
     wanted = [(float(p.density), (*map(float, p.color), float(p.opacity))) for p in points]
-    if len(current) == len(wanted) and all(abs(a[0] - b[0]) < 1e-7 and all(abs(x - y) < 1e-7 for x, y in zip(a[1], b[1]))
+    if len(current) == len(wanted) and all(abs(a[0] - b[0]) < 1e-7
+                                           and all(abs(x - y) < 1e-7 for x, y in zip(a[1], b[1]))
                                            for a, b in zip(current, wanted)):
         return
     while len(elements) > 1:

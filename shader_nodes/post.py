@@ -8,13 +8,15 @@
                                                         where the mask says -> background -> out
 
 The auxiliary images come from the same material: it reads the view layer's ``npr_layer_mode``
-(``shader_nodes.npr._aux_branch``), so one render of the scene renders every layer the stack needs.
+(``shader_nodes.aux``), so one render of the scene renders every layer the stack needs.
 Plain values in, a node tree out; ``npr_anatomy_addon.scene.setup_post`` wires it to a scene.
 """
 
 from __future__ import annotations
 
 import bpy
+
+from .effects import Inputs
 
 FOCUS_LAYER = "NPR Focus Mask"
 AUX_LAYER = "NPR Aux"
@@ -78,9 +80,10 @@ class _C:
 
 
 def build_post_tree(name: str, post, background, layers: dict, tree=None):
-    """Compositor tree for ``post`` (a ``look.PostStack``); ``layers``: view-layer names for
-    "BEAUTY", and (when the stack needs them) "FOCUS_MASK", "AUX"; ``background``: "TRANSPARENT"
-    or an (r, g, b) colour composited under the result."""
+    """Compositor tree for ``post`` (a ``look.PostStack``): each effect of the registry
+    (``effects.EFFECTS``) that is on, in stack order. ``layers``: view-layer names for "BEAUTY",
+    and (when the stack needs them) "FOCUS_MASK", "AUX"; ``background``: "TRANSPARENT" or an
+    (r, g, b) colour composited under the result."""
     if tree is None:
         tree = bpy.data.node_groups.new(name, "CompositorNodeTree")
         tree.interface.new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
@@ -88,9 +91,8 @@ def build_post_tree(name: str, post, background, layers: dict, tree=None):
     tree[TREE_KEY] = 1
     c = _C(tree)
     beauty = c.node("CompositorNodeRLayers", "NPR Beauty", layer=layers["BEAUTY"])
-    image, alpha = beauty.outputs["Image"], beauty.outputs["Alpha"]
-
-    focus = None
+    alpha = beauty.outputs["Alpha"]
+    focus, mask_image = None, None
     if "FOCUS_MASK" in layers:
         rl = c.node("CompositorNodeRLayers", "NPR Focus Mask", layer=layers["FOCUS_MASK"])
         # the focus level's share of each pixel's opacity (0..1 inside the anatomy)
@@ -103,52 +105,10 @@ def build_post_tree(name: str, post, background, layers: dict, tree=None):
             return 1.0
         return focus if w == "FOCUS" else c.math("SUBTRACT", 1.0, focus, clamp=True)
 
-    a = post.abstraction
-    if a.method != "NONE":
-        if a.method == "BILATERAL":
-            f = c.node("CompositorNodeBilateralblur", "NPR Bilateral")
-            f.inputs["Size"].default_value = int(round(a.size))
-            f.inputs["Threshold"].default_value = a.threshold
-            c.feed(f.inputs["Determinator"], image)
-        else:
-            f = c.node("CompositorNodeKuwahara", "NPR Kuwahara")
-            f.inputs["Type"].default_value = "Anisotropic" if a.method == "ANISOTROPIC_KUWAHARA" else "Classic"
-            f.inputs["Size"].default_value = a.size
-        c.feed(f.inputs["Image"], image)
-        image = c.mix(where(a.where), image, f.outputs["Image"])
-
-    e = post.edges
-    if e.method != "NONE":
-        src = {"IMAGE": beauty.outputs["Image"], "DEPTH": aux, "NORMAL": aux,
-               "FOCUS_MASK": mask_image if focus is not None else None}[e.source]
-        if e.method == "DOG":
-            g1 = c.luminance(c.blur(src, e.width))
-            g2 = c.luminance(c.blur(src, e.width_ratio * e.width))
-            # > 0 on the dark side of an edge; x8 puts a unit step's response near 0.5-1, like
-            # Sobel's, so one threshold scale serves both
-            response = c.math("MULTIPLY", c.math("SUBTRACT", g2, g1), 8.0)
-        else:
-            f = c.node("CompositorNodeFilter", "NPR Edge Filter")
-            f.inputs["Type"].default_value = e.method.capitalize()
-            c.feed(f.inputs["Image"], src)
-            response = c.luminance(f.outputs["Image"])
-        ramp = c.node("ShaderNodeMapRange", "NPR Edge Threshold", clamp=True)
-        c.feed(ramp.inputs["Value"], response)
-        ramp.inputs["From Min"].default_value = e.threshold
-        ramp.inputs["From Max"].default_value = e.threshold + 0.05
-        line = c.math("MULTIPLY", ramp.outputs["Result"], e.strength)
-        w = where(e.where)
-        if w != 1.0:
-            line = c.math("MULTIPLY", line, w)
-        ink = c.node("CompositorNodeSetAlpha", "NPR Line Colour")
-        ink.inputs["Image"].default_value = (*e.color, 1.0)
-        ink.inputs["Type"].default_value = "Apply Mask"
-        c.feed(ink.inputs["Alpha"], line)
-        over = c.node("CompositorNodeAlphaOver", "NPR Lines")
-        c.feed(over.inputs["Background"], image)
-        c.feed(over.inputs["Foreground"], ink.outputs["Image"])
-        image = over.outputs["Image"]
-
+    inp = Inputs(beauty.outputs["Image"], beauty.outputs["Image"], aux, mask_image, where)
+    for effect, settings in post.active():
+        inp.image = effect.build(c, inp, settings)
+    image = inp.image
     if background != "TRANSPARENT":
         bg = c.node("CompositorNodeAlphaOver", "NPR Background")
         bg.inputs["Background"].default_value = (*background, 1.0)

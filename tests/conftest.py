@@ -52,6 +52,16 @@ def addon(fresh):
 
 
 @pytest.fixture
+def panel_scan(addon, cache_dir, monkeypatch):
+    """The small CT head imported through the panel's import operator (panel properties set)."""
+    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL, orientation="LPI") == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert obj.npr_anatomy.initialized
+    return obj
+
+
+@pytest.fixture
 def cache_dir(tmp_path):
     d = tmp_path / "cache"
     d.mkdir()

@@ -9,10 +9,10 @@ import bpy
 import numpy as np
 import pytest
 import SimpleITK as sitk
-
 from conftest import HEAD_SMALL, copy_sample, scene_counts, tree_digest
+
 from npr_anatomy_addon.errors import CacheError, ScanError
-from npr_anatomy_addon.look import ImportSettings
+from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.pipeline import prepare_volume
 from npr_anatomy_addon.scan_io import read_scan
 

@@ -8,16 +8,19 @@ import os
 import bpy
 import numpy as np
 import pytest
-
 from conftest import HEAD, HEAD_SMALL, tree_digest
-from npr_anatomy_addon import scene as scene_mod
-from npr_anatomy_addon.look import ImportSettings, Look
+
+from npr_anatomy_addon import camera as camera_mod
+from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon import scan_object
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.look import Look
 from npr_anatomy_addon.pipeline import prepare_volume
 
 
 def _render(scene, path, size=96):
     scene.render.resolution_x = scene.render.resolution_y = size
-    scene_mod.render_to_file(scene, str(path))
+    render_mod.render_to_file(scene, str(path))
     img = bpy.data.images.load(str(path))
     px = np.array(img.pixels[:], dtype=np.float32).reshape(size, size, 4)
     bpy.data.images.remove(img)
@@ -30,7 +33,7 @@ def test_add_sample_makes_a_ready_to_render_scan(addon, tmp_path):
     assert obj.type == "VOLUME" and obj.name == "headsq"
     names = {g.name for g in obj.data.grids}
     assert {"density", "normal", "gradient"} <= names
-    meta = scene_mod.scan_meta(obj)
+    meta = scan_object.scan_meta(obj)
     assert meta["size"] == [64, 64, 93] and meta["mapping"]["mode"] == "PERCENTILE"
     mat = obj.data.materials[0]
     assert mat.node_tree.nodes["NPR Transfer Function"].color_ramp.elements[0].position == 0.0
@@ -51,7 +54,7 @@ def test_add_sample_makes_a_ready_to_render_scan(addon, tmp_path):
 
 def test_blender_sees_anisotropic_voxels_with_real_size(addon):
     prepared = prepare_volume(HEAD, ImportSettings(orientation="LPI"))
-    obj = scene_mod.create_scan_object(prepared)
+    obj = scan_object.create_scan_object(prepared)
     bpy.context.view_layer.update()
     dg = bpy.context.evaluated_depsgraph_get()
     ev = obj.evaluated_get(dg)
@@ -71,10 +74,10 @@ def test_look_does_not_change_with_blender_scale(fresh, tmp_path):
     for scale in (0.001, 0.01):
         bpy.ops.wm.read_factory_settings(use_empty=True)
         sc = bpy.context.scene
-        obj = scene_mod.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(scale=scale, orientation="LPI")))
+        obj = scan_object.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(scale=scale, orientation="LPI")))
         sc.render.resolution_x = sc.render.resolution_y = 96
-        scene_mod.configure_render(sc, obj, "DRAFT")
-        cam = scene_mod.frame_camera(sc, obj, "LEFT")
+        render_mod.configure_render(sc, obj, "DRAFT")
+        cam = camera_mod.frame_camera(sc, obj, "LEFT")
         assert obj.data.render.step_size == pytest.approx(1.5 * scale)
         assert cam.data.clip_end > (cam.location - obj.location).length
         images.append(_render(sc, tmp_path / f"s{scale}.png"))
@@ -83,14 +86,14 @@ def test_look_does_not_change_with_blender_scale(fresh, tmp_path):
 
 
 def test_transfer_function_edits_node_values_only(fresh):
-    obj = scene_mod.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings()))
+    obj = scan_object.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings()))
     mat = obj.data.materials[0]
     nodes_before = [n.name for n in mat.node_tree.nodes]
     look = Look()
     look.transfer_function.bone.opacity = 0.3
     look.transfer_function.opacity_scale = 4.0
     look.transfer_function.extra_points = [{"density": 0.6, "color": (1, 0, 0), "opacity": 0.5}]
-    scene_mod.apply_look(obj, look)
+    scan_object.apply_look(obj, look)
     assert [n.name for n in mat.node_tree.nodes] == nodes_before
     ramp = mat.node_tree.nodes["NPR Transfer Function"].color_ramp
     positions = [e.position for e in ramp.elements]
@@ -104,7 +107,6 @@ def test_transfer_function_edits_node_values_only(fresh):
 def test_every_orientation_renders(fresh, tmp_path, scan):
     """Grids whose numpy-order transform would be mirrored (identity/RAS directions) still render."""
     import SimpleITK as sitk
-
     from conftest import shared
 
     if scan == "nifti":
@@ -114,11 +116,11 @@ def test_every_orientation_renders(fresh, tmp_path, scan):
     else:
         path = str(tmp_path / "identity.mha")
         sitk.WriteImage(sitk.ReadImage(HEAD_SMALL), path)   # identity direction, no override
-    obj = scene_mod.create_scan_object(prepare_volume(path, ImportSettings()))
+    obj = scan_object.create_scan_object(prepare_volume(path, ImportSettings()))
     sc = bpy.context.scene
     sc.render.resolution_x = sc.render.resolution_y = 64
-    scene_mod.configure_render(sc, obj, "DRAFT")
-    scene_mod.frame_camera(sc, obj, "ANTERIOR")
+    render_mod.configure_render(sc, obj, "DRAFT")
+    camera_mod.frame_camera(sc, obj, "ANTERIOR")
     px = _render(sc, tmp_path / "o.png", 64)
     assert px[..., 3].max() > 0.9 and px[..., 3].mean() > 0.02, "the scan must be visible"
 
@@ -138,7 +140,7 @@ def test_saved_blend_references_cache_relatively_and_reloads(addon, tmp_path):
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     obj = bpy.data.objects["headsq"]
     assert obj.data.grids.load(), obj.data.grids.error_message
-    assert scene_mod.scan_meta(obj)["size"] == [64, 64, 93]
+    assert scan_object.scan_meta(obj)["size"] == [64, 64, 93]
     # re-importing the same scan with the same settings reuses the cache: nothing is rewritten
     assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL, orientation="LPI") == {"FINISHED"}
     assert tree_digest(project / "npr_anatomy_cache") == cached
@@ -148,7 +150,7 @@ def test_import_dicom_folder_and_nifti_with_operator(addon):
     from conftest import shared
 
     assert bpy.ops.npr_anatomy.import_scan(filepath=shared("ct_abdomen", "dicom_slab")) == {"FINISHED"}
-    assert scene_mod.scan_meta(bpy.context.active_object)["mapping"]["unit"] == "HU"
+    assert scan_object.scan_meta(bpy.context.active_object)["mapping"]["unit"] == "HU"
     folder = shared("ct_abdomen")
     files = [{"name": "example_ct.nii.gz"}]
     assert bpy.ops.npr_anatomy.import_scan(directory=folder, files=files) == {"FINISHED"}
@@ -170,7 +172,7 @@ def test_operator_settings_match_import_settings(addon):
 
 
 def test_file_handler_accepts_scan_files(addon):
-    from npr_anatomy_addon.operators import NPR_ANATOMY_FH_scan
+    from npr_anatomy_addon.ui.import_ops import NPR_ANATOMY_FH_scan
 
     exts = NPR_ANATOMY_FH_scan.bl_file_extensions.split(";")
     assert {".mhd", ".mha", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".dcm"} <= set(exts)

@@ -7,8 +7,8 @@ import glob
 import os
 
 import pytest
-
 from conftest import ROOT
+
 from npr_anatomy_addon import config
 from npr_anatomy_addon.look import LookError
 
@@ -73,10 +73,9 @@ def _cli(*args, cwd=ROOT):
 
 
 def test_render_batch_two_configs_two_scans(tmp_path):
+    import numpy as np
     from conftest import HEAD_SMALL
     from PIL import Image
-
-    import numpy as np
 
     head_copy = tmp_path / "other" / "head2.mha"
     head_copy.parent.mkdir()
@@ -111,9 +110,8 @@ def test_render_bad_input_exits_non_zero_with_message(tmp_path):
 def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
     import tomllib
 
-    from PIL import Image
-
     import numpy as np
+    from PIL import Image
 
     text = open(BASE, encoding="utf-8").read()
     text = text.replace('background = "TRANSPARENT"', "background = [0.2, 0.4, 0.6]")
@@ -144,22 +142,23 @@ def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
 def test_camera_orbit_matches_the_view_presets(fresh):
     """Azimuth 90 from the front is the view from the patient's left; elevation 89 looks from above."""
     import bpy
+    from conftest import HEAD_SMALL
     from mathutils import Vector
 
-    from conftest import HEAD_SMALL
-    from npr_anatomy_addon import scene as scene_mod
-    from npr_anatomy_addon.look import ImportSettings
+    from npr_anatomy_addon import camera as camera_mod
+    from npr_anatomy_addon import scan_object
+    from npr_anatomy_addon.import_settings import ImportSettings
     from npr_anatomy_addon.pipeline import prepare_volume
 
-    obj = scene_mod.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI")))
+    obj = scan_object.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI")))
     sc = bpy.context.scene
-    lo, hi = scene_mod.world_bounds(obj, "tissue_bounds")
+    lo, hi = camera_mod.world_bounds(obj, "tissue_bounds")
     centre = (lo + hi) / 2
-    cam = scene_mod.frame_camera(sc, obj, "ANTERIOR", azimuth=90.0)
+    cam = camera_mod.frame_camera(sc, obj, "ANTERIOR", azimuth=90.0)
     d = (cam.location - centre).normalized()
     assert (d - Vector((1, 0, 0))).length < 1e-6
-    cam = scene_mod.frame_camera(sc, obj, "ANTERIOR", elevation=89.0)
+    cam = camera_mod.frame_camera(sc, obj, "ANTERIOR", elevation=89.0)
     assert (cam.location - centre).normalized().z > 0.99
-    far = (scene_mod.frame_camera(sc, obj, "LEFT").location - centre).length
-    near = (scene_mod.frame_camera(sc, obj, "LEFT", zoom=2.0).location - centre).length
+    far = (camera_mod.frame_camera(sc, obj, "LEFT").location - centre).length
+    near = (camera_mod.frame_camera(sc, obj, "LEFT", zoom=2.0).location - centre).length
     assert abs(near - far / 2) < 1e-6

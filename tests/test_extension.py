@@ -1,5 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Build the extension zip and install it into a fresh Blender through Blender's own extension API."""
+"""Build the extension zip and install it into a fresh Blender through Blender's own extension API,
+in a Python that has ``bpy`` (and what ``bpy`` itself depends on, as a real Blender ships it) and
+nothing else of the development venv: no Pillow, SimpleITK, tomli-w or pytest. Whatever the add-on
+imports must come from the wheels the zip carries."""
 
 from __future__ import annotations
 
@@ -12,7 +15,6 @@ import tomllib
 import zipfile
 
 import pytest
-
 from conftest import ROOT
 
 INSTALL_SCRIPT = textwrap.dedent('''
@@ -39,12 +41,35 @@ INSTALL_SCRIPT = textwrap.dedent('''
     out["vdb"] = bpy.path.abspath(ob.data.filepath)
     out["operator_from"] = bpy.types.NPR_ANATOMY_OT_import_scan.__module__
     out["panel"] = hasattr(bpy.types, "NPR_ANATOMY_PT_main") and ob.npr_anatomy.initialized
+    import PIL, SimpleITK, tomli_w
+    out["from_wheels"] = {m.__name__: m.__file__.startswith(site) for m in (PIL, SimpleITK, tomli_w)}
+    try:
+        import pytest  # noqa: F401
+        out["pytest_visible"] = True
+    except ImportError:
+        out["pytest_visible"] = False
+    # a render with PNG metadata, then a two-frame turntable with its GIF preview, through the
+    # installed copy's operator (background mode: synchronous)
+    p = ob.npr_anatomy
+    p.look.render.quality = "DRAFT"
+    p.output.size = (48, 48)
+    p.output_path = os.path.join(cache, "out", "still.png")
+    out["render"] = sorted(bpy.ops.npr_anatomy.render_illustration())
+    from PIL import Image
+    with Image.open(p.output_path) as im:
+        out["still"] = [im.size, "npr_anatomy_config" in im.text, im.getextrema()[3][1]]
+    p.output.turntable = 2
+    p.output_path = os.path.join(cache, "out", "turn.png")
+    out["turntable"] = sorted(bpy.ops.npr_anatomy.render_illustration())
+    out["files"] = sorted(os.listdir(os.path.join(cache, "out")))
+    with Image.open(os.path.join(cache, "out", "turn_turntable.gif")) as im:
+        out["gif_frames"] = im.n_frames
     ob.npr_anatomy.look.levels[0].shading = "TOON"            # the panel's properties drive the material
     out["toon"] = "TOON" in ob.data.materials[0].node_tree.nodes["NPR Level 0"].node_tree.name
     ob.npr_anatomy.look.post.edges.method = "SOBEL"            # the image-space stack on the scene
     ob.npr_anatomy.look.post.edges.source = "FOCUS_MASK"
     out["layers"] = [vl.name for vl in bpy.context.scene.view_layers]
-    out["shipped_looks"] = len(sys.modules[mod + ".npr_anatomy_addon.panel"].shipped_looks())
+    out["shipped_looks"] = len(sys.modules[mod + ".npr_anatomy_addon.ui.panels"].shipped_looks())
     menus = [bpy.types.TOPBAR_MT_file_import, bpy.types.VIEW3D_MT_add]
     out["menu_entries_enabled"] = [getattr(f, "__module__", "") for m in menus
                                    for f in getattr(m.draw, "_draw_funcs", [])
@@ -61,6 +86,33 @@ INSTALL_SCRIPT = textwrap.dedent('''
                                if str(getattr(f, "__module__", "")).startswith(mod)]
     print("RESULT " + json.dumps(out))
 ''')
+
+
+def _bpy_only(folder) -> str:
+    """A folder holding links to ``bpy`` and the packages ``bpy`` declares it needs (numpy, cython,
+    requests with its own, zstandard: what Blender bundles), taken from this venv."""
+    import importlib.metadata as md
+
+    folder.mkdir()
+    site = os.path.dirname(os.path.dirname(md.distribution("bpy").locate_file("bpy/__init__.so")))
+    wanted, todo = set(), ["bpy"]
+    while todo:
+        dist = md.distribution(todo.pop())
+        if dist.metadata["Name"].lower() in wanted:
+            continue
+        wanted.add(dist.metadata["Name"].lower())
+        for req in dist.requires or []:
+            if "extra ==" not in req:
+                todo.append(req.split(";")[0].split("<")[0].split(">")[0].split("=")[0].split("[")[0].strip())
+        tops = (dist.read_text("top_level.txt") or "").split() or [dist.metadata["Name"].lower().replace("-", "_")]
+        for f in dist.files or []:
+            top = str(f).split("/")[0]
+            if (top.split(".")[0] in tops or top.endswith(".libs") or top.endswith(".py")) \
+                    and not top.endswith(".dist-info") and not (folder / top).exists():
+                src = os.path.join(site, top)
+                if os.path.exists(src):
+                    os.symlink(src, folder / top)
+    return str(folder)
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +133,7 @@ def test_zip_content_matches_manifest(built_zip):
     with zipfile.ZipFile(path) as z:
         names = set(z.namelist())
     assert "blender_manifest.toml" in names and "__init__.py" in names
-    assert "npr_anatomy_addon/operators.py" in names and "shader_nodes/npr.py" in names
+    assert "npr_anatomy_addon/ui/import_ops.py" in names and "shader_nodes/material.py" in names
     assert {f"shader_nodes/textures/{t}.png" for t in ("warm_depth", "charcoal", "cool_warm", "banded")} <= names
     assert "npr_anatomy_addon/data/samples/ct_head_small/COPYRIGHT.txt" in names
     assert "npr_anatomy_addon/data/samples/ct_head/CThead.info" in names
@@ -95,10 +147,12 @@ def test_zip_content_matches_manifest(built_zip):
 
 def test_install_enable_import_disable(built_zip, tmp_path):
     path, _ = built_zip
-    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"), PYTHONPATH=_bpy_only(tmp_path / "site"))
+    env.pop("PYTHONHOME", None)
     script = tmp_path / "install.py"
     script.write_text(INSTALL_SCRIPT)
-    r = subprocess.run([sys.executable, str(script), str(path), str(tmp_path / "cache")], env=env,
+    # -S: no site-packages of the venv; PYTHONPATH: bpy and its own dependencies only
+    r = subprocess.run([sys.executable, "-S", str(script), str(path), str(tmp_path / "cache")], env=env,
                        capture_output=True, text=True, timeout=600, cwd=str(tmp_path))
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("RESULT ")]
     assert r.returncode == 0 and lines, r.stdout[-3000:] + r.stderr[-3000:]
@@ -110,6 +164,12 @@ def test_install_enable_import_disable(built_zip, tmp_path):
     assert out["import"] == ["FINISHED"] and out["object"] == "headsq"
     assert out["grids"] == ["density", "gradient", "normal"]
     assert out["panel"] and out["toon"]
+    assert out["from_wheels"] == {"PIL": True, "SimpleITK": True, "tomli_w": True}, out["from_wheels"]
+    assert not out["pytest_visible"]
+    assert out["render"] == ["FINISHED"] and out["still"][:2] == [[48, 48], True] and out["still"][2] > 0
+    assert out["turntable"] == ["FINISHED"]
+    assert out["files"] == ["still.png", "turn_0001.png", "turn_0002.png", "turn_turntable.gif"], out["files"]
+    assert out["gif_frames"] == 2
     assert out["layers"] == ["ViewLayer", "NPR Focus Mask"]
     assert out["shipped_looks"] >= 8, "sample_configs travel with the extension (the presets menu)"
     assert out["vdb"].startswith(str(tmp_path / "cache")), "the cache-folder preference is honoured"

@@ -50,7 +50,7 @@ def test_import_filter_writes_extra_grids(tmp_path):
     from phantom import write_phantom
 
     from npr_anatomy_addon import volume
-    from npr_anatomy_addon.look import ImportSettings
+    from npr_anatomy_addon.import_settings import ImportSettings
     from npr_anatomy_addon.scan_io import read_scan
 
     scan = read_scan(write_phantom(tmp_path / "ph.mha"))
@@ -75,13 +75,15 @@ def test_import_filter_writes_extra_grids(tmp_path):
 def test_level_uses_filtered_density_only_where_asked(fresh, tmp_path):
     """Skin level filtered: the soft-tissue sphere (skin only) changes much more than the bone
     sphere's interior; turning it off again gives exactly the unfiltered image."""
+    import bpy
     from phantom import write_phantom
     from PIL import Image
 
-    from npr_anatomy_addon import pipeline, scene
-    from npr_anatomy_addon.look import ImportSettings, Look
-
-    import bpy
+    from npr_anatomy_addon import camera as camera_mod
+    from npr_anatomy_addon import pipeline, scan_object
+    from npr_anatomy_addon import render as render_mod
+    from npr_anatomy_addon.import_settings import ImportSettings
+    from npr_anatomy_addon.look import Look
 
     prep = pipeline.prepare_volume(write_phantom(tmp_path / "ph.mha"), ImportSettings(filter="BOX", filter_radius=3),
                                    str(tmp_path / "c"))
@@ -89,23 +91,23 @@ def test_level_uses_filtered_density_only_where_asked(fresh, tmp_path):
     look = Look()
     look.render.quality = "DRAFT"
     look.transfer_function.skin.opacity = 0.3
-    obj = scene.create_scan_object(prep, look=look)
+    obj = scan_object.create_scan_object(prep, look=look)
     assert {"density_filtered", "normal_filtered"} <= {g.name for g in obj.data.grids}
     sc = bpy.context.scene
     sc.render.resolution_x, sc.render.resolution_y = 96, 48
-    scene.configure_render(sc, obj, "DRAFT")
-    scene.frame_camera(sc, obj)
+    render_mod.configure_render(sc, obj, "DRAFT")
+    camera_mod.frame_camera(sc, obj)
 
     def render(name):
-        scene.render_to_file(sc, str(tmp_path / name))
+        render_mod.render_to_file(sc, str(tmp_path / name))
         return np.asarray(Image.open(tmp_path / name)).astype(int)
 
     base = render("base.png")
     look.levels[1].filtered = True
-    scene.apply_look(obj, look)
+    scan_object.apply_look(obj, look)
     smooth = render("smooth.png")
     look.levels[1].filtered = False
-    scene.apply_look(obj, look)
+    scan_object.apply_look(obj, look)
     assert np.array_equal(render("again.png"), base)
     diff = np.abs(smooth - base).max(axis=2)
     yy, xx = np.indices(diff.shape)

@@ -16,11 +16,14 @@ import os
 import bpy
 import numpy as np
 import pytest
+from conftest import HEAD_SMALL
 from PIL import Image
 
-from conftest import HEAD_SMALL
-from npr_anatomy_addon import scene as scene_mod
-from npr_anatomy_addon.look import SHADING_STYLES, ImportSettings, Look
+from npr_anatomy_addon import camera as camera_mod
+from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon import scan_object
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.look import SHADING_STYLES, Look
 from npr_anatomy_addon.pipeline import prepare_volume
 
 GOLDEN_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden")
@@ -44,18 +47,18 @@ def renders(tmp_path_factory):
     prepared = prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI"), tmp / "cache")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
-    obj = scene_mod.create_scan_object(prepared)
+    obj = scan_object.create_scan_object(prepared)
     sc.render.resolution_x = sc.render.resolution_y = SIZE
-    scene_mod.frame_camera(sc, obj, "ANTERIOR")
+    camera_mod.frame_camera(sc, obj, "ANTERIOR")
     cache = {}
 
     def get(engine, style):
         if (engine, style) not in cache:
             look = golden_look(style)
-            scene_mod.apply_look(obj, look)
-            scene_mod.configure_render(sc, obj, "DRAFT", engine, look)
+            scan_object.apply_look(obj, look)
+            render_mod.configure_render(sc, obj, "DRAFT", engine, look)
             path = tmp / f"{engine}_{style}.png"
-            scene_mod.render_to_file(sc, str(path))
+            render_mod.render_to_file(sc, str(path))
             cache[engine, style] = np.asarray(Image.open(path).convert("RGBA"))
         return cache[engine, style]
 

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import bpy
 import pytest
-
 from conftest import HEAD_SMALL
-from npr_anatomy_addon import scene as scene_mod
-from npr_anatomy_addon.look import ImportSettings, LevelStyle, Look, LookError
+
+from npr_anatomy_addon import camera as camera_mod
+from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon import scan_object
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.look import LevelStyle, Look, LookError
 from npr_anatomy_addon.pipeline import prepare_volume
 
 
@@ -41,7 +44,7 @@ def test_round_trip_and_named_errors():
 
 @pytest.fixture
 def scan(fresh, tmp_path):
-    return scene_mod.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI"), tmp_path))
+    return scan_object.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI"), tmp_path))
 
 
 def _groups(mat):
@@ -56,7 +59,7 @@ def test_parameter_edits_set_values_and_style_switch_rebuilds_one_level(scan):
     look.levels[0].contours.threshold = 0.45
     look.levels[0].phong.shininess = 60.0
     look.levels[1].abstraction.saturation_factor = 3.0
-    scene_mod.apply_look(scan, look)
+    scan_object.apply_look(scan, look)
     assert sorted(n.name for n in mat.node_tree.nodes) == nodes_before
     assert _groups(mat) == groups_before, "no level rebuilt for parameter edits"
     bone = mat.node_tree.nodes["NPR Level 0"]
@@ -64,7 +67,7 @@ def test_parameter_edits_set_values_and_style_switch_rebuilds_one_level(scan):
     assert bone.inputs["Shininess"].default_value == pytest.approx(60.0)
     assert mat.node_tree.nodes["NPR Level 1"].inputs["Saturation Scale"].default_value == pytest.approx(1 / 3)
     look.levels[1].shading = "HATCHING"
-    scene_mod.apply_look(scan, look)
+    scan_object.apply_look(scan, look)
     after = _groups(mat)
     assert after[0] == groups_before[0], "the bone level's group is kept"
     assert after[1] != groups_before[1] and "HATCHING" in after[1]
@@ -77,14 +80,14 @@ def test_three_levels_render(scan, tmp_path):
     look = Look()
     teeth = LevelStyle(name="teeth", min_density=0.9, shading="TWO_TONE")
     look.levels = [teeth] + look.levels
-    scene_mod.apply_look(scan, look.validate())
+    scan_object.apply_look(scan, look.validate())
     mat = scan.data.materials[0]
     assert len(_groups(mat)) == 3
     sc = bpy.context.scene
     sc.render.resolution_x = sc.render.resolution_y = 48
-    scene_mod.configure_render(sc, scan, "DRAFT")
-    scene_mod.frame_camera(sc, scan)
-    scene_mod.render_to_file(sc, str(tmp_path / "three.png"))
+    render_mod.configure_render(sc, scan, "DRAFT")
+    camera_mod.frame_camera(sc, scan)
+    render_mod.render_to_file(sc, str(tmp_path / "three.png"))
     img = bpy.data.images.load(str(tmp_path / "three.png"))
     import numpy as np
 
@@ -98,6 +101,6 @@ def test_light_object_must_exist(scan):
     before = mat["npr_anatomy_look"]
     look.levels[0].shading = "TOON"
     with pytest.raises(ValueError, match="no light object named 'Nope'"):
-        scene_mod.apply_look(scan, look)
+        scan_object.apply_look(scan, look)
     assert mat["npr_anatomy_look"] == before, "a failed update changes nothing"
     assert "PHONG" in _groups(mat)[0]

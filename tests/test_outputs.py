@@ -11,12 +11,11 @@ import tomllib
 
 import numpy as np
 import pytest
-from PIL import Image
-
 from conftest import HEAD_SMALL, ROOT
 from phantom import write_phantom
+from PIL import Image
 
-from npr_anatomy_addon import config
+from npr_anatomy_addon import config, illustration
 from npr_anatomy_addon.look import LookError
 from npr_anatomy_addon.pngmeta import CONFIG_KEY
 
@@ -28,7 +27,7 @@ def _cli(*args, script=None):
 
 def _phantom_config(tmp_path, **output):
     scan = write_phantom(tmp_path / "phantom.mha")
-    ill = config.Illustration(scan)
+    ill = illustration.Illustration(scan)
     ill.look.render.quality = "DRAFT"
     ill.look.transfer_function.skin.opacity = 0.3       # the soft-tissue sphere reads as context
     ill.output.size = [96, 48]
@@ -45,9 +44,9 @@ def exr_render(tmp_path_factory):
     cfg = _phantom_config(tmp, exr=True)
     r = _cli("render", str(cfg), "--output", str(tmp / "fig.png"), "--cache-dir", str(tmp / "c"))
     assert r.returncode == 0, r.stderr[-3000:]
-    from npr_anatomy_addon import outputs
-
     import bpy  # noqa: F401  (OpenImageIO comes with Blender)
+
+    from npr_anatomy_addon import outputs
 
     layers, header = outputs.read_multilayer_exr(str(tmp / "fig.exr"))
     png = np.asarray(Image.open(tmp / "fig.png")).astype(np.float32) / 255.0
@@ -164,7 +163,7 @@ def test_blender_script_entry_renders_and_reports(tmp_path):
     script = os.path.join(ROOT, "npr_anatomy_addon", "blender_cli.py")
     r = _cli("--help", script=script)
     assert r.returncode == 0 and "render" in r.stdout and "blender -b -P" in r.stdout
-    ill = config.Illustration(HEAD_SMALL)
+    ill = illustration.Illustration(HEAD_SMALL)
     ill.import_settings.orientation = "LPI"
     ill.look.render.quality = "DRAFT"
     ill.output.size = [32, 32]

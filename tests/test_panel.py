@@ -5,27 +5,26 @@ keyframed, round-trip through config files, and every panel draws for every styl
 from __future__ import annotations
 
 import dataclasses
-import os
 
 import bpy
+import layout_check
 import numpy as np
 import pytest
-
 from conftest import HEAD_SMALL
-import layout_check
 
-from npr_anatomy_addon import config, panel, props, scene
+from npr_anatomy_addon import camera as camera_mod
+from npr_anatomy_addon import props, scan_object
+from npr_anatomy_addon import render as render_mod
 from npr_anatomy_addon.look import SHADING_STYLES, Look
-from shader_nodes.npr import level_values
+from npr_anatomy_addon.ui import panels as panel
+from npr_anatomy_addon.ui import tf_plot
+from shader_nodes.material import level_values
+from shader_nodes.styles import STYLES
 
 
 @pytest.fixture
-def scan(addon, cache_dir, monkeypatch):
-    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
-    assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL, orientation="LPI") == {"FINISHED"}
-    obj = bpy.context.active_object
-    assert obj.npr_anatomy.initialized
-    return obj
+def scan(panel_scan):
+    return panel_scan
 
 
 def nodes(obj):
@@ -48,10 +47,10 @@ def _range_values(pg, name):
 
 
 def _style_groups(level):
-    part = panel.STYLE_PARTS.get(level.shading)
+    attr = STYLES[level.shading].attr
     groups = [(level.contours, "contours"), (level.abstraction, "abstraction")]
-    if part:
-        groups.append((getattr(level, part[0]), part[0]))
+    if attr:
+        groups.append((getattr(level, attr), attr))
     return groups
 
 
@@ -117,7 +116,7 @@ def test_style_switch_rebuilds_that_level_only(scan):
 
 def test_threshold_in_original_units(scan):
     level = scan.npr_anatomy.look.levels[0]
-    m = scene.scan_meta(scan)["mapping"]
+    m = scan_object.scan_meta(scan)["mapping"]
     level.threshold_value = m["low"] + 0.55 * (m["high"] - m["low"])
     assert level.min_density == pytest.approx(0.55, abs=1e-5)
     w = nodes(scan)["NPR Level Weight 0"]
@@ -146,10 +145,10 @@ def test_render_settings_and_camera_apply_to_the_scene(scan):
     assert bpy.context.scene.render.engine == "BLENDER_EEVEE"
     p.look.render.quality = "DRAFT"
     p.look.render.engine = "CYCLES"
-    assert bpy.context.scene.cycles.samples == scene.QUALITY["DRAFT"]["samples"]
+    assert bpy.context.scene.cycles.samples == render_mod.QUALITY["DRAFT"]["samples"]
     p.camera.view = "LEFT"
     cam = bpy.context.scene.camera
-    centre = sum(scene.world_bounds(scan, "tissue_bounds"), start=scan.location * 0) / 2
+    centre = sum(camera_mod.world_bounds(scan, "tissue_bounds"), start=scan.location * 0) / 2
     assert (cam.location - centre).normalized().x > 0.99
 
 
@@ -170,7 +169,7 @@ def test_light_object_missing_is_reported_not_raised(scan):
 def _render(path, size=48):
     sc = bpy.context.scene
     sc.render.resolution_x = sc.render.resolution_y = size
-    scene.render_to_file(sc, str(path))
+    render_mod.render_to_file(sc, str(path))
     from PIL import Image
 
     return np.asarray(Image.open(path)).astype(np.int16)
@@ -295,14 +294,14 @@ def test_panel_without_a_scan_offers_import(addon):
 
 def test_scan_info_is_shown(scan):
     texts = layout_check.draw(panel.NPR_ANATOMY_PT_main, bpy.context).texts()
-    meta = scene.scan_meta(scan)
+    meta = scan_object.scan_meta(scan)
     assert any("x".join(map(str, meta["size"])) in t.replace(" ", "") for t in texts)
     assert any("mm" in t for t in texts) and any("headsq" in t for t in texts)
 
 
 def test_transfer_function_plot_shows_histogram_curve_and_threshold(scan):
     look = props.read_look(scan)
-    img = panel.plot_pixels(look, scene.scan_meta(scan)["histogram"])
+    img = tf_plot.plot_pixels(look, scan_object.scan_meta(scan)["histogram"])
     h, w, _ = img.shape
     grey_bars = np.isclose(img[..., 0], 0.32) & np.isclose(img[..., 2], 0.32)
     assert grey_bars.sum() > 0.02 * h * w
@@ -313,7 +312,7 @@ def test_transfer_function_plot_shows_histogram_curve_and_threshold(scan):
     assert (~greys).sum() >= 0.8 * h
     x_thr = int(look.levels[0].min_density * w)
     assert np.all(img[::2, x_thr, :3] == 1.0)
-    assert tuple(panel.plot_preview(scan).image_size) == panel.PLOT_SIZE
+    assert tuple(panel.plot_preview(scan).image_size) == tf_plot.PLOT_SIZE
 
 
 def test_extra_points_and_levels_can_be_added_and_removed(scan):
@@ -333,94 +332,12 @@ def test_extra_points_and_levels_can_be_added_and_removed(scan):
     assert [lv.name for lv in scan.npr_anatomy.look.levels] == ["bone", "skin"]
 
 
-def test_shipped_looks_load_and_save_round_trip(scan, tmp_path):
-    looks = panel.shipped_looks()
-    assert len(looks) >= 6
-    for path in looks:
-        assert bpy.ops.npr_anatomy.load_look(filepath=path) == {"FINISHED"}, path
-        ill = config.load(path)
-        got = props.read(scan)
-        a, b = got.look.to_dict(), ill.look.to_dict()
-        assert _close(a, b), path
-        assert _close(dataclasses.asdict(got.camera), dataclasses.asdict(ill.camera))
-        assert props.error(scan) == "", path
-    out = tmp_path / "saved.toml"
-    assert bpy.ops.npr_anatomy.save_look(filepath=str(out)) == {"FINISHED"}
-    again = config.load(out)
-    assert _close(again.look.to_dict(), props.read(scan).look.to_dict())
-    assert again.scan == scene.scan_meta(scan)["source"]
-
-
-def test_load_look_reports_a_bad_file(scan, tmp_path):
-    bad = tmp_path / "bad.toml"
-    bad.write_text('[look.render]\nengine = "POVRAY"\n')   # a look-only file: no [scan] needed
-    before = props.read(scan).look.to_dict()
-    with pytest.raises(RuntimeError, match="engine"):
-        bpy.ops.npr_anatomy.load_look(filepath=str(bad))
-    assert props.read(scan).look.to_dict() == before
-
-
-def _close(a, b):
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
-    if isinstance(a, (list, tuple)):
-        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b))
-    if isinstance(a, float) or isinstance(b, float):
-        return abs(a - b) < 1e-5
-    return a == b
-
-
-def test_panel_render_equals_script_render_of_saved_look(scan, tmp_path):
-    """What the panel shows, saved as a config, renders identically from the command line."""
-    from PIL import Image
-
-    from npr_anatomy_addon.__main__ import main
-    from npr_anatomy_addon.pngmeta import CONFIG_KEY
-
-    p = scan.npr_anatomy
-    p.look.levels[0].shading = "TWO_TONE"
-    p.look.render.quality = "DRAFT"
-    p.output.size = (64, 48)
-    p.output.transparent = False
-    p.output.background_color = (1.0, 1.0, 1.0)
-    p.camera.azimuth = 30
-    p.output_path = str(tmp_path / "panel.png")
-    assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
-    assert bpy.ops.npr_anatomy.save_look(filepath=str(tmp_path / "look.toml")) == {"FINISHED"}
-    panel_img = Image.open(tmp_path / "panel.png")
-    assert panel_img.size == (64, 48)
-    assert "TWO_TONE" in panel_img.text[CONFIG_KEY]
-    assert main(["render", str(tmp_path / "look.toml"), "--output", str(tmp_path / "cli.png"),
-                 "--cache-dir", str(tmp_path / "c")]) == 0
-    a = np.asarray(panel_img).astype(int)
-    b = np.asarray(Image.open(tmp_path / "cli.png")).astype(int)
-    assert np.abs(a - b).max() <= 2
-
-
-def test_panel_renders_exr_and_turntable(scan, tmp_path):
-    p = scan.npr_anatomy
-    p.look.render.quality = "DRAFT"
-    p.output.size = (24, 24)
-    p.output.exr = True
-    p.output.turntable = 2
-    p.output_path = str(tmp_path / "out" / "spin.png")
-    assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
-    assert sorted(os.listdir(tmp_path / "out")) == ["spin_0001.exr", "spin_0001.png", "spin_0002.exr", "spin_0002.png",
-                                            "spin_turntable.gif"]
-
-
-def test_render_illustration_needs_a_writable_place(scan):
-    scan.npr_anatomy.output_path = ""
-    with pytest.raises(RuntimeError, match="save the .blend"):
-        bpy.ops.npr_anatomy.render_illustration()
-
-
 def test_reimport_with_other_settings_keeps_look_and_object(scan, cache_dir):
     scan.npr_anatomy.look.levels[0].shading = "HATCHING"
     old_vdb = scan.data.filepath
     assert bpy.ops.npr_anatomy.reimport_scan("EXEC_DEFAULT", smoothing=2.0, orientation="LPI") == {"FINISHED"}
     obj = bpy.data.objects["headsq"]
-    assert scene.scan_meta(obj)["settings"]["smoothing"] == 2.0
+    assert scan_object.scan_meta(obj)["settings"]["smoothing"] == 2.0
     assert obj.data.filepath != old_vdb
     assert obj.npr_anatomy.look.levels[0].shading == "HATCHING"
     assert "HATCHING" in nodes(obj)["NPR Level 0"].node_tree.name
@@ -439,13 +356,13 @@ def test_reimport_with_other_settings_keeps_look_and_object(scan, cache_dir):
 
 def test_objects_made_by_scripts_get_panel_settings_from_their_material(addon, cache_dir):
     from npr_anatomy_addon import pipeline
-    from npr_anatomy_addon.look import ImportSettings
+    from npr_anatomy_addon.import_settings import ImportSettings
 
     look = Look()
     look.levels[0].shading = "XTOON"
     look.levels[0].xtoon.texture = "charcoal"
     prepared = pipeline.prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI"), cache_dir)
-    obj = scene.create_scan_object(prepared, look=look)
+    obj = scan_object.create_scan_object(prepared, look=look)
     bpy.context.view_layer.objects.active = obj
     assert not obj.npr_anatomy.initialized
     lay = layout_check.draw(panel.NPR_ANATOMY_PT_main, bpy.context)
@@ -463,7 +380,9 @@ def test_unregister_leaves_nothing(fresh):
     assert hasattr(bpy.types.Object, "npr_anatomy")
     npr_anatomy_addon.unregister()
     assert not hasattr(bpy.types.Object, "npr_anatomy")
-    for cls in props.CLASSES + panel.CLASSES:
+    from npr_anatomy_addon import ui
+
+    for cls in props.CLASSES + [c for m in ui.modules() for c in m.CLASSES]:
         assert not getattr(cls, "is_registered", False), cls
     assert props.previews() is None
     assert {k: len(getattr(bpy.app.handlers, k)) for k in handlers_before} == handlers_before

@@ -9,12 +9,12 @@ import time
 
 import numpy as np
 import pytest
-
 from conftest import HEAD, HEAD_SMALL, copy_sample
+
 from npr_anatomy_addon.errors import Cancelled
-from npr_anatomy_addon.look import ImportSettings
-from npr_anatomy_addon.operators import ImportJob
+from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.pipeline import cache_paths, prepare_volume
+from npr_anatomy_addon.ui.import_job import ImportJob
 from npr_anatomy_addon.vdb import openvdb_module, read_vdb_metadata
 from npr_anatomy_addon.volume import Progress
 

@@ -9,12 +9,13 @@ import copy
 import bpy
 import numpy as np
 import pytest
+from phantom import write_phantom
 from PIL import Image
 
-from phantom import write_phantom
-
-from npr_anatomy_addon import config, pipeline, scene
-from npr_anatomy_addon.look import ImportSettings, LookError
+from npr_anatomy_addon import config, illustration, pipeline, scan_object
+from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.look import LookError
 
 W, H = 128, 64
 
@@ -22,17 +23,17 @@ W, H = 128, 64
 @pytest.fixture
 def phantom(fresh, tmp_path):
     prep = pipeline.prepare_volume(write_phantom(tmp_path / "ph.mha"), ImportSettings(), str(tmp_path / "c"))
-    ill = config.Illustration(prep.meta["source"])
+    ill = illustration.Illustration(prep.meta["source"])
     ill.look.render.quality = "DRAFT"
     ill.look.transfer_function.skin.opacity = 0.3
     ill.output.size = [W, H]
-    obj = scene.create_scan_object(prep, look=ill.look)
+    obj = scan_object.create_scan_object(prep, look=ill.look)
     n = [0]
 
     def render(ill_):
         n[0] += 1
         path = tmp_path / f"r{n[0]}.png"
-        scene.render_illustration(bpy.context.scene, obj, ill_, path)
+        render_mod.render_illustration(bpy.context.scene, obj, ill_, path)
         return np.asarray(Image.open(path).convert("RGBA")).astype(int)
 
     return ill, render
@@ -186,7 +187,7 @@ def test_eevee_renders_the_stack_too(phantom):
 
 
 def test_stack_in_config_files(tmp_path):
-    ill = config.Illustration(str(tmp_path / "scan.mha"))
+    ill = illustration.Illustration(str(tmp_path / "scan.mha"))
     ill.look.post.edges.method = "DOG"
     ill.look.post.abstraction.method = "BILATERAL"
     config.save(ill, tmp_path / "a.toml")

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import SimpleITK as sitk
-
 from conftest import HEAD, HEAD_SMALL, shared
-from npr_anatomy_addon.look import ImportSettings
+
+from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.scan_io import list_dicom_series, orientation_direction, read_scan
 from npr_anatomy_addon.volume import compute_grids, intensity_mapping
 

@@ -10,12 +10,15 @@ import numpy as np
 import pytest
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
+from phantom import BONE_CENTRE, RADIUS, SOFT_CENTRE, write_phantom
 from PIL import Image
 
-from npr_anatomy_addon import scene as scene_mod
-from npr_anatomy_addon.look import ImportSettings, Look
+from npr_anatomy_addon import camera as camera_mod
+from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon import scan_object
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.look import Look
 from npr_anatomy_addon.pipeline import prepare_volume
-from phantom import BONE_CENTRE, RADIUS, SOFT_CENTRE, write_phantom
 
 W, H = 256, 128
 
@@ -37,21 +40,21 @@ class Stage:
     def __init__(self, prepared, tmp_path, engine="CYCLES"):
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.scene = bpy.context.scene
-        self.obj = scene_mod.create_scan_object(prepared)
+        self.obj = scan_object.create_scan_object(prepared)
         self.scene.render.resolution_x, self.scene.render.resolution_y = W, H
         self.engine = engine
-        scene_mod.configure_render(self.scene, self.obj, "FINAL", engine)
-        self.camera = scene_mod.frame_camera(self.scene, self.obj, "ANTERIOR")
+        render_mod.configure_render(self.scene, self.obj, "FINAL", engine)
+        self.camera = camera_mod.frame_camera(self.scene, self.obj, "ANTERIOR")
         self.tmp = tmp_path
         self.count = 0
-        self.meta = scene_mod.scan_meta(self.obj)
+        self.meta = scan_object.scan_meta(self.obj)
 
     def render(self, look: Look):
-        scene_mod.apply_look(self.obj, look)
-        scene_mod.configure_render(self.scene, self.obj, "FINAL", self.engine, look)
+        scan_object.apply_look(self.obj, look)
+        render_mod.configure_render(self.scene, self.obj, "FINAL", self.engine, look)
         self.count += 1
         path = self.tmp / f"r{self.count}.png"
-        scene_mod.render_to_file(self.scene, str(path))
+        render_mod.render_to_file(self.scene, str(path))
         return np.asarray(Image.open(path).convert("RGBA"))
 
     def world(self, zyx):
@@ -169,9 +172,9 @@ def test_hatching_strokes_at_set_spacing_only_in_shadow(phantom, tmp_path):
     assert abs(1 / freq - 8.0) < 8.0 * 0.2, f"stroke period {1 / freq:.1f} px, set 8"
     assert shadow.std() > 5 * lit.std(), "no strokes where the light is bright"
     # EEVEE needs 1-2 px froxels for screen-space strokes: chosen automatically with hatching
-    scene_mod.configure_render(st.scene, st.obj, "FINAL", "EEVEE", look)
+    render_mod.configure_render(st.scene, st.obj, "FINAL", "EEVEE", look)
     assert st.scene.eevee.volumetric_tile_size == "1"
-    scene_mod.configure_render(st.scene, st.obj, "DRAFT", "EEVEE", look)
+    render_mod.configure_render(st.scene, st.obj, "DRAFT", "EEVEE", look)
     assert st.scene.eevee.volumetric_tile_size == "2"
 
 
@@ -276,7 +279,7 @@ def test_xtoon_reads_texture_at_light_and_depth(phantom, tmp_path):
     path = tmp_path / "near_white.png"
     Image.fromarray(img).save(path)
     # look from the right: the soft-tissue sphere is nearer to the camera than the bone sphere
-    st.camera = scene_mod.frame_camera(st.scene, st.obj, "RIGHT")
+    st.camera = camera_mod.frame_camera(st.scene, st.obj, "RIGHT")
     look = base_look(shading="XTOON")
     look.levels[0].xtoon.texture = str(path)
     look.levels[1].shading = "XTOON"

@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Build the installable extension zip: ``python tools/build_extension.py [--output-dir dist]``.
 
-1. Downloads the SimpleITK wheels for Blender's Python (3.11) and every platform in the manifest from
+1. Downloads the wheels of everything the add-on imports that Blender does not ship (``PACKAGES``:
+   SimpleITK, Pillow, tomli-w) for Blender's Python (3.11) and every platform in the manifest from
    PyPI into ``wheels/`` (kept there as a download cache, never committed).
 2. Checks that ``blender_manifest.toml``'s ``platforms`` and ``wheels`` are in step with
-   ``PLATFORM_TAGS`` / ``SIMPLEITK_VERSION`` here and with the downloaded file names.
+   ``PLATFORM_TAGS`` / ``PACKAGES`` here and with the downloaded file names.
 3. Runs Blender's own extension builder (``blender_ext.py build``, shipped with the ``bpy`` module),
    which validates the manifest and writes ``dist/npr_anatomy-<version>.zip``.
 """
@@ -15,19 +16,24 @@ import argparse
 import glob
 import importlib.util
 import os
+import re
 import subprocess
 import sys
 import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SIMPLEITK_VERSION = "2.5.8"
 PYTHON_VERSION = "3.11"     # Blender 5.0's Python
-# Blender platform -> pip --platform tag of the wheel to fetch.
+# What the add-on imports beyond Blender's own Python (numpy, OpenImageIO and openvdb ship with
+# Blender): name on PyPI -> version. Kept in step with requirements-dev.txt by tests/fast.
+PACKAGES = {"SimpleITK": "2.5.8", "pillow": "13.0.0", "tomli-w": "1.2.0"}
+# Blender platform -> (pip --platform tag to ask for, what the chosen wheel's file name contains).
+# Blender 5.0 needs glibc 2.28 on Linux and macOS 11 on both Mac architectures; pip also accepts
+# wheels built for older systems.
 PLATFORM_TAGS = {
-    "linux-x64": "manylinux_2_17_x86_64",
-    "windows-x64": "win_amd64",
-    "macos-arm64": "macosx_11_0_arm64",
-    "macos-x64": "macosx_10_9_x86_64",
+    "linux-x64": ("manylinux_2_28_x86_64", r"manylinux\S*_x86_64"),
+    "windows-x64": ("win_amd64", r"win_amd64"),
+    "macos-arm64": ("macosx_11_0_arm64", r"macosx_\d+_\d+_arm64"),
+    "macos-x64": ("macosx_11_0_x86_64", r"macosx_\d+_\d+_x86_64"),
 }
 
 
@@ -62,36 +68,50 @@ def read_manifest() -> dict:
         return tomllib.load(fh)
 
 
-def download_wheels(platforms, wheel_dir) -> dict[str, str]:
+def _wheel_name(package: str) -> str:
+    return package.lower().replace("-", "_")
+
+
+def _matching(wheel_dir, package, version, pattern) -> list[str]:
+    prefix = f"{_wheel_name(package)}-{version}-"
+    return sorted(n for n in os.listdir(wheel_dir) if n.lower().startswith(prefix) and n.endswith(".whl")
+                  and (n.endswith("-none-any.whl") or re.search(pattern, n)))
+
+
+def _download(wheel_dir, package, version, plat, tag):
+    print(f"downloading {package} {version} for {plat}", flush=True)
+    cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
+           "--python-version", PYTHON_VERSION, "--platform", tag, "--dest", wheel_dir, f"{package}=={version}"]
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if r.returncode != 0:
+        fail(f"pip could not download the {package} wheel for {plat}:\n{r.stdout[-2000:]}")
+
+
+def download_wheels(platforms, wheel_dir) -> list[str]:
+    """The wheel file names for every package and platform (downloaded once into ``wheel_dir``)."""
     os.makedirs(wheel_dir, exist_ok=True)
-    found = {}
-    for plat in platforms:
-        tag = PLATFORM_TAGS[plat]
-        pattern = os.path.join(wheel_dir, f"simpleitk-{SIMPLEITK_VERSION}-*{tag}*.whl")
-        have = glob.glob(pattern)
-        if not have:
-            print(f"downloading SimpleITK {SIMPLEITK_VERSION} for {plat} ({tag})", flush=True)
-            cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
-                   "--python-version", PYTHON_VERSION, "--platform", tag, "--dest", wheel_dir,
-                   f"SimpleITK=={SIMPLEITK_VERSION}"]
-            r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-            if r.returncode != 0:
-                fail(f"pip could not download the SimpleITK wheel for {plat}:\n{r.stdout[-2000:]}")
-            have = glob.glob(pattern)
-        if len(have) != 1:
-            fail(f"expected one SimpleITK wheel for {plat} in {wheel_dir}, found {have}")
-        found[plat] = os.path.basename(have[0])
-    return found
+    found = set()
+    for package, version in PACKAGES.items():
+        for plat in platforms:
+            tag, pattern = PLATFORM_TAGS[plat]
+            have = _matching(wheel_dir, package, version, pattern)
+            if not have:
+                _download(wheel_dir, package, version, plat, tag)
+                have = _matching(wheel_dir, package, version, pattern)
+            if len(have) != 1:
+                fail(f"expected one {package} wheel for {plat} in {wheel_dir}, found {have}")
+            found.add(have[0])
+    return sorted(found)
 
 
-def check_manifest(manifest: dict, wheels: dict[str, str]):
+def check_manifest(manifest: dict, wheels: list[str]):
     platforms = manifest.get("platforms", [])
     if sorted(platforms) != sorted(PLATFORM_TAGS):
         fail(f"manifest platforms {platforms} != build platforms {sorted(PLATFORM_TAGS)}")
     listed = sorted(os.path.basename(w) for w in manifest.get("wheels", []))
-    if listed != sorted(wheels.values()):
+    if listed != sorted(wheels):
         fail("manifest 'wheels' is out of step with the downloaded wheels:\n  manifest: "
-             + "\n            ".join(listed) + "\n  wheels/:  " + "\n            ".join(sorted(wheels.values())))
+             + "\n            ".join(listed) + "\n  wheels/:  " + "\n            ".join(sorted(wheels)))
     perms = manifest.get("permissions", {})
     if set(perms) != {"files"}:
         fail(f"the manifest must ask for the 'files' permission only, not {sorted(perms)}")

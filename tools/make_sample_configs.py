@@ -12,10 +12,12 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from npr_anatomy_addon.config import Illustration, save  # noqa: E402
-from npr_anatomy_addon.gallery import _look  # noqa: E402
-from npr_anatomy_addon.look import ImportSettings, Look  # noqa: E402
-from npr_anatomy_addon.samples import SAMPLES  # noqa: E402
+from npr_anatomy_addon.config import save
+from npr_anatomy_addon.gallery import _look
+from npr_anatomy_addon.illustration import Illustration
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.look import Look
+from npr_anatomy_addon.samples import SAMPLES
 
 OUT = os.path.join(ROOT, "sample_configs")
 

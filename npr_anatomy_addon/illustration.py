@@ -1,0 +1,56 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""An illustration: one scan (path and import settings), a look, a camera and the outputs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .import_settings import ImportSettings
+from .look import Look
+from .siblings import schema
+
+LookError = schema.LookError
+VIEWS = ("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR")
+
+
+@dataclass
+class Camera(schema.Settings):
+    """A view preset, then an orbit around the scan (degrees) and a zoom (2 = twice as close)."""
+
+    view: str = schema.choice("ANTERIOR", VIEWS, "Where the camera looks from (patient directions)")
+    azimuth: float = schema.num(0.0, -360.0, 360.0, "Orbit about the body axis from the view preset, degrees "
+                                "(positive towards the patient's left)")
+    elevation: float = schema.num(0.0, -89.0, 89.0, "Orbit upwards from the view preset, degrees")
+    zoom: float = schema.num(1.0, 0.1, 20.0, "2 = twice as close", soft=(0.3, 5.0))
+
+
+@dataclass
+class Output(schema.Settings):
+    """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour), and the
+    extra outputs: ``exr`` = also a multilayer EXR (beauty, focus, context, depth) beside the PNG;
+    ``turntable`` = that many frames orbiting the scan (numbered PNGs) instead of one image, with an
+    animated GIF preview when ``preview`` is on."""
+
+    size: list = schema.image_size(lambda: [1024, 1024])
+    dpi: float = schema.num(300.0, 1.0, 10000.0, "Print resolution stored in the image", soft=(72.0, 1200.0))
+    background: object = schema.background()
+    exr: bool = schema.flag(False, "Also write a multilayer EXR: beauty, focus level only, context levels only, "
+                            "depth", label="Multilayer EXR")
+    turntable: int = schema.integer(0, 0, 3600, "Frames of a turntable orbiting the scan (numbered PNGs); "
+                                    "0 = one image", label="Turntable frames")
+    preview: bool = schema.flag(True, "With a turntable, also write an animated GIF preview", label="GIF preview")
+
+
+@dataclass
+class Illustration(schema.Settings):
+    scan: str = schema.text("", "The scan file or DICOM folder (absolute after loading)")
+    import_settings: ImportSettings = schema.nested(ImportSettings, doc="How the scan is imported",
+                                                  where="scan.import")
+    look: Look = schema.nested(Look, doc="The look")
+    camera: Camera = schema.nested(Camera, doc="The view")
+    output: Output = schema.nested(Output, doc="Image size and extra outputs")
+
+    def validate(self, need_scan: bool = True):
+        if not isinstance(self.scan, str) or (need_scan and not self.scan):
+            raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
+        return schema.validate(self)

@@ -1,0 +1,139 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Render settings for NPR volume rendering, backgrounds, and rendering an illustration to a PNG
+that records how it was made."""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+
+from . import camera as camera_mod
+from . import compositor, pngmeta
+from .scan_object import apply_look, scan_info
+
+# Render quality presets: Cycles samples, step factor (x voxel size), EEVEE volumetric samples/tile.
+QUALITY = {
+    "DRAFT": {"samples": 4, "step": 2.0, "eevee_samples": 32, "eevee_tile": "4"},
+    "FINAL": {"samples": 32, "step": 1.0, "eevee_samples": 128, "eevee_tile": "2"},
+}
+
+
+def _colour_management(scene):
+    scene.render.film_transparent = True
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.sequencer_colorspace_settings.name = "sRGB"
+
+
+def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYCLES", look=None):
+    """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size.
+
+    EEVEE evaluates volumes per froxel (``volumetric_tile_size`` pixels): styles that need
+    pixel-exact evaluation (screen-space hatching) get tiles of 1 px (final) or 2 px (draft).
+    """
+    q = QUALITY[quality]
+    scene.render.engine = "CYCLES" if engine == "CYCLES" else "BLENDER_EEVEE"
+    _colour_management(scene)
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = q["samples"]
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.volume_biased = True          # ray marching: 5-8x faster and far less noisy than null scattering
+    c.volume_step_rate = q["step"]
+    c.volume_bounces = 0
+    c.max_bounces = 0
+    c.transparent_max_bounces = 8
+    c.seed = 0
+    if obj is not None:
+        info = scan_info(obj)
+        obj.data.render.step_size = info.voxel_size
+        c.volume_max_steps = int(min(4096, max(256, max(info.size) * 1.8 / q["step"])))
+    e = scene.eevee
+    e.volumetric_samples = q["eevee_samples"]
+    e.volumetric_tile_size = q["eevee_tile"]
+    if look is not None and "pixel_exact" in look.needs():
+        e.volumetric_tile_size = "1" if quality == "FINAL" else "2"
+    return scene
+
+
+def set_background(scene, background):
+    """"TRANSPARENT" (film transparency, for compositing) or an (r, g, b) colour, exact in the image."""
+    if background == "TRANSPARENT":
+        scene.render.film_transparent = True
+        return
+    scene.render.film_transparent = False
+    world = scene.world or bpy.data.worlds.new("NPR Anatomy Background")
+    scene.world = world
+    tree = world.node_tree
+    if tree is None:
+        world.use_nodes = True
+        tree = world.node_tree
+    bg = next((n for n in tree.nodes if n.type == "BACKGROUND"), None) or tree.nodes.new("ShaderNodeBackground")
+    out = next((n for n in tree.nodes if n.type == "OUTPUT_WORLD"), None) or tree.nodes.new("ShaderNodeOutputWorld")
+    tree.links.new(bg.outputs[0], out.inputs["Surface"])
+    bg.inputs["Color"].default_value = (*background, 1.0)
+    bg.inputs["Strength"].default_value = 1.0
+
+
+def png_settings(scene):
+    """RGBA 8-bit PNG output, no stamp burnt into the picture."""
+    scene.render.use_stamp = False
+    s = scene.render.image_settings
+    s.file_format, s.color_mode, s.color_depth = "PNG", "RGBA", "8"
+
+
+def finish_png(path: str, note: str | None):
+    """After Blender wrote a PNG: record ``note`` (the config it was made from) in its metadata."""
+    if note is not None:
+        pngmeta.add_text(path, pngmeta.CONFIG_KEY, note)
+    return path
+
+
+def render_to_file(scene, path: str, note: str | None = None):
+    """Render the scene's camera to an RGBA PNG at ``path`` (folders are created).
+
+    ``note`` goes into the PNG's metadata (a compressed text chunk "npr_anatomy_config", e.g. the
+    config the image was made from). Size and print resolution are the scene's (``setup_illustration``).
+    """
+    png_settings(scene)
+    scene.render.resolution_percentage = 100
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    scene.render.filepath = path
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+    return finish_png(path, note)
+
+
+def illustration_note(ill) -> str:
+    """The config text an image records: how it was made (the config as applied, with its scan)."""
+    from . import config
+
+    return config.dumps(config.to_dict(ill))
+
+
+def setup_illustration(scene, obj, ill):
+    """Render settings, background, image-space stack and camera of an
+    :class:`~.illustration.Illustration` for ``obj``."""
+    look = ill.look
+    scene.render.resolution_x, scene.render.resolution_y = ill.output.size
+    scene.render.resolution_percentage = 100
+    configure_render(scene, obj, look.render.quality, look.render.engine, look)
+    set_background(scene, ill.output.background)
+    compositor.setup_post(scene, look, ill.output.background)
+    cam = ill.camera
+    camera_mod.frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
+    r = scene.render
+    r.ppm_factor, r.ppm_base = ill.output.dpi / 0.0254, 1.0
+    return scene
+
+
+def render_illustration(scene, obj, ill, path):
+    """Apply ``ill``'s look to ``obj`` (validated where the illustration came in: a config file or
+    the panel), set up the scene for it and render an RGBA PNG to ``path`` that records the
+    illustration in its metadata. The panel, the CLI and scripts all come here."""
+    apply_look(obj, ill.look, validated=True)
+    setup_illustration(scene, obj, ill)
+    return render_to_file(scene, os.path.abspath(path), note=illustration_note(ill))

@@ -1,0 +1,144 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The scan object: a volume object from a prepared .vdb, its metadata and its NPR material.
+
+Plain functions over ``bpy.data`` (no operator context), so operators, scripts and tests share them.
+"""
+
+from __future__ import annotations
+
+import json
+
+import bpy
+
+from .errors import ScanError
+from .look import Look
+from .scan_info import ScanInfo
+from .siblings import nodes
+
+material_nodes = nodes("material")
+
+META_KEY = "npr_anatomy"          # JSON of the import metadata, on the volume datablock
+GRIDS = ("density", "normal", "gradient")
+_EMPTY = ScanInfo({})
+
+
+def scan_info(obj) -> ScanInfo:
+    """The import metadata of a scan object (empty, and false, for other objects)."""
+    data = getattr(obj, "data", None)
+    if not isinstance(data, bpy.types.Volume) or META_KEY not in data:
+        return _EMPTY
+    return ScanInfo.decode(data[META_KEY]) or _EMPTY
+
+
+def scan_meta(obj) -> dict:
+    """The import metadata as a plain dict (or {} for other objects)."""
+    return scan_info(obj).meta
+
+
+def is_scan(obj) -> bool:
+    return obj is not None and obj.type == "VOLUME" and bool(scan_info(obj))
+
+
+def _blend_relative(path: str) -> str:
+    """A ``//`` path when the .blend is saved and the file is on the same drive, else absolute."""
+    if bpy.data.filepath:
+        try:
+            return bpy.path.relpath(path)
+        except ValueError:  # other drive (Windows)
+            pass
+    return path
+
+
+def create_scan_object(prepared, collection=None, name: str | None = None, look: Look | None = None):
+    """Make a volume object for a :class:`~.pipeline.PreparedVolume` and link it into ``collection``.
+
+    Its material is the NPR material of ``look`` (validated here: a script's entry point; default:
+    :class:`~.look.Look`, focus + context). Loads the grids and checks that ``density``, ``normal``
+    and ``gradient`` are there; on any failure every datablock made here is removed again and
+    ScanError is raised.
+    """
+    meta = prepared.meta
+    name = name or meta.get("name", "Scan")
+    collection = collection or bpy.context.scene.collection
+    created = []
+    try:
+        vol = _new_volume(prepared, name)
+        created.append(vol)
+        look = look.validate() if look is not None else Look()
+        mat = bpy.data.materials.new(f"{name} NPR")
+        created.append(mat)
+        material_nodes.build_npr_material(mat.name, look, meta, material=mat)
+        vol.materials.append(mat)
+        obj = bpy.data.objects.new(name, vol)
+        created.append(obj)
+        collection.objects.link(obj)
+    except BaseException:
+        remove_datablocks(created)
+        raise
+    return obj
+
+
+def _new_volume(prepared, name):
+    meta = prepared.meta
+    vol = bpy.data.volumes.new(name)
+    try:
+        vol.filepath = _blend_relative(prepared.vdb_path)
+        vol.sequence_mode = "REPEAT"
+        if not vol.grids.load():
+            raise ScanError(prepared.vdb_path, f"Blender could not load the grids: {vol.grids.error_message}")
+        missing = set(GRIDS) - {g.name for g in vol.grids}
+        if missing:
+            raise ScanError(prepared.vdb_path, f"grid(s) {', '.join(sorted(missing))} missing from the file")
+    except BaseException:
+        bpy.data.volumes.remove(vol)
+        raise
+    vol[META_KEY] = json.dumps(meta)
+    vol.render.space = "OBJECT"
+    vol.render.step_size = float(meta["voxel_size"])
+    vol.display.density = 0.5
+    return vol
+
+
+def replace_scan_data(obj, prepared, look: Look):
+    """Re-import: the object gets a volume of ``prepared`` (other import settings), keeping its
+    material, look, transform and name. The old volume datablock is removed if nothing else uses it."""
+    old = obj.data
+    vol = _new_volume(prepared, old.name)
+    for mat in old.materials:
+        vol.materials.append(mat)
+    obj.data = vol
+    if old.users == 0:
+        bpy.data.volumes.remove(old)
+    # the new grids may differ (a 3D filter added or dropped): rebuild the material for them
+    material_nodes.build_npr_material(vol.materials[0].name, look, prepared.meta, material=vol.materials[0])
+    return obj
+
+
+def apply_look(obj, look: Look, parts=None, validated: bool = False):
+    """Apply a look to a scan object's material (values only; a changed style rebuilds its level).
+    ``parts``: only what an edit touched (see ``material.update_npr_material``). The look is
+    validated here unless the caller did at its entry (``validated=True``: a config just loaded,
+    the panel's properties just read)."""
+    if not validated:
+        look.validate()
+    mat = obj.data.materials[0]
+    material_nodes.update_npr_material(mat, look, scan_meta(obj), parts)
+    return mat
+
+
+def remove_datablocks(blocks):
+    for block in reversed(blocks):
+        if isinstance(block, bpy.types.Material):
+            for g in [g for g in bpy.data.node_groups if g.get("npr_material") == block.name]:
+                bpy.data.node_groups.remove(g)
+        try:
+            if isinstance(block, bpy.types.Object):
+                bpy.data.objects.remove(block)
+            elif isinstance(block, bpy.types.Volume):
+                bpy.data.volumes.remove(block)
+            elif isinstance(block, bpy.types.Material):
+                bpy.data.materials.remove(block)
+            elif isinstance(block, bpy.types.Camera):
+                bpy.data.cameras.remove(block)
+        except ReferenceError:
+            pass

@@ -1,0 +1,12 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Blender's user interface for the add-on, by job: ``panels`` (the sidebar), ``tf_plot`` (the
+transfer-function plot, pure numpy), ``look_ops`` (operators that edit a look), ``render_job``
+(Render Illustration), ``import_ops`` (import, re-import, samples, drag and drop)."""
+
+from __future__ import annotations
+
+
+def modules():
+    from . import import_ops, look_ops, panels, render_job
+
+    return (import_ops, look_ops, render_job, panels)

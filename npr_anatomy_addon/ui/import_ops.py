@@ -1,0 +1,218 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Import operators (a scan, a sample, a re-import), menu entries and the drag-and-drop file handler:
+thin layers over the import job (``import_job``)."""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+from bpy.props import BoolProperty, CollectionProperty, EnumProperty, StringProperty
+from bpy_extras.io_utils import ImportHelper
+
+from .. import prefs, samples, scan_object
+from ..errors import NprAnatomyError
+from ..import_settings import ImportSettings
+from ..look import Look
+from ..scan_io import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
+from .import_job import ImportSettingsProps, ModalImport, running_jobs
+
+_series_cache: dict = {}
+
+
+def _dicom_folder_of(props) -> str:
+    """The DICOM folder an import names (a folder, or a .dcm file in it), else ''."""
+    path = bpy.path.abspath(props.filepath) if props.filepath else ""
+    if path and os.path.isdir(path):
+        return path
+    if path and path.lower().endswith((".dcm", ".ima")):
+        return os.path.dirname(path)
+    if not path and props.directory and os.path.isdir(bpy.path.abspath(props.directory)):
+        if not [f.name for f in props.files if f.name]:
+            return bpy.path.abspath(props.directory)
+    return ""
+
+
+def _series_items(self, context):
+    folder = _dicom_folder_of(self)
+    if not folder:
+        return [("LARGEST", "(not a DICOM folder)", "")]
+    if folder not in _series_cache:
+        try:
+            series = list_dicom_series(folder)
+        except Exception:  # the enum callback must never raise
+            series = []
+        largest = f"Largest series ({series[0][1]} slices)" if series else "No series found"
+        _series_cache[folder] = [("LARGEST", largest, "")] + [
+            (sid, f"{n} slices {desc}".strip(), sid) for sid, n, desc in series]
+    return _series_cache[folder]
+
+
+class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Operator, ImportHelper):
+    """Import a CT/MRI scan (MetaImage, NRRD, NIfTI, DICOM folder) as a volume for NPR rendering"""
+
+    bl_idname = "npr_anatomy.import_scan"
+    bl_label = "Import Medical Scan"
+    bl_options = {"REGISTER", "UNDO", "PRESET"}
+
+    filename_ext = ""
+    filter_glob: StringProperty(default=FILE_FILTER, options={"HIDDEN"})
+    filepath: StringProperty(subtype="FILE_PATH", options={"SKIP_SAVE"})
+    directory: StringProperty(subtype="DIR_PATH", options={"SKIP_SAVE"})
+    files: CollectionProperty(type=bpy.types.OperatorFileListElement, options={"HIDDEN", "SKIP_SAVE"})
+    series: EnumProperty(name="DICOM series", items=_series_items,
+                         description="Which series to import when the folder holds several")
+    series_id: StringProperty(name="Series ID", description="DICOM series to import (scripts); empty: the "
+                              "one chosen above, or the largest", options={"SKIP_SAVE"})
+
+    def dicom_folder(self) -> str:
+        return _dicom_folder_of(self)
+
+    def paths(self) -> list[str]:
+        folder = self.dicom_folder()
+        if folder:
+            return [folder]
+        directory = bpy.path.abspath(self.directory) if self.directory else ""
+        names = [f.name for f in self.files if f.name]
+        if directory and names:
+            return [os.path.join(directory, n) for n in names]
+        return [bpy.path.abspath(self.filepath)] if self.filepath else []
+
+    def invoke(self, context, event):
+        if not self.properties.is_property_set("scale"):
+            self.scale = prefs.default_scale(context)
+        if self.filepath or (self.directory and len(self.files)):
+            # dropped on the viewport (FileHandler): show the options, then import
+            return context.window_manager.invoke_props_dialog(self, confirm_text="Import")
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def draw(self, context):
+        layout = self.layout
+        if self.dicom_folder():
+            layout.prop(self, "series")
+        self.draw_settings(layout)
+
+    def execute(self, context):
+        paths = self.paths()
+        if not paths:
+            self.report({"ERROR"}, "No scan chosen: pick a scan file, or a DICOM folder")
+            return {"CANCELLED"}
+        for p in paths:
+            if not (os.path.isdir(p) or has_scan_extension(p) or os.path.exists(p)):
+                self.report({"ERROR"}, f"{p}: file not found")
+                return {"CANCELLED"}
+        try:
+            chosen = self.series if self.dicom_folder() and self.series != "LARGEST" else ""
+            settings = self.import_settings(self.series_id or chosen)
+        except NprAnatomyError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        return self.start(context, paths, settings)
+
+
+class NPR_ANATOMY_OT_add_sample(ModalImport, bpy.types.Operator):
+    """Add one of the CT scans bundled with NPR Anatomy"""
+
+    bl_idname = "npr_anatomy.add_sample"
+    bl_label = "Add Sample Scan"
+    bl_options = {"REGISTER", "UNDO"}
+
+    sample: EnumProperty(name="Sample", default=samples.DEFAULT_SAMPLE,
+                         items=[(s.key, s.label, s.description) for s in samples.SAMPLES.values()])
+    setup_scene: BoolProperty(name="Set up scene", default=True)
+
+    def execute(self, context):
+        s = samples.SAMPLES[self.sample]
+        settings = ImportSettings(scale=prefs.default_scale(context), orientation=s.orientation)
+        return self.start(context, [s.path], settings)
+
+
+class NPR_ANATOMY_OT_reimport_scan(ModalImport, ImportSettingsProps, bpy.types.Operator):
+    """Import the active scan again with other settings (intensity window, smoothing, orientation...),
+    keeping its look and place"""
+
+    bl_idname = "npr_anatomy.reimport_scan"
+    bl_label = "Re-import with Other Settings"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and bool(scan_object.scan_meta(obj).get("source"))
+
+    def invoke(self, context, event):
+        self.set_import_settings(scan_object.scan_info(context.active_object).settings)
+        self.setup_scene = False
+        return context.window_manager.invoke_props_dialog(self, confirm_text="Re-import")
+
+    def draw(self, context):
+        self.draw_settings(self.layout)
+
+    def execute(self, context):
+        obj = context.active_object
+        meta = scan_object.scan_meta(obj)
+        self._target = obj.name
+        try:
+            settings = self.import_settings(meta.get("settings", {}).get("series_id", ""))
+        except NprAnatomyError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        return self.start(context, [meta["source"]], settings)
+
+    def finish_import(self, context, results):
+        from .. import props
+
+        obj = bpy.data.objects.get(self._target)
+        if obj is None:
+            raise NprAnatomyError(f"the object {self._target!r} was removed during the re-import")
+        look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
+        return [scan_object.replace_scan_data(obj, results[0], look)]
+
+
+class NPR_ANATOMY_FH_scan(bpy.types.FileHandler):
+    bl_idname = "NPR_ANATOMY_FH_scan"
+    bl_label = "Medical scan (NPR Anatomy)"
+    bl_import_operator = "npr_anatomy.import_scan"
+    bl_file_extensions = ";".join(SCAN_EXTENSIONS)
+
+    @classmethod
+    def poll_drop(cls, context):
+        return context.area is not None and context.area.type == "VIEW_3D"
+
+
+class NPR_ANATOMY_MT_add_sample(bpy.types.Menu):
+    bl_idname = "NPR_ANATOMY_MT_add_sample"
+    bl_label = "Sample Scan (NPR Anatomy)"
+
+    def draw(self, context):
+        for s in samples.SAMPLES.values():
+            self.layout.operator(NPR_ANATOMY_OT_add_sample.bl_idname, text=s.label).sample = s.key
+
+
+def _menu_import(self, context):
+    self.layout.operator(NPR_ANATOMY_OT_import_scan.bl_idname, text="Medical scan (NPR Anatomy)")
+    self.layout.menu(NPR_ANATOMY_MT_add_sample.bl_idname, text="Sample scan (NPR Anatomy)")
+
+
+def _menu_add(self, context):
+    self.layout.menu(NPR_ANATOMY_MT_add_sample.bl_idname, icon="VOLUME_DATA")
+
+
+CLASSES = [NPR_ANATOMY_OT_import_scan, NPR_ANATOMY_OT_add_sample, NPR_ANATOMY_OT_reimport_scan, NPR_ANATOMY_FH_scan,
+           NPR_ANATOMY_MT_add_sample]
+
+
+def register_extra():
+    bpy.types.TOPBAR_MT_file_import.append(_menu_import)
+    bpy.types.VIEW3D_MT_add.append(_menu_add)
+
+
+def unregister_extra():
+    bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
+    bpy.types.VIEW3D_MT_add.remove(_menu_add)
+    for job in list(running_jobs):
+        job.cancel()
+        job.thread.join(timeout=30)
+        job.finish()
+    _series_cache.clear()

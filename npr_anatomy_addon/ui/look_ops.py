@@ -1,0 +1,177 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Operators that edit a scan's look: points and levels, presets (load/save a look file), and
+"Edit with NPR Anatomy". Thin: each reads the look, changes it with a plain function, stores it."""
+
+from __future__ import annotations
+
+import bpy
+from bpy.props import StringProperty
+from bpy_extras.io_utils import ExportHelper, ImportHelper
+
+from .. import config, props
+from ..errors import NprAnatomyError
+from ..look import MAX_LEVELS, LevelStyle, LookError
+from ..transfer import TFPoint
+from .panels import active_scan, look_label
+
+
+class _ScanOperator:
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return active_scan(context) is not None
+
+
+class _LookEdit(_ScanOperator):
+    """Read the look, ``edit(look, props)`` it (returns the new active index, or a message to
+    refuse with), store it."""
+
+    active_attr = ""
+
+    def execute(self, context):
+        obj = active_scan(context)
+        p = obj.npr_anatomy
+        try:
+            look = props.read_look(obj)
+        except LookError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        result = self.edit(look, p)
+        if isinstance(result, str):
+            self.report({"ERROR"}, result)
+            return {"CANCELLED"}
+        if result is None:
+            return {"CANCELLED"}
+        props.store(obj, look)
+        setattr(p, self.active_attr, result)
+        return {"FINISHED"}
+
+
+class NPR_ANATOMY_OT_use_settings(_ScanOperator, bpy.types.Operator):
+    """Edit this scan with the NPR Anatomy panel (settings taken from its material)"""
+
+    bl_idname = "npr_anatomy.use_settings"
+    bl_label = "Edit with NPR Anatomy"
+
+    def execute(self, context):
+        props.ensure(active_scan(context))
+        return {"FINISHED"}
+
+
+class NPR_ANATOMY_OT_point_add(_LookEdit, bpy.types.Operator):
+    """Add a transfer-function control point"""
+
+    bl_idname = "npr_anatomy.point_add"
+    bl_label = "Add Point"
+    active_attr = "active_point"
+
+    def edit(self, look, p):
+        pts = look.transfer_function.extra_points
+        pts.append(TFPoint(0.5, (1.0, 1.0, 1.0), 0.0))
+        return len(pts) - 1
+
+
+class NPR_ANATOMY_OT_point_remove(_LookEdit, bpy.types.Operator):
+    """Remove the selected transfer-function control point"""
+
+    bl_idname = "npr_anatomy.point_remove"
+    bl_label = "Remove Point"
+    active_attr = "active_point"
+
+    def edit(self, look, p):
+        pts = look.transfer_function.extra_points
+        if not pts:
+            return None
+        pts.pop(min(p.active_point, len(pts) - 1))
+        return max(0, min(p.active_point, len(pts) - 1))
+
+
+class NPR_ANATOMY_OT_level_add(_LookEdit, bpy.types.Operator):
+    """Split the selected level in two at the middle of its density range"""
+
+    bl_idname = "npr_anatomy.level_add"
+    bl_label = "Add Level"
+    active_attr = "active_level"
+
+    def edit(self, look, p):
+        if len(look.levels) >= MAX_LEVELS:
+            return f"At most {MAX_LEVELS} levels"
+        i = min(p.active_level, len(look.levels) - 1)
+        top = look.levels[i - 1].min_density if i > 0 else 1.0
+        new = LevelStyle(name=f"level {len(look.levels) + 1}", min_density=(look.levels[i].min_density + top) / 2)
+        new.contours.gradient_gate = 0.0
+        look.levels.insert(i, new)
+        return i
+
+
+class NPR_ANATOMY_OT_level_remove(_LookEdit, bpy.types.Operator):
+    """Remove the selected level (its densities join the level below, or above for the last)"""
+
+    bl_idname = "npr_anatomy.level_remove"
+    bl_label = "Remove Level"
+    active_attr = "active_level"
+
+    def edit(self, look, p):
+        if len(look.levels) < 2:
+            return "A look needs at least one level"
+        i = min(p.active_level, len(look.levels) - 1)
+        look.levels.pop(i)
+        look.levels[-1].min_density = 0.0
+        return max(0, min(i, len(look.levels) - 1))
+
+
+class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
+    """Apply the look, camera and output of an illustration config file (.toml) to this scan"""
+
+    bl_idname = "npr_anatomy.load_look"
+    bl_label = "Load Look"
+
+    filename_ext = ".toml"
+    filter_glob: StringProperty(default="*.toml", options={"HIDDEN"})
+
+    def invoke(self, context, event):
+        if self.filepath:
+            return self.execute(context)
+        return ImportHelper.invoke(self, context, event)
+
+    def execute(self, context):
+        obj = active_scan(context)
+        try:
+            ill = config.load(bpy.path.abspath(self.filepath), need_scan=False)
+        except NprAnatomyError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        props.store(obj, ill.look, ill.camera, ill.output)
+        err = props.error(obj)
+        if err:
+            self.report({"WARNING"}, f"Look loaded, but not applied: {err}")
+        else:
+            self.report({"INFO"}, f"Applied look {look_label(self.filepath)}")
+        return {"FINISHED"}
+
+
+class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
+    """Save this scan's look, camera and output as an illustration config file (.toml)"""
+
+    bl_idname = "npr_anatomy.save_look"
+    bl_label = "Save Look"
+    bl_options = {"REGISTER"}
+
+    filename_ext = ".toml"
+    filter_glob: StringProperty(default="*.toml", options={"HIDDEN"})
+
+    def execute(self, context):
+        obj = active_scan(context)
+        path = bpy.path.abspath(self.filepath)
+        try:
+            config.save(props.read(obj), path)
+        except (OSError, LookError) as exc:
+            self.report({"ERROR"}, f"Could not save {path}: {exc}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Saved {path}")
+        return {"FINISHED"}
+
+
+CLASSES = [NPR_ANATOMY_OT_use_settings, NPR_ANATOMY_OT_point_add, NPR_ANATOMY_OT_point_remove,
+           NPR_ANATOMY_OT_level_add, NPR_ANATOMY_OT_level_remove, NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look]

@@ -1,0 +1,279 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The sidebar (N panel, tab "NPR Anatomy") of the 3D viewport.
+
+Panels draw the properties of ``props.py``; what each style, level part and image-space effect
+shows comes from its own module in the registries (``shader_nodes.styles``, ``shader_nodes.effects``),
+drawn from the same schema that generated the properties.
+"""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+
+from .. import props
+from ..look import Lighting
+from ..scan_object import scan_info
+from ..siblings import schema, sibling, styles
+from . import tf_plot
+
+effects = sibling("shader_nodes.effects")
+filtered_part = sibling("shader_nodes.styles.filtered")
+
+CATEGORY = "NPR Anatomy"
+SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                              "sample_configs")
+BOXES = (("Edges", "MOD_EDGESPLIT"), ("Stylised shading", "SHADING_RENDERED"), ("Abstraction", "MOD_SMOOTH"))
+
+
+def active_scan(context):
+    obj = getattr(context, "active_object", None)
+    return obj if props.is_scan(obj) else None
+
+
+def plot_preview(obj):
+    """The preview (icon) showing ``obj``'s transfer function."""
+    return tf_plot.plot_preview(props.previews(), obj.name, props.read_look(obj, validate=False),
+                                scan_info(obj).histogram)
+
+
+def shipped_looks() -> list:
+    if not os.path.isdir(SAMPLE_CONFIGS):
+        return []
+    return sorted(os.path.join(SAMPLE_CONFIGS, n) for n in os.listdir(SAMPLE_CONFIGS) if n.endswith(".toml"))
+
+
+def look_label(path: str) -> str:
+    return os.path.splitext(os.path.basename(path))[0].replace("_", " ").capitalize()
+
+
+def _draw_threshold(layout, level, index, count, unit):
+    col = layout.column()
+    col.use_property_split = True
+    col.prop(level, "name")
+    if index < count - 1:
+        col.prop(level, "threshold_value", text=f"Threshold ({unit})")
+        col.prop(level, "min_density", text="Threshold (density)", slider=True)
+    else:
+        col.label(text="Holds everything below the levels above", icon="INFO")
+
+
+def draw_level(layout, obj, level, index, count):
+    """A level's threshold, then its stack in boxes: edges, stylised shading, abstraction."""
+    info = scan_info(obj)
+    _draw_threshold(layout, level, index, count, info.unit or "scanner units")
+    for title, icon in BOXES:
+        box = layout.box()
+        box.label(text=title, icon=icon)
+        if title == "Stylised shading":
+            box.prop(level, "shading", text="")
+            style = styles.STYLES[level.shading]
+            style.draw(box, getattr(level, style.attr) if style.attr else None)
+            continue
+        for part in styles.PARTS:
+            if part.box == title:
+                part.draw(box, getattr(level, part.attr))
+        if title == "Abstraction":
+            filtered_part.draw(box, level, info.filtered_grids, info.settings)
+
+
+class _Panel:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+
+
+class _ScanPanel(_Panel):
+    bl_parent_id = "NPR_ANATOMY_PT_main"
+
+    @classmethod
+    def poll(cls, context):
+        obj = active_scan(context)
+        return obj is not None and obj.npr_anatomy.initialized
+
+
+def _draw_scan_info(layout, obj):
+    info = scan_info(obj)
+    box = layout.box()
+    col = box.column(align=True)
+    col.label(text=obj.name, icon="VOLUME_DATA")
+    col.label(text=f"File: {os.path.basename(info.source.rstrip('/'))}")
+    col.label(text="Voxels: " + " x ".join(str(s) for s in info.size))
+    col.label(text="Spacing: " + " x ".join(f"{s:.3g}" for s in info.spacing) + " mm")
+    m, unit = info.mapping, info.unit or "units"
+    vmin, vmax = info.value_range
+    col.label(text=f"Values: {vmin:.6g} .. {vmax:.6g} {unit}")
+    col.label(text=f"Density 0..1 = {m.get('low', 0):.6g} .. {m.get('high', 1):.6g} {unit} ({m.get('mode', '')})")
+    box.operator("npr_anatomy.reimport_scan", icon="FILE_REFRESH")
+
+
+class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
+    bl_label = "NPR Anatomy"
+
+    def draw(self, context):
+        layout = self.layout
+        row = layout.row(align=True)
+        row.operator("npr_anatomy.import_scan", text="Import Scan", icon="IMPORT")
+        row.menu("NPR_ANATOMY_MT_add_sample", text="Add Sample", icon="VOLUME_DATA")
+        obj = active_scan(context)
+        if obj is None:
+            layout.label(text="Select a scan object, or import a scan", icon="INFO")
+            return
+        if not obj.npr_anatomy.initialized:
+            layout.operator("npr_anatomy.use_settings", icon="MODIFIER")
+            return
+        _draw_scan_info(layout, obj)
+        err = props.error(obj)
+        if err:
+            row = layout.row()
+            row.alert = True
+            row.label(text=err, icon="ERROR")
+
+
+class NPR_ANATOMY_UL_points(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+        row = layout.row(align=True)
+        row.prop(item, "density", text="")
+        row.prop(item, "opacity", text="")
+        row.prop(item, "color", text="")
+
+
+class NPR_ANATOMY_PT_transfer(_ScanPanel, bpy.types.Panel):
+    bl_label = "Transfer Function"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = active_scan(context)
+        p = obj.npr_anatomy
+        tf = p.look.transfer_function
+        preview = plot_preview(obj)
+        if preview is not None:
+            layout.template_icon(icon_value=preview.icon_id, scale=8.0)
+        info = scan_info(obj)
+        for name in ("skin", "bone", "other"):
+            peak = getattr(tf, name)
+            box = layout.box()
+            row = box.row()
+            row.label(text=name.capitalize())
+            row.prop(peak, "opacity", slider=True)
+            row.prop(peak, "color", text="")
+            row = box.row(align=True)
+            row.prop(peak, "center", slider=True)
+            row.prop(peak, "width", slider=True)
+            box.label(text=f"Centre = {info.to_units(peak.center):.0f} {info.unit}".rstrip())
+        col = layout.column()
+        col.use_property_split = True
+        col.prop(tf, "opacity_scale")
+        col.prop(p.look, "level_blend")
+        layout.label(text="Extra points (density, opacity, colour)")
+        row = layout.row()
+        row.template_list("NPR_ANATOMY_UL_points", "", tf, "extra_points", p, "active_point", rows=2)
+        sub = row.column(align=True)
+        sub.operator("npr_anatomy.point_add", icon="ADD", text="")
+        sub.operator("npr_anatomy.point_remove", icon="REMOVE", text="")
+
+
+class NPR_ANATOMY_PT_levels(_ScanPanel, bpy.types.Panel):
+    bl_label = "Levels"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = active_scan(context)
+        p = obj.npr_anatomy
+        levels = p.look.levels
+        row = layout.row(align=True)
+        row.prop(p, "level_tab", expand=True)
+        row.operator("npr_anatomy.level_add", icon="ADD", text="")
+        row.operator("npr_anatomy.level_remove", icon="REMOVE", text="")
+        if not len(levels):
+            return
+        i = min(p.active_level, len(levels) - 1)
+        draw_level(layout, obj, levels[i], i, len(levels))
+
+
+class NPR_ANATOMY_PT_lighting(_ScanPanel, bpy.types.Panel):
+    bl_label = "Lighting"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        lighting = active_scan(context).npr_anatomy.look.lighting
+        col = layout.column()
+        col.use_property_split = True
+        col.prop(lighting, "mode")
+        if lighting.mode == "OBJECT":
+            col.prop_search(lighting, "light", bpy.data, "objects")
+        else:
+            col.prop(lighting, "headlight_offset")
+        schema.draw_settings(layout, lighting, Lighting, skip=("mode", "light", "headlight_offset"))
+
+
+class NPR_ANATOMY_PT_post(_ScanPanel, bpy.types.Panel):
+    bl_label = "Image Effects"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        post = active_scan(context).npr_anatomy.look.post
+        for effect in effects.EFFECTS:
+            effect.draw(layout, getattr(post, effect.attr))
+        if any(getattr(post, e.attr).method != "NONE" for e in effects.EFFECTS):
+            layout.label(text="Shows in renders (F12, Render Illustration), not in the viewport", icon="INFO")
+
+
+class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
+    bl_label = "Render"
+
+    def draw(self, context):
+        layout = self.layout
+        p = active_scan(context).npr_anatomy
+        col = layout.column()
+        col.use_property_split = True
+        col.prop(p.look.render, "engine")
+        col.prop(p.look.render, "quality")
+        col.separator()
+        for name in ("view", "azimuth", "elevation", "zoom"):
+            col.prop(p.camera, name)
+        col.separator()
+        col.prop(p.output, "size")
+        col.prop(p.output, "dpi")
+        col.prop(p.output, "transparent")
+        if not p.output.transparent:
+            col.prop(p.output, "background_color")
+        col.prop(p.output, "exr")
+        col.prop(p.output, "turntable")
+        if p.output.turntable:
+            col.prop(p.output, "preview")
+        col.prop(p, "output_path")
+        layout.operator("npr_anatomy.render_illustration", icon="RENDER_STILL")
+
+
+class NPR_ANATOMY_MT_presets(bpy.types.Menu):
+    bl_idname = "NPR_ANATOMY_MT_presets"
+    bl_label = "Shipped Looks"
+
+    def draw(self, context):
+        for path in shipped_looks():
+            op = self.layout.operator("npr_anatomy.load_look", text=look_label(path))
+            op.filepath = path
+
+
+class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
+    bl_label = "Presets"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.menu("NPR_ANATOMY_MT_presets", icon="PRESET")
+        row = layout.row(align=True)
+        row.operator("npr_anatomy.load_look", text="Load Look...", icon="FILEBROWSER").filepath = ""
+        row.operator("npr_anatomy.save_look", text="Save Look...", icon="FILE_TICK")
+
+
+CLASSES = [NPR_ANATOMY_UL_points, NPR_ANATOMY_MT_presets, NPR_ANATOMY_PT_main, NPR_ANATOMY_PT_transfer,
+           NPR_ANATOMY_PT_levels, NPR_ANATOMY_PT_lighting, NPR_ANATOMY_PT_post, NPR_ANATOMY_PT_render,
+           NPR_ANATOMY_PT_presets]
+
+
+def unregister_extra():
+    tf_plot.forget()

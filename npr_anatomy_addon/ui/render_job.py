@@ -1,0 +1,156 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Render Illustration from the panel: one still through Blender's own render job (render window,
+progress, Esc), or several images (turntable frames, EXR layers) one per timer tick, like the import
+job, so the UI answers between them."""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+
+from .. import outputs, props, render
+from ..errors import NprAnatomyError
+from ..scan_object import apply_look
+from .look_ops import _ScanOperator
+from .panels import active_scan
+
+_pending_renders: list = []
+
+
+def _render_done(scene, *args):
+    while _pending_renders:
+        path, note = _pending_renders.pop()
+        img = bpy.data.images.get("Render Result")
+        if img is None:
+            continue
+        img.save_render(path, scene=scene)
+        render.finish_png(path, note)
+        print(f"NPR Anatomy: wrote {path}")
+    _remove_render_handlers()
+
+
+def _render_cancelled(scene, *args):
+    _pending_renders.clear()
+    _remove_render_handlers()
+
+
+def _remove_render_handlers():
+    for lst, fn in ((bpy.app.handlers.render_complete, _render_done),
+                    (bpy.app.handlers.render_cancel, _render_cancelled)):
+        if fn in lst:
+            lst.remove(fn)
+
+
+def output_file(obj, path: str) -> str:
+    """The PNG a 'Render Illustration' writes: ``path`` (``//`` = beside the .blend), default name."""
+    path = path or f"//{bpy.path.clean_name(obj.name)}.png"
+    if path.startswith("//") and not bpy.data.filepath:
+        raise NprAnatomyError(f"{path} is relative to the .blend file: save the .blend first, "
+                              "or choose an absolute output path")
+    path = os.path.abspath(bpy.path.abspath(path))
+    if not path.lower().endswith(".png"):
+        path += ".png"
+    return outputs.check_writable(path)
+
+
+class FrameJob:
+    """The images of an illustration, rendered one per ``step()``."""
+
+    def __init__(self, obj, ill, path):
+        self.obj_name, self.ill, self.path = obj.name, ill, path
+        self.plan, self.done, self.written = outputs.output_plan(ill, path), 0, []
+
+    @property
+    def finished(self) -> bool:
+        return self.done == len(self.plan)
+
+    def step(self, scene):
+        obj = bpy.data.objects.get(self.obj_name)
+        if obj is None:
+            raise NprAnatomyError("the scan object was removed: render stopped")
+        frame, png, exr = self.plan[self.done]
+        self.written += outputs.render_one(scene, obj, frame, png, exr)
+        self.done += 1
+        if self.finished and self.ill.output.turntable and self.ill.output.preview:
+            self.written.append(outputs.write_preview([p for _, p, _ in self.plan], outputs.preview_path(self.path),
+                                                      self.ill.output.background))
+
+
+class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
+    """Render this scan's illustration (look, camera, size, background) to the output PNG, with the
+    multilayer EXR and turntable frames when the Render settings ask for them"""
+
+    bl_idname = "npr_anatomy.render_illustration"
+    bl_label = "Render Illustration"
+    bl_options = {"REGISTER"}
+
+    def execute(self, context):
+        obj = active_scan(context)
+        try:
+            path = output_file(obj, obj.npr_anatomy.output_path)
+            ill = props.read(obj)
+            if bpy.app.background or context.window is None:
+                written = outputs.render_outputs(context.scene, obj, ill, path)
+                self.report({"INFO"}, f"Wrote {', '.join(written)}")
+                return {"FINISHED"}
+            apply_look(obj, ill.look, validated=True)
+            render.setup_illustration(context.scene, obj, ill)
+        except (NprAnatomyError, ValueError, OSError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        if ill.output.exr or ill.output.turntable:
+            return self._start_frames(context, FrameJob(obj, ill, path))
+        # one still: Blender's own render job, saved when complete
+        render.png_settings(context.scene)
+        _pending_renders[:] = [(path, render.illustration_note(ill))]
+        bpy.app.handlers.render_complete.append(_render_done)
+        bpy.app.handlers.render_cancel.append(_render_cancelled)
+        bpy.ops.render.render("INVOKE_DEFAULT")
+        self.report({"INFO"}, f"Rendering to {path}")
+        return {"FINISHED"}
+
+    def _start_frames(self, context, job):
+        self._job = job
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.05, window=context.window)
+        wm.progress_begin(0, len(job.plan))
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _end(self, context, text):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+        self.report({"INFO"} if text.startswith("Wrote") else {"WARNING"}, text)
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type == "ESC" and event.value == "PRESS":
+            self._end(context, f"Render stopped after {job.done} of {len(job.plan)} images")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        try:
+            job.step(context.scene)
+        except (NprAnatomyError, ValueError, OSError) as exc:
+            self._end(context, f"Render failed: {exc}")
+            return {"CANCELLED"}
+        context.window_manager.progress_update(job.done)
+        if context.workspace is not None:
+            context.workspace.status_text_set(f"NPR Anatomy: rendered {job.done} of {len(job.plan)} "
+                                              "images  -  Esc to stop")
+        if not job.finished:
+            return {"RUNNING_MODAL"}
+        self._end(context, f"Wrote {len(job.written)} files: {job.written[0]} ...")
+        return {"FINISHED"}
+
+
+CLASSES = [NPR_ANATOMY_OT_render_illustration]
+
+
+def unregister_extra():
+    _remove_render_handlers()
+    _pending_renders.clear()

@@ -1,0 +1,367 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The field kinds of the schema (``schema``): one class per kind of value, each knowing how to
+check, make the Blender property, read, write, draw and feed node-group inputs. Blender is
+imported only inside the methods that make properties."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from . import schema
+
+
+class Kind:
+    """One kind of field. Subclasses override what differs; ``doc`` is the tooltip everywhere."""
+
+    label: str | None = None
+    doc: str = ""
+    socket: str | bool | None = None     # node-group input name (None: derived, False: none)
+
+    def check(self, name: str, value):
+        return value
+
+    def prop_args(self, name: str, update) -> dict:
+        args = {"name": self.label or schema.label_of(name), "description": self.doc}
+        if update is not None:
+            args["update"] = update
+        return args
+
+    def props(self, name: str, default, update, ctx) -> dict:
+        raise NotImplementedError
+
+    def read(self, pg, name: str):
+        return getattr(pg, name)
+
+    def write(self, pg, name: str, value, ctx):
+        schema.set_if_changed(pg, name, value)
+
+    def draw(self, layout, pg, name: str):
+        layout.prop(pg, name)
+
+    # node-group inputs (styles and level parts)
+    def sockets(self, name: str, default, prefix: str) -> list:
+        return []
+
+    def socket_values(self, name: str, value, prefix: str) -> dict:
+        return {}
+
+    def socket_name(self, name: str, prefix: str) -> str:
+        if isinstance(self.socket, str):
+            return self.socket
+        return f"{prefix} {schema.label_of(name).title()}".strip() if prefix else schema.label_of(name).title()
+
+
+@dataclasses.dataclass
+class Num(Kind):
+    lo: float
+    hi: float
+    soft: tuple | None = None
+    label: str | None = None
+    doc: str = ""
+    socket: str | bool | None = None
+
+    def check(self, name, value):
+        return schema.number(name, value, self.lo, self.hi)
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import FloatProperty
+
+        extra = {"subtype": "FACTOR"} if (self.lo, self.hi) == (0.0, 1.0) else {}
+        if self.soft:
+            extra.update(soft_min=self.soft[0], soft_max=self.soft[1])
+        return {name: FloatProperty(default=default, min=self.lo, max=self.hi, **extra,
+                                    **self.prop_args(name, update))}
+
+    def sockets(self, name, default, prefix):
+        return [] if self.socket is False else [(self.socket_name(name, prefix), "NodeSocketFloat", float(default))]
+
+    def socket_values(self, name, value, prefix):
+        return {} if self.socket is False else {self.socket_name(name, prefix): float(value)}
+
+
+@dataclasses.dataclass
+class Int(Kind):
+    lo: int
+    hi: int
+    label: str | None = None
+    doc: str = ""
+
+    def check(self, name, value):
+        if isinstance(value, bool) or not isinstance(value, int) or not self.lo <= value <= self.hi:
+            raise schema.LookError(f"{name}: expected a whole number from {self.lo} to {self.hi}, got {value!r}")
+        return value
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import IntProperty
+
+        return {name: IntProperty(default=default, min=self.lo, max=self.hi, **self.prop_args(name, update))}
+
+
+@dataclasses.dataclass
+class Colour(Kind):
+    label: str | None = None
+    doc: str = ""
+    socket: str | bool | None = None
+
+    def check(self, name, value):
+        return schema.colour_value(name, value)
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import FloatVectorProperty
+
+        return {name: FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR",
+                                          **self.prop_args(name, update))}
+
+    def read(self, pg, name):
+        return tuple(getattr(pg, name))
+
+    def write(self, pg, name, value, ctx):
+        schema.set_if_changed(pg, name, list(value))
+
+    def sockets(self, name, default, prefix):
+        return [] if self.socket is False else [(self.socket_name(name, prefix), "NodeSocketColor", tuple(default))]
+
+    def socket_values(self, name, value, prefix):
+        return {} if self.socket is False else {self.socket_name(name, prefix): tuple(value)}
+
+
+@dataclasses.dataclass
+class Flag(Kind):
+    label: str | None = None
+    doc: str = ""
+
+    def check(self, name, value):
+        if not isinstance(value, bool):
+            raise schema.LookError(f"{name}: expected true or false, got {value!r}")
+        return value
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import BoolProperty
+
+        return {name: BoolProperty(default=default, **self.prop_args(name, update))}
+
+
+def choice_label(c: str) -> str:
+    return c.replace("_", "-").title().replace("-", " ").replace("Xtoon", "X-Toon")
+
+
+@dataclasses.dataclass
+class Choice(Kind):
+    options: tuple
+    label: str | None = None
+    doc: str = ""
+    docs: dict | None = None        # option -> tooltip
+
+    def check(self, name, value):
+        if value not in self.options:
+            raise schema.LookError(f"{name}: {value!r} is not one of {', '.join(self.options)}")
+        return value
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import EnumProperty
+
+        docs = self.docs or {}
+        items = [(c, choice_label(c), docs.get(c, f"{self.label or schema.label_of(name)}: {choice_label(c)}"))
+                 for c in self.options]
+        return {name: EnumProperty(items=items, default=default, **self.prop_args(name, update))}
+
+
+@dataclasses.dataclass
+class Text(Kind):
+    required: bool = False
+    label: str | None = None
+    doc: str = ""
+
+    def check(self, name, value):
+        if not isinstance(value, str) or (self.required and not value):
+            raise schema.LookError(f"{name}: expected a {'non-empty ' if self.required else ''}string, got {value!r}")
+        return value
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import StringProperty
+
+        return {name: StringProperty(default=default, **self.prop_args(name, update))}
+
+
+@dataclasses.dataclass
+class Vector(Kind):
+    """Up to ``size`` numbers in [lo, hi] (at least ``min_len``).
+
+    ``count`` = (name, min, max, shift): the panel keeps ``size`` values and an integer ``name``
+    (min..max); the list holds its first name + shift. As node-group inputs: one socket per slot,
+    ``socket`` + " " + (``first`` + slot), slots past the list's end set to ``pad`` (None: its last value).
+    """
+
+    size: int
+    lo: float
+    hi: float
+    min_len: int = 1
+    count: tuple | None = None
+    first: int = 1
+    pad: float | None = None
+    as_tuple: bool = False
+    label: str | None = None
+    doc: str = ""
+    count_label: str | None = None
+    count_doc: str = ""
+    socket: str | bool | None = None
+
+    def check(self, name, value):
+        if not isinstance(value, (list, tuple)) or not self.min_len <= len(value) <= self.size:
+            n = f"{self.size}" if self.min_len == self.size else f"{self.min_len} to {self.size}"
+            raise schema.LookError(f"{name}: expected {n} numbers, got {value!r}")
+        vals = [schema.number(name, v, self.lo, self.hi) for v in value]
+        return tuple(vals) if self.as_tuple else vals
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import FloatVectorProperty, IntProperty
+
+        padded = list(default) + [default[-1]] * (self.size - len(default))
+        out = {name: FloatVectorProperty(default=padded, size=self.size, min=self.lo, max=self.hi,
+                                         **self.prop_args(name, update))}
+        if self.count:
+            cname, clo, chi, shift = self.count
+            args = dict(self.prop_args(cname, update), name=self.count_label or schema.label_of(cname),
+                        description=self.count_doc)
+            out[cname] = IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
+        return out
+
+    def read(self, pg, name):
+        vals = list(getattr(pg, name))
+        if self.count:
+            cname, _, _, shift = self.count
+            vals = vals[: getattr(pg, cname) + shift]
+        return tuple(vals) if self.as_tuple else vals
+
+    def write(self, pg, name, value, ctx):
+        schema.set_if_changed(pg, name, list(value) + [value[-1]] * (self.size - len(value)))
+        if self.count:
+            cname, _, _, shift = self.count
+            schema.set_if_changed(pg, cname, len(value) - shift)
+
+    def draw(self, layout, pg, name):
+        if not self.count:
+            layout.prop(pg, name)
+            return
+        cname, _, _, shift = self.count
+        layout.prop(pg, cname)
+        sub = layout.column(align=True)
+        for i in range(getattr(pg, cname) + shift):
+            sub.prop(pg, name, index=i, text=f"{(self.label or schema.label_of(name)).rstrip('s')} {i + 1}")
+
+    def sockets(self, name, default, prefix):
+        if self.socket is False:
+            return []
+        return [(s, "NodeSocketFloat", v) for s, v in self.socket_values(name, default, prefix).items()]
+
+    def socket_values(self, name, value, prefix):
+        if self.socket is False:
+            return {}
+        base = self.socket_name(name, prefix)
+        pad = value[-1] if self.pad is None else self.pad
+        vals = list(value) + [pad] * (self.size - len(value))
+        return {f"{base} {i + self.first}": float(v) for i, v in enumerate(vals)}
+
+
+@dataclasses.dataclass
+class Texture(Kind):
+    """A shipped texture's name (``options``) or a path to the user's image file."""
+
+    options: tuple
+    label: str | None = None
+    doc: str = ""
+
+    CUSTOM = "CUSTOM"
+
+    def check(self, name, value):
+        if not isinstance(value, str) or not value:
+            raise schema.LookError(f"{name}: expected one of {', '.join(self.options)} or an image path, got {value!r}")
+        return value
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import EnumProperty, StringProperty
+
+        args = self.prop_args(name, update)
+        return {name: EnumProperty(items=ctx.texture_items(self.options), default=0, **args),
+                name + "_path": StringProperty(name="Texture image", subtype="FILE_PATH",
+                                               description="Image file used when the texture is 'Image file'",
+                                               **({"update": update} if update else {}))}
+
+    def read(self, pg, name):
+        value = getattr(pg, name)
+        return getattr(pg, name + "_path") if value == self.CUSTOM else value
+
+    def write(self, pg, name, value, ctx):
+        if value in self.options:
+            schema.set_if_changed(pg, name, value)
+        else:
+            schema.set_if_changed(pg, name + "_path", value)
+            schema.set_if_changed(pg, name, self.CUSTOM)
+
+    def draw(self, layout, pg, name):
+        layout.template_icon_view(pg, name, show_labels=True, scale=5.0)
+        if getattr(pg, name) == self.CUSTOM:
+            layout.prop(pg, name + "_path")
+
+
+@dataclasses.dataclass
+class ImageSize(Kind):
+    """[width, height] in pixels."""
+
+    lo: int = 8
+    hi: int = 16384
+    label: str | None = None
+    doc: str = "Image width and height in pixels"
+
+    def check(self, name, value):
+        if (not isinstance(value, (list, tuple)) or len(value) != 2
+                or not all(isinstance(v, int) and not isinstance(v, bool) and self.lo <= v <= self.hi for v in value)):
+            raise schema.LookError(f"{name}: expected [width, height] in pixels ({self.lo} to {self.hi}), "
+                                   f"got {value!r}")
+        return list(value)
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import IntVectorProperty
+
+        return {name: IntVectorProperty(default=default, size=2, min=self.lo, max=self.hi,
+                                        **self.prop_args(name, update))}
+
+    def read(self, pg, name):
+        return list(getattr(pg, name))
+
+    def write(self, pg, name, value, ctx):
+        schema.set_if_changed(pg, name, list(value))
+
+
+@dataclasses.dataclass
+class Background(Kind):
+    """"TRANSPARENT" or an (r, g, b) colour; in the panel a flag and a colour."""
+
+    label: str | None = None
+    doc: str = "Transparent background (for compositing), or a colour"
+
+    def check(self, name, value):
+        return value if value == "TRANSPARENT" else schema.colour_value(name, value)
+
+    def props(self, name, default, update, ctx):
+        from bpy.props import BoolProperty, FloatVectorProperty
+
+        upd = {"update": update} if update else {}
+        return {"transparent": BoolProperty(name="Transparent", default=True, **upd,
+                                            description="Transparent background (for compositing)"),
+                "background_color": FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,
+                                                        min=0.0, max=1.0, subtype="COLOR", **upd,
+                                                        description="Background colour of the image")}
+
+    def read(self, pg, name):
+        return "TRANSPARENT" if pg.transparent else tuple(pg.background_color)
+
+    def write(self, pg, name, value, ctx):
+        schema.set_if_changed(pg, "transparent", value == "TRANSPARENT")
+        if value != "TRANSPARENT":
+            schema.set_if_changed(pg, "background_color", list(value))
+
+    def draw(self, layout, pg, name):
+        layout.prop(pg, "transparent")
+        if not pg.transparent:
+            layout.prop(pg, "background_color")

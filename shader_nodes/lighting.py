@@ -1,0 +1,62 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The material's light: a headlight that follows the camera, or a light object through drivers."""
+
+from __future__ import annotations
+
+import bpy
+
+from .build import add_driver, set_socket
+
+
+def light_object(lighting):
+    """The light object a ``Lighting`` names (None for the headlight); ValueError if it is missing."""
+    light = bpy.data.objects.get(lighting.light) if lighting.mode == "OBJECT" else None
+    if lighting.mode == "OBJECT" and (light is None or light.type != "LIGHT"):
+        raise ValueError(f"lighting.light: no light object named {lighting.light!r} in this file")
+    return light
+
+
+def build_light(b, geo, names):
+    """The unit light direction per sample: headlight (a fixed direction in camera space, +Z into
+    the scene, so it follows the view) or a light object (sun: its +Z axis; others: towards it)."""
+    sun = b.combine(0.0, 0.0, 1.0, name=names.LIGHT_AXIS)
+    pos = b.combine(0.0, 0.0, 0.0, name=names.LIGHT_POSITION)
+    to_point = b.vmath("SUBTRACT", pos, geo.outputs["Position"])
+    is_point = b.value(0.0, names.LIGHT_IS_POINT)
+    l_obj = b.vmath("NORMALIZE", b.mix(is_point, sun, to_point, data_type="VECTOR"))
+    use_obj = b.value(0.0, names.USE_LIGHT_OBJECT)
+    head_cam = b.combine(0.35, -0.45, -1.0, name=names.HEADLIGHT)
+    head = b.node("ShaderNodeVectorTransform", "NPR Headlight To World", vector_type="VECTOR",
+                  convert_from="CAMERA", convert_to="WORLD")
+    b.feed(head.inputs[0], b.vmath("NORMALIZE", head_cam))
+    return b.vmath("NORMALIZE", b.mix(use_obj, head.outputs[0], l_obj, data_type="VECTOR"))
+
+
+def apply_lighting(handle, lighting):
+    """Point the material's light at ``lighting`` (drivers follow a light object as it moves)."""
+    light = light_object(lighting)
+    set_socket(handle.use_light_object, 1.0 if light else 0.0)
+    ox, oy = lighting.headlight_offset
+    for i, val in enumerate((ox, oy, -1.0)):
+        set_socket(handle.headlight.inputs[i], float(val))
+    axis, pos = handle.light_axis, handle.light_position
+    if light is None:
+        for s in list(axis.inputs) + list(pos.inputs):
+            s.driver_remove("default_value")
+        return
+    set_socket(handle.light_is_point, 0.0 if light.data.type == "SUN" else 1.0)
+    for i in range(3):
+        if _driver_target(handle, axis.inputs[i]) is not light:
+            add_driver(axis.inputs[i], "OBJECT", light, f"matrix_world[2][{i}]")
+            add_driver(pos.inputs[i], "OBJECT", light, f"matrix_world[3][{i}]")
+
+
+def _driver_target(handle, socket):
+    ad = handle.tree.animation_data
+    if ad is None:
+        return None
+    path = socket.path_from_id("default_value")
+    for fc in ad.drivers:
+        if fc.data_path == path and fc.driver.variables:
+            return fc.driver.variables[0].targets[0].id
+    return None

@@ -1,0 +1,340 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The N-level NPR volume material.
+
+Material tree (shared per-sample quantities, then one node group per level, then DVR):
+
+    density, normal, gradient grids (+ density_filtered, normal_filtered after a 3D filter: blended
+    in per level by membership, for the levels that use them; ``styles.filtered``)
+    n = normalize(object->world(normal))      v = Incoming (towards the camera)
+    l = headlight (v) or a light object (``lighting``)
+    n.l, n.v, r.v (r = reflect(-l, n)), pixel = Window * resolution, D = X-Toon depth
+    transfer function (ColorRamp): colour, opacity -> extinction = opacity * opacity_scale / scale
+    level i colour = "NPR Level i" group(colour, n.l, n.v, r.v, gradient, pixel, D, parameters)
+    colour = levels mixed by smoothsteps of density at each level's min_density
+    Emission(colour, extinction) + Volume Absorption(black, extinction)
+
+Each level group holds one complete style stack from the registry (``styles``): the level's
+shading style, then every level part (contours, saturation variation). Every parameter is an input
+socket of the group node, so editing a parameter sets a value (``update_npr_material``); switching a
+level's style, or turning a part on or off, rebuilds that level's group only. Nodes other code
+touches are reached through the typed handle (``handle.NprMaterial``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import bpy
+
+from . import handle as names
+from .aux import build_aux, needs_aux
+from .build import TreeBuilder, add_driver, new_group, set_socket
+from .dvr import set_transfer_function
+from .handle import NprMaterial
+from .images import load_image
+from .lighting import apply_lighting, build_light, light_object
+from .styles import COMMON_INPUTS, PARTS, filtered
+
+# --------------------------------------------------------------------------------------------
+# Level groups
+# --------------------------------------------------------------------------------------------
+
+
+def level_structure(level) -> str:
+    """What a level group's nodes depend on: its style and which level parts are on (parts that
+    are off are left out of the group: no cost per sample). Everything else is a socket value."""
+    return "|".join([level.shading] + [p.structure(getattr(level, p.attr)) for p in PARTS])
+
+
+def level_values(level) -> dict:
+    """Socket name -> value for a level group node, from a ``LevelStyle``."""
+    vals = {}
+    for part in PARTS:
+        vals.update(part.socket_values(getattr(level, part.attr)))
+    vals.update(level.style.values(level.style_settings))
+    return vals
+
+
+def level_inputs(level) -> list:
+    return COMMON_INPUTS + [s for p in PARTS for s in p.sockets()] + level.style.sockets()
+
+
+def build_level_group(name: str, level):
+    """Node group of one level's style stack: shading -> each level part in turn."""
+    tree, gi, go = new_group(name, level_inputs(level), [("Color", "NodeSocketColor")])
+    tree[names.STYLE_KEY] = level_structure(level)
+    b = TreeBuilder(tree)
+    col = level.style.build(b, gi)
+    for part in PARTS:
+        b.column()
+        settings = getattr(level, part.attr)
+        if part.active(settings):
+            col = part.build(b, gi, col, settings)
+    b.feed(go.inputs["Color"], col)
+    return tree
+
+
+def _group_for(mat, level):
+    grp = build_level_group(f"{mat.name} · {level.name} ({level.shading})", level)
+    grp["npr_material"] = mat.name
+    return grp
+
+
+# --------------------------------------------------------------------------------------------
+# Shared per-sample quantities
+# --------------------------------------------------------------------------------------------
+
+def _density_and_normal(b, look, meta):
+    """Level weights, the density the transfer function reads and the normal (object space)."""
+    attr = {g: b.node("ShaderNodeAttribute", f"NPR {g}", attribute_type="GEOMETRY", attribute_name=g)
+            for g in ("density", "normal", "gradient")}
+    raw = attr["density"].outputs["Factor"]
+    n_levels = len(look.levels)
+    # level membership from the raw density: level 0 = w0, level i = (1-w0)..(1-w[i-1]) w[i]
+    weights = [b.smoothstep(raw, 0.0, 1.0, name=names.weight_name(i)) for i in range(n_levels - 1)]
+    density, normal = raw, attr["normal"].outputs["Vector"]
+    grids = set(meta.get("filtered_grids", []))
+    if "density_filtered" in grids:
+        af = b.node("ShaderNodeAttribute", "NPR density_filtered", attribute_type="GEOMETRY",
+                    attribute_name="density_filtered")
+        density, share = filtered.build_density(b, raw, weights, n_levels, af.outputs["Factor"])
+        if "normal_filtered" in grids:
+            nf = b.node("ShaderNodeAttribute", "NPR normal_filtered", attribute_type="GEOMETRY",
+                        attribute_name="normal_filtered")
+            normal = b.mix(share, normal, nf.outputs["Vector"], data_type="VECTOR")
+    return weights, density, normal, attr["gradient"].outputs["Factor"]
+
+
+def _xtoon_depth(b, v, geo, cam):
+    """X-Toon depth D = 1 - log(z / zmin) / log(zmax / zmin), zmin/zmax from the scan's bounding sphere."""
+    ctr = b.node("ShaderNodeVectorTransform", vector_type="POINT", convert_from="OBJECT", convert_to="WORLD")
+    b.feed(ctr.inputs[0], b.combine(0.0, 0.0, 0.0, name=names.SCAN_CENTRE))
+    rad = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="OBJECT", convert_to="WORLD")
+    b.feed(rad.inputs[0], b.combine(0.1, 0.0, 0.0, name=names.SCAN_RADIUS))
+    radius = b.vmath("LENGTH", rad.outputs[0])
+    z = cam.outputs["View Distance"]
+    cam_pos = b.vmath("MULTIPLY_ADD", v, b.combine(z, z, z), geo.outputs["Position"])
+    dist = b.vmath("DISTANCE", cam_pos, ctr.outputs[0])
+    zmin = b.math("MAXIMUM", b.math("SUBTRACT", dist, radius), b.math("MULTIPLY", radius, 0.05))
+    zmax = b.math("ADD", dist, radius)
+    return b.math("SUBTRACT", 1.0, b.math("LOGARITHM", b.math("DIVIDE", z, zmin), b.math("DIVIDE", zmax, zmin)),
+                  clamp=True)
+
+
+def _sample_quantities(b, normal_obj, gradient):
+    """The inputs every level group gets (besides the colour), and the world normal n."""
+    geo = b.node("ShaderNodeNewGeometry", "NPR Geometry")
+    cam = b.node("ShaderNodeCameraData", names.CAMERA)
+    texco = b.node("ShaderNodeTexCoord", "NPR TexCoord")
+    b.column()
+    vt = b.node("ShaderNodeVectorTransform", "NPR Normal To World", vector_type="VECTOR",
+                convert_from="OBJECT", convert_to="WORLD")
+    b.feed(vt.inputs[0], normal_obj)
+    n = b.vmath("NORMALIZE", vt.outputs[0])
+    v = geo.outputs["Incoming"]
+    light = build_light(b, geo, names)
+    b.column()
+    r = b.vmath("REFLECT", b.vmath("SCALE", light, scale=-1.0), n)
+    res = b.combine(512.0, 512.0, 0.0, name=names.RESOLUTION)
+    quantities = {"NdotL": b.vmath("DOT_PRODUCT", n, light), "NdotV": b.vmath("DOT_PRODUCT", n, v),
+                  "RdotV": b.vmath("DOT_PRODUCT", r, v), "Gradient": gradient,
+                  "Pixel": b.vmath("MULTIPLY", texco.outputs["Window"], res)}
+    b.column()
+    quantities["Depth"] = _xtoon_depth(b, v, geo, cam)
+    return quantities, n
+
+
+def _volume_shader(b, colours, weights, ext):
+    """One Emission per level, mixed as closures (outside the thin blend band a sample's weight is
+    exactly 0 or 1, and Cycles then skips the other levels' nodes entirely), plus absorption."""
+    emissions = []
+    for i, colour in enumerate(colours):
+        emit = b.node("ShaderNodeEmission", names.emission_name(i))
+        b.feed(emit.inputs["Color"], colour)
+        b.feed(emit.inputs["Strength"], ext)
+        emissions.append(emit.outputs[0])
+    b.column()
+    shader = emissions[-1]
+    for i in range(len(colours) - 2, -1, -1):
+        mix = b.node("ShaderNodeMixShader")
+        b.feed(mix.inputs["Fac"], weights[i])
+        b.feed(mix.inputs[1], shader)
+        b.feed(mix.inputs[2], emissions[i])
+        shader = mix.outputs[0]
+    absorb = b.node("ShaderNodeVolumeAbsorption")
+    b.feed(absorb.inputs["Color"], (0.0, 0.0, 0.0))
+    b.feed(absorb.inputs["Density"], ext)
+    b.column()
+    add = b.node("ShaderNodeAddShader")
+    b.feed(add.inputs[0], shader)
+    b.feed(add.inputs[1], absorb.outputs[0])
+    return add.outputs[0]
+
+
+# --------------------------------------------------------------------------------------------
+# Material
+# --------------------------------------------------------------------------------------------
+
+def _empty_tree(mat):
+    tree = mat.node_tree
+    if tree is None:
+        mat.use_nodes = True
+        tree = mat.node_tree
+    for node in list(tree.nodes):
+        tree.nodes.remove(node)
+    return tree
+
+
+def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
+    """Create (or rebuild in place) the NPR material of a scan from a look and import metadata."""
+    mat = material or bpy.data.materials.new(name)
+    tree = _empty_tree(mat)
+    old_groups = [g for g in bpy.data.node_groups if g.get("npr_material") == mat.name]
+    b = TreeBuilder(tree)
+    weights, density, normal_obj, gradient = _density_and_normal(b, look, meta)
+    b.column()
+    quantities, n = _sample_quantities(b, normal_obj, gradient)
+    b.column()
+    ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
+    b.feed(ramp.inputs["Fac"], density)
+    ext = b.math("MULTIPLY", ramp.outputs["Alpha"], b.value(1.0, names.OPACITY_SCALE), name=names.EXTINCTION)
+    b.column()
+    colours = []
+    for i, level in enumerate(look.levels):
+        node = b.node("ShaderNodeGroup", names.level_name(i))
+        node.node_tree = _group_for(mat, level)
+        b.feed(node.inputs["Color"], ramp.outputs["Color"])
+        for sock, val in quantities.items():
+            b.feed(node.inputs[sock], val)
+        colours.append(node.outputs["Color"])
+    b.column()
+    # Transparent samples (air, clear soft tissue) skip the style stacks: Cycles does not evaluate
+    # the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations.
+    visible = b.math("GREATER_THAN", ramp.outputs["Alpha"], 0.01, name="NPR Visible")
+    gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
+    b.feed(gate.inputs["Fac"], visible)
+    b.feed(gate.inputs[2], _volume_shader(b, colours, weights, ext))
+    final = gate.outputs[0]
+    if needs_aux(look):
+        final = build_aux(b, final, ext, weights, quantities["Depth"], n, visible)
+    b.feed(b.node("ShaderNodeOutputMaterial").inputs["Volume"], final)
+    tree[names.AUX_KEY] = int(needs_aux(look))
+    for g in old_groups:
+        if g.users == 0:
+            bpy.data.node_groups.remove(g)
+    scene = scene or bpy.context.scene
+    for i, axis in enumerate("xy"):
+        add_driver(tree.nodes[names.RESOLUTION].inputs[i], "SCENE", scene, f"render.resolution_{axis}",
+                   expression="a * p / 100", extra=(("p", "render.resolution_percentage"),))
+    update_npr_material(mat, look, meta)
+    return mat
+
+
+def _check_resources(look, parts, everything):
+    """Fail before changing anything: the light object and every image the styles name."""
+    if everything or "lighting" in parts:
+        light_object(look.lighting)
+    for i, level in enumerate(look.levels):
+        if level.style.images and (everything or ("level", i) in parts):
+            for ref in level.style.images(level.style_settings).values():
+                load_image(ref)
+
+
+def _apply_scan_geometry(h, meta):
+    lo, hi = meta.get("tissue_bounds") or meta["bounds"]
+    for i, v in enumerate((a + c) / 2 for a, c in zip(lo, hi)):
+        set_socket(h.scan_centre.inputs[i], v)
+    set_socket(h.scan_radius.inputs[0], math.dist(lo, hi) / 2)
+
+
+def _apply_weights(h, look):
+    half = look.level_blend / 2
+    for i, level in enumerate(look.levels[:-1]):
+        w = h.weight(i)
+        set_socket(w.inputs["From Min"], level.min_density - half)
+        set_socket(w.inputs["From Max"], level.min_density + half + 1e-6)
+    for i in range(len(look.levels)):
+        lo, hi = h.filtered_range(i)
+        if lo is not None:
+            rlo, rhi = filtered.level_range(look.levels, i)
+            set_socket(lo.outputs[0], rlo)
+            set_socket(hi.outputs[0], rhi)
+
+
+def _apply_level(h, mat, i, level) -> bool:
+    """Level ``i``'s values (its group rebuilt first if its structure changed); True if rebuilt."""
+    node = h.level(i)
+    rebuilt = node.node_tree.get(names.STYLE_KEY) != level_structure(level)
+    if rebuilt:
+        node = _replace_group_node(h.tree, node, _group_for(mat, level))
+    for name, value in level_values(level).items():
+        set_socket(node.inputs[name], value)
+    use = h.filtered_use(i)
+    if use is not None:
+        set_socket(use.outputs[0], 1.0 if level.filtered else 0.0)
+    if level.style.images:
+        for node_name, ref in level.style.images(level.style_settings).items():
+            tex, img = node.node_tree.nodes[node_name], load_image(ref)
+            if tex.image != img:
+                tex.image = img
+    return rebuilt
+
+
+def update_npr_material(mat, look, meta: dict, parts=None):
+    """Apply ``look`` to a material built by :func:`build_npr_material`.
+
+    Parameter changes set node values only; a level whose style or parts changed gets its group
+    rebuilt (only that one); a different number of levels rebuilds the material.
+    ``parts`` limits the work to what an edit touched (the panel knows): a set of "tf" (transfer
+    function), "weights" (level thresholds and blend), "lighting" and ``("level", i)``; None = all,
+    and records the look on the material.
+    """
+    h = NprMaterial(mat)
+    everything = parts is None
+    parts = parts or ()
+    _check_resources(look, parts, everything)
+    if h.level_count != len(look.levels) or h.has_aux != needs_aux(look):
+        return build_npr_material(mat.name, look, meta, material=mat)
+    if everything or "tf" in parts:
+        tf = look.transfer_function
+        set_transfer_function(h.transfer_function, tf.points())
+        set_socket(h.opacity_scale, float(tf.opacity_scale) / float(meta["scale"]))
+    if everything:
+        _apply_scan_geometry(h, meta)
+    if everything or "weights" in parts:
+        _apply_weights(h, look)
+    rebuilt = False
+    for i, level in enumerate(look.levels):
+        if everything or ("level", i) in parts:
+            rebuilt = _apply_level(h, mat, i, level) or rebuilt
+    if everything or "lighting" in parts:
+        apply_lighting(h, look.lighting)
+    if everything:
+        mat[names.LOOK_KEY] = json.dumps(look.to_dict())
+    if rebuilt:
+        h.tree.update_tag()   # a swapped group is not seen by the depsgraph otherwise
+    return mat
+
+
+def _replace_group_node(tree, node, group):
+    """A new group node for ``group`` in place of ``node``, with the same links.
+
+    (Swapping ``node.node_tree`` leaves the node's sockets to be re-synced later, which drops the
+    values set right after; a fresh node has its sockets at once.)
+    """
+    incoming = [(lk.to_socket.name, lk.from_socket) for lk in tree.links if lk.to_node == node]
+    outgoing = [(lk.from_socket.name, lk.to_socket) for lk in tree.links if lk.from_node == node]
+    name, location, old = node.name, tuple(node.location), node.node_tree
+    tree.nodes.remove(node)
+    new = tree.nodes.new("ShaderNodeGroup")
+    new.node_tree = group
+    new.name = new.label = name
+    new.location = location
+    for sock, src in incoming:
+        tree.links.new(src, new.inputs[sock])
+    for sock, dst in outgoing:
+        tree.links.new(new.outputs[sock], dst)
+    if old is not None and old.users == 0:
+        bpy.data.node_groups.remove(old)
+    return new

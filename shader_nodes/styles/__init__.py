@@ -1,0 +1,22 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The style registry: every shading style and level part, one module each.
+
+``STYLES`` (key -> :class:`~.base.Style`) and ``PARTS`` (the level parts in stack order) are the
+only tables: the look's schema, the node groups, the panel and the benchmarks all read them.
+Adding a style = one new module with a ``STYLE`` and a line in ``_STYLE_MODULES`` (README: "How to
+add a style"). Plain Python: importable without Blender.
+"""
+
+from __future__ import annotations
+
+from . import contours, hatching, none, phong, saturation, toon, two_tone, xtoon
+from .base import COMMON_INPUTS, LevelPart, Style
+
+_STYLE_MODULES = (none, phong, toon, two_tone, hatching, xtoon)
+STYLES: dict[str, Style] = {m.STYLE.key: m.STYLE for m in _STYLE_MODULES}
+SHADING_STYLES = tuple(STYLES)
+# Stack order inside a level: shading, then these (contours, then saturation variation).
+PARTS: tuple[LevelPart, ...] = (contours.PART, saturation.PART)
+PARAMETERS = {s.attr: s.params for s in STYLES.values() if s.attr} | {p.attr: p.params for p in PARTS}
+
+__all__ = ["COMMON_INPUTS", "PARAMETERS", "PARTS", "SHADING_STYLES", "STYLES", "LevelPart", "Style"]

@@ -1,0 +1,93 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What a shading style and a level part are, for the registry (plain Python, no Blender).
+
+A **style** (one per module of this package) is: its parameter settings class (defaults declared
+once, in the schema), the node-group inputs derived from those fields, the node builder that turns
+the shared per-sample quantities into a colour, and what the panel draws for it.
+
+A **level part** (contours, saturation variation, 3D-filtered field) is the same, applied around the
+style in every level's group: ``build`` takes the colour so far and returns the new one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable
+
+from ..schema import draw_settings, kinds
+
+# Per-sample quantities every level group receives (name, socket type, default).
+COMMON_INPUTS = [
+    ("Color", "NodeSocketColor", (1.0, 1.0, 1.0)), ("NdotL", "NodeSocketFloat", 0.0),
+    ("NdotV", "NodeSocketFloat", 1.0), ("RdotV", "NodeSocketFloat", 0.0), ("Gradient", "NodeSocketFloat", 0.0),
+    ("Pixel", "NodeSocketVector", (0.0, 0.0, 0.0)), ("Depth", "NodeSocketFloat", 0.5),
+]
+
+
+def derived_sockets(params: type | None, prefix: str = "") -> list:
+    """Node-group inputs of a settings class: one per field (or slot) that has a socket."""
+    if params is None:
+        return []
+    defaults = params()
+    out = []
+    for name, kind in kinds(params):
+        out += kind.sockets(name, getattr(defaults, name), prefix)
+    return out
+
+
+def derived_values(settings, prefix: str = "") -> dict:
+    """Socket name -> value for the inputs of :func:`derived_sockets`."""
+    if settings is None:
+        return {}
+    out = {}
+    for name, kind in kinds(type(settings)):
+        out.update(kind.socket_values(name, getattr(settings, name), prefix))
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Style:
+    """One stylised shading. ``attr``: the LevelStyle field that holds its parameters."""
+
+    key: str
+    build: Callable                      # (TreeBuilder, group input node) -> colour socket
+    params: type | None = None
+    attr: str | None = None
+    note: str = ""                       # the panel's line for a style without parameters
+    doc: str = ""
+    needs: frozenset = frozenset()       # scene needs, e.g. {"pixel_exact"} (EEVEE 1-2 px froxels)
+    images: Callable | None = None       # settings -> {node name: image reference} (textures)
+
+    def sockets(self) -> list:
+        return derived_sockets(self.params)
+
+    def values(self, settings) -> dict:
+        return derived_values(settings)
+
+    def draw(self, layout, pg) -> None:
+        if self.params is None:
+            layout.label(text=self.note)
+        else:
+            draw_settings(layout, pg, self.params)
+
+
+@dataclasses.dataclass(frozen=True)
+class LevelPart:
+    """One optional stage of every level's stack (its inputs exist in every group; its nodes only
+    while ``active(settings)``). ``box``: the panel box it is drawn in."""
+
+    attr: str
+    params: type
+    build: Callable                      # (TreeBuilder, group input node, colour, settings) -> colour
+    active: Callable                     # settings -> bool
+    structure: Callable                  # settings -> str (what the group's nodes depend on)
+    box: str
+    values: Callable | None = None       # settings -> socket values (default: derived from the fields)
+    draw: Callable | None = None         # (layout, pg) -> None
+    prefix: str = ""
+
+    def sockets(self) -> list:
+        return derived_sockets(self.params, self.prefix)
+
+    def socket_values(self, settings) -> dict:
+        return self.values(settings) if self.values else derived_values(settings, self.prefix)

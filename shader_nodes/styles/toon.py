@@ -1,0 +1,48 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""TOON: hard bands of n.l, one tone per band (dissertation figs. 13, 19, 21)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..schema import LookError, Settings, vector
+from .base import Style
+
+
+@dataclass
+class Toon(Settings):
+    """Hard bands of n.l: a tone (multiplier of the tissue colour) per band.
+
+    ``thresholds`` (1 to 4, ascending) split n.l into len+1 bands; ``tones`` holds one value per band.
+    Default tones follow the dissertation: brighter bands change less.
+    """
+
+    thresholds: list = vector(lambda: [0.15, 0.35, 0.6, 0.85], 4, 0.0, 1.0,
+                              "n.l values where one tone band ends and the next begins (ascending)",
+                              count=("bands", 2, 5, -1), count_label="Tones",
+                              count_doc="Number of tones (bands of n.l)",
+                              socket="Threshold", pad=2.0)
+    tones: list = vector(lambda: [0.3, 0.55, 0.75, 0.9, 1.0], 5, 0.0, 2.0,
+                         "Brightness of each band, darkest first (multiplies the tissue colour)",
+                         count=("bands", 2, 5, 0), count_label="Tones",
+                         count_doc="Number of tones (bands of n.l)",
+                         socket="Tone", first=0)
+
+    def rules(self):
+        if self.thresholds != sorted(self.thresholds):
+            raise LookError(f"thresholds: must ascend, got {self.thresholds!r}")
+        if len(self.tones) != len(self.thresholds) + 1:
+            raise LookError(f"tones: expected {len(self.thresholds) + 1} values (one per band), got {self.tones!r}")
+
+
+def build(b, gi):
+    d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
+    k = gi.outputs["Tone 0"]
+    for i in range(1, 5):
+        step = b.math("GREATER_THAN", d, gi.outputs[f"Threshold {i}"])
+        delta = b.math("SUBTRACT", gi.outputs[f"Tone {i}"], gi.outputs[f"Tone {i - 1}"])
+        k = b.math("MULTIPLY_ADD", step, delta, k)
+    return b.mix(1.0, b.vmath("SCALE", gi.outputs["Color"], scale=k), (0.0, 0.0, 0.0), blend="ADD", clamp=True)
+
+
+STYLE = Style(key="TOON", build=build, params=Toon, attr="toon", doc="Toon shading: hard bands of light")

@@ -1,0 +1,88 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The transfer-function point algorithm and the TOML config files, without Blender."""
+
+from __future__ import annotations
+
+import glob
+import os
+import tomllib
+
+import numpy as np
+import pytest
+
+from npr_anatomy_addon import config
+from npr_anatomy_addon.look import Look
+from npr_anatomy_addon.transfer import Peak, TFPoint, TransferFunction, control_points, evaluate, peak_corners
+from npr_anatomy_addon.ui.tf_plot import plot_pixels
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+LOOKS = sorted(glob.glob(os.path.join(ROOT, "sample_configs", "*.toml")))
+
+
+def test_overlapping_peaks_take_the_maximum():
+    peaks = (Peak(0.3, 0.1, 0.2, (1, 0, 0)), Peak(0.6, 0.5, 0.9, (0, 1, 0)), Peak(0.98, 0.02, 1.0, (0, 0, 1)))
+    pts = control_points(peaks)
+    xs = np.linspace(0, 1, 501)
+    got = [evaluate(pts, x)[1] for x in xs]
+    want = [max(float(np.interp(x, *zip(*peak_corners(p)), left=0, right=0)) for p in peaks) for x in xs]
+    assert np.allclose(got, want, atol=1e-9)
+    assert len(pts) <= 32 and [p.density for p in pts] == sorted(p.density for p in pts)
+
+
+def test_extra_points_are_added():
+    tf = TransferFunction(extra_points=[TFPoint(0.55, (1, 1, 1), 0.7)])
+    assert any(p.density == 0.55 and p.opacity == 0.7 for p in tf.points())
+
+
+@pytest.mark.parametrize("path", LOOKS, ids=os.path.basename)
+def test_shipped_looks_round_trip_through_toml(path, tmp_path):
+    ill = config.load(path)
+    out = tmp_path / "again.toml"
+    config.save(ill, out)
+    again = config.load(out)
+    assert again.look.to_dict() == ill.look.to_dict() and again.scan == ill.scan
+    assert tomllib.loads(out.read_text()) == config.to_dict(again, str(tmp_path))
+
+
+def test_save_leaves_no_temporary_and_keeps_neighbours(tmp_path):
+    keep = tmp_path / "look.toml.tmp"
+    keep.write_text("a user's file")
+    ill = config.load(LOOKS[0])
+    config.save(ill, tmp_path / "look.toml")
+    assert keep.read_text() == "a user's file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["look.toml", "look.toml.tmp"]
+
+
+def test_plot_shows_histogram_curve_and_thresholds():
+    look = Look()
+    img = plot_pixels(look, [0, 10, 100, 10, 0] * 20, size=(200, 100))
+    assert img.shape == (100, 200, 4)
+    x = int(look.levels[0].min_density * 200)
+    assert np.all(img[::2, x, :3] == 1.0)                   # the level threshold, dotted
+    bone = int(look.transfer_function.bone.center * 200)
+    assert img[50, bone, 0] > 0.4                            # the bone peak filled in its colour
+
+
+def test_pure_modules_import_without_blender():
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['bpy'] = None; sys.path.insert(0, %r)\n"
+            "import npr_anatomy_addon.config, npr_anatomy_addon.look, npr_anatomy_addon.transfer, "
+            "npr_anatomy_addon.illustration, npr_anatomy_addon.import_settings, npr_anatomy_addon.scan_info, "
+            "npr_anatomy_addon.ui.tf_plot, shader_nodes.styles, shader_nodes.effects, shader_nodes.schema" % ROOT)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_extension_wheels_match_the_development_requirements():
+    """What the zip carries (tools/build_extension.py PACKAGES) is what the venv tests with."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("build_extension", os.path.join(ROOT, "tools", "build_extension.py"))
+    build = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build)
+    with open(os.path.join(ROOT, "requirements-dev.txt")) as fh:
+        pins = dict(line.strip().lower().split("==") for line in fh if "==" in line)
+    for package, version in build.PACKAGES.items():
+        assert pins.get(package.lower()) == version, package
