@@ -20,7 +20,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 
-def main():
+def _args():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
@@ -28,64 +28,81 @@ def main():
     ap.add_argument("--sample", default="CT_HEAD")
     ap.add_argument("--repeat", type=int, default=3, help="timed renders per case (the median is shown)")
     ap.add_argument("--styles", default=None, help="comma-separated subset of the shading styles")
-    args = ap.parse_args()
+    return ap.parse_args()
 
-    import bpy
 
-    from npr_anatomy_addon import camera as camera_mod
-    from npr_anatomy_addon import pipeline, scan_object
-    from npr_anatomy_addon import render as render_mod
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.look import SHADING_STYLES, Look
-    from npr_anatomy_addon.samples import SAMPLES
-    from shader_nodes import dvr
+class Bench:
+    """The sample scan with its NPR material and a plain DVR material, rendered alternately."""
 
-    s = SAMPLES[args.sample]
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    sc = bpy.context.scene
-    obj = scan_object.create_scan_object(pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation)))
-    sc.render.resolution_x = sc.render.resolution_y = args.size
-    camera_mod.frame_camera(sc, obj, "ANTERIOR")
-    npr_mat = obj.data.materials[0]
-    tf = Look().transfer_function
-    dvr_mat = dvr.build_dvr_material("plain DVR", tf.points(), tf.opacity_scale,
-                                              scan_object.scan_meta(obj)["scale"])
-    out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
+    def __init__(self, args):
+        import bpy
 
-    def setup(engine, look, material, apply=True):
-        obj.data.materials[0] = material
+        from npr_anatomy_addon import camera as camera_mod
+        from npr_anatomy_addon import pipeline, scan_object
+        from npr_anatomy_addon.import_settings import ImportSettings
+        from npr_anatomy_addon.look import Look
+        from npr_anatomy_addon.samples import SAMPLES
+        from shader_nodes import dvr
+
+        self.args = args
+        s = SAMPLES[args.sample]
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        self.sc = sc = bpy.context.scene
+        prepared = pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation))
+        self.obj = scan_object.create_scan_object(prepared)
+        sc.render.resolution_x = sc.render.resolution_y = args.size
+        camera_mod.frame_camera(sc, self.obj, "ANTERIOR")
+        self.npr_mat = self.obj.data.materials[0]
+        tf = Look().transfer_function
+        self.dvr_mat = dvr.build_dvr_material("plain DVR", tf.points(), tf.opacity_scale,
+                                              scan_object.scan_meta(self.obj)["scale"])
+        self.out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
+
+    def setup(self, engine, look, material, apply=True):
+        from npr_anatomy_addon import render as render_mod
+        from npr_anatomy_addon import scan_object
+
+        self.obj.data.materials[0] = material
         if apply:
-            scan_object.apply_look(obj, look)
+            scan_object.apply_look(self.obj, look)
         # the same render settings for both (e.g. EEVEE's 1-2 px froxels when the look hatches)
-        render_mod.configure_render(sc, obj, args.quality, engine, look)
+        render_mod.configure_render(self.sc, self.obj, self.args.quality, engine, look)
 
-    def once():
+    def once(self):
+        from npr_anatomy_addon import render as render_mod
+
         t = time.perf_counter()
-        render_mod.render_to_file(sc, out)
+        render_mod.render_to_file(self.sc, self.out)
         return time.perf_counter() - t
 
-    def compare(engine, look):
+    def compare(self, engine, look):
         """Median times of plain DVR and of ``look``, rendered alternately (the machine's drift
         hits both alike); each is rendered once untimed first (shader compilation)."""
         dvr_t, npr_t = [], []
-        for i in range(args.repeat + 1):
-            setup(engine, look, dvr_mat, apply=False)
-            t = once()
+        for i in range(self.args.repeat + 1):
+            self.setup(engine, look, self.dvr_mat, apply=False)
+            t = self.once()
             if i:
                 dvr_t.append(t)
-            setup(engine, look, npr_mat)
-            t = once()
+            self.setup(engine, look, self.npr_mat)
+            t = self.once()
             if i:
                 npr_t.append(t)
         return sorted(dvr_t)[len(dvr_t) // 2], sorted(npr_t)[len(npr_t) // 2]
 
+
+def main():
+    args = _args()
+    from npr_anatomy_addon.look import SHADING_STYLES, Look
+
+    bench = Bench(args)
     print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}, median of {args.repeat}")
     print(f"{'engine':7} {'style':10} {'DVR s':>7} {'style s':>8} {'ratio':>6}")
     for engine in args.engines.split(","):
         for style in (args.styles.split(",") if args.styles else SHADING_STYLES):
             look = Look()
             look.levels[0].shading = style
-            base, t = compare(engine, look.validate())
+            base, t = bench.compare(engine, look.validate())
             print(f"{engine:7} {style:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x", flush=True)
 
 

@@ -83,7 +83,7 @@ def _check_output(path: str):
     check_writable(path)
 
 
-def cmd_demo(args) -> int:
+def cmd_demo(args: argparse.Namespace) -> int:
     import bpy
 
     from . import camera as camera_mod
@@ -130,7 +130,7 @@ def _size(text: str):
     return w, h
 
 
-def cmd_render(args) -> int:
+def cmd_render(args: argparse.Namespace) -> int:
     import bpy
 
     from . import config, illustration, outputs, pipeline, scan_object
@@ -162,7 +162,7 @@ def cmd_render(args) -> int:
             bpy.ops.wm.read_factory_settings(use_empty=True)
             sc = bpy.context.scene
             prepared = pipeline.prepare_volume(scan, ill.import_settings, args.cache_dir)
-            obj = scan_object.create_scan_object(prepared, sc.collection, look=ill.look)
+            obj = scan_object.create_scan_object(prepared, sc.collection, look=ill.look, validated=True)
             # the image records how it was made: the config as applied, with this scan
             output = ill.output
             if size or args.exr or args.turntable is not None:
@@ -192,7 +192,7 @@ def _frame_progress(done, total, path):
         print(f"    frame {done}/{total}: {path}", flush=True)
 
 
-def cmd_gallery(args) -> int:
+def cmd_gallery(args: argparse.Namespace) -> int:
     from .gallery import render_filter_gallery, render_gallery
 
     _check_output(args.output)
@@ -202,7 +202,7 @@ def cmd_gallery(args) -> int:
     return 0
 
 
-def cmd_import(args) -> int:
+def cmd_import(args: argparse.Namespace) -> int:
     import bpy
 
     from . import pipeline, scan_object
@@ -229,7 +229,7 @@ def cmd_import(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery,

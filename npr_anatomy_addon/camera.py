@@ -13,7 +13,7 @@ from .scan_object import scan_info
 CAMERA_NAME = "NPR Anatomy Camera"
 
 
-def world_bounds(obj, key: str = "bounds") -> tuple[Vector, Vector]:
+def world_bounds(obj: bpy.types.Object, key: str = "bounds") -> tuple[Vector, Vector]:
     """World-space box of a scan object from its metadata (exact, unlike bound_box before evaluation).
 
     ``key``: "bounds" (the whole grid) or "tissue_bounds" (voxels above the air threshold).
@@ -33,8 +33,9 @@ VIEWS = {
 }
 
 
-def frame_camera(scene, obj, view: str = "ANTERIOR", margin: float = 1.08, camera=None,
-                 azimuth: float = 0.0, elevation: float = 0.0, zoom: float = 1.0):
+def frame_camera(scene: bpy.types.Scene, obj: bpy.types.Object, view: str = "ANTERIOR", margin: float = 1.08,
+                 camera: bpy.types.Object | None = None,
+                 azimuth: float = 0.0, elevation: float = 0.0, zoom: float = 1.0) -> bpy.types.Object:
     """Point a camera at ``obj`` from ``view`` so the whole scan fits the frame; returns the camera.
 
     ``azimuth``/``elevation`` (degrees) orbit from the preset about the vertical axis and upwards;

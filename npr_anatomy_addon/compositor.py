@@ -4,21 +4,23 @@ layers it reads."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import bpy
 
 from .siblings import nodes
 
 post_nodes = nodes("post")
-aux_nodes = nodes("aux")
+aux_nodes = nodes("aux_layers")
 
 AUX_FLAG = "npr_anatomy_aux"
 
 
-def beauty_layer(scene):
+def beauty_layer(scene: bpy.types.Scene) -> bpy.types.ViewLayer:
     return next(vl for vl in scene.view_layers if not vl.get(AUX_FLAG))
 
 
-def aux_layers(scene) -> list:
+def aux_layers(scene: bpy.types.Scene) -> list:
     return [vl for vl in scene.view_layers if vl.get(AUX_FLAG)]
 
 
@@ -43,7 +45,7 @@ def _wanted_layers(post) -> dict:
     return want
 
 
-def setup_post(scene, look, background="TRANSPARENT"):
+def setup_post(scene: bpy.types.Scene, look: Any, background: Any = "TRANSPARENT") -> bpy.types.NodeTree | None:
     """Set up (or remove) the image-space stage of ``look.post`` on ``scene``: the compositor tree
     and the auxiliary view layers it reads (focus mask, depth or normal image; each renders the same
     scene, its material switching on the view layer's ``npr_layer_mode``). Works for F12 in the UI

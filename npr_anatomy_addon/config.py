@@ -34,7 +34,7 @@ FORMAT_VERSION = 1
 _TOP = ("format", "scan", "look", "camera", "output")
 
 
-def load(path, need_scan: bool = True) -> Illustration:
+def load(path: str, need_scan: bool = True) -> Illustration:
     """Read and validate a config file; raises LookError naming the file, the key and the bad value.
 
     ``need_scan=False`` accepts a file without ``[scan]`` (a look to apply to a scan already loaded)."""
@@ -110,7 +110,7 @@ def dumps(data: dict) -> str:
     return tomli_w.dumps(_plain(data))
 
 
-def save(ill: Illustration, path) -> str:
+def save(ill: Illustration, path: str) -> str:
     """Write a config file (paths relative to its folder); the file appears only when complete."""
     path = os.path.abspath(os.fspath(path))
     text = dumps(to_dict(ill.validate(), os.path.dirname(path)))

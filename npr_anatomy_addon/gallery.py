@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import time
+from typing import Callable
 
 from .look import Look
 
@@ -86,7 +87,8 @@ def filter_panels() -> list[tuple[str, dict, Look]]:
 
 
 def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                          sample: str = "CT_HEAD", cache_dir=None, columns: int = 4, log=print) -> str:
+                          sample: str = "CT_HEAD", cache_dir: str | None = None, columns: int = 4,
+                          log: Callable = print) -> str:
     import bpy
 
     from . import illustration, pipeline, scan_object
@@ -117,7 +119,8 @@ def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", 
 
 
 def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                   sample: str = "CT_HEAD", cache_dir=None, columns: int = 4, log=print) -> str:
+                   sample: str = "CT_HEAD", cache_dir: str | None = None, columns: int = 4,
+                   log: Callable = print) -> str:
     import bpy
 
     from . import camera as camera_mod

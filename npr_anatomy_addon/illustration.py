@@ -50,7 +50,7 @@ class Illustration(schema.Settings):
     camera: Camera = schema.nested(Camera, doc="The view")
     output: Output = schema.nested(Output, doc="Image size and extra outputs")
 
-    def validate(self, need_scan: bool = True):
+    def validate(self, need_scan: bool = True) -> Illustration:
         if not isinstance(self.scan, str) or (need_scan and not self.scan):
             raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
         return schema.validate(self)

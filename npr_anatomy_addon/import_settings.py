@@ -82,7 +82,7 @@ class ImportSettings(schema.Settings):
     filter_normals: bool = schema.flag(True, "Also recompute normals from the filtered density",
                                        label="Normals from filtered")
 
-    def rules(self):
+    def rules(self) -> None:
         if self.hu_high <= self.hu_low:
             raise LookError(f"hu_high: {self.hu_high!r} must be above hu_low ({self.hu_low!r})")
         if self.percentile_high <= self.percentile_low:

@@ -72,7 +72,7 @@ class Lighting(Settings):
                                      "Light direction offset from the view axis (right, up), in view distances",
                                      min_len=2, as_tuple=True)
 
-    def rules(self):
+    def rules(self) -> None:
         if self.mode == "OBJECT" and not self.light:
             raise LookError("light: mode OBJECT needs the name of a light object")
 
@@ -141,14 +141,14 @@ class Look(Settings):
     render: RenderSettings = nested(RenderSettings, section="render", doc="Engine and quality")
     post: PostStack = nested(PostStack, section="post", doc="The image-space (compositor) stack")
 
-    def rules(self):
+    def rules(self) -> None:
         mins = [lv.min_density for lv in self.levels]
         if mins != sorted(mins, reverse=True) or len(set(mins)) != len(mins):
             raise LookError(f"levels: min_density must strictly decrease from the first level, got {mins}")
         if mins[-1] != 0.0:
             raise LookError(f"levels[{len(mins) - 1}].min_density: the last level must start at 0, got {mins[-1]}")
 
-    def level(self, name: str):
+    def level(self, name: str) -> LevelStyle:
         for lv in self.levels:
             if lv.name == name:
                 return lv

@@ -24,6 +24,7 @@ import dataclasses
 import os
 import shutil
 import tempfile
+from typing import Any, Callable
 
 import bpy
 import numpy as np
@@ -39,7 +40,7 @@ LAYERS = ("beauty", "focus", "context", "depth")
 EMPTY_DEPTH = 1e10
 
 
-def check_writable(path):
+def check_writable(path: str) -> str:
     """Fail early, before any work, when ``path`` cannot be written: PermissionError naming the
     nearest existing folder (folders that do not exist yet are created later)."""
     folder = os.path.dirname(os.path.abspath(path)) or "."
@@ -66,7 +67,7 @@ def _relink(tree, socket, new_socket, skip=None):
             tree.links.new(new_socket, link.to_socket)
 
 
-def variant_material(mat, mode: str):
+def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
     """A copy of the NPR material ``mat`` for an extra layer: "focus", "context" or "depth"."""
     var = mat.copy()
     var.name = f"{mat.name} [{mode}]"
@@ -119,7 +120,7 @@ def _render_exr(scene, path, render=True):
     return read_rgba(path)
 
 
-def read_rgba(path) -> np.ndarray:
+def read_rgba(path: str) -> np.ndarray:
     """(h, w, 4) float32 of a single-layer EXR, top row first."""
     oiio = _oiio()
     inp = oiio.ImageInput.open(path)
@@ -131,7 +132,7 @@ def read_rgba(path) -> np.ndarray:
         inp.close()
 
 
-def render_layers(scene, obj, beauty_rendered: bool = False) -> dict:
+def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered: bool = False) -> dict:
     """Beauty, focus, context and depth images (float, scene-linear, premultiplied) of ``obj`` as
     the scene is set up now, without the image-space stage (raw layers are what compositing wants).
     ``beauty_rendered``: the last render (still in Render Result) is the beauty: it is not rendered
@@ -165,7 +166,7 @@ def render_layers(scene, obj, beauty_rendered: bool = False) -> dict:
     return out
 
 
-def write_multilayer_exr(path, layers: dict, note: str | None = None, dpi: float | None = None):
+def write_multilayer_exr(path: str, layers: dict, note: str | None = None, dpi: float | None = None) -> str:
     """One EXR with Blender's multilayer channel names; ``note`` in the header as npr_anatomy_config."""
     oiio = _oiio()
     h, w = layers["beauty"].shape[:2]
@@ -203,7 +204,7 @@ def write_multilayer_exr(path, layers: dict, note: str | None = None, dpi: float
     return path
 
 
-def read_multilayer_exr(path) -> tuple[dict, dict]:
+def read_multilayer_exr(path: str) -> tuple[dict, dict]:
     """Layers ``{name: array}`` (RGBA or, for depth, 2D) and header attributes of a file written by
     :func:`write_multilayer_exr` (or any EXR with layer.pass.channel names)."""
     oiio = _oiio()
@@ -228,13 +229,14 @@ def read_multilayer_exr(path) -> tuple[dict, dict]:
     return layers, header
 
 
-def render_exr(scene, obj, ill, path, beauty_rendered: bool = False):
+def render_exr(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str,
+               beauty_rendered: bool = False) -> str:
     """The multilayer EXR of an illustration (scene set up with ``render_mod.setup_illustration``)."""
     layers = render_layers(scene, obj, beauty_rendered)
     return write_multilayer_exr(path, layers, render_mod.illustration_note(ill), ill.output.dpi)
 
 
-def turntable_frames(ill) -> list:
+def turntable_frames(ill: Any) -> list:
     """The illustrations of a turntable: ``ill.output.turntable`` azimuths, a full turn from the
     config's camera."""
     n = ill.output.turntable
@@ -246,7 +248,7 @@ def turntable_frames(ill) -> list:
     return out
 
 
-def output_plan(ill, png_path: str) -> list:
+def output_plan(ill: Any, png_path: str) -> list:
     """``[(illustration, png_path, exr_path or None)]``: one entry per image an illustration makes.
 
     A still writes ``png_path`` (and ``.exr`` beside it); a turntable writes ``<stem>_0001.png``...
@@ -264,7 +266,7 @@ def preview_path(png_path: str) -> str:
     return os.path.splitext(png_path)[0] + "_turntable.gif"
 
 
-def render_one(scene, obj, ill, png, exr=None):
+def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str, exr: str | None = None) -> list:
     render_mod.render_illustration(scene, obj, ill, png)
     if exr:
         # without an image-space stack the PNG's render is the beauty layer: not rendered twice
@@ -272,7 +274,7 @@ def render_one(scene, obj, ill, png, exr=None):
     return [p for p in (png, exr) if p]
 
 
-def write_preview(frames: list, path: str, background=None, fps: float = 12.0) -> str:
+def write_preview(frames: list, path: str, background: Any = None, fps: float = 12.0) -> str:
     """An animated GIF of the turntable PNGs, over the background (white when transparent)."""
     from PIL import Image
 
@@ -286,7 +288,8 @@ def write_preview(frames: list, path: str, background=None, fps: float = 12.0) -
     return path
 
 
-def render_outputs(scene, obj, ill, png_path: str, progress=None) -> list:
+def render_outputs(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png_path: str,
+                   progress: Callable | None = None) -> list:
     """Everything ``ill.output`` asks for; returns the files written. ``progress(done, total, path)``."""
     plan = output_plan(ill, png_path)
     written = []

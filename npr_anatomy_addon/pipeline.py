@@ -36,7 +36,7 @@ def user_cache_dir() -> str:
     return os.path.join(base, "npr_anatomy")
 
 
-def ensure_cache_dir(folder) -> str:
+def ensure_cache_dir(folder: str) -> str:
     folder = os.path.abspath(os.path.expanduser(os.fspath(folder)))
     try:
         os.makedirs(folder, exist_ok=True)
@@ -65,7 +65,7 @@ def _source_files(path: Path) -> list[Path]:
     return files
 
 
-def cache_key(path, settings: ImportSettings) -> str:
+def cache_key(path: str, settings: ImportSettings) -> str:
     path = Path(os.fspath(path)).expanduser().resolve()
     h = hashlib.sha256()
     h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path),
@@ -79,7 +79,7 @@ def cache_key(path, settings: ImportSettings) -> str:
     return h.hexdigest()[:20]
 
 
-def cache_paths(path, settings: ImportSettings, cache_dir) -> tuple[str, str]:
+def cache_paths(path: str, settings: ImportSettings, cache_dir: str | None) -> tuple[str, str]:
     stem = Path(os.fspath(path).rstrip("/\\")).name
     for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
         if stem.lower().endswith(ext):
@@ -144,7 +144,7 @@ def _meta(scan, settings: ImportSettings, grids) -> dict:
     }
 
 
-def prepare_volume(path, settings: ImportSettings | None = None, cache_dir=None,
+def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
                    progress: Progress | None = None, use_cache: bool = True) -> PreparedVolume:
     """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
 

@@ -15,7 +15,7 @@ from PIL import Image, PngImagePlugin
 CONFIG_KEY = "npr_anatomy_config"
 
 
-def add_text(path, key: str, text: str):
+def add_text(path: str, key: str, text: str) -> None:
     """Add a compressed iTXt chunk ``key`` = ``text`` (keeping the pixels, the DPI and any other
     text chunks); the file is replaced atomically through a uniquely named temporary file."""
     path = os.fspath(path)
@@ -40,7 +40,7 @@ def add_text(path, key: str, text: str):
             raise
 
 
-def read_text(path) -> dict:
+def read_text(path: str) -> dict:
     """All tEXt/iTXt/zTXt chunks of a PNG as {key: text}."""
     with Image.open(os.fspath(path)) as im:
         im.load()

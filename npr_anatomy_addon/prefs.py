@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import bpy
 
@@ -27,20 +28,20 @@ class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
         name="Default scale", description="Blender units per millimetre for new imports "
         "(0.001: real size, 1 mm = 1 mm)", default=0.001, min=1e-6, max=1000.0, precision=4)
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         col = self.layout.column()
         col.prop(self, "cache_dir")
         col.label(text=f"Now: {cache_dir_for(context)}")
         col.prop(self, "scale")
 
 
-def preferences(context=None):
+def preferences(context: bpy.types.Context | None = None) -> Any:
     context = context or bpy.context
     addon = context.preferences.addons.get(ADDON_ID)
     return addon.preferences if addon else None
 
 
-def cache_dir_for(context=None) -> str:
+def cache_dir_for(context: bpy.types.Context | None = None) -> str:
     """The cache folder for this session: preference, else beside the .blend, else per-user."""
     prefs = preferences(context)
     if prefs and prefs.cache_dir.strip():
@@ -53,7 +54,7 @@ def cache_dir_for(context=None) -> str:
         return user_cache_dir()
 
 
-def default_scale(context=None) -> float:
+def default_scale(context: bpy.types.Context | None = None) -> float:
     prefs = preferences(context)
     return prefs.scale if prefs else 0.001
 

@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import bpy
 from bpy.app.handlers import persistent
@@ -46,7 +48,7 @@ CLASSES: list = []
 
 
 @contextmanager
-def suspended():
+def suspended() -> Iterator[None]:
     """Write properties without applying the look after each one."""
     _suspended[0] += 1
     try:
@@ -126,7 +128,7 @@ def _on_camera(self, context, obj):
 _UPDATES = {"look": _on_look, "render": _on_render, "post": _on_post, "camera": _on_camera, "output": _on_output}
 
 
-def post_to_scene(scene, obj, look: Look | None = None):
+def post_to_scene(scene: bpy.types.Scene, obj: bpy.types.Object, look: Look | None = None) -> None:
     """The object's image-space stack on the scene's compositor (or none)."""
     out = schema.to_settings(getattr(obj, ROOT).output, Output)
     compositor.setup_post(scene, look or read_look(obj), out.background)
@@ -170,7 +172,7 @@ def _threshold_set(self, value):
     self.min_density = scan_info(self.id_data).to_density(value)
 
 
-def make_group(cls, section: str):
+def make_group(cls, section: str) -> type:
     """The PropertyGroup class of settings class ``cls`` (made once)."""
     if cls not in _generated:
         ann = schema.make_props(cls, _UPDATES[section], _Context(section))
@@ -240,14 +242,14 @@ def _repair(look: Look) -> Look:
     return look
 
 
-def read_look(obj, validate: bool = True) -> Look:
+def read_look(obj: bpy.types.Object, validate: bool = True) -> Look:
     """The panel's look, validated (the panel is where it enters; LookError if it is not valid).
     ``validate=False``: as it is, for drawing (the panel draws whatever state the user is in)."""
     look = _repair(schema.to_settings(getattr(obj, ROOT).look, Look))
     return look.validate() if validate else look
 
 
-def read(obj) -> Illustration:
+def read(obj: bpy.types.Object) -> Illustration:
     """The object's illustration: its scan and import settings (from the import) and the panel's look."""
     info = scan_info(obj)
     p = getattr(obj, ROOT)
@@ -256,8 +258,8 @@ def read(obj) -> Illustration:
                         schema.to_settings(p.output, Output).validate())
 
 
-def store(obj, look: Look | None = None, camera: Camera | None = None, output: Output | None = None,
-          apply_now: bool = True):
+def store(obj: bpy.types.Object, look: Look | None = None, camera: Camera | None = None, output: Output | None = None,
+          apply_now: bool = True) -> None:
     """Write settings into the object's properties (and apply the look once, at the end)."""
     p = getattr(obj, ROOT)
     with suspended():
@@ -274,7 +276,7 @@ def store(obj, look: Look | None = None, camera: Camera | None = None, output: O
             post_to_scene(scene, obj, look)
 
 
-def ensure(obj):
+def ensure(obj: bpy.types.Object) -> None:
     """Initialise the properties of a scan object made without them (e.g. by a script) from its material."""
     p = getattr(obj, ROOT)
     if p.initialized:
@@ -289,7 +291,7 @@ def ensure(obj):
     store(obj, look, Camera(), Output())
 
 
-def apply(obj, parts=None, look: Look | None = None) -> bool:
+def apply(obj: bpy.types.Object, parts: set | None = None, look: Look | None = None) -> bool:
     """Apply the properties' look (or ``look``, already read from them) to the material; False (and
     a message for the panel) if it can't. ``parts``: only what an edit touched (None: everything)."""
     if parts is not None and obj.name in _errors:
@@ -303,16 +305,16 @@ def apply(obj, parts=None, look: Look | None = None) -> bool:
     return True
 
 
-def previews():
+def previews() -> Any:
     """The add-on's preview collection (X-Toon textures, transfer-function plot); None if unregistered."""
     return _previews
 
 
-def error(obj) -> str:
+def error(obj: bpy.types.Object) -> str:
     return _errors.get(obj.name, "")
 
 
-def frame(scene, obj):
+def frame(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Object:
     cam = schema.to_settings(getattr(obj, ROOT).camera, Camera)
     return camera_mod.frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
 
@@ -341,7 +343,7 @@ def _on_frame_change(scene, depsgraph=None):
 
 # --------------------------------------------------------------------------------------------
 
-def register_extra():
+def register_extra() -> None:
     global _previews
     import bpy.utils.previews
 
@@ -353,7 +355,7 @@ def register_extra():
     bpy.app.handlers.frame_change_post.append(_on_frame_change)
 
 
-def unregister_extra():
+def unregister_extra() -> None:
     global _previews
     if _on_frame_change in bpy.app.handlers.frame_change_post:
         bpy.app.handlers.frame_change_post.remove(_on_frame_change)

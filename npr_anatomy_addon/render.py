@@ -5,11 +5,13 @@ that records how it was made."""
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import bpy
 
 from . import camera as camera_mod
 from . import compositor, pngmeta
+from .illustration import Illustration
 from .scan_object import apply_look, scan_info
 
 # Render quality presets: Cycles samples, step factor (x voxel size), EEVEE volumetric samples/tile.
@@ -28,7 +30,8 @@ def _colour_management(scene):
     scene.sequencer_colorspace_settings.name = "sRGB"
 
 
-def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYCLES", look=None):
+def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None, quality: str = "FINAL",
+                     engine: str = "CYCLES", look: Any = None) -> bpy.types.Scene:
     """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size.
 
     EEVEE evaluates volumes per froxel (``volumetric_tile_size`` pixels): styles that need
@@ -60,7 +63,7 @@ def configure_render(scene, obj=None, quality: str = "FINAL", engine: str = "CYC
     return scene
 
 
-def set_background(scene, background):
+def set_background(scene: bpy.types.Scene, background: Any) -> None:
     """"TRANSPARENT" (film transparency, for compositing) or an (r, g, b) colour, exact in the image."""
     if background == "TRANSPARENT":
         scene.render.film_transparent = True
@@ -79,21 +82,21 @@ def set_background(scene, background):
     bg.inputs["Strength"].default_value = 1.0
 
 
-def png_settings(scene):
+def png_settings(scene: bpy.types.Scene) -> None:
     """RGBA 8-bit PNG output, no stamp burnt into the picture."""
     scene.render.use_stamp = False
     s = scene.render.image_settings
     s.file_format, s.color_mode, s.color_depth = "PNG", "RGBA", "8"
 
 
-def finish_png(path: str, note: str | None):
+def finish_png(path: str, note: str | None) -> str:
     """After Blender wrote a PNG: record ``note`` (the config it was made from) in its metadata."""
     if note is not None:
         pngmeta.add_text(path, pngmeta.CONFIG_KEY, note)
     return path
 
 
-def render_to_file(scene, path: str, note: str | None = None):
+def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None) -> str:
     """Render the scene's camera to an RGBA PNG at ``path`` (folders are created).
 
     ``note`` goes into the PNG's metadata (a compressed text chunk "npr_anatomy_config", e.g. the
@@ -107,14 +110,14 @@ def render_to_file(scene, path: str, note: str | None = None):
     return finish_png(path, note)
 
 
-def illustration_note(ill) -> str:
+def illustration_note(ill: Any) -> str:
     """The config text an image records: how it was made (the config as applied, with its scan)."""
     from . import config
 
     return config.dumps(config.to_dict(ill))
 
 
-def setup_illustration(scene, obj, ill):
+def setup_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Illustration) -> bpy.types.Scene:
     """Render settings, background, image-space stack and camera of an
     :class:`~.illustration.Illustration` for ``obj``."""
     look = ill.look
@@ -130,7 +133,7 @@ def setup_illustration(scene, obj, ill):
     return scene
 
 
-def render_illustration(scene, obj, ill, path):
+def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str) -> str:
     """Apply ``ill``'s look to ``obj`` (validated where the illustration came in: a config file or
     the panel), set up the scene for it and render an RGBA PNG to ``path`` that records the
     illustration in its metadata. The panel, the CLI and scripts all come here."""

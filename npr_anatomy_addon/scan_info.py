@@ -17,7 +17,7 @@ class ScanInfo:
 
     __slots__ = ("meta",)
 
-    def __init__(self, meta: dict):
+    def __init__(self, meta: dict) -> None:
         self.meta = meta
 
     @staticmethod

@@ -37,7 +37,7 @@ def _sitk():
     return sitk
 
 
-def has_scan_extension(path) -> bool:
+def has_scan_extension(path: str) -> bool:
     name = os.fspath(path).lower()
     return any(name.endswith(e) for e in SCAN_EXTENSIONS)
 
@@ -85,7 +85,7 @@ def orientation_direction(code: str) -> np.ndarray:
 # DICOM series
 # --------------------------------------------------------------------------------------------
 
-def list_dicom_series(folder) -> list[tuple[str, int, str]]:
+def list_dicom_series(folder: str) -> list[tuple[str, int, str]]:
     """The DICOM series in ``folder``: ``(series_id, number_of_files, description)``, largest first."""
     sitk = _sitk()
     folder = os.fspath(folder)
@@ -258,7 +258,7 @@ def _read_file(path: Path):
 
 # --------------------------------------------------------------------------------------------
 
-def read_scan(path, series_id: str = "", orientation: str = "") -> Scan:
+def read_scan(path: str, series_id: str = "", orientation: str = "") -> Scan:
     """Read a scan file or DICOM folder into a :class:`Scan`.
 
     ``orientation``: empty to trust the file, or a 3-letter code (``"LPI"``: index x runs to the patient's

@@ -7,6 +7,7 @@ Plain functions over ``bpy.data`` (no operator context), so operators, scripts a
 from __future__ import annotations
 
 import json
+from typing import TYPE_CHECKING
 
 import bpy
 
@@ -15,6 +16,9 @@ from .look import Look
 from .scan_info import ScanInfo
 from .siblings import nodes
 
+if TYPE_CHECKING:
+    from .pipeline import PreparedVolume
+
 material_nodes = nodes("material")
 
 META_KEY = "npr_anatomy"          # JSON of the import metadata, on the volume datablock
@@ -22,7 +26,7 @@ GRIDS = ("density", "normal", "gradient")
 _EMPTY = ScanInfo({})
 
 
-def scan_info(obj) -> ScanInfo:
+def scan_info(obj: bpy.types.Object) -> ScanInfo:
     """The import metadata of a scan object (empty, and false, for other objects)."""
     data = getattr(obj, "data", None)
     if not isinstance(data, bpy.types.Volume) or META_KEY not in data:
@@ -30,12 +34,12 @@ def scan_info(obj) -> ScanInfo:
     return ScanInfo.decode(data[META_KEY]) or _EMPTY
 
 
-def scan_meta(obj) -> dict:
+def scan_meta(obj: bpy.types.Object) -> dict:
     """The import metadata as a plain dict (or {} for other objects)."""
     return scan_info(obj).meta
 
 
-def is_scan(obj) -> bool:
+def is_scan(obj: bpy.types.Object) -> bool:
     return obj is not None and obj.type == "VOLUME" and bool(scan_info(obj))
 
 
@@ -49,13 +53,14 @@ def _blend_relative(path: str) -> str:
     return path
 
 
-def create_scan_object(prepared, collection=None, name: str | None = None, look: Look | None = None):
+def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collection | None = None,
+                       name: str | None = None, look: Look | None = None, validated: bool = False) -> bpy.types.Object:
     """Make a volume object for a :class:`~.pipeline.PreparedVolume` and link it into ``collection``.
 
-    Its material is the NPR material of ``look`` (validated here: a script's entry point; default:
-    :class:`~.look.Look`, focus + context). Loads the grids and checks that ``density``, ``normal``
-    and ``gradient`` are there; on any failure every datablock made here is removed again and
-    ScanError is raised.
+    Its material is the NPR material of ``look`` (validated here, a script's entry point, unless the
+    caller did: ``validated=True``; default: :class:`~.look.Look`, focus + context). Loads the grids
+    and checks that ``density``, ``normal`` and ``gradient`` are there; on any failure every
+    datablock made here is removed again and ScanError is raised.
     """
     meta = prepared.meta
     name = name or meta.get("name", "Scan")
@@ -64,7 +69,7 @@ def create_scan_object(prepared, collection=None, name: str | None = None, look:
     try:
         vol = _new_volume(prepared, name)
         created.append(vol)
-        look = look.validate() if look is not None else Look()
+        look = Look() if look is None else look if validated else look.validate()
         mat = bpy.data.materials.new(f"{name} NPR")
         created.append(mat)
         material_nodes.build_npr_material(mat.name, look, meta, material=mat)
@@ -99,7 +104,7 @@ def _new_volume(prepared, name):
     return vol
 
 
-def replace_scan_data(obj, prepared, look: Look):
+def replace_scan_data(obj: bpy.types.Object, prepared: PreparedVolume, look: Look) -> bpy.types.Object:
     """Re-import: the object gets a volume of ``prepared`` (other import settings), keeping its
     material, look, transform and name. The old volume datablock is removed if nothing else uses it."""
     old = obj.data
@@ -114,7 +119,8 @@ def replace_scan_data(obj, prepared, look: Look):
     return obj
 
 
-def apply_look(obj, look: Look, parts=None, validated: bool = False):
+def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
+               validated: bool = False) -> bpy.types.Material:
     """Apply a look to a scan object's material (values only; a changed style rebuilds its level).
     ``parts``: only what an edit touched (see ``material.update_npr_material``). The look is
     validated here unless the caller did at its entry (``validated=True``: a config just loaded,
@@ -126,7 +132,7 @@ def apply_look(obj, look: Look, parts=None, validated: bool = False):
     return mat
 
 
-def remove_datablocks(blocks):
+def remove_datablocks(blocks: list) -> None:
     for block in reversed(blocks):
         if isinstance(block, bpy.types.Material):
             for g in [g for g in bpy.data.node_groups if g.get("npr_material") == block.name]:

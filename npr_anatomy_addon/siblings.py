@@ -16,11 +16,12 @@ package, so there is no cycle.
 from __future__ import annotations
 
 import importlib
+from typing import Any
 
 _ROOT = __package__.rpartition(".")[0]
 
 
-def sibling(name: str):
+def sibling(name: str) -> Any:
     """Import ``shader_nodes`` (or one of its modules: ``sibling("shader_nodes.material")``)."""
     return importlib.import_module(f"{_ROOT}.{name}" if _ROOT else name)
 
@@ -30,6 +31,6 @@ schema = sibling("shader_nodes.schema")
 styles = sibling("shader_nodes.styles")
 
 
-def nodes(module: str):
+def nodes(module: str) -> Any:
     """A Blender-facing module of ``shader_nodes`` (imports ``bpy``): ``nodes("material")``."""
     return sibling(f"shader_nodes.{module}")

@@ -7,6 +7,7 @@ Settings classes for the config/panel, and the point algorithm as pure functions
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from .siblings import schema
 
@@ -127,7 +128,7 @@ def _drop_collinear(pts: list[TFPoint]) -> list[TFPoint]:
     return keep
 
 
-def control_points(peaks, extra_points=()) -> list[TFPoint]:
+def control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
     """Control points, sorted by density, piecewise-linear in between (what the shader evaluates).
 
     Where peaks overlap the higher one wins (the opacity is the maximum of the trapezoids, with

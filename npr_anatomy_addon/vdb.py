@@ -12,13 +12,14 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from typing import Any, Callable
 
 import numpy as np
 
 _SLAB = 8  # z-slices per copyFromArray call: keeps the GIL free often enough for Blender's UI
 
 
-def openvdb_module():
+def openvdb_module() -> Any:
     try:
         import openvdb  # inside Blender
     except ImportError:
@@ -68,7 +69,7 @@ def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0):
             progress.check()
 
 
-def write_vdb(path, grids, metadata: dict | None = None, progress=None) -> str:
+def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Callable | None = None) -> str:
     """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path.
 
     The file appears only when complete (written to a temporary name in the same folder, then
@@ -111,7 +112,7 @@ def write_vdb(path, grids, metadata: dict | None = None, progress=None) -> str:
     return path
 
 
-def read_vdb_metadata(path) -> dict:
+def read_vdb_metadata(path: str) -> dict:
     vdb = openvdb_module()
     meta = vdb.readMetadata(os.fspath(path))
     return json.loads(meta.get("npr_anatomy", "{}")) if "npr_anatomy" in meta else {}

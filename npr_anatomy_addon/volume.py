@@ -18,6 +18,7 @@ Conventions
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, Callable
 
 import numpy as np
 
@@ -34,18 +35,18 @@ class Progress:
     progress event).
     """
 
-    def __init__(self, callback=None):
+    def __init__(self, callback: Callable | None = None) -> None:
         self.fraction = 0.0
         self.message = ""
         self.cancelled = False
         self._callback = callback
         self._span = (0.0, 1.0)
 
-    def stage(self, start: float, end: float, message: str):
+    def stage(self, start: float, end: float, message: str) -> None:
         self._span = (start, end)
         self.update(0.0, message)
 
-    def update(self, local: float, message: str | None = None):
+    def update(self, local: float, message: str | None = None) -> None:
         a, b = self._span
         self.fraction = a + (b - a) * max(0.0, min(1.0, local))
         if message is not None:
@@ -53,14 +54,14 @@ class Progress:
         if self._callback is not None:
             self._callback(self.fraction, self.message)
 
-    def cancel(self):
+    def cancel(self) -> None:
         self.cancelled = True
 
-    def check(self):
+    def check(self) -> None:
         if self.cancelled:
             raise Cancelled()
 
-    def watch_filter(self, filt):
+    def watch_filter(self, filt: Any) -> Any:
         """Report a SimpleITK filter's progress and abort it when cancelled."""
         import SimpleITK as sitk
 
@@ -82,13 +83,13 @@ class IntensityMapping:
     high: float
     unit: str = ""     # "HU" for calibrated CT, "" for scanner units
 
-    def to_density(self, value):
+    def to_density(self, value: Any) -> float:
         return np.clip((np.asarray(value, dtype=np.float64) - self.low) / (self.high - self.low), 0.0, 1.0)
 
-    def to_original(self, density):
+    def to_original(self, density: float) -> Any:
         return self.low + np.asarray(density, dtype=np.float64) * (self.high - self.low)
 
-    def to_dict(self):
+    def to_dict(self) -> dict:
         return {"mode": self.mode, "low": self.low, "high": self.high, "unit": self.unit}
 
 
@@ -120,7 +121,7 @@ class VolumeGrids:
     normal_filtered: np.ndarray | None = None    # normals of the filtered density
 
 
-def index_to_patient(image) -> np.ndarray:
+def index_to_patient(image: Any) -> np.ndarray:
     """4x4 (column vectors): LPS millimetres = M @ (x, y, z, 1) for ITK voxel index (x, y, z)."""
     d = np.array(image.GetDirection(), dtype=np.float64).reshape(3, 3)
     s = np.array(image.GetSpacing(), dtype=np.float64)
@@ -130,7 +131,7 @@ def index_to_patient(image) -> np.ndarray:
     return m
 
 
-def patient_to_object(image, settings: ImportSettings) -> np.ndarray:
+def patient_to_object(image: Any, settings: ImportSettings) -> np.ndarray:
     """4x4: object space = scale * (LPS - centre), centre = 0 when keep_origin."""
     m = np.eye(4) * settings.scale
     m[3, 3] = 1.0
@@ -140,7 +141,7 @@ def patient_to_object(image, settings: ImportSettings) -> np.ndarray:
     return m
 
 
-def patient_bounds(image) -> np.ndarray:
+def patient_bounds(image: Any) -> np.ndarray:
     """(2, 3) min/max corners, in LPS mm, of the box covered by the voxels (half a voxel beyond centres)."""
     m = index_to_patient(image)
     size = np.array(image.GetSize(), dtype=np.float64)

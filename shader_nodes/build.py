@@ -4,11 +4,13 @@ accepted wherever an input goes."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import bpy
 
 
 class TreeBuilder:
-    def __init__(self, tree):
+    def __init__(self, tree: bpy.types.NodeTree) -> None:
         self.tree = tree
         self.nodes = tree.nodes
         self.links = tree.links
@@ -16,11 +18,11 @@ class TreeBuilder:
         self._row = 0
 
     # layout: callers move to a new column with ``column()``; nodes stack downwards
-    def column(self):
+    def column(self) -> None:
         self._col += 1
         self._row = 0
 
-    def node(self, idname, name=None, **props):
+    def node(self, idname: str, name: str | None = None, **props) -> bpy.types.Node:
         n = self.nodes.new(idname)
         if name:
             n.name = n.label = name
@@ -30,7 +32,7 @@ class TreeBuilder:
         self._row += 1
         return n
 
-    def feed(self, socket, value):
+    def feed(self, socket: bpy.types.NodeSocket, value: Any) -> None:
         """Link ``value`` into ``socket`` when it is a socket, else set it as the socket's value."""
         if isinstance(value, bpy.types.NodeSocket):
             self.links.new(value, socket)
@@ -39,7 +41,8 @@ class TreeBuilder:
                 value = (*value, 1.0)
             socket.default_value = value
 
-    def math(self, op, a, b=0.0, c=None, clamp=False, name=None):
+    def math(self, op: str, a: Any, b: Any = 0.0, c: Any = None, clamp: bool = False,
+             name: str | None = None) -> bpy.types.NodeSocket:
         n = self.node("ShaderNodeMath", name, operation=op, use_clamp=clamp)
         self.feed(n.inputs[0], a)
         self.feed(n.inputs[1], b)
@@ -47,7 +50,7 @@ class TreeBuilder:
             self.feed(n.inputs[2], c)
         return n.outputs[0]
 
-    def vmath(self, op, a, b=None, c=None, scale=None, name=None):
+    def vmath(self, op: str, a: Any, b: Any = None, c: Any = None, scale: Any = None, name: str | None = None) -> Any:
         n = self.node("ShaderNodeVectorMath", name, operation=op)
         self.feed(n.inputs[0], a)
         if b is not None:
@@ -58,7 +61,8 @@ class TreeBuilder:
             self.feed(n.inputs["Scale"], scale)
         return n.outputs["Value"] if op in ("DOT_PRODUCT", "LENGTH", "DISTANCE") else n.outputs["Vector"]
 
-    def mix(self, fac, a, b, data_type="RGBA", blend="MIX", clamp=False, name=None):
+    def mix(self, fac: Any, a: Any, b: Any, data_type: str = "RGBA", blend: str = "MIX", clamp: bool = False,
+            name: str | None = None) -> Any:
         n = self.node("ShaderNodeMix", name, data_type=data_type, blend_type=blend, clamp_result=clamp)
         sockets = {"RGBA": (0, 6, 7, 2), "VECTOR": (0, 4, 5, 1), "FLOAT": (0, 2, 3, 0)}[data_type]
         self.feed(n.inputs[sockets[0]], fac)
@@ -66,26 +70,26 @@ class TreeBuilder:
         self.feed(n.inputs[sockets[2]], b)
         return n.outputs[sockets[3]]
 
-    def combine(self, x, y, z, name=None):
+    def combine(self, x: Any, y: Any, z: Any, name: str | None = None) -> Any:
         n = self.node("ShaderNodeCombineXYZ", name)
         for s, v in zip(n.inputs, (x, y, z)):
             self.feed(s, v)
         return n.outputs[0]
 
-    def smoothstep(self, value, lo, hi, name=None):
+    def smoothstep(self, value: Any, lo: float, hi: float, name: str | None = None) -> bpy.types.NodeSocket:
         n = self.node("ShaderNodeMapRange", name, interpolation_type="SMOOTHSTEP", clamp=True)
         self.feed(n.inputs["Value"], value)
         self.feed(n.inputs["From Min"], lo)
         self.feed(n.inputs["From Max"], hi)
         return n.outputs["Result"]
 
-    def value(self, v, name=None):
+    def value(self, v: float, name: str | None = None) -> bpy.types.NodeSocket:
         n = self.node("ShaderNodeValue", name)
         n.outputs[0].default_value = v
         return n.outputs[0]
 
 
-def new_group(name: str, inputs, outputs):
+def new_group(name: str, inputs: list, outputs: list) -> tuple:
     """A shader node group with the given (name, socket_type, default) inputs and (name, type) outputs."""
     tree = bpy.data.node_groups.new(name, "ShaderNodeTree")
     for sock_name, sock_type, default in inputs:
@@ -103,7 +107,8 @@ def new_group(name: str, inputs, outputs):
     return tree, gin, gout
 
 
-def add_driver(socket, id_type: str, target, path: str, expression: str | None = None, extra=()):
+def add_driver(socket: bpy.types.NodeSocket, id_type: str, target: Any, path: str, expression: str | None = None,
+               extra: tuple = ()) -> Any:
     """Drive ``socket.default_value`` by ``target``'s property ``path`` (variable ``a``; ``extra``:
     more (name, path) variables of the same target for ``expression``)."""
     socket.driver_remove("default_value")
@@ -122,7 +127,7 @@ def add_driver(socket, id_type: str, target, path: str, expression: str | None =
     return fc
 
 
-def set_socket(socket, value):
+def set_socket(socket: bpy.types.NodeSocket, value: Any) -> None:
     """Set a socket's value only when it differs (colours take 3 or 4 components)."""
     if socket.type == "RGBA":
         value = (*value, 1.0) if len(value) == 3 else tuple(value)

@@ -28,7 +28,8 @@ def _clear(tree):
         tree.nodes.remove(node)
 
 
-def build_dvr_material(name: str, points, opacity_scale: float, scale: float, material=None):
+def build_dvr_material(name: str, points: list, opacity_scale: float, scale: float,
+                       material: bpy.types.Material | None = None) -> bpy.types.Material:
     """Create (or rebuild in place) the DVR material.
 
     ``points``: iterable of objects with ``density``, ``color`` (r, g, b) and ``opacity`` (the
@@ -88,7 +89,7 @@ def build_dvr_material(name: str, points, opacity_scale: float, scale: float, ma
     return mat
 
 
-def set_transfer_function(ramp, points):
+def set_transfer_function(ramp: bpy.types.ColorRamp, points: list) -> None:
     """Make a ColorRamp hold exactly the transfer function's control points (colour + alpha = opacity)."""
     ramp.interpolation = "LINEAR"
     ramp.color_mode = "RGB"
@@ -109,7 +110,7 @@ def set_transfer_function(ramp, points):
         elements.new(pos).color = color
 
 
-def update_dvr_material(mat, points, opacity_scale: float, scale: float):
+def update_dvr_material(mat: bpy.types.Material, points: list, opacity_scale: float, scale: float) -> None:
     """Change the transfer function and opacity scale in place (node values only)."""
     tree = mat.node_tree
     set_transfer_function(tree.nodes[DVR_NODE_NAMES["tf"]].color_ramp, points)

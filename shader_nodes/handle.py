@@ -8,7 +8,12 @@ updates (``material``, ``lighting``), outputs (EXR layer variants) and tests rea
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from .styles import filtered
+
+if TYPE_CHECKING:
+    import bpy
 
 # The node names of the material's public nodes (the builder and this handle share them).
 TRANSFER_FUNCTION = "NPR Transfer Function"
@@ -41,97 +46,75 @@ def emission_name(i: int) -> str:
     return f"NPR Emission {i}"
 
 
+def _node(name: str, doc: str) -> property:
+    return property(lambda self: self.nodes[name], doc=doc)
+
+
+def _value(name: str, doc: str) -> property:
+    return property(lambda self: self.nodes[name].outputs[0], doc=doc)
+
+
 class NprMaterial:
     """The nodes of one NPR material (``mat``)."""
 
-    def __init__(self, mat):
+    resolution = _node(RESOLUTION, "Combine XYZ of the render size (driven by the scene)")
+    scan_centre = _node(SCAN_CENTRE, "Combine XYZ of the scan's centre (object space)")
+    scan_radius = _node(SCAN_RADIUS, "Combine XYZ whose x is the scan's radius (object space)")
+    headlight = _node(HEADLIGHT, "Combine XYZ of the headlight direction (camera space)")
+    light_axis = _node(LIGHT_AXIS, "Combine XYZ of a sun's axis (driven by the light object)")
+    light_position = _node(LIGHT_POSITION, "Combine XYZ of a light's position (driven by the light object)")
+    light_is_point = _value(LIGHT_IS_POINT, "1: the light object shines from its position, 0: along its axis")
+    use_light_object = _value(USE_LIGHT_OBJECT, "1: lit by the light object, 0: by the headlight")
+    opacity_scale = _value(OPACITY_SCALE, "The extinction per Blender unit at opacity 1")
+    extinction = property(lambda self: self.nodes[EXTINCTION].outputs[0],
+                          doc="The per-sample extinction that emission and absorption share")
+
+    def __init__(self, mat: Any) -> None:
         self.material = mat
         self.tree = mat.node_tree
         self.nodes = self.tree.nodes
 
     @staticmethod
-    def is_npr(mat) -> bool:
+    def is_npr(mat: Any) -> bool:
         return mat is not None and mat.node_tree is not None and TRANSFER_FUNCTION in mat.node_tree.nodes
 
     @property
-    def transfer_function(self):
+    def transfer_function(self) -> Any:
         """The ColorRamp of the transfer function."""
         return self.nodes[TRANSFER_FUNCTION].color_ramp
 
     @property
-    def opacity_scale(self):
-        """The extinction per Blender unit at opacity 1 (a Value node's output socket)."""
-        return self.nodes[OPACITY_SCALE].outputs[0]
-
-    @property
-    def extinction(self):
-        """The per-sample extinction (output socket) that emission and absorption share."""
-        return self.nodes[EXTINCTION].outputs[0]
-
-    @property
-    def view_distance(self):
+    def view_distance(self) -> Any:
         return self.nodes[CAMERA].outputs["View Distance"]
 
     @property
     def level_count(self) -> int:
         return sum(1 for nd in self.nodes if nd.name.startswith("NPR Level ") and nd.type == "GROUP")
 
-    def level(self, i: int):
+    def level(self, i: int) -> bpy.types.ShaderNodeGroup:
         """Level ``i``'s group node (its inputs are the style's parameters)."""
         return self.nodes[level_name(i)]
 
-    def weight(self, i: int):
+    def weight(self, i: int) -> Any:
         """The smoothstep node of level ``i``'s threshold (None for the last level)."""
         return self.nodes.get(weight_name(i))
 
     def emissions(self) -> list:
         return [nd for nd in self.nodes if nd.name.startswith("NPR Emission ")]
 
-    def filtered_use(self, i: int):
+    def filtered_use(self, i: int) -> Any:
         """Level ``i``'s 3D-filtered switch (Value node), None without a filtered grid."""
         return self.nodes.get(filtered.use_name(i))
 
-    def filtered_range(self, i: int):
+    def filtered_range(self, i: int) -> tuple:
         lo, hi = filtered.range_names(i)
         return self.nodes.get(lo), self.nodes.get(hi)
-
-    @property
-    def resolution(self):
-        return self.nodes[RESOLUTION]
-
-    @property
-    def scan_centre(self):
-        return self.nodes[SCAN_CENTRE]
-
-    @property
-    def scan_radius(self):
-        return self.nodes[SCAN_RADIUS]
-
-    @property
-    def headlight(self):
-        return self.nodes[HEADLIGHT]
-
-    @property
-    def light_axis(self):
-        return self.nodes[LIGHT_AXIS]
-
-    @property
-    def light_position(self):
-        return self.nodes[LIGHT_POSITION]
-
-    @property
-    def light_is_point(self):
-        return self.nodes[LIGHT_IS_POINT].outputs[0]
-
-    @property
-    def use_light_object(self):
-        return self.nodes[USE_LIGHT_OBJECT].outputs[0]
 
     @property
     def has_aux(self) -> bool:
         return bool(self.tree.get(AUX_KEY, 0))
 
     @property
-    def layer_mode(self):
+    def layer_mode(self) -> Any:
         """The View Layer attribute node the auxiliary branch reads (None without it)."""
         return self.nodes.get(LAYER_MODE)

@@ -17,7 +17,7 @@ def texture_path(texture: str) -> str:
     return bpy.path.abspath(texture)
 
 
-def load_image(texture: str):
+def load_image(texture: str) -> bpy.types.Image:
     """The image for a texture name (shipped) or path (the user's); loaded once, packed."""
     path = texture_path(texture)
     if not os.path.isfile(path):

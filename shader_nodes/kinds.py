@@ -6,6 +6,7 @@ imported only inside the methods that make properties."""
 from __future__ import annotations
 
 import dataclasses
+from typing import Any, Callable
 
 from . import schema
 
@@ -17,32 +18,32 @@ class Kind:
     doc: str = ""
     socket: str | bool | None = None     # node-group input name (None: derived, False: none)
 
-    def check(self, name: str, value):
+    def check(self, name: str, value: Any) -> Any:
         return value
 
-    def prop_args(self, name: str, update) -> dict:
+    def prop_args(self, name: str, update: Callable | None) -> dict:
         args = {"name": self.label or schema.label_of(name), "description": self.doc}
         if update is not None:
             args["update"] = update
         return args
 
-    def props(self, name: str, default, update, ctx) -> dict:
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         raise NotImplementedError
 
-    def read(self, pg, name: str):
+    def read(self, pg: Any, name: str) -> Any:
         return getattr(pg, name)
 
-    def write(self, pg, name: str, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         schema.set_if_changed(pg, name, value)
 
-    def draw(self, layout, pg, name: str):
+    def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.prop(pg, name)
 
     # node-group inputs (styles and level parts)
-    def sockets(self, name: str, default, prefix: str) -> list:
+    def sockets(self, name: str, default: Any, prefix: str) -> list:
         return []
 
-    def socket_values(self, name: str, value, prefix: str) -> dict:
+    def socket_values(self, name: str, value: Any, prefix: str) -> dict:
         return {}
 
     def socket_name(self, name: str, prefix: str) -> str:
@@ -60,10 +61,10 @@ class Num(Kind):
     doc: str = ""
     socket: str | bool | None = None
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         return schema.number(name, value, self.lo, self.hi)
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import FloatProperty
 
         extra = {"subtype": "FACTOR"} if (self.lo, self.hi) == (0.0, 1.0) else {}
@@ -72,10 +73,10 @@ class Num(Kind):
         return {name: FloatProperty(default=default, min=self.lo, max=self.hi, **extra,
                                     **self.prop_args(name, update))}
 
-    def sockets(self, name, default, prefix):
+    def sockets(self, name: str, default: Any, prefix: str) -> list:
         return [] if self.socket is False else [(self.socket_name(name, prefix), "NodeSocketFloat", float(default))]
 
-    def socket_values(self, name, value, prefix):
+    def socket_values(self, name: str, value: Any, prefix: str) -> dict:
         return {} if self.socket is False else {self.socket_name(name, prefix): float(value)}
 
 
@@ -86,12 +87,12 @@ class Int(Kind):
     label: str | None = None
     doc: str = ""
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int) or not self.lo <= value <= self.hi:
             raise schema.LookError(f"{name}: expected a whole number from {self.lo} to {self.hi}, got {value!r}")
         return value
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import IntProperty
 
         return {name: IntProperty(default=default, min=self.lo, max=self.hi, **self.prop_args(name, update))}
@@ -103,25 +104,25 @@ class Colour(Kind):
     doc: str = ""
     socket: str | bool | None = None
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         return schema.colour_value(name, value)
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import FloatVectorProperty
 
         return {name: FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR",
                                           **self.prop_args(name, update))}
 
-    def read(self, pg, name):
+    def read(self, pg: Any, name: str) -> Any:
         return tuple(getattr(pg, name))
 
-    def write(self, pg, name, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         schema.set_if_changed(pg, name, list(value))
 
-    def sockets(self, name, default, prefix):
+    def sockets(self, name: str, default: Any, prefix: str) -> list:
         return [] if self.socket is False else [(self.socket_name(name, prefix), "NodeSocketColor", tuple(default))]
 
-    def socket_values(self, name, value, prefix):
+    def socket_values(self, name: str, value: Any, prefix: str) -> dict:
         return {} if self.socket is False else {self.socket_name(name, prefix): tuple(value)}
 
 
@@ -130,12 +131,12 @@ class Flag(Kind):
     label: str | None = None
     doc: str = ""
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, bool):
             raise schema.LookError(f"{name}: expected true or false, got {value!r}")
         return value
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import BoolProperty
 
         return {name: BoolProperty(default=default, **self.prop_args(name, update))}
@@ -152,12 +153,12 @@ class Choice(Kind):
     doc: str = ""
     docs: dict | None = None        # option -> tooltip
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if value not in self.options:
             raise schema.LookError(f"{name}: {value!r} is not one of {', '.join(self.options)}")
         return value
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import EnumProperty
 
         docs = self.docs or {}
@@ -172,12 +173,12 @@ class Text(Kind):
     label: str | None = None
     doc: str = ""
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, str) or (self.required and not value):
             raise schema.LookError(f"{name}: expected a {'non-empty ' if self.required else ''}string, got {value!r}")
         return value
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import StringProperty
 
         return {name: StringProperty(default=default, **self.prop_args(name, update))}
@@ -206,14 +207,14 @@ class Vector(Kind):
     count_doc: str = ""
     socket: str | bool | None = None
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, (list, tuple)) or not self.min_len <= len(value) <= self.size:
             n = f"{self.size}" if self.min_len == self.size else f"{self.min_len} to {self.size}"
             raise schema.LookError(f"{name}: expected {n} numbers, got {value!r}")
         vals = [schema.number(name, v, self.lo, self.hi) for v in value]
         return tuple(vals) if self.as_tuple else vals
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import FloatVectorProperty, IntProperty
 
         padded = list(default) + [default[-1]] * (self.size - len(default))
@@ -226,20 +227,20 @@ class Vector(Kind):
             out[cname] = IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
         return out
 
-    def read(self, pg, name):
+    def read(self, pg: Any, name: str) -> Any:
         vals = list(getattr(pg, name))
         if self.count:
             cname, _, _, shift = self.count
             vals = vals[: getattr(pg, cname) + shift]
         return tuple(vals) if self.as_tuple else vals
 
-    def write(self, pg, name, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         schema.set_if_changed(pg, name, list(value) + [value[-1]] * (self.size - len(value)))
         if self.count:
             cname, _, _, shift = self.count
             schema.set_if_changed(pg, cname, len(value) - shift)
 
-    def draw(self, layout, pg, name):
+    def draw(self, layout: Any, pg: Any, name: str) -> None:
         if not self.count:
             layout.prop(pg, name)
             return
@@ -249,12 +250,12 @@ class Vector(Kind):
         for i in range(getattr(pg, cname) + shift):
             sub.prop(pg, name, index=i, text=f"{(self.label or schema.label_of(name)).rstrip('s')} {i + 1}")
 
-    def sockets(self, name, default, prefix):
+    def sockets(self, name: str, default: Any, prefix: str) -> list:
         if self.socket is False:
             return []
         return [(s, "NodeSocketFloat", v) for s, v in self.socket_values(name, default, prefix).items()]
 
-    def socket_values(self, name, value, prefix):
+    def socket_values(self, name: str, value: Any, prefix: str) -> dict:
         if self.socket is False:
             return {}
         base = self.socket_name(name, prefix)
@@ -273,12 +274,12 @@ class Texture(Kind):
 
     CUSTOM = "CUSTOM"
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, str) or not value:
             raise schema.LookError(f"{name}: expected one of {', '.join(self.options)} or an image path, got {value!r}")
         return value
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import EnumProperty, StringProperty
 
         args = self.prop_args(name, update)
@@ -287,18 +288,18 @@ class Texture(Kind):
                                                description="Image file used when the texture is 'Image file'",
                                                **({"update": update} if update else {}))}
 
-    def read(self, pg, name):
+    def read(self, pg: Any, name: str) -> Any:
         value = getattr(pg, name)
         return getattr(pg, name + "_path") if value == self.CUSTOM else value
 
-    def write(self, pg, name, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         if value in self.options:
             schema.set_if_changed(pg, name, value)
         else:
             schema.set_if_changed(pg, name + "_path", value)
             schema.set_if_changed(pg, name, self.CUSTOM)
 
-    def draw(self, layout, pg, name):
+    def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.template_icon_view(pg, name, show_labels=True, scale=5.0)
         if getattr(pg, name) == self.CUSTOM:
             layout.prop(pg, name + "_path")
@@ -313,23 +314,23 @@ class ImageSize(Kind):
     label: str | None = None
     doc: str = "Image width and height in pixels"
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if (not isinstance(value, (list, tuple)) or len(value) != 2
                 or not all(isinstance(v, int) and not isinstance(v, bool) and self.lo <= v <= self.hi for v in value)):
             raise schema.LookError(f"{name}: expected [width, height] in pixels ({self.lo} to {self.hi}), "
                                    f"got {value!r}")
         return list(value)
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import IntVectorProperty
 
         return {name: IntVectorProperty(default=default, size=2, min=self.lo, max=self.hi,
                                         **self.prop_args(name, update))}
 
-    def read(self, pg, name):
+    def read(self, pg: Any, name: str) -> Any:
         return list(getattr(pg, name))
 
-    def write(self, pg, name, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         schema.set_if_changed(pg, name, list(value))
 
 
@@ -340,10 +341,10 @@ class Background(Kind):
     label: str | None = None
     doc: str = "Transparent background (for compositing), or a colour"
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         return value if value == "TRANSPARENT" else schema.colour_value(name, value)
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import BoolProperty, FloatVectorProperty
 
         upd = {"update": update} if update else {}
@@ -353,15 +354,15 @@ class Background(Kind):
                                                         min=0.0, max=1.0, subtype="COLOR", **upd,
                                                         description="Background colour of the image")}
 
-    def read(self, pg, name):
+    def read(self, pg: Any, name: str) -> Any:
         return "TRANSPARENT" if pg.transparent else tuple(pg.background_color)
 
-    def write(self, pg, name, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         schema.set_if_changed(pg, "transparent", value == "TRANSPARENT")
         if value != "TRANSPARENT":
             schema.set_if_changed(pg, "background_color", list(value))
 
-    def draw(self, layout, pg, name):
+    def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.prop(pg, "transparent")
         if not pg.transparent:
             layout.prop(pg, "background_color")

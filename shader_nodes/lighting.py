@@ -3,12 +3,14 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import bpy
 
 from .build import add_driver, set_socket
 
 
-def light_object(lighting):
+def light_object(lighting: Any) -> Any:
     """The light object a ``Lighting`` names (None for the headlight); ValueError if it is missing."""
     light = bpy.data.objects.get(lighting.light) if lighting.mode == "OBJECT" else None
     if lighting.mode == "OBJECT" and (light is None or light.type != "LIGHT"):
@@ -16,7 +18,7 @@ def light_object(lighting):
     return light
 
 
-def build_light(b, geo, names):
+def build_light(b: Any, geo: Any, names: Any) -> Any:
     """The unit light direction per sample: headlight (a fixed direction in camera space, +Z into
     the scene, so it follows the view) or a light object (sun: its +Z axis; others: towards it)."""
     sun = b.combine(0.0, 0.0, 1.0, name=names.LIGHT_AXIS)
@@ -32,7 +34,7 @@ def build_light(b, geo, names):
     return b.vmath("NORMALIZE", b.mix(use_obj, head.outputs[0], l_obj, data_type="VECTOR"))
 
 
-def apply_lighting(handle, lighting):
+def apply_lighting(handle: Any, lighting: Any) -> None:
     """Point the material's light at ``lighting`` (drivers follow a light object as it moves)."""
     light = light_object(lighting)
     set_socket(handle.use_light_object, 1.0 if light else 0.0)

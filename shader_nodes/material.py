@@ -24,11 +24,12 @@ from __future__ import annotations
 
 import json
 import math
+from typing import Any
 
 import bpy
 
 from . import handle as names
-from .aux import build_aux, needs_aux
+from .aux_layers import build_aux, needs_aux
 from .build import TreeBuilder, add_driver, new_group, set_socket
 from .dvr import set_transfer_function
 from .handle import NprMaterial
@@ -41,13 +42,13 @@ from .styles import COMMON_INPUTS, PARTS, filtered
 # --------------------------------------------------------------------------------------------
 
 
-def level_structure(level) -> str:
+def level_structure(level: Any) -> str:
     """What a level group's nodes depend on: its style and which level parts are on (parts that
     are off are left out of the group: no cost per sample). Everything else is a socket value."""
     return "|".join([level.shading] + [p.structure(getattr(level, p.attr)) for p in PARTS])
 
 
-def level_values(level) -> dict:
+def level_values(level: Any) -> dict:
     """Socket name -> value for a level group node, from a ``LevelStyle``."""
     vals = {}
     for part in PARTS:
@@ -56,11 +57,11 @@ def level_values(level) -> dict:
     return vals
 
 
-def level_inputs(level) -> list:
+def level_inputs(level: Any) -> list:
     return COMMON_INPUTS + [s for p in PARTS for s in p.sockets()] + level.style.sockets()
 
 
-def build_level_group(name: str, level):
+def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
     """Node group of one level's style stack: shading -> each level part in turn."""
     tree, gi, go = new_group(name, level_inputs(level), [("Color", "NodeSocketColor")])
     tree[names.STYLE_KEY] = level_structure(level)
@@ -186,7 +187,8 @@ def _empty_tree(mat):
     return tree
 
 
-def build_npr_material(name: str, look, meta: dict, scene=None, material=None):
+def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene = None,
+                       material: bpy.types.Material | None = None) -> bpy.types.Material:
     """Create (or rebuild in place) the NPR material of a scan from a look and import metadata."""
     mat = material or bpy.data.materials.new(name)
     tree = _empty_tree(mat)
@@ -281,7 +283,7 @@ def _apply_level(h, mat, i, level) -> bool:
     return rebuilt
 
 
-def update_npr_material(mat, look, meta: dict, parts=None):
+def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: set | None = None) -> bpy.types.Material:
     """Apply ``look`` to a material built by :func:`build_npr_material`.
 
     Parameter changes set node values only; a level whose style or parts changed gets its group

@@ -8,11 +8,13 @@
                                                         where the mask says -> background -> out
 
 The auxiliary images come from the same material: it reads the view layer's ``npr_layer_mode``
-(``shader_nodes.aux``), so one render of the scene renders every layer the stack needs.
+(``shader_nodes.aux_layers``), so one render of the scene renders every layer the stack needs.
 Plain values in, a node tree out; ``npr_anatomy_addon.scene.setup_post`` wires it to a scene.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import bpy
 
@@ -79,7 +81,8 @@ class _C:
         return n.outputs[0]
 
 
-def build_post_tree(name: str, post, background, layers: dict, tree=None):
+def build_post_tree(name: str, post: Any, background: Any, layers: dict,
+                    tree: bpy.types.NodeTree | None = None) -> bpy.types.NodeTree:
     """Compositor tree for ``post`` (a ``look.PostStack``): each effect of the registry
     (``effects.EFFECTS``) that is on, in stack order. ``layers``: view-layer names for "BEAUTY",
     and (when the stack needs them) "FOCUS_MASK", "AUX"; ``background``: "TRANSPARENT" or an

@@ -37,7 +37,7 @@ def prefixed(prefix: str, exc: LookError) -> LookError:
     return LookError(f"{prefix}.{exc}" if prefix else str(exc))
 
 
-def number(name: str, value, lo: float = -math.inf, hi: float = math.inf) -> float:
+def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise LookError(f"{name}: expected a number, got {value!r}")
     if not lo <= value <= hi:
@@ -45,7 +45,7 @@ def number(name: str, value, lo: float = -math.inf, hi: float = math.inf) -> flo
     return float(value)
 
 
-def colour_value(name: str, value) -> tuple:
+def colour_value(name: str, value: Any) -> tuple:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise LookError(f"{name}: expected a colour of 3 components (r, g, b), got {value!r}")
     return tuple(number(name, c, 0.0, 1.0) for c in value)
@@ -61,7 +61,7 @@ def _same(current, value) -> bool:
     return current == value
 
 
-def set_if_changed(pg, name: str, value):
+def set_if_changed(pg: Any, name: str, value: Any) -> None:
     """Set a property only when it differs (each set fires an update and an undo step)."""
     if not _same(getattr(pg, name), value):
         setattr(pg, name, value)
@@ -81,7 +81,7 @@ class Nested(Kind):
     label: str | None = None
     doc: str = ""
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         name = self.where or name
         if isinstance(value, dict):
             return from_dict(self.cls, value, name)
@@ -92,18 +92,18 @@ class Nested(Kind):
         except LookError as exc:
             raise prefixed(name, exc) from None
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import PointerProperty
 
         return {name: PointerProperty(type=ctx.group(self.cls, self.section))}
 
-    def read(self, pg, name):
+    def read(self, pg: Any, name: str) -> Any:
         return to_settings(getattr(pg, name), self.cls)
 
-    def write(self, pg, name, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         write_settings(getattr(pg, name), value, ctx)
 
-    def draw(self, layout, pg, name):
+    def draw(self, layout: Any, pg: Any, name: str) -> None:
         pass
 
 
@@ -117,21 +117,21 @@ class Items(Kind):
     label: str | None = None
     doc: str = ""
 
-    def check(self, name, value):
+    def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, (list, tuple)) or not self.lo <= len(value) <= self.hi:
             what = "levels" if name == "levels" else "items"
             raise LookError(f"{name}: expected {self.lo} to {self.hi} {what}, got {value!r}")
         return [Nested(self.cls).check(f"{name}[{i}]", item) for i, item in enumerate(value)]
 
-    def props(self, name, default, update, ctx):
+    def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import CollectionProperty
 
         return {name: CollectionProperty(type=ctx.group(self.cls, None))}
 
-    def read(self, pg, name):
+    def read(self, pg: Any, name: str) -> Any:
         return [to_settings(item, self.cls) for item in getattr(pg, name)]
 
-    def write(self, pg, name, value, ctx):
+    def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         coll = getattr(pg, name)
         while len(coll) > len(value):
             coll.remove(len(coll) - 1)
@@ -140,7 +140,7 @@ class Items(Kind):
         for item, v in zip(coll, value):
             write_settings(item, v, ctx)
 
-    def draw(self, layout, pg, name):
+    def draw(self, layout: Any, pg: Any, name: str) -> None:
         pass
 
 # --------------------------------------------------------------------------------------------
@@ -169,7 +169,7 @@ def flag(default: bool, doc: str = "", **kw) -> Any:
     return _f(default, Flag(doc=doc, **kw))
 
 
-def choice(default: str, options, doc: str = "", **kw) -> Any:
+def choice(default: str, options: tuple, doc: str = "", **kw) -> Any:
     return _f(default, Choice(tuple(options), doc=doc, **kw))
 
 
@@ -181,7 +181,7 @@ def vector(factory: Callable, size: int, lo: float, hi: float, doc: str = "", **
     return _f(factory, Vector(size, lo, hi, doc=doc, **kw), factory=True)
 
 
-def texture(default: str, options, doc: str = "", **kw) -> Any:
+def texture(default: str, options: tuple, doc: str = "", **kw) -> Any:
     return _f(default, Texture(tuple(options), doc=doc, **kw))
 
 
@@ -221,7 +221,7 @@ def kind_of(cls, name: str) -> Kind:
 # Settings classes
 # --------------------------------------------------------------------------------------------
 
-def validate(obj):
+def validate(obj: Any) -> Any:
     """Check and normalise every field of ``obj`` by its kind, then the class's own ``rules()``."""
     for name, kind in kinds(type(obj)):
         setattr(obj, name, kind.check(name, getattr(obj, name)))
@@ -231,7 +231,7 @@ def validate(obj):
     return obj
 
 
-def from_dict(cls, data, where: str = ""):
+def from_dict(cls, data: Any, where: str = "") -> Any:
     """A validated ``cls`` from a table; unknown keys and bad values raise LookError naming them."""
     if not isinstance(data, dict):
         raise LookError(f"{where}: expected a table of settings, got {type(data).__name__}")
@@ -251,17 +251,17 @@ def from_dict(cls, data, where: str = ""):
 class Settings:
     """Mixin of every settings dataclass: validate, to_dict / from_dict, copy."""
 
-    def validate(self):
+    def validate(self) -> Any:
         return validate(self)
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data, where: str = ""):
+    def from_dict(cls, data: Any, where: str = "") -> Any:
         return from_dict(cls, data, where)
 
-    def copy(self):
+    def copy(self) -> Any:
         return from_dict(type(self), self.to_dict())
 
 
@@ -269,18 +269,18 @@ class Settings:
 # Settings <-> Blender property groups (the Blender side calls these with its own ``ctx``)
 # --------------------------------------------------------------------------------------------
 
-def to_settings(pg, cls):
+def to_settings(pg: Any, cls: type) -> Any:
     """The settings ``cls`` with the values of property group ``pg`` (not validated)."""
     return cls(**{name: kind.read(pg, name) for name, kind in kinds(cls)})
 
 
-def write_settings(pg, data, ctx=None):
+def write_settings(pg: Any, data: Any, ctx: Any = None) -> None:
     """Write settings ``data`` into property group ``pg`` (only the values that differ)."""
     for name, kind in kinds(type(data)):
         kind.write(pg, name, getattr(data, name), ctx)
 
 
-def make_props(cls, update, ctx) -> dict:
+def make_props(cls, update: Callable | None, ctx: Any) -> dict:
     """Blender property annotations for every field of ``cls``."""
     defaults = cls()
     ann = {}
@@ -289,7 +289,7 @@ def make_props(cls, update, ctx) -> dict:
     return ann
 
 
-def draw_settings(layout, pg, cls, skip=()):
+def draw_settings(layout: Any, pg: Any, cls: type, skip: tuple = ()) -> Any:
     """One row per field of ``cls`` (as declared) for its property group ``pg``."""
     col = layout.column()
     col.use_property_split = True

@@ -16,6 +16,7 @@ from npr_anatomy_addon import scan_object
 from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.look import Look
 from npr_anatomy_addon.pipeline import prepare_volume
+from shader_nodes.handle import NprMaterial
 
 
 def _render(scene, path, size=96):
@@ -36,7 +37,7 @@ def test_add_sample_makes_a_ready_to_render_scan(addon, tmp_path):
     meta = scan_object.scan_meta(obj)
     assert meta["size"] == [64, 64, 93] and meta["mapping"]["mode"] == "PERCENTILE"
     mat = obj.data.materials[0]
-    assert mat.node_tree.nodes["NPR Transfer Function"].color_ramp.elements[0].position == 0.0
+    assert NprMaterial(mat).transfer_function.elements[0].position == 0.0
     sc = bpy.context.scene
     assert sc.camera is not None and sc.cycles.volume_biased
     assert sc.view_settings.view_transform == "Standard" and sc.render.film_transparent
@@ -95,12 +96,12 @@ def test_transfer_function_edits_node_values_only(fresh):
     look.transfer_function.extra_points = [{"density": 0.6, "color": (1, 0, 0), "opacity": 0.5}]
     scan_object.apply_look(obj, look)
     assert [n.name for n in mat.node_tree.nodes] == nodes_before
-    ramp = mat.node_tree.nodes["NPR Transfer Function"].color_ramp
+    ramp = NprMaterial(mat).transfer_function
     positions = [e.position for e in ramp.elements]
     assert positions == sorted(positions) and len(positions) == len(look.transfer_function.points())
     red = [e for e in ramp.elements if abs(e.position - 0.6) < 1e-6]
     assert red and tuple(red[0].color)[:3] == (1.0, 0.0, 0.0)
-    assert mat.node_tree.nodes["NPR Opacity Scale"].outputs[0].default_value == pytest.approx(4000.0)
+    assert NprMaterial(mat).opacity_scale.default_value == pytest.approx(4000.0)
 
 
 @pytest.mark.parametrize("scan", ["nifti", "dicom", "identity"])

@@ -162,3 +162,18 @@ def test_camera_orbit_matches_the_view_presets(fresh):
     far = (camera_mod.frame_camera(sc, obj, "LEFT").location - centre).length
     near = (camera_mod.frame_camera(sc, obj, "LEFT", zoom=2.0).location - centre).length
     assert abs(near - far / 2) < 1e-6
+
+
+def test_a_look_is_validated_once_per_render(tmp_path, monkeypatch, fresh):
+    """Validated where it enters (the config file), not again by every step of the render."""
+    from conftest import HEAD_SMALL
+
+    from npr_anatomy_addon.__main__ import main
+    from npr_anatomy_addon.look import Look
+
+    calls = []
+    rules = Look.rules
+    monkeypatch.setattr(Look, "rules", lambda self: (calls.append(1), rules(self))[1])
+    assert main(["render", BASE, "--scan", HEAD_SMALL, "--size", "24x24", "--output", str(tmp_path / "o.png"),
+                 "--cache-dir", str(tmp_path / "c")]) == 0
+    assert len(calls) == 1

@@ -65,7 +65,8 @@ INSTALL_SCRIPT = textwrap.dedent('''
     with Image.open(os.path.join(cache, "out", "turn_turntable.gif")) as im:
         out["gif_frames"] = im.n_frames
     ob.npr_anatomy.look.levels[0].shading = "TOON"            # the panel's properties drive the material
-    out["toon"] = "TOON" in ob.data.materials[0].node_tree.nodes["NPR Level 0"].node_tree.name
+    handle = sys.modules[mod + ".shader_nodes.handle"]
+    out["toon"] = "TOON" in handle.NprMaterial(ob.data.materials[0]).level(0).node_tree.name
     ob.npr_anatomy.look.post.edges.method = "SOBEL"            # the image-space stack on the scene
     ob.npr_anatomy.look.post.edges.source = "FOCUS_MASK"
     out["layers"] = [vl.name for vl in bpy.context.scene.view_layers]

@@ -13,6 +13,7 @@ from npr_anatomy_addon import scan_object
 from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.look import LevelStyle, Look, LookError
 from npr_anatomy_addon.pipeline import prepare_volume
+from shader_nodes.handle import NprMaterial
 
 
 def test_round_trip_and_named_errors():
@@ -62,16 +63,16 @@ def test_parameter_edits_set_values_and_style_switch_rebuilds_one_level(scan):
     scan_object.apply_look(scan, look)
     assert sorted(n.name for n in mat.node_tree.nodes) == nodes_before
     assert _groups(mat) == groups_before, "no level rebuilt for parameter edits"
-    bone = mat.node_tree.nodes["NPR Level 0"]
+    bone = NprMaterial(mat).level(0)
     assert bone.inputs["Contour Threshold"].default_value == pytest.approx(0.45)
     assert bone.inputs["Shininess"].default_value == pytest.approx(60.0)
-    assert mat.node_tree.nodes["NPR Level 1"].inputs["Saturation Scale"].default_value == pytest.approx(1 / 3)
+    assert NprMaterial(mat).level(1).inputs["Saturation Scale"].default_value == pytest.approx(1 / 3)
     look.levels[1].shading = "HATCHING"
     scan_object.apply_look(scan, look)
     after = _groups(mat)
     assert after[0] == groups_before[0], "the bone level's group is kept"
     assert after[1] != groups_before[1] and "HATCHING" in after[1]
-    assert "Spacing" in mat.node_tree.nodes["NPR Level 1"].inputs
+    assert "Spacing" in NprMaterial(mat).level(1).inputs
     assert len([g for g in bpy.data.node_groups if g.get("npr_material") == mat.name]) == 2, "old group removed"
 
 

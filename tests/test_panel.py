@@ -18,6 +18,7 @@ from npr_anatomy_addon import render as render_mod
 from npr_anatomy_addon.look import SHADING_STYLES, Look
 from npr_anatomy_addon.ui import panels as panel
 from npr_anatomy_addon.ui import tf_plot
+from shader_nodes.handle import NprMaterial
 from shader_nodes.material import level_values
 from shader_nodes.styles import STYLES
 
@@ -27,13 +28,13 @@ def scan(panel_scan):
     return panel_scan
 
 
-def nodes(obj):
-    return obj.data.materials[0].node_tree.nodes
+def handle(obj) -> NprMaterial:
+    return NprMaterial(obj.data.materials[0])
 
 
 def assert_level_nodes_follow(obj, i):
     look = props.read_look(obj)
-    node = nodes(obj)[f"NPR Level {i}"]
+    node = handle(obj).level(i)
     for name, value in level_values(look.levels[i]).items():
         got = node.inputs[name].default_value
         got = tuple(got)[:3] if hasattr(got, "__len__") else got
@@ -87,8 +88,8 @@ def test_every_level_property_drives_its_node_value(scan):
 
 def test_transfer_function_sliders_change_the_ramp_only(scan):
     tf = scan.npr_anatomy.look.transfer_function
-    ramp = nodes(scan)["NPR Transfer Function"].color_ramp
-    groups = {n.name: n.node_tree for n in nodes(scan) if n.type == "GROUP"}
+    ramp = handle(scan).transfer_function
+    groups = {n.name: n.node_tree for n in handle(scan).nodes if n.type == "GROUP"}
     for value in (0.0, 0.4, 1.0):
         tf.skin.opacity = value
         pts = props.read_look(scan).transfer_function.points()
@@ -98,19 +99,19 @@ def test_transfer_function_sliders_change_the_ramp_only(scan):
             assert el.color[3] == pytest.approx(p.opacity, abs=1e-5)
     assert any(el.color[3] == pytest.approx(1.0) and abs(el.position - 0.3) < 0.1 for el in ramp.elements)
     tf.opacity_scale = 5.0
-    assert nodes(scan)["NPR Opacity Scale"].outputs[0].default_value == pytest.approx(5.0 / 0.001)
+    assert handle(scan).opacity_scale.default_value == pytest.approx(5.0 / 0.001)
     # no level group was rebuilt by transfer-function edits
-    assert {n.name: n.node_tree for n in nodes(scan) if n.type == "GROUP"} == groups
+    assert {n.name: n.node_tree for n in handle(scan).nodes if n.type == "GROUP"} == groups
 
 
 def test_style_switch_rebuilds_that_level_only(scan):
     levels = scan.npr_anatomy.look.levels
-    skin_group = nodes(scan)["NPR Level 1"].node_tree
-    n_nodes = len(nodes(scan))
+    skin_group = handle(scan).level(1).node_tree
+    n_nodes = len(handle(scan).nodes)
     levels[0].shading = "TOON"
-    assert "TOON" in nodes(scan)["NPR Level 0"].node_tree.name
-    assert nodes(scan)["NPR Level 1"].node_tree == skin_group
-    assert len(nodes(scan)) == n_nodes
+    assert "TOON" in handle(scan).level(0).node_tree.name
+    assert handle(scan).level(1).node_tree == skin_group
+    assert len(handle(scan).nodes) == n_nodes
     assert_level_nodes_follow(scan, 0)
 
 
@@ -119,7 +120,7 @@ def test_threshold_in_original_units(scan):
     m = scan_object.scan_meta(scan)["mapping"]
     level.threshold_value = m["low"] + 0.55 * (m["high"] - m["low"])
     assert level.min_density == pytest.approx(0.55, abs=1e-5)
-    w = nodes(scan)["NPR Level Weight 0"]
+    w = handle(scan).weight(0)
     assert w.inputs["From Min"].default_value == pytest.approx(0.55 - 0.01, abs=1e-5)
 
 
@@ -129,14 +130,14 @@ def test_toon_tones_and_hatching_layers_follow_counts(scan):
     level.toon.bands = 3
     look = props.read_look(scan)
     assert len(look.levels[0].toon.thresholds) == 2 and len(look.levels[0].toon.tones) == 3
-    assert nodes(scan)["NPR Level 0"].inputs["Threshold 3"].default_value == 2.0   # unused band off
+    assert handle(scan).level(0).inputs["Threshold 3"].default_value == 2.0   # unused band off
     # dragging a threshold past the next one keeps them ordered instead of failing
     level.toon.thresholds[0] = 0.9
     assert props.read_look(scan).levels[0].toon.thresholds == sorted(props.read_look(scan).levels[0].toon.thresholds)
     assert props.error(scan) == ""
     level.shading = "HATCHING"
     level.hatching.layers = 2
-    assert nodes(scan)["NPR Level 0"].inputs["Hatch Threshold 3"].default_value == -1.0
+    assert handle(scan).level(0).inputs["Hatch Threshold 3"].default_value == -1.0
 
 
 def test_render_settings_and_camera_apply_to_the_scene(scan):
@@ -157,13 +158,13 @@ def test_light_object_missing_is_reported_not_raised(scan):
     lighting.light = "Nope"
     lighting.mode = "OBJECT"
     assert "Nope" in props.error(scan)
-    assert nodes(scan)["NPR Use Light Object"].outputs[0].default_value == 0.0
+    assert handle(scan).use_light_object.default_value == 0.0
     data = bpy.data.lights.new("Key", "SUN")
     light = bpy.data.objects.new("Key", data)
     bpy.context.scene.collection.objects.link(light)
     lighting.light = "Key"
     assert props.error(scan) == ""
-    assert nodes(scan)["NPR Use Light Object"].outputs[0].default_value == 1.0
+    assert handle(scan).use_light_object.default_value == 1.0
 
 
 def _render(path, size=48):
@@ -202,11 +203,11 @@ def test_undo_restores_value_and_material(scan):
     level = scan.npr_anatomy.look.levels[0]
     level.contours.threshold = 0.7
     bpy.ops.ed.undo_push(message="slider")
-    assert nodes(scan)["NPR Level 0"].inputs["Contour Threshold"].default_value == pytest.approx(0.7)
+    assert handle(scan).level(0).inputs["Contour Threshold"].default_value == pytest.approx(0.7)
     bpy.ops.ed.undo()
     obj = bpy.data.objects["headsq"]
     assert obj.npr_anatomy.look.levels[0].contours.threshold == pytest.approx(0.3)
-    assert nodes(obj)["NPR Level 0"].inputs["Contour Threshold"].default_value == pytest.approx(0.3)
+    assert handle(obj).level(0).inputs["Contour Threshold"].default_value == pytest.approx(0.3)
 
 
 def test_keyframed_skin_opacity_animates_the_material(scan):
@@ -216,7 +217,7 @@ def test_keyframed_skin_opacity_animates_the_material(scan):
     scan.keyframe_insert("npr_anatomy.look.transfer_function.skin.opacity", frame=1)
     skin.opacity = 0.8
     scan.keyframe_insert("npr_anatomy.look.transfer_function.skin.opacity", frame=11)
-    ramp = nodes(scan)["NPR Transfer Function"].color_ramp
+    ramp = handle(scan).transfer_function
 
     def skin_alpha():
         return max(el.color[3] for el in ramp.elements if el.position < 0.4)
@@ -279,10 +280,10 @@ def test_image_effects_panel_and_scene_follow_the_properties(scan):
         assert {"source", "threshold", "color", "strength", "where"} <= drawn
         assert ("width" in drawn) == (method == "DOG")
     assert "NPR Aux" in sc.view_layers and sc.view_layers["NPR Aux"]["npr_layer_mode"] == 2
-    assert nodes(scan).get("NPR Layer Mode") is not None          # the material reads the layer mode
+    assert handle(scan).layer_mode is not None          # the material reads the layer mode
     post.edges.method = post.abstraction.method = "NONE"
     assert [vl.name for vl in sc.view_layers] == ["ViewLayer"] and sc.compositing_node_group is None
-    assert nodes(scan).get("NPR Layer Mode") is None
+    assert handle(scan).layer_mode is None
 
 
 def test_panel_without_a_scan_offers_import(addon):
@@ -322,12 +323,12 @@ def test_extra_points_and_levels_can_be_added_and_removed(scan):
     tf.extra_points[0].opacity = 0.7
     pts = props.read_look(scan).transfer_function.points()
     assert any(abs(p.density - 0.62) < 1e-5 and abs(p.opacity - 0.7) < 1e-5 for p in pts)
-    assert len(nodes(scan)["NPR Transfer Function"].color_ramp.elements) == len(pts)
+    assert len(handle(scan).transfer_function.elements) == len(pts)
     assert bpy.ops.npr_anatomy.point_remove() == {"FINISHED"}
     assert len(tf.extra_points) == 0
     assert bpy.ops.npr_anatomy.level_add() == {"FINISHED"}
     assert len(scan.npr_anatomy.look.levels) == 3
-    assert sum(1 for n in nodes(scan) if n.name.startswith("NPR Level ") and n.type == "GROUP") == 3
+    assert handle(scan).level_count == 3
     assert bpy.ops.npr_anatomy.level_remove() == {"FINISHED"}
     assert [lv.name for lv in scan.npr_anatomy.look.levels] == ["bone", "skin"]
 
@@ -340,7 +341,7 @@ def test_reimport_with_other_settings_keeps_look_and_object(scan, cache_dir):
     assert scan_object.scan_meta(obj)["settings"]["smoothing"] == 2.0
     assert obj.data.filepath != old_vdb
     assert obj.npr_anatomy.look.levels[0].shading == "HATCHING"
-    assert "HATCHING" in nodes(obj)["NPR Level 0"].node_tree.name
+    assert "HATCHING" in handle(obj).level(0).node_tree.name
     assert len(bpy.data.volumes) == 1
     drawn = layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
     assert "filtered" not in drawn
@@ -351,7 +352,7 @@ def test_reimport_with_other_settings_keeps_look_and_object(scan, cache_dir):
     assert "density_filtered" in {g.name for g in obj.data.grids}
     assert "filtered" in layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
     obj.npr_anatomy.look.levels[0].filtered = True
-    assert nodes(obj)["NPR Level Filtered 0"].outputs[0].default_value == 1.0
+    assert handle(obj).filtered_use(0).outputs[0].default_value == 1.0
 
 
 def test_objects_made_by_scripts_get_panel_settings_from_their_material(addon, cache_dir):

@@ -6,7 +6,7 @@ transfer-function plot, pure numpy), ``look_ops`` (operators that edit a look), 
 from __future__ import annotations
 
 
-def modules():
+def modules() -> tuple:
     from . import import_ops, look_ops, panels, render_job
 
     return (import_ops, look_ops, render_job, panels)

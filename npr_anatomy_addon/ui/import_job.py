@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import threading
 import traceback
+from typing import Any
 
 import bpy
 from bpy.props import BoolProperty
@@ -31,7 +32,7 @@ running_jobs: set = set()
 class ImportJob:
     """``prepare_volume`` for one or more paths on a worker thread."""
 
-    def __init__(self, paths, settings: ImportSettings, cache_dir: str):
+    def __init__(self, paths: list, settings: ImportSettings, cache_dir: str) -> None:
         self.paths = list(paths)
         self.settings = settings
         self.cache_dir = cache_dir
@@ -50,12 +51,12 @@ class ImportJob:
             if not isinstance(exc, (NprAnatomyError, MemoryError)):
                 traceback.print_exc()
 
-    def start(self):
+    def start(self) -> Any:
         running_jobs.add(self)
         self.thread.start()
         return self
 
-    def run_sync(self):
+    def run_sync(self) -> Any:
         self._run()
         return self
 
@@ -63,10 +64,10 @@ class ImportJob:
     def done(self) -> bool:
         return not self.thread.is_alive()
 
-    def cancel(self):
+    def cancel(self) -> None:
         self.progress.cancel()
 
-    def finish(self):
+    def finish(self) -> None:
         running_jobs.discard(self)
 
 
@@ -78,7 +79,7 @@ def error_text(exc: BaseException) -> str:
     return f"unexpected error: {exc.__class__.__name__}: {exc} (details in the system console)"
 
 
-def add_scan_objects(context, results, setup_scene: bool):
+def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: bool) -> list:
     """Main-thread step: objects from prepared volumes; selects the last one. Returns the objects."""
     from .. import props
 
@@ -128,12 +129,12 @@ class ImportSettingsProps:
         values = {name: kind.read(self, name) for name, kind in schema.kinds(ImportSettings) if name != "series_id"}
         return ImportSettings(**values, series_id=series_id).validate()
 
-    def set_import_settings(self, settings: dict):
+    def set_import_settings(self, settings: dict) -> None:
         for name, kind in schema.kinds(ImportSettings):
             if name in settings and name != "series_id":
                 kind.write(self, name, settings[name], None)
 
-    def draw_settings(self, layout):
+    def draw_settings(self, layout: bpy.types.UILayout) -> None:
         col = layout.column()
         col.use_property_split = True
         col.prop(self, "scale")
@@ -160,7 +161,7 @@ class ImportSettingsProps:
 class ModalImport:
     """Shared modal machinery: ``start(context, paths, settings)`` from execute()."""
 
-    def start(self, context, paths, settings):
+    def start(self, context: bpy.types.Context, paths: list, settings: Any) -> Any:
         cache_dir = prefs.cache_dir_for(context)
         job = ImportJob(paths, settings, cache_dir)
         if bpy.app.background or context.window is None:
@@ -174,14 +175,14 @@ class ModalImport:
         self._status(context, "Importing scan...")
         return {"RUNNING_MODAL"}
 
-    def finish_import(self, context, results):
+    def finish_import(self, context: bpy.types.Context, results: list) -> list:
         return add_scan_objects(context, results, self.setup_scene)
 
     def _status(self, context, text):
         if context.workspace is not None:
             context.workspace.status_text_set(text)
 
-    def modal(self, context, event):
+    def modal(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         job = self._job
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel()
@@ -203,7 +204,7 @@ class ModalImport:
         wm.progress_end()
         self._status(context, None)
 
-    def cancel(self, context):  # Blender calls this if the operator is stopped from outside
+    def cancel(self, context: bpy.types.Context) -> None:  # Blender calls this if the operator is stopped from outside
         if getattr(self, "_job", None) is None:
             return
         self._job.cancel()

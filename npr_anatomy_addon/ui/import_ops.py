@@ -78,7 +78,7 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
             return [os.path.join(directory, n) for n in names]
         return [bpy.path.abspath(self.filepath)] if self.filepath else []
 
-    def invoke(self, context, event):
+    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         if not self.properties.is_property_set("scale"):
             self.scale = prefs.default_scale(context)
         if self.filepath or (self.directory and len(self.files)):
@@ -87,13 +87,13 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
         context.window_manager.fileselect_add(self)
         return {"RUNNING_MODAL"}
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         if self.dicom_folder():
             layout.prop(self, "series")
         self.draw_settings(layout)
 
-    def execute(self, context):
+    def execute(self, context: bpy.types.Context) -> set[str]:
         paths = self.paths()
         if not paths:
             self.report({"ERROR"}, "No scan chosen: pick a scan file, or a DICOM folder")
@@ -122,7 +122,7 @@ class NPR_ANATOMY_OT_add_sample(ModalImport, bpy.types.Operator):
                          items=[(s.key, s.label, s.description) for s in samples.SAMPLES.values()])
     setup_scene: BoolProperty(name="Set up scene", default=True)
 
-    def execute(self, context):
+    def execute(self, context: bpy.types.Context) -> set[str]:
         s = samples.SAMPLES[self.sample]
         settings = ImportSettings(scale=prefs.default_scale(context), orientation=s.orientation)
         return self.start(context, [s.path], settings)
@@ -137,19 +137,19 @@ class NPR_ANATOMY_OT_reimport_scan(ModalImport, ImportSettingsProps, bpy.types.O
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
-    def poll(cls, context):
+    def poll(cls, context: bpy.types.Context) -> bool:
         obj = context.active_object
         return obj is not None and bool(scan_object.scan_meta(obj).get("source"))
 
-    def invoke(self, context, event):
+    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         self.set_import_settings(scan_object.scan_info(context.active_object).settings)
         self.setup_scene = False
         return context.window_manager.invoke_props_dialog(self, confirm_text="Re-import")
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         self.draw_settings(self.layout)
 
-    def execute(self, context):
+    def execute(self, context: bpy.types.Context) -> set[str]:
         obj = context.active_object
         meta = scan_object.scan_meta(obj)
         self._target = obj.name
@@ -160,7 +160,7 @@ class NPR_ANATOMY_OT_reimport_scan(ModalImport, ImportSettingsProps, bpy.types.O
             return {"CANCELLED"}
         return self.start(context, [meta["source"]], settings)
 
-    def finish_import(self, context, results):
+    def finish_import(self, context: bpy.types.Context, results: list) -> list:
         from .. import props
 
         obj = bpy.data.objects.get(self._target)
@@ -177,7 +177,7 @@ class NPR_ANATOMY_FH_scan(bpy.types.FileHandler):
     bl_file_extensions = ";".join(SCAN_EXTENSIONS)
 
     @classmethod
-    def poll_drop(cls, context):
+    def poll_drop(cls, context: bpy.types.Context) -> bool:
         return context.area is not None and context.area.type == "VIEW_3D"
 
 
@@ -185,7 +185,7 @@ class NPR_ANATOMY_MT_add_sample(bpy.types.Menu):
     bl_idname = "NPR_ANATOMY_MT_add_sample"
     bl_label = "Sample Scan (NPR Anatomy)"
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         for s in samples.SAMPLES.values():
             self.layout.operator(NPR_ANATOMY_OT_add_sample.bl_idname, text=s.label).sample = s.key
 
@@ -203,12 +203,12 @@ CLASSES = [NPR_ANATOMY_OT_import_scan, NPR_ANATOMY_OT_add_sample, NPR_ANATOMY_OT
            NPR_ANATOMY_MT_add_sample]
 
 
-def register_extra():
+def register_extra() -> None:
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
     bpy.types.VIEW3D_MT_add.append(_menu_add)
 
 
-def unregister_extra():
+def unregister_extra() -> None:
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
     bpy.types.VIEW3D_MT_add.remove(_menu_add)
     for job in list(running_jobs):

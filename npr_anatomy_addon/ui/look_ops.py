@@ -4,6 +4,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
@@ -54,7 +56,7 @@ class NPR_ANATOMY_OT_use_settings(_ScanOperator, bpy.types.Operator):
     bl_idname = "npr_anatomy.use_settings"
     bl_label = "Edit with NPR Anatomy"
 
-    def execute(self, context):
+    def execute(self, context: bpy.types.Context) -> set[str]:
         props.ensure(active_scan(context))
         return {"FINISHED"}
 
@@ -66,7 +68,7 @@ class NPR_ANATOMY_OT_point_add(_LookEdit, bpy.types.Operator):
     bl_label = "Add Point"
     active_attr = "active_point"
 
-    def edit(self, look, p):
+    def edit(self, look: Any, p):
         pts = look.transfer_function.extra_points
         pts.append(TFPoint(0.5, (1.0, 1.0, 1.0), 0.0))
         return len(pts) - 1
@@ -79,7 +81,7 @@ class NPR_ANATOMY_OT_point_remove(_LookEdit, bpy.types.Operator):
     bl_label = "Remove Point"
     active_attr = "active_point"
 
-    def edit(self, look, p):
+    def edit(self, look: Any, p):
         pts = look.transfer_function.extra_points
         if not pts:
             return None
@@ -94,7 +96,7 @@ class NPR_ANATOMY_OT_level_add(_LookEdit, bpy.types.Operator):
     bl_label = "Add Level"
     active_attr = "active_level"
 
-    def edit(self, look, p):
+    def edit(self, look: Any, p):
         if len(look.levels) >= MAX_LEVELS:
             return f"At most {MAX_LEVELS} levels"
         i = min(p.active_level, len(look.levels) - 1)
@@ -112,7 +114,7 @@ class NPR_ANATOMY_OT_level_remove(_LookEdit, bpy.types.Operator):
     bl_label = "Remove Level"
     active_attr = "active_level"
 
-    def edit(self, look, p):
+    def edit(self, look: Any, p):
         if len(look.levels) < 2:
             return "A look needs at least one level"
         i = min(p.active_level, len(look.levels) - 1)
@@ -130,12 +132,12 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
     filename_ext = ".toml"
     filter_glob: StringProperty(default="*.toml", options={"HIDDEN"})
 
-    def invoke(self, context, event):
+    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         if self.filepath:
             return self.execute(context)
         return ImportHelper.invoke(self, context, event)
 
-    def execute(self, context):
+    def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         try:
             ill = config.load(bpy.path.abspath(self.filepath), need_scan=False)
@@ -161,7 +163,7 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
     filename_ext = ".toml"
     filter_glob: StringProperty(default="*.toml", options={"HIDDEN"})
 
-    def execute(self, context):
+    def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         path = bpy.path.abspath(self.filepath)
         try:

@@ -9,6 +9,7 @@ drawn from the same schema that generated the properties.
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import bpy
 
@@ -27,12 +28,12 @@ SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os
 BOXES = (("Edges", "MOD_EDGESPLIT"), ("Stylised shading", "SHADING_RENDERED"), ("Abstraction", "MOD_SMOOTH"))
 
 
-def active_scan(context):
+def active_scan(context: bpy.types.Context) -> bpy.types.Object | None:
     obj = getattr(context, "active_object", None)
     return obj if props.is_scan(obj) else None
 
 
-def plot_preview(obj):
+def plot_preview(obj: bpy.types.Object) -> Any:
     """The preview (icon) showing ``obj``'s transfer function."""
     return tf_plot.plot_preview(props.previews(), obj.name, props.read_look(obj, validate=False),
                                 scan_info(obj).histogram)
@@ -59,7 +60,7 @@ def _draw_threshold(layout, level, index, count, unit):
         col.label(text="Holds everything below the levels above", icon="INFO")
 
 
-def draw_level(layout, obj, level, index, count):
+def draw_level(layout: bpy.types.UILayout, obj: bpy.types.Object, level: Any, index: int, count: int) -> None:
     """A level's threshold, then its stack in boxes: edges, stylised shading, abstraction."""
     info = scan_info(obj)
     _draw_threshold(layout, level, index, count, info.unit or "scanner units")
@@ -111,7 +112,7 @@ def _draw_scan_info(layout, obj):
 class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
     bl_label = "NPR Anatomy"
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         row = layout.row(align=True)
         row.operator("npr_anatomy.import_scan", text="Import Scan", icon="IMPORT")
@@ -132,7 +133,8 @@ class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
 
 
 class NPR_ANATOMY_UL_points(bpy.types.UIList):
-    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+    def draw_item(self, context: bpy.types.Context, layout: bpy.types.UILayout, data: Any, item: Any, icon: int,
+                  active_data: Any, active_propname: str, index: int = 0) -> None:
         row = layout.row(align=True)
         row.prop(item, "density", text="")
         row.prop(item, "opacity", text="")
@@ -142,7 +144,7 @@ class NPR_ANATOMY_UL_points(bpy.types.UIList):
 class NPR_ANATOMY_PT_transfer(_ScanPanel, bpy.types.Panel):
     bl_label = "Transfer Function"
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         obj = active_scan(context)
         p = obj.npr_anatomy
@@ -177,7 +179,7 @@ class NPR_ANATOMY_PT_transfer(_ScanPanel, bpy.types.Panel):
 class NPR_ANATOMY_PT_levels(_ScanPanel, bpy.types.Panel):
     bl_label = "Levels"
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         obj = active_scan(context)
         p = obj.npr_anatomy
@@ -196,7 +198,7 @@ class NPR_ANATOMY_PT_lighting(_ScanPanel, bpy.types.Panel):
     bl_label = "Lighting"
     bl_options = {"DEFAULT_CLOSED"}
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         lighting = active_scan(context).npr_anatomy.look.lighting
         col = layout.column()
@@ -213,7 +215,7 @@ class NPR_ANATOMY_PT_post(_ScanPanel, bpy.types.Panel):
     bl_label = "Image Effects"
     bl_options = {"DEFAULT_CLOSED"}
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         post = active_scan(context).npr_anatomy.look.post
         for effect in effects.EFFECTS:
@@ -225,7 +227,7 @@ class NPR_ANATOMY_PT_post(_ScanPanel, bpy.types.Panel):
 class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
     bl_label = "Render"
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         p = active_scan(context).npr_anatomy
         col = layout.column()
@@ -253,7 +255,7 @@ class NPR_ANATOMY_MT_presets(bpy.types.Menu):
     bl_idname = "NPR_ANATOMY_MT_presets"
     bl_label = "Shipped Looks"
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         for path in shipped_looks():
             op = self.layout.operator("npr_anatomy.load_look", text=look_label(path))
             op.filepath = path
@@ -262,7 +264,7 @@ class NPR_ANATOMY_MT_presets(bpy.types.Menu):
 class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
     bl_label = "Presets"
 
-    def draw(self, context):
+    def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         layout.menu("NPR_ANATOMY_MT_presets", icon="PRESET")
         row = layout.row(align=True)
@@ -275,5 +277,5 @@ CLASSES = [NPR_ANATOMY_UL_points, NPR_ANATOMY_MT_presets, NPR_ANATOMY_PT_main, N
            NPR_ANATOMY_PT_presets]
 
 
-def unregister_extra():
+def unregister_extra() -> None:
     tf_plot.forget()

@@ -6,6 +6,7 @@ job, so the UI answers between them."""
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import bpy
 
@@ -42,7 +43,7 @@ def _remove_render_handlers():
             lst.remove(fn)
 
 
-def output_file(obj, path: str) -> str:
+def output_file(obj: bpy.types.Object, path: str) -> str:
     """The PNG a 'Render Illustration' writes: ``path`` (``//`` = beside the .blend), default name."""
     path = path or f"//{bpy.path.clean_name(obj.name)}.png"
     if path.startswith("//") and not bpy.data.filepath:
@@ -57,7 +58,7 @@ def output_file(obj, path: str) -> str:
 class FrameJob:
     """The images of an illustration, rendered one per ``step()``."""
 
-    def __init__(self, obj, ill, path):
+    def __init__(self, obj: bpy.types.Object, ill: Any, path: str) -> None:
         self.obj_name, self.ill, self.path = obj.name, ill, path
         self.plan, self.done, self.written = outputs.output_plan(ill, path), 0, []
 
@@ -65,7 +66,7 @@ class FrameJob:
     def finished(self) -> bool:
         return self.done == len(self.plan)
 
-    def step(self, scene):
+    def step(self, scene: bpy.types.Scene) -> None:
         obj = bpy.data.objects.get(self.obj_name)
         if obj is None:
             raise NprAnatomyError("the scan object was removed: render stopped")
@@ -85,7 +86,7 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
     bl_label = "Render Illustration"
     bl_options = {"REGISTER"}
 
-    def execute(self, context):
+    def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         try:
             path = output_file(obj, obj.npr_anatomy.output_path)
@@ -126,7 +127,7 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
             context.workspace.status_text_set(None)
         self.report({"INFO"} if text.startswith("Wrote") else {"WARNING"}, text)
 
-    def modal(self, context, event):
+    def modal(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         job = self._job
         if event.type == "ESC" and event.value == "PRESS":
             self._end(context, f"Render stopped after {job.done} of {len(job.plan)} images")
@@ -151,6 +152,6 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
 CLASSES = [NPR_ANATOMY_OT_render_illustration]
 
 
-def unregister_extra():
+def unregister_extra() -> None:
     _remove_render_handlers()
     _pending_renders.clear()

@@ -4,13 +4,15 @@ the panel's preview image of it."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 PLOT_SIZE = (256, 128)
 _plot_key = [None]
 
 
-def plot_pixels(look, histogram, size=PLOT_SIZE) -> np.ndarray:
+def plot_pixels(look: Any, histogram: list, size: tuple = PLOT_SIZE) -> np.ndarray:
     """RGBA float image (rows bottom to top): histogram bars (grey, square-root scale), the
     transfer function's opacity as a filled curve in its colours, level thresholds as lines."""
     w, h = size
@@ -39,7 +41,7 @@ def plot_pixels(look, histogram, size=PLOT_SIZE) -> np.ndarray:
     return img
 
 
-def plot_preview(pcoll, name: str, look, histogram):
+def plot_preview(pcoll: Any, name: str, look: Any, histogram: list) -> Any:
     """The preview (icon) in ``pcoll`` showing ``look``'s transfer function; redrawn only when it
     changed. None without a preview collection (add-on not registered)."""
     if pcoll is None:
@@ -53,5 +55,5 @@ def plot_preview(pcoll, name: str, look, histogram):
     return preview
 
 
-def forget():
+def forget() -> None:
     _plot_key[0] = None

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..schema import Settings, choice, num
 from .base import POST_WHERE, Effect
@@ -24,7 +25,7 @@ class ImageAbstraction(Settings):
                         "or the context levels'")
 
 
-def build(c, inp, a: ImageAbstraction):
+def build(c: Any, inp: Any, a: ImageAbstraction) -> Any:
     if a.method == "BILATERAL":
         f = c.node("CompositorNodeBilateralblur", "NPR Bilateral")
         f.inputs["Size"].default_value = int(round(a.size))

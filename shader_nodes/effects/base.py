@@ -8,7 +8,7 @@ it needs (focus mask, depth, normal) and what the panel shows for it.
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from typing import Any, Callable
 
 from ..schema import draw_settings
 
@@ -37,10 +37,10 @@ class Effect:
     aux_modes: Callable           # settings -> set of "FOCUS_MASK" / "DEPTH" / "NORMAL"
     hidden: Callable              # settings -> fields the panel leaves out (besides the method)
 
-    def enabled(self, settings) -> bool:
+    def enabled(self, settings: Any) -> bool:
         return settings.method != "NONE"
 
-    def draw(self, layout, pg) -> None:
+    def draw(self, layout: Any, pg: Any) -> None:
         box = layout.box()
         box.label(text=self.title, icon=self.icon)
         box.prop(pg, "method", text="")

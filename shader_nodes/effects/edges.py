@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..schema import Settings, choice, colour, num
 from .base import POST_WHERE, Effect
@@ -45,7 +46,7 @@ def _response(c, src, e: ImageEdges):
     return c.luminance(f.outputs["Image"])
 
 
-def build(c, inp, e: ImageEdges):
+def build(c: Any, inp: Any, e: ImageEdges) -> Any:
     src = {"IMAGE": inp.beauty, "DEPTH": inp.aux, "NORMAL": inp.aux, "FOCUS_MASK": inp.mask_image}[e.source]
     ramp = c.node("ShaderNodeMapRange", "NPR Edge Threshold", clamp=True)
     c.feed(ramp.inputs["Value"], _response(c, src, e))

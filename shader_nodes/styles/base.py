@@ -12,7 +12,7 @@ style in every level's group: ``build`` takes the colour so far and returns the 
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from typing import Any, Callable
 
 from ..schema import draw_settings, kinds
 
@@ -35,7 +35,7 @@ def derived_sockets(params: type | None, prefix: str = "") -> list:
     return out
 
 
-def derived_values(settings, prefix: str = "") -> dict:
+def derived_values(settings: Any, prefix: str = "") -> dict:
     """Socket name -> value for the inputs of :func:`derived_sockets`."""
     if settings is None:
         return {}
@@ -61,10 +61,10 @@ class Style:
     def sockets(self) -> list:
         return derived_sockets(self.params)
 
-    def values(self, settings) -> dict:
+    def values(self, settings: Any) -> dict:
         return derived_values(settings)
 
-    def draw(self, layout, pg) -> None:
+    def draw(self, layout: Any, pg: Any) -> None:
         if self.params is None:
             layout.label(text=self.note)
         else:
@@ -89,5 +89,5 @@ class LevelPart:
     def sockets(self) -> list:
         return derived_sockets(self.params, self.prefix)
 
-    def socket_values(self, settings) -> dict:
+    def socket_values(self, settings: Any) -> dict:
         return self.values(settings) if self.values else derived_values(settings, self.prefix)

@@ -10,6 +10,8 @@ when only the skin is smoothed). Each level's switch and range are node values (
 
 from __future__ import annotations
 
+from typing import Any
+
 GRIDS = ("density_filtered", "normal_filtered")
 
 
@@ -21,7 +23,7 @@ def range_names(i: int) -> tuple[str, str]:
     return f"NPR Level Range Lo {i}", f"NPR Level Range Hi {i}"
 
 
-def build_density(b, raw, weights: list, n_levels: int, filtered_field):
+def build_density(b: Any, raw: Any, weights: list, n_levels: int, filtered_field: Any) -> tuple:
     """(density, share): the blended density and the filtered share (for the normals)."""
     share, rest, delta = None, None, None
     for i in range(n_levels):
@@ -45,7 +47,7 @@ def level_range(levels: list, i: int) -> tuple[float, float]:
     return levels[i].min_density, (levels[i - 1].min_density - 1e-4 if i else 1.0)
 
 
-def draw(layout, level_pg, filtered_grids, settings: dict) -> None:
+def draw(layout: Any, level_pg: Any, filtered_grids: list, settings: dict) -> None:
     """The level's switch, when the scan has a filtered grid (else how to get one)."""
     if "density_filtered" in filtered_grids:
         layout.prop(level_pg, "filtered",

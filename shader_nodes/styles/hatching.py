@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..schema import Settings, colour, num, vector
 from .base import Style
@@ -29,7 +30,7 @@ class Hatching(Settings):
     strength: float = num(0.85, 0.0, 1.0, "Opacity of the strokes", socket="Hatch Strength")
 
 
-def build(b, gi):
+def build(b: Any, gi: Any) -> Any:
     light = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
     sep = b.node("ShaderNodeSeparateXYZ")
     b.feed(sep.inputs[0], gi.outputs["Pixel"])

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..schema import Settings, num
 from .base import Style
@@ -19,7 +20,7 @@ class Phong(Settings):
                            soft=(1.0, 128.0))
 
 
-def build(b, gi):
+def build(b: Any, gi: Any) -> Any:
     d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
     k = b.math("MULTIPLY_ADD", d, gi.outputs["Diffuse"], gi.outputs["Ambient"])
     return add_specular(b, gi, b.vmath("SCALE", gi.outputs["Color"], scale=k))

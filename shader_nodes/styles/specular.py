@@ -4,8 +4,10 @@ that have a highlight (Phong, two-tone)."""
 
 from __future__ import annotations
 
+from typing import Any
 
-def add_specular(b, gi, base):
+
+def add_specular(b: Any, gi: Any, base: Any) -> Any:
     r = b.math("MAXIMUM", gi.outputs["RdotV"], 0.0)
     s = b.math("MULTIPLY", b.math("POWER", r, gi.outputs["Shininess"]), gi.outputs["Specular"])
     return b.mix(1.0, base, b.combine(s, s, s), blend="ADD", clamp=True)

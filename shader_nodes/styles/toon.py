@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..schema import LookError, Settings, vector
 from .base import Style
@@ -28,14 +29,14 @@ class Toon(Settings):
                          count_doc="Number of tones (bands of n.l)",
                          socket="Tone", first=0)
 
-    def rules(self):
+    def rules(self) -> None:
         if self.thresholds != sorted(self.thresholds):
             raise LookError(f"thresholds: must ascend, got {self.thresholds!r}")
         if len(self.tones) != len(self.thresholds) + 1:
             raise LookError(f"tones: expected {len(self.thresholds) + 1} values (one per band), got {self.tones!r}")
 
 
-def build(b, gi):
+def build(b: Any, gi: Any) -> Any:
     d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
     k = gi.outputs["Tone 0"]
     for i in range(1, 5):

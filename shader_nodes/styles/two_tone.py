@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..schema import Settings, colour, num
 from .base import Style
@@ -21,7 +22,7 @@ class TwoTone(Settings):
                            soft=(1.0, 128.0))
 
 
-def build(b, gi):
+def build(b: Any, gi: Any) -> Any:
     k = b.math("MULTIPLY_ADD", gi.outputs["NdotL"], 0.5, 0.5, clamp=True)
     return add_specular(b, gi, b.mix(k, gi.outputs["Cool"], gi.outputs["Warm"]))
 

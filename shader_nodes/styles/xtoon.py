@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from ..schema import Settings, num, texture
 from .base import Style
@@ -25,7 +26,7 @@ class XToon(Settings):
                       label="Tissue tint")
 
 
-def build(b, gi):
+def build(b: Any, gi: Any) -> Any:
     x = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0, clamp=True)
     y = b.math("MAXIMUM", gi.outputs["Depth"], 0.0, clamp=True)
     tex = b.node("ShaderNodeTexImage", TEXTURE_NODE, extension="EXTEND", interpolation="Linear")

@@ -9,13 +9,15 @@ stack needs; the beauty's nodes are behind a closure weight of 0 in the auxiliar
 
 from __future__ import annotations
 
+from typing import Any
+
 from . import handle as names
 
 LAYER_MODE = "npr_layer_mode"        # view-layer property read by the material
 LAYER_MODES = {"BEAUTY": 0, "FOCUS_MASK": 1, "DEPTH": 2, "NORMAL": 3}
 
 
-def needs_aux(look) -> bool:
+def needs_aux(look: Any) -> bool:
     """Whether the material needs the auxiliary-image branch (the look's image-space stack uses
     a mask, depth or normal image)."""
     post = getattr(look, "post", None)
@@ -35,7 +37,7 @@ def _volume(b, colour, extinction):
     return add.outputs[0]
 
 
-def build_aux(b, beauty, ext, weights, depth, normal, visible):
+def build_aux(b: Any, beauty: Any, ext: Any, weights: list, depth: Any, normal: Any, visible: Any) -> Any:
     """The beauty closure, or an auxiliary image's, by the view layer's mode."""
     mode = b.node("ShaderNodeAttribute", names.LAYER_MODE, attribute_type="VIEW_LAYER", attribute_name=LAYER_MODE)
     m = mode.outputs["Fac"]
