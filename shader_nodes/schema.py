@@ -38,6 +38,8 @@ def prefixed(prefix: str, exc: LookError) -> LookError:
 
 
 def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -> float:
+    if type(value) is float and lo <= value <= hi and -math.inf < value < math.inf:   # the common case, fast
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise LookError(f"{name}: expected a number, got {value!r}")
     if not lo <= value <= hi:
@@ -46,6 +48,8 @@ def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -
 
 
 def colour_value(name: str, value: Any) -> tuple:
+    if type(value) is tuple and len(value) == 3 and all(type(c) is float and 0.0 <= c <= 1.0 for c in value):
+        return value   # the common case, fast
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise LookError(f"{name}: expected a colour of 3 components (r, g, b), got {value!r}")
     return tuple(number(name, c, 0.0, 1.0) for c in value)
@@ -121,7 +125,8 @@ class Items(Kind):
         if not isinstance(value, (list, tuple)) or not self.lo <= len(value) <= self.hi:
             what = "levels" if name == "levels" else "items"
             raise LookError(f"{name}: expected {self.lo} to {self.hi} {what}, got {value!r}")
-        return [Nested(self.cls).check(f"{name}[{i}]", item) for i, item in enumerate(value)]
+        item_kind = Nested(self.cls)
+        return [item_kind.check(f"{name}[{i}]", item) for i, item in enumerate(value)]
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import CollectionProperty
