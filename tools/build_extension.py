@@ -26,14 +26,14 @@ PYTHON_VERSION = "3.11"     # Blender 5.0's Python
 # What the add-on imports beyond Blender's own Python (numpy, OpenImageIO and openvdb ship with
 # Blender): name on PyPI -> version. Kept in step with requirements-dev.txt by tests/fast.
 PACKAGES = {"SimpleITK": "2.5.8", "pillow": "13.0.0", "tomli-w": "1.2.0"}
-# Blender platform -> (pip --platform tag to ask for, what the chosen wheel's file name contains).
-# Blender 5.0 needs glibc 2.28 on Linux and macOS 11 on both Mac architectures; pip also accepts
-# wheels built for older systems.
+# Blender platform -> (pip --platform tags to accept, what the chosen wheel's file name contains).
+# Blender 5.0 needs glibc 2.28 on Linux and macOS 11 on both Mac architectures. pip accepts older
+# macOS wheels for a newer macOS tag by itself, but not older manylinux ones: those are listed.
 PLATFORM_TAGS = {
-    "linux-x64": ("manylinux_2_28_x86_64", r"manylinux\S*_x86_64"),
-    "windows-x64": ("win_amd64", r"win_amd64"),
-    "macos-arm64": ("macosx_11_0_arm64", r"macosx_\d+_\d+_arm64"),
-    "macos-x64": ("macosx_11_0_x86_64", r"macosx_\d+_\d+_x86_64"),
+    "linux-x64": (("manylinux_2_28_x86_64", "manylinux_2_17_x86_64", "manylinux2014_x86_64"), r"manylinux\S*_x86_64"),
+    "windows-x64": (("win_amd64",), r"win_amd64"),
+    "macos-arm64": (("macosx_11_0_arm64",), r"macosx_\d+_\d+_arm64"),
+    "macos-x64": (("macosx_11_0_x86_64",), r"macosx_\d+_\d+_x86_64"),
 }
 
 
@@ -78,10 +78,11 @@ def _matching(wheel_dir, package, version, pattern) -> list[str]:
                   and (n.endswith("-none-any.whl") or re.search(pattern, n)))
 
 
-def _download(wheel_dir, package, version, plat, tag):
+def _download(wheel_dir: str, package: str, version: str, plat: str, tags: tuple) -> None:
     print(f"downloading {package} {version} for {plat}", flush=True)
+    platforms = [arg for tag in tags for arg in ("--platform", tag)]
     cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
-           "--python-version", PYTHON_VERSION, "--platform", tag, "--dest", wheel_dir, f"{package}=={version}"]
+           "--python-version", PYTHON_VERSION, *platforms, "--dest", wheel_dir, f"{package}=={version}"]
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     if r.returncode != 0:
         fail(f"pip could not download the {package} wheel for {plat}:\n{r.stdout[-2000:]}")
@@ -93,10 +94,10 @@ def download_wheels(platforms, wheel_dir) -> list[str]:
     found = set()
     for package, version in PACKAGES.items():
         for plat in platforms:
-            tag, pattern = PLATFORM_TAGS[plat]
+            tags, pattern = PLATFORM_TAGS[plat]
             have = _matching(wheel_dir, package, version, pattern)
             if not have:
-                _download(wheel_dir, package, version, plat, tag)
+                _download(wheel_dir, package, version, plat, tags)
                 have = _matching(wheel_dir, package, version, pattern)
             if len(have) != 1:
                 fail(f"expected one {package} wheel for {plat} in {wheel_dir}, found {have}")
