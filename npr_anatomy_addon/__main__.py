@@ -26,15 +26,17 @@ from .errors import NprAnatomyError
 
 def _parser():
     from .illustration import VIEWS
+    from .look import ENGINES, QUALITIES
     from .samples import SAMPLES
 
     ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
     ren = sub.add_parser("render", help="render config files; --scan applies each look to other scans")
-    ren.add_argument("configs", nargs="+", help="config files (.toml)")
+    ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
     ren.add_argument("--scan", action="append", default=[], metavar="PATH",
-                     help="render for this scan instead of the config's (repeatable: one look, many scans)")
+                     help="render this scan (with its own geometry and default import settings) instead of the "
+                          "config's; needed for look files without [scan]; repeatable: one look, many scans")
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
     ren.add_argument("--size", default=None, help="WxH in pixels (default: the config's [output] size)")
@@ -45,6 +47,11 @@ def _parser():
                           "(default: the config's [output] turntable)")
     ren.add_argument("--exr", action="store_true",
                      help="also write a multilayer EXR (beauty, focus, context, depth) beside each PNG")
+    ren.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
+    ren.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
+    ren.add_argument("--device", choices=("CPU", "GPU"), default=None,
+                     help="Cycles device: CPU, or GPU (the first GPU back end Cycles finds: OptiX, CUDA, HIP, "
+                          "Metal, oneAPI); default: Blender's setting")
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
     ren.add_argument("--cache-dir", default=None)
     demo = sub.add_parser("demo", help="render the demo illustration from a bundled sample scan")
@@ -97,7 +104,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     t0 = time.perf_counter()
-    prepared = pipeline.prepare_volume(sample.path, ImportSettings(orientation=sample.orientation),
+    prepared = pipeline.prepare_volume(sample.path, ImportSettings(),
                                        args.cache_dir, pipeline.Progress(_print_progress))
     obj = scan_object.create_scan_object(prepared, sc.collection)
     sc.render.resolution_x = sc.render.resolution_y = args.size
@@ -130,49 +137,81 @@ def _size(text: str):
     return w, h
 
 
-def cmd_render(args: argparse.Namespace) -> int:
-    import bpy
+def _jobs(args: argparse.Namespace) -> list:
+    """(config, illustration, scan, import settings, output PNG) per image. A config's own
+    ``[scan.import]`` applies to its own ``[scan].path`` only: any other scan is read with its own
+    geometry and the default import settings."""
+    from . import config
+    from .import_settings import ImportSettings
 
-    from . import config, illustration, outputs, pipeline, scan_object
-
-    size = _size(args.size) if args.size else None
-    if args.turntable is not None and not 0 <= args.turntable <= 3600:
-        raise NprAnatomyError(f"--turntable {args.turntable}: expected 0 to 3600 frames")
     jobs = []
     for cfg in args.configs:
-        ill = config.load(cfg)
+        ill = config.load(cfg, need_scan=not args.scan)
         for scan in (args.scan or [ill.scan]):
-            jobs.append((cfg, ill, os.path.abspath(scan)))
-    for i, (cfg, ill, scan) in enumerate(jobs):
+            scan = os.path.abspath(scan)
+            own = bool(ill.scan) and os.path.normpath(scan) == os.path.normpath(ill.scan)
+            jobs.append([cfg, ill, scan, ill.import_settings if own else ImportSettings()])
+    for job in jobs:
+        cfg, scan = job[0], job[2]
         stem = os.path.splitext(os.path.basename(cfg))[0]
         if args.scan:
             stem += "-" + os.path.basename(scan.rstrip("/\\")).split(".")[0]
         if args.output and (len(jobs) == 1 and args.output.lower().endswith(".png")):
             out = args.output
         else:
-            folder = args.output or os.path.dirname(os.path.abspath(cfg))
-            out = os.path.join(folder, stem + ".png")
-        jobs[i] = (cfg, ill, scan, out)
+            out = os.path.join(args.output or os.path.dirname(os.path.abspath(cfg)), stem + ".png")
         _check_output(out)
+        job.append(out)
+    return jobs
+
+
+def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
+    """The illustration as this run makes it (command-line options over the config): what the
+    image records."""
+    from . import illustration
+
+    output, look, camera = ill.output, ill.look, ill.camera
+    if args.size or args.exr or args.turntable is not None:
+        output = dataclasses.replace(
+            output, size=list(_size(args.size) if args.size else output.size), exr=output.exr or args.exr,
+            turntable=output.turntable if args.turntable is None else args.turntable).validate()
+    if args.engine or args.quality:
+        look = dataclasses.replace(look, render=dataclasses.replace(
+            look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality))
+    if args.view:
+        camera = dataclasses.replace(camera, view=args.view)
+    return illustration.Illustration(scan, imp, look, camera, output)
+
+
+def _render_job(args: argparse.Namespace, ill, scan: str, imp, out: str) -> list:
+    import bpy
+
+    from . import outputs, pipeline, render, scan_object
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    prepared = pipeline.prepare_volume(scan, imp, args.cache_dir)
+    for w in prepared.warnings:
+        print(f"warning: {w}", file=sys.stderr, flush=True)
+    made = _as_asked(args, ill, scan, imp)
+    obj = scan_object.create_scan_object(prepared, sc.collection, look=made.look, validated=True)
+    if args.device:
+        render.use_device(sc, args.device)
+    return outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    if args.size:
+        _size(args.size)
+    if args.turntable is not None and not 0 <= args.turntable <= 3600:
+        raise NprAnatomyError(f"--turntable {args.turntable}: expected 0 to 3600 frames")
+    jobs = _jobs(args)
     failures = []
     t_all = time.perf_counter()
-    for n, (cfg, ill, scan, out) in enumerate(jobs, 1):
+    for n, (cfg, ill, scan, imp, out) in enumerate(jobs, 1):
         t = time.perf_counter()
         try:
-            bpy.ops.wm.read_factory_settings(use_empty=True)
-            sc = bpy.context.scene
-            prepared = pipeline.prepare_volume(scan, ill.import_settings, args.cache_dir)
-            obj = scan_object.create_scan_object(prepared, sc.collection, look=ill.look, validated=True)
-            # the image records how it was made: the config as applied, with this scan
-            output = ill.output
-            if size or args.exr or args.turntable is not None:
-                output = dataclasses.replace(
-                    output, size=list(size or output.size), exr=output.exr or args.exr,
-                    turntable=output.turntable if args.turntable is None else args.turntable).validate()
-            made = illustration.Illustration(
-                scan, ill.import_settings, ill.look,
-                dataclasses.replace(ill.camera, view=args.view) if args.view else ill.camera, output)
-            written = outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
+            written = _render_job(args, ill, scan, imp, out)
         except NprAnatomyError as exc:
             if not args.keep_going:
                 raise

@@ -18,7 +18,6 @@ naming the key; relative paths resolve against the config file's folder.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import tempfile
@@ -26,12 +25,16 @@ import tomllib
 
 import tomli_w
 
-from .illustration import Illustration
+from .illustration import Camera, Illustration, Output
+from .import_settings import ImportSettings
+from .look import Look
 from .siblings import schema
 
 LookError = schema.LookError
 FORMAT_VERSION = 1
 _TOP = ("format", "scan", "look", "camera", "output")
+HEADER = ("# NPR Anatomy illustration settings. Every table holds only what differs from the defaults;\n"
+          "# levels are changed, added or dropped (enabled = false) by name. See README: Config files.\n")
 
 
 def load(path: str, need_scan: bool = True) -> Illustration:
@@ -59,7 +62,8 @@ def _scan_path(scan: dict, base_dir: str, need_scan: bool) -> str:
     if bad:
         raise LookError(f"scan: unknown key(s) {', '.join(map(repr, bad))}; known keys: path, import")
     if need_scan and ("path" not in scan or not isinstance(scan["path"], str) or not scan["path"]):
-        raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
+        raise LookError("scan.path: missing: a look file has no [scan]; name the scan to render with --scan PATH, "
+                            "or add [scan] path = \"...\" (a scan file or DICOM folder)")
     if not isinstance(scan.get("path", ""), str):
         raise LookError(f"scan.path: expected a path, got {scan['path']!r}")
     return os.path.normpath(os.path.join(base_dir, os.path.expanduser(scan["path"]))) if scan.get("path") else ""
@@ -92,28 +96,46 @@ def _plain(value):
     return value
 
 
-def to_dict(ill: Illustration, base_dir: str | None = None) -> dict:
-    scan = ill.scan
-    if base_dir:
-        try:
-            scan = os.path.relpath(scan, base_dir)
-        except ValueError:  # other drive
-            pass
-    return _plain({"format": FORMAT_VERSION,
-                   "scan": {"path": scan.replace(os.sep, "/"), "import": ill.import_settings.to_dict()},
-                   "look": ill.look.to_dict(),
-                   "camera": dataclasses.asdict(ill.camera),
-                   "output": dataclasses.asdict(ill.output)})
+def to_dict(ill: Illustration, base_dir: str | None = None, full: bool = False) -> dict:
+    """The config tables of ``ill``: only what differs from the defaults (``full``: every setting;
+    default levels the look does not have are listed with ``enabled = false``). ``base_dir``: write
+    the scan path relative to it. Without a scan there is no ``[scan]`` table (a look file)."""
+    out: dict = {"format": FORMAT_VERSION}
+    tables = {"look": (ill.look, Look), "camera": (ill.camera, Camera), "output": (ill.output, Output)}
+    if ill.scan:
+        scan = ill.scan
+        if base_dir:
+            try:
+                scan = os.path.relpath(scan, base_dir)
+            except ValueError:  # other drive
+                pass
+        out["scan"] = {"path": scan.replace(os.sep, "/")}
+        tables["import"] = (ill.import_settings, ImportSettings)
+    for key, (value, cls) in tables.items():
+        data = value.to_dict()
+        if full:
+            if cls is Look:
+                names = {lv["name"] for lv in data["levels"]}
+                data["levels"] += [{"name": lv.name, "enabled": False} for lv in Look().levels if lv.name not in names]
+        else:
+            data = schema.difference(data, cls().to_dict(), cls)
+        if data or (full and key != "import"):
+            if key == "import":
+                out["scan"]["import"] = data
+            else:
+                out[key] = data
+    return _plain(out)
 
 
 def dumps(data: dict) -> str:
     return tomli_w.dumps(_plain(data))
 
 
-def save(ill: Illustration, path: str) -> str:
-    """Write a config file (paths relative to its folder); the file appears only when complete."""
+def save(ill: Illustration, path: str, full: bool = False) -> str:
+    """Write a config file (paths relative to its folder): only what differs from the defaults
+    unless ``full``. The file appears only when complete."""
     path = os.path.abspath(os.fspath(path))
-    text = dumps(to_dict(ill.validate(), os.path.dirname(path)))
+    text = HEADER + dumps(to_dict(ill.validate(need_scan=False), os.path.dirname(path), full))
     fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=".toml", dir=os.path.dirname(path))
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:

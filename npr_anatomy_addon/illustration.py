@@ -52,5 +52,6 @@ class Illustration(schema.Settings):
 
     def validate(self, need_scan: bool = True) -> Illustration:
         if not isinstance(self.scan, str) or (need_scan and not self.scan):
-            raise LookError("scan.path: missing: name the scan file or DICOM folder to render")
+            raise LookError("scan.path: missing: a look file has no [scan]; name the scan to render with --scan PATH, "
+                            "or add [scan] path = \"...\" (a scan file or DICOM folder)")
         return schema.validate(self)

@@ -124,6 +124,12 @@ def default_levels() -> list:
     return [bone, skin]
 
 
+def _densest_first(level: dict):
+    """Merged levels in their order (densest first); a bad value sorts last and is reported later."""
+    d = level.get("min_density")
+    return -d if isinstance(d, (int, float)) and not isinstance(d, bool) else 1.0
+
+
 @dataclass
 class Look(Settings):
     """One illustration's look: transfer function, levels (focus first) and their styles, lighting, render.
@@ -135,13 +141,17 @@ class Look(Settings):
     """
 
     transfer_function: TransferFunction = nested(TransferFunction, doc="Density -> colour and opacity")
-    levels: list = items(LevelStyle, default_levels, 1, MAX_LEVELS, "Levels, focus first")
+    levels: list = items(LevelStyle, default_levels, 1, MAX_LEVELS, "Levels, focus first (densest first)",
+                         key="name", order=_densest_first)
     level_blend: float = num(0.02, 0.0, 0.2, "Width of the smooth transition between levels, in density")
     lighting: Lighting = nested(Lighting, doc="Where the light comes from")
     render: RenderSettings = nested(RenderSettings, section="render", doc="Engine and quality")
     post: PostStack = nested(PostStack, section="post", doc="The image-space (compositor) stack")
 
     def rules(self) -> None:
+        names = [lv.name for lv in self.levels]
+        if len(set(names)) != len(names):
+            raise LookError(f"levels: names must differ (a config changes a level by its name), got {names}")
         mins = [lv.min_density for lv in self.levels]
         if mins != sorted(mins, reverse=True) or len(set(mins)) != len(mins):
             raise LookError(f"levels: min_density must strictly decrease from the first level, got {mins}")

@@ -290,13 +290,15 @@ def write_preview(frames: list, path: str, background: Any = None, fps: float = 
 
 def render_outputs(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png_path: str,
                    progress: Callable | None = None) -> list:
-    """Everything ``ill.output`` asks for; returns the files written. ``progress(done, total, path)``."""
+    """Everything ``ill.output`` asks for, with ``obj`` alone in the images (other objects of the
+    scene are hidden while rendering); returns the files written. ``progress(done, total, path)``."""
     plan = output_plan(ill, png_path)
     written = []
-    for k, (frame, png, exr) in enumerate(plan, 1):
-        written += render_one(scene, obj, frame, png, exr)
-        if progress:
-            progress(k, len(plan), png)
+    with render_mod.alone(scene, obj):
+        for k, (frame, png, exr) in enumerate(plan, 1):
+            written += render_one(scene, obj, frame, png, exr)
+            if progress:
+                progress(k, len(plan), png)
     if ill.output.turntable and ill.output.preview:
         written.append(write_preview([p for _, p, _ in plan], preview_path(png_path), ill.output.background))
     return written

@@ -5,12 +5,15 @@ that records how it was made."""
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import bpy
 
 from . import camera as camera_mod
 from . import compositor, pngmeta
+from .errors import NprAnatomyError
 from .illustration import Illustration
 from .scan_object import apply_look, scan_info
 
@@ -40,8 +43,7 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
     q = QUALITY[quality]
     scene.render.engine = "CYCLES" if engine == "CYCLES" else "BLENDER_EEVEE"
     _colour_management(scene)
-    c = scene.cycles
-    c.device = "CPU"
+    c = scene.cycles            # the device (CPU or GPU) is the user's choice: left as it is
     c.samples = q["samples"]
     c.use_adaptive_sampling = False
     c.use_denoising = False
@@ -61,6 +63,65 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
     if look is not None and "pixel_exact" in look.needs():
         e.volumetric_tile_size = "1" if quality == "FINAL" else "2"
     return scene
+
+
+# Object types that never hide a scan in a render: they are kept when a scan is rendered alone.
+_KEPT_TYPES = {"CAMERA", "LIGHT", "EMPTY", "LIGHT_PROBE", "SPEAKER", "ARMATURE", "LATTICE"}
+
+
+def isolate(scene: bpy.types.Scene, obj: bpy.types.Object) -> list:
+    """Hide every other renderable object of ``scene`` from renders (the startup cube, other scans)
+    so ``obj`` renders alone; returns the names hidden, for :func:`restore`."""
+    hidden = []
+    for other in scene.objects:
+        if other != obj and other.type not in _KEPT_TYPES and not other.hide_render:
+            other.hide_render = True
+            hidden.append(other.name)
+    return hidden
+
+
+def restore(hidden: list) -> None:
+    """Undo :func:`isolate` (objects removed meanwhile are skipped)."""
+    for name in hidden:
+        other = bpy.data.objects.get(name)
+        if other is not None:
+            other.hide_render = False
+
+
+@contextmanager
+def alone(scene: bpy.types.Scene, obj: bpy.types.Object) -> Iterator[None]:
+    """Render ``obj`` without the scene's other objects; everything is as it was afterwards."""
+    hidden = isolate(scene, obj)
+    try:
+        yield
+    finally:
+        restore(hidden)
+
+
+GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "METAL", "ONEAPI")
+
+
+def use_device(scene: bpy.types.Scene, device: str) -> str:
+    """Render Cycles on the CPU, or on the GPU: the first back end in ``GPU_BACKENDS`` that has a
+    device (all its devices are used). Returns what was chosen; NprAnatomyError if no GPU is there."""
+    if device == "CPU":
+        scene.cycles.device = "CPU"
+        return "CPU"
+    prefs = bpy.context.preferences.addons["cycles"].preferences
+    for backend in GPU_BACKENDS:
+        try:
+            prefs.compute_device_type = backend
+        except TypeError:   # not built into this Blender
+            continue
+        prefs.get_devices()
+        found = [d for d in prefs.devices if d.type == backend]
+        if found:
+            for d in prefs.devices:
+                d.use = d.type == backend
+            scene.cycles.device = "GPU"
+            return backend
+    raise NprAnatomyError("--device GPU: Cycles finds no GPU on this machine (OptiX, CUDA, HIP, Metal, oneAPI); "
+                          "render on the CPU (--device CPU)")
 
 
 def set_background(scene: bpy.types.Scene, background: Any) -> None:
@@ -111,10 +172,11 @@ def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None) -
 
 
 def illustration_note(ill: Any) -> str:
-    """The config text an image records: how it was made (the config as applied, with its scan)."""
+    """The config text an image records: how it was made (the config as applied, with its scan, every
+    setting written out, so it does not depend on this version's defaults)."""
     from . import config
 
-    return config.dumps(config.to_dict(ill))
+    return config.dumps(config.to_dict(ill, full=True))
 
 
 def setup_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Illustration) -> bpy.types.Scene:

@@ -1,5 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The real CT scans bundled with the add-on (with their licence/attribution files beside them)."""
+"""The real CT scans bundled with the add-on (with their licence/attribution files beside them).
+
+Both files' headers state their real axes (``TransformMatrix = 1 0 0 0 1 0 0 0 -1``: index x to the
+patient's left, y to posterior, z to inferior: the slices run from the top of the head down). As
+published they carried an identity direction, which showed the heads upside down; the header line
+was corrected here (see ``data/samples/README.md``), so they need no orientation override anywhere.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +20,6 @@ class Sample:
     key: str
     label: str
     relpath: str
-    orientation: str     # these files carry identity direction metadata; their real axes are L, P, I
     description: str
 
     @property
@@ -24,9 +29,9 @@ class Sample:
 
 SAMPLES = {
     s.key: s for s in (
-        Sample("CT_HEAD_SMALL", "CT head (small, 64x64x93)", "ct_head_small/headsq.mhd", "LPI",
+        Sample("CT_HEAD_SMALL", "CT head (small, 64x64x93)", "ct_head_small/headsq.mhd",
                "VTK 'headsq' CT head, quarter resolution, 3.2 x 3.2 x 1.5 mm (BSD-style licence)"),
-        Sample("CT_HEAD", "CT head (256x256x113)", "ct_head/CThead.mha", "LPI",
+        Sample("CT_HEAD", "CT head (256x256x113)", "ct_head/CThead.mha",
                "UNC/Stanford CThead cadaver CT, voxels 1:1:2 (courtesy of North Carolina Memorial Hospital)"),
     )
 }

@@ -81,6 +81,19 @@ def orientation_direction(code: str) -> np.ndarray:
     return cols
 
 
+def direction_code(direction: np.ndarray) -> str:
+    """The orientation code of a direction matrix (columns = index axes in LPS), e.g. "LPS"; an
+    oblique matrix gets the nearest letters and the word "oblique"."""
+    letters = {v: k for k, v in _AXIS_LETTERS.items()}
+    code = ""
+    for col in np.asarray(direction, dtype=float).T:
+        i = int(np.argmax(np.abs(col)))
+        unit = tuple(int(np.sign(col[i])) if j == i else 0 for j in range(3))
+        code += letters[unit]
+    oblique = np.abs(np.asarray(direction)).max(axis=0).min() < 0.999
+    return f"{code}, oblique" if oblique else code
+
+
 # --------------------------------------------------------------------------------------------
 # DICOM series
 # --------------------------------------------------------------------------------------------
@@ -283,14 +296,19 @@ def read_scan(path: str, series_id: str = "", orientation: str = "") -> Scan:
 
     image = _as_3d_scalar(image, path)
 
+    warnings: list[str] = []
     if orientation:
         try:
             direction = orientation_direction(orientation)
         except ValueError as exc:
             raise _scan_error(path, str(exc)) from None
+        own = np.array(image.GetDirection(), dtype=float).reshape(3, 3)
+        if not np.allclose(own, direction, atol=1e-3):
+            warnings.append(f"{path.name}: the orientation override {orientation.upper()} replaces the file's own "
+                            f"axes ({direction_code(own)}); if the file was right, the picture is now mirrored or "
+                            "turned")
         image.SetDirection(tuple(float(x) for x in direction.ravel()))
 
-    warnings: list[str] = []
     arr = sitk.GetArrayViewFromImage(image)
     if arr.dtype.kind == "f":
         bad = ~np.isfinite(arr)

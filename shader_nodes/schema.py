@@ -113,13 +113,54 @@ class Nested(Kind):
 
 @dataclasses.dataclass
 class Items(Kind):
-    """A list of tables of one settings class (levels, extra points)."""
+    """A list of tables of one settings class (levels, extra points).
+
+    With a ``key`` (levels: "name") a table merges onto the default list item by item: an item
+    with a known key changes that item, a new key adds one, ``enabled = false`` drops one; ``order``
+    then sorts the list. Without a key a list replaces the default as a whole."""
 
     cls: type
     lo: int = 0
     hi: int = 32
     label: str | None = None
     doc: str = ""
+    key: str | None = None
+    order: Callable | None = None
+
+    def merge(self, name: str, current: list, over: Any) -> Any:
+        if self.key is None or not isinstance(over, (list, tuple)):
+            return over
+        out = [item.to_dict() for item in current]
+        for i, item in enumerate(over):
+            if not isinstance(item, dict) or not isinstance(item.get(self.key), str):
+                raise LookError(f"{name}[{i}]: each table needs a {self.key} (the {self.key} of the item "
+                                f"to change, drop or add)")
+            item = dict(item)
+            enabled = item.pop("enabled", True)
+            if not isinstance(enabled, bool):
+                raise LookError(f"{name}[{i}].enabled: expected true or false, got {enabled!r}")
+            found = [j for j, d in enumerate(out) if d[self.key] == item[self.key]]
+            if found and not enabled:
+                out.pop(found[0])
+            elif found:
+                out[found[0]] = merge_tables(out[found[0]], item)
+            elif enabled:
+                out.append(merge_tables(self.cls().to_dict(), item))
+        return sorted(out, key=self.order) if self.order else out
+
+    def difference(self, value: list, default: list) -> list | None:
+        """The tables that make ``value`` from ``default`` (None: no difference)."""
+        if self.key is None:
+            return None if value == default else value
+        base = {d[self.key]: d for d in default}
+        out = []
+        for item in value:
+            d = difference(item, base.get(item[self.key], self.cls().to_dict()), self.cls)
+            if item[self.key] not in base or d:
+                out.append({self.key: item[self.key], **d})
+        names = {item[self.key] for item in value}
+        out += [{self.key: k, "enabled": False} for k in base if k not in names]
+        return out or None
 
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, (list, tuple)) or not self.lo <= len(value) <= self.hi:
@@ -194,8 +235,8 @@ def nested(cls: type, factory: Callable | None = None, doc: str = "", **kw) -> A
     return _f(factory or cls, Nested(cls, doc=doc, **kw), factory=True)
 
 
-def items(cls: type, factory: Callable = list, lo: int = 0, hi: int = 32, doc: str = "") -> Any:
-    return _f(factory, Items(cls, lo, hi, doc=doc), factory=True)
+def items(cls: type, factory: Callable = list, lo: int = 0, hi: int = 32, doc: str = "", **kw) -> Any:
+    return _f(factory, Items(cls, lo, hi, doc=doc, **kw), factory=True)
 
 
 def image_size(default: Callable, doc: str = "Image width and height in pixels") -> Any:
@@ -236,8 +277,19 @@ def validate(obj: Any) -> Any:
     return obj
 
 
+def merge_tables(base: dict, over: dict) -> dict:
+    """``over`` laid onto ``base``: nested tables merge key by key, everything else replaces."""
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = merge_tables(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) \
+            else value
+    return out
+
+
 def from_dict(cls, data: Any, where: str = "") -> Any:
-    """A validated ``cls`` from a table; unknown keys and bad values raise LookError naming them."""
+    """A validated ``cls`` from a table that holds only what differs from ``cls()``: every nested
+    table merges onto the default it replaces (not onto its class's defaults), lists with a key merge
+    item by item (``Items``). Unknown keys and bad values raise LookError naming them."""
     if not isinstance(data, dict):
         raise LookError(f"{where}: expected a table of settings, got {type(data).__name__}")
     names = [f.name for f in dataclasses.fields(cls)]
@@ -245,12 +297,38 @@ def from_dict(cls, data: Any, where: str = "") -> Any:
     if unknown:
         raise LookError(f"{where}: unknown key(s) {', '.join(map(repr, unknown))}; known keys: {', '.join(names)}")
     obj = cls()
-    for key, value in data.items():
-        setattr(obj, key, value)
+    declared = dict(kinds(cls))
     try:
+        for key, value in data.items():
+            kind, current = declared.get(key), getattr(obj, key)
+            if isinstance(kind, Nested) and isinstance(value, dict) and isinstance(current, Settings):
+                value = merge_tables(current.to_dict(), value)
+            elif isinstance(kind, Items):
+                value = kind.merge(key, current, value)
+            setattr(obj, key, value)
         return validate(obj)
     except LookError as exc:
         raise prefixed(where, exc) from None
+
+
+def difference(value: dict, default: dict, cls: type | None = None) -> dict:
+    """The keys of ``value`` (a settings dict) that differ from ``default``, recursively: what a
+    short config file holds. ``cls``: the settings class (for lists of tables that merge by key)."""
+    declared = dict(kinds(cls)) if cls is not None else {}
+    out = {}
+    for key, v in value.items():
+        d, kind = default.get(key), declared.get(key)
+        if isinstance(kind, Items):
+            diff = kind.difference(v, d)
+            if diff is not None:
+                out[key] = diff
+        elif isinstance(v, dict) and isinstance(d, dict):
+            sub = difference(v, d, kind.cls if isinstance(kind, Nested) else None)
+            if sub:
+                out[key] = sub
+        elif v != d:
+            out[key] = v
+    return out
 
 
 class Settings:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import glob
 import os
+import re
 
 import pytest
 from conftest import ROOT
@@ -16,21 +17,30 @@ SAMPLES = sorted(glob.glob(os.path.join(ROOT, "sample_configs", "*.toml")))
 BASE = os.path.join(ROOT, "sample_configs", "focus_context_skull.toml")
 
 
+def _base(tmp_path):
+    """The default illustration of the bundled CT head, written out in full (every setting)."""
+    from npr_anatomy_addon.illustration import Illustration
+
+    path = tmp_path / "base.toml"
+    config.save(Illustration(os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha")),
+                path, full=True)
+    return path
+
+
 def test_samples_exist_load_and_round_trip(tmp_path):
     assert len(SAMPLES) >= 8
     for path in SAMPLES:
-        ill = config.load(path)
-        assert os.path.exists(ill.scan), ill.scan
+        ill = config.load(path, need_scan=False)
+        assert ill.scan == ""          # a look file: the scan is named when rendering (--scan)
         copy = tmp_path / os.path.basename(path)
         config.save(ill, copy)
-        again = config.load(copy)
+        again = config.load(copy, need_scan=False)
         assert again.look.to_dict() == ill.look.to_dict()
         assert again.import_settings.to_dict() == ill.import_settings.to_dict()
-        assert again.scan == ill.scan
 
 
 def _bad(tmp_path, old, new):
-    text = open(BASE, encoding="utf-8").read()
+    text = _base(tmp_path).read_text(encoding="utf-8")
     assert old in text, old
     path = tmp_path / "bad.toml"
     path.write_text(text.replace(old, new, 1))
@@ -43,22 +53,22 @@ def _bad(tmp_path, old, new):
 
 def test_bad_values_name_the_key(tmp_path):
     assert "look.levels[0].shading: 'TOOM'" in _bad(tmp_path, 'shading = "PHONG"', 'shading = "TOOM"')
-    msg = _bad(tmp_path, "color = [0.06, 0.04, 0.03]", "color = [0.06, 0.04]")
+    msg = _bad(tmp_path, "color = [\n    0.06,\n    0.04,\n    0.03,\n]", "color = [0.06, 0.04]")
     assert "contours.color: expected a colour of 3 components" in msg
     assert "contours.threshold: 1.5 is out of range" in _bad(tmp_path, "threshold = 0.3", "threshold = 1.5")
     assert "unknown key(s) 'colour'" in _bad(tmp_path, "strength = 0.9", "colour = 0.9")
     assert "scan: unknown key(s) 'file'" in _bad(tmp_path, 'path = "', 'file = "')
-    assert "scan.path: missing" in _bad(tmp_path, 'path = "../npr_anatomy_addon/data/samples/ct_head/CThead.mha"\n', "")
+    text = _base(tmp_path).read_text(encoding="utf-8")
+    scan_line = re.search(r'^path = ".*"\n', text, re.M).group(0)
+    assert "scan.path: missing" in _bad(tmp_path, scan_line, "")
     assert "not valid TOML" in _bad(tmp_path, "[look]", "[look")
-    assert "scan.import.orientation" in _bad(tmp_path, 'orientation = "LPI"', 'orientation = "LPX"')
+    assert "scan.import.orientation" in _bad(tmp_path, 'orientation = ""', 'orientation = "LPX"')
 
 
 def test_relative_scan_path_resolves_against_config_folder(tmp_path):
     sub = tmp_path / "figs"
     sub.mkdir()
-    text = open(BASE, encoding="utf-8").read().replace(
-        'path = "../npr_anatomy_addon/data/samples/ct_head/CThead.mha"', 'path = "scans/head.mha"')
-    (sub / "fig.toml").write_text(text)
+    (sub / "fig.toml").write_text('[scan]\npath = "scans/head.mha"\n')
     assert config.load(sub / "fig.toml").scan == str(sub / "scans" / "head.mha")
     with pytest.raises(LookError, match="config file not found"):
         config.load(tmp_path / "none.toml")
@@ -96,8 +106,9 @@ def test_render_batch_two_configs_two_scans(tmp_path):
 
 def test_render_bad_input_exits_non_zero_with_message(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text(open(BASE, encoding="utf-8").read().replace('shading = "PHONG"', 'shading = "TOOM"', 1))
-    r = _cli("render", str(bad), "--output", str(tmp_path / "x.png"))
+    bad.write_text('[[look.levels]]\nname = "bone"\nshading = "TOOM"\n')
+    r = _cli("render", str(bad), "--scan", os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head",
+                                                          "CThead.mha"), "--output", str(tmp_path / "x.png"))
     assert r.returncode == 1 and "bad.toml" in r.stderr and "'TOOM'" in r.stderr
     assert not (tmp_path / "x.png").exists()
     r = _cli("render", BASE, "--scan", str(tmp_path / "missing.mha"), "--output", str(tmp_path / "o"),
@@ -105,6 +116,8 @@ def test_render_bad_input_exits_non_zero_with_message(tmp_path):
     assert r.returncode == 1 and "missing.mha: file not found" in r.stderr and "0 of 1" in r.stdout
     r = _cli("render", BASE, "--size", "big")
     assert r.returncode == 1 and "--size 'big'" in r.stderr
+    r = _cli("render", BASE, "--output", str(tmp_path / "y.png"))
+    assert r.returncode == 1 and "focus_context_skull.toml: scan.path: missing" in r.stderr and "--scan" in r.stderr
 
 
 def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
@@ -113,11 +126,8 @@ def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
     import numpy as np
     from PIL import Image
 
-    text = open(BASE, encoding="utf-8").read()
-    text = text.replace('background = "TRANSPARENT"', "background = [0.2, 0.4, 0.6]")
-    text = text.replace("dpi = 300.0", "dpi = 600.0").replace("size = [1024, 1024]", "size = [40, 32]")
-    text = text.replace('path = "../npr_anatomy_addon', 'path = "' + ROOT + '/npr_anatomy_addon')
-    text = text.replace("ct_head/CThead.mha", "ct_head_small/headsq.mhd")
+    head = os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head_small", "headsq.mhd")
+    text = f'[scan]\npath = "{head}"\n[output]\nbackground = [0.2, 0.4, 0.6]\ndpi = 600.0\nsize = [40, 32]\n'
     cfg = tmp_path / "fig.toml"
     cfg.write_text(text)
     out = tmp_path / "fig.png"

@@ -34,7 +34,7 @@ def _phantom_config(tmp_path, **output):
     for k, v in output.items():
         setattr(ill.output, k, v)
     path = tmp_path / "phantom.toml"
-    config.save(ill, path)
+    config.save(ill, path, full=True)    # every setting written out: the tests edit them in the text
     return path
 
 

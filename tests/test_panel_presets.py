@@ -25,7 +25,7 @@ def test_shipped_looks_load_and_save_round_trip(scan, tmp_path):
     assert len(looks) >= 6
     for path in looks:
         assert bpy.ops.npr_anatomy.load_look(filepath=path) == {"FINISHED"}, path
-        ill = config.load(path)
+        ill = config.load(path, need_scan=False)
         got = props.read(scan)
         a, b = got.look.to_dict(), ill.look.to_dict()
         assert _close(a, b), path
@@ -33,9 +33,9 @@ def test_shipped_looks_load_and_save_round_trip(scan, tmp_path):
         assert props.error(scan) == "", path
     out = tmp_path / "saved.toml"
     assert bpy.ops.npr_anatomy.save_look(filepath=str(out)) == {"FINISHED"}
-    again = config.load(out)
+    again = config.load(out, need_scan=False)
     assert _close(again.look.to_dict(), props.read(scan).look.to_dict())
-    assert again.scan == scan_object.scan_meta(scan)["source"]
+    assert again.scan == "" and "[scan" not in out.read_text()   # a look file: portable to any scan
 
 
 def test_load_look_reports_a_bad_file(scan, tmp_path):
@@ -77,7 +77,8 @@ def test_panel_render_equals_script_render_of_saved_look(scan, tmp_path):
     panel_img = Image.open(tmp_path / "panel.png")
     assert panel_img.size == (64, 48)
     assert "TWO_TONE" in panel_img.text[CONFIG_KEY]
-    assert main(["render", str(tmp_path / "look.toml"), "--output", str(tmp_path / "cli.png"),
+    assert main(["render", str(tmp_path / "look.toml"), "--scan", scan_object.scan_meta(scan)["source"],
+                 "--output", str(tmp_path / "cli.png"),
                  "--cache-dir", str(tmp_path / "c")]) == 0
     a = np.asarray(panel_img).astype(int)
     b = np.asarray(Image.open(tmp_path / "cli.png")).astype(int)

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Write sample_configs/*.toml: the dissertation's looks on the bundled CT head.
+"""Write sample_configs/*.toml: the dissertation's looks, as short look files (only what differs
+from the default look; no scan).
 
     python tools/make_sample_configs.py
 """
@@ -15,9 +16,7 @@ sys.path.insert(0, ROOT)
 from npr_anatomy_addon.config import save
 from npr_anatomy_addon.gallery import _look
 from npr_anatomy_addon.illustration import Illustration
-from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.look import Look
-from npr_anatomy_addon.samples import SAMPLES
 
 OUT = os.path.join(ROOT, "sample_configs")
 
@@ -43,10 +42,9 @@ def looks():
 
 def main():
     os.makedirs(OUT, exist_ok=True)
-    head = SAMPLES["CT_HEAD"]
     for name, look in looks().items():
-        ill = Illustration(head.path, ImportSettings(orientation=head.orientation), look)
-        print("wrote", save(ill, os.path.join(OUT, f"{name}.toml")))
+        # a look file: no [scan] (the scan and its import settings belong to the scan, not the look)
+        print("wrote", save(Illustration(look=look), os.path.join(OUT, f"{name}.toml")))
 
 
 if __name__ == "__main__":

@@ -101,8 +101,8 @@ def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: boo
         context.view_layer.objects.active = objs[-1]
         if setup_scene:
             render.configure_render(context.scene, objs[-1], "FINAL")
-            if context.scene.camera is None:
-                camera.frame_camera(context.scene, objs[-1])
+            # the framing camera becomes the scene's camera (a camera the user had stays in the scene)
+            camera.frame_camera(context.scene, objs[-1])
     return objs
 
 

@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import bpy
@@ -12,6 +13,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from .. import config, props
 from ..errors import NprAnatomyError
+from ..import_settings import ImportSettings
 from ..look import MAX_LEVELS, LevelStyle, LookError
 from ..transfer import TFPoint
 from .panels import active_scan, look_label
@@ -58,6 +60,44 @@ class NPR_ANATOMY_OT_use_settings(_ScanOperator, bpy.types.Operator):
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         props.ensure(active_scan(context))
+        return {"FINISHED"}
+
+
+ISOLATED_KEY = "npr_anatomy_isolated"   # scene property: the objects Isolate hid in the viewport
+
+
+class NPR_ANATOMY_OT_frame_scan(_ScanOperator, bpy.types.Operator):
+    """Point the NPR Anatomy camera at this scan (the Render panel's view) and make it the scene's camera"""
+
+    bl_idname = "npr_anatomy.frame_scan"
+    bl_label = "Frame"
+
+    def execute(self, context: bpy.types.Context) -> set[str]:
+        props.frame(context.scene, active_scan(context))
+        return {"FINISHED"}
+
+
+class NPR_ANATOMY_OT_isolate_scan(_ScanOperator, bpy.types.Operator):
+    """Show only this scan in the viewport (cameras and lights stay); again: show everything again"""
+
+    bl_idname = "npr_anatomy.isolate_scan"
+    bl_label = "Isolate"
+
+    def execute(self, context: bpy.types.Context) -> set[str]:
+        scene, obj = context.scene, active_scan(context)
+        hidden = list(scene.get(ISOLATED_KEY, []))
+        if hidden:
+            for name in hidden:
+                other = scene.objects.get(name)
+                if other is not None:
+                    other.hide_set(False)
+            del scene[ISOLATED_KEY]
+            return {"FINISHED"}
+        for other in context.view_layer.objects:
+            if other != obj and other.type not in ("CAMERA", "LIGHT") and other.visible_get():
+                other.hide_set(True)
+                hidden.append(other.name)
+        scene[ISOLATED_KEY] = hidden
         return {"FINISHED"}
 
 
@@ -154,7 +194,8 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
 
 
 class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
-    """Save this scan's look, camera and output as an illustration config file (.toml)"""
+    """Save this scan's look, camera and output as a look file (.toml): portable, it holds no scan, so it
+    applies to any scan (Load Look, or the command line's render LOOK --scan SCAN)"""
 
     bl_idname = "npr_anatomy.save_look"
     bl_label = "Save Look"
@@ -167,7 +208,8 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
         obj = active_scan(context)
         path = bpy.path.abspath(self.filepath)
         try:
-            config.save(props.read(obj), path)
+            ill = props.read(obj)
+            config.save(dataclasses.replace(ill, scan="", import_settings=ImportSettings()), path)
         except (OSError, LookError) as exc:
             self.report({"ERROR"}, f"Could not save {path}: {exc}")
             return {"CANCELLED"}
@@ -175,5 +217,6 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
-CLASSES = [NPR_ANATOMY_OT_use_settings, NPR_ANATOMY_OT_point_add, NPR_ANATOMY_OT_point_remove,
-           NPR_ANATOMY_OT_level_add, NPR_ANATOMY_OT_level_remove, NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look]
+CLASSES = [NPR_ANATOMY_OT_use_settings, NPR_ANATOMY_OT_frame_scan, NPR_ANATOMY_OT_isolate_scan,
+           NPR_ANATOMY_OT_point_add, NPR_ANATOMY_OT_point_remove, NPR_ANATOMY_OT_level_add,
+           NPR_ANATOMY_OT_level_remove, NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look]

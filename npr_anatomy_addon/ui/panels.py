@@ -106,6 +106,11 @@ def _draw_scan_info(layout, obj):
     vmin, vmax = info.value_range
     col.label(text=f"Values: {vmin:.6g} .. {vmax:.6g} {unit}")
     col.label(text=f"Density 0..1 = {m.get('low', 0):.6g} .. {m.get('high', 1):.6g} {unit} ({m.get('mode', '')})")
+    row = box.row(align=True)
+    row.operator("npr_anatomy.frame_scan", icon="VIEW_CAMERA")
+    isolated = bool(obj.users_scene and obj.users_scene[0].get("npr_anatomy_isolated"))
+    row.operator("npr_anatomy.isolate_scan", text="Show All" if isolated else "Isolate",
+                 icon="HIDE_OFF" if isolated else "HIDE_ON")
     box.operator("npr_anatomy.reimport_scan", icon="FILE_REFRESH")
 
 

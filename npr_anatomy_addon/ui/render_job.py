@@ -17,6 +17,7 @@ from .look_ops import _ScanOperator
 from .panels import active_scan
 
 _pending_renders: list = []
+_hidden: list = []        # objects hidden from the render in progress (the scan renders alone)
 
 
 def _render_done(scene, *args):
@@ -29,11 +30,18 @@ def _render_done(scene, *args):
         render.finish_png(path, note)
         print(f"NPR Anatomy: wrote {path}")
     _remove_render_handlers()
+    _show_hidden()
 
 
 def _render_cancelled(scene, *args):
     _pending_renders.clear()
     _remove_render_handlers()
+    _show_hidden()
+
+
+def _show_hidden():
+    render.restore(_hidden)
+    _hidden.clear()
 
 
 def _remove_render_handlers():
@@ -107,12 +115,14 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
         _pending_renders[:] = [(path, render.illustration_note(ill))]
         bpy.app.handlers.render_complete.append(_render_done)
         bpy.app.handlers.render_cancel.append(_render_cancelled)
+        _hidden[:] = render.isolate(context.scene, obj)   # shown again when the render ends
         bpy.ops.render.render("INVOKE_DEFAULT")
         self.report({"INFO"}, f"Rendering to {path}")
         return {"FINISHED"}
 
     def _start_frames(self, context, job):
         self._job = job
+        _hidden[:] = render.isolate(context.scene, active_scan(context))
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.05, window=context.window)
         wm.progress_begin(0, len(job.plan))
@@ -120,6 +130,7 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def _end(self, context, text):
+        _show_hidden()
         wm = context.window_manager
         wm.event_timer_remove(self._timer)
         wm.progress_end()
@@ -155,3 +166,4 @@ CLASSES = [NPR_ANATOMY_OT_render_illustration]
 def unregister_extra() -> None:
     _remove_render_handlers()
     _pending_renders.clear()
+    _show_hidden()

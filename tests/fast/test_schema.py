@@ -53,6 +53,42 @@ def test_nested_errors_carry_the_path():
     with pytest.raises(LookError, match=r"look\.transfer_function\.skin\.center: 2 is out of range"):
         Look.from_dict({"transfer_function": {"skin": {"center": 2}}}, "look")
     with pytest.raises(LookError, match=r"look\.levels: expected 1 to 8 levels"):
-        Look.from_dict({"levels": []}, "look")
+        Look.from_dict({"levels": [{"name": f"l{i}", "min_density": 0.9 - i / 10} for i in range(7)]}, "look")
+    with pytest.raises(LookError, match=r"look\.levels\[0\]: each table needs a name"):
+        Look.from_dict({"levels": [{"shading": "TOON"}]}, "look")
     with pytest.raises(LookError, match=r"extra_points: expected 0 to 16 items"):
         Look.from_dict({"transfer_function": {"extra_points": [{}] * 17}})
+
+
+def test_a_short_table_changes_only_what_it_names():
+    """A nested table starts from the default it replaces (the default skin peak, not Peak()),
+    levels merge by name, enabled = false drops one, and new levels sort densest first."""
+    from npr_anatomy_addon.look import Look
+
+    default = Look()
+    look = Look.from_dict({"transfer_function": {"skin": {"opacity": 0.15}},
+                           "levels": [{"name": "bone", "shading": "TOON"}]})
+    assert look.transfer_function.skin.opacity == 0.15
+    assert look.transfer_function.skin.center == default.transfer_function.skin.center
+    assert [lv.name for lv in look.levels] == ["bone", "skin"]
+    assert look.levels[0].shading == "TOON" and look.levels[0].contours == default.levels[0].contours
+    assert look.levels[1].to_dict() == default.levels[1].to_dict()
+    three = Look.from_dict({"levels": [{"name": "teeth", "min_density": 0.9, "shading": "HATCHING"}]})
+    assert [lv.name for lv in three.levels] == ["teeth", "bone", "skin"]
+    one = Look.from_dict({"levels": [{"name": "skin", "enabled": False}, {"name": "bone", "min_density": 0.0}]})
+    assert [lv.name for lv in one.levels] == ["bone"]
+    with pytest.raises(LookError, match="levels: names must differ"):
+        Look(levels=[Look().levels[0], Look().levels[0]]).validate()
+
+
+def test_difference_is_what_a_short_file_holds():
+    from npr_anatomy_addon.look import Look
+
+    look = Look.from_dict({"levels": [{"name": "teeth", "min_density": 0.9}, {"name": "skin", "enabled": False},
+                                      {"name": "bone", "min_density": 0.0, "shading": "TOON"}]})
+    diff = schema.difference(look.to_dict(), Look().to_dict(), Look)
+    assert diff == {"levels": [{"name": "teeth", "min_density": 0.9},
+                               {"name": "bone", "min_density": 0.0, "shading": "TOON"},
+                               {"name": "skin", "enabled": False}]}
+    assert Look.from_dict(diff).to_dict() == look.to_dict()
+    assert schema.difference(Look().to_dict(), Look().to_dict(), Look) == {}

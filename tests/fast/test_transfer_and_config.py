@@ -35,19 +35,27 @@ def test_extra_points_are_added():
 
 
 @pytest.mark.parametrize("path", LOOKS, ids=os.path.basename)
-def test_shipped_looks_round_trip_through_toml(path, tmp_path):
-    ill = config.load(path)
+def test_shipped_looks_are_short_portable_and_round_trip_exactly(path, tmp_path):
+    """A shipped look holds no scan settings, only what differs from the default look, and saving
+    what it loads writes the same file again, byte for byte."""
+    text = open(path, encoding="utf-8").read()
+    data = tomllib.loads(text)
+    assert "scan" not in data and len(text.splitlines()) <= 30
+    ill = config.load(path, need_scan=False)
     out = tmp_path / "again.toml"
     config.save(ill, out)
-    again = config.load(out)
-    assert again.look.to_dict() == ill.look.to_dict() and again.scan == ill.scan
-    assert tomllib.loads(out.read_text()) == config.to_dict(again, str(tmp_path))
+    assert out.read_text(encoding="utf-8") == text
+    # the full form (every setting written out) is the same look
+    config.save(ill, tmp_path / "full.toml", full=True)
+    full = config.load(tmp_path / "full.toml", need_scan=False)
+    assert full.look.to_dict() == ill.look.to_dict()
+    assert len((tmp_path / "full.toml").read_text().splitlines()) > 150
 
 
 def test_save_leaves_no_temporary_and_keeps_neighbours(tmp_path):
     keep = tmp_path / "look.toml.tmp"
     keep.write_text("a user's file")
-    ill = config.load(LOOKS[0])
+    ill = config.load(LOOKS[0], need_scan=False)
     config.save(ill, tmp_path / "look.toml")
     assert keep.read_text() == "a user's file"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["look.toml", "look.toml.tmp"]
