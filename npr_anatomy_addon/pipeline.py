@@ -17,13 +17,11 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from .errors import CacheError
 from .import_settings import ImportSettings
 from .volume import Progress, compute_grids, patient_bounds, patient_to_object
 
-PIPELINE_VERSION = 4
+PIPELINE_VERSION = 5
 
 
 def user_cache_dir() -> str:
@@ -108,10 +106,7 @@ def _meta(scan, settings: ImportSettings, grids) -> dict:
     p2o = patient_to_object(image, settings)
     obj_bounds = (p2o[:3, :3] @ bounds.T).T + p2o[:3, 3]
     spacing = [float(s) for s in image.GetSpacing()]
-    lo_i, hi_i = grids.tissue_index_box
-    corners = np.array([[x, y, z, 1.0] for x in (lo_i[0] - 0.5, hi_i[0] + 0.5) for y in (lo_i[1] - 0.5, hi_i[1] + 0.5)
-                        for z in (lo_i[2] - 0.5, hi_i[2] + 0.5)])
-    tissue = (grids.index_to_object @ corners.T).T[:, :3]
+    tissue = grids.tissue_box
     name = Path(scan.path.rstrip("/\\")).name
     for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
         if name.lower().endswith(ext):

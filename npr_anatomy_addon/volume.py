@@ -116,6 +116,7 @@ class VolumeGrids:
     active_fraction: float
     histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
     tissue_index_box: tuple = ((0, 0, 0), (0, 0, 0))  # ITK index (x, y, z) min/max of voxels above air
+    tissue_box: np.ndarray | None = None   # object-space (lo, hi) of the voxels above air (2 x 3)
     gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
     density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
     normal_filtered: np.ndarray | None = None    # normals of the filtered density
@@ -199,13 +200,13 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         if settings.filter_normals:
             norm_f, _ = _normals(dens_f, image, settings, active, progress)
         dens_f[~active] = 0.0
-    del active
-
     m = patient_to_object(image, settings) @ index_to_patient(image)
+    tissue = tissue_box(active, m)
+    del active
     progress.update(1.0)
     return VolumeGrids(density=density, normal=normal, gradient=mag, index_to_object=m, mapping=mapping,
                        active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
-                       tissue_index_box=box, density_filtered=dens_f, normal_filtered=norm_f)
+                       tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
 
 
 def _normals(density, image, settings, active, progress):
@@ -251,6 +252,26 @@ def _dilate(mask: np.ndarray) -> np.ndarray:
         mask[tuple(lo)] |= src[tuple(hi)]
         mask[tuple(hi)] |= src[tuple(lo)]
     return mask
+
+
+def tissue_box(mask: np.ndarray, index_to_object: np.ndarray) -> np.ndarray:
+    """Object-space (lo, hi) box of the True voxels of a [z, y, x] mask, tight for any direction
+    matrix (the box of the index box is not, for an oblique grid). A linear function takes its
+    extremes over a row of voxels at the row's ends, so the first and last voxel of every row along
+    x are enough (at most 2 x ny x nz points, not every voxel)."""
+    rows = mask.any(axis=2)
+    if not rows.any():
+        rows = np.ones(mask.shape[:2], bool)
+        first, last = np.zeros(mask.shape[:2], int), np.full(mask.shape[:2], mask.shape[2] - 1)
+    else:
+        first = np.argmax(mask, axis=2)
+        last = mask.shape[2] - 1 - np.argmax(mask[:, :, ::-1], axis=2)
+    z, y = np.nonzero(rows)
+    pts = np.stack([np.concatenate([first[z, y], last[z, y]]), np.concatenate([y, y]), np.concatenate([z, z])])
+    m = index_to_object[:3, :3]
+    obj = m @ pts.astype(np.float64) + index_to_object[:3, 3:4]
+    half = 0.5 * np.abs(m).sum(axis=1)       # half the object-space box of one voxel
+    return np.stack([obj.min(axis=1) - half, obj.max(axis=1) + half])
 
 
 def _index_box(mask: np.ndarray) -> tuple:

@@ -1,0 +1,187 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Any scan, any look: one look file renders the same anatomy the same way whatever axes its file
+uses; the first render in a scene with other objects shows the scan; the user's device is kept."""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+import numpy as np
+import pytest
+import SimpleITK as sitk
+from conftest import HEAD_SMALL, ROOT
+from PIL import Image
+
+from npr_anatomy_addon import props, render
+from npr_anatomy_addon.__main__ import main
+from npr_anatomy_addon.pngmeta import CONFIG_KEY
+
+LOOK = os.path.join(ROOT, "sample_configs", "two_tone_head.toml")
+
+
+def _oblique(img: sitk.Image, degrees: float) -> sitk.Image:
+    """The same anatomy on a grid turned by ``degrees`` about the body axis and 10 degrees about
+    left-right: the file's direction matrix is oblique, the patient-space content is the image's."""
+    rot = sitk.Euler3DTransform()
+    rot.SetRotation(np.radians(10.0), 0.0, np.radians(degrees))
+    direction = np.array(rot.GetMatrix()).reshape(3, 3) @ np.array(img.GetDirection()).reshape(3, 3)
+    lo_hi = [img.TransformContinuousIndexToPhysicalPoint([c * (s - 1) for c, s in zip(corner, img.GetSize())])
+             for corner in np.ndindex(2, 2, 2)]
+    spacing = np.array(img.GetSpacing())
+    pts = np.array(lo_hi) @ direction            # physical corners in the new index axes (x spacing)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    size = [int(np.ceil((h - low) / s)) + 1 for low, h, s in zip(lo, hi, spacing)]
+    ref = sitk.Image(size, img.GetPixelID())
+    ref.SetSpacing(tuple(spacing))
+    ref.SetDirection(tuple(direction.ravel()))
+    ref.SetOrigin(tuple(direction @ lo))
+    return sitk.Resample(img, ref, sitk.Transform(), sitk.sitkLinear, float(np.min(sitk.GetArrayViewFromImage(img))))
+
+
+@pytest.fixture(scope="module")
+def variants(tmp_path_factory):
+    """The bundled small head (its file: L, P, I axes) as files with plain LPS, RAS, RPS and oblique
+    direction matrices; all hold the same anatomy in patient space."""
+    d = tmp_path_factory.mktemp("variants")
+    img = sitk.ReadImage(HEAD_SMALL)
+    # a bone-dense block by the patient's left temple (index x runs to the left, z downwards), so a
+    # mirrored picture of the nearly symmetric head is told apart
+    files = {"unmarked": str(d / "head_unmarked_LPS.nii.gz")}
+    sitk.WriteImage(sitk.DICOMOrient(img, "LPS"), files["unmarked"])
+    arr = sitk.GetArrayFromImage(img)
+    arr[18:26, 26:36, 50:58] = np.percentile(arr, 98.0)   # bone, inside the intensity window
+    marked = sitk.GetImageFromArray(arr)
+    marked.CopyInformation(img)
+    img = marked
+    files["file"] = str(d / "head_LPI.mha")
+    sitk.WriteImage(img, files["file"])
+    for code in ("LPS", "RAS", "RPS"):
+        files[code] = str(d / f"head_{code}.nii.gz")
+        sitk.WriteImage(sitk.DICOMOrient(img, code), files[code])   # exact: axes permuted and flipped
+    files["oblique"] = str(d / "head_oblique.nrrd")
+    sitk.WriteImage(_oblique(img, 25.0), files["oblique"])
+    return files
+
+
+def _render(tmp_path, scan, name, *extra):
+    out = tmp_path / f"{name}.png"
+    assert main(["render", LOOK, "--scan", scan, "--size", "72x72", "--quality", "DRAFT", "--output", str(out),
+                 "--cache-dir", str(tmp_path / "cache"), *extra]) == 0
+    return np.asarray(Image.open(out)).astype(np.float64) / 255.0
+
+
+def test_files_declare_their_axes(variants):
+    codes = {name: sitk.ReadImage(path).GetDirection() for name, path in variants.items() if name != "unmarked"}
+    assert codes["LPS"] == (1, 0, 0, 0, 1, 0, 0, 0, 1) and codes["file"] == (1, 0, 0, 0, 1, 0, 0, 0, -1)
+    assert sitk.ReadImage(HEAD_SMALL).GetDirection() == codes["file"]     # the bundled file says L, P, I
+    assert codes["RAS"] == (-1, 0, 0, 0, -1, 0, 0, 0, 1) and codes["RPS"] == (-1, 0, 0, 0, 1, 0, 0, 0, 1)
+    assert min(abs(v) for v in codes["oblique"] if abs(v) > 1e-6) < 0.95
+
+
+def _difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """(silhouette IoU, mean difference of the 5x5-averaged premultiplied images): a picture-level
+    comparison. Two renders of one anatomy from differently ordered voxel grids differ pixel by
+    pixel in their sampling noise (DRAFT), not in what they show."""
+    def pre(x):
+        rgba = np.concatenate([x[..., :3] * x[..., 3:], x[..., 3:]], axis=-1)
+        k = 5
+        pad = np.pad(rgba, ((k // 2, k // 2), (k // 2, k // 2), (0, 0)), mode="edge")
+        return sum(pad[i:i + x.shape[0], j:j + x.shape[1]] for i in range(k) for j in range(k)) / k**2
+    sa, sb = a[..., 3] > 0.5, b[..., 3] > 0.5
+    return float((sa & sb).sum() / (sa | sb).sum()), float(np.abs(pre(a) - pre(b)).mean())
+
+
+def _marker(img: np.ndarray, unmarked: np.ndarray) -> np.ndarray:
+    """(row, column) centroid of where the picture shows the marker block."""
+    ys, xs = np.nonzero(np.abs(img[..., 3] - unmarked[..., 3]) + np.abs(img[..., :3] - unmarked[..., :3]).sum(-1)
+                        > 0.6)
+    return np.array([ys.mean(), xs.mean()])
+
+
+def test_one_look_gives_the_same_picture_whatever_the_file_axes(variants, tmp_path):
+    """A shipped look with --scan on files with identity (LPS), flipped (RAS, RPS), L/P/I and
+    oblique direction matrices: the same picture as the same anatomy on plain LPS axes, and the
+    marker by the patient's left temple where the LPS file shows it."""
+    ref = _render(tmp_path, variants["LPS"], "LPS")
+    plain = _render(tmp_path, variants["unmarked"], "unmarked")
+    where = _marker(ref, plain)
+    # seen from the front, the patient's left is on the image's right; the temple is in the upper half
+    assert where[1] > 36 + 8 and where[0] < 36, where
+    rows = np.nonzero(ref[..., 3].max(axis=1) > 0.5)[0]
+    assert rows[0] < 72 - rows[-1] + 8                         # the top of the skull at the top
+    assert np.linalg.norm(_marker(ref[:, ::-1], plain) - where) > 10   # a mirror image would be caught
+    for name in ("file", "RAS", "RPS", "oblique"):
+        img = _render(tmp_path, variants[name], name)
+        iou, diff = _difference(img, ref)
+        # the oblique file was resampled (linear interpolation blurs the thin skin shell a little)
+        least, most = (0.88, 0.03) if name == "oblique" else (0.93, 0.015)
+        assert iou >= least and diff <= most, (name, iou, diff)
+        assert np.linalg.norm(_marker(img, plain) - where) <= 5.0, (name, _marker(img, plain), where)
+
+
+def test_an_override_that_contradicts_the_file_warns(variants, tmp_path, capsys):
+    assert main(["import", variants["RAS"], "--orientation", "LPI", "--cache-dir", str(tmp_path / "c")]) == 0
+    err = capsys.readouterr().err
+    assert "orientation override LPI replaces the file's own axes (RAS)" in err
+    assert main(["import", HEAD_SMALL, "--orientation", "LPI", "--cache-dir", str(tmp_path / "c")]) == 0
+    assert "override" not in capsys.readouterr().err         # the file says LPI itself: no warning
+
+
+def test_command_line_engine_and_quality_are_recorded(tmp_path):
+    _render(tmp_path, HEAD_SMALL, "eevee", "--engine", "EEVEE")
+    note = Image.open(tmp_path / "eevee.png").text[CONFIG_KEY]
+    assert 'engine = "EEVEE"' in note and 'quality = "DRAFT"' in note
+
+
+def test_first_render_in_a_scene_with_a_cube_camera_and_gpu_setting(addon, cache_dir, monkeypatch, tmp_path):
+    """As Blender's startup file: a 2 m cube at the origin and a camera. Import makes and activates
+    its own framing camera (the user's stays); Render Illustration shows the scan, not the cube, and
+    leaves the cube as it was; the user's Cycles device is kept."""
+    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    sc = bpy.context.scene
+    bpy.ops.mesh.primitive_cube_add(size=2.0)
+    cube = bpy.context.active_object
+    user_cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    sc.collection.objects.link(user_cam)
+    sc.camera = user_cam
+    sc.cycles.device = "GPU"
+    assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL) == {"FINISHED"}
+    scan = bpy.context.active_object
+    assert sc.camera.name == "NPR Anatomy Camera" and "Camera" in bpy.data.objects
+    assert sc.cycles.device == "GPU"
+    sc.cycles.device = "CPU"       # no GPU on this machine to render with
+    p = scan.npr_anatomy
+    p.look.render.quality = "DRAFT"
+    p.output.size = (48, 48)
+    p.output_path = str(tmp_path / "with_cube.png")
+    assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
+    assert not cube.hide_render
+    bpy.data.objects.remove(cube)
+    p.output_path = str(tmp_path / "alone.png")
+    assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
+    a = np.asarray(Image.open(tmp_path / "with_cube.png")).astype(int)
+    b = np.asarray(Image.open(tmp_path / "alone.png")).astype(int)
+    assert b[..., 3].mean() > 20 and np.abs(a - b).max() <= 2
+
+
+def test_isolate_and_frame(addon, cache_dir, monkeypatch):
+    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    bpy.ops.mesh.primitive_cube_add(size=2.0)
+    cube = bpy.context.active_object
+    assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL) == {"FINISHED"}
+    assert bpy.ops.npr_anatomy.isolate_scan() == {"FINISHED"}
+    assert not cube.visible_get() and bpy.context.active_object.visible_get()
+    assert bpy.ops.npr_anatomy.isolate_scan() == {"FINISHED"}
+    assert cube.visible_get()
+    bpy.context.scene.camera = None
+    assert bpy.ops.npr_anatomy.frame_scan() == {"FINISHED"}
+    assert bpy.context.scene.camera.name == "NPR Anatomy Camera"
+    assert props.error(bpy.context.active_object) == ""
+
+
+def test_gpu_device_without_a_gpu_is_a_clear_error(fresh):
+    from npr_anatomy_addon.errors import NprAnatomyError
+
+    with pytest.raises(NprAnatomyError, match="no GPU"):
+        render.use_device(bpy.context.scene, "GPU")
