@@ -39,28 +39,37 @@ def _oblique(img: sitk.Image, degrees: float) -> sitk.Image:
     return sitk.Resample(img, ref, sitk.Transform(), sitk.sitkLinear, float(np.min(sitk.GetArrayViewFromImage(img))))
 
 
-@pytest.fixture(scope="module")
-def variants(tmp_path_factory):
-    """The bundled small head (its file: L, P, I axes) as files with plain LPS, RAS, RPS and oblique
-    direction matrices; all hold the same anatomy in patient space."""
-    d = tmp_path_factory.mktemp("variants")
-    img = sitk.ReadImage(HEAD_SMALL)
-    # a bone-dense block by the patient's left temple (index x runs to the left, z downwards), so a
-    # mirrored picture of the nearly symmetric head is told apart
-    files = {"unmarked": str(d / "head_unmarked_LPS.nii.gz")}
-    sitk.WriteImage(sitk.DICOMOrient(img, "LPS"), files["unmarked"])
+def _mark(img: sitk.Image) -> sitk.Image:
+    """The head with a bone-dense block by the patient's left temple (this file's index x runs to
+    the left and z downwards), so a mirrored picture of the nearly symmetric head is told apart."""
     arr = sitk.GetArrayFromImage(img)
     arr[18:26, 26:36, 50:58] = np.percentile(arr, 98.0)   # bone, inside the intensity window
     marked = sitk.GetImageFromArray(arr)
     marked.CopyInformation(img)
-    img = marked
-    files["file"] = str(d / "head_LPI.mha")
-    sitk.WriteImage(img, files["file"])
-    for code in ("LPS", "RAS", "RPS"):
-        files[code] = str(d / f"head_{code}.nii.gz")
-        sitk.WriteImage(sitk.DICOMOrient(img, code), files[code])   # exact: axes permuted and flipped
-    files["oblique"] = str(d / "head_oblique.nrrd")
-    sitk.WriteImage(_oblique(img, 25.0), files["oblique"])
+    return marked
+
+
+@pytest.fixture(scope="module")
+def variants(tmp_path_factory):
+    """The bundled small head (its file: L, P, I axes) as files with plain LPS, RAS, RPS and oblique
+    direction matrices, each with the marker and without; all hold the same anatomy in patient space.
+    name -> (marked file, unmarked file)."""
+    d = tmp_path_factory.mktemp("variants")
+    plain = sitk.ReadImage(HEAD_SMALL)
+    files = {}
+    for name in ("file", "LPS", "RAS", "RPS", "oblique"):
+        pair = []
+        for tag, img in (("marked", _mark(plain)), ("plain", plain)):
+            if name == "oblique":
+                img, ext = _oblique(img, 25.0), "nrrd"
+            elif name != "file":
+                img, ext = sitk.DICOMOrient(img, name), "nii.gz"   # exact: axes permuted and flipped
+            else:
+                ext = "mha"
+            path = str(d / f"head_{name}_{tag}.{ext}")
+            sitk.WriteImage(img, path)
+            pair.append(path)
+        files[name] = tuple(pair)
     return files
 
 
@@ -72,7 +81,7 @@ def _render(tmp_path, scan, name, *extra):
 
 
 def test_files_declare_their_axes(variants):
-    codes = {name: sitk.ReadImage(path).GetDirection() for name, path in variants.items() if name != "unmarked"}
+    codes = {name: sitk.ReadImage(pair[0]).GetDirection() for name, pair in variants.items()}
     assert codes["LPS"] == (1, 0, 0, 0, 1, 0, 0, 0, 1) and codes["file"] == (1, 0, 0, 0, 1, 0, 0, 0, -1)
     assert sitk.ReadImage(HEAD_SMALL).GetDirection() == codes["file"]     # the bundled file says L, P, I
     assert codes["RAS"] == (-1, 0, 0, 0, -1, 0, 0, 0, 1) and codes["RPS"] == (-1, 0, 0, 0, 1, 0, 0, 0, 1)
@@ -103,8 +112,8 @@ def test_one_look_gives_the_same_picture_whatever_the_file_axes(variants, tmp_pa
     """A shipped look with --scan on files with identity (LPS), flipped (RAS, RPS), L/P/I and
     oblique direction matrices: the same picture as the same anatomy on plain LPS axes, and the
     marker by the patient's left temple where the LPS file shows it."""
-    ref = _render(tmp_path, variants["LPS"], "LPS")
-    plain = _render(tmp_path, variants["unmarked"], "unmarked")
+    ref = _render(tmp_path, variants["LPS"][0], "LPS")
+    plain = _render(tmp_path, variants["LPS"][1], "LPS_plain")
     where = _marker(ref, plain)
     # seen from the front, the patient's left is on the image's right; the temple is in the upper half
     assert where[1] > 36 + 8 and where[0] < 36, where
@@ -112,16 +121,17 @@ def test_one_look_gives_the_same_picture_whatever_the_file_axes(variants, tmp_pa
     assert rows[0] < 72 - rows[-1] + 8                         # the top of the skull at the top
     assert np.linalg.norm(_marker(ref[:, ::-1], plain) - where) > 10   # a mirror image would be caught
     for name in ("file", "RAS", "RPS", "oblique"):
-        img = _render(tmp_path, variants[name], name)
+        img = _render(tmp_path, variants[name][0], name)
+        img_plain = _render(tmp_path, variants[name][1], name + "_plain")
         iou, diff = _difference(img, ref)
         # the oblique file was resampled (linear interpolation blurs the thin skin shell a little)
         least, most = (0.88, 0.03) if name == "oblique" else (0.93, 0.015)
         assert iou >= least and diff <= most, (name, iou, diff)
-        assert np.linalg.norm(_marker(img, plain) - where) <= 5.0, (name, _marker(img, plain), where)
+        assert np.linalg.norm(_marker(img, img_plain) - where) <= 3.0, (name, _marker(img, img_plain), where)
 
 
 def test_an_override_that_contradicts_the_file_warns(variants, tmp_path, capsys):
-    assert main(["import", variants["RAS"], "--orientation", "LPI", "--cache-dir", str(tmp_path / "c")]) == 0
+    assert main(["import", variants["RAS"][0], "--orientation", "LPI", "--cache-dir", str(tmp_path / "c")]) == 0
     err = capsys.readouterr().err
     assert "orientation override LPI replaces the file's own axes (RAS)" in err
     assert main(["import", HEAD_SMALL, "--orientation", "LPI", "--cache-dir", str(tmp_path / "c")]) == 0
