@@ -39,6 +39,10 @@ class Output(schema.Settings):
     turntable: int = schema.integer(0, 0, 3600, "Frames of a turntable orbiting the scan (numbered PNGs); "
                                     "0 = one image", label="Turntable frames")
     preview: bool = schema.flag(True, "With a turntable, also write an animated GIF preview", label="GIF preview")
+    scale_bar: bool = schema.flag(False, "Draw a scale bar in real millimetres (at the scan's centre) in the "
+                                  "image's bottom left corner")
+    orientation_marker: bool = schema.flag(False, "Draw which way the patient's L/R, A/P and S/I point, in the "
+                                           "image's bottom right corner")
 
 
 @dataclass

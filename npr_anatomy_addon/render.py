@@ -12,7 +12,7 @@ from typing import Any
 import bpy
 
 from . import camera as camera_mod
-from . import compositor, pngmeta
+from . import compositor, marks, pngmeta
 from .errors import NprAnatomyError
 from .illustration import Illustration
 from .scan_object import apply_look, scan_info
@@ -201,4 +201,7 @@ def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any,
     illustration in its metadata. The panel, the CLI and scripts all come here."""
     apply_look(obj, ill.look, validated=True)
     setup_illustration(scene, obj, ill)
-    return render_to_file(scene, os.path.abspath(path), note=illustration_note(ill))
+    planned = marks.plan(scene, obj, ill.output)
+    path = render_to_file(scene, os.path.abspath(path))
+    marks.draw(path, planned)
+    return finish_png(path, illustration_note(ill))

@@ -195,3 +195,58 @@ def test_gpu_device_without_a_gpu_is_a_clear_error(fresh):
 
     with pytest.raises(NprAnatomyError, match="no GPU"):
         render.use_device(bpy.context.scene, "GPU")
+
+
+def test_scale_bar_is_real_millimetres_and_the_marker_points_the_right_way(fresh, tmp_path):
+    """The phantom's two spheres sit 62 mm apart: their distance in the picture is 62 mm of the
+    bar's scale; seen from the front, the patient's left points right and superior up."""
+    from phantom import BONE_CENTRE, SOFT_CENTRE, write_phantom
+
+    from npr_anatomy_addon import marks, outputs, pipeline, scan_object
+    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.import_settings import ImportSettings
+
+    scan = write_phantom(tmp_path / "ph.mha")
+    obj = scan_object.create_scan_object(pipeline.prepare_volume(scan, ImportSettings(), str(tmp_path / "c")))
+    ill = Illustration(scan)
+    ill.look.render.quality = "DRAFT"
+    ill.look.transfer_function.skin.opacity = 0.3
+    ill.output.size = [240, 160]
+    sc = bpy.context.scene
+    outputs.render_outputs(sc, obj, ill, str(tmp_path / "plain.png"))
+    ill.output.scale_bar = ill.output.orientation_marker = True
+    outputs.render_outputs(sc, obj, ill, str(tmp_path / "marked.png"))
+    planned = marks.plan(sc, obj, ill.output)
+    # the spheres' centres, from the alpha-weighted centroids of the plain picture's halves
+    alpha = np.asarray(Image.open(tmp_path / "plain.png")).astype(float)[..., 3]
+    xs = np.arange(240)
+    cl = (alpha[:, :120].sum(axis=0) * xs[:120]).sum() / alpha[:, :120].sum()
+    cr = (alpha[:, 120:].sum(axis=0) * xs[120:]).sum() / alpha[:, 120:].sum()
+    img = np.asarray(Image.open(tmp_path / "marked.png")).astype(float)
+    alpha = img[..., 3]
+    apart_mm = abs(SOFT_CENTRE[2] - BONE_CENTRE[2])
+    assert abs((cr - cl) - apart_mm * planned.px_per_mm) <= 0.05 * apart_mm * planned.px_per_mm
+    # the bar: its drawn length is its millimetres at that scale
+    ink = (np.abs(img[..., :3] - 20).max(axis=-1) <= 2) & (alpha == 255)
+    rows = [r for r in range(120, 160) if ink[r, :120].sum() > 10]
+    assert rows, "no scale bar drawn"
+    cols = np.nonzero(ink[rows[len(rows) // 2], :120])[0]
+    assert abs((cols[-1] - cols[0]) - planned.bar_mm * planned.px_per_mm) <= 2.0
+    assert 0.1 * 240 <= planned.bar_mm * planned.px_per_mm <= 0.4 * 240
+    # the marker, seen from the front
+    dx, dy, share, _ = planned.axes["L"]
+    assert dx > 0.99 and share > 0.99
+    assert planned.axes["S"][1] > 0.99 and planned.axes["P"][2] < 0.1 and planned.axes["P"][3] < 0
+    assert marks.words(planned.axes) == ["patient's left: right", "posterior: away from you", "superior: up"]
+    assert ink[100:, 170:].sum() > 20                       # drawn in the bottom right corner
+    assert Image.open(tmp_path / "marked.png").text[CONFIG_KEY]   # the note is still there
+
+
+def test_panel_says_where_the_patient_directions_point(panel_scan):
+    import layout_check
+
+    from npr_anatomy_addon.ui import panels
+
+    texts = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context).texts()
+    assert any("patient's left: right" in t for t in texts), texts
+    assert any("superior: up" in t for t in texts)

@@ -13,7 +13,7 @@ from typing import Any
 
 import bpy
 
-from .. import props
+from .. import marks, props
 from ..look import Lighting
 from ..scan_object import scan_info
 from ..siblings import schema, sibling, styles
@@ -106,6 +106,12 @@ def _draw_scan_info(layout, obj):
     vmin, vmax = info.value_range
     col.label(text=f"Values: {vmin:.6g} .. {vmax:.6g} {unit}")
     col.label(text=f"Density 0..1 = {m.get('low', 0):.6g} .. {m.get('high', 1):.6g} {unit} ({m.get('mode', '')})")
+    cam = obj.users_scene[0].camera if obj.users_scene else None
+    if cam is not None:
+        sub = box.column(align=True)
+        sub.label(text=f"Seen by {cam.name}:", icon="ORIENTATION_VIEW")
+        for line in marks.words(marks.screen_axes(obj, cam)):
+            sub.label(text="    " + line)
     row = box.row(align=True)
     row.operator("npr_anatomy.frame_scan", icon="VIEW_CAMERA")
     isolated = bool(obj.users_scene and obj.users_scene[0].get("npr_anatomy_isolated"))
@@ -252,6 +258,8 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.prop(p.output, "turntable")
         if p.output.turntable:
             col.prop(p.output, "preview")
+        col.prop(p.output, "scale_bar")
+        col.prop(p.output, "orientation_marker")
         col.prop(p, "output_path")
         layout.operator("npr_anatomy.render_illustration", icon="RENDER_STILL")
 

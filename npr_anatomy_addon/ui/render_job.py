@@ -10,7 +10,7 @@ from typing import Any
 
 import bpy
 
-from .. import outputs, props, render
+from .. import marks, outputs, props, render
 from ..errors import NprAnatomyError
 from ..scan_object import apply_look
 from .look_ops import _ScanOperator
@@ -22,11 +22,12 @@ _hidden: list = []        # objects hidden from the render in progress (the scan
 
 def _render_done(scene, *args):
     while _pending_renders:
-        path, note = _pending_renders.pop()
+        path, note, planned = _pending_renders.pop()
         img = bpy.data.images.get("Render Result")
         if img is None:
             continue
         img.save_render(path, scene=scene)
+        marks.draw(path, planned)
         render.finish_png(path, note)
         print(f"NPR Anatomy: wrote {path}")
     _remove_render_handlers()
@@ -112,7 +113,7 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
             return self._start_frames(context, FrameJob(obj, ill, path))
         # one still: Blender's own render job, saved when complete
         render.png_settings(context.scene)
-        _pending_renders[:] = [(path, render.illustration_note(ill))]
+        _pending_renders[:] = [(path, render.illustration_note(ill), marks.plan(context.scene, obj, ill.output))]
         bpy.app.handlers.render_complete.append(_render_done)
         bpy.app.handlers.render_cancel.append(_render_cancelled)
         _hidden[:] = render.isolate(context.scene, obj)   # shown again when the render ends
