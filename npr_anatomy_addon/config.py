@@ -4,16 +4,17 @@
 TOML because it is readable and commented by hand; Python 3.11 reads it (``tomllib``) and the
 well-kept ``tomli-w`` writes it; its tables map one-to-one onto the settings classes
 (``illustration.Illustration``). Nothing in a config is ever executed. Unknown keys are errors
-naming the key; relative paths resolve against the config file's folder.
+naming the key; relative paths resolve against the config file's folder. A file holds only what
+differs from the defaults (tables merge onto them, levels by name: ``schema.from_dict``); a look
+file has no ``[scan]``:
 
-    [scan]
-    path = "../npr_anatomy_addon/data/samples/ct_head/CThead.mha"
-    [scan.import]            # ImportSettings
-    orientation = "LPI"
-    [look]                   # Look: transfer_function, levels, level_blend, lighting, render, post
-    [[look.levels]]
+    [look.transfer_function.skin]     # the default look, with a more opaque skin
+    opacity = 0.15
+    [[look.levels]]                    # and the bone level toon-shaded
     name = "bone"
-    ...
+    shading = "TOON"
+
+An illustration adds ``[scan] path = "..."`` and, for that scan only, ``[scan.import]``.
 """
 
 from __future__ import annotations
