@@ -32,23 +32,25 @@ def _look(bone="NONE", contours=False, skin=None, **kw) -> Look:
 
 
 def panels() -> list[tuple[str, Look]]:
-    """(caption, look) for each panel, in the order of the dissertation's figures."""
+    """(caption, look) for each panel, in the order of the dissertation's figures (its numbering:
+    contours 11, Phong 12, toon 13, two-tone 14, hatching 15, X-Toon 16, toon thresholds 19, X-Toon
+    skin opacities 20, Phong bone + X-Toon skin 23, Phong focus + desaturated context 24)."""
     toon = []
     for th, tones in (([0.5], [0.45, 1.0]), ([0.35, 0.7], [0.4, 0.75, 1.0]),
                       ([0.15, 0.35, 0.6, 0.85], [0.3, 0.55, 0.75, 0.9, 1.0])):
-        toon.append((f"Toon, {len(th)} threshold{'s' if len(th) > 1 else ''} (fig. 13-15)",
+        toon.append((f"Toon, {len(th)} threshold{'s' if len(th) > 1 else ''} (fig. {13 if len(th) == 4 else 19})",
                      _look("TOON", True, toon__thresholds=th, toon__tones=tones)))
     return [
         ("Contours (fig. 11)", _look("NONE", True)),
         ("Phong (fig. 12)", _look("PHONG", False)),
         *toon,
-        ("Two-tone (fig. 16)", _look("TWO_TONE", True)),
-        ("Hatching (fig. 19)", _look("HATCHING", True)),
-        ("X-Toon (fig. 20)", _look("XTOON", True)),
-        ("X-Toon skin, opacity 0.02 (fig. 22)", _look("PHONG", True, skin="XTOON", tf__opacity=0.02)),
-        ("X-Toon skin, opacity 0.08 (fig. 23)", _look("PHONG", True, skin="XTOON", tf__opacity=0.08)),
-        ("X-Toon skin, opacity 0.25 (fig. 24)", _look("PHONG", True, skin="XTOON", tf__opacity=0.25)),
-        ("Focus + context (default)", Look().validate()),
+        ("Two-tone (fig. 14)", _look("TWO_TONE", True)),
+        ("Hatching (fig. 15)", _look("HATCHING", True)),
+        ("X-Toon (fig. 16)", _look("XTOON", True)),
+        ("Phong bone, X-Toon skin 0.02 (fig. 20, 23)", _look("PHONG", True, skin="XTOON", tf__opacity=0.02)),
+        ("X-Toon skin, opacity 0.08 (fig. 20)", _look("PHONG", True, skin="XTOON", tf__opacity=0.08)),
+        ("X-Toon skin, opacity 0.25 (fig. 20)", _look("PHONG", True, skin="XTOON", tf__opacity=0.25)),
+        ("Focus + desaturated context (fig. 24)", Look().validate()),
     ]
 
 

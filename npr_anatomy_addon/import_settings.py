@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .siblings import schema
+from .tissue_classes import MODALITIES, MODALITY_DOCS
 
 LookError = schema.LookError
 INTENSITY_MODES = ("AUTO", "HU", "PERCENTILE")
@@ -69,6 +70,11 @@ class ImportSettings(schema.Settings):
                                     "origin", label="Keep scanner origin")
     series_id: str = schema.text("", "DICOM series to import; empty: the largest in the folder",
                                  label="Series ID")
+    modality: str = schema.choice("AUTO", MODALITIES, "What kind of scan this is (the looks per modality and "
+                                  "the tissue classes use it)", docs=MODALITY_DOCS)
+    class_count: int = schema.integer(4, 2, 8, "Intensity classes found in scans without a physical scale "
+                                      "(MRI, scanner numbers): Otsu thresholds on the scan's own histogram",
+                                      label="Intensity classes")
     # 3D abstraction filter on the density, computed once: an extra grid ``density_filtered`` (and
     # ``normal_filtered`` from it when filter_normals) that each level can use (LevelStyle.filtered).
     # radius: box / Kuwahara half-size in voxels; bilateral: the spatial sigma in voxels.

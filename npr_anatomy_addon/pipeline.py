@@ -17,11 +17,12 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import tissue_classes
 from .errors import CacheError
 from .import_settings import ImportSettings
 from .volume import Progress, compute_grids, patient_bounds, patient_to_object
 
-PIPELINE_VERSION = 5
+PIPELINE_VERSION = 6
 
 
 def user_cache_dir() -> str:
@@ -116,7 +117,8 @@ def _meta(scan, settings: ImportSettings, grids) -> dict:
         "name": name or "Scan",
         "source": os.path.abspath(scan.path),
         "series_id": scan.series_id,
-        "modality": scan.modality,
+        "modality": tissue_classes.modality(settings.modality, scan.modality, scan.calibrated_hu),
+        "classes": tissue_classes.classes(image, scan.calibrated_hu, settings.class_count, grids.mapping),
         "size": [int(s) for s in image.GetSize()],
         "spacing": spacing,
         "origin": [float(s) for s in image.GetOrigin()],

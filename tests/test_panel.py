@@ -298,6 +298,8 @@ def test_scan_info_is_shown(scan):
     meta = scan_object.scan_meta(scan)
     assert any("x".join(map(str, meta["size"])) in t.replace(" ", "") for t in texts)
     assert any("mm" in t for t in texts) and any("headsq" in t for t in texts)
+    assert "Modality: Other" in texts                      # scanner numbers, no DICOM tag
+    assert any(t.startswith("Otsu: 4 classes, bounds") for t in texts), texts
 
 
 def test_transfer_function_plot_shows_histogram_curve_and_threshold(scan):

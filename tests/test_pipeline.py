@@ -131,3 +131,22 @@ def test_cache_default_is_per_user_folder(tmp_path, monkeypatch):
     pv = prepare_volume(HEAD_SMALL, ImportSettings())
     assert pv.vdb_path.startswith(str(tmp_path / "xdg" / "npr_anatomy"))
     shutil.rmtree(tmp_path / "xdg")
+
+
+def test_modality_and_tissue_classes_are_stored(cache_dir):
+    """MRI: the scan's own histogram classes (Otsu), ascending inside its value range, the modality
+    as the import says; CT in HU: the physical classes; a DICOM series: the Modality tag."""
+    from conftest import shared
+
+    mri = prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(modality="MRI_T1"), cache_dir).meta
+    assert mri["modality"] == "MRI_T1" and mri["classes"]["method"] == "otsu"
+    bounds = mri["classes"]["bounds"]
+    assert len(bounds) == 3 and bounds == sorted(bounds)
+    assert mri["value_min"] < bounds[0] < bounds[-1] < mri["value_max"]
+    assert all(0.0 < d < 1.0 for d in mri["classes"]["density"])
+    three = prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(class_count=3), cache_dir).meta
+    assert three["modality"] == "OTHER" and len(three["classes"]["bounds"]) == 2
+    ct = prepare_volume(shared("ct_abdomen", "example_ct.nii.gz"), ImportSettings(), cache_dir).meta
+    assert ct["modality"] == "CT" and ct["classes"]["names"][-2:] == ["bone", "metal"]
+    dicom = prepare_volume(shared("ct_abdomen", "dicom_slab"), ImportSettings(), cache_dir).meta
+    assert dicom["modality"] == "CT" and dicom["classes"]["method"] == "hu"

@@ -138,6 +138,7 @@ class ImportSettingsProps:
         col = layout.column()
         col.use_property_split = True
         col.prop(self, "scale")
+        col.prop(self, "modality")
         col.prop(self, "intensity")
         if self.intensity != "PERCENTILE":
             sub = col.column(align=True)
@@ -147,6 +148,8 @@ class ImportSettingsProps:
             sub = col.column(align=True)
             sub.prop(self, "percentile_low")
             sub.prop(self, "percentile_high")
+        if self.intensity != "HU":
+            col.prop(self, "class_count")
         col.prop(self, "air_threshold")
         col.prop(self, "smoothing")
         col.prop(self, "orientation")

@@ -13,13 +13,14 @@ from typing import Any
 
 import bpy
 
-from .. import marks, props
+from .. import marks, props, tissue_classes
 from ..look import Lighting
 from ..scan_object import scan_info
 from ..siblings import schema, sibling, styles
 from . import tf_plot
 
 effects = sibling("shader_nodes.effects")
+choice_label = sibling("shader_nodes.kinds").choice_label
 filtered_part = sibling("shader_nodes.styles.filtered")
 
 CATEGORY = "NPR Anatomy"
@@ -106,6 +107,10 @@ def _draw_scan_info(layout, obj):
     vmin, vmax = info.value_range
     col.label(text=f"Values: {vmin:.6g} .. {vmax:.6g} {unit}")
     col.label(text=f"Density 0..1 = {m.get('low', 0):.6g} .. {m.get('high', 1):.6g} {unit} ({m.get('mode', '')})")
+    col.label(text=f"Modality: {choice_label(info.meta.get('modality', 'OTHER'))}")
+    classes = tissue_classes.describe(info.meta.get("classes", {}), info.unit)
+    if classes:
+        col.label(text=classes)
     cam = obj.users_scene[0].camera if obj.users_scene else None
     if cam is not None:
         sub = box.column(align=True)

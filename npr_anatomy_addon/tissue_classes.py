@@ -1,0 +1,81 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Tissue classes of a scan and its modality.
+
+CT in Hounsfield units has physical classes (air, fat, soft tissue, contrast, bone, metal) at fixed
+HU. Data without a physical scale (MRI, scanner-number or industrial CT) get their classes from
+their own histogram: SimpleITK's multi-threshold Otsu on a sample of the voxels, so "the brightest
+class" or "class 2 of 4" means the same on every scan of a kind. The classes are stored with the
+object (import metadata) in original units and in the volume's density.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+MODALITIES = ("AUTO", "CT", "CTA", "MRI_T1", "MRI_T2", "OTHER")
+MODALITY_DOCS = {
+    "AUTO": "From the DICOM Modality tag (CT, MR), or CT when the values are Hounsfield units; else Other",
+    "CT": "CT (Hounsfield units or scanner numbers)", "CTA": "CT angiography (contrast-filled vessels)",
+    "MRI_T1": "MRI, T1-weighted (fat and white matter bright)", "MRI_T2": "MRI, T2-weighted or FLAIR (fluid bright)",
+    "OTHER": "Anything else: industrial or micro-CT, microscopy...",
+}
+# Physical CT classes: name and lower bound in HU (the first class starts at -infinity).
+HU_CLASSES = (("air", None), ("fat", -200.0), ("soft tissue", -30.0), ("contrast", 150.0), ("bone", 300.0),
+              ("metal", 2500.0))
+_SAMPLE = 2_000_000      # voxels the histogram classes are computed from (a deterministic stride)
+
+
+def modality(settings_modality: str, dicom_modality: str, calibrated_hu: bool, description: str = "") -> str:
+    """The scan's modality: the import setting, or (AUTO) what the file says."""
+    if settings_modality != "AUTO":
+        return settings_modality
+    tag = dicom_modality.upper()
+    if tag == "MR":
+        return "MRI_T2" if any(k in description.upper() for k in ("T2", "FLAIR", "STIR")) else "MRI_T1"
+    if tag == "CT" or calibrated_hu:
+        return "CT"
+    return "OTHER"
+
+
+def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any) -> dict:
+    """The intensity classes: ``{"method": "hu" | "otsu", "names": [...], "bounds": [...],
+    "density": [...]}``; ``bounds`` are the lower bounds of classes 2..N in the scan's units,
+    ``density`` the same in the volume's density (0..1, clipped)."""
+    if calibrated_hu:
+        names = [n for n, _ in HU_CLASSES]
+        bounds = [b for _, b in HU_CLASSES[1:]]
+        method = "hu"
+    else:
+        bounds = otsu_bounds(image, count)
+        names = [f"class {i + 1}" for i in range(len(bounds) + 1)]
+        method = "otsu"
+    span = float(mapping.high) - float(mapping.low)
+    density = [float(np.clip((b - float(mapping.low)) / span, 0.0, 1.0)) for b in bounds]
+    return {"method": method, "names": names, "bounds": [float(b) for b in bounds], "density": density}
+
+
+def otsu_bounds(image: Any, count: int) -> list[float]:
+    """``count - 1`` ascending thresholds that split the scan's values into ``count`` classes
+    (SimpleITK's OtsuMultipleThresholds on a sample of the voxels)."""
+    import SimpleITK as sitk
+
+    size = image.GetSize()
+    stride = max(1, round((np.prod(size) / _SAMPLE) ** (1.0 / 3.0)))
+    sample = image[::stride, ::stride, ::stride] if stride > 1 else image
+    f = sitk.OtsuMultipleThresholdsImageFilter()
+    f.SetNumberOfThresholds(count - 1)
+    f.SetNumberOfHistogramBins(256)
+    f.Execute(sitk.Cast(sample, sitk.sitkFloat32))
+    return sorted(float(t) for t in f.GetThresholds())
+
+
+def describe(info_classes: dict, unit: str) -> str:
+    """One line for the panel, e.g. "Otsu: 4 classes, bounds 35 | 118 | 260"."""
+    if not info_classes:
+        return ""
+    bounds = " | ".join(f"{b:.4g}" for b in info_classes["bounds"])
+    if info_classes["method"] == "hu":
+        return f"HU classes: {', '.join(info_classes['names'])}"
+    return f"Otsu: {len(info_classes['names'])} classes, bounds {bounds} {unit}".rstrip()
