@@ -14,8 +14,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from . import tissue_classes
 from .siblings import schema, sibling, styles
-from .transfer import TransferFunction
+from .transfer import AT_DOC, PEAKS, TransferFunction
 
 effects = sibling("shader_nodes.effects")
 LookError = schema.LookError
@@ -40,6 +41,8 @@ def _level_fields() -> list:
         ("shading", str, choice("PHONG", SHADING_STYLES, "Stylised shading of this level",
                                 docs={k: s.doc for k, s in styles.STYLES.items()})),
         ("filtered", bool, flag(False, "Use the import's 3D-filtered density and normals in this level")),
+        ("at", str, text("", "Start the level, " + AT_DOC + " (the last level always starts at 0)",
+                         label="Threshold at")),
     ]
     return own + [(attr, cls, nested(cls, doc=f"{cls.__name__} settings")) for attr, cls in tables]
 
@@ -167,3 +170,23 @@ class Look(Settings):
     def needs(self) -> set:
         """What the look's styles need of the scene (e.g. "pixel_exact")."""
         return set().union(*(lv.style.needs for lv in self.levels))
+
+
+def placed(look: Look, meta: dict, scan: str = "") -> Look:
+    """``look`` with every peak and level threshold that is placed on a tissue class or value
+    (``at``) put there on the scan of ``meta``: a copy (the look itself is unchanged). LookError,
+    naming the scan, when the scan lacks what the look asks for."""
+    peaks = look.transfer_function.peaks()
+    if not any(p.at for p in peaks) and not any(lv.at for lv in look.levels[:-1]):
+        return look
+    out = look.copy()
+    try:
+        for name, peak in zip(PEAKS, out.transfer_function.peaks()):
+            if peak.at:
+                peak.center = tissue_classes.place(peak.at, meta, centre=True)
+        for lv in out.levels[:-1]:
+            if lv.at:
+                lv.min_density = tissue_classes.place(lv.at, meta, centre=False)
+        return out.validate()
+    except (tissue_classes.PlacementError, LookError) as exc:
+        raise LookError(f"{scan or meta.get('name', 'the scan')}: the look does not fit this scan: {exc}") from None

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import bpy
 
 from .errors import ScanError
-from .look import Look
+from .look import Look, placed
 from .scan_info import ScanInfo
 from .siblings import nodes
 
@@ -70,6 +70,7 @@ def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collectio
         vol = _new_volume(prepared, name)
         created.append(vol)
         look = Look() if look is None else look if validated else look.validate()
+        look = placed(look, meta, name)
         mat = bpy.data.materials.new(f"{name} NPR")
         created.append(mat)
         material_nodes.build_npr_material(mat.name, look, meta, material=mat)
@@ -115,7 +116,8 @@ def replace_scan_data(obj: bpy.types.Object, prepared: PreparedVolume, look: Loo
     if old.users == 0:
         bpy.data.volumes.remove(old)
     # the new grids may differ (a 3D filter added or dropped): rebuild the material for them
-    material_nodes.build_npr_material(vol.materials[0].name, look, prepared.meta, material=vol.materials[0])
+    material_nodes.build_npr_material(vol.materials[0].name, placed(look, prepared.meta, obj.name), prepared.meta,
+                                      material=vol.materials[0])
     return obj
 
 
@@ -128,7 +130,8 @@ def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
     if not validated:
         look.validate()
     mat = obj.data.materials[0]
-    material_nodes.update_npr_material(mat, look, scan_meta(obj), parts)
+    meta = scan_meta(obj)
+    material_nodes.update_npr_material(mat, placed(look, meta, obj.name), meta, parts)
     return mat
 
 

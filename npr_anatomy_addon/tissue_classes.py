@@ -79,3 +79,67 @@ def describe(info_classes: dict, unit: str) -> str:
     if info_classes["method"] == "hu":
         return f"HU classes: {', '.join(info_classes['names'])}"
     return f"Otsu: {len(info_classes['names'])} classes, bounds {bounds} {unit}".rstrip()
+
+
+class PlacementError(ValueError):
+    """A look places a peak or level on a class or value this scan does not have."""
+
+
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def place(spec: str, meta: dict, centre: bool) -> float:
+    """The density that ``spec`` names on the scan of ``meta`` (import metadata).
+
+    ``spec``: a density ("0.45"), a value in the scan's units ("300 HU", "250 units"), a class by
+    number ("class 3", "class 3 of 4"), "brightest" / "darkest", or a named class ("bone",
+    "soft tissue": CT in HU only). ``centre``: the class's middle (a peak) instead of its lower
+    bound (a level threshold). PlacementError says what the scan lacks."""
+    text = " ".join(spec.lower().split())
+    value = _number(text)
+    if value is not None:
+        return float(np.clip(value, 0.0, 1.0))
+    info = meta.get("classes") or {}
+    mapping = meta.get("mapping") or {"low": 0.0, "high": 1.0, "unit": ""}
+    unit = mapping.get("unit") or "units"
+    words = text.split(" ")
+    if len(words) == 2 and _number(words[0]) is not None:
+        if words[1] == "hu" and unit != "HU":
+            raise PlacementError(f"'{spec}' is in Hounsfield units, but this scan is not (its values are {unit})")
+        low, high = float(mapping["low"]), float(mapping["high"])
+        return float(np.clip((float(words[0]) - low) / (high - low), 0.0, 1.0))
+    names = info.get("names", [])
+    index = _class_index(text, spec, names, info.get("method", ""))
+    bounds = [0.0] + list(info.get("density", [])) + [1.0]
+    return (bounds[index] + bounds[index + 1]) / 2 if centre else bounds[index]
+
+
+def _class_index(text: str, spec: str, names: list, method: str) -> int:
+    n = len(names)
+    if not n:
+        raise PlacementError(f"'{spec}' names a tissue class, but this scan has none (import it again)")
+    if text in ("brightest", "densest"):
+        return n - 1
+    if text == "darkest":
+        return 0
+    words = text.split(" ")
+    if words[0] == "class" and len(words) in (2, 4) and words[1].isdigit():
+        k = int(words[1])
+        if len(words) == 4 and (words[2] != "of" or not words[3].isdigit()):
+            raise PlacementError(f"'{spec}': expected 'class K' or 'class K of N'")
+        if len(words) == 4 and int(words[3]) != n:
+            raise PlacementError(f"'{spec}' asks for {words[3]} classes, but this scan has {n} "
+                                 f"({'Hounsfield classes' if method == 'hu' else 'set Intensity classes on import'})")
+        if not 1 <= k <= n:
+            raise PlacementError(f"'{spec}': this scan has classes 1 to {n}")
+        return k - 1
+    if text in names:
+        return names.index(text)
+    if text in {name for name, _ in HU_CLASSES}:
+        raise PlacementError(f"'{spec}' is a CT class (Hounsfield units); this scan's classes are class 1 to {n}")
+    raise PlacementError(f"'{spec}': not a density, a value with its unit, 'class K of N', 'brightest', "
+                         f"or one of {', '.join(names)}")

@@ -14,6 +14,8 @@ from .siblings import schema
 Settings, num, colour, nested, items = schema.Settings, schema.num, schema.colour, schema.nested, schema.items
 
 PEAKS = ("skin", "bone", "other")
+AT_DOC = ("instead of a fixed density, on a tissue class or value of each scan: 'bone', 'soft tissue' (CT), "
+          "'class 3 of 4', 'brightest', '300 HU', '120 units' or a density; empty: the density set here")
 
 
 @dataclass
@@ -31,6 +33,7 @@ class Peak(Settings):
     width: float = num(0.06, 0.0, 1.0, "Width of the peak's flat top, in density")
     opacity: float = num(0.5, 0.0, 1.0, "Opacity of the tissue in this peak")
     color: tuple = colour((1.0, 1.0, 1.0), "Colour of the tissue in this peak")
+    at: str = schema.text("", "Centre the peak, " + AT_DOC, label="Centre at")
 
 
 @dataclass

@@ -250,3 +250,38 @@ def test_panel_says_where_the_patient_directions_point(panel_scan):
     texts = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context).texts()
     assert any("patient's left: right" in t for t in texts), texts
     assert any("superior: up" in t for t in texts)
+
+
+def test_a_level_placed_on_a_class_follows_each_scan(fresh, tmp_path):
+    """One look, two MRIs: the focus level starts at class 3 of 4 of each scan's own histogram (not
+    at one density); a CT class asked of an MRI is refused, naming the scan, and nothing is left."""
+    from conftest import scene_counts, shared
+
+    from npr_anatomy_addon import pipeline, scan_object
+    from npr_anatomy_addon.errors import LookError
+    from npr_anatomy_addon.import_settings import ImportSettings
+    from npr_anatomy_addon.look import Look
+    from shader_nodes.handle import NprMaterial
+
+    look = Look.from_dict({"levels": [{"name": "bone", "at": "class 3 of 4"}]})
+    for path in (shared("mri_head", "MR.nii.gz"), shared("mri_brain", "T2.nii.gz")):
+        prepared = pipeline.prepare_volume(path, ImportSettings(), str(tmp_path / "c"))
+        obj = scan_object.create_scan_object(prepared, look=look)
+        start = prepared.meta["classes"]["density"][1]
+        w = NprMaterial(obj.data.materials[0]).weight(0)
+        assert w.inputs["From Min"].default_value == pytest.approx(start - look.level_blend / 2, abs=1e-6)
+        assert abs(start - Look().levels[0].min_density) > 0.05     # not the look's fixed density
+    before = scene_counts()
+    ct_look = Look.from_dict({"levels": [{"name": "bone", "at": "bone"}]})
+    with pytest.raises(LookError, match=r"MR: the look does not fit this scan: 'bone' is a CT class"):
+        scan_object.create_scan_object(prepared_mri(tmp_path), look=ct_look)
+    assert scene_counts() == before
+
+
+def prepared_mri(tmp_path):
+    from conftest import shared
+
+    from npr_anatomy_addon import pipeline
+    from npr_anatomy_addon.import_settings import ImportSettings
+
+    return pipeline.prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(), str(tmp_path / "c"))

@@ -14,7 +14,7 @@ from typing import Any
 import bpy
 
 from .. import marks, props, tissue_classes
-from ..look import Lighting
+from ..look import Lighting, LookError, placed
 from ..scan_object import scan_info
 from ..siblings import schema, sibling, styles
 from . import tf_plot
@@ -36,8 +36,13 @@ def active_scan(context: bpy.types.Context) -> bpy.types.Object | None:
 
 def plot_preview(obj: bpy.types.Object) -> Any:
     """The preview (icon) showing ``obj``'s transfer function."""
-    return tf_plot.plot_preview(props.previews(), obj.name, props.read_look(obj, validate=False),
-                                scan_info(obj).histogram)
+    info = scan_info(obj)
+    look = props.read_look(obj, validate=False)
+    try:
+        look = placed(look, info.meta, obj.name)      # where the classes put the peaks and levels
+    except LookError:
+        pass
+    return tf_plot.plot_preview(props.previews(), obj.name, look, info.histogram)
 
 
 def shipped_looks() -> list:
@@ -50,12 +55,25 @@ def look_label(path: str) -> str:
     return os.path.splitext(os.path.basename(path))[0].replace("_", " ").capitalize()
 
 
-def _draw_threshold(layout, level, index, count, unit):
+def _placed_text(spec: str, info, centre: bool) -> str:
+    """Where a class or value placement lands on this scan, or why it cannot."""
+    try:
+        d = tissue_classes.place(spec, info.meta, centre)
+    except tissue_classes.PlacementError as exc:
+        return f"Does not fit this scan: {exc}"
+    return f"Here: density {d:.3f} = {info.to_units(d):.4g} {info.unit}".rstrip()
+
+
+def _draw_threshold(layout, level, index, count, info):
     col = layout.column()
     col.use_property_split = True
     col.prop(level, "name")
     if index < count - 1:
-        col.prop(level, "threshold_value", text=f"Threshold ({unit})")
+        col.prop(level, "at")
+        if level.at:
+            col.label(text=_placed_text(level.at, info, centre=False), icon="SNAP_ON")
+            return
+        col.prop(level, "threshold_value", text=f"Threshold ({info.unit or 'scanner units'})")
         col.prop(level, "min_density", text="Threshold (density)", slider=True)
     else:
         col.label(text="Holds everything below the levels above", icon="INFO")
@@ -64,7 +82,7 @@ def _draw_threshold(layout, level, index, count, unit):
 def draw_level(layout: bpy.types.UILayout, obj: bpy.types.Object, level: Any, index: int, count: int) -> None:
     """A level's threshold, then its stack in boxes: edges, stylised shading, abstraction."""
     info = scan_info(obj)
-    _draw_threshold(layout, level, index, count, info.unit or "scanner units")
+    _draw_threshold(layout, level, index, count, info)
     for title, icon in BOXES:
         box = layout.box()
         box.label(text=title, icon=icon)
@@ -179,7 +197,11 @@ class NPR_ANATOMY_PT_transfer(_ScanPanel, bpy.types.Panel):
             row = box.row(align=True)
             row.prop(peak, "center", slider=True)
             row.prop(peak, "width", slider=True)
-            box.label(text=f"Centre = {info.to_units(peak.center):.0f} {info.unit}".rstrip())
+            box.prop(peak, "at")
+            if peak.at:
+                box.label(text=_placed_text(peak.at, info, centre=True), icon="SNAP_ON")
+            else:
+                box.label(text=f"Centre = {info.to_units(peak.center):.0f} {info.unit}".rstrip())
         col = layout.column()
         col.use_property_split = True
         col.prop(tf, "opacity_scale")

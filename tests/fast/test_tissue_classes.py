@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import SimpleITK as sitk
 
 from npr_anatomy_addon import tissue_classes as tc
@@ -40,3 +41,48 @@ def test_hounsfield_classes_are_physical():
     assert got["names"] == ["air", "fat", "soft tissue", "contrast", "bone", "metal"]
     assert got["bounds"] == [-200.0, -30.0, 150.0, 300.0, 2500.0]
     assert got["density"][-1] == 1.0 and tc.describe(got, "HU").startswith("HU classes: air, fat")
+
+
+CT = {"name": "abdomen", "mapping": {"low": -1024.0, "high": 1700.0, "unit": "HU"},
+      "classes": tc.classes(None, True, 4, IntensityMapping("HU", -1024.0, 1700.0, "HU"))}
+MRI = {"name": "head", "mapping": {"low": 0.0, "high": 500.0, "unit": ""},
+       "classes": {"method": "otsu", "names": ["class 1", "class 2", "class 3"], "bounds": [60.0, 200.0],
+                   "density": [0.12, 0.4]}}
+
+
+def test_placement_on_values_and_classes():
+    assert tc.place("0.45", MRI, False) == 0.45
+    assert tc.place("300 HU", CT, False) == pytest.approx((300 + 1024) / 2724)
+    assert tc.place("250 units", MRI, False) == pytest.approx(0.5)
+    assert tc.place("bone", CT, False) == pytest.approx((300 + 1024) / 2724)
+    assert tc.place("class 2 of 3", MRI, False) == 0.12 and tc.place("class 2", MRI, True) == pytest.approx(0.26)
+    assert tc.place("brightest", MRI, False) == 0.4 and tc.place("Brightest", MRI, True) == pytest.approx(0.7)
+    assert tc.place("darkest", MRI, False) == 0.0
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("300 HU", "is in Hounsfield units, but this scan is not"),
+    ("class 4 of 4", "asks for 4 classes, but this scan has 3"),
+    ("class 5", "this scan has classes 1 to 3"),
+    ("bone", "is a CT class"),
+    ("class three", "not a density, a value with its unit"),
+    ("purple", "not a density"),
+])
+def test_placement_says_what_the_scan_lacks(spec, message):
+    with pytest.raises(tc.PlacementError, match=message):
+        tc.place(spec, MRI, False)
+
+
+def test_a_placed_look_fits_each_scan_or_says_why():
+    from npr_anatomy_addon.look import Look, LookError, placed
+
+    look = Look.from_dict({"levels": [{"name": "bone", "at": "brightest"}],
+                           "transfer_function": {"bone": {"at": "brightest"}}})
+    here = placed(look, MRI, "head.nii.gz")
+    assert here.levels[0].min_density == 0.4 and here.transfer_function.bone.center == pytest.approx(0.7)
+    assert look.levels[0].min_density == 0.46                    # the look itself is unchanged
+    assert placed(Look(), MRI) is not None
+    ct_look = Look.from_dict({"levels": [{"name": "bone", "at": "bone"}]})
+    assert placed(ct_look, CT).levels[0].min_density == pytest.approx((300 + 1024) / 2724)
+    with pytest.raises(LookError, match=r"head.nii.gz: the look does not fit this scan: 'bone' is a CT class"):
+        placed(ct_look, MRI, "head.nii.gz")
