@@ -133,6 +133,17 @@ def _densest_first(level: dict):
     return -d if isinstance(d, (int, float)) and not isinstance(d, bool) else 1.0
 
 
+LOOK_MODALITIES = ("ANY", "CT", "CTA", "MRI", "MRI_T1", "MRI_T2", "OTHER")
+
+
+def fits(look_modality: str, scan_modality: str) -> bool:
+    """Whether a look for ``look_modality`` applies to a scan of ``scan_modality``."""
+    if look_modality in ("ANY", scan_modality):
+        return True
+    return (look_modality == "MRI" and scan_modality.startswith("MRI")) or (look_modality == "CT"
+                                                                            and scan_modality == "CTA")
+
+
 @dataclass
 class Look(Settings):
     """One illustration's look: transfer function, levels (focus first) and their styles, lighting, render.
@@ -150,6 +161,9 @@ class Look(Settings):
     lighting: Lighting = nested(Lighting, doc="Where the light comes from")
     render: RenderSettings = nested(RenderSettings, section="render", doc="Engine and quality")
     post: PostStack = nested(PostStack, section="post", doc="The image-space (compositor) stack")
+    modality: str = choice("ANY", LOOK_MODALITIES, "The kind of scan this look is made for: applying it to another "
+                           "kind is refused (ANY: every scan; MRI: T1 or T2)",
+                           docs={"ANY": "Every kind of scan", "MRI": "MRI of any weighting"})
 
     def rules(self) -> None:
         names = [lv.name for lv in self.levels]
@@ -176,6 +190,11 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
     """``look`` with every peak and level threshold that is placed on a tissue class or value
     (``at``) put there on the scan of ``meta``: a copy (the look itself is unchanged). LookError,
     naming the scan, when the scan lacks what the look asks for."""
+    where = scan or meta.get("name", "the scan")
+    scan_modality = meta.get("modality", "OTHER")
+    if not fits(look.modality, scan_modality):
+        raise LookError(f"{where}: the look is made for {look.modality} scans, this one is {scan_modality} "
+                        "(if that is wrong, set the modality when importing it)")
     peaks = look.transfer_function.peaks()
     if not any(p.at for p in peaks) and not any(lv.at for lv in look.levels[:-1]):
         return look
@@ -189,4 +208,4 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
                 lv.min_density = tissue_classes.place(lv.at, meta, centre=False)
         return out.validate()
     except (tissue_classes.PlacementError, LookError) as exc:
-        raise LookError(f"{scan or meta.get('name', 'the scan')}: the look does not fit this scan: {exc}") from None
+        raise LookError(f"{where}: the look does not fit this scan: {exc}") from None

@@ -307,6 +307,7 @@ class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
     def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         layout.menu("NPR_ANATOMY_MT_presets", icon="PRESET")
+        layout.prop(active_scan(context).npr_anatomy.look, "modality", text="Look made for")
         row = layout.row(align=True)
         row.operator("npr_anatomy.load_look", text="Load Look...", icon="FILEBROWSER").filepath = ""
         row.operator("npr_anatomy.save_look", text="Save Look...", icon="FILE_TICK")

@@ -86,3 +86,13 @@ def test_a_placed_look_fits_each_scan_or_says_why():
     assert placed(ct_look, CT).levels[0].min_density == pytest.approx((300 + 1024) / 2724)
     with pytest.raises(LookError, match=r"head.nii.gz: the look does not fit this scan: 'bone' is a CT class"):
         placed(ct_look, MRI, "head.nii.gz")
+
+
+def test_a_look_for_one_modality_is_refused_on_another():
+    from npr_anatomy_addon.look import Look, LookError, fits, placed
+
+    assert fits("MRI", "MRI_T2") and fits("CT", "CTA") and fits("ANY", "OTHER") and not fits("CT", "MRI_T1")
+    ct_look = Look.from_dict({"modality": "CT"})
+    assert placed(ct_look, {**CT, "modality": "CT"}) is ct_look
+    with pytest.raises(LookError, match="head: the look is made for CT scans, this one is MRI_T1"):
+        placed(ct_look, {**MRI, "modality": "MRI_T1"}, "head")
