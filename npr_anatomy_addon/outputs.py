@@ -190,17 +190,23 @@ def write_multilayer_exr(path: str, layers: dict, note: str | None = None, dpi: 
         spec.attribute("XResolution", float(dpi))
         spec.attribute("YResolution", float(dpi))
         spec.attribute("ResolutionUnit", "in")
+    # a uniquely named temporary beside the target (never a user's file), renamed when complete
     fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=".exr", dir=os.path.dirname(os.path.abspath(path)))
     os.close(fd)
-    out = oiio.ImageOutput.create(tmp)
-    if out is None or not out.open(tmp, spec):
-        raise OSError(f"cannot write {path}: {oiio.geterror()}")
     try:
-        if not out.write_image(np.ascontiguousarray(np.stack(planes, axis=-1), dtype=np.float32)):
-            raise OSError(f"cannot write {path}: {out.geterror()}")
-    finally:
-        out.close()
-    os.replace(tmp, path)
+        out = oiio.ImageOutput.create(tmp)
+        if out is None or not out.open(tmp, spec):
+            raise OSError(f"cannot write {path}: {oiio.geterror()}")
+        try:
+            if not out.write_image(np.ascontiguousarray(np.stack(planes, axis=-1), dtype=np.float32)):
+                raise OSError(f"cannot write {path}: {out.geterror()}")
+        finally:
+            out.close()
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
     return path
 
 
