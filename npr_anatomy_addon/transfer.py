@@ -34,6 +34,8 @@ class Peak(Settings):
     opacity: float = num(0.5, 0.0, 1.0, "Opacity of the tissue in this peak")
     color: tuple = colour((1.0, 1.0, 1.0), "Colour of the tissue in this peak")
     at: str = schema.text("", "Centre the peak, " + AT_DOC, label="Centre at")
+    name: str = schema.text("", "Your name for the tissue of this peak (brain, vessels, scalp...); empty: the "
+                            "peak's own (skin, bone, other)")
 
 
 @dataclass

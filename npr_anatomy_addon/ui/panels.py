@@ -191,13 +191,14 @@ class NPR_ANATOMY_PT_transfer(_ScanPanel, bpy.types.Panel):
             peak = getattr(tf, name)
             box = layout.box()
             row = box.row()
-            row.label(text=name.capitalize())
+            row.label(text=peak.name or name.capitalize())
             row.prop(peak, "opacity", slider=True)
             row.prop(peak, "color", text="")
             row = box.row(align=True)
             row.prop(peak, "center", slider=True)
             row.prop(peak, "width", slider=True)
             box.prop(peak, "at")
+            box.prop(peak, "name")
             if peak.at:
                 box.label(text=_placed_text(peak.at, info, centre=True), icon="SNAP_ON")
             else:
