@@ -187,3 +187,22 @@ def test_a_look_is_validated_once_per_render(tmp_path, monkeypatch, fresh):
     assert main(["render", BASE, "--scan", HEAD_SMALL, "--size", "24x24", "--output", str(tmp_path / "o.png"),
                  "--cache-dir", str(tmp_path / "c")]) == 0
     assert len(calls) == 1
+
+
+def test_a_short_look_and_its_full_form_render_the_same_pixels(tmp_path):
+    """The shipped look file (a few lines) and the same look written out in full (every setting)."""
+    import numpy as np
+    from conftest import HEAD_SMALL
+    from PIL import Image
+
+    from npr_anatomy_addon.__main__ import main
+
+    short = os.path.join(ROOT, "sample_configs", "hatched_skull.toml")
+    full = tmp_path / "hatched_full.toml"
+    config.save(config.load(short, need_scan=False), full, full=True)
+    assert len(full.read_text().splitlines()) > 10 * len(open(short).read().splitlines())
+    for cfg, out in ((short, "short.png"), (str(full), "full.png")):
+        assert main(["render", cfg, "--scan", HEAD_SMALL, "--size", "64x64", "--quality", "DRAFT",
+                     "--output", str(tmp_path / out), "--cache-dir", str(tmp_path / "c")]) == 0
+    a, b = (np.asarray(Image.open(tmp_path / n)) for n in ("short.png", "full.png"))
+    assert np.array_equal(a, b) and a[..., 3].max() == 255
