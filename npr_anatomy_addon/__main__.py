@@ -28,6 +28,7 @@ def _parser():
     from .illustration import VIEWS
     from .look import ENGINES, QUALITIES
     from .samples import SAMPLES
+    from .tissue_classes import MODALITIES
 
     ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -47,6 +48,9 @@ def _parser():
                           "(default: the config's [output] turntable)")
     ren.add_argument("--exr", action="store_true",
                      help="also write a multilayer EXR (beauty, focus, context, depth) beside each PNG")
+    ren.add_argument("--modality", choices=MODALITIES, default=None,
+                     help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
+                          "looks made for one modality check it")
     ren.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
     ren.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
     ren.add_argument("--device", choices=("CPU", "GPU"), default=None,
@@ -150,7 +154,8 @@ def _jobs(args: argparse.Namespace) -> list:
         for scan in (args.scan or [ill.scan]):
             scan = os.path.abspath(scan)
             own = bool(ill.scan) and os.path.normpath(scan) == os.path.normpath(ill.scan)
-            jobs.append([cfg, ill, scan, ill.import_settings if own else ImportSettings()])
+            imp = ill.import_settings if own else ImportSettings(modality=args.modality or "AUTO")
+            jobs.append([cfg, ill, scan, imp])
     for job in jobs:
         cfg, scan = job[0], job[2]
         stem = os.path.splitext(os.path.basename(cfg))[0]

@@ -285,3 +285,17 @@ def prepared_mri(tmp_path):
     from npr_anatomy_addon.import_settings import ImportSettings
 
     return pipeline.prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(), str(tmp_path / "c"))
+
+
+def test_a_look_made_for_mri_needs_an_mri(tmp_path, capsys):
+    """A look marked for MRI on a scan whose file does not say what it is: refused with one line
+    naming the scan, until the command line says it is an MRI (--modality)."""
+    look = tmp_path / "mri.toml"
+    look.write_text('[look]\nmodality = "MRI"\n')
+    args = ["render", str(look), "--scan", HEAD_SMALL, "--size", "32x32", "--quality", "DRAFT",
+            "--output", str(tmp_path / "m.png"), "--cache-dir", str(tmp_path / "c")]
+    assert main(args) == 1
+    assert "headsq: the look is made for MRI scans, this one is OTHER" in capsys.readouterr().err
+    assert not (tmp_path / "m.png").exists()
+    assert main(args + ["--modality", "MRI_T1"]) == 0
+    assert 'modality = "MRI_T1"' in Image.open(tmp_path / "m.png").text[CONFIG_KEY]
