@@ -108,7 +108,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     t0 = time.perf_counter()
-    prepared = pipeline.prepare_volume(sample.path, ImportSettings(),
+    prepared = pipeline.prepare_volume(sample.path, ImportSettings(modality=sample.modality),
                                        args.cache_dir, pipeline.Progress(_print_progress))
     obj = scan_object.create_scan_object(prepared, sc.collection)
     sc.render.resolution_x = sc.render.resolution_y = args.size

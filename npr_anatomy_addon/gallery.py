@@ -134,7 +134,7 @@ def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality
     s = SAMPLES[sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
-    prepared = pipeline.prepare_volume(s.path, ImportSettings(), cache_dir)
+    prepared = pipeline.prepare_volume(s.path, ImportSettings(modality=s.modality), cache_dir)
     obj = scan_object.create_scan_object(prepared, sc.collection)
     sc.render.resolution_x = sc.render.resolution_y = size
     camera_mod.frame_camera(sc, obj, "ANTERIOR")

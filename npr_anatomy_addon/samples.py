@@ -21,6 +21,7 @@ class Sample:
     label: str
     relpath: str
     description: str
+    modality: str = "CT"     # what the scan is (its file cannot say: scanner numbers, no DICOM tag)
 
     @property
     def path(self) -> str:

@@ -97,8 +97,18 @@ def place(spec: str, meta: dict, centre: bool) -> float:
 
     ``spec``: a density ("0.45"), a value in the scan's units ("300 HU", "250 units"), a class by
     number ("class 3", "class 3 of 4"), "brightest" / "darkest", or a named class ("bone",
-    "soft tissue": CT in HU only). ``centre``: the class's middle (a peak) instead of its lower
-    bound (a level threshold). PlacementError says what the scan lacks."""
+    "soft tissue": CT in HU only), or alternatives separated by "|", the first the scan has
+    ("bone | class 4 of 4": CT in HU, else the brightest of four classes). ``centre``: the class's
+    middle (a peak) instead of its lower bound (a level threshold). PlacementError says what the
+    scan lacks."""
+    if "|" in spec:   # alternatives: the first that this scan has ("bone | class 4 of 4")
+        errors = []
+        for alternative in spec.split("|"):
+            try:
+                return place(alternative, meta, centre)
+            except PlacementError as exc:
+                errors.append(str(exc))
+        raise PlacementError("; ".join(errors))
     text = " ".join(spec.lower().split())
     value = _number(text)
     if value is not None:

@@ -124,7 +124,7 @@ class NPR_ANATOMY_OT_add_sample(ModalImport, bpy.types.Operator):
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         s = samples.SAMPLES[self.sample]
-        settings = ImportSettings(scale=prefs.default_scale(context))
+        settings = ImportSettings(scale=prefs.default_scale(context), modality=s.modality)
         return self.start(context, [s.path], settings)
 
 

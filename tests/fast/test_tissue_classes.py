@@ -58,6 +58,10 @@ def test_placement_on_values_and_classes():
     assert tc.place("class 2 of 3", MRI, False) == 0.12 and tc.place("class 2", MRI, True) == pytest.approx(0.26)
     assert tc.place("brightest", MRI, False) == 0.4 and tc.place("Brightest", MRI, True) == pytest.approx(0.7)
     assert tc.place("darkest", MRI, False) == 0.0
+    assert tc.place("bone | class 3 of 3", CT, False) == tc.place("bone", CT, False)     # CT: the first fits
+    assert tc.place("bone | class 3 of 3", MRI, False) == 0.4                            # MRI: the second
+    with pytest.raises(tc.PlacementError, match="is a CT class.*asks for 4 classes"):
+        tc.place("bone | class 4 of 4", MRI, False)
 
 
 @pytest.mark.parametrize("spec, message", [
