@@ -73,6 +73,11 @@ def _parser():
     gal.add_argument("--cache-dir", default=None)
     gal.add_argument("--filters", action="store_true",
                      help="the 3D-filter (fig. 25) and image-space effects sheet instead of the styles")
+    gal.add_argument("--modalities", action="store_true",
+                     help="the looks per kind of scan (CT head, CT abdomen, industrial CT, MRI brain), each on a "
+                          "real scan of its kind from --shared-data")
+    gal.add_argument("--shared-data", default=os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__)))), "shared", "data"), help="folder of the project's shared scans")
     imp = sub.add_parser("import", help="import scans into the cache; print a summary per scan")
     imp.add_argument("scans", nargs="+", help="scan files or DICOM folders")
     imp.add_argument("--orientation", default="", help="override the file's axes, e.g. LPI")
@@ -237,11 +242,14 @@ def _frame_progress(done, total, path):
 
 
 def cmd_gallery(args: argparse.Namespace) -> int:
-    from .gallery import render_filter_gallery, render_gallery
+    from .gallery import render_filter_gallery, render_gallery, render_modality_gallery
 
     _check_output(args.output)
-    (render_filter_gallery if args.filters else render_gallery)(args.output, args.size, args.engine, args.quality,
-                                                                args.sample, args.cache_dir)
+    if args.modalities:
+        render_modality_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
+    else:
+        (render_filter_gallery if args.filters else render_gallery)(args.output, args.size, args.engine,
+                                                                    args.quality, args.sample, args.cache_dir)
     print(f"wrote {args.output}")
     return 0
 

@@ -88,36 +88,88 @@ def filter_panels() -> list[tuple[str, dict, Look]]:
     ]
 
 
-def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                          sample: str = "CT_HEAD", cache_dir: str | None = None, columns: int = 4,
-                          log: Callable = print) -> str:
+def _render_tiles(items: list, size: int, engine: str, quality: str, cache_dir: str | None, tmp: str,
+                  log: Callable) -> list:
+    """[(caption, png)] for items [(caption, scan path, import settings, look)], each in a fresh file."""
     import bpy
 
     from . import illustration, pipeline, scan_object
     from . import render as render_mod
-    from .import_settings import ImportSettings
-    from .samples import SAMPLES
 
-    s = SAMPLES[sample]
-    tmp = os.path.join(os.path.dirname(os.path.abspath(output)), ".gallery-tiles")
-    os.makedirs(tmp, exist_ok=True)
     tiles = []
-    items = filter_panels()
-    for i, (caption, imp, look) in enumerate(items):
+    for i, (caption, scan, settings, look) in enumerate(items):
         t = time.perf_counter()
         bpy.ops.wm.read_factory_settings(use_empty=True)
         sc = bpy.context.scene
-        settings = ImportSettings(**imp)
-        prepared = pipeline.prepare_volume(s.path, settings, cache_dir)
-        obj = scan_object.create_scan_object(prepared, sc.collection, look=look)
+        prepared = pipeline.prepare_volume(scan, settings, cache_dir)
         look.render.engine, look.render.quality = engine, quality
-        ill = illustration.Illustration(s.path, settings, look)
+        obj = scan_object.create_scan_object(prepared, sc.collection, look=look)
+        ill = illustration.Illustration(scan, settings, look)
         ill.output.size = [size, size]
         path = os.path.join(tmp, f"{i:02d}.png")
         render_mod.render_illustration(sc, obj, ill, path)
         tiles.append((caption, path))
         log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
-    return _contact_sheet(tiles, output, size, columns, tmp)
+    return tiles
+
+
+def _tile_dir(output: str) -> str:
+    tmp = os.path.join(os.path.dirname(os.path.abspath(output)), ".gallery-tiles")
+    os.makedirs(tmp, exist_ok=True)
+    return tmp
+
+
+def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
+                          sample: str = "CT_HEAD", cache_dir: str | None = None, columns: int = 4,
+                          log: Callable = print) -> str:
+    from .import_settings import ImportSettings
+    from .samples import SAMPLES
+
+    s = SAMPLES[sample]
+    items = [(caption, s.path, ImportSettings(modality=s.modality, **imp), look)
+             for caption, imp, look in filter_panels()]
+    tmp = _tile_dir(output)
+    return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size, columns, tmp)
+
+
+# The looks per modality and the real scans of their kind they are shown on (the project's shared
+# scans, ../shared/data, and the bundled head): (caption, look file, scan, modality of the scan).
+MODALITY_PANELS = (
+    ("CT head: skull focus, skin context", "ct_head_skull.toml", ("bundled", "ct_head/CThead.mha"), "CT"),
+    ("CT abdomen: bones focus, organs context", "ct_abdomen_bones.toml", ("shared", "ct_abdomen/example_ct.nii.gz"),
+     "AUTO"),
+    ("Industrial CT: enamel toon, dentin two-tone", "industrial_tooth.toml", ("shared", "ct_tooth/tooth.nhdr"), "AUTO"),
+    ("MRI T2, skull-stripped brain: gyri", "mri_brain_gyri.toml", ("shared", "mri_brain/T2.nii.gz"), "MRI_T2"),
+)
+
+
+def modality_items(shared_data: str) -> list:
+    """(caption, scan, import settings, look) of every modality panel whose scan is there."""
+    from . import config
+    from .import_settings import ImportSettings
+    from .samples import DATA_DIR
+
+    looks = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "sample_configs")
+    items = []
+    for caption, look_file, (where, rel), modality in MODALITY_PANELS:
+        scan = os.path.join(DATA_DIR if where == "bundled" else shared_data, rel)
+        if os.path.exists(scan):
+            look = config.load(os.path.join(looks, look_file), need_scan=False).look
+            items.append((caption, scan, ImportSettings(modality=modality), look))
+    return items
+
+
+def render_modality_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
+                            shared_data: str = "", cache_dir: str | None = None, columns: int = 4,
+                            log: Callable = print) -> str:
+    """One panel per look made for a kind of scan, on a real scan of that kind."""
+    from .errors import NprAnatomyError
+
+    items = modality_items(shared_data)
+    if not items:
+        raise NprAnatomyError(f"{shared_data}: none of the scans of the modality gallery is there")
+    tmp = _tile_dir(output)
+    return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size, columns, tmp)
 
 
 def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",

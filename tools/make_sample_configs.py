@@ -37,7 +37,48 @@ def looks():
         "xtoon_skin_opacity_0.25": _look("PHONG", True, skin="XTOON", tf__opacity=0.25),
         "phong_bone_xtoon_skin": _look("PHONG", True, skin="XTOON"),
         "outlined_skull_abstract_skin": outlined.validate(),
+        **modality_looks(),
     }
+
+
+def modality_looks() -> dict:
+    """Looks per kind of scan: peaks and levels placed on the scan's tissue classes (``at``), so
+    they fit every scan of that kind; marked with the modality they are made for."""
+    return {name: Look.from_dict(data).validate() for name, data in {
+        # CT head: skull in focus, skin as context (the default look), for CT only
+        "ct_head_skull": {"modality": "CT"},
+        # CT chest/abdomen: bones in focus (Phong + contours), the organs as a faint red haze
+        "ct_abdomen_bones": {
+            "modality": "CT",
+            "transfer_function": {
+                "skin": {"name": "organs", "at": "soft tissue | class 3 of 4", "width": 0.01, "opacity": 0.02,
+                         "color": [0.85, 0.45, 0.4]},
+                "bone": {"at": "bone | class 4 of 4"}},
+            "levels": [{"name": "bone", "at": "bone | class 4 of 4"}, {"name": "skin", "contours": {"enabled": False}}],
+        },
+        # industrial / micro-CT of a tooth: enamel (the brightest class) toon-shaded, dentin two-tone
+        "industrial_tooth": {
+            "transfer_function": {
+                "skin": {"name": "dentin", "at": "class 3 of 4", "width": 0.2, "opacity": 0.08,
+                         "color": [0.95, 0.85, 0.7]},
+                "bone": {"name": "enamel", "at": "brightest", "width": 0.2, "opacity": 0.9,
+                         "color": [0.97, 0.97, 0.93]},
+                "other": {"opacity": 0.0}},
+            "levels": [{"name": "bone", "at": "brightest", "shading": "TOON"},
+                       {"name": "skin", "shading": "TWO_TONE"}],
+        },
+        # MRI of a skull-stripped brain: the brain surface (gyri) with contours; the brightest class
+        # (fluid in T2) and the background clear
+        "mri_brain_gyri": {
+            "modality": "MRI",
+            "transfer_function": {
+                "skin": {"opacity": 0.0},
+                "bone": {"name": "brain", "at": "class 2 of 4", "width": 0.15, "opacity": 0.9,
+                         "color": [0.92, 0.8, 0.75]},
+                "other": {"opacity": 0.0}},
+            "levels": [{"name": "bone", "at": "class 2 of 4"}],
+        },
+    }.items()}
 
 
 def main():

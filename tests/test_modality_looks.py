@@ -1,0 +1,84 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The looks per kind of scan, each on a real scan of its kind: the intended structures are in the
+focus and context levels where the anatomy has them (measured on the focus/context layers)."""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+import numpy as np
+import pytest
+from conftest import ROOT, SAMPLES, shared
+
+from npr_anatomy_addon import config, outputs, pipeline, render, scan_object
+from npr_anatomy_addon.errors import LookError
+from npr_anatomy_addon.illustration import Illustration
+from npr_anatomy_addon.import_settings import ImportSettings
+
+SIZE = 72
+
+
+def _layers(tmp_path, look_file, scan, modality="AUTO"):
+    look = config.load(os.path.join(ROOT, "sample_configs", look_file), need_scan=False).look
+    look.render.quality = "DRAFT"
+    prepared = pipeline.prepare_volume(scan, ImportSettings(modality=modality), str(tmp_path / "c"))
+    obj = scan_object.create_scan_object(prepared, bpy.context.scene.collection, look=look)
+    ill = Illustration(scan, ImportSettings(modality=modality), look)
+    ill.output.size = [SIZE, SIZE]
+    render.setup_illustration(bpy.context.scene, obj, ill)
+    return outputs.render_layers(bpy.context.scene, obj)
+
+
+def _centroid_row(alpha):
+    rows = np.arange(alpha.shape[0])
+    return float((alpha.sum(axis=1) * rows).sum() / alpha.sum())
+
+
+def test_ct_abdomen_bones_in_focus_organs_as_context(fresh, tmp_path):
+    layers = _layers(tmp_path, "ct_abdomen_bones.toml", shared("ct_abdomen", "example_ct.nii.gz"))
+    focus, context = layers["focus"][..., 3], layers["context"][..., 3]
+    # the spine runs down the middle of the front view: opaque bone in the central columns
+    centre = focus[:, SIZE // 2 - 4:SIZE // 2 + 4]
+    rows = np.nonzero(layers["beauty"][..., 3].max(axis=1) > 0.5)[0]
+    assert (centre[rows].max(axis=1) > 0.2).mean() > 0.6, (centre[rows].max(axis=1) > 0.2).mean()
+    assert (focus > 0.5).mean() < 0.4                         # bones, not the whole body
+    assert (context > 0.05).mean() > 2 * (focus > 0.5).mean()   # the organs' haze around them
+
+
+def test_industrial_tooth_enamel_crown_on_top(fresh, tmp_path):
+    layers = _layers(tmp_path, "industrial_tooth.toml", shared("ct_tooth", "tooth.nhdr"))
+    focus, context = layers["focus"][..., 3], layers["context"][..., 3]
+    assert focus.sum() > 0 and context.sum() > 0
+    assert _centroid_row(focus) < _centroid_row(context) - 8     # the enamel crown above the dentin roots
+
+
+def test_mri_brain_gyri_focus_is_the_brain_with_contours(fresh, tmp_path):
+    layers = _layers(tmp_path, "mri_brain_gyri.toml", shared("mri_brain", "T2.nii.gz"), "MRI_T2")
+    beauty, focus = layers["beauty"], layers["focus"][..., 3]
+    brain = beauty[..., 3] > 0.5
+    assert brain.mean() > 0.2
+    assert (focus[brain] > 0.5).mean() > 0.9                   # the brain's pixels are the focus level's
+    # contours: the outline of the brain darker than its inside (premultiplied colour over alpha)
+    lum = beauty[..., :3].mean(axis=-1) / np.maximum(beauty[..., 3], 1e-3)
+    inner = brain.copy()
+    for axis in (0, 1):
+        for shift in (-3, 3):
+            inner &= np.roll(brain, shift, axis=axis)
+    ring = brain & ~inner
+    assert lum[ring].mean() < 0.85 * lum[inner].mean()
+
+
+def test_ct_head_skull_on_the_bundled_head(fresh, tmp_path):
+    layers = _layers(tmp_path, "ct_head_skull.toml", os.path.join(SAMPLES, "ct_head_small", "headsq.mhd"), "CT")
+    focus, context = layers["focus"][..., 3], layers["context"][..., 3]
+    assert (focus > 0.5).mean() > 0.1 and context.max() > 0.05
+
+
+@pytest.mark.parametrize("look_file", ["ct_abdomen_bones.toml", "ct_head_skull.toml"])
+def test_a_ct_look_refuses_an_mri(fresh, tmp_path, look_file):
+    look = config.load(os.path.join(ROOT, "sample_configs", look_file), need_scan=False).look
+    prepared = pipeline.prepare_volume(shared("mri_brain", "T2.nii.gz"), ImportSettings(modality="MRI_T2"),
+                                       str(tmp_path / "c"))
+    with pytest.raises(LookError, match="the look is made for CT scans, this one is MRI_T2"):
+        scan_object.create_scan_object(prepared, look=look)
