@@ -24,16 +24,11 @@ import time
 from .errors import NprAnatomyError
 
 
-def _parser():
+def _render_args(ren: argparse.ArgumentParser) -> None:
     from .illustration import VIEWS
     from .look import ENGINES, QUALITIES
-    from .samples import SAMPLES
     from .tissue_classes import MODALITIES
 
-    ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="command", required=True)
-    ren = sub.add_parser("render", help="render config files; --scan applies each look to other scans")
     ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
     ren.add_argument("--scan", action="append", default=[], metavar="PATH",
                      help="render this scan (with its own geometry and default import settings) instead of the "
@@ -58,6 +53,15 @@ def _parser():
                           "Metal, oneAPI); default: Blender's setting")
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
     ren.add_argument("--cache-dir", default=None)
+
+
+def _parser():
+    from .samples import SAMPLES
+
+    ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    _render_args(sub.add_parser("render", help="render config files; --scan applies each look to other scans"))
     demo = sub.add_parser("demo", help="render the demo illustration from a bundled sample scan")
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")

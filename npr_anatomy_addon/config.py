@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 import tomllib
 
 import tomli_w
 
+from .files import replaced_atomically
 from .illustration import Camera, Illustration, Output
 from .import_settings import ImportSettings
 from .look import Look
@@ -137,13 +137,6 @@ def save(ill: Illustration, path: str, full: bool = False) -> str:
     unless ``full``. The file appears only when complete."""
     path = os.path.abspath(os.fspath(path))
     text = HEADER + dumps(to_dict(ill.validate(need_scan=False), os.path.dirname(path), full))
-    fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=".toml", dir=os.path.dirname(path))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with replaced_atomically(path, ".toml") as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
     return path

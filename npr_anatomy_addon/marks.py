@@ -99,6 +99,8 @@ def draw(path: str, ann: Annotation | None) -> None:
         return
     from PIL import Image, ImageDraw, ImageFont
 
+    from .files import replaced_atomically
+
     with Image.open(path) as im:
         dpi = im.info.get("dpi")
         img = im.convert("RGBA")
@@ -124,4 +126,5 @@ def draw(path: str, ann: Annotation | None) -> None:
         d.line([tail, tip], fill=ink, width=max(1, size // 6))
         for (px, py), label in ((tip, letter), (tail, AXES[letter][1])):
             d.text((px, py), label, fill=ink, font=font, anchor="mm", stroke_width=2, stroke_fill=halo)
-    img.save(path, format="PNG", **({"dpi": dpi} if dpi else {}))
+    with replaced_atomically(path, ".png") as tmp:
+        img.save(tmp, format="PNG", **({"dpi": dpi} if dpi else {}))

@@ -31,6 +31,7 @@ import numpy as np
 
 from . import compositor
 from . import render as render_mod
+from .files import replaced_atomically
 from .pngmeta import CONFIG_KEY
 from .siblings import nodes
 
@@ -190,10 +191,7 @@ def write_multilayer_exr(path: str, layers: dict, note: str | None = None, dpi: 
         spec.attribute("XResolution", float(dpi))
         spec.attribute("YResolution", float(dpi))
         spec.attribute("ResolutionUnit", "in")
-    # a uniquely named temporary beside the target (never a user's file), renamed when complete
-    fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=".exr", dir=os.path.dirname(os.path.abspath(path)))
-    os.close(fd)
-    try:
+    with replaced_atomically(path, ".exr") as tmp:
         out = oiio.ImageOutput.create(tmp)
         if out is None or not out.open(tmp, spec):
             raise OSError(f"cannot write {path}: {oiio.geterror()}")
@@ -202,11 +200,6 @@ def write_multilayer_exr(path: str, layers: dict, note: str | None = None, dpi: 
                 raise OSError(f"cannot write {path}: {out.geterror()}")
         finally:
             out.close()
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

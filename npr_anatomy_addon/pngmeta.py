@@ -8,9 +8,10 @@ added after Blender wrote the file. Pillow travels in the extension zip as a whe
 from __future__ import annotations
 
 import os
-import tempfile
 
 from PIL import Image, PngImagePlugin
+
+from .files import replaced_atomically
 
 CONFIG_KEY = "npr_anatomy_config"
 
@@ -29,15 +30,8 @@ def add_text(path: str, key: str, text: str) -> None:
                 info.add_itxt(k, v)
         info.add_itxt(key, text, zip=True)
         extra = {"dpi": im.info["dpi"]} if "dpi" in im.info else {}
-        fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=".png", dir=os.path.dirname(os.path.abspath(path)))
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                im.save(fh, format="PNG", pnginfo=info, **extra)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with replaced_atomically(path, ".png") as tmp:
+            im.save(tmp, format="PNG", pnginfo=info, **extra)
 
 
 def read_text(path: str) -> dict:

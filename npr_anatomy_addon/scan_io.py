@@ -11,6 +11,7 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -278,7 +279,6 @@ def read_scan(path: str, series_id: str = "", orientation: str = "") -> Scan:
     left, y to posterior, z to inferior) for files whose direction metadata is missing or wrong.
     Raises :class:`~.errors.ScanError` with a message naming the file and the problem.
     """
-    sitk = _sitk()
     path = Path(os.fspath(path)).expanduser()
     if not path.exists():
         raise _scan_error(path, "file not found")
@@ -309,6 +309,24 @@ def read_scan(path: str, series_id: str = "", orientation: str = "") -> Scan:
                             "turned")
         image.SetDirection(tuple(float(x) for x in direction.ravel()))
 
+    image, arr = _replace_non_finite(image, path, warnings)
+    sample = _stats_sample(arr)
+    vmin, vmax = float(arr.min()), float(arr.max())
+    if vmin == vmax:
+        raise _scan_error(path, f"all voxels have the same value ({vmin:g}): nothing to show")
+
+    # Hounsfield units: DICOM CT, or data whose air sits near -1000 (no uncalibrated scanner stores
+    # negative values there).
+    calibrated = modality == "CT" or (float(np.percentile(sample, 0.5)) <= -500.0 and vmin >= -3100)
+    return Scan(image=image, path=os.fspath(path), series_id=series_id, calibrated_hu=calibrated,
+                modality=modality or ("CT" if calibrated else ""), value_min=vmin, value_max=vmax,
+                warnings=warnings)
+
+
+def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
+    """(image, its array view) with NaN/Inf voxels set to the lowest finite value (a warning says
+    how many); ScanError when nothing is finite."""
+    sitk = _sitk()
     arr = sitk.GetArrayViewFromImage(image)
     if arr.dtype.kind == "f":
         bad = ~np.isfinite(arr)
@@ -325,17 +343,7 @@ def read_scan(path: str, series_id: str = "", orientation: str = "") -> Scan:
             warnings.append(f"{path.name}: {nbad} NaN/Inf voxels ({100.0 * nbad / arr.size:.2g}%) "
                             f"were treated as the lowest value ({finite_min:g})")
             arr = sitk.GetArrayViewFromImage(image)
-    sample = _stats_sample(arr)
-    vmin, vmax = float(arr.min()), float(arr.max())
-    if vmin == vmax:
-        raise _scan_error(path, f"all voxels have the same value ({vmin:g}): nothing to show")
-
-    # Hounsfield units: DICOM CT, or data whose air sits near -1000 (no uncalibrated scanner stores
-    # negative values there).
-    calibrated = modality == "CT" or (float(np.percentile(sample, 0.5)) <= -500.0 and vmin >= -3100)
-    return Scan(image=image, path=os.fspath(path), series_id=series_id, calibrated_hu=calibrated,
-                modality=modality or ("CT" if calibrated else ""), value_min=vmin, value_max=vmax,
-                warnings=warnings)
+    return image, arr
 
 
 def _looks_like_dicom(path: Path) -> bool:

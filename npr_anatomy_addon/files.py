@@ -1,0 +1,25 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Writing files so that a reader never sees half of one and no user's file is overwritten by a
+temporary: write to a uniquely named temporary beside the target, rename it when complete."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+
+@contextmanager
+def replaced_atomically(path: str, suffix: str = "") -> Iterator[str]:
+    """Yield a temporary path in ``path``'s folder to write; on success it replaces ``path``, on any
+    failure it is removed (the target stays as it was)."""
+    fd, tmp = tempfile.mkstemp(prefix=".npr-anatomy-", suffix=suffix, dir=os.path.dirname(os.path.abspath(path)))
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
