@@ -22,6 +22,7 @@ def _check_prop(data, name, where):
     rna = getattr(data, "bl_rna", None)
     if rna is None or name not in rna.properties:
         raise LayoutError(f"{where}: {type(data).__name__} has no property {name!r}")
+    return rna.properties[name].description
 
 
 class OperatorProps:
@@ -58,8 +59,14 @@ class Layout:
 
     row = column = box = split = column_flow = grid_flow = _sub
 
+    def _record(self, data, name, where):
+        if not _check_prop(data, name, where):
+            self.calls.append(("no tooltip", type(data).__name__, name))
+        self.calls.append(("prop", type(data).__name__, name))
+
     def prop(self, data, name, **kw):
-        _check_prop(data, name, "prop")
+        if not _check_prop(data, name, "prop"):
+            self.calls.append(("no tooltip", type(data).__name__, name))
         if "index" in kw:
             length = data.bl_rna.properties[name].array_length
             if not 0 <= kw["index"] < length:
@@ -67,13 +74,11 @@ class Layout:
         self.calls.append(("prop", type(data).__name__, name))
 
     def prop_search(self, data, name, search_data, search_name, **kw):
-        _check_prop(data, name, "prop_search")
         _check_prop(search_data, search_name, "prop_search")
-        self.calls.append(("prop", type(data).__name__, name))
+        self._record(data, name, "prop_search")
 
     def template_icon_view(self, data, name, **kw):
-        _check_prop(data, name, "template_icon_view")
-        self.calls.append(("prop", type(data).__name__, name))
+        self._record(data, name, "template_icon_view")
 
     def template_list(self, listtype, list_id, data, name, active_data, active_name, **kw):
         if not hasattr(bpy.types, listtype):
@@ -89,7 +94,11 @@ class Layout:
 
     def operator(self, idname, **kw):
         self.calls.append(("operator", idname))
-        return OperatorProps(idname)
+        props = OperatorProps(idname)
+        mod, name = idname.split(".")
+        if not getattr(getattr(bpy.ops, mod), name).get_rna_type().description:
+            self.calls.append(("no tooltip", "operator", idname))
+        return props
 
     def menu(self, idname, **kw):
         if not hasattr(bpy.types, idname):
@@ -101,6 +110,10 @@ class Layout:
 
     def separator(self, **kw):
         pass
+
+    def untold(self) -> set:
+        """(owner, property) of every drawn property or operator without a tooltip."""
+        return {(c[1], c[2]) for c in self.calls if c[0] == "no tooltip"}
 
     def props_drawn(self) -> set:
         return {c[2] for c in self.calls if c[0] == "prop"}

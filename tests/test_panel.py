@@ -233,6 +233,7 @@ def test_keyframed_skin_opacity_animates_the_material(scan):
 def test_every_panel_draws_for_every_style(scan):
     p = scan.npr_anatomy
     classes = [c for c in panel.CLASSES if issubclass(c, (bpy.types.Panel, bpy.types.Menu))]
+    untold = set()    # drawn properties and operators without a tooltip
     for i in range(len(p.look.levels)):
         p.active_level = i
         for style in SHADING_STYLES:
@@ -244,7 +245,9 @@ def test_every_panel_draws_for_every_style(scan):
                 p.output.transparent = flag
                 drawn = set()
                 for cls in classes:
-                    drawn |= layout_check.draw(cls, bpy.context).props_drawn()
+                    lay = layout_check.draw(cls, bpy.context)
+                    drawn |= lay.props_drawn()
+                    untold |= lay.untold()
                 expected = {"PHONG": {"ambient", "diffuse"}, "TOON": {"bands", "tones"},
                             "TWO_TONE": {"cool", "warm"}, "HATCHING": {"spacing", "angle", "layers"},
                             "XTOON": {"texture", "tint"}, "NONE": set()}
@@ -261,6 +264,7 @@ def test_every_panel_draws_for_every_style(scan):
     p.look.levels[0].shading = "XTOON"
     p.active_level = 0
     assert "texture_path" in layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
+    assert not untold, sorted(untold)      # every property and operator the panel draws has a tooltip
 
 
 def test_image_effects_panel_and_scene_follow_the_properties(scan):
