@@ -133,11 +133,12 @@ def read_rgba(path: str) -> np.ndarray:
         inp.close()
 
 
-def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered: bool = False) -> dict:
-    """Beauty, focus, context and depth images (float, scene-linear, premultiplied) of ``obj`` as
-    the scene is set up now, without the image-space stage (raw layers are what compositing wants).
-    ``beauty_rendered``: the last render (still in Render Result) is the beauty: it is not rendered
-    again. Leaves the object's material and the scene as they were."""
+def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered: bool = False,
+                  modes: tuple = ("focus", "context", "depth")) -> dict:
+    """Beauty and the ``modes`` layers (focus, context, depth: float, scene-linear, premultiplied)
+    of ``obj`` as the scene is set up now, without the image-space stage (raw layers are what
+    compositing wants). ``beauty_rendered``: the last render (still in Render Result) is the beauty:
+    it is not rendered again. Leaves the object's material and the scene as they were."""
     mat = obj.data.materials[0]
     tmp = tempfile.mkdtemp(prefix="npr-anatomy-layers-")
     out = {}
@@ -148,7 +149,7 @@ def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered
         for vl, _ in aux:
             vl.use = False
         out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"), render=not beauty_rendered)
-        for mode in ("focus", "context", "depth"):
+        for mode in modes:
             var = variant_material(mat, mode)
             try:
                 obj.data.materials[0] = var
@@ -161,9 +162,10 @@ def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered
         scene.render.use_compositing = compositing
         for vl, use in aux:
             vl.use = use
-    rgba = out["depth"]
-    alpha = rgba[..., 3]
-    out["depth"] = np.where(alpha > 1e-4, rgba[..., 0] / np.maximum(alpha, 1e-4), EMPTY_DEPTH).astype(np.float32)
+    if "depth" in out:
+        rgba = out["depth"]
+        alpha = rgba[..., 3]
+        out["depth"] = np.where(alpha > 1e-4, rgba[..., 0] / np.maximum(alpha, 1e-4), EMPTY_DEPTH).astype(np.float32)
     return out
 
 
