@@ -15,15 +15,18 @@ class Toon(Settings):
     """Hard bands of n.l: a tone (multiplier of the tissue colour) per band.
 
     ``thresholds`` (1 to 4, ascending) split n.l into len+1 bands; ``tones`` holds one value per band.
-    Default tones follow the dissertation: brighter bands change less.
+    Defaults made to read in print (bench/bench_legibility.py: neighbouring bands at least 10 L*
+    apart on the CT head, measured 14.5; the dissertation's [0.15, 0.35, 0.6, 0.85] / [0.3, 0.55,
+    0.75, 0.9, 1.0] measured 8.8): under a headlight most of a surface faces the light, so the
+    thresholds sit high in n.l, and the tones are about evenly spaced in lightness.
     """
 
-    thresholds: list = vector(lambda: [0.15, 0.35, 0.6, 0.85], 4, 0.0, 1.0,
+    thresholds: list = vector(lambda: [0.35, 0.55, 0.72, 0.88], 4, 0.0, 1.0,
                               "n.l values where one tone band ends and the next begins (ascending)",
                               count=("bands", 2, 5, -1), count_label="Tones",
                               count_doc="Number of tones (bands of n.l)",
                               socket="Threshold", pad=2.0)
-    tones: list = vector(lambda: [0.3, 0.55, 0.75, 0.9, 1.0], 5, 0.0, 2.0,
+    tones: list = vector(lambda: [0.1, 0.22, 0.4, 0.65, 1.0], 5, 0.0, 2.0,
                          "Brightness of each band, darkest first (multiplies the tissue colour)",
                          count=("bands", 2, 5, 0), count_label="Tones",
                          count_doc="Number of tones (bands of n.l)",
