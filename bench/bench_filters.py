@@ -22,7 +22,7 @@ def main():
     from npr_anatomy_addon.volume import compute_grids
 
     s = SAMPLES["CT_HEAD"]
-    density = compute_grids(read_scan(s.path, orientation=s.orientation), ImportSettings()).density
+    density = compute_grids(read_scan(s.path), ImportSettings()).density
     print(f"CThead density {density.shape[::-1]} (x, y, z)")
     for name, fn, radii in (("box", filters3d.box, (1, 2, 3)), ("kuwahara", filters3d.kuwahara, (1, 2, 3)),
                             ("bilateral", lambda v, r: filters3d.bilateral(v, float(r), 0.08), (1, 2))):

@@ -61,7 +61,7 @@ def main(argv=None):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     s = SAMPLES["CT_HEAD"]
-    prep = pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation))
+    prep = pipeline.prepare_volume(s.path, ImportSettings(modality=s.modality))
     obj = scan_object.create_scan_object(prep)
     base = illustration.Illustration(s.path)
     base.look.render.quality, base.look.render.engine = args.quality, args.engine

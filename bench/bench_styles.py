@@ -48,7 +48,7 @@ class Bench:
         s = SAMPLES[args.sample]
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.sc = sc = bpy.context.scene
-        prepared = pipeline.prepare_volume(s.path, ImportSettings(orientation=s.orientation))
+        prepared = pipeline.prepare_volume(s.path, ImportSettings(modality=s.modality))
         self.obj = scan_object.create_scan_object(prepared)
         sc.render.resolution_x = sc.render.resolution_y = args.size
         camera_mod.frame_camera(sc, self.obj, "ANTERIOR")

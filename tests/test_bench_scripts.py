@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The prepared GPU benchmark runs (here on the CPU, small), so it cannot rot before a GPU is lent."""
+"""The benchmark scripts run (small, on the CPU), so they cannot rot between the runs that report
+their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's and the 3D
+filters'."""
 
 from __future__ import annotations
 
@@ -9,11 +11,29 @@ import os
 from conftest import ROOT
 
 
-def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
-    spec = importlib.util.spec_from_file_location("bench_gpu", os.path.join(ROOT, "bench", "bench_gpu.py"))
+def _bench(name):
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "bench", f"{name}.py"))
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
+    return bench
+
+
+def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
+    bench = _bench("bench_gpu")
     assert bench.main(["--device", "CPU", "--size", "48x27", "--repeat", "1", "--engines", "CYCLES",
                        "--qualities", "DRAFT", "--styles", "HATCHING"]) == 0
     out = capsys.readouterr().out
     assert "Cycles device CPU" in out and "CYCLES  DRAFT   NONE" in out and "HATCHING" in out
+
+
+def test_style_post_and_filter_benchmarks_run_small(fresh, capsys, monkeypatch):
+    import sys
+
+    for name, argv in (("bench_styles", ["--size", "32", "--quality", "DRAFT", "--engines", "CYCLES", "--repeat",
+                                         "1", "--styles", "TOON"]),
+                       ("bench_post", ["--size", "32", "--repeat", "1"])):
+        monkeypatch.setattr(sys, "argv", [name, *argv])
+        bench = _bench(name)
+        bench.main()
+    out = capsys.readouterr().out
+    assert "TOON" in out and "x" in out
