@@ -90,21 +90,22 @@ def filter_panels() -> list[tuple[str, dict, Look]]:
 
 def _render_tiles(items: list, size: int, engine: str, quality: str, cache_dir: str | None, tmp: str,
                   log: Callable) -> list:
-    """[(caption, png)] for items [(caption, scan path, import settings, look)], each in a fresh file."""
+    """[(caption, png)] for items [(caption, scan path, import settings, look, camera or None)], each
+    in a fresh file."""
     import bpy
 
     from . import illustration, pipeline, scan_object
     from . import render as render_mod
 
     tiles = []
-    for i, (caption, scan, settings, look) in enumerate(items):
+    for i, (caption, scan, settings, look, camera) in enumerate(items):
         t = time.perf_counter()
         bpy.ops.wm.read_factory_settings(use_empty=True)
         sc = bpy.context.scene
         prepared = pipeline.prepare_volume(scan, settings, cache_dir)
         look.render.engine, look.render.quality = engine, quality
         obj = scan_object.create_scan_object(prepared, sc.collection, look=look)
-        ill = illustration.Illustration(scan, settings, look)
+        ill = illustration.Illustration(scan, settings, look, camera or illustration.Camera())
         ill.output.size = [size, size]
         path = os.path.join(tmp, f"{i:02d}.png")
         render_mod.render_illustration(sc, obj, ill, path)
@@ -126,7 +127,7 @@ def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", 
     from .samples import SAMPLES
 
     s = SAMPLES[sample]
-    items = [(caption, s.path, ImportSettings(modality=s.modality, **imp), look)
+    items = [(caption, s.path, ImportSettings(modality=s.modality, **imp), look, None)
              for caption, imp, look in filter_panels()]
     tmp = _tile_dir(output)
     return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size, columns, tmp)
@@ -140,11 +141,13 @@ MODALITY_PANELS = (
      "AUTO"),
     ("Industrial CT: enamel toon, dentin two-tone", "industrial_tooth.toml", ("shared", "ct_tooth/tooth.nhdr"), "AUTO"),
     ("MRI T2, skull-stripped brain: gyri", "mri_brain_gyri.toml", ("shared", "mri_brain/T2.nii.gz"), "MRI_T2"),
+    ("MRI abdomen slab from above: organs", "mri_abdomen_organs.toml",
+     ("shared", "mri_abdomen/example_mr_sm.nii.gz"), "MRI_T1"),
 )
 
 
 def modality_items(shared_data: str) -> list:
-    """(caption, scan, import settings, look) of every modality panel whose scan is there."""
+    """(caption, scan, import settings, look, camera) of every modality panel whose scan is there."""
     from . import config
     from .import_settings import ImportSettings
     from .samples import DATA_DIR
@@ -154,8 +157,8 @@ def modality_items(shared_data: str) -> list:
     for caption, look_file, (where, rel), modality in MODALITY_PANELS:
         scan = os.path.join(DATA_DIR if where == "bundled" else shared_data, rel)
         if os.path.exists(scan):
-            look = config.load(os.path.join(looks, look_file), need_scan=False).look
-            items.append((caption, scan, ImportSettings(modality=modality), look))
+            ill = config.load(os.path.join(looks, look_file), need_scan=False)
+            items.append((caption, scan, ImportSettings(modality=modality), ill.look, ill.camera))
     return items
 
 

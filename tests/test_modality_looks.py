@@ -20,11 +20,12 @@ SIZE = 72
 
 
 def _layers(tmp_path, look_file, scan, modality="AUTO"):
-    look = config.load(os.path.join(ROOT, "sample_configs", look_file), need_scan=False).look
+    loaded = config.load(os.path.join(ROOT, "sample_configs", look_file), need_scan=False)
+    look = loaded.look
     look.render.quality = "DRAFT"
     prepared = pipeline.prepare_volume(scan, ImportSettings(modality=modality), str(tmp_path / "c"))
     obj = scan_object.create_scan_object(prepared, bpy.context.scene.collection, look=look)
-    ill = Illustration(scan, ImportSettings(modality=modality), look)
+    ill = Illustration(scan, ImportSettings(modality=modality), look, loaded.camera)
     ill.output.size = [SIZE, SIZE]
     render.setup_illustration(bpy.context.scene, obj, ill)
     return outputs.render_layers(bpy.context.scene, obj)
@@ -67,6 +68,15 @@ def test_mri_brain_gyri_focus_is_the_brain_with_contours(fresh, tmp_path):
             inner &= np.roll(brain, shift, axis=axis)
     ring = brain & ~inner
     assert lum[ring].mean() < 0.85 * lum[inner].mean()
+
+
+def test_mri_abdomen_organs_from_above(fresh, tmp_path):
+    """The slab's face seen from above: the organs (focus) fill the body, its wall (context) rings it."""
+    layers = _layers(tmp_path, "mri_abdomen_organs.toml", shared("mri_abdomen", "example_mr_sm.nii.gz"), "MRI_T1")
+    body = layers["beauty"][..., 3] > 0.5
+    assert body.mean() > 0.3                                   # the axial face, not a thin edge-on band
+    assert (layers["focus"][..., 3][body] > 0.3).mean() > 0.5
+    assert layers["context"][..., 3][body].mean() > 0.02
 
 
 def test_ct_head_skull_on_the_bundled_head(fresh, tmp_path):

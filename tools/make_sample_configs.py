@@ -15,7 +15,7 @@ sys.path.insert(0, ROOT)
 
 from npr_anatomy_addon.config import save
 from npr_anatomy_addon.gallery import _look
-from npr_anatomy_addon.illustration import Illustration
+from npr_anatomy_addon.illustration import Camera, Illustration
 from npr_anatomy_addon.look import Look
 
 OUT = os.path.join(ROOT, "sample_configs")
@@ -39,6 +39,9 @@ def looks():
         "outlined_skull_abstract_skin": outlined.validate(),
         **modality_looks(),
     }
+
+
+VIEW = {"mri_abdomen_organs": "SUPERIOR"}   # looks that come with their own view
 
 
 def modality_looks() -> dict:
@@ -78,6 +81,17 @@ def modality_looks() -> dict:
                 "other": {"opacity": 0.0}},
             "levels": [{"name": "bone", "at": "class 2 of 4"}],
         },
+        # MRI of an abdomen (a thin slab): the organs (class 3 of 4) in focus, the body wall faint, fat
+        # nearly clear, seen from above (the slab's face)
+        "mri_abdomen_organs": {
+            "modality": "MRI",
+            "transfer_function": {
+                "skin": {"name": "body", "at": "class 2 of 4", "width": 0.1, "opacity": 0.03},
+                "bone": {"name": "organs", "at": "class 3 of 4", "width": 0.2, "opacity": 0.6,
+                         "color": [0.85, 0.55, 0.5]},
+                "other": {"name": "fat", "at": "brightest", "opacity": 0.05}},
+            "levels": [{"name": "bone", "at": "class 3 of 4"}],
+        },
     }.items()}
 
 
@@ -85,7 +99,8 @@ def main():
     os.makedirs(OUT, exist_ok=True)
     for name, look in looks().items():
         # a look file: no [scan] (the scan and its import settings belong to the scan, not the look)
-        print("wrote", save(Illustration(look=look), os.path.join(OUT, f"{name}.toml")))
+        camera = Camera(view=VIEW.get(name, "ANTERIOR"))
+        print("wrote", save(Illustration(look=look, camera=camera), os.path.join(OUT, f"{name}.toml")))
 
 
 if __name__ == "__main__":
