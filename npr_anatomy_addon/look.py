@@ -47,12 +47,9 @@ def _level_fields() -> list:
     return own + [(attr, cls, nested(cls, doc=f"{cls.__name__} settings")) for attr, cls in tables]
 
 
-def _level_doc():
-    return "The complete style stack of one level: edges + one stylised shading + abstraction."
-
-
 LevelStyle = dataclasses.make_dataclass("LevelStyle", _level_fields(), bases=(Settings,), namespace={
-    "__doc__": _level_doc(), "__module__": __name__,
+    "__doc__": "The complete style stack of one level: edges + one stylised shading + abstraction.",
+    "__module__": __name__,
     "style": property(lambda self: styles.STYLES[self.shading]),
     "style_settings": property(lambda self: getattr(self, self.style.attr) if self.style.attr else None),
 })

@@ -150,7 +150,7 @@ class _Context:
     @staticmethod
     def texture_items(options):
         def items(self, context):
-            cached = _item_cache.get("xtoon")
+            cached = _item_cache.get(("texture", options))
             if cached is None:
                 cached = []
                 for i, name in enumerate(options):
@@ -159,7 +159,7 @@ class _Context:
                                    icon, i))
                 cached.append((CUSTOM_TEXTURE, "Image file", "Your own 2D tone texture (x: n.l, y: depth)",
                                "FILE_IMAGE", len(options)))
-                _item_cache["xtoon"] = cached
+                _item_cache[("texture", options)] = cached
             return cached
         return items
 

@@ -74,10 +74,6 @@ class NprMaterial:
         self.tree = mat.node_tree
         self.nodes = self.tree.nodes
 
-    @staticmethod
-    def is_npr(mat: Any) -> bool:
-        return mat is not None and mat.node_tree is not None and TRANSFER_FUNCTION in mat.node_tree.nodes
-
     @property
     def transfer_function(self) -> Any:
         """The ColorRamp of the transfer function."""

@@ -148,7 +148,6 @@ class ImportSettingsProps:
             sub = col.column(align=True)
             sub.prop(self, "percentile_low")
             sub.prop(self, "percentile_high")
-        if self.intensity != "HU":
             col.prop(self, "class_count")
         col.prop(self, "air_threshold")
         col.prop(self, "smoothing")
