@@ -14,6 +14,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 _registered = []
+_extras = []      # modules registered (their unregister_extra runs on unregister)
 
 
 def _modules() -> tuple:
@@ -26,18 +27,28 @@ def register() -> None:
     """Register every class of every module (each module's ``CLASSES`` list) and menu entries."""
     import bpy
 
-    for mod in _modules():
-        for cls in mod.CLASSES:
-            bpy.utils.register_class(cls)
-            _registered.append(cls)
-        if hasattr(mod, "register_extra"):
-            mod.register_extra()
+    from .ui.reporting import guard
+
+    try:
+        for mod in _modules():
+            for cls in mod.CLASSES:
+                if issubclass(cls, bpy.types.Operator):
+                    guard(cls)
+                bpy.utils.register_class(cls)
+                _registered.append(cls)
+            if hasattr(mod, "register_extra"):
+                mod.register_extra()
+            _extras.append(mod)
+    except BaseException:
+        unregister()   # all or nothing: a half-registered add-on cannot be registered again
+        raise
 
 
 def unregister() -> None:
     import bpy
 
-    for mod in reversed(_modules()):
+    while _extras:
+        mod = _extras.pop()
         if hasattr(mod, "unregister_extra"):
             mod.unregister_extra()
     while _registered:

@@ -20,8 +20,9 @@ import dataclasses
 import os
 import sys
 import time
+import traceback
 
-from .errors import NprAnatomyError
+from .errors import LookError, NprAnatomyError, describe
 
 
 def _render_args(ren: argparse.ArgumentParser) -> None:
@@ -51,6 +52,8 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--device", choices=("CPU", "GPU"), default=None,
                      help="Cycles device: CPU, or GPU (the first GPU back end Cycles finds: OptiX, CUDA, HIP, "
                           "Metal, oneAPI); default: Blender's setting")
+    ren.add_argument("--allow-outside-files", action="store_true",
+                     help="let the looks use images outside their own folders (off: such a look is refused)")
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
     ren.add_argument("--cache-dir", default=None)
 
@@ -58,17 +61,22 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
 def _parser():
     from .samples import SAMPLES
 
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", help="print the traceback of a failure, not only its message")
+    common.add_argument("--memory-limit", type=float, default=0.0, metavar="GB",
+                        help="most memory an import may need (default 0: three quarters of this machine's)")
     ap = argparse.ArgumentParser(prog="python -m npr_anatomy_addon", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
-    _render_args(sub.add_parser("render", help="render config files; --scan applies each look to other scans"))
-    demo = sub.add_parser("demo", help="render the demo illustration from a bundled sample scan")
+    _render_args(sub.add_parser("render", parents=[common],
+                                help="render config files; --scan applies each look to other scans"))
+    demo = sub.add_parser("demo", parents=[common], help="render the demo illustration from a bundled sample scan")
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
     demo.add_argument("--size", type=int, default=512, help="image width and height in pixels")
     demo.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
     demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
-    gal = sub.add_parser("gallery", help="render every style into one contact sheet PNG")
+    gal = sub.add_parser("gallery", parents=[common], help="render every style into one contact sheet PNG")
     gal.add_argument("--output", default="demo/gallery.png")
     gal.add_argument("--size", type=int, default=320, help="pixels per panel")
     gal.add_argument("--engine", choices=("CYCLES", "EEVEE"), default="CYCLES")
@@ -82,7 +90,7 @@ def _parser():
                           "real scan of its kind from --shared-data")
     gal.add_argument("--shared-data", default=os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
         os.path.abspath(__file__)))), "shared", "data"), help="folder of the project's shared scans")
-    imp = sub.add_parser("import", help="import scans into the cache; print a summary per scan")
+    imp = sub.add_parser("import", parents=[common], help="import scans into the cache; print a summary per scan")
     imp.add_argument("scans", nargs="+", help="scan files or DICOM folders")
     imp.add_argument("--orientation", default="", help="override the file's axes, e.g. LPI")
     imp.add_argument("--series-id", default="", help="DICOM series to read (default: the largest)")
@@ -90,6 +98,12 @@ def _parser():
     imp.add_argument("--cache-dir", default=None)
     imp.add_argument("--blend", default=None, help="also save a .blend with the imported objects")
     return ap
+
+
+def _memory_limit(args: argparse.Namespace) -> float:
+    if not 0 <= args.memory_limit < 1e6:
+        raise NprAnatomyError(f"--memory-limit {args.memory_limit:g}: expected gigabytes, 0 for automatic")
+    return args.memory_limit * 1e9
 
 
 def _fail(msg: str) -> int:
@@ -118,7 +132,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     sc = bpy.context.scene
     t0 = time.perf_counter()
     prepared = pipeline.prepare_volume(sample.path, ImportSettings(modality=sample.modality),
-                                       args.cache_dir, pipeline.Progress(_print_progress))
+                                       args.cache_dir, pipeline.Progress(_print_progress),
+                                       memory_limit=_memory_limit(args))
     obj = scan_object.create_scan_object(prepared, sc.collection)
     sc.render.resolution_x = sc.render.resolution_y = args.size
     render_mod.configure_render(sc, obj, args.quality)
@@ -159,7 +174,7 @@ def _jobs(args: argparse.Namespace) -> list:
 
     jobs = []
     for cfg in args.configs:
-        ill = config.load(cfg, need_scan=not args.scan)
+        ill = config.load(cfg, need_scan=not args.scan, allow_outside=args.allow_outside_files)
         for scan in (args.scan or [ill.scan]):
             scan = os.path.abspath(scan)
             own = bool(ill.scan) and os.path.normpath(scan) == os.path.normpath(ill.scan)
@@ -197,21 +212,24 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
     return illustration.Illustration(scan, imp, look, camera, output)
 
 
-def _render_job(args: argparse.Namespace, ill, scan: str, imp, out: str) -> list:
+def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: str) -> list:
     import bpy
 
     from . import outputs, pipeline, render, scan_object
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
-    prepared = pipeline.prepare_volume(scan, imp, args.cache_dir)
+    prepared = pipeline.prepare_volume(scan, imp, args.cache_dir, memory_limit=_memory_limit(args))
     for w in prepared.warnings:
         print(f"warning: {w}", file=sys.stderr, flush=True)
     made = _as_asked(args, ill, scan, imp)
-    obj = scan_object.create_scan_object(prepared, sc.collection, look=made.look, validated=True)
-    if args.device:
-        render.use_device(sc, args.device)
-    return outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
+    try:
+        obj = scan_object.create_scan_object(prepared, sc.collection, look=made.look, validated=True)
+        if args.device:
+            render.use_device(sc, args.device)
+        return outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
+    except LookError as exc:   # a look that cannot be applied here (a light object it names is not in the scene)
+        raise LookError(f"{cfg}: {exc}") from None
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -225,7 +243,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     for n, (cfg, ill, scan, imp, out) in enumerate(jobs, 1):
         t = time.perf_counter()
         try:
-            written = _render_job(args, ill, scan, imp, out)
+            written = _render_job(args, cfg, ill, scan, imp, out)
         except NprAnatomyError as exc:
             if not args.keep_going:
                 raise
@@ -271,7 +289,7 @@ def cmd_import(args: argparse.Namespace) -> int:
         bpy.ops.wm.read_factory_settings(use_empty=True)
     for path in args.scans:
         t = time.perf_counter()
-        prepared = pipeline.prepare_volume(path, settings, args.cache_dir)
+        prepared = pipeline.prepare_volume(path, settings, args.cache_dir, memory_limit=_memory_limit(args))
         m = prepared.meta
         for w in prepared.warnings:
             print(f"warning: {w}", file=sys.stderr)
@@ -286,12 +304,18 @@ def cmd_import(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; every failure becomes one line on stderr and exit status 1 (the traceback
+    too with ``--debug``)."""
     args = _parser().parse_args(argv)
     try:
         return {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery,
                 "import": cmd_import}[args.command](args)
-    except (NprAnatomyError, PermissionError) as exc:
-        return _fail(str(exc))
+    except KeyboardInterrupt:
+        return _fail("interrupted")
+    except Exception as exc:   # noqa: BLE001 - the one place every failure is turned into a message
+        if args.debug:
+            traceback.print_exc()
+        return _fail(describe(exc, hint="" if args.debug else "run again with --debug for the details"))
 
 
 if __name__ == "__main__":

@@ -19,12 +19,14 @@ An illustration adds ``[scan] path = "..."`` and, for that scan only, ``[scan.im
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import tomllib
 
 import tomli_w
 
+from . import image_refs
 from .files import replaced_atomically
 from .illustration import Camera, Illustration, Output
 from .import_settings import ImportSettings
@@ -33,25 +35,41 @@ from .siblings import schema
 
 LookError = schema.LookError
 FORMAT_VERSION = 1
+MAX_BYTES = 1 << 20       # a config is a few KiB; anything over 1 MiB is not one
 _TOP = ("format", "scan", "look", "camera", "output")
 HEADER = ("# NPR Anatomy illustration settings. Every table holds only what differs from the defaults;\n"
           "# levels are changed, added or dropped (enabled = false) by name. See README: Config files.\n")
 
 
-def load(path: str, need_scan: bool = True) -> Illustration:
+def load(path: str, need_scan: bool = True, allow_outside: bool = False) -> Illustration:
     """Read and validate a config file; raises LookError naming the file, the key and the bad value.
 
-    ``need_scan=False`` accepts a file without ``[scan]`` (a look to apply to a scan already loaded)."""
+    ``need_scan=False`` accepts a file without ``[scan]`` (a look to apply to a scan already loaded).
+    Image paths resolve against the file's folder and must stay in it (or the shipped textures)
+    unless ``allow_outside`` (``image_refs``): a config file is untrusted input."""
     path = os.path.abspath(os.fspath(path))
+    if os.path.isdir(path):
+        raise LookError(f"{path}: is a folder, not a config file")
     try:
         with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read(MAX_BYTES + 1)
+        if len(raw) > MAX_BYTES:
+            raise LookError(f"{path}: is over {MAX_BYTES // 1024} KiB: not a config file")
+        data = tomllib.loads(raw.decode("utf-8"))
     except FileNotFoundError:
         raise LookError(f"{path}: config file not found") from None
+    except OSError as exc:
+        raise LookError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise LookError(f"{path}: is not a text file (not UTF-8): not a config file") from None
     except tomllib.TOMLDecodeError as exc:
         raise LookError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise LookError(f"{path}: not valid for a config: tables or arrays nested thousands deep") from None
     try:
-        return from_dict(data, os.path.dirname(path), need_scan)
+        ill = from_dict(data, os.path.dirname(path), need_scan)
+        image_refs.resolve(ill.look, os.path.dirname(path), allow_outside, path)
+        return ill
     except LookError as exc:
         raise LookError(f"{path}: {exc}") from None
 
@@ -136,7 +154,9 @@ def save(ill: Illustration, path: str, full: bool = False) -> str:
     """Write a config file (paths relative to its folder): only what differs from the defaults
     unless ``full``. The file appears only when complete."""
     path = os.path.abspath(os.fspath(path))
-    text = HEADER + dumps(to_dict(ill.validate(need_scan=False), os.path.dirname(path), full))
+    ill = copy.deepcopy(ill.validate(need_scan=False))
+    image_refs.relative(ill.look, os.path.dirname(path))
+    text = HEADER + dumps(to_dict(ill, os.path.dirname(path), full))
     with replaced_atomically(path, ".toml") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write(text)
     return path

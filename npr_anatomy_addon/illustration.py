@@ -43,6 +43,9 @@ class Output(schema.Settings):
                                   "image's bottom left corner")
     orientation_marker: bool = schema.flag(False, "Draw which way the patient's L/R, A/P and S/I point, in the "
                                            "image's bottom right corner")
+    record_scan_path: bool = schema.flag(False, "Record the full paths of the scan and of the look's images in "
+                                         "the PNG's metadata (off: file names only, so a shared image does "
+                                         "not reveal your folders)", label="Record scan path")
 
 
 @dataclass

@@ -42,14 +42,21 @@ EMPTY_DEPTH = 1e10
 
 
 def check_writable(path: str) -> str:
-    """Fail early, before any work, when ``path`` cannot be written: PermissionError naming the
-    nearest existing folder (folders that do not exist yet are created later)."""
+    """Fail early, before any work, when ``path`` cannot be written: OutputError naming the path or
+    the nearest existing folder (folders that do not exist yet are created later)."""
+    from .errors import OutputError
+
+    if os.path.isdir(path):
+        raise OutputError(f"{path}: is an existing folder; name the image file to write (e.g. {path.rstrip('/')}"
+                          "/figure.png)")
     folder = os.path.dirname(os.path.abspath(path)) or "."
     probe = folder
     while not os.path.exists(probe):
         probe = os.path.dirname(probe)
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
-        raise PermissionError(f"cannot write {path}: folder {probe} is not writable")
+    if not os.path.isdir(probe):
+        raise OutputError(f"cannot write {path}: {probe} is a file, not a folder")
+    if not os.access(probe, os.W_OK):
+        raise OutputError(f"cannot write {path}: folder {probe} is not writable")
     return path
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from . import tissue_classes
 from .errors import CacheError
+from .files import replaced_atomically
 from .import_settings import ImportSettings
 from .volume import Progress, compute_grids, patient_bounds, patient_to_object
 
@@ -142,22 +143,40 @@ def _meta(scan, settings: ImportSettings, grids) -> dict:
 
 
 def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
-                   progress: Progress | None = None, use_cache: bool = True) -> PreparedVolume:
+                   progress: Progress | None = None, use_cache: bool = True,
+                   memory_limit: float = 0) -> PreparedVolume:
     """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
+
+    ``memory_limit``: bytes the import may need (0: three quarters of this machine's memory); a scan
+    that needs more is refused before anything is allocated.
 
     Raises ScanError (bad input), CacheError (cache folder unusable) or Cancelled.
     """
+    settings = (settings or ImportSettings()).validate()
+    progress = progress or Progress()
+    from .scan_io import check_path
+
+    path = os.path.abspath(os.path.expanduser(os.fspath(path)))
+    check_path(Path(path))   # before anything opens it: a pipe would block, a link loop is not "missing"
+    cache_dir = os.path.abspath(os.path.expanduser(os.fspath(cache_dir or user_cache_dir())))
+    made_dir = not os.path.isdir(cache_dir)
+    cache_dir = ensure_cache_dir(cache_dir)
+    try:
+        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit)
+    except BaseException:
+        if made_dir:   # a failed first import leaves no empty cache folder behind
+            try:
+                os.rmdir(cache_dir)
+            except OSError:
+                pass
+        raise
+
+
+def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
+             memory_limit: float) -> PreparedVolume:
     from .scan_io import read_scan
     from .vdb import write_vdb
 
-    settings = (settings or ImportSettings()).validate()
-    progress = progress or Progress()
-    path = os.path.abspath(os.path.expanduser(os.fspath(path)))
-    if not os.path.exists(path):
-        from .errors import ScanError
-
-        raise ScanError(path, "file not found")
-    cache_dir = ensure_cache_dir(cache_dir or user_cache_dir())
     vdb_path, meta_path = cache_paths(path, settings, cache_dir)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
         try:
@@ -171,7 +190,8 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
             pass  # unreadable cache entry: recompute and overwrite it
 
     progress.stage(0.0, 0.15, "Reading scan")
-    scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation)
+    scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
+                     memory_limit=memory_limit, filtered=settings.filter != "NONE")
     progress.check()
     grids_progress = _SubProgress(progress, 0.15, 0.75)
     grids = compute_grids(scan, settings, grids_progress)
@@ -180,10 +200,8 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
     progress.stage(0.75, 1.0, "Writing OpenVDB grids")
     write_vdb(vdb_path, grids, meta, progress)
     del grids
-    tmp = meta_path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
+    with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(meta, fh, indent=1)
-    os.replace(tmp, meta_path)
     return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
 
 

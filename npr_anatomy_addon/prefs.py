@@ -28,11 +28,26 @@ class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
         name="Default scale", description="Blender units per millimetre for new imports "
         "(0.001: real size, 1 mm = 1 mm)", default=0.001, min=1e-6, max=1000.0, precision=4)
 
+    memory_limit: bpy.props.FloatProperty(
+        name="Memory limit (GB)", description="Most memory an import may need; a larger scan is refused before "
+        "anything is read (0: three quarters of this machine's memory)", default=0.0, min=0.0, max=1e5,
+        soft_max=512.0, precision=1)
+    allow_outside_files: bpy.props.BoolProperty(
+        name="Looks may use outside files", default=False,
+        description="Let a look file use images outside its own folder and the shipped textures. Off: such a "
+        "look is refused, so a shared look cannot pull a private file into your .blend")
+    debug: bpy.props.BoolProperty(
+        name="Debug", default=False,
+        description="Print the traceback of a failure to the system console, not only its message")
+
     def draw(self, context: bpy.types.Context) -> None:
         col = self.layout.column()
         col.prop(self, "cache_dir")
         col.label(text=f"Now: {cache_dir_for(context)}")
         col.prop(self, "scale")
+        col.prop(self, "memory_limit")
+        col.prop(self, "allow_outside_files")
+        col.prop(self, "debug")
 
 
 def preferences(context: bpy.types.Context | None = None) -> Any:
@@ -52,6 +67,22 @@ def cache_dir_for(context: bpy.types.Context | None = None) -> str:
         return bpy.utils.extension_path_user(ADDON_ID, path="cache", create=False)
     except (ValueError, AttributeError, KeyError):
         return user_cache_dir()
+
+
+def memory_limit(context: bpy.types.Context | None = None) -> float:
+    """Bytes an import may need (0: automatic)."""
+    prefs = preferences(context)
+    return prefs.memory_limit * 1e9 if prefs else 0.0
+
+
+def allow_outside_files(context: bpy.types.Context | None = None) -> bool:
+    prefs = preferences(context)
+    return bool(prefs and prefs.allow_outside_files)
+
+
+def debug(context: bpy.types.Context | None = None) -> bool:
+    prefs = preferences(context)
+    return bool(prefs and prefs.debug)
 
 
 def default_scale(context: bpy.types.Context | None = None) -> float:

@@ -15,7 +15,7 @@ from . import camera as camera_mod
 from . import compositor, marks, pngmeta
 from .errors import NprAnatomyError
 from .illustration import Illustration
-from .scan_object import apply_look, scan_info
+from .scan_object import apply_look, check_grid, scan_info
 
 # Render quality presets: Cycles samples, step factor (x voxel size), EEVEE volumetric samples/tile.
 QUALITY = {
@@ -173,15 +173,23 @@ def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None) -
 
 def illustration_note(ill: Any) -> str:
     """The config text an image records: how it was made (the config as applied, with its scan, every
-    setting written out, so it does not depend on this version's defaults)."""
-    from . import config
+    setting written out, so it does not depend on this version's defaults). The scan and image paths
+    are file names only unless ``output.record_scan_path``: a shared image does not reveal folders."""
+    import copy
 
+    from . import config, image_refs
+
+    if not ill.output.record_scan_path:
+        ill = copy.deepcopy(ill)
+        ill.scan = os.path.basename(ill.scan.rstrip("/\\"))
+        image_refs.names_only(ill.look)
     return config.dumps(config.to_dict(ill, full=True))
 
 
 def setup_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Illustration) -> bpy.types.Scene:
     """Render settings, background, image-space stack and camera of an
     :class:`~.illustration.Illustration` for ``obj``."""
+    check_grid(obj)
     look = ill.look
     scene.render.resolution_x, scene.render.resolution_y = ill.output.size
     scene.render.resolution_percentage = 100

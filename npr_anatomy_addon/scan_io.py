@@ -7,13 +7,18 @@ coordinates plus what we learnt about it). Nothing here touches Blender.
 
 from __future__ import annotations
 
+import errno
+import math
 import os
 import re
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from . import dicom, scan_formats
 
 # File name endings the importer offers (lower case). A folder is read as a DICOM series.
 SCAN_EXTENSIONS = (".mhd", ".mha", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".dcm", ".ima")
@@ -33,9 +38,7 @@ _STATS_SAMPLE = 4_000_000
 
 
 def _sitk():
-    import SimpleITK as sitk  # imported lazily: the add-on registers before the wheel is needed
-
-    return sitk
+    return scan_formats.itk()
 
 
 def has_scan_extension(path: str) -> bool:
@@ -95,208 +98,194 @@ def direction_code(direction: np.ndarray) -> str:
     return f"{code}, oblique" if oblique else code
 
 
+list_dicom_series = dicom.list_series
+
+
 # --------------------------------------------------------------------------------------------
-# DICOM series
+# Before decoding: the path, the header's promises, the memory it needs
 # --------------------------------------------------------------------------------------------
 
-def list_dicom_series(folder: str) -> list[tuple[str, int, str]]:
-    """The DICOM series in ``folder``: ``(series_id, number_of_files, description)``, largest first."""
-    sitk = _sitk()
-    folder = os.fspath(folder)
-    ids = sitk.ImageSeriesReader.GetGDCMSeriesIDs(folder) or ()
-    out = []
-    for sid in ids:
-        files = sitk.ImageSeriesReader.GetGDCMSeriesFileNames(folder, sid)
-        desc = ""
-        try:
-            r = sitk.ImageFileReader()
-            r.SetFileName(files[0])
-            r.ReadImageInformation()
-            for tag in ("0008|103e", "0008|0060"):
-                if r.HasMetaDataKey(tag):
-                    desc = (desc + " " + r.GetMetaData(tag).strip()).strip()
-        except RuntimeError:
-            pass
-        out.append((sid, len(files), desc))
-    out.sort(key=lambda t: (-t[1], t[0]))
-    return out
+# Peak bytes per voxel of an import besides the scan's own values (measured on CThead, 7.4 M voxels:
+# 65 B/voxel, 91 with a 3D filter): the float32 density, the gradient image and its numpy copy, normals,
+# masks and the grids' copies for the writer.
+BYTES_PER_VOXEL = 64
+BYTES_PER_VOXEL_FILTERED = 32
 
 
-def _read_dicom_folder(folder: str, series_id: str):
-    sitk = _sitk()
-    series = list_dicom_series(folder)
-    if not series:
-        raise _scan_error(folder, "no DICOM series found in this folder (it holds no readable DICOM files)")
-    if series_id:
-        ids = [s[0] for s in series]
-        if series_id not in ids:
-            raise _scan_error(folder, f"DICOM series {series_id!r} is not in this folder; it holds: "
-                              + ", ".join(f"{s[0]} ({s[1]} files)" for s in series))
-    else:
-        series_id = series[0][0]
-    files = sitk.ImageSeriesReader.GetGDCMSeriesFileNames(folder, series_id)
-    if len(files) < 2:
-        raise _scan_error(folder, f"DICOM series {series_id!r} has only {len(files)} slice; "
-                          "a 3D volume needs at least 2")
-    reader = sitk.ImageSeriesReader()
-    reader.SetFileNames(files)
-    reader.MetaDataDictionaryArrayUpdateOn()
+def default_memory_limit() -> int:
+    """Three quarters of this machine's memory (16 GB when the system does not say)."""
     try:
-        image = reader.Execute()
+        return int(0.75 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, OSError, ValueError):
+        return 16 << 30
+
+
+def check_memory(path: Path, voxels: int, value_bytes: int, size: tuple, limit: float = 0,
+                 filtered: bool = False) -> None:
+    """ScanError when importing ``voxels`` would need more memory than ``limit`` bytes (0: automatic)."""
+    limit = limit or default_memory_limit()
+    need = voxels * (value_bytes + BYTES_PER_VOXEL + (BYTES_PER_VOXEL_FILTERED if filtered else 0))
+    if need > limit:
+        raise _scan_error(path, f"is too large to import: {'x'.join(map(str, size))} voxels need about "
+                          f"{need / 1e9:.3g} GB of memory, above the limit of {limit / 1e9:.3g} GB; raise the limit "
+                          "(add-on preferences: Memory limit, or --memory-limit GB) or crop/downsample the scan")
+
+
+def check_path(path: Path) -> None:
+    """Regular files and folders only: a FIFO or device would block the reader forever."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        if os.path.islink(path):
+            raise _scan_error(path, "is a broken symbolic link (its target does not exist)") from None
+        raise _scan_error(path, "file not found") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise _scan_error(path, "is a symbolic link loop (it points back to itself)") from None
+        raise _scan_error(path, f"cannot be opened ({exc.strerror or exc})") from None
+    if not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode)):
+        raise _scan_error(path, "is not a regular file or folder (a pipe, socket or device): it cannot be "
+                          "read as a scan")
+    if not os.access(path, os.R_OK):
+        raise _scan_error(path, "cannot be read (permission denied)")
+
+
+def itk_message(exc: Exception) -> str:
+    """ITK's reason from one of its exceptions, without the source-file noise: the ``ITK ERROR``
+    sentence and the lines under it (NRRD's ``[nrrd]`` chain: its innermost reason)."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    keep = []
+    for ln in lines:
+        if ln.startswith("Exception thrown") or re.search(r"\.(cxx|hxx|h):\d+:?$", ln):
+            continue
+        ln = re.sub(r"^(?:ITK ERROR|itk::ERROR|sitk::ERROR|Description):\s*(?:\w+\(0x[0-9a-f]+\):\s*)?", "", ln)
+        ln = re.sub(r"^\[nrrd\]\s*\w+:\s*", "", ln)
+        if ln and ln not in keep and not ln.startswith("trouble"):
+            keep.append(ln)
+    if len(keep) > 2:
+        keep = [keep[0], keep[-1]]
+    msg = "; ".join(keep) or repr(exc)
+    return msg[:400]
+
+
+# Format by content, for files whose name says another (a MetaImage called .dcm).
+_MAGIC = ((b"NRRD000", "NRRD", "NrrdImageIO"), (b"ObjectType", "MetaImage", "MetaImageIO"),
+          (b"NDims", "MetaImage", "MetaImageIO"))
+_BY_SUFFIX = {".mhd": "MetaImage", ".mha": "MetaImage", ".nrrd": "NRRD", ".nhdr": "NRRD", ".nii": "NIfTI",
+              ".gz": "NIfTI", ".dcm": "DICOM", ".ima": "DICOM"}
+
+
+def file_format(path: Path) -> tuple[str, str]:
+    """(format, ITK ImageIO name or "") of a scan file, from its contents first and its name second."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(352)
+    except OSError as exc:
+        raise _scan_error(path, f"cannot be opened ({exc.strerror or exc})") from None
+    if head[128:132] == b"DICM":
+        return "DICOM", ""
+    for magic, fmt, io in _MAGIC:
+        if head.lstrip().startswith(magic):
+            return fmt, io
+    if head[:2] == b"\x1f\x8b" or head[:4] in (b"\x5c\x01\x00\x00", b"\x00\x00\x01\x5c",
+                                                b"\x1c\x02\x00\x00", b"\x00\x00\x02\x1c"):
+        return "NIfTI", "NiftiImageIO"
+    return _BY_SUFFIX.get(path.suffix.lower(), ""), ""
+
+
+def _read_file(path: Path, memory_limit: float, filtered: bool) -> tuple[Any, list]:
+    """(image, warnings) of a single-file scan, after its header and pixel data are checked."""
+    sitk = _sitk()
+    fmt, io = file_format(path)
+    warnings = []
+    named = _BY_SUFFIX.get(path.suffix.lower())
+    if io and named and named != fmt:
+        warnings.append(f"{path.name}: is a {fmt} file although its name says {named}; read as {fmt}")
+    layout = None
+    if fmt == "MetaImage":
+        layout = scan_formats.metaimage(path)
+    elif fmt == "NRRD":
+        layout = scan_formats.nrrd(path)
+    if layout is not None:   # checked before ITK opens anything (it reads detached data early)
+        check_memory(path, layout.voxels, layout.value_bytes, layout.size, memory_limit, filtered)
+        scan_formats.check_data(layout)
+    reader = sitk.ImageFileReader()
+    reader.SetFileName(os.fspath(path))
+    if io:
+        reader.SetImageIO(io)
+    try:
+        reader.ReadImageInformation()
     except RuntimeError as exc:
-        raise _scan_error(folder, f"DICOM series {series_id!r} could not be read: {_itk_message(exc)}") from None
-    modality = ""
+        if io == "NiftiImageIO" and path.name.lower().endswith(".gz"):
+            scan_formats.check_stream(path, "gzip")   # a damaged stream says so, not "not NIfTI"
+        raise _unreadable(path, exc, fmt) from None
+    size = tuple(int(s) for s in reader.GetSize())
+    check_memory(path, math.prod(size), _value_bytes(reader), size, memory_limit, filtered)
+    if fmt == "NIfTI":
+        scan_formats.check_data(scan_formats.nifti(path, reader))
     try:
-        if reader.HasMetaDataKey(0, "0008|0060"):
-            modality = reader.GetMetaData(0, "0008|0060").strip().upper()
-    except RuntimeError:
-        pass
-    return image, series_id, modality
+        return reader.Execute(), warnings
+    except RuntimeError as exc:
+        raise _unreadable(path, exc, fmt) from None
+    except MemoryError:
+        raise _scan_error(path, "ran out of memory while reading; raise the memory available or crop the "
+                          "scan") from None
 
 
-# --------------------------------------------------------------------------------------------
-# Header checks that ITK does not do well (its messages are long and cryptic)
-# --------------------------------------------------------------------------------------------
-
-_MET_TYPES = {
-    "MET_CHAR": 1, "MET_UCHAR": 1, "MET_SHORT": 2, "MET_USHORT": 2, "MET_INT": 4, "MET_UINT": 4,
-    "MET_LONG": 4, "MET_ULONG": 4, "MET_LONG_LONG": 8, "MET_ULONG_LONG": 8, "MET_FLOAT": 4, "MET_DOUBLE": 8,
-}
-_NRRD_TYPES = {
-    "signed char": 1, "int8": 1, "int8_t": 1, "uchar": 1, "unsigned char": 1, "uint8": 1, "uint8_t": 1,
-    "short": 2, "short int": 2, "signed short": 2, "signed short int": 2, "int16": 2, "int16_t": 2,
-    "ushort": 2, "unsigned short": 2, "unsigned short int": 2, "uint16": 2, "uint16_t": 2,
-    "int": 4, "signed int": 4, "int32": 4, "int32_t": 4, "uint": 4, "unsigned int": 4, "uint32": 4,
-    "uint32_t": 4, "longlong": 8, "long long": 8, "int64": 8, "int64_t": 8, "ulonglong": 8,
-    "unsigned long long": 8, "uint64": 8, "uint64_t": 8, "float": 4, "double": 8,
-}
+def _value_bytes(reader: Any) -> int:
+    sitk = _sitk()
+    probe = sitk.Image([1] * 2, reader.GetPixelID(), reader.GetNumberOfComponents())
+    return int(sitk.GetArrayViewFromImage(probe).nbytes)
 
 
-def _read_header_text(path: Path, limit=65536) -> str:
-    with open(path, "rb") as fh:
-        return fh.read(limit).decode("latin-1", errors="replace")
-
-
-def _check_data_file_size(header: Path, data: Path, sizes, nbytes_per_value, ncomp, what: str):
-    if not data.exists():
-        raise _scan_error(header, f"its data file {data.name} is missing (looked in {data.parent})")
-    expected = int(np.prod(sizes)) * nbytes_per_value * ncomp
-    actual = data.stat().st_size
-    if actual < expected:
-        raise _scan_error(data, f"is truncated: it holds {actual} bytes but the header {header.name} "
-                          f"({what}) needs {expected}")
-
-
-def _precheck_metaimage(path: Path):
-    text = _read_header_text(path)
-    fields = {}
-    for line in text.splitlines():
-        if "=" in line:
-            k, v = line.split("=", 1)
-            fields[k.strip()] = v.strip()
-            if k.strip() == "ElementDataFile":
-                break
-    try:
-        sizes = [int(x) for x in fields["DimSize"].split()]
-    except (KeyError, ValueError):
-        raise _scan_error(path, "is not a valid MetaImage header (no readable DimSize)") from None
-    if fields.get("CompressedData", "False").lower() == "true":
-        return  # sizes of compressed data are checked by ITK while decompressing
-    etype = fields.get("ElementType", "")
-    ncomp = int(fields.get("ElementNumberOfChannels", "1") or 1)
-    datafile = fields.get("ElementDataFile", "")
-    if etype not in _MET_TYPES or not datafile or datafile.upper() == "LOCAL":
-        return
-    if datafile.upper().startswith("LIST") or "%" in datafile:
-        return  # slice lists: left to ITK
-    _check_data_file_size(path, path.parent / datafile, sizes, _MET_TYPES[etype], ncomp,
-                          f"DimSize {'x'.join(map(str, sizes))}, {etype}")
-
-
-def _precheck_nrrd(path: Path):
-    text = _read_header_text(path)
-    fields = {}
-    for line in text.splitlines():
-        if not line.strip():
-            break
-        if ":" in line and not line.startswith("#"):
-            k, v = line.split(":", 1)
-            fields[k.strip().lower()] = v.strip().lstrip("=").strip()
-    datafile = fields.get("data file") or fields.get("datafile")
-    if not datafile or fields.get("encoding", "raw") != "raw" or "%" in datafile or datafile.upper() == "LIST":
-        return
-    try:
-        sizes = [int(x) for x in fields["sizes"].split()]
-    except (KeyError, ValueError):
-        raise _scan_error(path, "is not a valid NRRD header (no readable 'sizes')") from None
-    ntype = fields.get("type", "").lower()
-    if ntype not in _NRRD_TYPES:
-        return
-    _check_data_file_size(path, path.parent / datafile, sizes, _NRRD_TYPES[ntype], 1,
-                          f"sizes {'x'.join(map(str, sizes))}, {ntype}")
-
-
-def _itk_message(exc: Exception) -> str:
-    """The useful sentence from an ITK exception (they carry file/line noise)."""
+def _unreadable(path: Path, exc: Exception, fmt: str) -> Exception:
     text = str(exc)
-    m = re.findall(r"(?:Description|ERROR):\s*(.+)", text)
-    msg = (m[-1] if m else text.strip().splitlines()[-1] if text.strip() else repr(exc)).strip()
-    return msg[:300]
+    if "Could not create IO object" in text or "Unable to determine ImageIO" in text:
+        if has_scan_extension(path) or fmt:
+            return _scan_error(path, f"could not be read: its contents are not a valid {fmt or 'scan'} file "
+                               "(damaged, or not a scan)")
+        return _scan_error(path, "is not a scan format SimpleITK can read (supported: "
+                           + ", ".join(SCAN_EXTENSIONS) + ", DICOM folders)")
+    return _scan_error(path, f"could not be read: {itk_message(exc)}")
 
 
-_FORMAT_NAMES = {".mhd": "MetaImage", ".mha": "MetaImage", ".nrrd": "NRRD", ".nhdr": "NRRD",
-                 ".nii": "NIfTI", ".gz": "NIfTI", ".dcm": "DICOM", ".ima": "DICOM"}
-
-
-def _read_file(path: Path):
-    sitk = _sitk()
-    lower = path.name.lower()
-    if lower.endswith(".mhd"):
-        _precheck_metaimage(path)
-    elif lower.endswith(".nhdr"):
-        _precheck_nrrd(path)
-    try:
-        return sitk.ReadImage(os.fspath(path))
-    except RuntimeError as exc:
-        msg = _itk_message(exc)
-        if "Could not create IO object" in str(exc) or "Unable to determine ImageIO" in str(exc):
-            if has_scan_extension(path):
-                kind = _FORMAT_NAMES.get(path.suffix.lower(), "scan")
-                raise _scan_error(path, f"could not be read: its contents are not a valid {kind} file "
-                                        "(damaged, or not a scan)") from None
-            msg = ("is not a scan format SimpleITK can read (supported: " + ", ".join(SCAN_EXTENSIONS)
-                   + ", DICOM folders)")
-            raise _scan_error(path, msg) from None
-        raise _scan_error(path, f"could not be read: {msg}") from None
+def _read_dicom(folder: Path, series_id: str, memory_limit: float, filtered: bool) -> tuple:
+    files, series_id, modality = dicom.read_folder(os.fspath(folder), series_id)
+    reader = _sitk().ImageFileReader()
+    reader.SetFileName(files[0])
+    reader.ReadImageInformation()
+    size = tuple(int(s) for s in reader.GetSize()[:2]) + (len(files),)
+    check_memory(folder, math.prod(size), _value_bytes(reader), size, memory_limit, filtered)
+    return dicom.read_files(os.fspath(folder), series_id, files), series_id, modality
 
 
 # --------------------------------------------------------------------------------------------
 
-def read_scan(path: str, series_id: str = "", orientation: str = "") -> Scan:
+def read_scan(path: str, series_id: str = "", orientation: str = "", memory_limit: float = 0,
+              filtered: bool = False) -> Scan:
     """Read a scan file or DICOM folder into a :class:`Scan`.
 
     ``orientation``: empty to trust the file, or a 3-letter code (``"LPI"``: index x runs to the patient's
     left, y to posterior, z to inferior) for files whose direction metadata is missing or wrong.
+    ``memory_limit``: bytes an import may need (0: three quarters of this machine's memory).
     Raises :class:`~.errors.ScanError` with a message naming the file and the problem.
     """
     path = Path(os.fspath(path)).expanduser()
-    if not path.exists():
-        raise _scan_error(path, "file not found")
-    if not os.access(path, os.R_OK):
-        raise _scan_error(path, "cannot be read (permission denied)")
+    check_path(path)
 
     modality = ""
+    warnings: list[str] = []
     if path.is_dir():
-        image, series_id, modality = _read_dicom_folder(os.fspath(path), series_id)
-    elif path.suffix.lower() in (".dcm", ".ima") or _looks_like_dicom(path):
-        image, series_id, modality = _read_dicom_folder(os.fspath(path.parent), series_id)
+        image, series_id, modality = _read_dicom(path, series_id, memory_limit, filtered)
+    elif file_format(path)[0] == "DICOM":
+        image, series_id, modality = _read_dicom(path.parent, series_id, memory_limit, filtered)
         path = path.parent
     else:
-        image = _read_file(path)
+        image, warnings = _read_file(path, memory_limit, filtered)
 
     image = _as_3d_scalar(image, path)
+    _check_geometry(image, path)
 
-    warnings: list[str] = []
     if orientation:
         try:
             direction = orientation_direction(orientation)
@@ -323,6 +312,20 @@ def read_scan(path: str, series_id: str = "", orientation: str = "") -> Scan:
                 warnings=warnings)
 
 
+def _check_geometry(image: Any, path: Path) -> None:
+    """Spacing every format passes on (DICOM included) and a direction matrix that is a rotation
+    (perhaps mirrored): a sheared or degenerate one cannot be drawn faithfully."""
+    scan_formats.check_spacing(path, image.GetSpacing(), "")
+    d = np.array(image.GetDirection(), dtype=float).reshape(3, 3)
+    if not np.isfinite(d).all() or not np.allclose(d.T @ d, np.eye(3), atol=1e-3):
+        cols = d / np.maximum(np.linalg.norm(d, axis=0), 1e-12)
+        angles = [float(np.degrees(np.arccos(np.clip(abs(cols[:, i] @ cols[:, j]), 0, 1))))
+                  for i, j in ((0, 1), (0, 2), (1, 2))] if np.isfinite(d).all() else []
+        how = f" (its axes meet at {min(angles):.3g} degrees, not 90)" if angles else ""
+        raise _scan_error(path, f"has a sheared or damaged direction matrix{how}: the voxels are not boxes; "
+                          "resample the scan onto a regular grid first")
+
+
 def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
     """(image, its array view) with NaN/Inf voxels set to the lowest finite value (a warning says
     how many); ScanError when nothing is finite."""
@@ -344,17 +347,6 @@ def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
                             f"were treated as the lowest value ({finite_min:g})")
             arr = sitk.GetArrayViewFromImage(image)
     return image, arr
-
-
-def _looks_like_dicom(path: Path) -> bool:
-    if path.suffix:
-        return False
-    try:
-        with open(path, "rb") as fh:
-            fh.seek(128)
-            return fh.read(4) == b"DICM"
-    except OSError:
-        return False
 
 
 def _stats_sample(arr: np.ndarray) -> np.ndarray:
@@ -381,6 +373,10 @@ def _as_3d_scalar(image, path):
                           "save the time point you want as a 3D file")
     if dim == 2 or (dim == 3 and min(size) < 2):
         raise _scan_error(path, f"is a 2D image ({'x'.join(map(str, size))}); a 3D volume is needed")
+    if dim == 3 and min(size) < 4:
+        axis = "xyz"[size.index(min(size))]
+        raise _scan_error(path, f"is only {min(size)} voxels thick along {axis} ({'x'.join(map(str, size))}); "
+                          "the shading gradients need at least 4")
     if dim != 3:
         raise _scan_error(path, f"has {dim} dimensions; a 3D volume is needed")
     return image

@@ -7,11 +7,12 @@ Plain functions over ``bpy.data`` (no operator context), so operators, scripts a
 from __future__ import annotations
 
 import json
+import os
 from typing import TYPE_CHECKING
 
 import bpy
 
-from .errors import ScanError
+from .errors import CacheError, ScanError
 from .look import Look, placed
 from .scan_info import ScanInfo
 from .siblings import nodes
@@ -41,6 +42,37 @@ def scan_meta(obj: bpy.types.Object) -> dict:
 
 def is_scan(obj: bpy.types.Object) -> bool:
     return obj is not None and obj.type == "VOLUME" and bool(scan_info(obj))
+
+
+def grid_path(obj: bpy.types.Object) -> str:
+    """The absolute path of a scan object's .vdb grid file."""
+    return os.path.abspath(bpy.path.abspath(obj.data.filepath, library=obj.data.library))
+
+
+def missing_grid(obj: bpy.types.Object) -> str:
+    """The grid file's path when it is missing (a .blend moved without its cache, a deleted cache), else ""."""
+    path = grid_path(obj)
+    return "" if os.path.isfile(path) else path
+
+
+def missing_grid_text(obj: bpy.types.Object) -> str:
+    """One line saying which grid file is missing and what to do ("" when it is there)."""
+    path = missing_grid(obj)
+    if not path:
+        return ""
+    source = scan_info(obj).source
+    fix = (f"re-import it from {source} (NPR Anatomy panel: Re-import Missing Grids)"
+           if source and os.path.exists(source)
+           else f"its scan {source or '(unknown)'} is not there either: import the scan again")
+    return (f"{obj.name}: its grid file {path} is missing (the .blend was moved without its cache folder, or "
+            f"the cache was deleted); {fix}")
+
+
+def check_grid(obj: bpy.types.Object) -> None:
+    """CacheError when the scan object's grid file is missing: it would render as empty space."""
+    text = missing_grid_text(obj)
+    if text:
+        raise CacheError(text)
 
 
 def _blend_relative(path: str) -> str:

@@ -100,7 +100,8 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
     if mode == "HU":
         return IntensityMapping("HU", float(settings.hu_low), float(settings.hu_high), "HU")
     sample = stats_sample(scan)
-    lo, hi = (float(v) for v in np.percentile(sample, [settings.percentile_low, settings.percentile_high]))
+    pct = [settings.percentile_low, settings.percentile_high]
+    lo, hi = (float(v) for v in np.percentile(sample.astype(np.float64), pct))
     if hi <= lo:  # very peaked histograms: fall back to the full range
         lo, hi = scan.value_min, scan.value_max
     return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
@@ -160,12 +161,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     mapping = intensity_mapping(scan, settings)
 
     progress.stage(0.0, 0.1, "Normalising intensities")
-    density = sitk.GetArrayFromImage(image).astype(np.float32, copy=False)
-    if density.base is not None or not density.flags.writeable:
-        density = density.copy()
-    density -= np.float32(mapping.low)
-    density *= np.float32(1.0 / (mapping.high - mapping.low))
-    np.clip(density, 0.0, 1.0, out=density)
+    density = normalised(sitk.GetArrayViewFromImage(image), mapping)
     progress.check()
 
     progress.stage(0.1, 0.2, "Finding air")
@@ -207,6 +203,23 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     return VolumeGrids(density=density, normal=normal, gradient=mag, index_to_object=m, mapping=mapping,
                        active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
                        tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
+
+
+def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
+    """float32 density in [0, 1] of values in any type. The mapping is done in float64, a slab at a
+    time, before the cast: values beyond float32's range (1e38, float64 1e300) keep their order
+    instead of turning into inf. Halves keep ``high - low`` finite for the widest float64 ranges."""
+    out = np.empty(values.shape, dtype=np.float32)
+    low, half_span = mapping.low * 0.5, mapping.high * 0.5 - mapping.low * 0.5
+    step = max(1, (4 << 20) // max(1, values[0].size))
+    for z in range(0, values.shape[0], step):
+        slab = values[z:z + step].astype(np.float64)
+        slab *= 0.5
+        slab -= low
+        slab /= half_span
+        np.clip(slab, 0.0, 1.0, out=slab)
+        out[z:z + step] = slab
+    return out
 
 
 def _normals(density, image, settings, active, progress):

@@ -7,7 +7,7 @@ import os
 
 import bpy
 
-TEXTURE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "textures")
+from .image_files import TEXTURE_DIR, check_image
 
 
 def texture_path(texture: str) -> str:
@@ -18,12 +18,15 @@ def texture_path(texture: str) -> str:
 
 
 def load_image(texture: str) -> bpy.types.Image:
-    """The image for a texture name (shipped) or path (the user's); loaded once, packed."""
+    """The image for a texture name (shipped) or path (the user's); loaded once. Shipped textures are
+    packed (the .blend does not depend on where the extension is installed); the user's images stay
+    linked by path and are never packed silently (File > External Data > Pack Resources packs them)."""
     path = texture_path(texture)
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"X-Toon texture not found: {path}")
+    shipped = os.path.dirname(path) == TEXTURE_DIR
+    if not shipped:
+        check_image(path, "X-Toon texture")   # an image Pillow reads, of sane size (not any file)
     img = bpy.data.images.load(path, check_existing=True)
     img.colorspace_settings.name = "sRGB"
-    if img.packed_file is None:
-        img.pack()   # travels with the .blend
+    if shipped and img.packed_file is None:
+        img.pack()
     return img

@@ -8,13 +8,14 @@ from typing import Any
 import bpy
 
 from .build import add_driver, set_socket
+from .schema import LookError
 
 
 def light_object(lighting: Any) -> Any:
-    """The light object a ``Lighting`` names (None for the headlight); ValueError if it is missing."""
+    """The light object a ``Lighting`` names (None for the headlight); LookError if it is missing."""
     light = bpy.data.objects.get(lighting.light) if lighting.mode == "OBJECT" else None
     if lighting.mode == "OBJECT" and (light is None or light.type != "LIGHT"):
-        raise ValueError(f"lighting.light: no light object named {lighting.light!r} in this file")
+        raise LookError(f"lighting.light: no light object named {lighting.light!r} in this file")
     return light
 
 

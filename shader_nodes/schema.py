@@ -165,7 +165,8 @@ class Items(Kind):
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, (list, tuple)) or not self.lo <= len(value) <= self.hi:
             what = "levels" if name == "levels" else "items"
-            raise LookError(f"{name}: expected {self.lo} to {self.hi} {what}, got {value!r}")
+            got = f"{len(value)}" if isinstance(value, (list, tuple)) else repr(value)[:80]
+            raise LookError(f"{name}: expected {self.lo} to {self.hi} {what}, got {got}")
         item_kind = Nested(self.cls)
         return [item_kind.check(f"{name}[{i}]", item) for i, item in enumerate(value)]
 

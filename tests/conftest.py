@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import stat
 import sys
 import tempfile
 
@@ -74,7 +75,10 @@ def tree_digest(folder) -> dict:
     for dirpath, _, names in os.walk(folder):
         for n in names:
             p = os.path.join(dirpath, n)
-            st = os.stat(p)
+            st = os.lstat(p)
+            if not stat.S_ISREG(st.st_mode):   # links, pipes: their kind and target, never opened
+                out[os.path.relpath(p, folder)] = (stat.S_IFMT(st.st_mode), os.readlink(p) if os.path.islink(p) else "")
+                continue
             with open(p, "rb") as fh:
                 out[os.path.relpath(p, folder)] = (st.st_size, st.st_mtime_ns, hashlib.sha1(fh.read()).hexdigest())
     return out

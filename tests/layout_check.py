@@ -118,6 +118,9 @@ class Layout:
     def props_drawn(self) -> set:
         return {c[2] for c in self.calls if c[0] == "prop"}
 
+    def operators_drawn(self) -> set:
+        return {c[1] for c in self.calls if c[0] == "operator"}
+
     def texts(self) -> list:
         return [c[1] for c in self.calls if c[0] == "label"]
 

@@ -100,7 +100,7 @@ def test_missing_file(tmp_path):
 def test_unreadable_garbage_file(tmp_path):
     path = tmp_path / "garbage.mha"
     path.write_bytes(b"\x00\x01 this is not a scan" * 100)
-    _expect_scan_error(path, "could not be read")
+    _expect_scan_error(path, "not a valid MetaImage")
     other = tmp_path / "notes.txt"
     other.write_text("hello")
     _expect_scan_error(other, "not a scan format")
@@ -175,3 +175,123 @@ def test_settings_out_of_range_are_named():
         ImportSettings(orientation="XYZ").validate()
     with pytest.raises(LookError, match="unknown key.*'scael'"):
         ImportSettings.from_dict({"scael": 1})
+
+
+def test_values_beyond_float32_keep_their_order(tmp_path):
+    """float64 1e300 and float32 3e38 scans: the mapping is done before the cast, so the sphere is dense
+    and the air empty (before: inf, then nothing)."""
+    from bad_corpus import _float_image
+
+    from npr_anatomy_addon.volume import compute_grids
+
+    for scale, dtype in ((1e300, np.float64), (3e38, np.float32), (-1e300, np.float64)):
+        path = tmp_path / "big.mha"
+        sitk.WriteImage(_float_image(scale, dtype), str(path))
+        grids = compute_grids(read_scan(path), ImportSettings())
+        centre, corner = grids.density[6, 8, 8], grids.density[0, 0, 0]
+        dense, air = (centre, corner) if scale > 0 else (corner, centre)
+        assert np.isfinite(grids.density).all() and dense > 0.9 and air < 0.1, (scale, centre, corner)
+
+
+def test_unicode_data_file_and_misnamed_metaimage_are_read(tmp_path):
+    from bad_corpus import _mhd_unicode_data, _named_dcm
+
+    scan = read_scan(_mhd_unicode_data(tmp_path)[0])
+    assert scan.size == (16, 16, 12)
+    scan = read_scan(_named_dcm(tmp_path)[0])
+    assert scan.size == (16, 16, 12) and "is a MetaImage file" in scan.warnings[0]
+
+
+def test_debug_flag_shows_the_traceback_of_an_unexpected_failure(tmp_path, capsys, monkeypatch):
+    from npr_anatomy_addon import __main__ as cli
+    from npr_anatomy_addon import pipeline
+
+    def broken(*a, **kw):
+        raise TypeError("a bug")
+
+    monkeypatch.setattr(pipeline, "prepare_volume", broken)
+    assert cli.main(["import", HEAD_SMALL, "--cache-dir", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == ["npr_anatomy: error: unexpected error: TypeError: a bug (run again with "
+                                        "--debug for the details)"]
+    assert cli.main(["import", HEAD_SMALL, "--cache-dir", str(tmp_path), "--debug"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and err.strip().endswith("npr_anatomy: error: unexpected error: TypeError: a bug")
+
+
+def test_an_operator_reports_an_unexpected_failure_in_words(addon, tmp_path, capfd, monkeypatch):
+    from npr_anatomy_addon import config, prefs
+
+    def broken(*a, **kw):
+        raise KeyError("oops")
+
+    monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(tmp_path / "cache"))
+    assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL) == {"FINISHED"}
+    monkeypatch.setattr(config, "load", broken)
+    look = tmp_path / "look.toml"
+    look.write_text("")
+    with pytest.raises(RuntimeError, match="unexpected error: KeyError.*Debug in the add-on preferences"):
+        bpy.ops.npr_anatomy.load_look(filepath=str(look))
+    assert "Traceback" not in capfd.readouterr().err
+    monkeypatch.setattr(prefs, "debug", lambda context=None: True)
+    with pytest.raises(RuntimeError, match="unexpected error: KeyError"):
+        bpy.ops.npr_anatomy.load_look(filepath=str(look))
+    assert "Traceback" in capfd.readouterr().err
+
+
+def _xtoon_look(folder, texture):
+    path = folder / "look.toml"
+    path.write_text(f'[[look.levels]]\nname = "bone"\nshading = "XTOON"\n[look.levels.xtoon]\ntexture = "{texture}"\n')
+    return path
+
+
+def test_look_images_resolve_against_the_look_folder_and_stay_inside(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from npr_anatomy_addon import config
+    from npr_anatomy_addon.look import LookError
+
+    looks = tmp_path / "looks"
+    (looks / "tones").mkdir(parents=True)
+    Image.new("RGB", (64, 32), (200, 100, 50)).save(looks / "tones" / "mine.png")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)       # not the working folder: the look's own
+    ill = config.load(_xtoon_look(looks, "tones/mine.png"), need_scan=False)
+    assert ill.look.levels[0].xtoon.texture == str(looks / "tones" / "mine.png")
+    # saved again, the path is relative to the new look's folder
+    config.save(ill, looks / "again.toml")
+    assert 'texture = "tones/mine.png"' in (looks / "again.toml").read_text()
+    Image.new("RGB", (8, 8)).save(tmp_path / "private.png")
+    outside = _xtoon_look(looks, str(tmp_path / "private.png"))
+    with pytest.raises(LookError, match="outside its own folder"):
+        config.load(outside, need_scan=False)
+    ill = config.load(outside, need_scan=False, allow_outside=True)
+    assert ill.look.levels[0].xtoon.texture == str(tmp_path / "private.png")
+    (looks / "link.png").symlink_to(tmp_path / "private.png")    # a link out of the folder is outside too
+    with pytest.raises(LookError, match="outside its own folder"):
+        config.load(_xtoon_look(looks, "link.png"), need_scan=False)
+
+
+def test_user_images_are_linked_not_packed_and_outside_looks_are_refused_by_load_look(addon, tmp_path,
+                                                                                       monkeypatch):
+    from PIL import Image
+
+    from npr_anatomy_addon import prefs
+
+    monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(tmp_path / "cache"))
+    assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL) == {"FINISHED"}
+    obj = bpy.context.active_object
+    looks = tmp_path / "looks"
+    looks.mkdir()
+    Image.new("RGB", (64, 32), (200, 100, 50)).save(looks / "mine.png")
+    assert bpy.ops.npr_anatomy.load_look(filepath=str(_xtoon_look(looks, "mine.png"))) == {"FINISHED"}
+    img = next(i for i in bpy.data.images if i.filepath and i.filepath.endswith("mine.png"))
+    assert img.packed_file is None, "a user's image is never packed silently"
+    shipped = _xtoon_look(tmp_path, "charcoal")
+    assert bpy.ops.npr_anatomy.load_look(filepath=str(shipped)) == {"FINISHED"}
+    assert next(i for i in bpy.data.images if i.filepath.endswith("charcoal.png")).packed_file is not None
+    before = obj.npr_anatomy.look.levels[0].xtoon.texture
+    with pytest.raises(RuntimeError, match="outside its own folder.*allow outside files in the add-on preferences"):
+        bpy.ops.npr_anatomy.load_look(filepath=str(_xtoon_look(looks, "/etc/hostname")))
+    assert obj.npr_anatomy.look.levels[0].xtoon.texture == before, "nothing changed"

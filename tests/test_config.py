@@ -142,11 +142,15 @@ def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
     assert im.text[CONFIG_KEY] == read_text(out)[CONFIG_KEY]   # a standard chunk other tools read
     made = config.from_dict(tomllib.loads(read_text(out)[CONFIG_KEY]), str(tmp_path))
     again = config.load(cfg)
-    assert made.look.to_dict() == again.look.to_dict() and made.scan == again.scan
-    # the same config renders the same image again (fixed seeds)
+    # by default the image names the scan's file, not its folders (a shared image leaks no paths)
+    assert made.look.to_dict() == again.look.to_dict() and made.scan == str(tmp_path / "headsq.mhd")
+    assert ROOT not in read_text(out)[CONFIG_KEY]
+    # the same config renders the same image again (fixed seeds); record_scan_path keeps the full path
+    cfg.write_text(text + "record_scan_path = true\n")
     out2 = tmp_path / "fig2.png"
     assert _cli("render", str(cfg), "--output", str(out2), "--cache-dir", str(tmp_path / "c")).returncode == 0
     assert np.array_equal(np.asarray(Image.open(out2)), np.asarray(Image.open(out)))
+    assert config.from_dict(tomllib.loads(read_text(out2)[CONFIG_KEY]), str(tmp_path)).scan == head
 
 
 def test_camera_orbit_matches_the_view_presets(fresh):

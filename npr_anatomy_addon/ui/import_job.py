@@ -18,7 +18,7 @@ import bpy
 from bpy.props import BoolProperty
 
 from .. import camera, prefs, render, scan_object
-from ..errors import Cancelled, NprAnatomyError
+from ..errors import Cancelled, NprAnatomyError, describe
 from ..illustration import Camera, Output
 from ..import_settings import ImportSettings
 from ..look import Look
@@ -32,10 +32,13 @@ running_jobs: set = set()
 class ImportJob:
     """``prepare_volume`` for one or more paths on a worker thread."""
 
-    def __init__(self, paths: list, settings: ImportSettings, cache_dir: str) -> None:
+    def __init__(self, paths: list, settings: ImportSettings, cache_dir: str, memory_limit: float = 0,
+                 debug: bool = False) -> None:
         self.paths = list(paths)
         self.settings = settings
         self.cache_dir = cache_dir
+        self.memory_limit = memory_limit
+        self.debug = debug
         self.progress = Progress()
         self.results = []
         self.error: BaseException | None = None
@@ -45,10 +48,11 @@ class ImportJob:
         try:
             for path in self.paths:
                 self.progress.check()
-                self.results.append(prepare_volume(path, self.settings, self.cache_dir, self.progress))
+                self.results.append(prepare_volume(path, self.settings, self.cache_dir, self.progress,
+                                                   memory_limit=self.memory_limit))
         except BaseException as exc:  # reported on the main thread
             self.error = exc
-            if not isinstance(exc, (NprAnatomyError, MemoryError)):
+            if self.debug:
                 traceback.print_exc()
 
     def start(self) -> Any:
@@ -72,11 +76,7 @@ class ImportJob:
 
 
 def error_text(exc: BaseException) -> str:
-    if isinstance(exc, NprAnatomyError):
-        return str(exc)
-    if isinstance(exc, MemoryError):
-        return "out of memory while importing the scan"
-    return f"unexpected error: {exc.__class__.__name__}: {exc} (details in the system console)"
+    return describe(exc, hint="turn on Debug in the add-on preferences for the details")
 
 
 def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: bool) -> list:
@@ -165,7 +165,7 @@ class ModalImport:
 
     def start(self, context: bpy.types.Context, paths: list, settings: Any) -> Any:
         cache_dir = prefs.cache_dir_for(context)
-        job = ImportJob(paths, settings, cache_dir)
+        job = ImportJob(paths, settings, cache_dir, prefs.memory_limit(context), prefs.debug(context))
         if bpy.app.background or context.window is None:
             job.run_sync()
             return self._complete(context, job)

@@ -5,13 +5,14 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 from typing import Any
 
 import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from .. import config, props
+from .. import config, image_refs, prefs, props
 from ..errors import NprAnatomyError
 from ..import_settings import ImportSettings
 from ..look import MAX_LEVELS, LevelStyle, LookError
@@ -180,14 +181,19 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
     def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         try:
-            ill = config.load(bpy.path.abspath(self.filepath), need_scan=False)
+            ill = config.load(bpy.path.abspath(self.filepath), need_scan=False,
+                              allow_outside=prefs.allow_outside_files(context))
         except NprAnatomyError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         props.store(obj, ill.look, ill.camera, ill.output)
         err = props.error(obj)
+        outside = image_refs.outside(ill.look, os.path.dirname(bpy.path.abspath(self.filepath)))
         if err:
             self.report({"WARNING"}, f"Look loaded, but not applied: {err}")
+        elif outside:
+            self.report({"WARNING"}, f"Applied look {look_label(self.filepath)}; it uses files outside its folder "
+                        f"(allowed in the preferences): {', '.join(outside)}")
         else:
             self.report({"INFO"}, f"Applied look {look_label(self.filepath)}")
         return {"FINISHED"}

@@ -9,11 +9,12 @@ drawn from the same schema that generated the properties.
 from __future__ import annotations
 
 import os
+import textwrap
 from typing import Any
 
 import bpy
 
-from .. import marks, props, tissue_classes
+from .. import marks, props, scan_object, tissue_classes
 from ..look import Lighting, LookError, placed
 from ..scan_object import scan_info
 from ..siblings import schema, sibling, styles
@@ -140,6 +141,15 @@ def _draw_scan_info(layout, obj):
     isolated = bool(obj.users_scene and obj.users_scene[0].get("npr_anatomy_isolated"))
     row.operator("npr_anatomy.isolate_scan", text="Show All" if isolated else "Isolate",
                  icon="HIDE_OFF" if isolated else "HIDE_ON")
+    gone = scan_object.missing_grid_text(obj)
+    if gone:
+        col = box.column(align=True)
+        col.alert = True
+        col.label(text="Grid file missing: the scan renders empty", icon="ERROR")
+        for line in textwrap.wrap(gone, 48):
+            col.label(text=line)
+    if gone:
+        col.operator("npr_anatomy.restore_grids", icon="FILE_REFRESH")
     box.operator("npr_anatomy.reimport_scan", icon="FILE_REFRESH")
 
 
@@ -288,6 +298,7 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
             col.prop(p.output, "preview")
         col.prop(p.output, "scale_bar")
         col.prop(p.output, "orientation_marker")
+        col.prop(p.output, "record_scan_path")
         col.prop(p, "output_path")
         layout.operator("npr_anatomy.render_illustration", icon="RENDER_STILL")
 
