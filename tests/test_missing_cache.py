@@ -8,9 +8,9 @@ from __future__ import annotations
 import shutil
 
 import bpy
+import layout_check
 import numpy as np
 import pytest
-import layout_check
 from conftest import copy_sample
 
 from npr_anatomy_addon import props, render, scan_object
