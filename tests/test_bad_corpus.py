@@ -96,3 +96,32 @@ def test_operator_memory_limit_is_a_preference(tmp_path, addon, monkeypatch):
         bpy.ops.npr_anatomy.import_scan(filepath=str(path))
     monkeypatch.setattr(prefs, "memory_limit", lambda context=None: 0.0)
     assert bpy.ops.npr_anatomy.import_scan(filepath=str(path)) == {"FINISHED"}
+
+
+LOOK_CASES = [c for c in CASES if c.kind == "render" and c.name.startswith(("config_", "look_"))
+              and c.name != "config_missing_light"]
+
+
+@pytest.mark.parametrize("case", LOOK_CASES, ids=[c.name for c in LOOK_CASES])
+def test_load_look_operator(case, tmp_path, addon, capfd, monkeypatch):
+    """The bad looks through the panel's Load Look: refused in words, the scan's look unchanged."""
+    import layout_check
+
+    from npr_anatomy_addon import prefs, props
+    from npr_anatomy_addon.ui import panels
+
+    monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(tmp_path / "cache"))
+    src = tmp_path / "in"
+    src.mkdir()
+    args = case.build(src)
+    assert bpy.ops.npr_anatomy.import_scan(filepath=args[2]) == {"FINISHED"}
+    obj = bpy.context.active_object
+    before_look, before_files = props.read_look(obj).to_dict(), tree_digest(src)
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.npr_anatomy.load_look(filepath=args[0])
+    for word in case.words:
+        assert word in str(info.value), str(info.value)
+    assert props.read_look(obj).to_dict() == before_look and tree_digest(src) == before_files
+    assert "Traceback" not in capfd.readouterr().err
+    texts = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context).texts()
+    assert any("outside its folder" in t for t in texts) == case.name.startswith("look_image_outside")

@@ -9,6 +9,7 @@ import os
 from typing import Any
 
 import bpy
+from bpy.app.handlers import persistent
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
@@ -164,6 +165,10 @@ class NPR_ANATOMY_OT_level_remove(_LookEdit, bpy.types.Operator):
         return max(0, min(i, len(look.levels) - 1))
 
 
+# scan object name -> why the last Load Look was refused for asking for a file outside its folder
+refused: dict = {}
+
+
 class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
     """Apply the look, camera and output of an illustration config file (.toml) to this scan"""
 
@@ -184,8 +189,11 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
             ill = config.load(bpy.path.abspath(self.filepath), need_scan=False,
                               allow_outside=prefs.allow_outside_files(context))
         except NprAnatomyError as exc:
+            if "outside its own folder" in str(exc):   # the panel says so until a look loads
+                refused[obj.name] = str(exc)
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
+        refused.pop(obj.name, None)
         props.store(obj, ill.look, ill.camera, ill.output)
         err = props.error(obj)
         outside = image_refs.outside(ill.look, os.path.dirname(bpy.path.abspath(self.filepath)))
@@ -226,3 +234,18 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
 CLASSES = [NPR_ANATOMY_OT_use_settings, NPR_ANATOMY_OT_frame_scan, NPR_ANATOMY_OT_isolate_scan,
            NPR_ANATOMY_OT_point_add, NPR_ANATOMY_OT_point_remove, NPR_ANATOMY_OT_level_add,
            NPR_ANATOMY_OT_level_remove, NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look]
+
+
+@persistent
+def _forget_refusals(*_args: object) -> None:
+    refused.clear()   # another file: its objects are not the ones refused
+
+
+def register_extra() -> None:
+    bpy.app.handlers.load_post.append(_forget_refusals)
+
+
+def unregister_extra() -> None:
+    if _forget_refusals in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_forget_refusals)
+    refused.clear()

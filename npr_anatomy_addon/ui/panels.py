@@ -169,6 +169,15 @@ class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
             layout.operator("npr_anatomy.use_settings", icon="MODIFIER")
             return
         _draw_scan_info(layout, obj)
+        from .look_ops import refused
+
+        if obj.name in refused:
+            col = layout.column(align=True)
+            col.alert = True
+            col.label(text="Look refused: it asks for a file outside its folder", icon="ERROR")
+            for line in textwrap.wrap(refused[obj.name].split(": ", 1)[-1], 48):
+                col.label(text=line)
+            col.label(text="Allow it: Preferences > Add-ons > NPR Anatomy > Looks may use outside files")
         err = props.error(obj)
         if err:
             row = layout.row()
