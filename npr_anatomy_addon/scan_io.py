@@ -160,6 +160,8 @@ def itk_message(exc: Exception) -> str:
             continue
         ln = re.sub(r"^(?:ITK ERROR|itk::ERROR|sitk::ERROR|Description):\s*(?:\w+\(0x[0-9a-f]+\):\s*)?", "", ln)
         ln = re.sub(r"^\[nrrd\]\s*\w+:\s*", "", ln)
+        if re.match(r"^\w+: Error reading .*:$", ln):   # "ReadImageInformation: Error reading x.nrrd:"
+            continue
         if ln and ln not in keep and not ln.startswith("trouble"):
             keep.append(ln)
     if len(keep) > 2:

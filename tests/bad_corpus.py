@@ -460,6 +460,13 @@ CASES = [
     Case("nrrd_directions_not_numeric", _nrrd("raw", lambda b: b, header_extra="space: left-posterior-superior\n"
                                               "space directions: (1,0,0) (0,x,0) (0,0,1.5)\n"), ("space directions",)),
     Case("nrrd_not_nrrd", lambda f: [_text_as(f, "scan.nrrd")], ("NRRD",)),
+    # headers only ITK rejects: its own reason, not its first line
+    Case("nrrd_no_dimension", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("dimension: 3\n", "")),
+         ("valid dimension",)),
+    Case("nrrd_dimension_mismatch", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("dimension: 3", "dimension: 4")),
+         ("dimension is 4",)),
+    Case("nrrd_bad_endian", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("little", "middle")), ("endian",)),
+    Case("nrrd_kinds_short", _nrrd("raw", lambda b: b, header_extra="kinds: domain domain\n"), ("kind 3 of 3",)),
     Case("nhdr_missing_data", _nhdr(None), ("missing", "scan.raw")),
     Case("nhdr_truncated_data", _nhdr(lambda b: b[:100]), ("truncated",)),
     # NIfTI

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The generated bad-input corpus (``bad_corpus.py``, over 90 cases) through the command line and the
+"""The generated bad-input corpus (``bad_corpus.py``, 100 cases) through the command line and the
 import operator: one clear line naming the file and the problem, exit status 1, no traceback, no
 hang, nothing accepted as garbage, no file changed or left behind, the scene as it was."""
 
