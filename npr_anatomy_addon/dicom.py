@@ -10,6 +10,7 @@ duplicate positions, gaps, and slices of other orientations are errors naming th
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from . import scan_formats
 from .errors import ScanError
 
 
-def _sitk():
+def _sitk() -> Any:
     return scan_formats.itk()
 
 
@@ -90,8 +91,10 @@ def check_slices(folder: str, series_id: str, files: list) -> str:
     """ScanError unless the slices form one evenly spaced stack; returns the series' modality tag."""
     names = {os.path.basename(f) for f in files}
     stray = sorted(n for n in os.listdir(folder) if n not in names and has_dicom_magic(os.path.join(folder, n)))
-    if stray:   # files of other series are fine
-        stray = [n for n in stray if not _readable(os.path.join(folder, n))]
+    if stray:   # files of the folder's other series are fine; the rest must read on their own
+        others = {os.path.basename(f) for sid in (_sitk().ImageSeriesReader.GetGDCMSeriesIDs(folder) or ())
+                  if sid != series_id for f in _sitk().ImageSeriesReader.GetGDCMSeriesFileNames(folder, sid)}
+        stray = [n for n in stray if n not in others and not _readable(os.path.join(folder, n))]
     damaged = stray
     if damaged:
         raise ScanError(folder, f"{len(damaged)} DICOM file(s) could not be read ({', '.join(damaged[:3])}"
@@ -153,7 +156,7 @@ def read_folder(folder: str, series_id: str) -> tuple:
     return files, series_id, modality
 
 
-def read_files(folder: str, series_id: str, files: list):
+def read_files(folder: str, series_id: str, files: list) -> Any:
     from .scan_io import itk_message
 
     reader = _sitk().ImageSeriesReader()

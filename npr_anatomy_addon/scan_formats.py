@@ -23,8 +23,10 @@ import os
 import stat
 import struct
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, BinaryIO
 
 from .errors import ScanError
 
@@ -59,7 +61,6 @@ class Layout:
     data: Path | None = None    # the file holding the pixels (None: not checked, e.g. slice lists)
     offset: int = 0             # where the pixels start in ``data`` (-1: at its end, MetaImage HeaderSize -1)
     encoding: str = "raw"       # raw, zlib, gzip, bzip2, ascii, hex
-    spacing: tuple = ()
     what: str = ""              # the header's words for size and type, for messages
 
     @property
@@ -92,7 +93,7 @@ def _read_header(path: Path, what: str) -> bytes:
     return head
 
 
-def _numbers(path: Path, fmt: str, key: str, text: str, count: int | None, kind=float) -> list:
+def _numbers(path: Path, fmt: str, key: str, text: str, count: int | None, kind: type = float) -> list:
     """The numbers of one header field; ScanError naming the field when one is not a number."""
     parts = text.replace(",", " ").replace("(", " ").replace(")", " ").split()
     try:
@@ -108,7 +109,7 @@ def _numbers(path: Path, fmt: str, key: str, text: str, count: int | None, kind=
     return values
 
 
-def check_spacing(path: Path, spacing, fmt: str) -> None:
+def check_spacing(path: Path, spacing: Sequence[float], fmt: str) -> None:
     """Spacing must be positive and plausible: from 0.1 micrometre (micro-CT) to 1 metre per voxel."""
     for axis, s in zip("xyz", spacing):
         if not math.isfinite(s) or s == 0:
@@ -131,13 +132,9 @@ def _fields(text: str, sep: str) -> dict:
     return out
 
 
-def _data_path(header: Path, name: str) -> Path:
-    # The data file name is bytes in the header: decode as UTF-8 with surrogates, so a name in any
-    # encoding maps back to the same bytes on disk (os.fsencode) instead of a latin-1 misreading.
-    return header.parent / name
-
-
 def _decode(raw: bytes) -> str:
+    # Header text is bytes: decoded as UTF-8 with surrogates, a data file name in any encoding maps
+    # back to the same bytes on disk (os.fsencode), where latin-1 would misread a UTF-8 name.
     return raw.decode("utf-8", errors="surrogateescape")
 
 
@@ -178,7 +175,7 @@ def metaimage(path: Path) -> Layout:
     if datafile.upper() == "LOCAL":
         layout.data, layout.offset = path, offset
     elif not (datafile.upper().startswith("LIST") or "%" in datafile):
-        layout.data = _data_path(path, datafile)
+        layout.data = path.parent / datafile
         header_size = _numbers(path, "MetaImage", "HeaderSize", fields.get("headersize", "0"), 1, int)[0]
         layout.offset = header_size if header_size >= 0 else -1
     return layout
@@ -221,13 +218,13 @@ def nrrd(path: Path) -> Layout:
     datafile = fields.get("data file") or fields.get("datafile")
     skips = fields.get("line skip", "0") not in ("0", "") or fields.get("byte skip", "0") not in ("0", "")
     if datafile and not ("%" in datafile or datafile.upper().startswith("LIST") or skips):
-        layout.data, layout.offset = _data_path(path, datafile), 0
+        layout.data, layout.offset = path.parent / datafile, 0
     elif not datafile and not skips:
         layout.data, layout.offset = path, offset
     return layout
 
 
-def nifti(path: Path, reader) -> Layout:
+def nifti(path: Path, reader: Any) -> Layout:
     """A NIfTI file's layout from ITK's reading of its binary header (``reader`` has read the information)."""
     def meta(key: str, default: str = "0") -> str:
         return reader.GetMetaData(key) if reader.HasMetaDataKey(key) else default
@@ -315,10 +312,10 @@ def check_stream(path: Path, encoding: str) -> int:
         return _decoded_size(fh, encoding, 1 << 62, path)
 
 
-def _decoded_size(fh, encoding: str, need: int, where: Path) -> int:
+def _decoded_size(fh: BinaryIO, encoding: str, need: int, where: Path) -> int:
     """Bytes the compressed stream from ``fh`` decodes to (decoded in steps and dropped). The whole
     stream is read, so its checksum is checked, unless it holds far more than ``need``."""
-    def fresh():
+    def fresh() -> Any:
         if encoding == "bzip2":
             return bz2.BZ2Decompressor()
         return zlib.decompressobj(31 if encoding == "gzip" else 47)   # 47: zlib or gzip header
@@ -356,7 +353,7 @@ def _decoded_size(fh, encoding: str, need: int, where: Path) -> int:
     return total
 
 
-def _text_values(fh, encoding: str) -> int:
+def _text_values(fh: BinaryIO, encoding: str) -> int:
     count, tail = 0, b""
     while True:
         chunk = fh.read(_CHUNK)
