@@ -12,7 +12,7 @@ PY     := $(VENV)/bin/python
 
 .PHONY: demo test test-fast lint build bench system clean
 
-$(VENV)/.installed: requirements-dev.txt
+$(VENV)/.installed: requirements-dev.txt requirements-batch.txt
 	@bash tools/setup_system.sh
 	@py=$$(command -v python3.11 || command -v python3); \
 	  $$py -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else "Python 3.11 is needed (bpy 5.0.1), found " + sys.version)' && \

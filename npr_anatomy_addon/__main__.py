@@ -8,6 +8,7 @@ Commands
            --turntable N frames orbiting the scan, --exr multilayer EXR (beauty, focus, context, depth)
   demo     render the demo illustration of a bundled sample scan to a PNG
   gallery  render every style on the bundled CT head into one contact sheet
+  batch    render a plan (scans x looks x views) on warm worker processes or a Dask cluster; resumable
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
 
 Bad input prints one clear line on stderr and exits with status 1; the user's files are not touched.
@@ -90,6 +91,17 @@ def _parser():
                           "real scan of its kind from --shared-data")
     gal.add_argument("--shared-data", default=os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
         os.path.abspath(__file__)))), "shared", "data"), help="folder of the project's shared scans")
+    bat = sub.add_parser("batch", parents=[common], help="render a plan of scans x looks x views on warm workers "
+                         "(this machine's processes, or a Dask cluster with --scheduler)")
+    bat.add_argument("plan", help="plan file (.toml, or .csv with scan,look,view columns)")
+    bat.add_argument("--workers", type=int, default=None, help="local worker processes (default: the plan's, "
+                     "else one per CPU core)")
+    bat.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                     help="run on a Dask cluster: the scheduler's address, e.g. tcp://host:8786")
+    bat.add_argument("--output", default=None, help="folder for the images (default: the plan's output)")
+    bat.add_argument("--retries", type=int, default=None, help="times a failed job is tried again (default 1)")
+    bat.add_argument("--no-progress", action="store_true", help="no progress bar")
+    bat.add_argument("--cache-dir", default=None)
     imp = sub.add_parser("import", parents=[common], help="import scans into the cache; print a summary per scan")
     imp.add_argument("scans", nargs="+", help="scan files or DICOM folders")
     imp.add_argument("--orientation", default="", help="override the file's axes, e.g. LPI")
@@ -276,6 +288,29 @@ def cmd_gallery(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_batch(args: argparse.Namespace) -> int:
+    from . import batch, batch_plan
+
+    plan = batch_plan.load(args.plan, args.output)
+    if args.retries is not None:
+        if not 0 <= args.retries <= 10:
+            raise NprAnatomyError(f"--retries {args.retries}: expected 0 to 10")
+        plan.retries = args.retries
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise NprAnatomyError(f"--workers {args.workers}: expected 1 to 256")
+    summary = batch.run(plan, workers=args.workers, scheduler=args.scheduler, cache_dir=args.cache_dir,
+                        memory_limit=_memory_limit(args), progress=not args.no_progress)
+    for r in summary["results"]:
+        for w in r.get("warnings", []):
+            print(f"warning: {r['name']}: {w}", file=sys.stderr)
+        if r["status"] == "failed":
+            print(f"FAILED {r['name']}: {r['error']}", file=sys.stderr)
+    done = sum(r["status"] == "done" for r in summary["results"])
+    print(f"batch: {done} rendered, {summary['skipped']} already there, {summary['failed']} failed, "
+          f"{summary['seconds']:.1f} s on {summary['workers']} worker(s); summary and contact sheet in {plan.output}")
+    return 1 if summary["failed"] else 0
+
+
 def cmd_import(args: argparse.Namespace) -> int:
     import bpy
 
@@ -308,7 +343,7 @@ def main(argv: list[str] | None = None) -> int:
     too with ``--debug``)."""
     args = _parser().parse_args(argv)
     try:
-        return {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery,
+        return {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery, "batch": cmd_batch,
                 "import": cmd_import}[args.command](args)
     except KeyboardInterrupt:
         return _fail("interrupted")

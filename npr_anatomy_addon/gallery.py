@@ -208,8 +208,9 @@ def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality
     return _contact_sheet(tiles, output, size, columns, tmp)
 
 
-def _contact_sheet(tiles, output, size, columns, tmp):
-    """The sheet of ``tiles`` [(caption, png)] at ``output``; the tiles and their folder are removed."""
+def contact_sheet(tiles: list, output: str, size: int, columns: int) -> str:
+    """A sheet at ``output`` of ``tiles`` [(caption, png)], each fitted into ``size`` x ``size`` over a dark
+    background, captioned below."""
     from PIL import Image, ImageDraw
 
     rows = (len(tiles) + columns - 1) // columns
@@ -219,11 +220,18 @@ def _contact_sheet(tiles, output, size, columns, tmp):
     for i, (caption, path) in enumerate(tiles):
         x, y = (i % columns) * size, (i // columns) * (size + label)
         tile = Image.open(path).convert("RGBA")
+        tile.thumbnail((size, size))
         bg = Image.new("RGBA", tile.size, (38, 40, 46, 255))
-        sheet.paste(Image.alpha_composite(bg, tile).convert("RGB"), (x, y))
+        sheet.paste(Image.alpha_composite(bg, tile).convert("RGB"), (x + (size - tile.width) // 2, y))
         draw.text((x + 6, y + size + 4), caption, fill=(225, 225, 225))
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     sheet.save(output, optimize=True)
+    return output
+
+
+def _contact_sheet(tiles, output, size, columns, tmp):
+    """The sheet of ``tiles`` [(caption, png)] at ``output``; the tiles and their folder are removed."""
+    contact_sheet(tiles, output, size, columns)
     for _, path in tiles:
         os.remove(path)
     os.rmdir(tmp)

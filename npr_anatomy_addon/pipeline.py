@@ -49,7 +49,8 @@ def ensure_cache_dir(folder: str) -> str:
     return folder
 
 
-def _source_files(path: Path) -> list[Path]:
+def source_files(path: Path) -> list[Path]:
+    """The files a scan is read from: the file (and a detached header's data file), or a folder's files."""
     if path.is_dir():
         return sorted(p for p in path.iterdir() if p.is_file())
     files = [path]
@@ -70,7 +71,7 @@ def cache_key(path: str, settings: ImportSettings) -> str:
     h = hashlib.sha256()
     h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path),
                          "settings": settings.to_dict()}, sort_keys=True).encode())
-    for f in _source_files(path):
+    for f in source_files(path):
         try:
             st = f.stat()
             h.update(f"{f.name}:{st.st_size}:{st.st_mtime_ns};".encode())

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The benchmark scripts run (small, on the CPU), so they cannot rot between the runs that report
-their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's and the 3D
-filters'."""
+their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's, the 3D
+filters' and the batch benchmark."""
 
 from __future__ import annotations
 
@@ -37,3 +37,13 @@ def test_style_post_and_filter_benchmarks_run_small(fresh, capsys, monkeypatch):
         bench.main()
     out = capsys.readouterr().out
     assert "TOON" in out and "x" in out
+
+
+def test_batch_benchmark_runs_small(capsys):
+    from conftest import HEAD_SMALL
+
+    bench = _bench("bench_batch")
+    assert bench.main(["--size", "32", "--views", "ANTERIOR", "--workers", "1", "--rounds", "1",
+                       "--scans", HEAD_SMALL]) == 0
+    out = capsys.readouterr().out
+    assert "2 jobs (1 scans x 2 looks x 1 views)" in out and "x" in out.splitlines()[-1]

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Build the extension zip and install it into a fresh Blender through Blender's own extension API,
 in a Python that has ``bpy`` (and what ``bpy`` itself depends on, as a real Blender ships it) and
-nothing else of the development venv: no Pillow, SimpleITK, tomli-w or pytest. Whatever the add-on
+nothing else of the development venv: no Pillow, SimpleITK, tomli-w, tqdm or pytest. Whatever the add-on
 imports must come from the wheels the zip carries."""
 
 from __future__ import annotations
@@ -41,8 +41,8 @@ INSTALL_SCRIPT = textwrap.dedent('''
     out["vdb"] = bpy.path.abspath(ob.data.filepath)
     out["operator_from"] = bpy.types.NPR_ANATOMY_OT_import_scan.__module__
     out["panel"] = hasattr(bpy.types, "NPR_ANATOMY_PT_main") and ob.npr_anatomy.initialized
-    import PIL, SimpleITK, tomli_w
-    out["from_wheels"] = {m.__name__: m.__file__.startswith(site) for m in (PIL, SimpleITK, tomli_w)}
+    import PIL, SimpleITK, tomli_w, tqdm
+    out["from_wheels"] = {m.__name__: m.__file__.startswith(site) for m in (PIL, SimpleITK, tomli_w, tqdm)}
     try:
         import pytest  # noqa: F401
         out["pytest_visible"] = True
@@ -165,7 +165,7 @@ def test_install_enable_import_disable(built_zip, tmp_path):
     assert out["import"] == ["FINISHED"] and out["object"] == "headsq"
     assert out["grids"] == ["density", "gradient", "normal"]
     assert out["panel"] and out["toon"]
-    assert out["from_wheels"] == {"PIL": True, "SimpleITK": True, "tomli_w": True}, out["from_wheels"]
+    assert out["from_wheels"] == {"PIL": True, "SimpleITK": True, "tomli_w": True, "tqdm": True}, out["from_wheels"]
     assert not out["pytest_visible"]
     assert out["render"] == ["FINISHED"] and out["still"][:2] == [[48, 48], True] and out["still"][2] > 0
     assert out["turntable"] == ["FINISHED"]
