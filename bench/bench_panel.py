@@ -4,7 +4,10 @@
     .venv/bin/python bench/bench_panel.py [--updates 1000]
 
 A "slider update" sets one panel property through Blender's RNA (as dragging a slider does), which
-runs the update callback that applies the look to the material (node values only). A "style switch"
+runs the update callback that applies the look to the material (node values only). A "ramp drag"
+moves a point of the transfer function widget and times the handler that maps it back onto the look
+(``tf_widget.sync``: read the ramp, map the edit, write the peak, apply); "shift slider" moves the
+whole transfer function. A "style switch"
 changes a level's shading, which rebuilds that level's node group. Targets (issue 4): median
 <= 2 ms per slider update, <= 50 ms per style switch. Prints medians, 95th percentiles and the ratio
 to each target (below 1.0 = within target).
@@ -64,6 +67,28 @@ def main(argv=None):
             t = time.perf_counter()
             setattr(pg, name, value)
             times.append(time.perf_counter() - t)
+        # the transfer function widget: drag the bone plateau's lower edge back and forth (Blender
+        # updates the material, the handler maps the edit back onto the look: tf_widget.sync)
+        from npr_anatomy_addon.ui import tf_widget
+
+        drags, shifts = [], []
+        ramp = tf_widget.handle.NprMaterial(obj.data.materials[0]).transfer_function
+        from npr_anatomy_addon import props, scan_object, tf_edit
+
+        for i in range(args.updates // 4):
+            shown, _ = tf_edit.drawn(props.read_look(obj), scan_object.scan_meta(obj))
+            edge = shown.bone.center - shown.bone.width / 2       # the bone plateau's lower edge
+            k = min(range(len(ramp.elements)), key=lambda j: abs(ramp.elements[j].position - edge))
+            ramp.elements[k].position += 0.01 if i % 2 == 0 else -0.01
+            t = time.perf_counter()
+            tf_widget.sync(obj)
+            drags.append(time.perf_counter() - t)
+        tf = obj.npr_anatomy.look.transfer_function
+        for i in range(args.updates // 4):
+            t = time.perf_counter()
+            tf.shift = (i % 21 - 10) * 0.005
+            shifts.append(time.perf_counter() - t)
+        tf.shift = 0.0
         bone = obj.npr_anatomy.look.levels[0]
         switches = []
         styles = [s for s in SHADING_STYLES if s != bone.shading] + [bone.shading]
@@ -82,6 +107,8 @@ def main(argv=None):
 
     print("NPR Anatomy panel benchmark (CT head 256x256x113, Python time per property set)")
     report("slider update", times, 2.0)
+    report("ramp drag", drags, 2.0)
+    report("shift slider", shifts, 2.0)
     report("style switch", switches, 50.0)
 
 

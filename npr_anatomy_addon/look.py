@@ -11,12 +11,13 @@ needs no change here. Unknown keys and bad values raise :class:`LookError` namin
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass
 
 from . import tissue_classes
 from .siblings import schema, sibling, styles
-from .transfer import AT_DOC, PEAKS, TransferFunction
+from .transfer import AT_DOC, PEAKS, TransferFunction, shift_and_stretch
 
 effects = sibling("shader_nodes.effects")
 LookError = schema.LookError
@@ -185,17 +186,23 @@ class Look(Settings):
 
 def placed(look: Look, meta: dict, scan: str = "") -> Look:
     """``look`` with every peak and level threshold that is placed on a tissue class or value
-    (``at``) put there on the scan of ``meta``: a copy (the look itself is unchanged). LookError,
-    naming the scan, when the scan lacks what the look asks for."""
+    (``at``) put there on the scan of ``meta``, then the transfer function's shift and stretch
+    applied: a copy (the look itself is unchanged), what the material draws. LookError, naming the
+    scan, when the scan lacks what the look asks for."""
     where = scan or meta.get("name", "the scan")
     scan_modality = meta.get("modality", "OTHER")
     if not fits(look.modality, scan_modality):
         raise LookError(f"{where}: the look is made for {look.modality} scans, this one is {scan_modality} "
                         "(if that is wrong, set the modality when importing it)")
-    peaks = look.transfer_function.peaks()
-    if not any(p.at for p in peaks) and not any(lv.at for lv in look.levels[:-1]):
+    tf = look.transfer_function
+    at = any(p.at for p in tf.peaks()) or any(lv.at for lv in look.levels[:-1])
+    if not at and tf.shift == 0.0 and tf.stretch == 1.0:
         return look
-    out = look.copy()
+    # a copy of what placing changes (the transfer function, the levels' thresholds); the levels' style
+    # tables are shared with ``look``, untouched (a whole deep copy costs more than the edit it serves)
+    out = copy.copy(look)
+    out.transfer_function = copy.deepcopy(look.transfer_function)
+    out.levels = [copy.copy(lv) for lv in look.levels]
     try:
         for name, peak in zip(PEAKS, out.transfer_function.peaks()):
             if peak.at:
@@ -203,6 +210,7 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
         for lv in out.levels[:-1]:
             if lv.at:
                 lv.min_density = tissue_classes.place(lv.at, meta, centre=False)
-        return out.validate()
+        shift_and_stretch(out.transfer_function, out.levels)   # after placing: it moves the placed values
+        return out.validate() if at else out    # shift and stretch keep every value in its range
     except (tissue_classes.PlacementError, LookError) as exc:
         raise LookError(f"{where}: the look does not fit this scan: {exc}") from None

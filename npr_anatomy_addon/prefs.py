@@ -36,6 +36,10 @@ class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
         name="Looks may use outside files", default=False,
         description="Let a look file use images outside its own folder and the shipped textures. Off: such a "
         "look is refused, so a shared look cannot pull a private file into your .blend")
+    look_library: bpy.props.StringProperty(
+        name="Look library", subtype="DIR_PATH", default="",
+        description="Folder of your own looks: Save Look offers it, the presets menu lists its looks (with "
+        "thumbnails) after the shipped ones. Empty: the extension's user folder 'looks'")
     debug: bpy.props.BoolProperty(
         name="Debug", default=False,
         description="Print the traceback of a failure to the system console, not only its message")
@@ -46,6 +50,7 @@ class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
         col.label(text=f"Now: {cache_dir_for(context)}")
         col.prop(self, "scale")
         col.prop(self, "memory_limit")
+        col.prop(self, "look_library")
         col.prop(self, "allow_outside_files")
         col.prop(self, "debug")
 
@@ -78,6 +83,11 @@ def memory_limit(context: bpy.types.Context | None = None) -> float:
 def allow_outside_files(context: bpy.types.Context | None = None) -> bool:
     prefs = preferences(context)
     return bool(prefs and prefs.allow_outside_files)
+
+
+def look_library(context: bpy.types.Context | None = None) -> str:
+    prefs = preferences(context)
+    return prefs.look_library.strip() if prefs else ""
 
 
 def debug(context: bpy.types.Context | None = None) -> bool:

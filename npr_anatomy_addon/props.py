@@ -70,7 +70,7 @@ def _parts(path: str):
     """What an edit of the property group at ``path`` touches in the material (None: all)."""
     look = ROOT + ".look"
     if path.startswith(look + ".transfer_function"):
-        return {"tf"}
+        return {"tf", "weights"}   # shift and stretch move the level thresholds too
     if path.startswith(look + ".lighting"):
         return {"lighting"}
     if path.startswith(look + ".levels["):
@@ -203,9 +203,11 @@ def _tab_set(self, value):
 
 def _root_class():
     ann = {
-        "look": PointerProperty(type=make_group(Look, "look")),
-        "camera": PointerProperty(type=make_group(Camera, "camera")),
-        "output": PointerProperty(type=make_group(Output, "output")),
+        "look": PointerProperty(type=make_group(Look, "look"), description="The look: transfer function, levels, "
+                                "lighting, render and image effects"),
+        "camera": PointerProperty(type=make_group(Camera, "camera"), description="The view the illustration is "
+                                  "rendered from"),
+        "output": PointerProperty(type=make_group(Output, "output"), description="Image size and extra outputs"),
         "initialized": BoolProperty(default=False, options={"HIDDEN"}),
         "active_level": IntProperty(default=0, min=0, options={"HIDDEN"}),
         "level_tab": EnumProperty(name="Level", items=_level_tabs, get=_tab_get, set=_tab_set,

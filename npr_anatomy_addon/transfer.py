@@ -59,6 +59,12 @@ class TransferFunction(Settings):
     extra_points: list = items(TFPoint, hi=16, doc="Further control points on top of the peaks")
     opacity_scale: float = num(2.0, 0.0, 1e4, "Extinction per millimetre of a sample of opacity 1 "
                                "(independent of voxel size)", soft=(0.0, 20.0))
+    shift: float = num(0.0, -1.0, 1.0, "Move the whole transfer function (every peak and point, and the level "
+                       "thresholds) along the density axis: adapts a look to a scan whose tissues sit higher "
+                       "or lower", soft=(-0.3, 0.3))
+    stretch: float = num(1.0, 0.2, 5.0, "Widen (above 1) or narrow (below 1) the whole transfer function about "
+                         "the middle of the density range (0.5): every peak's width and the distances between "
+                         "peaks, points and level thresholds", soft=(0.5, 2.0))
 
     def peaks(self) -> tuple[Peak, ...]:
         return tuple(getattr(self, name) for name in PEAKS)
@@ -133,13 +139,52 @@ def _drop_collinear(pts: list[TFPoint]) -> list[TFPoint]:
     return keep
 
 
+# The density ``stretch`` scales about: fixed (the middle of the density range), so that editing a peak
+# never moves the others (a pivot taken from the peaks would follow every drag).
+STRETCH_PIVOT = 0.5
+
+
+def moved(tf: TransferFunction, density: float, about: float) -> float:
+    """Where ``shift`` and ``stretch`` put a density (clipped to 0..1)."""
+    return min(1.0, max(0.0, about + (density - about) * tf.stretch + tf.shift))
+
+
+def shift_and_stretch(tf: TransferFunction, levels: list) -> None:
+    """Apply ``tf.shift`` and ``tf.stretch`` in place to the peaks, extra points and level thresholds
+    (``levels``, the last one's 0 stays), then reset them to 0 and 1: what the material draws."""
+    if tf.shift == 0.0 and tf.stretch == 1.0:
+        return
+    about = STRETCH_PIVOT
+    for p in tf.peaks():
+        p.center = moved(tf, p.center, about)
+        p.width = min(1.0, p.width * tf.stretch)
+    for pt in tf.extra_points:
+        pt.density = moved(tf, pt.density, about)
+    for lv in levels[:-1]:
+        lv.min_density = moved(tf, lv.min_density, about)
+    tf.shift, tf.stretch = 0.0, 1.0
+
+
+_cache: dict = {}    # key of (peaks, extra points) -> control points: a drag recomputes them a few times
+
+
 def control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
     """Control points, sorted by density, piecewise-linear in between (what the shader evaluates).
 
     Where peaks overlap the higher one wins (the opacity is the maximum of the trapezoids, with
     the colour of the peak that gives it), so raising one peak never carves a dip into another;
-    ``extra_points`` are then added as given.
+    ``extra_points`` are then added as given. (Fresh TFPoint objects each call: callers may keep them.)
     """
+    key = tuple((p.center, p.width, p.opacity, tuple(p.color)) for p in peaks) + \
+        tuple((e.density, tuple(e.color), e.opacity) for e in extra_points)
+    if key not in _cache:
+        if len(_cache) > 256:
+            _cache.clear()
+        _cache[key] = [(p.density, tuple(p.color), p.opacity) for p in _control_points(peaks, extra_points)]
+    return [TFPoint(d, c, o) for d, c, o in _cache[key]]
+
+
+def _control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
     corners = [peak_corners(p) for p in peaks]
     opacity, best = _winner(peaks, corners)
     xs = sorted({min(1.0, max(0.0, x)) for c in corners for x, _ in c} | {0.0, 1.0})

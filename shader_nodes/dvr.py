@@ -103,6 +103,14 @@ def set_transfer_function(ramp: bpy.types.ColorRamp, points: list) -> None:
                                            and all(abs(x - y) < 1e-7 for x, y in zip(a[1], b[1]))
                                            for a, b in zip(current, wanted)):
         return
+    if len(current) == len(wanted):
+        # Same count (a slider drag): all positions and colours in one go, without an update per value
+        # (an RNA update each re-tags the material); then one update of the tree.
+        elements.foreach_set("position", [w[0] for w in wanted])
+        elements.foreach_set("color", [c for w in wanted for c in w[1]])
+        ramp.id_data.update_tag()
+        if all(abs(e.position - w[0]) < 1e-6 for e, w in zip(elements, wanted)):
+            return
     while len(elements) > 1:
         elements.remove(elements[-1])
     elements[0].position, elements[0].color = wanted[0]

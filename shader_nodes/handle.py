@@ -80,6 +80,11 @@ class NprMaterial:
         return self.nodes[TRANSFER_FUNCTION].color_ramp
 
     @property
+    def transfer_function_node(self) -> Any:
+        """The node holding it (what the panel's colour ramp widget draws)."""
+        return self.nodes[TRANSFER_FUNCTION]
+
+    @property
     def view_distance(self) -> Any:
         return self.nodes[CAMERA].outputs["View Distance"]
 

@@ -99,7 +99,8 @@ class Nested(Kind):
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import PointerProperty
 
-        return {name: PointerProperty(type=ctx.group(self.cls, self.section))}
+        doc = self.doc or (self.cls.__doc__ or "").strip().split("\n")[0]
+        return {name: PointerProperty(type=ctx.group(self.cls, self.section), description=doc)}
 
     def read(self, pg: Any, name: str) -> Any:
         return to_settings(getattr(pg, name), self.cls)
@@ -173,7 +174,8 @@ class Items(Kind):
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import CollectionProperty
 
-        return {name: CollectionProperty(type=ctx.group(self.cls, None))}
+        doc = getattr(self, "doc", "") or (self.cls.__doc__ or "").strip().split("\n")[0]
+        return {name: CollectionProperty(type=ctx.group(self.cls, None), description=doc)}
 
     def read(self, pg: Any, name: str) -> Any:
         return [to_settings(item, self.cls) for item in getattr(pg, name)]

@@ -87,13 +87,18 @@ class Layout:
         _check_prop(active_data, active_name, "template_list")
         self.calls.append(("list", listtype, name))
 
+    def template_color_ramp(self, data, name, expand=False):
+        if getattr(data, name, None) is None or not hasattr(getattr(data, name), "elements"):
+            raise LayoutError(f"template_color_ramp: {data!r}.{name} is not a colour ramp")
+        self.calls.append(("color_ramp", name))
+
     def template_icon(self, icon_value=0, scale=1.0):
         if not isinstance(icon_value, int):
             raise LayoutError(f"template_icon: icon_value {icon_value!r} is not an int")
         self.calls.append(("icon", icon_value))
 
     def operator(self, idname, **kw):
-        self.calls.append(("operator", idname))
+        self.calls.append(("operator", idname, kw))
         props = OperatorProps(idname)
         mod, name = idname.split(".")
         if not getattr(getattr(bpy.ops, mod), name).get_rna_type().description:

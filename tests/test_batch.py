@@ -23,7 +23,7 @@ LOOKS = [os.path.join(ROOT, "sample_configs", n) for n in ("hatched_skull.toml",
 
 def _plan(tmp_path, scans, looks=LOOKS, views=("ANTERIOR", "LEFT"), name="plan.toml", **extra):
     text = (f"output = 'out'\nscans = {json.dumps([str(s) for s in scans])}\nlooks = {json.dumps(looks)}\n"
-            f"views = {json.dumps(list(views))}\nsize = [48, 48]\nquality = 'DRAFT'\n"
+            f"views = {json.dumps(list(views))}\nsize = [64, 64]\nquality = 'DRAFT'\n"
             + "".join(f"{k} = {json.dumps(v)}\n" for k, v in extra.items()))
     path = tmp_path / name
     path.write_text(text)
@@ -75,7 +75,7 @@ def test_local_pool_and_dask_cluster_give_the_same_images_and_reruns_do_nothing(
     # the summary and the contact sheet
     rows = list(csv.DictReader(open(tmp_path / "out" / "summary.csv")))
     assert len(rows) == 8 and {r["status"] for r in rows} == {"skipped"}
-    assert Image.open(tmp_path / "out" / "contact_sheet.png").size[0] == 6 * 48
+    assert Image.open(tmp_path / "out" / "contact_sheet.png").size[0] == 6 * 64
 
 
 def test_a_bad_scan_fails_only_its_jobs(tmp_path, two_scans, capsys):

@@ -292,7 +292,7 @@ def test_image_effects_panel_and_scene_follow_the_properties(scan):
 
 def test_panel_without_a_scan_offers_import(addon):
     lay = layout_check.draw(panel.NPR_ANATOMY_PT_main, bpy.context)
-    assert ("operator", "npr_anatomy.import_scan") in lay.calls
+    assert "npr_anatomy.import_scan" in lay.operators_drawn()
     assert ("menu", "NPR_ANATOMY_MT_add_sample") in lay.calls
     assert not panel.NPR_ANATOMY_PT_levels.poll(bpy.context)
 
@@ -373,7 +373,7 @@ def test_objects_made_by_scripts_get_panel_settings_from_their_material(addon, c
     bpy.context.view_layer.objects.active = obj
     assert not obj.npr_anatomy.initialized
     lay = layout_check.draw(panel.NPR_ANATOMY_PT_main, bpy.context)
-    assert ("operator", "npr_anatomy.use_settings") in lay.calls
+    assert "npr_anatomy.use_settings" in lay.operators_drawn()
     assert bpy.ops.npr_anatomy.use_settings() == {"FINISHED"}
     assert obj.npr_anatomy.look.levels[0].shading == "XTOON"
     assert obj.npr_anatomy.look.levels[0].xtoon.texture == "charcoal"

@@ -57,8 +57,10 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
 
     filename_ext = ""
     filter_glob: StringProperty(default=FILE_FILTER, options={"HIDDEN"})
-    filepath: StringProperty(subtype="FILE_PATH", options={"SKIP_SAVE"})
-    directory: StringProperty(subtype="DIR_PATH", options={"SKIP_SAVE"})
+    filepath: StringProperty(subtype="FILE_PATH", options={"SKIP_SAVE"},
+                             description="The scan file (a file of a DICOM series reads its folder)")
+    directory: StringProperty(subtype="DIR_PATH", options={"SKIP_SAVE"},
+                              description="A DICOM folder (its largest series, or the one chosen)")
     files: CollectionProperty(type=bpy.types.OperatorFileListElement, options={"HIDDEN", "SKIP_SAVE"})
     series: EnumProperty(name="DICOM series", items=_series_items,
                          description="Which series to import when the folder holds several")
@@ -118,9 +120,10 @@ class NPR_ANATOMY_OT_add_sample(ModalImport, bpy.types.Operator):
     bl_label = "Add Sample Scan"
     bl_options = {"REGISTER", "UNDO"}
 
-    sample: EnumProperty(name="Sample", default=samples.DEFAULT_SAMPLE,
+    sample: EnumProperty(name="Sample", default=samples.DEFAULT_SAMPLE, description="Which bundled scan",
                          items=[(s.key, s.label, s.description) for s in samples.SAMPLES.values()])
-    setup_scene: BoolProperty(name="Set up scene", default=True)
+    setup_scene: BoolProperty(name="Set up scene", default=True,
+                              description="Set render settings for volume NPR and add a framing camera")
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         s = samples.SAMPLES[self.sample]

@@ -218,6 +218,15 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
     filename_ext = ".toml"
     filter_glob: StringProperty(default="*.toml", options={"HIDDEN"})
 
+    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
+        if not self.filepath:   # the user's look library (the presets menu lists it)
+            from . import look_library
+
+            name = bpy.path.clean_name(active_scan(context).name) + "_look.toml"
+            self.filepath = os.path.join(look_library.folder(context), name)
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
     def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         path = bpy.path.abspath(self.filepath)

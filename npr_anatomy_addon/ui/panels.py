@@ -18,7 +18,7 @@ from .. import marks, props, scan_object, tissue_classes
 from ..look import Lighting, LookError, placed
 from ..scan_object import scan_info
 from ..siblings import schema, sibling, styles
-from . import tf_plot
+from . import look_library, tf_plot, tf_widget
 
 effects = sibling("shader_nodes.effects")
 choice_label = sibling("shader_nodes.kinds").choice_label
@@ -205,7 +205,13 @@ class NPR_ANATOMY_PT_transfer(_ScanPanel, bpy.types.Panel):
         preview = plot_preview(obj)
         if preview is not None:
             layout.template_icon(icon_value=preview.icon_id, scale=8.0)
+        tf_widget.draw(layout, obj)   # drag the points: the peaks and extra points follow
         info = scan_info(obj)
+        col = layout.column(align=True)
+        col.prop(tf, "shift", slider=True)
+        col.prop(tf, "stretch", slider=True)
+        if tf.shift:
+            col.label(text=f"Shift = {info.to_units(tf.shift) - info.to_units(0.0):+.0f} {info.unit}".rstrip())
         for name in ("skin", "bone", "other"):
             peak = getattr(tf, name)
             box = layout.box()
@@ -314,12 +320,19 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
 
 class NPR_ANATOMY_MT_presets(bpy.types.Menu):
     bl_idname = "NPR_ANATOMY_MT_presets"
-    bl_label = "Shipped Looks"
+    bl_label = "Looks"
 
     def draw(self, context: bpy.types.Context) -> None:
+        layout = self.layout
+        layout.label(text="Shipped")
         for path in shipped_looks():
-            op = self.layout.operator("npr_anatomy.load_look", text=look_label(path))
-            op.filepath = path
+            layout.operator("npr_anatomy.load_look", text=look_label(path)).filepath = path
+        mine = look_library.user_looks(context)
+        layout.separator()
+        layout.label(text="Yours" if mine else "Yours: Save Look... puts them here")
+        for path in mine:
+            layout.operator("npr_anatomy.load_look", text=look_label(path),
+                            icon_value=look_library.icon(path)).filepath = path
 
 
 class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
