@@ -79,14 +79,14 @@ def main(argv=None):
             shown, _ = tf_edit.drawn(props.read_look(obj), scan_object.scan_meta(obj))
             edge = shown.bone.center - shown.bone.width / 2       # the bone plateau's lower edge
             k = min(range(len(ramp.elements)), key=lambda j: abs(ramp.elements[j].position - edge))
-            ramp.elements[k].position += 0.01 if i % 2 == 0 else -0.01
+            ramp.elements[k].position += 0.0004 if (i // 50) % 2 == 0 else -0.0004   # a slow drag: new values
             t = time.perf_counter()
             tf_widget.sync(obj)
             drags.append(time.perf_counter() - t)
         tf = obj.npr_anatomy.look.transfer_function
         for i in range(args.updates // 4):
             t = time.perf_counter()
-            tf.shift = (i % 21 - 10) * 0.005
+            tf.shift = (i - args.updates // 8) * 0.0004     # every value new, as in a real drag
             shifts.append(time.perf_counter() - t)
         tf.shift = 0.0
         bone = obj.npr_anatomy.look.levels[0]

@@ -170,3 +170,16 @@ def test_every_property_and_operator_of_the_add_on_has_a_tooltip(addon):
         missing += [f"{cls.__name__}.{p.identifier}" for p in rna.properties
                     if p.identifier not in base and not p.is_hidden and not p.description]
     assert not missing, missing
+
+
+def test_the_widget_handler_survives_a_material_that_is_not_an_npr_material(scan, capfd):
+    tree = scan.data.materials[0].node_tree
+    tree.nodes.remove(tree.nodes["NPR Transfer Function"])   # e.g. a user edited the material by hand
+    tree.nodes.new("ShaderNodeValToRGB")
+    scan.data.materials[0].diffuse_color = (1, 0, 0, 1)
+    bpy.context.view_layer.update()
+    bpy.context.view_layer.update()
+    err = capfd.readouterr()
+    assert "Traceback" not in err.err + err.out
+    assert (err.err + err.out).count("cannot follow its material") == 1
+    assert layout_check.draw(panels.NPR_ANATOMY_PT_transfer, bpy.context).calls is not None

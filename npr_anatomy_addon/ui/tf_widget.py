@@ -61,7 +61,16 @@ def _on_depsgraph(scene: bpy.types.Scene, depsgraph: Any = None) -> None:
     for obj in scene.objects:
         if obj.type == "VOLUME" and obj.data.materials and getattr(obj, props.ROOT).initialized \
                 and scan_object.is_scan(obj):
-            sync(obj)
+            try:
+                sync(obj)
+            except (KeyError, AttributeError, ReferenceError, ValueError, props.NprAnatomyError) as exc:
+                # a material that is not (or no longer) an NPR material: the widget has nothing to sync;
+                # said once per material, not on every update
+                key = obj.data.materials[0].name if obj.data.materials else obj.name
+                if _seen.get(key) != "failed":
+                    print(f"npr_anatomy: the transfer function widget of {obj.name} cannot follow its material "
+                          f"({exc.__class__.__name__}: {exc})")
+                _seen[key] = "failed"
 
 
 def draw(layout: bpy.types.UILayout, obj: bpy.types.Object) -> None:
