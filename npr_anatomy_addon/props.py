@@ -69,8 +69,10 @@ def _owner(pg):
 def _parts(path: str):
     """What an edit of the property group at ``path`` touches in the material (None: all)."""
     look = ROOT + ".look"
+    if path == look + ".transfer_function":
+        return {"tf", "weights"}   # shift and stretch (on this group) move the level thresholds too
     if path.startswith(look + ".transfer_function"):
-        return {"tf", "weights"}   # shift and stretch move the level thresholds too
+        return {"tf"}
     if path.startswith(look + ".lighting"):
         return {"lighting"}
     if path.startswith(look + ".levels["):
