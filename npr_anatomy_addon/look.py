@@ -143,6 +143,24 @@ def fits(look_modality: str, scan_modality: str) -> bool:
 
 
 @dataclass
+class Cutaway(Settings):
+    """Cut the volume open with an empty you move (keyframeable): a plane or a box, cutting the context
+    levels (the focus stays whole) or every level."""
+
+    enabled: bool = flag(False, "Cut the volume open with the cutter empty")
+    cutter: str = text("", "The empty that cuts (Add Cutter makes one at the scan's centre); moving, rotating, "
+                       "scaling or keyframing it moves the cut")
+    shape: str = choice("PLANE", ("PLANE", "BOX"), "PLANE: cut away the side the empty's +Z axis points to; BOX: "
+                        "cut away the inside of the empty's cube (display size x scale)",
+                        docs={"PLANE": "The half space the empty's +Z points into",
+                              "BOX": "The inside of the empty's cube"})
+    cuts: str = choice("CONTEXT", ("CONTEXT", "ALL"), "CONTEXT: cut the levels after the first, the focus stays "
+                       "whole (a cutaway); ALL: cut every level (a section)",
+                       docs={"CONTEXT": "The context levels: the focus stays whole",
+                             "ALL": "Every level: a section through all"})
+
+
+@dataclass
 class Look(Settings):
     """One illustration's look: transfer function, levels (focus first) and their styles, lighting, render.
 
@@ -159,6 +177,7 @@ class Look(Settings):
     lighting: Lighting = nested(Lighting, doc="Where the light comes from")
     render: RenderSettings = nested(RenderSettings, section="render", doc="Engine and quality")
     post: PostStack = nested(PostStack, section="post", doc="The image-space (compositor) stack")
+    cutaway: Cutaway = nested(Cutaway, doc="Cut the volume open with an empty")
     modality: str = choice("ANY", LOOK_MODALITIES, "The kind of scan this look is made for: applying it to another "
                            "kind is refused (ANY: every scan; MRI: T1 or T2)",
                            docs={"ANY": "Every kind of scan", "MRI": "MRI of any weighting"})

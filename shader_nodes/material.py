@@ -28,6 +28,7 @@ from typing import Any
 
 import bpy
 
+from . import cutaway
 from . import handle as names
 from .aux_layers import build_aux, needs_aux
 from .build import TreeBuilder, add_driver, new_group, set_socket
@@ -36,6 +37,8 @@ from .handle import NprMaterial
 from .images import load_image
 from .lighting import apply_lighting, build_light, light_object
 from .styles import COMMON_INPUTS, PARTS, filtered
+
+CUT_KEY = "npr_cutaway"   # the cutaway's structure the tree was built for
 
 # --------------------------------------------------------------------------------------------
 # Level groups
@@ -200,7 +203,10 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.column()
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
-    ext = b.math("MULTIPLY", ramp.outputs["Alpha"], b.value(1.0, names.OPACITY_SCALE), name=names.EXTINCTION)
+    alpha = ramp.outputs["Alpha"]
+    if look.cutaway.enabled:   # before the shared extinction: beauty, aux images and EXR layers all cut
+        alpha = b.math("MULTIPLY", alpha, cutaway.build_cut(b, look.cutaway, weights))
+    ext = b.math("MULTIPLY", alpha, b.value(1.0, names.OPACITY_SCALE), name=names.EXTINCTION)
     b.column()
     colours = []
     for i, level in enumerate(look.levels):
@@ -222,6 +228,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
         final = build_aux(b, final, ext, weights, quantities["Depth"], n, visible)
     b.feed(b.node("ShaderNodeOutputMaterial").inputs["Volume"], final)
     tree[names.AUX_KEY] = int(needs_aux(look))
+    tree[CUT_KEY] = cutaway.key(look.cutaway)
     for g in old_groups:
         if g.users == 0:
             bpy.data.node_groups.remove(g)
@@ -237,6 +244,8 @@ def _check_resources(look, parts, everything):
     """Fail before changing anything: the light object and every image the styles name."""
     if everything or "lighting" in parts:
         light_object(look.lighting)
+    if everything or "cutaway" in parts:
+        cutaway.cutter(look.cutaway)
     for i, level in enumerate(look.levels):
         if level.style.images and (everything or ("level", i) in parts):
             for ref in level.style.images(level.style_settings).values():
@@ -289,14 +298,15 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     Parameter changes set node values only; a level whose style or parts changed gets its group
     rebuilt (only that one); a different number of levels rebuilds the material.
     ``parts`` limits the work to what an edit touched (the panel knows): a set of "tf" (transfer
-    function), "weights" (level thresholds and blend), "lighting" and ``("level", i)``; None = all,
+    function), "weights" (level thresholds and blend), "lighting", "cutaway" and ``("level", i)``; None = all,
     and records the look on the material.
     """
     h = NprMaterial(mat)
     everything = parts is None
     parts = parts or ()
     _check_resources(look, parts, everything)
-    if h.level_count != len(look.levels) or h.has_aux != needs_aux(look):
+    if h.level_count != len(look.levels) or h.has_aux != needs_aux(look) \
+            or h.tree.get(CUT_KEY, "") != cutaway.key(look.cutaway):
         return build_npr_material(mat.name, look, meta, material=mat)
     if everything or "tf" in parts:
         tf = look.transfer_function
@@ -312,6 +322,8 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
             rebuilt = _apply_level(h, mat, i, level) or rebuilt
     if everything or "lighting" in parts:
         apply_lighting(h, look.lighting)
+    if everything or "cutaway" in parts:
+        cutaway.apply_cutaway(h.tree, look.cutaway, float(meta["voxel_size"]))
     if everything:
         mat[names.LOOK_KEY] = json.dumps(look.to_dict())
     if rebuilt:

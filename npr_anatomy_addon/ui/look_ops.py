@@ -165,6 +165,33 @@ class NPR_ANATOMY_OT_level_remove(_LookEdit, bpy.types.Operator):
         return max(0, min(i, len(look.levels) - 1))
 
 
+class NPR_ANATOMY_OT_add_cutter(_ScanOperator, bpy.types.Operator):
+    """Add an empty at the scan's centre that cuts it open (a plane: its +Z side is cut away; a box: its
+    inside), and turn the cutaway on; move, rotate, scale or keyframe the empty to move the cut"""
+
+    bl_idname = "npr_anatomy.add_cutter"
+    bl_label = "Add Cutter"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context: bpy.types.Context) -> set[str]:
+        from .. import camera
+
+        obj = active_scan(context)
+        cut = obj.npr_anatomy.look.cutaway
+        lo, hi = camera.world_bounds(obj, "tissue_bounds")
+        empty = bpy.data.objects.new(f"{obj.name} Cutter", None)
+        empty.empty_display_type = "CUBE" if cut.shape == "BOX" else "SINGLE_ARROW"
+        empty.empty_display_size = 0.25 * max(hi - lo)
+        empty.location = (lo + hi) / 2
+        for coll in obj.users_collection[:1] or [context.scene.collection]:
+            coll.objects.link(empty)
+        with props.suspended():
+            cut.cutter = empty.name
+        cut.enabled = True          # applies the look (the material is rebuilt with the cut)
+        self.report({"INFO"}, f"Added {empty.name}: move it to move the cut")
+        return {"FINISHED"}
+
+
 # scan object name -> why the last Load Look was refused for asking for a file outside its folder
 refused: dict = {}
 
@@ -242,7 +269,8 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
 
 CLASSES = [NPR_ANATOMY_OT_use_settings, NPR_ANATOMY_OT_frame_scan, NPR_ANATOMY_OT_isolate_scan,
            NPR_ANATOMY_OT_point_add, NPR_ANATOMY_OT_point_remove, NPR_ANATOMY_OT_level_add,
-           NPR_ANATOMY_OT_level_remove, NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look]
+           NPR_ANATOMY_OT_level_remove, NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look,
+           NPR_ANATOMY_OT_add_cutter]
 
 
 @persistent

@@ -275,6 +275,27 @@ class NPR_ANATOMY_PT_lighting(_ScanPanel, bpy.types.Panel):
         schema.draw_settings(layout, lighting, Lighting, skip=("mode", "light", "headlight_offset"))
 
 
+class NPR_ANATOMY_PT_cutaway(_ScanPanel, bpy.types.Panel):
+    bl_label = "Cutaway"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw_header(self, context: bpy.types.Context) -> None:
+        self.layout.prop(active_scan(context).npr_anatomy.look.cutaway, "enabled", text="")
+
+    def draw(self, context: bpy.types.Context) -> None:
+        layout = self.layout
+        cut = active_scan(context).npr_anatomy.look.cutaway
+        col = layout.column()
+        col.use_property_split = True
+        col.active = cut.enabled
+        row = col.row(align=True)
+        row.prop_search(cut, "cutter", bpy.data, "objects")
+        row.operator("npr_anatomy.add_cutter", text="", icon="ADD")
+        col.prop(cut, "shape")
+        col.prop(cut, "cuts")
+        layout.label(text="Move, rotate or keyframe the cutter: the cut follows", icon="INFO")
+
+
 class NPR_ANATOMY_PT_post(_ScanPanel, bpy.types.Panel):
     bl_label = "Image Effects"
     bl_options = {"DEFAULT_CLOSED"}
@@ -348,7 +369,8 @@ class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
 
 
 CLASSES = [NPR_ANATOMY_UL_points, NPR_ANATOMY_MT_presets, NPR_ANATOMY_PT_main, NPR_ANATOMY_PT_transfer,
-           NPR_ANATOMY_PT_levels, NPR_ANATOMY_PT_lighting, NPR_ANATOMY_PT_post, NPR_ANATOMY_PT_render,
+           NPR_ANATOMY_PT_levels, NPR_ANATOMY_PT_lighting, NPR_ANATOMY_PT_cutaway, NPR_ANATOMY_PT_post,
+           NPR_ANATOMY_PT_render,
            NPR_ANATOMY_PT_presets]
 
 
