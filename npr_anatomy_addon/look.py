@@ -142,6 +142,9 @@ def fits(look_modality: str, scan_modality: str) -> bool:
                                                                             and scan_modality == "CTA")
 
 
+CUT_DIRECTIONS = ("LEFT", "RIGHT", "POSTERIOR", "ANTERIOR", "SUPERIOR", "INFERIOR")
+
+
 @dataclass
 class Cutaway(Settings):
     """Cut the volume open with an empty you move (keyframeable): a plane or a box, cutting the context
@@ -158,6 +161,13 @@ class Cutaway(Settings):
                        "whole (a cutaway); ALL: cut every level (a section)",
                        docs={"CONTEXT": "The context levels: the focus stays whole",
                              "ALL": "Every level: a section through all"})
+    # Without a cutter object (a look file, the command line), the cutaway makes one, parented to the scan:
+    position: tuple = vector(lambda: (0.0, 0.0, 0.0), 3, -1e4, 1e4, "Without a cutter: where it sits, in mm from "
+                             "the middle of the scan's tissue, along the patient's left, posterior and superior",
+                             min_len=3, as_tuple=True)
+    direction: str = choice("LEFT", CUT_DIRECTIONS, "Without a cutter: the patient direction its +Z points to (a "
+                            "plane cuts away that side)")
+    size: float = num(50.0, 0.1, 1e4, "Without a cutter: half the box's side, in mm", soft=(5.0, 200.0))
 
 
 @dataclass

@@ -102,7 +102,7 @@ def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collectio
         vol = _new_volume(prepared, name)
         created.append(vol)
         look = Look() if look is None else look if validated else look.validate()
-        look = placed(look, meta, name)
+        look = _with_cutter(placed(look, meta, name), meta, name, None, created)
         mat = bpy.data.materials.new(f"{name} NPR")
         created.append(mat)
         material_nodes.build_npr_material(mat.name, look, meta, material=mat)
@@ -110,6 +110,7 @@ def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collectio
         obj = bpy.data.objects.new(name, vol)
         created.append(obj)
         collection.objects.link(obj)
+        _with_cutter(look, meta, name, obj, created)
     except BaseException:
         remove_datablocks(created)
         raise
@@ -148,7 +149,9 @@ def replace_scan_data(obj: bpy.types.Object, prepared: PreparedVolume, look: Loo
     if old.users == 0:
         bpy.data.volumes.remove(old)
     # the new grids may differ (a 3D filter added or dropped): rebuild the material for them
-    material_nodes.build_npr_material(vol.materials[0].name, placed(look, prepared.meta, obj.name), prepared.meta,
+    material_nodes.build_npr_material(vol.materials[0].name,
+                                      _with_cutter(placed(look, prepared.meta, obj.name), prepared.meta, obj.name, obj),
+                                      prepared.meta,
                                       material=vol.materials[0])
     return obj
 
@@ -163,8 +166,47 @@ def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
         look.validate()
     mat = obj.data.materials[0]
     meta = scan_meta(obj)
-    material_nodes.update_npr_material(mat, placed(look, meta, obj.name), meta, parts)
+    material_nodes.update_npr_material(mat, _with_cutter(placed(look, meta, obj.name), meta, obj.name, obj), meta,
+                                       parts)
     return mat
+
+
+# the rotation that points an empty's +Z to a patient direction (object space = LPS: +X left, +Y posterior)
+_CUT_ROTATION = {"LEFT": (0.0, 90.0, 0.0), "RIGHT": (0.0, -90.0, 0.0), "POSTERIOR": (-90.0, 0.0, 0.0),
+                 "ANTERIOR": (90.0, 0.0, 0.0), "SUPERIOR": (0.0, 0.0, 0.0), "INFERIOR": (180.0, 0.0, 0.0)}
+
+
+def _with_cutter(look: Look, meta: dict, name: str, parent: bpy.types.Object | None,
+                 created: list | None = None) -> Look:
+    """A cutaway without a cutter object (a look file, the command line) gets one: the empty
+    "NAME Cutter", parented to the scan, placed by the look's position, direction and size (in mm about
+    the tissue's middle, patient axes); the look returned names it. Other looks are returned as they are."""
+    import copy
+    import dataclasses
+    import math
+
+    cut = look.cutaway
+    if not cut.enabled or cut.cutter:
+        return look
+    ename = f"{name} Cutter"
+    empty = bpy.data.objects.get(ename)
+    if empty is None:
+        empty = bpy.data.objects.new(ename, None)
+        (bpy.context.scene.collection if parent is None or not parent.users_collection
+         else parent.users_collection[0]).objects.link(empty)
+        if created is not None:
+            created.insert(0, empty)
+    lo, hi = meta.get("tissue_bounds") or meta["bounds"]
+    scale = float(meta["scale"])
+    empty.location = [(a + b) / 2 + p * scale for a, b, p in zip(lo, hi, cut.position)]
+    empty.rotation_euler = [math.radians(v) for v in _CUT_ROTATION[cut.direction]]
+    empty.empty_display_type = "CUBE" if cut.shape == "BOX" else "SINGLE_ARROW"
+    empty.empty_display_size = cut.size * scale
+    if parent is not None and empty.parent != parent:
+        empty.parent = parent
+    out = copy.copy(look)
+    out.cutaway = dataclasses.replace(cut, cutter=ename)
+    return out
 
 
 def remove_datablocks(blocks: list) -> None:

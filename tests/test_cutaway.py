@@ -103,3 +103,27 @@ def test_a_missing_cutter_is_named(head, tmp_path):
     look.cutaway.cutter = "Nope"
     with pytest.raises(LookError, match="no object named 'Nope'"):
         scan_object.apply_look(st.obj, look)
+
+
+def test_a_look_file_cuts_without_a_cutter_object(tmp_path, capsys):
+    """On the command line there is no empty to name: the look's position and direction make one,
+    parented to the scan (the same render as the panel's, and a config round trip)."""
+    from npr_anatomy_addon import config
+    from npr_anatomy_addon.__main__ import main
+
+    plain, cut = tmp_path / "plain.toml", tmp_path / "cut.toml"
+    plain.write_text("[look.transfer_function.skin]\nopacity = 0.3\n")
+    cut.write_text(plain.read_text() + '[look.cutaway]\nenabled = true\ndirection = "LEFT"\n'
+                   'position = [5.0, 0.0, 0.0]\n')
+    ill = config.load(cut, need_scan=False)
+    assert ill.look.cutaway.enabled and ill.look.cutaway.position == (5.0, 0.0, 0.0)
+    images = {}
+    for cfg in (plain, cut):
+        out = tmp_path / f"{cfg.stem}.png"
+        assert main(["render", str(cfg), "--scan", HEAD_SMALL, "--size", f"{SIZE}x{SIZE}", "--quality", "DRAFT",
+                     "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+        images[cfg.stem] = np.asarray(Image.open(out).convert("RGBA")).astype(int)
+    assert bpy.data.objects["headsq Cutter"].parent == bpy.data.objects["headsq"]
+    left, right = slice(0, SIZE // 2 - 3), slice(SIZE // 2 + 8, SIZE)
+    assert np.abs(images["cut"][:, left] - images["plain"][:, left]).max() <= 1
+    assert np.abs(images["cut"][:, right] - images["plain"][:, right]).max() > 40

@@ -293,6 +293,11 @@ class NPR_ANATOMY_PT_cutaway(_ScanPanel, bpy.types.Panel):
         row.operator("npr_anatomy.add_cutter", text="", icon="ADD")
         col.prop(cut, "shape")
         col.prop(cut, "cuts")
+        if not cut.cutter:   # a look file's cutter: placed by the look (an empty "NAME Cutter" is made)
+            col.prop(cut, "position")
+            col.prop(cut, "direction")
+            if cut.shape == "BOX":
+                col.prop(cut, "size")
         layout.label(text="Move, rotate or keyframe the cutter: the cut follows", icon="INFO")
 
 
