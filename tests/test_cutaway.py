@@ -127,3 +127,29 @@ def test_a_look_file_cuts_without_a_cutter_object(tmp_path, capsys):
     left, right = slice(0, SIZE // 2 - 3), slice(SIZE // 2 + 8, SIZE)
     assert np.abs(images["cut"][:, left] - images["plain"][:, left]).max() <= 1
     assert np.abs(images["cut"][:, right] - images["plain"][:, right]).max() > 40
+
+
+def test_eevee_cuts_too_and_the_exr_layers_are_cut_alike(tmp_path, capsys):
+    """EEVEE (headless, llvmpipe) renders the same cut; the EXR's context layer is empty on the cut
+    side and its focus layer whole, as the beauty."""
+    from npr_anatomy_addon import outputs
+    from npr_anatomy_addon.__main__ import main
+
+    base = "[look.transfer_function.skin]\nopacity = 0.3\n"
+    cut = base + '[look.cutaway]\nenabled = true\ndirection = "LEFT"\n'
+    images = {}
+    for name, text in (("plain", base), ("cut", cut)):
+        cfg = tmp_path / f"{name}.toml"
+        cfg.write_text(text)
+        out = tmp_path / f"{name}.png"
+        args = ["render", str(cfg), "--scan", HEAD_SMALL, "--size", f"{SIZE}x{SIZE}", "--quality", "DRAFT",
+                "--engine", "EEVEE", "--output", str(out), "--cache-dir", str(tmp_path / "c")]
+        assert main(args + (["--exr"] if name == "cut" else [])) == 0, capsys.readouterr().err
+        images[name] = np.asarray(Image.open(out).convert("RGBA")).astype(int)
+    left, right = slice(0, SIZE // 2 - 6), slice(SIZE // 2 + 8, SIZE)
+    assert np.abs(images["cut"][:, left] - images["plain"][:, left]).mean() < 1.0
+    assert np.abs(images["cut"][:, right] - images["plain"][:, right]).mean() > 5.0
+    layers, _ = outputs.read_multilayer_exr(str(tmp_path / "cut.exr"))
+    context, focus = layers["context"][..., 3], layers["focus"][..., 3]
+    assert context[:, right].max() < 0.02, "the context layer is cut"
+    assert context[:, left].max() > 0.5 and focus[:, right].max() > 0.5, "what stays is there"
