@@ -27,7 +27,7 @@ class Camera(schema.Settings):
 @dataclass
 class Output(schema.Settings):
     """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour), and the
-    extra outputs: ``exr`` = also a multilayer EXR (beauty, focus, context, depth) beside the PNG;
+    extra outputs: ``exr`` = also a multilayer EXR (beauty, focus, context, one layer per level, depth) beside the PNG;
     ``turntable`` = that many frames orbiting the scan (numbered PNGs) instead of one image, with an
     animated GIF preview when ``preview`` is on."""
 
@@ -35,7 +35,7 @@ class Output(schema.Settings):
     dpi: float = schema.num(300.0, 1.0, 10000.0, "Print resolution stored in the image", soft=(72.0, 1200.0))
     background: object = schema.background()
     exr: bool = schema.flag(False, "Also write a multilayer EXR: beauty, focus level only, context levels only, "
-                            "depth", label="Multilayer EXR")
+                            "each level alone, depth", label="Multilayer EXR")
     turntable: int = schema.integer(0, 0, 3600, "Frames of a turntable orbiting the scan (numbered PNGs); "
                                     "0 = one image", label="Turntable frames")
     preview: bool = schema.flag(True, "With a turntable, also write an animated GIF preview", label="GIF preview")

@@ -6,12 +6,15 @@ the extra layers are **additional renders with material variants**, same scene, 
 
 - ``focus``: the focus level alone (level 0): its extinction x its level weight, the rest clear;
 - ``context``: every other level: extinction x (1 - level-0 weight);
+- ``level_NAME``: each level alone, extinction x its share (w0, (1 - w0) w1, ..., what is left);
+  with two levels these are the focus and context images under the levels' names;
 - ``depth``: the volume emits its camera distance instead of its colour; divided by the render's
   alpha this is the opacity-weighted mean distance along each ray (Blender units; 1e10 where empty,
   as Blender's own Z pass).
 
 Since the two level variants split one extinction in two, their transmittances multiply to the
-beauty's: ``1 - A_beauty = (1 - A_focus) (1 - A_context)`` per pixel (what the tests check).
+beauty's: ``1 - A_beauty = (1 - A_focus) (1 - A_context)`` per pixel, and the product over the
+level layers likewise (what the tests check).
 The layers go into one EXR file with Blender's multilayer channel names (``beauty.Combined.R`` ...,
 ``depth.Depth.Z``), which Blender's compositor and image editors read as layers, and the
 illustration config in the header (``npr_anatomy_config``). Written with OpenImageIO, bundled with
@@ -76,27 +79,25 @@ def _relink(tree, socket, new_socket, skip=None):
 
 
 def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
-    """A copy of the NPR material ``mat`` for an extra layer: "focus", "context" or "depth"."""
+    """A copy of the NPR material ``mat`` for an extra layer: "focus", "context", "level:I" (level I
+    alone) or "depth"."""
     var = mat.copy()
     var.name = f"{mat.name} [{mode}]"
     h = NprMaterial(var)
     tree = h.tree
-    if mode in ("focus", "context"):
+    if mode in ("focus", "context") or mode.startswith("level:"):
         ext = h.extinction
-        weight = h.weight(0)
         mul = tree.nodes.new("ShaderNodeMath")
         mul.operation = "MULTIPLY"
         mul.name = "NPR Layer Extinction"
-        if weight is None:   # one level: it is the focus, there is no context
-            mul.inputs[1].default_value = 1.0 if mode == "focus" else 0.0
-        elif mode == "focus":
-            tree.links.new(weight.outputs[0], mul.inputs[1])
+        if mode == "context":   # every level but the first: 1 - its membership
+            share = _inverse(tree, _membership(tree, h, 0))
         else:
-            inv = tree.nodes.new("ShaderNodeMath")
-            inv.operation = "SUBTRACT"
-            inv.inputs[0].default_value = 1.0
-            tree.links.new(weight.outputs[0], inv.inputs[1])
-            tree.links.new(inv.outputs[0], mul.inputs[1])
+            share = _membership(tree, h, 0 if mode == "focus" else int(mode.split(":")[1]))
+        if isinstance(share, float):
+            mul.inputs[1].default_value = share
+        else:
+            tree.links.new(share, mul.inputs[1])
         _relink(tree, ext, mul.outputs[0])
         tree.links.new(ext, mul.inputs[0])
     elif mode == "depth":
@@ -108,6 +109,34 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
     else:
         raise ValueError(f"unknown layer {mode!r}")
     return var
+
+
+def _math(tree: Any, op: str, a: Any, b: Any) -> Any:
+    node = tree.nodes.new("ShaderNodeMath")
+    node.operation = op
+    for sock, v in zip(node.inputs, (a, b)):
+        if isinstance(v, float):
+            sock.default_value = v
+        else:
+            tree.links.new(v, sock)
+    return node.outputs[0]
+
+
+def _inverse(tree: Any, x: Any) -> Any:
+    return 1.0 - x if isinstance(x, float) else _math(tree, "SUBTRACT", 1.0, x)
+
+
+def _membership(tree: Any, h: Any, i: int) -> Any:
+    """Level ``i``'s share of a sample, from the level weights: w0, (1 - w0) w1, ..., the last gets
+    what is left. The shares of all levels sum to 1, so their layers' transmittances multiply to the
+    beauty's. A float when it is a constant (one level)."""
+    n = h.level_count
+    share: Any = 1.0
+    for j in range(min(i + 1, n - 1)):
+        w = h.weight(j).outputs[0]
+        factor = w if j == i else _inverse(tree, w)
+        share = factor if isinstance(share, float) else _math(tree, "MULTIPLY", share, factor)
+    return share
 
 
 def _render_exr(scene, path, render=True):
@@ -181,7 +210,8 @@ def write_multilayer_exr(path: str, layers: dict, note: str | None = None, dpi: 
     oiio = _oiio()
     h, w = layers["beauty"].shape[:2]
     names, planes = [], []
-    for layer in LAYERS:
+    order = [n for n in LAYERS if n in layers and n != "depth"] + sorted(n for n in layers if n.startswith("level_"))
+    for layer in order + ["depth"]:
         img = layers[layer]
         if layer == "depth":
             names.append("depth.Depth.Z")
@@ -240,7 +270,18 @@ def read_multilayer_exr(path: str) -> tuple[dict, dict]:
 def render_exr(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str,
                beauty_rendered: bool = False) -> str:
     """The multilayer EXR of an illustration (scene set up with ``render_mod.setup_illustration``)."""
-    layers = render_layers(scene, obj, beauty_rendered)
+    names = [lv.name for lv in ill.look.levels]
+    if len(names) > 2:
+        levels = tuple(f"level:{i}" for i in range(len(names)))
+        layers = render_layers(scene, obj, beauty_rendered, ("context", "depth") + levels)
+        for i, name in enumerate(names):
+            layers[f"level_{name}"] = layers.pop(f"level:{i}")
+        layers["focus"] = layers[f"level_{names[0]}"]
+    else:   # focus and context are the levels: the same images under the levels' names, not rendered twice
+        layers = render_layers(scene, obj, beauty_rendered)
+        layers[f"level_{names[0]}"] = layers["focus"]
+        if len(names) == 2:
+            layers[f"level_{names[1]}"] = layers["context"]
     return write_multilayer_exr(path, layers, render_mod.illustration_note(ill), ill.output.dpi)
 
 

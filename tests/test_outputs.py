@@ -55,9 +55,12 @@ def exr_render(tmp_path_factory):
 
 def test_exr_has_every_layer_at_the_image_size(exr_render):
     layers, _, png, _ = exr_render
-    assert set(layers) == {"beauty", "focus", "context", "depth"}
-    for name in ("beauty", "focus", "context"):
+    assert set(layers) == {"beauty", "focus", "context", "depth", "level_bone", "level_skin"}
+    for name in ("beauty", "focus", "context", "level_bone", "level_skin"):
         assert layers[name].shape == png.shape == (48, 96, 4)
+    # two levels: the level layers are the focus and context images
+    assert np.array_equal(layers["level_bone"], layers["focus"])
+    assert np.array_equal(layers["level_skin"], layers["context"])
     assert layers["depth"].shape == (48, 96)
 
 
@@ -70,6 +73,29 @@ def test_level_layers_split_the_beauty_exactly(exr_render):
     assert err.mean() < 0.005 and np.percentile(err, 99) < 0.06
     # the beauty EXR is the PNG before 8-bit encoding
     assert np.abs(a_b - png[..., 3]).max() <= 2 / 255
+
+
+def test_three_levels_get_a_layer_each_that_split_the_beauty(tmp_path):
+    """A teeth level over the bone and skin: one EXR layer per level, their transmittances multiply to the
+    beauty's, and the focus layer is the first level's."""
+    import bpy  # noqa: F401
+
+    from npr_anatomy_addon import outputs
+
+    cfg = tmp_path / "three.toml"
+    cfg.write_text('[[look.levels]]\nname = "teeth"\nmin_density = 0.85\nshading = "TOON"\n'
+                   "[look.transfer_function.skin]\nopacity = 0.3\n")
+    r = _cli("render", str(cfg), "--scan", HEAD_SMALL, "--size", "64x64", "--quality", "DRAFT", "--exr",
+             "--output", str(tmp_path / "three.png"), "--cache-dir", str(tmp_path / "c"))
+    assert r.returncode == 0, r.stderr[-3000:]
+    layers, _ = outputs.read_multilayer_exr(str(tmp_path / "three.exr"))
+    assert {"level_teeth", "level_bone", "level_skin", "focus", "context"} <= set(layers)
+    assert np.array_equal(layers["focus"], layers["level_teeth"])
+    a_b = layers["beauty"][..., 3]
+    product = np.prod([1 - layers[f"level_{n}"][..., 3] for n in ("teeth", "bone", "skin")], axis=0)
+    err = np.abs((1 - a_b) - product)
+    assert err.mean() < 0.005 and np.percentile(err, 99) < 0.06
+    assert all(layers[f"level_{n}"][..., 3].max() > 0.05 for n in ("teeth", "bone", "skin")), "each level shows"
 
 
 def test_focus_layer_is_empty_where_only_skin_is(exr_render):
