@@ -5,7 +5,8 @@ Inside Blender: blender -b -P npr_anatomy_addon/blender_cli.py -- COMMAND ...
 
 Commands
   render   render illustration config files (TOML, see sample_configs/), optionally for other scans;
-           --turntable N frames orbiting the scan, --exr multilayer EXR (beauty, focus, context, one layer per level, depth)
+           --turntable N frames orbiting the scan, --exr multilayer EXR (beauty, focus, context, a layer
+           per level, depth)
   demo     render the demo illustration of a bundled sample scan to a PNG
   gallery  render every style on the bundled CT head into one contact sheet
   batch    render a plan (scans x looks x views) on warm worker processes or a Dask cluster; resumable
@@ -44,7 +45,8 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
                      help="render N frames orbiting the scan (NAME_0001.png ...) and an animated GIF preview "
                           "(default: the config's [output] turntable)")
     ren.add_argument("--exr", action="store_true",
-                     help="also write a multilayer EXR (beauty, focus, context, one layer per level, depth) beside each PNG")
+                     help="also write a multilayer EXR (beauty, focus, context, one layer per level, depth) "
+                          "beside each PNG")
     ren.add_argument("--modality", choices=MODALITIES, default=None,
                      help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
                           "looks made for one modality check it")
