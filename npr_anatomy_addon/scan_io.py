@@ -195,7 +195,7 @@ def file_format(path: Path) -> tuple[str, str]:
     return _BY_SUFFIX.get(path.suffix.lower(), ""), ""
 
 
-def _read_file(path: Path, memory_limit: float, filtered: bool) -> tuple[Any, list]:
+def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tuple[Any, list]:
     """(image, warnings) of a single-file scan, after its header and pixel data are checked."""
     sitk = _sitk()
     fmt, io = file_format(path)
@@ -283,7 +283,7 @@ def read_scan(path: str, series_id: str = "", orientation: str = "", memory_limi
         image, series_id, modality = _read_dicom(path.parent, series_id, memory_limit, filtered)
         path = path.parent
     else:
-        image, warnings = _read_file(path, memory_limit, filtered)
+        image, warnings = read_file(path, memory_limit, filtered)
 
     image = _as_3d_scalar(image, path)
     _check_geometry(image, path)

@@ -1,0 +1,166 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Segmentation label maps, matched to their scan in patient space (issue 14, first part). Pure.
+
+A label map is an image of integer label ids (0 = unlabelled) in any of the scan formats, with the
+names of its labels from a JSON file beside it (``{"5": "liver", ...}``: ``NAME_labels.json`` or
+``NAME.json``, or named explicitly) or, for a 3D Slicer ``.seg.nrrd``, from its header
+(``SegmentN_Name`` / ``SegmentN_LabelValue``). ``read_label_map`` puts it on the scan's grid: as it is
+when the grids agree, else resampled in patient space with nearest-neighbour interpolation (SimpleITK),
+so a label map with another origin, spacing or axis order lands where its anatomy is; one that does
+not overlap its scan is refused naming both files. ``select`` turns a level's label choice (names,
+ids, glob patterns such as ``rib_*``) into ids.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ScanError
+
+
+@dataclass
+class LabelMap:
+    image: Any                 # SimpleITK image of uint16 ids on the scan's grid
+    path: str
+    names: dict = field(default_factory=dict)   # id -> name, for every id present
+    resampled: bool = False
+
+    @property
+    def ids(self) -> list[int]:
+        return sorted(self.names)
+
+
+def _sitk() -> Any:
+    from .scan_formats import itk
+
+    return itk()
+
+
+def _bounds(image: Any) -> np.ndarray:
+    from .volume import patient_bounds
+
+    return patient_bounds(image)
+
+
+def _same_grid(a: Any, b: Any) -> bool:
+    return (a.GetSize() == b.GetSize() and np.allclose(a.GetOrigin(), b.GetOrigin(), atol=1e-3)
+            and np.allclose(a.GetSpacing(), b.GetSpacing(), rtol=1e-5)
+            and np.allclose(a.GetDirection(), b.GetDirection(), atol=1e-5))
+
+
+def names_file(path: str) -> str:
+    """The JSON of label names beside a label map ("" if there is none)."""
+    p = Path(path)
+    stem = p.name
+    for ext in (".seg.nrrd", ".nii.gz", ".nrrd", ".nhdr", ".nii", ".mha", ".mhd"):
+        if stem.lower().endswith(ext):
+            stem = stem[: -len(ext)]
+            break
+    for cand in (f"{stem}_labels.json", f"{stem}.json"):
+        if (p.parent / cand).is_file():
+            return os.fspath(p.parent / cand)
+    return ""
+
+
+def _json_names(path: str) -> dict:
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except (OSError, ValueError) as exc:
+        raise ScanError(path, f"the label names cannot be read ({exc})") from None
+    if not isinstance(data, dict):
+        raise ScanError(path, 'the label names must be a JSON object {"id": "name", ...}')
+    out = {}
+    for k, v in data.items():
+        try:
+            out[int(k)] = str(v)
+        except ValueError:
+            raise ScanError(path, f"label id {k!r} is not a whole number") from None
+    return out
+
+
+def _slicer_names(path: str) -> dict:
+    """Segment names of a 3D Slicer .seg.nrrd header (labelmap segmentations)."""
+    with open(path, "rb") as fh:
+        head = fh.read(1 << 20).split(b"\n\n", 1)[0].decode("utf-8", errors="replace")
+    fields = dict(re.findall(r"^(Segment\d+_(?:Name|LabelValue)):=(.*)$", head, re.M))
+    out = {}
+    for key, name in fields.items():
+        if key.endswith("_Name"):
+            value = fields.get(key[: -len("Name")] + "LabelValue", "")
+            if value.strip().isdigit():
+                out[int(value)] = name.strip()
+    return out
+
+
+def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: str = "") -> LabelMap:
+    """A label map on the scan's grid, with its names; ScanError naming the file (and the scan) when it
+    is not a label map or does not overlap the scan."""
+    from . import scan_io
+
+    sitk = _sitk()
+    p = Path(os.path.abspath(os.fspath(path)))
+    scan_io.check_path(p)
+    if p.is_dir():
+        raise ScanError(p, "is a folder: a label map is one image file (a folder of masks is not supported yet)")
+    image, _ = scan_io.read_file(p)
+    if image.GetNumberOfComponentsPerPixel() != 1 or image.GetDimension() != 3:
+        raise ScanError(p, "is not a 3D label map (one integer label id per voxel)")
+    ids = sitk.GetArrayViewFromImage(image)
+    if ids.dtype.kind == "f" and not np.array_equal(ids, np.round(ids)):
+        raise ScanError(p, "holds fractional values: a label map holds whole label ids")
+    if ids.min() < 0 or ids.max() > 65535:
+        raise ScanError(p, f"holds label ids from {ids.min():g} to {ids.max():g}; ids are 0 (none) to 65535")
+    lo_l, hi_l = _bounds(image)
+    lo_s, hi_s = _bounds(scan_image)
+    scan_name = os.path.basename(scan_path) or "its scan"
+    if np.any(np.minimum(hi_l, hi_s) <= np.maximum(lo_l, lo_s)):
+        raise ScanError(p, f"does not overlap {scan_name}: the label map covers {_box(lo_l, hi_l)}, the scan "
+                           f"{_box(lo_s, hi_s)} (patient mm): another patient's, or an origin or orientation that "
+                           "does not match")
+    image = sitk.Cast(image, sitk.sitkUInt16)
+    resampled = not _same_grid(image, scan_image)
+    if resampled:
+        image = sitk.Resample(image, scan_image, sitk.Transform(), sitk.sitkNearestNeighbor, 0, sitk.sitkUInt16)
+    present = sorted(int(v) for v in np.unique(sitk.GetArrayViewFromImage(image)) if v)
+    if not present:
+        raise ScanError(p, f"has no labelled voxel inside {scan_name} (the two overlap only where the label map "
+                           "is empty)")
+    names_path = names_path or names_file(os.fspath(p))
+    known = _json_names(names_path) if names_path else (
+        _slicer_names(os.fspath(p)) if p.name.lower().endswith(".seg.nrrd") else {})
+    names = {i: known.get(i, f"label {i}") for i in present}
+    return LabelMap(image, os.fspath(p), names, resampled)
+
+
+def _box(lo: np.ndarray, hi: np.ndarray) -> str:
+    return " x ".join(f"{a:.0f}..{b:.0f}" for a, b in zip(lo, hi))
+
+
+def select(names: dict, spec: str) -> set[int]:
+    """The ids a level's label choice names: ``|`` or ``,`` separated names, ids or glob patterns
+    (``rib_*``, ``vertebrae_*``); "all" for every label. LookError-free: unknown names select nothing
+    (``unknown`` says which)."""
+    out: set[int] = set()
+    for part in (s.strip() for s in re.split(r"[|,]", spec) if s.strip()):
+        if part.lower() == "all":
+            out |= set(names)
+        elif part.isdigit():
+            out |= {int(part)} & set(names)
+        else:
+            out |= {i for i, n in names.items() if fnmatch.fnmatchcase(n.lower(), part.lower())}
+    return out
+
+
+def unknown(names: dict, spec: str) -> list[str]:
+    """The parts of a label choice that select nothing."""
+    return [part for part in (s.strip() for s in re.split(r"[|,]", spec) if s.strip())
+            if not select(names, part)]
