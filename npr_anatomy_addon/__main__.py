@@ -300,6 +300,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         plan.retries = args.retries
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise NprAnatomyError(f"--workers {args.workers}: expected 1 to 256")
+    if args.debug:   # the workers inherit it: a failed job's summary entry holds its traceback
+        os.environ["NPR_ANATOMY_DEBUG"] = "1"
     summary = batch.run(plan, workers=args.workers, scheduler=args.scheduler, cache_dir=args.cache_dir,
                         memory_limit=_memory_limit(args), progress=not args.no_progress)
     for r in summary["results"]:
