@@ -16,6 +16,11 @@ ADDON_ID = __package__.rpartition(".")[0] or __package__
 BLEND_CACHE = "//npr_anatomy_cache"
 
 
+# One place for the defaults: the properties below and ``value`` (add-on not registered) use them.
+DEFAULTS = {"cache_dir": "", "scale": 0.001, "memory_limit": 0.0, "look_library": "",
+            "allow_outside_files": False, "debug": False}
+
+
 class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
     bl_idname = ADDON_ID
 
@@ -23,25 +28,25 @@ class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
         name="Cache folder",
         description="Where imported scans are stored as .vdb grids. Empty: a folder 'npr_anatomy_cache' "
                     "beside the saved .blend, or the per-user cache folder for unsaved files",
-        subtype="DIR_PATH", default="")
+        subtype="DIR_PATH", default=DEFAULTS["cache_dir"])
     scale: bpy.props.FloatProperty(
         name="Default scale", description="Blender units per millimetre for new imports "
-        "(0.001: real size, 1 mm = 1 mm)", default=0.001, min=1e-6, max=1000.0, precision=4)
+        "(0.001: real size, 1 mm = 1 mm)", default=DEFAULTS["scale"], min=1e-6, max=1000.0, precision=4)
 
     memory_limit: bpy.props.FloatProperty(
         name="Memory limit (GB)", description="Most memory an import may need; a larger scan is refused before "
-        "anything is read (0: three quarters of this machine's memory)", default=0.0, min=0.0, max=1e5,
-        soft_max=512.0, precision=1)
+        "anything is read (0: three quarters of this machine's memory)", default=DEFAULTS["memory_limit"],
+        min=0.0, max=1e5, soft_max=512.0, precision=1)
     allow_outside_files: bpy.props.BoolProperty(
-        name="Looks may use outside files", default=False,
+        name="Looks may use outside files", default=DEFAULTS["allow_outside_files"],
         description="Let a look file use images outside its own folder and the shipped textures. Off: such a "
         "look is refused, so a shared look cannot pull a private file into your .blend")
     look_library: bpy.props.StringProperty(
-        name="Look library", subtype="DIR_PATH", default="",
+        name="Look library", subtype="DIR_PATH", default=DEFAULTS["look_library"],
         description="Folder of your own looks: Save Look offers it, the presets menu lists its looks (with "
         "thumbnails) after the shipped ones. Empty: the extension's user folder 'looks'")
     debug: bpy.props.BoolProperty(
-        name="Debug", default=False,
+        name="Debug", default=DEFAULTS["debug"],
         description="Print the traceback of a failure to the system console, not only its message")
 
     def draw(self, context: bpy.types.Context) -> None:
@@ -74,30 +79,33 @@ def cache_dir_for(context: bpy.types.Context | None = None) -> str:
         return user_cache_dir()
 
 
+def value(name: str, context: bpy.types.Context | None = None) -> Any:
+    """A preference's value, or its declared default when the add-on is not registered (scripts)."""
+    prefs = preferences(context)
+    if prefs is not None:
+        return getattr(prefs, name)
+    return DEFAULTS[name]
+
+
 def memory_limit(context: bpy.types.Context | None = None) -> float:
     """Bytes an import may need (0: automatic)."""
-    prefs = preferences(context)
-    return prefs.memory_limit * 1e9 if prefs else 0.0
+    return value("memory_limit", context) * 1e9
 
 
 def allow_outside_files(context: bpy.types.Context | None = None) -> bool:
-    prefs = preferences(context)
-    return bool(prefs and prefs.allow_outside_files)
+    return bool(value("allow_outside_files", context))
 
 
 def look_library(context: bpy.types.Context | None = None) -> str:
-    prefs = preferences(context)
-    return prefs.look_library.strip() if prefs else ""
+    return value("look_library", context).strip()
 
 
 def debug(context: bpy.types.Context | None = None) -> bool:
-    prefs = preferences(context)
-    return bool(prefs and prefs.debug)
+    return bool(value("debug", context))
 
 
 def default_scale(context: bpy.types.Context | None = None) -> float:
-    prefs = preferences(context)
-    return prefs.scale if prefs else 0.001
+    return value("scale", context)
 
 
 CLASSES = [NPR_ANATOMY_AddonPreferences]

@@ -233,3 +233,23 @@ class ModalImport:
         cached = " (from cache)" if all(p.from_cache for p in job.results) else ""
         self.report({"INFO"}, f"Imported {names}{cached}")
         return {"FINISHED"}
+
+
+def replace_keeping_look(obj: bpy.types.Object, prepared: Any) -> bpy.types.Object:
+    """``obj`` gets the volume of a new import of its scan; its look (the panel's), place and name stay."""
+    from .. import props
+
+    look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
+    return scan_object.replace_scan_data(obj, prepared, look)
+
+
+class ModalReimport(ModalImport):
+    """A modal import whose result replaces the volume of the object named ``self._target``."""
+
+    _target = ""
+
+    def finish_import(self, context: bpy.types.Context, results: list) -> list:
+        obj = bpy.data.objects.get(self._target)
+        if obj is None:
+            raise NprAnatomyError(f"the object {self._target!r} was removed during the re-import")
+        return [replace_keeping_look(obj, results[0])]

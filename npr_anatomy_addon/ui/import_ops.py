@@ -13,9 +13,8 @@ from bpy_extras.io_utils import ImportHelper
 from .. import prefs, samples, scan_object
 from ..errors import NprAnatomyError
 from ..import_settings import ImportSettings
-from ..look import Look
 from ..scan_io import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
-from .import_job import ImportSettingsProps, ModalImport, running_jobs
+from .import_job import ImportSettingsProps, ModalImport, ModalReimport, running_jobs
 
 _series_cache: dict = {}
 
@@ -131,7 +130,7 @@ class NPR_ANATOMY_OT_add_sample(ModalImport, bpy.types.Operator):
         return self.start(context, [s.path], settings)
 
 
-class NPR_ANATOMY_OT_reimport_scan(ModalImport, ImportSettingsProps, bpy.types.Operator):
+class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types.Operator):
     """Import the active scan again with other settings (intensity window, smoothing, orientation...),
     keeping its look and place"""
 
@@ -163,14 +162,6 @@ class NPR_ANATOMY_OT_reimport_scan(ModalImport, ImportSettingsProps, bpy.types.O
             return {"CANCELLED"}
         return self.start(context, [meta["source"]], settings)
 
-    def finish_import(self, context: bpy.types.Context, results: list) -> list:
-        from .. import props
-
-        obj = bpy.data.objects.get(self._target)
-        if obj is None:
-            raise NprAnatomyError(f"the object {self._target!r} was removed during the re-import")
-        look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
-        return [scan_object.replace_scan_data(obj, results[0], look)]
 
 
 class NPR_ANATOMY_FH_scan(bpy.types.FileHandler):

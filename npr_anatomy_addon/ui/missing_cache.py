@@ -20,9 +20,8 @@ from bpy.app.handlers import persistent
 from .. import prefs, scan_object
 from ..errors import NprAnatomyError, describe
 from ..import_settings import ImportSettings
-from ..look import Look
 from ..pipeline import prepare_volume
-from .import_job import ModalImport
+from .import_job import ModalReimport, replace_keeping_look
 
 
 def missing(objects: object = None) -> list:
@@ -34,14 +33,11 @@ def missing(objects: object = None) -> list:
 def restore(obj: bpy.types.Object, cache_dir: str | None = None) -> bpy.types.Object:
     """Re-import ``obj``'s scan from its original file with its own import settings, keeping its look,
     place and name (synchronously: scripts and background mode)."""
-    from .. import props
-
     info = scan_object.scan_info(obj)
     settings = ImportSettings.from_dict(info.settings)
     prepared = prepare_volume(info.source, settings, cache_dir or prefs.cache_dir_for(),
                               memory_limit=prefs.memory_limit())
-    look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
-    return scan_object.replace_scan_data(obj, prepared, look)
+    return replace_keeping_look(obj, prepared)
 
 
 @persistent
@@ -67,7 +63,7 @@ def _on_render(scene: bpy.types.Scene, *_args: object) -> None:
                   file=sys.stderr, flush=True)
 
 
-class NPR_ANATOMY_OT_restore_grids(ModalImport, bpy.types.Operator):
+class NPR_ANATOMY_OT_restore_grids(ModalReimport, bpy.types.Operator):
     """Import the active scan again from its original file, with its own import settings, because its grid
     file is missing (the .blend was moved without its cache, or the cache was deleted); the look stays"""
 
@@ -91,14 +87,6 @@ class NPR_ANATOMY_OT_restore_grids(ModalImport, bpy.types.Operator):
         self._target = obj.name
         return self.start(context, [info.source], ImportSettings.from_dict(info.settings))
 
-    def finish_import(self, context: bpy.types.Context, results: list) -> list:
-        from .. import props
-
-        obj = bpy.data.objects.get(self._target)
-        if obj is None:
-            raise NprAnatomyError(f"the object {self._target!r} was removed during the re-import")
-        look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
-        return [scan_object.replace_scan_data(obj, results[0], look)]
 
 
 CLASSES: list = [NPR_ANATOMY_OT_restore_grids]
