@@ -206,9 +206,17 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
 
 
 def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
-    """float32 density in [0, 1] of values in any type. The mapping is done in float64, a slab at a
-    time, before the cast: values beyond float32's range (1e38, float64 1e300) keep their order
-    instead of turning into inf. Halves keep ``high - low`` finite for the widest float64 ranges."""
+    """float32 density in [0, 1] of values in any type. Wide types and extreme values are mapped in
+    float64, a slab at a time, before the cast: values beyond float32's range (1e38, float64 1e300)
+    keep their order instead of turning into inf (halves keep ``high - low`` finite for the widest
+    float64 ranges); ordinary int16/float32 scans take the float32 path."""
+    small = max(abs(mapping.low), abs(mapping.high)) < 1e30
+    if small and (values.dtype.kind in "iu" and values.dtype.itemsize <= 4 or values.dtype == np.float32):
+        # the usual case (int16 CT, float32 MRI of ordinary range): float32 is exact enough, 10x faster
+        out = values.astype(np.float32)
+        out -= np.float32(mapping.low)
+        out *= np.float32(1.0 / (mapping.high - mapping.low))
+        return np.clip(out, 0.0, 1.0, out=out)
     out = np.empty(values.shape, dtype=np.float32)
     low, half_span = mapping.low * 0.5, mapping.high * 0.5 - mapping.low * 0.5
     step = max(1, (4 << 20) // max(1, values[0].size))
