@@ -36,6 +36,9 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--scan", action="append", default=[], metavar="PATH",
                      help="render this scan (with its own geometry and default import settings) instead of the "
                           "config's; needed for look files without [scan]; repeatable: one look, many scans")
+    ren.add_argument("--labels", action="append", default=[], metavar="PATH",
+                     help="the segmentation of the --scan at the same position (a label map file or a folder of "
+                          "masks) for looks with label levels; default: the config's [scan] labels for its own scan")
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
     ren.add_argument("--size", default=None, help="WxH in pixels (default: the config's [output] size)")
@@ -109,6 +112,8 @@ def _parser():
     imp.add_argument("--orientation", default="", help="override the file's axes, e.g. LPI")
     imp.add_argument("--series-id", default="", help="DICOM series to read (default: the largest)")
     imp.add_argument("--scale", type=float, default=0.001, help="Blender units per mm (default 0.001)")
+    imp.add_argument("--labels", action="append", default=[], metavar="PATH",
+                     help="the segmentation of the scan at the same position (a label map file or a folder of masks)")
     imp.add_argument("--cache-dir", default=None)
     imp.add_argument("--blend", default=None, help="also save a .blend with the imported objects")
     return ap
@@ -186,13 +191,19 @@ def _jobs(args: argparse.Namespace) -> list:
     from . import config
     from .import_settings import ImportSettings
 
+    if len(args.labels) > len(args.scan):
+        raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scan)} --scan: each --labels belongs "
+                              "to the --scan at the same position")
     jobs = []
     for cfg in args.configs:
         ill = config.load(cfg, need_scan=not args.scan, allow_outside=args.allow_outside_files)
-        for scan in (args.scan or [ill.scan]):
+        for k, scan in enumerate(args.scan or [ill.scan]):
             scan = os.path.abspath(scan)
             own = bool(ill.scan) and os.path.normpath(scan) == os.path.normpath(ill.scan)
             imp = ill.import_settings if own else ImportSettings(modality=args.modality or "AUTO")
+            labels = os.path.abspath(args.labels[k]) if k < len(args.labels) else ill.labels if own else ""
+            if labels != ill.labels:
+                ill = dataclasses.replace(ill, labels=labels)
             jobs.append([cfg, ill, scan, imp])
     for job in jobs:
         cfg, scan = job[0], job[2]
@@ -223,7 +234,7 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
             look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality))
     if args.view:
         camera = dataclasses.replace(camera, view=args.view)
-    return illustration.Illustration(scan, imp, look, camera, output)
+    return illustration.Illustration(scan, imp, look, camera, output, labels=ill.labels)
 
 
 def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: str) -> list:
@@ -233,7 +244,7 @@ def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: st
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
-    prepared = pipeline.prepare_volume(scan, imp, args.cache_dir, memory_limit=_memory_limit(args))
+    prepared = pipeline.prepare_volume(scan, imp, args.cache_dir, memory_limit=_memory_limit(args), labels=ill.labels)
     for w in prepared.warnings:
         print(f"warning: {w}", file=sys.stderr, flush=True)
     made = _as_asked(args, ill, scan, imp)
@@ -326,9 +337,13 @@ def cmd_import(args: argparse.Namespace) -> int:
     if args.blend:
         _check_output(args.blend)
         bpy.ops.wm.read_factory_settings(use_empty=True)
-    for path in args.scans:
+    if len(args.labels) > len(args.scans):
+        raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scans)} scans: each --labels "
+                              "belongs to the scan at the same position")
+    for k, path in enumerate(args.scans):
         t = time.perf_counter()
-        prepared = pipeline.prepare_volume(path, settings, args.cache_dir, memory_limit=_memory_limit(args))
+        prepared = pipeline.prepare_volume(path, settings, args.cache_dir, memory_limit=_memory_limit(args),
+                                           labels=args.labels[k] if k < len(args.labels) else "")
         m = prepared.meta
         for w in prepared.warnings:
             print(f"warning: {w}", file=sys.stderr)

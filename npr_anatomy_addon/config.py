@@ -77,9 +77,11 @@ def load(path: str, need_scan: bool = True, allow_outside: bool = False) -> Illu
 def _scan_path(scan: dict, base_dir: str, need_scan: bool) -> str:
     if not isinstance(scan, dict):
         raise LookError("scan: expected a table with 'path'")
-    bad = sorted(set(scan) - {"path", "import"})
+    bad = sorted(set(scan) - {"path", "import", "labels"})
     if bad:
-        raise LookError(f"scan: unknown key(s) {', '.join(map(repr, bad))}; known keys: path, import")
+        raise LookError(f"scan: unknown key(s) {', '.join(map(repr, bad))}; known keys: path, import, labels")
+    if not isinstance(scan.get("labels", ""), str):
+        raise LookError(f"scan.labels: expected a path (a label map file or a folder of masks), got {scan['labels']!r}")
     if need_scan and ("path" not in scan or not isinstance(scan["path"], str) or not scan["path"]):
         raise LookError("scan.path: missing: a look file has no [scan]; name the scan to render with --scan PATH, "
                             "or add [scan] path = \"...\" (a scan file or DICOM folder)")
@@ -97,8 +99,10 @@ def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration
     scan = data.get("scan", {})
     scan_path = _scan_path(scan, base_dir, need_scan)
     # tables as read: the illustration validates (and converts) each of them, once
+    labels = scan.get("labels", "") if isinstance(scan, dict) else ""
     ill = Illustration(scan_path, scan.get("import", {}), data.get("look", {}), data.get("camera", {}),
-                       data.get("output", {}))
+                       data.get("output", {}),
+                       labels=os.path.normpath(os.path.join(base_dir, os.path.expanduser(labels))) if labels else "")
     return ill.validate(need_scan)
 
 
@@ -122,13 +126,9 @@ def to_dict(ill: Illustration, base_dir: str | None = None, full: bool = False) 
     out: dict = {"format": FORMAT_VERSION}
     tables = {"look": (ill.look, Look), "camera": (ill.camera, Camera), "output": (ill.output, Output)}
     if ill.scan:
-        scan = ill.scan
-        if base_dir:
-            try:
-                scan = os.path.relpath(scan, base_dir)
-            except ValueError:  # other drive
-                pass
-        out["scan"] = {"path": scan.replace(os.sep, "/")}
+        out["scan"] = {"path": _relative(ill.scan, base_dir)}
+        if ill.labels:
+            out["scan"]["labels"] = _relative(ill.labels, base_dir)
         tables["import"] = (ill.import_settings, ImportSettings)
     for key, (value, cls) in tables.items():
         data = value.to_dict()
@@ -144,6 +144,15 @@ def to_dict(ill: Illustration, base_dir: str | None = None, full: bool = False) 
             else:
                 out[key] = data
     return _plain(out)
+
+
+def _relative(path: str, base_dir: str | None) -> str:
+    if base_dir:
+        try:
+            path = os.path.relpath(path, base_dir)
+        except ValueError:  # other drive
+            pass
+    return path.replace(os.sep, "/")
 
 
 def dumps(data: dict) -> str:

@@ -56,6 +56,8 @@ class Illustration(schema.Settings):
     look: Look = schema.nested(Look, doc="The look")
     camera: Camera = schema.nested(Camera, doc="The view")
     output: Output = schema.nested(Output, doc="Image size and extra outputs")
+    labels: str = schema.text("", "The scan's segmentation: a label map file (names from the JSON beside it or a "
+                              ".seg.nrrd header) or a folder of masks (absolute after loading)")
 
     def validate(self, need_scan: bool = True) -> Illustration:
         if not isinstance(self.scan, str) or (need_scan and not self.scan):

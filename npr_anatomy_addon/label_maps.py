@@ -7,8 +7,9 @@ names of its labels from a JSON file beside it (``{"5": "liver", ...}``: ``NAME_
 (``SegmentN_Name`` / ``SegmentN_LabelValue``). ``read_label_map`` puts it on the scan's grid: as it is
 when the grids agree, else resampled in patient space with nearest-neighbour interpolation (SimpleITK),
 so a label map with another origin, spacing or axis order lands where its anatomy is; one that does
-not overlap its scan is refused naming both files. ``select`` turns a level's label choice (names,
-ids, glob patterns such as ``rib_*``) into ids.
+not overlap its scan is refused naming both files. A folder of binary masks (one structure per file,
+named by the file, as TotalSegmentator writes them) becomes one label map: ids 1..N in name order.
+``select`` turns a level's label choice (names, ids, glob patterns such as ``rib_*``) into ids.
 """
 
 from __future__ import annotations
@@ -32,10 +33,16 @@ class LabelMap:
     path: str
     names: dict = field(default_factory=dict)   # id -> name, for every id present
     resampled: bool = False
+    names_path: str = ""
+    warnings: list = field(default_factory=list)
 
     @property
     def ids(self) -> list[int]:
         return sorted(self.names)
+
+    def ids_array(self) -> np.ndarray:
+        """The ids as a [z, y, x] int32 array (a copy: the image may go)."""
+        return _sitk().GetArrayFromImage(self.image).astype(np.int32)
 
 
 def _sitk() -> Any:
@@ -110,7 +117,7 @@ def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: 
     p = Path(os.path.abspath(os.fspath(path)))
     scan_io.check_path(p)
     if p.is_dir():
-        raise ScanError(p, "is a folder: a label map is one image file (a folder of masks is not supported yet)")
+        return _read_masks(p, scan_image, scan_path)
     image, _ = scan_io.read_file(p)
     if image.GetNumberOfComponentsPerPixel() != 1 or image.GetDimension() != 3:
         raise ScanError(p, "is not a 3D label map (one integer label id per voxel)")
@@ -126,10 +133,7 @@ def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: 
         raise ScanError(p, f"does not overlap {scan_name}: the label map covers {_box(lo_l, hi_l)}, the scan "
                            f"{_box(lo_s, hi_s)} (patient mm): another patient's, or an origin or orientation that "
                            "does not match")
-    image = sitk.Cast(image, sitk.sitkUInt16)
-    resampled = not _same_grid(image, scan_image)
-    if resampled:
-        image = sitk.Resample(image, scan_image, sitk.Transform(), sitk.sitkNearestNeighbor, 0, sitk.sitkUInt16)
+    image, resampled = _on_scan_grid(sitk.Cast(image, sitk.sitkUInt16), scan_image)
     present = sorted(int(v) for v in np.unique(sitk.GetArrayViewFromImage(image)) if v)
     if not present:
         raise ScanError(p, f"has no labelled voxel inside {scan_name} (the two overlap only where the label map "
@@ -138,7 +142,67 @@ def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: 
     known = _json_names(names_path) if names_path else (
         _slicer_names(os.fspath(p)) if p.name.lower().endswith(".seg.nrrd") else {})
     names = {i: known.get(i, f"label {i}") for i in present}
-    return LabelMap(image, os.fspath(p), names, resampled)
+    return LabelMap(image, os.fspath(p), names, resampled, names_path)
+
+
+def _on_scan_grid(image: Any, scan_image: Any) -> tuple:
+    sitk = _sitk()
+    if _same_grid(image, scan_image):
+        return image, False
+    return sitk.Resample(image, scan_image, sitk.Transform(), sitk.sitkNearestNeighbor, 0, sitk.sitkUInt16), True
+
+
+MASK_EXTS = (".nii.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd")
+
+
+def _mask_name(name: str) -> str:
+    for ext in (".seg.nrrd",) + MASK_EXTS:
+        if name.lower().endswith(ext):
+            return name[: -len(ext)]
+    return name
+
+
+def _read_masks(folder: Path, scan_image: Any, scan_path: str) -> LabelMap:
+    """A folder of binary masks, one structure per file: ids 1..N in file-name order (voxels two masks
+    claim go to the first, with a warning)."""
+    from . import scan_io
+
+    sitk = _sitk()
+    files = sorted(f for f in folder.iterdir() if f.is_file() and f.name.lower().endswith(MASK_EXTS))
+    if not files:
+        raise ScanError(folder, "holds no mask files (.nii.gz, .nii, .nrrd, .mha, .mhd): a folder of masks has one "
+                                "binary image per structure")
+    lo_s, hi_s = _bounds(scan_image)
+    size = scan_image.GetSize()
+    ids = np.zeros(size[::-1], np.uint16)
+    names, warnings, overlap = {}, [], []
+    for f in files:
+        image, _ = scan_io.read_file(f)
+        if image.GetNumberOfComponentsPerPixel() != 1 or image.GetDimension() != 3:
+            raise ScanError(f, "is not a 3D mask (one value per voxel)")
+        lo_l, hi_l = _bounds(image)
+        if np.any(np.minimum(hi_l, hi_s) <= np.maximum(lo_l, lo_s)):
+            raise ScanError(f, f"does not overlap {os.path.basename(scan_path) or 'its scan'}: the mask covers "
+                               f"{_box(lo_l, hi_l)}, the scan {_box(lo_s, hi_s)} (patient mm)")
+        binary = sitk.Cast(sitk.NotEqual(image, 0), sitk.sitkUInt16)
+        mask = sitk.GetArrayFromImage(_on_scan_grid(binary, scan_image)[0]).astype(bool)
+        if not mask.any():
+            warnings.append(f"{f.name}: the mask is empty inside the scan (left out)")
+            continue
+        label = len(names) + 1
+        taken = mask & (ids != 0)
+        if taken.any():
+            overlap.append(f.name)
+        ids[mask & (ids == 0)] = label
+        names[label] = _mask_name(f.name)
+    if not names:
+        raise ScanError(folder, "has no mask with a voxel inside the scan")
+    if overlap:
+        warnings.append(f"{folder.name}: {', '.join(overlap[:5])} overlap earlier masks (the shared voxels "
+                        "keep the first mask's label)")
+    image = sitk.GetImageFromArray(ids)
+    image.CopyInformation(scan_image)
+    return LabelMap(image, os.fspath(folder), names, True, "", warnings)
 
 
 def _box(lo: np.ndarray, hi: np.ndarray) -> str:
@@ -147,20 +211,26 @@ def _box(lo: np.ndarray, hi: np.ndarray) -> str:
 
 def select(names: dict, spec: str) -> set[int]:
     """The ids a level's label choice names: ``|`` or ``,`` separated names, ids or glob patterns
-    (``rib_*``, ``vertebrae_*``); "all" for every label. LookError-free: unknown names select nothing
-    (``unknown`` says which)."""
+    (``rib_*``, ``vertebrae_*``); "all" for every label, "unlabelled" for the voxels without one (id 0);
+    a part starting with ``-`` takes its labels out again (``all, -liver``). LookError-free: unknown
+    names select nothing (``unknown`` says which)."""
     out: set[int] = set()
+    drop: set[int] = set()
     for part in (s.strip() for s in re.split(r"[|,]", spec) if s.strip()):
+        into = drop if part.startswith("-") else out
+        part = part.lstrip("-").strip()
         if part.lower() == "all":
-            out |= set(names)
+            into |= set(names)
+        elif part.lower() in ("unlabelled", "unlabeled"):
+            into.add(0)
         elif part.isdigit():
-            out |= {int(part)} & set(names)
+            into |= {int(part)} & set(names)
         else:
-            out |= {i for i, n in names.items() if fnmatch.fnmatchcase(n.lower(), part.lower())}
-    return out
+            into |= {i for i, n in names.items() if fnmatch.fnmatchcase(n.lower(), part.lower())}
+    return out - drop
 
 
 def unknown(names: dict, spec: str) -> list[str]:
     """The parts of a label choice that select nothing."""
     return [part for part in (s.strip() for s in re.split(r"[|,]", spec) if s.strip())
-            if not select(names, part)]
+            if not select(names, part.lstrip("-"))]

@@ -21,8 +21,9 @@ from .transfer import AT_DOC, PEAKS, TransferFunction, shift_and_stretch
 
 effects = sibling("shader_nodes.effects")
 LookError = schema.LookError
-Settings, num, choice, flag, text, vector, nested, items = (
-    schema.Settings, schema.num, schema.choice, schema.flag, schema.text, schema.vector, schema.nested, schema.items)
+Settings, num, choice, flag, text, vector, nested, items, colour = (
+    schema.Settings, schema.num, schema.choice, schema.flag, schema.text, schema.vector, schema.nested, schema.items,
+    schema.colour)
 
 SHADING_STYLES = styles.SHADING_STYLES
 MAX_LEVELS = 8
@@ -44,6 +45,18 @@ def _level_fields() -> list:
         ("filtered", bool, flag(False, "Use the import's 3D-filtered density and normals in this level")),
         ("at", str, text("", "Start the level, " + AT_DOC + " (the last level always starts at 0)",
                          label="Threshold at")),
+        ("labels", str, text("", "A label level: the segmentation labels it shows, by name, id or pattern, | "
+                             "separated (liver | vertebrae_* | 5; 'unlabelled': tissue without a label; '-name' "
+                             "leaves one out); the threshold then does not apply. Empty: a density level",
+                             label="Labels")),
+        ("density_from", float, num(0.0, 0.0, 1.0, "A label level holds only its labels' densities from this "
+                                    "(e.g. 0.46: the bone of the vertebrae, not their marrow); 0: all of them",
+                                    label="Densities from")),
+        ("own_colour", bool, flag(False, "Colour and opacity from the level (below) instead of the transfer "
+                                  "function", label="Own colour")),
+        ("colour", tuple, colour((0.85, 0.32, 0.25), "The level's own colour (with Own colour)")),
+        ("opacity", float, num(0.6, 0.0, 1.0, "The level's own opacity, on the transfer function's scale (with Own "
+                               "colour)")),
     ]
     return own + [(attr, cls, nested(cls, doc=f"{cls.__name__} settings")) for attr, cls in tables]
 
@@ -126,9 +139,12 @@ def default_levels() -> list:
 
 
 def _densest_first(level: dict):
-    """Merged levels in their order (densest first); a bad value sorts last and is reported later."""
+    """Merged levels in their order: label levels first (in their order), then density levels densest
+    first; a bad value sorts last and is reported later."""
+    if level.get("labels"):
+        return (0, 0.0)
     d = level.get("min_density")
-    return -d if isinstance(d, (int, float)) and not isinstance(d, bool) else 1.0
+    return (1, -d if isinstance(d, (int, float)) and not isinstance(d, bool) else 1.0)
 
 
 LOOK_MODALITIES = ("ANY", "CT", "CTA", "MRI", "MRI_T1", "MRI_T2", "OTHER")
@@ -171,6 +187,17 @@ class Cutaway(Settings):
 
 
 @dataclass
+class LabelSettings(Settings):
+    """What the segmentation's labels do besides the label levels: hidden labels and ghosting."""
+
+    hidden: str = text("", "Labels not drawn at all (names, ids or patterns, | separated): their voxels are clear")
+    ghosting: float = num(0.0, 0.0, 1.0, "Fade the context levels near the focus (a label level first), so the focus "
+                          "shows through its surroundings: 0 off, 1 clear at the focus")
+    ghost_radius: float = num(15.0, 1.0, 200.0, "How far from the focus the ghosting reaches, in mm",
+                              soft=(3.0, 60.0))
+
+
+@dataclass
 class Look(Settings):
     """One illustration's look: transfer function, levels (focus first) and their styles, lighting, render.
 
@@ -178,6 +205,10 @@ class Look(Settings):
     ``levels[i].min_density <= density < levels[i-1].min_density`` (smoothed over ``level_blend``),
     and the last level's ``min_density`` is 0. The default threshold 0.46 sits between soft tissue
     (0.38-0.41) and bone (from 0.48) in the import's density scale.
+
+    A label level (``labels``) holds the voxels of its labels (with densities from its ``min_density``);
+    it takes them before the levels after it, so label levels usually come first. The density levels
+    keep the order above among themselves, and the last level is a density level.
     """
 
     transfer_function: TransferFunction = nested(TransferFunction, doc="Density -> colour and opacity")
@@ -188,6 +219,7 @@ class Look(Settings):
     render: RenderSettings = nested(RenderSettings, section="render", doc="Engine and quality")
     post: PostStack = nested(PostStack, section="post", doc="The image-space (compositor) stack")
     cutaway: Cutaway = nested(Cutaway, doc="Cut the volume open with an empty")
+    labels: LabelSettings = nested(LabelSettings, doc="Hidden labels and ghosting (scans with a label map)")
     modality: str = choice("ANY", LOOK_MODALITIES, "The kind of scan this look is made for: applying it to another "
                            "kind is refused (ANY: every scan; MRI: T1 or T2)",
                            docs={"ANY": "Every kind of scan", "MRI": "MRI of any weighting"})
@@ -196,11 +228,16 @@ class Look(Settings):
         names = [lv.name for lv in self.levels]
         if len(set(names)) != len(names):
             raise LookError(f"levels: names must differ (a config changes a level by its name), got {names}")
-        mins = [lv.min_density for lv in self.levels]
+        if self.levels[-1].labels:
+            raise LookError(f"levels[{self.levels[-1].name}].labels: the last level holds what no other level takes: "
+                            "a density level (add one after it, e.g. the unlabelled tissue or the skin)")
+        mins = [lv.min_density for lv in self.levels if not lv.labels]
         if mins != sorted(mins, reverse=True) or len(set(mins)) != len(mins):
-            raise LookError(f"levels: min_density must strictly decrease from the first level, got {mins}")
+            raise LookError(f"levels: min_density must strictly decrease from the first density level, "
+                            f"got {mins}")
         if mins[-1] != 0.0:
-            raise LookError(f"levels[{len(mins) - 1}].min_density: the last level must start at 0, got {mins[-1]}")
+            raise LookError(f"levels[{len(self.levels) - 1}].min_density: the last level must start at 0, "
+                            f"got {mins[-1]}")
 
     def level(self, name: str) -> LevelStyle:
         for lv in self.levels:

@@ -66,12 +66,15 @@ def source_files(path: Path) -> list[Path]:
     return files
 
 
-def cache_key(path: str, settings: ImportSettings) -> str:
+def cache_key(path: str, settings: ImportSettings, labels: tuple = ()) -> str:
+    """The cache entry's key: the scan's files, the label map's files (``labels``: its paths, the
+    names file too) and the settings."""
     path = Path(os.fspath(path)).expanduser().resolve()
+    extra = [Path(os.fspath(p)).expanduser().resolve() for p in labels if p]
     h = hashlib.sha256()
-    h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path),
+    h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path), "labels": [str(p) for p in extra],
                          "settings": settings.to_dict()}, sort_keys=True).encode())
-    for f in source_files(path):
+    for f in [f for p in [path, *extra] for f in source_files(p)]:
         try:
             st = f.stat()
             h.update(f"{f.name}:{st.st_size}:{st.st_mtime_ns};".encode())
@@ -80,15 +83,21 @@ def cache_key(path: str, settings: ImportSettings) -> str:
     return h.hexdigest()[:20]
 
 
-def cache_paths(path: str, settings: ImportSettings, cache_dir: str | None) -> tuple[str, str]:
+def cache_paths(path: str, settings: ImportSettings, cache_dir: str | None, labels: tuple = ()) -> tuple[str, str]:
     stem = Path(os.fspath(path).rstrip("/\\")).name
     for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
         if stem.lower().endswith(ext):
             stem = stem[: -len(ext)]
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem) or "scan"
-    key = cache_key(path, settings)
+    key = cache_key(path, settings, labels)
     base = os.path.join(os.fspath(cache_dir), f"{stem}-{key}")
     return base + ".vdb", base + ".json"
+
+
+def label_sources(meta: dict) -> dict:
+    """The label map a scan was imported with, as ``prepare_volume`` keywords (for re-imports)."""
+    lab = meta.get("labels") or {}
+    return {"labels": lab.get("path", ""), "label_names": lab.get("names_path", "")} if lab.get("path") else {}
 
 
 @dataclass
@@ -103,7 +112,7 @@ class PreparedVolume:
         return self.meta.get("name", "Scan")
 
 
-def _meta(scan, settings: ImportSettings, grids) -> dict:
+def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
     image = scan.image
     bounds = patient_bounds(image)
     p2o = patient_to_object(image, settings)
@@ -139,14 +148,21 @@ def _meta(scan, settings: ImportSettings, grids) -> dict:
         "filtered_grids": [n for n, a in (("density_filtered", grids.density_filtered),
                                           ("normal_filtered", grids.normal_filtered)) if a is not None],
         "settings": settings.to_dict(),
-        "warnings": list(scan.warnings),
+        "warnings": list(scan.warnings) + (label_map.warnings if label_map else []),
+        "labels": {"path": label_map.path, "names_path": label_map.names_path,
+                   "names": {str(k): v for k, v in label_map.names.items()},
+                   "resampled": label_map.resampled} if label_map else {},
     }
 
 
 def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
                    progress: Progress | None = None, use_cache: bool = True,
-                   memory_limit: float = 0) -> PreparedVolume:
+                   memory_limit: float = 0, labels: str = "", label_names: str = "") -> PreparedVolume:
     """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
+
+    ``labels``: its segmentation, a label map file or a folder of masks (``label_maps``), matched to the
+    scan in patient space and stored as the grid ``label_ids``; ``label_names``: its names file
+    (default: the JSON beside it).
 
     ``memory_limit``: bytes the import may need (0: three quarters of this machine's memory); a scan
     that needs more is refused before anything is allocated.
@@ -159,11 +175,16 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
     path = os.path.abspath(os.path.expanduser(os.fspath(path)))
     check_path(Path(path))   # before anything opens it: a pipe would block, a link loop is not "missing"
+    labels, label_names = (os.path.abspath(os.path.expanduser(os.fspath(p))) if p else ""
+                           for p in (labels, label_names))
+    for p in (labels, label_names):
+        if p:
+            check_path(Path(p))
     cache_dir = os.path.abspath(os.path.expanduser(os.fspath(cache_dir or user_cache_dir())))
     made_dir = not os.path.isdir(cache_dir)
     cache_dir = ensure_cache_dir(cache_dir)
     try:
-        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit)
+        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names))
     except BaseException:
         if made_dir:   # a failed first import leaves no empty cache folder behind
             try:
@@ -174,11 +195,11 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
 
 def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
-             memory_limit: float) -> PreparedVolume:
+             memory_limit: float, labels: tuple = ("", "")) -> PreparedVolume:
     from .scan_io import read_scan
     from .vdb import write_vdb
 
-    vdb_path, meta_path = cache_paths(path, settings, cache_dir)
+    vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
         try:
             with open(meta_path, encoding="utf-8") as fh:
@@ -194,9 +215,18 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
     scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
                      memory_limit=memory_limit, filtered=settings.filter != "NONE")
     progress.check()
-    grids_progress = _SubProgress(progress, 0.15, 0.75)
+    label_map = None
+    if labels[0]:
+        from .label_maps import read_label_map
+
+        progress.stage(0.15, 0.2, "Reading the label map")
+        label_map = read_label_map(labels[0], scan.image, scan.path, labels[1])
+        progress.check()
+    grids_progress = _SubProgress(progress, 0.2 if labels[0] else 0.15, 0.75)
     grids = compute_grids(scan, settings, grids_progress)
-    meta = _meta(scan, settings, grids)
+    if label_map is not None:
+        grids.label_ids = label_map.ids_array()
+    meta = _meta(scan, settings, grids, label_map)
     del scan
     progress.stage(0.75, 1.0, "Writing OpenVDB grids")
     write_vdb(vdb_path, grids, meta, progress)

@@ -237,12 +237,12 @@ def _repair(look: Look) -> Look:
     toon thresholds out of order are sorted; level thresholds keep their order; the last is 0."""
     for lv in look.levels:
         lv.toon.thresholds = sorted(lv.toon.thresholds)
-    for i in range(1, len(look.levels)):
-        prev = look.levels[i - 1].min_density
-        if look.levels[i].min_density >= prev:
-            look.levels[i].min_density = max(0.0, prev - 0.001)
-    if look.levels:
-        look.levels[-1].min_density = 0.0
+    density = [lv for lv in look.levels if not lv.labels]   # label levels' thresholds do not apply
+    for prev, lv in zip(density, density[1:]):
+        if lv.min_density >= prev.min_density:
+            lv.min_density = max(0.0, prev.min_density - 0.001)
+    if density:
+        density[-1].min_density = 0.0
     return look
 
 
@@ -259,7 +259,8 @@ def read(obj: bpy.types.Object) -> Illustration:
     p = getattr(obj, ROOT)
     imp = ImportSettings.from_dict(info.settings, "import")
     return Illustration(info.source, imp, read_look(obj), schema.to_settings(p.camera, Camera).validate(),
-                        schema.to_settings(p.output, Output).validate())
+                        schema.to_settings(p.output, Output).validate(),
+                        labels=(info.meta.get("labels") or {}).get("path", ""))
 
 
 def store(obj: bpy.types.Object, look: Look | None = None, camera: Camera | None = None, output: Output | None = None,

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import bpy
 
+from . import label_grids
 from .errors import CacheError, ScanError
 from .look import Look, placed
 from .scan_info import ScanInfo
@@ -103,6 +104,7 @@ def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collectio
         created.append(vol)
         look = Look() if look is None else look if validated else look.validate()
         look = _with_cutter(placed(look, meta, name), meta, name, None, created)
+        meta = with_label_grids(vol, look, meta, name)
         mat = bpy.data.materials.new(f"{name} NPR")
         created.append(mat)
         material_nodes.build_npr_material(mat.name, look, meta, material=mat)
@@ -149,10 +151,9 @@ def replace_scan_data(obj: bpy.types.Object, prepared: PreparedVolume, look: Loo
     if old.users == 0:
         bpy.data.volumes.remove(old)
     # the new grids may differ (a 3D filter added or dropped): rebuild the material for them
-    material_nodes.build_npr_material(vol.materials[0].name,
-                                      _with_cutter(placed(look, prepared.meta, obj.name), prepared.meta, obj.name, obj),
-                                      prepared.meta,
-                                      material=vol.materials[0])
+    look = _with_cutter(placed(look, prepared.meta, obj.name), prepared.meta, obj.name, obj)
+    material_nodes.build_npr_material(vol.materials[0].name, look,
+                                      with_label_grids(vol, look, prepared.meta, obj.name), material=vol.materials[0])
     return obj
 
 
@@ -166,9 +167,30 @@ def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
         look.validate()
     mat = obj.data.materials[0]
     meta = scan_meta(obj)
-    material_nodes.update_npr_material(mat, _with_cutter(placed(look, meta, obj.name), meta, obj.name, obj), meta,
-                                       parts)
+    look = _with_cutter(placed(look, meta, obj.name), meta, obj.name, obj)
+    material_nodes.update_npr_material(mat, look, with_label_grids(obj.data, look, meta, obj.name), parts)
     return mat
+
+
+def with_label_grids(vol: bpy.types.Volume, look: Look, meta: dict, name: str) -> dict:
+    """``meta`` with the layout of the label grids ``look`` reads (``label_layout``), after making the
+    volume's file hold them (a derived .vdb beside the scan's, written once: ``label_grids``). The meta
+    itself for looks without labels; LookError when the scan has no label map or a level names none
+    of its labels."""
+    roles = label_grids.slots(look, meta, name)
+    if not roles:
+        return meta
+    key, where = label_grids.layout(roles)
+    needed = {g for g, _ in where.values()}
+    if not needed <= {g.name for g in vol.grids}:
+        src = os.path.abspath(bpy.path.abspath(vol.filepath, library=vol.library))
+        path = label_grids.with_label_grids(src, roles, meta)
+        vol.filepath = _blend_relative(path)
+        if not vol.grids.load() or not needed <= {g.name for g in vol.grids}:
+            raise ScanError(path, f"Blender could not load the label grids: {vol.grids.error_message}")
+    layout = {"key": key, "levels": {str(r[1]): list(w) for r, w in where.items() if isinstance(r, tuple)}}
+    layout.update({r: list(w) for r, w in where.items() if isinstance(r, str)})
+    return dict(meta, label_layout=layout)
 
 
 # the rotation that points an empty's +Z to a patient direction (object space = LPS: +X left, +Y posterior)

@@ -3,7 +3,8 @@
 
 Uses the ``openvdb`` module that ships inside Blender (and the ``bpy`` wheel). Grids:
 ``density`` (float), ``normal`` (vec3, saved as half floats), ``gradient`` (float, half), and with a
-3D filter at import ``density_filtered`` (float) and ``normal_filtered`` (vec3, half).
+3D filter at import ``density_filtered`` (float) and ``normal_filtered`` (vec3, half), with a label
+map ``label_ids`` (int, never read by a material: ``label_grids`` derives what looks read).
 Voxels equal to the background (exactly 0) are inactive, which is what makes the file sparse.
 """
 
@@ -52,64 +53,88 @@ def vdb_transform_rows(index_to_object: np.ndarray) -> list[list[float]]:
             list(m[:3, 3]) + [1.0]]
 
 
-def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0):
+def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0, offset: int = 0):
+    """Copy ``array`` into ``grid`` in z slabs; element (0, 0, 0) goes to index ``offset`` (all axes)."""
     n = array.shape[0]
-    tol = (0.0, 0.0, 0.0) if array.ndim == 4 else 0.0
+    ints = array.dtype.kind in "iu"
+    tol = (0.0, 0.0, 0.0) if array.ndim == 4 else 0 if ints else 0.0
+    dtype = np.int32 if ints else np.float32
     for z0 in range(0, n, _SLAB):
         z1 = min(n, z0 + _SLAB)
         if flip:   # slab z0..z1-1 goes to i = -(z1-1) .. -z0, in that order
-            slab = np.ascontiguousarray(array[z0:z1][::-1], dtype=np.float32)
-            start = -(z1 - 1)
+            slab = np.ascontiguousarray(array[z0:z1][::-1], dtype=dtype)
+            start = -(z1 - 1 + offset)
         else:
-            slab = np.ascontiguousarray(array[z0:z1], dtype=np.float32)
-            start = z0
-        grid.copyFromArray(slab, ijk=(start, 0, 0), tolerance=tol)
+            slab = np.ascontiguousarray(array[z0:z1], dtype=dtype)
+            start = z0 + offset
+        grid.copyFromArray(slab, ijk=(start, offset, offset), tolerance=tol)
         if progress is not None:
             progress.update(done + share * min(1.0, (z0 + _SLAB) / n))
             progress.check()
 
 
-def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Callable | None = None) -> str:
-    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path.
+def array_grid(name: str, array: np.ndarray, transform: Any, flip: bool, half: bool = False,
+               progress=None, done: float = 0.0, share: float = 1.0, offset: int = 0) -> Any:
+    """A grid named ``name`` holding ``array`` ([z, y, x] or [z, y, x, 3]; ints make an Int32Grid), its
+    first element at index ``offset`` on every axis (a negative offset: an array padded beyond the scan)."""
+    vdb = openvdb_module()
+    cls = vdb.Vec3SGrid if array.ndim == 4 else vdb.Int32Grid if array.dtype.kind in "iu" else vdb.FloatGrid
+    g = cls()
+    g.name = name
+    g.transform = transform
+    g.saveFloatAsHalf = half
+    if flip:
+        g["npr_flip"] = True   # how to read it back (read_array)
+    _fill(g, array, flip, progress, done, share, offset)
+    return g
 
-    The file appears only when complete (written to a temporary name in the same folder, then
-    renamed), so a cancelled or failed import never leaves a half-written cache entry.
-    """
+
+def read_array(grid: Any, shape: tuple, flip: bool, dtype: Any = np.float32) -> np.ndarray:
+    """A grid written by :func:`array_grid` back as a [z, y, x] numpy array of ``shape``."""
+    out = np.zeros(shape, dtype=dtype)
+    if flip:
+        grid.copyToArray(out, ijk=(-(shape[0] - 1), 0, 0))
+        return np.ascontiguousarray(out[::-1])
+    grid.copyToArray(out, ijk=(0, 0, 0))
+    return out
+
+
+def write_grids(path: str, grids: list, metadata: dict) -> str:
+    """Write grids to ``path`` atomically (a temporary name in the same folder, then renamed): the
+    file appears only when complete, so a cancelled or failed import leaves no half-written cache entry."""
     vdb = openvdb_module()
     path = os.fspath(path)
-    xform = vdb.createLinearTransform(vdb_transform_rows(grids.index_to_object))
-    flip = needs_flip(grids.index_to_object)
-    out = []
-    specs = [("density", vdb.FloatGrid, grids.density, False),
-             ("normal", vdb.Vec3SGrid, grids.normal, True),
-             ("gradient", vdb.FloatGrid, grids.gradient, True)]
-    if getattr(grids, "density_filtered", None) is not None:
-        specs.append(("density_filtered", vdb.FloatGrid, grids.density_filtered, False))
-    if getattr(grids, "normal_filtered", None) is not None:
-        specs.append(("normal_filtered", vdb.Vec3SGrid, grids.normal_filtered, True))
-    for k, (name, cls, array, half) in enumerate(specs):
-        g = cls()
-        g.name = name
-        g.transform = xform
-        g.saveFloatAsHalf = half
-        _fill(g, array, flip, progress, k / (len(specs) + 1.0), 1 / (len(specs) + 1.0))
-        out.append(g)
-    meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     folder = os.path.dirname(path) or "."
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
     os.close(fd)
     try:
-        vdb.write(tmp, grids=out, metadata=meta)
+        vdb.write(tmp, grids=grids, metadata=metadata)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+    return path
+
+
+def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Callable | None = None) -> str:
+    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path."""
+    vdb = openvdb_module()
+    xform = vdb.createLinearTransform(vdb_transform_rows(grids.index_to_object))
+    flip = needs_flip(grids.index_to_object)
+    specs = [("density", grids.density, False), ("normal", grids.normal, True), ("gradient", grids.gradient, True)]
+    for name, half in (("density_filtered", False), ("normal_filtered", True), ("label_ids", False)):
+        if getattr(grids, name, None) is not None:
+            specs.append((name, getattr(grids, name), half))
+    out = [array_grid(name, array, xform, flip, half, progress, k / (len(specs) + 1.0), 1 / (len(specs) + 1.0))
+           for k, (name, array, half) in enumerate(specs)]
+    try:
+        write_grids(path, out, {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)})
     finally:
-        del out, g, xform   # drop the nanobind objects now (avoids leak warnings at exit)
+        del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
     if progress is not None:
         progress.update(1.0)
-    return path
+    return os.fspath(path)
 
 
 def read_vdb_metadata(path: str) -> dict:

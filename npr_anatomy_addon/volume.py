@@ -121,6 +121,7 @@ class VolumeGrids:
     gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
     density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
     normal_filtered: np.ndarray | None = None    # normals of the filtered density
+    label_ids: np.ndarray | None = None          # [z, y, x] int32 label ids of a label map on the scan's grid
 
 
 def index_to_patient(image: Any) -> np.ndarray:

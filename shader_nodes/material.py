@@ -28,7 +28,7 @@ from typing import Any
 
 import bpy
 
-from . import cutaway
+from . import cutaway, label_levels
 from . import handle as names
 from .aux_layers import build_aux, needs_aux
 from .build import TreeBuilder, add_driver, new_group, set_socket
@@ -89,14 +89,15 @@ def _group_for(mat, level):
 # Shared per-sample quantities
 # --------------------------------------------------------------------------------------------
 
-def _density_and_normal(b, look, meta):
+def _density_and_normal(b, look, meta, chan):
     """Level weights, the density the transfer function reads and the normal (object space)."""
     attr = {g: b.node("ShaderNodeAttribute", f"NPR {g}", attribute_type="GEOMETRY", attribute_name=g)
             for g in ("density", "normal", "gradient")}
     raw = attr["density"].outputs["Factor"]
     n_levels = len(look.levels)
-    # level membership from the raw density: level 0 = w0, level i = (1-w0)..(1-w[i-1]) w[i]
-    weights = [b.smoothstep(raw, 0.0, 1.0, name=names.weight_name(i)) for i in range(n_levels - 1)]
+    # level membership from the raw density (and label levels' labels): level 0 = w0, level i =
+    # (1-w0)..(1-w[i-1]) w[i]
+    weights = label_levels.weights(b, look, meta, raw, chan)
     density, normal = raw, attr["normal"].outputs["Vector"]
     grids = set(meta.get("filtered_grids", []))
     if "density_filtered" in grids:
@@ -197,13 +198,15 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     tree = _empty_tree(mat)
     old_groups = [g for g in bpy.data.node_groups if g.get("npr_material") == mat.name]
     b = TreeBuilder(tree)
-    weights, density, normal_obj, gradient = _density_and_normal(b, look, meta)
+    chan = label_levels.Channels(b)
+    weights, density, normal_obj, gradient = _density_and_normal(b, look, meta, chan)
     b.column()
     quantities, n = _sample_quantities(b, normal_obj, gradient)
     b.column()
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
-    alpha = ramp.outputs["Alpha"]
+    alpha = label_levels.opacity(b, look, meta, weights, ramp.outputs["Alpha"], chan)
+    seen = alpha
     if look.cutaway.enabled:   # before the shared extinction: beauty, aux images and EXR layers all cut
         alpha = b.math("MULTIPLY", alpha, cutaway.build_cut(b, look.cutaway, weights))
     ext = b.math("MULTIPLY", alpha, b.value(1.0, names.OPACITY_SCALE), name=names.EXTINCTION)
@@ -212,14 +215,14 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     for i, level in enumerate(look.levels):
         node = b.node("ShaderNodeGroup", names.level_name(i))
         node.node_tree = _group_for(mat, level)
-        b.feed(node.inputs["Color"], ramp.outputs["Color"])
+        b.feed(node.inputs["Color"], label_levels.colour_input(b, level, i, ramp.outputs["Color"]))
         for sock, val in quantities.items():
             b.feed(node.inputs[sock], val)
         colours.append(node.outputs["Color"])
     b.column()
     # Transparent samples (air, clear soft tissue) skip the style stacks: Cycles does not evaluate
     # the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations.
-    visible = b.math("GREATER_THAN", ramp.outputs["Alpha"], 0.01, name="NPR Visible")
+    visible = b.math("GREATER_THAN", seen, 0.01, name="NPR Visible")
     gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
     b.feed(gate.inputs["Fac"], visible)
     b.feed(gate.inputs[2], _volume_shader(b, colours, weights, ext))
@@ -229,6 +232,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.feed(b.node("ShaderNodeOutputMaterial").inputs["Volume"], final)
     tree[names.AUX_KEY] = int(needs_aux(look))
     tree[CUT_KEY] = cutaway.key(look.cutaway)
+    tree[label_levels.KEY] = label_levels.key(look, meta)
     for g in old_groups:
         if g.users == 0:
             bpy.data.node_groups.remove(g)
@@ -260,11 +264,7 @@ def _apply_scan_geometry(h, meta):
 
 
 def _apply_weights(h, look):
-    half = look.level_blend / 2
-    for i, level in enumerate(look.levels[:-1]):
-        w = h.weight(i)
-        set_socket(w.inputs["From Min"], level.min_density - half)
-        set_socket(w.inputs["From Max"], level.min_density + half + 1e-6)
+    label_levels.apply(h.tree, look)   # the thresholds (density gates of label levels), own colours, ghosting
     for i in range(len(look.levels)):
         lo, hi = h.filtered_range(i)
         if lo is not None:
@@ -306,7 +306,8 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     parts = parts or ()
     _check_resources(look, parts, everything)
     if h.level_count != len(look.levels) or h.has_aux != needs_aux(look) \
-            or h.tree.get(CUT_KEY, "") != cutaway.key(look.cutaway):
+            or h.tree.get(CUT_KEY, "") != cutaway.key(look.cutaway) \
+            or h.tree.get(label_levels.KEY, "") != label_levels.key(look, meta):
         return build_npr_material(mat.name, look, meta, material=mat)
     if everything or "tf" in parts:
         tf = look.transfer_function

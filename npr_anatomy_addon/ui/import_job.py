@@ -33,8 +33,9 @@ class ImportJob:
     """``prepare_volume`` for one or more paths on a worker thread."""
 
     def __init__(self, paths: list, settings: ImportSettings, cache_dir: str, memory_limit: float = 0,
-                 debug: bool = False) -> None:
+                 debug: bool = False, labels: dict | None = None) -> None:
         self.paths = list(paths)
+        self.labels = labels or {}   # prepare_volume's label keywords (one scan with its label map)
         self.settings = settings
         self.cache_dir = cache_dir
         self.memory_limit = memory_limit
@@ -49,7 +50,7 @@ class ImportJob:
             for path in self.paths:
                 self.progress.check()
                 self.results.append(prepare_volume(path, self.settings, self.cache_dir, self.progress,
-                                                   memory_limit=self.memory_limit))
+                                                   memory_limit=self.memory_limit, **self.labels))
         except BaseException as exc:  # reported on the main thread
             self.error = exc
             if self.debug:
@@ -163,9 +164,9 @@ class ImportSettingsProps:
 class ModalImport:
     """Shared modal machinery: ``start(context, paths, settings)`` from execute()."""
 
-    def start(self, context: bpy.types.Context, paths: list, settings: Any) -> Any:
+    def start(self, context: bpy.types.Context, paths: list, settings: Any, labels: dict | None = None) -> Any:
         cache_dir = prefs.cache_dir_for(context)
-        job = ImportJob(paths, settings, cache_dir, prefs.memory_limit(context), prefs.debug(context))
+        job = ImportJob(paths, settings, cache_dir, prefs.memory_limit(context), prefs.debug(context), labels)
         if bpy.app.background or context.window is None:
             job.run_sync()
             return self._complete(context, job)

@@ -10,7 +10,7 @@ import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from .. import prefs, samples, scan_object
+from .. import pipeline, prefs, samples, scan_object
 from ..errors import NprAnatomyError
 from ..import_settings import ImportSettings
 from ..scan_io import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
@@ -65,6 +65,10 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
                          description="Which series to import when the folder holds several")
     series_id: StringProperty(name="Series ID", description="DICOM series to import (scripts); empty: the "
                               "one chosen above, or the largest", options={"SKIP_SAVE"})
+    label_map: StringProperty(name="Label map", subtype="FILE_PATH", options={"SKIP_SAVE"},
+                              description="The scan's segmentation, for label levels: a label map (NIfTI, NRRD, "
+                                          "MetaImage; names from the JSON beside it or a .seg.nrrd header) or a "
+                                          "folder of masks, one structure per file")
 
     def dicom_folder(self) -> str:
         return _dicom_folder_of(self)
@@ -92,6 +96,7 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
         layout = self.layout
         if self.dicom_folder():
             layout.prop(self, "series")
+        layout.prop(self, "label_map")
         self.draw_settings(layout)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
@@ -109,7 +114,11 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
         except NprAnatomyError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        return self.start(context, paths, settings)
+        if self.label_map and len(paths) > 1:
+            self.report({"ERROR"}, "A label map belongs to one scan: import one scan with it")
+            return {"CANCELLED"}
+        labels = {"labels": bpy.path.abspath(self.label_map)} if self.label_map else None
+        return self.start(context, paths, settings, labels)
 
 
 class NPR_ANATOMY_OT_add_sample(ModalImport, bpy.types.Operator):
@@ -160,7 +169,7 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
         except NprAnatomyError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        return self.start(context, [meta["source"]], settings)
+        return self.start(context, [meta["source"]], settings, pipeline.label_sources(meta))
 
 
 

@@ -65,10 +65,25 @@ def _placed_text(spec: str, info, centre: bool) -> str:
     return f"Here: density {d:.3f} = {info.to_units(d):.4g} {info.unit}".rstrip()
 
 
+def scan_info_labels(info) -> bool:
+    """Whether the scan was imported with a label map (label levels possible)."""
+    return bool((info.meta.get("labels") or {}).get("names"))
+
+
 def _draw_threshold(layout, level, index, count, info):
     col = layout.column()
     col.use_property_split = True
     col.prop(level, "name")
+    if index < count - 1 and (level.labels or scan_info_labels(info)):
+        col.prop(level, "labels")
+        if level.labels:
+            col.prop(level, "density_from", slider=True)
+    col.prop(level, "own_colour")
+    if level.own_colour:
+        col.prop(level, "colour")
+        col.prop(level, "opacity", slider=True)
+    if level.labels:
+        return
     if index < count - 1:
         col.prop(level, "at")
         if level.at:

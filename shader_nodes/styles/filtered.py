@@ -43,8 +43,12 @@ def build_density(b: Any, raw: Any, weights: list, n_levels: int, filtered_field
 
 
 def level_range(levels: list, i: int) -> tuple[float, float]:
-    """The densities level ``i`` holds (what its filtered density is clamped to)."""
-    return levels[i].min_density, (levels[i - 1].min_density - 1e-4 if i else 1.0)
+    """The densities level ``i`` holds (what its filtered density is clamped to): up to the next denser
+    density level's threshold (label levels hold any density from their own)."""
+    if levels[i].labels:
+        return levels[i].density_from, 1.0
+    denser = [lv.min_density for lv in levels[:i] if not lv.labels]
+    return levels[i].min_density, (denser[-1] - 1e-4 if denser else 1.0)
 
 
 def draw(layout: Any, level_pg: Any, filtered_grids: list, settings: dict) -> None:

@@ -1,0 +1,206 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Grids of label levels (issue 14): smoothed memberships of label sets, three to a vec3 grid.
+
+A label id cannot be sampled by the renderers (they interpolate every grid linearly, so between ids
+5 and 9 they would read 7), and each grid read costs the same per sample in Cycles however sparse it
+is (measured: 41 per-label grids made a render 24x slower). So the shader never sees the ids: the
+import stores them once (``label_ids``, an int grid in the scan's .vdb, never read by a material), and
+what a look needs is derived from them:
+
+- each label level's labels: a membership, the label set's mask smoothed with a Gaussian of about a
+  voxel (so level boundaries are smooth surfaces, not voxel stair-steps; 0.5 is the boundary);
+- the hidden labels (``Look.labels.hidden``): the same, and the material makes those voxels clear;
+- ghosting: the focus labels blurred over ``ghost_radius`` mm (how near a sample is to the focus).
+
+These "slots" go three to a vec3 grid (``labels_<key>_<n>``), so a look with two label levels and
+hidden labels reads one grid more than a density look. The grids live in a derived .vdb beside the
+scan's (the scan's grids plus these), named by the slots, so switching between looks reuses them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import label_maps
+from .errors import ScanError
+from .siblings import schema
+
+LookError = schema.LookError
+IDS_GRID = "label_ids"
+MEMBER_SIGMA = 0.8          # voxels: the membership's smoothing (a smooth surface, no stair-steps)
+EPS = 1e-3                  # memberships below this are inactive voxels (the grids stay sparse)
+PAD = 2                     # voxels the label grids reach beyond the scan (see with_label_grids)
+
+
+@dataclass(frozen=True)
+class Slot:
+    kind: str               # "member" (a level's labels, hidden labels) or "ghost" (near the focus)
+    ids: tuple              # the label ids (0 = unlabelled)
+    sigma_mm: float = 0.0   # ghost: the blur's radius, in mm
+
+
+def label_names(meta: dict) -> dict:
+    """id -> name of the scan's label map ({} when it has none)."""
+    return {int(k): v for k, v in (meta.get("labels") or {}).get("names", {}).items()}
+
+
+def _ids(names: dict, spec: str, where: str, scan: str) -> tuple:
+    ids = label_maps.select(names, spec)
+    if not ids:
+        known = ", ".join(sorted(names.values())[:8]) + (", ..." if len(names) > 8 else "")
+        raise LookError(f"{where}: {spec!r} names no label of {scan}'s label map (its labels: {known})")
+    return tuple(sorted(ids))
+
+
+def needs_labels(look: Any) -> bool:
+    return any(lv.labels for lv in look.levels) or bool(look.labels.hidden)
+
+
+def slots(look: Any, meta: dict, scan: str = "") -> dict:
+    """What the look reads from label grids: role -> Slot, roles ``("level", i)``, "hidden", "ghost"
+    ({} for a look without labels). LookError naming the level when the scan has no label map or a
+    level's labels name none of its labels."""
+    if not needs_labels(look):
+        return {}
+    scan = scan or meta.get("name", "the scan")
+    names = label_names(meta)
+    if not names:
+        first = next((f"levels[{lv.name}].labels" for lv in look.levels if lv.labels), "labels.hidden")
+        raise LookError(f"{first}: {scan} has no label map: import it with its segmentation (Import dialog: Label "
+                        "map; command line: --labels FILE)")
+    out = {}
+    hidden = label_maps.select(names, look.labels.hidden) if look.labels.hidden else set()
+    for i, lv in enumerate(look.levels):
+        if lv.labels:
+            # without the hidden labels: where a hidden label's field and its level's fell off together,
+            # (1 - smoothstep) x smoothstep would leave a thin shell of it drawn (measured: 15% of a
+            # hidden liver's pixels)
+            ids = set(_ids(names, lv.labels, f"levels[{lv.name}].labels", scan)) - hidden
+            out[("level", i)] = Slot("member", tuple(sorted(ids)))
+    if hidden:   # hiding a label this segmentation lacks hides nothing
+        out["hidden"] = Slot("member", tuple(sorted(hidden)))
+    focus = out.get(("level", 0))
+    if look.labels.ghosting > 0.0 and focus is not None:
+        out["ghost"] = Slot("ghost", focus.ids, float(look.labels.ghost_radius))
+    return out
+
+
+def layout(roles: dict) -> tuple[str, dict]:
+    """(key, role -> (grid name, channel)): the distinct slots in a fixed order, three per grid."""
+    distinct = sorted(set(roles.values()), key=lambda s: (s.kind, s.ids, s.sigma_mm))
+    key = hashlib.sha1(json.dumps([[s.kind, s.ids, s.sigma_mm] for s in distinct]).encode()).hexdigest()[:10]
+    index = {s: k for k, s in enumerate(distinct)}
+    return key, {role: (f"labels_{key}_{index[s] // 3}", index[s] % 3) for role, s in roles.items()}
+
+
+def grid_slots(roles: dict) -> dict:
+    """grid name -> its (up to) three slots, in channel order."""
+    key, where = layout(roles)
+    out: dict = {}
+    for role, (grid, ch) in sorted(where.items(), key=lambda kv: kv[1]):
+        out.setdefault(grid, {})[ch] = roles[role]
+    return {g: [chans[c] for c in sorted(chans)] for g, chans in out.items()}
+
+
+# --------------------------------------------------------------------------------------------
+# Computing the memberships (numpy + SimpleITK)
+# --------------------------------------------------------------------------------------------
+
+def membership(ids: np.ndarray, slot: Slot, spacing: tuple) -> np.ndarray:
+    """A slot's field on the label grid ``ids`` ([z, y, x]), float32 in 0..1; ``spacing`` (x, y, z) mm."""
+    from .scan_formats import itk
+
+    sitk = itk()
+    mask = np.isin(ids, np.asarray(slot.ids, dtype=ids.dtype))
+    out = np.zeros(ids.shape, np.float32)
+    if not mask.any():
+        return out
+    if slot.kind == "member":
+        sigma = [MEMBER_SIGMA * s for s in spacing]
+        margin = 3
+    else:
+        sigma = [slot.sigma_mm] * 3
+        margin = [int(np.ceil(3 * slot.sigma_mm / s)) for s in spacing[::-1]]
+    # smooth only the mask's bounding box (plus the blur's reach): the cost follows the structure
+    idx = [np.nonzero(mask.any(axis=ax))[0] for ax in ((1, 2), (0, 2), (0, 1))]
+    m = [margin] * 3 if isinstance(margin, int) else margin
+    box = tuple(slice(max(0, a[0] - d), min(n, a[-1] + d + 1)) for a, d, n in zip(idx, m, ids.shape))
+    # padded with the edge values: a label that reaches the scan's edge stays whole up to it
+    pad = [(max(0, d - (b.start - 0)), max(0, d - (n - b.stop))) for b, d, n in zip(box, m, ids.shape)]
+    img = sitk.GetImageFromArray(np.pad(mask[box].astype(np.float32), pad, mode="edge"))
+    img.SetSpacing(tuple(float(s) for s in spacing))
+    smooth = sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(img, sigma))
+    smooth = smooth[tuple(slice(a, smooth.shape[k] - b) for k, (a, b) in enumerate(pad))]
+    if slot.kind == "ghost":   # 1 in the focus and at its surface, fading to 0 over about the radius
+        smooth = np.minimum(1.0, 2.0 * smooth)
+    smooth[smooth < EPS] = 0.0
+    out[box] = np.clip(smooth, 0.0, 1.0)
+    return out
+
+
+def packed(ids: np.ndarray, chans: list, spacing: tuple) -> np.ndarray:
+    """Up to three slots as one [z, y, x, 3] array (unused channels 0)."""
+    out = np.zeros(ids.shape + (3,), np.float32)
+    for c, slot in enumerate(chans):
+        out[..., c] = membership(ids, slot, spacing)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# The derived .vdb
+# --------------------------------------------------------------------------------------------
+
+_DERIVED = re.compile(r"-L[0-9a-f]{10}$")
+
+
+def derived_path(src: str, key: str) -> str:
+    """The .vdb of the scan's grids plus a look's label grids, beside the scan's own."""
+    stem = _DERIVED.sub("", os.path.splitext(os.fspath(src))[0])
+    return f"{stem}-L{key}.vdb"
+
+
+def with_label_grids(src: str, roles: dict, meta: dict) -> str:
+    """A .vdb holding the grids of ``src`` and the label grids ``roles`` needs (``src`` itself if it has
+    them; else a derived file, written once and reused). ScanError naming the file when ``src`` has no
+    label ids (not imported with a label map)."""
+    from . import vdb
+
+    grids_needed = grid_slots(roles)
+    if not grids_needed:
+        return src
+    key, _ = layout(roles)
+    ov = vdb.openvdb_module()
+    have = {m["name"] for m in ov.readAllGridMetadata(os.fspath(src))}
+    if set(grids_needed) <= have:
+        return src
+    out = derived_path(src, key)
+    if os.path.isfile(out):
+        try:
+            if set(grids_needed) <= {m["name"] for m in ov.readAllGridMetadata(out)}:
+                return out
+        except (OSError, RuntimeError, ValueError):
+            pass    # unreadable: write it again
+    grids, file_meta = ov.readAll(os.fspath(src))
+    by_name = {g.name: g for g in grids}
+    if IDS_GRID not in by_name:
+        raise ScanError(src, "has no label ids: re-import the scan with its label map")
+    ids_grid = by_name[IDS_GRID]
+    shape = tuple(int(s) for s in meta["size"][::-1])
+    flip = bool(ids_grid["npr_flip"]) if "npr_flip" in ids_grid else False
+    ids = vdb.read_array(ids_grid, shape, flip, np.int32)
+    spacing = tuple(float(s) for s in meta["spacing"])
+    keep = [g for g in grids if not g.name.startswith("labels_")]
+    for name, chans in grids_needed.items():
+        # two voxels beyond the scan on every side, as at its edge: the renderers interpolate a grid's last
+        # voxel with the empty space beyond, which would let hidden labels show at the scan's faces
+        array = np.pad(packed(ids, chans, spacing), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
+        keep.append(vdb.array_grid(name, array, ids_grid.transform, flip, offset=-PAD))
+    vdb.write_grids(out, keep, dict(file_meta))
+    return out

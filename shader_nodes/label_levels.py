@@ -1,0 +1,130 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Label levels in the material: membership from label grids, own colour and opacity, hidden labels,
+ghosting (issue 14).
+
+The grids and their layout come from ``npr_anatomy_addon.label_grids`` through the material's
+``meta["label_layout"]``: ``{"key": ..., "levels": {"i": [grid, channel]}, "hidden": [grid, channel],
+"ghost": [grid, channel]}``. A label level's weight is ``smoothstep(membership, 0.3, 0.7)`` (0.5 is the
+smoothed label surface) times its density gate (a smoothstep at its ``density_from``; 1 at 0). The
+levels' weights then mix colour and closures as for density levels: a level takes a sample before the
+levels after it.
+
+Opacity: a level with ``own_colour`` replaces the transfer function's opacity with its own, in the
+same priority chain as the closures; hidden labels make their voxels clear; ghosting multiplies the
+context's opacity by ``1 - ghosting x near`` (near: the focus labels blurred over the ghost radius).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .build import TreeBuilder, set_socket
+
+KEY = "npr_label_levels"      # the structure the tree was built for (see ``key``)
+GHOSTING = "NPR Ghosting"
+MEMBER_LO, MEMBER_HI = 0.3, 0.7
+
+
+def opacity_name(i: int) -> str:
+    return f"NPR Level Opacity {i}"
+
+
+def colour_name(i: int) -> str:
+    return f"NPR Level Colour {i}"
+
+
+def key(look: Any, meta: dict) -> str:
+    """What decides the tree's structure here: which levels are label levels / have their own colour,
+    and the label grids' layout. A change rebuilds the material."""
+    lay = meta.get("label_layout") or {}
+    flags = "".join(f"{int(bool(lv.labels))}{int(lv.own_colour)}" for lv in look.levels)
+    return f"{flags}:{lay.get('key', '')}:{int('ghost' in lay)}:{int('hidden' in lay)}"
+
+
+class Channels:
+    """One attribute node per label grid, one Separate XYZ per grid: channel sockets on demand."""
+
+    def __init__(self, b: TreeBuilder) -> None:
+        self.b, self.split = b, {}
+
+    def __call__(self, where: list) -> Any:
+        grid, ch = where
+        if grid not in self.split:
+            attr = self.b.node("ShaderNodeAttribute", f"NPR {grid}", attribute_type="GEOMETRY", attribute_name=grid)
+            sep = self.b.node("ShaderNodeSeparateXYZ")
+            self.b.feed(sep.inputs[0], attr.outputs["Vector"])
+            self.split[grid] = sep
+        return self.split[grid].outputs[ch]
+
+
+def weights(b: TreeBuilder, look: Any, meta: dict, raw: Any, chan: Channels) -> list:
+    """Each level's weight but the last's: a density smoothstep (named ``weight_name(i)``, whose range
+    ``apply`` sets), times the label membership for label levels."""
+    from .handle import weight_name
+
+    lay = (meta.get("label_layout") or {}).get("levels", {})
+    out = []
+    for i, lv in enumerate(look.levels[:-1]):
+        w = b.smoothstep(raw, 0.0, 1.0, name=weight_name(i))
+        if lv.labels and str(i) in lay:
+            member = b.smoothstep(chan(lay[str(i)]), MEMBER_LO, MEMBER_HI)
+            w = b.math("MULTIPLY", w, member)
+        out.append(w)
+    return out
+
+
+def colour_input(b: TreeBuilder, level: Any, i: int, tf_colour: Any) -> Any:
+    """What a level's style stack starts from: the transfer function's colour or the level's own."""
+    if not level.own_colour:
+        return tf_colour
+    node = b.node("ShaderNodeRGB", colour_name(i))
+    return node.outputs[0]
+
+
+def opacity(b: TreeBuilder, look: Any, meta: dict, weights_: list, tf_alpha: Any, chan: Channels) -> Any:
+    """The per-sample opacity after own opacities, hidden labels and ghosting (``tf_alpha`` itself when
+    the look has none of them)."""
+    lay = meta.get("label_layout") or {}
+    n = len(look.levels)
+    alpha = tf_alpha
+    if any(lv.own_colour for lv in look.levels):
+        own = [b.value(lv.opacity, opacity_name(i)) if lv.own_colour else tf_alpha for i, lv in enumerate(look.levels)]
+        alpha = own[-1]
+        for i in range(n - 2, -1, -1):   # the same priority chain as the closures
+            alpha = b.mix(weights_[i], alpha, own[i], data_type="FLOAT")
+    if "hidden" in lay:
+        keep = b.math("SUBTRACT", 1.0, b.smoothstep(chan(lay["hidden"]), MEMBER_LO, MEMBER_HI))
+        alpha = b.math("MULTIPLY", alpha, keep)
+    if "ghost" in lay and weights_:
+        context = b.math("SUBTRACT", 1.0, weights_[0])
+        fade = b.math("MULTIPLY", b.math("MULTIPLY", chan(lay["ghost"]), context), b.value(0.0, GHOSTING))
+        alpha = b.math("MULTIPLY", alpha, b.math("SUBTRACT", 1.0, fade))
+    return alpha
+
+
+def apply(tree: Any, look: Any) -> None:
+    """The values: own colours and opacities, the ghosting strength, label levels' density gates."""
+    from .handle import weight_name
+
+    nodes = tree.nodes
+    half = look.level_blend / 2
+    for i, lv in enumerate(look.levels):
+        node = nodes.get(colour_name(i))
+        if node is not None:
+            set_socket(node.outputs[0], tuple(lv.colour) + (1.0,))
+        node = nodes.get(opacity_name(i))
+        if node is not None:
+            set_socket(node.outputs[0], float(lv.opacity))
+        w = nodes.get(weight_name(i))
+        if w is None:
+            continue
+        threshold = lv.density_from if lv.labels else lv.min_density
+        if lv.labels and threshold <= 0.0:   # no gate: the whole label
+            set_socket(w.inputs["From Min"], -2.0)
+            set_socket(w.inputs["From Max"], -1.0)
+        else:
+            set_socket(w.inputs["From Min"], threshold - half)
+            set_socket(w.inputs["From Max"], threshold + half + 1e-6)
+    node = nodes.get(GHOSTING)
+    if node is not None:
+        set_socket(node.outputs[0], float(look.labels.ghosting))

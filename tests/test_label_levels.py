@@ -1,0 +1,255 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Label levels on the real ct_abdomen segmentation (41 structures): the liver in the focus colour,
+the vertebrae hatched at the set stroke period, a hidden label removes exactly its pixels, the label
+grids are smooth memberships three to a grid, a folder of masks, the panel's label list.
+
+The shared ``example_seg.nii.gz`` claims the scan's origin but holds the *last* 30 of its 112 slices:
+under its labels the scan reads lungs at +1 HU and vertebrae at -11 HU; 82 slices up they read -789 HU
+and bone (measured, ``_fit``). Matching in patient space then puts the liver in the pelvis, as it
+should for a file that says so; these tests use a copy with the origin put right.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import bpy
+import numpy as np
+import pytest
+import SimpleITK as sitk
+from conftest import shared
+from PIL import Image
+
+from npr_anatomy_addon import camera as camera_mod
+from npr_anatomy_addon import label_grids, props, scan_object
+from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon.errors import ScanError
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.label_maps import read_label_map
+from npr_anatomy_addon.look import Look, LookError
+from npr_anatomy_addon.pipeline import prepare_volume
+
+CT = shared("ct_abdomen", "example_ct.nii.gz")
+SEG = shared("ct_abdomen", "example_seg.nii.gz")
+NAMES = shared("ct_abdomen", "example_seg_labels.json")
+SLICES_OFF = 82
+GREEN = (0.1, 0.75, 0.2)
+
+
+def fixed_seg(folder) -> str:
+    """The shared segmentation with its origin where its anatomy is (and its names beside it)."""
+    seg = sitk.ReadImage(SEG)
+    origin = list(seg.GetOrigin())
+    origin[2] += SLICES_OFF * seg.GetSpacing()[2]     # direction z = +1: index up = superior
+    seg.SetOrigin(origin)
+    path = folder / "seg.nii.gz"
+    sitk.WriteImage(seg, str(path))
+    shutil.copy(NAMES, folder / "seg_labels.json")
+    return str(path)
+
+
+def _fit(seg_path):
+    """Median HU of the scan under the lungs and the vertebrae of a label map."""
+    ct = sitk.ReadImage(CT)
+    ids = read_label_map(seg_path, ct, CT).ids_array()
+    hu = sitk.GetArrayFromImage(ct)
+    return float(np.median(hu[np.isin(ids, [10, 11, 12, 13, 14])])), float(np.median(hu[np.isin(ids, [30, 31, 32])]))
+
+
+@pytest.fixture(scope="module")
+def abdomen(tmp_path_factory):
+    d = tmp_path_factory.mktemp("labels")
+    return prepare_volume(CT, ImportSettings(), d / "cache", labels=fixed_seg(d))
+
+
+class Stage:
+    def __init__(self, prepared, tmp_path, look, view="ANTERIOR", size=128):
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        self.scene = bpy.context.scene
+        self.obj = scan_object.create_scan_object(prepared, look=look)
+        self.scene.render.resolution_x = self.scene.render.resolution_y = size
+        camera_mod.frame_camera(self.scene, self.obj, view)
+        self.tmp, self.count = tmp_path, 0
+
+    def render(self, look, engine="CYCLES"):
+        scan_object.apply_look(self.obj, look)
+        render_mod.configure_render(self.scene, self.obj, "DRAFT", engine, look)
+        self.scene.render.film_transparent = True
+        self.count += 1
+        path = self.tmp / f"r{self.count}.png"
+        render_mod.render_to_file(self.scene, str(path))
+        return np.asarray(Image.open(path).convert("RGBA")).astype(int)
+
+
+def label_look(skin: float = 0.02, **hidden) -> Look:
+    look = Look.from_dict({"levels": [
+        {"name": "liver", "labels": "liver", "own_colour": True, "colour": list(GREEN), "opacity": 1.0,
+         "shading": "NONE", "contours": {"enabled": False}},
+        {"name": "vertebrae", "labels": "vertebrae_*", "density_from": 0.46, "shading": "HATCHING",
+         "hatching": {"spacing": 8.0, "angle": 90.0, "thresholds": [1.0]}},
+    ], "transfer_function": {"skin": {"opacity": skin}}, "labels": hidden})
+    return look
+
+
+def only(look: Look, spec: str) -> Look:
+    out = look.copy()
+    out.labels.hidden = f"all, unlabelled, -{spec}"
+    return out.validate()
+
+
+def test_the_shared_segmentation_sits_82_slices_off_and_the_fix_fits(tmp_path):
+    lungs, vertebrae = _fit(SEG)
+    assert lungs > -200 and vertebrae < 100, "as shipped: soft tissue under the lungs, no bone under the vertebrae"
+    lungs, vertebrae = _fit(fixed_seg(tmp_path))
+    assert lungs < -600 and vertebrae > 150, "put right: air in the lungs, bone in the vertebrae"
+
+
+def test_the_liver_is_drawn_in_the_focus_colour(abdomen, tmp_path):
+    look = label_look(skin=0.0).validate()   # nothing in front of it: its own colour, unmixed
+    st = Stage(abdomen, tmp_path, look)
+    px = st.render(look)
+    alone = st.render(only(look, "liver"))
+    liver = alone[..., 3] > 200
+    assert liver.sum() > 300, "the liver is in view"
+    g = px[..., 1] - np.maximum(px[..., 0], px[..., 2])
+    green = g > 40
+    assert green[liver].mean() > 0.8, f"liver pixels in the focus colour: {green[liver].mean():.2f}"
+    near = np.zeros_like(liver)
+    near[1:-1, 1:-1] = (alone[..., 3] > 0)[1:-1, 1:-1]
+    assert green[~near].mean() < 0.01, "nothing else is"
+    ys, xs = np.nonzero(liver)
+    assert xs.mean() < 64 and ys.mean() < 64, "the liver at the patient's right (image left), up in the belly"
+
+
+def test_hiding_a_label_removes_exactly_its_pixels(abdomen, tmp_path):
+    look = label_look()
+    st = Stage(abdomen, tmp_path, look)
+    shown = st.render(look)
+    gone = st.render(label_look(hidden="liver").validate())
+    alone = st.render(only(look, "liver"))
+    changed = np.abs(shown - gone).max(axis=2) > 3
+    core, reach = alone[..., 3] > 200, alone[..., 3] > 0
+    for _ in range(2):   # within two pixels: a voxel's soft edge
+        reach = reach | np.roll(reach, 1, 0) | np.roll(reach, -1, 0) | np.roll(reach, 1, 1) | np.roll(reach, -1, 1)
+    assert changed[core].mean() > 0.97, "every liver pixel changes"
+    assert changed[~reach].sum() == 0, f"{changed[~reach].sum()} pixels outside the liver changed"
+
+
+def test_the_vertebrae_are_hatched_at_the_set_period(abdomen, tmp_path):
+    look = label_look(skin=0.0).validate()
+    st = Stage(abdomen, tmp_path, look, view="POSTERIOR", size=256)
+    px = st.render(look)
+    alone = st.render(only(look, "vertebrae_*"))
+    spine = alone[..., 3] > 200
+    assert spine.sum() > 400
+    n = 32
+
+    def spectrum(lum):   # strokes at angle 90 run along image x: their period shows down the spine's columns
+        out = np.zeros(n // 2 + 1)
+        for c in cols:
+            rows = np.nonzero(spine[:, c])[0]
+            seg = lum[rows[0]:rows[0] + n, c]
+            out += np.abs(np.fft.rfft((seg - seg.mean()) * np.hanning(n)))
+        return out
+
+    cols = [c for c in range(px.shape[1]) if spine[:, c].sum() >= n]
+    hatched = spectrum(px[..., :3].mean(axis=2))
+    peak = max(range(1, n // 2 + 1), key=lambda k: hatched[k])
+    period = n / peak
+    assert len(cols) > 5 and abs(period - 8.0) <= 1.5, f"stroke period {period:.1f} px on the vertebrae, set 8"
+    phong = look.copy()
+    phong.levels[1].shading = "PHONG"
+    plain = spectrum(st.render(phong.validate())[..., :3].mean(axis=2))
+    assert hatched[peak] > 2 * plain[peak], "the period is the strokes', not the anatomy's"
+
+
+def test_label_grids_are_smooth_memberships_three_to_a_grid(abdomen, tmp_path):
+    look = label_look(hidden="stomach", ghosting=0.5).validate()
+    roles = label_grids.slots(look, abdomen.meta)
+    assert set(roles) == {("level", 0), ("level", 1), "hidden", "ghost"}
+    key, where = label_grids.layout(roles)
+    assert len({g for g, _ in where.values()}) == 2, "four slots: two vec3 grids"
+    st = Stage(abdomen, tmp_path, look)
+    names = {g.name for g in st.obj.data.grids}
+    assert {g for g, _ in where.values()} <= names and "label_ids" in names
+    assert st.obj.data.filepath.endswith(f"-L{key}.vdb"), "a derived file beside the scan's"
+    ids = read_label_map(abdomen.meta["labels"]["path"], sitk.ReadImage(CT), CT).ids_array()
+    liver = label_grids.membership(ids, roles[("level", 0)], (3.0, 3.0, 3.0))
+    inside, outside = ids == 5, ids != 5
+    assert liver[inside].mean() > 0.7 and liver[outside].mean() < 0.02
+    assert 0.05 < liver[(liver > 0) & (liver < 1)].size / max(1, inside.sum()), "a soft edge, not a step"
+    with pytest.raises(LookError, match="names no label"):
+        scan_object.apply_look(st.obj, Look.from_dict({"levels": [{"name": "heart", "labels": "heart_x"}]}))
+
+
+def test_a_label_look_on_a_scan_without_labels_says_so(tmp_path):
+    from conftest import HEAD_SMALL
+
+    prepared = prepare_volume(HEAD_SMALL, ImportSettings(), tmp_path / "cache")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    with pytest.raises(LookError, match="has no label map"):
+        scan_object.create_scan_object(prepared, look=label_look())
+    assert not bpy.data.objects and not bpy.data.volumes, "nothing left behind"
+
+
+def test_the_last_level_is_a_density_level():
+    with pytest.raises(LookError, match="the last level"):
+        Look.from_dict({"levels": [{"name": "skin", "enabled": False}, {"name": "bone", "labels": "liver"}]})
+
+
+def test_a_folder_of_masks_is_one_label_map(tmp_path):
+    seg = sitk.ReadImage(fixed_seg(tmp_path))
+    folder = tmp_path / "masks"
+    folder.mkdir()
+    for name, label in (("spleen", 1), ("liver", 5)):
+        sitk.WriteImage(sitk.Cast(seg == label, sitk.sitkUInt8), str(folder / f"{name}.nii.gz"))
+    ct = sitk.ReadImage(CT)
+    lm = read_label_map(folder, ct, CT)
+    assert lm.names == {1: "liver", 2: "spleen"}, "ids in name order, named by the files"
+    whole = read_label_map(str(tmp_path / "seg.nii.gz"), ct, CT).ids_array()
+    ids = lm.ids_array()
+    assert np.array_equal(ids == 1, whole == 5) and np.array_equal(ids == 2, whole == 1)
+    (folder / "notes.txt").write_text("not a mask")
+    assert read_label_map(folder, ct, CT).names == lm.names, "other files are not masks"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ScanError, match="holds no mask files"):
+        read_label_map(empty, ct, CT)
+
+
+def test_the_panel_label_list_hides_and_moves_labels(addon, abdomen, tmp_path):
+    from npr_anatomy_addon.ui import label_panel
+
+    look = label_look().validate()
+    st = Stage(abdomen, tmp_path, look)
+    props.store(st.obj, look)
+    bpy.context.view_layer.objects.active = st.obj
+    assert bpy.ops.npr_anatomy.label_visibility(label="liver") == {"FINISHED"}
+    assert st.obj.npr_anatomy.look.labels.hidden == "liver"
+    assert "hidden" in scan_object.with_label_grids(st.obj.data, props.read_look(st.obj), st.obj.data and
+                                                    scan_object.scan_meta(st.obj), st.obj.name)["label_layout"]
+    assert bpy.ops.npr_anatomy.label_visibility(label="liver") == {"FINISHED"}
+    assert st.obj.npr_anatomy.look.labels.hidden == ""
+    names = label_grids.label_names(scan_object.scan_meta(st.obj))
+    assert label_panel.level_of(st.obj.npr_anatomy.look.levels, names, 31) == 1
+    assert bpy.ops.npr_anatomy.label_level(label="vertebrae_L1", index=0) == {"FINISHED"}
+    levels = st.obj.npr_anatomy.look.levels
+    assert label_panel.level_of(levels, names, 31) == 0 and label_panel.level_of(levels, names, 30) == 1
+    assert "-vertebrae_L1" in levels[1].labels, "the pattern keeps the others"
+    assert not props.error(st.obj)
+
+
+def test_a_config_names_its_labels_and_keeps_them_relative(tmp_path):
+    from npr_anatomy_addon import config
+    from npr_anatomy_addon.illustration import Illustration
+
+    seg = fixed_seg(tmp_path)
+    ill = Illustration(CT, ImportSettings(), label_look().validate(), labels=seg)
+    path = config.save(ill, tmp_path / "abdomen.toml")
+    text = open(path, encoding="utf-8").read()
+    assert 'labels = "seg.nii.gz"' in text and 'labels = "vertebrae_*"' in text
+    back = config.load(path)
+    assert back.labels == seg and back.look.levels[0].labels == "liver"
+    data = json.loads(json.dumps(back.look.to_dict()))
+    assert Look.from_dict(data).levels[1].hatching.spacing == 8.0
