@@ -91,6 +91,9 @@ def _parser():
     gal.add_argument("--cache-dir", default=None)
     gal.add_argument("--filters", action="store_true",
                      help="the 3D-filter (fig. 25) and image-space effects sheet instead of the styles")
+    gal.add_argument("--labels", action="store_true",
+                     help="label levels, hidden labels, ghosting and a cutaway on the abdomen CT and its segmentation "
+                          "from --shared-data")
     gal.add_argument("--modalities", action="store_true",
                      help="the looks per kind of scan (CT head, CT abdomen, industrial CT, MRI brain), each on a "
                           "real scan of its kind from --shared-data")
@@ -289,10 +292,12 @@ def _frame_progress(done, total, path):
 
 
 def cmd_gallery(args: argparse.Namespace) -> int:
-    from .gallery import render_filter_gallery, render_gallery, render_modality_gallery
+    from .gallery import render_filter_gallery, render_gallery, render_label_gallery, render_modality_gallery
 
     _check_output(args.output)
-    if args.modalities:
+    if args.labels:
+        render_label_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
+    elif args.modalities:
         render_modality_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
     else:
         (render_filter_gallery if args.filters else render_gallery)(args.output, args.size, args.engine,

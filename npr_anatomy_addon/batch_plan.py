@@ -7,6 +7,8 @@ A plan is a TOML file::
     scans = ["scans/*.nii.gz", "ct/head.mha", "dicom/series_1"]   # files, folders, glob patterns
     looks = ["looks/bone.toml"]           # look files (default: the default look)
     views = ["ANTERIOR", "LEFT"]          # default: each look's own camera view
+    labels = "{dir}/{stem}_seg.nii.gz"    # optional: each scan's segmentation, for looks with label levels
+                                          # ({dir}: the scan's folder, {stem}: its name without extension)
     size = [256, 256]                     # optional: overrides the looks' [output] size
     quality = "DRAFT"                     # optional: overrides the looks' render quality
     engine = "CYCLES"                     # optional
@@ -18,10 +20,12 @@ A plan is a TOML file::
     scan = "other.mha"
     look = "looks/skin.toml"
     view = "SUPERIOR"
+    labels = "other_seg.nii.gz"           # a path or a {dir}/{stem} pattern
 
-or a CSV file with the columns ``scan`` and optionally ``look`` and ``view`` (one job per row; the
+or a CSV file with the columns ``scan`` and optionally ``look``, ``view`` and ``labels`` (one job per row; the
 rest from the command line). Jobs are named after what they render (``SCAN-LOOK-VIEW.png``) and carry
-a content key: a hash of the scan files' bytes and of the illustration as applied, so a rerun skips
+a content key: a hash of the scan files' bytes (and its label map's) and of the illustration as applied, so a
+rerun skips
 the images that are already there and made the same way.
 """
 
@@ -41,7 +45,8 @@ from .siblings import schema
 from .tissue_classes import MODALITIES
 
 LookError = schema.LookError
-_KEYS = {"output", "scans", "looks", "views", "size", "quality", "engine", "modality", "retries", "workers", "jobs"}
+_KEYS = {"output", "scans", "looks", "views", "labels", "size", "quality", "engine", "modality", "retries", "workers",
+         "jobs"}
 
 
 @dataclass
@@ -52,6 +57,7 @@ class Job:
     view: str            # "" for the look's own view
     output: str = ""     # absolute PNG path
     key: str = ""        # content key (scan bytes + illustration as applied)
+    labels: str = ""     # absolute path of the scan's label map (or folder of masks), "" for none
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -94,6 +100,19 @@ def _expand_scans(patterns: list, base: str, where: str) -> list:
             raise LookError(f"{where}: the pattern {pattern!r} matches no file (looked in {base})")
         out += [os.path.abspath(h) for h in hits]
     return list(dict.fromkeys(out))
+
+
+def _labels_for(pattern: object, scan: str, base: str, where: str) -> str:
+    """A scan's label map from a path or a ``{dir}``/``{stem}`` pattern ("" without one)."""
+    if not pattern:
+        return ""
+    if not isinstance(pattern, str):
+        raise LookError(f"{where}: expected a path or a pattern such as '{{dir}}/{{stem}}_seg.nii.gz', got {pattern!r}")
+    try:
+        path = pattern.format(dir=os.path.dirname(scan), stem=_stem(scan))
+    except (KeyError, IndexError, ValueError):
+        raise LookError(f"{where}: {pattern!r}: the pattern knows {{dir}} and {{stem}} only") from None
+    return os.path.abspath(os.path.join(base, path))
 
 
 def _choice(value: object, options: tuple, where: str) -> str:
@@ -167,17 +186,19 @@ def _plan(data: dict, path: str, base: str, output: str | None) -> Plan:
         plan.size = size
     looks = [os.path.abspath(os.path.join(base, p)) for p in data.get("looks", [])] or [""]
     views = [_choice(v, VIEWS, "views") for v in data.get("views", [])] or [""]
-    jobs = [Job("", s, lk, v) for s in _expand_scans(data.get("scans", []), base, "scans") for lk in looks
-            for v in views]
+    jobs = [Job("", s, lk, v, labels=_labels_for(data.get("labels"), s, base, "labels"))
+            for s in _expand_scans(data.get("scans", []), base, "scans") for lk in looks for v in views]
     for i, row in enumerate(data.get("jobs", [])):
         where = f"jobs[{i}]"
         if not isinstance(row, dict) or not row.get("scan"):
-            raise LookError(f"{where}: expected a table (or CSV row) with 'scan' (and 'look', 'view')")
-        extra = sorted(set(row) - {"scan", "look", "view"})
+            raise LookError(f"{where}: expected a table (or CSV row) with 'scan' (and 'look', 'view', 'labels')")
+        extra = sorted(set(row) - {"scan", "look", "view", "labels"})
         if extra:
-            raise LookError(f"{where}: unknown key(s) {', '.join(map(repr, extra))}; known keys: scan, look, view")
+            raise LookError(f"{where}: unknown key(s) {', '.join(map(repr, extra))}; known keys: scan, look, view, "
+                            "labels")
         look = os.path.abspath(os.path.join(base, row["look"])) if row.get("look") else ""
-        jobs += [Job("", s, look, _choice(row.get("view"), VIEWS, f"{where}.view"))
+        jobs += [Job("", s, look, _choice(row.get("view"), VIEWS, f"{where}.view"),
+                     labels=_labels_for(row.get("labels"), s, base, f"{where}.labels"))
                  for s in _expand_scans([row["scan"]], base, f"{where}.scan")]
     if not jobs:
         raise LookError("no jobs: list scans (and looks, views) or [[jobs]]")
@@ -212,7 +233,7 @@ def illustration(job: Job, overrides: dict) -> object:
         camera = dataclasses.replace(camera, view=job.view)
     output = dataclasses.replace(output, size=list(overrides.get("size") or output.size), turntable=0, exr=False)
     return Illustration(job.scan, ImportSettings(modality=overrides.get("modality") or "AUTO"), look, camera,
-                        output.validate())
+                        output.validate(), labels=job.labels)
 
 
 _digests: dict = {}    # (file, size, mtime)... -> digest: each scan is hashed once per process
@@ -246,5 +267,6 @@ def content_key(job: Job, ill: object) -> str:
 
     text = config.dumps(config.to_dict(dataclasses.replace(ill, scan=""), full=True))
     imp = json.dumps(ill.import_settings.to_dict(), sort_keys=True)
-    h = hashlib.sha256(f"{PIPELINE_VERSION}\0{scan_digest(job.scan)}\0{imp}\0{text}".encode())
+    labels = scan_digest(job.labels) if job.labels else ""
+    h = hashlib.sha256(f"{PIPELINE_VERSION}\0{scan_digest(job.scan)}\0{labels}\0{imp}\0{text}".encode())
     return h.hexdigest()[:16]

@@ -30,7 +30,7 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
 
     from . import pipeline, scan_object
 
-    key = (job.scan, json.dumps(ill.import_settings.to_dict(), sort_keys=True))
+    key = (job.scan, job.labels, json.dumps(ill.import_settings.to_dict(), sort_keys=True))
     obj = _session["obj"]
     try:
         alive = obj is not None and obj.name in bpy.data.objects
@@ -41,7 +41,8 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
     bpy.ops.wm.read_factory_settings(use_empty=True)
     _session.update(key=None, obj=None)
     scene = bpy.context.scene
-    prepared = pipeline.prepare_volume(job.scan, ill.import_settings, cache_dir, memory_limit=memory_limit)
+    prepared = pipeline.prepare_volume(job.scan, ill.import_settings, cache_dir, memory_limit=memory_limit,
+                                       labels=job.labels)
     obj = scan_object.create_scan_object(prepared, scene.collection, look=ill.look, validated=True)
     scene.render.use_persistent_data = True
     _session.update(key=key, obj=obj)

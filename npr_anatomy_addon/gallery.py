@@ -5,6 +5,8 @@
 ``python -m npr_anatomy_addon gallery --filters [--output gallery_filters.png]``: the dissertation's
 figure 25 (original, Kuwahara-, bilateral- and box-filtered skin, 3D filters at import) and the
 image-space stack (edges and abstraction in the compositor) on the same head.
+``--labels``: label levels, hidden labels, ghosting and cutaways on the shared abdomen CT and its
+41-structure segmentation.
 """
 
 from __future__ import annotations
@@ -90,19 +92,19 @@ def filter_panels() -> list[tuple[str, dict, Look]]:
 
 def _render_tiles(items: list, size: int, engine: str, quality: str, cache_dir: str | None, tmp: str,
                   log: Callable) -> list:
-    """[(caption, png)] for items [(caption, scan path, import settings, look, camera or None)], each
-    in a fresh file."""
+    """[(caption, png)] for items [(caption, scan path, import settings, look, camera or None[, label
+    map])], each in a fresh file."""
     import bpy
 
     from . import illustration, pipeline, scan_object
     from . import render as render_mod
 
     tiles = []
-    for i, (caption, scan, settings, look, camera) in enumerate(items):
+    for i, (caption, scan, settings, look, camera, *labels) in enumerate(items):
         t = time.perf_counter()
         bpy.ops.wm.read_factory_settings(use_empty=True)
         sc = bpy.context.scene
-        prepared = pipeline.prepare_volume(scan, settings, cache_dir)
+        prepared = pipeline.prepare_volume(scan, settings, cache_dir, labels=labels[0] if labels else "")
         look.render.engine, look.render.quality = engine, quality
         obj = scan_object.create_scan_object(prepared, sc.collection, look=look)
         ill = illustration.Illustration(scan, settings, look, camera or illustration.Camera())
@@ -173,6 +175,87 @@ def render_modality_gallery(output: str, size: int = 320, engine: str = "CYCLES"
         raise NprAnatomyError(f"{shared_data}: none of the scans of the modality gallery is there")
     tmp = _tile_dir(output)
     return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size, columns, tmp)
+
+
+# Label looks on the shared abdomen CT (anterior unless the camera says otherwise): (caption, look, camera).
+_ORGANS = [("liver", "liver", (0.62, 0.2, 0.16)), ("kidneys", "kidney_*", (0.45, 0.25, 0.6)),
+           ("spleen", "spleen", (0.75, 0.45, 0.2))]
+
+
+def _organs(**extra) -> dict:
+    levels = [{"name": n, "labels": spec, "own_colour": True, "colour": list(c), "opacity": 0.9, "shading": "PHONG"}
+              for n, spec, c in _ORGANS]
+    return {"levels": levels, **extra}
+
+
+_STROKES = {"thresholds": [0.95, 0.75]}   # strokes on most of a surface lit from the camera
+_SHOWN = "all, unlabelled, -liver, -kidney_*, -spleen, -vertebrae_*, -rib_*, -sacrum, -hip_*"
+LABEL_PANELS = (
+    ("Liver in focus (toon), spine hatched, skin 0.01", {
+        "levels": [{"name": "liver", "labels": "liver", "own_colour": True, "colour": [0.1, 0.7, 0.25],
+                    "opacity": 1.0, "shading": "TOON"},
+                   {"name": "spine", "labels": "vertebrae_*", "density_from": 0.46, "shading": "HATCHING",
+                    "hatching": _STROKES}],
+        "transfer_function": {"skin": {"opacity": 0.01}}}, {}),
+    ("Organs by label over the skeleton", _organs(transfer_function={"skin": {"opacity": 0.0}}), {}),
+    ("Organs, ghosting 1.0 over 40 mm, skin 0.03", _organs(transfer_function={"skin": {"opacity": 0.03}},
+                                                           labels={"ghosting": 1.0, "ghost_radius": 40.0}), {}),
+    ("Organs and bones only: the rest hidden", _organs(labels={"hidden": _SHOWN}), {"azimuth": -35.0}),
+    ("Cutaway: the front cut, the liver whole", {
+        "levels": [{"name": "liver", "labels": "liver", "own_colour": True, "colour": [0.62, 0.2, 0.16],
+                    "opacity": 0.9, "shading": "PHONG"}],
+        "transfer_function": {"skin": {"opacity": 0.04}},
+        "cutaway": {"enabled": True, "direction": "ANTERIOR", "position": [0.0, -40.0, 0.0]}}, {"azimuth": 30.0}),
+    ("Spine and ribs from behind, hatched", {
+        "levels": [{"name": "spine", "labels": "vertebrae_* | rib_* | sacrum", "density_from": 0.46,
+                    "shading": "HATCHING", "hatching": _STROKES}],
+        "transfer_function": {"skin": {"opacity": 0.0}}}, {"view": "POSTERIOR"}),
+)
+
+# The shared segmentation claims the scan's origin but holds its last 30 of 112 slices (under its labels
+# the scan reads +1 HU in the lungs and no bone in the vertebrae; 82 slices up, -789 HU and bone): the
+# gallery draws it where its anatomy is, from a copy with the origin put right (README: Label levels).
+ABDOMEN_SEG_SLICES_OFF = 82
+
+
+def abdomen_segmentation(shared_data: str, folder: str) -> str:
+    """The shared abdomen segmentation with its origin put right, and its names beside it, in ``folder``."""
+    import shutil
+
+    from .scan_formats import itk
+
+    sitk = itk()
+    src = os.path.join(shared_data, "ct_abdomen", "example_seg.nii.gz")
+    seg = sitk.ReadImage(src)
+    origin = list(seg.GetOrigin())
+    origin[2] += ABDOMEN_SEG_SLICES_OFF * seg.GetSpacing()[2]     # direction z = +1: index up = superior
+    seg.SetOrigin(origin)
+    out = os.path.join(folder, "example_seg.nii.gz")
+    sitk.WriteImage(seg, out)
+    shutil.copy(os.path.join(shared_data, "ct_abdomen", "example_seg_labels.json"),
+                os.path.join(folder, "example_seg_labels.json"))
+    return out
+
+
+def render_label_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
+                         shared_data: str = "", cache_dir: str | None = None, columns: int = 3,
+                         log: Callable = print) -> str:
+    """Label levels, hidden labels, ghosting and a cutaway on the shared abdomen CT and its segmentation."""
+    from .errors import NprAnatomyError
+    from .illustration import Camera
+    from .import_settings import ImportSettings
+
+    scan = os.path.join(shared_data, "ct_abdomen", "example_ct.nii.gz")
+    if not os.path.exists(scan):
+        raise NprAnatomyError(f"{shared_data}: the abdomen CT of the label gallery is not there (ct_abdomen/)")
+    tmp = _tile_dir(output)
+    seg = abdomen_segmentation(shared_data, tmp)
+    items = [(caption, scan, ImportSettings(), Look.from_dict(look), Camera.from_dict(cam), seg)
+             for caption, look, cam in LABEL_PANELS]
+    tiles = _render_tiles(items, size, engine, quality, cache_dir, tmp, log)
+    for name in ("example_seg.nii.gz", "example_seg_labels.json"):
+        os.remove(os.path.join(tmp, name))
+    return _contact_sheet(tiles, output, size, columns, tmp)
 
 
 def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",

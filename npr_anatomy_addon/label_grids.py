@@ -10,7 +10,8 @@ what a look needs is derived from them:
 - each label level's labels: a membership, the label set's mask smoothed with a Gaussian of about a
   voxel (so level boundaries are smooth surfaces, not voxel stair-steps; 0.5 is the boundary);
 - the hidden labels (``Look.labels.hidden``): the same, and the material makes those voxels clear;
-- ghosting: the focus labels blurred over ``ghost_radius`` mm (how near a sample is to the focus).
+- ghosting: how near a sample is to the focus labels: 1 up to ``ghost_radius`` mm from them, fading to 0
+  at 1.5 radii (a distance map, SimpleITK).
 
 These "slots" go three to a vec3 grid (``labels_<key>_<n>``), so a look with two label levels and
 hidden labels reads one grid more than a density look. The grids live in a derived .vdb beside the
@@ -34,6 +35,7 @@ from .siblings import schema
 
 LookError = schema.LookError
 IDS_GRID = "label_ids"
+VERSION = 2                 # of how the fields are computed: part of the derived files' names
 MEMBER_SIGMA = 0.8          # voxels: the membership's smoothing (a smooth surface, no stair-steps)
 EPS = 1e-3                  # memberships below this are inactive voxels (the grids stay sparse)
 PAD = 2                     # voxels the label grids reach beyond the scan (see with_label_grids)
@@ -43,7 +45,7 @@ PAD = 2                     # voxels the label grids reach beyond the scan (see 
 class Slot:
     kind: str               # "member" (a level's labels, hidden labels) or "ghost" (near the focus)
     ids: tuple              # the label ids (0 = unlabelled)
-    sigma_mm: float = 0.0   # ghost: the blur's radius, in mm
+    sigma_mm: float = 0.0   # ghost: the radius, in mm
 
 
 def label_names(meta: dict) -> dict:
@@ -95,7 +97,8 @@ def slots(look: Any, meta: dict, scan: str = "") -> dict:
 def layout(roles: dict) -> tuple[str, dict]:
     """(key, role -> (grid name, channel)): the distinct slots in a fixed order, three per grid."""
     distinct = sorted(set(roles.values()), key=lambda s: (s.kind, s.ids, s.sigma_mm))
-    key = hashlib.sha1(json.dumps([[s.kind, s.ids, s.sigma_mm] for s in distinct]).encode()).hexdigest()[:10]
+    text = json.dumps([VERSION] + [[s.kind, s.ids, s.sigma_mm] for s in distinct])
+    key = hashlib.sha1(text.encode()).hexdigest()[:10]
     index = {s: k for k, s in enumerate(distinct)}
     return key, {role: (f"labels_{key}_{index[s] // 3}", index[s] % 3) for role, s in roles.items()}
 
@@ -122,26 +125,27 @@ def membership(ids: np.ndarray, slot: Slot, spacing: tuple) -> np.ndarray:
     out = np.zeros(ids.shape, np.float32)
     if not mask.any():
         return out
-    if slot.kind == "member":
-        sigma = [MEMBER_SIGMA * s for s in spacing]
-        margin = 3
+    if slot.kind == "ghost":
+        reach = 1.5 * slot.sigma_mm
+        margin = [int(np.ceil(reach / s)) + 1 for s in spacing[::-1]]
     else:
-        sigma = [slot.sigma_mm] * 3
-        margin = [int(np.ceil(3 * slot.sigma_mm / s)) for s in spacing[::-1]]
-    # smooth only the mask's bounding box (plus the blur's reach): the cost follows the structure
+        margin = [3, 3, 3]
+    # only the mask's bounding box (plus the field's reach): the cost follows the structure
     idx = [np.nonzero(mask.any(axis=ax))[0] for ax in ((1, 2), (0, 2), (0, 1))]
-    m = [margin] * 3 if isinstance(margin, int) else margin
-    box = tuple(slice(max(0, a[0] - d), min(n, a[-1] + d + 1)) for a, d, n in zip(idx, m, ids.shape))
+    box = tuple(slice(max(0, a[0] - d), min(n, a[-1] + d + 1)) for a, d, n in zip(idx, margin, ids.shape))
     # padded with the edge values: a label that reaches the scan's edge stays whole up to it
-    pad = [(max(0, d - (b.start - 0)), max(0, d - (n - b.stop))) for b, d, n in zip(box, m, ids.shape)]
-    img = sitk.GetImageFromArray(np.pad(mask[box].astype(np.float32), pad, mode="edge"))
+    pad = [(max(0, d - b.start), max(0, d - (n - b.stop))) for b, d, n in zip(box, margin, ids.shape)]
+    img = sitk.GetImageFromArray(np.pad(mask[box].astype(np.uint8), pad, mode="edge"))
     img.SetSpacing(tuple(float(s) for s in spacing))
-    smooth = sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(img, sigma))
-    smooth = smooth[tuple(slice(a, smooth.shape[k] - b) for k, (a, b) in enumerate(pad))]
-    if slot.kind == "ghost":   # 1 in the focus and at its surface, fading to 0 over about the radius
-        smooth = np.minimum(1.0, 2.0 * smooth)
-    smooth[smooth < EPS] = 0.0
-    out[box] = np.clip(smooth, 0.0, 1.0)
+    if slot.kind == "ghost":   # 1 in the focus and up to the radius, fading to 0 at 1.5 radii
+        dist = sitk.SignedMaurerDistanceMap(img, insideIsPositive=False, squaredDistance=False, useImageSpacing=True)
+        field = np.clip((reach - sitk.GetArrayFromImage(dist)) / (reach - slot.sigma_mm), 0.0, 1.0)
+    else:
+        field = sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(sitk.Cast(img, sitk.sitkFloat32),
+                                                                        [MEMBER_SIGMA * s for s in spacing]))
+    field = field[tuple(slice(a, field.shape[k] - b) for k, (a, b) in enumerate(pad))]
+    field[field < EPS] = 0.0
+    out[box] = np.clip(field, 0.0, 1.0)
     return out
 
 

@@ -193,7 +193,8 @@ class LabelSettings(Settings):
     hidden: str = text("", "Labels not drawn at all (names, ids or patterns, | separated): their voxels are clear")
     ghosting: float = num(0.0, 0.0, 1.0, "Fade the context levels near the focus (a label level first), so the focus "
                           "shows through its surroundings: 0 off, 1 clear at the focus")
-    ghost_radius: float = num(15.0, 1.0, 200.0, "How far from the focus the ghosting reaches, in mm",
+    ghost_radius: float = num(15.0, 1.0, 200.0, "How far from the focus the context is faded fully, in mm (it "
+                              "fades back in over half as far again)",
                               soft=(3.0, 60.0))
 
 

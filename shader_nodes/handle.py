@@ -97,7 +97,8 @@ class NprMaterial:
         return self.nodes[level_name(i)]
 
     def weight(self, i: int) -> Any:
-        """The smoothstep node of level ``i``'s threshold (None for the last level)."""
+        """The node whose first output is level ``i``'s weight (None for the last level): the smoothstep of
+        its threshold, or for a label level its membership times its density gate."""
         return self.nodes.get(weight_name(i))
 
     def emissions(self) -> list:

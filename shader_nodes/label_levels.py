@@ -25,6 +25,11 @@ GHOSTING = "NPR Ghosting"
 MEMBER_LO, MEMBER_HI = 0.3, 0.7
 
 
+def gate_name(i: int) -> str:
+    """A label level's density gate (the level's weight node, ``weight_name(i)``, multiplies it in)."""
+    return f"NPR Level Gate {i}"
+
+
 def opacity_name(i: int) -> str:
     return f"NPR Level Opacity {i}"
 
@@ -58,18 +63,20 @@ class Channels:
 
 
 def weights(b: TreeBuilder, look: Any, meta: dict, raw: Any, chan: Channels) -> list:
-    """Each level's weight but the last's: a density smoothstep (named ``weight_name(i)``, whose range
-    ``apply`` sets), times the label membership for label levels."""
+    """Each level's weight but the last's, from the node named ``weight_name(i)`` (what the EXR's level
+    layers read): a density smoothstep (whose range ``apply`` sets), or for label levels the label
+    membership times a density gate (``gate_name(i)``)."""
     from .handle import weight_name
 
     lay = (meta.get("label_layout") or {}).get("levels", {})
     out = []
     for i, lv in enumerate(look.levels[:-1]):
-        w = b.smoothstep(raw, 0.0, 1.0, name=weight_name(i))
         if lv.labels and str(i) in lay:
+            gate = b.smoothstep(raw, 0.0, 1.0, name=gate_name(i))
             member = b.smoothstep(chan(lay[str(i)]), MEMBER_LO, MEMBER_HI)
-            w = b.math("MULTIPLY", w, member)
-        out.append(w)
+            out.append(b.math("MULTIPLY", gate, member, name=weight_name(i)))
+        else:
+            out.append(b.smoothstep(raw, 0.0, 1.0, name=weight_name(i)))
     return out
 
 
@@ -115,7 +122,7 @@ def apply(tree: Any, look: Any) -> None:
         node = nodes.get(opacity_name(i))
         if node is not None:
             set_socket(node.outputs[0], float(lv.opacity))
-        w = nodes.get(weight_name(i))
+        w = nodes.get(gate_name(i) if lv.labels else weight_name(i))
         if w is None:
             continue
         threshold = lv.density_from if lv.labels else lv.min_density

@@ -105,6 +105,12 @@ class Layout:
             self.calls.append(("no tooltip", "operator", idname))
         return props
 
+    def operator_menu_enum(self, idname, property, **kw):
+        props = self.operator(idname, **kw)
+        if property not in props._props:
+            raise LayoutError(f"operator_menu_enum: {idname} has no property {property!r}")
+        return props
+
     def menu(self, idname, **kw):
         if not hasattr(bpy.types, idname):
             raise LayoutError(f"menu {idname} is not registered")

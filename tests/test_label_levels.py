@@ -5,8 +5,8 @@ grids are smooth memberships three to a grid, a folder of masks, the panel's lab
 
 The shared ``example_seg.nii.gz`` claims the scan's origin but holds the *last* 30 of its 112 slices:
 under its labels the scan reads lungs at +1 HU and vertebrae at -11 HU; 82 slices up they read -789 HU
-and bone (measured, ``_fit``). Matching in patient space then puts the liver in the pelvis, as it
-should for a file that says so; these tests use a copy with the origin put right.
+and bone (measured, ``_fit``). Matching in patient space then puts the liver in the pelvis, as it should
+for a file that says so; these tests use a copy with the origin put right (``gallery.abdomen_segmentation``).
 """
 
 from __future__ import annotations
@@ -18,13 +18,14 @@ import bpy
 import numpy as np
 import pytest
 import SimpleITK as sitk
-from conftest import shared
+from conftest import SHARED_DATA, shared
 from PIL import Image
 
 from npr_anatomy_addon import camera as camera_mod
 from npr_anatomy_addon import label_grids, props, scan_object
 from npr_anatomy_addon import render as render_mod
 from npr_anatomy_addon.errors import ScanError
+from npr_anatomy_addon.gallery import ABDOMEN_SEG_SLICES_OFF, abdomen_segmentation
 from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.label_maps import read_label_map
 from npr_anatomy_addon.look import Look, LookError
@@ -33,20 +34,12 @@ from npr_anatomy_addon.pipeline import prepare_volume
 CT = shared("ct_abdomen", "example_ct.nii.gz")
 SEG = shared("ct_abdomen", "example_seg.nii.gz")
 NAMES = shared("ct_abdomen", "example_seg_labels.json")
-SLICES_OFF = 82
 GREEN = (0.1, 0.75, 0.2)
 
 
 def fixed_seg(folder) -> str:
     """The shared segmentation with its origin where its anatomy is (and its names beside it)."""
-    seg = sitk.ReadImage(SEG)
-    origin = list(seg.GetOrigin())
-    origin[2] += SLICES_OFF * seg.GetSpacing()[2]     # direction z = +1: index up = superior
-    seg.SetOrigin(origin)
-    path = folder / "seg.nii.gz"
-    sitk.WriteImage(seg, str(path))
-    shutil.copy(NAMES, folder / "seg_labels.json")
-    return str(path)
+    return abdomen_segmentation(SHARED_DATA, str(folder))
 
 
 def _fit(seg_path):
@@ -99,6 +92,7 @@ def only(look: Look, spec: str) -> Look:
 
 
 def test_the_shared_segmentation_sits_82_slices_off_and_the_fix_fits(tmp_path):
+    assert ABDOMEN_SEG_SLICES_OFF == 82
     lungs, vertebrae = _fit(SEG)
     assert lungs > -200 and vertebrae < 100, "as shipped: soft tissue under the lungs, no bone under the vertebrae"
     lungs, vertebrae = _fit(fixed_seg(tmp_path))
@@ -164,6 +158,22 @@ def test_the_vertebrae_are_hatched_at_the_set_period(abdomen, tmp_path):
     assert hatched[peak] > 2 * plain[peak], "the period is the strokes', not the anatomy's"
 
 
+def test_ghosting_clears_the_context_in_front_of_the_focus(abdomen, tmp_path):
+    from npr_anatomy_addon.gallery import _organs
+
+    plain = Look.from_dict(_organs(transfer_function={"skin": {"opacity": 0.03}})).validate()
+    ghosted = Look.from_dict(_organs(transfer_function={"skin": {"opacity": 0.03}},
+                                     labels={"ghosting": 1.0, "ghost_radius": 40.0})).validate()
+    st = Stage(abdomen, tmp_path, plain)
+    a, b = st.render(plain), st.render(ghosted)
+    liver = st.render(only(plain, "liver"))[..., 3] > 200
+    far = ~st.render(only(ghosted, "liver"))[..., 3].astype(bool)
+    red = lambda px: (px[..., 0] - px[..., 1]).astype(float)   # noqa: E731
+    assert red(b)[liver].mean() > red(a)[liver].mean() + 15, "the liver shows through its cleared surroundings"
+    assert np.abs(b - a)[far & (np.abs(np.indices(far.shape)[0] - 100) < 10)].mean() < 2, \
+        "the context far from the focus is as it was"
+
+
 def test_label_grids_are_smooth_memberships_three_to_a_grid(abdomen, tmp_path):
     look = label_look(hidden="stomach", ghosting=0.5).validate()
     roles = label_grids.slots(look, abdomen.meta)
@@ -199,7 +209,8 @@ def test_the_last_level_is_a_density_level():
 
 
 def test_a_folder_of_masks_is_one_label_map(tmp_path):
-    seg = sitk.ReadImage(fixed_seg(tmp_path))
+    seg_path = fixed_seg(tmp_path)
+    seg = sitk.ReadImage(seg_path)
     folder = tmp_path / "masks"
     folder.mkdir()
     for name, label in (("spleen", 1), ("liver", 5)):
@@ -207,7 +218,7 @@ def test_a_folder_of_masks_is_one_label_map(tmp_path):
     ct = sitk.ReadImage(CT)
     lm = read_label_map(folder, ct, CT)
     assert lm.names == {1: "liver", 2: "spleen"}, "ids in name order, named by the files"
-    whole = read_label_map(str(tmp_path / "seg.nii.gz"), ct, CT).ids_array()
+    whole = read_label_map(seg_path, ct, CT).ids_array()
     ids = lm.ids_array()
     assert np.array_equal(ids == 1, whole == 5) and np.array_equal(ids == 2, whole == 1)
     (folder / "notes.txt").write_text("not a mask")
@@ -238,6 +249,17 @@ def test_the_panel_label_list_hides_and_moves_labels(addon, abdomen, tmp_path):
     assert label_panel.level_of(levels, names, 31) == 0 and label_panel.level_of(levels, names, 30) == 1
     assert "-vertebrae_L1" in levels[1].labels, "the pattern keeps the others"
     assert not props.error(st.obj)
+    import layout_check
+
+    from npr_anatomy_addon.ui import panels
+
+    lay = layout_check.draw(label_panel.NPR_ANATOMY_PT_labels, bpy.context)
+    assert {"hidden", "ghosting", "colour"} <= lay.props_drawn() and not lay.untold()
+    assert {"liver", "spleen", "vertebrae_L1"} <= set(lay.texts()), "every label is listed"
+    assert "liver: none" in lay.texts(), "with its level and that level's style"
+    st.obj.npr_anatomy.active_level = 0
+    drawn = layout_check.draw(panels.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
+    assert {"labels", "own_colour", "colour", "opacity"} <= drawn and "min_density" not in drawn
 
 
 def test_a_config_names_its_labels_and_keeps_them_relative(tmp_path):
@@ -248,8 +270,75 @@ def test_a_config_names_its_labels_and_keeps_them_relative(tmp_path):
     ill = Illustration(CT, ImportSettings(), label_look().validate(), labels=seg)
     path = config.save(ill, tmp_path / "abdomen.toml")
     text = open(path, encoding="utf-8").read()
-    assert 'labels = "seg.nii.gz"' in text and 'labels = "vertebrae_*"' in text
+    assert 'labels = "example_seg.nii.gz"' in text and 'labels = "vertebrae_*"' in text
     back = config.load(path)
     assert back.labels == seg and back.look.levels[0].labels == "liver"
     data = json.loads(json.dumps(back.look.to_dict()))
     assert Look.from_dict(data).levels[1].hatching.spacing == 8.0
+
+
+def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(tmp_path, capsys):
+    """``render --scan CT --labels SEG`` in EEVEE (headless): the liver in the focus colour, and the EXR
+    has a layer per level whose liver layer holds the liver."""
+    from npr_anatomy_addon import config, outputs
+    from npr_anatomy_addon.__main__ import main
+    from npr_anatomy_addon.illustration import Illustration
+
+    look_file = tmp_path / "look.toml"
+    config.save(Illustration("", ImportSettings(), label_look(skin=0.0).validate()), look_file)
+    out = tmp_path / "abdomen.png"
+    args = ["render", str(look_file), "--scan", CT, "--labels", fixed_seg(tmp_path), "--size", "96x96", "--quality",
+            "DRAFT", "--engine", "EEVEE", "--exr", "--output", str(out), "--cache-dir", str(tmp_path / "c")]
+    assert main(args) == 0, capsys.readouterr().err
+    px = np.asarray(Image.open(out).convert("RGBA")).astype(int)
+    green = (px[..., 1] - np.maximum(px[..., 0], px[..., 2])) > 40
+    layers, _ = outputs.read_multilayer_exr(str(tmp_path / "abdomen.exr"))
+    assert {"level_liver", "level_vertebrae", "level_bone", "level_skin"} <= set(layers)
+    liver = layers["level_liver"][..., 3] > 0.5
+    assert liver.sum() > 50 and green[liver].mean() > 0.7, "EEVEE draws the liver in its colour, where its layer is"
+    near = layers["level_liver"][..., 3] >= 0.02
+    near = near | np.roll(near, 1, 0) | np.roll(near, -1, 0) | np.roll(near, 1, 1) | np.roll(near, -1, 1)
+    stray = green & ~near   # within a pixel: EEVEE's froxels blur edges differently in the two renders
+    assert stray.sum() <= 0.02 * green.sum(), f"and nowhere else ({stray.sum()} of {green.sum()} green pixels)"
+    assert main(args[:4] + ["--labels", "a", "--labels", "b"] + args[6:]) == 1
+    assert "each --labels belongs to the --scan" in capsys.readouterr().err
+
+
+def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
+    """``labels = "{dir}/../segs/{stem}_seg.nii.gz"`` finds each scan's label map; the content key covers it, so an
+    edited segmentation renders again; a worker renders the label look."""
+    from npr_anatomy_addon import batch_plan, batch_worker, config
+    from npr_anatomy_addon.illustration import Illustration
+
+    scans = tmp_path / "scans"
+    scans.mkdir()
+    shutil.copy(CT, scans / "abdomen.nii.gz")
+    segs = tmp_path / "segs"
+    segs.mkdir()
+    shutil.copy(fixed_seg(tmp_path), segs / "abdomen_seg.nii.gz")
+    shutil.copy(NAMES, segs / "abdomen_seg_labels.json")
+    look_file = tmp_path / "liver.toml"
+    look = label_look(skin=0.0).validate()
+    config.save(Illustration("", ImportSettings(), look), look_file)
+    plan_file = tmp_path / "plan.toml"
+    plan_file.write_text("\n".join([
+        'scans = ["scans/*.nii.gz"]', 'looks = ["liver.toml"]', 'labels = "{dir}/../segs/{stem}_seg.nii.gz"',
+        "size = [64, 64]", 'quality = "DRAFT"', "[[jobs]]", 'scan = "scans/abdomen.nii.gz"',
+        'labels = "nowhere/{stem}.nii.gz"', 'view = "LEFT"']) + "\n")
+    plan = batch_plan.load(str(plan_file))
+    assert [j.labels for j in plan.jobs] == [str(segs / "abdomen_seg.nii.gz"),
+                                             str(tmp_path / "nowhere/abdomen.nii.gz")]
+    job = plan.jobs[0]
+    ill = batch_plan.illustration(job, plan.overrides())
+    key = batch_plan.content_key(job, ill)
+    seg_img = sitk.ReadImage(str(segs / "abdomen_seg.nii.gz"))
+    seg_img[0, 0, 0] = 7                                # an edited segmentation
+    sitk.WriteImage(seg_img, str(segs / "abdomen_seg.nii.gz"))
+    batch_plan._digests.clear()
+    assert batch_plan.content_key(job, ill) != key, "the label map's bytes are in the key"
+    result = batch_worker.render_job(job, plan.overrides(), str(tmp_path / "cache"))
+    assert result["status"] == "done", result["error"]
+    failed = batch_worker.render_job(plan.jobs[1], plan.overrides(), str(tmp_path / "cache"))
+    assert failed["status"] == "failed" and "nowhere" in failed["error"]
+    with pytest.raises(LookError, match="knows {dir} and {stem} only"):
+        batch_plan._labels_for("{scan}_seg.nii.gz", str(scans / "abdomen.nii.gz"), str(tmp_path), "labels")
