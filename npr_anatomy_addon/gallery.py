@@ -188,7 +188,8 @@ def _organs(**extra) -> dict:
     return {"levels": levels, **extra}
 
 
-_STROKES = {"thresholds": [0.95, 0.75]}   # strokes on most of a surface lit from the camera
+# bold strokes on most of a surface lit from the camera (legible at a gallery tile's size)
+_STROKES = {"thresholds": [0.97, 0.75], "spacing": 4.0, "width": 0.5, "strength": 1.0}
 _SHOWN = "all, unlabelled, -liver, -kidney_*, -spleen, -vertebrae_*, -rib_*, -sacrum, -hip_*"
 LABEL_PANELS = (
     ("Liver in focus (toon), spine hatched, skin 0.01", {
@@ -206,10 +207,11 @@ LABEL_PANELS = (
                     "opacity": 0.9, "shading": "PHONG"}],
         "transfer_function": {"skin": {"opacity": 0.04}},
         "cutaway": {"enabled": True, "direction": "ANTERIOR", "position": [0.0, -40.0, 0.0]}}, {"azimuth": 30.0}),
-    ("Spine and ribs from behind, hatched", {
-        "levels": [{"name": "spine", "labels": "vertebrae_* | rib_* | sacrum", "density_from": 0.46,
+    ("Vertebrae and ribs from behind, hatched", {
+        "levels": [{"name": "spine", "labels": "vertebrae_* | rib_*", "density_from": 0.46,
                     "shading": "HATCHING", "hatching": _STROKES}],
-        "transfer_function": {"skin": {"opacity": 0.0}}}, {"view": "POSTERIOR"}),
+        "transfer_function": {"skin": {"opacity": 0.0}},
+        "labels": {"hidden": "all, unlabelled, -vertebrae_*, -rib_*"}}, {"view": "POSTERIOR", "elevation": 20.0}),
 )
 
 # The shared segmentation claims the scan's origin but holds its last 30 of 112 slices (under its labels

@@ -173,8 +173,8 @@ def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None) -
 
 def illustration_note(ill: Any) -> str:
     """The config text an image records: how it was made (the config as applied, with its scan, every
-    setting written out, so it does not depend on this version's defaults). The scan and image paths
-    are file names only unless ``output.record_scan_path``: a shared image does not reveal folders."""
+    setting written out, so it does not depend on this version's defaults). The scan, label map and image
+    paths are file names only unless ``output.record_scan_path``: a shared image does not reveal folders."""
     import copy
 
     from . import config, image_refs
@@ -182,6 +182,7 @@ def illustration_note(ill: Any) -> str:
     if not ill.output.record_scan_path:
         ill = copy.deepcopy(ill)
         ill.scan = os.path.basename(ill.scan.rstrip("/\\"))
+        ill.labels = os.path.basename(ill.labels.rstrip("/\\"))
         image_refs.names_only(ill.look)
     return config.dumps(config.to_dict(ill, full=True))
 

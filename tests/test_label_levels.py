@@ -300,6 +300,10 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
     near = near | np.roll(near, 1, 0) | np.roll(near, -1, 0) | np.roll(near, 1, 1) | np.roll(near, -1, 1)
     stray = green & ~near   # within a pixel: EEVEE's froxels blur edges differently in the two renders
     assert stray.sum() <= 0.02 * green.sum(), f"and nowhere else ({stray.sum()} of {green.sum()} green pixels)"
+    from npr_anatomy_addon.pngmeta import CONFIG_KEY, read_text
+
+    note = read_text(str(out))[CONFIG_KEY]
+    assert 'labels = "example_seg.nii.gz"' in note and str(tmp_path) not in note, "file names, no folders"
     assert main(args[:4] + ["--labels", "a", "--labels", "b"] + args[6:]) == 1
     assert "each --labels belongs to the --scan" in capsys.readouterr().err
 
@@ -342,3 +346,21 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
     assert failed["status"] == "failed" and "nowhere" in failed["error"]
     with pytest.raises(LookError, match="knows {dir} and {stem} only"):
         batch_plan._labels_for("{scan}_seg.nii.gz", str(scans / "abdomen.nii.gz"), str(tmp_path), "labels")
+
+
+def test_the_import_dialog_takes_a_label_map_and_re_imports_keep_it(addon, cache_dir, monkeypatch, tmp_path):
+    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    seg = fixed_seg(tmp_path)
+    assert bpy.ops.npr_anatomy.import_scan(filepath=CT, label_map=seg) == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert label_grids.label_names(scan_object.scan_meta(obj))[5] == "liver"
+    assert bpy.ops.npr_anatomy.reimport_scan("EXEC_DEFAULT", smoothing=2.0) == {"FINISHED"}
+    obj = bpy.context.active_object
+    meta = scan_object.scan_meta(obj)
+    assert meta["settings"]["smoothing"] == 2.0 and meta["labels"]["path"] == seg, "the label map stays"
+    obj.npr_anatomy.look.levels[0].labels = "liver"     # the panel makes the bone level a label level
+    assert not props.error(obj) and any(g.name.startswith("labels_") for g in obj.data.grids)
+    before = len(bpy.data.objects)
+    with pytest.raises(RuntimeError, match="none.nii.gz: file not found"):
+        bpy.ops.npr_anatomy.import_scan(filepath=CT, label_map=str(tmp_path / "none.nii.gz"))
+    assert len(bpy.data.objects) == before, "nothing added"

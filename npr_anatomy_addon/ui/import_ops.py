@@ -47,6 +47,13 @@ def _series_items(self, context):
     return _series_cache[folder]
 
 
+def _label_map_prop(extra: str = "") -> object:
+    return StringProperty(name="Label map", subtype="FILE_PATH", options={"SKIP_SAVE"},
+                          description="The scan's segmentation, for label levels: a label map (NIfTI, NRRD, "
+                                      "MetaImage; names from the JSON beside it or a .seg.nrrd header) or a "
+                                      "folder of masks, one structure per file" + extra)
+
+
 class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Operator, ImportHelper):
     """Import a CT/MRI scan (MetaImage, NRRD, NIfTI, DICOM folder) as a volume for NPR rendering"""
 
@@ -65,10 +72,7 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
                          description="Which series to import when the folder holds several")
     series_id: StringProperty(name="Series ID", description="DICOM series to import (scripts); empty: the "
                               "one chosen above, or the largest", options={"SKIP_SAVE"})
-    label_map: StringProperty(name="Label map", subtype="FILE_PATH", options={"SKIP_SAVE"},
-                              description="The scan's segmentation, for label levels: a label map (NIfTI, NRRD, "
-                                          "MetaImage; names from the JSON beside it or a .seg.nrrd header) or a "
-                                          "folder of masks, one structure per file")
+    label_map: _label_map_prop()
 
     def dicom_folder(self) -> str:
         return _dicom_folder_of(self)
@@ -147,17 +151,22 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
     bl_label = "Re-import with Other Settings"
     bl_options = {"REGISTER", "UNDO"}
 
+    label_map: _label_map_prop("; empty: the one it was imported with")
+
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
         obj = context.active_object
         return obj is not None and bool(scan_object.scan_meta(obj).get("source"))
 
     def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
-        self.set_import_settings(scan_object.scan_info(context.active_object).settings)
+        info = scan_object.scan_info(context.active_object)
+        self.set_import_settings(info.settings)
+        self.label_map = pipeline.label_sources(info.meta).get("labels", "")
         self.setup_scene = False
         return context.window_manager.invoke_props_dialog(self, confirm_text="Re-import")
 
     def draw(self, context: bpy.types.Context) -> None:
+        self.layout.prop(self, "label_map")
         self.draw_settings(self.layout)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
@@ -169,7 +178,10 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
         except NprAnatomyError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        return self.start(context, [meta["source"]], settings, pipeline.label_sources(meta))
+        labels = pipeline.label_sources(meta)
+        if self.label_map and bpy.path.abspath(self.label_map) != labels.get("labels", ""):   # another one
+            labels = {"labels": bpy.path.abspath(self.label_map)}
+        return self.start(context, [meta["source"]], settings, labels)
 
 
 
