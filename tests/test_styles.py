@@ -226,6 +226,36 @@ def test_saturation_variation_divides_context_saturation(phantom, tmp_path):
     assert np.abs(plain[bone].astype(int) - faded[bone].astype(int)).max() <= 4, "focus level untouched"
 
 
+def test_depth_cueing_moves_the_far_sphere_towards_the_cue_colour(phantom, tmp_path):
+    """Both spheres in one flat level, seen obliquely so one is nearer: with depth cueing towards black the
+    far sphere's colour moves towards black much more than the near one's; the warm/cool shift makes the
+    near sphere warmer (more red than blue) and the far one cooler, relative to the plain render."""
+    st = Stage(phantom, tmp_path)
+    camera_mod.frame_camera(st.scene, st.obj, "ANTERIOR", azimuth=30.0)
+    bpy.context.view_layer.update()
+    cam = st.camera.matrix_world.translation
+    near, far = sorted((BONE_CENTRE, SOFT_CENTRE), key=lambda c: (st.world(c) - cam).length)
+
+    def look(**cue):   # both spheres in the bone level, one flat colour and opacity
+        lk = base_look(no_skin=True, min_density=0.3, own_colour=True, colour=(0.6, 0.6, 0.6), opacity=1.0)
+        for k, v in cue.items():
+            setattr(lk.levels[0].depth_cue, k, v)
+        return lk.validate()
+
+    def mean(px, centre):
+        col, row, rad = st.disc(centre)
+        return srgb_to_linear(px[int(row) - 3:int(row) + 4, int(col) - 3:int(col) + 4, :3]).reshape(-1, 3).mean(0)
+
+    plain = st.render(look())
+    cued = st.render(look(cue=True, cue_color=(0.0, 0.0, 0.0), cue_strength=1.0))
+    kept = {c: mean(cued, c).sum() / mean(plain, c).sum() for c in (near, far)}
+    assert kept[far] < kept[near] - 0.2, f"far kept {kept[far]:.2f} of its colour, near {kept[near]:.2f}"
+    shifted = st.render(look(shift=True, warm=(1.0, 0.3, 0.1), cool=(0.1, 0.3, 1.0), shift_strength=1.0))
+    warmth = {c: (mean(shifted, c)[0] / mean(shifted, c)[2]) / (mean(plain, c)[0] / mean(plain, c)[2])
+              for c in (near, far)}
+    assert warmth[near] > 1.2 * warmth[far], warmth
+
+
 def test_levels_have_independent_style_stacks(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
     look = base_look()

@@ -48,7 +48,10 @@ def test_known_socket_values():
     assert [vals[f"Hatch Threshold {i}"] for i in range(1, 5)] == [0.6, 0.3, -1.0, -1.0]
     assert vals["Ink"] == hatch.params().color and "Hatch Strength" in vals
     assert STYLES["PHONG"].values(STYLES["PHONG"].params())["Diffuse"] == 0.75
-    contours, saturation = PARTS
+    contours, saturation, depth = PARTS
+    cue = depth.socket_values(depth.params(cue=True, cue_strength=0.4))
+    assert cue["Depth Cue Strength"] == 0.4 and cue["Depth Shift Strength"] == 0.0, "a switch that is off: 0"
+    assert {"Depth Cue Color", "Depth Warm", "Depth Cool"} <= set(cue)
     off = contours.socket_values(contours.params(enabled=False))
     assert off["Contour Strength"] == 0.0 and "Contour Gate" in off
     assert saturation.socket_values(saturation.params(saturation=True, saturation_factor=4.0)) == \
