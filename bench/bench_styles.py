@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Style benchmark: ``python bench/bench_styles.py [--size 512] [--quality FINAL] [--engines CYCLES,EEVEE]``.
 
-Renders the bundled CThead with each shading style on the bone level (default look otherwise) and
-with the plain transfer-function DVR material (shader_nodes.dvr), same scene and render settings,
+Renders the bundled CThead with each shading style on the bone level (default look otherwise), then
+the default look with the depth cueing part and with boundary + silhouette enhancement on both levels,
+and with the plain transfer-function DVR material (shader_nodes.dvr), same scene and render settings,
 in one process; each case is rendered once untimed (shader compilation), then ``--repeat`` times.
 Prints seconds and the ratio style / plain DVR per engine. Target: every style <= 1.3x.
 EEVEE here runs on the CPU through Mesa (llvmpipe): its times are not GPU times.
@@ -28,6 +29,7 @@ def _args():
     ap.add_argument("--sample", default="CT_HEAD")
     ap.add_argument("--repeat", type=int, default=3, help="timed renders per case (the median is shown)")
     ap.add_argument("--styles", default=None, help="comma-separated subset of the shading styles")
+    ap.add_argument("--no-parts", action="store_true", help="only the shading styles, not the level parts")
     return ap.parse_args()
 
 
@@ -91,6 +93,18 @@ class Bench:
         return sorted(dvr_t)[len(dvr_t) // 2], sorted(npr_t)[len(npr_t) // 2]
 
 
+def _part_looks() -> list:
+    """(name, look): the default look with the depth cueing part, and with enhancement, on both levels."""
+    from npr_anatomy_addon.look import Look
+
+    cue, enhance = Look(), Look()
+    for lv in cue.levels:
+        lv.depth_cue.cue = lv.depth_cue.shift = True
+    for lv in enhance.levels:
+        lv.enhancement.boundary = lv.enhancement.silhouette = True
+    return [("+depth cue", cue.validate()), ("+enhance", enhance.validate())]
+
+
 def main():
     args = _args()
     from npr_anatomy_addon.look import SHADING_STYLES, Look
@@ -104,6 +118,9 @@ def main():
             look.levels[0].shading = style
             base, t = bench.compare(engine, look.validate())
             print(f"{engine:7} {style:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x", flush=True)
+        for name, look in ([] if args.no_parts else _part_looks()):
+            base, t = bench.compare(engine, look)
+            print(f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x", flush=True)
 
 
 if __name__ == "__main__":

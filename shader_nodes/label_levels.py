@@ -9,9 +9,9 @@ smoothed label surface) times its density gate (a smoothstep at its ``density_fr
 levels' weights then mix colour and closures as for density levels: a level takes a sample before the
 levels after it.
 
-Opacity: a level with ``own_colour`` replaces the transfer function's opacity with its own, in the
-same priority chain as the closures; hidden labels make their voxels clear; ghosting multiplies the
-context's opacity by ``1 - ghosting x near`` (near: the focus labels blurred over the ghost radius).
+Opacity (after ``level_opacity``, where a level with ``own_colour`` has its own): hidden labels make
+their voxels clear; ghosting multiplies the context's opacity by ``1 - ghosting x near`` (near: 1 within
+the ghost radius of the focus labels, fading out over half as far again).
 """
 
 from __future__ import annotations
@@ -30,10 +30,6 @@ def gate_name(i: int) -> str:
     return f"NPR Level Gate {i}"
 
 
-def opacity_name(i: int) -> str:
-    return f"NPR Level Opacity {i}"
-
-
 def colour_name(i: int) -> str:
     return f"NPR Level Colour {i}"
 
@@ -42,7 +38,7 @@ def key(look: Any, meta: dict) -> str:
     """What decides the tree's structure here: which levels are label levels / have their own colour,
     and the label grids' layout. A change rebuilds the material."""
     lay = meta.get("label_layout") or {}
-    flags = "".join(f"{int(bool(lv.labels))}{int(lv.own_colour)}" for lv in look.levels)
+    flags = "".join(f"{int(bool(lv.labels))}{int(lv.own_colour)}" for lv in look.levels)   # own colour: a node
     return f"{flags}:{lay.get('key', '')}:{int('ghost' in lay)}:{int('hidden' in lay)}"
 
 
@@ -88,17 +84,9 @@ def colour_input(b: TreeBuilder, level: Any, i: int, tf_colour: Any) -> Any:
     return node.outputs[0]
 
 
-def opacity(b: TreeBuilder, look: Any, meta: dict, weights_: list, tf_alpha: Any, chan: Channels) -> Any:
-    """The per-sample opacity after own opacities, hidden labels and ghosting (``tf_alpha`` itself when
-    the look has none of them)."""
+def clear(b: TreeBuilder, look: Any, meta: dict, weights_: list, alpha: Any, chan: Channels) -> Any:
+    """The opacity after hidden labels (their voxels clear) and ghosting (``alpha`` itself without)."""
     lay = meta.get("label_layout") or {}
-    n = len(look.levels)
-    alpha = tf_alpha
-    if any(lv.own_colour for lv in look.levels):
-        own = [b.value(lv.opacity, opacity_name(i)) if lv.own_colour else tf_alpha for i, lv in enumerate(look.levels)]
-        alpha = own[-1]
-        for i in range(n - 2, -1, -1):   # the same priority chain as the closures
-            alpha = b.mix(weights_[i], alpha, own[i], data_type="FLOAT")
     if "hidden" in lay:
         keep = b.math("SUBTRACT", 1.0, b.smoothstep(chan(lay["hidden"]), MEMBER_LO, MEMBER_HI))
         alpha = b.math("MULTIPLY", alpha, keep)
@@ -110,7 +98,8 @@ def opacity(b: TreeBuilder, look: Any, meta: dict, weights_: list, tf_alpha: Any
 
 
 def apply(tree: Any, look: Any) -> None:
-    """The values: own colours and opacities, the ghosting strength, label levels' density gates."""
+    """The values: own colours, the ghosting strength, label levels' density gates (own opacities:
+    ``level_opacity``)."""
     from .handle import weight_name
 
     nodes = tree.nodes
@@ -119,9 +108,6 @@ def apply(tree: Any, look: Any) -> None:
         node = nodes.get(colour_name(i))
         if node is not None:
             set_socket(node.outputs[0], tuple(lv.colour) + (1.0,))
-        node = nodes.get(opacity_name(i))
-        if node is not None:
-            set_socket(node.outputs[0], float(lv.opacity))
         w = nodes.get(gate_name(i) if lv.labels else weight_name(i))
         if w is None:
             continue

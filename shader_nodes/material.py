@@ -28,7 +28,7 @@ from typing import Any
 
 import bpy
 
-from . import cutaway, label_levels
+from . import cutaway, label_levels, level_opacity
 from . import handle as names
 from .aux_layers import build_aux, needs_aux
 from .build import TreeBuilder, add_driver, new_group, set_socket
@@ -55,7 +55,8 @@ def level_values(level: Any) -> dict:
     """Socket name -> value for a level group node, from a ``LevelStyle``."""
     vals = {}
     for part in PARTS:
-        vals.update(part.socket_values(getattr(level, part.attr)))
+        if part.opacity is None:   # opacity parts have no inputs in the group (``level_opacity``)
+            vals.update(part.socket_values(getattr(level, part.attr)))
     vals.update(level.style.values(level.style_settings))
     return vals
 
@@ -205,7 +206,11 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.column()
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
-    alpha = label_levels.opacity(b, look, meta, weights, ramp.outputs["Alpha"], chan)
+    # "Surface": 1 where the density changes (a surface to have a silhouette), 0 in homogeneous tissue,
+    # whose normals are the directions of noise
+    surface = dict(quantities, Surface=b.smoothstep(gradient, 0.01, 0.04))
+    alpha = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], surface)
+    alpha = label_levels.clear(b, look, meta, weights, alpha, chan)
     seen = alpha
     if look.cutaway.enabled:   # before the shared extinction: beauty, aux images and EXR layers all cut
         alpha = b.math("MULTIPLY", alpha, cutaway.build_cut(b, look.cutaway, weights))
@@ -233,6 +238,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     tree[names.AUX_KEY] = int(needs_aux(look))
     tree[CUT_KEY] = cutaway.key(look.cutaway)
     tree[label_levels.KEY] = label_levels.key(look, meta)
+    tree[level_opacity.KEY] = level_opacity.key(look)
     for g in old_groups:
         if g.users == 0:
             bpy.data.node_groups.remove(g)
@@ -284,6 +290,7 @@ def _apply_level(h, mat, i, level) -> bool:
     use = h.filtered_use(i)
     if use is not None:
         set_socket(use.outputs[0], 1.0 if level.filtered else 0.0)
+    level_opacity.apply_level(h.tree, i, level)
     if level.style.images:
         for node_name, ref in level.style.images(level.style_settings).items():
             tex, img = node.node_tree.nodes[node_name], load_image(ref)
@@ -307,7 +314,8 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     _check_resources(look, parts, everything)
     if h.level_count != len(look.levels) or h.has_aux != needs_aux(look) \
             or h.tree.get(CUT_KEY, "") != cutaway.key(look.cutaway) \
-            or h.tree.get(label_levels.KEY, "") != label_levels.key(look, meta):
+            or h.tree.get(label_levels.KEY, "") != label_levels.key(look, meta) \
+            or h.tree.get(level_opacity.KEY, "") != level_opacity.key(look):
         return build_npr_material(mat.name, look, meta, material=mat)
     if everything or "tf" in parts:
         tf = look.transfer_function

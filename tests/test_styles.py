@@ -256,6 +256,40 @@ def test_depth_cueing_moves_the_far_sphere_towards_the_cue_colour(phantom, tmp_p
     assert warmth[near] > 1.2 * warmth[far], warmth
 
 
+def _glass(opacity=0.02, **enhance) -> Look:
+    """Both spheres in one translucent flat level (own colour and opacity)."""
+    lk = base_look(no_skin=True, min_density=0.3, own_colour=True, colour=(0.2, 0.3, 0.6), opacity=opacity)
+    for k, v in enhance.items():
+        setattr(lk.levels[0].enhancement, k, v)
+    return lk.validate()
+
+
+def test_silhouette_and_boundary_enhancement_keep_the_outlines_and_clear_the_inside(phantom, tmp_path):
+    """Silhouette enhancement leaves a sphere's middle below 30% of the opacity at its rim; boundary
+    enhancement (blend 0.75: the homogeneous inside at a quarter of its opacity) raises the rim-to-middle
+    opacity contrast at least twofold; both are node values (no rebuild when a power changes)."""
+    st = Stage(phantom, tmp_path)
+    st.scene.render.film_transparent = True
+    bpy.context.view_layer.update()   # the camera's matrix, for the masks
+    centre_mask, _ = st.mask(SOFT_CENTRE, 0.0, 0.25)
+    rim_mask, _ = st.mask(SOFT_CENTRE, 0.8, 0.95)
+
+    def alpha(look):
+        a = st.render(look)[..., 3].astype(float) / 255
+        return a[centre_mask].mean(), a[rim_mask].mean()
+
+    middle, rim = alpha(_glass())
+    assert 0.05 < middle < 0.9, f"plain: translucent ({middle:.2f})"
+    s_middle, s_rim = alpha(_glass(silhouette=True, silhouette_power=2.0))
+    assert s_middle < 0.3 * s_rim, f"silhouette: middle {s_middle:.3f}, rim {s_rim:.3f}"
+    b_middle, b_rim = alpha(_glass(boundary=True, boundary_blend=0.75))
+    assert b_rim / b_middle > 2 * rim / middle, (rim / middle, b_rim / b_middle)
+    tree = st.obj.data.materials[0].node_tree
+    count = len(tree.nodes)
+    scan_object.apply_look(st.obj, _glass(boundary=True, boundary_blend=0.75, boundary_power=2.0))
+    assert len(tree.nodes) == count and tree.nodes["NPR Level 0 Enhance Boundary Power"].outputs[0].default_value == 2.0
+
+
 def test_levels_have_independent_style_stacks(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
     look = base_look()

@@ -28,7 +28,7 @@ CATEGORY = "NPR Anatomy"
 SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
                               "sample_configs")
 BOXES = (("Edges", "MOD_EDGESPLIT"), ("Stylised shading", "SHADING_RENDERED"), ("Abstraction", "MOD_SMOOTH"),
-         ("Depth", "DRIVER_DISTANCE"))
+         ("Enhancement", "DRIVER_DISTANCE"))
 
 
 def active_scan(context: bpy.types.Context) -> bpy.types.Object | None:

@@ -5,8 +5,9 @@ A **style** (one per module of this package) is: its parameter settings class (d
 once, in the schema), the node-group inputs derived from those fields, the node builder that turns
 the shared per-sample quantities into a colour, and what the panel draws for it.
 
-A **level part** (contours, saturation variation, 3D-filtered field) is the same, applied around the
-style in every level's group: ``build`` takes the colour so far and returns the new one.
+A **level part** (contours, saturation variation, depth cueing) is the same, applied around the
+style in every level's group: ``build`` takes the colour so far and returns the new one. An opacity
+part (boundary and silhouette enhancement) scales the level's opacity instead, outside the group.
 """
 
 from __future__ import annotations
@@ -85,9 +86,15 @@ class LevelPart:
     values: Callable | None = None       # settings -> socket values (default: derived from the fields)
     draw: Callable | None = None         # (layout, pg) -> None
     prefix: str = ""
+    # A part that scales the level's opacity instead (``level_opacity``): no nodes or inputs in the
+    # level's group; (TreeBuilder, {socket: value node}, shared quantities, settings) -> factor socket
+    opacity: Callable | None = None
+    opacity_active: Callable | None = None       # settings -> bool
+    opacity_structure: Callable | None = None    # settings -> str
 
     def sockets(self) -> list:
-        return derived_sockets(self.params, self.prefix)
+        """The inputs it adds to every level's group (none for an opacity part)."""
+        return [] if self.opacity else derived_sockets(self.params, self.prefix)
 
     def socket_values(self, settings: Any) -> dict:
         return self.values(settings) if self.values else derived_values(settings, self.prefix)

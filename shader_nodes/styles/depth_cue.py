@@ -63,5 +63,5 @@ def _draw(layout, pg):
 
 
 PART = LevelPart(attr="depth_cue", params=DepthCue, build=_build, active=lambda d: d.cue or d.shift,
-                 structure=lambda d: f"cue={int(d.cue)}|shift={int(d.shift)}", box="Depth",
+                 structure=lambda d: f"cue={int(d.cue)}|shift={int(d.shift)}", box="Enhancement",
                  values=_values, draw=_draw, prefix="Depth")

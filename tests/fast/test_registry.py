@@ -48,7 +48,10 @@ def test_known_socket_values():
     assert [vals[f"Hatch Threshold {i}"] for i in range(1, 5)] == [0.6, 0.3, -1.0, -1.0]
     assert vals["Ink"] == hatch.params().color and "Hatch Strength" in vals
     assert STYLES["PHONG"].values(STYLES["PHONG"].params())["Diffuse"] == 0.75
-    contours, saturation, depth = PARTS
+    contours, saturation, depth, enhance = PARTS
+    assert not enhance.sockets() and enhance.opacity, "an opacity part: no inputs in the level's group"
+    on = enhance.socket_values(enhance.params(boundary=True, boundary_blend=0.5))
+    assert on["Enhance Boundary Blend"] == 0.5 and on["Enhance Silhouette Blend"] == 0.0
     cue = depth.socket_values(depth.params(cue=True, cue_strength=0.4))
     assert cue["Depth Cue Strength"] == 0.4 and cue["Depth Shift Strength"] == 0.0, "a switch that is off: 0"
     assert {"Depth Cue Color", "Depth Warm", "Depth Cool"} <= set(cue)

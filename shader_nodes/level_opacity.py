@@ -1,0 +1,70 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Each level's opacity, mixed into the sample's opacity by the levels' weights.
+
+A level's opacity is the transfer function's, or its own (``own_colour``: ``opacity``), times the
+factors of its opacity parts (boundary and silhouette enhancement, ``styles.enhance``). The levels'
+opacities are mixed in the same priority chain as their closures (level 0 over the rest), so a sample
+of level i takes level i's opacity. A look whose levels all use the transfer function's opacity
+unchanged has no chain at all (the transfer function's alpha is the opacity, as before).
+
+The parts' parameters are Value nodes named ``value_name(i, socket)``: editing them sets values; a part
+turned on or off changes ``key`` and rebuilds the material.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .build import TreeBuilder, set_socket
+from .styles import PARTS
+
+KEY = "npr_level_opacity"     # the structure the tree was built for (see ``key``)
+OPACITY_PARTS = tuple(p for p in PARTS if p.opacity is not None)
+
+
+def opacity_name(i: int) -> str:
+    return f"NPR Level Opacity {i}"
+
+
+def value_name(i: int, socket: str) -> str:
+    return f"NPR Level {i} {socket}"
+
+
+def _parts(level: Any) -> list:
+    return [p for p in OPACITY_PARTS if p.opacity_active(getattr(level, p.attr))]
+
+
+def key(look: Any) -> str:
+    return "|".join(f"{int(lv.own_colour)}" + "".join(p.opacity_structure(getattr(lv, p.attr)) for p in _parts(lv))
+                    for lv in look.levels)
+
+
+def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: dict) -> Any:
+    """The sample's opacity from the levels' (``tf_alpha`` itself when no level changes it)."""
+    own = []
+    for i, lv in enumerate(look.levels):
+        alpha = b.value(lv.opacity, opacity_name(i)) if lv.own_colour else tf_alpha
+        for part in _parts(lv):
+            settings = getattr(lv, part.attr)
+            values = {name: b.value(float(v), value_name(i, name)) for name, v in part.socket_values(settings).items()}
+            alpha = b.math("MULTIPLY", alpha, part.opacity(b, values, quantities, settings))
+        own.append(alpha)
+    if all(a is tf_alpha for a in own):
+        return tf_alpha
+    alpha = own[-1]
+    for i in range(len(own) - 2, -1, -1):   # the same priority chain as the closures
+        alpha = b.mix(weights[i], alpha, own[i], data_type="FLOAT")
+    return alpha
+
+
+def apply_level(tree: Any, i: int, level: Any) -> None:
+    """Level ``i``'s values: its own opacity and its opacity parts' parameters."""
+    nodes = tree.nodes
+    node = nodes.get(opacity_name(i))
+    if node is not None:
+        set_socket(node.outputs[0], float(level.opacity))
+    for part in _parts(level):
+        for name, v in part.socket_values(getattr(level, part.attr)).items():
+            node = nodes.get(value_name(i, name))
+            if node is not None:
+                set_socket(node.outputs[0], float(v))
