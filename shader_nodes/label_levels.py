@@ -1,6 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Label levels in the material: membership from label grids, own colour and opacity, hidden labels,
-ghosting (issue 14).
+"""Label levels in the material: membership from label grids, hidden labels, ghosting (issue 14).
 
 The grids and their layout come from ``npr_anatomy_addon.label_grids`` through the material's
 ``meta["label_layout"]``: ``{"key": ..., "levels": {"i": [grid, channel]}, "hidden": [grid, channel],
@@ -30,15 +29,11 @@ def gate_name(i: int) -> str:
     return f"NPR Level Gate {i}"
 
 
-def colour_name(i: int) -> str:
-    return f"NPR Level Colour {i}"
-
-
 def key(look: Any, meta: dict) -> str:
-    """What decides the tree's structure here: which levels are label levels / have their own colour,
-    and the label grids' layout. A change rebuilds the material."""
+    """What decides the tree's structure here: which levels are label levels, and the label grids'
+    layout. A change rebuilds the material."""
     lay = meta.get("label_layout") or {}
-    flags = "".join(f"{int(bool(lv.labels))}{int(lv.own_colour)}" for lv in look.levels)   # own colour: a node
+    flags = "".join(f"{int(bool(lv.labels))}" for lv in look.levels)
     return f"{flags}:{lay.get('key', '')}:{int('ghost' in lay)}:{int('hidden' in lay)}"
 
 
@@ -76,14 +71,6 @@ def weights(b: TreeBuilder, look: Any, meta: dict, raw: Any, chan: Channels) -> 
     return out
 
 
-def colour_input(b: TreeBuilder, level: Any, i: int, tf_colour: Any) -> Any:
-    """What a level's style stack starts from: the transfer function's colour or the level's own."""
-    if not level.own_colour:
-        return tf_colour
-    node = b.node("ShaderNodeRGB", colour_name(i))
-    return node.outputs[0]
-
-
 def clear(b: TreeBuilder, look: Any, meta: dict, weights_: list, alpha: Any, chan: Channels) -> Any:
     """The opacity after hidden labels (their voxels clear) and ghosting (``alpha`` itself without)."""
     lay = meta.get("label_layout") or {}
@@ -98,16 +85,12 @@ def clear(b: TreeBuilder, look: Any, meta: dict, weights_: list, alpha: Any, cha
 
 
 def apply(tree: Any, look: Any) -> None:
-    """The values: own colours, the ghosting strength, label levels' density gates (own opacities:
-    ``level_opacity``)."""
+    """The values: the ghosting strength, the levels' thresholds (label levels': their density gates)."""
     from .handle import weight_name
 
     nodes = tree.nodes
     half = look.level_blend / 2
     for i, lv in enumerate(look.levels):
-        node = nodes.get(colour_name(i))
-        if node is not None:
-            set_socket(node.outputs[0], tuple(lv.colour) + (1.0,))
         w = nodes.get(gate_name(i) if lv.labels else weight_name(i))
         if w is None:
             continue

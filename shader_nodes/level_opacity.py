@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Each level's opacity, mixed into the sample's opacity by the levels' weights.
+"""Each level's own colour and opacity; the levels' opacities mixed into the sample's by their weights.
 
-A level's opacity is the transfer function's, or its own (``own_colour``: ``opacity``), times the
+A level's style stack starts from the transfer function's colour, or its own (``own_colour``:
+``colour``). A level's opacity is the transfer function's, or its own (``own_colour``: ``opacity``), times the
 factors of its opacity parts (boundary and silhouette enhancement, ``styles.enhance``). The levels'
 opacities are mixed in the same priority chain as their closures (level 0 over the rest), so a sample
 of level i takes level i's opacity. A look whose levels all use the transfer function's opacity
@@ -22,6 +23,15 @@ KEY = "npr_level_opacity"     # the structure the tree was built for (see ``key`
 OPACITY_PARTS = tuple(p for p in PARTS if p.opacity is not None)
 
 
+def colour_name(i: int) -> str:
+    return f"NPR Level Colour {i}"
+
+
+def colour_input(b: TreeBuilder, level: Any, i: int, tf_colour: Any) -> Any:
+    """What a level's style stack starts from: the transfer function's colour or the level's own."""
+    return b.node("ShaderNodeRGB", colour_name(i)).outputs[0] if level.own_colour else tf_colour
+
+
 def opacity_name(i: int) -> str:
     return f"NPR Level Opacity {i}"
 
@@ -35,6 +45,7 @@ def _parts(level: Any) -> list:
 
 
 def key(look: Any) -> str:
+    """Which levels have their own colour and opacity, and which opacity parts: a change rebuilds."""
     return "|".join(f"{int(lv.own_colour)}" + "".join(p.opacity_structure(getattr(lv, p.attr)) for p in _parts(lv))
                     for lv in look.levels)
 
@@ -58,8 +69,11 @@ def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: d
 
 
 def apply_level(tree: Any, i: int, level: Any) -> None:
-    """Level ``i``'s values: its own opacity and its opacity parts' parameters."""
+    """Level ``i``'s values: its own colour and opacity, and its opacity parts' parameters."""
     nodes = tree.nodes
+    node = nodes.get(colour_name(i))
+    if node is not None:
+        set_socket(node.outputs[0], tuple(level.colour) + (1.0,))
     node = nodes.get(opacity_name(i))
     if node is not None:
         set_socket(node.outputs[0], float(level.opacity))

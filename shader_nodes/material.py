@@ -220,7 +220,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     for i, level in enumerate(look.levels):
         node = b.node("ShaderNodeGroup", names.level_name(i))
         node.node_tree = _group_for(mat, level)
-        b.feed(node.inputs["Color"], label_levels.colour_input(b, level, i, ramp.outputs["Color"]))
+        b.feed(node.inputs["Color"], level_opacity.colour_input(b, level, i, ramp.outputs["Color"]))
         for sock, val in quantities.items():
             b.feed(node.inputs[sock], val)
         colours.append(node.outputs["Color"])
@@ -270,7 +270,7 @@ def _apply_scan_geometry(h, meta):
 
 
 def _apply_weights(h, look):
-    label_levels.apply(h.tree, look)   # the thresholds (density gates of label levels), own colours, ghosting
+    label_levels.apply(h.tree, look)   # the thresholds (label levels': density gates), ghosting
     for i in range(len(look.levels)):
         lo, hi = h.filtered_range(i)
         if lo is not None:
