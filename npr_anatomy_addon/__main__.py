@@ -11,6 +11,7 @@ Commands
   gallery  render every style on the bundled CT head into one contact sheet
   batch    render a plan (scans x looks x views) on warm worker processes or a Dask cluster; resumable
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
+  slicer-presets  convert a 3D Slicer volume-rendering presets.xml into look files (one per preset)
 
 Bad input prints one clear line on stderr and exits with status 1; the user's files are not touched.
 """
@@ -119,6 +120,10 @@ def _parser():
                      help="the segmentation of the scan at the same position (a label map file or a folder of masks)")
     imp.add_argument("--cache-dir", default=None)
     imp.add_argument("--blend", default=None, help="also save a .blend with the imported objects")
+    sp = sub.add_parser("slicer-presets", parents=[common],
+                        help="convert a 3D Slicer volume-rendering presets.xml into look files (one per preset)")
+    sp.add_argument("presets", help="the presets file (Slicer: VolumeRendering/presets.xml, or your own)")
+    sp.add_argument("--output", default="slicer_looks", help="folder for the look files (default: %(default)s)")
     return ap
 
 
@@ -362,13 +367,21 @@ def cmd_import(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_slicer_presets(args: argparse.Namespace) -> int:
+    from .slicer_presets import convert
+
+    for path in convert(args.presets, args.output):
+        print(path)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command; every failure becomes one line on stderr and exit status 1 (the traceback
     too with ``--debug``)."""
     args = _parser().parse_args(argv)
     try:
         return {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery, "batch": cmd_batch,
-                "import": cmd_import}[args.command](args)
+                "import": cmd_import, "slicer-presets": cmd_slicer_presets}[args.command](args)
     except KeyboardInterrupt:
         return _fail("interrupted")
     except Exception as exc:   # noqa: BLE001 - the one place every failure is turned into a message

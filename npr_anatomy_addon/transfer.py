@@ -173,7 +173,9 @@ def control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
 
     Where peaks overlap the higher one wins (the opacity is the maximum of the trapezoids, with
     the colour of the peak that gives it), so raising one peak never carves a dip into another;
-    ``extra_points`` are then added as given. (Fresh TFPoint objects each call: callers may keep them.)
+    ``extra_points`` are then added as given. With every peak at opacity 0 the extra points alone are
+    the transfer function (a function given by points, e.g. a 3D Slicer preset). (Fresh TFPoint
+    objects each call: callers may keep them.)
     """
     key = tuple((p.center, p.width, p.opacity, tuple(p.color)) for p in peaks) + \
         tuple((e.density, tuple(e.color), e.opacity) for e in extra_points)
@@ -185,6 +187,8 @@ def control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
 
 
 def _control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
+    if extra_points and all(p.opacity == 0.0 for p in peaks):   # every peak off: the points alone
+        return sorted(extra_points, key=lambda p: p.density)
     corners = [peak_corners(p) for p in peaks]
     opacity, best = _winner(peaks, corners)
     xs = sorted({min(1.0, max(0.0, x)) for c in corners for x, _ in c} | {0.0, 1.0})
