@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from . import label_maps
-from .errors import ScanError
+from .errors import CacheError, ScanError
 from .siblings import schema
 
 LookError = schema.LookError
@@ -206,5 +206,9 @@ def with_label_grids(src: str, roles: dict, meta: dict) -> str:
         # voxel with the empty space beyond, which would let hidden labels show at the scan's faces
         array = np.pad(packed(ids, chans, spacing), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
         keep.append(vdb.array_grid(name, array, ids_grid.transform, flip, offset=-PAD))
-    vdb.write_grids(out, keep, dict(file_meta))
+    try:
+        vdb.write_grids(out, keep, dict(file_meta))
+    except OSError as exc:
+        raise CacheError(f"{out}: the label grids cannot be written ({exc.strerror or exc}); choose a writable "
+                         "cache folder in the add-on preferences (or pass --cache-dir)") from None
     return out

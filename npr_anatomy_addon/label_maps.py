@@ -1,14 +1,15 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Segmentation label maps, matched to their scan in patient space (issue 14, first part). Pure.
+"""Segmentation label maps, matched to their scan in patient space (issue 14). Pure.
 
 A label map is an image of integer label ids (0 = unlabelled) in any of the scan formats, with the
 names of its labels from a JSON file beside it (``{"5": "liver", ...}``: ``NAME_labels.json`` or
 ``NAME.json``, or named explicitly) or, for a 3D Slicer ``.seg.nrrd``, from its header
-(``SegmentN_Name`` / ``SegmentN_LabelValue``). ``read_label_map`` puts it on the scan's grid: as it is
-when the grids agree, else resampled in patient space with nearest-neighbour interpolation (SimpleITK),
-so a label map with another origin, spacing or axis order lands where its anatomy is; one that does
-not overlap its scan is refused naming both files. A folder of binary masks (one structure per file,
-named by the file, as TotalSegmentator writes them) becomes one label map: ids 1..N in name order.
+(``SegmentN_Name`` / ``SegmentN_LabelValue``, with the colours ``SegmentN_Color``). ``read_label_map``
+puts it on the scan's grid: as it is when the grids agree, else resampled in patient space with
+nearest-neighbour interpolation (SimpleITK), so a label map with another origin, spacing or axis order
+lands where its anatomy is; one that does not overlap its scan is refused naming both files. A folder
+of binary masks (one structure per file, named by the file, as TotalSegmentator writes them) becomes
+one label map: ids 1..N in name order.
 ``select`` turns a level's label choice (names, ids, glob patterns such as ``rib_*``) into ids.
 """
 
@@ -35,6 +36,7 @@ class LabelMap:
     resampled: bool = False
     names_path: str = ""
     warnings: list = field(default_factory=list)
+    colours: dict = field(default_factory=dict)   # id -> (r, g, b) the segmentation gives (a .seg.nrrd's)
 
     @property
     def ids(self) -> list[int]:
@@ -94,18 +96,25 @@ def _json_names(path: str) -> dict:
     return out
 
 
-def _slicer_names(path: str) -> dict:
-    """Segment names of a 3D Slicer .seg.nrrd header (labelmap segmentations)."""
+def _slicer_segments(path: str) -> tuple[dict, dict]:
+    """(id -> name, id -> (r, g, b)) of a 3D Slicer .seg.nrrd header (labelmap segmentations)."""
     with open(path, "rb") as fh:
         head = fh.read(1 << 20).split(b"\n\n", 1)[0].decode("utf-8", errors="replace")
-    fields = dict(re.findall(r"^(Segment\d+_(?:Name|LabelValue)):=(.*)$", head, re.M))
-    out = {}
+    fields = dict(re.findall(r"^(Segment\d+_(?:Name|LabelValue|Color)):=(.*)$", head, re.M))
+    names, colours = {}, {}
     for key, name in fields.items():
         if key.endswith("_Name"):
-            value = fields.get(key[: -len("Name")] + "LabelValue", "")
+            seg = key[: -len("Name")]
+            value = fields.get(seg + "LabelValue", "")
             if value.strip().isdigit():
-                out[int(value)] = name.strip()
-    return out
+                names[int(value)] = name.strip()
+                try:
+                    rgb = tuple(float(c) for c in fields.get(seg + "Color", "").split())
+                except ValueError:
+                    rgb = ()
+                if len(rgb) == 3 and all(0.0 <= c <= 1.0 for c in rgb):
+                    colours[int(value)] = rgb
+    return names, colours
 
 
 def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: str = "") -> LabelMap:
@@ -139,10 +148,12 @@ def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: 
         raise ScanError(p, f"has no labelled voxel inside {scan_name} (the two overlap only where the label map "
                            "is empty)")
     names_path = names_path or names_file(os.fspath(p))
-    known = _json_names(names_path) if names_path else (
-        _slicer_names(os.fspath(p)) if p.name.lower().endswith(".seg.nrrd") else {})
+    known, colours = _slicer_segments(os.fspath(p)) if p.name.lower().endswith(".seg.nrrd") else ({}, {})
+    if names_path:
+        known = _json_names(names_path)
     names = {i: known.get(i, f"label {i}") for i in present}
-    return LabelMap(image, os.fspath(p), names, resampled, names_path)
+    return LabelMap(image, os.fspath(p), names, resampled, names_path,
+                    colours={i: c for i, c in colours.items() if i in names})
 
 
 def _on_scan_grid(image: Any, scan_image: Any) -> tuple:

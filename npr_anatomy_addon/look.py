@@ -54,6 +54,9 @@ def _level_fields() -> list:
                                     label="Densities from")),
         ("own_colour", bool, flag(False, "Colour and opacity from the level (below) instead of the transfer "
                                   "function", label="Own colour")),
+        ("label_colour", bool, flag(False, "A label level: its own colour from the segmentation (a 3D Slicer "
+                                    ".seg.nrrd's colour of its first label that has one), placed on each scan",
+                                    label="Colour from segmentation")),
         ("colour", tuple, colour((0.85, 0.32, 0.25), "The level's own colour (with Own colour)")),
         ("opacity", float, num(0.6, 0.0, 1.0, "The level's own opacity, on the transfer function's scale (with Own "
                                "colour)")),
@@ -251,6 +254,19 @@ class Look(Settings):
         return set().union(*(lv.style.needs for lv in self.levels))
 
 
+def _segmentation_colour(level: LevelStyle, meta: dict) -> None:
+    """A label level's own colour from the segmentation's colour of its first label that has one."""
+    from .label_maps import select
+
+    lab = meta.get("labels") or {}
+    names = {int(k): v for k, v in lab.get("names", {}).items()}
+    colours = {int(k): v for k, v in lab.get("colours", {}).items()}
+    for i in sorted(select(names, level.labels)):
+        if i in colours:
+            level.colour, level.own_colour = tuple(float(c) for c in colours[i]), True
+            return
+
+
 def placed(look: Look, meta: dict, scan: str = "") -> Look:
     """``look`` with every peak and level threshold that is placed on a tissue class or value
     (``at``) put there on the scan of ``meta``, then the transfer function's shift and stretch
@@ -263,7 +279,8 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
                         "(if that is wrong, set the modality when importing it)")
     tf = look.transfer_function
     at = any(p.at for p in tf.peaks()) or any(lv.at for lv in look.levels[:-1])
-    if not at and tf.shift == 0.0 and tf.stretch == 1.0:
+    coloured = any(lv.labels and lv.label_colour for lv in look.levels)
+    if not at and not coloured and tf.shift == 0.0 and tf.stretch == 1.0:
         return look
     # a copy of what placing changes (the transfer function, the levels' thresholds); the levels' style
     # tables are shared with ``look``, untouched (a whole deep copy costs more than the edit it serves)
@@ -275,8 +292,10 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
             if peak.at:
                 peak.center = tissue_classes.place(peak.at, meta, centre=True)
         for lv in out.levels[:-1]:
-            if lv.at:
+            if lv.at and not lv.labels:
                 lv.min_density = tissue_classes.place(lv.at, meta, centre=False)
+            if lv.labels and lv.label_colour:
+                _segmentation_colour(lv, meta)
         shift_and_stretch(out.transfer_function, out.levels)   # after placing: it moves the placed values
         return out.validate() if at else out    # shift and stretch keep every value in its range
     except (tissue_classes.PlacementError, LookError) as exc:

@@ -151,6 +151,7 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
         "warnings": list(scan.warnings) + (label_map.warnings if label_map else []),
         "labels": {"path": label_map.path, "names_path": label_map.names_path,
                    "names": {str(k): v for k, v in label_map.names.items()},
+                   "colours": {str(k): list(v) for k, v in label_map.colours.items()},
                    "resampled": label_map.resampled} if label_map else {},
     }
 

@@ -364,3 +364,33 @@ def test_the_import_dialog_takes_a_label_map_and_re_imports_keep_it(addon, cache
     with pytest.raises(RuntimeError, match="none.nii.gz: file not found"):
         bpy.ops.npr_anatomy.import_scan(filepath=CT, label_map=str(tmp_path / "none.nii.gz"))
     assert len(bpy.data.objects) == before, "nothing added"
+
+
+def test_a_slicer_seg_nrrd_brings_its_names_and_colours(tmp_path, capsys):
+    """A 3D Slicer labelmap ``.seg.nrrd`` (its segment names, values and colours in the header): a level
+    with *Colour from segmentation* draws the liver in the segment's colour."""
+    from npr_anatomy_addon import config
+    from npr_anatomy_addon.__main__ import main
+    from npr_anatomy_addon.illustration import Illustration
+
+    seg = sitk.ReadImage(fixed_seg(tmp_path))
+    for k, (name, value, rgb) in enumerate((("Liver", 5, "0.1 0.8 0.2"), ("Spleen", 1, "0.9 0.5 0.1"))):
+        seg.SetMetaData(f"Segment{k}_Name", name)
+        seg.SetMetaData(f"Segment{k}_LabelValue", str(value))
+        seg.SetMetaData(f"Segment{k}_Color", rgb)
+    path = tmp_path / "abdomen.seg.nrrd"
+    sitk.WriteImage(seg, str(path))
+    lm = read_label_map(path, sitk.ReadImage(CT), CT)
+    assert lm.names[5] == "Liver" and lm.names[1] == "Spleen" and lm.names[2] == "label 2"
+    assert lm.colours == {5: (0.1, 0.8, 0.2), 1: (0.9, 0.5, 0.1)}
+    look = Look.from_dict({"levels": [{"name": "liver", "labels": "liver", "label_colour": True, "opacity": 1.0,
+                                       "shading": "NONE", "contours": {"enabled": False}}],
+                           "transfer_function": {"skin": {"opacity": 0.0}}})
+    look_file = tmp_path / "look.toml"
+    config.save(Illustration("", ImportSettings(), look), look_file)
+    out = tmp_path / "seg.png"
+    assert main(["render", str(look_file), "--scan", CT, "--labels", str(path), "--size", "96x96", "--quality",
+                 "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+    px = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    green = (px[..., 1] - np.maximum(px[..., 0], px[..., 2])) > 60
+    assert green.sum() > 150, "the liver in the segment's green"

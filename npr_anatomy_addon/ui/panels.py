@@ -79,6 +79,8 @@ def _draw_threshold(layout, level, index, count, info):
         col.prop(level, "labels")
         if level.labels:
             col.prop(level, "density_from", slider=True)
+            if (info.meta.get("labels") or {}).get("colours"):
+                col.prop(level, "label_colour")
     col.prop(level, "own_colour")
     if level.own_colour:
         col.prop(level, "colour")
