@@ -12,6 +12,7 @@ for a file that says so; these tests use a copy with the origin put right (``gal
 from __future__ import annotations
 
 import json
+import os
 import shutil
 
 import bpy
@@ -394,3 +395,20 @@ def test_a_slicer_seg_nrrd_brings_its_names_and_colours(tmp_path, capsys):
     px = np.asarray(Image.open(out).convert("RGB")).astype(int)
     green = (px[..., 1] - np.maximum(px[..., 0], px[..., 2])) > 60
     assert green.sum() > 150, "the liver in the segment's green"
+
+
+def test_the_shipped_label_look_applies_to_a_totalsegmentator_segmentation(tmp_path, capsys):
+    """``sample_configs/ct_labels_liver_focus.toml`` names TotalSegmentator's labels: rendered with the
+    abdomen and its segmentation it draws the liver in its own colour, on the patient's right."""
+    from conftest import ROOT
+
+    from npr_anatomy_addon.__main__ import main
+
+    look = os.path.join(ROOT, "sample_configs", "ct_labels_liver_focus.toml")
+    out = tmp_path / "liver.png"
+    assert main(["render", look, "--scan", CT, "--labels", fixed_seg(tmp_path), "--size", "96x96", "--quality",
+                 "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+    px = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    red = (px[..., 0] - np.maximum(px[..., 1], px[..., 2])) > 50
+    ys, xs = np.nonzero(red)
+    assert red.sum() > 100 and xs.mean() < 48 and ys.mean() < 48, "the liver, upper image left"

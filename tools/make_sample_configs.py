@@ -92,6 +92,18 @@ def modality_looks() -> dict:
                 "other": {"name": "fat", "at": "brightest", "opacity": 0.05}},
             "levels": [{"name": "bone", "at": "class 3 of 4"}],
         },
+        # CT with a TotalSegmentator segmentation (its label names): the liver in focus (toon, its own
+        # colour), the vertebrae hatched, the rest of the body a faint haze cleared around the liver;
+        # render with --labels SEG (or [scan] labels): the same look for every such segmentation
+        "ct_labels_liver_focus": {
+            "modality": "CT",
+            "transfer_function": {"skin": {"opacity": 0.02}},
+            "levels": [{"name": "liver", "labels": "liver", "own_colour": True, "colour": [0.62, 0.2, 0.16],
+                        "opacity": 0.9, "shading": "TOON"},
+                       {"name": "vertebrae", "labels": "vertebrae_*", "density_from": 0.46, "shading": "HATCHING",
+                        "hatching": {"spacing": 4.0, "thresholds": [0.97, 0.75]}}],
+            "labels": {"ghosting": 1.0, "ghost_radius": 30.0},
+        },
     }.items()}
 
 
