@@ -31,6 +31,7 @@ import numpy as np
 
 from . import label_maps
 from .errors import CacheError, ScanError
+from .scan_info import ScanInfo
 from .siblings import schema
 
 LookError = schema.LookError
@@ -46,11 +47,6 @@ class Slot:
     kind: str               # "member" (a level's labels, hidden labels) or "ghost" (near the focus)
     ids: tuple              # the label ids (0 = unlabelled)
     sigma_mm: float = 0.0   # ghost: the radius, in mm
-
-
-def label_names(meta: dict) -> dict:
-    """id -> name of the scan's label map ({} when it has none)."""
-    return {int(k): v for k, v in (meta.get("labels") or {}).get("names", {}).items()}
 
 
 def _ids(names: dict, spec: str, where: str, scan: str) -> tuple:
@@ -72,7 +68,7 @@ def slots(look: Any, meta: dict, scan: str = "") -> dict:
     if not needs_labels(look):
         return {}
     scan = scan or meta.get("name", "the scan")
-    names = label_names(meta)
+    names = ScanInfo(meta).label_names
     if not names:
         first = next((f"levels[{lv.name}].labels" for lv in look.levels if lv.labels), "labels.hidden")
         raise LookError(f"{first}: {scan} has no label map: import it with its segmentation (Import dialog: Label "

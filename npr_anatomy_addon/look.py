@@ -257,11 +257,11 @@ class Look(Settings):
 def _segmentation_colour(level: LevelStyle, meta: dict) -> None:
     """A label level's own colour from the segmentation's colour of its first label that has one."""
     from .label_maps import select
+    from .scan_info import ScanInfo
 
-    lab = meta.get("labels") or {}
-    names = {int(k): v for k, v in lab.get("names", {}).items()}
-    colours = {int(k): v for k, v in lab.get("colours", {}).items()}
-    for i in sorted(select(names, level.labels)):
+    info = ScanInfo(meta)
+    colours = info.label_colours
+    for i in sorted(select(info.label_names, level.labels)):
         if i in colours:
             level.colour, level.own_colour = tuple(float(c) for c in colours[i]), True
             return

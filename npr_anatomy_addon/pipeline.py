@@ -94,12 +94,6 @@ def cache_paths(path: str, settings: ImportSettings, cache_dir: str | None, labe
     return base + ".vdb", base + ".json"
 
 
-def label_sources(meta: dict) -> dict:
-    """The label map a scan was imported with, as ``prepare_volume`` keywords (for re-imports)."""
-    lab = meta.get("labels") or {}
-    return {"labels": lab.get("path", ""), "label_names": lab.get("names_path", "")} if lab.get("path") else {}
-
-
 @dataclass
 class PreparedVolume:
     vdb_path: str

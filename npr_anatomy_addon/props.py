@@ -260,7 +260,7 @@ def read(obj: bpy.types.Object) -> Illustration:
     imp = ImportSettings.from_dict(info.settings, "import")
     return Illustration(info.source, imp, read_look(obj), schema.to_settings(p.camera, Camera).validate(),
                         schema.to_settings(p.output, Output).validate(),
-                        labels=(info.meta.get("labels") or {}).get("path", ""))
+                        labels=info.label_sources.get("labels", ""))
 
 
 def store(obj: bpy.types.Object, look: Look | None = None, camera: Camera | None = None, output: Output | None = None,

@@ -77,6 +77,22 @@ class ScanInfo:
     def settings(self) -> dict:
         return self.meta.get("settings", {})
 
+    @property
+    def label_names(self) -> dict:
+        """id -> name of the label map it was imported with ({} without one)."""
+        return {int(k): v for k, v in (self.meta.get("labels") or {}).get("names", {}).items()}
+
+    @property
+    def label_colours(self) -> dict:
+        """id -> (r, g, b) the segmentation gives (a 3D Slicer .seg.nrrd's), {} without."""
+        return {int(k): tuple(v) for k, v in (self.meta.get("labels") or {}).get("colours", {}).items()}
+
+    @property
+    def label_sources(self) -> dict:
+        """The label map it was imported with, as ``prepare_volume`` keywords (re-imports); {} without."""
+        lab = self.meta.get("labels") or {}
+        return {"labels": lab["path"], "label_names": lab.get("names_path", "")} if lab.get("path") else {}
+
     def box(self, key: str = "bounds") -> list:
         """[lo, hi] in object space: "bounds" (the whole grid) or "tissue_bounds" (above air)."""
         return self.meta.get(key) or self.meta["bounds"]

@@ -243,7 +243,7 @@ def test_the_panel_label_list_hides_and_moves_labels(addon, abdomen, tmp_path):
                                                     scan_object.scan_meta(st.obj), st.obj.name)["label_layout"]
     assert bpy.ops.npr_anatomy.label_visibility(label="liver") == {"FINISHED"}
     assert st.obj.npr_anatomy.look.labels.hidden == ""
-    names = label_grids.label_names(scan_object.scan_meta(st.obj))
+    names = scan_object.scan_info(st.obj).label_names
     assert label_panel.level_of(st.obj.npr_anatomy.look.levels, names, 31) == 1
     assert bpy.ops.npr_anatomy.label_level(label="vertebrae_L1", index=0) == {"FINISHED"}
     levels = st.obj.npr_anatomy.look.levels
@@ -354,7 +354,7 @@ def test_the_import_dialog_takes_a_label_map_and_re_imports_keep_it(addon, cache
     seg = fixed_seg(tmp_path)
     assert bpy.ops.npr_anatomy.import_scan(filepath=CT, label_map=seg) == {"FINISHED"}
     obj = bpy.context.active_object
-    assert label_grids.label_names(scan_object.scan_meta(obj))[5] == "liver"
+    assert scan_object.scan_info(obj).label_names[5] == "liver"
     assert bpy.ops.npr_anatomy.reimport_scan("EXEC_DEFAULT", smoothing=2.0) == {"FINISHED"}
     obj = bpy.context.active_object
     meta = scan_object.scan_meta(obj)

@@ -10,7 +10,7 @@ import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from .. import pipeline, prefs, samples, scan_object
+from .. import prefs, samples, scan_object
 from ..errors import NprAnatomyError
 from ..import_settings import ImportSettings
 from ..scan_io import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
@@ -161,7 +161,7 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
     def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         info = scan_object.scan_info(context.active_object)
         self.set_import_settings(info.settings)
-        self.label_map = pipeline.label_sources(info.meta).get("labels", "")
+        self.label_map = info.label_sources.get("labels", "")
         self.setup_scene = False
         return context.window_manager.invoke_props_dialog(self, confirm_text="Re-import")
 
@@ -178,7 +178,7 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
         except NprAnatomyError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        labels = pipeline.label_sources(meta)
+        labels = scan_object.scan_info(obj).label_sources
         if self.label_map and bpy.path.abspath(self.label_map) != labels.get("labels", ""):   # another one
             labels = {"labels": bpy.path.abspath(self.label_map)}
         return self.start(context, [meta["source"]], settings, labels)

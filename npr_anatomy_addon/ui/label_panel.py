@@ -15,8 +15,8 @@ import re
 import bpy
 from bpy.props import IntProperty, StringProperty
 
-from .. import label_grids, label_maps, props
-from ..scan_object import scan_meta
+from .. import label_maps, props
+from ..scan_object import scan_info
 from .panels import _ScanPanel, active_scan
 
 DENSITY = -1    # "level" of a label no label level takes: the density levels draw it
@@ -47,13 +47,13 @@ class NPR_ANATOMY_PT_labels(_ScanPanel, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        return super().poll(context) and bool(label_grids.label_names(scan_meta(active_scan(context))))
+        return super().poll(context) and bool(scan_info(active_scan(context)).label_names)
 
     def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         obj = active_scan(context)
         look = obj.npr_anatomy.look
-        names = label_grids.label_names(scan_meta(obj))
+        names = scan_info(obj).label_names
         hidden = label_maps.select(names, look.labels.hidden) if look.labels.hidden else set()
         col = layout.column()
         col.use_property_split = True
@@ -98,7 +98,7 @@ class NPR_ANATOMY_OT_label_visibility(bpy.types.Operator):
     def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         look = obj.npr_anatomy.look
-        names = label_grids.label_names(scan_meta(obj))
+        names = scan_info(obj).label_names
         ids = label_maps.select(names, self.label)
         if not ids:
             self.report({"ERROR"}, f"{obj.name}: no label named {self.label!r}")
@@ -147,7 +147,7 @@ class NPR_ANATOMY_OT_label_level(bpy.types.Operator):
         if target >= len(levels) or (target >= 0 and not levels[target].labels):
             self.report({"ERROR"}, f"{obj.name}: level {target} is not a label level")
             return {"CANCELLED"}
-        names = label_grids.label_names(scan_meta(obj))
+        names = scan_info(obj).label_names
         specs = {}   # every level's new choice first: nothing changes when one would be left empty
         for i, lv in enumerate(levels):
             if lv.labels and i != target:

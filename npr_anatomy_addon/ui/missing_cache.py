@@ -20,7 +20,7 @@ from bpy.app.handlers import persistent
 from .. import prefs, scan_object
 from ..errors import NprAnatomyError, describe
 from ..import_settings import ImportSettings
-from ..pipeline import label_sources, prepare_volume
+from ..pipeline import prepare_volume
 from .import_job import ModalReimport, replace_keeping_look
 
 
@@ -36,7 +36,7 @@ def restore(obj: bpy.types.Object, cache_dir: str | None = None) -> bpy.types.Ob
     info = scan_object.scan_info(obj)
     settings = ImportSettings.from_dict(info.settings)
     prepared = prepare_volume(info.source, settings, cache_dir or prefs.cache_dir_for(),
-                              memory_limit=prefs.memory_limit(), **label_sources(info.meta))
+                              memory_limit=prefs.memory_limit(), **info.label_sources)
     return replace_keeping_look(obj, prepared)
 
 
@@ -85,7 +85,7 @@ class NPR_ANATOMY_OT_restore_grids(ModalReimport, bpy.types.Operator):
             self.report({"ERROR"}, scan_object.missing_grid_text(obj))
             return {"CANCELLED"}
         self._target = obj.name
-        return self.start(context, [info.source], ImportSettings.from_dict(info.settings), label_sources(info.meta))
+        return self.start(context, [info.source], ImportSettings.from_dict(info.settings), info.label_sources)
 
 
 

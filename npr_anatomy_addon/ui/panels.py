@@ -66,20 +66,15 @@ def _placed_text(spec: str, info, centre: bool) -> str:
     return f"Here: density {d:.3f} = {info.to_units(d):.4g} {info.unit}".rstrip()
 
 
-def scan_info_labels(info) -> bool:
-    """Whether the scan was imported with a label map (label levels possible)."""
-    return bool((info.meta.get("labels") or {}).get("names"))
-
-
 def _draw_threshold(layout, level, index, count, info):
     col = layout.column()
     col.use_property_split = True
     col.prop(level, "name")
-    if index < count - 1 and (level.labels or scan_info_labels(info)):
+    if index < count - 1 and (level.labels or info.label_names):
         col.prop(level, "labels")
         if level.labels:
             col.prop(level, "density_from", slider=True)
-            if (info.meta.get("labels") or {}).get("colours"):
+            if info.label_colours:
                 col.prop(level, "label_colour")
     col.prop(level, "own_colour")
     if level.own_colour:
