@@ -41,12 +41,12 @@ def value_name(i: int, socket: str) -> str:
 
 
 def _parts(level: Any) -> list:
-    return [p for p in OPACITY_PARTS if p.opacity_active(getattr(level, p.attr))]
+    return [p for p in OPACITY_PARTS if p.active(getattr(level, p.attr))]
 
 
 def key(look: Any) -> str:
     """Which levels have their own colour and opacity, and which opacity parts: a change rebuilds."""
-    return "|".join(f"{int(lv.own_colour)}" + "".join(p.opacity_structure(getattr(lv, p.attr)) for p in _parts(lv))
+    return "|".join(f"{int(lv.own_colour)}" + "".join(p.structure(getattr(lv, p.attr)) for p in _parts(lv))
                     for lv in look.levels)
 
 

@@ -38,6 +38,8 @@ from .images import load_image
 from .lighting import apply_lighting, build_light, light_object
 from .styles import COMMON_INPUTS, PARTS, filtered
 
+GROUP_PARTS = tuple(p for p in PARTS if p.opacity is None)   # opacity parts act outside the group
+
 CUT_KEY = "npr_cutaway"   # the cutaway's structure the tree was built for
 
 # --------------------------------------------------------------------------------------------
@@ -48,21 +50,20 @@ CUT_KEY = "npr_cutaway"   # the cutaway's structure the tree was built for
 def level_structure(level: Any) -> str:
     """What a level group's nodes depend on: its style and which level parts are on (parts that
     are off are left out of the group: no cost per sample). Everything else is a socket value."""
-    return "|".join([level.shading] + [p.structure(getattr(level, p.attr)) for p in PARTS])
+    return "|".join([level.shading] + [p.structure(getattr(level, p.attr)) for p in GROUP_PARTS])
 
 
 def level_values(level: Any) -> dict:
     """Socket name -> value for a level group node, from a ``LevelStyle``."""
     vals = {}
-    for part in PARTS:
-        if part.opacity is None:   # opacity parts have no inputs in the group (``level_opacity``)
-            vals.update(part.socket_values(getattr(level, part.attr)))
+    for part in GROUP_PARTS:
+        vals.update(part.socket_values(getattr(level, part.attr)))
     vals.update(level.style.values(level.style_settings))
     return vals
 
 
 def level_inputs(level: Any) -> list:
-    return COMMON_INPUTS + [s for p in PARTS for s in p.sockets()] + level.style.sockets()
+    return COMMON_INPUTS + [s for p in GROUP_PARTS for s in p.sockets()] + level.style.sockets()
 
 
 def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
@@ -71,7 +72,7 @@ def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
     tree[names.STYLE_KEY] = level_structure(level)
     b = TreeBuilder(tree)
     col = level.style.build(b, gi)
-    for part in PARTS:
+    for part in GROUP_PARTS:
         b.column()
         settings = getattr(level, part.attr)
         if part.active(settings):

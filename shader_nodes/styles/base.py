@@ -79,22 +79,20 @@ class LevelPart:
 
     attr: str
     params: type
-    build: Callable                      # (TreeBuilder, group input node, colour, settings) -> colour
+    build: Callable | None               # (TreeBuilder, group input node, colour, settings) -> colour
     active: Callable                     # settings -> bool
     structure: Callable                  # settings -> str (what the group's nodes depend on)
     box: str
     values: Callable | None = None       # settings -> socket values (default: derived from the fields)
     draw: Callable | None = None         # (layout, pg) -> None
     prefix: str = ""
-    # A part that scales the level's opacity instead (``level_opacity``): no nodes or inputs in the
-    # level's group; (TreeBuilder, {socket: value node}, shared quantities, settings) -> factor socket
+    # A part that scales the level's opacity instead (``level_opacity``; no ``build``, no nodes or
+    # inputs in the level's group; ``active`` and ``structure`` then speak of its opacity nodes):
+    # (TreeBuilder, {socket: value node}, shared quantities, settings) -> factor socket
     opacity: Callable | None = None
-    opacity_active: Callable | None = None       # settings -> bool
-    opacity_structure: Callable | None = None    # settings -> str
 
     def sockets(self) -> list:
-        """The inputs it adds to every level's group (none for an opacity part)."""
-        return [] if self.opacity else derived_sockets(self.params, self.prefix)
+        return derived_sockets(self.params, self.prefix)
 
     def socket_values(self, settings: Any) -> dict:
         return self.values(settings) if self.values else derived_values(settings, self.prefix)

@@ -75,8 +75,7 @@ def _draw(layout, pg):
         draw_settings(layout, pg, Enhancement, skip=("boundary", "boundary_power", "boundary_blend", "silhouette"))
 
 
-PART = LevelPart(attr="enhancement", params=Enhancement, build=lambda b, gi, col, e: col,
-                 active=lambda e: False,   # no nodes in the level's group: it acts on the opacity
-                 structure=lambda e: "", box="Enhancement", values=_values, draw=_draw, prefix="Enhance",
-                 opacity=opacity, opacity_structure=lambda e: f"b{int(e.boundary)}s{int(e.silhouette)}",
-                 opacity_active=lambda e: e.boundary or e.silhouette)
+PART = LevelPart(attr="enhancement", params=Enhancement, build=None,   # it acts on the opacity, not the colour
+                 active=lambda e: e.boundary or e.silhouette,
+                 structure=lambda e: f"b{int(e.boundary)}s{int(e.silhouette)}", box="Enhancement",
+                 values=_values, draw=_draw, prefix="Enhance", opacity=opacity)

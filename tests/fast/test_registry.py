@@ -32,7 +32,7 @@ def test_group_inputs_come_from_the_parameters_with_their_defaults(key):
     style = STYLES[key]
     sockets = style.sockets()
     names = [s[0] for s in sockets]
-    common = {s[0] for s in COMMON_INPUTS} | {s[0] for p in PARTS for s in p.sockets()}
+    common = {s[0] for s in COMMON_INPUTS} | {s[0] for p in PARTS if p.opacity is None for s in p.sockets()}
     assert len(set(names)) == len(names) and not set(names) & common, names
     if style.params is not None:
         assert dict((n, d) for n, _, d in sockets) == style.values(style.params())
@@ -49,7 +49,7 @@ def test_known_socket_values():
     assert vals["Ink"] == hatch.params().color and "Hatch Strength" in vals
     assert STYLES["PHONG"].values(STYLES["PHONG"].params())["Diffuse"] == 0.75
     contours, saturation, depth, enhance = PARTS
-    assert not enhance.sockets() and enhance.opacity, "an opacity part: no inputs in the level's group"
+    assert enhance.opacity and enhance.build is None, "an opacity part: nothing in the level's group"
     on = enhance.socket_values(enhance.params(boundary=True, boundary_blend=0.5))
     assert on["Enhance Boundary Blend"] == 0.5 and on["Enhance Silhouette Blend"] == 0.0
     cue = depth.socket_values(depth.params(cue=True, cue_strength=0.4))
