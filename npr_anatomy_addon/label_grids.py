@@ -99,9 +99,8 @@ def layout(roles: dict) -> tuple[str, dict]:
     return key, {role: (f"labels_{key}_{index[s] // 3}", index[s] % 3) for role, s in roles.items()}
 
 
-def grid_slots(roles: dict) -> dict:
-    """grid name -> its (up to) three slots, in channel order."""
-    key, where = layout(roles)
+def grid_slots(roles: dict, where: dict) -> dict:
+    """grid name -> its (up to) three slots, in channel order (``where``: from :func:`layout`)."""
     out: dict = {}
     for role, (grid, ch) in sorted(where.items(), key=lambda kv: kv[1]):
         out.setdefault(grid, {})[ch] = roles[role]
@@ -172,10 +171,10 @@ def with_label_grids(src: str, roles: dict, meta: dict) -> str:
     label ids (not imported with a label map)."""
     from . import vdb
 
-    grids_needed = grid_slots(roles)
+    key, where = layout(roles)
+    grids_needed = grid_slots(roles, where)
     if not grids_needed:
         return src
-    key, _ = layout(roles)
     ov = vdb.openvdb_module()
     have = {m["name"] for m in ov.readAllGridMetadata(os.fspath(src))}
     if set(grids_needed) <= have:

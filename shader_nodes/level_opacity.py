@@ -52,6 +52,10 @@ def key(look: Any) -> str:
 
 def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: dict) -> Any:
     """The sample's opacity from the levels' (``tf_alpha`` itself when no level changes it)."""
+    if any(_parts(lv) for lv in look.levels):
+        # "Surface": 1 where the density changes (a surface to have a silhouette), 0 in homogeneous
+        # tissue, whose normals are the directions of noise
+        quantities = dict(quantities, Surface=b.smoothstep(quantities["Gradient"], 0.01, 0.04))
     own = []
     for i, lv in enumerate(look.levels):
         alpha = b.value(lv.opacity, opacity_name(i)) if lv.own_colour else tf_alpha

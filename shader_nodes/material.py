@@ -207,10 +207,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.column()
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
-    # "Surface": 1 where the density changes (a surface to have a silhouette), 0 in homogeneous tissue,
-    # whose normals are the directions of noise
-    surface = dict(quantities, Surface=b.smoothstep(gradient, 0.01, 0.04))
-    alpha = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], surface)
+    alpha = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], quantities)
     alpha = label_levels.clear(b, look, meta, weights, alpha, chan)
     seen = alpha
     if look.cutaway.enabled:   # before the shared extinction: beauty, aux images and EXR layers all cut
