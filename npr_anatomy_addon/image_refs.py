@@ -65,7 +65,7 @@ def resolve(look: Any, base_dir: str, allow_outside: bool = False, source: str =
                                 "preferences, or pass --allow-outside-files, if you trust "
                                 f"{os.path.basename(source) or 'this look'})")
             outside.append(path)
-        check_image(path, key)
+        check_image(path, key, kind.square)
         setattr(table, name, path)
     return outside
 

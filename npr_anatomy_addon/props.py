@@ -32,7 +32,7 @@ from .look import LevelStyle, Look, LookError
 from .scan_object import is_scan, scan_info
 from .siblings import nodes, schema, sibling
 
-xtoon = sibling("shader_nodes.styles.xtoon")
+styles = sibling("shader_nodes.styles")
 images = nodes("images")
 names = nodes("handle")
 
@@ -150,17 +150,16 @@ class _Context:
         return make_group(cls, section or self.section)
 
     @staticmethod
-    def texture_items(options):
+    def texture_items(options, custom):
         def items(self, context):
             cached = _item_cache.get(("texture", options))
             if cached is None:
                 cached = []
                 for i, name in enumerate(options):
                     icon = _previews[name].icon_id if _previews is not None and name in _previews else "IMAGE_DATA"
-                    cached.append((name, name.replace("_", " ").capitalize(), f"Shipped X-Toon texture {name}",
-                                   icon, i))
-                cached.append((CUSTOM_TEXTURE, "Image file", "Your own 2D tone texture (x: n.l, y: depth)",
-                               "FILE_IMAGE", len(options)))
+                    cached.append((name, name.removeprefix("matcap_").replace("_", " ").capitalize(),
+                                   f"Shipped image {name}", icon, i))
+                cached.append((CUSTOM_TEXTURE, "Image file", custom, "FILE_IMAGE", len(options)))
                 _item_cache[("texture", options)] = cached
             return cached
         return items
@@ -353,7 +352,7 @@ def register_extra() -> None:
     import bpy.utils.previews
 
     _previews = bpy.utils.previews.new()
-    for name in xtoon.TEXTURES:
+    for name in styles.SHIPPED_IMAGES:
         _previews.load(name, os.path.join(images.TEXTURE_DIR, f"{name}.png"), "IMAGE")
     _item_cache.clear()
     bpy.types.Object.npr_anatomy = PointerProperty(type=ScanProps)

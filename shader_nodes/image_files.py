@@ -14,8 +14,9 @@ MAX_SIDE = 16384          # pixels per side of a texture image
 MAX_FILE_BYTES = 256 << 20
 
 
-def check_image(path: str, key: str) -> None:
-    """LookError unless ``path`` is an image file Pillow decodes, at most MAX_SIDE pixels a side."""
+def check_image(path: str, key: str, square: bool = False) -> None:
+    """LookError unless ``path`` is an image file Pillow decodes, at most MAX_SIDE pixels a side (and
+    square, with ``square``: a lit sphere)."""
     from PIL import Image, UnidentifiedImageError
 
     if not os.path.isfile(path):
@@ -30,3 +31,5 @@ def check_image(path: str, key: str) -> None:
         raise LookError(f"{key}: {path} is not an image file that can be read ({exc.__class__.__name__})") from None
     if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
         raise LookError(f"{key}: {path} is {w}x{h} pixels; a texture has 1 to {MAX_SIDE} a side")
+    if square and w != h:
+        raise LookError(f"{key}: {path} is {w}x{h} pixels; a lit sphere is a square image of a sphere")

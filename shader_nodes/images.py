@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Images that styles look up (the X-Toon tone textures): shipped ones by name, the user's by path."""
+"""Images that styles look up (X-Toon tone textures, lit spheres): shipped ones by name, the user's by path."""
 
 from __future__ import annotations
 
@@ -17,14 +17,14 @@ def texture_path(texture: str) -> str:
     return bpy.path.abspath(texture)
 
 
-def load_image(texture: str) -> bpy.types.Image:
+def load_image(texture: str, what: str = "texture", square: bool = False) -> bpy.types.Image:
     """The image for a texture name (shipped) or path (the user's); loaded once. Shipped textures are
     packed (the .blend does not depend on where the extension is installed); the user's images stay
     linked by path and are never packed silently (File > External Data > Pack Resources packs them)."""
     path = texture_path(texture)
     shipped = os.path.dirname(path) == TEXTURE_DIR
     if not shipped:
-        check_image(path, "X-Toon texture")   # an image Pillow reads, of sane size (not any file)
+        check_image(path, what, square)   # an image Pillow reads, of sane size (not any file)
     img = bpy.data.images.load(path, check_existing=True)
     img.colorspace_settings.name = "sRGB"
     if shipped and img.packed_file is None:

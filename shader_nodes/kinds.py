@@ -266,11 +266,14 @@ class Vector(Kind):
 
 @dataclasses.dataclass
 class Texture(Kind):
-    """A shipped texture's name (``options``) or a path to the user's image file."""
+    """A shipped texture's name (``options``) or a path to the user's image file (``square``: it
+    must be square; ``custom``: the panel's tooltip for "Image file")."""
 
     options: tuple
     label: str | None = None
     doc: str = ""
+    square: bool = False
+    custom: str = "Your own image file"
 
     CUSTOM = "CUSTOM"
 
@@ -283,7 +286,7 @@ class Texture(Kind):
         from bpy.props import EnumProperty, StringProperty
 
         args = self.prop_args(name, update)
-        return {name: EnumProperty(items=ctx.texture_items(self.options), default=0, **args),
+        return {name: EnumProperty(items=ctx.texture_items(self.options, self.custom), default=0, **args),
                 name + "_path": StringProperty(name="Texture image", subtype="FILE_PATH",
                                                description="Image file used when the texture is 'Image file'",
                                                **({"update": update} if update else {}))}
@@ -303,6 +306,23 @@ class Texture(Kind):
         layout.template_icon_view(pg, name, show_labels=True, scale=5.0)
         if getattr(pg, name) == self.CUSTOM:
             layout.prop(pg, name + "_path")
+            img = _loaded_image(getattr(pg, name + "_path"))
+            if img is not None:   # the user's image, as the material uses it
+                img.preview_ensure()
+                layout.template_icon(icon_value=img.preview.icon_id, scale=5.0)
+
+
+def _loaded_image(path: str) -> Any:
+    """The image datablock the material loaded from ``path`` (None if none)."""
+    import os
+
+    import bpy
+
+    if not path:
+        return None
+    full = os.path.normpath(bpy.path.abspath(path))
+    return next((im for im in bpy.data.images if im.filepath and os.path.normpath(bpy.path.abspath(im.filepath))
+                 == full), None)
 
 
 @dataclasses.dataclass

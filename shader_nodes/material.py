@@ -9,7 +9,8 @@ Material tree (shared per-sample quantities, then one node group per level, then
     l = headlight (v) or a light object (``lighting``)
     n.l, n.v, r.v (r = reflect(-l, n)), pixel = Window * resolution, D = X-Toon depth
     transfer function (ColorRamp): colour, opacity -> extinction = opacity * opacity_scale / scale
-    level i colour = "NPR Level i" group(colour, n.l, n.v, r.v, gradient, pixel, D, parameters)
+    level i colour = "NPR Level i" group(colour, n.l, n.v, r.v, gradient, pixel, D, n, level position,
+                                         parameters)   (level position: density across the level's range)
     colour = levels mixed by smoothsteps of density at each level's min_density
     Emission(colour, extinction) + Volume Absorption(black, extinction)
 
@@ -50,7 +51,8 @@ CUT_KEY = "npr_cutaway"   # the cutaway's structure the tree was built for
 def level_structure(level: Any) -> str:
     """What a level group's nodes depend on: its style and which level parts are on (parts that
     are off are left out of the group: no cost per sample). Everything else is a socket value."""
-    return "|".join([level.shading] + [p.structure(getattr(level, p.attr)) for p in GROUP_PARTS])
+    return "|".join([level.shading + level.style.structure_key(level.style_settings)]
+                    + [p.structure(getattr(level, p.attr)) for p in GROUP_PARTS])
 
 
 def level_values(level: Any) -> dict:
@@ -71,7 +73,7 @@ def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
     tree, gi, go = new_group(name, level_inputs(level), [("Color", "NodeSocketColor")])
     tree[names.STYLE_KEY] = level_structure(level)
     b = TreeBuilder(tree)
-    col = level.style.build(b, gi)
+    col = level.style.build(b, gi, level.style_settings)
     for part in GROUP_PARTS:
         b.column()
         settings = getattr(level, part.attr)
@@ -149,7 +151,19 @@ def _sample_quantities(b, normal_obj, gradient):
                   "Pixel": b.vmath("MULTIPLY", texco.outputs["Window"], res)}
     b.column()
     quantities["Depth"] = _xtoon_depth(b, v, geo, cam)
+    quantities["Normal"] = n
     return quantities, n
+
+
+def position_name(i: int) -> str:
+    """Level ``i``'s "Level Position" node: the density mapped from the level's range to 0..1."""
+    return f"NPR Level Position {i}"
+
+
+def _level_position(b, density, i):
+    pos = b.node("ShaderNodeMapRange", position_name(i), clamp=True)
+    b.feed(pos.inputs["Value"], density)
+    return pos.outputs["Result"]
 
 
 def _volume_shader(b, colours, weights, ext):
@@ -221,6 +235,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
         b.feed(node.inputs["Color"], level_opacity.colour_input(b, level, i, ramp.outputs["Color"]))
         for sock, val in quantities.items():
             b.feed(node.inputs[sock], val)
+        b.feed(node.inputs["Level Position"], _level_position(b, density, i))
         colours.append(node.outputs["Color"])
     b.column()
     # Transparent samples (air, clear soft tissue) skip the style stacks: Cycles does not evaluate
@@ -257,7 +272,7 @@ def _check_resources(look, parts, everything):
     for i, level in enumerate(look.levels):
         if level.style.images and (everything or ("level", i) in parts):
             for ref in level.style.images(level.style_settings).values():
-                load_image(ref)
+                load_image(ref, level.style.image_what, level.style.square_images)
 
 
 def _apply_scan_geometry(h, meta):
@@ -270,6 +285,11 @@ def _apply_scan_geometry(h, meta):
 def _apply_weights(h, look):
     label_levels.apply(h.tree, look)   # the thresholds (label levels': density gates), ghosting
     for i in range(len(look.levels)):
+        pos = h.tree.nodes.get(position_name(i))
+        if pos is not None:
+            rlo, rhi = filtered.level_range(look.levels, i)
+            set_socket(pos.inputs["From Min"], rlo)
+            set_socket(pos.inputs["From Max"], max(rhi, rlo + 1e-4))
         lo, hi = h.filtered_range(i)
         if lo is not None:
             rlo, rhi = filtered.level_range(look.levels, i)
@@ -291,7 +311,8 @@ def _apply_level(h, mat, i, level) -> bool:
     level_opacity.apply_level(h.tree, i, level)
     if level.style.images:
         for node_name, ref in level.style.images(level.style_settings).items():
-            tex, img = node.node_tree.nodes[node_name], load_image(ref)
+            tex = node.node_tree.nodes[node_name]
+            img = load_image(ref, level.style.image_what, level.style.square_images)
             if tex.image != img:
                 tex.image = img
     return rebuilt

@@ -273,6 +273,29 @@ def test_look_images_resolve_against_the_look_folder_and_stay_inside(tmp_path, m
         config.load(_xtoon_look(looks, "link.png"), need_scan=False)
 
 
+def test_a_lit_sphere_must_be_a_square_image(tmp_path):
+    """A look file's sphere that is not square, and the same image chosen in the panel (the material's
+    loader): one line naming the field, the file and why."""
+    from PIL import Image
+
+    from npr_anatomy_addon import config
+    from npr_anatomy_addon.look import LookError
+    from shader_nodes.images import load_image
+
+    Image.new("RGB", (64, 32), (200, 100, 50)).save(tmp_path / "wide.png")
+    Image.new("RGB", (32, 32), (200, 100, 50)).save(tmp_path / "square.png")
+    look = tmp_path / "look.toml"
+    look.write_text('[[look.levels]]\nname = "bone"\nshading = "MATCAP"\n[look.levels.matcap]\nspheres = 2\n'
+                    'sphere = "square.png"\nsphere_2 = "wide.png"\n')
+    with pytest.raises(LookError, match=r"levels.bone.matcap.sphere_2: .*wide.png is 64x32 pixels; a lit sphere is "
+                                        "a square image"):
+        config.load(look, need_scan=False)
+    with pytest.raises(LookError, match="lit sphere: .*wide.png is 64x32"):
+        load_image(str(tmp_path / "wide.png"), "lit sphere", square=True)
+    look.write_text(look.read_text().replace('"wide.png"', '"square.png"'))
+    assert config.load(look, need_scan=False).look.levels[0].matcap.sphere_2 == str(tmp_path / "square.png")
+
+
 def test_user_images_are_linked_not_packed_and_outside_looks_are_refused_by_load_look(addon, tmp_path,
                                                                                        monkeypatch):
     from PIL import Image

@@ -250,7 +250,7 @@ def test_every_panel_draws_for_every_style(scan):
                     untold |= lay.untold()
                 expected = {"PHONG": {"ambient", "diffuse"}, "TOON": {"bands", "tones"},
                             "TWO_TONE": {"cool", "warm"}, "HATCHING": {"spacing", "angle", "layers"},
-                            "XTOON": {"texture", "tint"}, "NONE": set()}
+                            "XTOON": {"texture"}, "MATCAP": {"sphere", "spheres"}, "NONE": set()}
                 assert expected[style] <= drawn, (style, drawn)
                 for other, names in expected.items():
                     if other != style:

@@ -17,7 +17,7 @@ from npr_anatomy_addon import camera as camera_mod
 from npr_anatomy_addon import render as render_mod
 from npr_anatomy_addon import scan_object
 from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.look import Look
+from npr_anatomy_addon.look import Look, LookError
 from npr_anatomy_addon.pipeline import prepare_volume
 
 W, H = 256, 128
@@ -360,3 +360,77 @@ def test_xtoon_reads_texture_at_light_and_depth(phantom, tmp_path):
     px2 = st.render(look.validate())
     assert lum(px)[px[..., 3] > 200].mean() > 0.6
     assert lum(px2)[px2[..., 3] > 200].mean() < 0.2
+
+
+def _flat(tmp_path, name, left, right=None, top=None):
+    """A square image: ``left``/``right`` halves (or ``left`` on top, ``top`` given, below)."""
+    img = np.zeros((64, 64, 3), dtype=np.uint8)
+    img[:] = left
+    if right is not None:
+        img[:, 32:] = right
+    if top is not None:
+        img[:32] = top
+    path = tmp_path / f"{name}.png"
+    Image.fromarray(img).save(path)
+    return str(path)
+
+
+def _halves(st, px):
+    """Mean RGB of the bone sphere's left and right, top and bottom halves in the image."""
+    col, row, rad = st.disc(BONE_CENTRE)
+    yy, xx = np.mgrid[0:H, 0:W]
+    dx, dy = xx + 0.5 - col, yy + 0.5 - row
+    inside = (np.hypot(dx, dy) < 0.85 * rad) & (px[..., 3] > 200)
+    rgb = px[..., :3].astype(float)
+    return {k: rgb[inside & m].mean(axis=0) for k, m in
+            (("left", dx < -0.15 * rad), ("right", dx > 0.15 * rad), ("top", dy < -0.15 * rad),
+             ("bottom", dy > 0.15 * rad))}
+
+
+def test_matcap_looks_up_the_camera_space_normal(phantom, tmp_path):
+    """A lit sphere red on its right half and blue on its left: the bone sphere's right-facing side
+    red in the image, from any camera (orbited, or rolled about its axis: camera-space lookup); one
+    red on top: its upper side red."""
+    st = Stage(phantom, tmp_path)
+    look = base_look(shading="MATCAP", no_skin=True)
+    look.levels[0].matcap.sphere = _flat(tmp_path, "red_right", (0, 0, 255), right=(255, 0, 0))
+    for view, roll in (("ANTERIOR", 0.0), ("SUPERIOR", 0.0), ("ANTERIOR", 90.0), ("POSTERIOR", 30.0)):
+        st.camera = camera_mod.frame_camera(st.scene, st.obj, view)
+        bpy.context.view_layer.update()
+        st.camera.matrix_world = st.camera.matrix_world @ Matrix.Rotation(math.radians(roll), 4, "Z")
+        bpy.context.view_layer.update()
+        h = _halves(st, st.render(look.validate()))
+        assert h["right"][0] > 200 and h["right"][2] < 40, (view, roll, h)
+        assert h["left"][2] > 200 and h["left"][0] < 40, (view, roll, h)
+    st.camera = camera_mod.frame_camera(st.scene, st.obj, "ANTERIOR")
+    look.levels[0].matcap.sphere = _flat(tmp_path, "red_top", (0, 0, 255), top=(255, 0, 0))
+    h = _halves(st, st.render(look.validate()))
+    assert h["top"][0] > 200 and h["bottom"][2] > 200, h
+
+
+def test_matcap_style_transfer_function_blends_spheres_by_density(phantom, tmp_path):
+    """Two spheres across the bone level blend by the samples' position in the level's densities (the
+    visible samples lie in the bone's blurred surface, from its threshold up): moving the second
+    sphere's position down makes the bone bluer, to the second sphere alone; a third beyond it."""
+    st = Stage(phantom, tmp_path)
+    look = base_look(shading="MATCAP", no_skin=True)
+    m = look.levels[0].matcap
+    m.sphere, m.sphere_2 = _flat(tmp_path, "red", (255, 0, 0)), _flat(tmp_path, "blue", (0, 0, 255))
+    m.spheres = 2
+    shares = []
+    for second in (1.0, 0.5, 0.25, 0.02):
+        m.at = [0.0, second, 1.0]
+        h = _halves(st, st.render(look.validate()))
+        lin = srgb_to_linear((h["left"] + h["right"]) / 2)
+        assert lin[0] + lin[2] == pytest.approx(1.0, abs=0.05) and lin[1] < 0.01, lin
+        shares.append(lin[2])
+    assert 0.1 < shares[0] < 0.9, shares
+    assert all(b > a + 0.05 for a, b in zip(shares[:-1], shares[1:-1])) and shares[-1] > 0.97, shares
+    m.spheres = 3
+    m.sphere_3 = _flat(tmp_path, "green", (0, 255, 0))
+    m.at = [0.0, 0.01, 0.02]
+    h = _halves(st, st.render(look.validate()))
+    assert h["left"][1] > 245 and h["left"][0] < 10, "the third sphere beyond its position"
+    m.at = [0.0, 0.5, 0.5]
+    with pytest.raises(LookError, match="must rise"):
+        look.validate()

@@ -22,6 +22,9 @@ COMMON_INPUTS = [
     ("Color", "NodeSocketColor", (1.0, 1.0, 1.0)), ("NdotL", "NodeSocketFloat", 0.0),
     ("NdotV", "NodeSocketFloat", 1.0), ("RdotV", "NodeSocketFloat", 0.0), ("Gradient", "NodeSocketFloat", 0.0),
     ("Pixel", "NodeSocketVector", (0.0, 0.0, 0.0)), ("Depth", "NodeSocketFloat", 0.5),
+    # the world normal n (facing any way), and where the sample's density lies in the level's densities
+    # (0 at its threshold, 1 at the top of its range: ``filtered.level_range``)
+    ("Normal", "NodeSocketVector", (0.0, 0.0, 1.0)), ("Level Position", "NodeSocketFloat", 0.0),
 ]
 
 
@@ -51,13 +54,17 @@ class Style:
     """One stylised shading. ``attr``: the LevelStyle field that holds its parameters."""
 
     key: str
-    build: Callable                      # (TreeBuilder, group input node) -> colour socket
+    build: Callable                      # (TreeBuilder, group input node, settings) -> colour socket
     params: type | None = None
     attr: str | None = None
     note: str = ""                       # the panel's line for a style without parameters
     doc: str = ""
     needs: frozenset = frozenset()       # scene needs, e.g. {"pixel_exact"} (EEVEE 1-2 px froxels)
     images: Callable | None = None       # settings -> {node name: image reference} (textures)
+    image_what: str = "texture"          # what its images are, in messages
+    square_images: bool = False          # its images must be square (lit spheres)
+    structure: Callable | None = None    # settings -> str: what its nodes depend on besides the style
+    panel: Callable | None = None        # (layout, pg) -> None: its panel rows (default: every field)
 
     def sockets(self) -> list:
         return derived_sockets(self.params)
@@ -65,8 +72,13 @@ class Style:
     def values(self, settings: Any) -> dict:
         return derived_values(settings)
 
+    def structure_key(self, settings: Any) -> str:
+        return self.structure(settings) if self.structure else ""
+
     def draw(self, layout: Any, pg: Any) -> None:
-        if self.params is None:
+        if self.panel is not None:
+            self.panel(layout, pg)
+        elif self.params is None:
             layout.label(text=self.note)
         else:
             draw_settings(layout, pg, self.params)

@@ -43,7 +43,8 @@ def build_density(b: Any, raw: Any, weights: list, n_levels: int, filtered_field
 
 
 def level_range(levels: list, i: int) -> tuple[float, float]:
-    """The densities level ``i`` holds (what its filtered density is clamped to): up to the next denser
+    """The densities level ``i`` holds (what its filtered density is clamped to, what its "Level
+    Position" runs across, 0 to 1, for the lit spheres' style transfer function): up to the next denser
     density level's threshold (label levels hold any density from their own)."""
     if levels[i].labels:
         return levels[i].density_from, 1.0

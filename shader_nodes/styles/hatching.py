@@ -30,7 +30,7 @@ class Hatching(Settings):
     strength: float = num(0.85, 0.0, 1.0, "Opacity of the strokes", socket="Hatch Strength")
 
 
-def build(b: Any, gi: Any) -> Any:
+def build(b: Any, gi: Any, s: Any = None) -> Any:
     light = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
     sep = b.node("ShaderNodeSeparateXYZ")
     b.feed(sep.inputs[0], gi.outputs["Pixel"])

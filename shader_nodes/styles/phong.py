@@ -20,7 +20,7 @@ class Phong(Settings):
                            soft=(1.0, 128.0))
 
 
-def build(b: Any, gi: Any) -> Any:
+def build(b: Any, gi: Any, s: Any = None) -> Any:
     d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
     k = b.math("MULTIPLY_ADD", d, gi.outputs["Diffuse"], gi.outputs["Ambient"])
     return add_specular(b, gi, b.vmath("SCALE", gi.outputs["Color"], scale=k))

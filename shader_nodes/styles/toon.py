@@ -39,7 +39,7 @@ class Toon(Settings):
             raise LookError(f"tones: expected {len(self.thresholds) + 1} values (one per band), got {self.tones!r}")
 
 
-def build(b: Any, gi: Any) -> Any:
+def build(b: Any, gi: Any, s: Any = None) -> Any:
     d = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0)
     k = gi.outputs["Tone 0"]
     for i in range(1, 5):

@@ -22,7 +22,7 @@ class TwoTone(Settings):
                            soft=(1.0, 128.0))
 
 
-def build(b: Any, gi: Any) -> Any:
+def build(b: Any, gi: Any, s: Any = None) -> Any:
     k = b.math("MULTIPLY_ADD", gi.outputs["NdotL"], 0.5, 0.5, clamp=True)
     return add_specular(b, gi, b.mix(k, gi.outputs["Cool"], gi.outputs["Warm"]))
 

@@ -26,7 +26,7 @@ class XToon(Settings):
                       label="Tissue tint")
 
 
-def build(b: Any, gi: Any) -> Any:
+def build(b: Any, gi: Any, s: Any = None) -> Any:
     x = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0, clamp=True)
     y = b.math("MAXIMUM", gi.outputs["Depth"], 0.0, clamp=True)
     tex = b.node("ShaderNodeTexImage", TEXTURE_NODE, extension="EXTEND", interpolation="Linear")

@@ -15,7 +15,7 @@ from shader_nodes.styles import COMMON_INPUTS, PARTS, SHADING_STYLES, STYLES
 
 
 def test_registry_lists_every_style_once():
-    assert SHADING_STYLES == ("NONE", "PHONG", "TOON", "TWO_TONE", "HATCHING", "XTOON")
+    assert SHADING_STYLES == ("NONE", "PHONG", "TOON", "TWO_TONE", "HATCHING", "XTOON", "MATCAP")
     fields = {f.name for f in dataclasses.fields(LevelStyle)}
     for key, style in STYLES.items():
         assert style.key == key and style.doc
