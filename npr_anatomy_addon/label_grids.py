@@ -16,6 +16,10 @@ what a look needs is derived from them:
 These "slots" go three to a vec3 grid (``labels_<key>_<n>``), so a look with two label levels and
 hidden labels reads one grid more than a density look. The grids live in a derived .vdb beside the
 scan's (the scan's grids plus these), named by the slots, so switching between looks reuses them.
+
+The same derived file carries the other per-look fields computed from the scan's grids: the six
+components of the isosurfaces' curvature tensor (``curvature``), slots of kind "curvature", for
+contours of a width in pixels.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from . import label_maps
+from . import curvature, label_maps
 from .errors import CacheError, ScanError
 from .scan_info import ScanInfo
 from .siblings import schema
@@ -44,9 +48,9 @@ PAD = 2                     # voxels the label grids reach beyond the scan (see 
 
 @dataclass(frozen=True)
 class Slot:
-    kind: str               # "member" (a level's labels, hidden labels) or "ghost" (near the focus)
-    ids: tuple              # the label ids (0 = unlabelled)
-    sigma_mm: float = 0.0   # ghost: the radius, in mm
+    kind: str               # "member" (a level's labels, hidden labels), "ghost" (near the focus), "curvature"
+    ids: tuple              # the label ids (0 = unlabelled); curvature: (the tensor component's index,)
+    sigma_mm: float = 0.0   # ghost: the radius, in mm; curvature: the smoothing, in voxels
 
 
 def _ids(names: dict, spec: str, where: str, scan: str) -> tuple:
@@ -62,11 +66,17 @@ def needs_labels(look: Any) -> bool:
 
 
 def slots(look: Any, meta: dict, scan: str = "") -> dict:
-    """What the look reads from label grids: role -> Slot, roles ``("level", i)``, "hidden", "ghost"
-    ({} for a look without labels). LookError naming the level when the scan has no label map or a
-    level's labels name none of its labels."""
-    if not needs_labels(look):
-        return {}
+    """What the look reads from derived grids: role -> Slot, roles ``("level", i)``, "hidden", "ghost",
+    ``("curvature", k)`` ({} for a look without labels or width-controlled contours). LookError naming
+    the level when the scan has no label map or a level's labels name none of its labels."""
+    out = {}
+    if curvature.needed(look):
+        sigma = max(curvature.MIN_SIGMA, float((meta.get("settings") or {}).get("smoothing", 1.0)))
+        out = {("curvature", k): Slot("curvature", (k,), sigma) for k in range(len(curvature.COMPONENTS))}
+    return {**out, **_label_slots(look, meta, scan)} if needs_labels(look) else out
+
+
+def _label_slots(look: Any, meta: dict, scan: str) -> dict:
     scan = scan or meta.get("name", "the scan")
     names = ScanInfo(meta).label_names
     if not names:
@@ -144,11 +154,15 @@ def membership(ids: np.ndarray, slot: Slot, spacing: tuple) -> np.ndarray:
     return out
 
 
-def packed(ids: np.ndarray, chans: list, spacing: tuple) -> np.ndarray:
-    """Up to three slots as one [z, y, x, 3] array (unused channels 0)."""
-    out = np.zeros(ids.shape + (3,), np.float32)
+def packed(ids: np.ndarray | None, chans: list, spacing: tuple, tensor: Any = None) -> np.ndarray:
+    """Up to three slots as one [z, y, x, 3] array (unused channels 0); ``tensor()``: the curvature
+    tensor, for curvature slots (computed once, by the caller)."""
+    out = None
     for c, slot in enumerate(chans):
-        out[..., c] = membership(ids, slot, spacing)
+        field = tensor()[..., slot.ids[0]] if slot.kind == "curvature" else membership(ids, slot, spacing)
+        if out is None:
+            out = np.zeros(field.shape + (3,), np.float32)
+        out[..., c] = field
     return out
 
 
@@ -157,6 +171,10 @@ def packed(ids: np.ndarray, chans: list, spacing: tuple) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 _DERIVED = re.compile(r"-L[0-9a-f]{10}$")
+
+
+def _flipped(grid: Any) -> bool:
+    return bool(grid["npr_flip"]) if "npr_flip" in grid else False
 
 
 def derived_path(src: str, key: str) -> str:
@@ -188,22 +206,35 @@ def with_label_grids(src: str, roles: dict, meta: dict) -> str:
             pass    # unreadable: write it again
     grids, file_meta = ov.readAll(os.fspath(src))
     by_name = {g.name: g for g in grids}
-    if IDS_GRID not in by_name:
-        raise ScanError(src, "has no label ids: re-import the scan with its label map")
-    ids_grid = by_name[IDS_GRID]
     shape = tuple(int(s) for s in meta["size"][::-1])
-    flip = bool(ids_grid["npr_flip"]) if "npr_flip" in ids_grid else False
-    ids = vdb.read_array(ids_grid, shape, flip, np.int32)
+    kinds_needed = {s.kind for chans in grids_needed.values() for s in chans}
+    ids = None
+    if kinds_needed - {"curvature"}:
+        if IDS_GRID not in by_name:
+            raise ScanError(src, "has no label ids: re-import the scan with its label map")
+        ids = vdb.read_array(by_name[IDS_GRID], shape, _flipped(by_name[IDS_GRID]), np.int32)
+    dens = by_name["density"]
+    flip, transform = _flipped(dens), dens.transform
     spacing = tuple(float(s) for s in meta["spacing"])
+    cache: dict = {}
+
+    def tensor():
+        if "t" not in cache:
+            sigma = next(s.sigma_mm for chans in grids_needed.values() for s in chans if s.kind == "curvature")
+            cache["t"] = curvature.tensor(vdb.read_array(dens, shape, flip), curvature.index_jacobian(transform, flip),
+                                          sigma)
+        return cache["t"]
+
     keep = [g for g in grids if not g.name.startswith("labels_")]
     for name, chans in grids_needed.items():
         # two voxels beyond the scan on every side, as at its edge: the renderers interpolate a grid's last
         # voxel with the empty space beyond, which would let hidden labels show at the scan's faces
-        array = np.pad(packed(ids, chans, spacing), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
-        keep.append(vdb.array_grid(name, array, ids_grid.transform, flip, offset=-PAD))
+        array = np.pad(packed(ids, chans, spacing, tensor), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
+        half = all(c.kind == "curvature" for c in chans)   # curvature: half floats are plenty (the file's size)
+        keep.append(vdb.array_grid(name, array, transform, flip, half=half, offset=-PAD))
     try:
         vdb.write_grids(out, keep, dict(file_meta))
     except OSError as exc:
-        raise CacheError(f"{out}: the label grids cannot be written ({exc.strerror or exc}); choose a writable "
-                         "cache folder in the add-on preferences (or pass --cache-dir)") from None
+        raise CacheError(f"{out}: the derived grids (labels, curvature) cannot be written ({exc.strerror or exc}); "
+                         "choose a writable cache folder in the add-on preferences (or pass --cache-dir)") from None
     return out

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import bpy
 
-from . import label_grids
+from . import curvature, label_grids
 from .errors import CacheError, ScanError
 from .look import Look, placed
 from .scan_info import ScanInfo
@@ -173,10 +173,10 @@ def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
 
 
 def with_label_grids(vol: bpy.types.Volume, look: Look, meta: dict, name: str) -> dict:
-    """``meta`` with the layout of the label grids ``look`` reads (``label_layout``), after making the
-    volume's file hold them (a derived .vdb beside the scan's, written once: ``label_grids``). The meta
-    itself for looks without labels; LookError when the scan has no label map or a level names none
-    of its labels."""
+    """``meta`` with the layout of the derived grids ``look`` reads (``label_layout``: label memberships,
+    curvature), after making the volume's file hold them (a derived .vdb beside the scan's, written
+    once: ``label_grids``). The meta itself for looks without them; LookError when the scan has no
+    label map or a level names none of its labels."""
     roles = label_grids.slots(look, meta, name)
     if not roles:
         return meta
@@ -187,9 +187,11 @@ def with_label_grids(vol: bpy.types.Volume, look: Look, meta: dict, name: str) -
         path = label_grids.with_label_grids(src, roles, meta)
         vol.filepath = _blend_relative(path)
         if not vol.grids.load() or not needed <= {g.name for g in vol.grids}:
-            raise ScanError(path, f"Blender could not load the label grids: {vol.grids.error_message}")
-    layout = {"key": key, "levels": {str(r[1]): list(w) for r, w in where.items() if isinstance(r, tuple)}}
+            raise ScanError(path, f"Blender could not load the derived grids: {vol.grids.error_message}")
+    layout = {"key": key, "levels": {str(r[1]): list(w) for r, w in where.items() if r[0] == "level"}}
     layout.update({r: list(w) for r, w in where.items() if isinstance(r, str)})
+    if ("curvature", 0) in where:   # the tensor's components, in curvature.COMPONENTS order
+        layout["curvature"] = [list(where[("curvature", k)]) for k in range(len(curvature.COMPONENTS))]
     return dict(meta, label_layout=layout)
 
 

@@ -37,7 +37,7 @@ from .dvr import set_transfer_function
 from .handle import NprMaterial
 from .images import load_image
 from .lighting import apply_lighting, build_light, light_object
-from .styles import COMMON_INPUTS, PARTS, filtered
+from .styles import COMMON_INPUTS, PARTS, contours, filtered
 
 GROUP_PARTS = tuple(p for p in PARTS if p.opacity is None)   # opacity parts act outside the group
 
@@ -131,7 +131,7 @@ def _xtoon_depth(b, v, geo, cam):
                   clamp=True)
 
 
-def _sample_quantities(b, normal_obj, gradient):
+def _sample_quantities(b, normal_obj, gradient, meta, chan):
     """The inputs every level group gets (besides the colour), and the world normal n."""
     geo = b.node("ShaderNodeNewGeometry", "NPR Geometry")
     cam = b.node("ShaderNodeCameraData", names.CAMERA)
@@ -152,6 +152,15 @@ def _sample_quantities(b, normal_obj, gradient):
     b.column()
     quantities["Depth"] = _xtoon_depth(b, v, geo, cam)
     quantities["Normal"] = n
+    lay = meta.get("label_layout") or {}
+    if "curvature" in lay:   # contours of a width in pixels (the derived curvature grids)
+        b.column()
+        v_raw = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="OBJECT")
+        b.feed(v_raw.inputs[0], v)
+        quantities["View Curvature"] = contours.view_curvature(b, [chan(w) for w in lay["curvature"]],
+                                                               b.vmath("NORMALIZE", v_raw.outputs[0]),
+                                                               quantities["NdotV"])
+        quantities["Pixel Size"] = contours.pixel_size(b, cam.outputs["View Z Depth"], v_raw.outputs[0])
     return quantities, n
 
 
@@ -217,7 +226,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     chan = label_levels.Channels(b)
     weights, density, normal_obj, gradient = _density_and_normal(b, look, meta, chan)
     b.column()
-    quantities, n = _sample_quantities(b, normal_obj, gradient)
+    quantities, n = _sample_quantities(b, normal_obj, gradient, meta, chan)
     b.column()
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
@@ -259,6 +268,15 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     for i, axis in enumerate("xy"):
         add_driver(tree.nodes[names.RESOLUTION].inputs[i], "SCENE", scene, f"render.resolution_{axis}",
                    expression="a * p / 100", extra=(("p", "render.resolution_percentage"),))
+    size = tree.nodes.get(contours.PIXEL_SIZE)
+    if size is not None:   # one pixel's width at view depth z: a z + c (perspective: a; orthographic: c)
+        extra = (("t", "camera.data.type"), ("o", "camera.data.ortho_scale"), ("x", "render.resolution_x"),
+                 ("y", "render.resolution_y"), ("p", "render.resolution_percentage"))
+        pixels = "(max(x, y) * p / 100)"
+        add_driver(size.inputs[0], "SCENE", scene, "camera.data.angle",
+                   expression=f"2 * tan(a / 2) / {pixels} if t == 0 else 0", extra=extra)
+        add_driver(size.inputs[1], "SCENE", scene, "camera.data.angle",
+                   expression=f"o / {pixels} if t == 1 else 0", extra=extra)
     update_npr_material(mat, look, meta)
     return mat
 

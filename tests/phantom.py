@@ -25,3 +25,18 @@ def write_phantom(path) -> str:
     img.SetSpacing((1.0, 1.0, 1.0))
     sitk.WriteImage(img, str(path))
     return str(path)
+
+
+TWO_SPHERES = (((32.0, 32.0, 34.0), 24.0), ((32.0, 32.0, 100.0), 12.0))   # (z, y, x) centre, radius in mm
+
+
+def write_two_spheres(path) -> str:
+    """Two bone spheres of different radius (24 and 12 mm) in air: contours on curvatures 2x apart."""
+    z, y, x = np.indices(SHAPE, dtype=np.float32)
+    vol = np.full(SHAPE, -1000.0, dtype=np.float32)
+    for centre, radius in TWO_SPHERES:
+        vol[np.sqrt((z - centre[0]) ** 2 + (y - centre[1]) ** 2 + (x - centre[2]) ** 2) <= radius] = 1300.0
+    img = sitk.Cast(sitk.Round(sitk.SmoothingRecursiveGaussian(sitk.GetImageFromArray(vol), 1.0)), sitk.sitkInt16)
+    img.SetSpacing((1.0, 1.0, 1.0))
+    sitk.WriteImage(img, str(path))
+    return str(path)

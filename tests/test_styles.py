@@ -4,13 +4,14 @@
 from __future__ import annotations
 
 import math
+import os
 
 import bpy
 import numpy as np
 import pytest
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
-from phantom import BONE_CENTRE, RADIUS, SOFT_CENTRE, write_phantom
+from phantom import BONE_CENTRE, RADIUS, SOFT_CENTRE, TWO_SPHERES, write_phantom, write_two_spheres
 from PIL import Image
 
 from npr_anatomy_addon import camera as camera_mod
@@ -434,3 +435,44 @@ def test_matcap_style_transfer_function_blends_spheres_by_density(phantom, tmp_p
     m.at = [0.0, 0.5, 0.5]
     with pytest.raises(LookError, match="must rise"):
         look.validate()
+
+
+def _line_widths(st, px, centre, radius):
+    """Mean width in pixels of the dark contour across the sphere's rim, left and right, on the rows
+    through its centre."""
+    L, A = lum(px), px[..., 3]
+    col, row, rad = st.disc(centre)
+    rad *= radius / RADIUS
+    xs = np.arange(W) + 0.5 - col
+    widths = []
+    for r in range(int(row) - 3, int(row) + 4):
+        line = (L[r] < 0.25) & (A[r] > 100) & (np.abs(xs) < rad + 4)
+        widths += [int((line & (xs < 0)).sum()), int((line & (xs > 0)).sum())]
+    return float(np.mean(widths))
+
+
+def test_contours_of_a_width_in_pixels_keep_it_on_any_curvature(tmp_path):
+    """Two spheres, radii 24 and 12 mm: the plain |n.v| <= t contour is wider on the larger (its width
+    follows the radius), the curvature-corrected one keeps the width asked for on both (within 30%),
+    with a perspective and an orthographic camera."""
+    prepared = prepare_volume(write_two_spheres(tmp_path / "two.mha"), ImportSettings(), tmp_path / "cache")
+    st = Stage(prepared, tmp_path)
+    (big, r_big), (small, r_small) = TWO_SPHERES
+    look = base_look(shading="NONE", no_skin=True, contours=True)
+    ct = look.levels[0].contours
+    ct.threshold, ct.width, ct.strength, ct.color = 0.5, 4.0, 1.0, (0.0, 0.0, 0.0)
+    plain = st.render(look.validate())
+    w_big, w_small = _line_widths(st, plain, big, r_big), _line_widths(st, plain, small, r_small)
+    assert w_big > 1.4 * w_small, (w_big, w_small)
+    assert not any(n.endswith(".vdb") and "-L" in n for n in os.listdir(tmp_path / "cache")), "no curvature yet"
+    ct.width_mode = "PIXELS"
+    for camera_type in ("PERSP", "ORTHO"):
+        st.camera.data.type, st.camera.data.ortho_scale = camera_type, 0.15
+        px = st.render(look.validate())
+        w_big, w_small = _line_widths(st, px, big, r_big), _line_widths(st, px, small, r_small)
+        assert abs(w_big - w_small) < 0.3 * max(w_big, w_small), (camera_type, w_big, w_small)
+        assert 0.6 * 4.0 < w_small < 1.4 * 4.0 and 0.6 * 4.0 < w_big < 1.4 * 4.0, (camera_type, w_big, w_small)
+    assert any("-L" in n for n in os.listdir(tmp_path / "cache")), "the curvature grids, derived once per scan"
+    ct.width = 8.0
+    px = st.render(look.validate())
+    assert _line_widths(st, px, small, r_small) > 1.5 * w_small, "the width follows the setting"

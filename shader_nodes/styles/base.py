@@ -25,6 +25,9 @@ COMMON_INPUTS = [
     # the world normal n (facing any way), and where the sample's density lies in the level's densities
     # (0 at its threshold, 1 at the top of its range: ``filtered.level_range``)
     ("Normal", "NodeSocketVector", (0.0, 0.0, 1.0)), ("Level Position", "NodeSocketFloat", 0.0),
+    # with width-controlled contours (``contours``): the surface's curvature along the view direction
+    # and the width of a pixel at the sample, both in object units
+    ("View Curvature", "NodeSocketFloat", 0.0), ("Pixel Size", "NodeSocketFloat", 0.0),
 ]
 
 
