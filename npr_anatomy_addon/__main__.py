@@ -95,6 +95,9 @@ def _parser():
     gal.add_argument("--labels", action="store_true",
                      help="label levels, hidden labels, ghosting and a cutaway on the abdomen CT and its segmentation "
                           "from --shared-data")
+    gal.add_argument("--styles2", action="store_true",
+                     help="lit spheres, enhancement, depth cueing and width-controlled contours on the CT head and "
+                          "the skull-stripped MRI from --shared-data")
     gal.add_argument("--modalities", action="store_true",
                      help="the looks per kind of scan (CT head, CT abdomen, industrial CT, MRI brain), each on a "
                           "real scan of its kind from --shared-data")
@@ -297,11 +300,19 @@ def _frame_progress(done, total, path):
 
 
 def cmd_gallery(args: argparse.Namespace) -> int:
-    from .gallery import render_filter_gallery, render_gallery, render_label_gallery, render_modality_gallery
+    from .gallery import (
+        render_filter_gallery,
+        render_gallery,
+        render_label_gallery,
+        render_modality_gallery,
+        render_styles2_gallery,
+    )
 
     _check_output(args.output)
     if args.labels:
         render_label_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
+    elif args.styles2:
+        render_styles2_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
     elif args.modalities:
         render_modality_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
     else:

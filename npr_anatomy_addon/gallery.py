@@ -7,13 +7,16 @@ figure 25 (original, Kuwahara-, bilateral- and box-filtered skin, 3D filters at 
 image-space stack (edges and abstraction in the compositor) on the same head.
 ``--labels``: label levels, hidden labels, ghosting and cutaways on the shared abdomen CT and its
 41-structure segmentation.
+``--styles2``: the illustrative styles of issue 15 (lit spheres and a style transfer function,
+boundary and silhouette enhancement, depth cueing, contours of a width in pixels) on the bundled CT
+head and the shared skull-stripped MRI, each over its own kind's look.
 """
 
 from __future__ import annotations
 
 import os
 import time
-from typing import Callable
+from typing import Any, Callable
 
 from .look import Look
 
@@ -237,6 +240,78 @@ def abdomen_segmentation(shared_data: str, folder: str) -> str:
     shutil.copy(os.path.join(shared_data, "ct_abdomen", "example_seg_labels.json"),
                 os.path.join(folder, "example_seg_labels.json"))
     return out
+
+
+def _focus(look: Look) -> Any:
+    return look.levels[0]
+
+
+def _spheres(*names: str, at: tuple = (0.0, 0.5, 1.0)) -> Callable:
+    def edit(look: Look) -> None:
+        lv = _focus(look)
+        lv.shading, lv.contours.enabled = "MATCAP", False
+        m = lv.matcap
+        m.spheres, m.at = len(names), list(at)
+        for field, name in zip(("sphere", "sphere_2", "sphere_3"), names):
+            setattr(m, field, name)
+    return edit
+
+
+def _edit(**fields) -> Callable:
+    """Set ``part__field`` of the focus level (``skin_part__field``: of the last level)."""
+    def edit(look: Look) -> None:
+        for key, value in fields.items():
+            where, part, name = (look.levels[-1], *key[5:].split("__")) if key.startswith("skin_") else \
+                (_focus(look), *key.split("__"))
+            setattr(getattr(where, part), name, value)
+    return edit
+
+
+# (caption, edit of the kind's look): what each panel changes on the look made for its kind of scan
+STYLES2_PANELS = (
+    ("The kind's look", lambda look: None),
+    ("Lit sphere: clay", _spheres("matcap_clay")),
+    ("Lit sphere: pencil", _spheres("matcap_pencil")),
+    ("Style TF: warm-cool, clay, metal", _spheres("matcap_warm_cool", "matcap_clay", "matcap_metal",
+                                                  at=(0.0, 0.3, 0.7))),
+    ("Boundary enhancement (power 1)", _edit(enhancement__boundary=True, skin_enhancement__boundary=True)),
+    ("Silhouette enhancement: glass", _edit(enhancement__silhouette=True, enhancement__silhouette_power=1.5)),
+    ("Depth cueing, warm near / cool far", _edit(depth_cue__cue=True, depth_cue__shift=True)),
+    ("Contours 2 px (curvature-corrected)", _edit(contours__enabled=True, contours__width_mode="PIXELS",
+                                                  contours__width=2.0)),
+)
+# the scans: (row caption, look file, scan (where, path), modality)
+STYLES2_SCANS = (("CT head", "ct_head_skull.toml", ("bundled", "ct_head/CThead.mha"), "CT"),
+                 ("MRI brain", "mri_brain_gyri.toml", ("shared", "mri_brain/T2.nii.gz"), "MRI_T2"))
+
+
+def styles2_items(shared_data: str) -> list:
+    """(caption, scan, import settings, look, camera) of every styles2 panel whose scan is there."""
+    from . import config
+    from .import_settings import ImportSettings
+    from .samples import DATA_DIR
+
+    looks = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "sample_configs")
+    items = []
+    for row, look_file, (where, rel), modality in STYLES2_SCANS:
+        scan = os.path.join(DATA_DIR if where == "bundled" else shared_data, rel)
+        if not os.path.exists(scan):
+            continue
+        for caption, edit in STYLES2_PANELS:
+            ill = config.load(os.path.join(looks, look_file), need_scan=False)
+            edit(ill.look)
+            items.append((f"{row}: {caption}", scan, ImportSettings(modality=modality), ill.look.validate(),
+                          ill.camera))
+    return items
+
+
+def render_styles2_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
+                           shared_data: str = "", cache_dir: str | None = None, log: Callable = print) -> str:
+    """Issue 15's styles on the CT head and an MRI, one row of panels per scan."""
+    items = styles2_items(shared_data)
+    tmp = _tile_dir(output)
+    return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size,
+                          len(STYLES2_PANELS) // 2, tmp)
 
 
 def render_label_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
