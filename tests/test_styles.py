@@ -476,3 +476,21 @@ def test_contours_of_a_width_in_pixels_keep_it_on_any_curvature(tmp_path):
     ct.width = 8.0
     px = st.render(look.validate())
     assert _line_widths(st, px, small, r_small) > 1.5 * w_small, "the width follows the setting"
+
+
+def test_styles2_gallery_panels_each_change_the_kinds_look():
+    """``gallery --styles2``: a row per scan (CT head, MRI brain), each panel its kind's look with one
+    change of this issue's styles, all valid looks."""
+    from conftest import SHARED_DATA, shared
+
+    from npr_anatomy_addon import gallery
+
+    shared("mri_brain", "T2.nii.gz")
+    items = gallery.styles2_items(SHARED_DATA)
+    n = len(gallery.STYLES2_PANELS)
+    assert len(items) == 2 * n
+    for row in (items[:n], items[n:]):
+        base = row[0][3].to_dict()
+        dicts = [it[3].to_dict() for it in row[1:]]
+        assert all(d != base for d in dicts) and len({repr(d) for d in dicts}) == n - 1
+    assert {it[3].levels[0].shading for it in items} >= {"MATCAP"}

@@ -27,7 +27,14 @@ def looks():
     outlined = Look()     # beyond the dissertation: image-space outline of the bone, abstracted skin
     outlined.post.edges.method, outlined.post.edges.source, outlined.post.edges.threshold = "SOBEL", "FOCUS_MASK", 0.2
     outlined.post.abstraction.method, outlined.post.abstraction.where = "KUWAHARA", "CONTEXT"
+    lit = Look()          # issue 15: a lit-sphere style transfer function on the bone, thin contours
+    bone = lit.levels[0]
+    bone.shading = "MATCAP"
+    bone.matcap.spheres, bone.matcap.at = 3, [0.0, 0.3, 0.7]
+    bone.matcap.sphere, bone.matcap.sphere_2, bone.matcap.sphere_3 = "matcap_warm_cool", "matcap_clay", "matcap_metal"
+    bone.contours.width_mode, bone.contours.width = "PIXELS", 1.5
     return {
+        "lit_sphere_skull": lit.validate(),
         "focus_context_skull": Look().validate(),
         "toon_bone": _look("TOON", True, tf__opacity=0.0),
         "two_tone_head": _look("TWO_TONE", True, skin="TWO_TONE"),
