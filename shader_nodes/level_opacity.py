@@ -50,24 +50,33 @@ def key(look: Any) -> str:
                     for lv in look.levels)
 
 
-def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: dict) -> Any:
-    """The sample's opacity from the levels' (``tf_alpha`` itself when no level changes it)."""
+def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: dict) -> tuple:
+    """(base, opacity): the sample's opacity from the levels' (``tf_alpha`` itself when no level changes
+    it), and the same before the opacity parts, which only lower it (their factors are at most 1): where
+    ``base`` is clear the material skips the parts' nodes (normals, gradient) too."""
     if any(_parts(lv) for lv in look.levels):
         # "Surface": 1 where the density changes (a surface to have a silhouette), 0 in homogeneous
         # tissue, whose normals are the directions of noise
         quantities = dict(quantities, Surface=b.smoothstep(quantities["Gradient"], 0.01, 0.04))
-    own = []
+    own, bases = [], []
     for i, lv in enumerate(look.levels):
         alpha = b.value(lv.opacity, opacity_name(i)) if lv.own_colour else tf_alpha
+        bases.append(alpha)
         for part in _parts(lv):
             settings = getattr(lv, part.attr)
             values = {name: b.value(float(v), value_name(i, name)) for name, v in part.socket_values(settings).items()}
             alpha = b.math("MULTIPLY", alpha, part.opacity(b, values, quantities, settings))
         own.append(alpha)
+    base = _chain(b, bases, weights, tf_alpha)
+    return base, (base if own == bases else _chain(b, own, weights, tf_alpha))
+
+
+def _chain(b: TreeBuilder, own: list, weights: list, tf_alpha: Any) -> Any:
+    """The levels' opacities in the same priority chain as the closures (level 0 over the rest)."""
     if all(a is tf_alpha for a in own):
         return tf_alpha
     alpha = own[-1]
-    for i in range(len(own) - 2, -1, -1):   # the same priority chain as the closures
+    for i in range(len(own) - 2, -1, -1):
         alpha = b.mix(weights[i], alpha, own[i], data_type="FLOAT")
     return alpha
 

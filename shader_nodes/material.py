@@ -230,7 +230,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.column()
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
-    alpha = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], quantities)
+    base, alpha = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], quantities)
     alpha = label_levels.clear(b, look, meta, weights, alpha, chan)
     seen = alpha
     if look.cutaway.enabled:   # before the shared extinction: beauty, aux images and EXR layers all cut
@@ -254,6 +254,13 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.feed(gate.inputs["Fac"], visible)
     b.feed(gate.inputs[2], _volume_shader(b, colours, weights, ext))
     final = gate.outputs[0]
+    if base is not seen:
+        # clear before the opacity parts, hidden labels and ghosting (air, mostly): skip those too, with
+        # the normals and grids they read (measured: silhouette enhancement 2.9x -> see README, Cost)
+        outer = b.node("ShaderNodeMixShader", "NPR Skip Clear")
+        b.feed(outer.inputs["Fac"], b.math("GREATER_THAN", base, 0.01))
+        b.feed(outer.inputs[2], final)
+        final = outer.outputs[0]
     if needs_aux(look):
         final = build_aux(b, final, ext, weights, quantities["Depth"], n, visible)
     b.feed(b.node("ShaderNodeOutputMaterial").inputs["Volume"], final)
