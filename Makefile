@@ -27,6 +27,7 @@ demo: $(VENV)/.installed
 	$(PY) -m npr_anatomy_addon demo --output demo/ct_head.png
 
 test: $(VENV)/.installed
+	@bash tools/setup_system.sh --test
 	$(PY) -m pytest
 
 test-fast: $(VENV)/.installed

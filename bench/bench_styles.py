@@ -2,9 +2,9 @@
 """Style benchmark: ``python bench/bench_styles.py [--size 512] [--quality FINAL] [--engines CYCLES,EEVEE]``.
 
 Renders the bundled CThead with each shading style on the bone level (default look otherwise), then
-the default look with the depth cueing part, with boundary + silhouette enhancement on both levels (and
-with its blends at 0: the nodes' cost alone), with contours of a width in pixels and with a three-sphere
-lit-sphere style transfer function on the bone, and with the plain transfer-function DVR material
+the default look with the depth cueing part, with boundary + silhouette enhancement (on the bone, and on
+both levels), with contours of a width in pixels and with a three-sphere lit-sphere style transfer
+function on the bone, and with the plain transfer-function DVR material
 (shader_nodes.dvr), same scene and render settings, in one process; each case is rendered once
 untimed (shader compilation), then ``--repeat`` times.
 Prints seconds and the ratio style / plain DVR per engine. Target: every style <= 1.3x.
@@ -96,24 +96,21 @@ class Bench:
 
 
 def _part_looks() -> list:
-    """(name, look): the default look with the depth cueing part, with enhancement on both levels (and
-    the same with blends 0: its nodes without their effect, what the nodes cost apart from the glass
-    look letting the rays see further), with the bone's contours of a width in pixels, and with a
-    three-sphere style transfer function on the bone."""
+    """(name, look): the default look with each new level part on the bone level (the focus, as the
+    shading styles are measured), and enhancement on both levels too (the skin then reads normals and
+    gradients it does not need otherwise)."""
     from npr_anatomy_addon.look import Look
 
-    cue, enhance, nodes_only, pixels, stf = Look(), Look(), Look(), Look(), Look()
-    for lv in cue.levels:
-        lv.depth_cue.cue = lv.depth_cue.shift = True
-    for lv in enhance.levels + nodes_only.levels:
+    cue, enhance, both, pixels, stf = Look(), Look(), Look(), Look(), Look()
+    cue.levels[0].depth_cue.cue = cue.levels[0].depth_cue.shift = True
+    enhance.levels[0].enhancement.boundary = enhance.levels[0].enhancement.silhouette = True
+    for lv in both.levels:
         lv.enhancement.boundary = lv.enhancement.silhouette = True
-    for lv in nodes_only.levels:
-        lv.enhancement.boundary_blend = lv.enhancement.silhouette_blend = 0.0
     pixels.levels[0].contours.width_mode = "PIXELS"
     stf.levels[0].shading = "MATCAP"
     stf.levels[0].matcap.spheres = 3
-    return [("+depth cue", cue.validate()), ("+enhance", enhance.validate()),
-            ("+enh.nodes", nodes_only.validate()), ("+px lines", pixels.validate()), ("matcap x3", stf.validate())]
+    return [("+depth cue", cue.validate()), ("+enhance", enhance.validate()), ("+enh. both", both.validate()),
+            ("+px lines", pixels.validate()), ("matcap x3", stf.validate())]
 
 
 def main():

@@ -51,6 +51,9 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--exr", action="store_true",
                      help="also write a multilayer EXR (beauty, focus, context, one layer per level, depth) "
                           "beside each PNG")
+    ren.add_argument("--svg", action="store_true",
+                     help="also write the line art beside each PNG: a layered SVG of each level's regions and "
+                          "outlines (NAME.svg)")
     ren.add_argument("--modality", choices=MODALITIES, default=None,
                      help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
                           "looks made for one modality check it")
@@ -236,10 +239,11 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
     from . import illustration
 
     output, look, camera = ill.output, ill.look, ill.camera
-    if args.size or args.exr or args.turntable is not None:
+    svg = getattr(args, "svg", False)
+    if args.size or args.exr or svg or args.turntable is not None:
         output = dataclasses.replace(
             output, size=list(_size(args.size) if args.size else output.size), exr=output.exr or args.exr,
-            turntable=output.turntable if args.turntable is None else args.turntable).validate()
+            svg=output.svg or svg, turntable=output.turntable if args.turntable is None else args.turntable).validate()
     if args.engine or args.quality:
         look = dataclasses.replace(look, render=dataclasses.replace(
             look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality))

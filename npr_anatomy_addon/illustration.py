@@ -28,6 +28,8 @@ class Camera(schema.Settings):
 class Output(schema.Settings):
     """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour), and the
     extra outputs: ``exr`` = also a multilayer EXR (beauty, focus, context, one layer per level, depth) beside the PNG;
+    ``svg`` = also the line art (``line_art``: a layered SVG of each level's regions and outlines), with the
+    raster embedded at the bottom when ``svg_raster`` is on;
     ``turntable`` = that many frames orbiting the scan (numbered PNGs) instead of one image, with an
     animated GIF preview when ``preview`` is on."""
 
@@ -36,6 +38,10 @@ class Output(schema.Settings):
     background: object = schema.background()
     exr: bool = schema.flag(False, "Also write a multilayer EXR: beauty, focus level only, context levels only, "
                             "each level alone, depth", label="Multilayer EXR")
+    svg: bool = schema.flag(False, "Also write the line art: a layered SVG of each level's visible regions and "
+                            "outlines beside the PNG, for a vector program", label="Line art (SVG)")
+    svg_raster: bool = schema.flag(False, "Embed the raster image in the SVG's bottom layer (a complete "
+                                   "illustration in one file)", label="SVG with the raster")
     turntable: int = schema.integer(0, 0, 3600, "Frames of a turntable orbiting the scan (numbered PNGs); "
                                     "0 = one image", label="Turntable frames")
     preview: bool = schema.flag(True, "With a turntable, also write an animated GIF preview", label="GIF preview")

@@ -80,7 +80,8 @@ def _relink(tree, socket, new_socket, skip=None):
 
 def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
     """A copy of the NPR material ``mat`` for an extra layer: "focus", "context", "level:I" (level I
-    alone) or "depth"."""
+    alone), "depth", "coverage:K" (levels 3K, 3K+1, 3K+2 as red, green and blue) or "lines:K" (their
+    contour lines so)."""
     var = mat.copy()
     var.name = f"{mat.name} [{mode}]"
     h = NprMaterial(var)
@@ -100,6 +101,19 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
             tree.links.new(share, mul.inputs[1])
         _relink(tree, ext, mul.outputs[0])
         tree.links.new(ext, mul.inputs[0])
+    elif mode.startswith(("coverage:", "lines:")):
+        # levels 3k..3k+2 emit red, green, blue (line art), the rest nothing: their coverage, or their
+        # contour lines' (the level group's "Line" output in that channel)
+        first = 3 * int(mode.split(":")[1])
+        for i, node in enumerate(h.emissions()):
+            for link in list(node.inputs["Color"].links):
+                tree.links.remove(link)
+            channel = i - first
+            node.inputs["Color"].default_value = [1.0 if channel == c else 0.0 for c in range(3)] + [1.0]
+            if mode.startswith("lines:") and 0 <= channel < 3:
+                comb = tree.nodes.new("ShaderNodeCombineColor")
+                tree.links.new(h.level(i).outputs["Line"], comb.inputs[channel])
+                tree.links.new(comb.outputs[0], node.inputs["Color"])
     elif mode == "depth":
         comb = tree.nodes.new("ShaderNodeCombineColor")
         for i in range(3):
@@ -311,6 +325,10 @@ def output_plan(ill: Any, png_path: str) -> list:
     return plan
 
 
+def svg_path(png_path: str) -> str:
+    return os.path.splitext(png_path)[0] + ".svg"
+
+
 def preview_path(png_path: str) -> str:
     return os.path.splitext(png_path)[0] + "_turntable.gif"
 
@@ -320,7 +338,12 @@ def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str
     if exr:
         # without an image-space stack the PNG's render is the beauty layer: not rendered twice
         render_exr(scene, obj, ill, exr, beauty_rendered=not ill.look.post.enabled)
-    return [p for p in (png, exr) if p]
+    svg = None
+    if ill.output.svg:
+        from . import line_art
+
+        svg = line_art.export_svg(scene, obj, ill, svg_path(png), png)
+    return [p for p in (png, exr, svg) if p]
 
 
 def write_preview(frames: list, path: str, background: Any = None, fps: float = 12.0) -> str:

@@ -69,8 +69,9 @@ def level_inputs(level: Any) -> list:
 
 
 def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
-    """Node group of one level's style stack: shading -> each level part in turn."""
-    tree, gi, go = new_group(name, level_inputs(level), [("Color", "NodeSocketColor")])
+    """Node group of one level's style stack: shading -> each level part in turn. Outputs: the colour,
+    and "Line", the contour's weight (what the line art traces; only read by its render variant)."""
+    tree, gi, go = new_group(name, level_inputs(level), [("Color", "NodeSocketColor"), ("Line", "NodeSocketFloat")])
     tree[names.STYLE_KEY] = level_structure(level)
     b = TreeBuilder(tree)
     col = level.style.build(b, gi, level.style_settings)
@@ -80,6 +81,9 @@ def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
         if part.active(settings):
             col = part.build(b, gi, col, settings)
     b.feed(go.inputs["Color"], col)
+    line = tree.nodes.get(contours.LINE)
+    # the contour's weight, for the line art's render of the lines (0 without contours)
+    b.feed(go.inputs["Line"], line.outputs[0] if line is not None else 0.0)
     return tree
 
 

@@ -106,3 +106,21 @@ def test_render_illustration_needs_a_writable_place(scan):
         bpy.ops.npr_anatomy.render_illustration()
 
 
+
+
+def test_panel_exports_line_art_beside_the_png(scan, tmp_path):
+    """*Export Line Art*: the illustration's PNG and its layered SVG, one layer per level; the look's
+    own SVG switch stays as it was."""
+    import xml.etree.ElementTree as ET
+
+    p = scan.npr_anatomy
+    p.look.render.quality = "DRAFT"
+    p.output.size = (48, 48)
+    p.output_path = str(tmp_path / "plate.png")
+    assert not p.output.svg
+    assert bpy.ops.npr_anatomy.export_line_art() == {"FINISHED"}
+    assert {"plate.png", "plate.svg"} <= set(os.listdir(tmp_path))
+    root = ET.parse(tmp_path / "plate.svg").getroot()
+    labels = [g.get("{http://www.inkscape.org/namespaces/inkscape}label") for g in root]
+    assert root.get("viewBox") == "0 0 48 48" and labels[-2:] == ["skin", "bone"]
+    assert not p.output.svg

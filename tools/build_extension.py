@@ -2,8 +2,8 @@
 """Build the installable extension zip: ``python tools/build_extension.py [--output-dir dist]``.
 
 1. Downloads the wheels of everything the add-on imports that Blender does not ship (``PACKAGES``:
-   SimpleITK, Pillow, tomli-w, tqdm) for Blender's Python (3.11) and every platform in the manifest from
-   PyPI into ``wheels/`` (kept there as a download cache, never committed).
+   SimpleITK, Pillow, tomli-w, tqdm, contourpy, shapely) for Blender's Python (3.11) and every platform
+   in the manifest from PyPI into ``wheels/`` (kept there as a download cache, never committed).
 2. Checks that ``blender_manifest.toml``'s ``platforms`` and ``wheels`` are in step with
    ``PLATFORM_TAGS`` / ``PACKAGES`` here and with the downloaded file names.
 3. Runs Blender's own extension builder (``blender_ext.py build``, shipped with the ``bpy`` module),
@@ -25,7 +25,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PYTHON_VERSION = "3.11"     # Blender 5.0's Python
 # What the add-on imports beyond Blender's own Python (numpy, OpenImageIO and openvdb ship with
 # Blender): name on PyPI -> version. Kept in step with requirements-dev.txt by tests/fast.
-PACKAGES = {"SimpleITK": "2.5.8", "pillow": "13.0.0", "tomli-w": "1.2.0", "tqdm": "4.70.1"}
+PACKAGES = {"SimpleITK": "2.5.8", "pillow": "13.0.0", "tomli-w": "1.2.0", "tqdm": "4.70.1", "contourpy": "1.3.3",
+            "shapely": "2.2.0"}
 # Blender platform -> (pip --platform tags to accept, what the chosen wheel's file name contains).
 # Blender 5.0 needs glibc 2.28 on Linux and macOS 11 on both Mac architectures. pip accepts older
 # macOS wheels for a newer macOS tag by itself, but not older manylinux ones: those are listed.

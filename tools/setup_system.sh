@@ -1,10 +1,16 @@
 #!/usr/bin/env bash
 # Installs the Debian/Ubuntu packages the bpy module needs (X11 client libraries it links against,
-# Mesa EGL for headless EEVEE) and Python 3.11 with venv, when they are missing.
+# Mesa EGL for headless EEVEE), those the tests need (Cairo, headless Chromium) and Python 3.11 with
+# venv, when they are missing.
 # Runs apt-get as root, or through sudo; prints what is missing otherwise. Safe to run again.
 set -euo pipefail
 
 pkgs=(libx11-6 libxrender1 libxfixes3 libxi6 libxkbcommon0 libsm6 libxext6 libgl1 libegl1 libgl1-mesa-dri)
+# --test: also what the tests need: Cairo (cairosvg rasterises the line art's SVGs) and a real browser
+# (headless Chromium, Debian's package) that opens them
+if [ "${1:-}" = "--test" ]; then
+  pkgs+=(libcairo2 chromium-headless-shell)
+fi
 
 if ! command -v dpkg-query >/dev/null 2>&1; then
   echo "setup_system: not a Debian/Ubuntu system; install the equivalents of: ${pkgs[*]} and Python 3.11" >&2

@@ -347,6 +347,9 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         if not p.output.transparent:
             col.prop(p.output, "background_color")
         col.prop(p.output, "exr")
+        col.prop(p.output, "svg")
+        if p.output.svg:
+            col.prop(p.output, "svg_raster")
         col.prop(p.output, "turntable")
         if p.output.turntable:
             col.prop(p.output, "preview")
@@ -354,7 +357,9 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.prop(p.output, "orientation_marker")
         col.prop(p.output, "record_scan_path")
         col.prop(p, "output_path")
-        layout.operator("npr_anatomy.render_illustration", icon="RENDER_STILL")
+        row = layout.row()
+        row.operator("npr_anatomy.render_illustration", icon="RENDER_STILL")
+        row.operator("npr_anatomy.export_line_art", icon="CURVE_BEZCURVE")
 
 
 class NPR_ANATOMY_MT_presets(bpy.types.Menu):

@@ -87,19 +87,16 @@ class FrameJob:
                                                       self.ill.output.background))
 
 
-class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
-    """Render this scan's illustration (look, camera, size, background) to the output PNG, with the
-    multilayer EXR and turntable frames when the Render settings ask for them"""
+class _Render(_ScanOperator):
+    """What Render Illustration and Export Line Art share (a mixin: Blender registers only the operators)."""
 
-    bl_idname = "npr_anatomy.render_illustration"
-    bl_label = "Render Illustration"
     bl_options = {"REGISTER"}
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         try:
             path = output_file(obj, obj.npr_anatomy.output_path)
-            ill = props.read(obj)
+            ill = self.illustration(obj)
             if bpy.app.background or context.window is None:
                 written = outputs.render_outputs(context.scene, obj, ill, path)
                 self.report({"INFO"}, f"Wrote {', '.join(written)}")
@@ -109,7 +106,7 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
         except (NprAnatomyError, ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        if ill.output.exr or ill.output.turntable:
+        if ill.output.exr or ill.output.svg or ill.output.turntable:
             return self._start_frames(context, FrameJob(obj, ill, path))
         # one still: Blender's own render job, saved when complete
         render.png_settings(context.scene)
@@ -161,7 +158,33 @@ class NPR_ANATOMY_OT_render_illustration(_ScanOperator, bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = [NPR_ANATOMY_OT_render_illustration]
+    def illustration(self, obj: bpy.types.Object) -> Any:
+        return props.read(obj)
+
+
+class NPR_ANATOMY_OT_render_illustration(_Render, bpy.types.Operator):
+    """Render this scan's illustration (look, camera, size, background) to the output PNG, with the
+    multilayer EXR, line art and turntable frames when the Render settings ask for them"""
+
+    bl_idname = "npr_anatomy.render_illustration"
+    bl_label = "Render Illustration"
+
+
+class NPR_ANATOMY_OT_export_line_art(_Render, bpy.types.Operator):
+    """Render this scan's illustration and its line art: a layered SVG beside the output PNG (one layer
+    per level: its visible regions and outlines), for Inkscape or Illustrator"""
+
+    bl_idname = "npr_anatomy.export_line_art"
+    bl_label = "Export Line Art"
+
+    def illustration(self, obj: bpy.types.Object) -> Any:
+        import dataclasses
+
+        ill = props.read(obj)
+        return dataclasses.replace(ill, output=dataclasses.replace(ill.output, svg=True))
+
+
+CLASSES = [NPR_ANATOMY_OT_render_illustration, NPR_ANATOMY_OT_export_line_art]
 
 
 def unregister_extra() -> None:

@@ -19,6 +19,7 @@ from .base import LevelPart, derived_values
 
 WIDTH_MODES = ("ANGLE", "PIXELS")
 PIXEL_SIZE = "NPR Pixel Size"     # (per unit of view depth, constant) of one pixel: drivers on the camera
+LINE = "NPR Contour Line"         # in a level's group: the contour's weight (the group's "Line" output)
 
 
 @dataclass
@@ -63,7 +64,7 @@ def _build(b, gi, col, c: Contours):
         gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
                             b.math("ADD", gi.outputs["Contour Gate"], 0.1))
         edge = b.math("MULTIPLY", edge, gate)
-    w = b.math("MULTIPLY", edge, gi.outputs["Contour Strength"])
+    w = b.math("MULTIPLY", edge, gi.outputs["Contour Strength"], name=LINE)
     return b.mix(w, col, gi.outputs["Contour Color"])
 
 

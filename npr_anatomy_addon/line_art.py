@@ -1,0 +1,262 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Line art for illustrators: a layered SVG of each level's visible regions and outlines (issue 16).
+
+The route, chosen by measurement (README: Line art): the levels' **coverage images** are rendered
+like the EXR's level layers (an extra render of a material variant, the same camera and extinction,
+each level's emission one colour channel: three levels per render, at an eighth of the samples) and
+traced. A sample's level and its occlusion by nearer tissue are the renderer's own, so the regions
+and lines sit where the raster shows them; Blender's mesh routes (volume to mesh, Line Art, Grease
+Pencil SVG) would draw isosurfaces the volume rendering does not show (translucent skin, levels
+blended over ``level_blend``) and cost a mesh per level.
+
+- **regions**: the level's visible area, ``contourpy``'s filled contours of its coverage at half its
+  typical (95th percentile) coverage, holes included, as even-odd filled paths in the level's colour;
+- **outlines**: the same boundary as stroked paths (silhouettes and the edges of holes), width and
+  colour from the level's contour settings;
+- **contour lines**: the areas of the level's contour lines as the raster draws them (its |n.v| lines,
+  inner ones too: a second variant render, each level's contour weight in one channel), as filled
+  paths in the contour colour;
+- the raster image, optionally, embedded at the bottom (``svg_raster``).
+
+Paths are simplified with ``shapely`` (Douglas-Peucker, a quarter pixel) and written as cubic Bezier
+curves through the remaining points (Catmull-Rom; by hand below: no library turns a polyline into SVG
+curves), so they are smooth at any zoom. The SVG is plain SVG 1.1 with Inkscape's layer attributes
+(one ``inkscape:groupmode="layer"`` group per level, named), which Illustrator reads as groups.
+"""
+
+from __future__ import annotations
+
+import base64
+import os
+import xml.etree.ElementTree as ET
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+SVG = "http://www.w3.org/2000/svg"
+INKSCAPE = "http://www.inkscape.org/namespaces/inkscape"
+XLINK = "http://www.w3.org/1999/xlink"
+SAMPLE_SHARE = 8          # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
+SIMPLIFY_PX = 0.25        # Douglas-Peucker tolerance, pixels
+MIN_AREA_PX = 4.0         # smaller regions (specks of noise) are dropped
+MIN_LENGTH_PX = 4.0       # shorter outlines likewise
+MIN_COVERAGE = 0.05       # a level covering less of a pixel is not drawn there (what shows through nearer tissue)
+
+
+@dataclass
+class LevelArt:
+    """One level's traced paths, in pixels (x right, y down, the image's corner at 0, 0)."""
+
+    name: str
+    colour: tuple
+    line_colour: tuple
+    line_width: float
+    draw_lines: bool
+    regions: list = field(default_factory=list)     # [(outer ring, [hole rings])], each ring an (n, 2) array
+    outlines: list = field(default_factory=list)    # [(n, 2) array]
+    lines: list = field(default_factory=list)       # the contour lines' areas, as regions
+
+
+def coverage_threshold(cov: np.ndarray) -> float:
+    """Where a level's region ends: half its typical coverage (the 95th percentile of its covered pixels),
+    so a translucent level (skin at 0.1) has a region as an opaque one does, and never below
+    MIN_COVERAGE (a level hidden behind nearer opaque tissue has none); 0 for a level not seen."""
+    seen = cov[cov > MIN_COVERAGE]
+    if seen.size < MIN_AREA_PX:
+        return 0.0
+    return max(0.5 * float(np.percentile(seen, 95)), MIN_COVERAGE)
+
+
+def trace(cov: np.ndarray, threshold: float) -> tuple[list, list]:
+    """(regions, outlines) of ``cov`` ((h, w), top row first) at ``threshold``: filled contours with their
+    holes, and the contour lines, in pixel coordinates, simplified."""
+    import contourpy
+    import shapely
+
+    if threshold <= 0.0:
+        return [], []
+    # pad with a clear border: regions that reach the image's edge are closed along it
+    z = np.pad(cov.astype(np.float64), 1)
+    gen = contourpy.contour_generator(z=z, name="serial", line_type=contourpy.LineType.Separate,
+                                      fill_type=contourpy.FillType.OuterOffset)
+
+    def px(points):   # array index (col, row) of the padded image -> pixel centres of the image
+        return np.asarray(points, dtype=np.float64) - 1.0 + 0.5
+
+    regions = []
+    points, offsets = gen.filled(threshold, np.inf)
+    for pts, offs in zip(points, offsets):
+        rings = [px(pts[a:b]) for a, b in zip(offs[:-1], offs[1:])]
+        poly = shapely.Polygon(rings[0], rings[1:]).simplify(SIMPLIFY_PX, preserve_topology=True)
+        for part in getattr(poly, "geoms", [poly]):
+            if part.is_empty or part.area < MIN_AREA_PX:
+                continue
+            holes = [np.asarray(h.coords) for h in part.interiors if shapely.Polygon(h).area >= MIN_AREA_PX]
+            regions.append((np.asarray(part.exterior.coords), holes))
+    outlines = []
+    for line in gen.lines(threshold):
+        ls = shapely.LineString(px(line)).simplify(SIMPLIFY_PX)
+        if ls.length >= MIN_LENGTH_PX:
+            outlines.append(np.asarray(ls.coords))
+    return regions, outlines
+
+
+def _path(ring: np.ndarray, closed: bool) -> str:
+    """SVG path data through the points of ``ring``: cubic Beziers of the Catmull-Rom spline (tangent at a
+    point = (next - previous) / 2, control points a third of the way along it)."""
+    pts = np.asarray(ring, dtype=np.float64)
+    if closed and len(pts) > 1 and np.allclose(pts[0], pts[-1]):
+        pts = pts[:-1]
+    n = len(pts)
+    if n < 3:
+        return "M " + " L ".join(f"{x:.2f},{y:.2f}" for x, y in pts) + (" Z" if closed else "")
+    if closed:
+        prev, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+    else:
+        prev = np.vstack([pts[:1], pts[:-1]])
+        nxt = np.vstack([pts[1:], pts[-1:]])
+    tangent = (nxt - prev) / 2.0
+    segs = [f"M {pts[0, 0]:.2f},{pts[0, 1]:.2f}"]
+    for i in range(n if closed else n - 1):
+        j = (i + 1) % n
+        c1, c2 = pts[i] + tangent[i] / 3.0, pts[j] - tangent[j] / 3.0
+        segs.append(f"C {c1[0]:.2f},{c1[1]:.2f} {c2[0]:.2f},{c2[1]:.2f} {pts[j, 0]:.2f},{pts[j, 1]:.2f}")
+    return " ".join(segs) + (" Z" if closed else "")
+
+
+def _hex(c: tuple) -> str:
+    """sRGB hex of a linear (scene-referred) colour, as the render's view transform shows it."""
+    def enc(v):
+        v = min(max(float(v), 0.0), 1.0)
+        return 12.92 * v if v <= 0.0031308 else 1.055 * v ** (1 / 2.4) - 0.055
+    return "#" + "".join(f"{int(round(enc(v) * 255)):02x}" for v in c[:3])
+
+
+def _layer_id(name: str) -> str:
+    return "level-" + "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
+
+
+def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = None, title: str = "") -> str:
+    """The SVG at ``path``: ``size`` = (width, height) pixels = its viewBox; one layer per level of
+    ``levels`` (LevelArt, nearest on top: the first level is drawn last), the raster at the bottom."""
+    ET.register_namespace("", SVG)
+    ET.register_namespace("inkscape", INKSCAPE)
+    ET.register_namespace("xlink", XLINK)
+    w, h = size
+    root = ET.Element(f"{{{SVG}}}svg", {"version": "1.1", "width": f"{w}", "height": f"{h}",
+                                        "viewBox": f"0 0 {w} {h}"})
+    if title:
+        ET.SubElement(root, f"{{{SVG}}}title").text = title
+    if raster_png:
+        layer = ET.SubElement(root, f"{{{SVG}}}g", {f"{{{INKSCAPE}}}groupmode": "layer",
+                                                    f"{{{INKSCAPE}}}label": "raster", "id": "raster"})
+        with open(raster_png, "rb") as f:
+            data = base64.b64encode(f.read()).decode("ascii")
+        ET.SubElement(layer, f"{{{SVG}}}image", {"x": "0", "y": "0", "width": f"{w}", "height": f"{h}",
+                                                 f"{{{XLINK}}}href": f"data:image/png;base64,{data}"})
+    for art in reversed(levels):
+        lid = _layer_id(art.name)
+        layer = ET.SubElement(root, f"{{{SVG}}}g", {f"{{{INKSCAPE}}}groupmode": "layer",
+                                                    f"{{{INKSCAPE}}}label": art.name, "id": lid})
+        reg = ET.SubElement(layer, f"{{{SVG}}}g", {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions",
+                                                   "fill": _hex(art.colour), "stroke": "none"})
+        for outer, holes in art.regions:
+            d = " ".join(_path(r, True) for r in [outer, *holes])
+            ET.SubElement(reg, f"{{{SVG}}}path", {"d": d, "fill-rule": "evenodd"})
+        if art.draw_lines:
+            lines = ET.SubElement(layer, f"{{{SVG}}}g", {
+                "id": f"{lid}-outlines", f"{{{INKSCAPE}}}label": "outlines", "fill": "none",
+                "stroke": _hex(art.line_colour), "stroke-width": f"{art.line_width:.2f}",
+                "stroke-linejoin": "round", "stroke-linecap": "round"})
+            for line in art.outlines:
+                closed = len(line) > 2 and np.allclose(line[0], line[-1])
+                ET.SubElement(lines, f"{{{SVG}}}path", {"d": _path(line, closed)})
+        if art.lines:
+            inner = ET.SubElement(layer, f"{{{SVG}}}g", {"id": f"{lid}-lines", f"{{{INKSCAPE}}}label": "contour lines",
+                                                         "fill": _hex(art.line_colour), "stroke": "none"})
+            for outer, holes in art.lines:
+                ET.SubElement(inner, f"{{{SVG}}}path", {"d": " ".join(_path(r, True) for r in [outer, *holes]),
+                                                        "fill-rule": "evenodd"})
+    tree = ET.ElementTree(root)
+    ET.indent(tree)
+    from .files import replaced_atomically
+
+    with replaced_atomically(path) as tmp:
+        tree.write(tmp, encoding="utf-8", xml_declaration=True)
+    return path
+
+
+def line_width(level: Any, scene: Any = None) -> float:
+    """A level's outline width in pixels: its contour width (width mode Pixels), or 1.5."""
+    c = level.contours
+    return float(c.width) if c.width_mode == "PIXELS" else 1.5
+
+
+def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
+    """LevelArt of each level of ``look`` from its coverage image (and its contour lines' image)."""
+    out = []
+    for i, (lv, cov) in enumerate(zip(look.levels, coverages)):
+        tf_colour = _tf_colour(look, lv)
+        art = LevelArt(lv.name, tuple(lv.colour) if lv.own_colour else tf_colour, tuple(lv.contours.color),
+                       line_width(lv), bool(lv.contours.enabled))
+        art.regions, art.outlines = trace(cov, coverage_threshold(cov))
+        if line_images is not None and lv.contours.enabled:
+            # a pixel is on a line where the line covers at least half of what the level covers there
+            art.lines = trace(line_images[i], max(0.5 * coverage_threshold(cov), MIN_COVERAGE))[0]
+        out.append(art)
+    return out
+
+
+def _tf_colour(look: Any, level: Any) -> tuple:
+    """The transfer function's colour at the level's densities: the colour of the peak nearest above its
+    threshold (the level's tissue)."""
+    tf = look.transfer_function
+    peaks = [p for p in (tf.bone, tf.skin, tf.other) if p.opacity > 0] or [tf.bone]
+    above = [p for p in peaks if p.center >= level.min_density]
+    pick = min(above, key=lambda p: p.center) if above else max(peaks, key=lambda p: p.center)
+    return tuple(pick.color)
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering the coverage images (Blender)
+# --------------------------------------------------------------------------------------------
+
+@contextmanager
+def _fewer_samples(scene: Any):
+    cy = scene.cycles
+    saved = cy.samples
+    cy.samples = max(4, saved // SAMPLE_SHARE)
+    try:
+        yield
+    finally:
+        cy.samples = saved
+
+
+def render_coverages(scene: Any, obj: Any, lines: bool = False) -> tuple[list, list | None]:
+    """(coverages, lines): (h, w) float32 images of each level of ``obj``'s material, top row first: how
+    much of each pixel the level covers, after the nearer tissue in front of it, and (``lines``) how much
+    its contour lines cover."""
+    from . import outputs
+    from .siblings import nodes
+
+    n = nodes("handle").NprMaterial(obj.data.materials[0]).level_count
+    groups = range((n + 2) // 3)
+    modes = tuple(f"coverage:{k}" for k in groups) + (tuple(f"lines:{k}" for k in groups) if lines else ())
+    with _fewer_samples(scene):
+        layers = outputs.render_layers(scene, obj, beauty_rendered=True, modes=modes)
+    cov = [layers[f"coverage:{i // 3}"][..., i % 3] for i in range(n)]
+    return cov, ([layers[f"lines:{i // 3}"][..., i % 3] for i in range(n)] if lines else None)
+
+
+def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str, raster_png: str | None = None) -> str:
+    """The line art of the illustration just rendered (scene set up for ``ill``) at ``svg_path``."""
+    from .look import placed
+    from .scan_object import scan_meta
+
+    look = placed(ill.look, scan_meta(obj), obj.name)   # the colours as drawn on this scan (label colours)
+    coverages, lines = render_coverages(scene, obj, lines=any(lv.contours.enabled for lv in look.levels))
+    h, w = coverages[0].shape
+    return write_svg(svg_path, (w, h), arts(look, coverages, lines), raster_png if ill.output.svg_raster else None,
+                     title=os.path.splitext(os.path.basename(svg_path))[0])
