@@ -16,6 +16,8 @@ blended over ``level_blend``) and cost a mesh per level.
 - **contour lines**: the areas of the level's contour lines as the raster draws them (its |n.v| lines,
   inner ones too: a second variant render, each level's contour weight in one channel), as filled
   paths in the contour colour;
+- a label level's labels: one sub-layer each, its part of the level's region (the label read at each
+  pixel's depth: ``label_image``);
 - the raster image, optionally, embedded at the bottom (``svg_raster``).
 
 Paths are simplified with ``shapely`` (Douglas-Peucker, a quarter pixel) and written as cubic Bezier
@@ -57,6 +59,7 @@ class LevelArt:
     regions: list = field(default_factory=list)     # [(outer ring, [hole rings])], each ring an (n, 2) array
     outlines: list = field(default_factory=list)    # [(n, 2) array]
     lines: list = field(default_factory=list)       # the contour lines' areas, as regions
+    labels: list = field(default_factory=list)      # a label level's labels: [(name, colour, regions)]
 
 
 def coverage_threshold(cov: np.ndarray) -> float:
@@ -165,6 +168,13 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
         for outer, holes in art.regions:
             d = " ".join(_path(r, True) for r in [outer, *holes])
             ET.SubElement(reg, f"{{{SVG}}}path", {"d": d, "fill-rule": "evenodd"})
+        for label, colour, regions in art.labels:   # a label level: one sub-layer per label
+            sub = ET.SubElement(layer, f"{{{SVG}}}g", {
+                f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": label,
+                "id": f"{lid}-label-{_layer_id(label)[len('level-'):]}", "fill": _hex(colour), "stroke": "none"})
+            for outer, holes in regions:
+                ET.SubElement(sub, f"{{{SVG}}}path", {"d": " ".join(_path(r, True) for r in [outer, *holes]),
+                                                      "fill-rule": "evenodd"})
         if art.draw_lines:
             lines = ET.SubElement(layer, f"{{{SVG}}}g", {
                 "id": f"{lid}-outlines", f"{{{INKSCAPE}}}label": "outlines", "fill": "none",
@@ -234,20 +244,87 @@ def _fewer_samples(scene: Any):
         cy.samples = saved
 
 
-def render_coverages(scene: Any, obj: Any, lines: bool = False) -> tuple[list, list | None]:
-    """(coverages, lines): (h, w) float32 images of each level of ``obj``'s material, top row first: how
-    much of each pixel the level covers, after the nearer tissue in front of it, and (``lines``) how much
-    its contour lines cover."""
+def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool = False) -> dict:
+    """{"coverage", "lines", "distance"}: lists of (h, w) float32 images, one per level of ``obj``'s
+    material, top row first: how much of each pixel the level covers, after the nearer tissue in front
+    of it; (``lines``) how much its contour lines cover; (``distance``) its coverage-weighted mean
+    distance from the camera."""
     from . import outputs
     from .siblings import nodes
 
     n = nodes("handle").NprMaterial(obj.data.materials[0]).level_count
     groups = range((n + 2) // 3)
-    modes = tuple(f"coverage:{k}" for k in groups) + (tuple(f"lines:{k}" for k in groups) if lines else ())
+    kinds = ["coverage"] + (["lines"] if lines else []) + (["distance"] if distance else [])
     with _fewer_samples(scene):
-        layers = outputs.render_layers(scene, obj, beauty_rendered=True, modes=modes)
-    cov = [layers[f"coverage:{i // 3}"][..., i % 3] for i in range(n)]
-    return cov, ([layers[f"lines:{i // 3}"][..., i % 3] for i in range(n)] if lines else None)
+        layers = outputs.render_layers(scene, obj, beauty_rendered=True,
+                                       modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups))
+    out = {kind: [layers[f"{kind}:{i // 3}"][..., i % 3] for i in range(n)] for kind in kinds}
+    if distance:
+        out["distance"] = [d / np.maximum(c, 1e-4) for d, c in zip(out["distance"], out["coverage"])]
+    return out
+
+
+def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(h, w) int32: the label id at each pixel of ``mask``, where its ray is ``distance`` from the camera
+    (the level's mean distance there), from the scan's label ids (nearest voxel); -1 elsewhere."""
+    from mathutils import Vector
+
+    from . import label_grids, vdb
+    from .scan_object import grid_path, scan_meta
+
+    h, w = distance.shape
+    out = np.full((h, w), -1, np.int32)
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return out
+    cam = scene.camera
+    frame = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]   # corners: TR, BR, BL, TL
+    origin = np.array(cam.matrix_world.translation)
+    tr, br, bl, tl = (np.array(v) for v in frame)
+    u = (cols + 0.5) / w
+    v = (rows + 0.5) / h
+    top = tl[None] + (tr - tl)[None] * u[:, None]
+    bottom = bl[None] + (br - bl)[None] * u[:, None]
+    pts = top + (bottom - top) * v[:, None]                 # on the camera's frame, in world space
+    if cam.data.type == "ORTHO":
+        fwd = np.array(cam.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0)))
+        starts, dirs = pts - fwd * np.dot(pts - origin, fwd)[:, None], np.repeat(fwd[None], len(pts), 0)
+    else:
+        starts, dirs = np.repeat(origin[None], len(pts), 0), pts - origin
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    world = starts + dirs * distance[rows, cols][:, None]
+    to_obj = np.array(obj.matrix_world.inverted())
+    local = world @ to_obj[:3, :3].T + to_obj[:3, 3]
+    ov = vdb.openvdb_module()
+    meta = scan_meta(obj)
+    ids_grid = next(g for g in ov.readAll(grid_path(obj))[0] if g.name == label_grids.IDS_GRID)
+    shape = tuple(int(s) for s in meta["size"][::-1])
+    flip = bool(ids_grid["npr_flip"]) if "npr_flip" in ids_grid else False
+    ids = vdb.read_array(ids_grid, shape, flip, np.int32)
+    from .curvature import index_jacobian
+
+    # object point -> numpy index [z, y, x]: the grid's own index transform, inverted
+    origin_obj = np.array(ids_grid.transform.indexToWorld((0, 0, 0)))
+    inv = np.linalg.inv(index_jacobian(ids_grid.transform, flip))
+    ijk = np.rint((local - origin_obj) @ inv.T).astype(np.int64)
+    inside = np.all((ijk >= 0) & (ijk < np.array(shape)), axis=1)
+    out[rows[inside], cols[inside]] = ids[tuple(ijk[inside].T)]
+    return out
+
+
+def split_labels(art: LevelArt, level: Any, cov: np.ndarray, labels: np.ndarray, meta: dict) -> None:
+    """A label level's regions, one list per label it holds (the label seen at each pixel)."""
+    from . import label_maps
+    from .scan_info import ScanInfo
+
+    info = ScanInfo(meta)
+    names, colours = info.label_names, info.label_colours
+    threshold = coverage_threshold(cov)
+    for lid in sorted(label_maps.select(names, level.labels) if names else ()):
+        field = np.where(labels == lid, cov, 0.0)
+        regions = trace(field, threshold)[0]
+        if regions:
+            art.labels.append((names.get(lid, f"label {lid}"), colours.get(lid, art.colour), regions))
 
 
 def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str, raster_png: str | None = None) -> str:
@@ -255,8 +332,17 @@ def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str, raster_png: str | 
     from .look import placed
     from .scan_object import scan_meta
 
-    look = placed(ill.look, scan_meta(obj), obj.name)   # the colours as drawn on this scan (label colours)
-    coverages, lines = render_coverages(scene, obj, lines=any(lv.contours.enabled for lv in look.levels))
+    meta = scan_meta(obj)
+    look = placed(ill.look, meta, obj.name)   # the colours as drawn on this scan (label colours)
+    by_label = [i for i, lv in enumerate(look.levels) if lv.labels]
+    images = render_coverages(scene, obj, lines=any(lv.contours.enabled for lv in look.levels),
+                              distance=bool(by_label))
+    coverages = images["coverage"]
     h, w = coverages[0].shape
-    return write_svg(svg_path, (w, h), arts(look, coverages, lines), raster_png if ill.output.svg_raster else None,
+    levels = arts(look, coverages, images.get("lines"))
+    for i in by_label:   # a label level's layer gets a sub-layer per label it shows
+        cov = coverages[i]
+        ids = label_image(obj, scene, images["distance"][i], cov > MIN_COVERAGE)
+        split_labels(levels[i], look.levels[i], cov, ids, meta)
+    return write_svg(svg_path, (w, h), levels, raster_png if ill.output.svg_raster else None,
                      title=os.path.splitext(os.path.basename(svg_path))[0])

@@ -80,8 +80,8 @@ def _relink(tree, socket, new_socket, skip=None):
 
 def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
     """A copy of the NPR material ``mat`` for an extra layer: "focus", "context", "level:I" (level I
-    alone), "depth", "coverage:K" (levels 3K, 3K+1, 3K+2 as red, green and blue) or "lines:K" (their
-    contour lines so)."""
+    alone), "depth", "coverage:K" (levels 3K, 3K+1, 3K+2 as red, green and blue), "lines:K" (their
+    contour lines so) or "distance:K" (their camera distance so)."""
     var = mat.copy()
     var.name = f"{mat.name} [{mode}]"
     h = NprMaterial(var)
@@ -101,6 +101,16 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
             tree.links.new(share, mul.inputs[1])
         _relink(tree, ext, mul.outputs[0])
         tree.links.new(ext, mul.inputs[0])
+    elif mode.startswith("distance:"):   # levels 3k..3k+2 emit their camera distance in red, green, blue
+        first = 3 * int(mode.split(":")[1])
+        for i, node in enumerate(h.emissions()):
+            for link in list(node.inputs["Color"].links):
+                tree.links.remove(link)
+            node.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+            if 0 <= i - first < 3:
+                comb = tree.nodes.new("ShaderNodeCombineColor")
+                tree.links.new(h.view_distance, comb.inputs[i - first])
+                tree.links.new(comb.outputs[0], node.inputs["Color"])
     elif mode.startswith(("coverage:", "lines:")):
         # levels 3k..3k+2 emit red, green, blue (line art), the rest nothing: their coverage, or their
         # contour lines' (the level group's "Line" output in that channel)

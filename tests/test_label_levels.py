@@ -412,3 +412,40 @@ def test_the_shipped_label_look_applies_to_a_totalsegmentator_segmentation(tmp_p
     red = (px[..., 0] - np.maximum(px[..., 1], px[..., 2])) > 50
     ys, xs = np.nonzero(red)
     assert red.sum() > 100 and xs.mean() < 48 and ys.mean() < 48, "the liver, upper image left"
+
+
+def test_line_art_of_a_label_level_has_a_sub_layer_per_label_where_it_is_drawn(abdomen, tmp_path):
+    """A level of three organs: its SVG layer holds one sub-layer per organ (named by the segmentation),
+    each filled where that organ shows alone in the raster (the label seen at each pixel's depth)."""
+    import io
+    import xml.etree.ElementTree as ET
+
+    import cairosvg
+
+    from npr_anatomy_addon import line_art
+    from npr_anatomy_addon.illustration import Illustration, Output
+
+    ink = "{http://www.inkscape.org/namespaces/inkscape}"
+    look = Look.from_dict({"levels": [
+        {"name": "organs", "labels": "liver | spleen | kidney_*", "own_colour": True, "colour": [0.7, 0.3, 0.25],
+         "opacity": 1.0, "shading": "PHONG"}], "transfer_function": {"skin": {"opacity": 0.0}}}).validate()
+    st = Stage(abdomen, tmp_path, look)
+    st.render(look)
+    ill = Illustration("", look=look, output=Output(size=[128, 128], svg=True))
+    svg = line_art.export_svg(st.scene, st.obj, ill, str(tmp_path / "organs.svg"))
+    root = ET.parse(svg).getroot()
+    organs = next(g for g in root if g.get(ink + "label") == "organs")
+    subs = {g.get(ink + "label"): g for g in organs if g.get(ink + "groupmode") == "layer"}
+    assert {"liver", "spleen"} <= set(subs) and any(n.startswith("kidney") for n in subs), sorted(subs)
+    for name in ("liver", "spleen"):
+        keep = ET.fromstring(ET.tostring(root))
+        for other in [g for g in keep if g.get(ink + "label") not in (None, "organs")]:
+            keep.remove(other)     # the skin level's layer (the skeleton, here) too
+        layer = next(g for g in keep if g.get(ink + "label") == "organs")
+        for child in [c for c in layer if c.get(ink + "label") != name]:   # the organ's sub-layer alone
+            layer.remove(child)
+        drawn = np.asarray(Image.open(io.BytesIO(cairosvg.svg2png(bytestring=ET.tostring(keep)))).convert("RGBA"))
+        drawn = drawn[..., 3] > 128
+        alone = st.render(only(look, name))[..., 3] > 128
+        iou = (drawn & alone).sum() / max(1, (drawn | alone).sum())
+        assert iou > 0.6, (name, iou)

@@ -187,3 +187,20 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     nodes = sum(p.get("d").count(" C ") + 1 for p in paths)
     print(f"CT head 128²: {len(paths)} paths, {nodes} nodes")
     assert 2 <= len(paths) < 2000
+    # on the CT head too, the bone's contour lines lie where the raster shows lines or edges over the skull:
+    # its dark pixels (below half its bright tissue's lightness) or its strongest fifth of colour gradients
+    from test_styles import lum, srgb_to_linear
+
+    px = np.asarray(Image.open(tmp_path / "head.png").convert("RGBA"))
+    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 128
+    light = lum(px)
+    dark = (light < 0.5 * np.percentile(light[px[..., 3] > 200], 90)) & (px[..., 3] > 128)
+    grey = (srgb_to_linear(px[..., :3]) * (px[..., 3:] / 255.0)).mean(axis=2)
+    grad = sitk.GetArrayFromImage(sitk.GradientMagnitudeRecursiveGaussian(sitk.GetImageFromArray(grey), 0.7))
+    shown = dark | (grad > np.percentile(grad[px[..., 3] > 50], 80))
+    dist = _distance_to(shown)
+    on = (dist[drawn] <= 1.5).mean()
+    shifted = (dist[np.roll(drawn, (4, 4), axis=(0, 1))] <= 1.5).mean()   # the same lines 4 px off: a control
+    print(f"CT head: {on:.1%} of {drawn.sum()} line pixels within 1.5 px of the raster's lines and edges "
+          f"(shifted 4 px: {shifted:.1%})")
+    assert drawn.sum() > 50 and on >= 0.9 and on > shifted + 0.15
