@@ -11,11 +11,11 @@ blended over ``level_blend``) and cost a mesh per level.
 
 - **regions**: the level's visible area, ``contourpy``'s filled contours of its coverage at half its
   typical (95th percentile) coverage, holes included, as even-odd filled paths in the level's colour;
-- **outlines**: the same boundary as stroked paths (silhouettes and the edges of holes), width and
-  colour from the level's contour settings;
-- **contour lines**: the areas of the level's contour lines as the raster draws them (its |n.v| lines,
-  inner ones too: a second variant render, each level's contour weight in one channel), as filled
-  paths in the contour colour;
+- **outlines**: the level's contour lines as the raster draws them, silhouettes and inner lines alike
+  (a second variant render, each level's contour weight in one channel, traced the same way), filled
+  in the contour colour: the lines keep the width and place they have in the image (tested against
+  the raster). The regions' own edges are not stroked: on a translucent context they are no edge the
+  raster shows (on the CT head only 55% of them lay within 1.5 px of one);
 - a label level's labels: one sub-layer each, its part of the level's region (the label read at each
   pixel's depth: ``label_image``);
 - the raster image, optionally, embedded at the bottom (``svg_raster``).
@@ -43,7 +43,6 @@ XLINK = "http://www.w3.org/1999/xlink"
 SAMPLE_SHARE = 8          # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
 SIMPLIFY_PX = 0.25        # Douglas-Peucker tolerance, pixels
 MIN_AREA_PX = 4.0         # smaller regions (specks of noise) are dropped
-MIN_LENGTH_PX = 4.0       # shorter outlines likewise
 MIN_COVERAGE = 0.05       # a level covering less of a pixel is not drawn there (what shows through nearer tissue)
 
 
@@ -54,11 +53,8 @@ class LevelArt:
     name: str
     colour: tuple
     line_colour: tuple
-    line_width: float
-    draw_lines: bool
     regions: list = field(default_factory=list)     # [(outer ring, [hole rings])], each ring an (n, 2) array
-    outlines: list = field(default_factory=list)    # [(n, 2) array]
-    lines: list = field(default_factory=list)       # the contour lines' areas, as regions
+    outlines: list = field(default_factory=list)    # the contour lines' areas, as regions
     labels: list = field(default_factory=list)      # a label level's labels: [(name, colour, regions)]
 
 
@@ -72,18 +68,17 @@ def coverage_threshold(cov: np.ndarray) -> float:
     return max(0.5 * float(np.percentile(seen, 95)), MIN_COVERAGE)
 
 
-def trace(cov: np.ndarray, threshold: float) -> tuple[list, list]:
-    """(regions, outlines) of ``cov`` ((h, w), top row first) at ``threshold``: filled contours with their
-    holes, and the contour lines, in pixel coordinates, simplified."""
+def trace(cov: np.ndarray, threshold: float) -> list:
+    """The regions of ``cov`` ((h, w), top row first) above ``threshold``: filled contours with their holes,
+    [(outer ring, [hole rings])] in pixel coordinates, simplified."""
     import contourpy
     import shapely
 
     if threshold <= 0.0:
-        return [], []
+        return []
     # pad with a clear border: regions that reach the image's edge are closed along it
     z = np.pad(cov.astype(np.float64), 1)
-    gen = contourpy.contour_generator(z=z, name="serial", line_type=contourpy.LineType.Separate,
-                                      fill_type=contourpy.FillType.OuterOffset)
+    gen = contourpy.contour_generator(z=z, name="serial", fill_type=contourpy.FillType.OuterOffset)
 
     def px(points):   # array index (col, row) of the padded image -> pixel centres of the image
         return np.asarray(points, dtype=np.float64) - 1.0 + 0.5
@@ -98,12 +93,7 @@ def trace(cov: np.ndarray, threshold: float) -> tuple[list, list]:
                 continue
             holes = [np.asarray(h.coords) for h in part.interiors if shapely.Polygon(h).area >= MIN_AREA_PX]
             regions.append((np.asarray(part.exterior.coords), holes))
-    outlines = []
-    for line in gen.lines(threshold):
-        ls = shapely.LineString(px(line)).simplify(SIMPLIFY_PX)
-        if ls.length >= MIN_LENGTH_PX:
-            outlines.append(np.asarray(ls.coords))
-    return regions, outlines
+    return regions
 
 
 def _path(ring: np.ndarray, closed: bool) -> str:
@@ -175,19 +165,11 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
             for outer, holes in regions:
                 ET.SubElement(sub, f"{{{SVG}}}path", {"d": " ".join(_path(r, True) for r in [outer, *holes]),
                                                       "fill-rule": "evenodd"})
-        if art.draw_lines:
-            lines = ET.SubElement(layer, f"{{{SVG}}}g", {
-                "id": f"{lid}-outlines", f"{{{INKSCAPE}}}label": "outlines", "fill": "none",
-                "stroke": _hex(art.line_colour), "stroke-width": f"{art.line_width:.2f}",
-                "stroke-linejoin": "round", "stroke-linecap": "round"})
-            for line in art.outlines:
-                closed = len(line) > 2 and np.allclose(line[0], line[-1])
-                ET.SubElement(lines, f"{{{SVG}}}path", {"d": _path(line, closed)})
-        if art.lines:
-            inner = ET.SubElement(layer, f"{{{SVG}}}g", {"id": f"{lid}-lines", f"{{{INKSCAPE}}}label": "contour lines",
+        if art.outlines:
+            group = ET.SubElement(layer, f"{{{SVG}}}g", {"id": f"{lid}-outlines", f"{{{INKSCAPE}}}label": "outlines",
                                                          "fill": _hex(art.line_colour), "stroke": "none"})
-            for outer, holes in art.lines:
-                ET.SubElement(inner, f"{{{SVG}}}path", {"d": " ".join(_path(r, True) for r in [outer, *holes]),
+            for outer, holes in art.outlines:
+                ET.SubElement(group, f"{{{SVG}}}path", {"d": " ".join(_path(r, True) for r in [outer, *holes]),
                                                         "fill-rule": "evenodd"})
     tree = ET.ElementTree(root)
     ET.indent(tree)
@@ -198,23 +180,16 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
     return path
 
 
-def line_width(level: Any, scene: Any = None) -> float:
-    """A level's outline width in pixels: its contour width (width mode Pixels), or 1.5."""
-    c = level.contours
-    return float(c.width) if c.width_mode == "PIXELS" else 1.5
-
-
 def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
     """LevelArt of each level of ``look`` from its coverage image (and its contour lines' image)."""
     out = []
     for i, (lv, cov) in enumerate(zip(look.levels, coverages)):
         tf_colour = _tf_colour(look, lv)
-        art = LevelArt(lv.name, tuple(lv.colour) if lv.own_colour else tf_colour, tuple(lv.contours.color),
-                       line_width(lv), bool(lv.contours.enabled))
-        art.regions, art.outlines = trace(cov, coverage_threshold(cov))
+        art = LevelArt(lv.name, tuple(lv.colour) if lv.own_colour else tf_colour, tuple(lv.contours.color))
+        art.regions = trace(cov, coverage_threshold(cov))
         if line_images is not None and lv.contours.enabled:
-            # a pixel is on a line where the line covers at least half of what the level covers there
-            art.lines = trace(line_images[i], max(0.5 * coverage_threshold(cov), MIN_COVERAGE))[0]
+            # a pixel is on a line where the line covers at least a quarter of what the level typically does
+            art.outlines = trace(line_images[i], max(0.5 * coverage_threshold(cov), MIN_COVERAGE))
         out.append(art)
     return out
 
@@ -322,7 +297,7 @@ def split_labels(art: LevelArt, level: Any, cov: np.ndarray, labels: np.ndarray,
     threshold = coverage_threshold(cov)
     for lid in sorted(label_maps.select(names, level.labels) if names else ()):
         field = np.where(labels == lid, cov, 0.0)
-        regions = trace(field, threshold)[0]
+        regions = trace(field, threshold)
         if regions:
             art.labels.append((names.get(lid, f"label {lid}"), colours.get(lid, art.colour), regions))
 

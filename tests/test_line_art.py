@@ -108,29 +108,26 @@ def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phan
     bone_lines = root.find(f".//{SVG}g[@id='level-bone-outlines']")
     assert bone_lines is not None and len(bone_lines) >= 1
     assert all(p.get("d").startswith("M ") and " C " in p.get("d") for p in bone_lines), "smooth curves"
-    # the bone's outline, rasterised, against the raster's edge of the bone sphere (its left half of the image)
-    lines = _raster(_only(root, "level-bone-outlines"), (256, 128))[..., 3] > 128
     col, _, rad = st.disc(BONE_CENTRE)
-    edge = _edges(px[..., 3] > 128)
-    edge[:, int(col + 1.3 * rad):] = False
-    assert lines.sum() > 100
-    near = _distance_to(edge)[lines] <= 1.5 + 0.75   # + half the stroke (1.5 px) on either side of its centre
-    assert near.mean() >= 0.9, f"{near.mean():.1%} of the outline's pixels lie within 1.5 px of the raster's edge"
     # the regions: the bone's filled area is where the raster shows the bone sphere
     region = _raster(_only(root, "level-bone-regions"), (256, 128))[..., 3] > 128
     bone_px = (px[..., 3] > 128) & (np.arange(256)[None, :] < col + 1.3 * rad)
     iou = (region & bone_px).sum() / (region | bone_px).sum()
     assert iou > 0.9, iou
     assert root.find(f"{SVG}g[@id='raster']/{SVG}image") is not None
-    # the contour lines: where the raster draws the bone's contour (its dark pixels)
-    drawn = _raster(_only(root, "level-bone-lines"), (256, 128))[..., 3] > 128
+    # the outlines (the contour lines, the silhouette's among them): where the raster draws the bone's
+    # contour (its dark pixels), and along the sphere's edge
+    drawn = _raster(_only(root, "level-bone-outlines"), (256, 128))[..., 3] > 128
     from test_styles import lum
     dark = (lum(px) < 0.25) & (px[..., 3] > 128) & bone_px
+    edge = _edges(px[..., 3] > 128) & bone_px
     assert drawn.sum() > 50 and dark.sum() > 50
     on = _distance_to(dark)[drawn] <= 1.5
-    assert on.mean() >= 0.9, f"{on.mean():.1%} of the contour lines' pixels lie within 1.5 px of the raster's"
+    assert on.mean() >= 0.9, f"{on.mean():.1%} of the outlines' pixels lie within 1.5 px of the raster's lines"
     covered = _distance_to(drawn)[dark] <= 1.5
     assert covered.mean() >= 0.8, f"{covered.mean():.1%} of the raster's contour is drawn"
+    along = _distance_to(drawn)[edge] <= 2.0
+    assert along.mean() >= 0.9, f"the silhouette: {along.mean():.1%} of the sphere's edge has its outline"
 
 
 def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tmp_path):
@@ -187,12 +184,13 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     nodes = sum(p.get("d").count(" C ") + 1 for p in paths)
     print(f"CT head 128²: {len(paths)} paths, {nodes} nodes")
     assert 2 <= len(paths) < 2000
-    # on the CT head too, the bone's contour lines lie where the raster shows lines or edges over the skull:
-    # its dark pixels (below half its bright tissue's lightness) or its strongest fifth of colour gradients
+    # on the CT head too, the bone's outlines (its contour lines) lie where the raster shows lines or
+    # edges over the skull: its dark pixels (below half its bright tissue's lightness) or its strongest
+    # fifth of colour gradients
     from test_styles import lum, srgb_to_linear
 
     px = np.asarray(Image.open(tmp_path / "head.png").convert("RGBA"))
-    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 128
+    drawn = _raster(_only(root, "level-bone-outlines"), (128, 128))[..., 3] > 128
     light = lum(px)
     dark = (light < 0.5 * np.percentile(light[px[..., 3] > 200], 90)) & (px[..., 3] > 128)
     grey = (srgb_to_linear(px[..., :3]) * (px[..., 3:] / 255.0)).mean(axis=2)
