@@ -157,7 +157,7 @@ class _Context:
                 cached = []
                 for i, name in enumerate(options):
                     icon = _previews[name].icon_id if _previews is not None and name in _previews else "IMAGE_DATA"
-                    cached.append((name, name.removeprefix("matcap_").replace("_", " ").capitalize(),
+                    cached.append((name, name.replace("_", " ").capitalize(),
                                    f"Shipped image {name}", icon, i))
                 cached.append((CUSTOM_TEXTURE, "Image file", custom, "FILE_IMAGE", len(options)))
                 _item_cache[("texture", options)] = cached

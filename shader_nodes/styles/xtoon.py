@@ -21,7 +21,8 @@ class XToon(Settings):
     ``tint``: 0 = the texture's colours, 1 = multiplied by the tissue colour.
     """
 
-    texture: str = texture("warm_depth", TEXTURES, "2D tone texture: x = n.l (light), y = depth (near at the top)")
+    texture: str = texture("warm_depth", TEXTURES, "2D tone texture: x = n.l (light), y = depth (near at the top)",
+                           custom="Your own 2D tone texture (x: n.l, y: depth)")
     tint: float = num(0.0, 0.0, 1.0, "0: the texture's colours; 1: multiplied by the tissue colour",
                       label="Tissue tint")
 
