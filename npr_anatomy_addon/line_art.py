@@ -96,27 +96,22 @@ def trace(cov: np.ndarray, threshold: float) -> list:
     return regions
 
 
-def _path(ring: np.ndarray, closed: bool) -> str:
-    """SVG path data through the points of ``ring``: cubic Beziers of the Catmull-Rom spline (tangent at a
-    point = (next - previous) / 2, control points a third of the way along it)."""
+def _path(ring: np.ndarray) -> str:
+    """SVG path data of the closed ring through the points of ``ring``: cubic Beziers of the Catmull-Rom
+    spline (tangent at a point = (next - previous) / 2, control points a third of the way along it)."""
     pts = np.asarray(ring, dtype=np.float64)
-    if closed and len(pts) > 1 and np.allclose(pts[0], pts[-1]):
+    if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
         pts = pts[:-1]
     n = len(pts)
     if n < 3:
-        return "M " + " L ".join(f"{x:.2f},{y:.2f}" for x, y in pts) + (" Z" if closed else "")
-    if closed:
-        prev, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
-    else:
-        prev = np.vstack([pts[:1], pts[:-1]])
-        nxt = np.vstack([pts[1:], pts[-1:]])
-    tangent = (nxt - prev) / 2.0
+        return "M " + " L ".join(f"{x:.2f},{y:.2f}" for x, y in pts) + " Z"
+    tangent = (np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)) / 2.0
     segs = [f"M {pts[0, 0]:.2f},{pts[0, 1]:.2f}"]
-    for i in range(n if closed else n - 1):
+    for i in range(n):
         j = (i + 1) % n
         c1, c2 = pts[i] + tangent[i] / 3.0, pts[j] - tangent[j] / 3.0
         segs.append(f"C {c1[0]:.2f},{c1[1]:.2f} {c2[0]:.2f},{c2[1]:.2f} {pts[j, 0]:.2f},{pts[j, 1]:.2f}")
-    return " ".join(segs) + (" Z" if closed else "")
+    return " ".join(segs) + " Z"
 
 
 def _hex(c: tuple) -> str:
@@ -131,6 +126,19 @@ def _layer_id(name: str) -> str:
     return "level-" + "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
 
 
+def _group(parent: Any, attrs: dict) -> Any:
+    return ET.SubElement(parent, f"{{{SVG}}}g", attrs)
+
+
+def _filled(parent: Any, attrs: dict, colour: tuple, regions: list) -> Any:
+    """A group of even-odd filled paths in ``colour``, one per region (its outer ring and holes)."""
+    group = _group(parent, {**attrs, "fill": _hex(colour), "stroke": "none"})
+    for outer, holes in regions:
+        ET.SubElement(group, f"{{{SVG}}}path", {"d": " ".join(_path(r) for r in [outer, *holes]),
+                                                "fill-rule": "evenodd"})
+    return group
+
+
 def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = None, title: str = "") -> str:
     """The SVG at ``path``: ``size`` = (width, height) pixels = its viewBox; one layer per level of
     ``levels`` (LevelArt, nearest on top: the first level is drawn last), the raster at the bottom."""
@@ -143,34 +151,21 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
     if title:
         ET.SubElement(root, f"{{{SVG}}}title").text = title
     if raster_png:
-        layer = ET.SubElement(root, f"{{{SVG}}}g", {f"{{{INKSCAPE}}}groupmode": "layer",
-                                                    f"{{{INKSCAPE}}}label": "raster", "id": "raster"})
+        layer = _group(root, {f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": "raster", "id": "raster"})
         with open(raster_png, "rb") as f:
             data = base64.b64encode(f.read()).decode("ascii")
         ET.SubElement(layer, f"{{{SVG}}}image", {"x": "0", "y": "0", "width": f"{w}", "height": f"{h}",
                                                  f"{{{XLINK}}}href": f"data:image/png;base64,{data}"})
     for art in reversed(levels):
         lid = _layer_id(art.name)
-        layer = ET.SubElement(root, f"{{{SVG}}}g", {f"{{{INKSCAPE}}}groupmode": "layer",
-                                                    f"{{{INKSCAPE}}}label": art.name, "id": lid})
-        reg = ET.SubElement(layer, f"{{{SVG}}}g", {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions",
-                                                   "fill": _hex(art.colour), "stroke": "none"})
-        for outer, holes in art.regions:
-            d = " ".join(_path(r, True) for r in [outer, *holes])
-            ET.SubElement(reg, f"{{{SVG}}}path", {"d": d, "fill-rule": "evenodd"})
+        layer = _group(root, {"id": lid, f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": art.name})
+        _filled(layer, {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions"}, art.colour, art.regions)
         for label, colour, regions in art.labels:   # a label level: one sub-layer per label
-            sub = ET.SubElement(layer, f"{{{SVG}}}g", {
-                f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": label,
-                "id": f"{lid}-label-{_layer_id(label)[len('level-'):]}", "fill": _hex(colour), "stroke": "none"})
-            for outer, holes in regions:
-                ET.SubElement(sub, f"{{{SVG}}}path", {"d": " ".join(_path(r, True) for r in [outer, *holes]),
-                                                      "fill-rule": "evenodd"})
+            _filled(layer, {"id": f"{lid}-label-{_layer_id(label)[len('level-'):]}",
+                            f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": label}, colour, regions)
         if art.outlines:
-            group = ET.SubElement(layer, f"{{{SVG}}}g", {"id": f"{lid}-outlines", f"{{{INKSCAPE}}}label": "outlines",
-                                                         "fill": _hex(art.line_colour), "stroke": "none"})
-            for outer, holes in art.outlines:
-                ET.SubElement(group, f"{{{SVG}}}path", {"d": " ".join(_path(r, True) for r in [outer, *holes]),
-                                                        "fill-rule": "evenodd"})
+            _filled(layer, {"id": f"{lid}-outlines", f"{{{INKSCAPE}}}label": "outlines"}, art.line_colour,
+                    art.outlines)
     tree = ET.ElementTree(root)
     ET.indent(tree)
     from .files import replaced_atomically
