@@ -179,8 +179,8 @@ def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
     """LevelArt of each level of ``look`` from its coverage image (and its contour lines' image)."""
     out = []
     for i, (lv, cov) in enumerate(zip(look.levels, coverages)):
-        tf_colour = _tf_colour(look, lv)
-        art = LevelArt(lv.name, tuple(lv.colour) if lv.own_colour else tf_colour, tuple(lv.contours.color))
+        colour = tuple(lv.colour) if lv.own_colour else _tf_colour(look, i)
+        art = LevelArt(lv.name, colour, tuple(lv.contours.color))
         art.regions = trace(cov, coverage_threshold(cov))
         if line_images is not None and lv.contours.enabled:
             # a pixel is on a line where the line covers at least a quarter of what the level typically does
@@ -189,14 +189,14 @@ def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
     return out
 
 
-def _tf_colour(look: Any, level: Any) -> tuple:
-    """The transfer function's colour at the level's densities: the colour of the peak nearest above its
-    threshold (the level's tissue)."""
+def _tf_colour(look: Any, i: int) -> tuple:
+    """The transfer function's colour where it is most opaque in level ``i``'s densities (its tissue)."""
+    from .siblings import nodes
+
+    lo, hi = nodes("styles.filtered").level_range(look.levels, i)
     tf = look.transfer_function
-    peaks = [p for p in (tf.bone, tf.skin, tf.other) if p.opacity > 0] or [tf.bone]
-    above = [p for p in peaks if p.center >= level.min_density]
-    pick = min(above, key=lambda p: p.center) if above else max(peaks, key=lambda p: p.center)
-    return tuple(pick.color)
+    colour, _ = max((tf.evaluate(lo + (hi - lo) * k / 63) for k in range(64)), key=lambda ca: ca[1])
+    return tuple(colour[:3])
 
 
 # --------------------------------------------------------------------------------------------
@@ -226,7 +226,7 @@ def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool =
     groups = range((n + 2) // 3)
     kinds = ["coverage"] + (["lines"] if lines else []) + (["distance"] if distance else [])
     with _fewer_samples(scene):
-        layers = outputs.render_layers(scene, obj, beauty_rendered=True,
+        layers = outputs.render_layers(scene, obj, beauty=False,
                                        modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups))
     out = {kind: [layers[f"{kind}:{i // 3}"][..., i % 3] for i in range(n)] for kind in kinds}
     if distance:
@@ -267,7 +267,7 @@ def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) ->
     local = world @ to_obj[:3, :3].T + to_obj[:3, 3]
     ov = vdb.openvdb_module()
     meta = scan_meta(obj)
-    ids_grid = next(g for g in ov.readAll(grid_path(obj))[0] if g.name == label_grids.IDS_GRID)
+    ids_grid = ov.read(grid_path(obj), label_grids.IDS_GRID)
     shape = tuple(int(s) for s in meta["size"][::-1])
     flip = bool(ids_grid["npr_flip"]) if "npr_flip" in ids_grid else False
     ids = vdb.read_array(ids_grid, shape, flip, np.int32)

@@ -101,28 +101,18 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
             tree.links.new(share, mul.inputs[1])
         _relink(tree, ext, mul.outputs[0])
         tree.links.new(ext, mul.inputs[0])
-    elif mode.startswith("distance:"):   # levels 3k..3k+2 emit their camera distance in red, green, blue
-        first = 3 * int(mode.split(":")[1])
-        for i, node in enumerate(h.emissions()):
-            for link in list(node.inputs["Color"].links):
-                tree.links.remove(link)
-            node.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-            if 0 <= i - first < 3:
-                comb = tree.nodes.new("ShaderNodeCombineColor")
-                tree.links.new(h.view_distance, comb.inputs[i - first])
-                tree.links.new(comb.outputs[0], node.inputs["Color"])
-    elif mode.startswith(("coverage:", "lines:")):
-        # levels 3k..3k+2 emit red, green, blue (line art), the rest nothing: their coverage, or their
-        # contour lines' (the level group's "Line" output in that channel)
-        first = 3 * int(mode.split(":")[1])
+    elif mode.split(":")[0] in ("coverage", "lines", "distance"):
+        # levels 3k..3k+2 emit red, green, blue (line art), the rest nothing: 1 (their coverage), their
+        # contour weight (the level group's "Line" output) or their camera distance, in that channel
+        kind, first = mode.split(":")[0], 3 * int(mode.split(":")[1])
         for i, node in enumerate(h.emissions()):
             for link in list(node.inputs["Color"].links):
                 tree.links.remove(link)
             channel = i - first
-            node.inputs["Color"].default_value = [1.0 if channel == c else 0.0 for c in range(3)] + [1.0]
-            if mode.startswith("lines:") and 0 <= channel < 3:
+            node.inputs["Color"].default_value = [float(kind == "coverage" and channel == c) for c in range(3)] + [1.0]
+            if kind != "coverage" and 0 <= channel < 3:
                 comb = tree.nodes.new("ShaderNodeCombineColor")
-                tree.links.new(h.level(i).outputs["Line"], comb.inputs[channel])
+                tree.links.new(h.level(i).outputs["Line"] if kind == "lines" else h.view_distance, comb.inputs[channel])
                 tree.links.new(comb.outputs[0], node.inputs["Color"])
     elif mode == "depth":
         comb = tree.nodes.new("ShaderNodeCombineColor")
@@ -194,11 +184,12 @@ def read_rgba(path: str) -> np.ndarray:
 
 
 def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered: bool = False,
-                  modes: tuple = ("focus", "context", "depth")) -> dict:
+                  modes: tuple = ("focus", "context", "depth"), beauty: bool = True) -> dict:
     """Beauty and the ``modes`` layers (focus, context, depth: float, scene-linear, premultiplied)
     of ``obj`` as the scene is set up now, without the image-space stage (raw layers are what
     compositing wants). ``beauty_rendered``: the last render (still in Render Result) is the beauty:
-    it is not rendered again. Leaves the object's material and the scene as they were."""
+    it is not rendered again; ``beauty=False``: no beauty layer at all (the line art's renders).
+    Leaves the object's material and the scene as they were."""
     mat = obj.data.materials[0]
     tmp = tempfile.mkdtemp(prefix="npr-anatomy-layers-")
     out = {}
@@ -208,7 +199,8 @@ def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered
         scene.render.use_compositing = False
         for vl, _ in aux:
             vl.use = False
-        out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"), render=not beauty_rendered)
+        if beauty:
+            out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"), render=not beauty_rendered)
         for mode in modes:
             var = variant_material(mat, mode)
             try:

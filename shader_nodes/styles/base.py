@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Callable
 
-from ..schema import draw_settings, kinds
+from ..schema import Texture, draw_settings, kinds
 
 # Per-sample quantities every level group receives (name, socket type, default).
 COMMON_INPUTS = [
@@ -65,7 +65,6 @@ class Style:
     needs: frozenset = frozenset()       # scene needs, e.g. {"pixel_exact"} (EEVEE 1-2 px froxels)
     images: Callable | None = None       # settings -> {node name: image reference} (textures)
     image_what: str = "texture"          # what its images are, in messages
-    square_images: bool = False          # its images must be square (lit spheres)
     structure: Callable | None = None    # settings -> str: what its nodes depend on besides the style
     panel: Callable | None = None        # (layout, pg) -> None: its panel rows (default: every field)
 
@@ -74,6 +73,11 @@ class Style:
 
     def values(self, settings: Any) -> dict:
         return derived_values(settings)
+
+    @property
+    def square_images(self) -> bool:
+        """Its images must be square (lit spheres): an image field of its settings says so."""
+        return any(isinstance(k, Texture) and k.square for _n, k in kinds(self.params)) if self.params else False
 
     def structure_key(self, settings: Any) -> str:
         return self.structure(settings) if self.structure else ""

@@ -96,6 +96,6 @@ def _panel(layout: Any, pg: Any) -> None:
 
 STYLE = Style(key="MATCAP", build=build, params=Matcap, attr="matcap",
               images=lambda s: {node_name(k): getattr(s, FIELDS[k]) for k in range(s.spheres)},
-              image_what="lit sphere", square_images=True, structure=lambda s: f"spheres={s.spheres}",
+              image_what="lit sphere", structure=lambda s: f"spheres={s.spheres}",
               panel=_panel, doc="Lit spheres (matcaps): shading and brush work painted on a sphere, "
                                 "a style transfer function across the level's densities")
