@@ -23,7 +23,7 @@ from .files import replaced_atomically
 from .import_settings import ImportSettings
 from .volume import Progress, compute_grids, patient_bounds, patient_to_object
 
-PIPELINE_VERSION = 6
+PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
 
 
 def user_cache_dir() -> str:

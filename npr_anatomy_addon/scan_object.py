@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 material_nodes = nodes("material")
 
 META_KEY = "npr_anatomy"          # JSON of the import metadata, on the volume datablock
-GRIDS = ("density", "normal", "gradient")
+GRIDS = ("density", "normal")
 _EMPTY = ScanInfo({})
 
 

@@ -2,9 +2,10 @@
 """Normalised volume (numpy) -> OpenVDB grids in a .vdb file. Third step of the flow.
 
 Uses the ``openvdb`` module that ships inside Blender (and the ``bpy`` wheel). Grids:
-``density`` (float), ``normal`` (vec3, saved as half floats), ``gradient`` (float, half), and with a
-3D filter at import ``density_filtered`` (float) and ``normal_filtered`` (vec3, half), with a label
-map ``label_ids`` (int, never read by a material: ``label_grids`` derives what looks read).
+``density`` (float), ``normal`` (vec3, saved as half floats: the outward normal times the normalised
+gradient magnitude, ``volume``), and with a 3D filter at import ``density_filtered`` (float) and
+``normal_filtered`` (vec3, half), with a label map ``label_ids`` (int, never read by a material:
+``label_grids`` derives what looks read).
 Voxels equal to the background (exactly 0) are inactive, which is what makes the file sparse.
 """
 
@@ -122,7 +123,7 @@ def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Cal
     vdb = openvdb_module()
     xform = vdb.createLinearTransform(vdb_transform_rows(grids.index_to_object))
     flip = needs_flip(grids.index_to_object)
-    specs = [("density", grids.density, False), ("normal", grids.normal, True), ("gradient", grids.gradient, True)]
+    specs = [("density", grids.density, False), ("normal", grids.normal, True)]
     for name, half in (("density_filtered", False), ("normal_filtered", True), ("label_ids", False)):
         if getattr(grids, name, None) is not None:
             specs.append((name, getattr(grids, name), half))

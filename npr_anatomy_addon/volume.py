@@ -8,9 +8,10 @@ Conventions
 - Object space of the Blender volume object = LPS patient space in millimetres times ``scale``
   (Blender +X = patient left, +Y = posterior, +Z = superior, so a head faces Blender's front view, -Y),
   shifted so the scan's centre sits at the origin unless ``keep_origin``.
-- ``normal`` is the unit vector -grad(density)/|grad(density)| in object space (it points out of dense
-  tissue); ``gradient`` is |grad(density)| divided by its 99.5th percentile inside the active region,
-  clipped to [0, 1].
+- ``normal`` is the vector -grad(density) in object space (it points out of dense tissue), scaled so that
+  its length, the ``gradient``, is |grad(density)| divided by its 99.5th percentile inside the active
+  region, clipped to [0, 1]: the shader's unit normal is its direction, and one grid read gives both
+  (pipeline 7; before, a unit-normal grid and a gradient-magnitude grid).
 - Sparsity: voxels whose density is below ``air_threshold`` and that do not touch such a voxel
   (1-voxel dilation) are set to exactly 0 in every grid; the .vdb writer makes them inactive.
 """
@@ -110,8 +111,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
 @dataclass
 class VolumeGrids:
     density: np.ndarray            # [z, y, x] float32 in [0, 1]
-    normal: np.ndarray             # [z, y, x, 3] float32, unit or 0, object space
-    gradient: np.ndarray           # [z, y, x] float32 in [0, 1]
+    normal: np.ndarray             # [z, y, x, 3] float32, object space, length = gradient (0..1)
     index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
     mapping: IntensityMapping
     active_fraction: float
@@ -122,6 +122,11 @@ class VolumeGrids:
     density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
     normal_filtered: np.ndarray | None = None    # normals of the filtered density
     label_ids: np.ndarray | None = None          # [z, y, x] int32 label ids of a label map on the scan's grid
+
+    @property
+    def gradient(self) -> np.ndarray:
+        """[z, y, x] float32 in [0, 1]: the normalised gradient magnitude, the normal vector's length."""
+        return np.minimum(np.sqrt(np.einsum("...i,...i->...", self.normal, self.normal)), np.float32(1.0))
 
 
 def index_to_patient(image: Any) -> np.ndarray:
@@ -180,6 +185,8 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     mag *= np.float32(1.0 / gscale)
     np.clip(mag, 0.0, 1.0, out=mag)
     mag[~active] = 0.0
+    normal *= mag[..., None]   # unit normal x normalised magnitude: one vec3 grid for both
+    del mag
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -201,7 +208,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     tissue = tissue_box(active, m)
     del active
     progress.update(1.0)
-    return VolumeGrids(density=density, normal=normal, gradient=mag, index_to_object=m, mapping=mapping,
+    return VolumeGrids(density=density, normal=normal, index_to_object=m, mapping=mapping,
                        active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
                        tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
 

@@ -46,11 +46,30 @@ class Channels:
     def __call__(self, where: list) -> Any:
         grid, ch = where
         if grid not in self.split:
-            attr = self.b.node("ShaderNodeAttribute", f"NPR {grid}", attribute_type="GEOMETRY", attribute_name=grid)
             sep = self.b.node("ShaderNodeSeparateXYZ")
-            self.b.feed(sep.inputs[0], attr.outputs["Vector"])
+            self.b.feed(sep.inputs[0], self.vector(grid))
             self.split[grid] = sep
         return self.split[grid].outputs[ch]
+
+    def vector(self, grid: str) -> Any:
+        """The grid's three channels as one vector."""
+        name = f"NPR {grid}"
+        attr = self.b.tree.nodes.get(name) or self.b.node("ShaderNodeAttribute", name, attribute_type="GEOMETRY",
+                                                          attribute_name=grid)
+        return attr.outputs["Vector"]
+
+    def vectors(self, where: list) -> list:
+        """Channels in threes (``where``: [grid, channel] pairs) as vectors: a grid's own vector where the
+        three are its channels in order (no Separate / Combine nodes), else combined."""
+        out = []
+        for k in range(0, len(where), 3):
+            part = where[k:k + 3]
+            grid = part[0][0]
+            if [list(w) for w in part] == [[grid, 0], [grid, 1], [grid, 2]]:
+                out.append(self.vector(grid))
+            else:
+                out.append(self.b.combine(*[self(w) for w in part]))
+        return out
 
 
 def weights(b: TreeBuilder, look: Any, meta: dict, raw: Any, chan: Channels) -> list:

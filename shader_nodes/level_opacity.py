@@ -51,9 +51,12 @@ def key(look: Any) -> str:
 
 
 def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: dict) -> tuple:
-    """(base, opacity): the sample's opacity from the levels' (``tf_alpha`` itself when no level changes
-    it), and the same before the opacity parts, which only lower it (their factors are at most 1): where
-    ``base`` is clear the material skips the parts' nodes (normals, gradient) too."""
+    """(base, own): the sample's opacity before the opacity parts, the levels' own opacities mixed by
+    their weights (``tf_alpha`` itself when no level has its own), and each level's opacity after its
+    opacity parts (None when no level has any). The parts only lower the opacity (their factors are at
+    most 1): where ``base`` is clear the material skips everything else. With parts, each level's
+    closure carries its own opacity (``material``), so a level's parts (and the normals and gradient
+    they read) are evaluated only for that level's samples."""
     if any(_parts(lv) for lv in look.levels):
         # "Surface": 1 where the density changes (a surface to have a silhouette), 0 in homogeneous
         # tissue, whose normals are the directions of noise
@@ -67,8 +70,7 @@ def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: d
             values = {name: b.value(float(v), value_name(i, name)) for name, v in part.socket_values(settings).items()}
             alpha = b.math("MULTIPLY", alpha, part.opacity(b, values, quantities, settings))
         own.append(alpha)
-    base = _chain(b, bases, weights, tf_alpha)
-    return base, (base if own == bases else _chain(b, own, weights, tf_alpha))
+    return _chain(b, bases, weights, tf_alpha), (None if own == bases else own)
 
 
 def _chain(b: TreeBuilder, own: list, weights: list, tf_alpha: Any) -> Any:

@@ -3,9 +3,9 @@
 
 Material tree (shared per-sample quantities, then one node group per level, then DVR):
 
-    density, normal, gradient grids (+ density_filtered, normal_filtered after a 3D filter: blended
+    density and normal grids (+ density_filtered, normal_filtered after a 3D filter: blended
     in per level by membership, for the levels that use them; ``styles.filtered``)
-    n = normalize(object->world(normal))      v = Incoming (towards the camera)
+    n = normalize(object->world(normal))      gradient = |normal|      v = Incoming (towards the camera)
     l = headlight (v) or a light object (``lighting``)
     n.l, n.v, r.v (r = reflect(-l, n)), pixel = Window * resolution, D = X-Toon depth
     transfer function (ColorRamp): colour, opacity -> extinction = opacity * opacity_scale / scale
@@ -13,6 +13,8 @@ Material tree (shared per-sample quantities, then one node group per level, then
                                          parameters)   (level position: density across the level's range)
     colour = levels mixed by smoothsteps of density at each level's min_density
     Emission(colour, extinction) + Volume Absorption(black, extinction)
+    (with opacity parts, e.g. enhancement: each level its own Emission + Absorption of its own
+    opacity, mixed by the smoothsteps, so a level's parts are evaluated for its samples only)
 
 Each level group holds one complete style stack from the registry (``styles``): the level's
 shading style, then every level part (contours, saturation variation). Every parameter is an input
@@ -99,8 +101,11 @@ def _group_for(mat, level):
 
 def _density_and_normal(b, look, meta, chan):
     """Level weights, the density the transfer function reads and the normal (object space)."""
+    # the normal grid's vectors are the outward normal times the normalised gradient magnitude (pipeline
+    # 7): one read gives both; scans imported before have a grid of their own for the magnitude
+    legacy = int(meta.get("version") or 7) < 7
     attr = {g: b.node("ShaderNodeAttribute", f"NPR {g}", attribute_type="GEOMETRY", attribute_name=g)
-            for g in ("density", "normal", "gradient")}
+            for g in ("density", "normal") + (("gradient",) if legacy else ())}
     raw = attr["density"].outputs["Factor"]
     n_levels = len(look.levels)
     # level membership from the raw density (and label levels' labels): level 0 = w0, level i =
@@ -116,23 +121,30 @@ def _density_and_normal(b, look, meta, chan):
             nf = b.node("ShaderNodeAttribute", "NPR normal_filtered", attribute_type="GEOMETRY",
                         attribute_name="normal_filtered")
             normal = b.mix(share, normal, nf.outputs["Vector"], data_type="VECTOR")
-    return weights, density, normal, attr["gradient"].outputs["Factor"]
+    gradient = attr["gradient"].outputs["Factor"] if legacy else b.vmath("LENGTH", attr["normal"].outputs["Vector"])
+    return weights, density, normal, gradient
 
 
-def _xtoon_depth(b, v, geo, cam):
-    """X-Toon depth D = 1 - log(z / zmin) / log(zmax / zmin), zmin/zmax from the scan's bounding sphere."""
-    ctr = b.node("ShaderNodeVectorTransform", vector_type="POINT", convert_from="OBJECT", convert_to="WORLD")
+def _scan_depths(b, cam):
+    """(D, far) across the scan's bounding sphere, from its centre's distance to the eye (the centre taken
+    to camera space, whichever view renders) and its radius: the X-Toon depth D = 1 - log(z / zmin) /
+    log(zmax / zmin) (1 near, 0 far), and far = (z - zmin) / (zmax - zmin) (0 near, 1 far: depth cueing's,
+    in one Map Range node; ``styles.depth_cue``). Each is only evaluated where a level uses it."""
+    ctr = b.node("ShaderNodeVectorTransform", vector_type="POINT", convert_from="OBJECT", convert_to="CAMERA")
     b.feed(ctr.inputs[0], b.combine(0.0, 0.0, 0.0, name=names.SCAN_CENTRE))
     rad = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="OBJECT", convert_to="WORLD")
     b.feed(rad.inputs[0], b.combine(0.1, 0.0, 0.0, name=names.SCAN_RADIUS))
     radius = b.vmath("LENGTH", rad.outputs[0])
+    dist = b.vmath("LENGTH", ctr.outputs[0])
     z = cam.outputs["View Distance"]
-    cam_pos = b.vmath("MULTIPLY_ADD", v, b.combine(z, z, z), geo.outputs["Position"])
-    dist = b.vmath("DISTANCE", cam_pos, ctr.outputs[0])
-    zmin = b.math("MAXIMUM", b.math("SUBTRACT", dist, radius), b.math("MULTIPLY", radius, 0.05))
-    zmax = b.math("ADD", dist, radius)
-    return b.math("SUBTRACT", 1.0, b.math("LOGARITHM", b.math("DIVIDE", z, zmin), b.math("DIVIDE", zmax, zmin)),
-                  clamp=True)
+    near_side, far_side = b.math("SUBTRACT", dist, radius), b.math("ADD", dist, radius)
+    far = b.node("ShaderNodeMapRange", clamp=True)
+    for sock, v in zip(("Value", "From Min", "From Max", "To Min", "To Max"), (z, near_side, far_side, 0.0, 1.0)):
+        b.feed(far.inputs[sock], v)
+    zmin = b.math("MAXIMUM", near_side, b.math("MULTIPLY", radius, 0.05))
+    depth = b.math("SUBTRACT", 1.0, b.math("LOGARITHM", b.math("DIVIDE", z, zmin),
+                                            b.math("DIVIDE", far_side, zmin)), clamp=True)
+    return depth, far.outputs["Result"]
 
 
 def _sample_quantities(b, normal_obj, gradient, meta, chan):
@@ -154,14 +166,14 @@ def _sample_quantities(b, normal_obj, gradient, meta, chan):
                   "RdotV": b.vmath("DOT_PRODUCT", r, v), "Gradient": gradient,
                   "Pixel": b.vmath("MULTIPLY", texco.outputs["Window"], res)}
     b.column()
-    quantities["Depth"] = _xtoon_depth(b, v, geo, cam)
+    quantities["Depth"], quantities["Far"] = _scan_depths(b, cam)
     quantities["Normal"] = n
     lay = meta.get("label_layout") or {}
     if "curvature" in lay:   # contours of a width in pixels (the derived curvature grids)
         b.column()
         v_raw = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="OBJECT")
         b.feed(v_raw.inputs[0], v)
-        quantities["View Curvature"] = contours.view_curvature(b, [chan(w) for w in lay["curvature"]],
+        quantities["View Curvature"] = contours.view_curvature(b, *chan.vectors(lay["curvature"]),
                                                                b.vmath("NORMALIZE", v_raw.outputs[0]),
                                                                quantities["NdotV"])
         quantities["Pixel Size"] = contours.pixel_size(b, cam.outputs["View Z Depth"], v_raw.outputs[0])
@@ -179,31 +191,54 @@ def _level_position(b, density, i):
     return pos.outputs["Result"]
 
 
-def _volume_shader(b, colours, weights, ext):
+def _emission(b, i, colour, ext):
+    emit = b.node("ShaderNodeEmission", names.emission_name(i))
+    b.feed(emit.inputs["Color"], colour)
+    b.feed(emit.inputs["Strength"], ext)
+    return emit.outputs[0]
+
+
+def _absorb(b, ext):
+    absorb = b.node("ShaderNodeVolumeAbsorption")
+    b.feed(absorb.inputs["Color"], (0.0, 0.0, 0.0))
+    b.feed(absorb.inputs["Density"], ext)
+    return absorb.outputs[0]
+
+
+def _add(b, a, c):
+    add = b.node("ShaderNodeAddShader")
+    b.feed(add.inputs[0], a)
+    b.feed(add.inputs[1], c)
+    return add.outputs[0]
+
+
+def _volume_shader(b, colours, weights, exts, visible=None):
     """One Emission per level, mixed as closures (outside the thin blend band a sample's weight is
-    exactly 0 or 1, and Cycles then skips the other levels' nodes entirely), plus absorption."""
-    emissions = []
+    exactly 0 or 1, and Cycles then skips the other levels' nodes entirely), plus absorption: one for
+    all levels when they share one extinction, else one per level, with its own gate (``visible``)
+    on its own opacity."""
+    closures = []
     for i, colour in enumerate(colours):
-        emit = b.node("ShaderNodeEmission", names.emission_name(i))
-        b.feed(emit.inputs["Color"], colour)
-        b.feed(emit.inputs["Strength"], ext)
-        emissions.append(emit.outputs[0])
+        emit = _emission(b, i, colour, exts[i])
+        if visible is None:
+            closures.append(emit)
+            continue
+        gate = b.node("ShaderNodeMixShader", f"NPR Skip Transparent {i}")
+        b.feed(gate.inputs["Fac"], b.math("GREATER_THAN", visible[i], 0.01))
+        b.feed(gate.inputs[2], _add(b, emit, _absorb(b, exts[i])))
+        closures.append(gate.outputs[0])
     b.column()
-    shader = emissions[-1]
+    shader = closures[-1]
     for i in range(len(colours) - 2, -1, -1):
         mix = b.node("ShaderNodeMixShader")
         b.feed(mix.inputs["Fac"], weights[i])
         b.feed(mix.inputs[1], shader)
-        b.feed(mix.inputs[2], emissions[i])
+        b.feed(mix.inputs[2], closures[i])
         shader = mix.outputs[0]
-    absorb = b.node("ShaderNodeVolumeAbsorption")
-    b.feed(absorb.inputs["Color"], (0.0, 0.0, 0.0))
-    b.feed(absorb.inputs["Density"], ext)
+    if visible is not None:
+        return shader
     b.column()
-    add = b.node("ShaderNodeAddShader")
-    b.feed(add.inputs[0], shader)
-    b.feed(add.inputs[1], absorb.outputs[0])
-    return add.outputs[0]
+    return _add(b, shader, _absorb(b, exts[0]))
 
 
 # --------------------------------------------------------------------------------------------
@@ -234,12 +269,22 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.column()
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
-    base, alpha = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], quantities)
-    alpha = label_levels.clear(b, look, meta, weights, alpha, chan)
-    seen = alpha
-    if look.cutaway.enabled:   # before the shared extinction: beauty, aux images and EXR layers all cut
-        alpha = b.math("MULTIPLY", alpha, cutaway.build_cut(b, look.cutaway, weights))
-    ext = b.math("MULTIPLY", alpha, b.value(1.0, names.OPACITY_SCALE), name=names.EXTINCTION)
+    base, own = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], quantities)
+    # hidden labels and ghosting (``keep``), then the cutaway (before the extinction: beauty, aux images
+    # and EXR layers all cut), as factors of the opacity (1.0 when there are none)
+    keep = label_levels.clear(b, look, meta, weights, 1.0, chan)
+    factor = keep
+    if look.cutaway.enabled:
+        factor = b.math("MULTIPLY", factor, cutaway.build_cut(b, look.cutaway, weights))
+
+    def times(x, f):
+        return x if isinstance(f, float) else b.math("MULTIPLY", x, f)
+
+    seen = times(base, keep)
+    scale = b.value(1.0, names.OPACITY_SCALE)
+    # one opacity for every level: one extinction, which emission and absorption share; with the
+    # levels' own (opacity parts), the extinction is the factor of each level's own opacity
+    ext = b.math("MULTIPLY", times(base, factor) if own is None else factor, scale, name=names.EXTINCTION)
     b.column()
     colours = []
     for i, level in enumerate(look.levels):
@@ -253,18 +298,17 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     b.column()
     # Transparent samples (air, clear soft tissue) skip the style stacks: Cycles does not evaluate
     # the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations.
+    if own is None:
+        shader = _volume_shader(b, colours, weights, [ext] * len(colours))
+    else:   # ... and each level's opacity parts too, behind its own closure (measured: README, Cost)
+        shader = _volume_shader(b, colours, weights, [b.math("MULTIPLY", a, ext) for a in own],
+                                [times(a, keep) for a in own])
+        ext = b.math("MULTIPLY", base, ext)   # the auxiliary images' (the opacity before the parts)
     visible = b.math("GREATER_THAN", seen, 0.01, name="NPR Visible")
     gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
     b.feed(gate.inputs["Fac"], visible)
-    b.feed(gate.inputs[2], _volume_shader(b, colours, weights, ext))
+    b.feed(gate.inputs[2], shader)
     final = gate.outputs[0]
-    if base is not seen:
-        # clear before the opacity parts, hidden labels and ghosting (air, mostly): skip those too, with
-        # the normals and grids they read (measured: silhouette enhancement 2.9x -> see README, Cost)
-        outer = b.node("ShaderNodeMixShader", "NPR Skip Clear")
-        b.feed(outer.inputs["Fac"], b.math("GREATER_THAN", base, 0.01))
-        b.feed(outer.inputs[2], final)
-        final = outer.outputs[0]
     if needs_aux(look):
         final = build_aux(b, final, ext, weights, quantities["Depth"], n, visible)
     b.feed(b.node("ShaderNodeOutputMaterial").inputs["Volume"], final)

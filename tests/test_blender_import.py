@@ -33,7 +33,7 @@ def test_add_sample_makes_a_ready_to_render_scan(addon, tmp_path):
     obj = bpy.context.active_object
     assert obj.type == "VOLUME" and obj.name == "headsq"
     names = {g.name for g in obj.data.grids}
-    assert {"density", "normal", "gradient"} <= names
+    assert {"density", "normal"} <= names
     meta = scan_object.scan_meta(obj)
     assert meta["size"] == [64, 64, 93] and meta["mapping"]["mode"] == "PERCENTILE"
     mat = obj.data.materials[0]

@@ -163,7 +163,7 @@ def test_install_enable_import_disable(built_zip, tmp_path):
     assert out["operator_from"].startswith("bl_ext.user_default.npr_anatomy.")
     assert out["wheel_installed"], "the bundled SimpleITK wheel was installed by Blender"
     assert out["import"] == ["FINISHED"] and out["object"] == "headsq"
-    assert out["grids"] == ["density", "gradient", "normal"]
+    assert out["grids"] == ["density", "normal"]
     assert out["panel"] and out["toon"]
     assert out["from_wheels"] == {"PIL": True, "SimpleITK": True, "tomli_w": True, "tqdm": True}, out["from_wheels"]
     assert not out["pytest_visible"]

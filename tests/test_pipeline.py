@@ -19,12 +19,12 @@ from npr_anatomy_addon.vdb import openvdb_module, read_vdb_metadata
 from npr_anatomy_addon.volume import Progress
 
 
-def test_vdb_holds_three_grids_in_object_space(cache_dir):
+def test_vdb_holds_two_grids_in_object_space(cache_dir):
     pv = prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI"), cache_dir)
     vdb = openvdb_module()
     grids, meta = vdb.readAll(pv.vdb_path)
     by_name = {g.name: g for g in grids}
-    assert set(by_name) == {"density", "normal", "gradient"}
+    assert set(by_name) == {"density", "normal"}   # the gradient magnitude: the normal's length
     assert by_name["density"].valueTypeName == "float"
     assert by_name["normal"].valueTypeName == "vec3s"
     lo, hi = by_name["density"].evalMinMax()

@@ -150,7 +150,10 @@ def test_normals_point_out_of_dense_tissue():
     edge = grids.gradient > 0.5
     pts = _object_points(grids, edge)
     n = grids.normal[edge]
-    assert np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-4)
+    # the normal vector's length is the normalised gradient magnitude (pipeline 7)
+    assert np.allclose(np.linalg.norm(n, axis=1), grids.gradient[edge], atol=1e-6)
+    assert grids.gradient[edge].min() > 0.5
+    n = n / np.linalg.norm(n, axis=1)[:, None]
     centre = _object_points(grids, grids.density > 0.3).mean(axis=0)
     outward = np.einsum("ij,ij->i", n, pts - centre) > 0
     assert outward.mean() > 0.6

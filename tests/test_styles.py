@@ -478,6 +478,40 @@ def test_contours_of_a_width_in_pixels_keep_it_on_any_curvature(tmp_path):
     assert _line_widths(st, px, small, r_small) > 1.5 * w_small, "the width follows the setting"
 
 
+def test_a_levels_opacity_parts_leave_the_other_levels_alone(phantom, tmp_path):
+    """With opacity parts each level's closure carries its own opacity, behind its own gate (so a
+    sample evaluates its own level's parts only): enhancement on the bone changes nothing on the
+    soft-tissue sphere, which is all skin level."""
+    from shader_nodes import handle
+
+    st = Stage(phantom, tmp_path)
+    look = base_look(shading="NONE")
+    plain = st.render(look.validate())
+    look.levels[0].enhancement.silhouette = look.levels[0].enhancement.boundary = True
+    enhanced = st.render(look.validate())
+    nodes = handle.NprMaterial(st.obj.data.materials[0]).nodes
+    assert {"NPR Skip Transparent 0", "NPR Skip Transparent 1"} <= set(nodes.keys())
+    soft, _ = st.mask(SOFT_CENTRE, 0.0, 0.9)
+    bone, _ = st.mask(BONE_CENTRE, 0.0, 0.9)
+    diff = np.abs(plain[soft].astype(int) - enhanced[soft].astype(int))
+    assert diff.max() <= 4, diff.max()
+    assert np.abs(plain[bone].astype(int) - enhanced[bone].astype(int)).max() > 20, "the bone's are applied"
+
+
+def test_scans_imported_before_pipeline_7_keep_their_gradient_grid():
+    """Older caches hold a unit-normal grid and a gradient grid: a material built for one reads the
+    gradient grid; one for this pipeline takes the gradient from the normal grid's length."""
+    from shader_nodes.material import build_npr_material
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    look = Look()
+    look.levels[0].enhancement.boundary = True
+    meta = {"version": 6, "scale": 0.001, "voxel_size": 0.001, "bounds": [[0, 0, 0], [1, 1, 1]]}
+    old = build_npr_material("old", look.validate(), meta)
+    new = build_npr_material("new", look.validate(), dict(meta, version=7))
+    assert "NPR gradient" in old.node_tree.nodes and "NPR gradient" not in new.node_tree.nodes
+
+
 def test_styles2_gallery_panels_each_change_the_kinds_look():
     """``gallery --styles2``: a row per scan (CT head, MRI brain), each panel its kind's look with one
     change of this issue's styles, all valid looks."""

@@ -22,6 +22,8 @@ COMMON_INPUTS = [
     ("Color", "NodeSocketColor", (1.0, 1.0, 1.0)), ("NdotL", "NodeSocketFloat", 0.0),
     ("NdotV", "NodeSocketFloat", 1.0), ("RdotV", "NodeSocketFloat", 0.0), ("Gradient", "NodeSocketFloat", 0.0),
     ("Pixel", "NodeSocketVector", (0.0, 0.0, 0.0)), ("Depth", "NodeSocketFloat", 0.5),
+    # 0 at the near side of the scan's bounding sphere, 1 at its far side, linear in distance
+    ("Far", "NodeSocketFloat", 0.5),
     # the world normal n (facing any way), and where the sample's density lies in the level's densities
     # (0 at its threshold, 1 at the top of its range: ``filtered.level_range``)
     ("Normal", "NodeSocketVector", (0.0, 0.0, 1.0)), ("Level Position", "NodeSocketFloat", 0.0),

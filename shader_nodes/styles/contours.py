@@ -54,12 +54,13 @@ def _gated(c: Contours) -> bool:
 
 def _build(b, gi, col, c: Contours):
     # contours: |n.v| <= t, gated by the gradient magnitude (no lines in noisy soft tissue)
-    t = gi.outputs["Contour Threshold"]
-    if c.width_mode == "PIXELS":   # t = sqrt(x (2 - x)), x = T k clamped to 0..1
+    ndv = gi.outputs["NdotV"]
+    if c.width_mode == "PIXELS":   # |n.v| < t = sqrt(x (2 - x)), x = T k clamped to 0..1: (n.v)^2 < x (2 - x)
         x = b.math("MULTIPLY", b.math("MULTIPLY", gi.outputs["Contour Width"], gi.outputs["Pixel Size"]),
                    gi.outputs["View Curvature"], clamp=True)
-        t = b.math("SQRT", b.math("MULTIPLY", x, b.math("SUBTRACT", 2.0, x)))
-    edge = b.math("LESS_THAN", b.math("ABSOLUTE", gi.outputs["NdotV"]), t)
+        edge = b.math("LESS_THAN", b.math("MULTIPLY", ndv, ndv), b.math("MULTIPLY", x, b.math("SUBTRACT", 2.0, x)))
+    else:
+        edge = b.math("LESS_THAN", b.math("ABSOLUTE", ndv), gi.outputs["Contour Threshold"])
     if _gated(c):   # with gate 0 the gradient grid is not even read
         gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
                             b.math("ADD", gi.outputs["Contour Gate"], 0.1))
@@ -74,16 +75,15 @@ def _draw(layout, pg):
         draw_settings(layout, pg, Contours, skip=("enabled", "threshold" if pg.width_mode == "PIXELS" else "width"))
 
 
-def view_curvature(b: Any, tensor: list, v_obj: Any, ndotv: Any) -> Any:
+def view_curvature(b: Any, diagonal: Any, off_diagonal: Any, v_obj: Any, ndotv: Any) -> Any:
     """k_v = v^T G v / (1 - (n.v)^2): the isosurface's curvature along the view direction (object units;
-    ``tensor``: G's six component sockets in ``curvature.COMPONENTS`` order, ``v_obj`` the unit view
-    direction in object space)."""
+    G's components as two vectors, (xx, yy, zz) and (xy, xz, yz) (``curvature.COMPONENTS``), ``v_obj``
+    the unit view direction in object space)."""
     sep = b.node("ShaderNodeSeparateXYZ")
     b.feed(sep.inputs[0], v_obj)
     vx, vy, vz = sep.outputs
-    diag = b.vmath("DOT_PRODUCT", b.combine(*tensor[:3]), b.vmath("MULTIPLY", v_obj, v_obj))
-    cross = b.vmath("DOT_PRODUCT", b.combine(*tensor[3:]), b.vmath("MULTIPLY", b.combine(vx, vx, vy),
-                                                                    b.combine(vy, vz, vz)))
+    diag = b.vmath("DOT_PRODUCT", diagonal, b.vmath("MULTIPLY", v_obj, v_obj))
+    cross = b.vmath("DOT_PRODUCT", off_diagonal, b.vmath("MULTIPLY", b.combine(vx, vx, vy), b.combine(vy, vz, vz)))
     q = b.math("MULTIPLY_ADD", cross, 2.0, diag)
     tangent = b.math("MAXIMUM", b.math("MULTIPLY_ADD", b.math("MULTIPLY", ndotv, ndotv), -1.0, 1.0), 1e-3)
     return b.math("DIVIDE", q, tangent)

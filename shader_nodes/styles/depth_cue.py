@@ -2,12 +2,12 @@
 """Level part: depth cueing and the cool-far / warm-near colour shift (Ebert & Rheingans 2000, volume
 illustration; issue 15).
 
-Both read the shared X-Toon depth ``D`` (1 at the scan's near side, 0 at its far side, from the
-camera's distance to the scan's bounding sphere), so they span the scan's own depth whatever its size
-or the camera distance:
+Both read the shared ``Far`` (0 at the near side of the scan's bounding sphere, 1 at its far side,
+linear in the distance from the camera), so they span the scan's own depth whatever its size or the
+camera distance:
 
 - depth cueing: the colour moves towards ``cue_color`` (the background, usually) by
-  ``cue_strength x (1 - D)``: far structures recede;
+  ``cue_strength x far``: far structures recede;
 - colour shift: the colour is multiplied by a tint that runs from ``cool`` (far) to ``warm`` (near),
   blended in by ``shift_strength``: the painter's aerial perspective.
 """
@@ -38,17 +38,21 @@ class DepthCue(Settings):
 
 def _values(d: DepthCue) -> dict:
     vals = derived_values(d, "Depth")
+    # the shift's strength folded into its two tints (mix(s, 1, mix(D, cool, warm)) = mix(D, cool', warm')
+    # with cool' = mix(s, 1, cool)): one node less per sample
+    s = d.shift_strength if d.shift else 0.0
+    for name in ("warm", "cool"):
+        vals[f"Depth {name.title()}"] = tuple(1.0 - s + s * c for c in getattr(d, name)[:3])
     vals["Depth Cue Strength"] = d.cue_strength if d.cue else 0.0
-    vals["Depth Shift Strength"] = d.shift_strength if d.shift else 0.0
+    vals["Depth Shift Strength"] = s
     return vals
 
 
 def _build(b, gi, col, d: DepthCue):
-    far = b.math("SUBTRACT", 1.0, gi.outputs["Depth"])
-    if d.shift:
-        tint = b.mix(gi.outputs["Depth"], gi.outputs["Depth Cool"], gi.outputs["Depth Warm"])
-        col = b.mix(gi.outputs["Depth Shift Strength"], col, b.mix(1.0, col, tint, blend="MULTIPLY"))
-    if d.cue:
+    far = gi.outputs["Far"]
+    if d.shift:   # times the tint, its strength folded in (``_values``)
+        col = b.vmath("MULTIPLY", col, b.mix(far, gi.outputs["Depth Warm"], gi.outputs["Depth Cool"]))
+    if d.cue:     # towards the cue colour by strength x far
         col = b.mix(b.math("MULTIPLY", far, gi.outputs["Depth Cue Strength"]), col, gi.outputs["Depth Cue Color"])
     return col
 
