@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Legibility of the looks at print size: ``python bench/bench_legibility.py [--size 1024] [--quality FINAL]``.
+"""Legibility of the looks at print size: ``python bench/bench_legibility.py [--size 1024] [--quality FINAL]
+[--modalities]``.
 
 What an illustration needs to read in print (issue 11): contour lines at least 1.5 px wide and at
 least 3x darker than the surface beside them, toon bands at least 10 L* apart. Measured on renders
@@ -10,6 +11,9 @@ of the bundled CT head (focus level only, from the EXR focus layer):
 - contours: the same look with contours on and off; contour pixels are where the line darkens the
   surface by more than 20%; their width = 2 x area / perimeter (a thin line's perimeter is twice its
   length), their darkness = luminance without / with the line (linear).
+With ``--modalities`` the same figures for every look made for a kind of scan, on its real scan (the
+modality gallery's, ``gallery.MODALITY_PANELS``, from ``--shared-data``): the contours of its focus
+level where it has them, its toon bands where the focus level is toon-shaded.
 Prints the figures and whether each meets its target; nothing is asserted (a benchmark).
 """
 
@@ -66,7 +70,11 @@ def main(argv=None) -> int:
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
     ap.add_argument("--sample", default="CT_HEAD")
+    ap.add_argument("--modalities", action="store_true", help="the looks per kind of scan, on their scans")
+    ap.add_argument("--shared-data", default=os.path.join(os.path.dirname(ROOT), "shared", "data"))
     args = ap.parse_args(argv)
+    if args.modalities:
+        return modalities(args)
 
     import bpy
 
@@ -101,6 +109,46 @@ def main(argv=None) -> int:
     ok = width >= 1.5 and darkness >= 3.0
     print(f"focus_context_skull contours: width {width:.2f} px (target >= 1.5), darkness {darkness:.2f}x "
           f"(target >= 3): {'ok' if ok else 'FAINT'}")
+    return 0
+
+
+def _report(name: str, look, layers) -> None:
+    """Contour and toon figures of ``look``'s focus level (``layers(look)``: its EXR layers)."""
+    focus = look.levels[0]
+    if focus.contours.enabled:
+        plain = look.copy()
+        plain.levels[0].contours.enabled = False
+        width, darkness = contour_figures(layers(look), layers(plain))
+        ok = width >= 1.5 and darkness >= 3.0
+        print(f"{name}: contours {width:.2f} px wide (>= 1.5), {darkness:.2f}x darker (>= 3): "
+              f"{'ok' if ok else 'FAINT'}", flush=True)
+    if focus.shading == "TOON":
+        gap = toon_gap(layers(look), len(focus.toon.tones))
+        print(f"{name}: toon bands of the focus, smallest gap {gap:.1f} L* (>= 10): {'ok' if gap >= 10 else 'FAINT'}",
+              flush=True)
+
+
+def modalities(args) -> int:
+    import bpy
+
+    from npr_anatomy_addon import gallery, outputs, pipeline, render, scan_object
+    from npr_anatomy_addon.illustration import Illustration
+
+    print(f"looks per kind of scan at {args.size}x{args.size}, {args.quality}")
+    for caption, scan, settings, look, camera in gallery.modality_items(args.shared_data):
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        sc = bpy.context.scene
+        obj = scan_object.create_scan_object(pipeline.prepare_volume(scan, settings), sc.collection, look=look)
+
+        def layers(lk, obj=obj, sc=sc, scan=scan, settings=settings, camera=camera):
+            lk.render.quality = args.quality
+            ill = Illustration(scan, settings, lk, camera)
+            ill.output.size = [args.size, args.size]
+            scan_object.apply_look(obj, lk)
+            render.setup_illustration(sc, obj, ill)
+            return outputs.render_layers(sc, obj, modes=("focus",))
+
+        _report(caption, look, layers)
     return 0
 
 

@@ -19,7 +19,8 @@ scan's (the scan's grids plus these), named by the slots, so switching between l
 
 The same derived file carries the other per-look fields computed from the scan's grids: the six
 components of the isosurfaces' curvature tensor (``curvature``), slots of kind "curvature", for
-contours of a width in pixels.
+contours of a width in pixels, and the depth below the body's surface (``surface_depth``), a slot of
+kind "depth", for levels with a ``min_depth``.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from . import curvature, label_maps
+from . import curvature, label_maps, surface_depth
 from .errors import CacheError, ScanError
 from .scan_info import ScanInfo
 from .siblings import schema
@@ -44,11 +45,13 @@ VERSION = 2                 # of how the fields are computed: part of the derive
 MEMBER_SIGMA = 0.8          # voxels: the membership's smoothing (a smooth surface, no stair-steps)
 EPS = 1e-3                  # memberships below this are inactive voxels (the grids stay sparse)
 PAD = 2                     # voxels the label grids reach beyond the scan (see with_label_grids)
+FROM_DENSITY = ("curvature", "depth")   # slot kinds computed from the scan's density, not its label ids
 
 
 @dataclass(frozen=True)
 class Slot:
-    kind: str               # "member" (a level's labels, hidden labels), "ghost" (near the focus), "curvature"
+    kind: str               # "member" (a level's labels, hidden labels), "ghost" (near the focus), "curvature",
+    #                         "depth" (below the body's surface)
     ids: tuple              # the label ids (0 = unlabelled); curvature: (the tensor component's index,)
     sigma_mm: float = 0.0   # ghost: the radius, in mm; curvature: the smoothing, in voxels
 
@@ -65,14 +68,21 @@ def needs_labels(look: Any) -> bool:
     return any(lv.labels for lv in look.levels) or bool(look.labels.hidden)
 
 
+def needs_depth(look: Any) -> bool:
+    return any(lv.min_depth > 0 for lv in look.levels[:-1])
+
+
 def slots(look: Any, meta: dict, scan: str = "") -> dict:
     """What the look reads from derived grids: role -> Slot, roles ``("level", i)``, "hidden", "ghost",
-    ``("curvature", k)`` ({} for a look without labels or width-controlled contours). LookError naming
-    the level when the scan has no label map or a level's labels name none of its labels."""
+    ``("curvature", k)``, "depth" ({} for a look without labels, width-controlled contours or a level's
+    minimum depth). LookError naming the level when the scan has no label map or a level's labels name
+    none of its labels."""
     out = {}
     if curvature.needed(look):
         sigma = max(curvature.MIN_SIGMA, float((meta.get("settings") or {}).get("smoothing", 1.0)))
         out = {("curvature", k): Slot("curvature", (k,), sigma) for k in range(len(curvature.COMPONENTS))}
+    if needs_depth(look):
+        out["depth"] = Slot("depth", ())
     return {**out, **_label_slots(look, meta, scan)} if needs_labels(look) else out
 
 
@@ -154,12 +164,12 @@ def membership(ids: np.ndarray, slot: Slot, spacing: tuple) -> np.ndarray:
     return out
 
 
-def packed(ids: np.ndarray | None, chans: list, spacing: tuple, tensor: Any = None) -> np.ndarray:
-    """Up to three slots as one [z, y, x, 3] array (unused channels 0); ``tensor()``: the curvature
-    tensor, for curvature slots (computed once, by the caller)."""
+def packed(ids: np.ndarray | None, chans: list, spacing: tuple, derived: Any = None) -> np.ndarray:
+    """Up to three slots as one [z, y, x, 3] array (unused channels 0); ``derived(slot)``: the field of a
+    slot computed from the scan's density (curvature, depth; computed once, by the caller)."""
     out = None
     for c, slot in enumerate(chans):
-        field = tensor()[..., slot.ids[0]] if slot.kind == "curvature" else membership(ids, slot, spacing)
+        field = derived(slot) if slot.kind in FROM_DENSITY else membership(ids, slot, spacing)
         if out is None:
             out = np.zeros(field.shape + (3,), np.float32)
         out[..., c] = field
@@ -209,7 +219,7 @@ def with_label_grids(src: str, roles: dict, meta: dict) -> str:
     shape = tuple(int(s) for s in meta["size"][::-1])
     kinds_needed = {s.kind for chans in grids_needed.values() for s in chans}
     ids = None
-    if kinds_needed - {"curvature"}:
+    if kinds_needed - set(FROM_DENSITY):
         if IDS_GRID not in by_name:
             raise ScanError(src, "has no label ids: re-import the scan with its label map")
         ids = vdb.read_array(by_name[IDS_GRID], shape, _flipped(by_name[IDS_GRID]), np.int32)
@@ -218,23 +228,30 @@ def with_label_grids(src: str, roles: dict, meta: dict) -> str:
     spacing = tuple(float(s) for s in meta["spacing"])
     cache: dict = {}
 
-    def tensor():
+    def density():
+        if "d" not in cache:
+            cache["d"] = vdb.read_array(dens, shape, flip)
+        return cache["d"]
+
+    def derived(slot):
+        if slot.kind == "depth":
+            air = float((meta.get("settings") or {}).get("air_threshold", 0.1))
+            return surface_depth.depth_below_surface(density(), spacing, air)
         if "t" not in cache:
-            sigma = next(s.sigma_mm for chans in grids_needed.values() for s in chans if s.kind == "curvature")
-            cache["t"] = curvature.tensor(vdb.read_array(dens, shape, flip), curvature.index_jacobian(transform, flip),
-                                          sigma)
-        return cache["t"]
+            cache["t"] = curvature.tensor(density(), curvature.index_jacobian(transform, flip), slot.sigma_mm)
+        return cache["t"][..., slot.ids[0]]
 
     keep = [g for g in grids if not g.name.startswith("labels_")]
     for name, chans in grids_needed.items():
         # two voxels beyond the scan on every side, as at its edge: the renderers interpolate a grid's last
         # voxel with the empty space beyond, which would let hidden labels show at the scan's faces
-        array = np.pad(packed(ids, chans, spacing, tensor), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
-        half = all(c.kind == "curvature" for c in chans)   # curvature: half floats are plenty (the file's size)
+        array = np.pad(packed(ids, chans, spacing, derived), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
+        half = all(c.kind in FROM_DENSITY for c in chans)   # half floats are plenty (the file's size)
         keep.append(vdb.array_grid(name, array, transform, flip, half=half, offset=-PAD))
     try:
         vdb.write_grids(out, keep, dict(file_meta))
     except OSError as exc:
-        raise CacheError(f"{out}: the derived grids (labels, curvature) cannot be written ({exc.strerror or exc}); "
-                         "choose a writable cache folder in the add-on preferences (or pass --cache-dir)") from None
+        raise CacheError(f"{out}: the derived grids (labels, curvature, depth) cannot be written "
+                         f"({exc.strerror or exc}); choose a writable cache folder in the add-on preferences "
+                         "(or pass --cache-dir)") from None
     return out

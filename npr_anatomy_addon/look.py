@@ -52,6 +52,10 @@ def _level_fields() -> list:
         ("density_from", float, num(0.0, 0.0, 1.0, "A label level holds only its labels' densities from this "
                                     "(e.g. 0.46: the bone of the vertebrae, not their marrow); 0: all of them",
                                     label="Densities from")),
+        ("min_depth", float, num(0.0, 0.0, 300.0, "Only tissue at least this deep below the body's surface, in mm, "
+                                 "belongs to this level; shallower tissue falls to the levels after it (e.g. the "
+                                 "brain without the scalp, whose fat is as bright in T1). 0: any depth",
+                                 label="Min depth (mm)", soft=(0.0, 60.0))),
         ("own_colour", bool, flag(False, "Colour and opacity from the level (below) instead of the transfer "
                                   "function", label="Own colour")),
         ("label_colour", bool, flag(False, "A label level: its own colour from the segmentation (a 3D Slicer "
@@ -60,6 +64,9 @@ def _level_fields() -> list:
         ("colour", tuple, colour((0.85, 0.32, 0.25), "The level's own colour (with Own colour)")),
         ("opacity", float, num(0.6, 0.0, 1.0, "The level's own opacity, on the transfer function's scale (with Own "
                                "colour)")),
+        ("opacity_scale", float, num(1.0, 0.0, 1.0, "This level's opacity (the transfer function's, or its own) "
+                                     "times this: e.g. a faint context of the same densities as the focus",
+                                     label="Opacity scale")),
     ]
     return own + [(attr, cls, nested(cls, doc=f"{cls.__name__} settings")) for attr, cls in tables]
 
@@ -235,6 +242,9 @@ class Look(Settings):
         if self.levels[-1].labels:
             raise LookError(f"levels[{self.levels[-1].name}].labels: the last level holds what no other level takes: "
                             "a density level (add one after it, e.g. the unlabelled tissue or the skin)")
+        if self.levels[-1].min_depth > 0:
+            raise LookError(f"levels[{self.levels[-1].name}].min_depth: the last level holds what no other level "
+                            "takes, at any depth: give the minimum depth to a level before it")
         mins = [lv.min_density for lv in self.levels if not lv.labels]
         if mins != sorted(mins, reverse=True) or len(set(mins)) != len(mins):
             raise LookError(f"levels: min_density must strictly decrease from the first density level, "

@@ -4,9 +4,10 @@
 The grids and their layout come from ``npr_anatomy_addon.label_grids`` through the material's
 ``meta["label_layout"]``: ``{"key": ..., "levels": {"i": [grid, channel]}, "hidden": [grid, channel],
 "ghost": [grid, channel]}``. A label level's weight is ``smoothstep(membership, 0.3, 0.7)`` (0.5 is the
-smoothed label surface) times its density gate (a smoothstep at its ``density_from``; 1 at 0). The
-levels' weights then mix colour and closures as for density levels: a level takes a sample before the
-levels after it.
+smoothed label surface) times its density gate (a smoothstep at its ``density_from``; 1 at 0). A level
+with a ``min_depth`` (label or density level) has its weight times a smoothstep of the depth below the
+body's surface (``"depth": [grid, channel]``, mm) at that depth. The levels' weights then mix colour
+and closures as for density levels: a level takes a sample before the levels after it.
 
 Opacity (after ``level_opacity``, where a level with ``own_colour`` has its own): hidden labels make
 their voxels clear; ghosting multiplies the context's opacity by ``1 - ghosting x near`` (near: 1 within
@@ -25,15 +26,24 @@ MEMBER_LO, MEMBER_HI = 0.3, 0.7
 
 
 def gate_name(i: int) -> str:
-    """A label level's density gate (the level's weight node, ``weight_name(i)``, multiplies it in)."""
+    """A label level's (or deep level's) density gate (the level's weight node, ``weight_name(i)``,
+    multiplies it in)."""
     return f"NPR Level Gate {i}"
+
+
+def depth_name(i: int) -> str:
+    """A level's depth gate: a smoothstep of the depth below the body's surface at its ``min_depth``."""
+    return f"NPR Level Depth {i}"
+
+
+DEPTH_BLEND = 1.5   # mm each side of a level's minimum depth: the depth gate's smooth edge
 
 
 def key(look: Any, meta: dict) -> str:
     """What decides the tree's structure here: which levels are label levels, and the label grids'
     layout. A change rebuilds the material."""
     lay = meta.get("label_layout") or {}
-    flags = "".join(f"{int(bool(lv.labels))}" for lv in look.levels)
+    flags = "".join(f"{int(bool(lv.labels))}{int(_deep(lv, meta))}" for lv in look.levels)
     return f"{flags}:{lay.get('key', '')}:{int('ghost' in lay)}:{int('hidden' in lay)}"
 
 
@@ -72,21 +82,32 @@ class Channels:
         return out
 
 
+def _deep(lv: Any, meta: dict) -> bool:
+    return lv.min_depth > 0 and "depth" in (meta.get("label_layout") or {})
+
+
 def weights(b: TreeBuilder, look: Any, meta: dict, raw: Any, chan: Channels) -> list:
     """Each level's weight but the last's, from the node named ``weight_name(i)`` (what the EXR's level
     layers read): a density smoothstep (whose range ``apply`` sets), or for label levels the label
-    membership times a density gate (``gate_name(i)``)."""
+    membership times a density gate (``gate_name(i)``); with a minimum depth (``depth_name(i)``, on the
+    depth below the body's surface) times that too, the density smoothstep then its gate."""
     from .handle import weight_name
 
-    lay = (meta.get("label_layout") or {}).get("levels", {})
+    lay = meta.get("label_layout") or {}
     out = []
     for i, lv in enumerate(look.levels[:-1]):
-        if lv.labels and str(i) in lay:
-            gate = b.smoothstep(raw, 0.0, 1.0, name=gate_name(i))
-            member = b.smoothstep(chan(lay[str(i)]), MEMBER_LO, MEMBER_HI)
-            out.append(b.math("MULTIPLY", gate, member, name=weight_name(i)))
-        else:
+        factors = []
+        if lv.labels and str(i) in lay.get("levels", {}):
+            factors.append(b.smoothstep(chan(lay["levels"][str(i)]), MEMBER_LO, MEMBER_HI))
+        if _deep(lv, meta):
+            factors.append(b.smoothstep(chan(lay["depth"]), 0.0, 1.0, name=depth_name(i)))
+        if not factors:
             out.append(b.smoothstep(raw, 0.0, 1.0, name=weight_name(i)))
+            continue
+        w = b.smoothstep(raw, 0.0, 1.0, name=gate_name(i))
+        for k, f in enumerate(factors):
+            w = b.math("MULTIPLY", w, f, name=weight_name(i) if k == len(factors) - 1 else None)
+        out.append(w)
     return out
 
 
@@ -110,7 +131,11 @@ def apply(tree: Any, look: Any) -> None:
     nodes = tree.nodes
     half = look.level_blend / 2
     for i, lv in enumerate(look.levels):
-        w = nodes.get(gate_name(i) if lv.labels else weight_name(i))
+        d = nodes.get(depth_name(i))
+        if d is not None:
+            set_socket(d.inputs["From Min"], lv.min_depth - DEPTH_BLEND)
+            set_socket(d.inputs["From Max"], lv.min_depth + DEPTH_BLEND)
+        w = nodes.get(gate_name(i)) or nodes.get(weight_name(i))
         if w is None:
             continue
         threshold = lv.density_from if lv.labels else lv.min_density

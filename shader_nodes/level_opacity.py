@@ -2,11 +2,12 @@
 """Each level's own colour and opacity; the levels' opacities mixed into the sample's by their weights.
 
 A level's style stack starts from the transfer function's colour, or its own (``own_colour``:
-``colour``). A level's opacity is the transfer function's, or its own (``own_colour``: ``opacity``), times the
-factors of its opacity parts (boundary and silhouette enhancement, ``styles.enhance``). The levels'
-opacities are mixed in the same priority chain as their closures (level 0 over the rest), so a sample
-of level i takes level i's opacity. A look whose levels all use the transfer function's opacity
-unchanged has no chain at all (the transfer function's alpha is the opacity, as before).
+``colour``). A level's opacity is the transfer function's, or its own (``own_colour``: ``opacity``), times
+its ``opacity_scale`` (a Value node where it is not 1), times the factors of its opacity parts (boundary
+and silhouette enhancement, ``styles.enhance``). The levels' opacities are mixed in the same priority
+chain as their closures (level 0 over the rest), so a sample of level i takes level i's opacity. A look
+whose levels all use the transfer function's opacity unchanged has no chain at all (the transfer
+function's alpha is the opacity, as before).
 
 The parts' parameters are Value nodes named ``value_name(i, socket)``: editing them sets values; a part
 turned on or off changes ``key`` and rebuilds the material.
@@ -36,6 +37,14 @@ def opacity_name(i: int) -> str:
     return f"NPR Level Opacity {i}"
 
 
+def scale_name(i: int) -> str:
+    return f"NPR Level Opacity Scale {i}"
+
+
+def _scaled(lv: Any) -> bool:
+    return lv.opacity_scale != 1.0
+
+
 def value_name(i: int, socket: str) -> str:
     return f"NPR Level {i} {socket}"
 
@@ -46,7 +55,8 @@ def _parts(level: Any) -> list:
 
 def key(look: Any) -> str:
     """Which levels have their own colour and opacity, and which opacity parts: a change rebuilds."""
-    return "|".join(f"{int(lv.own_colour)}" + "".join(p.structure(getattr(lv, p.attr)) for p in _parts(lv))
+    return "|".join(f"{int(lv.own_colour)}{int(_scaled(lv))}" + "".join(p.structure(getattr(lv, p.attr))
+                                                                        for p in _parts(lv))
                     for lv in look.levels)
 
 
@@ -64,6 +74,8 @@ def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: d
     own, bases = [], []
     for i, lv in enumerate(look.levels):
         alpha = b.value(lv.opacity, opacity_name(i)) if lv.own_colour else tf_alpha
+        if _scaled(lv):
+            alpha = b.math("MULTIPLY", alpha, b.value(lv.opacity_scale, scale_name(i)))
         bases.append(alpha)
         for part in _parts(lv):
             settings = getattr(lv, part.attr)
@@ -92,6 +104,9 @@ def apply_level(tree: Any, i: int, level: Any) -> None:
     node = nodes.get(opacity_name(i))
     if node is not None:
         set_socket(node.outputs[0], float(level.opacity))
+    node = nodes.get(scale_name(i))
+    if node is not None:
+        set_socket(node.outputs[0], float(level.opacity_scale))
     for part in _parts(level):
         for name, v in part.socket_values(getattr(level, part.attr)).items():
             node = nodes.get(value_name(i, name))

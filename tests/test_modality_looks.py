@@ -19,14 +19,16 @@ from npr_anatomy_addon.import_settings import ImportSettings
 SIZE = 72
 
 
-def _layers(tmp_path, look_file, scan, modality="AUTO"):
+def _layers(tmp_path, look_file, scan, modality="AUTO", size=SIZE, edit=None):
     loaded = config.load(os.path.join(ROOT, "sample_configs", look_file), need_scan=False)
     look = loaded.look
     look.render.quality = "DRAFT"
+    if edit:
+        edit(look)
     prepared = pipeline.prepare_volume(scan, ImportSettings(modality=modality), str(tmp_path / "c"))
     obj = scan_object.create_scan_object(prepared, bpy.context.scene.collection, look=look)
     ill = Illustration(scan, ImportSettings(modality=modality), look, loaded.camera)
-    ill.output.size = [SIZE, SIZE]
+    ill.output.size = [size, size]
     render.setup_illustration(bpy.context.scene, obj, ill)
     return outputs.render_layers(bpy.context.scene, obj)
 
@@ -70,6 +72,43 @@ def test_mri_brain_gyri_focus_is_the_brain_with_contours(fresh, tmp_path):
     assert lum[ring].mean() < 0.85 * lum[inner].mean()
 
 
+def _mm_inside(mask, mm_per_px):
+    """Each pixel's distance to the outside of ``mask`` (mm)."""
+    import SimpleITK as sitk
+
+    img = sitk.GetImageFromArray(mask.astype(np.uint8))
+    img.SetSpacing((mm_per_px, mm_per_px))
+    return sitk.GetArrayFromImage(sitk.SignedMaurerDistanceMap(img, insideIsPositive=True, useImageSpacing=True))
+
+
+@pytest.mark.parametrize("min_depth", [12.0, 0.0])
+def test_mri_head_brain_focus_is_the_brain_not_the_scalp(fresh, tmp_path, min_depth):
+    """The whole-head T1 MRI from the left: the focus level (the brain class, kept 12 mm below the
+    skin) stays clear of the head's outline (the scalp, whose fat is as bright as the brain), covers a
+    good part of the head, above its middle (the brain, not the face or neck); without the minimum depth
+    the same class reaches the outline: that is what the depth is for."""
+    size = 128
+
+    def depth(look):
+        look.level("bone").min_depth = min_depth
+
+    layers = _layers(tmp_path, "mri_head_brain.toml", shared("mri_head", "MR.nii.gz"), "MRI_T1", size, depth)
+    focus, context = layers["focus"][..., 3], layers["context"][..., 3]
+    head = (focus > 0.02) | (context > 0.02)
+    meta = scan_object.scan_meta(bpy.context.active_object or next(o for o in bpy.data.objects if o.type == "VOLUME"))
+    lo, hi = meta["tissue_bounds"]
+    cols = np.nonzero(head.any(axis=0))[0]
+    mm_per_px = (hi[1] - lo[1]) / meta["scale"] / (cols[-1] - cols[0] + 1)   # seen from the left: A-P across
+    inside = _mm_inside(head, mm_per_px)
+    brain = focus > 0.5
+    if min_depth == 0.0:
+        assert inside[brain].min() < 3.0, "the brain class alone reaches the scalp"
+        return
+    assert brain.mean() > 0.25 * head.mean(), (brain.mean(), head.mean())
+    assert np.percentile(inside[brain], 2) > 6.0, np.percentile(inside[brain], 2)   # not the scalp
+    assert _centroid_row(brain.astype(float)) < _centroid_row(head.astype(float))       # above the face and neck
+
+
 def test_mri_abdomen_organs_from_above(fresh, tmp_path):
     """The slab's face seen from above: the organs (focus) fill the body, its wall (context) rings it."""
     layers = _layers(tmp_path, "mri_abdomen_organs.toml", shared("mri_abdomen", "example_mr_sm.nii.gz"), "MRI_T1")
@@ -92,3 +131,25 @@ def test_a_ct_look_refuses_an_mri(fresh, tmp_path, look_file):
                                        str(tmp_path / "c"))
     with pytest.raises(LookError, match="the look is made for CT scans, this one is MRI_T2"):
         scan_object.create_scan_object(prepared, look=look)
+
+
+def test_moving_the_minimum_depth_is_live(fresh, tmp_path):
+    """12 -> 20 mm sets the depth gate's node values (no rebuild); 0 removes the gate, 12 brings it back."""
+    from shader_nodes.label_levels import depth_name
+
+    look = config.load(os.path.join(ROOT, "sample_configs", "mri_head_brain.toml"), need_scan=False).look
+    prepared = pipeline.prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(modality="MRI_T1"),
+                                       str(tmp_path / "c"))
+    obj = scan_object.create_scan_object(prepared, bpy.context.scene.collection, look=look)
+    nodes = obj.data.materials[0].node_tree.nodes
+    gate = nodes[depth_name(0)]
+    assert gate.inputs["From Min"].default_value == pytest.approx(10.5)
+    look.level("bone").min_depth = 20.0
+    scan_object.apply_look(obj, look.validate())
+    assert nodes[depth_name(0)] == gate and gate.inputs["From Max"].default_value == pytest.approx(21.5)
+    look.level("bone").min_depth = 0.0
+    scan_object.apply_look(obj, look.validate())
+    assert depth_name(0) not in obj.data.materials[0].node_tree.nodes
+    look.level("bone").min_depth = 12.0
+    scan_object.apply_look(obj, look.validate())
+    assert depth_name(0) in obj.data.materials[0].node_tree.nodes

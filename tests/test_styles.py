@@ -498,6 +498,21 @@ def test_a_levels_opacity_parts_leave_the_other_levels_alone(phantom, tmp_path):
     assert np.abs(plain[bone].astype(int) - enhanced[bone].astype(int)).max() > 20, "the bone's are applied"
 
 
+def test_a_levels_opacity_scale_fades_it_alone(phantom, tmp_path):
+    """The skin level at opacity_scale 0.25: the soft-tissue sphere (all skin level) lets through
+    clearly more of the background, the bone sphere's middle is as it was."""
+    st = Stage(phantom, tmp_path)
+    look = base_look(shading="NONE")
+    plain = st.render(look.validate())
+    look.levels[1].opacity_scale = 0.25
+    faint = st.render(look.validate())
+    soft, _ = st.mask(SOFT_CENTRE, 0.0, 0.8)
+    bone, _ = st.mask(BONE_CENTRE, 0.0, 0.5)
+    a_plain, a_faint = plain[soft][:, 3].mean(), faint[soft][:, 3].mean()
+    assert a_faint < 0.7 * a_plain, (a_faint, a_plain)
+    assert np.abs(plain[bone].astype(int) - faint[bone].astype(int)).max() <= 8
+
+
 def test_scans_imported_before_pipeline_7_keep_their_gradient_grid():
     """Older caches hold a unit-normal grid and a gradient grid: a material built for one reads the
     gradient grid; one for this pipeline takes the gradient from the normal grid's length."""

@@ -48,7 +48,7 @@ def looks():
     }
 
 
-VIEW = {"mri_abdomen_organs": "SUPERIOR"}   # looks that come with their own view
+VIEW = {"mri_abdomen_organs": "SUPERIOR", "mri_head_brain": "LEFT"}   # looks that come with their own view
 
 
 def modality_looks() -> dict:
@@ -87,6 +87,18 @@ def modality_looks() -> dict:
                          "color": [0.92, 0.8, 0.75]},
                 "other": {"opacity": 0.0}},
             "levels": [{"name": "bone", "at": "class 2 of 4"}],
+        },
+        # MRI of a whole head (T1): the brain in focus, the scalp a faint context. The scalp's fat and
+        # skin are as bright as the brain in T1, so the focus keeps only tissue at least 12 mm below the
+        # skin (min_depth); the fat (the brightest class) stays clear; seen from the left
+        "mri_head_brain": {
+            "modality": "MRI",
+            "transfer_function": {
+                "skin": {"name": "scalp", "at": "class 2 of 4", "opacity": 0.0},
+                "bone": {"name": "brain", "at": "class 3 of 4", "width": 0.2, "color": [0.92, 0.78, 0.72]},
+                "other": {"name": "fat", "at": "brightest", "opacity": 0.0}},
+            "levels": [{"name": "bone", "at": "class 3 of 4", "min_depth": 12.0},
+                       {"name": "skin", "opacity_scale": 0.05}],
         },
         # MRI of an abdomen (a thin slab): the organs (class 3 of 4) in focus, the body wall faint, fat
         # nearly clear, seen from above (the slab's face)

@@ -76,10 +76,13 @@ def _draw_threshold(layout, level, index, count, info):
             col.prop(level, "density_from", slider=True)
             if info.label_colours:
                 col.prop(level, "label_colour")
+    if index < count - 1:
+        col.prop(level, "min_depth")
     col.prop(level, "own_colour")
     if level.own_colour:
         col.prop(level, "colour")
         col.prop(level, "opacity", slider=True)
+    col.prop(level, "opacity_scale", slider=True)
     if level.labels:
         return
     if index < count - 1:

@@ -94,3 +94,19 @@ def test_extension_wheels_match_the_development_requirements():
         pins = dict(line.strip().lower().split("==") for line in fh if "==" in line)
     for package, version in build.PACKAGES.items():
         assert pins.get(package.lower()) == version, package
+
+
+def test_a_minimum_depth_belongs_to_a_level_before_the_last():
+    """The last level holds what no other takes, at any depth: a minimum depth there is refused in
+    one line naming it; on the first level it is a derived "depth" slot (computed once per scan)."""
+    from npr_anatomy_addon import label_grids
+    from npr_anatomy_addon.look import LookError
+
+    look = Look()
+    look.levels[-1].min_depth = 5.0
+    with pytest.raises(LookError, match=r"levels\[skin\]\.min_depth"):
+        look.validate()
+    look = Look()
+    assert "depth" not in label_grids.slots(look.validate(), {})
+    look.levels[0].min_depth = 12.0
+    assert label_grids.slots(look.validate(), {})["depth"].kind == "depth"
