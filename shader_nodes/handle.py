@@ -67,7 +67,8 @@ class NprMaterial:
     use_light_object = _value(USE_LIGHT_OBJECT, "1: lit by the light object, 0: by the headlight")
     opacity_scale = _value(OPACITY_SCALE, "The extinction per Blender unit at opacity 1")
     extinction = property(lambda self: self.nodes[EXTINCTION].outputs[0],
-                          doc="The per-sample extinction that emission and absorption share")
+                          doc="The per-sample extinction that emission and absorption share (with the levels' "
+                              "own opacities, ``level_opacity``: its factor on each level's)")
 
     def __init__(self, mat: Any) -> None:
         self.material = mat

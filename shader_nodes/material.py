@@ -7,7 +7,7 @@ Material tree (shared per-sample quantities, then one node group per level, then
     in per level by membership, for the levels that use them; ``styles.filtered``)
     n = normalize(object->world(normal))      gradient = |normal|      v = Incoming (towards the camera)
     l = headlight (v) or a light object (``lighting``)
-    n.l, n.v, r.v (r = reflect(-l, n)), pixel = Window * resolution, D = X-Toon depth
+    n.l, n.v, r.v (r = reflect(-l, n)), pixel = Window * resolution, D = X-Toon depth, far (depth cueing's)
     transfer function (ColorRamp): colour, opacity -> extinction = opacity * opacity_scale / scale
     level i colour = "NPR Level i" group(colour, n.l, n.v, r.v, gradient, pixel, D, n, level position,
                                          parameters)   (level position: density across the level's range)

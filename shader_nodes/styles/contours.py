@@ -61,7 +61,7 @@ def _build(b, gi, col, c: Contours):
         edge = b.math("LESS_THAN", b.math("MULTIPLY", ndv, ndv), b.math("MULTIPLY", x, b.math("SUBTRACT", 2.0, x)))
     else:
         edge = b.math("LESS_THAN", b.math("ABSOLUTE", ndv), gi.outputs["Contour Threshold"])
-    if _gated(c):   # with gate 0 the gradient grid is not even read
+    if _gated(c):   # with gate 0 the gradient is not even computed
         gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
                             b.math("ADD", gi.outputs["Contour Gate"], 0.1))
         edge = b.math("MULTIPLY", edge, gate)
