@@ -102,13 +102,8 @@ def main(argv=None) -> int:
     n = len(toon.levels[0].toon.tones)
     gap = toon_gap(layers(toon), n)
     print(f"toon_bone: {n} tones, smallest gap {gap:.1f} L* (target >= 10): {'ok' if gap >= 10 else 'FAINT'}")
-    look = config.load(os.path.join(looks, "focus_context_skull.toml"), need_scan=False).look
-    plain = look.copy()
-    plain.levels[0].contours.enabled = False
-    width, darkness = contour_figures(layers(look), layers(plain))
-    ok = width >= 1.5 and darkness >= 3.0
-    print(f"focus_context_skull contours: width {width:.2f} px (target >= 1.5), darkness {darkness:.2f}x "
-          f"(target >= 3): {'ok' if ok else 'FAINT'}")
+    _report("focus_context_skull", config.load(os.path.join(looks, "focus_context_skull.toml"),
+                                               need_scan=False).look, layers)
     return 0
 
 
