@@ -5,8 +5,10 @@ For the bundled ``ct_head`` and a synthetic 512^3 int16 CT-like scan, each step 
 - import: ``pipeline.prepare_volume`` (read, normalise, gradients/normals, sparse .vdb write), no cache;
 - floor: SimpleITK read + cast to float + GradientRecursiveGaussian (sigma 1 voxel) on the same file,
   the least any importer computing smoothed gradients must do.
-Prints wall time, peak RSS, .vdb size and the ratio import/floor measured in this same run.
-Targets (2 cores): ratio <= 3.0 for ct_head; 512^3 in <= 90 s with peak RSS <= 6 GB.
+Prints wall time, peak memory (the import and its grid writer), bytes per voxel above the memory before
+the import, the longest GIL hold (UI pause), .vdb size and the ratio import/floor measured in this run.
+Targets (2 cores): ratio <= 3.0 for ct_head; 512^3 in <= 90 s; at most 16 bytes per voxel above the baseline;
+no GIL hold over 100 ms; with ``--big``, 512x512x1000 within 8 GB.
 """
 
 from __future__ import annotations
@@ -25,19 +27,21 @@ sys.path.insert(0, ROOT)
 CT_HEAD = os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha")
 
 
-def make_synthetic(path: str, n: int = 512):
-    """A CT-like head phantom in HU: air, soft-tissue ellipsoid with noise, a bone shell, bright spots."""
+def make_synthetic(path: str, n: int = 512, nz: int = 0):
+    """A CT-like head phantom in HU: air, soft-tissue ellipsoid with noise, a bone shell, bright spots
+    (``n`` x ``n`` slices, ``nz`` of them, default ``n``)."""
     import numpy as np
     import SimpleITK as sitk
 
+    nz = nz or n
     rng = np.random.default_rng(0)
-    vol = np.full((n, n, n), -1000, dtype=np.int16)
-    c = (n - 1) / 2
+    vol = np.full((nz, n, n), -1000, dtype=np.int16)
+    c, cz = (n - 1) / 2, (nz - 1) / 2
     ax = np.arange(n, dtype=np.float32)
-    zz = ((ax - c) / (0.42 * n))[:, None, None] ** 2
+    zz = ((np.arange(nz, dtype=np.float32) - cz) / (0.42 * nz))[:, None, None] ** 2
     yy = ((ax - c) / (0.38 * n))[None, :, None] ** 2
     xx = ((ax - c) / (0.32 * n))[None, None, :] ** 2
-    for z in range(n):
+    for z in range(nz):
         r = np.sqrt(zz[z] + yy[0] + xx[0])            # (y, x) slice of the ellipsoid radius
         sl = vol[z]
         sl[r < 1.0] = 40
@@ -62,11 +66,13 @@ def _one(mode: str, path: str, orientation: str) -> dict:
         openvdb_module()
     t = time.perf_counter()
     if mode == "import":
+        watch = Watch()
         with tempfile.TemporaryDirectory() as cache:
             pv = prepare_volume(path, ImportSettings(orientation=orientation), cache, use_cache=False)
+            out["wall"] = time.perf_counter() - t
+            out.update(watch.stop())
             out["vdb_bytes"] = os.path.getsize(pv.vdb_path)
             out["voxels"] = int(pv.meta["size"][0] * pv.meta["size"][1] * pv.meta["size"][2])
-            out["wall"] = time.perf_counter() - t
     else:
         img = sitk.Cast(sitk.ReadImage(path), sitk.sitkFloat32)
         g = sitk.GradientRecursiveGaussian(img, min(img.GetSpacing()))
@@ -74,6 +80,54 @@ def _one(mode: str, path: str, orientation: str) -> dict:
         out["wall"] = time.perf_counter() - t
     out["peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     return out
+
+
+def _rss(pid="self") -> int:
+    """Resident bytes of a process (0 once it is gone)."""
+    try:
+        with open(f"/proc/{pid}/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, IndexError, ValueError):
+        return 0
+
+
+def _children() -> list:
+    pids = []
+    for task in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{task}/children") as fh:
+                pids += fh.read().split()
+        except OSError:
+            pass
+    return pids
+
+
+class Watch:
+    """A thread that, every 5 ms, adds up the resident memory of this process and its children (the
+    grid writer) and notes how long it could not run: the longest pause a UI in this process would see
+    (a C call holding Python's GIL). Baseline: this process's memory when started."""
+
+    def __init__(self):
+        import threading
+
+        self.base = _rss()
+        self.peak, self.pause, self.running = self.base, 0.0, True
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        last = time.perf_counter()
+        while self.running:
+            time.sleep(0.005)
+            now = time.perf_counter()
+            self.pause = max(self.pause, now - last - 0.005)
+            last = now
+            self.peak = max(self.peak, _rss() + sum(_rss(p) for p in _children()))
+
+    def stop(self) -> dict:
+        self.running = False
+        self.thread.join()
+        return {"base_rss": self.base, "peak_total": self.peak, "max_pause": self.pause}
 
 
 def run(mode, path, orientation=""):
@@ -90,6 +144,8 @@ def main():
     ap.add_argument("--one", nargs=2, metavar=("MODE", "PATH"), help=argparse.SUPPRESS)
     ap.add_argument("--orientation", default="", help=argparse.SUPPRESS)
     ap.add_argument("--skip-512", action="store_true", help="only ct_head (quick)")
+    ap.add_argument("--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within "
+                                                       "8 GB here)")
     ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (the median is shown)")
     args = ap.parse_args()
     if args.one:
@@ -104,14 +160,22 @@ def main():
         make_synthetic(synth)
         print(f"(made synthetic 512^3 int16 scan in {time.perf_counter() - t:.1f} s)")
         cases.append(("synthetic 512^3 int16", synth, "", 1))
-    print(f"{'scan':24} {'import s':>9} {'floor s':>8} {'ratio':>6} {'peak RSS':>9} {'floor RSS':>9} "
-          f"{'.vdb MB':>8} {'vdb/dense':>9}")
+    if args.big:
+        big = os.path.join(tmp, "synthetic512x1000.mha")
+        make_synthetic(big, 512, 1000)
+        cases.append(("synthetic 512x512x1000", big, "", 1))
+    print("peak: the import's process and its grid writer together, B/vox: above the process's memory before "
+          "the import; pause: the longest the import held Python's GIL (the UI would freeze)")
+    print(f"{'scan':24} {'import s':>9} {'floor s':>8} {'ratio':>6} {'peak':>7} {'B/vox':>6} {'pause ms':>8} "
+          f"{'floor RSS':>9} {'.vdb MB':>8} {'vdb/dense':>9}")
     for name, path, orient, reps in cases:
         imp = sorted((run("import", path, orient) for _ in range(reps)), key=lambda r: r["wall"])[reps // 2]
         flo = sorted((run("floor", path) for _ in range(reps)), key=lambda r: r["wall"])[reps // 2]
         dense = imp["voxels"] * 4 * 5
+        per_voxel = (max(imp["peak_total"], imp["peak_rss"]) - imp["base_rss"]) / imp["voxels"]
         print(f"{name:24} {imp['wall']:9.2f} {flo['wall']:8.2f} {imp['wall'] / flo['wall']:6.2f} "
-              f"{imp['peak_rss'] / 2**30:8.2f}G {flo['peak_rss'] / 2**30:8.2f}G "
+              f"{max(imp['peak_total'], imp['peak_rss']) / 2**30:6.2f}G {per_voxel:6.1f} "
+              f"{imp['max_pause'] * 1e3:8.0f} {flo['peak_rss'] / 2**30:8.2f}G "
               f"{imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}", flush=True)
     for f in os.listdir(tmp):
         os.remove(os.path.join(tmp, f))

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -118,24 +118,121 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
     return path
 
 
-def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Callable | None = None) -> str:
-    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path."""
-    vdb = openvdb_module()
-    xform = vdb.createLinearTransform(vdb_transform_rows(grids.index_to_object))
+def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any = None) -> str:
+    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path.
+
+    The grids are built and written by a separate Python process (``vdb_writer``), fed the arrays
+    through a pipe a slab at a time: the write never holds this process's GIL (Blender's UI keeps
+    running) and each array is released here once sent, so the grids never share memory with them.
+    The arrays of ``grids`` are consumed (set to None). Falls back to writing here when no Python
+    can be started (``sys.executable`` is not one)."""
     flip = needs_flip(grids.index_to_object)
-    specs = [("density", grids.density, False), ("normal", grids.normal, True)]
-    for name, half in (("density_filtered", False), ("normal_filtered", True), ("label_ids", False)):
-        if getattr(grids, name, None) is not None:
-            specs.append((name, getattr(grids, name), half))
-    out = [array_grid(name, array, xform, flip, half, progress, k / (len(specs) + 1.0), 1 / (len(specs) + 1.0))
-           for k, (name, array, half) in enumerate(specs)]
+    names = ["density", "normal", "density_filtered", "normal_filtered", "label_ids"]
+    specs = [(n, n.startswith("normal")) for n in names if getattr(grids, n, None) is not None]
+    meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
+    rows = vdb_transform_rows(grids.index_to_object)
+    path = os.fspath(path)
     try:
-        write_grids(path, out, {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)})
-    finally:
-        del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
+        proc = _start_writer()
+    except OSError:
+        proc = None
+    if proc is None:
+        vdb = openvdb_module()
+        xform = vdb.createLinearTransform(rows)
+        out = [array_grid(n, getattr(grids, n), xform, flip, half, progress, k / (len(specs) + 1.0),
+                          1 / (len(specs) + 1.0)) for k, (n, half) in enumerate(specs)]
+        try:
+            write_grids(path, out, meta)
+        finally:
+            del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
+    else:
+        _write_in_child(proc, path, grids, specs, flip, rows, meta, progress)
+    for n, _ in specs:
+        setattr(grids, n, None)
     if progress is not None:
         progress.update(1.0)
-    return os.fspath(path)
+    return path
+
+
+def _writer_python() -> str | None:
+    """The Python to run ``vdb_writer`` with: this one (Blender's bundled Python inside Blender,
+    the venv's with the ``bpy`` module), unless ``sys.executable`` is not a Python."""
+    import sys
+
+    exe = sys.executable or ""
+    return exe if os.path.basename(exe).lower().startswith("python") and os.path.isfile(exe) else None
+
+
+def _start_writer() -> Any:
+    import subprocess
+
+    exe = _writer_python()
+    if exe is None:
+        return None
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vdb_writer.py")
+    return subprocess.Popen([exe, "-I", "-B", script], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+
+
+def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
+    import time
+
+    import numpy
+
+    folder = os.path.dirname(path) or "."
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
+    os.close(fd)
+    job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
+           "paths": [os.path.dirname(os.path.dirname(numpy.__file__)), os.path.dirname(openvdb_module().__file__)],
+           "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str, "shape": list(getattr(grids, n).shape),
+                      "half": half, "flip": flip, "offset": 0} for n, half in specs]}
+    try:
+        try:
+            head = json.dumps(job).encode()
+            proc.stdin.write(len(head).to_bytes(8, "little") + head)
+            for k, (n, _) in enumerate(specs):
+                array = getattr(grids, n)
+                dtype = _stream_dtype(array)
+                step = max(1, (8 << 20) // max(1, array[0].nbytes))
+                for z in range(0, array.shape[0], step):   # a pipe write releases the GIL
+                    proc.stdin.write(memoryview(np.ascontiguousarray(array[z:z + step], dtype=dtype)).cast("B"))
+                    if progress is not None:
+                        progress.update((k + min(1.0, (z + step) / array.shape[0])) / (len(specs) + 1.0))
+                        progress.check()
+                setattr(grids, n, None)      # sent: freed here before the writer's grids grow
+                del array
+            proc.stdin.close()
+        except BrokenPipeError:
+            pass    # the writer stopped: its exit status and message say why
+        while proc.poll() is None:           # waiting on a process holds no GIL
+            if progress is not None:
+                progress.check()
+            time.sleep(0.02)
+        err = proc.stderr.read().decode(errors="replace").strip().splitlines()
+        if proc.returncode != 0:
+            raise OSError(f"{path}: writing the grids failed: {err[-1] if err else f'exit {proc.returncode}'}")
+        os.replace(tmp, path)
+    except BaseException:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    finally:
+        for f in (proc.stdin, proc.stderr):
+            try:
+                f.close()
+            except OSError:
+                pass
+
+
+def _stream_dtype(array: np.ndarray) -> np.dtype:
+    """What an array travels to the writer as: half floats stay half (the grid is saved as half),
+    other floats float32, ints int32."""
+    if array.dtype == np.float16:
+        return np.dtype(np.float16)
+    return np.dtype(np.int32 if array.dtype.kind in "iu" else np.float32)
 
 
 def read_vdb_metadata(path: str) -> dict:

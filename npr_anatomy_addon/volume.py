@@ -111,7 +111,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
 @dataclass
 class VolumeGrids:
     density: np.ndarray            # [z, y, x] float32 in [0, 1]
-    normal: np.ndarray             # [z, y, x, 3] float32, object space, length = gradient (0..1)
+    normal: np.ndarray             # [z, y, x, 3] float16 (as saved), object space, length = gradient (0..1)
     index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
     mapping: IntensityMapping
     active_fraction: float
@@ -126,7 +126,8 @@ class VolumeGrids:
     @property
     def gradient(self) -> np.ndarray:
         """[z, y, x] float32 in [0, 1]: the normalised gradient magnitude, the normal vector's length."""
-        return np.minimum(np.sqrt(np.einsum("...i,...i->...", self.normal, self.normal)), np.float32(1.0))
+        n = self.normal.astype(np.float32)
+        return np.minimum(np.sqrt(np.einsum("...i,...i->...", n, n)), np.float32(1.0))
 
 
 def index_to_patient(image: Any) -> np.ndarray:
@@ -177,16 +178,12 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.check()
 
     progress.stage(0.2, 0.75, "Computing gradients")
-    normal, mag = _normals(density, image, settings, active, progress)
-    act_mag = mag[active]
-    g99 = float(np.percentile(act_mag[:: max(1, act_mag.size // 4_000_000)], 99.5)) if act_mag.size else 0.0
-    del act_mag
+    raw, prescale, sample = _gradients(density, image, settings, active, progress)
+    g99 = float(np.percentile(sample, 99.5)) if sample.size else 0.0
+    del sample
     gscale = g99 if g99 > 0 else 1.0
-    mag *= np.float32(1.0 / gscale)
-    np.clip(mag, 0.0, 1.0, out=mag)
-    mag[~active] = 0.0
-    normal *= mag[..., None]   # unit normal x normalised magnitude: one vec3 grid for both
-    del mag
+    # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
+    normal = _finish_normals(raw, np.float32(1.0 / (gscale * prescale)))
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -202,7 +199,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f, _ = _normals(dens_f, image, settings, active, progress)
+            norm_f = _finish_normals(_gradients(dens_f, image, settings, active, progress)[0], None)
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
@@ -238,36 +235,83 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
     return out
 
 
-def _normals(density, image, settings, active, progress):
-    """Unit normals (-gradient direction, LPS components, 0 in air) and |gradient| of a density."""
+# Gradients are computed a slab of z slices at a time (the recursive Gaussian's support is a few sigmas:
+# each slab is padded by HALO_SIGMAS sigmas, which reproduces the whole-volume filter to well within
+# half-float precision, see tests) so that no full-size float32 vector temporaries exist: the result is
+# a half-float array, 6 bytes per voxel instead of the 12 + 12 + 8 of whole-volume filtering.
+# The filter's own buffers cost ~40 bytes per slab voxel: 8M voxels keeps them near 0.35 GB (512^3: 15.6 B/voxel
+# peak, bench_import) at ~15% more filtering than 16M slabs (17.4 B/voxel).
+SLAB_VOXELS = 8 << 20     # voxels per slab, halo included (a small scan is one slab: no halo at all)
+HALO_SIGMAS = 6.0
+PERCENTILE_SAMPLE = 4_000_000   # at most this many active magnitudes for the gradient scale's percentile
+
+
+def _gradients(density, image, settings, active, progress):
+    """-grad(density) in LPS components (0 in air), as half floats times ``prescale`` (a power of two
+    that keeps every possible gradient of a [0, 1] density far inside half range and tiny gradients
+    out of its subnormals), and a sample of |grad| over the active voxels (every k-th in C order, at
+    most PERCENTILE_SAMPLE): ``(raw, prescale, sample)``."""
     import SimpleITK as sitk
 
-    dimg = sitk.GetImageFromArray(density)
-    dimg.CopyInformation(image)
-    sigma_mm = float(settings.smoothing) * min(image.GetSpacing())
+    nz = density.shape[0]
+    spacing = image.GetSpacing()
+    sigma_mm = float(settings.smoothing) * min(spacing)
+    slice_voxels = max(1, density[0].size)
+    halo = int(np.ceil(HALO_SIGMAS * sigma_mm / spacing[2])) + 1
+    core = nz if nz * slice_voxels <= SLAB_VOXELS else max(8, SLAB_VOXELS // slice_voxels - 2 * halo)
+    prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))   # |grad| <= ~2 / spacing
+    raw = np.empty(density.shape + (3,), dtype=np.float16)
+    n_active = int(np.count_nonzero(active))
+    every = max(1, n_active // PERCENTILE_SAMPLE)
+    seen, picked = 0, []
     filt = sitk.GradientRecursiveGaussianImageFilter()
     filt.SetSigma(sigma_mm)
     filt.SetUseImageDirection(True)   # components along LPS axes, not index axes
     filt.SetNormalizeAcrossScale(False)
-    progress.watch_filter(filt)
-    try:
-        grad_img = filt.Execute(dimg)
-    except RuntimeError:
+    if core >= nz:
+        progress.watch_filter(filt)   # one slab: the filter's own progress, and cancelling aborts it
+    for z0 in range(0, nz, core):
+        z1 = min(nz, z0 + core)
+        a, b = (max(0, z0 - halo), min(nz, z1 + halo)) if core < nz else (0, nz)
+        dimg = sitk.GetImageFromArray(density[a:b])
+        dimg.SetSpacing(spacing)
+        dimg.SetDirection(image.GetDirection())
+        dimg.SetOrigin(image.TransformIndexToPhysicalPoint((0, 0, a)))
+        try:
+            out = filt.Execute(dimg)
+        except RuntimeError:
+            progress.check()
+            raise
+        del dimg
         progress.check()
-        raise
-    del dimg
-    progress.check()
-    normal = sitk.GetArrayFromImage(grad_img)   # [z, y, x, 3] float32, copy we own
-    del grad_img
-    mag = np.sqrt(np.einsum("...i,...i->...", normal, normal))
-    progress.check()
-    inv = np.zeros_like(mag)
-    np.divide(np.float32(-1.0), mag, out=inv, where=mag > np.float32(1e-12))
-    inv[~active] = 0.0
-    normal *= inv[..., None]
-    del inv
-    progress.check()
-    return normal, mag
+        # a view of the filter's buffer (no copy), read once for the magnitudes and once into the half floats
+        grad = sitk.GetArrayViewFromImage(out)[z0 - a:z1 - a]   # [z, y, x, 3] float32
+        act = active[z0:z1]
+        mags = np.sqrt(np.einsum("...i,...i->...", grad, grad)[act])
+        picked.append(mags[(-seen) % every::every])
+        seen += mags.size
+        dst = raw[z0:z1]
+        np.multiply(grad, -prescale, out=dst, casting="same_kind")
+        dst[~act] = 0.0
+        del grad, mags, out, dst
+        progress.update(z1 / nz)
+    return raw, prescale, np.concatenate(picked) if picked else np.zeros(0, np.float32)
+
+
+def _finish_normals(raw, scale):
+    """In place, a slab at a time: ``raw`` (from :func:`_gradients`) -> its direction times
+    min(1, |raw| x ``scale``) (the normalised gradient magnitude), or the unit normal when ``scale`` is None."""
+    step = max(1, (4 << 20) // max(1, raw[0, ..., 0].size))
+    for z in range(0, raw.shape[0], step):
+        v = raw[z:z + step].astype(np.float32)
+        mag = np.sqrt(np.einsum("...i,...i->...", v, v))
+        inv = np.zeros_like(mag)
+        np.divide(np.float32(1.0), mag, out=inv, where=mag > 0)
+        if scale is not None:
+            np.minimum(inv, scale, out=inv)
+        v *= inv[..., None]
+        raw[z:z + step] = v
+    return raw
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:

@@ -118,6 +118,69 @@ def test_worker_thread_keeps_main_thread_free(cache_dir):
     assert np.percentile(gaps, 95) < 0.1, f"main thread starved: 95th percentile gap {np.percentile(gaps, 95):.3f} s"
 
 
+def _grid_arrays(path) -> dict:
+    from npr_anatomy_addon import vdb as vdb_mod
+
+    grids, meta = openvdb_module().readAll(path)
+    out = {}
+    for g in grids:
+        lo, hi = g.evalActiveVoxelBoundingBox()
+        shape = tuple(b - a + 1 for a, b in zip(lo, hi)) + ((3,) if g.valueTypeName == "vec3s" else ())
+        a = np.zeros(shape, np.float32)
+        g.copyToArray(a, ijk=lo)
+        out[g.name] = (a, g.activeVoxelCount(), lo, g.transform.indexToWorld((0, 0, 0)))
+    del grids, vdb_mod
+    return out, dict(meta)
+
+
+def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, monkeypatch):
+    """The grids are built and written by a separate Python (the write then holds no GIL here): the
+    file is the same as writing in this process, which is what happens when no Python can be started."""
+    from npr_anatomy_addon import vdb as vdb_mod
+
+    child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
+    monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
+    here = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "here"), use_cache=False)
+    a, meta_a = _grid_arrays(child.vdb_path)
+    b, meta_b = _grid_arrays(here.vdb_path)
+    assert meta_a == meta_b and set(a) == set(b) == {"density", "normal"}
+    for name in a:
+        assert np.array_equal(a[name][0], b[name][0]) and a[name][1:3] == b[name][1:3]
+        assert np.allclose(a[name][3], b[name][3])
+
+
+def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
+    import subprocess
+    import sys
+
+    from npr_anatomy_addon import vdb as vdb_mod
+
+    def broken():
+        return subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.buffer.read(8); "
+                                 "sys.stderr.write('MemoryError: no room for the grids\\n'); sys.exit(3)"],
+                                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+    monkeypatch.setattr(vdb_mod, "_start_writer", broken)
+    with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
+        prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
+    assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
+
+
+def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir):
+    progress = Progress()
+    seen = []
+
+    def on(f, msg):
+        if msg == "Writing OpenVDB grids" and f > 0.8:
+            seen.append(f)
+            progress.cancel()
+
+    progress._callback = on
+    with pytest.raises(Cancelled):
+        prepare_volume(HEAD, ImportSettings(), cache_dir, progress, use_cache=False)
+    assert seen and os.listdir(cache_dir) == []
+
+
 def test_unreadable_cache_entry_is_recomputed(cache_dir):
     pv = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir)
     with open(pv.vdb_path[:-4] + ".json", "w") as fh:

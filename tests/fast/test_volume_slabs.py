@@ -1,0 +1,77 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The normals are computed a slab of slices at a time, as half floats (half the import's memory):
+the same grid as filtering the whole volume at once in float32 (the way before), within half-float
+precision -- the precision the grid is saved in -- for any slab size, spacing and direction."""
+
+from __future__ import annotations
+
+import numpy as np
+import SimpleITK as sitk
+
+from npr_anatomy_addon import volume
+from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.scan_io import Scan
+
+HALF_AT_ONE = 2.0 ** -10     # a half float's spacing just below 1 (a normal's largest components)
+
+
+def _scan(spacing=(0.8, 0.8, 2.0), oblique=True) -> Scan:
+    """A CT-like ball with a dense shell and noise, on an anisotropic, obliquely oriented grid."""
+    rng = np.random.default_rng(3)
+    n, nz = 48, 40
+    z, y, x = np.indices((nz, n, n), dtype=np.float32)
+    r = np.sqrt(((z - nz / 2) * spacing[2]) ** 2 + ((y - n / 2) * spacing[1]) ** 2 + ((x - n / 2) * spacing[0]) ** 2)
+    hu = np.where(r < 17, 40.0, -1000.0) + np.where((r > 13) & (r < 16), 1000.0, 0.0)
+    hu += rng.normal(0, 30, hu.shape) * (r < 17)
+    img = sitk.GetImageFromArray(hu.astype(np.int16))
+    img.SetSpacing(spacing)
+    if oblique:
+        c, s = np.cos(0.4), np.sin(0.4)
+        img.SetDirection((c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0))
+    return Scan(img, "ball.mha", calibrated_hu=True, modality="CT", value_min=-1000.0, value_max=2000.0)
+
+
+def _whole_volume_normals(scan: Scan, settings: ImportSettings) -> tuple:
+    """The reference: the whole volume filtered at once in float32, normalised by the 99.5th percentile
+    of the active magnitudes and clipped (what the import computed before slabs and half floats)."""
+    mapping = volume.intensity_mapping(scan, settings)
+    density = volume.normalised(sitk.GetArrayViewFromImage(scan.image), mapping)
+    active = volume._dilate(density >= np.float32(settings.air_threshold))
+    img = sitk.GetImageFromArray(density)
+    img.CopyInformation(scan.image)
+    f = sitk.GradientRecursiveGaussianImageFilter()
+    f.SetSigma(float(settings.smoothing) * min(scan.image.GetSpacing()))
+    f.SetUseImageDirection(True)
+    f.SetNormalizeAcrossScale(False)
+    g = -sitk.GetArrayFromImage(f.Execute(img))
+    mag = np.sqrt((g.astype(np.float64) ** 2).sum(-1))
+    g99 = np.percentile(mag[active], 99.5)
+    scale = np.minimum(1.0 / g99, 1.0 / np.maximum(mag, 1e-30))
+    return np.where(active[..., None], g * scale[..., None], 0.0), g99
+
+
+def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch):
+    settings = ImportSettings()
+    for scan in (_scan(), _scan((0.5, 0.5, 0.5), oblique=False)):
+        ref, g99 = _whole_volume_normals(scan, settings)
+        for slab in (volume.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
+            monkeypatch.setattr(volume, "SLAB_VOXELS", slab)
+            grids = volume.compute_grids(scan, settings)
+            assert grids.normal.dtype == np.float16
+            assert abs(grids.gradient_scale - g99) <= 1e-4 * g99
+            err = np.abs(grids.normal.astype(np.float64) - ref)
+            # one half-float step at the largest values: the rounding of a value computed in float32
+            assert err.max() <= HALF_AT_ONE, (scan.spacing, slab, err.max())
+            assert np.percentile(err, 99.9) <= HALF_AT_ONE / 2
+
+
+def test_slabs_cover_every_slice_and_keep_air_empty(monkeypatch):
+    monkeypatch.setattr(volume, "SLAB_VOXELS", 48 * 48 * 9)
+    scan = _scan()
+    grids = volume.compute_grids(scan, ImportSettings())
+    length = np.sqrt((grids.normal.astype(np.float32) ** 2).sum(-1))
+    shell = grids.density > 0.5
+    assert (length[shell].min() > 0) and length.max() <= 1.0 + HALF_AT_ONE
+    assert not np.any(grids.normal[:3, :3, :3]) and not np.any(grids.density[:3, :3, :3])   # air: 0 (inactive)
+    edges = (length > 0.5).sum(axis=(1, 2))
+    assert (edges[(grids.density > 0.5).any(axis=(1, 2))] > 0).all()   # no slab left out
