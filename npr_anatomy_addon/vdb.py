@@ -132,10 +132,7 @@ def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any
     meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     rows = vdb_transform_rows(grids.index_to_object)
     path = os.fspath(path)
-    try:
-        proc = _start_writer()
-    except OSError:
-        proc = None
+    proc = start_writer()
     if proc is None:
         vdb = openvdb_module()
         xform = vdb.createLinearTransform(rows)
@@ -163,27 +160,29 @@ def _writer_python() -> str | None:
     return exe if os.path.basename(exe).lower().startswith("python") and os.path.isfile(exe) else None
 
 
-def _start_writer() -> Any:
+def start_writer() -> Any:
+    """A ``vdb_writer`` process (None: none can be started; :func:`write_vdb` then writes here)."""
     import subprocess
 
     exe = _writer_python()
     if exe is None:
         return None
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vdb_writer.py")
-    return subprocess.Popen([exe, "-I", "-B", script], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
+    paths = [os.path.dirname(os.path.dirname(np.__file__)), os.path.dirname(openvdb_module().__file__)]
+    try:
+        return subprocess.Popen([exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    except OSError:
+        return None
 
 
 def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
     import time
 
-    import numpy
-
     folder = os.path.dirname(path) or "."
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
     os.close(fd)
     job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
-           "paths": [os.path.dirname(os.path.dirname(numpy.__file__)), os.path.dirname(openvdb_module().__file__)],
            "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str, "shape": list(getattr(grids, n).shape),
                       "half": half, "flip": flip, "offset": 0} for n, half in specs]}
     try:

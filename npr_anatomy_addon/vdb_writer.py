@@ -4,13 +4,14 @@
 ``openvdb.write`` holds Python's GIL for the whole write (seconds on a 512^3 scan) and the grids
 hold as much memory again as the arrays: run here, a separate Python, the importing process keeps
 Blender's UI responsive and frees its arrays first. Started by :func:`npr_anatomy_addon.vdb.write_vdb`
-as ``python -I vdb_writer.py``, fed on stdin; a plain script (no package imports, nothing but numpy and the
-``openvdb`` module whose folder the job names), so it runs under Blender's own Python as well as a venv's.
+as ``python -I vdb_writer.py FOLDER...`` (where numpy and the ``openvdb`` module are), fed on stdin; a plain
+script (no package imports), so it runs under Blender's own Python as well as a venv's. It loads its
+modules at once, before the job comes.
 
-Stdin: 8 bytes (little-endian length), the job as JSON -- ``{"out", "paths" (where numpy and openvdb
-are), "transform" (row-vector 4x4), "metadata" {str: str}, "slab", "grids": [{"name", "dtype", "shape",
-"half", "flip", "offset"}]}`` -- then each grid's array raw, C order, one after the other. Writes
-``out`` and exits 0, or exits non-zero with one line on stderr.
+Stdin: 8 bytes (little-endian length), the job as JSON -- ``{"out", "transform" (row-vector 4x4),
+"metadata" {str: str}, "slab", "grids": [{"name", "dtype", "shape", "half", "flip", "offset"}]}`` --
+then each grid's array raw, C order, one after the other. Writes ``out`` and exits 0, or exits non-zero
+with one line on stderr.
 """
 
 import json
@@ -29,13 +30,14 @@ def _read(stream, n):
     return buf
 
 
-def main(stream):
-    job = json.loads(bytes(_read(stream, int.from_bytes(_read(stream, 8), "little"))))
-    for p in reversed(job["paths"]):
+def main(stream, paths):
+    for p in reversed(paths):
         sys.path.insert(0, p)
     import numpy as np
     import openvdb as vdb
 
+    head = _read(stream, 8)
+    job = json.loads(bytes(_read(stream, int.from_bytes(head, "little"))))
     xform = vdb.createLinearTransform(job["transform"])
     grids = []
     specs = job["grids"]
@@ -65,7 +67,7 @@ def main(stream):
 
 if __name__ == "__main__":
     try:
-        sys.exit(main(sys.stdin.buffer))
+        sys.exit(main(sys.stdin.buffer, sys.argv[1:]))
     except MemoryError:
         print("out of memory while building the grids", file=sys.stderr)
         sys.exit(3)

@@ -160,7 +160,7 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
                                  "sys.stderr.write('MemoryError: no room for the grids\\n'); sys.exit(3)"],
                                 stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
-    monkeypatch.setattr(vdb_mod, "_start_writer", broken)
+    monkeypatch.setattr(vdb_mod, "start_writer", broken)
     with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
         prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
     assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
