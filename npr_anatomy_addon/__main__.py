@@ -69,6 +69,7 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
 
 
 def _parser():
+    from .look import QUALITIES
     from .samples import SAMPLES
 
     common = argparse.ArgumentParser(add_help=False)
@@ -84,13 +85,13 @@ def _parser():
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
     demo.add_argument("--size", type=int, default=512, help="image width and height in pixels")
-    demo.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
+    demo.add_argument("--quality", choices=QUALITIES, default="FINAL")
     demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
     gal = sub.add_parser("gallery", parents=[common], help="render every style into one contact sheet PNG")
     gal.add_argument("--output", default="demo/gallery.png")
     gal.add_argument("--size", type=int, default=320, help="pixels per panel")
     gal.add_argument("--engine", choices=("CYCLES", "EEVEE"), default="CYCLES")
-    gal.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
+    gal.add_argument("--quality", choices=QUALITIES, default="FINAL")
     gal.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     gal.add_argument("--cache-dir", default=None)
     gal.add_argument("--filters", action="store_true",

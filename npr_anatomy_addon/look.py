@@ -102,13 +102,20 @@ class Lighting(Settings):
 
 
 ENGINES = ("CYCLES", "EEVEE")
-QUALITIES = ("DRAFT", "FINAL")
+QUALITIES = ("PREVIEW", "DRAFT", "FINAL")
 
 
 @dataclass
 class RenderSettings(Settings):
     engine: str = choice("CYCLES", ENGINES, "Render engine: Cycles (exact) or EEVEE (fast, froxel volumes)")
-    quality: str = choice("FINAL", QUALITIES, "DRAFT: few samples, coarse steps; FINAL: clean")
+    quality: str = choice("FINAL", QUALITIES, "Render quality, set by measured image quality: PREVIEW (>= 30 dB, "
+                                              "a quick look), DRAFT (>= 36 dB), FINAL (>= 42 dB, clean)")
+    sample_factor: float = num(1.0, 1.0, 16.0, "Times the quality's Cycles samples, for looks whose surfaces "
+                                               "need more to be clean (a hatching level already doubles them)")
+    denoise: bool = flag(True, "Denoise Cycles renders as the quality says (OpenImageDenoise on the colour and the "
+                               "alpha); off: every pixel as sampled, nothing spread to its neighbours")
+    max_step: float = num(2.0, 1.0, 2.0, "The coarsest ray-marching step (x voxel size) any quality may use, for "
+                                         "looks whose thin surfaces need fine steps (1: every quality's finest)")
 
 
 def _post_fields() -> list:
@@ -262,6 +269,11 @@ class Look(Settings):
     def needs(self) -> set:
         """What the look's styles need of the scene (e.g. "pixel_exact")."""
         return set().union(*(lv.style.needs for lv in self.levels))
+
+    def sample_factor(self) -> float:
+        """How many times a quality's Cycles samples the look needs: its own factor, or its styles'
+        (hatching's strokes need more), whichever is larger."""
+        return max([1.0, float(self.render.sample_factor)] + [lv.style.samples for lv in self.levels])
 
 
 def _segmentation_colour(level: LevelStyle, meta: dict) -> None:

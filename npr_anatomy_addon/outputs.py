@@ -189,18 +189,26 @@ def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered
     of ``obj`` as the scene is set up now, without the image-space stage (raw layers are what
     compositing wants). ``beauty_rendered``: the last render (still in Render Result) is the beauty:
     it is not rendered again; ``beauty=False``: no beauty layer at all (the line art's renders).
-    Leaves the object's material and the scene as they were."""
+    Leaves the object's material and the scene as they were.
+
+    The layers are data: rendered without denoising (a denoiser would blur depths and make the
+    levels' layers no longer add up to the beauty), the beauty too, which is then rendered again
+    when the last render was denoised."""
     mat = obj.data.materials[0]
     tmp = tempfile.mkdtemp(prefix="npr-anatomy-layers-")
     out = {}
     aux = [(vl, vl.use) for vl in compositor.aux_layers(scene)]
     compositing = scene.render.use_compositing
+    denoising = scene.cycles.use_denoising
+    denoised = denoising and scene.render.engine == "CYCLES"
     try:
         scene.render.use_compositing = False
+        scene.cycles.use_denoising = False
         for vl, _ in aux:
             vl.use = False
         if beauty:
-            out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"), render=not beauty_rendered)
+            out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"),
+                                        render=not beauty_rendered or denoised)
         for mode in modes:
             var = variant_material(mat, mode)
             try:
@@ -212,6 +220,7 @@ def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         scene.render.use_compositing = compositing
+        scene.cycles.use_denoising = denoising
         for vl, use in aux:
             vl.use = use
     if "depth" in out:
@@ -335,8 +344,9 @@ def preview_path(png_path: str) -> str:
     return os.path.splitext(png_path)[0] + "_turntable.gif"
 
 
-def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str, exr: str | None = None) -> list:
-    render_mod.render_illustration(scene, obj, ill, png)
+def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str, exr: str | None = None,
+               reuse: bool = False) -> list:
+    render_mod.render_illustration(scene, obj, ill, png, reuse=reuse)
     if exr:
         # without an image-space stack the PNG's render is the beauty layer: not rendered twice
         render_exr(scene, obj, ill, exr, beauty_rendered=not ill.look.post.enabled)
@@ -363,14 +373,18 @@ def write_preview(frames: list, path: str, background: Any = None, fps: float = 
 
 
 def render_outputs(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png_path: str,
-                   progress: Callable | None = None) -> list:
+                   progress: Callable | None = None, reuse: bool = False) -> list:
     """Everything ``ill.output`` asks for, with ``obj`` alone in the images (other objects of the
-    scene are hidden while rendering); returns the files written. ``progress(done, total, path)``."""
+    scene are hidden while rendering); returns the files written. ``progress(done, total, path)``.
+
+    A turntable's frames after the first only move the camera, with Cycles' persistent data on: the
+    look is applied and the scene set up once. ``reuse``: the scene is already set up for ``ill``
+    but for its camera (a batch's previous job), so the first frame reuses it too."""
     plan = output_plan(ill, png_path)
     written = []
-    with render_mod.alone(scene, obj):
+    with render_mod.alone(scene, obj), render_mod.persistent_data(scene, len(plan) > 1):
         for k, (frame, png, exr) in enumerate(plan, 1):
-            written += render_one(scene, obj, frame, png, exr)
+            written += render_one(scene, obj, frame, png, exr, reuse=reuse or k > 1)
             if progress:
                 progress(k, len(plan), png)
     if ill.output.turntable and ill.output.preview:

@@ -103,9 +103,11 @@ def _on_look(self, context, obj):
 
 @_edited
 def _on_render(self, context, obj):
-    """Engine and quality are scene settings: the material does not depend on them."""
+    """Engine and quality are scene settings: the material does not depend on them (a quality that
+    denoises may add the compositor's alpha denoising, or take it away)."""
     look = read_look(obj)
     render.configure_render(context.scene, obj, look.render.quality, look.render.engine, look)
+    post_to_scene(context.scene, obj, look)
 
 
 @_edited

@@ -17,11 +17,32 @@ from .errors import NprAnatomyError
 from .illustration import Illustration
 from .scan_object import apply_look, check_grid, scan_info
 
-# Render quality presets: Cycles samples, step factor (x voxel size), EEVEE volumetric samples/tile.
+# Render quality presets, each the cheapest setting that reaches its image quality (PSNR against a
+# converged render, over the pixels the scan covers) on the CT head, the hatched skull and a brain MRI:
+# PREVIEW >= 30 dB, DRAFT >= 36 dB, FINAL >= 42 dB (bench/bench_quality.py; the README has the figures).
+# Cycles: samples (times the look's styles' sample factor), step (x voxel size), colour and alpha
+# denoising (OpenImageDenoise, "" = none); EEVEE: render (TAA) samples, volumetric samples, froxel tile (px).
 QUALITY = {
-    "DRAFT": {"samples": 4, "step": 2.0, "eevee_samples": 32, "eevee_tile": "4"},
-    "FINAL": {"samples": 32, "step": 1.0, "eevee_samples": 128, "eevee_tile": "2"},
+    "PREVIEW": {"samples": 1, "step": 1.5, "denoise": "FAST", "eevee_taa": 8, "eevee_samples": 32, "eevee_tile": "4"},
+    "DRAFT": {"samples": 3, "step": 1.25, "denoise": "FAST", "eevee_taa": 16, "eevee_samples": 32, "eevee_tile": "4"},
+    "FINAL": {"samples": 12, "step": 1.0, "denoise": "FAST", "eevee_taa": 64, "eevee_samples": 128, "eevee_tile": "2"},
 }
+
+
+def cycles_samples(quality: str, look: Any = None) -> int:
+    """The Cycles samples of ``quality`` for ``look``: the preset's times the look's sample factor
+    (``Look.sample_factor``: its own ``render.sample_factor`` or its styles')."""
+    import math
+
+    n = QUALITY[quality]["samples"]
+    return n if look is None else int(math.ceil(n * look.sample_factor() - 1e-9))
+
+
+def cycles_step(quality: str, look: Any = None) -> float:
+    """The ray-marching step (x voxel size) of ``quality`` for ``look``: the preset's, at most the
+    look's ``render.max_step`` (thin surfaces, such as a brain MRI's gyri, lose contours to coarse steps)."""
+    step = QUALITY[quality]["step"]
+    return step if look is None else min(step, float(look.render.max_step))
 
 
 def _colour_management(scene):
@@ -39,16 +60,21 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
 
     EEVEE evaluates volumes per froxel (``volumetric_tile_size`` pixels): styles that need
     pixel-exact evaluation (screen-space hatching) get tiles of 1 px (final) or 2 px (draft).
+    Cycles denoises the colour where the quality says so, and the compositor the alpha (the film is
+    transparent here; a coloured background set afterwards, ``set_background``, needs no alpha and
+    ``setup_post`` then removes that tree again). The user's Cycles device is left as it is.
     """
     q = QUALITY[quality]
     scene.render.engine = "CYCLES" if engine == "CYCLES" else "BLENDER_EEVEE"
     _colour_management(scene)
     c = scene.cycles            # the device (CPU or GPU) is the user's choice: left as it is
-    c.samples = q["samples"]
-    c.use_adaptive_sampling = False
-    c.use_denoising = False
+    c.samples = cycles_samples(quality, look)
+    c.use_adaptive_sampling = False     # measured: no gain on these volumes
+    c.sampling_pattern = "TABULATED_SOBOL"
+    set_denoising(scene, q["denoise"] if look is None or look.render.denoise else "")
     c.volume_biased = True          # ray marching: 5-8x faster and far less noisy than null scattering
-    c.volume_step_rate = q["step"]
+    step = cycles_step(quality, look)
+    c.volume_step_rate = step
     c.volume_bounces = 0
     c.max_bounces = 0
     c.transparent_max_bounces = 8
@@ -56,13 +82,30 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
     if obj is not None:
         info = scan_info(obj)
         obj.data.render.step_size = info.voxel_size
-        c.volume_max_steps = int(min(4096, max(256, max(info.size) * 1.8 / q["step"])))
+        c.volume_max_steps = int(min(4096, max(256, max(info.size) * 1.8 / step)))
     e = scene.eevee
+    e.taa_render_samples = q["eevee_taa"]
     e.volumetric_samples = q["eevee_samples"]
     e.volumetric_tile_size = q["eevee_tile"]
     if look is not None and "pixel_exact" in look.needs():
         e.volumetric_tile_size = "1" if quality == "FINAL" else "2"
+    if look is None or not look.post.enabled:
+        # the alpha's denoising (compositor) follows the colour's; a stack's tree is set up with its
+        # background by compositor.setup_post (setup_illustration)
+        compositor.setup_post(scene, look, "TRANSPARENT")
     return scene
+
+
+def set_denoising(scene: bpy.types.Scene, quality: str) -> None:
+    """Cycles' OpenImageDenoise on the colour alone, of ``quality`` (HIGH, BALANCED, FAST; "" = off):
+    albedo and normal passes cost more than they gain on volumes (bench/bench_quality.py)."""
+    c = scene.cycles
+    c.use_denoising = bool(quality)
+    if quality:
+        c.denoiser = "OPENIMAGEDENOISE"
+        c.denoising_input_passes = "RGB"
+        c.denoising_prefilter = "NONE"
+        c.denoising_quality = quality
 
 
 # Object types that never hide a scan in a render: they are kept when a scan is rendered alone.
@@ -122,6 +165,18 @@ def use_device(scene: bpy.types.Scene, device: str) -> str:
             return backend
     raise NprAnatomyError("--device GPU: Cycles finds no GPU on this machine (OptiX, CUDA, HIP, Metal, oneAPI); "
                           "render on the CPU (--device CPU)")
+
+
+@contextmanager
+def persistent_data(scene: bpy.types.Scene, on: bool = True) -> Iterator[None]:
+    """Cycles keeps the scene's data (grids, shaders, BVH) between the renders inside (frames of one
+    illustration); the setting is as it was afterwards, which frees that memory unless it was on."""
+    was = scene.render.use_persistent_data
+    scene.render.use_persistent_data = was or on
+    try:
+        yield
+    finally:
+        scene.render.use_persistent_data = was
 
 
 def set_background(scene: bpy.types.Scene, background: Any) -> None:
@@ -204,12 +259,21 @@ def setup_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Illus
     return scene
 
 
-def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str) -> str:
+def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str,
+                        reuse: bool = False) -> str:
     """Apply ``ill``'s look to ``obj`` (validated where the illustration came in: a config file or
     the panel), set up the scene for it and render an RGBA PNG to ``path`` that records the
-    illustration in its metadata. The panel, the CLI and scripts all come here."""
-    apply_look(obj, ill.look, validated=True)
-    setup_illustration(scene, obj, ill)
+    illustration in its metadata. The panel, the CLI and scripts all come here.
+
+    ``reuse``: the scene was just set up for an illustration that differs from ``ill`` only in its
+    camera (a turntable's next frame, a batch's next view): only the camera moves, so nothing is
+    rebuilt and Cycles' persistent data keeps the grids and shaders."""
+    if reuse:
+        cam = ill.camera
+        camera_mod.frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
+    else:
+        apply_look(obj, ill.look, validated=True)
+        setup_illustration(scene, obj, ill)
     planned = marks.plan(scene, obj, ill.output)
     path = render_to_file(scene, os.path.abspath(path))
     marks.draw(path, planned)

@@ -81,12 +81,43 @@ class _C:
         return n.outputs[0]
 
 
+DENOISE_QUALITY = {"HIGH": "High", "BALANCED": "Balanced", "FAST": "Fast"}
+CLEAR_ALPHA = 0.5 / 255.0
+
+
+def denoised_alpha(c: _C, image: Any, quality: str) -> tuple:
+    """``image`` (premultiplied RGBA whose colour the renderer has denoised) with its alpha denoised
+    too: OpenImageDenoise on the alpha as a grey image (the renderer's denoiser leaves alpha as
+    rendered, so translucent tissue would speckle). The colour is then clamped to the new alpha
+    (premultiplied colour never exceeds its alpha): where the colour's denoiser spread a little colour
+    into clear pixels, they stay clear instead of carrying colour at alpha 0. Returns (image, alpha)."""
+    sep = c.node("CompositorNodeSeparateColor", "NPR Alpha")
+    c.feed(sep.inputs[0], image)
+    dn = c.node("CompositorNodeDenoise", "NPR Denoise Alpha")
+    c.feed(dn.inputs["Image"], c.gray(sep.outputs["Alpha"]))
+    dn.inputs["HDR"].default_value = False
+    dn.inputs["Prefilter"].default_value = "None"
+    dn.inputs["Quality"].default_value = DENOISE_QUALITY[quality]
+    grey = c.node("CompositorNodeSeparateColor", "NPR Denoised Alpha")
+    c.feed(grey.inputs[0], dn.outputs[0])
+    alpha = c.math("MAXIMUM", grey.outputs["Red"], 0.0, clamp=True)     # clamp: [0, 1]
+    # the denoiser leaves faint values around the scan: below half an 8-bit step they are clear
+    alpha = c.math("MULTIPLY", alpha, c.math("GREATER_THAN", alpha, CLEAR_ALPHA))
+    out = c.node("CompositorNodeCombineColor", "NPR Set Alpha")
+    for i, ch in enumerate(("Red", "Green", "Blue")):
+        c.feed(out.inputs[i], c.math("MINIMUM", sep.outputs[ch], alpha))
+    c.feed(out.inputs[3], alpha)
+    return out.outputs[0], alpha
+
+
 def build_post_tree(name: str, post: Any, background: Any, layers: dict,
-                    tree: bpy.types.NodeTree | None = None) -> bpy.types.NodeTree:
-    """Compositor tree for ``post`` (a ``look.PostStack``): each effect of the registry
+                    tree: bpy.types.NodeTree | None = None, denoise_alpha: str = "") -> bpy.types.NodeTree:
+    """Compositor tree for ``post`` (a ``look.PostStack``, None: no effects): each effect of the registry
     (``effects.EFFECTS``) that is on, in stack order. ``layers``: view-layer names for "BEAUTY",
     and (when the stack needs them) "FOCUS_MASK", "AUX"; ``background``: "TRANSPARENT" or an
-    (r, g, b) colour composited under the result."""
+    (r, g, b) colour composited under the result; ``denoise_alpha``: a denoising quality (HIGH,
+    BALANCED, FAST) when the renderer denoises the colour: the alpha is denoised first
+    (:func:`denoised_alpha`)."""
     if tree is None:
         tree = bpy.data.node_groups.new(name, "CompositorNodeTree")
         tree.interface.new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
@@ -94,7 +125,9 @@ def build_post_tree(name: str, post: Any, background: Any, layers: dict,
     tree[TREE_KEY] = 1
     c = _C(tree)
     beauty = c.node("CompositorNodeRLayers", "NPR Beauty", layer=layers["BEAUTY"])
-    alpha = beauty.outputs["Alpha"]
+    image, alpha = beauty.outputs["Image"], beauty.outputs["Alpha"]
+    if denoise_alpha:
+        image, alpha = denoised_alpha(c, image, denoise_alpha)
     focus, mask_image = None, None
     if "FOCUS_MASK" in layers:
         rl = c.node("CompositorNodeRLayers", "NPR Focus Mask", layer=layers["FOCUS_MASK"])
@@ -108,8 +141,8 @@ def build_post_tree(name: str, post: Any, background: Any, layers: dict,
             return 1.0
         return focus if w == "FOCUS" else c.math("SUBTRACT", 1.0, focus, clamp=True)
 
-    inp = Inputs(beauty.outputs["Image"], beauty.outputs["Image"], aux, mask_image, where)
-    for effect, settings in post.active():
+    inp = Inputs(image, image, aux, mask_image, where)
+    for effect, settings in (post.active() if post is not None else ()):
         inp.image = effect.build(c, inp, settings)
     image = inp.image
     if background != "TRANSPARENT":

@@ -101,3 +101,20 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 sys.path.insert(0, ROOT)
+
+
+def no_post_effects(scene) -> bool:
+    """The scene's compositor holds no image-space effect: no tree, or only the one that denoises the
+    alpha when Cycles denoises (the same nodes as a tree built with no stack)."""
+    import bpy
+
+    from shader_nodes import post as post_nodes
+
+    tree = scene.compositing_node_group
+    if tree is None:
+        return True
+    ref = post_nodes.build_post_tree("NPR reference", None, "TRANSPARENT", {"BEAUTY": "ViewLayer"}, None, "FAST")
+    try:
+        return sorted(n.bl_idname for n in tree.nodes) == sorted(n.bl_idname for n in ref.nodes)
+    finally:
+        bpy.data.node_groups.remove(ref)

@@ -77,7 +77,7 @@ def test_look_does_not_change_with_blender_scale(fresh, tmp_path):
         sc = bpy.context.scene
         obj = scan_object.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(scale=scale, orientation="LPI")))
         sc.render.resolution_x = sc.render.resolution_y = 96
-        render_mod.configure_render(sc, obj, "DRAFT")
+        render_mod.configure_render(sc, obj, "FINAL")   # less noise than DRAFT: the comparison is of looks
         cam = camera_mod.frame_camera(sc, obj, "LEFT")
         assert obj.data.render.step_size == pytest.approx(1.5 * scale)
         assert cam.data.clip_end > (cam.location - obj.location).length

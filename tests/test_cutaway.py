@@ -51,6 +51,8 @@ class Stage:
 
 def _look(cut=True, cuts="CONTEXT", shape="PLANE", skin=True):
     look = Look()
+    # undenoised: what is compared is each pixel's own samples (a denoiser mixes in its neighbours')
+    look.render.denoise = False
     look.cutaway.enabled, look.cutaway.cutter, look.cutaway.cuts, look.cutaway.shape = cut, "Cutter", cuts, shape
     if not skin:
         look.transfer_function.skin.opacity = 0.0
@@ -112,7 +114,7 @@ def test_a_look_file_cuts_without_a_cutter_object(tmp_path, capsys):
     from npr_anatomy_addon.__main__ import main
 
     plain, cut = tmp_path / "plain.toml", tmp_path / "cut.toml"
-    plain.write_text("[look.transfer_function.skin]\nopacity = 0.3\n")
+    plain.write_text("[look.transfer_function.skin]\nopacity = 0.3\n[look.render]\ndenoise = false\n")
     cut.write_text(plain.read_text() + '[look.cutaway]\nenabled = true\ndirection = "LEFT"\n'
                    'position = [5.0, 0.0, 0.0]\n')
     ill = config.load(cut, need_scan=False)

@@ -66,7 +66,10 @@ class Stage:
         camera_mod.frame_camera(self.scene, self.obj, view)
         self.tmp, self.count = tmp_path, 0
 
-    def render(self, look, engine="CYCLES"):
+    def render(self, look, engine="CYCLES", denoise=True):
+        # denoise=False: each pixel's own samples, for tests that compare pixels between renders (a
+        # denoiser mixes in its neighbours')
+        look.render.denoise = denoise
         scan_object.apply_look(self.obj, look)
         render_mod.configure_render(self.scene, self.obj, "DRAFT", engine, look)
         self.scene.render.film_transparent = True
@@ -120,9 +123,9 @@ def test_the_liver_is_drawn_in_the_focus_colour(abdomen, tmp_path):
 def test_hiding_a_label_removes_exactly_its_pixels(abdomen, tmp_path):
     look = label_look()
     st = Stage(abdomen, tmp_path, look)
-    shown = st.render(look)
-    gone = st.render(label_look(hidden="liver").validate())
-    alone = st.render(only(look, "liver"))
+    shown = st.render(look, denoise=False)
+    gone = st.render(label_look(hidden="liver").validate(), denoise=False)
+    alone = st.render(only(look, "liver"), denoise=False)
     changed = np.abs(shown - gone).max(axis=2) > 3
     core, reach = alone[..., 3] > 200, alone[..., 3] > 0
     for _ in range(2):   # within two pixels: a voxel's soft edge
@@ -134,8 +137,8 @@ def test_hiding_a_label_removes_exactly_its_pixels(abdomen, tmp_path):
 def test_the_vertebrae_are_hatched_at_the_set_period(abdomen, tmp_path):
     look = label_look(skin=0.0).validate()
     st = Stage(abdomen, tmp_path, look, view="POSTERIOR", size=256)
-    px = st.render(look)
-    alone = st.render(only(look, "vertebrae_*"))
+    px = st.render(look, denoise=False)
+    alone = st.render(only(look, "vertebrae_*"), denoise=False)
     spine = alone[..., 3] > 200
     assert spine.sum() > 400
     n = 32

@@ -25,10 +25,11 @@ def _cli(*args, script=None):
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
 
 
-def _phantom_config(tmp_path, **output):
+def _phantom_config(tmp_path, denoise=True, **output):
     scan = write_phantom(tmp_path / "phantom.mha")
     ill = illustration.Illustration(scan)
     ill.look.render.quality = "DRAFT"
+    ill.look.render.denoise = denoise
     ill.look.transfer_function.skin.opacity = 0.3       # the soft-tissue sphere reads as context
     ill.output.size = [96, 48]
     for k, v in output.items():
@@ -41,7 +42,9 @@ def _phantom_config(tmp_path, **output):
 @pytest.fixture(scope="module")
 def exr_render(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("exr")
-    cfg = _phantom_config(tmp, exr=True)
+    # undenoised: the EXR's layers are always raw data (they add up to the beauty), and the PNG is then
+    # the EXR's beauty (denoised, the PNG is smoothed and the EXR's beauty is rendered again raw)
+    cfg = _phantom_config(tmp, denoise=False, exr=True)
     r = _cli("render", str(cfg), "--output", str(tmp / "fig.png"), "--cache-dir", str(tmp / "c"))
     assert r.returncode == 0, r.stderr[-3000:]
     import bpy  # noqa: F401  (OpenImageIO comes with Blender)

@@ -10,7 +10,7 @@ import bpy
 import layout_check
 import numpy as np
 import pytest
-from conftest import HEAD_SMALL
+from conftest import HEAD_SMALL, no_post_effects
 
 from npr_anatomy_addon import camera as camera_mod
 from npr_anatomy_addon import props, scan_object
@@ -286,7 +286,7 @@ def test_image_effects_panel_and_scene_follow_the_properties(scan):
     assert "NPR Aux" in sc.view_layers and sc.view_layers["NPR Aux"]["npr_layer_mode"] == 2
     assert handle(scan).layer_mode is not None          # the material reads the layer mode
     post.edges.method = post.abstraction.method = "NONE"
-    assert [vl.name for vl in sc.view_layers] == ["ViewLayer"] and sc.compositing_node_group is None
+    assert [vl.name for vl in sc.view_layers] == ["ViewLayer"] and no_post_effects(sc)
     assert handle(scan).layer_mode is None
 
 

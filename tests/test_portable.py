@@ -103,8 +103,10 @@ def _difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 def _marker(img: np.ndarray, unmarked: np.ndarray) -> np.ndarray:
     """(row, column) centroid of where the picture shows the marker block."""
-    ys, xs = np.nonzero(np.abs(img[..., 3] - unmarked[..., 3]) + np.abs(img[..., :3] - unmarked[..., :3]).sum(-1)
-                        > 0.6)
+    def pre(x):    # premultiplied: faint pixels' colours (noisy once denoised) count as faintly as they show
+        return np.concatenate([x[..., :3] * x[..., 3:], x[..., 3:]], axis=-1)
+
+    ys, xs = np.nonzero(np.abs(pre(img) - pre(unmarked)).sum(-1) > 0.6)
     return np.array([ys.mean(), xs.mean()])
 
 

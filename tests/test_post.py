@@ -9,6 +9,7 @@ import copy
 import bpy
 import numpy as np
 import pytest
+from conftest import no_post_effects
 from phantom import write_phantom
 from PIL import Image
 
@@ -156,7 +157,7 @@ def test_stack_off_leaves_no_trace(phantom):
     ill.look.post.edges.method = "NONE"
     again = render(ill)
     assert [vl.name for vl in sc.view_layers] == ["ViewLayer"]
-    assert sc.compositing_node_group is None
+    assert no_post_effects(sc)           # (the alpha's denoiser may stay: it was there before the stack)
     assert np.array_equal(again, base)
 
 

@@ -293,15 +293,20 @@ def test_silhouette_and_boundary_enhancement_keep_the_outlines_and_clear_the_ins
 
 def test_levels_have_independent_style_stacks(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
+
+    def raw(lk):   # undenoised: the test compares each pixel's own samples (a denoiser mixes in its neighbours')
+        lk.render.denoise = False
+        return lk.validate()
+
     look = base_look()
     look.levels[1].shading = "NONE"
-    ref = st.render(look.validate()).astype(int)
+    ref = st.render(raw(look)).astype(int)
     skin_disc, _ = st.mask(SOFT_CENTRE, 0.0, 1.1)
     bone_core, _ = st.mask(BONE_CENTRE, 0.0, 0.8)
     # level A (bone) changes: the skin-only sphere is unchanged, the bone changes
     a = base_look(shading="TWO_TONE")
     a.levels[1].shading = "NONE"
-    changed_a = st.render(a.validate()).astype(int)
+    changed_a = st.render(raw(a)).astype(int)
     assert np.abs(changed_a[skin_disc] - ref[skin_disc]).max() <= 1
     assert np.abs(changed_a[bone_core] - ref[bone_core]).mean() > 20
     # level B (skin) changes, to a loud blue-green: the bone barely moves. What moves is the
@@ -311,7 +316,7 @@ def test_levels_have_independent_style_stacks(phantom, tmp_path):
     b = base_look()
     b.levels[1].shading = "TWO_TONE"
     b.levels[1].two_tone.cool, b.levels[1].two_tone.warm = (0.0, 0.2, 1.0), (0.0, 1.0, 0.2)
-    changed_b = st.render(b.validate()).astype(int)
+    changed_b = st.render(raw(b)).astype(int)
     bone_change = np.abs(changed_b[bone_core] - ref[bone_core])
     skin_change = np.abs(changed_b[skin_disc] - ref[skin_disc])
     assert skin_change.mean() > 10 and skin_change.max() > 80

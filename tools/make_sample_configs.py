@@ -87,6 +87,9 @@ def modality_looks() -> dict:
                          "color": [0.92, 0.8, 0.75]},
                 "other": {"opacity": 0.0}},
             "levels": [{"name": "bone", "at": "class 2 of 4"}],
+            # the thin translucent gyri need 4x the samples and the finest step for each quality's
+            # image quality (bench/bench_quality.py: at step 1.5, 3 samples reach 27.9 dB; at step 1, 33.6)
+            "render": {"sample_factor": 4.0, "max_step": 1.0},
         },
         # MRI of a whole head (T1): the brain in focus, the scalp a faint context. The scalp's fat and
         # skin are as bright as the brain in T1, so the focus keeps only tissue at least 12 mm below the

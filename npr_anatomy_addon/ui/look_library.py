@@ -54,7 +54,7 @@ def thumbnail_path(look: str) -> str:
 
 def _command(look: str, out: str) -> list:
     args = ["render", look, "--scan", SAMPLES["CT_HEAD_SMALL"].path, "--modality", "CT", "--size",
-            f"{THUMB_SIZE}x{THUMB_SIZE}", "--quality", "DRAFT", "--output", out]
+            f"{THUMB_SIZE}x{THUMB_SIZE}", "--quality", "PREVIEW", "--output", out]
     if getattr(bpy.app, "module", False):
         return [sys.executable, "-m", "npr_anatomy_addon", *args]
     cli = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "blender_cli.py")

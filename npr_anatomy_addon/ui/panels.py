@@ -340,6 +340,9 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.use_property_split = True
         col.prop(p.look.render, "engine")
         col.prop(p.look.render, "quality")
+        col.prop(p.look.render, "sample_factor")
+        col.prop(p.look.render, "max_step")
+        col.prop(p.look.render, "denoise")
         col.separator()
         for name in ("view", "azimuth", "elevation", "zoom"):
             col.prop(p.camera, name)

@@ -65,6 +65,7 @@ class Style:
     note: str = ""                       # the panel's line for a style without parameters
     doc: str = ""
     needs: frozenset = frozenset()       # scene needs, e.g. {"pixel_exact"} (EEVEE 1-2 px froxels)
+    samples: float = 1.0                 # Cycles samples it needs, times a quality's (bench/bench_quality.py)
     images: Callable | None = None       # settings -> {node name: image reference} (textures)
     image_what: str = "texture"          # what its images are, in messages
     structure: Callable | None = None    # settings -> str: what its nodes depend on besides the style

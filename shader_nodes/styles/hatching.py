@@ -48,6 +48,7 @@ def build(b: Any, gi: Any, s: Any = None) -> Any:
     return b.mix(w, gi.outputs["Color"], gi.outputs["Ink"])
 
 
-# screen-space strokes need per-pixel evaluation: in EEVEE, froxels of 1-2 px
+# screen-space strokes need per-pixel evaluation: in EEVEE, froxels of 1-2 px; in Cycles twice the
+# samples of a quality for its image quality (thin strokes alias: bench/bench_quality.py, hatched skull)
 STYLE = Style(key="HATCHING", build=build, params=Hatching, attr="hatching", needs=frozenset({"pixel_exact"}),
-              doc="Cross-hatching strokes in the shadows (screen space)")
+              samples=2.0, doc="Cross-hatching strokes in the shadows (screen space)")
