@@ -21,7 +21,7 @@ from .batch_plan import Job, illustration
 JOB_KEY = "npr_anatomy_job"     # PNG text chunk: the job's content key
 TEMP_PREFIX = ".npr-anatomy-job-"
 
-_session: dict = {"key": None, "obj": None}
+_session: dict = {"key": None, "obj": None, "setup": None}
 
 
 def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: float) -> tuple:
@@ -39,7 +39,7 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
     if _session["key"] == key and alive:
         return bpy.context.scene, obj, []
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    _session.update(key=None, obj=None)
+    _session.update(key=None, obj=None, setup=None)
     scene = bpy.context.scene
     prepared = pipeline.prepare_volume(job.scan, ill.import_settings, cache_dir, memory_limit=memory_limit,
                                        labels=job.labels)
@@ -47,6 +47,16 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
     scene.render.use_persistent_data = True
     _session.update(key=key, obj=obj)
     return scene, obj, list(prepared.warnings)
+
+
+def _setup_key(ill) -> str:
+    """Everything of an illustration the scene's setup depends on: all of it but the camera."""
+    import dataclasses
+
+    from . import config
+    from .illustration import Camera
+
+    return config.dumps(config.to_dict(dataclasses.replace(ill, camera=Camera()), full=True))
 
 
 def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
@@ -62,7 +72,10 @@ def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_l
         ill = illustration(job, overrides)
         scene, obj, result["warnings"] = _scan_object(job, ill, cache_dir, memory_limit)
         os.makedirs(os.path.dirname(job.output), exist_ok=True)
-        outputs.render_outputs(scene, obj, ill, tmp)
+        setup = _setup_key(ill)
+        # the same scan object set up for the same look and output: only the camera moves
+        outputs.render_outputs(scene, obj, ill, tmp, reuse=_session.get("setup") == setup)
+        _session["setup"] = setup
         pngmeta.add_text(tmp, JOB_KEY, job.key)
         os.replace(tmp, job.output)
         result["status"] = "done"
@@ -70,7 +83,7 @@ def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_l
         result["error"] = describe(exc)
         if os.environ.get("NPR_ANATOMY_DEBUG"):
             result["error"] += "\n" + traceback.format_exc()
-        _session.update(key=None, obj=None)   # start clean after a failure
+        _session.update(key=None, obj=None, setup=None)   # start clean after a failure
         if os.path.exists(tmp):
             os.remove(tmp)
     result["seconds"] = round(time.perf_counter() - t0, 3)
