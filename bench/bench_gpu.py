@@ -5,10 +5,10 @@
     .venv/bin/python bench/bench_gpu.py --device CPU --size 96x54 --repeat 1   # the same here, on the CPU
 
 Renders the bundled CT head with the default look, the bone level in each shading style, in EEVEE and
-in Cycles (on ``--device``: GPU = the first back end Cycles finds, see ``render.use_device``), DRAFT
-and FINAL, and prints milliseconds per frame (median of ``--repeat`` after one untimed warm-up render,
-which compiles the shaders), and each style's ratio to plain NONE shading in the same engine and
-quality. One process, one scene: the import is done once.
+in Cycles (on ``--device``: GPU = the first back end Cycles finds, see ``render.use_device``), PREVIEW,
+DRAFT and FINAL (the presets as a user gets them, denoising included), and prints milliseconds per frame
+(median of ``--repeat`` after one untimed warm-up render, which compiles the shaders), and each style's ratio
+to plain NONE shading in the same engine and quality. One process, one scene: the import is done once.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def _args(argv=None):
     ap.add_argument("--size", default="1920x1080", help="WxH (default %(default)s)")
     ap.add_argument("--device", choices=("CPU", "GPU"), default="GPU")
     ap.add_argument("--engines", default="EEVEE,CYCLES")
-    ap.add_argument("--qualities", default="DRAFT,FINAL")
+    ap.add_argument("--qualities", default="PREVIEW,DRAFT,FINAL")
     ap.add_argument("--styles", default=None, help="comma-separated subset of the shading styles")
     ap.add_argument("--repeat", type=int, default=3)
     return ap.parse_args(argv)

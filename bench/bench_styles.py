@@ -5,8 +5,9 @@ Renders the bundled CThead with each shading style on the bone level (default lo
 the default look with the depth cueing part, with boundary + silhouette enhancement (on the bone, and on
 both levels), with contours of a width in pixels and with a three-sphere lit-sphere style transfer
 function on the bone, and with the plain transfer-function DVR material
-(shader_nodes.dvr), same scene and render settings, in one process; each case is rendered once
-untimed (shader compilation), then ``--repeat`` times.
+(shader_nodes.dvr), same scene and render settings (the quality's samples and steps, without
+denoising, whose fixed cost per image would dilute the ratio), in one process; each case is rendered
+once untimed (shader compilation), then ``--repeat`` times.
 Prints seconds and the ratio style / plain DVR per engine. Target: every style <= 1.3x.
 EEVEE here runs on the CPU through Mesa (llvmpipe): its times are not GPU times.
 """
@@ -26,7 +27,7 @@ sys.path.insert(0, ROOT)
 def _args():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=512)
-    ap.add_argument("--quality", choices=("DRAFT", "FINAL"), default="FINAL")
+    ap.add_argument("--quality", choices=("PREVIEW", "DRAFT", "FINAL"), default="FINAL")
     ap.add_argument("--engines", default="CYCLES,EEVEE")
     ap.add_argument("--sample", default="CT_HEAD")
     ap.add_argument("--repeat", type=int, default=3, help="timed renders per case (the median is shown)")
@@ -63,14 +64,17 @@ class Bench:
         self.out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
 
     def setup(self, engine, look, material, apply=True):
+        from npr_anatomy_addon import compositor, scan_object
         from npr_anatomy_addon import render as render_mod
-        from npr_anatomy_addon import scan_object
 
         self.obj.data.materials[0] = material
         if apply:
             scan_object.apply_look(self.obj, look)
-        # the same render settings for both (e.g. EEVEE's 1-2 px froxels when the look hatches)
+        # the same render settings for both (e.g. EEVEE's 1-2 px froxels when the look hatches), and
+        # no denoising: its fixed cost per image would dilute the shading's ratio
         render_mod.configure_render(self.sc, self.obj, self.args.quality, engine, look)
+        render_mod.set_denoising(self.sc, "")
+        compositor.setup_post(self.sc, None)
 
     def once(self):
         from npr_anatomy_addon import render as render_mod
