@@ -84,7 +84,7 @@ def setup_post(scene: bpy.types.Scene, look: Any, background: Any = "TRANSPARENT
         vl[AUX_FLAG] = 1
         vl[aux_nodes.LAYER_MODE] = mode
         vl.use = True
-        # masks and depth need few samples: a quarter of the beauty's, 1 to 4 (DRAFT 1, FINAL 4;
+        # masks and depth need few samples: a quarter of the beauty's, 1 to 4 (PREVIEW and DRAFT 1, FINAL 3;
         # Cycles only: EEVEE renders every view layer with the scene's samples)
         vl.samples = min(4, max(1, scene.cycles.samples // 4))
         vl.cycles.use_denoising = False     # masks and data images: a denoiser's smoothing is not theirs
