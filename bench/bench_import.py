@@ -142,6 +142,7 @@ def run(mode, path, orientation=""):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--one", nargs=2, metavar=("MODE", "PATH"), help=argparse.SUPPRESS)
+    ap.add_argument("--make", nargs=3, metavar=("PATH", "N", "NZ"), help=argparse.SUPPRESS)
     ap.add_argument("--orientation", default="", help=argparse.SUPPRESS)
     ap.add_argument("--skip-512", action="store_true", help="only ct_head (quick)")
     ap.add_argument("--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within "
@@ -151,18 +152,26 @@ def main():
     if args.one:
         print("BENCH " + json.dumps(_one(args.one[0], args.one[1], args.orientation)))
         return
+    if args.make:
+        make_synthetic(args.make[0], int(args.make[1]), int(args.make[2]))
+        return
+
+    def make(path, n=512, nz=0):
+        # in a process of its own: Linux carries a process's peak RSS (ru_maxrss) over fork and exec,
+        # so a large scan made here would show as every later measurement's peak
+        subprocess.run([sys.executable, __file__, "--make", path, str(n), str(nz)], check=True)
 
     cases = [("ct_head 256x256x113", CT_HEAD, "LPI", args.repeat)]
     tmp = tempfile.mkdtemp(prefix="npr-bench-")
     if not args.skip_512:
         synth = os.path.join(tmp, "synthetic512.mha")
         t = time.perf_counter()
-        make_synthetic(synth)
+        make(synth)
         print(f"(made synthetic 512^3 int16 scan in {time.perf_counter() - t:.1f} s)")
         cases.append(("synthetic 512^3 int16", synth, "", 1))
     if args.big:
         big = os.path.join(tmp, "synthetic512x1000.mha")
-        make_synthetic(big, 512, 1000)
+        make(big, 512, 1000)
         cases.append(("synthetic 512x512x1000", big, "", 1))
     print("peak: the import's process and its grid writer together, B/vox: above the process's memory before "
           "the import; pause: the longest the import held Python's GIL (the UI would freeze)")
