@@ -30,7 +30,7 @@ HEAD = os.path.join(SAMPLES, "ct_head", "CThead.mha")
 def shared(*parts):
     path = os.path.join(SHARED_DATA, *parts)
     if not os.path.exists(path):
-        pytest.skip(f"shared scan not available: {path}")
+        pytest.skip(f"shared scan not available: {path}", allow_module_level=True)   # also at import
     return path
 
 
