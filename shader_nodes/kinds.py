@@ -152,6 +152,9 @@ class Choice(Kind):
     label: str | None = None
     doc: str = ""
     docs: dict | None = None        # option -> tooltip
+    # option -> the number a .blend stores for it, where options were added in front of older ones
+    # (the default numbering is the option's index: a saved file would read a later option)
+    numbers: dict | None = None
 
     def check(self, name: str, value: Any) -> Any:
         if value not in self.options:
@@ -163,7 +166,7 @@ class Choice(Kind):
 
         docs = self.docs or {}
         items = [(c, choice_label(c), docs.get(c, f"{self.label or schema.label_of(name)}: {choice_label(c)}"))
-                 for c in self.options]
+                 + ((self.numbers[c],) if self.numbers else ()) for c in self.options]
         return {name: EnumProperty(items=items, default=default, **self.prop_args(name, update))}
 
 

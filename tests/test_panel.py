@@ -394,3 +394,11 @@ def test_unregister_leaves_nothing(fresh):
     assert props.previews() is None
     assert {k: len(getattr(bpy.app.handlers, k)) for k in handlers_before} == handlers_before
     assert not [n for n in dir(bpy.types) if n.startswith("NPR_ANATOMY")]
+
+
+def test_render_quality_keeps_the_numbers_older_blend_files_saved(scan):
+    """PREVIEW came in front of DRAFT and FINAL: a .blend saved before it stores DRAFT as 0 and
+    FINAL as 1, and must open with the same qualities."""
+    items = scan.npr_anatomy.look.render.bl_rna.properties["quality"].enum_items
+    assert [i.identifier for i in items] == ["PREVIEW", "DRAFT", "FINAL"]
+    assert (items["DRAFT"].value, items["FINAL"].value, items["PREVIEW"].value) == (0, 1, 2)
