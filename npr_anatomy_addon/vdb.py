@@ -54,21 +54,34 @@ def vdb_transform_rows(index_to_object: np.ndarray) -> list[list[float]]:
             list(m[:3, 3]) + [1.0]]
 
 
+def new_grid(name: str, vector: bool, ints: bool, transform: Any, flip: bool, half: bool = False) -> Any:
+    """An empty grid named ``name``: Vec3SGrid (``vector``), Int32Grid (``ints``) or FloatGrid."""
+    vdb = openvdb_module()
+    g = (vdb.Vec3SGrid if vector else vdb.Int32Grid if ints else vdb.FloatGrid)()
+    g.name = name
+    g.transform = transform
+    g.saveFloatAsHalf = half
+    if flip:
+        g["npr_flip"] = True   # how to read it back (read_array)
+    return g
+
+
+def copy_slab(grid: Any, slab: np.ndarray, z0: int, flip: bool, offset: int = 0) -> None:
+    """Copy rows ``z0 ..`` of a [z, y, x] or [z, y, x, 3] array (``slab``, any numeric type) into
+    ``grid``; element (0, 0, 0) of the whole array goes to index ``offset`` (all axes)."""
+    ints = slab.dtype.kind in "iu"
+    tol = (0.0, 0.0, 0.0) if slab.ndim == 4 else 0 if ints else 0.0
+    z1 = z0 + slab.shape[0]
+    # flipped, rows z0..z1-1 go to i = -(z1-1) .. -z0, in that order
+    data = np.ascontiguousarray(slab[::-1] if flip else slab, dtype=np.int32 if ints else np.float32)
+    grid.copyFromArray(data, ijk=(-(z1 - 1 + offset) if flip else z0 + offset, offset, offset), tolerance=tol)
+
+
 def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0, offset: int = 0):
     """Copy ``array`` into ``grid`` in z slabs; element (0, 0, 0) goes to index ``offset`` (all axes)."""
     n = array.shape[0]
-    ints = array.dtype.kind in "iu"
-    tol = (0.0, 0.0, 0.0) if array.ndim == 4 else 0 if ints else 0.0
-    dtype = np.int32 if ints else np.float32
     for z0 in range(0, n, _SLAB):
-        z1 = min(n, z0 + _SLAB)
-        if flip:   # slab z0..z1-1 goes to i = -(z1-1) .. -z0, in that order
-            slab = np.ascontiguousarray(array[z0:z1][::-1], dtype=dtype)
-            start = -(z1 - 1 + offset)
-        else:
-            slab = np.ascontiguousarray(array[z0:z1], dtype=dtype)
-            start = z0 + offset
-        grid.copyFromArray(slab, ijk=(start, offset, offset), tolerance=tol)
+        copy_slab(grid, array[z0:z0 + _SLAB], z0, flip, offset)
         if progress is not None:
             progress.update(done + share * min(1.0, (z0 + _SLAB) / n))
             progress.check()
@@ -78,14 +91,7 @@ def array_grid(name: str, array: np.ndarray, transform: Any, flip: bool, half: b
                progress=None, done: float = 0.0, share: float = 1.0, offset: int = 0) -> Any:
     """A grid named ``name`` holding ``array`` ([z, y, x] or [z, y, x, 3]; ints make an Int32Grid), its
     first element at index ``offset`` on every axis (a negative offset: an array padded beyond the scan)."""
-    vdb = openvdb_module()
-    cls = vdb.Vec3SGrid if array.ndim == 4 else vdb.Int32Grid if array.dtype.kind in "iu" else vdb.FloatGrid
-    g = cls()
-    g.name = name
-    g.transform = transform
-    g.saveFloatAsHalf = half
-    if flip:
-        g["npr_flip"] = True   # how to read it back (read_array)
+    g = new_grid(name, array.ndim == 4, array.dtype.kind in "iu", transform, flip, half)
     _fill(g, array, flip, progress, done, share, offset)
     return g
 

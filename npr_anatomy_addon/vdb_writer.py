@@ -5,8 +5,8 @@
 hold as much memory again as the arrays: run here, a separate Python, the importing process keeps
 Blender's UI responsive and frees its arrays first. Started by :func:`npr_anatomy_addon.vdb.write_vdb`
 as ``python -I vdb_writer.py FOLDER...`` (where numpy and the ``openvdb`` module are), fed on stdin; a plain
-script (no package imports), so it runs under Blender's own Python as well as a venv's. It loads its
-modules at once, before the job comes.
+script (no package imports: it loads ``vdb.py`` beside it as a module of its own, for the grids' layout), so
+it runs under Blender's own Python as well as a venv's. It loads its modules at once, before the job comes.
 
 Stdin: 8 bytes (little-endian length), the job as JSON -- ``{"out", "transform" (row-vector 4x4),
 "metadata" {str: str}, "slab", "grids": [{"name", "dtype", "shape", "half", "flip", "offset"}]}`` --
@@ -30,38 +30,40 @@ def _read(stream, n):
     return buf
 
 
+def _vdb_module():
+    """``vdb.py`` of this folder, loaded without its package (which would import bpy)."""
+    import importlib.util
+    import os
+
+    spec = importlib.util.spec_from_file_location("npr_anatomy_vdb", os.path.join(os.path.dirname(__file__), "vdb.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def main(stream, paths):
     for p in reversed(paths):
         sys.path.insert(0, p)
     import numpy as np
-    import openvdb as vdb
 
+    vdb = _vdb_module()
+    ovdb = vdb.openvdb_module()
     head = _read(stream, 8)
     job = json.loads(bytes(_read(stream, int.from_bytes(head, "little"))))
-    xform = vdb.createLinearTransform(job["transform"])
+    xform = ovdb.createLinearTransform(job["transform"])
     grids = []
-    specs = job["grids"]
-    for spec in specs:
+    for spec in job["grids"]:
         shape, dtype = tuple(spec["shape"]), np.dtype(spec["dtype"])
-        vec = len(shape) == 4
-        ints = dtype.kind in "iu"
-        g = (vdb.Vec3SGrid if vec else vdb.Int32Grid if ints else vdb.FloatGrid)()
-        g.name = spec["name"]
-        g.transform = xform
-        g.saveFloatAsHalf = bool(spec["half"])
-        if spec["flip"]:
-            g["npr_flip"] = True
-        tol = (0.0, 0.0, 0.0) if vec else 0 if ints else 0.0
+        g = vdb.new_grid(spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]),
+                         bool(spec["half"]))
         offset, n, slab = int(spec["offset"]), shape[0], int(job["slab"])
         per_slice = int(np.prod(shape[1:])) * dtype.itemsize
         for z0 in range(0, n, slab):   # a slab at a time: only the grids are whole in memory
             z1 = min(n, z0 + slab)
             buf = np.frombuffer(_read(stream, (z1 - z0) * per_slice), dtype=dtype).reshape((z1 - z0,) + shape[1:])
-            arr = np.ascontiguousarray(buf[::-1] if spec["flip"] else buf, dtype=np.int32 if ints else np.float32)
-            start = -(z1 - 1 + offset) if spec["flip"] else z0 + offset
-            g.copyFromArray(arr, ijk=(start, offset, offset), tolerance=tol)
+            vdb.copy_slab(g, buf, z0, bool(spec["flip"]), offset)
         grids.append(g)
-    vdb.write(job["out"], grids=grids, metadata=job["metadata"])
+    ovdb.write(job["out"], grids=grids, metadata=job["metadata"])
     return 0
 
 
