@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import bpy
 from mathutils import Matrix, Vector
@@ -78,6 +79,11 @@ def frame_camera(scene: bpy.types.Scene, obj: bpy.types.Object, view: str = "ANT
     cam.clip_end = distance + radius * 1.5
     scene.camera = camera
     return camera
+
+
+def frame_view(scene: bpy.types.Scene, obj: bpy.types.Object, cam: Any) -> bpy.types.Object:
+    """:func:`frame_camera` for an illustration's camera settings (``illustration.Camera``)."""
+    return frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
 
 
 def _look_rotation(forward: Vector, up: Vector) -> Matrix:

@@ -322,7 +322,7 @@ def error(obj: bpy.types.Object) -> str:
 
 def frame(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Object:
     cam = schema.to_settings(getattr(obj, ROOT).camera, Camera)
-    return camera_mod.frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
+    return camera_mod.frame_view(scene, obj, cam)
 
 
 def _animated(obj) -> bool:

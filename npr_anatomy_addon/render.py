@@ -60,9 +60,9 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
 
     EEVEE evaluates volumes per froxel (``volumetric_tile_size`` pixels): styles that need
     pixel-exact evaluation (screen-space hatching) get tiles of 1 px (final) or 2 px (draft).
-    Cycles denoises the colour where the quality says so, and the compositor the alpha (the film is
-    transparent here; a coloured background set afterwards, ``set_background``, needs no alpha and
-    ``setup_post`` then removes that tree again). The user's Cycles device is left as it is.
+    Cycles denoises the colour where the quality (and ``look.render.denoise``) says so, and the
+    compositor the alpha: a transparent film's tree is set up here, and ``setup_illustration`` sets
+    it up again with the illustration's background. The user's Cycles device is left as it is.
     """
     q = QUALITY[quality]
     scene.render.engine = "CYCLES" if engine == "CYCLES" else "BLENDER_EEVEE"
@@ -252,8 +252,7 @@ def setup_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Illus
     configure_render(scene, obj, look.render.quality, look.render.engine, look)
     set_background(scene, ill.output.background)
     compositor.setup_post(scene, look, ill.output.background)
-    cam = ill.camera
-    camera_mod.frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
+    camera_mod.frame_view(scene, obj, ill.camera)
     r = scene.render
     r.ppm_factor, r.ppm_base = ill.output.dpi / 0.0254, 1.0
     return scene
@@ -269,8 +268,7 @@ def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any,
     camera (a turntable's next frame, a batch's next view): only the camera moves, so nothing is
     rebuilt and Cycles' persistent data keeps the grids and shaders."""
     if reuse:
-        cam = ill.camera
-        camera_mod.frame_camera(scene, obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
+        camera_mod.frame_view(scene, obj, ill.camera)
     else:
         apply_look(obj, ill.look, validated=True)
         setup_illustration(scene, obj, ill)
