@@ -131,13 +131,7 @@ def to_dict(ill: Illustration, base_dir: str | None = None, full: bool = False) 
             out["scan"]["labels"] = _relative(ill.labels, base_dir)
         tables["import"] = (ill.import_settings, ImportSettings)
     for key, (value, cls) in tables.items():
-        data = value.to_dict()
-        if full:
-            if cls is Look:
-                names = {lv["name"] for lv in data["levels"]}
-                data["levels"] += [{"name": lv.name, "enabled": False} for lv in Look().levels if lv.name not in names]
-        else:
-            data = schema.difference(data, cls().to_dict(), cls)
+        data = value.full_dict() if full else schema.difference(value.to_dict(), cls().to_dict(), cls)
         if data or (full and key != "import"):
             if key == "import":
                 out["scan"]["import"] = data

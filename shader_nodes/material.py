@@ -41,7 +41,7 @@ from .images import load_image
 from .lighting import apply_lighting, build_light, light_object
 from .styles import COMMON_INPUTS, PARTS, contours, filtered
 
-GROUP_PARTS = tuple(p for p in PARTS if p.opacity is None)   # opacity parts act outside the group
+GROUP_PARTS = tuple(p for p in PARTS if p.build is not None)   # pure opacity parts act outside the group
 
 CUT_KEY = "npr_cutaway"   # the cutaway's structure the tree was built for
 
@@ -426,7 +426,7 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     if everything or "cutaway" in parts:
         cutaway.apply_cutaway(h.tree, look.cutaway, float(meta["voxel_size"]))
     if everything:
-        mat[names.LOOK_KEY] = json.dumps(look.to_dict())
+        mat[names.LOOK_KEY] = json.dumps(look.full_dict())   # read back by Look.from_dict (props.ensure)
     if rebuilt:
         h.tree.update_tag()   # a swapped group is not seen by the depsgraph otherwise
     return mat

@@ -339,12 +339,24 @@ class Settings:
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 
+    def full_dict(self) -> dict:
+        """Every setting, in the form ``from_dict`` reads back as this same value: ``to_dict`` plus, for
+        a list merged by key (levels), ``enabled = false`` for each default item it does not have (a
+        bare list would merge onto the defaults and keep them)."""
+        data = self.to_dict()
+        for name, kind in kinds(type(self)):
+            if isinstance(kind, Items) and kind.key:
+                keys = {item[kind.key] for item in data[name]}
+                data[name] += [{kind.key: d[kind.key], "enabled": False}
+                               for d in type(self)().to_dict()[name] if d[kind.key] not in keys]
+        return data
+
     @classmethod
     def from_dict(cls, data: Any, where: str = "") -> Any:
         return from_dict(cls, data, where)
 
     def copy(self) -> Any:
-        return from_dict(type(self), self.to_dict())
+        return from_dict(type(self), self.full_dict())
 
 
 # --------------------------------------------------------------------------------------------

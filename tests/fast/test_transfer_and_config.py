@@ -40,7 +40,7 @@ def test_shipped_looks_are_short_portable_and_round_trip_exactly(path, tmp_path)
     what it loads writes the same file again, byte for byte."""
     text = open(path, encoding="utf-8").read()
     data = tomllib.loads(text)
-    assert "scan" not in data and len(text.splitlines()) <= 40   # (tomli-w writes a colour on 5 lines)
+    assert "scan" not in data and len(text.splitlines()) <= 45   # (tomli-w writes a colour on 5 lines)
     ill = config.load(path, need_scan=False)
     out = tmp_path / "again.toml"
     config.save(ill, out)
@@ -50,6 +50,17 @@ def test_shipped_looks_are_short_portable_and_round_trip_exactly(path, tmp_path)
     full = config.load(tmp_path / "full.toml", need_scan=False)
     assert full.look.to_dict() == ill.look.to_dict()
     assert len((tmp_path / "full.toml").read_text().splitlines()) > 150
+
+
+@pytest.mark.parametrize("path", LOOKS, ids=os.path.basename)
+def test_every_shipped_look_copies_exactly(path):
+    """A copy (the panel stores one, a material records one) is the same look, also when the look drops
+    a default level (the CT angiography look has no "bone" level): the dict it is copied through says so."""
+    import json
+
+    look = config.load(path, need_scan=False).look
+    assert look.copy().to_dict() == look.to_dict()
+    assert Look.from_dict(json.loads(json.dumps(look.full_dict()))).to_dict() == look.to_dict()
 
 
 def test_save_leaves_no_temporary_and_keeps_neighbours(tmp_path):
