@@ -4,8 +4,9 @@
 A level's style stack starts from the transfer function's colour, or its own (``own_colour``:
 ``colour``). A level's opacity is the transfer function's, or its own (``own_colour``: ``opacity``), times
 its ``opacity_scale`` (a Value node where it is not 1), times the factors of its opacity parts (boundary
-and silhouette enhancement, ``styles.enhance``). The levels' opacities are mixed in the same priority
-chain as their closures (level 0 over the rest), so a sample of level i takes level i's opacity. A look
+and silhouette enhancement, ``styles.enhance``; the contours' ink, ``styles.contours``). The levels'
+opacities are mixed in the same priority chain as their closures (level 0 over the rest), so a sample
+of level i takes level i's opacity. A look
 whose levels all use the transfer function's opacity unchanged has no chain at all (the transfer
 function's alpha is the opacity, as before).
 
@@ -50,7 +51,13 @@ def value_name(i: int, socket: str) -> str:
 
 
 def _parts(level: Any) -> list:
-    return [p for p in OPACITY_PARTS if p.active(getattr(level, p.attr))]
+    return [p for p in OPACITY_PARTS if p.acts_on_opacity(getattr(level, p.attr))]
+
+
+def _numbers(part: Any, settings: Any) -> dict:
+    """The part's socket values its opacity nodes read (numbers; a colour is the colour part's)."""
+    return {name: float(v) for name, v in part.socket_values(settings).items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool)}
 
 
 def key(look: Any) -> str:
@@ -63,8 +70,9 @@ def key(look: Any) -> str:
 def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: dict) -> tuple:
     """(base, own): the sample's opacity before the opacity parts, the levels' own opacities mixed by
     their weights (``tf_alpha`` itself when no level has its own), and each level's opacity after its
-    opacity parts (None when no level has any). The parts only lower the opacity (their factors are at
-    most 1): where ``base`` is clear the material skips everything else. With parts, each level's
+    opacity parts (None when no level has any). The parts scale the opacity (enhancement lowers it,
+    the contours' ink raises it on the lines): where ``base`` is clear the material skips everything
+    else, so nothing clear is inked. With parts, each level's
     closure carries its own opacity (``material``), so a level's parts (and the normals and gradient
     they read) are evaluated only for that level's samples."""
     if any(_parts(lv) for lv in look.levels):
@@ -79,7 +87,7 @@ def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: d
         bases.append(alpha)
         for part in _parts(lv):
             settings = getattr(lv, part.attr)
-            values = {name: b.value(float(v), value_name(i, name)) for name, v in part.socket_values(settings).items()}
+            values = {name: b.value(v, value_name(i, name)) for name, v in _numbers(part, settings).items()}
             alpha = b.math("MULTIPLY", alpha, part.opacity(b, values, quantities, settings))
         own.append(alpha)
     return _chain(b, bases, weights, tf_alpha), (None if own == bases else own)
@@ -108,7 +116,7 @@ def apply_level(tree: Any, i: int, level: Any) -> None:
     if node is not None:
         set_socket(node.outputs[0], float(level.opacity_scale))
     for part in _parts(level):
-        for name, v in part.socket_values(getattr(level, part.attr)).items():
+        for name, v in _numbers(part, getattr(level, part.attr)).items():
             node = nodes.get(value_name(i, name))
             if node is not None:
                 set_socket(node.outputs[0], float(v))

@@ -145,6 +145,40 @@ def test_contours_darken_the_silhouette(phantom, tmp_path):
     assert np.abs(lum(on)[core] - lum(off)[core]).max() < 0.02, "the interior is untouched"
 
 
+def test_ink_makes_the_lines_of_a_translucent_level_an_opaque_stroke(phantom, tmp_path):
+    """On a translucent level (opacity 0.02) a contour is as faint as the tissue; with ink 1 its rim is
+    at least twice as opaque and clearly darker over white, the sphere's middle as it was; the ink is a
+    node value (no rebuild from 1 to 0.5) and ink 0 leaves the material without it."""
+    st = Stage(phantom, tmp_path)
+    st.scene.render.film_transparent = True
+    bpy.context.view_layer.update()   # the camera's matrix, for the masks
+    rim, _ = st.mask(SOFT_CENTRE, 0.9, 1.0)
+    middle, _ = st.mask(SOFT_CENTRE, 0.0, 0.5)
+
+    def look(ink):
+        lk = _glass()
+        lk.render.denoise = False   # the middle is compared pixel for pixel
+        ct = lk.levels[0].contours
+        ct.enabled, ct.threshold, ct.strength, ct.color, ct.gradient_gate, ct.ink = True, 0.4, 1.0, (0, 0, 0), 0.05, ink
+        return lk.validate()
+
+    def over_white(px):
+        a = px[..., 3].astype(float) / 255
+        return lum(px) * a + (1 - a)
+
+    faint, inked = st.render(look(0.0)), st.render(look(1.0))
+    a_faint, a_inked = (px[..., 3][rim].astype(float).mean() / 255 for px in (faint, inked))
+    assert a_inked > 2 * a_faint, (a_faint, a_inked)
+    assert over_white(inked)[rim].mean() < over_white(faint)[rim].mean() - 0.15
+    assert np.abs(faint[middle].astype(int) - inked[middle].astype(int)).max() <= 3, "the middle is untouched"
+    tree = st.obj.data.materials[0].node_tree
+    count = len(tree.nodes)
+    scan_object.apply_look(st.obj, look(0.5))
+    assert len(tree.nodes) == count and tree.nodes["NPR Level 0 Contour Ink"].outputs[0].default_value == 0.5
+    scan_object.apply_look(st.obj, look(0.0))
+    assert "NPR Level 0 Contour Ink" not in tree.nodes
+
+
 def test_hatching_strokes_at_set_spacing_only_in_shadow(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
     sun = st.add_sun((-1.0, -0.3, 0.0))          # light from the patient's right (image left)

@@ -7,7 +7,8 @@ the shared per-sample quantities into a colour, and what the panel draws for it.
 
 A **level part** (contours, saturation variation, depth cueing) is the same, applied around the
 style in every level's group: ``build`` takes the colour so far and returns the new one. An opacity
-part (boundary and silhouette enhancement) scales the level's opacity instead, outside the group.
+part (boundary and silhouette enhancement; the contours' ink) scales the level's opacity, outside the
+group.
 """
 
 from __future__ import annotations
@@ -108,10 +109,15 @@ class LevelPart:
     values: Callable | None = None       # settings -> socket values (default: derived from the fields)
     draw: Callable | None = None         # (layout, pg) -> None
     prefix: str = ""
-    # A part that scales the level's opacity instead (``level_opacity``; no ``build``, no nodes or
-    # inputs in the level's group; ``active`` and ``structure`` then speak of its opacity nodes):
-    # (TreeBuilder, {socket: value node}, shared quantities, settings) -> factor socket
+    # A part that scales the level's opacity (``level_opacity``, outside the group): (TreeBuilder,
+    # {socket: value node}, shared quantities, settings) -> factor socket. One without ``build`` has no
+    # nodes or inputs in the level's group; one with both (contours: colour and ink) says with
+    # ``opacity_active`` when its opacity nodes are there (default: ``active``).
     opacity: Callable | None = None
+    opacity_active: Callable | None = None
+
+    def acts_on_opacity(self, settings: Any) -> bool:
+        return self.opacity is not None and (self.opacity_active or self.active)(settings)
 
     def sockets(self) -> list:
         return derived_sockets(self.params, self.prefix)

@@ -7,6 +7,11 @@ curves gently (a skull's vault) and thin where it curves tightly. ``PIXELS`` (Ki
 t = sqrt(T k (2 - T k)), k the surface's curvature along the view direction (``curvature``, from the
 derived curvature grids), T the width of ``width`` pixels at the sample's depth: on a sphere of radius
 r the line then covers r - T < rho <= r whatever r is, a line of T.
+
+The lines are drawn in the tissue's own opacity: on a translucent level a line is as faint as the
+tissue, and what lies behind it shows through. ``ink`` makes them a stroke that hides it: the level's
+opacity times 1 + INK x ink x the line's weight on the line (an opacity part, outside the group), so
+on a level of opacity 0.05 an ink of 1 makes the line about as opaque as solid tissue.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from .base import LevelPart, derived_values
 WIDTH_MODES = ("ANGLE", "PIXELS")
 PIXEL_SIZE = "NPR Pixel Size"     # (per unit of view depth, constant) of one pixel: drivers on the camera
 LINE = "NPR Contour Line"         # in a level's group: the contour's weight (the group's "Line" output)
+INK = 20.0                        # the opacity factor on a line of weight 1 at ink 1, minus 1
 
 
 @dataclass
@@ -40,6 +46,8 @@ class Contours(Settings):
     gradient_gate: float = num(0.12, 0.0, 1.0,
                                "Draw contours only where the gradient magnitude exceeds this (0: everywhere)",
                                socket="Contour Gate")
+    ink: float = num(0.0, 0.0, 1.0, "How much the lines hide what lies behind them: 0 = drawn in the tissue's "
+                     "own opacity (faint on translucent tissue), 1 = an opaque stroke", socket="Contour Ink")
 
 
 def _values(c: Contours) -> dict:
@@ -52,21 +60,37 @@ def _gated(c: Contours) -> bool:
     return c.enabled and c.gradient_gate > 0
 
 
-def _build(b, gi, col, c: Contours):
+def line_weight(b, get, c: Contours, name: str | None = None):
+    """The line's weight at a sample (0..strength): ``get(socket name)`` gives the per-sample quantities
+    (NdotV, Gradient, View Curvature, Pixel Size) and the part's values (Contour Threshold, ...), from a
+    level group's inputs (the colour) or the material's value nodes (the ink)."""
     # contours: |n.v| <= t, gated by the gradient magnitude (no lines in noisy soft tissue)
-    ndv = gi.outputs["NdotV"]
+    ndv = get("NdotV")
     if c.width_mode == "PIXELS":   # |n.v| < t = sqrt(x (2 - x)), x = T k clamped to 0..1: (n.v)^2 < x (2 - x)
-        x = b.math("MULTIPLY", b.math("MULTIPLY", gi.outputs["Contour Width"], gi.outputs["Pixel Size"]),
-                   gi.outputs["View Curvature"], clamp=True)
+        x = b.math("MULTIPLY", b.math("MULTIPLY", get("Contour Width"), get("Pixel Size")), get("View Curvature"),
+                   clamp=True)
         edge = b.math("LESS_THAN", b.math("MULTIPLY", ndv, ndv), b.math("MULTIPLY", x, b.math("SUBTRACT", 2.0, x)))
     else:
-        edge = b.math("LESS_THAN", b.math("ABSOLUTE", ndv), gi.outputs["Contour Threshold"])
+        edge = b.math("LESS_THAN", b.math("ABSOLUTE", ndv), get("Contour Threshold"))
     if _gated(c):   # with gate 0 the gradient is not even computed
-        gate = b.smoothstep(gi.outputs["Gradient"], gi.outputs["Contour Gate"],
-                            b.math("ADD", gi.outputs["Contour Gate"], 0.1))
+        gate = b.smoothstep(get("Gradient"), get("Contour Gate"), b.math("ADD", get("Contour Gate"), 0.1))
         edge = b.math("MULTIPLY", edge, gate)
-    w = b.math("MULTIPLY", edge, gi.outputs["Contour Strength"], name=LINE)
+    return b.math("MULTIPLY", edge, get("Contour Strength"), name=name)
+
+
+def _build(b, gi, col, c: Contours):
+    w = line_weight(b, lambda s: gi.outputs[s], c, name=LINE)
     return b.mix(w, col, gi.outputs["Contour Color"])
+
+
+def _inked(c: Contours) -> bool:
+    return c.enabled and c.ink > 0
+
+
+def _ink(b, values: dict, q: dict, c: Contours):
+    """The level's opacity factor on its lines: 1 + INK x ink x the line's weight."""
+    w = line_weight(b, lambda s: values[s] if s in values else q[s], c)
+    return b.math("MULTIPLY_ADD", w, b.math("MULTIPLY", values["Contour Ink"], INK), 1.0)
 
 
 def _draw(layout, pg):
@@ -102,4 +126,4 @@ def pixel_size(b: Any, view_z: Any, v_raw: Any) -> Any:
 
 PART = LevelPart(attr="contours", params=Contours, build=_build, active=lambda c: c.enabled,
                  structure=lambda c: f"contours={int(c.enabled)}|gate={int(_gated(c))}|{c.width_mode}", box="Edges",
-                 values=_values, draw=_draw, prefix="Contour")
+                 values=_values, draw=_draw, prefix="Contour", opacity=_ink, opacity_active=_inked)

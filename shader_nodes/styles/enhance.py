@@ -46,20 +46,21 @@ def _values(e: Enhancement) -> dict:
 
 
 def _factor(b, term, power, blend):
-    """(1 - blend) + blend x term^power."""
-    return b.math("ADD", b.math("SUBTRACT", 1.0, blend), b.math("MULTIPLY", blend, b.math("POWER", term, power)))
+    """(1 - blend) + blend x term^power, as 1 + blend x (term^power - 1) (three nodes: each is evaluated
+    for every sample of the level)."""
+    return b.math("MULTIPLY_ADD", blend, b.math("SUBTRACT", b.math("POWER", term, power), 1.0), 1.0)
 
 
 def opacity(b, values: dict, q: dict, e: Enhancement):
     """The level's opacity factor (a socket) from the shared quantities ``q`` and the part's value nodes."""
     factor = None
     if e.boundary:
-        g = b.math("MINIMUM", b.math("MAXIMUM", q["Gradient"], 0.0), 1.0)
+        g = b.math("ADD", q["Gradient"], 0.0, clamp=True)   # clamped to 0..1
         factor = _factor(b, g, values["Enhance Boundary Power"], values["Enhance Boundary Blend"])
     if e.silhouette:
         # 1 - |n.v| on a surface; 0 where there is none (inside homogeneous tissue the normals are the
         # directions of noise, not a silhouette: the glass stays clear inside)
-        rim = b.math("MAXIMUM", b.math("SUBTRACT", q["Surface"], b.math("ABSOLUTE", q["NdotV"])), 0.0)
+        rim = b.math("SUBTRACT", q["Surface"], b.math("ABSOLUTE", q["NdotV"]), clamp=True)
         s = _factor(b, rim, values["Enhance Silhouette Power"], values["Enhance Silhouette Blend"])
         factor = s if factor is None else b.math("MULTIPLY", factor, s)
     return factor
