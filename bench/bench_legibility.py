@@ -72,6 +72,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sample", default="CT_HEAD")
     ap.add_argument("--modalities", action="store_true", help="the looks per kind of scan, on their scans")
     ap.add_argument("--shared-data", default=os.path.join(os.path.dirname(ROOT), "shared", "data"))
+    ap.add_argument("--only", default="", help="with --modalities: the captions that start with one of these "
+                    "(comma-separated), e.g. 'MRI T1,CT abdomen'")
     args = ap.parse_args(argv)
     if args.modalities:
         return modalities(args)
@@ -130,7 +132,10 @@ def modalities(args) -> int:
     from npr_anatomy_addon.illustration import Illustration
 
     print(f"looks per kind of scan at {args.size}x{args.size}, {args.quality}")
+    only = tuple(w for w in args.only.split(",") if w)
     for caption, scan, settings, look, camera in gallery.modality_items(args.shared_data):
+        if only and not caption.startswith(only):
+            continue
         bpy.ops.wm.read_factory_settings(use_empty=True)
         sc = bpy.context.scene
         obj = scan_object.create_scan_object(pipeline.prepare_volume(scan, settings), sc.collection, look=look)

@@ -8,7 +8,8 @@ function on the bone, and with the plain transfer-function DVR material
 (shader_nodes.dvr), same scene and render settings (the quality's samples and steps, without
 denoising, whose fixed cost per image would dilute the ratio), in one process; each case is rendered
 once untimed (shader compilation), then ``--repeat`` times.
-Prints seconds and the ratio style / plain DVR per engine. Target: every style <= 1.3x.
+Prints seconds and the ratio style / plain DVR per engine, of the wall time and of the process's CPU
+time (all render threads; steadier on a shared machine). Target: every style <= 1.3x.
 EEVEE here runs on the CPU through Mesa (llvmpipe): its times are not GPU times.
 """
 
@@ -77,15 +78,17 @@ class Bench:
         compositor.setup_post(self.sc, None)
 
     def once(self):
+        """(wall, CPU) seconds of one render: the process's CPU time (every render thread's) is the
+        work done, which a busy shared machine does not inflate as it does the wall time."""
         from npr_anatomy_addon import render as render_mod
 
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         render_mod.render_to_file(self.sc, self.out)
-        return time.perf_counter() - t
+        return time.perf_counter() - t, time.process_time() - c
 
     def compare(self, engine, look):
-        """Median times of plain DVR and of ``look``, rendered alternately (the machine's drift
-        hits both alike); each is rendered once untimed first (shader compilation)."""
+        """Median (wall, CPU) times of plain DVR and of ``look``, rendered alternately (the machine's
+        drift hits both alike); each is rendered once untimed first (shader compilation)."""
         dvr_t, npr_t = [], []
         for i in range(self.args.repeat + 1):
             self.setup(engine, look, self.dvr_mat, apply=False)
@@ -96,7 +99,11 @@ class Bench:
             t = self.once()
             if i:
                 npr_t.append(t)
-        return sorted(dvr_t)[len(dvr_t) // 2], sorted(npr_t)[len(npr_t) // 2]
+
+        def median(ts, k):
+            return sorted(t[k] for t in ts)[len(ts) // 2]
+
+        return tuple((median(dvr_t, k), median(npr_t, k)) for k in (0, 1))
 
 
 def _part_looks() -> list:
@@ -119,20 +126,26 @@ def _part_looks() -> list:
 
 def main():
     args = _args()
-    from npr_anatomy_addon.look import SHADING_STYLES, Look
+    from npr_anatomy_addon.look import SHADING_STYLES
 
     bench = Bench(args)
     print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}, median of {args.repeat}")
-    print(f"{'engine':7} {'style':10} {'DVR s':>7} {'style s':>8} {'ratio':>6}")
+    print(f"{'engine':7} {'style':10} {'DVR s':>7} {'style s':>8} {'ratio':>6}   {'DVR cpu':>8} {'style cpu':>9} "
+          f"{'ratio':>6}")
+    cases = [(style, _styled(style)) for style in (args.styles.split(",") if args.styles else SHADING_STYLES)]
     for engine in args.engines.split(","):
-        for style in (args.styles.split(",") if args.styles else SHADING_STYLES):
-            look = Look()
-            look.levels[0].shading = style
-            base, t = bench.compare(engine, look.validate())
-            print(f"{engine:7} {style:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x", flush=True)
-        for name, look in ([] if args.no_parts else _part_looks()):
-            base, t = bench.compare(engine, look)
-            print(f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x", flush=True)
+        for name, look in cases + ([] if args.no_parts else _part_looks()):
+            (base, t), (base_cpu, t_cpu) = bench.compare(engine, look)
+            print(f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x   {base_cpu:8.2f} {t_cpu:9.2f} "
+                  f"{t_cpu / base_cpu:5.2f}x", flush=True)
+
+
+def _styled(style):
+    from npr_anatomy_addon.look import Look
+
+    look = Look()
+    look.levels[0].shading = style
+    return look.validate()
 
 
 if __name__ == "__main__":

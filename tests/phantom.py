@@ -40,3 +40,20 @@ def write_two_spheres(path) -> str:
     img.SetSpacing((1.0, 1.0, 1.0))
     sitk.WriteImage(img, str(path))
     return str(path)
+
+
+CTA_VESSEL, CTA_BONE = (32.0, 40.0), (32.0, 88.0)   # (y, x) axes of two tubes along z, in mm
+
+
+def write_cta_phantom(path) -> str:
+    """CT angiography in HU: a soft-tissue slab (40 HU) holding a contrast-filled vessel (350 HU, radius
+    4 mm) and a bone (1300 HU, radius 6 mm), two tubes along z side by side, in air."""
+    z, y, x = np.indices(SHAPE, dtype=np.float32)
+    vol = np.full(SHAPE, -1000.0, dtype=np.float32)
+    vol[4:60, 12:52, 8:120] = 40.0
+    for (cy, cx), radius, hu in ((CTA_VESSEL, 4.0, 350.0), (CTA_BONE, 6.0, 1300.0)):
+        vol[(4 <= z) & (z < 60) & ((y - cy) ** 2 + (x - cx) ** 2 <= radius ** 2)] = hu
+    img = sitk.Cast(sitk.Round(sitk.SmoothingRecursiveGaussian(sitk.GetImageFromArray(vol), 0.7)), sitk.sitkInt16)
+    img.SetSpacing((1.0, 1.0, 1.0))
+    sitk.WriteImage(img, str(path))
+    return str(path)

@@ -118,6 +118,35 @@ def test_mri_abdomen_organs_from_above(fresh, tmp_path):
     assert layers["context"][..., 3][body].mean() > 0.02
 
 
+def _runs(mask):
+    """(start, stop) of the runs of True in a 1-D mask."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]))
+
+
+def test_cta_vessels_red_in_focus_bone_a_pale_ghost(fresh, tmp_path):
+    """CT angiography phantom (no CTA among the shared scans): a contrast-filled vessel (350 HU, r 4 mm,
+    the patient's right: the image's left) and a bone (1300 HU, r 6 mm) in soft tissue. Seen from the
+    front the vessel is an opaque red band in the focus layer; the bone's band is paler; the soft tissue
+    between them a faint context."""
+    from phantom import write_cta_phantom
+
+    size = 128
+    layers = _layers(tmp_path, "cta_vessels.toml", write_cta_phantom(tmp_path / "cta.mha"), size=size)
+    beauty, focus, context = layers["beauty"], layers["focus"], layers["context"]
+    row = beauty[size // 2]
+    runs = _runs(row[:, 3] > 0.5)
+    assert len(runs) == 2, runs
+    (v0, v1), (b0, b1) = runs
+    assert 1.2 * (v1 - v0) < b1 - b0, "the vessel (r 4 mm) left of the wider bone (r 6 mm)"
+    vessel, bone = row[(v0 + v1) // 2], row[(b0 + b1) // 2]
+    assert vessel[3] > 0.8 and vessel[0] > 3 * vessel[1], vessel            # opaque red
+    assert bone[0] / bone[1] < 0.6 * vessel[0] / vessel[1], (vessel, bone)    # paler
+    assert focus[size // 2, (v0 + v1) // 2, 3] > 0.8, "the vessel is the focus level"
+    between = (v1 + b0) // 2
+    assert row[between, 3] < 0.3 and context[size // 2, between, 3] > focus[size // 2, between, 3]
+
+
 def test_ct_head_skull_on_the_bundled_head(fresh, tmp_path):
     layers = _layers(tmp_path, "ct_head_skull.toml", os.path.join(SAMPLES, "ct_head_small", "headsq.mhd"), "CT")
     focus, context = layers["focus"][..., 3], layers["context"][..., 3]

@@ -51,6 +51,12 @@ def looks():
 VIEW = {"mri_abdomen_organs": "SUPERIOR", "mri_head_brain": "LEFT"}   # looks that come with their own view
 
 
+# Contours that read at print size on any scan (bench/bench_legibility.py --modalities: >= 3x darker than
+# the surface beside them): strokes at full strength, inked, so a translucent focus (the whole head's
+# brain) does not show through them
+INKED = {"ink": 1.0, "strength": 1.0}
+
+
 def modality_looks() -> dict:
     """Looks per kind of scan: peaks and levels placed on the scan's tissue classes (``at``), so
     they fit every scan of that kind; marked with the modality they are made for."""
@@ -64,7 +70,24 @@ def modality_looks() -> dict:
                 "skin": {"name": "organs", "at": "soft tissue | class 3 of 4", "width": 0.01, "opacity": 0.02,
                          "color": [0.85, 0.45, 0.4]},
                 "bone": {"at": "bone | class 4 of 4"}},
-            "levels": [{"name": "bone", "at": "bone | class 4 of 4"}, {"name": "skin", "contours": {"enabled": False}}],
+            # the bones' thin, spongy surfaces: lines of a width in pixels (the angle contour speckles them)
+            "levels": [{"name": "bone", "at": "bone | class 4 of 4",
+                        "contours": {**INKED, "width_mode": "PIXELS", "width": 3.0}},
+                       {"name": "skin", "contours": {"enabled": False}}],
+        },
+        # CT angiography: the contrast-filled vessels (iodine, about 200-550 HU) red and opaque with contours, the
+        # bone (cortical, from about 800 HU) a pale ghost, the skin a faint shell. Cancellous bone shares the
+        # vessels' HU (a transfer function cannot tell them apart: a segmentation's labels can)
+        "cta_vessels": {
+            "modality": "CT",
+            "transfer_function": {
+                "skin": {"opacity": 0.02},
+                "bone": {"name": "vessels", "at": "375 HU", "width": 0.11, "opacity": 0.3,
+                         "color": [0.78, 0.12, 0.1]},
+                "other": {"name": "bone", "at": "1300 HU", "width": 0.3, "opacity": 0.04,
+                          "color": [0.95, 0.93, 0.88]}},
+            "levels": [{"name": "bone", "enabled": False},
+                       {"name": "vessels", "at": "180 HU", "shading": "PHONG"}],
         },
         # industrial / micro-CT of a tooth: enamel (the brightest class) toon-shaded, dentin two-tone
         "industrial_tooth": {
@@ -74,7 +97,7 @@ def modality_looks() -> dict:
                 "bone": {"name": "enamel", "at": "brightest", "width": 0.2, "opacity": 0.9,
                          "color": [0.97, 0.97, 0.93]},
                 "other": {"opacity": 0.0}},
-            "levels": [{"name": "bone", "at": "brightest", "shading": "TOON"},
+            "levels": [{"name": "bone", "at": "brightest", "shading": "TOON", "contours": INKED},
                        {"name": "skin", "shading": "TWO_TONE"}],
         },
         # MRI of a skull-stripped brain: the brain surface (gyri) with contours; the brightest class
@@ -100,7 +123,7 @@ def modality_looks() -> dict:
                 "skin": {"name": "scalp", "at": "class 2 of 4", "opacity": 0.0},
                 "bone": {"name": "brain", "at": "class 3 of 4", "width": 0.2, "color": [0.92, 0.78, 0.72]},
                 "other": {"name": "fat", "at": "brightest", "opacity": 0.0}},
-            "levels": [{"name": "bone", "at": "class 3 of 4", "min_depth": 12.0},
+            "levels": [{"name": "bone", "at": "class 3 of 4", "min_depth": 12.0, "contours": INKED},
                        {"name": "skin", "opacity_scale": 0.05}],
         },
         # MRI of an abdomen (a thin slab): the organs (class 3 of 4) in focus, the body wall faint, fat
@@ -112,7 +135,7 @@ def modality_looks() -> dict:
                 "bone": {"name": "organs", "at": "class 3 of 4", "width": 0.2, "opacity": 0.6,
                          "color": [0.85, 0.55, 0.5]},
                 "other": {"name": "fat", "at": "brightest", "opacity": 0.05}},
-            "levels": [{"name": "bone", "at": "class 3 of 4"}],
+            "levels": [{"name": "bone", "at": "class 3 of 4", "contours": INKED}],
         },
         # CT with a TotalSegmentator segmentation (its label names): the liver in focus (toon, its own
         # colour), the vertebrae hatched, the rest of the body a faint haze cleared around the liver;
