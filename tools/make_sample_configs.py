@@ -75,9 +75,10 @@ def modality_looks() -> dict:
                         "contours": {**INKED, "width_mode": "PIXELS", "width": 3.0}},
                        {"name": "skin", "contours": {"enabled": False}}],
         },
-        # CT angiography: the contrast-filled vessels (iodine, about 200-550 HU) red and opaque with contours, the
-        # bone (cortical, from about 800 HU) a pale ghost, the skin a faint shell. Cancellous bone shares the
-        # vessels' HU (a transfer function cannot tell them apart: a segmentation's labels can)
+        # CT angiography: the contrast-filled vessels (iodine, about 200-550 HU) red with contours, opaque where a
+        # few mm thick, the bone (cortical, from about 800 HU) a pale ghost, the skin a faint shell. Cancellous
+        # bone and cortical bone's partial-volume rim share the vessels' HU (a transfer function cannot tell
+        # them apart: a segmentation's labels can)
         "cta_vessels": {
             "modality": "CT",
             "transfer_function": {
