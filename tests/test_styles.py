@@ -80,6 +80,13 @@ class Stage:
         r = np.hypot(xx + 0.5 - col, yy + 0.5 - row) / rad
         return (r >= r0) & (r < r1), r
 
+    def glass_masks(self, inner, outer):
+        """A transparent film (alpha is the opacity), and the masks of the soft sphere's middle (r < inner
+        of its radius) and rim (outer .. 1)."""
+        self.scene.render.film_transparent = True
+        bpy.context.view_layer.update()   # the camera's matrix, for the masks
+        return self.mask(SOFT_CENTRE, 0.0, inner)[0], self.mask(SOFT_CENTRE, outer[0], outer[1])[0]
+
     def add_sun(self, direction):
         """A sun light whose +Z axis (the direction towards the light) is ``direction``."""
         data = bpy.data.lights.new("Key", "SUN")
@@ -150,10 +157,7 @@ def test_ink_makes_the_lines_of_a_translucent_level_an_opaque_stroke(phantom, tm
     at least twice as opaque and clearly darker over white, the sphere's middle as it was; the ink is a
     node value (no rebuild from 1 to 0.5) and ink 0 leaves the material without it."""
     st = Stage(phantom, tmp_path)
-    st.scene.render.film_transparent = True
-    bpy.context.view_layer.update()   # the camera's matrix, for the masks
-    rim, _ = st.mask(SOFT_CENTRE, 0.9, 1.0)
-    middle, _ = st.mask(SOFT_CENTRE, 0.0, 0.5)
+    middle, rim = st.glass_masks(0.5, (0.9, 1.0))
 
     def look(ink):
         lk = _glass()
@@ -304,10 +308,7 @@ def test_silhouette_and_boundary_enhancement_keep_the_outlines_and_clear_the_ins
     enhancement (blend 0.75: the homogeneous inside at a quarter of its opacity) raises the rim-to-middle
     opacity contrast at least twofold; both are node values (no rebuild when a power changes)."""
     st = Stage(phantom, tmp_path)
-    st.scene.render.film_transparent = True
-    bpy.context.view_layer.update()   # the camera's matrix, for the masks
-    centre_mask, _ = st.mask(SOFT_CENTRE, 0.0, 0.25)
-    rim_mask, _ = st.mask(SOFT_CENTRE, 0.8, 0.95)
+    centre_mask, rim_mask = st.glass_masks(0.25, (0.8, 0.95))
 
     def alpha(look):
         a = st.render(look)[..., 3].astype(float) / 255
