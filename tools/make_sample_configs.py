@@ -70,9 +70,10 @@ def modality_looks() -> dict:
                 "skin": {"name": "organs", "at": "soft tissue | class 3 of 4", "width": 0.01, "opacity": 0.02,
                          "color": [0.85, 0.45, 0.4]},
                 "bone": {"at": "bone | class 4 of 4"}},
-            # the bones' thin, spongy surfaces: lines of a width in pixels (the angle contour speckles them)
+            # the bones' thin, spongy surfaces: lines of a width in pixels (the angle contour speckles them),
+            # 4 px: at 3 px the 1024² DRAFT lines were 2.8x darker than the bone beside them, at 4 px 3.6x
             "levels": [{"name": "bone", "at": "bone | class 4 of 4",
-                        "contours": {**INKED, "width_mode": "PIXELS", "width": 3.0}},
+                        "contours": {**INKED, "width_mode": "PIXELS", "width": 4.0}},
                        {"name": "skin", "contours": {"enabled": False}}],
         },
         # CT angiography: the contrast-filled vessels (iodine, about 200-550 HU) red with contours, opaque where a
@@ -117,14 +118,17 @@ def modality_looks() -> dict:
         },
         # MRI of a whole head (T1): the brain in focus, the scalp a faint context. The scalp's fat and
         # skin are as bright as the brain in T1, so the focus keeps only tissue at least 12 mm below the
-        # skin (min_depth); the fat (the brightest class) stays clear; seen from the left
+        # skin (min_depth); the fat (the brightest class) stays clear; seen from the left. The sulci's lines
+        # at |n.v| < 0.4: at the default 0.3 a ray crosses too little of a sulcus's wall for a dark line
+        # (1024² DRAFT: 2.7x darker than the brain beside them; at 0.4, 3.9x)
         "mri_head_brain": {
             "modality": "MRI",
             "transfer_function": {
                 "skin": {"name": "scalp", "at": "class 2 of 4", "opacity": 0.0},
                 "bone": {"name": "brain", "at": "class 3 of 4", "width": 0.2, "color": [0.92, 0.78, 0.72]},
                 "other": {"name": "fat", "at": "brightest", "opacity": 0.0}},
-            "levels": [{"name": "bone", "at": "class 3 of 4", "min_depth": 12.0, "contours": INKED},
+            "levels": [{"name": "bone", "at": "class 3 of 4", "min_depth": 12.0,
+                        "contours": {**INKED, "threshold": 0.4}},
                        {"name": "skin", "opacity_scale": 0.05}],
         },
         # MRI of an abdomen (a thin slab): the organs (class 3 of 4) in focus, the body wall faint, fat
