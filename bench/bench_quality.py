@@ -10,6 +10,11 @@ against the other), then for each preset (or candidate) its wall time (median of
 untimed render that compiles the shaders, before the first) and its PSNR against the reference: on premultiplied RGBA in
 [0, 1] (the 8-bit PNG a user gets), over the pixels the scan covers (reference alpha above 1/255).
 The presets' targets (``render.QUALITY``): PREVIEW >= 30 dB, DRAFT >= 36 dB, FINAL >= 42 dB.
+
+``--floor`` also times, after each case's settings, Cycles' own floor at each preset's samples and step:
+the plain transfer-function material (``shader_nodes.dvr``: one density lookup, a colour ramp) with the
+look's transfer function, without denoising, interleaved with the look's own raw render, so what a
+preset costs can be told apart from what the look's shading adds.
 """
 
 from __future__ import annotations
@@ -48,6 +53,8 @@ def _args(argv=None):
                          "sampling) instead of the presets")
     ap.add_argument("--ref-cache", default="", help="a folder keeping the reference renders between runs")
     ap.add_argument("--repeat", type=int, default=1, help="timed renders per setting (the median is shown)")
+    ap.add_argument("--floor", action="store_true", help="also time the plain DVR material (Cycles' floor) "
+                                                           "at each preset's samples and step, raw")
     ap.add_argument("--shared", default=SHARED, help="the shared scans' folder (cases whose scan is missing are "
                                                      "skipped)")
     return ap.parse_args(argv)
@@ -119,6 +126,34 @@ class Case:
                                     zoom=cam.zoom)
         self.dir = tempfile.mkdtemp(prefix="npr-bench-quality-")
         self.n, self.warm = 0, False
+        self.material = self.obj.data.materials[0]
+
+    def floor(self, quality: str, repeat: int) -> tuple[float, float]:
+        """(look, plain DVR) median wall seconds at ``quality``'s samples and step, both without
+        denoising, rendered alternately (each once untimed first: shader compilation)."""
+        from npr_anatomy_addon import render as render_mod
+        from npr_anatomy_addon import scan_object
+        from shader_nodes import dvr
+
+        tf = self.look.transfer_function
+        plain = dvr.build_dvr_material("NPR bench plain DVR", tf.points(), tf.opacity_scale,
+                                       scan_object.scan_meta(self.obj)["scale"])
+        samples, step = render_mod.cycles_samples(quality, self.look), render_mod.cycles_step(quality, self.look)
+        times = ([], [])
+        try:
+            for i in range(repeat + 1):
+                for k, mat in enumerate((self.material, plain)):
+                    self.obj.data.materials[0] = mat
+                    _, t = self.render(samples=samples, step=step)
+                    if i:
+                        times[k].append(t)
+        finally:
+            self.obj.data.materials[0] = self.material
+            import bpy
+
+            bpy.data.materials.remove(plain)
+        look_t, plain_t = (sorted(ts)[len(ts) // 2] for ts in times)
+        return look_t, plain_t
 
     def render(self, quality: str | None = None, samples: int = 0, step: float = 1.0, denoise: str = "",
                blue_noise: bool = False, adaptive: float = 0.0, seed: int = 0, engine: str = "CYCLES",
@@ -214,6 +249,11 @@ def main(argv=None) -> int:
                 what = (f"{c.samples:7d} {c.volume_step_rate:5.2f} "
                         f"{(c.denoising_quality if c.use_denoising else '-'):>8}")
             print(f"  {label:14} {what} {t:7.2f} {p:8.2f} {pa:8.2f}{flag}", flush=True)
+        if args.floor and not eevee:
+            print("  raw, without denoising (median of --repeat): the look / the plain DVR material (Cycles' floor)")
+            for q in render_mod.QUALITY:
+                look_t, plain_t = case.floor(q, args.repeat)
+                print(f"  {q:14} {look_t:7.2f} s / {plain_t:5.2f} s  ({look_t / plain_t:.2f}x)", flush=True)
     return 0
 
 

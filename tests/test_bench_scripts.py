@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The benchmark scripts run (small, on the CPU), so they cannot rot between the runs that report
 their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's, the 3D
-filters' and the batch benchmark."""
+filters', the batch benchmark and the quality benchmark (with its floor)."""
 
 from __future__ import annotations
 
@@ -47,3 +47,13 @@ def test_batch_benchmark_runs_small(capsys):
                        "--scans", HEAD_SMALL]) == 0
     out = capsys.readouterr().out
     assert "2 jobs (1 scans x 2 looks x 1 views)" in out and "x" in out.splitlines()[-1]
+
+
+def test_quality_benchmark_runs_small_with_its_floor(fresh, capsys):
+    bench = _bench("bench_quality")
+    assert bench.main(["--size", "32", "--cases", "ct_head", "--ref-samples", "2", "--candidates", "1x1.5f",
+                       "--floor", "--repeat", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "1x1.5f" in out and "plain DVR material" in out
+    floors = [line.split() for line in out.splitlines() if line.strip().startswith(("PREVIEW ", "DRAFT ", "FINAL "))]
+    assert [f[0] for f in floors] == ["PREVIEW", "DRAFT", "FINAL"] and all(f[-1].endswith("x)") for f in floors)
