@@ -131,6 +131,8 @@ class Case:
     def floor(self, quality: str, repeat: int) -> tuple[float, float]:
         """(look, plain DVR) median wall seconds at ``quality``'s samples and step, both without
         denoising, rendered alternately (each once untimed first: shader compilation)."""
+        import bpy
+
         from npr_anatomy_addon import render as render_mod
         from npr_anatomy_addon import scan_object
         from shader_nodes import dvr
@@ -149,8 +151,6 @@ class Case:
                         times[k].append(t)
         finally:
             self.obj.data.materials[0] = self.material
-            import bpy
-
             bpy.data.materials.remove(plain)
         look_t, plain_t = (sorted(ts)[len(ts) // 2] for ts in times)
         return look_t, plain_t
