@@ -91,6 +91,10 @@ def _parse(spec: str) -> dict:
             "adaptive": float(adaptive) if adaptive else 0.0}
 
 
+def _median(times: list) -> float:
+    return sorted(times)[len(times) // 2]
+
+
 class Case:
     """One scan with one look in a fresh file, rendered with given settings."""
 
@@ -152,8 +156,7 @@ class Case:
         finally:
             self.obj.data.materials[0] = self.material
             bpy.data.materials.remove(plain)
-        look_t, plain_t = (sorted(ts)[len(ts) // 2] for ts in times)
-        return look_t, plain_t
+        return _median(times[0]), _median(times[1])
 
     def render(self, quality: str | None = None, samples: int = 0, step: float = 1.0, denoise: str = "",
                blue_noise: bool = False, adaptive: float = 0.0, seed: int = 0, engine: str = "CYCLES",
@@ -188,7 +191,7 @@ class Case:
             self.render(**kw)
             self.warm = True
         runs = [self.render(**kw) for _ in range(repeat)]
-        return runs[-1][0], sorted(t for _, t in runs)[len(runs) // 2]
+        return runs[-1][0], _median([t for _, t in runs])
 
 
 def _reference(case, args, seed) -> str:
