@@ -1,13 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The benchmark scripts run (small, on the CPU), so they cannot rot between the runs that report
 their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's, the 3D
-filters', the batch benchmark and the quality benchmark (with its floor)."""
+filters', the batch benchmark, the quality benchmark (with its floor) and the work benchmark (its
+render everywhere; its counts where valgrind is installed)."""
 
 from __future__ import annotations
 
 import importlib.util
 import os
+import shutil
 
+import pytest
 from conftest import ROOT
 
 
@@ -57,3 +60,21 @@ def test_quality_benchmark_runs_small_with_its_floor(fresh, capsys):
     assert "1x1.5f" in out and "plain DVR material" in out
     floors = [line.split() for line in out.splitlines() if line.strip().startswith(("PREVIEW ", "DRAFT ", "FINAL "))]
     assert [f[0] for f in floors] == ["PREVIEW", "DRAFT", "FINAL"] and all(f[-1].endswith("x)") for f in floors)
+
+
+def test_work_benchmark_renders_each_kind_of_case(fresh):
+    """What the work benchmark runs under valgrind: one frame of a case, without valgrind here."""
+    bench = _bench("bench_work")
+    for case in ("DVR", "+px lines"):
+        assert bench.main(["--render", case, "--size", "16"]) == 0
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
+def test_work_benchmark_counts_the_grid_reads(capsys):
+    bench = _bench("bench_work")
+    assert bench.main(["--size", "16", "--cases", "DVR,+px lines", "--jobs", "2"]) == 0
+    rows = {line[:12].strip(): line[12:].split() for line in capsys.readouterr().out.splitlines()[2:]}
+    # evals, float, vec3, img, Ir per eval, Ir ratio: plain DVR reads the density only; the pixel-width
+    # contours read the normal and both curvature grids on the bone's samples
+    assert rows["DVR"][1:4] == ["1.00", "0.00", "0.00"] and rows["DVR"][5] == "1.00x"
+    assert float(rows["+px lines"][2]) > 0 and int(rows["+px lines"][0]) > 0
