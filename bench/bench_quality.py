@@ -182,8 +182,9 @@ class Case:
         compositor.setup_post(self.sc, self.look, "TRANSPARENT")   # denoising: the alpha too
         self.n += 1
         out = os.path.join(self.dir, f"{self.n:03d}.png")
-        t = time.perf_counter()
-        render_mod.render_to_file(self.sc, out)
+        t = time.perf_counter()   # a preset at its own scale (PREVIEW: a share of the pixels, resampled)
+        render_mod.render_to_file(self.sc, out, scale=render_mod.render_scale(quality, self.look, engine)
+                                  if quality else 1.0)
         return out, time.perf_counter() - t
 
     def timed(self, repeat: int, **kw) -> tuple[str, float]:

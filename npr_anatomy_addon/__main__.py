@@ -173,7 +173,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     render_mod.configure_render(sc, obj, args.quality)
     camera_mod.frame_camera(sc, obj, "ANTERIOR")
     t1 = time.perf_counter()
-    render_mod.render_to_file(sc, os.path.abspath(args.output))
+    render_mod.render_to_file(sc, os.path.abspath(args.output), scale=render_mod.render_scale(args.quality))
     print(f"wrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
           f"render {time.perf_counter() - t1:.1f} s)")
     return 0

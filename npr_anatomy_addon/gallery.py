@@ -363,7 +363,7 @@ def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality
         scan_object.apply_look(obj, look)
         render_mod.configure_render(sc, obj, quality, engine, look)
         path = os.path.join(tmp, f"{i:02d}.png")
-        render_mod.render_to_file(sc, path)
+        render_mod.render_to_file(sc, path, scale=render_mod.render_scale(quality, look, engine))
         tiles.append((caption, path))
         log(f"[{i + 1}/{len(items)}] {caption}: {time.perf_counter() - t:.1f} s")
     return _contact_sheet(tiles, output, size, columns, tmp)

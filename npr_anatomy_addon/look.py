@@ -109,7 +109,8 @@ QUALITIES = ("PREVIEW", "DRAFT", "FINAL")
 class RenderSettings(Settings):
     engine: str = choice("CYCLES", ENGINES, "Render engine: Cycles (exact) or EEVEE (fast, froxel volumes)")
     quality: str = choice("FINAL", QUALITIES, "Render quality, set by measured image quality: PREVIEW (>= 30 dB, "
-                                              "a quick look), DRAFT (>= 36 dB), FINAL (>= 42 dB, clean)",
+                                              "a quick look; Cycles renders 42% of the pixels and resamples), "
+                                              "DRAFT (>= 36 dB), FINAL (>= 42 dB, clean)",
                           numbers={"DRAFT": 0, "FINAL": 1, "PREVIEW": 2})   # .blend files from before PREVIEW
     sample_factor: float = num(1.0, 1.0, 16.0, "Times the quality's Cycles samples, for looks whose surfaces "
                                                "need more to be clean (a hatching level already doubles them)")

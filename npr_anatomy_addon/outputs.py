@@ -348,8 +348,11 @@ def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str
                reuse: bool = False) -> list:
     render_mod.render_illustration(scene, obj, ill, png, reuse=reuse)
     if exr:
-        # without an image-space stack the PNG's render is the beauty layer: not rendered twice
-        render_exr(scene, obj, ill, exr, beauty_rendered=not ill.look.post.enabled)
+        # without an image-space stack the PNG's render is the beauty layer: not rendered twice (unless
+        # it was rendered at a share of the size: PREVIEW, ``render_mod.render_scale``)
+        look = ill.look
+        full = render_mod.render_scale(look.render.quality, look, look.render.engine) == 1.0
+        render_exr(scene, obj, ill, exr, beauty_rendered=full and not look.post.enabled)
     svg = None
     if ill.output.svg:
         from . import line_art

@@ -12,7 +12,7 @@ from typing import Any
 import bpy
 
 from . import camera as camera_mod
-from . import compositor, marks, pngmeta
+from . import compositor, curvature, marks, pngmeta
 from .errors import NprAnatomyError
 from .illustration import Illustration
 from .scan_object import apply_look, check_grid, scan_info
@@ -22,10 +22,17 @@ from .scan_object import apply_look, check_grid, scan_info
 # PREVIEW >= 30 dB, DRAFT >= 36 dB, FINAL >= 42 dB (bench/bench_quality.py; the README has the figures).
 # Cycles: samples (times the look's styles' sample factor), step (x voxel size), colour and alpha
 # denoising (OpenImageDenoise, "" = none); EEVEE: render (TAA) samples, volumetric samples, froxel tile (px).
+# Cycles' "scale": the share of the image's width and height rendered, the PNG then resampled to its full
+# size (Lanczos): PREVIEW renders 0.65 x 0.65, 42% of the pixels (CT head 512²: 0.82 s and 31.3 dB against
+# 1.7 s and 33.2 dB at full size, 0.71: 0.97 s and 31.8 dB, 0.6: 0.73 s and 30.7 dB; one sample of the
+# plain DVR material at full size already takes 1.1 s here).
 QUALITY = {
-    "PREVIEW": {"samples": 1, "step": 1.5, "denoise": "FAST", "eevee_taa": 8, "eevee_samples": 32, "eevee_tile": "4"},
-    "DRAFT": {"samples": 3, "step": 1.25, "denoise": "FAST", "eevee_taa": 16, "eevee_samples": 32, "eevee_tile": "4"},
-    "FINAL": {"samples": 12, "step": 1.0, "denoise": "FAST", "eevee_taa": 64, "eevee_samples": 128, "eevee_tile": "2"},
+    "PREVIEW": {"samples": 1, "step": 1.5, "denoise": "FAST", "scale": 0.65,
+                "eevee_taa": 8, "eevee_samples": 32, "eevee_tile": "4"},
+    "DRAFT": {"samples": 3, "step": 1.25, "denoise": "FAST", "scale": 1.0,
+              "eevee_taa": 16, "eevee_samples": 32, "eevee_tile": "4"},
+    "FINAL": {"samples": 12, "step": 1.0, "denoise": "FAST", "scale": 1.0,
+              "eevee_taa": 64, "eevee_samples": 128, "eevee_tile": "2"},
 }
 
 
@@ -43,6 +50,18 @@ def cycles_step(quality: str, look: Any = None) -> float:
     look's ``render.max_step`` (thin surfaces, such as a brain MRI's gyri, lose contours to coarse steps)."""
     step = QUALITY[quality]["step"]
     return step if look is None else min(step, float(look.render.max_step))
+
+
+def render_scale(quality: str, look: Any = None, engine: str = "CYCLES") -> float:
+    """The share of the image's width and height that ``quality`` renders (``render_to_file`` resamples
+    the PNG to its full size): the preset's in Cycles, 1 in EEVEE (not measured there) and for a look
+    drawn in screen pixels (hatching, contours of a width in pixels, an image-space stack), whose
+    strokes would grow with the resampling."""
+    if engine != "CYCLES":
+        return 1.0
+    if look is not None and ("pixel_exact" in look.needs() or curvature.needed(look) or look.post.enabled):
+        return 1.0
+    return float(QUALITY[quality]["scale"])
 
 
 def _colour_management(scene):
@@ -212,18 +231,39 @@ def finish_png(path: str, note: str | None) -> str:
     return path
 
 
-def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None) -> str:
+def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None, scale: float = 1.0) -> str:
     """Render the scene's camera to an RGBA PNG at ``path`` (folders are created).
 
     ``note`` goes into the PNG's metadata (a compressed text chunk "npr_anatomy_config", e.g. the
     config the image was made from). Size and print resolution are the scene's (``setup_illustration``).
+    ``scale`` < 1 (``render_scale``: PREVIEW) renders that share of the width and height and resamples
+    the PNG to the full size; the scene's resolution percentage is 100 again afterwards.
     """
     png_settings(scene)
-    scene.render.resolution_percentage = 100
+    r = scene.render
+    r.resolution_percentage = max(1, min(100, round(100 * scale)))
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    scene.render.filepath = path
-    bpy.ops.render.render(write_still=True, scene=scene.name)
+    r.filepath = path
+    try:
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+    finally:
+        r.resolution_percentage = 100
+    if scale < 1.0:
+        _to_full_size(path, (r.resolution_x, r.resolution_y))
     return finish_png(path, note)
+
+
+def _to_full_size(path: str, size: tuple) -> None:
+    """A PNG rendered at a share of ``size``, resampled to it (Lanczos, on premultiplied colour: Pillow
+    resamples RGBA premultiplied, so no dark fringe), keeping its print resolution."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        im.load()
+    if im.size == tuple(size):
+        return
+    dpi = im.info.get("dpi")
+    im.resize(tuple(size), Image.Resampling.LANCZOS).save(path, **({"dpi": dpi} if dpi else {}))
 
 
 def illustration_note(ill: Any) -> str:
@@ -273,6 +313,8 @@ def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any,
         apply_look(obj, ill.look, validated=True)
         setup_illustration(scene, obj, ill)
     planned = marks.plan(scene, obj, ill.output)
-    path = render_to_file(scene, os.path.abspath(path))
+    look = ill.look
+    path = render_to_file(scene, os.path.abspath(path),
+                          scale=render_scale(look.render.quality, look, look.render.engine))
     marks.draw(path, planned)
     return finish_png(path, illustration_note(ill))

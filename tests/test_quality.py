@@ -154,3 +154,33 @@ def test_a_look_raises_its_own_sample_floor_and_fines_its_step(fresh):
             render_mod.configure_render(sc, None, q, "CYCLES", look)
             assert sc.cycles.samples == factor * preset["samples"], (q, factor)
             assert sc.cycles.volume_step_rate == pytest.approx(step), q
+
+
+def test_preview_renders_a_share_of_the_pixels_into_a_full_size_png(head, tmp_path):
+    """PREVIEW renders 0.65 of the width and height (42% of the pixels) and resamples the PNG to the
+    size asked for: the same anatomy in the same place as a full-size render, and the scene's
+    resolution as it was. Looks drawn in screen pixels, EEVEE and the other presets render it all."""
+    default = Look().validate()
+    assert render_mod.render_scale("PREVIEW", default) == pytest.approx(0.65)
+    assert render_mod.render_scale("DRAFT", default) == render_mod.render_scale("FINAL", default) == 1.0
+    assert render_mod.render_scale("PREVIEW", default, "EEVEE") == 1.0
+    hatched, pixels = Look(), Look()
+    hatched.levels[0].shading = "HATCHING"
+    pixels.levels[0].contours.width_mode = "PIXELS"
+    for look in (hatched.validate(), pixels.validate()):
+        assert render_mod.render_scale("PREVIEW", look) == 1.0
+
+    h = Head(head, tmp_path)
+    scan_object.apply_look(h.obj, default)
+    render_mod.configure_render(h.scene, h.obj, "PREVIEW", "CYCLES", default)
+    alphas = []
+    for scale in (1.0, render_mod.render_scale("PREVIEW", default)):
+        path = tmp_path / f"preview_{scale}.png"
+        render_mod.render_to_file(h.scene, str(path), scale=scale)
+        with Image.open(path) as im:
+            assert im.size == (SIZE, SIZE)
+            alphas.append(np.asarray(im.convert("RGBA"), dtype=np.float64)[..., 3] / 255.0 > 0.5)
+        assert h.scene.render.resolution_percentage == 100
+    full, share = alphas
+    iou = (full & share).sum() / (full | share).sum()
+    assert full.sum() > 0.2 * SIZE * SIZE and iou > 0.95, iou
