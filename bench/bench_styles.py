@@ -8,8 +8,9 @@ function on the bone, and with the plain transfer-function DVR material
 (shader_nodes.dvr), same scene and render settings (the quality's samples and steps, without
 denoising, whose fixed cost per image would dilute the ratio), in one process; each case is rendered
 once untimed (shader compilation), then ``--repeat`` times.
-Prints seconds and the ratio style / plain DVR per engine, of the wall time and of the process's CPU
-time (all render threads; steadier on a shared machine). Target: every style <= 1.3x.
+Prints the median seconds and the median of the rounds' ratios style / plain DVR (each round renders
+the two side by side) per engine, of the wall time and of the process's CPU time (all render threads;
+steadier on a shared machine). Target: every style <= 1.3x.
 EEVEE here runs on the CPU through Mesa (llvmpipe): its times are not GPU times.
 """
 
@@ -100,10 +101,13 @@ class Bench:
             if i:
                 npr_t.append(t)
 
-        def median(ts, k):
-            return sorted(t[k] for t in ts)[len(ts) // 2]
+        def median(xs):
+            return sorted(xs)[len(xs) // 2]
 
-        return tuple((median(dvr_t, k), median(npr_t, k)) for k in (0, 1))
+        # the ratio is the median of each round's own ratio (a render and the DVR render beside it), which
+        # the machine's drift between rounds does not move as it moves the two medians of the times
+        return tuple((median([d[k] for d in dvr_t]), median([n[k] for n in npr_t]),
+                      median([n[k] / d[k] for d, n in zip(dvr_t, npr_t)])) for k in (0, 1))
 
 
 def _part_looks() -> list:
@@ -135,9 +139,9 @@ def main():
     cases = [(style, _styled(style)) for style in (args.styles.split(",") if args.styles else SHADING_STYLES)]
     for engine in args.engines.split(","):
         for name, look in cases + ([] if args.no_parts else _part_looks()):
-            (base, t), (base_cpu, t_cpu) = bench.compare(engine, look)
-            print(f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {t / base:5.2f}x   {base_cpu:8.2f} {t_cpu:9.2f} "
-                  f"{t_cpu / base_cpu:5.2f}x", flush=True)
+            (base, t, ratio), (base_cpu, t_cpu, ratio_cpu) = bench.compare(engine, look)
+            print(f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {ratio:5.2f}x   {base_cpu:8.2f} {t_cpu:9.2f} "
+                  f"{ratio_cpu:5.2f}x", flush=True)
 
 
 def _styled(style):
