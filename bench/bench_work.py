@@ -142,7 +142,8 @@ def main(argv=None) -> int:
           f"inside Cycles' kernel")
     with tempfile.TemporaryDirectory(prefix="npr-work-") as folder, ThreadPoolExecutor(max(1, args.jobs)) as pool:
         counts = dict(zip(names, pool.map(lambda n: _count(args, n, folder), names)))
-    missing = [col for col, _ in COUNTED if not any(c[col] for c in counts.values())]
+    # every case evaluates the shader and reads the density; vector grids and images only some
+    missing = [col for col in ("evals", "attr") if not all(c[col] for c in counts.values())]
     if missing:
         print(f"bench_work: no calls found to {missing} (renamed in this Blender?)", file=sys.stderr)
     base = counts["DVR"]["Ir"]

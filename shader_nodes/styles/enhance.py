@@ -45,18 +45,19 @@ def _values(e: Enhancement) -> dict:
     return vals
 
 
-def _factor(b, term, power, blend):
-    """(1 - blend) + blend x term^power, as 1 + blend x (term^power - 1) (three nodes: each is evaluated
-    for every sample of the level)."""
-    return b.math("MULTIPLY_ADD", blend, b.math("SUBTRACT", b.math("POWER", term, power), 1.0), 1.0)
+def _factor(b, term, power, blend, clamp=False):
+    """(1 - blend) + blend x term^power, clamped to 0..1 with ``clamp`` (term >= 0 and power > 0, so
+    clamping the power is clamping the term): a power and a float mix, which Cycles removes at blend 1
+    (each node is evaluated for every sample of the level: counted by bench/bench_work.py)."""
+    return b.mix(blend, 1.0, b.math("POWER", term, power, clamp=clamp), data_type="FLOAT")
 
 
 def opacity(b, values: dict, q: dict, e: Enhancement):
     """The level's opacity factor (a socket) from the shared quantities ``q`` and the part's value nodes."""
     factor = None
     if e.boundary:
-        g = b.math("ADD", q["Gradient"], 0.0, clamp=True)   # clamped to 0..1
-        factor = _factor(b, g, values["Enhance Boundary Power"], values["Enhance Boundary Blend"])
+        factor = _factor(b, q["Gradient"], values["Enhance Boundary Power"], values["Enhance Boundary Blend"],
+                         clamp=True)   # the gradient magnitude clamped to 0..1
     if e.silhouette:
         # 1 - |n.v| on a surface; 0 where there is none (inside homogeneous tissue the normals are the
         # directions of noise, not a silhouette: the glass stays clear inside)
