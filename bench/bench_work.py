@@ -15,10 +15,11 @@ prints figures that are the same on every run on the same kind of CPU:
   lookups (``img``: lit spheres, X-Toon, hatching textures), and instructions (``Ir``);
 - ``Ir x``: the instructions against the plain DVR material's.
 
-Instructions are not time: a grid read that misses the cache costs far more than its instructions, so
-the wall ratio of a case that reads more grids or images sits above its instruction ratio, by how
-much depends on the machine's memory (which is why the timed ratios move between machines). The
-reads per evaluation say what each case asks of the memory.
+Instructions are not time: measured beside ``bench_styles.py`` on the development machine, a look's
+wall ratio was about 1.16x its instruction ratio for every case (the shader interpreter's instructions
+run slower than plain DVR's, mostly the integrator's arithmetic), a little more with the curvature
+reads and the most with three lit spheres' image lookups (README, *Cost*). The reads per evaluation
+say what each case asks of the memory; how much they cost depends on the machine.
 
 Needs valgrind (``apt install valgrind``); a case takes about a minute under it at 64². The function
 names counted are those of Blender 5.0's Cycles CPU kernel (``svm_eval_nodes``, ``svm_node_attr``,
