@@ -111,6 +111,7 @@ def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collectio
         vol.materials.append(mat)
         obj = bpy.data.objects.new(name, vol)
         created.append(obj)
+        material_nodes.bind_object(mat, obj)
         collection.objects.link(obj)
         _with_cutter(look, meta, name, obj, created)
     except BaseException:
@@ -154,6 +155,7 @@ def replace_scan_data(obj: bpy.types.Object, prepared: PreparedVolume, look: Loo
     look = _with_cutter(placed(look, prepared.meta, obj.name), prepared.meta, obj.name, obj)
     material_nodes.build_npr_material(vol.materials[0].name, look,
                                       with_label_grids(vol, look, prepared.meta, obj.name), material=vol.materials[0])
+    material_nodes.bind_object(vol.materials[0], obj)
     return obj
 
 
@@ -169,6 +171,7 @@ def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
     meta = scan_meta(obj)
     look = _with_cutter(placed(look, meta, obj.name), meta, obj.name, obj)
     material_nodes.update_npr_material(mat, look, with_label_grids(obj.data, look, meta, obj.name), parts)
+    material_nodes.bind_object(mat, obj)   # a material built before this version, or without its object
     return mat
 
 

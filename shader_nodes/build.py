@@ -127,6 +127,35 @@ def add_driver(socket: bpy.types.NodeSocket, id_type: str, target: Any, path: st
     return fc
 
 
+def add_scale_driver(socket: bpy.types.NodeSocket, obj: bpy.types.Object) -> Any:
+    """Drive ``socket.default_value`` by ``obj``'s world-space scale (the average of its axes, parents
+    included): a plain driver variable, so it evaluates without Python scripts allowed."""
+    socket.driver_remove("default_value")
+    fc = socket.driver_add("default_value")
+    d = fc.driver
+    d.type = "AVERAGE"
+    var = d.variables.new()
+    var.name = "s"
+    var.type = "TRANSFORMS"
+    target = var.targets[0]
+    target.id = obj
+    target.transform_type = "SCALE_AVG"
+    target.transform_space = "WORLD_SPACE"
+    return fc
+
+
+def driver_target(tree: bpy.types.NodeTree, socket: bpy.types.NodeSocket) -> Any:
+    """The ID the first variable of ``socket``'s driver reads (None without a driver)."""
+    ad = tree.animation_data
+    if ad is None:
+        return None
+    path = socket.path_from_id("default_value")
+    for fc in ad.drivers:
+        if fc.data_path == path and fc.driver.variables:
+            return fc.driver.variables[0].targets[0].id
+    return None
+
+
 def set_socket(socket: bpy.types.NodeSocket, value: Any) -> None:
     """Set a socket's value only when it differs (colours take 3 or 4 components)."""
     if socket.type == "RGBA":

@@ -23,6 +23,7 @@ CAMERA = "NPR Camera"
 RESOLUTION = "NPR Resolution"
 SCAN_CENTRE = "NPR Scan Centre"
 SCAN_RADIUS = "NPR Scan Radius"
+SCAN_SCALE = "NPR Scan Scale"
 HEADLIGHT = "NPR Headlight"
 LIGHT_AXIS = "NPR Light Axis"
 LIGHT_POSITION = "NPR Light Position"
@@ -60,6 +61,7 @@ class NprMaterial:
     resolution = _node(RESOLUTION, "Combine XYZ of the render size (driven by the scene)")
     scan_centre = _node(SCAN_CENTRE, "Combine XYZ of the scan's centre (object space)")
     scan_radius = _node(SCAN_RADIUS, "Combine XYZ whose x is the scan's radius (object space)")
+    scan_scale = _value(SCAN_SCALE, "The scan object's world scale (driven by the object: ``bind_object``)")
     headlight = _node(HEADLIGHT, "Combine XYZ of the headlight direction (camera space)")
     light_axis = _node(LIGHT_AXIS, "Combine XYZ of a sun's axis (driven by the light object)")
     light_position = _node(LIGHT_POSITION, "Combine XYZ of a light's position (driven by the light object)")

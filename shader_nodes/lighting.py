@@ -7,7 +7,7 @@ from typing import Any
 
 import bpy
 
-from .build import add_driver, set_socket
+from .build import add_driver, driver_target, set_socket
 from .schema import LookError
 
 
@@ -32,7 +32,9 @@ def build_light(b: Any, geo: Any, names: Any) -> Any:
     head = b.node("ShaderNodeVectorTransform", "NPR Headlight To World", vector_type="VECTOR",
                   convert_from="CAMERA", convert_to="WORLD")
     b.feed(head.inputs[0], b.vmath("NORMALIZE", head_cam))
-    return b.vmath("NORMALIZE", b.mix(use_obj, head.outputs[0], l_obj, data_type="VECTOR"))
+    # both are unit vectors (the camera's transform has no scale: Cycles and EEVEE drop it) and the
+    # switch is 0 or 1, so the mix needs no normalising (one node less per lit sample)
+    return b.mix(use_obj, head.outputs[0], l_obj, data_type="VECTOR")
 
 
 def apply_lighting(handle: Any, lighting: Any) -> None:
@@ -49,17 +51,7 @@ def apply_lighting(handle: Any, lighting: Any) -> None:
         return
     set_socket(handle.light_is_point, 0.0 if light.data.type == "SUN" else 1.0)
     for i in range(3):
-        if _driver_target(handle, axis.inputs[i]) is not light:
+        if driver_target(handle.tree, axis.inputs[i]) is not light:
             add_driver(axis.inputs[i], "OBJECT", light, f"matrix_world[2][{i}]")
             add_driver(pos.inputs[i], "OBJECT", light, f"matrix_world[3][{i}]")
 
-
-def _driver_target(handle, socket):
-    ad = handle.tree.animation_data
-    if ad is None:
-        return None
-    path = socket.path_from_id("default_value")
-    for fc in ad.drivers:
-        if fc.data_path == path and fc.driver.variables:
-            return fc.driver.variables[0].targets[0].id
-    return None

@@ -34,7 +34,7 @@ import bpy
 from . import cutaway, label_levels, level_opacity
 from . import handle as names
 from .aux_layers import build_aux, needs_aux
-from .build import TreeBuilder, add_driver, new_group, set_socket
+from .build import TreeBuilder, add_driver, add_scale_driver, driver_target, new_group, set_socket
 from .dvr import set_transfer_function
 from .handle import NprMaterial
 from .images import load_image
@@ -44,6 +44,9 @@ from .styles import COMMON_INPUTS, PARTS, contours, filtered
 GROUP_PARTS = tuple(p for p in PARTS if p.build is not None)   # pure opacity parts act outside the group
 
 CUT_KEY = "npr_cutaway"   # the cutaway's structure the tree was built for
+# what the shared quantities mean (a level group built for other ones would draw wrongly beside them):
+# 2 = the scan's scale as a number per render, the pixel-width contours' quantities without division
+VERSION_KEY, VERSION = "npr_material_version", 2
 
 # --------------------------------------------------------------------------------------------
 # Level groups
@@ -125,26 +128,31 @@ def _density_and_normal(b, look, meta, chan):
     return weights, density, normal, gradient
 
 
-def _scan_depths(b, cam):
+def _scan_scale(b):
+    """The scan object's world scale: a Value node driven by the object (``bind_object``), a number per
+    render, so what is computed from it and other numbers (the scan's radius in world units, a pixel's
+    width in object units) is folded away by Cycles and EEVEE before rendering instead of computed for
+    every sample."""
+    return b.math("MAXIMUM", b.value(1.0, names.SCAN_SCALE), 1e-6)
+
+
+def _scan_depths(b, cam, scale):
     """(D, far) across the scan's bounding sphere, from its centre's distance to the eye (the centre taken
-    to camera space, whichever view renders) and its radius: the X-Toon depth D = 1 - log(z / zmin) /
-    log(zmax / zmin) (1 near, 0 far), and far = (z - zmin) / (zmax - zmin) (0 near, 1 far: depth cueing's,
-    in one Map Range node; ``styles.depth_cue``). Each is only evaluated where a level uses it."""
+    to camera space, whichever view renders) and its radius (object units times the object's scale): the
+    X-Toon depth D = 1 - log(z / zmin) / log(zmax / zmin) (1 near, 0 far), and far = (z - zmin) /
+    (zmax - zmin) (0 near, 1 far: depth cueing's, ``styles.depth_cue``), as (z - dist) / 2r + 1/2, clamped:
+    two nodes per sample besides the centre's. Each is only evaluated where a level uses it."""
     ctr = b.node("ShaderNodeVectorTransform", vector_type="POINT", convert_from="OBJECT", convert_to="CAMERA")
     b.feed(ctr.inputs[0], b.combine(0.0, 0.0, 0.0, name=names.SCAN_CENTRE))
-    rad = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="OBJECT", convert_to="WORLD")
-    b.feed(rad.inputs[0], b.combine(0.1, 0.0, 0.0, name=names.SCAN_RADIUS))
-    radius = b.vmath("LENGTH", rad.outputs[0])
+    radius = b.math("MULTIPLY", b.vmath("LENGTH", b.combine(0.1, 0.0, 0.0, name=names.SCAN_RADIUS)), scale)
     dist = b.vmath("LENGTH", ctr.outputs[0])
     z = cam.outputs["View Distance"]
+    far = b.math("MULTIPLY_ADD", b.math("SUBTRACT", z, dist), b.math("DIVIDE", 0.5, radius), 0.5, clamp=True)
     near_side, far_side = b.math("SUBTRACT", dist, radius), b.math("ADD", dist, radius)
-    far = b.node("ShaderNodeMapRange", clamp=True)
-    for sock, v in zip(("Value", "From Min", "From Max", "To Min", "To Max"), (z, near_side, far_side, 0.0, 1.0)):
-        b.feed(far.inputs[sock], v)
     zmin = b.math("MAXIMUM", near_side, b.math("MULTIPLY", radius, 0.05))
     depth = b.math("SUBTRACT", 1.0, b.math("LOGARITHM", b.math("DIVIDE", z, zmin),
                                             b.math("DIVIDE", far_side, zmin)), clamp=True)
-    return depth, far.outputs["Result"]
+    return depth, far
 
 
 def _sample_quantities(b, normal_obj, gradient, meta, chan):
@@ -166,17 +174,16 @@ def _sample_quantities(b, normal_obj, gradient, meta, chan):
                   "RdotV": b.vmath("DOT_PRODUCT", r, v), "Gradient": gradient,
                   "Pixel": b.vmath("MULTIPLY", texco.outputs["Window"], res)}
     b.column()
-    quantities["Depth"], quantities["Far"] = _scan_depths(b, cam)
+    scale = _scan_scale(b)
+    quantities["Depth"], quantities["Far"] = _scan_depths(b, cam, scale)
     quantities["Normal"] = n
     lay = meta.get("label_layout") or {}
     if "curvature" in lay:   # contours of a width in pixels (the derived curvature grids)
         b.column()
         v_raw = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="OBJECT")
         b.feed(v_raw.inputs[0], v)
-        quantities["View Curvature"] = contours.view_curvature(b, *chan.vectors(lay["curvature"]),
-                                                               b.vmath("NORMALIZE", v_raw.outputs[0]),
-                                                               quantities["NdotV"])
-        quantities["Pixel Size"] = contours.pixel_size(b, cam.outputs["View Z Depth"], v_raw.outputs[0])
+        quantities["View Curvature"] = contours.view_curvature(b, *chan.vectors(lay["curvature"]), v_raw.outputs[0])
+        quantities["Pixel Size"] = contours.pixel_size(b, cam.outputs["View Z Depth"], scale)
     return quantities, n
 
 
@@ -259,6 +266,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
                        material: bpy.types.Material | None = None) -> bpy.types.Material:
     """Create (or rebuild in place) the NPR material of a scan from a look and import metadata."""
     mat = material or bpy.data.materials.new(name)
+    bound = bound_object(mat)
     tree = _empty_tree(mat)
     old_groups = [g for g in bpy.data.node_groups if g.get("npr_material") == mat.name]
     b = TreeBuilder(tree)
@@ -316,6 +324,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     tree[CUT_KEY] = cutaway.key(look.cutaway)
     tree[label_levels.KEY] = label_levels.key(look, meta)
     tree[level_opacity.KEY] = level_opacity.key(look)
+    tree[VERSION_KEY] = VERSION
     for g in old_groups:
         if g.users == 0:
             bpy.data.node_groups.remove(g)
@@ -332,8 +341,27 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
                    expression=f"2 * tan(a / 2) / {pixels} if t == 0 else 0", extra=extra)
         add_driver(size.inputs[1], "SCENE", scene, "camera.data.angle",
                    expression=f"o / {pixels} if t == 1 else 0", extra=extra)
+    if bound is not None:
+        bind_object(mat, bound)
     update_npr_material(mat, look, meta)
     return mat
+
+
+def bound_object(mat: bpy.types.Material) -> Any:
+    """The object whose scale the material's scan scale follows (None: not bound, or not built yet)."""
+    tree = mat.node_tree
+    node = tree.nodes.get(names.SCAN_SCALE) if tree is not None else None
+    return driver_target(tree, node.outputs[0]) if node is not None else None
+
+
+def bind_object(mat: bpy.types.Material, obj: bpy.types.Object) -> None:
+    """Drive the material's scan scale by ``obj``'s world scale (``_scan_scale``): once the object
+    exists, and kept across rebuilds. One object per material: a linked duplicate of the scan at
+    another scale (sharing the volume and its material) spans its depth cueing and sizes its
+    pixel-width lines by the first object's scale."""
+    node = mat.node_tree.nodes.get(names.SCAN_SCALE)
+    if node is not None and driver_target(mat.node_tree, node.outputs[0]) is not obj:
+        add_scale_driver(node.outputs[0], obj)
 
 
 def _check_resources(look, parts, everything):
@@ -405,6 +433,7 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     parts = parts or ()
     _check_resources(look, parts, everything)
     if h.level_count != len(look.levels) or h.has_aux != needs_aux(look) \
+            or h.tree.get(VERSION_KEY, 1) != VERSION \
             or h.tree.get(CUT_KEY, "") != cutaway.key(look.cutaway) \
             or h.tree.get(label_levels.KEY, "") != label_levels.key(look, meta) \
             or h.tree.get(level_opacity.KEY, "") != level_opacity.key(look):

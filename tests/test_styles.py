@@ -376,6 +376,36 @@ def test_rotated_and_scaled_volume_shades_the_same(phantom, tmp_path):
     assert diff.mean() < 1.5
 
 
+def test_a_scaled_scan_keeps_its_depth_cueing_and_line_widths(phantom, tmp_path):
+    """Depth cueing spans the scan's depth and pixel-width lines keep their pixels, whatever the object's
+    scale: both read the scale as a number (a driver on the object), which a rebuilt material keeps and
+    a material built by an earlier version gets when a look is next applied."""
+    from shader_nodes import material as material_nodes
+
+    st = Stage(phantom, tmp_path)
+    look = base_look(shading="PHONG", contours=True)
+    look.levels[0].contours.width_mode = "PIXELS"
+    cue = look.levels[0].depth_cue
+    cue.cue, cue.cue_color, cue.cue_strength = True, (0.0, 0.0, 0.0), 1.0
+    look.validate()
+    ref = st.render(look).astype(int)
+    m = Matrix.Scale(2.0, 4)
+    st.obj.matrix_world = m @ st.obj.matrix_world
+    st.camera.matrix_world = m @ st.camera.matrix_world
+    cam = st.camera.data
+    cam.clip_start, cam.clip_end = cam.clip_start * 2, cam.clip_end * 2
+    mat = st.obj.data.materials[0]
+    material_nodes.build_npr_material(mat.name, look, st.meta, material=mat)   # a rebuild keeps the binding
+    assert material_nodes.bound_object(mat) is st.obj
+    del mat.node_tree[material_nodes.VERSION_KEY]   # as built before: rebuilt, and bound, on the next look
+    scaled = st.render(look).astype(int)
+    assert mat.node_tree[material_nodes.VERSION_KEY] == material_nodes.VERSION
+    assert material_nodes.bound_object(mat) is st.obj
+    diff = np.abs(scaled - ref)
+    assert (diff > 8).any(axis=2).mean() < 0.02, f"{(diff > 8).any(axis=2).mean():.1%} pixels differ"
+    assert diff.mean() < 1.5
+
+
 def test_xtoon_reads_texture_at_light_and_depth(phantom, tmp_path):
     """A texture black on the far half (D < 0.5) and white near: near tissue white, far tissue black."""
     st = Stage(phantom, tmp_path)

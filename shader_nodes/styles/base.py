@@ -28,8 +28,9 @@ COMMON_INPUTS = [
     # the world normal n (facing any way), and where the sample's density lies in the level's densities
     # (0 at its threshold, 1 at the top of its range: ``filtered.level_range``)
     ("Normal", "NodeSocketVector", (0.0, 0.0, 1.0)), ("Level Position", "NodeSocketFloat", 0.0),
-    # with width-controlled contours (``contours``): the surface's curvature along the view direction
-    # and the width of a pixel at the sample, both in object units
+    # with width-controlled contours (``contours``): the curvature form along the view direction and
+    # the width of a pixel at the sample, each scaled so that their product needs no division
+    # (``contours.view_curvature``, ``contours.pixel_size``)
     ("View Curvature", "NodeSocketFloat", 0.0), ("Pixel Size", "NodeSocketFloat", 0.0),
 ]
 

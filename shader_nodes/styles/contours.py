@@ -66,10 +66,15 @@ def line_weight(b, get, c: Contours, name: str | None = None):
     level group's inputs (the colour) or the material's value nodes (the ink)."""
     # contours: |n.v| <= t, gated by the gradient magnitude (no lines in noisy soft tissue)
     ndv = get("NdotV")
-    if c.width_mode == "PIXELS":   # |n.v| < t = sqrt(x (2 - x)), x = T k clamped to 0..1: (n.v)^2 < x (2 - x)
-        x = b.math("MULTIPLY", b.math("MULTIPLY", get("Contour Width"), get("Pixel Size")), get("View Curvature"),
-                   clamp=True)
-        edge = b.math("LESS_THAN", b.math("MULTIPLY", ndv, ndv), b.math("MULTIPLY", x, b.math("SUBTRACT", 2.0, x)))
+    if c.width_mode == "PIXELS":
+        # |n.v| < sqrt(x (2 - x)), x = T k clamped to 0..1 (T the width in object units, k the curvature
+        # along the view), is (1 - x)^2 < t with t = 1 - (n.v)^2, i.e. x > 1 - sqrt(t); with k = q / t (q:
+        # "View Curvature", the curvature form along the view) that is T q > t - t^1.5 (and the clamps hold
+        # by themselves: x >= 1 passes, x <= 0 fails), without a division or the clamps: 7 nodes per sample
+        t = b.math("SUBTRACT", 1.0, b.math("MULTIPLY", ndv, ndv), clamp=True)
+        rhs = b.math("SUBTRACT", t, b.math("POWER", t, 1.5))
+        lhs = b.math("MULTIPLY", b.math("MULTIPLY", get("Contour Width"), get("Pixel Size")), get("View Curvature"))
+        edge = b.math("GREATER_THAN", lhs, rhs)
     else:
         edge = b.math("LESS_THAN", b.math("ABSOLUTE", ndv), get("Contour Threshold"))
     if _gated(c):   # with gate 0 the gradient is not even computed
@@ -99,29 +104,30 @@ def _draw(layout, pg):
         draw_settings(layout, pg, Contours, skip=("enabled", "threshold" if pg.width_mode == "PIXELS" else "width"))
 
 
-def view_curvature(b: Any, diagonal: Any, off_diagonal: Any, v_obj: Any, ndotv: Any) -> Any:
-    """k_v = v^T G v / (1 - (n.v)^2): the isosurface's curvature along the view direction (object units;
-    G's components as two vectors, (xx, yy, zz) and (xy, xz, yz) (``curvature.COMPONENTS``), ``v_obj``
-    the unit view direction in object space)."""
+def view_curvature(b: Any, diagonal: Any, off_diagonal: Any, v_raw: Any) -> Any:
+    """q = u^T G u, u the view direction taken to object space unnormalised (``v_raw``, of length 1/s for
+    an object of scale s): s^2 q / (1 - (n.v)^2) is the isosurface's curvature k along the view direction
+    in object units (G's components as two vectors, (xx, yy, zz) and (xy, xz, yz):
+    ``curvature.COMPONENTS``). ``line_weight`` compares q itself, with ``pixel_size``'s s folded in, so
+    neither the normalising nor the division is done per sample."""
     sep = b.node("ShaderNodeSeparateXYZ")
-    b.feed(sep.inputs[0], v_obj)
+    b.feed(sep.inputs[0], v_raw)
     vx, vy, vz = sep.outputs
-    diag = b.vmath("DOT_PRODUCT", diagonal, b.vmath("MULTIPLY", v_obj, v_obj))
+    diag = b.vmath("DOT_PRODUCT", diagonal, b.vmath("MULTIPLY", v_raw, v_raw))
     cross = b.vmath("DOT_PRODUCT", off_diagonal, b.vmath("MULTIPLY", b.combine(vx, vx, vy), b.combine(vy, vz, vz)))
-    q = b.math("MULTIPLY_ADD", cross, 2.0, diag)
-    tangent = b.math("MAXIMUM", b.math("MULTIPLY_ADD", b.math("MULTIPLY", ndotv, ndotv), -1.0, 1.0), 1e-3)
-    return b.math("DIVIDE", q, tangent)
+    return b.math("MULTIPLY_ADD", cross, 2.0, diag)
 
 
-def pixel_size(b: Any, view_z: Any, v_raw: Any) -> Any:
-    """The width of one pixel at the sample, in object units: (a z + c) world units from ``PIXEL_SIZE``
-    (the camera's drivers: a = 2 tan(fov / 2) / pixels for a perspective camera, c = ortho scale /
-    pixels for an orthographic one), times |world -> object of a unit vector| (the object's scale)."""
+def pixel_size(b: Any, view_z: Any, scale: Any) -> Any:
+    """The width of one pixel at the sample in object units, times s^2 (``view_curvature``'s
+    normalisation): (a z + c) world units from ``PIXEL_SIZE`` (the camera's drivers: a = 2 tan(fov / 2) /
+    pixels for a perspective camera, c = ortho scale / pixels for an orthographic one), over s (world to
+    object), times s^2: (a s) z + c s, one node per sample (``scale``, s, is a number per render)."""
     per = b.combine(0.0, 0.0, 0.0, name=PIXEL_SIZE)
     sep = b.node("ShaderNodeSeparateXYZ")
     b.feed(sep.inputs[0], per)
-    world = b.math("MULTIPLY_ADD", view_z, sep.outputs[0], sep.outputs[1])
-    return b.math("MULTIPLY", world, b.vmath("LENGTH", v_raw))
+    return b.math("MULTIPLY_ADD", view_z, b.math("MULTIPLY", sep.outputs[0], scale),
+                  b.math("MULTIPLY", sep.outputs[1], scale))
 
 
 PART = LevelPart(attr="contours", params=Contours, build=_build, active=lambda c: c.enabled,

@@ -64,13 +64,13 @@ class Matcap(Settings):
 
 
 def build(b: Any, gi: Any, s: Matcap) -> Any:
-    # n turned to face the viewer, into camera space: (x, y) in -1..1 is the place on the sphere
-    facing = b.math("MULTIPLY_ADD", b.math("GREATER_THAN", gi.outputs["NdotV"], 0.0), 2.0, -1.0)
-    n = b.vmath("SCALE", gi.outputs["Normal"], scale=facing)
+    # n into camera space (a unit vector still: the camera's transform has no scale), turned to face the
+    # viewer: (x, y) in -1..1 is the place on the sphere, (x, y) / 2 + 1/2 the image's; the turn and the
+    # halving are one factor, +-1/2 (four nodes per sample)
     cam = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="CAMERA")
-    b.feed(cam.inputs[0], n)
-    uv = b.vmath("MULTIPLY_ADD", b.vmath("NORMALIZE", cam.outputs[0]), b.combine(0.5, 0.5, 0.0),
-                 b.combine(0.5, 0.5, 0.0))
+    b.feed(cam.inputs[0], gi.outputs["Normal"])
+    half = b.math("MULTIPLY_ADD", b.math("GREATER_THAN", gi.outputs["NdotV"], 0.0), 1.0, -0.5)
+    uv = b.vmath("MULTIPLY_ADD", cam.outputs[0], half, b.combine(0.5, 0.5, 0.0))
     col = None
     for k in range(s.spheres):
         tex = b.node("ShaderNodeTexImage", node_name(k), extension="EXTEND", interpolation="Linear")
