@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Generate the six lit spheres (matcaps) shipped in shader_nodes/textures/ (numpy + pillow).
+"""Generate the six lit spheres (matcaps) shipped in shader_nodes/textures/ (numpy; written as 16-bit
+PNGs by ``tools/texture_png.py``).
 
     python tools/make_matcaps.py
 
@@ -15,7 +16,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from PIL import Image
+from texture_png import write_texture
 
 N = 256
 OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "shader_nodes", "textures")
@@ -138,8 +139,7 @@ SPHERES = {"pencil": pencil, "ink_wash": ink_wash, "chalk_on_dark": chalk_on_dar
 def main():
     os.makedirs(OUT, exist_ok=True)
     for name, fn in SPHERES.items():
-        img = (np.clip(fn(), 0, 1) * 255 + 0.5).astype(np.uint8)
-        Image.fromarray(img, "RGB").save(os.path.join(OUT, f"matcap_{name}.png"), optimize=True)
+        write_texture(os.path.join(OUT, f"matcap_{name}.png"), fn())
         print(f"wrote matcap_{name}.png")
 
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Generate the four X-Toon textures shipped in shader_nodes/textures/ (numpy + pillow).
+"""Generate the four X-Toon textures shipped in shader_nodes/textures/ (numpy; 16-bit PNGs: ``tools/texture_png.py``).
 
     python tools/make_xtoon_textures.py
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from PIL import Image
+from texture_png import write_texture
 
 W, H = 256, 128
 OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "shader_nodes", "textures")
@@ -88,8 +88,7 @@ TEXTURES = {"warm_depth": warm_depth, "charcoal": charcoal, "cool_warm": cool_wa
 def main():
     os.makedirs(OUT, exist_ok=True)
     for name, fn in TEXTURES.items():
-        img = (np.clip(fn(), 0, 1) * 255 + 0.5).astype(np.uint8)
-        Image.fromarray(img, "RGB").save(os.path.join(OUT, f"{name}.png"), optimize=True)
+        write_texture(os.path.join(OUT, f"{name}.png"), fn())
         print(f"wrote {name}.png")
 
 
