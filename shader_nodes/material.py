@@ -193,9 +193,9 @@ def position_name(i: int) -> str:
 
 
 def _level_position(b, density, i):
-    pos = b.node("ShaderNodeMapRange", position_name(i), clamp=True)
-    b.feed(pos.inputs["Value"], density)
-    return pos.outputs["Result"]
+    """density x a + c, clamped (a and c from the level's range: ``_apply_weights``); a Math node is
+    cheaper per sample than a Map Range."""
+    return b.math("MULTIPLY_ADD", density, 1.0, 0.0, clamp=True, name=position_name(i))
 
 
 def _emission(b, i, colour, ext):
@@ -389,8 +389,9 @@ def _apply_weights(h, look):
         pos = h.tree.nodes.get(position_name(i))
         if pos is not None:
             rlo, rhi = filtered.level_range(look.levels, i)
-            set_socket(pos.inputs["From Min"], rlo)
-            set_socket(pos.inputs["From Max"], max(rhi, rlo + 1e-4))
+            span = max(rhi - rlo, 1e-4)
+            set_socket(pos.inputs[1], 1.0 / span)
+            set_socket(pos.inputs[2], -rlo / span)
         lo, hi = h.filtered_range(i)
         if lo is not None:
             rlo, rhi = filtered.level_range(look.levels, i)

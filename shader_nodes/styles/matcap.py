@@ -78,11 +78,13 @@ def build(b: Any, gi: Any, s: Matcap) -> Any:
         if col is None:
             col = tex.outputs["Color"]
         else:
-            f = b.node("ShaderNodeMapRange", clamp=True)
-            b.feed(f.inputs["Value"], gi.outputs["Level Position"])
-            b.feed(f.inputs["From Min"], gi.outputs[f"Sphere At {k}"])
-            b.feed(f.inputs["From Max"], gi.outputs[f"Sphere At {k + 1}"])
-            col = b.mix(f.outputs["Result"], col, tex.outputs["Color"])
+            # (position - at) / (next at - at), clamped: a multiply-add whose factors are numbers per render
+            # (the group's inputs, folded before rendering), cheaper per sample than a Map Range
+            lo, hi = gi.outputs[f"Sphere At {k}"], gi.outputs[f"Sphere At {k + 1}"]
+            inv = b.math("DIVIDE", 1.0, b.math("SUBTRACT", hi, lo))
+            off = b.math("DIVIDE", lo, b.math("SUBTRACT", lo, hi))
+            f = b.math("MULTIPLY_ADD", gi.outputs["Level Position"], inv, off, clamp=True)
+            col = b.mix(f, col, tex.outputs["Color"])
     tinted = b.mix(1.0, col, gi.outputs["Color"], blend="MULTIPLY")
     return b.mix(gi.outputs["Sphere Tint"], col, tinted)
 
