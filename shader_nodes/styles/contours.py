@@ -74,23 +74,13 @@ def line_weight(b, get, c: Contours, name: str | None = None):
         t = b.math("SUBTRACT", 1.0, b.math("MULTIPLY", ndv, ndv), clamp=True)
         rhs = b.math("SUBTRACT", t, b.math("POWER", t, 1.5))
         lhs = b.math("MULTIPLY", b.math("MULTIPLY", get("Contour Width"), get("Pixel Size")), get("View Curvature"))
-        edge = b.math("MULTIPLY", b.math("GREATER_THAN", lhs, rhs), get("Contour Strength"))
+        edge = b.math("GREATER_THAN", lhs, rhs)
     else:
-        # the strength where |n.v| < t, 0 from t + 1e-4 on: one smoothstep Map Range (a linear one with its
-        # clamp is two nodes in Cycles: it adds a Clamp node) instead of a test and a multiply
-        step = b.node("ShaderNodeMapRange", interpolation_type="SMOOTHSTEP", clamp=True)
-        b.feed(step.inputs["Value"], b.math("ABSOLUTE", ndv))
-        b.feed(step.inputs["From Min"], get("Contour Threshold"))
-        b.feed(step.inputs["From Max"], b.math("ADD", get("Contour Threshold"), 1e-4))
-        b.feed(step.inputs["To Min"], get("Contour Strength"))
-        b.feed(step.inputs["To Max"], 0.0)
-        edge = step.outputs["Result"]
+        edge = b.math("LESS_THAN", b.math("ABSOLUTE", ndv), get("Contour Threshold"))
     if _gated(c):   # with gate 0 the gradient is not even computed
         gate = b.smoothstep(get("Gradient"), get("Contour Gate"), b.math("ADD", get("Contour Gate"), 0.1))
-        return b.math("MULTIPLY", edge, gate, name=name)
-    if name is not None:
-        edge.node.name = edge.node.label = name
-    return edge
+        edge = b.math("MULTIPLY", edge, gate)
+    return b.math("MULTIPLY", edge, get("Contour Strength"), name=name)
 
 
 def _build(b, gi, col, c: Contours):
