@@ -66,7 +66,7 @@ class Matcap(Settings):
 def build(b: Any, gi: Any, s: Matcap) -> Any:
     # n into camera space (a unit vector still: the camera's transform has no scale), turned to face the
     # viewer: (x, y) in -1..1 is the place on the sphere, (x, y) / 2 + 1/2 the image's; the turn and the
-    # halving are one factor, +-1/2 (four nodes per sample)
+    # halving are one factor, +-1/2 (no normalising, no scaling of n: two nodes less per sample)
     cam = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="CAMERA")
     b.feed(cam.inputs[0], gi.outputs["Normal"])
     half = b.math("MULTIPLY_ADD", b.math("GREATER_THAN", gi.outputs["NdotV"], 0.0), 1.0, -0.5)
