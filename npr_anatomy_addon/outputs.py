@@ -63,7 +63,8 @@ def check_writable(path: str) -> str:
     return path
 
 
-def _oiio():
+def oiio_module():
+    """Blender's bundled OpenImageIO (the bpy wheel ships it off sys.path)."""
     try:
         import OpenImageIO as oiio
     except ImportError:
@@ -173,7 +174,7 @@ def _render_exr(scene, path, render=True):
 
 def read_rgba(path: str) -> np.ndarray:
     """(h, w, 4) float32 of a single-layer EXR, top row first."""
-    oiio = _oiio()
+    oiio = oiio_module()
     inp = oiio.ImageInput.open(path)
     if inp is None:
         raise OSError(f"cannot read {path}: {oiio.geterror()}")
@@ -232,7 +233,7 @@ def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered
 
 def write_multilayer_exr(path: str, layers: dict, note: str | None = None, dpi: float | None = None) -> str:
     """One EXR with Blender's multilayer channel names; ``note`` in the header as npr_anatomy_config."""
-    oiio = _oiio()
+    oiio = oiio_module()
     h, w = layers["beauty"].shape[:2]
     names, planes = [], []
     order = [n for n in LAYERS if n in layers and n != "depth"] + sorted(n for n in layers if n.startswith("level_"))
@@ -270,7 +271,7 @@ def write_multilayer_exr(path: str, layers: dict, note: str | None = None, dpi: 
 def read_multilayer_exr(path: str) -> tuple[dict, dict]:
     """Layers ``{name: array}`` (RGBA or, for depth, 2D) and header attributes of a file written by
     :func:`write_multilayer_exr` (or any EXR with layer.pass.channel names)."""
-    oiio = _oiio()
+    oiio = oiio_module()
     inp = oiio.ImageInput.open(path)
     if inp is None:
         raise OSError(f"cannot read {path}: {oiio.geterror()}")
