@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Label-level benchmark: ``python bench/bench_labels.py [--runs 3] [--size 192]``.
 
-On ``ct_abdomen`` with its 41-structure segmentation (origin put right, as in tests/test_label_levels.py):
+On ``ct_abdomen`` with its 41-structure segmentation (read as it is: its header places it over the CT's slices 82-111):
 - render: a label look (liver, vertebrae hatched, bone, skin) against the same look by density ranges
   (the same four levels, styles and transfer function, thresholds instead of labels), Cycles DRAFT,
   same size and camera, runs interleaved in one process; prints the median ratio label / density, and
@@ -32,14 +32,14 @@ def main() -> int:
     ap.add_argument("--size", type=int, default=192)
     args = ap.parse_args()
     import bpy
-    from test_label_levels import CT, fixed_seg, label_look
+    from test_label_levels import CT, SEG, label_look
 
     from npr_anatomy_addon import camera, label_grids, pipeline, render, scan_object
     from npr_anatomy_addon.import_settings import ImportSettings
     from npr_anatomy_addon.look import Look
 
     tmp = Path(tempfile.mkdtemp(prefix="bench-labels-"))
-    seg = fixed_seg(tmp)
+    seg = SEG
     imports = {"scan": [], "scan + labels": []}
     for k in range(args.runs):
         for name, labels in (("scan", ""), ("scan + labels", seg)):

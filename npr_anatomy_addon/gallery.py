@@ -218,31 +218,6 @@ LABEL_PANELS = (
         "labels": {"hidden": "all, unlabelled, -vertebrae_*, -rib_*"}}, {"view": "POSTERIOR", "elevation": 20.0}),
 )
 
-# The shared segmentation claims the scan's origin but holds its last 30 of 112 slices (under its labels
-# the scan reads +1 HU in the lungs and no bone in the vertebrae; 82 slices up, -789 HU and bone): the
-# gallery draws it where its anatomy is, from a copy with the origin put right (README: Label levels).
-ABDOMEN_SEG_SLICES_OFF = 82
-
-
-def abdomen_segmentation(shared_data: str, folder: str) -> str:
-    """The shared abdomen segmentation with its origin put right, and its names beside it, in ``folder``."""
-    import shutil
-
-    from .scan_formats import itk
-
-    sitk = itk()
-    src = os.path.join(shared_data, "ct_abdomen", "example_seg.nii.gz")
-    seg = sitk.ReadImage(src)
-    origin = list(seg.GetOrigin())
-    origin[2] += ABDOMEN_SEG_SLICES_OFF * seg.GetSpacing()[2]     # direction z = +1: index up = superior
-    seg.SetOrigin(origin)
-    out = os.path.join(folder, "example_seg.nii.gz")
-    sitk.WriteImage(seg, out)
-    shutil.copy(os.path.join(shared_data, "ct_abdomen", "example_seg_labels.json"),
-                os.path.join(folder, "example_seg_labels.json"))
-    return out
-
-
 def _focus(look: Look) -> Any:
     return look.levels[0]
 
@@ -327,12 +302,10 @@ def render_label_gallery(output: str, size: int = 320, engine: str = "CYCLES", q
     if not os.path.exists(scan):
         raise NprAnatomyError(f"{shared_data}: the abdomen CT of the label gallery is not there (ct_abdomen/)")
     tmp = _tile_dir(output)
-    seg = abdomen_segmentation(shared_data, tmp)
+    seg = os.path.join(shared_data, "ct_abdomen", "example_seg.nii.gz")   # its names file lies beside it
     items = [(caption, scan, ImportSettings(), Look.from_dict(look), Camera.from_dict(cam), seg)
              for caption, look, cam in LABEL_PANELS]
     tiles = _render_tiles(items, size, engine, quality, cache_dir, tmp, log)
-    for name in ("example_seg.nii.gz", "example_seg_labels.json"):
-        os.remove(os.path.join(tmp, name))
     return _contact_sheet(tiles, output, size, columns, tmp)
 
 

@@ -3,10 +3,8 @@
 the vertebrae hatched at the set stroke period, a hidden label removes exactly its pixels, the label
 grids are smooth memberships three to a grid, a folder of masks, the panel's label list.
 
-The shared ``example_seg.nii.gz`` claims the scan's origin but holds the *last* 30 of its 112 slices:
-under its labels the scan reads lungs at +1 HU and vertebrae at -11 HU; 82 slices up they read -789 HU
-and bone (measured, ``_fit``). Matching in patient space then puts the liver in the pelvis, as it should
-for a file that says so; these tests use a copy with the origin put right (``gallery.abdomen_segmentation``).
+The shared ``example_seg.nii.gz`` is read as it is: its header places its 30 slices over the scan's slices
+82-111, where its anatomy lies (``test_the_shared_segmentation_lies_over_its_anatomy``).
 """
 
 from __future__ import annotations
@@ -19,14 +17,13 @@ import bpy
 import numpy as np
 import pytest
 import SimpleITK as sitk
-from conftest import SHARED_DATA, shared
+from conftest import shared
 from PIL import Image
 
 from npr_anatomy_addon import camera as camera_mod
 from npr_anatomy_addon import label_grids, props, scan_object
 from npr_anatomy_addon import render as render_mod
 from npr_anatomy_addon.errors import ScanError
-from npr_anatomy_addon.gallery import ABDOMEN_SEG_SLICES_OFF, abdomen_segmentation
 from npr_anatomy_addon.import_settings import ImportSettings
 from npr_anatomy_addon.label_maps import read_label_map
 from npr_anatomy_addon.look import Look, LookError
@@ -38,23 +35,18 @@ NAMES = shared("ct_abdomen", "example_seg_labels.json")
 GREEN = (0.1, 0.75, 0.2)
 
 
-def fixed_seg(folder) -> str:
-    """The shared segmentation with its origin where its anatomy is (and its names beside it)."""
-    return abdomen_segmentation(SHARED_DATA, str(folder))
-
-
 def _fit(seg_path):
-    """Median HU of the scan under the lungs and the vertebrae of a label map."""
+    """Median HU of the scan under the liver, the lungs and the vertebrae of a label map."""
     ct = sitk.ReadImage(CT)
     ids = read_label_map(seg_path, ct, CT).ids_array()
     hu = sitk.GetArrayFromImage(ct)
-    return float(np.median(hu[np.isin(ids, [10, 11, 12, 13, 14])])), float(np.median(hu[np.isin(ids, [30, 31, 32])]))
+    return tuple(float(np.median(hu[np.isin(ids, group)])) for group in ([5], [10, 11, 12, 13, 14], [30, 31, 32]))
 
 
 @pytest.fixture(scope="module")
 def abdomen(tmp_path_factory):
     d = tmp_path_factory.mktemp("labels")
-    return prepare_volume(CT, ImportSettings(), d / "cache", labels=fixed_seg(d))
+    return prepare_volume(CT, ImportSettings(), d / "cache", labels=SEG)
 
 
 class Stage:
@@ -95,12 +87,22 @@ def only(look: Look, spec: str) -> Look:
     return out.validate()
 
 
-def test_the_shared_segmentation_sits_82_slices_off_and_the_fix_fits(tmp_path):
-    assert ABDOMEN_SEG_SLICES_OFF == 82
-    lungs, vertebrae = _fit(SEG)
-    assert lungs > -200 and vertebrae < 100, "as shipped: soft tissue under the lungs, no bone under the vertebrae"
-    lungs, vertebrae = _fit(fixed_seg(tmp_path))
-    assert lungs < -600 and vertebrae > 150, "put right: air in the lungs, bone in the vertebrae"
+def test_the_shared_segmentation_lies_over_its_anatomy(tmp_path):
+    """Read as it is, in patient space: liver tissue under the liver, air under the lungs, bone under the
+    vertebrae. A label map placed anywhere else (its old header said slice 0: the liver over the pelvis's
+    soft tissue and fat, the lungs over +1 HU) fails this."""
+    liver, lungs, vertebrae = _fit(SEG)
+    assert 30 < liver < 90, f"liver tissue under the liver label: {liver:.0f} HU"
+    assert lungs < -600 and vertebrae > 150, f"lungs {lungs:.0f} HU, vertebrae {vertebrae:.0f} HU"
+    seg = sitk.ReadImage(SEG)
+    misplaced = sitk.Image(seg)
+    origin = list(seg.GetOrigin())
+    origin[2] -= 82 * seg.GetSpacing()[2]                 # where the old header put it: over the scan's slice 0
+    misplaced.SetOrigin(origin)
+    path = tmp_path / "misplaced.nii.gz"
+    sitk.WriteImage(misplaced, str(path))
+    liver, lungs, vertebrae = _fit(path)
+    assert not (30 < liver < 90 and lungs < -600), "a misplaced label map is caught"
 
 
 def test_the_liver_is_drawn_in_the_focus_colour(abdomen, tmp_path):
@@ -213,7 +215,7 @@ def test_the_last_level_is_a_density_level():
 
 
 def test_a_folder_of_masks_is_one_label_map(tmp_path):
-    seg_path = fixed_seg(tmp_path)
+    seg_path = SEG
     seg = sitk.ReadImage(seg_path)
     folder = tmp_path / "masks"
     folder.mkdir()
@@ -270,7 +272,8 @@ def test_a_config_names_its_labels_and_keeps_them_relative(tmp_path):
     from npr_anatomy_addon import config
     from npr_anatomy_addon.illustration import Illustration
 
-    seg = fixed_seg(tmp_path)
+    seg = str(tmp_path / "example_seg.nii.gz")       # beside the look file: written relative to it
+    shutil.copy(SEG, seg)
     ill = Illustration(CT, ImportSettings(), label_look().validate(), labels=seg)
     path = config.save(ill, tmp_path / "abdomen.toml")
     text = open(path, encoding="utf-8").read()
@@ -291,7 +294,7 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
     look_file = tmp_path / "look.toml"
     config.save(Illustration("", ImportSettings(), label_look(skin=0.0).validate()), look_file)
     out = tmp_path / "abdomen.png"
-    args = ["render", str(look_file), "--scan", CT, "--labels", fixed_seg(tmp_path), "--size", "96x96", "--quality",
+    args = ["render", str(look_file), "--scan", CT, "--labels", SEG, "--size", "96x96", "--quality",
             "DRAFT", "--engine", "EEVEE", "--exr", "--output", str(out), "--cache-dir", str(tmp_path / "c")]
     assert main(args) == 0, capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGBA")).astype(int)
@@ -323,7 +326,7 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
     shutil.copy(CT, scans / "abdomen.nii.gz")
     segs = tmp_path / "segs"
     segs.mkdir()
-    shutil.copy(fixed_seg(tmp_path), segs / "abdomen_seg.nii.gz")
+    shutil.copy(SEG, segs / "abdomen_seg.nii.gz")
     shutil.copy(NAMES, segs / "abdomen_seg_labels.json")
     look_file = tmp_path / "liver.toml"
     look = label_look(skin=0.0).validate()
@@ -354,7 +357,7 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
 
 def test_the_import_dialog_takes_a_label_map_and_re_imports_keep_it(addon, cache_dir, monkeypatch, tmp_path):
     monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
-    seg = fixed_seg(tmp_path)
+    seg = SEG
     assert bpy.ops.npr_anatomy.import_scan(filepath=CT, label_map=seg) == {"FINISHED"}
     obj = bpy.context.active_object
     assert scan_object.scan_info(obj).label_names[5] == "liver"
@@ -377,7 +380,7 @@ def test_a_slicer_seg_nrrd_brings_its_names_and_colours(tmp_path, capsys):
     from npr_anatomy_addon.__main__ import main
     from npr_anatomy_addon.illustration import Illustration
 
-    seg = sitk.ReadImage(fixed_seg(tmp_path))
+    seg = sitk.ReadImage(SEG)
     for k, (name, value, rgb) in enumerate((("Liver", 5, "0.1 0.8 0.2"), ("Spleen", 1, "0.9 0.5 0.1"))):
         seg.SetMetaData(f"Segment{k}_Name", name)
         seg.SetMetaData(f"Segment{k}_LabelValue", str(value))
@@ -409,7 +412,7 @@ def test_the_shipped_label_look_applies_to_a_totalsegmentator_segmentation(tmp_p
 
     look = os.path.join(ROOT, "sample_configs", "ct_labels_liver_focus.toml")
     out = tmp_path / "liver.png"
-    assert main(["render", look, "--scan", CT, "--labels", fixed_seg(tmp_path), "--size", "96x96", "--quality",
+    assert main(["render", look, "--scan", CT, "--labels", SEG, "--size", "96x96", "--quality",
                  "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGB")).astype(int)
     red = (px[..., 0] - np.maximum(px[..., 1], px[..., 2])) > 50

@@ -29,7 +29,8 @@ def test_the_real_segmentation_with_its_names(scan):
     arr = sitk.GetArrayViewFromImage(lm.image)
     assert arr.shape == sitk.GetArrayViewFromImage(scan).shape
     original = sitk.GetArrayFromImage(sitk.ReadImage(SEG))
-    assert np.array_equal(arr[:30], original) and not arr[30:].any(), "the same voxels, nothing invented"
+    assert np.array_equal(arr[82:112], original), "the same voxels, over the scan's slices 82-111 (its header's origin)"
+    assert not arr[:82].any(), "nothing invented"
     vertebrae = select(lm.names, "vertebrae_*")
     assert vertebrae and all(lm.names[i].startswith("vertebrae_") for i in vertebrae)
     assert select(lm.names, "liver | 1") == {5, 1} and unknown(lm.names, "liver | heart_x") == ["heart_x"]
@@ -44,7 +45,7 @@ def test_a_shifted_label_map_lands_shifted(scan, tmp_path):
     path = tmp_path / "moved.nii.gz"
     sitk.WriteImage(moved, str(path))
     lm = read_label_map(path, scan, CT)
-    a = sitk.GetArrayViewFromImage(lm.image)[:30]
+    a = sitk.GetArrayViewFromImage(lm.image)[82:112]
     b = sitk.GetArrayViewFromImage(seg)
     assert np.array_equal(a[:, :, 10:], b[:, :, :-10]) and not a[:, :, :10].any()
     assert lm.names[5] == "label 5", "no names file beside it: numbered"
