@@ -15,11 +15,11 @@ sys.path.insert(0, ROOT)
 
 
 def main():
-    from npr_anatomy_addon import filters3d
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.samples import SAMPLES
-    from npr_anatomy_addon.scan_io import read_scan
-    from npr_anatomy_addon.volume import compute_grids
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.io.readers import read_scan
+    from npr_anatomy_addon.io.samples import SAMPLES
+    from npr_anatomy_addon.volume import filters3d
+    from npr_anatomy_addon.volume.normalise import compute_grids
 
     s = SAMPLES["CT_HEAD"]
     density = compute_grids(read_scan(s.path), ImportSettings()).density

@@ -38,10 +38,12 @@ def main(argv=None) -> int:
     args = _args(argv)
     import bpy
 
-    from npr_anatomy_addon import camera, pipeline, render, scan_object
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.look import SHADING_STYLES, Look
-    from npr_anatomy_addon.samples import SAMPLES
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.io.samples import SAMPLES
+    from npr_anatomy_addon.look.model import SHADING_STYLES, Look
+    from npr_anatomy_addon.render import engine as render
+    from npr_anatomy_addon.scene import camera, scan_object
+    from npr_anatomy_addon.volume import pipeline
 
     w, h = (int(v) for v in args.size.lower().split("x"))
     s = SAMPLES["CT_HEAD"]

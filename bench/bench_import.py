@@ -59,9 +59,9 @@ def _one(mode: str, path: str, orientation: str) -> dict:
 
     out = {}
     if mode == "import":
-        from npr_anatomy_addon.import_settings import ImportSettings
-        from npr_anatomy_addon.pipeline import prepare_volume
-        from npr_anatomy_addon.vdb import openvdb_module
+        from npr_anatomy_addon.io.import_settings import ImportSettings
+        from npr_anatomy_addon.volume.pipeline import prepare_volume
+        from npr_anatomy_addon.volume.vdb_grids import openvdb_module
 
         openvdb_module()
     t = time.perf_counter()

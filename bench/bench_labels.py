@@ -34,9 +34,11 @@ def main() -> int:
     import bpy
     from test_label_levels import CT, SEG, label_look
 
-    from npr_anatomy_addon import camera, label_grids, pipeline, render, scan_object
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.look.model import Look
+    from npr_anatomy_addon.render import engine as render
+    from npr_anatomy_addon.scene import camera, scan_object
+    from npr_anatomy_addon.volume import label_grids, pipeline
 
     tmp = Path(tempfile.mkdtemp(prefix="bench-labels-"))
     seg = SEG

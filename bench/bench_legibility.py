@@ -80,10 +80,14 @@ def main(argv=None) -> int:
 
     import bpy
 
-    from npr_anatomy_addon import config, outputs, pipeline, render, scan_object
-    from npr_anatomy_addon.illustration import Illustration
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.samples import SAMPLES
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.io.samples import SAMPLES
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.look.illustration import Illustration
+    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.render import engine as render
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume import pipeline
 
     s = SAMPLES[args.sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -128,8 +132,12 @@ def _report(name: str, look, layers) -> None:
 def modalities(args) -> int:
     import bpy
 
-    from npr_anatomy_addon import gallery, outputs, pipeline, render, scan_object
-    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.look.illustration import Illustration
+    from npr_anatomy_addon.outputs import gallery
+    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.render import engine as render
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume import pipeline
 
     print(f"looks per kind of scan at {args.size}x{args.size}, {args.quality}")
     only = tuple(w for w in args.only.split(",") if w)

@@ -49,13 +49,15 @@ def main():
     args = _args()
     import bpy
 
-    from npr_anatomy_addon import camera as camera_mod
-    from npr_anatomy_addon import line_art, pipeline, scan_object
-    from npr_anatomy_addon import render as render_mod
-    from npr_anatomy_addon.illustration import Illustration, Output
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.look import Look
-    from npr_anatomy_addon.samples import SAMPLES
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.io.samples import SAMPLES
+    from npr_anatomy_addon.look.illustration import Illustration, Output
+    from npr_anatomy_addon.look.model import Look
+    from npr_anatomy_addon.outputs import line_art
+    from npr_anatomy_addon.render import engine as render_mod
+    from npr_anatomy_addon.scene import camera as camera_mod
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume import pipeline
 
     s = SAMPLES["CT_HEAD"]
     bpy.ops.wm.read_factory_settings(use_empty=True)

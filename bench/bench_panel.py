@@ -29,7 +29,7 @@ os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="npr-bench-"))
 import bpy
 
 import npr_anatomy_addon
-from npr_anatomy_addon.look import SHADING_STYLES
+from npr_anatomy_addon.look.model import SHADING_STYLES
 
 
 def sliders(obj):
@@ -73,7 +73,9 @@ def main(argv=None):
 
         drags, shifts = [], []
         ramp = tf_widget.handle.NprMaterial(obj.data.materials[0]).transfer_function
-        from npr_anatomy_addon import props, scan_object, tf_edit
+        from npr_anatomy_addon.look import transfer_edit as tf_edit
+        from npr_anatomy_addon.scene import scan_object
+        from npr_anatomy_addon.ui import props
 
         for i in range(args.updates // 4):
             shown, _ = tf_edit.drawn(props.read_look(obj), scan_object.scan_meta(obj))

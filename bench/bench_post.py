@@ -26,10 +26,12 @@ os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="npr-bench-"))
 
 import bpy
 
-from npr_anatomy_addon import illustration, pipeline, scan_object
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.samples import SAMPLES
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.io.samples import SAMPLES
+from npr_anatomy_addon.look import illustration
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume import pipeline
 
 
 def stacks():

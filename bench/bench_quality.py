@@ -101,11 +101,13 @@ class Case:
     def __init__(self, name, args):
         import bpy
 
-        from npr_anatomy_addon import camera as camera_mod
-        from npr_anatomy_addon import config, pipeline, scan_object
-        from npr_anatomy_addon.import_settings import ImportSettings
-        from npr_anatomy_addon.look import Look
-        from npr_anatomy_addon.samples import SAMPLES
+        from npr_anatomy_addon.io.import_settings import ImportSettings
+        from npr_anatomy_addon.io.samples import SAMPLES
+        from npr_anatomy_addon.look import config_files as config
+        from npr_anatomy_addon.look.model import Look
+        from npr_anatomy_addon.scene import camera as camera_mod
+        from npr_anatomy_addon.scene import scan_object
+        from npr_anatomy_addon.volume import pipeline
 
         scan, modality, look_file = CASES[name]
         path = SAMPLES[scan.split(":")[1]].path if scan.startswith("bundled:") else os.path.join(args.shared, scan)
@@ -137,8 +139,8 @@ class Case:
         denoising, rendered alternately (each once untimed first: shader compilation)."""
         import bpy
 
-        from npr_anatomy_addon import render as render_mod
-        from npr_anatomy_addon import scan_object
+        from npr_anatomy_addon.render import engine as render_mod
+        from npr_anatomy_addon.scene import scan_object
         from shader_nodes import dvr
 
         tf = self.look.transfer_function
@@ -162,8 +164,8 @@ class Case:
                blue_noise: bool = False, adaptive: float = 0.0, seed: int = 0, engine: str = "CYCLES",
                taa: int = 0, vol: int = 0, tile: str = "") -> tuple[str, float]:
         """Render with a preset (``quality``) or explicit settings; (png path, wall seconds)."""
-        from npr_anatomy_addon import compositor
-        from npr_anatomy_addon import render as render_mod
+        from npr_anatomy_addon.render import engine as render_mod
+        from npr_anatomy_addon.scene import compositor
 
         engine = self.args.engine if quality else engine
         render_mod.configure_render(self.sc, self.obj, quality or "FINAL", engine, self.look)
@@ -215,7 +217,7 @@ def _reference(case, args, seed) -> str:
 
 def main(argv=None) -> int:
     args = _args(argv)
-    from npr_anatomy_addon import render as render_mod
+    from npr_anatomy_addon.render import engine as render_mod
 
     settings = ([(s, _parse(s)) for s in args.candidates.split(",")] if args.candidates
                 else [(q, {"quality": q}) for q in render_mod.QUALITY])

@@ -44,11 +44,12 @@ class Bench:
     def __init__(self, args):
         import bpy
 
-        from npr_anatomy_addon import camera as camera_mod
-        from npr_anatomy_addon import pipeline, scan_object
-        from npr_anatomy_addon.import_settings import ImportSettings
-        from npr_anatomy_addon.look import Look
-        from npr_anatomy_addon.samples import SAMPLES
+        from npr_anatomy_addon.io.import_settings import ImportSettings
+        from npr_anatomy_addon.io.samples import SAMPLES
+        from npr_anatomy_addon.look.model import Look
+        from npr_anatomy_addon.scene import camera as camera_mod
+        from npr_anatomy_addon.scene import scan_object
+        from npr_anatomy_addon.volume import pipeline
         from shader_nodes import dvr
 
         self.args = args
@@ -66,8 +67,8 @@ class Bench:
         self.out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
 
     def setup(self, engine, look, material, apply=True):
-        from npr_anatomy_addon import compositor, scan_object
-        from npr_anatomy_addon import render as render_mod
+        from npr_anatomy_addon.render import engine as render_mod
+        from npr_anatomy_addon.scene import compositor, scan_object
 
         self.obj.data.materials[0] = material
         if apply:
@@ -81,7 +82,7 @@ class Bench:
     def once(self):
         """(wall, CPU) seconds of one render: the process's CPU time (every render thread's) is the
         work done, which a busy shared machine does not inflate as it does the wall time."""
-        from npr_anatomy_addon import render as render_mod
+        from npr_anatomy_addon.render import engine as render_mod
 
         t, c = time.perf_counter(), time.process_time()
         render_mod.render_to_file(self.sc, self.out)
@@ -114,7 +115,7 @@ def _part_looks() -> list:
     """(name, look): the default look with each new level part on the bone level (the focus, as the
     shading styles are measured), and enhancement on both levels too (the skin then reads normals and
     gradients it does not need otherwise)."""
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.look.model import Look
 
     cue, enhance, both, pixels, stf = Look(), Look(), Look(), Look(), Look()
     cue.levels[0].depth_cue.cue = cue.levels[0].depth_cue.shift = True
@@ -130,7 +131,7 @@ def _part_looks() -> list:
 
 def main():
     args = _args()
-    from npr_anatomy_addon.look import SHADING_STYLES
+    from npr_anatomy_addon.look.model import SHADING_STYLES
 
     bench = Bench(args)
     print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}, median of {args.repeat}")
@@ -145,7 +146,7 @@ def main():
 
 
 def _styled(style):
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.look.model import Look
 
     look = Look()
     look.levels[0].shading = style

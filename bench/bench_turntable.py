@@ -37,12 +37,14 @@ def main(argv=None) -> int:
     args = _args(argv)
     import bpy
 
-    from npr_anatomy_addon import outputs, pipeline, scan_object
-    from npr_anatomy_addon import render as render_mod
-    from npr_anatomy_addon.illustration import Camera, Illustration
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.look import Look
-    from npr_anatomy_addon.samples import SAMPLES
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.io.samples import SAMPLES
+    from npr_anatomy_addon.look.illustration import Camera, Illustration
+    from npr_anatomy_addon.look.model import Look
+    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.render import engine as render_mod
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume import pipeline
 
     s = SAMPLES[args.sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)

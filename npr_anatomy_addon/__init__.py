@@ -18,7 +18,8 @@ _extras = []      # modules registered (their unregister_extra runs on unregiste
 
 
 def _modules() -> tuple:
-    from . import prefs, props, ui
+    from . import ui
+    from .ui import prefs, props
 
     return (prefs, props, *ui.modules())
 

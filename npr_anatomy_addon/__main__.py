@@ -25,13 +25,13 @@ import sys
 import time
 import traceback
 
-from .errors import LookError, NprAnatomyError, describe
+from .core.errors import LookError, NprAnatomyError, describe
 
 
 def _render_args(ren: argparse.ArgumentParser) -> None:
-    from .illustration import VIEWS
-    from .look import ENGINES, QUALITIES
-    from .tissue_classes import MODALITIES
+    from .io.tissue_classes import MODALITIES
+    from .look.illustration import VIEWS
+    from .look.model import ENGINES, QUALITIES
 
     ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
     ren.add_argument("--scan", action="append", default=[], metavar="PATH",
@@ -69,8 +69,8 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
 
 
 def _parser():
-    from .look import QUALITIES
-    from .samples import SAMPLES
+    from .io.samples import SAMPLES
+    from .look.model import QUALITIES
 
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", help="print the traceback of a failure, not only its message")
@@ -146,7 +146,7 @@ def _fail(msg: str) -> int:
 
 
 def _check_output(path: str):
-    from .outputs import check_writable
+    from .outputs.render_outputs import check_writable
 
     check_writable(path)
 
@@ -154,11 +154,12 @@ def _check_output(path: str):
 def cmd_demo(args: argparse.Namespace) -> int:
     import bpy
 
-    from . import camera as camera_mod
-    from . import pipeline, scan_object
-    from . import render as render_mod
-    from .import_settings import ImportSettings
-    from .samples import SAMPLES
+    from .io.import_settings import ImportSettings
+    from .io.samples import SAMPLES
+    from .render import engine as render_mod
+    from .scene import camera as camera_mod
+    from .scene import scan_object
+    from .volume import pipeline
 
     _check_output(args.output)
     sample = SAMPLES[args.sample]
@@ -203,8 +204,8 @@ def _jobs(args: argparse.Namespace) -> list:
     """(config, illustration, scan, import settings, output PNG) per image. A config's own
     ``[scan.import]`` applies to its own ``[scan].path`` only: any other scan is read with its own
     geometry and the default import settings."""
-    from . import config
-    from .import_settings import ImportSettings
+    from .io.import_settings import ImportSettings
+    from .look import config_files as config
 
     if len(args.labels) > len(args.scan):
         raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scan)} --scan: each --labels belongs "
@@ -237,7 +238,7 @@ def _jobs(args: argparse.Namespace) -> list:
 def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
     """The illustration as this run makes it (command-line options over the config): what the
     image records."""
-    from . import illustration
+    from .look import illustration
 
     output, look, camera = ill.output, ill.look, ill.camera
     svg = getattr(args, "svg", False)
@@ -256,7 +257,10 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
 def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: str) -> list:
     import bpy
 
-    from . import outputs, pipeline, render, scan_object
+    from .outputs import render_outputs as outputs
+    from .render import engine as render
+    from .scene import scan_object
+    from .volume import pipeline
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
@@ -305,7 +309,7 @@ def _frame_progress(done, total, path):
 
 
 def cmd_gallery(args: argparse.Namespace) -> int:
-    from .gallery import (
+    from .outputs.gallery import (
         render_filter_gallery,
         render_gallery,
         render_label_gallery,
@@ -328,7 +332,8 @@ def cmd_gallery(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-    from . import batch, batch_plan
+    from .batch import plan as batch_plan
+    from .batch import runner as batch
 
     plan = batch_plan.load(args.plan, args.output)
     if args.retries is not None:
@@ -355,8 +360,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
 def cmd_import(args: argparse.Namespace) -> int:
     import bpy
 
-    from . import pipeline, scan_object
-    from .import_settings import ImportSettings
+    from .io.import_settings import ImportSettings
+    from .scene import scan_object
+    from .volume import pipeline
 
     settings = ImportSettings(orientation=args.orientation, series_id=args.series_id, scale=args.scale)
     settings.validate()
@@ -384,7 +390,7 @@ def cmd_import(args: argparse.Namespace) -> int:
 
 
 def cmd_slicer_presets(args: argparse.Namespace) -> int:
-    from .slicer_presets import convert
+    from .look.slicer_presets import convert
 
     for path in convert(args.presets, args.output):
         print(path)

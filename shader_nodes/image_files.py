@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Image files styles use: where the shipped textures are, and whether a file is an image we accept.
-Pure (Pillow), no Blender: the look-file checks (``npr_anatomy_addon.image_refs``) and the material's
+Pure (Pillow), no Blender: the look-file checks (``npr_anatomy_addon.look.image_refs``) and the material's
 image loading (``images``) share it."""
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Label levels in the material: membership from label grids, hidden labels, ghosting (issue 14).
 
-The grids and their layout come from ``npr_anatomy_addon.label_grids`` through the material's
+The grids and their layout come from ``npr_anatomy_addon.volume.label_grids`` through the material's
 ``meta["label_layout"]``: ``{"key": ..., "levels": {"i": [grid, channel]}, "hidden": [grid, channel],
 "ghost": [grid, channel]}``. A label level's weight is ``smoothstep(membership, 0.3, 0.7)`` (0.5 is the
 smoothed label surface) times its density gate (a smoothstep at its ``density_from``; 1 at 0). A level

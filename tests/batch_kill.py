@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 
-from npr_anatomy_addon import batch_worker
+from npr_anatomy_addon.batch import worker as batch_worker
 
 MARKER = "kill-marker"
 

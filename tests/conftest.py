@@ -55,7 +55,7 @@ def addon(fresh):
 @pytest.fixture
 def panel_scan(addon, cache_dir, monkeypatch):
     """The small CT head imported through the panel's import operator (panel properties set)."""
-    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    monkeypatch.setattr("npr_anatomy_addon.ui.prefs.cache_dir_for", lambda context: cache_dir)
     assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL, orientation="LPI") == {"FINISHED"}
     obj = bpy.context.active_object
     assert obj.npr_anatomy.initialized

@@ -63,7 +63,7 @@ def test_corpus_is_large_enough():
 @pytest.mark.parametrize("case", [c for c in SCAN_CASES if c.words and c.name != "mha_memory_limit"],
                          ids=[c.name for c in SCAN_CASES if c.words and c.name != "mha_memory_limit"])
 def test_import_operator(case, tmp_path, addon, capfd, monkeypatch):
-    from npr_anatomy_addon import prefs
+    from npr_anatomy_addon.ui import prefs
 
     cache = tmp_path / "cache"
     monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(cache))
@@ -84,7 +84,7 @@ def test_import_operator(case, tmp_path, addon, capfd, monkeypatch):
 def test_operator_memory_limit_is_a_preference(tmp_path, addon, monkeypatch):
     from bad_corpus import volume
 
-    from npr_anatomy_addon import prefs
+    from npr_anatomy_addon.ui import prefs
 
     path = tmp_path / "scan.mha"
     import SimpleITK as sitk
@@ -107,8 +107,7 @@ def test_load_look_operator(case, tmp_path, addon, capfd, monkeypatch):
     """The bad looks through the panel's Load Look: refused in words, the scan's look unchanged."""
     import layout_check
 
-    from npr_anatomy_addon import prefs, props
-    from npr_anatomy_addon.ui import panels
+    from npr_anatomy_addon.ui import panels, prefs, props
 
     monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(tmp_path / "cache"))
     src = tmp_path / "in"

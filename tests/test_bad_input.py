@@ -11,10 +11,10 @@ import pytest
 import SimpleITK as sitk
 from conftest import HEAD_SMALL, copy_sample, scene_counts, tree_digest
 
-from npr_anatomy_addon.errors import CacheError, ScanError
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.pipeline import prepare_volume
-from npr_anatomy_addon.scan_io import read_scan
+from npr_anatomy_addon.core.errors import CacheError, ScanError
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.io.readers import read_scan
+from npr_anatomy_addon.volume.pipeline import prepare_volume
 
 
 def _expect_scan_error(path, *words, **kw):
@@ -152,7 +152,7 @@ def test_operator_reports_and_leaves_scene_and_files_alone(addon, tmp_path, dama
     elif damage == "cache":
         blocker = tmp_path / "blocker"
         blocker.write_text("x")
-        from npr_anatomy_addon import prefs
+        from npr_anatomy_addon.ui import prefs
 
         monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(blocker / "cache"))
     before_files = tree_digest(src)
@@ -167,7 +167,7 @@ def test_operator_reports_and_leaves_scene_and_files_alone(addon, tmp_path, dama
 
 
 def test_settings_out_of_range_are_named():
-    from npr_anatomy_addon.look import LookError
+    from npr_anatomy_addon.look.model import LookError
 
     with pytest.raises(LookError, match="hu_high"):
         ImportSettings(hu_low=100, hu_high=0).validate()
@@ -182,7 +182,7 @@ def test_values_beyond_float32_keep_their_order(tmp_path):
     and the air empty (before: inf, then nothing)."""
     from bad_corpus import _float_image
 
-    from npr_anatomy_addon.volume import compute_grids
+    from npr_anatomy_addon.volume.normalise import compute_grids
 
     for scale, dtype in ((1e300, np.float64), (3e38, np.float32), (-1e300, np.float64)):
         path = tmp_path / "big.mha"
@@ -204,7 +204,7 @@ def test_unicode_data_file_and_misnamed_metaimage_are_read(tmp_path):
 
 def test_debug_flag_shows_the_traceback_of_an_unexpected_failure(tmp_path, capsys, monkeypatch):
     from npr_anatomy_addon import __main__ as cli
-    from npr_anatomy_addon import pipeline
+    from npr_anatomy_addon.volume import pipeline
 
     def broken(*a, **kw):
         raise TypeError("a bug")
@@ -220,7 +220,8 @@ def test_debug_flag_shows_the_traceback_of_an_unexpected_failure(tmp_path, capsy
 
 
 def test_an_operator_reports_an_unexpected_failure_in_words(addon, tmp_path, capfd, monkeypatch):
-    from npr_anatomy_addon import config, prefs
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.ui import prefs
 
     def broken(*a, **kw):
         raise KeyError("oops")
@@ -248,8 +249,8 @@ def _xtoon_look(folder, texture):
 def test_look_images_resolve_against_the_look_folder_and_stay_inside(tmp_path, monkeypatch):
     from PIL import Image
 
-    from npr_anatomy_addon import config
-    from npr_anatomy_addon.look import LookError
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.look.model import LookError
 
     looks = tmp_path / "looks"
     (looks / "tones").mkdir(parents=True)
@@ -278,8 +279,8 @@ def test_a_lit_sphere_must_be_a_square_image(tmp_path):
     loader): one line naming the field, the file and why."""
     from PIL import Image
 
-    from npr_anatomy_addon import config
-    from npr_anatomy_addon.look import LookError
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.look.model import LookError
     from shader_nodes.images import load_image
 
     Image.new("RGB", (64, 32), (200, 100, 50)).save(tmp_path / "wide.png")
@@ -300,7 +301,7 @@ def test_user_images_are_linked_not_packed_and_outside_looks_are_refused_by_load
                                                                                        monkeypatch):
     from PIL import Image
 
-    from npr_anatomy_addon import prefs
+    from npr_anatomy_addon.ui import prefs
 
     monkeypatch.setattr(prefs, "cache_dir_for", lambda context=None: str(tmp_path / "cache"))
     assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL) == {"FINISHED"}

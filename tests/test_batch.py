@@ -14,9 +14,10 @@ import pytest
 from conftest import HEAD_SMALL, ROOT, copy_sample
 from PIL import Image
 
-from npr_anatomy_addon import batch, batch_plan
-from npr_anatomy_addon.batch_worker import JOB_KEY
-from npr_anatomy_addon.pngmeta import read_text
+from npr_anatomy_addon.batch import plan as batch_plan
+from npr_anatomy_addon.batch import runner as batch
+from npr_anatomy_addon.batch.worker import JOB_KEY
+from npr_anatomy_addon.core.png_metadata import read_text
 
 LOOKS = [os.path.join(ROOT, "sample_configs", n) for n in ("hatched_skull.toml", "phong_bone_xtoon_skin.toml")]
 
@@ -109,7 +110,7 @@ def test_a_killed_worker_leaves_no_partial_file_and_its_job_is_redone(tmp_path, 
 
 
 def test_csv_plan_and_plan_errors(tmp_path):
-    from npr_anatomy_addon.look import LookError
+    from npr_anatomy_addon.look.model import LookError
 
     shutil.copy(HEAD_SMALL, tmp_path / "a.mhd")
     (tmp_path / "plan.csv").write_text("scan,look,view\na.mhd,,LEFT\na.mhd,%s,\n" % LOOKS[0])

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from conftest import HEAD, HEAD_SMALL, tree_digest
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon import scan_object
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.look import Look
-from npr_anatomy_addon.pipeline import prepare_volume
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look.model import Look
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume.pipeline import prepare_volume
 from shader_nodes.handle import NprMaterial
 
 

@@ -10,8 +10,8 @@ import re
 import pytest
 from conftest import ROOT
 
-from npr_anatomy_addon import config
-from npr_anatomy_addon.look import LookError
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.look.model import LookError
 
 SAMPLES = sorted(glob.glob(os.path.join(ROOT, "sample_configs", "*.toml")))
 BASE = os.path.join(ROOT, "sample_configs", "focus_context_skull.toml")
@@ -19,7 +19,7 @@ BASE = os.path.join(ROOT, "sample_configs", "focus_context_skull.toml")
 
 def _base(tmp_path):
     """The default illustration of the bundled CT head, written out in full (every setting)."""
-    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.look.illustration import Illustration
 
     path = tmp_path / "base.toml"
     config.save(Illustration(os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha")),
@@ -137,7 +137,7 @@ def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
     assert im.size == (40, 32) and round(im.info["dpi"][0]) == 600
     px = np.asarray(im.convert("RGBA"))
     assert np.abs(px[0, 0].astype(int) - (124, 170, 203, 255)).max() <= 1, "sRGB of (0.2, 0.4, 0.6), opaque"
-    from npr_anatomy_addon.pngmeta import CONFIG_KEY, read_text
+    from npr_anatomy_addon.core.png_metadata import CONFIG_KEY, read_text
 
     assert im.text[CONFIG_KEY] == read_text(out)[CONFIG_KEY]   # a standard chunk other tools read
     made = config.from_dict(tomllib.loads(read_text(out)[CONFIG_KEY]), str(tmp_path))
@@ -159,10 +159,10 @@ def test_camera_orbit_matches_the_view_presets(fresh):
     from conftest import HEAD_SMALL
     from mathutils import Vector
 
-    from npr_anatomy_addon import camera as camera_mod
-    from npr_anatomy_addon import scan_object
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.pipeline import prepare_volume
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.scene import camera as camera_mod
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume.pipeline import prepare_volume
 
     obj = scan_object.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(orientation="LPI")))
     sc = bpy.context.scene
@@ -183,7 +183,7 @@ def test_a_look_is_validated_once_per_render(tmp_path, monkeypatch, fresh):
     from conftest import HEAD_SMALL
 
     from npr_anatomy_addon.__main__ import main
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.look.model import Look
 
     calls = []
     rules = Look.rules

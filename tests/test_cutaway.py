@@ -13,12 +13,12 @@ import pytest
 from conftest import HEAD_SMALL
 from PIL import Image
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon import scan_object
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.look import Look, LookError
-from npr_anatomy_addon.pipeline import prepare_volume
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look.model import Look, LookError
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume.pipeline import prepare_volume
 
 SIZE = 96
 
@@ -110,8 +110,8 @@ def test_a_missing_cutter_is_named(head, tmp_path):
 def test_a_look_file_cuts_without_a_cutter_object(tmp_path, capsys):
     """On the command line there is no empty to name: the look's position and direction make one,
     parented to the scan (the same render as the panel's, and a config round trip)."""
-    from npr_anatomy_addon import config
     from npr_anatomy_addon.__main__ import main
+    from npr_anatomy_addon.look import config_files as config
 
     plain, cut = tmp_path / "plain.toml", tmp_path / "cut.toml"
     plain.write_text("[look.transfer_function.skin]\nopacity = 0.3\n[look.render]\ndenoise = false\n")
@@ -134,8 +134,8 @@ def test_a_look_file_cuts_without_a_cutter_object(tmp_path, capsys):
 def test_eevee_cuts_too_and_the_exr_layers_are_cut_alike(tmp_path, capsys):
     """EEVEE (headless, llvmpipe) renders the same cut; the EXR's context layer is empty on the cut
     side and its focus layer whole, as the beauty."""
-    from npr_anatomy_addon import outputs
     from npr_anatomy_addon.__main__ import main
+    from npr_anatomy_addon.outputs import render_outputs as outputs
 
     base = "[look.transfer_function.skin]\nopacity = 0.3\n"
     cut = base + '[look.cutaway]\nenabled = true\ndirection = "LEFT"\n'

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from npr_anatomy_addon import filters3d
+from npr_anatomy_addon.volume import filters3d
 
 
 def test_kuwahara_matches_reference_on_a_crop():
@@ -49,9 +49,9 @@ def test_kuwahara_and_bilateral_keep_a_step_box_blurs_it():
 def test_import_filter_writes_extra_grids(tmp_path):
     from phantom import write_phantom
 
-    from npr_anatomy_addon import volume
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.scan_io import read_scan
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.io.readers import read_scan
+    from npr_anatomy_addon.volume import normalise as volume
 
     scan = read_scan(write_phantom(tmp_path / "ph.mha"))
     plain = volume.compute_grids(scan, ImportSettings())
@@ -79,11 +79,12 @@ def test_level_uses_filtered_density_only_where_asked(fresh, tmp_path):
     from phantom import write_phantom
     from PIL import Image
 
-    from npr_anatomy_addon import camera as camera_mod
-    from npr_anatomy_addon import pipeline, scan_object
-    from npr_anatomy_addon import render as render_mod
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.look.model import Look
+    from npr_anatomy_addon.render import engine as render_mod
+    from npr_anatomy_addon.scene import camera as camera_mod
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume import pipeline
 
     prep = pipeline.prepare_volume(write_phantom(tmp_path / "ph.mha"), ImportSettings(filter="BOX", filter_radius=3),
                                    str(tmp_path / "c"))

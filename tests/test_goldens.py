@@ -19,12 +19,12 @@ import pytest
 from conftest import HEAD_SMALL
 from PIL import Image
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon import scan_object
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.look import SHADING_STYLES, Look
-from npr_anatomy_addon.pipeline import prepare_volume
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look.model import SHADING_STYLES, Look
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume.pipeline import prepare_volume
 
 GOLDEN_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden")
 SIZE = 128

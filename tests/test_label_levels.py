@@ -20,14 +20,16 @@ import SimpleITK as sitk
 from conftest import shared
 from PIL import Image
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import label_grids, props, scan_object
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon.errors import ScanError
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.label_maps import read_label_map
-from npr_anatomy_addon.look import Look, LookError
-from npr_anatomy_addon.pipeline import prepare_volume
+from npr_anatomy_addon.core.errors import ScanError
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.io.label_maps import read_label_map
+from npr_anatomy_addon.look.model import Look, LookError
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.ui import props
+from npr_anatomy_addon.volume import label_grids
+from npr_anatomy_addon.volume.pipeline import prepare_volume
 
 CT = shared("ct_abdomen", "example_ct.nii.gz")
 SEG = shared("ct_abdomen", "example_seg.nii.gz")
@@ -165,7 +167,7 @@ def test_the_vertebrae_are_hatched_at_the_set_period(abdomen, tmp_path):
 
 
 def test_ghosting_clears_the_context_in_front_of_the_focus(abdomen, tmp_path):
-    from npr_anatomy_addon.gallery import _organs
+    from npr_anatomy_addon.outputs.gallery import _organs
 
     plain = Look.from_dict(_organs(transfer_function={"skin": {"opacity": 0.03}})).validate()
     ghosted = Look.from_dict(_organs(transfer_function={"skin": {"opacity": 0.03}},
@@ -269,8 +271,8 @@ def test_the_panel_label_list_hides_and_moves_labels(addon, abdomen, tmp_path):
 
 
 def test_a_config_names_its_labels_and_keeps_them_relative(tmp_path):
-    from npr_anatomy_addon import config
-    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.look.illustration import Illustration
 
     seg = str(tmp_path / "example_seg.nii.gz")       # beside the look file: written relative to it
     shutil.copy(SEG, seg)
@@ -287,9 +289,10 @@ def test_a_config_names_its_labels_and_keeps_them_relative(tmp_path):
 def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(tmp_path, capsys):
     """``render --scan CT --labels SEG`` in EEVEE (headless): the liver in the focus colour, and the EXR
     has a layer per level whose liver layer holds the liver."""
-    from npr_anatomy_addon import config, outputs
     from npr_anatomy_addon.__main__ import main
-    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.look.illustration import Illustration
+    from npr_anatomy_addon.outputs import render_outputs as outputs
 
     look_file = tmp_path / "look.toml"
     config.save(Illustration("", ImportSettings(), label_look(skin=0.0).validate()), look_file)
@@ -307,7 +310,7 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
     near = near | np.roll(near, 1, 0) | np.roll(near, -1, 0) | np.roll(near, 1, 1) | np.roll(near, -1, 1)
     stray = green & ~near   # within a pixel: EEVEE's froxels blur edges differently in the two renders
     assert stray.sum() <= 0.02 * green.sum(), f"and nowhere else ({stray.sum()} of {green.sum()} green pixels)"
-    from npr_anatomy_addon.pngmeta import CONFIG_KEY, read_text
+    from npr_anatomy_addon.core.png_metadata import CONFIG_KEY, read_text
 
     note = read_text(str(out))[CONFIG_KEY]
     assert 'labels = "example_seg.nii.gz"' in note and str(tmp_path) not in note, "file names, no folders"
@@ -318,8 +321,10 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
 def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
     """``labels = "{dir}/../segs/{stem}_seg.nii.gz"`` finds each scan's label map; the content key covers it, so an
     edited segmentation renders again; a worker renders the label look."""
-    from npr_anatomy_addon import batch_plan, batch_worker, config
-    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.batch import plan as batch_plan
+    from npr_anatomy_addon.batch import worker as batch_worker
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.look.illustration import Illustration
 
     scans = tmp_path / "scans"
     scans.mkdir()
@@ -356,7 +361,7 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
 
 
 def test_the_import_dialog_takes_a_label_map_and_re_imports_keep_it(addon, cache_dir, monkeypatch, tmp_path):
-    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    monkeypatch.setattr("npr_anatomy_addon.ui.prefs.cache_dir_for", lambda context: cache_dir)
     seg = SEG
     assert bpy.ops.npr_anatomy.import_scan(filepath=CT, label_map=seg) == {"FINISHED"}
     obj = bpy.context.active_object
@@ -376,9 +381,9 @@ def test_the_import_dialog_takes_a_label_map_and_re_imports_keep_it(addon, cache
 def test_a_slicer_seg_nrrd_brings_its_names_and_colours(tmp_path, capsys):
     """A 3D Slicer labelmap ``.seg.nrrd`` (its segment names, values and colours in the header): a level
     with *Colour from segmentation* draws the liver in the segment's colour."""
-    from npr_anatomy_addon import config
     from npr_anatomy_addon.__main__ import main
-    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.look import config_files as config
+    from npr_anatomy_addon.look.illustration import Illustration
 
     seg = sitk.ReadImage(SEG)
     for k, (name, value, rgb) in enumerate((("Liver", 5, "0.1 0.8 0.2"), ("Spleen", 1, "0.9 0.5 0.1"))):
@@ -428,8 +433,8 @@ def test_line_art_of_a_label_level_has_a_sub_layer_per_label_where_it_is_drawn(a
 
     import cairosvg
 
-    from npr_anatomy_addon import line_art
-    from npr_anatomy_addon.illustration import Illustration, Output
+    from npr_anatomy_addon.look.illustration import Illustration, Output
+    from npr_anatomy_addon.outputs import line_art
 
     ink = "{http://www.inkscape.org/namespaces/inkscape}"
     look = Look.from_dict({"levels": [

@@ -11,8 +11,8 @@ import pytest
 import SimpleITK as sitk
 from conftest import shared
 
-from npr_anatomy_addon.errors import ScanError
-from npr_anatomy_addon.label_maps import read_label_map, select, unknown
+from npr_anatomy_addon.core.errors import ScanError
+from npr_anatomy_addon.io.label_maps import read_label_map, select, unknown
 
 CT = shared("ct_abdomen", "example_ct.nii.gz")
 SEG = shared("ct_abdomen", "example_seg.nii.gz")

@@ -18,12 +18,13 @@ from phantom import write_phantom
 from PIL import Image
 from test_styles import BONE_CENTRE, Stage, base_look
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import line_art, scan_object
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon.illustration import Illustration, Output
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.pipeline import prepare_volume
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look.illustration import Illustration, Output
+from npr_anatomy_addon.outputs import line_art
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume.pipeline import prepare_volume
 
 SVG = "{http://www.w3.org/2000/svg}"
 INK = "{http://www.inkscape.org/namespaces/inkscape}"

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 from conftest import copy_sample
 
-from npr_anatomy_addon import props, render, scan_object
-from npr_anatomy_addon.errors import CacheError
-from npr_anatomy_addon.ui import panels
+from npr_anatomy_addon.core.errors import CacheError
+from npr_anatomy_addon.render import engine as render
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.ui import panels, props
 
 
 def _saved_scene(tmp_path):
@@ -36,7 +37,7 @@ def _alpha(obj, tmp_path, name):
     sc = bpy.context.scene
     sc.render.resolution_x = sc.render.resolution_y = 32
     render.configure_render(sc, obj, "DRAFT")
-    from npr_anatomy_addon import camera
+    from npr_anatomy_addon.scene import camera
 
     camera.frame_camera(sc, obj)
     out = str(tmp_path / f"{name}.png")

@@ -11,10 +11,14 @@ import numpy as np
 import pytest
 from conftest import ROOT, SAMPLES, shared
 
-from npr_anatomy_addon import config, outputs, pipeline, render, scan_object
-from npr_anatomy_addon.errors import LookError
-from npr_anatomy_addon.illustration import Illustration
-from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.core.errors import LookError
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.look.illustration import Illustration
+from npr_anatomy_addon.outputs import render_outputs as outputs
+from npr_anatomy_addon.render import engine as render
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume import pipeline
 
 SIZE = 72
 

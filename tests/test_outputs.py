@@ -15,9 +15,10 @@ from conftest import HEAD_SMALL, ROOT
 from phantom import write_phantom
 from PIL import Image
 
-from npr_anatomy_addon import config, illustration
-from npr_anatomy_addon.look import LookError
-from npr_anatomy_addon.pngmeta import CONFIG_KEY
+from npr_anatomy_addon.core.png_metadata import CONFIG_KEY
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.look import illustration
+from npr_anatomy_addon.look.model import LookError
 
 
 def _cli(*args, script=None):
@@ -49,7 +50,7 @@ def exr_render(tmp_path_factory):
     assert r.returncode == 0, r.stderr[-3000:]
     import bpy  # noqa: F401  (OpenImageIO comes with Blender)
 
-    from npr_anatomy_addon import outputs
+    from npr_anatomy_addon.outputs import render_outputs as outputs
 
     layers, header = outputs.read_multilayer_exr(str(tmp / "fig.exr"))
     png = np.asarray(Image.open(tmp / "fig.png")).astype(np.float32) / 255.0
@@ -83,7 +84,7 @@ def test_three_levels_get_a_layer_each_that_split_the_beauty(tmp_path):
     beauty's, and the focus layer is the first level's."""
     import bpy  # noqa: F401
 
-    from npr_anatomy_addon import outputs
+    from npr_anatomy_addon.outputs import render_outputs as outputs
 
     cfg = tmp_path / "three.toml"
     cfg.write_text('[[look.levels]]\nname = "teeth"\nmin_density = 0.85\nshading = "TOON"\n'

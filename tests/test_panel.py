@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from conftest import HEAD_SMALL, no_post_effects
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import props, scan_object
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon.look import SHADING_STYLES, Look
+from npr_anatomy_addon.look.model import SHADING_STYLES, Look
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
 from npr_anatomy_addon.ui import panels as panel
-from npr_anatomy_addon.ui import tf_plot
+from npr_anatomy_addon.ui import props, tf_plot
 from shader_nodes.handle import NprMaterial
 from shader_nodes.material import level_values
 from shader_nodes.styles import STYLES
@@ -362,8 +362,8 @@ def test_reimport_with_other_settings_keeps_look_and_object(scan, cache_dir):
 
 
 def test_objects_made_by_scripts_get_panel_settings_from_their_material(addon, cache_dir):
-    from npr_anatomy_addon import pipeline
-    from npr_anatomy_addon.import_settings import ImportSettings
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.volume import pipeline
 
     look = Look()
     look.levels[0].shading = "XTOON"

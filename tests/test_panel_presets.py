@@ -11,8 +11,10 @@ import bpy
 import numpy as np
 import pytest
 
-from npr_anatomy_addon import config, props, scan_object
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.scene import scan_object
 from npr_anatomy_addon.ui import panels as panel
+from npr_anatomy_addon.ui import props
 
 
 @pytest.fixture
@@ -65,7 +67,7 @@ def test_panel_render_equals_script_render_of_saved_look(scan, tmp_path):
     from PIL import Image
 
     from npr_anatomy_addon.__main__ import main
-    from npr_anatomy_addon.pngmeta import CONFIG_KEY
+    from npr_anatomy_addon.core.png_metadata import CONFIG_KEY
 
     p = scan.npr_anatomy
     p.look.levels[0].shading = "TWO_TONE"

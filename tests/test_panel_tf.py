@@ -14,8 +14,9 @@ import pytest
 from conftest import ROOT
 from PIL import Image
 
-from npr_anatomy_addon import prefs, props, scan_object, tf_edit
-from npr_anatomy_addon.ui import look_library, panels
+from npr_anatomy_addon.look import transfer_edit as tf_edit
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.ui import look_library, panels, prefs, props
 from shader_nodes.handle import NprMaterial
 
 

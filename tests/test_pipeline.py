@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from conftest import HEAD, HEAD_SMALL, copy_sample
 
-from npr_anatomy_addon.errors import Cancelled
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.pipeline import cache_paths, prepare_volume
+from npr_anatomy_addon.core.errors import Cancelled
+from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.ui.import_job import ImportJob
-from npr_anatomy_addon.vdb import openvdb_module, read_vdb_metadata
-from npr_anatomy_addon.volume import Progress
+from npr_anatomy_addon.volume.normalise import Progress
+from npr_anatomy_addon.volume.pipeline import cache_paths, prepare_volume
+from npr_anatomy_addon.volume.vdb_grids import openvdb_module, read_vdb_metadata
 
 
 def test_vdb_holds_two_grids_in_object_space(cache_dir):
@@ -119,7 +119,7 @@ def test_worker_thread_keeps_main_thread_free(cache_dir):
 
 
 def _grid_arrays(path) -> dict:
-    from npr_anatomy_addon import vdb as vdb_mod
+    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
 
     grids, meta = openvdb_module().readAll(path)
     out = {}
@@ -136,7 +136,7 @@ def _grid_arrays(path) -> dict:
 def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, monkeypatch):
     """The grids are built and written by a separate Python (the write then holds no GIL here): the
     file is the same as writing in this process, which is what happens when no Python can be started."""
-    from npr_anatomy_addon import vdb as vdb_mod
+    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
 
     child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
     monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
@@ -153,7 +153,7 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
     import subprocess
     import sys
 
-    from npr_anatomy_addon import vdb as vdb_mod
+    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
 
     def broken():
         return subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.buffer.read(8); "

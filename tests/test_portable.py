@@ -13,9 +13,10 @@ import SimpleITK as sitk
 from conftest import HEAD_SMALL, ROOT
 from PIL import Image
 
-from npr_anatomy_addon import props, render
 from npr_anatomy_addon.__main__ import main
-from npr_anatomy_addon.pngmeta import CONFIG_KEY
+from npr_anatomy_addon.core.png_metadata import CONFIG_KEY
+from npr_anatomy_addon.render import engine as render
+from npr_anatomy_addon.ui import props
 
 LOOK = os.path.join(ROOT, "sample_configs", "two_tone_head.toml")
 
@@ -150,7 +151,7 @@ def test_first_render_in_a_scene_with_a_cube_camera_and_gpu_setting(addon, cache
     """As Blender's startup file: a 2 m cube at the origin and a camera. Import makes and activates
     its own framing camera (the user's stays); Render Illustration shows the scan, not the cube, and
     leaves the cube as it was; the user's Cycles device is kept."""
-    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    monkeypatch.setattr("npr_anatomy_addon.ui.prefs.cache_dir_for", lambda context: cache_dir)
     sc = bpy.context.scene
     bpy.ops.mesh.primitive_cube_add(size=2.0)
     cube = bpy.context.active_object
@@ -178,7 +179,7 @@ def test_first_render_in_a_scene_with_a_cube_camera_and_gpu_setting(addon, cache
 
 
 def test_isolate_and_frame(addon, cache_dir, monkeypatch):
-    monkeypatch.setattr("npr_anatomy_addon.prefs.cache_dir_for", lambda context: cache_dir)
+    monkeypatch.setattr("npr_anatomy_addon.ui.prefs.cache_dir_for", lambda context: cache_dir)
     bpy.ops.mesh.primitive_cube_add(size=2.0)
     cube = bpy.context.active_object
     assert bpy.ops.npr_anatomy.import_scan(filepath=HEAD_SMALL) == {"FINISHED"}
@@ -193,7 +194,7 @@ def test_isolate_and_frame(addon, cache_dir, monkeypatch):
 
 
 def test_gpu_device_without_a_gpu_is_a_clear_error(fresh):
-    from npr_anatomy_addon.errors import NprAnatomyError
+    from npr_anatomy_addon.core.errors import NprAnatomyError
 
     with pytest.raises(NprAnatomyError, match="no GPU"):
         render.use_device(bpy.context.scene, "GPU")
@@ -204,9 +205,12 @@ def test_scale_bar_is_real_millimetres_and_the_marker_points_the_right_way(fresh
     bar's scale; seen from the front, the patient's left points right and superior up."""
     from phantom import BONE_CENTRE, SOFT_CENTRE, write_phantom
 
-    from npr_anatomy_addon import marks, outputs, pipeline, scan_object
-    from npr_anatomy_addon.illustration import Illustration
-    from npr_anatomy_addon.import_settings import ImportSettings
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.look.illustration import Illustration
+    from npr_anatomy_addon.outputs import marks
+    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume import pipeline
 
     scan = write_phantom(tmp_path / "ph.mha")
     obj = scan_object.create_scan_object(pipeline.prepare_volume(scan, ImportSettings(), str(tmp_path / "c")))
@@ -259,10 +263,11 @@ def test_a_level_placed_on_a_class_follows_each_scan(fresh, tmp_path):
     at one density); a CT class asked of an MRI is refused, naming the scan, and nothing is left."""
     from conftest import scene_counts, shared
 
-    from npr_anatomy_addon import pipeline, scan_object
-    from npr_anatomy_addon.errors import LookError
-    from npr_anatomy_addon.import_settings import ImportSettings
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.core.errors import LookError
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.look.model import Look
+    from npr_anatomy_addon.scene import scan_object
+    from npr_anatomy_addon.volume import pipeline
     from shader_nodes.handle import NprMaterial
 
     look = Look.from_dict({"levels": [{"name": "bone", "at": "class 3 of 4"}]})
@@ -283,8 +288,8 @@ def test_a_level_placed_on_a_class_follows_each_scan(fresh, tmp_path):
 def prepared_mri(tmp_path):
     from conftest import shared
 
-    from npr_anatomy_addon import pipeline
-    from npr_anatomy_addon.import_settings import ImportSettings
+    from npr_anatomy_addon.io.import_settings import ImportSettings
+    from npr_anatomy_addon.volume import pipeline
 
     return pipeline.prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(), str(tmp_path / "c"))
 

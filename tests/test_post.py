@@ -13,10 +13,13 @@ from conftest import no_post_effects
 from phantom import write_phantom
 from PIL import Image
 
-from npr_anatomy_addon import config, illustration, pipeline, scan_object
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.look import LookError
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.look import illustration
+from npr_anatomy_addon.look.model import LookError
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume import pipeline
 
 W, H = 128, 64
 

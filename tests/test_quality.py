@@ -18,11 +18,13 @@ import pytest
 from conftest import HEAD, ROOT
 from PIL import Image
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import compositor, config, pipeline, scan_object
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.look import QUALITIES, Look
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.look.model import QUALITIES, Look
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import compositor, scan_object
+from npr_anatomy_addon.volume import pipeline
 
 SIZE = 160
 ZOOM = 1.8      # the skull fills the frame

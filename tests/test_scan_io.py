@@ -8,9 +8,9 @@ import pytest
 import SimpleITK as sitk
 from conftest import HEAD, HEAD_SMALL, shared
 
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.scan_io import list_dicom_series, orientation_direction, read_scan
-from npr_anatomy_addon.volume import compute_grids, intensity_mapping
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.io.readers import list_dicom_series, orientation_direction, read_scan
+from npr_anatomy_addon.volume.normalise import compute_grids, intensity_mapping
 
 
 def _write_dicom_series(image, folder, series_uid, description):

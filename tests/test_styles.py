@@ -14,12 +14,12 @@ from mathutils import Matrix, Vector
 from phantom import BONE_CENTRE, RADIUS, SOFT_CENTRE, TWO_SPHERES, write_phantom, write_two_spheres
 from PIL import Image
 
-from npr_anatomy_addon import camera as camera_mod
-from npr_anatomy_addon import render as render_mod
-from npr_anatomy_addon import scan_object
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.look import Look, LookError
-from npr_anatomy_addon.pipeline import prepare_volume
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look.model import Look, LookError
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume.pipeline import prepare_volume
 
 W, H = 256, 128
 
@@ -602,7 +602,7 @@ def test_styles2_gallery_panels_each_change_the_kinds_look():
     change of this issue's styles, all valid looks."""
     from conftest import SHARED_DATA, shared
 
-    from npr_anatomy_addon import gallery
+    from npr_anatomy_addon.outputs import gallery
 
     shared("mri_brain", "T2.nii.gz")
     items = gallery.styles2_items(SHARED_DATA)

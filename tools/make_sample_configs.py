@@ -13,10 +13,10 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from npr_anatomy_addon.config import save
-from npr_anatomy_addon.gallery import _look
-from npr_anatomy_addon.illustration import Camera, Illustration
-from npr_anatomy_addon.look import Look
+from npr_anatomy_addon.look.config_files import save
+from npr_anatomy_addon.look.illustration import Camera, Illustration
+from npr_anatomy_addon.look.model import Look
+from npr_anatomy_addon.outputs.gallery import _look
 
 OUT = os.path.join(ROOT, "sample_configs")
 

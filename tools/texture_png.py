@@ -17,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from npr_anatomy_addon.outputs import oiio_module  # noqa: E402
+from npr_anatomy_addon.outputs.render_outputs import oiio_module  # noqa: E402
 
 
 def write_texture(path: str, rgb: np.ndarray) -> None:

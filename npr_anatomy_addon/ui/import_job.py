@@ -17,14 +17,16 @@ from typing import Any
 import bpy
 from bpy.props import BoolProperty
 
-from .. import camera, prefs, render, scan_object
-from ..errors import Cancelled, NprAnatomyError, describe
-from ..illustration import Camera, Output
-from ..import_settings import ImportSettings
-from ..look import Look
-from ..pipeline import prepare_volume
+from ..core.errors import Cancelled, NprAnatomyError, describe
+from ..io.import_settings import ImportSettings
+from ..look.illustration import Camera, Output
+from ..look.model import Look
+from ..render import engine as render
+from ..scene import camera, scan_object
 from ..siblings import schema
-from ..volume import Progress
+from ..volume.normalise import Progress
+from ..volume.pipeline import prepare_volume
+from . import prefs
 
 running_jobs: set = set()
 
@@ -82,7 +84,7 @@ def error_text(exc: BaseException) -> str:
 
 def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: bool) -> list:
     """Main-thread step: objects from prepared volumes; selects the last one. Returns the objects."""
-    from .. import props
+    from . import props
 
     objs = []
     try:
@@ -238,7 +240,7 @@ class ModalImport:
 
 def replace_keeping_look(obj: bpy.types.Object, prepared: Any) -> bpy.types.Object:
     """``obj`` gets the volume of a new import of its scan; its look (the panel's), place and name stay."""
-    from .. import props
+    from . import props
 
     look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
     return scan_object.replace_scan_data(obj, prepared, look)

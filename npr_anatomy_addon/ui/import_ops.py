@@ -10,10 +10,12 @@ import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from .. import prefs, samples, scan_object
-from ..errors import NprAnatomyError
-from ..import_settings import ImportSettings
-from ..scan_io import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
+from ..core.errors import NprAnatomyError
+from ..io import samples
+from ..io.import_settings import ImportSettings
+from ..io.readers import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
+from ..scene import scan_object
+from . import prefs
 from .import_job import ImportSettingsProps, ModalImport, ModalReimport, running_jobs
 
 _series_cache: dict = {}

@@ -15,8 +15,9 @@ import re
 import bpy
 from bpy.props import IntProperty, StringProperty
 
-from .. import label_maps, props
-from ..scan_object import scan_info
+from ..io import label_maps
+from ..scene.scan_object import scan_info
+from . import props
 from .panels import _ScanPanel, active_scan
 
 DENSITY = -1    # "level" of a label no label level takes: the density levels draw it

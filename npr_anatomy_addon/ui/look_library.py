@@ -18,8 +18,8 @@ import sys
 
 import bpy
 
-from .. import prefs
-from ..samples import SAMPLES
+from ..io.samples import SAMPLES
+from . import prefs
 
 THUMB_SIZE = 96
 _running: dict = {}      # thumbnail path -> Popen of the render making it

@@ -13,11 +13,13 @@ from bpy.app.handlers import persistent
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from .. import config, image_refs, prefs, props
-from ..errors import NprAnatomyError
-from ..import_settings import ImportSettings
-from ..look import MAX_LEVELS, LevelStyle, LookError
-from ..transfer import TFPoint
+from ..core.errors import NprAnatomyError
+from ..io.import_settings import ImportSettings
+from ..look import config_files as config
+from ..look import image_refs
+from ..look.model import MAX_LEVELS, LevelStyle, LookError
+from ..look.transfer import TFPoint
+from . import prefs, props
 from .panels import active_scan, look_label
 
 
@@ -174,7 +176,7 @@ class NPR_ANATOMY_OT_add_cutter(_ScanOperator, bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context: bpy.types.Context) -> set[str]:
-        from .. import camera
+        from ..scene import camera
 
         obj = active_scan(context)
         cut = obj.npr_anatomy.look.cutaway

@@ -17,10 +17,11 @@ import sys
 import bpy
 from bpy.app.handlers import persistent
 
-from .. import prefs, scan_object
-from ..errors import NprAnatomyError, describe
-from ..import_settings import ImportSettings
-from ..pipeline import prepare_volume
+from ..core.errors import NprAnatomyError, describe
+from ..io.import_settings import ImportSettings
+from ..scene import scan_object
+from ..volume.pipeline import prepare_volume
+from . import prefs
 from .import_job import ModalReimport, replace_keeping_look
 
 

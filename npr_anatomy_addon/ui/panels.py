@@ -14,11 +14,13 @@ from typing import Any
 
 import bpy
 
-from .. import marks, props, scan_object, tissue_classes
-from ..look import Lighting, LookError, placed
-from ..scan_object import scan_info
+from ..io import tissue_classes
+from ..look.model import Lighting, LookError, placed
+from ..outputs import marks
+from ..scene import scan_object
+from ..scene.scan_object import scan_info
 from ..siblings import schema, sibling, styles
-from . import look_library, tf_plot, tf_widget
+from . import look_library, props, tf_plot, tf_widget
 
 effects = sibling("shader_nodes.effects")
 choice_label = sibling("shader_nodes.kinds").choice_label

@@ -10,9 +10,12 @@ from typing import Any
 
 import bpy
 
-from .. import marks, outputs, props, render
-from ..errors import NprAnatomyError
-from ..scan_object import apply_look
+from ..core.errors import NprAnatomyError
+from ..outputs import marks
+from ..outputs import render_outputs as outputs
+from ..render import engine as render
+from ..scene.scan_object import apply_look
+from . import props
 from .look_ops import _ScanOperator
 from .panels import active_scan
 

@@ -9,8 +9,8 @@ import functools
 import traceback
 from typing import Any, Callable
 
-from .. import prefs
-from ..errors import describe
+from ..core.errors import describe
+from . import prefs
 
 HINT = "turn on Debug in the add-on preferences for the details"
 

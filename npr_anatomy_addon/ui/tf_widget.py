@@ -17,8 +17,10 @@ from typing import Any
 import bpy
 from bpy.app.handlers import persistent
 
-from .. import props, scan_object, tf_edit
+from ..look import transfer_edit as tf_edit
+from ..scene import scan_object
 from ..siblings import nodes, schema
+from . import props
 
 handle = nodes("handle")
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from npr_anatomy_addon import curvature
+from npr_anatomy_addon.volume import curvature
 
 
 def _sphere(n=48, radius=14.0):

@@ -8,7 +8,7 @@ import dataclasses
 
 import pytest
 
-from npr_anatomy_addon.look import LevelStyle, Look
+from npr_anatomy_addon.look.model import LevelStyle, Look
 from shader_nodes import schema
 from shader_nodes.effects import EFFECTS
 from shader_nodes.styles import COMMON_INPUTS, PARTS, SHADING_STYLES, STYLES
@@ -62,7 +62,7 @@ def test_known_socket_values():
 
 
 def _all_settings_classes():
-    from npr_anatomy_addon.illustration import Illustration
+    from npr_anatomy_addon.look.illustration import Illustration
 
     seen, todo = [], [Illustration]
     while todo:

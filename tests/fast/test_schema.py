@@ -48,7 +48,7 @@ def test_unknown_keys_and_normalisation():
 
 
 def test_nested_errors_carry_the_path():
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.look.model import Look
 
     with pytest.raises(LookError, match=r"look\.transfer_function\.skin\.center: 2 is out of range"):
         Look.from_dict({"transfer_function": {"skin": {"center": 2}}}, "look")
@@ -63,7 +63,7 @@ def test_nested_errors_carry_the_path():
 def test_a_short_table_changes_only_what_it_names():
     """A nested table starts from the default it replaces (the default skin peak, not Peak()),
     levels merge by name, enabled = false drops one, and new levels sort densest first."""
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.look.model import Look
 
     default = Look()
     look = Look.from_dict({"transfer_function": {"skin": {"opacity": 0.15}},
@@ -82,7 +82,7 @@ def test_a_short_table_changes_only_what_it_names():
 
 
 def test_difference_is_what_a_short_file_holds():
-    from npr_anatomy_addon.look import Look
+    from npr_anatomy_addon.look.model import Look
 
     look = Look.from_dict({"levels": [{"name": "teeth", "min_density": 0.9}, {"name": "skin", "enabled": False},
                                       {"name": "bone", "min_density": 0.0, "shading": "TOON"}]})

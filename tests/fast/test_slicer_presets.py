@@ -10,9 +10,10 @@ import os
 
 import pytest
 
-from npr_anatomy_addon import config, slicer_presets
-from npr_anatomy_addon.errors import LookError
-from npr_anatomy_addon.import_settings import ImportSettings
+from npr_anatomy_addon.core.errors import LookError
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.look import slicer_presets
 
 SAMPLE = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data", "slicer_presets_sample.xml")
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from npr_anatomy_addon.surface_depth import depth_below_surface
+from npr_anatomy_addon.volume.surface_depth import depth_below_surface
 
 
 def _ball(n=40, radius=15.0, hollow=0.0):

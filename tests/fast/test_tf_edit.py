@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from npr_anatomy_addon import tf_edit
-from npr_anatomy_addon.look import Look, placed
+from npr_anatomy_addon.look import transfer_edit as tf_edit
+from npr_anatomy_addon.look.model import Look, placed
 
 META = {"modality": "CT", "calibrated_hu": True, "classes": {},
         "mapping": {"mode": "HU", "low": -1024.0, "high": 1700.0, "unit": "HU"}}

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import SimpleITK as sitk
 
-from npr_anatomy_addon import tissue_classes as tc
-from npr_anatomy_addon.volume import IntensityMapping
+from npr_anatomy_addon.io import tissue_classes as tc
+from npr_anatomy_addon.volume.normalise import IntensityMapping
 
 
 def test_modality_from_setting_tag_or_units():
@@ -78,7 +78,7 @@ def test_placement_says_what_the_scan_lacks(spec, message):
 
 
 def test_a_placed_look_fits_each_scan_or_says_why():
-    from npr_anatomy_addon.look import Look, LookError, placed
+    from npr_anatomy_addon.look.model import Look, LookError, placed
 
     look = Look.from_dict({"levels": [{"name": "bone", "at": "brightest"}],
                            "transfer_function": {"bone": {"at": "brightest"}}})
@@ -93,7 +93,7 @@ def test_a_placed_look_fits_each_scan_or_says_why():
 
 
 def test_a_look_for_one_modality_is_refused_on_another():
-    from npr_anatomy_addon.look import Look, LookError, fits, placed
+    from npr_anatomy_addon.look.model import Look, LookError, fits, placed
 
     assert fits("MRI", "MRI_T2") and fits("CT", "CTA") and fits("ANY", "OTHER") and not fits("CT", "MRI_T1")
     ct_look = Look.from_dict({"modality": "CT"})

@@ -10,9 +10,9 @@ import tomllib
 import numpy as np
 import pytest
 
-from npr_anatomy_addon import config
-from npr_anatomy_addon.look import Look
-from npr_anatomy_addon.transfer import Peak, TFPoint, TransferFunction, control_points, evaluate, peak_corners
+from npr_anatomy_addon.look import config_files as config
+from npr_anatomy_addon.look.model import Look
+from npr_anatomy_addon.look.transfer import Peak, TFPoint, TransferFunction, control_points, evaluate, peak_corners
 from npr_anatomy_addon.ui.tf_plot import plot_pixels
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -87,8 +87,9 @@ def test_pure_modules_import_without_blender():
     import sys
 
     code = ("import sys; sys.modules['bpy'] = None; sys.path.insert(0, %r)\n"
-            "import npr_anatomy_addon.config, npr_anatomy_addon.look, npr_anatomy_addon.transfer, "
-            "npr_anatomy_addon.illustration, npr_anatomy_addon.import_settings, npr_anatomy_addon.scan_info, "
+            "import npr_anatomy_addon.look.config_files, npr_anatomy_addon.look.model, "
+            "npr_anatomy_addon.look.transfer, npr_anatomy_addon.look.illustration, "
+            "npr_anatomy_addon.io.import_settings, npr_anatomy_addon.io.scan_info, "
             "npr_anatomy_addon.ui.tf_plot, shader_nodes.styles, shader_nodes.effects, shader_nodes.schema" % ROOT)
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -110,8 +111,8 @@ def test_extension_wheels_match_the_development_requirements():
 def test_a_minimum_depth_belongs_to_a_level_before_the_last():
     """The last level holds what no other takes, at any depth: a minimum depth there is refused in
     one line naming it; on the first level it is a derived "depth" slot (computed once per scan)."""
-    from npr_anatomy_addon import label_grids
-    from npr_anatomy_addon.look import LookError
+    from npr_anatomy_addon.look.model import LookError
+    from npr_anatomy_addon.volume import label_grids
 
     look = Look()
     look.levels[-1].min_depth = 5.0

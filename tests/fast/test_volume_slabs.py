@@ -8,9 +8,9 @@ from __future__ import annotations
 import numpy as np
 import SimpleITK as sitk
 
-from npr_anatomy_addon import volume
-from npr_anatomy_addon.import_settings import ImportSettings
-from npr_anatomy_addon.scan_io import Scan
+from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.io.readers import Scan
+from npr_anatomy_addon.volume import normalise as volume
 
 HALF_AT_ONE = 2.0 ** -10     # a half float's spacing just below 1 (a normal's largest components)
 

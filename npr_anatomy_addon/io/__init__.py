@@ -1,0 +1,6 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Reading scans: header checks, readers, DICOM, label maps, import settings, scan metadata, tissue classes, samples."""
+
+__all__ = [
+    "dicom", "headers", "import_settings", "label_maps", "readers", "samples", "scan_info", "tissue_classes",
+]

@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What an illustration looks like: the typed look, transfer function, illustrations, config files, Slicer presets."""
+
+__all__ = ["config_files", "illustration", "image_refs", "model", "slicer_presets", "transfer", "transfer_edit"]

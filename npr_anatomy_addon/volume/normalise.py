@@ -1,0 +1,357 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Scan -> normalised volume (numpy): density, normals, gradient magnitude, placement.
+
+Second step of the flow. Pure numpy/SimpleITK, no Blender, no files.
+
+Conventions
+- Arrays are in SimpleITK/numpy order ``[z, y, x]``.
+- Object space of the Blender volume object = LPS patient space in millimetres times ``scale``
+  (Blender +X = patient left, +Y = posterior, +Z = superior, so a head faces Blender's front view, -Y),
+  shifted so the scan's centre sits at the origin unless ``keep_origin``.
+- ``normal`` is the vector -grad(density) in object space (it points out of dense tissue), scaled so that
+  its length, the ``gradient``, is |grad(density)| divided by its 99.5th percentile inside the active
+  region, clipped to [0, 1]: the shader's unit normal is its direction, and one grid read gives both
+  (pipeline 7; before, a unit-normal grid and a gradient-magnitude grid).
+- Sparsity: voxels whose density is below ``air_threshold`` and that do not touch such a voxel
+  (1-voxel dilation) are set to exactly 0 in every grid; the .vdb writer makes them inactive.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from ..core.errors import Cancelled
+from ..io.import_settings import ImportSettings
+from ..io.readers import Scan, stats_sample
+
+
+class Progress:
+    """Progress and cancellation shared between a worker and whoever shows it.
+
+    ``update(fraction, message)`` may be called from any thread; ``cancel()`` asks the worker to stop,
+    which it does at its next ``check()`` (or, inside a SimpleITK filter, at the filter's next
+    progress event).
+    """
+
+    def __init__(self, callback: Callable | None = None) -> None:
+        self.fraction = 0.0
+        self.message = ""
+        self.cancelled = False
+        self._callback = callback
+        self._span = (0.0, 1.0)
+
+    def stage(self, start: float, end: float, message: str) -> None:
+        self._span = (start, end)
+        self.update(0.0, message)
+
+    def update(self, local: float, message: str | None = None) -> None:
+        a, b = self._span
+        self.fraction = a + (b - a) * max(0.0, min(1.0, local))
+        if message is not None:
+            self.message = message
+        if self._callback is not None:
+            self._callback(self.fraction, self.message)
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+    def check(self) -> None:
+        if self.cancelled:
+            raise Cancelled()
+
+    def watch_filter(self, filt: Any) -> Any:
+        """Report a SimpleITK filter's progress and abort it when cancelled."""
+        import SimpleITK as sitk
+
+        def on_progress():
+            if self.cancelled:
+                filt.Abort()
+            else:
+                self.update(filt.GetProgress())
+
+        filt.AddCommand(sitk.sitkProgressEvent, on_progress)
+
+
+@dataclass
+class IntensityMapping:
+    """Original units -> density in [0, 1]: density = (value - low) / (high - low), clipped."""
+
+    mode: str          # "HU" or "PERCENTILE"
+    low: float
+    high: float
+    unit: str = ""     # "HU" for calibrated CT, "" for scanner units
+
+    def to_density(self, value: Any) -> float:
+        return np.clip((np.asarray(value, dtype=np.float64) - self.low) / (self.high - self.low), 0.0, 1.0)
+
+    def to_original(self, density: float) -> Any:
+        return self.low + np.asarray(density, dtype=np.float64) * (self.high - self.low)
+
+    def to_dict(self) -> dict:
+        return {"mode": self.mode, "low": self.low, "high": self.high, "unit": self.unit}
+
+
+def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
+    mode = settings.intensity
+    if mode == "AUTO":
+        mode = "HU" if scan.calibrated_hu else "PERCENTILE"
+    if mode == "HU":
+        return IntensityMapping("HU", float(settings.hu_low), float(settings.hu_high), "HU")
+    sample = stats_sample(scan)
+    pct = [settings.percentile_low, settings.percentile_high]
+    lo, hi = (float(v) for v in np.percentile(sample.astype(np.float64), pct))
+    if hi <= lo:  # very peaked histograms: fall back to the full range
+        lo, hi = scan.value_min, scan.value_max
+    return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
+
+
+@dataclass
+class VolumeGrids:
+    density: np.ndarray            # [z, y, x] float32 in [0, 1]
+    normal: np.ndarray             # [z, y, x, 3] float16 (as saved), object space, length = gradient (0..1)
+    index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
+    mapping: IntensityMapping
+    active_fraction: float
+    histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
+    tissue_index_box: tuple = ((0, 0, 0), (0, 0, 0))  # ITK index (x, y, z) min/max of voxels above air
+    tissue_box: np.ndarray | None = None   # object-space (lo, hi) of the voxels above air (2 x 3)
+    gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
+    density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
+    normal_filtered: np.ndarray | None = None    # normals of the filtered density
+    label_ids: np.ndarray | None = None          # [z, y, x] int32 label ids of a label map on the scan's grid
+
+    @property
+    def gradient(self) -> np.ndarray:
+        """[z, y, x] float32 in [0, 1]: the normalised gradient magnitude, the normal vector's length."""
+        n = self.normal.astype(np.float32)
+        return np.minimum(np.sqrt(np.einsum("...i,...i->...", n, n)), np.float32(1.0))
+
+
+def index_to_patient(image: Any) -> np.ndarray:
+    """4x4 (column vectors): LPS millimetres = M @ (x, y, z, 1) for ITK voxel index (x, y, z)."""
+    d = np.array(image.GetDirection(), dtype=np.float64).reshape(3, 3)
+    s = np.array(image.GetSpacing(), dtype=np.float64)
+    m = np.eye(4)
+    m[:3, :3] = d * s[None, :]
+    m[:3, 3] = image.GetOrigin()
+    return m
+
+
+def patient_to_object(image: Any, settings: ImportSettings) -> np.ndarray:
+    """4x4: object space = scale * (LPS - centre), centre = 0 when keep_origin."""
+    m = np.eye(4) * settings.scale
+    m[3, 3] = 1.0
+    if not settings.keep_origin:
+        centre = patient_bounds(image).mean(axis=0)
+        m[:3, 3] = -settings.scale * centre
+    return m
+
+
+def patient_bounds(image: Any) -> np.ndarray:
+    """(2, 3) min/max corners, in LPS mm, of the box covered by the voxels (half a voxel beyond centres)."""
+    m = index_to_patient(image)
+    size = np.array(image.GetSize(), dtype=np.float64)
+    corners = np.array([[x, y, z, 1.0] for x in (-0.5, size[0] - 0.5) for y in (-0.5, size[1] - 0.5)
+                        for z in (-0.5, size[2] - 0.5)])
+    pts = (m @ corners.T).T[:, :3]
+    return np.stack([pts.min(axis=0), pts.max(axis=0)])
+
+
+def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | None = None) -> VolumeGrids:
+    import SimpleITK as sitk
+
+    progress = progress or Progress()
+    image = scan.image
+    mapping = intensity_mapping(scan, settings)
+
+    progress.stage(0.0, 0.1, "Normalising intensities")
+    density = normalised(sitk.GetArrayViewFromImage(image), mapping)
+    progress.check()
+
+    progress.stage(0.1, 0.2, "Finding air")
+    active = _dilate(density >= np.float32(settings.air_threshold))
+    active_fraction = float(np.count_nonzero(active)) / active.size
+    box = _index_box(active)
+    progress.check()
+
+    progress.stage(0.2, 0.75, "Computing gradients")
+    raw, prescale, sample = _gradients(density, image, settings, active, progress)
+    g99 = float(np.percentile(sample, 99.5)) if sample.size else 0.0
+    del sample
+    gscale = g99 if g99 > 0 else 1.0
+    # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
+    normal = _finish_normals(raw, np.float32(1.0 / (gscale * prescale)))
+    density[~active] = 0.0
+
+    hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
+                           bins=64, range=(0.0, 1.0))
+    hist = (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
+
+    dens_f = norm_f = None
+    if settings.filter != "NONE":
+        from . import filters3d
+
+        progress.stage(0.95, 0.99, f"3D {settings.filter.lower()} filter")
+        dens_f = filters3d.apply(density, settings.filter, settings.filter_radius)
+        np.clip(dens_f, 0.0, 1.0, out=dens_f)
+        progress.check()
+        if settings.filter_normals:
+            norm_f = _finish_normals(_gradients(dens_f, image, settings, active, progress)[0], None)
+        dens_f[~active] = 0.0
+    m = patient_to_object(image, settings) @ index_to_patient(image)
+    tissue = tissue_box(active, m)
+    del active
+    progress.update(1.0)
+    return VolumeGrids(density=density, normal=normal, index_to_object=m, mapping=mapping,
+                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
+                       tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
+
+
+def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
+    """float32 density in [0, 1] of values in any type. Wide types and extreme values are mapped in
+    float64, a slab at a time, before the cast: values beyond float32's range (1e38, float64 1e300)
+    keep their order instead of turning into inf (halves keep ``high - low`` finite for the widest
+    float64 ranges); ordinary int16/float32 scans take the float32 path."""
+    small = max(abs(mapping.low), abs(mapping.high)) < 1e30
+    if small and (values.dtype.kind in "iu" and values.dtype.itemsize <= 4 or values.dtype == np.float32):
+        # the usual case (int16 CT, float32 MRI of ordinary range): float32 is exact enough, 10x faster
+        out = values.astype(np.float32)
+        out -= np.float32(mapping.low)
+        out *= np.float32(1.0 / (mapping.high - mapping.low))
+        return np.clip(out, 0.0, 1.0, out=out)
+    out = np.empty(values.shape, dtype=np.float32)
+    low, half_span = mapping.low * 0.5, mapping.high * 0.5 - mapping.low * 0.5
+    step = max(1, (4 << 20) // max(1, values[0].size))
+    for z in range(0, values.shape[0], step):
+        slab = values[z:z + step].astype(np.float64)
+        slab *= 0.5
+        slab -= low
+        slab /= half_span
+        np.clip(slab, 0.0, 1.0, out=slab)
+        out[z:z + step] = slab
+    return out
+
+
+# Gradients are computed a slab of z slices at a time (the recursive Gaussian's support is a few sigmas:
+# each slab is padded by HALO_SIGMAS sigmas, which reproduces the whole-volume filter to well within
+# half-float precision, see tests) so that no full-size float32 vector temporaries exist: the result is
+# a half-float array, 6 bytes per voxel instead of the 12 + 12 + 8 of whole-volume filtering.
+# The filter's own buffers cost ~40 bytes per slab voxel: 8M voxels keeps them near 0.35 GB (512^3: 15.6 B/voxel
+# peak, bench_import) at ~15% more filtering than 16M slabs (17.4 B/voxel).
+SLAB_VOXELS = 8 << 20     # voxels per slab, halo included (a small scan is one slab: no halo at all)
+HALO_SIGMAS = 6.0
+PERCENTILE_SAMPLE = 4_000_000   # at most this many active magnitudes for the gradient scale's percentile
+
+
+def _gradients(density, image, settings, active, progress):
+    """-grad(density) in LPS components (0 in air), as half floats times ``prescale`` (a power of two
+    that keeps every possible gradient of a [0, 1] density far inside half range and tiny gradients
+    out of its subnormals), and a sample of |grad| over the active voxels (every k-th in C order, at
+    most PERCENTILE_SAMPLE): ``(raw, prescale, sample)``."""
+    import SimpleITK as sitk
+
+    nz = density.shape[0]
+    spacing = image.GetSpacing()
+    sigma_mm = float(settings.smoothing) * min(spacing)
+    slice_voxels = max(1, density[0].size)
+    halo = int(np.ceil(HALO_SIGMAS * sigma_mm / spacing[2])) + 1
+    core = nz if nz * slice_voxels <= SLAB_VOXELS else max(8, SLAB_VOXELS // slice_voxels - 2 * halo)
+    prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))   # |grad| <= ~2 / spacing
+    raw = np.empty(density.shape + (3,), dtype=np.float16)
+    n_active = int(np.count_nonzero(active))
+    every = max(1, n_active // PERCENTILE_SAMPLE)
+    seen, picked = 0, []
+    filt = sitk.GradientRecursiveGaussianImageFilter()
+    filt.SetSigma(sigma_mm)
+    filt.SetUseImageDirection(True)   # components along LPS axes, not index axes
+    filt.SetNormalizeAcrossScale(False)
+    if core >= nz:
+        progress.watch_filter(filt)   # one slab: the filter's own progress, and cancelling aborts it
+    for z0 in range(0, nz, core):
+        z1 = min(nz, z0 + core)
+        a, b = (max(0, z0 - halo), min(nz, z1 + halo)) if core < nz else (0, nz)
+        dimg = sitk.GetImageFromArray(density[a:b])
+        dimg.SetSpacing(spacing)
+        dimg.SetDirection(image.GetDirection())
+        dimg.SetOrigin(image.TransformIndexToPhysicalPoint((0, 0, a)))
+        try:
+            out = filt.Execute(dimg)
+        except RuntimeError:
+            progress.check()
+            raise
+        del dimg
+        progress.check()
+        # a view of the filter's buffer (no copy), read once for the magnitudes and once into the half floats
+        grad = sitk.GetArrayViewFromImage(out)[z0 - a:z1 - a]   # [z, y, x, 3] float32
+        act = active[z0:z1]
+        mags = np.sqrt(np.einsum("...i,...i->...", grad, grad)[act])
+        picked.append(mags[(-seen) % every::every])
+        seen += mags.size
+        dst = raw[z0:z1]
+        np.multiply(grad, -prescale, out=dst, casting="same_kind")
+        dst[~act] = 0.0
+        del grad, mags, out, dst
+        progress.update(z1 / nz)
+    return raw, prescale, np.concatenate(picked) if picked else np.zeros(0, np.float32)
+
+
+def _finish_normals(raw, scale):
+    """In place, a slab at a time: ``raw`` (from :func:`_gradients`) -> its direction times
+    min(1, |raw| x ``scale``) (the normalised gradient magnitude), or the unit normal when ``scale`` is None."""
+    step = max(1, (4 << 20) // max(1, raw[0, ..., 0].size))
+    for z in range(0, raw.shape[0], step):
+        v = raw[z:z + step].astype(np.float32)
+        mag = np.sqrt(np.einsum("...i,...i->...", v, v))
+        inv = np.zeros_like(mag)
+        np.divide(np.float32(1.0), mag, out=inv, where=mag > 0)
+        if scale is not None:
+            np.minimum(inv, scale, out=inv)
+        v *= inv[..., None]
+        raw[z:z + step] = v
+    return raw
+
+
+def _dilate(mask: np.ndarray) -> np.ndarray:
+    """3x3x3 box dilation of a boolean array (separable: one pass per axis)."""
+    for axis in range(3):
+        src = mask
+        mask = src.copy()
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(1, None), slice(None, -1)
+        mask[tuple(lo)] |= src[tuple(hi)]
+        mask[tuple(hi)] |= src[tuple(lo)]
+    return mask
+
+
+def tissue_box(mask: np.ndarray, index_to_object: np.ndarray) -> np.ndarray:
+    """Object-space (lo, hi) box of the True voxels of a [z, y, x] mask, tight for any direction
+    matrix (the box of the index box is not, for an oblique grid). A linear function takes its
+    extremes over a row of voxels at the row's ends, so the first and last voxel of every row along
+    x are enough (at most 2 x ny x nz points, not every voxel)."""
+    rows = mask.any(axis=2)
+    if not rows.any():
+        rows = np.ones(mask.shape[:2], bool)
+        first, last = np.zeros(mask.shape[:2], int), np.full(mask.shape[:2], mask.shape[2] - 1)
+    else:
+        first = np.argmax(mask, axis=2)
+        last = mask.shape[2] - 1 - np.argmax(mask[:, :, ::-1], axis=2)
+    z, y = np.nonzero(rows)
+    pts = np.stack([np.concatenate([first[z, y], last[z, y]]), np.concatenate([y, y]), np.concatenate([z, z])])
+    m = index_to_object[:3, :3]
+    obj = m @ pts.astype(np.float64) + index_to_object[:3, 3:4]
+    half = 0.5 * np.abs(m).sum(axis=1)       # half the object-space box of one voxel
+    return np.stack([obj.min(axis=1) - half, obj.max(axis=1) + half])
+
+
+def _index_box(mask: np.ndarray) -> tuple:
+    """ITK-order (x, y, z) min/max index of the True voxels of a [z, y, x] mask (whole grid if none)."""
+    spans = []
+    for axis in (2, 1, 0):  # x, y, z
+        other = tuple(a for a in range(3) if a != axis)
+        hit = np.flatnonzero(mask.any(axis=other))
+        spans.append((int(hit[0]), int(hit[-1])) if hit.size else (0, mask.shape[axis] - 1))
+    return tuple(s[0] for s in spans), tuple(s[1] for s in spans)

@@ -1,0 +1,254 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Scan file -> cached .vdb + metadata: the import pipeline without Blender.
+
+``prepare_volume`` is what the import operator runs on its worker thread, what scripts call, and
+what the tests and the benchmark measure. The cache key covers the source (path, size and
+modification time of every file it is read from), the import settings and ``PIPELINE_VERSION``:
+change any of them and the grids are recomputed; otherwise the existing .vdb is reused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..core.errors import CacheError
+from ..core.files import replaced_atomically
+from ..io import tissue_classes
+from ..io.import_settings import ImportSettings
+from .normalise import Progress, compute_grids, patient_bounds, patient_to_object
+
+PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
+
+
+def user_cache_dir() -> str:
+    """Per-user cache folder used when no .blend is saved and no preference is set."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    if os.name == "nt":
+        base = os.environ.get("LOCALAPPDATA", base)
+    elif os.uname().sysname == "Darwin":
+        base = os.path.join(os.path.expanduser("~"), "Library", "Caches")
+    return os.path.join(base, "npr_anatomy")
+
+
+def ensure_cache_dir(folder: str) -> str:
+    folder = os.path.abspath(os.path.expanduser(os.fspath(folder)))
+    try:
+        os.makedirs(folder, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe-", dir=folder)
+        os.close(fd)
+        os.remove(probe)
+    except OSError as exc:
+        raise CacheError(f"cache folder {folder} is not writable ({exc.strerror or exc}); "
+                         "choose another one in the add-on preferences (or pass --cache-dir)") from None
+    return folder
+
+
+def source_files(path: Path) -> list[Path]:
+    """The files a scan is read from: the file (and a detached header's data file), or a folder's files."""
+    if path.is_dir():
+        return sorted(p for p in path.iterdir() if p.is_file())
+    files = [path]
+    lower = path.name.lower()
+    if lower.endswith((".mhd", ".nhdr")):
+        try:
+            text = path.read_text("latin-1", errors="replace")[:65536]
+        except OSError:
+            text = ""
+        m = re.search(r"^\s*(?:ElementDataFile\s*=|data file\s*:)\s*(.+?)\s*$", text, re.M | re.I)
+        if m and (path.parent / m.group(1)).is_file():
+            files.append(path.parent / m.group(1))
+    return files
+
+
+def cache_key(path: str, settings: ImportSettings, labels: tuple = ()) -> str:
+    """The cache entry's key: the scan's files, the label map's files (``labels``: its paths, the
+    names file too) and the settings."""
+    path = Path(os.fspath(path)).expanduser().resolve()
+    extra = [Path(os.fspath(p)).expanduser().resolve() for p in labels if p]
+    h = hashlib.sha256()
+    h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path), "labels": [str(p) for p in extra],
+                         "settings": settings.to_dict()}, sort_keys=True).encode())
+    for f in [f for p in [path, *extra] for f in source_files(p)]:
+        try:
+            st = f.stat()
+            h.update(f"{f.name}:{st.st_size}:{st.st_mtime_ns};".encode())
+        except OSError:
+            pass
+    return h.hexdigest()[:20]
+
+
+def cache_paths(path: str, settings: ImportSettings, cache_dir: str | None, labels: tuple = ()) -> tuple[str, str]:
+    stem = Path(os.fspath(path).rstrip("/\\")).name
+    for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
+        if stem.lower().endswith(ext):
+            stem = stem[: -len(ext)]
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem) or "scan"
+    key = cache_key(path, settings, labels)
+    base = os.path.join(os.fspath(cache_dir), f"{stem}-{key}")
+    return base + ".vdb", base + ".json"
+
+
+@dataclass
+class PreparedVolume:
+    vdb_path: str
+    meta: dict
+    from_cache: bool = False
+    warnings: list = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.meta.get("name", "Scan")
+
+
+def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
+    image = scan.image
+    bounds = patient_bounds(image)
+    p2o = patient_to_object(image, settings)
+    obj_bounds = (p2o[:3, :3] @ bounds.T).T + p2o[:3, 3]
+    spacing = [float(s) for s in image.GetSpacing()]
+    tissue = grids.tissue_box
+    name = Path(scan.path.rstrip("/\\")).name
+    for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
+        if name.lower().endswith(ext):
+            name = name[: -len(ext)]
+    return {
+        "version": PIPELINE_VERSION,
+        "name": name or "Scan",
+        "source": os.path.abspath(scan.path),
+        "series_id": scan.series_id,
+        "modality": tissue_classes.modality(settings.modality, scan.modality, scan.calibrated_hu),
+        "classes": tissue_classes.classes(image, scan.calibrated_hu, settings.class_count, grids.mapping),
+        "size": [int(s) for s in image.GetSize()],
+        "spacing": spacing,
+        "origin": [float(s) for s in image.GetOrigin()],
+        "direction": [float(s) for s in image.GetDirection()],
+        "scale": settings.scale,
+        "voxel_size": min(spacing) * settings.scale,
+        "bounds": [list(map(float, obj_bounds.min(axis=0))), list(map(float, obj_bounds.max(axis=0)))],
+        "tissue_bounds": [list(map(float, tissue.min(axis=0))), list(map(float, tissue.max(axis=0)))],
+        "value_min": scan.value_min,
+        "value_max": scan.value_max,
+        "calibrated_hu": scan.calibrated_hu,
+        "mapping": grids.mapping.to_dict(),
+        "gradient_scale": grids.gradient_scale,
+        "active_fraction": grids.active_fraction,
+        "histogram": grids.histogram,
+        "filtered_grids": [n for n, a in (("density_filtered", grids.density_filtered),
+                                          ("normal_filtered", grids.normal_filtered)) if a is not None],
+        "settings": settings.to_dict(),
+        "warnings": list(scan.warnings) + (label_map.warnings if label_map else []),
+        "labels": {"path": label_map.path, "names_path": label_map.names_path,
+                   "names": {str(k): v for k, v in label_map.names.items()},
+                   "colours": {str(k): list(v) for k, v in label_map.colours.items()},
+                   "resampled": label_map.resampled} if label_map else {},
+    }
+
+
+def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
+                   progress: Progress | None = None, use_cache: bool = True,
+                   memory_limit: float = 0, labels: str = "", label_names: str = "") -> PreparedVolume:
+    """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
+
+    ``labels``: its segmentation, a label map file or a folder of masks (``label_maps``), matched to the
+    scan in patient space and stored as the grid ``label_ids``; ``label_names``: its names file
+    (default: the JSON beside it).
+
+    ``memory_limit``: bytes the import may need (0: three quarters of this machine's memory); a scan
+    that needs more is refused before anything is allocated.
+
+    Raises ScanError (bad input), CacheError (cache folder unusable) or Cancelled.
+    """
+    settings = (settings or ImportSettings()).validate()
+    progress = progress or Progress()
+    from ..io.readers import check_path
+
+    path = os.path.abspath(os.path.expanduser(os.fspath(path)))
+    check_path(Path(path))   # before anything opens it: a pipe would block, a link loop is not "missing"
+    labels, label_names = (os.path.abspath(os.path.expanduser(os.fspath(p))) if p else ""
+                           for p in (labels, label_names))
+    for p in (labels, label_names):
+        if p:
+            check_path(Path(p))
+    cache_dir = os.path.abspath(os.path.expanduser(os.fspath(cache_dir or user_cache_dir())))
+    made_dir = not os.path.isdir(cache_dir)
+    cache_dir = ensure_cache_dir(cache_dir)
+    try:
+        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names))
+    except BaseException:
+        if made_dir:   # a failed first import leaves no empty cache folder behind
+            try:
+                os.rmdir(cache_dir)
+            except OSError:
+                pass
+        raise
+
+
+def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
+             memory_limit: float, labels: tuple = ("", "")) -> PreparedVolume:
+    from ..io.readers import read_scan
+    from .vdb_grids import write_vdb
+
+    vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
+    if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
+        try:
+            with open(meta_path, encoding="utf-8") as fh:
+                meta = json.load(fh)
+            if meta.get("version") == PIPELINE_VERSION:
+                progress.stage(0.0, 1.0, "Loaded from cache")
+                progress.update(1.0)
+                return PreparedVolume(vdb_path, meta, from_cache=True, warnings=meta.get("warnings", []))
+        except (OSError, ValueError):
+            pass  # unreadable cache entry: recompute and overwrite it
+
+    progress.stage(0.0, 0.15, "Reading scan")
+    scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
+                     memory_limit=memory_limit, filtered=settings.filter != "NONE")
+    progress.check()
+    label_map = None
+    if labels[0]:
+        from ..io.label_maps import read_label_map
+
+        progress.stage(0.15, 0.2, "Reading the label map")
+        label_map = read_label_map(labels[0], scan.image, scan.path, labels[1])
+        progress.check()
+    grids_progress = _SubProgress(progress, 0.2 if labels[0] else 0.15, 0.75)
+    grids = compute_grids(scan, settings, grids_progress)
+    if label_map is not None:
+        grids.label_ids = label_map.ids_array()
+    meta = _meta(scan, settings, grids, label_map)
+    del scan
+    progress.stage(0.75, 1.0, "Writing OpenVDB grids")
+    write_vdb(vdb_path, grids, meta, progress)
+    del grids
+    with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(meta, fh, indent=1)
+    return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
+
+
+class _SubProgress(Progress):
+    """Maps a child's 0..1 stages into [start, end] of a parent's progress."""
+
+    def __init__(self, parent: Progress, start: float, end: float):
+        super().__init__()
+        self._parent, self._a, self._b = parent, start, end
+
+    @property
+    def cancelled(self):
+        return self._parent.cancelled
+
+    @cancelled.setter
+    def cancelled(self, value):
+        if value:
+            self._parent.cancel()
+
+    def update(self, local, message=None):
+        super().update(local, message)
+        self._parent._span = (self._a, self._b)
+        self._parent.update(self.fraction, message)
+

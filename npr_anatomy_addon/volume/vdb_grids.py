@@ -1,0 +1,246 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Normalised volume (numpy) -> OpenVDB grids in a .vdb file. Third step of the flow.
+
+Uses the ``openvdb`` module that ships inside Blender (and the ``bpy`` wheel). Grids:
+``density`` (float), ``normal`` (vec3, saved as half floats: the outward normal times the normalised
+gradient magnitude, ``volume``), and with a 3D filter at import ``density_filtered`` (float) and
+``normal_filtered`` (vec3, half), with a label map ``label_ids`` (int, never read by a material:
+``label_grids`` derives what looks read).
+Voxels equal to the background (exactly 0) are inactive, which is what makes the file sparse.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from typing import Any
+
+import numpy as np
+
+_SLAB = 8  # z-slices per copyFromArray call: keeps the GIL free often enough for Blender's UI
+
+
+def openvdb_module() -> Any:
+    try:
+        import openvdb  # inside Blender
+    except ImportError:
+        import bpy
+
+        bpy.utils.expose_bundled_modules()   # the bpy wheel ships it off sys.path
+        import openvdb
+    return openvdb
+
+
+def needs_flip(index_to_object: np.ndarray) -> bool:
+    """True when indexing the grid like numpy ``[z, y, x]`` would give a mirrored (det < 0) transform.
+
+    Blender renders nothing for grids with a mirrored index-to-world transform, so then the grid's
+    first index runs the other way: i = -z.
+    """
+    m = np.asarray(index_to_object, dtype=np.float64)[:3, :3]
+    return float(np.linalg.det(m[:, [2, 1, 0]])) < 0.0
+
+
+def vdb_transform_rows(index_to_object: np.ndarray) -> list[list[float]]:
+    """OpenVDB's row-vector matrix for grids indexed like numpy arrays: (i, j, k) = (+-z, y, x).
+
+    ``index_to_object`` maps ITK index (x, y, z) with column vectors. The grid's transform always
+    has a positive determinant (see :func:`needs_flip`).
+    """
+    m = np.asarray(index_to_object, dtype=np.float64)
+    sign = -1.0 if needs_flip(m) else 1.0
+    return [list(sign * m[:3, 2]) + [0.0], list(m[:3, 1]) + [0.0], list(m[:3, 0]) + [0.0],
+            list(m[:3, 3]) + [1.0]]
+
+
+def new_grid(name: str, vector: bool, ints: bool, transform: Any, flip: bool, half: bool = False) -> Any:
+    """An empty grid named ``name``: Vec3SGrid (``vector``), Int32Grid (``ints``) or FloatGrid."""
+    vdb = openvdb_module()
+    g = (vdb.Vec3SGrid if vector else vdb.Int32Grid if ints else vdb.FloatGrid)()
+    g.name = name
+    g.transform = transform
+    g.saveFloatAsHalf = half
+    if flip:
+        g["npr_flip"] = True   # how to read it back (read_array)
+    return g
+
+
+def copy_slab(grid: Any, slab: np.ndarray, z0: int, flip: bool, offset: int = 0) -> None:
+    """Copy rows ``z0 ..`` of a [z, y, x] or [z, y, x, 3] array (``slab``, any numeric type) into
+    ``grid``; element (0, 0, 0) of the whole array goes to index ``offset`` (all axes)."""
+    ints = slab.dtype.kind in "iu"
+    tol = (0.0, 0.0, 0.0) if slab.ndim == 4 else 0 if ints else 0.0
+    z1 = z0 + slab.shape[0]
+    # flipped, rows z0..z1-1 go to i = -(z1-1) .. -z0, in that order
+    data = np.ascontiguousarray(slab[::-1] if flip else slab, dtype=np.int32 if ints else np.float32)
+    grid.copyFromArray(data, ijk=(-(z1 - 1 + offset) if flip else z0 + offset, offset, offset), tolerance=tol)
+
+
+def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0, offset: int = 0):
+    """Copy ``array`` into ``grid`` in z slabs; element (0, 0, 0) goes to index ``offset`` (all axes)."""
+    n = array.shape[0]
+    for z0 in range(0, n, _SLAB):
+        copy_slab(grid, array[z0:z0 + _SLAB], z0, flip, offset)
+        if progress is not None:
+            progress.update(done + share * min(1.0, (z0 + _SLAB) / n))
+            progress.check()
+
+
+def array_grid(name: str, array: np.ndarray, transform: Any, flip: bool, half: bool = False,
+               progress=None, done: float = 0.0, share: float = 1.0, offset: int = 0) -> Any:
+    """A grid named ``name`` holding ``array`` ([z, y, x] or [z, y, x, 3]; ints make an Int32Grid), its
+    first element at index ``offset`` on every axis (a negative offset: an array padded beyond the scan)."""
+    g = new_grid(name, array.ndim == 4, array.dtype.kind in "iu", transform, flip, half)
+    _fill(g, array, flip, progress, done, share, offset)
+    return g
+
+
+def read_array(grid: Any, shape: tuple, flip: bool, dtype: Any = np.float32) -> np.ndarray:
+    """A grid written by :func:`array_grid` back as a [z, y, x] numpy array of ``shape``."""
+    out = np.zeros(shape, dtype=dtype)
+    if flip:
+        grid.copyToArray(out, ijk=(-(shape[0] - 1), 0, 0))
+        return np.ascontiguousarray(out[::-1])
+    grid.copyToArray(out, ijk=(0, 0, 0))
+    return out
+
+
+def write_grids(path: str, grids: list, metadata: dict) -> str:
+    """Write grids to ``path`` atomically (a temporary name in the same folder, then renamed): the
+    file appears only when complete, so a cancelled or failed import leaves no half-written cache entry."""
+    vdb = openvdb_module()
+    path = os.fspath(path)
+    folder = os.path.dirname(path) or "."
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
+    os.close(fd)
+    try:
+        vdb.write(tmp, grids=grids, metadata=metadata)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    return path
+
+
+def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any = None) -> str:
+    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path.
+
+    The grids are built and written by a separate Python process (``vdb_writer``), fed the arrays
+    through a pipe a slab at a time: the write never holds this process's GIL (Blender's UI keeps
+    running) and each array is released here once sent, so the grids never share memory with them.
+    The arrays of ``grids`` are consumed (set to None). Falls back to writing here when no Python
+    can be started (``sys.executable`` is not one)."""
+    flip = needs_flip(grids.index_to_object)
+    names = ["density", "normal", "density_filtered", "normal_filtered", "label_ids"]
+    specs = [(n, n.startswith("normal")) for n in names if getattr(grids, n, None) is not None]
+    meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
+    rows = vdb_transform_rows(grids.index_to_object)
+    path = os.fspath(path)
+    proc = start_writer()
+    if proc is None:
+        vdb = openvdb_module()
+        xform = vdb.createLinearTransform(rows)
+        out = [array_grid(n, getattr(grids, n), xform, flip, half, progress, k / (len(specs) + 1.0),
+                          1 / (len(specs) + 1.0)) for k, (n, half) in enumerate(specs)]
+        try:
+            write_grids(path, out, meta)
+        finally:
+            del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
+    else:
+        _write_in_child(proc, path, grids, specs, flip, rows, meta, progress)
+    for n, _ in specs:
+        setattr(grids, n, None)
+    if progress is not None:
+        progress.update(1.0)
+    return path
+
+
+def _writer_python() -> str | None:
+    """The Python to run ``vdb_writer`` with: this one (Blender's bundled Python inside Blender,
+    the venv's with the ``bpy`` module), unless ``sys.executable`` is not a Python."""
+    import sys
+
+    exe = sys.executable or ""
+    return exe if os.path.basename(exe).lower().startswith("python") and os.path.isfile(exe) else None
+
+
+def start_writer() -> Any:
+    """A ``vdb_writer`` process (None: none can be started; :func:`write_vdb` then writes here)."""
+    import subprocess
+
+    exe = _writer_python()
+    if exe is None:
+        return None
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vdb_writer_process.py")
+    paths = [os.path.dirname(os.path.dirname(np.__file__)), os.path.dirname(openvdb_module().__file__)]
+    try:
+        return subprocess.Popen([exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    except OSError:
+        return None
+
+
+def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
+    import time
+
+    folder = os.path.dirname(path) or "."
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
+    os.close(fd)
+    job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
+           "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str, "shape": list(getattr(grids, n).shape),
+                      "half": half, "flip": flip, "offset": 0} for n, half in specs]}
+    try:
+        try:
+            head = json.dumps(job).encode()
+            proc.stdin.write(len(head).to_bytes(8, "little") + head)
+            for k, (n, _) in enumerate(specs):
+                array = getattr(grids, n)
+                dtype = _stream_dtype(array)
+                step = max(1, (8 << 20) // max(1, array[0].nbytes))
+                for z in range(0, array.shape[0], step):   # a pipe write releases the GIL
+                    proc.stdin.write(memoryview(np.ascontiguousarray(array[z:z + step], dtype=dtype)).cast("B"))
+                    if progress is not None:
+                        progress.update((k + min(1.0, (z + step) / array.shape[0])) / (len(specs) + 1.0))
+                        progress.check()
+                setattr(grids, n, None)      # sent: freed here before the writer's grids grow
+                del array
+            proc.stdin.close()
+        except BrokenPipeError:
+            pass    # the writer stopped: its exit status and message say why
+        while proc.poll() is None:           # waiting on a process holds no GIL
+            if progress is not None:
+                progress.check()
+            time.sleep(0.02)
+        err = proc.stderr.read().decode(errors="replace").strip().splitlines()
+        if proc.returncode != 0:
+            raise OSError(f"{path}: writing the grids failed: {err[-1] if err else f'exit {proc.returncode}'}")
+        os.replace(tmp, path)
+    except BaseException:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    finally:
+        for f in (proc.stdin, proc.stderr):
+            try:
+                f.close()
+            except OSError:
+                pass
+
+
+def _stream_dtype(array: np.ndarray) -> np.dtype:
+    """What an array travels to the writer as: half floats stay half (the grid is saved as half),
+    other floats float32, ints int32."""
+    if array.dtype == np.float16:
+        return np.dtype(np.float16)
+    return np.dtype(np.int32 if array.dtype.kind in "iu" else np.float32)
+
+
+def read_vdb_metadata(path: str) -> dict:
+    vdb = openvdb_module()
+    meta = vdb.readMetadata(os.fspath(path))
+    return json.loads(meta.get("npr_anatomy", "{}")) if "npr_anatomy" in meta else {}
