@@ -1,2 +1,2 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The fast tier (see conftest.py): a package so its conftest does not shadow tests/conftest.py."""
+"""The fast tier (see conftest.py): a package (as ``blender/`` is), so its conftest shadows no other."""

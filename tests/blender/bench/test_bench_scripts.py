@@ -1,0 +1,80 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The benchmark scripts run (small, on the CPU), so they cannot rot between the runs that report
+their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's, the 3D
+filters', the batch benchmark, the quality benchmark (with its floor) and the work benchmark (its
+render everywhere; its counts where valgrind is installed)."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+
+import pytest
+from support.paths import ROOT
+
+
+def _bench(name):
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "bench", f"{name}.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    return bench
+
+
+def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
+    bench = _bench("bench_gpu")
+    assert bench.main(["--device", "CPU", "--size", "48x27", "--repeat", "1", "--engines", "CYCLES",
+                       "--qualities", "DRAFT", "--styles", "HATCHING"]) == 0
+    out = capsys.readouterr().out
+    assert "Cycles device CPU" in out and "CYCLES  DRAFT   NONE" in out and "HATCHING" in out
+
+
+def test_style_post_and_filter_benchmarks_run_small(fresh, capsys, monkeypatch):
+    import sys
+
+    for name, argv in (("bench_styles", ["--size", "32", "--quality", "DRAFT", "--engines", "CYCLES", "--repeat",
+                                         "1", "--styles", "TOON"]),
+                       ("bench_post", ["--size", "32", "--repeat", "1"])):
+        monkeypatch.setattr(sys, "argv", [name, *argv])
+        bench = _bench(name)
+        bench.main()
+    out = capsys.readouterr().out
+    assert "TOON" in out and "x" in out
+
+
+def test_batch_benchmark_runs_small(capsys):
+    from support.paths import HEAD_SMALL
+
+    bench = _bench("bench_batch")
+    assert bench.main(["--size", "32", "--views", "ANTERIOR", "--workers", "1", "--rounds", "1",
+                       "--scans", HEAD_SMALL]) == 0
+    out = capsys.readouterr().out
+    assert "2 jobs (1 scans x 2 looks x 1 views)" in out and "x" in out.splitlines()[-1]
+
+
+def test_quality_benchmark_runs_small_with_its_floor(fresh, capsys):
+    bench = _bench("bench_quality")
+    assert bench.main(["--size", "32", "--cases", "ct_head", "--ref-samples", "2", "--candidates", "1x1.5f",
+                       "--floor", "--repeat", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "1x1.5f" in out and "plain DVR material" in out
+    floors = [line.split() for line in out.splitlines() if line.strip().startswith(("PREVIEW ", "DRAFT ", "FINAL "))]
+    assert [f[0] for f in floors] == ["PREVIEW", "DRAFT", "FINAL"] and all(f[-1].endswith("x)") for f in floors)
+
+
+def test_work_benchmark_renders_each_kind_of_case(fresh):
+    """What the work benchmark runs under valgrind: one frame of a case, without valgrind here."""
+    bench = _bench("bench_work")
+    for case in ("DVR", "+px lines"):
+        assert bench.main(["--render", case, "--size", "16"]) == 0
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
+def test_work_benchmark_counts_the_grid_reads(capsys):
+    bench = _bench("bench_work")
+    assert bench.main(["--size", "16", "--cases", "DVR,+px lines", "--jobs", "2"]) == 0
+    rows = {line[:12].strip(): line[12:].split() for line in capsys.readouterr().out.splitlines()[2:]}
+    # evals, float, vec3, img, Ir per eval, Ir ratio: plain DVR reads the density only; the pixel-width
+    # contours read the normal and both curvature grids on the bone's samples
+    assert rows["DVR"][1:4] == ["1.00", "0.00", "0.00"] and rows["DVR"][5] == "1.00x"
+    assert float(rows["+px lines"][2]) > 0 and int(rows["+px lines"][0]) > 0
