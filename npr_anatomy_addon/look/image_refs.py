@@ -15,10 +15,9 @@ import os
 from collections.abc import Iterator
 from typing import Any
 
-from ..siblings import schema, sibling
+from ..siblings import image_files, schema
 
 LookError = schema.LookError
-image_files = sibling("shader_nodes.image_files")
 TEXTURE_DIR = image_files.TEXTURE_DIR
 check_image = image_files.check_image
 

@@ -16,10 +16,9 @@ import dataclasses
 from dataclasses import dataclass
 
 from ..io import tissue_classes
-from ..siblings import schema, sibling, styles
+from ..siblings import effects, schema, styles
 from .transfer import AT_DOC, PEAKS, TransferFunction, shift_and_stretch
 
-effects = sibling("shader_nodes.effects")
 LookError = schema.LookError
 Settings, num, choice, flag, text, vector, nested, items, colour = (
     schema.Settings, schema.num, schema.choice, schema.flag, schema.text, schema.vector, schema.nested, schema.items,

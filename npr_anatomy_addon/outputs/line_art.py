@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from ..siblings import filtered, handle
+
 SVG = "http://www.w3.org/2000/svg"
 INKSCAPE = "http://www.inkscape.org/namespaces/inkscape"
 XLINK = "http://www.w3.org/1999/xlink"
@@ -191,9 +193,8 @@ def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
 
 def _tf_colour(look: Any, i: int) -> tuple:
     """The transfer function's colour where it is most opaque in level ``i``'s densities (its tissue)."""
-    from ..siblings import nodes
 
-    lo, hi = nodes("styles.filtered").level_range(look.levels, i)
+    lo, hi = filtered.level_range(look.levels, i)
     tf = look.transfer_function
     colour, _ = max((tf.evaluate(lo + (hi - lo) * k / 63) for k in range(64)), key=lambda ca: ca[1])
     return tuple(colour[:3])
@@ -219,10 +220,9 @@ def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool =
     material, top row first: how much of each pixel the level covers, after the nearer tissue in front
     of it; (``lines``) how much its contour lines cover; (``distance``) its coverage-weighted mean
     distance from the camera."""
-    from ..siblings import nodes
     from . import render_outputs as outputs
 
-    n = nodes("handle").NprMaterial(obj.data.materials[0]).level_count
+    n = handle.NprMaterial(obj.data.materials[0]).level_count
     groups = range((n + 2) // 3)
     kinds = ["coverage"] + (["lines"] if lines else []) + (["distance"] if distance else [])
     with _fewer_samples(scene):

@@ -36,9 +36,7 @@ from ..core.files import replaced_atomically
 from ..core.png_metadata import CONFIG_KEY
 from ..render import engine as render_mod
 from ..scene import compositor
-from ..siblings import nodes
-
-NprMaterial = nodes("handle").NprMaterial
+from ..siblings import handle
 
 LAYERS = ("beauty", "focus", "context", "depth")
 EMPTY_DEPTH = 1e10
@@ -85,7 +83,7 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
     contour lines so) or "distance:K" (their camera distance so)."""
     var = mat.copy()
     var.name = f"{mat.name} [{mode}]"
-    h = NprMaterial(var)
+    h = handle.NprMaterial(var)
     tree = h.tree
     if mode in ("focus", "context") or mode.startswith("level:"):
         ext = h.extinction

@@ -8,10 +8,8 @@ from typing import Any
 
 import bpy
 
-from ..siblings import nodes
-
-post_nodes = nodes("post")
-aux_nodes = nodes("aux_layers")
+from ..siblings.blender import aux_layers as aux_nodes
+from ..siblings.blender import post as post_nodes
 
 AUX_FLAG = "npr_anatomy_aux"
 

@@ -15,13 +15,12 @@ import bpy
 from ..core.errors import CacheError, ScanError
 from ..io.scan_info import ScanInfo
 from ..look.model import Look, placed
-from ..siblings import nodes
+from ..siblings.blender import material as material_nodes
 from ..volume import curvature, label_grids
 
 if TYPE_CHECKING:
     from ..volume.pipeline import PreparedVolume
 
-material_nodes = nodes("material")
 
 META_KEY = "npr_anatomy"          # JSON of the import metadata, on the volume datablock
 GRIDS = ("density", "normal")

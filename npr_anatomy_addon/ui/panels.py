@@ -19,12 +19,9 @@ from ..look.model import Lighting, LookError, placed
 from ..outputs import marks
 from ..scene import scan_object
 from ..scene.scan_object import scan_info
-from ..siblings import schema, sibling, styles
+from ..siblings import effects, kinds, schema, styles
+from ..siblings import filtered as filtered_part
 from . import look_library, props, tf_plot, tf_widget
-
-effects = sibling("shader_nodes.effects")
-choice_label = sibling("shader_nodes.kinds").choice_label
-filtered_part = sibling("shader_nodes.styles.filtered")
 
 CATEGORY = "NPR Anatomy"
 SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
@@ -144,7 +141,7 @@ def _draw_scan_info(layout, obj):
     vmin, vmax = info.value_range
     col.label(text=f"Values: {vmin:.6g} .. {vmax:.6g} {unit}")
     col.label(text=f"Density 0..1 = {m.get('low', 0):.6g} .. {m.get('high', 1):.6g} {unit} ({m.get('mode', '')})")
-    col.label(text=f"Modality: {choice_label(info.meta.get('modality', 'OTHER'))}")
+    col.label(text=f"Modality: {kinds.choice_label(info.meta.get('modality', 'OTHER'))}")
     classes = tissue_classes.describe(info.meta.get("classes", {}), info.unit)
     if classes:
         col.label(text=classes)

@@ -31,11 +31,9 @@ from ..render import engine as render
 from ..scene import camera as camera_mod
 from ..scene import compositor, scan_object
 from ..scene.scan_object import is_scan, scan_info
-from ..siblings import nodes, schema, sibling
-
-styles = sibling("shader_nodes.styles")
-images = nodes("images")
-names = nodes("handle")
+from ..siblings import handle as names
+from ..siblings import schema, styles
+from ..siblings.blender import images
 
 ROOT = "npr_anatomy"            # Object.npr_anatomy
 CUSTOM_TEXTURE = schema.Texture.CUSTOM

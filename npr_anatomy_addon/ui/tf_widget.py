@@ -19,10 +19,8 @@ from bpy.app.handlers import persistent
 
 from ..look import transfer_edit as tf_edit
 from ..scene import scan_object
-from ..siblings import nodes, schema
+from ..siblings import handle, schema
 from . import props
-
-handle = nodes("handle")
 
 _seen: dict = {}      # material name -> the ramp elements last seen (what the look drew)
 
