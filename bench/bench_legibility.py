@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     from npr_anatomy_addon.io.samples import SAMPLES
     from npr_anatomy_addon.look import config_files as config
     from npr_anatomy_addon.look.illustration import Illustration
-    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.outputs import exr_layers
     from npr_anatomy_addon.render import engine as render
     from npr_anatomy_addon.scene import scan_object
     from npr_anatomy_addon.volume import pipeline
@@ -100,7 +100,7 @@ def main(argv=None) -> int:
         ill.output.size = [args.size, args.size]
         scan_object.apply_look(obj, look)
         render.setup_illustration(sc, obj, ill)
-        return outputs.render_layers(sc, obj, modes=("focus",))
+        return exr_layers.render_layers(sc, obj, modes=("focus",))
 
     looks = os.path.join(ROOT, "sample_configs")
     print(f"{args.sample} at {args.size}x{args.size}, {args.quality}")
@@ -133,8 +133,7 @@ def modalities(args) -> int:
     import bpy
 
     from npr_anatomy_addon.look.illustration import Illustration
-    from npr_anatomy_addon.outputs import gallery
-    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.outputs import exr_layers, gallery
     from npr_anatomy_addon.render import engine as render
     from npr_anatomy_addon.scene import scan_object
     from npr_anatomy_addon.volume import pipeline
@@ -154,7 +153,7 @@ def modalities(args) -> int:
             ill.output.size = [args.size, args.size]
             scan_object.apply_look(obj, lk)
             render.setup_illustration(sc, obj, ill)
-            return outputs.render_layers(sc, obj, modes=("focus",))
+            return exr_layers.render_layers(sc, obj, modes=("focus",))
 
         _report(caption, look, layers)
     return 0

@@ -146,7 +146,7 @@ def _fail(msg: str) -> int:
 
 
 def _check_output(path: str):
-    from .outputs.render_outputs import check_writable
+    from .core.files import check_writable
 
     check_writable(path)
 

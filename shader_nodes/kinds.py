@@ -1,14 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The field kinds of the schema (``schema``): one class per kind of value, each knowing how to
-check, make the Blender property, read, write, draw and feed node-group inputs. Blender is
-imported only inside the methods that make properties."""
+check (with the checks in ``values``), make the Blender property, read, write, draw and feed
+node-group inputs. Blender is imported only inside the methods that make properties."""
 
 from __future__ import annotations
 
 import dataclasses
 from typing import Any, Callable
 
-from . import schema
+from . import values
 
 
 class Kind:
@@ -22,7 +22,7 @@ class Kind:
         return value
 
     def prop_args(self, name: str, update: Callable | None) -> dict:
-        args = {"name": self.label or schema.label_of(name), "description": self.doc}
+        args = {"name": self.label or values.label_of(name), "description": self.doc}
         if update is not None:
             args["update"] = update
         return args
@@ -34,7 +34,7 @@ class Kind:
         return getattr(pg, name)
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, value)
+        values.set_if_changed(pg, name, value)
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.prop(pg, name)
@@ -49,7 +49,7 @@ class Kind:
     def socket_name(self, name: str, prefix: str) -> str:
         if isinstance(self.socket, str):
             return self.socket
-        return f"{prefix} {schema.label_of(name).title()}".strip() if prefix else schema.label_of(name).title()
+        return f"{prefix} {values.label_of(name).title()}".strip() if prefix else values.label_of(name).title()
 
 
 @dataclasses.dataclass
@@ -62,7 +62,7 @@ class Num(Kind):
     socket: str | bool | None = None
 
     def check(self, name: str, value: Any) -> Any:
-        return schema.number(name, value, self.lo, self.hi)
+        return values.number(name, value, self.lo, self.hi)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import FloatProperty
@@ -89,7 +89,7 @@ class Int(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int) or not self.lo <= value <= self.hi:
-            raise schema.LookError(f"{name}: expected a whole number from {self.lo} to {self.hi}, got {value!r}")
+            raise values.LookError(f"{name}: expected a whole number from {self.lo} to {self.hi}, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
@@ -105,7 +105,7 @@ class Colour(Kind):
     socket: str | bool | None = None
 
     def check(self, name: str, value: Any) -> Any:
-        return schema.colour_value(name, value)
+        return values.colour_value(name, value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import FloatVectorProperty
@@ -117,7 +117,7 @@ class Colour(Kind):
         return tuple(getattr(pg, name))
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, list(value))
+        values.set_if_changed(pg, name, list(value))
 
     def sockets(self, name: str, default: Any, prefix: str) -> list:
         return [] if self.socket is False else [(self.socket_name(name, prefix), "NodeSocketColor", tuple(default))]
@@ -133,7 +133,7 @@ class Flag(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, bool):
-            raise schema.LookError(f"{name}: expected true or false, got {value!r}")
+            raise values.LookError(f"{name}: expected true or false, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
@@ -158,14 +158,14 @@ class Choice(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if value not in self.options:
-            raise schema.LookError(f"{name}: {value!r} is not one of {', '.join(self.options)}")
+            raise values.LookError(f"{name}: {value!r} is not one of {', '.join(self.options)}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import EnumProperty
 
         docs = self.docs or {}
-        items = [(c, choice_label(c), docs.get(c, f"{self.label or schema.label_of(name)}: {choice_label(c)}"))
+        items = [(c, choice_label(c), docs.get(c, f"{self.label or values.label_of(name)}: {choice_label(c)}"))
                  + ((self.numbers[c],) if self.numbers else ()) for c in self.options]
         return {name: EnumProperty(items=items, default=default, **self.prop_args(name, update))}
 
@@ -178,7 +178,7 @@ class Text(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, str) or (self.required and not value):
-            raise schema.LookError(f"{name}: expected a {'non-empty ' if self.required else ''}string, got {value!r}")
+            raise values.LookError(f"{name}: expected a {'non-empty ' if self.required else ''}string, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
@@ -213,8 +213,8 @@ class Vector(Kind):
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, (list, tuple)) or not self.min_len <= len(value) <= self.size:
             n = f"{self.size}" if self.min_len == self.size else f"{self.min_len} to {self.size}"
-            raise schema.LookError(f"{name}: expected {n} numbers, got {value!r}")
-        vals = [schema.number(name, v, self.lo, self.hi) for v in value]
+            raise values.LookError(f"{name}: expected {n} numbers, got {value!r}")
+        vals = [values.number(name, v, self.lo, self.hi) for v in value]
         return tuple(vals) if self.as_tuple else vals
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
@@ -225,7 +225,7 @@ class Vector(Kind):
                                          **self.prop_args(name, update))}
         if self.count:
             cname, clo, chi, shift = self.count
-            args = dict(self.prop_args(cname, update), name=self.count_label or schema.label_of(cname),
+            args = dict(self.prop_args(cname, update), name=self.count_label or values.label_of(cname),
                         description=self.count_doc)
             out[cname] = IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
         return out
@@ -238,10 +238,10 @@ class Vector(Kind):
         return tuple(vals) if self.as_tuple else vals
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, list(value) + [value[-1]] * (self.size - len(value)))
+        values.set_if_changed(pg, name, list(value) + [value[-1]] * (self.size - len(value)))
         if self.count:
             cname, _, _, shift = self.count
-            schema.set_if_changed(pg, cname, len(value) - shift)
+            values.set_if_changed(pg, cname, len(value) - shift)
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         if not self.count:
@@ -251,7 +251,7 @@ class Vector(Kind):
         layout.prop(pg, cname)
         sub = layout.column(align=True)
         for i in range(getattr(pg, cname) + shift):
-            sub.prop(pg, name, index=i, text=f"{(self.label or schema.label_of(name)).rstrip('s')} {i + 1}")
+            sub.prop(pg, name, index=i, text=f"{(self.label or values.label_of(name)).rstrip('s')} {i + 1}")
 
     def sockets(self, name: str, default: Any, prefix: str) -> list:
         if self.socket is False:
@@ -282,7 +282,7 @@ class Texture(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, str) or not value:
-            raise schema.LookError(f"{name}: expected one of {', '.join(self.options)} or an image path, got {value!r}")
+            raise values.LookError(f"{name}: expected one of {', '.join(self.options)} or an image path, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
@@ -300,10 +300,10 @@ class Texture(Kind):
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         if value in self.options:
-            schema.set_if_changed(pg, name, value)
+            values.set_if_changed(pg, name, value)
         else:
-            schema.set_if_changed(pg, name + "_path", value)
-            schema.set_if_changed(pg, name, self.CUSTOM)
+            values.set_if_changed(pg, name + "_path", value)
+            values.set_if_changed(pg, name, self.CUSTOM)
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.template_icon_view(pg, name, show_labels=True, scale=5.0)
@@ -340,7 +340,7 @@ class ImageSize(Kind):
     def check(self, name: str, value: Any) -> Any:
         if (not isinstance(value, (list, tuple)) or len(value) != 2
                 or not all(isinstance(v, int) and not isinstance(v, bool) and self.lo <= v <= self.hi for v in value)):
-            raise schema.LookError(f"{name}: expected [width, height] in pixels ({self.lo} to {self.hi}), "
+            raise values.LookError(f"{name}: expected [width, height] in pixels ({self.lo} to {self.hi}), "
                                    f"got {value!r}")
         return list(value)
 
@@ -354,7 +354,7 @@ class ImageSize(Kind):
         return list(getattr(pg, name))
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, list(value))
+        values.set_if_changed(pg, name, list(value))
 
 
 @dataclasses.dataclass
@@ -365,7 +365,7 @@ class Background(Kind):
     doc: str = "Transparent background (for compositing), or a colour"
 
     def check(self, name: str, value: Any) -> Any:
-        return value if value == "TRANSPARENT" else schema.colour_value(name, value)
+        return value if value == "TRANSPARENT" else values.colour_value(name, value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import BoolProperty, FloatVectorProperty
@@ -381,9 +381,9 @@ class Background(Kind):
         return "TRANSPARENT" if pg.transparent else tuple(pg.background_color)
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, "transparent", value == "TRANSPARENT")
+        values.set_if_changed(pg, "transparent", value == "TRANSPARENT")
         if value != "TRANSPARENT":
-            schema.set_if_changed(pg, "background_color", list(value))
+            values.set_if_changed(pg, "background_color", list(value))
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.prop(pg, "transparent")

@@ -5,7 +5,7 @@ Blender loads a 16-bit PNG into a float buffer, which Cycles keeps as a half-flo
 PNG stays bytes, converted and linearised at every lookup. Measured on the three-sphere style transfer
 function (``bench/bench_work.py``: 1516 -> 1488 instructions per evaluation; ``bench_styles.py``'s wall
 ratio 1.32-1.33 -> 1.25-1.31 in one interleaved run). Pillow cannot write 16-bit RGB PNGs, so this uses
-the OpenImageIO bundled with Blender's Python module (``outputs.oiio_module``).
+the OpenImageIO bundled with Blender's Python module (``outputs.exr_layers.oiio_module``).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from npr_anatomy_addon.outputs.render_outputs import oiio_module  # noqa: E402
+from npr_anatomy_addon.outputs.exr_layers import oiio_module  # noqa: E402
 
 
 def write_texture(path: str, rgb: np.ndarray) -> None:

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core.errors import ScanError
 from . import headers as scan_formats
+from .headers import itk_message
 
 
 def _sitk() -> Any:
@@ -157,8 +158,6 @@ def read_folder(folder: str, series_id: str) -> tuple:
 
 
 def read_files(folder: str, series_id: str, files: list) -> Any:
-    from .readers import itk_message
-
     reader = _sitk().ImageSeriesReader()
     reader.SetFileNames(files)
     try:

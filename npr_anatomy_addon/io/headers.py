@@ -20,6 +20,7 @@ import bz2
 import gzip
 import math
 import os
+import re
 import stat
 import struct
 import zlib
@@ -79,6 +80,25 @@ def itk() -> object:
 
     sitk.ProcessObject.SetGlobalWarningDisplay(False)
     return sitk
+
+def itk_message(exc: Exception) -> str:
+    """ITK's reason from one of its exceptions, without the source-file noise: the ``ITK ERROR``
+    sentence and the lines under it (NRRD's ``[nrrd]`` chain: its innermost reason)."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    keep = []
+    for ln in lines:
+        if ln.startswith("Exception thrown") or re.search(r"\.(cxx|hxx|h):\d+:?$", ln):
+            continue
+        ln = re.sub(r"^(?:ITK ERROR|itk::ERROR|sitk::ERROR|Description):\s*(?:\w+\(0x[0-9a-f]+\):\s*)?", "", ln)
+        ln = re.sub(r"^\[nrrd\]\s*\w+:\s*", "", ln)
+        if re.match(r"^\w+: Error reading .*:$", ln):   # "ReadImageInformation: Error reading x.nrrd:"
+            continue
+        if ln and ln not in keep and not ln.startswith("trouble"):
+            keep.append(ln)
+    if len(keep) > 2:
+        keep = [keep[0], keep[-1]]
+    msg = "; ".join(keep) or repr(exc)
+    return msg[:400]
 
 
 def _error(path: Path, problem: str) -> ScanError:

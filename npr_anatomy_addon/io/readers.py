@@ -10,7 +10,6 @@ from __future__ import annotations
 import errno
 import math
 import os
-import re
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 
 from . import dicom
 from . import headers as scan_formats
+from .headers import itk_message
 
 # File name endings the importer offers (lower case). A folder is read as a DICOM series.
 SCAN_EXTENSIONS = (".mhd", ".mha", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".dcm", ".ima")
@@ -150,25 +150,6 @@ def check_path(path: Path) -> None:
     if not os.access(path, os.R_OK):
         raise _scan_error(path, "cannot be read (permission denied)")
 
-
-def itk_message(exc: Exception) -> str:
-    """ITK's reason from one of its exceptions, without the source-file noise: the ``ITK ERROR``
-    sentence and the lines under it (NRRD's ``[nrrd]`` chain: its innermost reason)."""
-    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
-    keep = []
-    for ln in lines:
-        if ln.startswith("Exception thrown") or re.search(r"\.(cxx|hxx|h):\d+:?$", ln):
-            continue
-        ln = re.sub(r"^(?:ITK ERROR|itk::ERROR|sitk::ERROR|Description):\s*(?:\w+\(0x[0-9a-f]+\):\s*)?", "", ln)
-        ln = re.sub(r"^\[nrrd\]\s*\w+:\s*", "", ln)
-        if re.match(r"^\w+: Error reading .*:$", ln):   # "ReadImageInformation: Error reading x.nrrd:"
-            continue
-        if ln and ln not in keep and not ln.startswith("trouble"):
-            keep.append(ln)
-    if len(keep) > 2:
-        keep = [keep[0], keep[-1]]
-    msg = "; ".join(keep) or repr(exc)
-    return msg[:400]
 
 
 # Format by content, for files whose name says another (a MetaImage called .dcm).

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..siblings import filtered, handle
+from . import exr_layers
 
 SVG = "http://www.w3.org/2000/svg"
 INKSCAPE = "http://www.inkscape.org/namespaces/inkscape"
@@ -220,14 +221,13 @@ def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool =
     material, top row first: how much of each pixel the level covers, after the nearer tissue in front
     of it; (``lines``) how much its contour lines cover; (``distance``) its coverage-weighted mean
     distance from the camera."""
-    from . import render_outputs as outputs
 
     n = handle.NprMaterial(obj.data.materials[0]).level_count
     groups = range((n + 2) // 3)
     kinds = ["coverage"] + (["lines"] if lines else []) + (["distance"] if distance else [])
     with _fewer_samples(scene):
-        layers = outputs.render_layers(scene, obj, beauty=False,
-                                       modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups))
+        layers = exr_layers.render_layers(scene, obj, beauty=False,
+                                          modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups))
     out = {kind: [layers[f"{kind}:{i // 3}"][..., i % 3] for i in range(n)] for kind in kinds}
     if distance:
         out["distance"] = [d / np.maximum(c, 1e-4) for d, c in zip(out["distance"], out["coverage"])]

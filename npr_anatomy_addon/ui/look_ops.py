@@ -20,6 +20,7 @@ from ..look import image_refs
 from ..look.model import MAX_LEVELS, LevelStyle, LookError
 from ..look.transfer import TFPoint
 from . import prefs, props
+from .panel_state import refused
 from .panels import active_scan, look_label
 
 
@@ -192,10 +193,6 @@ class NPR_ANATOMY_OT_add_cutter(_ScanOperator, bpy.types.Operator):
         cut.enabled = True          # applies the look (the material is rebuilt with the cut)
         self.report({"INFO"}, f"Added {empty.name}: move it to move the cut")
         return {"FINISHED"}
-
-
-# scan object name -> why the last Load Look was refused for asking for a file outside its folder
-refused: dict = {}
 
 
 class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):

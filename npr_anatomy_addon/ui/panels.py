@@ -22,6 +22,7 @@ from ..scene.scan_object import scan_info
 from ..siblings import effects, kinds, schema, styles
 from ..siblings import filtered as filtered_part
 from . import look_library, props, tf_plot, tf_widget
+from .panel_state import refused
 
 CATEGORY = "NPR Anatomy"
 SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
@@ -184,8 +185,6 @@ class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
             layout.operator("npr_anatomy.use_settings", icon="MODIFIER")
             return
         _draw_scan_info(layout, obj)
-        from .look_ops import refused
-
         if obj.name in refused:
             col = layout.column(align=True)
             col.alert = True

@@ -11,6 +11,7 @@ from typing import Any
 import bpy
 
 from ..core.errors import NprAnatomyError
+from ..core.files import check_writable
 from ..outputs import marks
 from ..outputs import render_outputs as outputs
 from ..render import engine as render
@@ -64,7 +65,7 @@ def output_file(obj: bpy.types.Object, path: str) -> str:
     path = os.path.abspath(bpy.path.abspath(path))
     if not path.lower().endswith(".png"):
         path += ".png"
-    return outputs.check_writable(path)
+    return check_writable(path)
 
 
 class FrameJob:

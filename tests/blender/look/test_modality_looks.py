@@ -15,7 +15,7 @@ from npr_anatomy_addon.core.errors import LookError
 from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.look import config_files as config
 from npr_anatomy_addon.look.illustration import Illustration
-from npr_anatomy_addon.outputs import render_outputs as outputs
+from npr_anatomy_addon.outputs import exr_layers
 from npr_anatomy_addon.render import engine as render
 from npr_anatomy_addon.scene import scan_object
 from npr_anatomy_addon.volume import pipeline
@@ -34,7 +34,7 @@ def _layers(tmp_path, look_file, scan, modality="AUTO", size=SIZE, edit=None):
     ill = Illustration(scan, ImportSettings(modality=modality), look, loaded.camera)
     ill.output.size = [size, size]
     render.setup_illustration(bpy.context.scene, obj, ill)
-    return outputs.render_layers(bpy.context.scene, obj)
+    return exr_layers.render_layers(bpy.context.scene, obj)
 
 
 def _centroid_row(alpha):

@@ -50,9 +50,9 @@ def exr_render(tmp_path_factory):
     assert r.returncode == 0, r.stderr[-3000:]
     import bpy  # noqa: F401  (OpenImageIO comes with Blender)
 
-    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.outputs import exr_layers
 
-    layers, header = outputs.read_multilayer_exr(str(tmp / "fig.exr"))
+    layers, header = exr_layers.read_multilayer_exr(str(tmp / "fig.exr"))
     png = np.asarray(Image.open(tmp / "fig.png")).astype(np.float32) / 255.0
     return layers, header, png, cfg
 
@@ -84,7 +84,7 @@ def test_three_levels_get_a_layer_each_that_split_the_beauty(tmp_path):
     beauty's, and the focus layer is the first level's."""
     import bpy  # noqa: F401
 
-    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.outputs import exr_layers
 
     cfg = tmp_path / "three.toml"
     cfg.write_text('[[look.levels]]\nname = "teeth"\nmin_density = 0.85\nshading = "TOON"\n'
@@ -92,7 +92,7 @@ def test_three_levels_get_a_layer_each_that_split_the_beauty(tmp_path):
     r = _cli("render", str(cfg), "--scan", HEAD_SMALL, "--size", "64x64", "--quality", "DRAFT", "--exr",
              "--output", str(tmp_path / "three.png"), "--cache-dir", str(tmp_path / "c"))
     assert r.returncode == 0, r.stderr[-3000:]
-    layers, _ = outputs.read_multilayer_exr(str(tmp_path / "three.exr"))
+    layers, _ = exr_layers.read_multilayer_exr(str(tmp_path / "three.exr"))
     assert {"level_teeth", "level_bone", "level_skin", "focus", "context"} <= set(layers)
     assert np.array_equal(layers["focus"], layers["level_teeth"])
     a_b = layers["beauty"][..., 3]

@@ -135,7 +135,7 @@ def test_eevee_cuts_too_and_the_exr_layers_are_cut_alike(tmp_path, capsys):
     """EEVEE (headless, llvmpipe) renders the same cut; the EXR's context layer is empty on the cut
     side and its focus layer whole, as the beauty."""
     from npr_anatomy_addon.__main__ import main
-    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.outputs import exr_layers
 
     base = "[look.transfer_function.skin]\nopacity = 0.3\n"
     cut = base + '[look.cutaway]\nenabled = true\ndirection = "LEFT"\n'
@@ -151,7 +151,7 @@ def test_eevee_cuts_too_and_the_exr_layers_are_cut_alike(tmp_path, capsys):
     left, right = slice(0, SIZE // 2 - 6), slice(SIZE // 2 + 8, SIZE)
     assert np.abs(images["cut"][:, left] - images["plain"][:, left]).mean() < 1.0
     assert np.abs(images["cut"][:, right] - images["plain"][:, right]).mean() > 5.0
-    layers, _ = outputs.read_multilayer_exr(str(tmp_path / "cut.exr"))
+    layers, _ = exr_layers.read_multilayer_exr(str(tmp_path / "cut.exr"))
     context, focus = layers["context"][..., 3], layers["focus"][..., 3]
     assert context[:, right].max() < 0.02, "the context layer is cut"
     assert context[:, left].max() > 0.5 and focus[:, right].max() > 0.5, "what stays is there"

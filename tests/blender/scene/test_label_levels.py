@@ -292,7 +292,7 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
     from npr_anatomy_addon.__main__ import main
     from npr_anatomy_addon.look import config_files as config
     from npr_anatomy_addon.look.illustration import Illustration
-    from npr_anatomy_addon.outputs import render_outputs as outputs
+    from npr_anatomy_addon.outputs import exr_layers
 
     look_file = tmp_path / "look.toml"
     config.save(Illustration("", ImportSettings(), label_look(skin=0.0).validate()), look_file)
@@ -302,7 +302,7 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
     assert main(args) == 0, capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGBA")).astype(int)
     green = (px[..., 1] - np.maximum(px[..., 0], px[..., 2])) > 40
-    layers, _ = outputs.read_multilayer_exr(str(tmp_path / "abdomen.exr"))
+    layers, _ = exr_layers.read_multilayer_exr(str(tmp_path / "abdomen.exr"))
     assert {"level_liver", "level_vertebrae", "level_bone", "level_skin"} <= set(layers)
     liver = layers["level_liver"][..., 3] > 0.5
     assert liver.sum() > 50 and green[liver].mean() > 0.7, "EEVEE draws the liver in its colour, where its layer is"
