@@ -13,44 +13,19 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-_registered = []
-_extras = []      # modules registered (their unregister_extra runs on unregister)
 
 
-def _modules() -> tuple:
-    from . import ui
-    from .ui import prefs, props
+def _registration():
+    # the UI imports bpy: the package itself imports without it (the fast tests, scripts that only read)
+    from .ui import registration
 
-    return (prefs, props, *ui.modules())
+    return registration
 
 
 def register() -> None:
-    """Register every class of every module (each module's ``CLASSES`` list) and menu entries."""
-    import bpy
-
-    from .ui.reporting import guard
-
-    try:
-        for mod in _modules():
-            for cls in mod.CLASSES:
-                if issubclass(cls, bpy.types.Operator):
-                    guard(cls)
-                bpy.utils.register_class(cls)
-                _registered.append(cls)
-            if hasattr(mod, "register_extra"):
-                mod.register_extra()
-            _extras.append(mod)
-    except BaseException:
-        unregister()   # all or nothing: a half-registered add-on cannot be registered again
-        raise
+    """Register the add-on with Blender (the extension's entry point; also for scripts and tests)."""
+    _registration().register()
 
 
 def unregister() -> None:
-    import bpy
-
-    while _extras:
-        mod = _extras.pop()
-        if hasattr(mod, "unregister_extra"):
-            mod.unregister_extra()
-    while _registered:
-        bpy.utils.unregister_class(_registered.pop())
+    _registration().unregister()

@@ -4,12 +4,10 @@ transfer-function plot, pure numpy), ``tf_widget`` (the draggable transfer funct
 (the user's looks and their thumbnails), ``look_ops`` (operators that edit a look), ``render_job``
 (Render Illustration), ``import_ops`` (import, re-import, samples, drag and drop), ``missing_cache``
 (scans whose grid file is gone), ``label_panel`` (the labels of a segmentation), ``reporting``
-(every operator failure reported in words)."""
+(every operator failure reported in words), ``registration`` (all of
+it registered with Blender)."""
 
-from __future__ import annotations
-
-
-def modules() -> tuple:
-    from . import import_ops, label_panel, look_library, look_ops, missing_cache, panels, render_job, tf_widget
-
-    return (import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, panels, label_panel)
+__all__ = [
+    "import_job", "import_ops", "label_panel", "look_library", "look_ops", "missing_cache", "panel_state", "panels",
+    "prefs", "props", "registration", "render_job", "reporting", "tf_plot", "tf_widget",
+]

@@ -388,9 +388,9 @@ def test_unregister_leaves_nothing(fresh):
     assert hasattr(bpy.types.Object, "npr_anatomy")
     npr_anatomy_addon.unregister()
     assert not hasattr(bpy.types.Object, "npr_anatomy")
-    from npr_anatomy_addon import ui
+    from npr_anatomy_addon.ui import registration
 
-    for cls in props.CLASSES + [c for m in ui.modules() for c in m.CLASSES]:
+    for cls in [c for m in registration.MODULES for c in m.CLASSES]:
         assert not getattr(cls, "is_registered", False), cls
     assert props.previews() is None
     assert {k: len(getattr(bpy.app.handlers, k)) for k in handlers_before} == handlers_before

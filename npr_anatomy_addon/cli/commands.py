@@ -1,0 +1,256 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The command line's commands: each ``cmd_*`` runs one parsed command and returns the exit status.
+They import Blender (through the render stages)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import time
+
+import bpy
+
+from ..batch import plan as batch_plan
+from ..batch import runner as batch
+from ..core.errors import LookError, NprAnatomyError
+from ..core.files import check_writable
+from ..io.import_settings import ImportSettings
+from ..io.samples import SAMPLES
+from ..look import config_files as config
+from ..look import illustration
+from ..look.slicer_presets import convert
+from ..outputs import render_outputs as outputs
+from ..outputs.gallery import (
+    render_filter_gallery,
+    render_gallery,
+    render_label_gallery,
+    render_modality_gallery,
+    render_styles2_gallery,
+)
+from ..render import engine as render
+from ..render import engine as render_mod
+from ..scene import camera as camera_mod
+from ..scene import scan_object
+from ..volume import pipeline
+
+
+def _memory_limit(args: argparse.Namespace) -> float:
+    if not 0 <= args.memory_limit < 1e6:
+        raise NprAnatomyError(f"--memory-limit {args.memory_limit:g}: expected gigabytes, 0 for automatic")
+    return args.memory_limit * 1e9
+
+
+def _check_output(path: str):
+    check_writable(path)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    _check_output(args.output)
+    sample = SAMPLES[args.sample]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    t0 = time.perf_counter()
+    prepared = pipeline.prepare_volume(sample.path, ImportSettings(modality=sample.modality),
+                                       args.cache_dir, pipeline.Progress(_print_progress),
+                                       memory_limit=_memory_limit(args))
+    obj = scan_object.create_scan_object(prepared, sc.collection)
+    sc.render.resolution_x = sc.render.resolution_y = args.size
+    render_mod.configure_render(sc, obj, args.quality)
+    camera_mod.frame_camera(sc, obj, "ANTERIOR")
+    t1 = time.perf_counter()
+    render_mod.render_to_file(sc, os.path.abspath(args.output), scale=render_mod.render_scale(args.quality))
+    print(f"wrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
+          f"render {time.perf_counter() - t1:.1f} s)")
+    return 0
+
+
+_last_progress = [None]
+
+
+def _print_progress(fraction, message):
+    """One line per stage (and the end), so logs stay readable."""
+    if message != _last_progress[0] or fraction >= 1.0:
+        _last_progress[0] = message
+        print(f"  {fraction * 100:5.1f}%  {message}", flush=True)
+
+
+def _size(text: str):
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+        if w < 8 or h < 8 or w > 16384 or h > 16384:
+            raise ValueError
+    except ValueError:
+        raise NprAnatomyError(f"--size {text!r}: expected WxH, e.g. 1024x768 (8 to 16384 pixels)") from None
+    return w, h
+
+
+def _jobs(args: argparse.Namespace) -> list:
+    """(config, illustration, scan, import settings, output PNG) per image. A config's own
+    ``[scan.import]`` applies to its own ``[scan].path`` only: any other scan is read with its own
+    geometry and the default import settings."""
+    if len(args.labels) > len(args.scan):
+        raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scan)} --scan: each --labels belongs "
+                              "to the --scan at the same position")
+    jobs = []
+    for cfg in args.configs:
+        ill = config.load(cfg, need_scan=not args.scan, allow_outside=args.allow_outside_files)
+        for k, scan in enumerate(args.scan or [ill.scan]):
+            scan = os.path.abspath(scan)
+            own = bool(ill.scan) and os.path.normpath(scan) == os.path.normpath(ill.scan)
+            imp = ill.import_settings if own else ImportSettings(modality=args.modality or "AUTO")
+            labels = os.path.abspath(args.labels[k]) if k < len(args.labels) else ill.labels if own else ""
+            if labels != ill.labels:
+                ill = dataclasses.replace(ill, labels=labels)
+            jobs.append([cfg, ill, scan, imp])
+    for job in jobs:
+        cfg, scan = job[0], job[2]
+        stem = os.path.splitext(os.path.basename(cfg))[0]
+        if args.scan:
+            stem += "-" + os.path.basename(scan.rstrip("/\\")).split(".")[0]
+        if args.output and (len(jobs) == 1 and args.output.lower().endswith(".png")):
+            out = args.output
+        else:
+            out = os.path.join(args.output or os.path.dirname(os.path.abspath(cfg)), stem + ".png")
+        _check_output(out)
+        job.append(out)
+    return jobs
+
+
+def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
+    """The illustration as this run makes it (command-line options over the config): what the
+    image records."""
+    output, look, camera = ill.output, ill.look, ill.camera
+    svg = getattr(args, "svg", False)
+    if args.size or args.exr or svg or args.turntable is not None:
+        output = dataclasses.replace(
+            output, size=list(_size(args.size) if args.size else output.size), exr=output.exr or args.exr,
+            svg=output.svg or svg, turntable=output.turntable if args.turntable is None else args.turntable).validate()
+    if args.engine or args.quality:
+        look = dataclasses.replace(look, render=dataclasses.replace(
+            look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality))
+    if args.view:
+        camera = dataclasses.replace(camera, view=args.view)
+    return illustration.Illustration(scan, imp, look, camera, output, labels=ill.labels)
+
+
+def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: str) -> list:
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    prepared = pipeline.prepare_volume(scan, imp, args.cache_dir, memory_limit=_memory_limit(args), labels=ill.labels)
+    for w in prepared.warnings:
+        print(f"warning: {w}", file=sys.stderr, flush=True)
+    made = _as_asked(args, ill, scan, imp)
+    try:
+        obj = scan_object.create_scan_object(prepared, sc.collection, look=made.look, validated=True)
+        if args.device:
+            render.use_device(sc, args.device)
+        return outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
+    except LookError as exc:   # a look that cannot be applied here (a light object it names is not in the scene)
+        raise LookError(f"{cfg}: {exc}") from None
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    if args.size:
+        _size(args.size)
+    if args.turntable is not None and not 0 <= args.turntable <= 3600:
+        raise NprAnatomyError(f"--turntable {args.turntable}: expected 0 to 3600 frames")
+    jobs = _jobs(args)
+    failures = []
+    t_all = time.perf_counter()
+    for n, (cfg, ill, scan, imp, out) in enumerate(jobs, 1):
+        t = time.perf_counter()
+        try:
+            written = _render_job(args, cfg, ill, scan, imp, out)
+        except NprAnatomyError as exc:
+            if not args.keep_going:
+                raise
+            failures.append(f"{cfg} x {scan}: {exc}")
+            print(f"[{n}/{len(jobs)}] FAILED {cfg} x {scan}: {exc}", file=sys.stderr, flush=True)
+            continue
+        more = f" + {len(written) - 1} more file(s)" if len(written) > 1 else ""
+        print(f"[{n}/{len(jobs)}] {written[0]}{more} ({os.path.basename(cfg)} x "
+              f"{os.path.basename(scan.rstrip('/'))}, {time.perf_counter() - t:.1f} s)", flush=True)
+    print(f"rendered {len(jobs) - len(failures)} of {len(jobs)} images in {time.perf_counter() - t_all:.1f} s"
+          + (f"; {len(failures)} failed" if failures else ""))
+    return 1 if failures else 0
+
+
+def _frame_progress(done, total, path):
+    if total > 1:
+        print(f"    frame {done}/{total}: {path}", flush=True)
+
+
+def cmd_gallery(args: argparse.Namespace) -> int:
+    _check_output(args.output)
+    if args.labels:
+        render_label_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
+    elif args.styles2:
+        render_styles2_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
+    elif args.modalities:
+        render_modality_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
+    else:
+        (render_filter_gallery if args.filters else render_gallery)(args.output, args.size, args.engine,
+                                                                    args.quality, args.sample, args.cache_dir)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    plan = batch_plan.load(args.plan, args.output)
+    if args.retries is not None:
+        if not 0 <= args.retries <= 10:
+            raise NprAnatomyError(f"--retries {args.retries}: expected 0 to 10")
+        plan.retries = args.retries
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise NprAnatomyError(f"--workers {args.workers}: expected 1 to 256")
+    if args.debug:   # the workers inherit it: a failed job's summary entry holds its traceback
+        os.environ["NPR_ANATOMY_DEBUG"] = "1"
+    summary = batch.run(plan, workers=args.workers, scheduler=args.scheduler, cache_dir=args.cache_dir,
+                        memory_limit=_memory_limit(args), progress=not args.no_progress)
+    for r in summary["results"]:
+        for w in r.get("warnings", []):
+            print(f"warning: {r['name']}: {w}", file=sys.stderr)
+        if r["status"] == "failed":
+            print(f"FAILED {r['name']}: {r['error']}", file=sys.stderr)
+    done = sum(r["status"] == "done" for r in summary["results"])
+    print(f"batch: {done} rendered, {summary['skipped']} already there, {summary['failed']} failed, "
+          f"{summary['seconds']:.1f} s on {summary['workers']} worker(s); summary and contact sheet in {plan.output}")
+    return 1 if summary["failed"] else 0
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    settings = ImportSettings(orientation=args.orientation, series_id=args.series_id, scale=args.scale)
+    settings.validate()
+    if args.blend:
+        _check_output(args.blend)
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+    if len(args.labels) > len(args.scans):
+        raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scans)} scans: each --labels "
+                              "belongs to the scan at the same position")
+    for k, path in enumerate(args.scans):
+        t = time.perf_counter()
+        prepared = pipeline.prepare_volume(path, settings, args.cache_dir, memory_limit=_memory_limit(args),
+                                           labels=args.labels[k] if k < len(args.labels) else "")
+        m = prepared.meta
+        for w in prepared.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        print(f"{path}: {'x'.join(map(str, m['size']))} voxels, spacing {m['spacing']} mm, "
+              f"{m['mapping']['mode']} {m['mapping']['low']:g}..{m['mapping']['high']:g} "
+              f"-> {prepared.vdb_path} ({'cache' if prepared.from_cache else f'{time.perf_counter() - t:.1f} s'})")
+        if args.blend:
+            scan_object.create_scan_object(prepared, bpy.context.scene.collection)
+    if args.blend:
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.blend))
+    return 0
+
+
+def cmd_slicer_presets(args: argparse.Namespace) -> int:
+    for path in convert(args.presets, args.output):
+        print(path)
+    return 0
+
+
+COMMANDS = {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery, "batch": cmd_batch, "import": cmd_import,
+            "slicer-presets": cmd_slicer_presets}
