@@ -8,7 +8,7 @@ On ``ct_abdomen`` with its 41-structure segmentation (read as it is: its header 
   the same with the liver in its own opaque colour (then the label look draws more than the other);
 - import: ``prepare_volume`` with and without the label map (no cache), interleaved; prints the ratio,
   and the one-off writing of the derived .vdb with the look's label grids.
-Targets (issue 14): render ratio <= 1.3; the label map adds <= 50% to the import.
+Targets: render ratio <= 1.3; the label map adds <= 50% to the import.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def main() -> int:
     by_label = label_look().validate()
     by_label.levels[0].own_colour = False
     t = time.perf_counter()
-    label_grids.with_label_grids(pv.vdb_path, label_grids.slots(by_label, pv.meta), pv.meta)
+    label_grids.write_derived_grids(pv.vdb_path, label_grids.slots(by_label, pv.meta), pv.meta)
     derived = time.perf_counter() - t
     own = label_look().validate()
 

@@ -2,7 +2,7 @@
 """Legibility of the looks at print size: ``python bench/bench_legibility.py [--size 1024] [--quality FINAL]
 [--modalities]``.
 
-What an illustration needs to read in print (issue 11): contour lines at least 1.5 px wide and at
+What an illustration needs to read in print: contour lines at least 1.5 px wide and at
 least 3x darker than the surface beside them, toon bands at least 10 L* apart. Measured on renders
 of the bundled CT head (focus level only, from the EXR focus layer):
 
@@ -12,7 +12,7 @@ of the bundled CT head (focus level only, from the EXR focus layer):
   surface by more than 20%; their width = 2 x area / perimeter (a thin line's perimeter is twice its
   length), their darkness = luminance without / with the line (linear).
 With ``--modalities`` the same figures for every look made for a kind of scan, on its real scan (the
-modality gallery's, ``gallery.MODALITY_PANELS``, from ``--shared-data``): the contours of its focus
+modality gallery's, ``look.gallery_looks.MODALITY_PANELS``, from ``--shared-data``): the contours of its focus
 level where it has them, its toon bands where the focus level is toon-shaded.
 Prints the figures and whether each meets its target; nothing is asserted (a benchmark).
 """
@@ -132,15 +132,16 @@ def _report(name: str, look, layers) -> None:
 def modalities(args) -> int:
     import bpy
 
+    from npr_anatomy_addon.look import gallery_looks
     from npr_anatomy_addon.look.illustration import Illustration
-    from npr_anatomy_addon.outputs import exr_layers, gallery
+    from npr_anatomy_addon.outputs import exr_layers
     from npr_anatomy_addon.render import engine as render
     from npr_anatomy_addon.scene import scan_object
     from npr_anatomy_addon.volume import pipeline
 
     print(f"looks per kind of scan at {args.size}x{args.size}, {args.quality}")
     only = tuple(w for w in args.only.split(",") if w)
-    for caption, scan, settings, look, camera in gallery.modality_items(args.shared_data):
+    for caption, scan, settings, look, camera in gallery_looks.modality_items(args.shared_data):
         if only and not caption.startswith(only):
             continue
         bpy.ops.wm.read_factory_settings(use_empty=True)

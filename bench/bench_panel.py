@@ -8,7 +8,7 @@ runs the update callback that applies the look to the material (node values only
 moves a point of the transfer function widget and times the handler that maps it back onto the look
 (``tf_widget.sync``: read the ramp, map the edit, write the peak, apply); "shift slider" moves the
 whole transfer function. A "style switch"
-changes a level's shading, which rebuilds that level's node group. Targets (issue 4): median
+changes a level's shading, which rebuilds that level's node group. Targets: median
 <= 2 ms per slider update, <= 50 ms per style switch. Prints medians, 95th percentiles and the ratio
 to each target (below 1.0 = within target).
 """

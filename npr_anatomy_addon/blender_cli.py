@@ -10,8 +10,11 @@ Python or, when the NPR Anatomy extension is installed, from the wheels Blender 
 Exits with the command's status (1 and a message on stderr for bad input).
 """
 
+import importlib.util
 import os
 import sys
+
+import bpy
 
 
 def _args():
@@ -19,22 +22,13 @@ def _args():
 
 
 def _find_simpleitk():
-    try:
-        import SimpleITK  # noqa: F401
+    if importlib.util.find_spec("SimpleITK") is not None:
         return True
-    except ImportError:
-        pass
-    import bpy
-
     ver = f"python{sys.version_info.major}.{sys.version_info.minor}"
     site = bpy.utils.user_resource("EXTENSIONS", path=os.path.join(".local", "lib", ver, "site-packages"))
     if os.path.isdir(site) and site not in sys.path:
         sys.path.append(site)
-    try:
-        import SimpleITK  # noqa: F401,F811
-        return True
-    except ImportError:
-        return False
+    return importlib.util.find_spec("SimpleITK") is not None
 
 
 def main() -> None:
@@ -48,6 +42,7 @@ def main() -> None:
               "extension (it brings SimpleITK), or run with the bpy module: python -m npr_anatomy_addon",
               file=sys.stderr)
         sys.exit(1)
+    # the package is found only now, from this file's folder put on sys.path above
     from npr_anatomy_addon.__main__ import main as run
 
     sys.exit(run(_args()))

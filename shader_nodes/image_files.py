@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import os
 
+from PIL import Image, UnidentifiedImageError
+
 from .schema import LookError
 
 TEXTURE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "textures")
@@ -17,8 +19,6 @@ MAX_FILE_BYTES = 256 << 20
 def check_image(path: str, key: str, square: bool = False) -> None:
     """LookError unless ``path`` is an image file Pillow decodes, at most MAX_SIDE pixels a side (and
     square, with ``square``: a lit sphere)."""
-    from PIL import Image, UnidentifiedImageError
-
     if not os.path.isfile(path):
         raise LookError(f"{key}: image {path} not found")
     if os.path.getsize(path) > MAX_FILE_BYTES:

@@ -6,9 +6,11 @@ node-group inputs. Blender is imported only inside the methods that make propert
 from __future__ import annotations
 
 import dataclasses
+import os
 from typing import Any, Callable
 
 from . import values
+from .values import blender
 
 
 class Kind:
@@ -65,12 +67,12 @@ class Num(Kind):
         return values.number(name, value, self.lo, self.hi)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import FloatProperty
+        props = blender().props
 
         extra = {"subtype": "FACTOR"} if (self.lo, self.hi) == (0.0, 1.0) else {}
         if self.soft:
             extra.update(soft_min=self.soft[0], soft_max=self.soft[1])
-        return {name: FloatProperty(default=default, min=self.lo, max=self.hi, **extra,
+        return {name: props.FloatProperty(default=default, min=self.lo, max=self.hi, **extra,
                                     **self.prop_args(name, update))}
 
     def sockets(self, name: str, default: Any, prefix: str) -> list:
@@ -93,9 +95,9 @@ class Int(Kind):
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import IntProperty
+        props = blender().props
 
-        return {name: IntProperty(default=default, min=self.lo, max=self.hi, **self.prop_args(name, update))}
+        return {name: props.IntProperty(default=default, min=self.lo, max=self.hi, **self.prop_args(name, update))}
 
 
 @dataclasses.dataclass
@@ -108,9 +110,9 @@ class Colour(Kind):
         return values.colour_value(name, value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import FloatVectorProperty
+        props = blender().props
 
-        return {name: FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR",
+        return {name: props.FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR",
                                           **self.prop_args(name, update))}
 
     def read(self, pg: Any, name: str) -> Any:
@@ -137,9 +139,9 @@ class Flag(Kind):
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import BoolProperty
+        props = blender().props
 
-        return {name: BoolProperty(default=default, **self.prop_args(name, update))}
+        return {name: props.BoolProperty(default=default, **self.prop_args(name, update))}
 
 
 def choice_label(c: str) -> str:
@@ -162,12 +164,12 @@ class Choice(Kind):
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import EnumProperty
+        props = blender().props
 
         docs = self.docs or {}
         items = [(c, choice_label(c), docs.get(c, f"{self.label or values.label_of(name)}: {choice_label(c)}"))
                  + ((self.numbers[c],) if self.numbers else ()) for c in self.options]
-        return {name: EnumProperty(items=items, default=default, **self.prop_args(name, update))}
+        return {name: props.EnumProperty(items=items, default=default, **self.prop_args(name, update))}
 
 
 @dataclasses.dataclass
@@ -182,9 +184,9 @@ class Text(Kind):
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import StringProperty
+        props = blender().props
 
-        return {name: StringProperty(default=default, **self.prop_args(name, update))}
+        return {name: props.StringProperty(default=default, **self.prop_args(name, update))}
 
 
 @dataclasses.dataclass
@@ -218,16 +220,16 @@ class Vector(Kind):
         return tuple(vals) if self.as_tuple else vals
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import FloatVectorProperty, IntProperty
+        props = blender().props
 
         padded = list(default) + [default[-1]] * (self.size - len(default))
-        out = {name: FloatVectorProperty(default=padded, size=self.size, min=self.lo, max=self.hi,
+        out = {name: props.FloatVectorProperty(default=padded, size=self.size, min=self.lo, max=self.hi,
                                          **self.prop_args(name, update))}
         if self.count:
             cname, clo, chi, shift = self.count
             args = dict(self.prop_args(cname, update), name=self.count_label or values.label_of(cname),
                         description=self.count_doc)
-            out[cname] = IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
+            out[cname] = props.IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
         return out
 
     def read(self, pg: Any, name: str) -> Any:
@@ -286,11 +288,11 @@ class Texture(Kind):
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import EnumProperty, StringProperty
+        props = blender().props
 
         args = self.prop_args(name, update)
-        return {name: EnumProperty(items=ctx.texture_items(self.options, self.custom), default=0, **args),
-                name + "_path": StringProperty(name="Texture image", subtype="FILE_PATH",
+        return {name: props.EnumProperty(items=ctx.texture_items(self.options, self.custom), default=0, **args),
+                name + "_path": props.StringProperty(name="Texture image", subtype="FILE_PATH",
                                                description="Image file used when the texture is 'Image file'",
                                                **({"update": update} if update else {}))}
 
@@ -317,10 +319,7 @@ class Texture(Kind):
 
 def _loaded_image(path: str) -> Any:
     """The image datablock the material loaded from ``path`` (None if none)."""
-    import os
-
-    import bpy
-
+    bpy = blender()
     if not path:
         return None
     full = os.path.normpath(bpy.path.abspath(path))
@@ -345,9 +344,9 @@ class ImageSize(Kind):
         return list(value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import IntVectorProperty
+        props = blender().props
 
-        return {name: IntVectorProperty(default=default, size=2, min=self.lo, max=self.hi,
+        return {name: props.IntVectorProperty(default=default, size=2, min=self.lo, max=self.hi,
                                         **self.prop_args(name, update))}
 
     def read(self, pg: Any, name: str) -> Any:
@@ -368,12 +367,12 @@ class Background(Kind):
         return value if value == "TRANSPARENT" else values.colour_value(name, value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import BoolProperty, FloatVectorProperty
+        props = blender().props
 
         upd = {"update": update} if update else {}
-        return {"transparent": BoolProperty(name="Transparent", default=True, **upd,
+        return {"transparent": props.BoolProperty(name="Transparent", default=True, **upd,
                                             description="Transparent background (for compositing)"),
-                "background_color": FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,
+                "background_color": props.FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,
                                                         min=0.0, max=1.0, subtype="COLOR", **upd,
                                                         description="Background colour of the image")}
 

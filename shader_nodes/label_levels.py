@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Label levels in the material: membership from label grids, hidden labels, ghosting (issue 14).
+"""Label levels in the material: membership from label grids, hidden labels, ghosting.
 
 The grids and their layout come from ``npr_anatomy_addon.volume.label_grids`` through the material's
 ``meta["label_layout"]``: ``{"key": ..., "levels": {"i": [grid, channel]}, "hidden": [grid, channel],
@@ -19,6 +19,7 @@ from __future__ import annotations
 from typing import Any
 
 from .build import TreeBuilder, set_socket
+from .handle import weight_name
 
 KEY = "npr_label_levels"      # the structure the tree was built for (see ``key``)
 GHOSTING = "NPR Ghosting"
@@ -91,8 +92,6 @@ def weights(b: TreeBuilder, look: Any, meta: dict, raw: Any, chan: Channels) -> 
     layers read): a density smoothstep (whose range ``apply`` sets), or for label levels the label
     membership times a density gate (``gate_name(i)``); with a minimum depth (``depth_name(i)``, on the
     depth below the body's surface) times that too, the density smoothstep then its gate."""
-    from .handle import weight_name
-
     lay = meta.get("label_layout") or {}
     out = []
     for i, lv in enumerate(look.levels[:-1]):
@@ -126,8 +125,6 @@ def clear(b: TreeBuilder, look: Any, meta: dict, weights_: list, alpha: Any, cha
 
 def apply(tree: Any, look: Any) -> None:
     """The values: the ghosting strength, the levels' thresholds (label levels': their density gates)."""
-    from .handle import weight_name
-
     nodes = tree.nodes
     half = look.level_blend / 2
     for i, lv in enumerate(look.levels):

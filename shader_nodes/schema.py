@@ -24,7 +24,13 @@ from dataclasses import field
 from typing import Any, Callable
 
 from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector
-from .values import LookError, NprAnatomyError, prefixed, set_if_changed  # noqa: F401  (part of the schema: schema.LookError...)
+from .values import (  # noqa: F401  (part of the schema: schema.LookError, schema.blender...)
+    LookError,
+    NprAnatomyError,
+    blender,
+    prefixed,
+    set_if_changed,
+)
 
 
 @dataclasses.dataclass
@@ -49,10 +55,10 @@ class Nested(Kind):
             raise prefixed(name, exc) from None
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import PointerProperty
+        props = blender().props
 
         doc = self.doc or (self.cls.__doc__ or "").strip().split("\n")[0]
-        return {name: PointerProperty(type=ctx.group(self.cls, self.section), description=doc)}
+        return {name: props.PointerProperty(type=ctx.group(self.cls, self.section), description=doc)}
 
     def read(self, pg: Any, name: str) -> Any:
         return to_settings(getattr(pg, name), self.cls)
@@ -124,10 +130,10 @@ class Items(Kind):
         return [item_kind.check(f"{name}[{i}]", item) for i, item in enumerate(value)]
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import CollectionProperty
+        props = blender().props
 
         doc = getattr(self, "doc", "") or (self.cls.__doc__ or "").strip().split("\n")[0]
-        return {name: CollectionProperty(type=ctx.group(self.cls, None), description=doc)}
+        return {name: props.CollectionProperty(type=ctx.group(self.cls, None), description=doc)}
 
     def read(self, pg: Any, name: str) -> Any:
         return [to_settings(item, self.cls) for item in getattr(pg, name)]

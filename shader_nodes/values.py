@@ -52,3 +52,11 @@ def set_if_changed(pg: Any, name: str, value: Any) -> None:
     """Set a property only when it differs (each set fires an update and an undo step)."""
     if not _same(getattr(pg, name), value):
         setattr(pg, name, value)
+
+
+def blender() -> Any:
+    """``bpy``, imported when first needed: the schema, the field kinds and the looks built on them are
+    pure and load without Blender; only making, drawing or reading Blender properties needs it."""
+    import bpy  # Blender only when a property is made or drawn: the schema itself loads without it
+
+    return bpy

@@ -14,20 +14,20 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from npr_anatomy_addon.look.config_files import save
+from npr_anatomy_addon.look.gallery_looks import style_look
 from npr_anatomy_addon.look.illustration import Camera, Illustration
 from npr_anatomy_addon.look.model import Look
-from npr_anatomy_addon.outputs.gallery import _look
 
 OUT = os.path.join(ROOT, "sample_configs")
 
 
 def looks():
-    hatched = _look("HATCHING", True)
+    hatched = style_look("HATCHING", True)
     hatched.levels[0].hatching.spacing = 5.0
     outlined = Look()     # beyond the dissertation: image-space outline of the bone, abstracted skin
     outlined.post.edges.method, outlined.post.edges.source, outlined.post.edges.threshold = "SOBEL", "FOCUS_MASK", 0.2
     outlined.post.abstraction.method, outlined.post.abstraction.where = "KUWAHARA", "CONTEXT"
-    lit = Look()          # issue 15: a lit-sphere style transfer function on the bone, thin contours
+    lit = Look()          # a lit-sphere style transfer function on the bone, thin contours
     bone = lit.levels[0]
     bone.shading = "MATCAP"
     bone.matcap.spheres, bone.matcap.at = 3, [0.0, 0.3, 0.7]
@@ -36,13 +36,13 @@ def looks():
     return {
         "lit_sphere_skull": lit.validate(),
         "focus_context_skull": Look().validate(),
-        "toon_bone": _look("TOON", True, tf__opacity=0.0),
-        "two_tone_head": _look("TWO_TONE", True, skin="TWO_TONE"),
+        "toon_bone": style_look("TOON", True, tf__opacity=0.0),
+        "two_tone_head": style_look("TWO_TONE", True, skin="TWO_TONE"),
         "hatched_skull": hatched,
-        "xtoon_skin_opacity_0.02": _look("PHONG", True, skin="XTOON", tf__opacity=0.02),
-        "xtoon_skin_opacity_0.08": _look("PHONG", True, skin="XTOON", tf__opacity=0.08),
-        "xtoon_skin_opacity_0.25": _look("PHONG", True, skin="XTOON", tf__opacity=0.25),
-        "phong_bone_xtoon_skin": _look("PHONG", True, skin="XTOON"),
+        "xtoon_skin_opacity_0.02": style_look("PHONG", True, skin="XTOON", tf__opacity=0.02),
+        "xtoon_skin_opacity_0.08": style_look("PHONG", True, skin="XTOON", tf__opacity=0.08),
+        "xtoon_skin_opacity_0.25": style_look("PHONG", True, skin="XTOON", tf__opacity=0.25),
+        "phong_bone_xtoon_skin": style_look("PHONG", True, skin="XTOON"),
         "outlined_skull_abstract_skin": outlined.validate(),
         **modality_looks(),
     }

@@ -32,17 +32,23 @@ the images that are already there and made the same way.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import glob
 import hashlib
+import json
 import os
 import re
 import tomllib
 from dataclasses import dataclass, field
+from pathlib import Path
 
+from ..io.import_settings import ImportSettings
 from ..io.tissue_classes import MODALITIES
-from ..look.illustration import VIEWS
-from ..look.model import ENGINES, QUALITIES
+from ..look import config_files as config
+from ..look.illustration import VIEWS, Camera, Illustration, Output
+from ..look.model import ENGINES, QUALITIES, Look
 from ..siblings import schema
+from ..volume.pipeline import PIPELINE_VERSION, source_files
 
 LookError = schema.LookError
 _KEYS = {"output", "scans", "looks", "views", "labels", "size", "quality", "engine", "modality", "retries", "workers",
@@ -143,7 +149,7 @@ def _names(jobs: list, output: str) -> list:
     return jobs
 
 
-def load(path: str, output: str | None = None) -> Plan:
+def load_plan(path: str, output: str | None = None) -> Plan:
     """Read a TOML or CSV plan; LookError naming the plan and the problem."""
     path = os.path.abspath(os.fspath(path))
     base = os.path.dirname(path)
@@ -213,13 +219,6 @@ def _plan(data: dict, path: str, base: str, output: str | None) -> Plan:
 def illustration(job: Job, overrides: dict) -> object:
     """The illustration a job renders: its look file (or the default look) with the plan's view, size,
     quality and engine; one PNG (no turntable, no EXR); the scan read with its own geometry."""
-    import dataclasses
-
-    from ..io.import_settings import ImportSettings
-    from ..look import config_files as config
-    from ..look.illustration import Camera, Illustration, Output
-    from ..look.model import Look
-
     if job.look:
         ill = config.load(job.look, need_scan=False)
         look, camera, output = ill.look, ill.camera, ill.output
@@ -241,10 +240,6 @@ _digests: dict = {}    # (file, size, mtime)... -> digest: each scan is hashed o
 
 def scan_digest(path: str) -> str:
     """sha256 of every file a scan is read from (header and data file, or a DICOM folder's files)."""
-    from pathlib import Path
-
-    from ..volume.pipeline import source_files
-
     files = source_files(Path(os.path.abspath(path)))
     stamp = tuple((os.fspath(f), os.stat(f).st_size, os.stat(f).st_mtime_ns) for f in files)
     if stamp not in _digests:
@@ -259,12 +254,6 @@ def scan_digest(path: str) -> str:
 
 def content_key(job: Job, ill: object) -> str:
     """16 hex digits of the scan's bytes and the illustration as applied (every setting written out)."""
-    import dataclasses
-    import json
-
-    from ..look import config_files as config
-    from ..volume.pipeline import PIPELINE_VERSION
-
     text = config.dumps(config.to_dict(dataclasses.replace(ill, scan=""), full=True))
     imp = json.dumps(ill.import_settings.to_dict(), sort_keys=True)
     labels = scan_digest(job.labels) if job.labels else ""

@@ -30,7 +30,12 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
+from PIL import Image
+from tqdm import tqdm
+
 from ..core import png_metadata as pngmeta
+from ..core.files import replaced_atomically
+from ..outputs.contact_sheet import contact_sheet
 from . import plan as batch_plan
 from . import worker as batch_worker
 from .plan import Plan
@@ -83,7 +88,7 @@ def _failed(job: dict, error: str) -> dict:
 
 
 def local_results(jobs: list, workers: int, args: tuple, retries: int,
-                  runner: Callable = batch_worker.run) -> Iterator[dict]:
+                  runner: Callable = batch_worker.run_job) -> Iterator[dict]:
     """Run ``runner(job, *args)`` for each job dict on ``workers`` warm processes; yields final results
     (with ``attempts``). A dead worker fails the jobs in flight; the pool is started again for the rest."""
     pending = list(jobs)
@@ -148,9 +153,9 @@ def _settle(job: dict, res: dict, attempts: dict, retries: int, pending: list) -
 
 
 def dask_results(jobs: list, scheduler: Any, args: tuple, retries: int,
-                 runner: Callable = batch_worker.run) -> Iterator[dict]:
+                 runner: Callable = batch_worker.run_job) -> Iterator[dict]:
     """The same on a Dask cluster: ``scheduler`` is an address (``tcp://host:8786``) or a Client/cluster."""
-    from distributed import Client, as_completed
+    from distributed import Client, as_completed  # optional (requirements-batch.txt): only for a cluster
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
@@ -175,7 +180,7 @@ def dask_results(jobs: list, scheduler: Any, args: tuple, retries: int,
 
 
 def run(plan: Plan, workers: int | None = None, scheduler: Any = None, cache_dir: str | None = None,
-        memory_limit: float = 0, progress: bool = True, runner: Callable = batch_worker.run) -> dict:
+        memory_limit: float = 0, progress: bool = True, runner: Callable = batch_worker.run_job) -> dict:
     """Run a plan; returns the summary ``{"results": [...], "skipped": n, "failed": n, "seconds": s}``."""
     t0 = time.perf_counter()
     os.makedirs(plan.output, exist_ok=True)
@@ -207,14 +212,10 @@ def run(plan: Plan, workers: int | None = None, scheduler: Any = None, cache_dir
 def _bar(total: int, initial: int, show: bool) -> Any:
     if not show:
         return None
-    from tqdm import tqdm
-
     return tqdm(total=total, initial=initial, unit="image", desc="batch", dynamic_ncols=True)
 
 
 def write_summary(folder: str, summary: dict) -> None:
-    from ..core.files import replaced_atomically
-
     rows = summary["results"]
     with replaced_atomically(os.path.join(folder, "summary.json"), ".json") as tmp, open(tmp, "w") as fh:
         json.dump(summary, fh, indent=1)
@@ -226,10 +227,6 @@ def write_summary(folder: str, summary: dict) -> None:
     images = [(r["name"], r["output"]) for r in rows if r["status"] in ("done", "skipped") and
               os.path.isfile(r["output"])]
     if images:
-        from PIL import Image
-
-        from ..outputs.gallery import contact_sheet
-
         with Image.open(images[0][1]) as im:
             tile = min(192, max(im.size))
         contact_sheet(images, os.path.join(folder, "contact_sheet.png"), tile, min(6, len(images)))

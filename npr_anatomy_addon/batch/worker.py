@@ -11,11 +11,21 @@ killed worker leaves only a hidden temporary, which the batch removes.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import time
 import traceback
 
+import bpy
+
+from ..core import png_metadata as pngmeta
+from ..core.errors import describe
+from ..look import config_files as config
+from ..look.illustration import Camera
+from ..outputs import render_outputs as outputs
+from ..scene import scan_object
+from ..volume import pipeline
 from .plan import Job, illustration
 
 JOB_KEY = "npr_anatomy_job"     # PNG text chunk: the job's content key
@@ -26,11 +36,6 @@ _session: dict = {"key": None, "obj": None, "setup": None}
 
 def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: float) -> tuple:
     """(scene, scan object) for the job's scan, reused when the last job had the same scan."""
-    import bpy
-
-    from ..scene import scan_object
-    from ..volume import pipeline
-
     key = (job.scan, job.labels, json.dumps(ill.import_settings.to_dict(), sort_keys=True))
     obj = _session["obj"]
     try:
@@ -52,20 +57,11 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
 
 def _setup_key(ill) -> str:
     """Everything of an illustration the scene's setup depends on: all of it but the camera."""
-    import dataclasses
-
-    from ..look import config_files as config
-    from ..look.illustration import Camera
-
     return config.dumps(config.to_dict(dataclasses.replace(ill, camera=Camera()), full=True))
 
 
 def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
     """Render one job; never raises: the result says ``done`` or ``failed`` with the error in words."""
-    from ..core import png_metadata as pngmeta
-    from ..core.errors import describe
-    from ..outputs import render_outputs as outputs
-
     t0 = time.perf_counter()
     result = {"name": job.name, "scan": job.scan, "look": job.look, "view": job.view, "output": job.output,
               "key": job.key, "status": "failed", "seconds": 0.0, "error": "", "warnings": [], "pid": os.getpid()}
@@ -100,6 +96,6 @@ def quiet() -> None:
     os.close(devnull)
 
 
-def run(job: dict, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
+def run_job(job: dict, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
     """The picklable entry point (plain dicts in and out) for process pools and Dask."""
     return render_job(Job(**job), overrides, cache_dir, memory_limit)

@@ -12,8 +12,8 @@ import time
 
 import bpy
 
+from .. import api
 from ..batch import plan as batch_plan
-from ..batch import runner as batch
 from ..core.errors import LookError, NprAnatomyError
 from ..core.files import check_writable
 from ..io.import_settings import ImportSettings
@@ -21,7 +21,6 @@ from ..io.samples import SAMPLES
 from ..look import config_files as config
 from ..look import illustration
 from ..look.slicer_presets import convert
-from ..outputs import render_outputs as outputs
 from ..outputs.gallery import (
     render_filter_gallery,
     render_gallery,
@@ -29,7 +28,6 @@ from ..outputs.gallery import (
     render_modality_gallery,
     render_styles2_gallery,
 )
-from ..render import engine as render
 from ..render import engine as render_mod
 from ..scene import camera as camera_mod
 from ..scene import scan_object
@@ -52,10 +50,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     t0 = time.perf_counter()
-    prepared = pipeline.prepare_volume(sample.path, ImportSettings(modality=sample.modality),
-                                       args.cache_dir, pipeline.Progress(_print_progress),
-                                       memory_limit=_memory_limit(args))
-    obj = scan_object.create_scan_object(prepared, sc.collection)
+    obj = api.import_scan(sample.path, ImportSettings(modality=sample.modality), scene=sc, cache_dir=args.cache_dir,
+                          memory_limit=_memory_limit(args), progress=_print_progress)
     sc.render.resolution_x = sc.render.resolution_y = args.size
     render_mod.configure_render(sc, obj, args.quality)
     camera_mod.frame_camera(sc, obj, "ANTERIOR")
@@ -137,16 +133,14 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
 
 def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: str) -> list:
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    sc = bpy.context.scene
-    prepared = pipeline.prepare_volume(scan, imp, args.cache_dir, memory_limit=_memory_limit(args), labels=ill.labels)
-    for w in prepared.warnings:
-        print(f"warning: {w}", file=sys.stderr, flush=True)
     made = _as_asked(args, ill, scan, imp)
+    warnings: list = []
     try:
-        obj = scan_object.create_scan_object(prepared, sc.collection, look=made.look, validated=True)
-        if args.device:
-            render.use_device(sc, args.device)
-        return outputs.render_outputs(sc, obj, made, out, progress=_frame_progress)
+        obj = api.import_scan(scan, imp, labels=ill.labels, look=made.look, cache_dir=args.cache_dir,
+                              memory_limit=_memory_limit(args), warnings=warnings)
+        for w in warnings:
+            print(f"warning: {w}", file=sys.stderr, flush=True)
+        return api.render(obj, out, made, device=args.device, progress=_frame_progress)
     except LookError as exc:   # a look that cannot be applied here (a light object it names is not in the scene)
         raise LookError(f"{cfg}: {exc}") from None
 
@@ -198,7 +192,7 @@ def cmd_gallery(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-    plan = batch_plan.load(args.plan, args.output)
+    plan = batch_plan.load_plan(args.plan, args.output)
     if args.retries is not None:
         if not 0 <= args.retries <= 10:
             raise NprAnatomyError(f"--retries {args.retries}: expected 0 to 10")
@@ -207,7 +201,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         raise NprAnatomyError(f"--workers {args.workers}: expected 1 to 256")
     if args.debug:   # the workers inherit it: a failed job's summary entry holds its traceback
         os.environ["NPR_ANATOMY_DEBUG"] = "1"
-    summary = batch.run(plan, workers=args.workers, scheduler=args.scheduler, cache_dir=args.cache_dir,
+    summary = api.batch(plan, workers=args.workers, scheduler=args.scheduler, cache_dir=args.cache_dir,
                         memory_limit=_memory_limit(args), progress=not args.no_progress)
     for r in summary["results"]:
         for w in r.get("warnings", []):

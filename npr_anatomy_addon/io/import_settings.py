@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..siblings import schema
+from .readers import orientation_direction
 from .tissue_classes import MODALITIES, MODALITY_DOCS
 
 LookError = schema.LookError
@@ -19,12 +20,12 @@ class _Orientation(schema.Text):
     """"" (from the file) or axis letters; in the dialog a drop-down whose "FILE" stands for ""."""
 
     def props(self, name, default, update, ctx):
-        from bpy.props import EnumProperty
+        props = schema.blender().props
 
         items = [("FILE", "From file", "Use the direction stored in the file")] + [
             (c, c, f"Index axes x, y, z point to the patient's {c[0]}, {c[1]}, {c[2]} (L/R, P/A, S/I)")
             for c in ORIENTATIONS]
-        return {name: EnumProperty(items=items, default="FILE", **self.prop_args(name, update))}
+        return {name: props.EnumProperty(items=items, default="FILE", **self.prop_args(name, update))}
 
     def read(self, pg, name):
         value = getattr(pg, name)
@@ -94,7 +95,6 @@ class ImportSettings(schema.Settings):
         if self.percentile_high <= self.percentile_low:
             raise LookError(f"percentile_high: {self.percentile_high!r} must be above percentile_low")
         if self.orientation:
-            from .readers import orientation_direction
             try:
                 orientation_direction(self.orientation)
             except ValueError as exc:

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Segmentation label maps, matched to their scan in patient space (issue 14). Pure.
+"""Segmentation label maps, matched to their scan in patient space. Pure.
 
 A label map is an image of integer label ids (0 = unlabelled) in any of the scan formats, with the
 names of its labels from a JSON file beside it (``{"5": "liver", ...}``: ``NAME_labels.json`` or
@@ -26,6 +26,9 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import ScanError
+from ..volume.normalise import patient_bounds
+from . import readers as scan_io
+from .headers import itk
 
 
 @dataclass
@@ -48,14 +51,10 @@ class LabelMap:
 
 
 def _sitk() -> Any:
-    from .headers import itk
-
     return itk()
 
 
 def _bounds(image: Any) -> np.ndarray:
-    from ..volume.normalise import patient_bounds
-
     return patient_bounds(image)
 
 
@@ -120,8 +119,6 @@ def _slicer_segments(path: str) -> tuple[dict, dict]:
 def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: str = "") -> LabelMap:
     """A label map on the scan's grid, with its names; ScanError naming the file (and the scan) when it
     is not a label map or does not overlap the scan."""
-    from . import readers as scan_io
-
     sitk = _sitk()
     p = Path(os.path.abspath(os.fspath(path)))
     scan_io.check_path(p)
@@ -176,8 +173,6 @@ def _mask_name(name: str) -> str:
 def _read_masks(folder: Path, scan_image: Any, scan_path: str) -> LabelMap:
     """A folder of binary masks, one structure per file: ids 1..N in file-name order (voxels two masks
     claim go to the first, with a warning)."""
-    from . import readers as scan_io
-
     sitk = _sitk()
     files = sorted(f for f in folder.iterdir() if f.is_file() and f.name.lower().endswith(MASK_EXTS))
     if not files:

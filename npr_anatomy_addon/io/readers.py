@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.errors import ScanError
 from . import dicom
 from . import headers as scan_formats
 from .headers import itk_message
@@ -70,8 +71,6 @@ class Scan:
 
 
 def _scan_error(path, problem):
-    from ..core.errors import ScanError
-
     return ScanError(path, problem)
 
 

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from .headers import itk
+
 MODALITIES = ("AUTO", "CT", "CTA", "MRI_T1", "MRI_T2", "OTHER")
 MODALITY_DOCS = {
     "AUTO": "From the DICOM Modality tag (CT, MR), or CT when the values are Hounsfield units; else Other",
@@ -59,8 +61,7 @@ def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any) -> dict:
 def otsu_bounds(image: Any, count: int) -> list[float]:
     """``count - 1`` ascending thresholds that split the scan's values into ``count`` classes
     (SimpleITK's OtsuMultipleThresholds on a sample of the voxels)."""
-    import SimpleITK as sitk
-
+    sitk = itk()
     size = image.GetSize()
     stride = max(1, round((np.prod(size) / _SAMPLE) ** (1.0 / 3.0)))
     sample = image[::stride, ::stride, ::stride] if stride > 1 else image
@@ -71,7 +72,7 @@ def otsu_bounds(image: Any, count: int) -> list[float]:
     return sorted(float(t) for t in f.GetThresholds())
 
 
-def describe(info_classes: dict, unit: str) -> str:
+def classes_text(info_classes: dict, unit: str) -> str:
     """One line for the panel, e.g. "Otsu: 4 classes, bounds 35 | 118 | 260"."""
     if not info_classes:
         return ""

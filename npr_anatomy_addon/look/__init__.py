@@ -1,4 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """What an illustration looks like: the typed look, transfer function, illustrations, config files, Slicer presets."""
 
-__all__ = ["config_files", "illustration", "image_refs", "model", "slicer_presets", "transfer", "transfer_edit"]
+__all__ = [
+    "config_files", "gallery_looks", "illustration", "image_refs", "model", "slicer_presets", "transfer",
+    "transfer_edit",
+]

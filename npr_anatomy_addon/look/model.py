@@ -16,6 +16,8 @@ import dataclasses
 from dataclasses import dataclass
 
 from ..io import tissue_classes
+from ..io.label_maps import select
+from ..io.scan_info import ScanInfo
 from ..siblings import effects, schema, styles
 from .transfer import AT_DOC, PEAKS, TransferFunction, shift_and_stretch
 
@@ -279,9 +281,6 @@ class Look(Settings):
 
 def _segmentation_colour(level: LevelStyle, meta: dict) -> None:
     """A label level's own colour from the segmentation's colour of its first label that has one."""
-    from ..io.label_maps import select
-    from ..io.scan_info import ScanInfo
-
     info = ScanInfo(meta)
     colours = info.label_colours
     for i in sorted(select(info.label_names, level.labels)):

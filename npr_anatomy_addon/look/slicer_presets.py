@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""3D Slicer volume-rendering presets (``presets.xml``) as looks (issue 15, part 4). Pure (no Blender).
+"""3D Slicer volume-rendering presets (``presets.xml``) as looks. Pure (no Blender).
 
 Slicer's presets file is an MRML scene of ``<VolumeProperty>`` elements, one per preset, each with its
 functions as counted number lists in the data's units (Hounsfield for the CT presets):
@@ -31,6 +31,9 @@ from dataclasses import dataclass
 
 from ..core.errors import LookError
 from ..io.import_settings import ImportSettings
+from . import config_files as config
+from .illustration import Illustration
+from .model import Look
 
 MAX_BYTES = 4 << 20
 MAX_POINTS = 16
@@ -66,7 +69,7 @@ def _numbers(text: str, per: int, where: str) -> list:
     return points
 
 
-def read(path: str) -> list[Preset]:
+def read_presets(path: str) -> list[Preset]:
     """The presets of a Slicer ``presets.xml`` (or any MRML file with ``VolumeProperty`` elements)."""
     path = os.path.abspath(os.fspath(path))
     try:
@@ -152,8 +155,6 @@ def merged(preset: Preset, lo: float, hi: float) -> list:
 def to_look(preset: Preset, settings: ImportSettings | None = None) -> object:
     """A one-level CT look of the preset, in the density of ``settings`` (default: the import's
     default Hounsfield window)."""
-    from .model import Look
-
     s = settings or ImportSettings()
     lo, hi = s.hu_low, s.hu_high
     pts = merged(preset, lo, hi)
@@ -180,12 +181,9 @@ def look_file_name(name: str) -> str:
 
 def convert(path: str, folder: str) -> list[str]:
     """Write every preset of ``path`` as a look file in ``folder``; returns their paths."""
-    from . import config_files as config
-    from .illustration import Illustration
-
     os.makedirs(folder, exist_ok=True)
     out = []
-    for preset in read(path):
+    for preset in read_presets(path):
         target = os.path.join(folder, look_file_name(preset.name))
         config.save(Illustration("", ImportSettings(), to_look(preset)), target)
         out.append(target)

@@ -44,10 +44,10 @@ EMPTY_DEPTH = 1e10
 def oiio_module():
     """Blender's bundled OpenImageIO (the bpy wheel ships it off sys.path)."""
     try:
-        import OpenImageIO as oiio
+        import OpenImageIO as oiio  # inside Blender: on sys.path once Blender runs
     except ImportError:
         bpy.utils.expose_bundled_modules()
-        import OpenImageIO as oiio
+        import OpenImageIO as oiio  # the bpy wheel: found after expose_bundled_modules
     return oiio
 
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Line art for illustrators: a layered SVG of each level's visible regions and outlines (issue 16).
+"""Line art for illustrators: a layered SVG of each level's visible regions and outlines.
 
 The route, chosen by measurement (README: Line art): the levels' **coverage images** are rendered
 like the EXR's level layers (an extra render of a material variant, the same camera and extinction,
@@ -36,8 +36,17 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from mathutils import Vector
 
+from ..core.files import replaced_atomically
+from ..io import label_maps
+from ..io.scan_info import ScanInfo
+from ..look.model import placed
+from ..scene.scan_object import grid_path, scan_meta
 from ..siblings import filtered, handle
+from ..volume import label_grids
+from ..volume import vdb_grids as vdb
+from ..volume.curvature import index_jacobian
 from . import exr_layers
 
 SVG = "http://www.w3.org/2000/svg"
@@ -74,8 +83,8 @@ def coverage_threshold(cov: np.ndarray) -> float:
 def trace(cov: np.ndarray, threshold: float) -> list:
     """The regions of ``cov`` ((h, w), top row first) above ``threshold``: filled contours with their holes,
     [(outer ring, [hole rings])] in pixel coordinates, simplified."""
-    import contourpy
-    import shapely
+    import contourpy  # heavy, and only the SVG output needs them: loaded when line art is traced
+    import shapely  # (see contourpy)
 
     if threshold <= 0.0:
         return []
@@ -171,8 +180,6 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
                     art.outlines)
     tree = ET.ElementTree(root)
     ET.indent(tree)
-    from ..core.files import replaced_atomically
-
     with replaced_atomically(path) as tmp:
         tree.write(tmp, encoding="utf-8", xml_declaration=True)
     return path
@@ -237,12 +244,6 @@ def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool =
 def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """(h, w) int32: the label id at each pixel of ``mask``, where its ray is ``distance`` from the camera
     (the level's mean distance there), from the scan's label ids (nearest voxel); -1 elsewhere."""
-    from mathutils import Vector
-
-    from ..scene.scan_object import grid_path, scan_meta
-    from ..volume import label_grids
-    from ..volume import vdb_grids as vdb
-
     h, w = distance.shape
     out = np.full((h, w), -1, np.int32)
     rows, cols = np.nonzero(mask)
@@ -272,8 +273,6 @@ def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) ->
     shape = tuple(int(s) for s in meta["size"][::-1])
     flip = bool(ids_grid["npr_flip"]) if "npr_flip" in ids_grid else False
     ids = vdb.read_array(ids_grid, shape, flip, np.int32)
-    from ..volume.curvature import index_jacobian
-
     # object point -> numpy index [z, y, x]: the grid's own index transform, inverted
     origin_obj = np.array(ids_grid.transform.indexToWorld((0, 0, 0)))
     inv = np.linalg.inv(index_jacobian(ids_grid.transform, flip))
@@ -285,9 +284,6 @@ def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) ->
 
 def split_labels(art: LevelArt, level: Any, cov: np.ndarray, labels: np.ndarray, meta: dict) -> None:
     """A label level's regions, one list per label it holds (the label seen at each pixel)."""
-    from ..io import label_maps
-    from ..io.scan_info import ScanInfo
-
     info = ScanInfo(meta)
     names, colours = info.label_names, info.label_colours
     threshold = coverage_threshold(cov)
@@ -300,9 +296,6 @@ def split_labels(art: LevelArt, level: Any, cov: np.ndarray, labels: np.ndarray,
 
 def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str, raster_png: str | None = None) -> str:
     """The line art of the illustration just rendered (scene set up for ``ill``) at ``svg_path``."""
-    from ..look.model import placed
-    from ..scene.scan_object import scan_meta
-
     meta = scan_meta(obj)
     look = placed(ill.look, meta, obj.name)   # the colours as drawn on this scan (label colours)
     by_label = [i for i, lv in enumerate(look.levels) if lv.labels]

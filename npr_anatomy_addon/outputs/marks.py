@@ -14,6 +14,14 @@ import dataclasses
 import math
 from typing import Any
 
+from bpy_extras.object_utils import world_to_camera_view
+from mathutils import Vector
+from PIL import Image, ImageDraw, ImageFont
+
+from ..core.files import replaced_atomically
+from ..scene.camera import world_bounds
+from ..scene.scan_object import scan_info
+
 BAR_STEPS_MM = (1, 2, 5, 10, 20, 50, 100, 200, 500)
 # patient directions (LPS = the scan's object axes in Blender) with the opposite letter and names
 AXES = {"L": ((1.0, 0.0, 0.0), "R", "patient's left"), "P": ((0.0, 1.0, 0.0), "A", "posterior"),
@@ -36,8 +44,6 @@ def screen_axes(obj: Any, camera: Any) -> dict:
     """Per patient direction letter (L, P, S): (dx, dy, share, towards) on screen: the unit
     direction in the picture (x right, y up), how much of the axis lies in the picture plane
     (1: fully, 0: along the view) and whether it points towards the viewer (> 0) or away."""
-    from mathutils import Vector
-
     rot_obj = obj.matrix_world.to_3x3().normalized()
     to_cam = camera.matrix_world.to_3x3().normalized().inverted()      # camera: x right, y up, +z back
     out = {}
@@ -68,12 +74,6 @@ def plan(scene: Any, obj: Any, output: Any) -> Annotation | None:
     """The marks ``output`` asks for, measured for ``obj`` seen by the scene's camera (None: none)."""
     if not (output.scale_bar or output.orientation_marker):
         return None
-    from bpy_extras.object_utils import world_to_camera_view
-    from mathutils import Vector
-
-    from ..scene.camera import world_bounds
-    from ..scene.scan_object import scan_info
-
     scene.view_layers[0].update()       # the camera was just moved: its matrix_world follows on update
     cam = scene.camera
     w, h = output.size
@@ -97,10 +97,6 @@ def draw(path: str, ann: Annotation | None) -> None:
     Its DPI is kept; the config note is added afterwards (``render.finish_png``)."""
     if ann is None:
         return
-    from PIL import Image, ImageDraw, ImageFont
-
-    from ..core.files import replaced_atomically
-
     with Image.open(path) as im:
         dpi = im.info.get("dpi")
         img = im.convert("RGBA")

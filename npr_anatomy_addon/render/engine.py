@@ -4,15 +4,20 @@ that records how it was made."""
 
 from __future__ import annotations
 
+import copy
+import math
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
 import bpy
+from PIL import Image
 
 from ..core import png_metadata as pngmeta
 from ..core.errors import NprAnatomyError
+from ..look import config_files as config
+from ..look import image_refs
 from ..look.illustration import Illustration
 from ..outputs import marks
 from ..scene import camera as camera_mod
@@ -42,8 +47,6 @@ QUALITY = {
 def cycles_samples(quality: str, look: Any = None) -> int:
     """The Cycles samples of ``quality`` for ``look``: the preset's times the look's sample factor
     (``Look.sample_factor``: its own ``render.sample_factor`` or its styles')."""
-    import math
-
     n = QUALITY[quality]["samples"]
     return n if look is None else int(math.ceil(n * look.sample_factor() - 1e-9))
 
@@ -145,7 +148,7 @@ def isolate(scene: bpy.types.Scene, obj: bpy.types.Object) -> list:
     return hidden
 
 
-def restore(hidden: list) -> None:
+def show_hidden(hidden: list) -> None:
     """Undo :func:`isolate` (objects removed meanwhile are skipped)."""
     for name in hidden:
         other = bpy.data.objects.get(name)
@@ -160,7 +163,7 @@ def alone(scene: bpy.types.Scene, obj: bpy.types.Object) -> Iterator[None]:
     try:
         yield
     finally:
-        restore(hidden)
+        show_hidden(hidden)
 
 
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "METAL", "ONEAPI")
@@ -259,8 +262,6 @@ def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None, s
 def _to_full_size(path: str, size: tuple) -> None:
     """A PNG rendered at a share of ``size``, resampled to it (Lanczos, on premultiplied colour: Pillow
     resamples RGBA premultiplied, so no dark fringe), keeping its print resolution."""
-    from PIL import Image
-
     with Image.open(path) as im:
         im.load()
     if im.size == tuple(size):
@@ -273,11 +274,6 @@ def illustration_note(ill: Any) -> str:
     """The config text an image records: how it was made (the config as applied, with its scan, every
     setting written out, so it does not depend on this version's defaults). The scan, label map and image
     paths are file names only unless ``output.record_scan_path``: a shared image does not reveal folders."""
-    import copy
-
-    from ..look import config_files as config
-    from ..look import image_refs
-
     if not ill.output.record_scan_path:
         ill = copy.deepcopy(ill)
         ill.scan = os.path.basename(ill.scan.rstrip("/\\"))

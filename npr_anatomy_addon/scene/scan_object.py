@@ -6,7 +6,10 @@ Plain functions over ``bpy.data`` (no operator context), so operators, scripts a
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import json
+import math
 import os
 from typing import TYPE_CHECKING
 
@@ -103,7 +106,7 @@ def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collectio
         created.append(vol)
         look = Look() if look is None else look if validated else look.validate()
         look = _with_cutter(placed(look, meta, name), meta, name, None, created)
-        meta = with_label_grids(vol, look, meta, name)
+        meta = label_grid_meta(vol, look, meta, name)
         mat = bpy.data.materials.new(f"{name} NPR")
         created.append(mat)
         material_nodes.build_npr_material(mat.name, look, meta, material=mat)
@@ -153,7 +156,7 @@ def replace_scan_data(obj: bpy.types.Object, prepared: PreparedVolume, look: Loo
     # the new grids may differ (a 3D filter added or dropped): rebuild the material for them
     look = _with_cutter(placed(look, prepared.meta, obj.name), prepared.meta, obj.name, obj)
     material_nodes.build_npr_material(vol.materials[0].name, look,
-                                      with_label_grids(vol, look, prepared.meta, obj.name), material=vol.materials[0])
+                                      label_grid_meta(vol, look, prepared.meta, obj.name), material=vol.materials[0])
     material_nodes.bind_object(vol.materials[0], obj)
     return obj
 
@@ -169,12 +172,12 @@ def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
     mat = obj.data.materials[0]
     meta = scan_meta(obj)
     look = _with_cutter(placed(look, meta, obj.name), meta, obj.name, obj)
-    material_nodes.update_npr_material(mat, look, with_label_grids(obj.data, look, meta, obj.name), parts)
+    material_nodes.update_npr_material(mat, look, label_grid_meta(obj.data, look, meta, obj.name), parts)
     material_nodes.bind_object(mat, obj)   # a material built before this version, or without its object
     return mat
 
 
-def with_label_grids(vol: bpy.types.Volume, look: Look, meta: dict, name: str) -> dict:
+def label_grid_meta(vol: bpy.types.Volume, look: Look, meta: dict, name: str) -> dict:
     """``meta`` with the layout of the derived grids ``look`` reads (``label_layout``: label memberships,
     curvature), after making the volume's file hold them (a derived .vdb beside the scan's, written
     once: ``label_grids``). The meta itself for looks without them; LookError when the scan has no
@@ -186,7 +189,7 @@ def with_label_grids(vol: bpy.types.Volume, look: Look, meta: dict, name: str) -
     needed = {g for g, _ in where.values()}
     if not needed <= {g.name for g in vol.grids}:
         src = os.path.abspath(bpy.path.abspath(vol.filepath, library=vol.library))
-        path = label_grids.with_label_grids(src, roles, meta)
+        path = label_grids.write_derived_grids(src, roles, meta)
         vol.filepath = _blend_relative(path)
         if not vol.grids.load() or not needed <= {g.name for g in vol.grids}:
             raise ScanError(path, f"Blender could not load the derived grids: {vol.grids.error_message}")
@@ -207,10 +210,6 @@ def _with_cutter(look: Look, meta: dict, name: str, parent: bpy.types.Object | N
     """A cutaway without a cutter object (a look file, the command line) gets one: the empty
     "NAME Cutter", parented to the scan, placed by the look's position, direction and size (in mm about
     the tissue's middle, patient axes); the look returned names it. Other looks are returned as they are."""
-    import copy
-    import dataclasses
-    import math
-
     cut = look.cutaway
     if not cut.enabled or cut.cutter:
         return look

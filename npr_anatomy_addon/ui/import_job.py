@@ -26,7 +26,7 @@ from ..scene import camera, scan_object
 from ..siblings import schema
 from ..volume.normalise import Progress
 from ..volume.pipeline import prepare_volume
-from . import prefs
+from . import prefs, props
 
 running_jobs: set = set()
 
@@ -84,8 +84,6 @@ def error_text(exc: BaseException) -> str:
 
 def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: bool) -> list:
     """Main-thread step: objects from prepared volumes; selects the last one. Returns the objects."""
-    from . import props
-
     objs = []
     try:
         for prepared in results:
@@ -240,8 +238,6 @@ class ModalImport:
 
 def replace_keeping_look(obj: bpy.types.Object, prepared: Any) -> bpy.types.Object:
     """``obj`` gets the volume of a new import of its scan; its look (the panel's), place and name stay."""
-    from . import props
-
     look = props.read_look(obj) if getattr(obj, props.ROOT).initialized else Look()
     return scan_object.replace_scan_data(obj, prepared, look)
 

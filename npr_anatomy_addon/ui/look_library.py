@@ -17,6 +17,7 @@ import subprocess
 import sys
 
 import bpy
+import bpy.utils.previews
 
 from ..io.samples import SAMPLES
 from . import prefs
@@ -92,8 +93,6 @@ def icon(look: str) -> int:
     if not path:
         return 0
     if _icons is None:
-        import bpy.utils.previews
-
         _icons = bpy.utils.previews.new()
     item = _icons.get(path) or _icons.load(path, path, "IMAGE")
     return item.icon_id

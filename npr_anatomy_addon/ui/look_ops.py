@@ -4,7 +4,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from typing import Any
 
@@ -13,13 +12,13 @@ from bpy.app.handlers import persistent
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
+from .. import api
 from ..core.errors import NprAnatomyError
-from ..io.import_settings import ImportSettings
-from ..look import config_files as config
 from ..look import image_refs
 from ..look.model import MAX_LEVELS, LevelStyle, LookError
 from ..look.transfer import TFPoint
-from . import prefs, props
+from ..scene import camera
+from . import look_library, prefs, props
 from .panel_state import refused
 from .panels import active_scan, look_label
 
@@ -177,8 +176,6 @@ class NPR_ANATOMY_OT_add_cutter(_ScanOperator, bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context: bpy.types.Context) -> set[str]:
-        from ..scene import camera
-
         obj = active_scan(context)
         cut = obj.npr_anatomy.look.cutaway
         lo, hi = camera.world_bounds(obj, "tissue_bounds")
@@ -212,8 +209,7 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
     def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
         try:
-            ill = config.load(bpy.path.abspath(self.filepath), need_scan=False,
-                              allow_outside=prefs.allow_outside_files(context))
+            ill = api.load_look(bpy.path.abspath(self.filepath), allow_outside=prefs.allow_outside_files(context))
         except NprAnatomyError as exc:
             if "outside its own folder" in str(exc):   # the panel says so until a look loads
                 refused[obj.name] = str(exc)
@@ -246,8 +242,6 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
 
     def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         if not self.filepath:   # the user's look library (the presets menu lists it)
-            from . import look_library
-
             name = bpy.path.clean_name(active_scan(context).name) + "_look.toml"
             self.filepath = os.path.join(look_library.folder(context), name)
         context.window_manager.fileselect_add(self)
@@ -257,8 +251,7 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
         obj = active_scan(context)
         path = bpy.path.abspath(self.filepath)
         try:
-            ill = props.read(obj)
-            config.save(dataclasses.replace(ill, scan="", import_settings=ImportSettings()), path)
+            api.save_look(path, obj)
         except (OSError, LookError) as exc:
             self.report({"ERROR"}, f"Could not save {path}: {exc}")
             return {"CANCELLED"}

@@ -31,7 +31,7 @@ def missing(objects: object = None) -> list:
             if scan_object.is_scan(o) and scan_object.missing_grid(o)]
 
 
-def restore(obj: bpy.types.Object, cache_dir: str | None = None) -> bpy.types.Object:
+def reimport_missing(obj: bpy.types.Object, cache_dir: str | None = None) -> bpy.types.Object:
     """Re-import ``obj``'s scan from its original file with its own import settings, keeping its look,
     place and name (synchronously: scripts and background mode)."""
     info = scan_object.scan_info(obj)
@@ -49,7 +49,7 @@ def _on_load(_filepath: str = "", *_args: object) -> None:
         if bpy.app.background and "re-import it" in text:
             print(f"npr_anatomy: warning: {text}; re-importing it now", file=sys.stderr, flush=True)
             try:
-                restore(obj)
+                reimport_missing(obj)
             except NprAnatomyError as exc:
                 print(f"npr_anatomy: error: re-import of {source} failed: {describe(exc)}", file=sys.stderr)
         else:

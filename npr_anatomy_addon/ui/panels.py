@@ -143,7 +143,7 @@ def _draw_scan_info(layout, obj):
     col.label(text=f"Values: {vmin:.6g} .. {vmax:.6g} {unit}")
     col.label(text=f"Density 0..1 = {m.get('low', 0):.6g} .. {m.get('high', 1):.6g} {unit} ({m.get('mode', '')})")
     col.label(text=f"Modality: {kinds.choice_label(info.meta.get('modality', 'OTHER'))}")
-    classes = tissue_classes.describe(info.meta.get("classes", {}), info.unit)
+    classes = tissue_classes.classes_text(info.meta.get("classes", {}), info.unit)
     if classes:
         col.label(text=classes)
     cam = obj.users_scene[0].camera if obj.users_scene else None

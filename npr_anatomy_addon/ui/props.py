@@ -20,8 +20,10 @@ from contextlib import contextmanager
 from typing import Any
 
 import bpy
+import bpy.utils.previews
 from bpy.app.handlers import persistent
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy_extras.anim_utils import action_get_channelbag_for_slot
 
 from ..core.errors import NprAnatomyError
 from ..io.import_settings import ImportSettings
@@ -253,7 +255,7 @@ def read_look(obj: bpy.types.Object, validate: bool = True) -> Look:
     return look.validate() if validate else look
 
 
-def read(obj: bpy.types.Object) -> Illustration:
+def read_illustration(obj: bpy.types.Object) -> Illustration:
     """The object's illustration: its scan and import settings (from the import) and the panel's look."""
     info = scan_info(obj)
     p = getattr(obj, ROOT)
@@ -329,8 +331,6 @@ def _animated(obj) -> bool:
     if ad is None or ad.action is None:
         return False
     try:
-        from bpy_extras.anim_utils import action_get_channelbag_for_slot
-
         bag = action_get_channelbag_for_slot(ad.action, ad.action_slot)
         curves = bag.fcurves if bag is not None else []
     except (ImportError, AttributeError):
@@ -350,8 +350,6 @@ def _on_frame_change(scene, depsgraph=None):
 
 def register_extra() -> None:
     global _previews
-    import bpy.utils.previews
-
     _previews = bpy.utils.previews.new()
     for name in styles.SHIPPED_IMAGES:
         _previews.load(name, os.path.join(images.TEXTURE_DIR, f"{name}.png"), "IMAGE")
@@ -372,5 +370,5 @@ def unregister_extra() -> None:
     _errors.clear()
 
 
-__all__ = ["ROOT", "CUSTOM_TEXTURE", "read", "read_look", "store", "ensure", "apply", "error", "frame",
+__all__ = ["ROOT", "CUSTOM_TEXTURE", "read_illustration", "read_look", "store", "ensure", "apply", "error", "frame",
            "is_scan", "previews", "post_to_scene", "suspended", "make_group"]

@@ -5,6 +5,7 @@ job, so the UI answers between them."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from typing import Any
 
@@ -45,7 +46,7 @@ def _render_cancelled(scene, *args):
 
 
 def _show_hidden():
-    render.restore(_hidden)
+    render.show_hidden(_hidden)
     _hidden.clear()
 
 
@@ -163,7 +164,7 @@ class _Render(_ScanOperator):
 
 
     def illustration(self, obj: bpy.types.Object) -> Any:
-        return props.read(obj)
+        return props.read_illustration(obj)
 
 
 class NPR_ANATOMY_OT_render_illustration(_Render, bpy.types.Operator):
@@ -182,9 +183,7 @@ class NPR_ANATOMY_OT_export_line_art(_Render, bpy.types.Operator):
     bl_label = "Export Line Art"
 
     def illustration(self, obj: bpy.types.Object) -> Any:
-        import dataclasses
-
-        ill = props.read(obj)
+        ill = props.read_illustration(obj)
         return dataclasses.replace(ill, output=dataclasses.replace(ill.output, svg=True))
 
 

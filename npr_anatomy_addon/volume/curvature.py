@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The curvature of the density's isosurfaces, for contours of a chosen width (Kindlmann et al. 2003,
-"Curvature-based transfer functions for direct volume rendering"; issue 15).
+"Curvature-based transfer functions for direct volume rendering").
 
 Per voxel, the geometry tensor G = -P H P / |g| (g the gradient, H the Hessian of the smoothed density,
 P = I - n n^T the projection onto the isosurface's tangent plane, n = -g/|g| the outward normal): for
@@ -19,6 +19,8 @@ weak (homogeneous tissue, air) are 0, which keeps the grids sparse and the conto
 from __future__ import annotations
 
 import numpy as np
+
+from ..io.headers import itk
 
 COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
 MIN_GRADIENT = 0.02      # of the density per voxel: weaker gradients have no meaningful isosurface
@@ -46,8 +48,6 @@ def index_jacobian(transform, flip: bool) -> np.ndarray:
 
 def tensor(density: np.ndarray, jacobian: np.ndarray, sigma_voxels: float) -> np.ndarray:
     """[z, y, x, 6] float32: G's components (``COMPONENTS``, object space) of a [z, y, x] density."""
-    from ..io.headers import itk
-
     sitk = itk()
     img = sitk.GetImageFromArray(density.astype(np.float32, copy=False))
     smooth = sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(img, max(float(sigma_voxels), 0.5)))

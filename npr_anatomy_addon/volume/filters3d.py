@@ -15,19 +15,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..io.headers import itk
+
 OCTANTS = [(sz, sy, sx) for sz in (0, 1) for sy in (0, 1) for sx in (0, 1)]  # 0: towards -, 1: towards +
 
 
 def box(volume: np.ndarray, radius: int) -> np.ndarray:
-    import SimpleITK as sitk
-
+    sitk = itk()
     img = sitk.GetImageFromArray(np.ascontiguousarray(volume, dtype=np.float32))
     return sitk.GetArrayFromImage(sitk.Mean(img, [int(radius)] * 3)).astype(np.float32)
 
 
 def bilateral(volume: np.ndarray, domain_sigma: float = 1.5, range_sigma: float = 0.08) -> np.ndarray:
-    import SimpleITK as sitk
-
+    sitk = itk()
     img = sitk.GetImageFromArray(np.ascontiguousarray(volume, dtype=np.float32))
     return sitk.GetArrayFromImage(sitk.Bilateral(img, float(domain_sigma), float(range_sigma))).astype(np.float32)
 

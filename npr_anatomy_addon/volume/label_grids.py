@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Grids of label levels (issue 14): smoothed memberships of label sets, three to a vec3 grid.
+"""Grids of label levels: smoothed memberships of label sets, three to a vec3 grid.
 
 A label id cannot be sampled by the renderers (they interpolate every grid linearly, so between ids
 5 and 9 they would read 7), and each grid read costs the same per sample in Cycles however sparse it
@@ -36,16 +36,18 @@ import numpy as np
 
 from ..core.errors import CacheError, ScanError
 from ..io import label_maps
+from ..io.headers import itk
 from ..io.scan_info import ScanInfo
 from ..siblings import schema
 from . import curvature, surface_depth
+from . import vdb_grids as vdb
 
 LookError = schema.LookError
 IDS_GRID = "label_ids"
 VERSION = 2                 # of how the fields are computed: part of the derived files' names
 MEMBER_SIGMA = 0.8          # voxels: the membership's smoothing (a smooth surface, no stair-steps)
 EPS = 1e-3                  # memberships below this are inactive voxels (the grids stay sparse)
-PAD = 2                     # voxels the label grids reach beyond the scan (see with_label_grids)
+PAD = 2                     # voxels the label grids reach beyond the scan (see write_derived_grids)
 FROM_DENSITY = ("curvature", "depth")   # slot kinds computed from the scan's density, not its label ids
 
 
@@ -134,8 +136,6 @@ def grid_slots(roles: dict, where: dict) -> dict:
 
 def membership(ids: np.ndarray, slot: Slot, spacing: tuple) -> np.ndarray:
     """A slot's field on the label grid ``ids`` ([z, y, x]), float32 in 0..1; ``spacing`` (x, y, z) mm."""
-    from ..io.headers import itk
-
     sitk = itk()
     mask = np.isin(ids, np.asarray(slot.ids, dtype=ids.dtype))
     out = np.zeros(ids.shape, np.float32)
@@ -194,12 +194,10 @@ def derived_path(src: str, key: str) -> str:
     return f"{stem}-L{key}.vdb"
 
 
-def with_label_grids(src: str, roles: dict, meta: dict) -> str:
+def write_derived_grids(src: str, roles: dict, meta: dict) -> str:
     """A .vdb holding the grids of ``src`` and the label grids ``roles`` needs (``src`` itself if it has
     them; else a derived file, written once and reused). ScanError naming the file when ``src`` has no
     label ids (not imported with a label map)."""
-    from . import vdb_grids as vdb
-
     key, where = layout(roles)
     grids_needed = grid_slots(roles, where)
     if not grids_needed:

@@ -24,8 +24,10 @@ from typing import Any, Callable
 import numpy as np
 
 from ..core.errors import Cancelled
+from ..io.headers import itk
 from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
+from . import filters3d
 
 
 class Progress:
@@ -64,8 +66,7 @@ class Progress:
 
     def watch_filter(self, filt: Any) -> Any:
         """Report a SimpleITK filter's progress and abort it when cancelled."""
-        import SimpleITK as sitk
-
+        sitk = itk()
         def on_progress():
             if self.cancelled:
                 filt.Abort()
@@ -161,8 +162,7 @@ def patient_bounds(image: Any) -> np.ndarray:
 
 
 def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | None = None) -> VolumeGrids:
-    import SimpleITK as sitk
-
+    sitk = itk()
     progress = progress or Progress()
     image = scan.image
     mapping = intensity_mapping(scan, settings)
@@ -192,8 +192,6 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
 
     dens_f = norm_f = None
     if settings.filter != "NONE":
-        from . import filters3d
-
         progress.stage(0.95, 0.99, f"3D {settings.filter.lower()} filter")
         dens_f = filters3d.apply(density, settings.filter, settings.filter_radius)
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
@@ -251,8 +249,7 @@ def _gradients(density, image, settings, active, progress):
     that keeps every possible gradient of a [0, 1] density far inside half range and tiny gradients
     out of its subnormals), and a sample of |grad| over the active voxels (every k-th in C order, at
     most PERCENTILE_SAMPLE): ``(raw, prescale, sample)``."""
-    import SimpleITK as sitk
-
+    sitk = itk()
     nz = density.shape[0]
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)

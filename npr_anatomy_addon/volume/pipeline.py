@@ -21,7 +21,10 @@ from ..core.errors import CacheError
 from ..core.files import replaced_atomically
 from ..io import tissue_classes
 from ..io.import_settings import ImportSettings
+from ..io.label_maps import read_label_map
+from ..io.readers import check_path, read_scan
 from .normalise import Progress, compute_grids, patient_bounds, patient_to_object
+from .vdb_grids import write_vdb
 
 PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
 
@@ -166,8 +169,6 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
     """
     settings = (settings or ImportSettings()).validate()
     progress = progress or Progress()
-    from ..io.readers import check_path
-
     path = os.path.abspath(os.path.expanduser(os.fspath(path)))
     check_path(Path(path))   # before anything opens it: a pipe would block, a link loop is not "missing"
     labels, label_names = (os.path.abspath(os.path.expanduser(os.fspath(p))) if p else ""
@@ -191,9 +192,6 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
 def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
              memory_limit: float, labels: tuple = ("", "")) -> PreparedVolume:
-    from ..io.readers import read_scan
-    from .vdb_grids import write_vdb
-
     vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
         try:
@@ -212,8 +210,6 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
     progress.check()
     label_map = None
     if labels[0]:
-        from ..io.label_maps import read_label_map
-
         progress.stage(0.15, 0.2, "Reading the label map")
         label_map = read_label_map(labels[0], scan.image, scan.path, labels[1])
         progress.check()

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""How deep below the body's surface each voxel lies, in millimetres (issue 11).
+"""How deep below the body's surface each voxel lies, in millimetres.
 
 For levels that keep only deep tissue (``LevelStyle.min_depth``): in a T1 head MRI the scalp's fat
 and skin are as bright as the brain, so no transfer function separates them, but the scalp lies within
@@ -15,14 +15,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..io.headers import itk
+
 MAX_DEPTH = 300.0   # mm: deeper is stored as this (no body is thicker than 60 cm)
 
 
 def depth_below_surface(density: np.ndarray, spacing: tuple, air_threshold: float) -> np.ndarray:
     """[z, y, x] float32: each voxel's depth below the body's surface in mm (0 in the air around it);
     ``density`` [z, y, x] in the import's scale, ``spacing`` (x, y, z) mm."""
-    from ..io.headers import itk
-
     sitk = itk()
     body = sitk.GetImageFromArray((density >= np.float32(air_threshold)).astype(np.uint8))
     body.SetSpacing(tuple(float(s) for s in spacing))

@@ -13,7 +13,10 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 import tempfile
+import time
 from typing import Any
 
 import numpy as np
@@ -22,13 +25,15 @@ _SLAB = 8  # z-slices per copyFromArray call: keeps the GIL free often enough fo
 
 
 def openvdb_module() -> Any:
+    # openvdb comes with Blender: imported when grids are made (this module also runs in the writer
+    # process, a plain Python without the package, and in pure code that only plans the grids)
     try:
         import openvdb  # inside Blender
     except ImportError:
-        import bpy
+        import bpy  # the bpy wheel ships openvdb off sys.path: bpy exposes it
 
-        bpy.utils.expose_bundled_modules()   # the bpy wheel ships it off sys.path
-        import openvdb
+        bpy.utils.expose_bundled_modules()
+        import openvdb  # now on sys.path
     return openvdb
 
 
@@ -160,16 +165,12 @@ def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any
 def _writer_python() -> str | None:
     """The Python to run ``vdb_writer`` with: this one (Blender's bundled Python inside Blender,
     the venv's with the ``bpy`` module), unless ``sys.executable`` is not a Python."""
-    import sys
-
     exe = sys.executable or ""
     return exe if os.path.basename(exe).lower().startswith("python") and os.path.isfile(exe) else None
 
 
 def start_writer() -> Any:
     """A ``vdb_writer`` process (None: none can be started; :func:`write_vdb` then writes here)."""
-    import subprocess
-
     exe = _writer_python()
     if exe is None:
         return None
@@ -183,8 +184,6 @@ def start_writer() -> Any:
 
 
 def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
-    import time
-
     folder = os.path.dirname(path) or "."
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
     os.close(fd)

@@ -14,7 +14,9 @@ then each grid's array raw, C order, one after the other. Writes ``out`` and exi
 with one line on stderr.
 """
 
+import importlib.util
 import json
+import os
 import sys
 
 
@@ -32,9 +34,6 @@ def _read(stream, n):
 
 def _vdb_module():
     """``vdb.py`` of this folder, loaded without its package (which would import bpy)."""
-    import importlib.util
-    import os
-
     path = os.path.join(os.path.dirname(__file__), "vdb_grids.py")
     spec = importlib.util.spec_from_file_location("npr_anatomy_vdb", path)
     mod = importlib.util.module_from_spec(spec)
@@ -45,7 +44,7 @@ def _vdb_module():
 def main(stream, paths):
     for p in reversed(paths):
         sys.path.insert(0, p)
-    import numpy as np
+    import numpy as np  # from the paths the importer passed (Blender's or the venv's), put first above
 
     vdb = _vdb_module()
     ovdb = vdb.openvdb_module()

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Level part: depth cueing and the cool-far / warm-near colour shift (Ebert & Rheingans 2000, volume
-illustration; issue 15).
+illustration).
 
 Both read the shared ``Far`` (0 at the near side of the scan's bounding sphere, 1 at its far side,
 linear in the distance from the camera), so they span the scan's own depth whatever its size or the

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Level part: boundary and silhouette enhancement of the opacity (Ebert & Rheingans 2000, volume
-illustration; Lum & Ma 2002; issue 15).
+illustration; Lum & Ma 2002).
 
 Unlike the colour parts it scales the level's *opacity*, per sample, before the levels are mixed
 (``level_opacity``):

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""MATCAP: lit-sphere shading and style transfer functions (Sloan et al. 2001; Bruckner & Groller 2007;
-issue 15).
+"""MATCAP: lit-sphere shading and style transfer functions (Sloan et al. 2001; Bruckner & Groller
+2007).
 
 A lit sphere is a picture of a shaded sphere. Each sample takes its colour where the sphere's normal
 equals the sample's normal *as the camera sees it* (camera space: the sphere's right is the image's
@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..schema import LookError, Settings, integer, num, texture, vector
+from ..schema import LookError, Settings, draw_settings, integer, num, texture, vector
 from .base import Style
 
 SPHERES = ("matcap_clay", "matcap_pencil", "matcap_ink_wash", "matcap_chalk_on_dark", "matcap_metal",
@@ -90,8 +90,6 @@ def build(b: Any, gi: Any, s: Matcap) -> Any:
 
 
 def _panel(layout: Any, pg: Any) -> None:
-    from ..schema import draw_settings
-
     skip = tuple(FIELDS[pg.spheres:]) + (() if pg.spheres > 1 else ("at",))
     draw_settings(layout, pg, Matcap, skip=skip)
 

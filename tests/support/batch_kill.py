@@ -21,4 +21,4 @@ def run(job: dict, overrides: dict, cache_dir: str | None = None, memory_limit: 
         with open(os.path.join(folder, f"{batch_worker.TEMP_PREFIX}{job['name']}-{os.getpid()}.png"), "wb") as fh:
             fh.write(b"\x89PNG half an image")      # what a render cut short leaves
         os._exit(9)
-    return batch_worker.run(job, overrides, cache_dir, memory_limit)
+    return batch_worker.run_job(job, overrides, cache_dir, memory_limit)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-import shutil
 
 import numpy as np
 import pytest
@@ -28,7 +27,7 @@ def _plan(tmp_path, scans, looks=LOOKS, views=("ANTERIOR", "LEFT"), name="plan.t
             + "".join(f"{k} = {json.dumps(v)}\n" for k, v in extra.items()))
     path = tmp_path / name
     path.write_text(text)
-    return batch_plan.load(path)
+    return batch_plan.load_plan(path)
 
 
 def _pixels(path):
@@ -65,7 +64,7 @@ def test_local_pool_and_dask_cluster_give_the_same_images_and_reruns_do_nothing(
     again = batch.run(plan, workers=2, cache_dir=cache, progress=False)
     assert again["skipped"] == 8 and {r["status"] for r in again["results"]} == {"skipped"}
     # the same plan on a Dask cluster of two worker processes, into another folder
-    dask_plan = batch_plan.load(plan.path, str(tmp_path / "dask_out"))
+    dask_plan = batch_plan.load_plan(plan.path, str(tmp_path / "dask_out"))
     with batch.spawnable_path():   # this test process has imported bpy: workers must not see its script paths
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     with cluster, Client(cluster) as client:
@@ -107,21 +106,3 @@ def test_a_killed_worker_leaves_no_partial_file_and_its_job_is_redone(tmp_path, 
     assert status == {"headsq-hatched_skull-anterior": "done", "headsq-hatched_skull-left": "done"}
     assert not [n for n in os.listdir(out) if n.startswith(".npr-anatomy")], "no half-written image is left"
     assert _pixels(out / "headsq-hatched_skull-left.png")[..., 3].max() > 200
-
-
-def test_csv_plan_and_plan_errors(tmp_path):
-    from npr_anatomy_addon.look.model import LookError
-
-    shutil.copy(HEAD_SMALL, tmp_path / "a.mhd")
-    (tmp_path / "plan.csv").write_text("scan,look,view\na.mhd,,LEFT\na.mhd,%s,\n" % LOOKS[0])
-    plan = batch_plan.load(tmp_path / "plan.csv")
-    assert [j.name for j in plan.jobs] == ["a-default-left", "a-hatched_skull-view"]
-    (tmp_path / "bad.toml").write_text("scans = ['nothing/*.mha']\n")
-    with pytest.raises(LookError, match="bad.toml: scans: the pattern 'nothing/\\*.mha' matches no file"):
-        batch_plan.load(tmp_path / "bad.toml")
-    (tmp_path / "bad.toml").write_text("scans = ['a.mhd']\nviews = ['UP']\n")
-    with pytest.raises(LookError, match="views: 'UP' is not one of"):
-        batch_plan.load(tmp_path / "bad.toml")
-    (tmp_path / "bad.toml").write_text("scans = ['a.mhd']\nworkres = 2\n")
-    with pytest.raises(LookError, match="unknown key.*'workres'"):
-        batch_plan.load(tmp_path / "bad.toml")

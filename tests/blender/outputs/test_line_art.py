@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Line art (issue 16): the layered SVG of each level's regions and outlines, checked on renders of the
+"""Line art: the layered SVG of each level's regions and outlines, checked on renders of the
 phantom: it parses, its viewBox is the render's size, one named layer per level, its outlines lie on the
 raster's edges, and a nearer opaque level hides what is behind it."""
 

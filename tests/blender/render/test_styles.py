@@ -514,14 +514,14 @@ def test_scans_imported_before_pipeline_7_keep_their_gradient_grid():
 
 def test_styles2_gallery_panels_each_change_the_kinds_look():
     """``gallery --styles2``: a row per scan (CT head, MRI brain), each panel its kind's look with one
-    change of this issue's styles, all valid looks."""
+    change of the lit spheres, enhancement, depth cueing or pixel-width contours, all valid looks."""
     from support.paths import SHARED_DATA, shared
 
-    from npr_anatomy_addon.outputs import gallery
+    from npr_anatomy_addon.look import gallery_looks
 
     shared("mri_brain", "T2.nii.gz")
-    items = gallery.styles2_items(SHARED_DATA)
-    n = len(gallery.STYLES2_PANELS)
+    items = gallery_looks.styles2_items(SHARED_DATA)
+    n = len(gallery_looks.STYLES2_PANELS)
     assert len(items) == 2 * n
     for row in (items[:n], items[n:]):
         base = row[0][3].to_dict()

@@ -167,10 +167,10 @@ def test_the_vertebrae_are_hatched_at_the_set_period(abdomen, tmp_path):
 
 
 def test_ghosting_clears_the_context_in_front_of_the_focus(abdomen, tmp_path):
-    from npr_anatomy_addon.outputs.gallery import _organs
+    from npr_anatomy_addon.look.gallery_looks import organ_levels
 
-    plain = Look.from_dict(_organs(transfer_function={"skin": {"opacity": 0.03}})).validate()
-    ghosted = Look.from_dict(_organs(transfer_function={"skin": {"opacity": 0.03}},
+    plain = Look.from_dict(organ_levels(transfer_function={"skin": {"opacity": 0.03}})).validate()
+    ghosted = Look.from_dict(organ_levels(transfer_function={"skin": {"opacity": 0.03}},
                                      labels={"ghosting": 1.0, "ghost_radius": 40.0})).validate()
     st = Stage(abdomen, tmp_path, plain)
     a, b = st.render(plain), st.render(ghosted)
@@ -246,7 +246,7 @@ def test_the_panel_label_list_hides_and_moves_labels(addon, abdomen, tmp_path):
     bpy.context.view_layer.objects.active = st.obj
     assert bpy.ops.npr_anatomy.label_visibility(label="liver") == {"FINISHED"}
     assert st.obj.npr_anatomy.look.labels.hidden == "liver"
-    assert "hidden" in scan_object.with_label_grids(st.obj.data, props.read_look(st.obj), st.obj.data and
+    assert "hidden" in scan_object.label_grid_meta(st.obj.data, props.read_look(st.obj), st.obj.data and
                                                     scan_object.scan_meta(st.obj), st.obj.name)["label_layout"]
     assert bpy.ops.npr_anatomy.label_visibility(label="liver") == {"FINISHED"}
     assert st.obj.npr_anatomy.look.labels.hidden == ""
@@ -341,7 +341,7 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
         'scans = ["scans/*.nii.gz"]', 'looks = ["liver.toml"]', 'labels = "{dir}/../segs/{stem}_seg.nii.gz"',
         "size = [64, 64]", 'quality = "DRAFT"', "[[jobs]]", 'scan = "scans/abdomen.nii.gz"',
         'labels = "nowhere/{stem}.nii.gz"', 'view = "LEFT"']) + "\n")
-    plan = batch_plan.load(str(plan_file))
+    plan = batch_plan.load_plan(str(plan_file))
     assert [j.labels for j in plan.jobs] == [str(segs / "abdomen_seg.nii.gz"),
                                              str(tmp_path / "nowhere/abdomen.nii.gz")]
     job = plan.jobs[0]

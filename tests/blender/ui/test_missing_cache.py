@@ -74,7 +74,7 @@ def test_cache_deleted_under_a_saved_blend(addon, tmp_path, capfd):
     assert "npr_anatomy.restore_grids" in drawn.operators_drawn()
     # rendering is refused in words, not an empty picture
     with pytest.raises(CacheError, match="is missing"):
-        render.setup_illustration(bpy.context.scene, obj, props.read(obj))
+        render.setup_illustration(bpy.context.scene, obj, props.read_illustration(obj))
     with pytest.raises(RuntimeError, match="is missing"):
         bpy.ops.npr_anatomy.render_illustration()
     assert bpy.ops.npr_anatomy.restore_grids() == {"FINISHED"}

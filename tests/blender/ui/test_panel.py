@@ -185,7 +185,7 @@ def test_save_and_reload_keeps_the_look(scan, tmp_path):
     p.look.levels[1].abstraction.saturation_factor = 3.0
     p.look.render.quality = "DRAFT"
     p.camera.view = "LEFT"
-    before_look = props.read(scan)
+    before_look = props.read_illustration(scan)
     name = scan.name
     before = _render(tmp_path / "before.png")
     blend = tmp_path / "look.blend"
@@ -193,8 +193,8 @@ def test_save_and_reload_keeps_the_look(scan, tmp_path):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     obj = bpy.data.objects[name]
-    assert props.read(obj).look.to_dict() == before_look.look.to_dict()
-    assert dataclasses.asdict(props.read(obj).camera) == dataclasses.asdict(before_look.camera)
+    assert props.read_illustration(obj).look.to_dict() == before_look.look.to_dict()
+    assert dataclasses.asdict(props.read_illustration(obj).camera) == dataclasses.asdict(before_look.camera)
     after = _render(tmp_path / "after.png")
     assert np.abs(after - before).max() <= 4
 

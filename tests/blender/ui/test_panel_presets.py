@@ -28,7 +28,7 @@ def test_shipped_looks_load_and_save_round_trip(scan, tmp_path):
     for path in looks:
         assert bpy.ops.npr_anatomy.load_look(filepath=path) == {"FINISHED"}, path
         ill = config.load(path, need_scan=False)
-        got = props.read(scan)
+        got = props.read_illustration(scan)
         a, b = got.look.to_dict(), ill.look.to_dict()
         assert _close(a, b), path
         assert _close(dataclasses.asdict(got.camera), dataclasses.asdict(ill.camera))
@@ -39,17 +39,17 @@ def test_shipped_looks_load_and_save_round_trip(scan, tmp_path):
     out = tmp_path / "saved.toml"
     assert bpy.ops.npr_anatomy.save_look(filepath=str(out)) == {"FINISHED"}
     again = config.load(out, need_scan=False)
-    assert _close(again.look.to_dict(), props.read(scan).look.to_dict())
+    assert _close(again.look.to_dict(), props.read_illustration(scan).look.to_dict())
     assert again.scan == "" and "[scan" not in out.read_text()   # a look file: portable to any scan
 
 
 def test_load_look_reports_a_bad_file(scan, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('[look.render]\nengine = "POVRAY"\n')   # a look-only file: no [scan] needed
-    before = props.read(scan).look.to_dict()
+    before = props.read_illustration(scan).look.to_dict()
     with pytest.raises(RuntimeError, match="engine"):
         bpy.ops.npr_anatomy.load_look(filepath=str(bad))
-    assert props.read(scan).look.to_dict() == before
+    assert props.read_illustration(scan).look.to_dict() == before
 
 
 def _close(a, b):

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Label maps matched to their scan in patient space (issue 14, first part): the real 41-structure
+"""Label maps matched to their scan in patient space: the real 41-structure
 segmentation of ct_abdomen, a shifted copy that lands shifted, a mismatched one refused naming both."""
 
 from __future__ import annotations

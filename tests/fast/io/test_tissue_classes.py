@@ -40,7 +40,7 @@ def test_hounsfield_classes_are_physical():
     got = tc.classes(None, True, 4, IntensityMapping("HU", -1024.0, 1700.0, "HU"))
     assert got["names"] == ["air", "fat", "soft tissue", "contrast", "bone", "metal"]
     assert got["bounds"] == [-200.0, -30.0, 150.0, 300.0, 2500.0]
-    assert got["density"][-1] == 1.0 and tc.describe(got, "HU").startswith("HU classes: air, fat")
+    assert got["density"][-1] == 1.0 and tc.classes_text(got, "HU").startswith("HU classes: air, fat")
 
 
 CT = {"name": "abdomen", "mapping": {"low": -1024.0, "high": 1700.0, "unit": "HU"},

@@ -24,7 +24,7 @@ def _density(hu, s=ImportSettings()):
 
 
 def test_a_preset_becomes_a_look_with_the_same_functions():
-    presets = slicer_presets.read(SAMPLE)
+    presets = slicer_presets.read_presets(SAMPLE)
     assert [p.name for p in presets] == ["Test Bone Ivory", "Test Soft, flat"]
     for p in presets:
         look = slicer_presets.to_look(p)
@@ -48,7 +48,7 @@ def test_the_converter_writes_look_files_that_load(tmp_path):
     paths = slicer_presets.convert(SAMPLE, str(tmp_path / "looks"))
     assert [os.path.basename(p) for p in paths] == ["test_bone_ivory.toml", "test_soft_flat.toml"]
     back = config.load(paths[0], need_scan=False).look
-    made = slicer_presets.to_look(slicer_presets.read(SAMPLE)[0])
+    made = slicer_presets.to_look(slicer_presets.read_presets(SAMPLE)[0])
     assert back.levels[0].to_dict() == made.levels[0].to_dict()
     for a, b in zip(back.transfer_function.points(), made.transfer_function.points(), strict=True):
         assert (a.density, a.opacity, *a.color) == pytest.approx((b.density, b.opacity, *b.color), abs=1e-5)
@@ -81,5 +81,5 @@ def test_bad_presets_files_are_refused_in_words(tmp_path, text, words):
     path = tmp_path / "presets.xml"
     path.write_text(text)
     with pytest.raises(LookError, match=words) as err:
-        slicer_presets.read(str(path))
+        slicer_presets.read_presets(str(path))
     assert str(path) in str(err.value)
