@@ -6,11 +6,12 @@
 #   make lint    ruff (pyflakes, pycodestyle, import order, naming; settings in pyproject.toml)
 #   make build   build the installable extension zip into dist/
 #   make bench   run the import and panel benchmarks (print timings and ratios)
+#   make docs    build the documentation site into site/ (mkdocs build --strict; mkdocs.yml)
 
 VENV   := .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: demo test test-fast lint build bench system clean
+.PHONY: demo test test-fast lint build bench docs system clean
 
 $(VENV)/.installed: requirements-dev.txt requirements-batch.txt
 	@bash tools/setup_system.sh
@@ -39,9 +40,12 @@ lint: $(VENV)/.installed
 build: $(VENV)/.installed
 	$(PY) tools/build_extension.py
 
+docs: $(VENV)/.installed
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
 bench: $(VENV)/.installed
 	$(PY) bench/bench_import.py
 	$(PY) bench/bench_panel.py
 
 clean:
-	rm -rf dist build demo .pytest_cache
+	rm -rf dist build demo site .pytest_cache
