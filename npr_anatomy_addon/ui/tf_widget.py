@@ -17,10 +17,10 @@ from typing import Any
 import bpy
 from bpy.app.handlers import persistent
 
-from .. import props, scan_object, tf_edit
-from ..siblings import nodes, schema
-
-handle = nodes("handle")
+from ..look import transfer_edit as tf_edit
+from ..scene import scan_object
+from ..siblings import handle, schema
+from . import props
 
 _seen: dict = {}      # material name -> the ramp elements last seen (what the look drew)
 
