@@ -62,11 +62,13 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.highlight
-  - pymdownx.superfences
+  - pymdownx.superfences:
+      # ```mermaid blocks become diagrams (the layout page's pipeline)
+      custom_fences:
+        - name: mermaid
+          class: mermaid
+          format: !!python/name:pymdownx.superfences.fence_code_format
   - pymdownx.tasklist
-
-hooks:
-  - tools/docs_hooks.py
 
 plugins:
   - search
