@@ -50,6 +50,9 @@ from ..look.model import ENGINES, QUALITIES, Look
 from ..siblings import schema
 from ..volume.pipeline import PIPELINE_VERSION, source_files
 
+JOB_KEY = "npr_anatomy_job"     # PNG text chunk: the job's content key
+TEMP_PREFIX = ".npr-anatomy-job-"   # a job's image while it is written (a killed worker leaves only this)
+
 LookError = schema.LookError
 _KEYS = {"output", "scans", "looks", "views", "labels", "size", "quality", "engine", "modality", "retries", "workers",
          "jobs"}

@@ -57,7 +57,7 @@ def prepare(plan: Plan) -> tuple[list, list]:
             todo.append(job)
             continue
         try:
-            same = pngmeta.read_text(job.output).get(batch_worker.JOB_KEY) == job.key
+            same = pngmeta.read_text(job.output).get(batch_plan.JOB_KEY) == job.key
         except (OSError, ValueError):
             same = False
         (done if same else todo).append(job)
@@ -69,7 +69,7 @@ def remove_leftovers(folder: str) -> list:
     gone = []
     if os.path.isdir(folder):
         for name in os.listdir(folder):
-            if name.startswith((batch_worker.TEMP_PREFIX, ".npr-anatomy-")):
+            if name.startswith((batch_plan.TEMP_PREFIX, ".npr-anatomy-")):
                 os.remove(os.path.join(folder, name))
                 gone.append(name)
     return gone

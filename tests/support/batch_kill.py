@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 
 from npr_anatomy_addon.batch import worker as batch_worker
+from npr_anatomy_addon.batch.plan import TEMP_PREFIX
 
 MARKER = "kill-marker"
 
@@ -18,7 +19,7 @@ def run(job: dict, overrides: dict, cache_dir: str | None = None, memory_limit: 
     if job["name"].endswith("-left") and not os.path.exists(marker):
         with open(marker, "w") as fh:
             fh.write(job["name"])
-        with open(os.path.join(folder, f"{batch_worker.TEMP_PREFIX}{job['name']}-{os.getpid()}.png"), "wb") as fh:
+        with open(os.path.join(folder, f"{TEMP_PREFIX}{job['name']}-{os.getpid()}.png"), "wb") as fh:
             fh.write(b"\x89PNG half an image")      # what a render cut short leaves
         os._exit(9)
     return batch_worker.run_job(job, overrides, cache_dir, memory_limit)

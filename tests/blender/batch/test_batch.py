@@ -15,7 +15,7 @@ from support.paths import HEAD_SMALL, ROOT, copy_sample
 
 from npr_anatomy_addon.batch import plan as batch_plan
 from npr_anatomy_addon.batch import runner as batch
-from npr_anatomy_addon.batch.worker import JOB_KEY
+from npr_anatomy_addon.batch.plan import JOB_KEY
 from npr_anatomy_addon.core.png_metadata import read_text
 
 LOOKS = [os.path.join(ROOT, "sample_configs", n) for n in ("hatched_skull.toml", "phong_bone_xtoon_skin.toml")]
