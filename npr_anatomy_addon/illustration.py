@@ -24,12 +24,40 @@ class Camera(schema.Settings):
     zoom: float = schema.num(1.0, 0.1, 20.0, "2 = twice as close", soft=(0.3, 5.0))
 
 
+LABEL_SIDES = ("AUTO", "LEFT", "RIGHT")
+
+
+@dataclass
+class LabelText(schema.Settings):
+    """One structure's label: its text and column, or not labelled."""
+
+    name: str = schema.text("", "The structure: a name in the label map, a level's name, or an empty's name after "
+                            "'label:' (a glob pattern such as rib_* matches several)")
+    text: str = schema.text("", "The text written (empty: the structure's name)")
+    side: str = schema.choice("AUTO", LABEL_SIDES, "The column the label goes in (AUTO: the labels' setting)")
+    show: bool = schema.flag(True, "Label this structure")
+
+
+@dataclass
+class Labels(schema.Settings):
+    """The visible structures named in columns beside the subject, with leader lines (PNG and SVG):
+    a label map's labels, the levels of a density look, and the scene's empties named ``label: NAME``."""
+
+    enabled: bool = schema.flag(False, "Name the visible structures in columns beside the subject, with leader "
+                                "lines, in the PNG and the SVG", label="Labels")
+    side: str = schema.choice("AUTO", LABEL_SIDES, "The labels' column (AUTO: the side of the subject each "
+                              "structure is on)")
+    font_size: float = schema.num(8.0, 2.0, 72.0, "Label text size in points at the output's print resolution")
+    items: list = schema.items(LabelText, lo=0, hi=256, key="name",
+                               doc="Per structure: its text, its column, or not labelled")
+
+
 @dataclass
 class Output(schema.Settings):
     """Image size, print resolution and background ("TRANSPARENT" or an (r, g, b) colour), and the
     extra outputs: ``exr`` = also a multilayer EXR (beauty, focus, context, one layer per level, depth) beside the PNG;
-    ``svg`` = also the line art (``line_art``: a layered SVG of each level's regions and outlines), with the
-    raster embedded at the bottom when ``svg_raster`` is on;
+    ``svg`` = also the line art (``line_art``: a layered SVG of each level's regions and line strokes), with
+    the raster embedded at the bottom when ``svg_raster`` is on; ``labels``: structure names with leader lines;
     ``turntable`` = that many frames orbiting the scan (numbered PNGs) instead of one image, with an
     animated GIF preview when ``preview`` is on."""
 
@@ -39,9 +67,14 @@ class Output(schema.Settings):
     exr: bool = schema.flag(False, "Also write a multilayer EXR: beauty, focus level only, context levels only, "
                             "each level alone, depth", label="Multilayer EXR")
     svg: bool = schema.flag(False, "Also write the line art: a layered SVG of each level's visible regions and "
-                            "outlines beside the PNG, for a vector program", label="Line art (SVG)")
+                            "contour lines (strokes) beside the PNG, for a vector program", label="Line art (SVG)")
     svg_raster: bool = schema.flag(False, "Embed the raster image in the SVG's bottom layer (a complete "
                                    "illustration in one file)", label="SVG with the raster")
+    svg_regions: bool = schema.flag(True, "Draw each level's visible area as a fill beneath its lines in the SVG "
+                                    "(translucent as the level shows)", label="SVG regions")
+    svg_varying_width: bool = schema.flag(False, "Strokes of varying width in the SVG (a stroke whose line "
+                                          "thickens is drawn in runs of their own width)", label="Varying width")
+    labels: Labels = schema.nested(Labels, doc="Labels with leader lines")
     turntable: int = schema.integer(0, 0, 3600, "Frames of a turntable orbiting the scan (numbered PNGs); "
                                     "0 = one image", label="Turntable frames")
     preview: bool = schema.flag(True, "With a turntable, also write an animated GIF preview", label="GIF preview")

@@ -37,12 +37,15 @@ from typing import Any
 
 import numpy as np
 
+from . import label_maps, strokes
+
 SVG = "http://www.w3.org/2000/svg"
 INKSCAPE = "http://www.inkscape.org/namespaces/inkscape"
 XLINK = "http://www.w3.org/1999/xlink"
 SAMPLE_SHARE = 8          # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
 SIMPLIFY_PX = 0.25        # Douglas-Peucker tolerance, pixels
 MIN_AREA_PX = 4.0         # smaller regions (specks of noise) are dropped
+LABEL_SCALE = 0.5         # without an SVG, the labels' coverage renders are at half the width and height
 MIN_COVERAGE = 0.05       # a level covering less of a pixel is not drawn there (what shows through nearer tissue)
 
 
@@ -54,7 +57,8 @@ class LevelArt:
     colour: tuple
     line_colour: tuple
     regions: list = field(default_factory=list)     # [(outer ring, [hole rings])], each ring an (n, 2) array
-    outlines: list = field(default_factory=list)    # the contour lines' areas, as regions
+    lines: list = field(default_factory=list)       # the contour lines' centre lines: [strokes.Stroke]
+    opacity: float = 1.0                             # how opaque the level shows (its typical coverage)
     labels: list = field(default_factory=list)      # a label level's labels: [(name, colour, regions)]
 
 
@@ -96,22 +100,26 @@ def trace(cov: np.ndarray, threshold: float) -> list:
     return regions
 
 
-def _path(ring: np.ndarray) -> str:
-    """SVG path data of the closed ring through the points of ``ring``: cubic Beziers of the Catmull-Rom
-    spline (tangent at a point = (next - previous) / 2, control points a third of the way along it)."""
+def _path(ring: np.ndarray, closed: bool = True) -> str:
+    """SVG path data through the points of ``ring`` (closed, or an open line): cubic Beziers of the
+    Catmull-Rom spline (tangent at a point = (next - previous) / 2, one-sided at an open line's ends,
+    control points a third of the way along it)."""
     pts = np.asarray(ring, dtype=np.float64)
-    if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
+    if closed and len(pts) > 1 and np.allclose(pts[0], pts[-1]):
         pts = pts[:-1]
     n = len(pts)
     if n < 3:
-        return "M " + " L ".join(f"{x:.2f},{y:.2f}" for x, y in pts) + " Z"
-    tangent = (np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)) / 2.0
+        return "M " + " L ".join(f"{x:.2f},{y:.2f}" for x, y in pts) + (" Z" if closed else "")
+    if closed:
+        tangent = (np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)) / 2.0
+    else:
+        tangent = np.gradient(pts, axis=0)
     segs = [f"M {pts[0, 0]:.2f},{pts[0, 1]:.2f}"]
-    for i in range(n):
+    for i in range(n if closed else n - 1):
         j = (i + 1) % n
         c1, c2 = pts[i] + tangent[i] / 3.0, pts[j] - tangent[j] / 3.0
         segs.append(f"C {c1[0]:.2f},{c1[1]:.2f} {c2[0]:.2f},{c2[1]:.2f} {pts[j, 0]:.2f},{pts[j, 1]:.2f}")
-    return " ".join(segs) + " Z"
+    return " ".join(segs) + (" Z" if closed else "")
 
 
 def _hex(c: tuple) -> str:
@@ -130,24 +138,62 @@ def _group(parent: Any, attrs: dict) -> Any:
     return ET.SubElement(parent, f"{{{SVG}}}g", attrs)
 
 
-def _filled(parent: Any, attrs: dict, colour: tuple, regions: list) -> Any:
+def _filled(parent: Any, attrs: dict, colour: tuple, regions: list, opacity: float = 1.0) -> Any:
     """A group of even-odd filled paths in ``colour``, one per region (its outer ring and holes)."""
-    group = _group(parent, {**attrs, "fill": _hex(colour), "stroke": "none"})
+    extra = {"fill-opacity": f"{opacity:.3g}"} if opacity < 0.995 else {}
+    group = _group(parent, {**attrs, "fill": _hex(colour), "stroke": "none", **extra})
     for outer, holes in regions:
         ET.SubElement(group, f"{{{SVG}}}path", {"d": " ".join(_path(r) for r in [outer, *holes]),
                                                 "fill-rule": "evenodd"})
     return group
 
 
-def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = None, title: str = "") -> str:
+def _width_runs(stroke: Any) -> list:
+    """(first, last) point index of the runs of a stroke whose widths stay within 20% of the run's
+    first width: a stroke of varying width is drawn as these runs, each at its own width."""
+    runs, start = [], 0
+    w = stroke.widths
+    for i in range(1, len(w)):
+        if abs(w[i] - w[start]) > 0.2 * w[start]:
+            runs.append((start, i))
+            start = i
+    if start < len(w) - 1 or not runs:
+        runs.append((start, len(w) - 1))
+    return runs
+
+
+def _stroked(parent: Any, attrs: dict, colour: tuple, lines: list, varying: bool = False) -> Any:
+    """A group of centre-line strokes (``strokes.Stroke``): no fill, round caps and joins, each path at
+    its stroke's measured width; ``varying``: a stroke whose width changes is a group of runs."""
+    group = _group(parent, {**attrs, "fill": "none", "stroke": _hex(colour), "stroke-linecap": "round",
+                            "stroke-linejoin": "round"})
+    for k, st in enumerate(lines):
+        runs = _width_runs(st) if varying and not st.closed else []
+        if len(runs) > 1:
+            sub = _group(group, {"id": f"{attrs['id']}-{k}"})
+            for a, b in runs:
+                ET.SubElement(sub, f"{{{SVG}}}path", {"d": _path(st.points[a:b + 1], closed=False),
+                                                      "stroke-width": f"{np.mean(st.widths[a:b + 1]):.2f}"})
+            continue
+        ET.SubElement(group, f"{{{SVG}}}path", {"d": _path(st.points, closed=st.closed),
+                                                "stroke-width": f"{st.width:.2f}"})
+    return group
+
+
+def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = None, title: str = "",
+              regions: bool = True, varying: bool = False, labels: Any = None) -> str:
     """The SVG at ``path``: ``size`` = (width, height) pixels = its viewBox; one layer per level of
-    ``levels`` (LevelArt, nearest on top: the first level is drawn last), the raster at the bottom."""
+    ``levels`` (LevelArt, nearest on top: the first level is drawn last), the raster at the bottom;
+    ``regions``: the levels' filled regions beneath their lines (translucent as the level shows);
+    ``varying``: strokes of varying width; ``labels``: a ``labels.Layout``, drawn in a top ``labels``
+    layer (the canvas widened by its margins)."""
     ET.register_namespace("", SVG)
     ET.register_namespace("inkscape", INKSCAPE)
     ET.register_namespace("xlink", XLINK)
     w, h = size
-    root = ET.Element(f"{{{SVG}}}svg", {"version": "1.1", "width": f"{w}", "height": f"{h}",
-                                        "viewBox": f"0 0 {w} {h}"})
+    left, right = (labels.left, labels.right) if labels is not None else (0, 0)
+    root = ET.Element(f"{{{SVG}}}svg", {"version": "1.1", "width": f"{left + w + right}", "height": f"{h}",
+                                        "viewBox": f"{-left} 0 {left + w + right} {h}"})
     if title:
         ET.SubElement(root, f"{{{SVG}}}title").text = title
     if raster_png:
@@ -159,13 +205,18 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
     for art in reversed(levels):
         lid = _layer_id(art.name)
         layer = _group(root, {"id": lid, f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": art.name})
-        _filled(layer, {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions"}, art.colour, art.regions)
-        for label, colour, regions in art.labels:   # a label level: one sub-layer per label
-            _filled(layer, {"id": f"{lid}-label-{_layer_id(label)[len('level-'):]}",
-                            f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": label}, colour, regions)
-        if art.outlines:
-            _filled(layer, {"id": f"{lid}-outlines", f"{{{INKSCAPE}}}label": "outlines"}, art.line_colour,
-                    art.outlines)
+        if regions:
+            _filled(layer, {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions"}, art.colour, art.regions,
+                    art.opacity)
+            for label, colour, parts in art.labels:   # a label level: one sub-layer per label
+                _filled(layer, {"id": f"{lid}-label-{_layer_id(label)[len('level-'):]}",
+                                f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": label}, colour,
+                        parts, art.opacity)
+        if art.lines:
+            _stroked(layer, {"id": f"{lid}-lines", f"{{{INKSCAPE}}}label": "lines"}, art.line_colour, art.lines,
+                     varying)
+    if labels is not None and labels.labels:
+        _labels_layer(root, labels)
     tree = ET.ElementTree(root)
     ET.indent(tree)
     from .files import replaced_atomically
@@ -175,6 +226,28 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
     return path
 
 
+def _labels_layer(root: Any, lay: Any) -> None:
+    """The top ``labels`` layer: per label a group (named by its text) of its leader line, its anchor dot
+    and its text, editable ``<text>`` in the label font's family (sans-serif where it is missing)."""
+    px = lay.font_px
+    layer = _group(root, {"id": "labels", f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": "labels"})
+    ink = "#191919"
+    for k, lab in enumerate(lay.labels):
+        g = _group(layer, {"id": f"label-{k}", f"{{{INKSCAPE}}}label": lab.text})
+        (ax, ay), (qx, qy) = lab.anchor, lab.port
+        ET.SubElement(g, f"{{{SVG}}}path", {"d": f"M {ax:.2f},{ay:.2f} L {qx:.2f},{qy:.2f}", "fill": "none",
+                                            "stroke": ink, "stroke-width": f"{max(1.0, px / 12):.2f}",
+                                            "stroke-linecap": "round", "class": "leader"})
+        ET.SubElement(g, f"{{{SVG}}}circle", {"cx": f"{ax:.2f}", "cy": f"{ay:.2f}", "r": f"{max(1.5, px / 7):.2f}",
+                                              "fill": ink, "class": "anchor"})
+        x0, _, x1, _ = lab.box(px)
+        text = ET.SubElement(g, f"{{{SVG}}}text", {
+            "x": f"{(x1 if lab.side == 'LEFT' else x0):.2f}", "y": f"{qy + 0.35 * px:.2f}", "font-size": f"{px:.2f}",
+            "font-family": "Aileron, Helvetica, Arial, sans-serif", "fill": ink,
+            "text-anchor": "end" if lab.side == "LEFT" else "start"})
+        text.text = lab.text
+
+
 def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
     """LevelArt of each level of ``look`` from its coverage image (and its contour lines' image)."""
     out = []
@@ -182,9 +255,11 @@ def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
         colour = tuple(lv.colour) if lv.own_colour else _tf_colour(look, i)
         art = LevelArt(lv.name, colour, tuple(lv.contours.color))
         art.regions = trace(cov, coverage_threshold(cov))
+        seen = cov[cov > MIN_COVERAGE]
+        art.opacity = min(1.0, float(np.percentile(seen, 95))) if seen.size else 1.0
         if line_images is not None and lv.contours.enabled:
             # a pixel is on a line where the line covers at least a quarter of what the level typically does
-            art.outlines = trace(line_images[i], max(0.5 * coverage_threshold(cov), MIN_COVERAGE))
+            art.lines = strokes.centre_lines(line_images[i], max(0.5 * coverage_threshold(cov), MIN_COVERAGE))
         out.append(art)
     return out
 
@@ -204,28 +279,30 @@ def _tf_colour(look: Any, i: int) -> tuple:
 # --------------------------------------------------------------------------------------------
 
 @contextmanager
-def _fewer_samples(scene: Any):
-    cy = scene.cycles
-    saved = cy.samples
-    cy.samples = max(4, saved // SAMPLE_SHARE)
+def _fewer_samples(scene: Any, scale: float = 1.0):
+    """The scene at 1/SAMPLE_SHARE of its samples and ``scale`` of its size, for the coverage renders."""
+    cy, r = scene.cycles, scene.render
+    saved = cy.samples, r.resolution_percentage
+    cy.samples = max(4, saved[0] // SAMPLE_SHARE)
+    r.resolution_percentage = max(1, round(saved[1] * scale))
     try:
         yield
     finally:
-        cy.samples = saved
+        cy.samples, r.resolution_percentage = saved
 
 
-def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool = False) -> dict:
+def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool = False, scale: float = 1.0) -> dict:
     """{"coverage", "lines", "distance"}: lists of (h, w) float32 images, one per level of ``obj``'s
     material, top row first: how much of each pixel the level covers, after the nearer tissue in front
     of it; (``lines``) how much its contour lines cover; (``distance``) its coverage-weighted mean
-    distance from the camera."""
+    distance from the camera; at ``scale`` of the render's size."""
     from . import outputs
     from .siblings import nodes
 
     n = nodes("handle").NprMaterial(obj.data.materials[0]).level_count
     groups = range((n + 2) // 3)
     kinds = ["coverage"] + (["lines"] if lines else []) + (["distance"] if distance else [])
-    with _fewer_samples(scene):
+    with _fewer_samples(scene, scale):
         layers = outputs.render_layers(scene, obj, beauty=False,
                                        modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups))
     out = {kind: [layers[f"{kind}:{i // 3}"][..., i % 3] for i in range(n)] for kind in kinds}
@@ -297,22 +374,40 @@ def split_labels(art: LevelArt, level: Any, cov: np.ndarray, labels: np.ndarray,
             art.labels.append((names.get(lid, f"label {lid}"), colours.get(lid, art.colour), regions))
 
 
-def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str, raster_png: str | None = None) -> str:
-    """The line art of the illustration just rendered (scene set up for ``ill``) at ``svg_path``."""
+def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str | None = None) -> str | None:
+    """The line art of the illustration just rendered (scene set up for ``ill``) at ``svg_path``, and, when
+    ``ill.output.labels`` is on, its labels drawn onto ``raster_png`` and into the SVG's ``labels`` layer.
+    Without an SVG the labels' coverage renders are at LABEL_SCALE of the size."""
+    from . import leaders
     from .look import placed
+    from .scan_info import ScanInfo
     from .scan_object import scan_meta
 
     meta = scan_meta(obj)
     look = placed(ill.look, meta, obj.name)   # the colours as drawn on this scan (label colours)
     by_label = [i for i, lv in enumerate(look.levels) if lv.labels]
-    images = render_coverages(scene, obj, lines=any(lv.contours.enabled for lv in look.levels),
-                              distance=bool(by_label))
+    scale = 1.0 if svg_path else LABEL_SCALE
+    images = render_coverages(scene, obj, lines=bool(svg_path) and any(lv.contours.enabled for lv in look.levels),
+                              distance=bool(by_label), scale=scale)
     coverages = images["coverage"]
-    h, w = coverages[0].shape
-    levels = arts(look, coverages, images.get("lines"))
-    for i in by_label:   # a label level's layer gets a sub-layer per label it shows
-        cov = coverages[i]
-        ids = label_image(obj, scene, images["distance"][i], cov > MIN_COVERAGE)
-        split_labels(levels[i], look.levels[i], cov, ids, meta)
-    return write_svg(svg_path, (w, h), levels, raster_png if ill.output.svg_raster else None,
-                     title=os.path.splitext(os.path.basename(svg_path))[0])
+    ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in by_label}
+    layout = None
+    if ill.output.labels.enabled and raster_png:
+        names = ScanInfo(meta).label_names
+        masks = leaders.structure_masks([lv.name for lv in look.levels], coverages,
+                                        [coverage_threshold(c) for c in coverages], ids, names,
+                                        {i: label_maps.select(names, look.levels[i].labels) for i in by_label})
+        layout = leaders.layout(scene, ill.output.labels, ill.output.dpi, masks, scale, raster_png)
+    written = None
+    if svg_path:   # written before the labels are drawn onto the PNG it may embed
+        h, w = coverages[0].shape
+        levels = arts(look, coverages, images.get("lines"))
+        for i in by_label:   # a label level's layer gets a sub-layer per label it shows
+            split_labels(levels[i], look.levels[i], coverages[i], ids[i], meta)
+        out = ill.output
+        written = write_svg(svg_path, (w, h), levels, raster_png if out.svg_raster else None,
+                            title=os.path.splitext(os.path.basename(svg_path))[0], regions=out.svg_regions,
+                            varying=out.svg_varying_width, labels=layout)
+    if layout is not None:
+        leaders.draw_png(raster_png, layout)
+    return written

@@ -355,10 +355,12 @@ def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str
         full = render_mod.render_scale(look.render.quality, look, look.render.engine) == 1.0
         render_exr(scene, obj, ill, exr, beauty_rendered=full and not look.post.enabled)
     svg = None
-    if ill.output.svg:
+    if ill.output.svg or ill.output.labels.enabled:
         from . import line_art
 
-        svg = line_art.export_svg(scene, obj, ill, svg_path(png), png)
+        svg = line_art.export_svg(scene, obj, ill, svg_path(png) if ill.output.svg else None, png)
+        if ill.output.labels.enabled:   # the PNG was redrawn with its labels: its config note again
+            render_mod.finish_png(png, render_mod.illustration_note(ill))
     return [p for p in (png, exr, svg) if p]
 
 

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Line art (issue 16): the layered SVG of each level's regions and outlines, checked on renders of the
-phantom: it parses, its viewBox is the render's size, one named layer per level, its outlines lie on the
-raster's edges, and a nearer opaque level hides what is behind it."""
+"""Line art: the layered SVG of each level's regions and line strokes, checked on renders of the phantom
+and the CT head: it parses, its viewBox is the render's size, one named layer per level, its strokes are
+centre lines on the raster's line ridges at their width, long and few, a nearer opaque level hides what
+is behind it, and Chromium and Inkscape draw it as Cairo does."""
 
 from __future__ import annotations
 
@@ -105,29 +106,80 @@ def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phan
     assert list(layers) == ["raster", "skin", "bone"], "raster at the bottom, the focus level on top"
     for name in ("bone", "skin"):
         assert layers[name].find(f"{SVG}g[@id='level-{name}-regions']/{SVG}path") is not None
-    bone_lines = root.find(f".//{SVG}g[@id='level-bone-outlines']")
+    bone_lines = root.find(f".//{SVG}g[@id='level-bone-lines']")
     assert bone_lines is not None and len(bone_lines) >= 1
+    assert bone_lines.get("fill") == "none" and bone_lines.get("stroke-linecap") == "round"
+    assert bone_lines.get("stroke-linejoin") == "round" and bone_lines.get("stroke", "").startswith("#")
     assert all(p.get("d").startswith("M ") and " C " in p.get("d") for p in bone_lines), "smooth curves"
-    col, _, rad = st.disc(BONE_CENTRE)
+    col, row, rad = st.disc(BONE_CENTRE)
     # the regions: the bone's filled area is where the raster shows the bone sphere
     region = _raster(_only(root, "level-bone-regions"), (256, 128))[..., 3] > 128
     bone_px = (px[..., 3] > 128) & (np.arange(256)[None, :] < col + 1.3 * rad)
     iou = (region & bone_px).sum() / (region | bone_px).sum()
     assert iou > 0.9, iou
     assert root.find(f"{SVG}g[@id='raster']/{SVG}image") is not None
-    # the outlines (the contour lines, the silhouette's among them): where the raster draws the bone's
-    # contour (its dark pixels), and along the sphere's edge
-    drawn = _raster(_only(root, "level-bone-outlines"), (256, 128))[..., 3] > 128
+    # the strokes' centre lines lie on the ridges of the raster's lines (its dark contour pixels, thinned)
     from test_styles import lum
     dark = (lum(px) < 0.25) & (px[..., 3] > 128) & bone_px
-    edge = _edges(px[..., 3] > 128) & bone_px
-    assert drawn.sum() > 50 and dark.sum() > 50
-    on = _distance_to(dark)[drawn] <= 1.5
-    assert on.mean() >= 0.9, f"{on.mean():.1%} of the outlines' pixels lie within 1.5 px of the raster's lines"
-    covered = _distance_to(drawn)[dark] <= 1.5
-    assert covered.mean() >= 0.8, f"{covered.mean():.1%} of the raster's contour is drawn"
-    along = _distance_to(drawn)[edge] <= 2.0
-    assert along.mean() >= 0.9, f"the silhouette: {along.mean():.1%} of the sphere's edge has its outline"
+    ridge = sitk.GetArrayFromImage(sitk.BinaryThinning(sitk.GetImageFromArray(dark.astype(np.uint8)))) > 0
+    assert dark.sum() > 50 and ridge.sum() > 20
+    pts = np.vstack([_along(p.get("d")) for p in bone_lines])
+    dist = _distance_to(ridge)
+    near = _at(dist, pts) <= 1.0
+    assert near.mean() >= 0.9, f"{near.mean():.1%} of the stroke centre lines within 1 px of the raster's ridges"
+    # and the ridges are drawn: most ridge pixels have a stroke within 1.5 px
+    drawn = np.zeros_like(ridge)
+    ij = np.clip(np.floor(pts[:, ::-1]).astype(int), 0, np.array(ridge.shape) - 1)
+    drawn[ij[:, 0], ij[:, 1]] = True
+    covered = _distance_to(drawn)[ridge] <= 1.5
+    assert covered.mean() >= 0.8, f"{covered.mean():.1%} of the raster's line ridges are stroked"
+    # the width: the raster's dark line is as wide as the strokes (its area / its ridge length)
+    widths = [float(p.get("stroke-width")) for p in bone_lines]
+    raster_width = dark.sum() / ridge.sum()
+    assert 0.5 * raster_width <= np.median(widths) <= 2.0 * raster_width, (widths, raster_width)
+    # chained: the sphere's silhouette (a circle of the disc's radius) is one or two long strokes, not fragments
+    lengths = sorted((_length(p.get("d")) for p in bone_lines), reverse=True)
+    print(f"phantom bone: {len(lengths)} strokes, lengths {[round(v) for v in lengths[:6]]}, "
+          f"circumference {2 * np.pi * rad:.0f} px, widths {np.round(widths[:6], 2)}, raster {raster_width:.2f}")
+    assert len(bone_lines) <= 12, len(bone_lines)
+    assert lengths[0] >= 0.6 * 2 * np.pi * rad, (lengths[:3], 2 * np.pi * rad)
+    assert sum(lengths[:2]) >= 0.85 * sum(lengths), "most of the line art is in the two longest strokes"
+
+
+def _nodes(d):
+    """The on-curve points (end points of each command) of a path's data."""
+    nums = [tuple(map(float, tok.split(","))) for tok in d.replace("M", " ").replace("C", " ").replace("L", " ")
+            .replace("Z", " ").split()]
+    parts, out, k = d.split(), [], 0
+    for tok in parts:
+        if tok == "C":
+            k += 3
+            out.append(nums[k - 1])
+        elif tok in ("M", "L"):
+            k += 1
+            out.append(nums[k - 1])
+    return np.array(out)
+
+
+def _along(d, step=0.5):
+    """Points every ``step`` px along the polyline through a path's nodes (the curve passes through them)."""
+    nodes = _nodes(d)
+    out = [nodes[:1]]
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        n = max(1, int(np.linalg.norm(b - a) / step))
+        out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    return np.vstack(out)
+
+
+def _length(d):
+    nodes = _nodes(d)
+    return float(np.linalg.norm(np.diff(nodes, axis=0), axis=1).sum())
+
+
+def _at(img, pts):
+    """``img`` at the pixels holding the points (x, y)."""
+    ij = np.clip(np.floor(pts[:, ::-1]).astype(int), 0, np.array(img.shape) - 1)
+    return img[ij[:, 0], ij[:, 1]]
 
 
 def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tmp_path):
@@ -184,13 +236,13 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     nodes = sum(p.get("d").count(" C ") + 1 for p in paths)
     print(f"CT head 128²: {len(paths)} paths, {nodes} nodes")
     assert 2 <= len(paths) < 2000
-    # on the CT head too, the bone's outlines (its contour lines) lie where the raster shows lines or
+    # on the CT head too, the bone's strokes (its contour lines) lie where the raster shows lines or
     # edges over the skull: its dark pixels (below half its bright tissue's lightness) or its strongest
     # fifth of colour gradients
     from test_styles import lum, srgb_to_linear
 
     px = np.asarray(Image.open(tmp_path / "head.png").convert("RGBA"))
-    drawn = _raster(_only(root, "level-bone-outlines"), (128, 128))[..., 3] > 128
+    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 128
     light = lum(px)
     dark = (light < 0.5 * np.percentile(light[px[..., 3] > 200], 90)) & (px[..., 3] > 128)
     grey = (srgb_to_linear(px[..., :3]) * (px[..., 3:] / 255.0)).mean(axis=2)

@@ -1,0 +1,210 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Centre-line strokes of a level's contour lines, for the line art's ``lines`` layer.
+
+A level's line image (how much of each pixel its contour lines cover, rendered by ``line_art``) is
+thresholded, thinned to a one-pixel skeleton (SimpleITK's ``BinaryThinning``), and the skeleton's
+pixels are chained into long polylines (``shapely.line_merge`` through every pixel with two
+neighbours; short spurs the thinning leaves at a line's side are pruned, and at a junction the two
+branches that continue each other most straightly are joined). Each point is then moved onto the
+line's ridge and given the line's width from the image itself: the line's profile across the
+stroke (sampled along the normal) gives its centre (the profile's centroid) and its width (the
+profile's integral over its peak: a line of full cover w pixels wide integrates to w).
+The skeleton chaining, the junction joining and the profile sampling are written here because no
+bundled library does them (skimage is not bundled; shapely merges lines only where two meet).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+import SimpleITK as sitk
+
+SPUR_PX = 3.0           # a branch with a free end shorter than this is a thinning artefact
+MIN_LENGTH_PX = 2.0     # shorter strokes (specks) are dropped
+SIMPLIFY_PX = 0.3       # Douglas-Peucker tolerance of the refined centre lines
+PROFILE_PX = 4.0        # how far across the line its profile is sampled, each side
+PROFILE_STEP = 0.25
+
+
+@dataclass
+class Stroke:
+    """One centre line: points (n, 2) in pixels (x right, y down, pixel centres at .5), each point's
+    line width in pixels, and whether it is closed (its last point joins its first)."""
+
+    points: np.ndarray
+    widths: np.ndarray
+    closed: bool = False
+
+    @property
+    def length(self) -> float:
+        pts = np.vstack([self.points, self.points[:1]]) if self.closed else self.points
+        return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+
+    @property
+    def width(self) -> float:
+        """The stroke's one width: the median of its points' widths."""
+        return float(np.median(self.widths))
+
+
+def skeleton(mask: np.ndarray) -> np.ndarray:
+    """The one-pixel centre lines of a boolean mask (SimpleITK's binary thinning)."""
+    img = sitk.GetImageFromArray(np.pad(mask, 1).astype(np.uint8))
+    return sitk.GetArrayFromImage(sitk.BinaryThinning(img))[1:-1, 1:-1].astype(bool)
+
+
+def _segments(skel: np.ndarray) -> list:
+    """The skeleton's neighbour links as two-point segments, in pixel centres: 4-neighbours always,
+    a diagonal only where neither pixel beside it is set (so a corner is one link, not a triangle
+    that would make every corner a junction)."""
+    rows, cols = np.nonzero(skel)
+    on = set(zip(rows.tolist(), cols.tolist()))
+    segs = []
+    for r, c in on:
+        for dr, dc in ((0, 1), (1, 0)):
+            if (r + dr, c + dc) in on:
+                segs.append(((c + 0.5, r + 0.5), (c + dc + 0.5, r + dr + 0.5)))
+        for dc in (1, -1):
+            if (r + 1, c + dc) in on and (r + 1, c) not in on and (r, c + dc) not in on:
+                segs.append(((c + 0.5, r + 0.5), (c + dc + 0.5, r + 1.5)))
+    return segs
+
+
+def _ends(lines: list) -> dict:
+    """endpoint (x, y) -> [(line index, 0 for its start or -1 for its end)] of open lines."""
+    ends: dict = {}
+    for i, ln in enumerate(lines):
+        if ln.is_ring:
+            continue
+        for k in (0, -1):
+            ends.setdefault(tuple(np.round(ln.coords[k], 3)), []).append((i, k))
+    return ends
+
+
+def _prune(lines: list) -> list:
+    """Drop the short branches with a free end that meet other lines at a junction (thinning spurs)."""
+    ends = _ends(lines)
+    degree = {p: len(v) for p, v in ends.items()}
+    keep = []
+    for ln in lines:
+        if not ln.is_ring and ln.length < SPUR_PX:
+            a, b = (tuple(np.round(ln.coords[k], 3)) for k in (0, -1))
+            if min(degree[a], degree[b]) == 1 and max(degree[a], degree[b]) >= 3:
+                continue
+        keep.append(ln)
+    return keep
+
+
+def _direction(ln, k: int) -> np.ndarray:
+    """Unit direction pointing out of line ``ln`` at its end ``k`` (0 start, -1 end), over ~4 px."""
+    pts = np.asarray(ln.coords)
+    if k == 0:
+        pts = pts[::-1]
+    tip, back = pts[-1], pts[max(0, len(pts) - 5)]
+    d = tip - back
+    return d / max(np.linalg.norm(d), 1e-9)
+
+
+def _join_junctions(lines: list) -> list:
+    """At each junction (three or more line ends at one point) join the two branches that continue
+    each other most straightly (their outward directions most opposed) into one line."""
+    changed = True
+    while changed:
+        changed = False
+        for p, members in _ends(lines).items():
+            if len(members) < 3:
+                continue
+            best = min(((a, b) for i, a in enumerate(members) for b in members[i + 1:] if a[0] != b[0]),
+                       key=lambda ab: float(np.dot(_direction(lines[ab[0][0]], ab[0][1]),
+                                                   _direction(lines[ab[1][0]], ab[1][1]))), default=None)
+            if best is None:
+                continue
+            (i, ki), (j, kj) = best
+            a = np.asarray(lines[i].coords)
+            b = np.asarray(lines[j].coords)
+            a = a if ki == -1 else a[::-1]       # a ends at p
+            b = b if kj == 0 else b[::-1]        # b starts at p
+            joined = shapely.LineString(np.vstack([a, b[1:]]))
+            lines = [ln for n, ln in enumerate(lines) if n not in (i, j)] + [joined]
+            changed = True
+            break
+    return lines
+
+
+def chains(skel: np.ndarray) -> list:
+    """The skeleton's pixels chained into long shapely LineStrings (rings where a line closes)."""
+    segs = _segments(skel)
+    if not segs:
+        return []
+    lines = list(getattr(merged := shapely.line_merge(shapely.MultiLineString(segs)), "geoms", [merged]))
+    for _ in range(2):
+        lines = _prune(lines)
+        merged = shapely.line_merge(shapely.MultiLineString([ln for ln in lines]))
+        lines = list(getattr(merged, "geoms", [merged]))
+    return [ln for ln in _join_junctions(lines) if ln.length >= MIN_LENGTH_PX]
+
+
+def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``img`` sampled at pixel coordinates (x, y) (pixel centres at .5), 0 outside."""
+    z = np.pad(img.astype(np.float64), 1)
+    fx, fy = x - 0.5 + 1.0, y - 0.5 + 1.0
+    x0 = np.clip(np.floor(fx).astype(int), 0, z.shape[1] - 2)
+    y0 = np.clip(np.floor(fy).astype(int), 0, z.shape[0] - 2)
+    tx, ty = np.clip(fx - x0, 0, 1), np.clip(fy - y0, 0, 1)
+    top = z[y0, x0] * (1 - tx) + z[y0, x0 + 1] * tx
+    bottom = z[y0 + 1, x0] * (1 - tx) + z[y0 + 1, x0 + 1] * tx
+    return top * (1 - ty) + bottom * ty
+
+
+def refine(img: np.ndarray, pts: np.ndarray, closed: bool, threshold: float) -> tuple:
+    """(points on the line's ridge, widths): each point moved along its normal to the centroid of the
+    line's profile there, and the profile's width (integral / peak) over the run of samples above
+    half the threshold that holds the point."""
+    if closed:
+        tangent = np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)
+    else:
+        tangent = np.gradient(pts, axis=0)
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+    normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+    t = np.arange(-PROFILE_PX, PROFILE_PX + 1e-9, PROFILE_STEP)
+    xs = pts[:, :1] + normal[:, :1] * t[None]
+    ys = pts[:, 1:] + normal[:, 1:] * t[None]
+    prof = _bilinear(img, xs, ys)
+    mid = len(t) // 2
+    above = prof >= 0.5 * threshold
+    # the contiguous run of samples above half the threshold through the point (not a neighbouring line)
+    run = np.zeros_like(above)
+    run[:, mid:] = np.cumprod(above[:, mid:], axis=1)
+    run[:, :mid + 1] |= np.cumprod(above[:, :mid + 1][:, ::-1], axis=1)[:, ::-1].astype(bool)
+    v = np.where(run, prof, 0.0)
+    total = v.sum(axis=1)
+    ok = total > 0
+    shift = np.where(ok, (v * t[None]).sum(axis=1) / np.maximum(total, 1e-9), 0.0)
+    peak = np.maximum(v.max(axis=1), 1e-9)
+    widths = np.where(ok, total * PROFILE_STEP / peak, 1.0)
+    return pts + normal * shift[:, None], np.clip(widths, 0.5, 2 * PROFILE_PX)
+
+
+def centre_lines(img: np.ndarray, threshold: float) -> list:
+    """The strokes of line image ``img`` ((h, w), top row first) where it is at least ``threshold``."""
+    if threshold <= 0.0:
+        return []
+    mask = img >= threshold
+    if mask.sum() < MIN_LENGTH_PX:
+        return []
+    out = []
+    for ln in chains(skeleton(mask)):
+        closed = bool(ln.is_ring)
+        pts = np.asarray(ln.coords)[:-1] if closed else np.asarray(ln.coords)
+        if len(pts) < 2:
+            continue
+        pts, widths = refine(img, pts, closed, threshold)
+        line = shapely.LinearRing(pts) if closed and len(pts) >= 3 else shapely.LineString(pts)
+        kept = np.asarray(line.simplify(SIMPLIFY_PX).coords)
+        index = {tuple(p): i for i, p in enumerate(pts)}
+        keep = [index[tuple(p)] for p in (kept[:-1] if closed else kept) if tuple(p) in index]
+        if len(keep) < 2:
+            continue
+        out.append(Stroke(pts[keep], widths[keep], closed and len(keep) >= 3))
+    return out
