@@ -33,13 +33,13 @@ HALO = (255, 255, 255, 255)
 @dataclass
 class Label:
     """One label: its structure's name, its text, the anchor (x, y) on the structure (render pixels), its
-    column ("LEFT" or "RIGHT"), where the leader meets the column (x, y) and the text's width."""
+    column ("LEFT", "RIGHT"; "AUTO" until placed), where the leader meets the column (x, y) and the text's width."""
 
     name: str
     text: str
     anchor: tuple
     area: float
-    side: str = "RIGHT"
+    side: str = "AUTO"
     port: tuple = (0.0, 0.0)
     width: float = 0.0
 
@@ -95,19 +95,26 @@ def anchor(mask: np.ndarray) -> tuple | None:
 def structure_masks(names: list, coverages: list, thresholds: list, ids: dict, label_names: dict,
                     label_choice: dict) -> list:
     """[(name, mask)] of what each pixel shows: level i where its coverage is the largest of the
-    levels' and at least ``thresholds[i]``; for a label level (``ids[i]``: label id per pixel), each
-    label of ``label_choice[i]`` (ids) where the level shows and the pixel's label is it."""
+    levels' and at least ``thresholds[i]``, split by the label read there (``ids[i]``: label id per
+    pixel, where the scan has a label map) into the label map's structures; a label level (its ids
+    in ``label_choice[i]``) shows only its labels, another level its own name where no label is."""
     stack = np.stack(coverages)
     top = np.argmax(stack, axis=0)
-    out = []
+    masks: dict = {}
     for i, (name, cov, thr) in enumerate(zip(names, coverages, thresholds)):
         shows = (top == i) & (cov >= thr) & (thr > 0)
-        if i not in ids:
-            out.append((name, shows))
+        lids = ids.get(i)
+        if lids is None:
+            masks[name] = masks.get(name, False) | shows
             continue
-        for lid in sorted(label_choice[i]):
-            out.append((label_names.get(lid, f"label {lid}"), shows & (ids[i] == lid)))
-    return out
+        if i not in label_choice:
+            masks[name] = masks.get(name, False) | (shows & (lids <= 0))
+        wanted = label_choice.get(i)
+        for lid in np.unique(lids[shows & (lids > 0)]):
+            if wanted is None or int(lid) in wanted:
+                key = label_names.get(int(lid), f"label {int(lid)}")
+                masks[key] = masks.get(key, False) | (shows & (lids == lid))
+    return [(k, m) for k, m in masks.items() if isinstance(m, np.ndarray) and m.any()]
 
 
 def _settings_for(name: str, items: list):
@@ -166,6 +173,20 @@ def _uncross(labels: list) -> None:
             return
 
 
+def _sides(labels: list, mid: float, capacity: int) -> None:
+    """AUTO labels to the column on their structure's side; where that column is full, the ones nearest
+    the middle go to the other column while it has room (nearest the middle: their leaders pass beside
+    the other side's, not across them)."""
+    auto = [lab for lab in labels if lab.side not in ("LEFT", "RIGHT")]
+    for lab in auto:
+        lab.side = "LEFT" if lab.anchor[0] < mid else "RIGHT"
+    for side, other, inward in (("LEFT", "RIGHT", -1.0), ("RIGHT", "LEFT", 1.0)):
+        count = {s: sum(lab.side == s for lab in labels) for s in (side, other)}
+        movable = sorted((lab for lab in auto if lab.side == side), key=lambda lab: inward * lab.anchor[0])
+        for lab in movable[:max(0, min(count[side] - capacity, capacity - count[other]))]:
+            lab.side = other
+
+
 def place(labels: list, subject: np.ndarray, font_px: float) -> Layout:
     """The layout of ``labels`` beside the subject (boolean mask of the image: what is drawn)."""
     h, w = subject.shape
@@ -175,12 +196,10 @@ def place(labels: list, subject: np.ndarray, font_px: float) -> Layout:
     cols = np.nonzero(subject.any(axis=0))[0]
     x0, x1 = float(cols[0]), float(cols[-1] + 1)
     mid = 0.5 * (x0 + x1)
-    for lab in labels:
-        if lab.side not in ("LEFT", "RIGHT"):
-            lab.side = "LEFT" if lab.anchor[0] < mid else "RIGHT"
     lh, gap = LINE_SPACING * font_px, GAP_PX * font_px
     fnt = font(font_px)
     capacity = max(1, int(h // lh))
+    _sides(labels, mid, capacity)
     for side, port_x in (("LEFT", x0 - gap), ("RIGHT", x1 + gap)):
         col = sorted((lab for lab in labels if lab.side == side), key=lambda lab: -lab.area)
         lay.dropped += [lab.name for lab in col[capacity:]]

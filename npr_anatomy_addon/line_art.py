@@ -386,14 +386,17 @@ def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png:
     meta = scan_meta(obj)
     look = placed(ill.look, meta, obj.name)   # the colours as drawn on this scan (label colours)
     by_label = [i for i, lv in enumerate(look.levels) if lv.labels]
+    names = ScanInfo(meta).label_names
+    labelled = ill.output.labels.enabled and raster_png is not None
+    # the labels name the label map's structures wherever a level shows them: every level's labels read
+    read = range(len(look.levels)) if labelled and names else by_label
     scale = 1.0 if svg_path else LABEL_SCALE
     images = render_coverages(scene, obj, lines=bool(svg_path) and any(lv.contours.enabled for lv in look.levels),
-                              distance=bool(by_label), scale=scale)
+                              distance=bool(read), scale=scale)
     coverages = images["coverage"]
-    ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in by_label}
+    ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in read}
     layout = None
-    if ill.output.labels.enabled and raster_png:
-        names = ScanInfo(meta).label_names
+    if labelled:
         masks = leaders.structure_masks([lv.name for lv in look.levels], coverages,
                                         [coverage_threshold(c) for c in coverages], ids, names,
                                         {i: label_maps.select(names, look.levels[i].labels) for i in by_label})
