@@ -375,9 +375,15 @@ def split_labels(art: LevelArt, level: Any, cov: np.ndarray, labels: np.ndarray,
 
 
 def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str | None = None) -> str | None:
-    """The line art of the illustration just rendered (scene set up for ``ill``) at ``svg_path``, and, when
-    ``ill.output.labels`` is on, its labels drawn onto ``raster_png`` and into the SVG's ``labels`` layer.
-    Without an SVG the labels' coverage renders are at LABEL_SCALE of the size."""
+    """The line art of the illustration just rendered (scene set up for ``ill``) at ``svg_path`` (None:
+    only the labels), and, when ``ill.output.labels`` is on, its labels drawn onto ``raster_png`` and into
+    the SVG's ``labels`` layer; ``export``'s first value."""
+    return export(scene, obj, ill, svg_path, raster_png)[0]
+
+
+def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str | None = None) -> tuple:
+    """(the SVG written or None, the labels' ``leaders.Layout`` or None): ``export_svg``. Without an
+    SVG the labels' coverage renders are at LABEL_SCALE of the size."""
     from . import leaders
     from .look import placed
     from .scan_info import ScanInfo
@@ -413,4 +419,4 @@ def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png:
                             varying=out.svg_varying_width, labels=layout)
     if layout is not None:
         leaders.draw_png(raster_png, layout)
-    return written
+    return written, layout

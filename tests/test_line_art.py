@@ -48,16 +48,24 @@ def _look(meta, opaque=False):
     return look.validate()
 
 
-def _export(st, look, tmp_path, name, raster=False):
-    """Render the illustration as the CLI does and write its SVG; (PNG pixels, SVG path)."""
-    ill = Illustration("", look=look, output=Output(size=[256, 128], svg=True, svg_raster=raster))
-    png = tmp_path / f"{name}.png"
-    scan_object.apply_look(st.obj, look)
-    render_mod.configure_render(st.scene, st.obj, "FINAL", "CYCLES", look)
-    st.scene.render.resolution_x, st.scene.render.resolution_y = 256, 128
+def _render(st, ill, png):
+    scan_object.apply_look(st.obj, ill.look)
+    render_mod.configure_render(st.scene, st.obj, "FINAL", "CYCLES", ill.look)
+    st.scene.render.resolution_x, st.scene.render.resolution_y = ill.output.size
     render_mod.render_to_file(st.scene, str(png))
-    svg = line_art.export_svg(st.scene, st.obj, ill, str(tmp_path / f"{name}.svg"), str(png))
-    return np.asarray(Image.open(png).convert("RGBA")), svg
+
+
+def _export(st, look, tmp_path, name, raster=False, out=None, keep=None):
+    """Render the illustration as the CLI does and write its SVG (``out``: the outputs, the SVG, labels);
+    (PNG pixels, SVG path, labels layout); ``keep``: a copy of the PNG before any label is drawn."""
+    ill = Illustration("", look=look, output=out or Output(size=[256, 128], svg=True, svg_raster=raster))
+    png = tmp_path / f"{name}.png"
+    _render(st, ill, png)
+    if keep:
+        shutil.copy(png, keep)
+    svg, layout = line_art.export(st.scene, st.obj, ill, str(tmp_path / f"{name}.svg") if ill.output.svg else None,
+                                  str(png))
+    return np.asarray(Image.open(png).convert("RGBA")), svg, layout
 
 
 def _layers(svg):
@@ -100,7 +108,7 @@ def _distance_to(mask):
 def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
     look = _look(st.meta)
-    px, svg = _export(st, look, tmp_path, "front", raster=True)
+    px, svg, _ = _export(st, look, tmp_path, "front", raster=True)
     root, layers = _layers(svg)
     assert root.get("viewBox") == "0 0 256 128" and root.get("width") == "256"
     assert list(layers) == ["raster", "skin", "bone"], "raster at the bottom, the focus level on top"
@@ -187,7 +195,7 @@ def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tm
     bone layer is empty; from the front both are drawn."""
     st = Stage(phantom, tmp_path)
     st.camera = camera_mod.frame_camera(st.scene, st.obj, "LEFT")
-    _, svg = _export(st, _look(st.meta, opaque=True), tmp_path, "left")
+    _, svg, _ = _export(st, _look(st.meta, opaque=True), tmp_path, "left")
     root, layers = _layers(svg)
     assert list(layers) == ["skin", "bone"]
     assert not layers["bone"].findall(f".//{SVG}path"), "the bone is hidden behind the soft sphere"
@@ -198,7 +206,7 @@ def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tm
                     reason="no headless Chromium (Debian: chromium-headless-shell)")
 def test_the_svg_opens_in_a_real_browser_as_cairosvg_draws_it(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
-    _, svg = _export(st, _look(st.meta), tmp_path, "browser")
+    _, svg, _ = _export(st, _look(st.meta), tmp_path, "browser")
     exe = shutil.which("chromium-headless-shell") or shutil.which("chromium")
     shot = tmp_path / "chromium.png"
     subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",

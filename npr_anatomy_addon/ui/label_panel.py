@@ -168,4 +168,56 @@ class NPR_ANATOMY_OT_label_level(bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = [NPR_ANATOMY_PT_labels, NPR_ANATOMY_OT_label_visibility, NPR_ANATOMY_OT_label_level]
+class NPR_ANATOMY_OT_label_text_add(bpy.types.Operator):
+    """Add a structure's label setting (its text, column, or not labelled) to the output's labels; with
+    no name given, one for each structure of the label map and each level not yet listed"""
+
+    bl_idname = "npr_anatomy.label_text_add"
+    bl_label = "Add Label Texts"
+    bl_options = {"REGISTER", "UNDO"}
+
+    name: StringProperty(name="Structure", description="A label map name, a level's name or an empty's label",
+                         options={"SKIP_SAVE"})
+
+    @classmethod
+    def poll(cls, context: bpy.types.Context) -> bool:
+        return active_scan(context) is not None
+
+    def execute(self, context: bpy.types.Context) -> set[str]:
+        obj = active_scan(context)
+        p = obj.npr_anatomy
+        items = p.output.labels.items
+        if self.name:
+            wanted = [self.name]
+        else:
+            wanted = sorted(scan_info(obj).label_names.values()) + [lv.name for lv in p.look.levels if not lv.labels]
+        have = {it.name for it in items}
+        for name in wanted:
+            if name not in have:
+                items.add().name = name
+        return {"FINISHED"}
+
+
+class NPR_ANATOMY_OT_label_text_remove(bpy.types.Operator):
+    """Remove a structure's label setting (the structure is labelled as the labels' defaults say)"""
+
+    bl_idname = "npr_anatomy.label_text_remove"
+    bl_label = "Remove Label Text"
+    bl_options = {"REGISTER", "UNDO"}
+
+    index: IntProperty(name="Index", default=0, min=0)
+
+    @classmethod
+    def poll(cls, context: bpy.types.Context) -> bool:
+        return active_scan(context) is not None
+
+    def execute(self, context: bpy.types.Context) -> set[str]:
+        items = active_scan(context).npr_anatomy.output.labels.items
+        if self.index >= len(items):
+            return {"CANCELLED"}
+        items.remove(self.index)
+        return {"FINISHED"}
+
+
+CLASSES = [NPR_ANATOMY_PT_labels, NPR_ANATOMY_OT_label_visibility, NPR_ANATOMY_OT_label_level,
+           NPR_ANATOMY_OT_label_text_add, NPR_ANATOMY_OT_label_text_remove]

@@ -330,6 +330,26 @@ class NPR_ANATOMY_PT_post(_ScanPanel, bpy.types.Panel):
             layout.label(text="Shows in renders (F12, Render Illustration), not in the viewport", icon="INFO")
 
 
+def draw_label_texts(layout: bpy.types.UILayout, labels: object) -> None:
+    """The output's label settings: on, column, size, and one row per structure's label."""
+    col = layout.column()
+    col.use_property_split = True
+    col.prop(labels, "enabled")
+    if not labels.enabled:
+        return
+    col.prop(labels, "side")
+    col.prop(labels, "font_size")
+    box = layout.box()
+    for k, item in enumerate(labels.items):
+        row = box.row(align=True)
+        row.prop(item, "show", text="")
+        row.prop(item, "name", text="")
+        row.prop(item, "text", text="")
+        row.prop(item, "side", text="")
+        row.operator("npr_anatomy.label_text_remove", text="", icon="X").index = k
+    box.operator("npr_anatomy.label_text_add", icon="ADD")
+
+
 class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
     bl_label = "Render"
 
@@ -356,6 +376,8 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.prop(p.output, "svg")
         if p.output.svg:
             col.prop(p.output, "svg_raster")
+            col.prop(p.output, "svg_regions")
+            col.prop(p.output, "svg_varying_width")
         col.prop(p.output, "turntable")
         if p.output.turntable:
             col.prop(p.output, "preview")
@@ -363,6 +385,7 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.prop(p.output, "orientation_marker")
         col.prop(p.output, "record_scan_path")
         col.prop(p, "output_path")
+        draw_label_texts(layout, p.output.labels)
         row = layout.row()
         row.operator("npr_anatomy.render_illustration", icon="RENDER_STILL")
         row.operator("npr_anatomy.export_line_art", icon="CURVE_BEZCURVE")
