@@ -138,7 +138,7 @@ def test_the_abdomens_organs_are_named_on_their_visible_pixels(abdomen, tmp_path
     st = AbdomenStage(abdomen, tmp_path, look, size=160)
     png = tmp_path / "organs.png"
     raster = st.render(look)
-    Image.fromarray(raster).save(png)
+    Image.fromarray(raster.astype(np.uint8)).save(png)
     ill = Illustration("", look=look, output=Output(size=[160, 160], svg=True, dpi=72.0,
                                                     labels=Labels(enabled=True, font_size=6.0)))
     svg = line_art.export_svg(st.scene, st.obj, ill, str(tmp_path / "organs.svg"), str(png))
@@ -146,9 +146,10 @@ def test_the_abdomens_organs_are_named_on_their_visible_pixels(abdomen, tmp_path
     names = [t for t, *_ in labels]
     print("abdomen labels:", names)
     assert {"liver", "spleen"} <= set(names), names
-    assert all(n.replace(" ", "_") in {"liver", "spleen", "kidney_left", "kidney_right", "bone", "skin"}
-               or n.startswith(("vertebrae", "rib", "costal", "sternum", "hip", "sacrum", "femur", "autochthon"))
-               or n for n in names)
+    from npr_anatomy_addon.scan_object import scan_info
+
+    known = {n.replace("_", " ") for n in scan_info(st.obj).label_names.values()} | {lv.name for lv in look.levels}
+    assert set(names) <= known, set(names) - known
     cols = np.nonzero((raster[..., 3] > 12).any(axis=0))[0]
     _check_layout(labels, cols)
     anchors = {t: a for t, a, *_ in labels}

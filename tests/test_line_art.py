@@ -221,6 +221,41 @@ def test_the_svg_opens_in_a_real_browser_as_cairosvg_draws_it(phantom, tmp_path)
     assert np.abs(browser[both, :3] - cairo[both, :3]).mean() < 4, "the same colours"
 
 
+def _inkscape_png(svg, out, size):
+    subprocess.run(["inkscape", str(svg), "--export-type=png", f"--export-filename={out}",
+                    f"--export-width={size[0]}", f"--export-height={size[1]}"], check=True, capture_output=True,
+                   timeout=180)
+    return np.asarray(Image.open(out).convert("RGBA")).astype(float)
+
+
+@pytest.mark.skipif(not shutil.which("inkscape"), reason="no Inkscape (Debian: inkscape; tools/setup_system.sh --test)")
+def test_inkscape_lists_the_layers_and_draws_the_strokes_on_the_rasters_lines(phantom, tmp_path):
+    from test_styles import lum
+
+    st = Stage(phantom, tmp_path)
+    px, svg, _ = _export(st, _look(st.meta), tmp_path, "inkscape")
+    listed = subprocess.run(["inkscape", "--query-all", str(svg)], capture_output=True, text=True, check=True,
+                            timeout=180).stdout
+    ids = [line.split(",")[0] for line in listed.splitlines()]
+    assert {"level-bone", "level-skin", "level-bone-lines", "level-bone-regions", "level-skin-regions"} <= set(ids)
+    # Inkscape draws the file as Cairo does
+    ink = _inkscape_png(svg, tmp_path / "ink.png", (256, 128))
+    cairo = _raster(open(svg).read(), (256, 128)).astype(float)
+    drawn_i, drawn_c = ink[..., 3] > 128, cairo[..., 3] > 128
+    assert (drawn_i & drawn_c).sum() / (drawn_i | drawn_c).sum() > 0.95, "the same shapes"
+    both = drawn_i & drawn_c
+    assert np.abs(ink[both, :3] - cairo[both, :3]).mean() < 6, "the same colours"
+    # and its strokes alone lie on the raster's lines (its dark contour pixels)
+    root = ET.parse(svg).getroot()
+    lines_only = tmp_path / "lines.svg"
+    lines_only.write_text(_only(root, "level-bone-lines"))
+    strokes_px = _inkscape_png(lines_only, tmp_path / "lines.png", (256, 128))[..., 3] > 128
+    dark = (lum(px) < 0.25) & (px[..., 3] > 128)
+    on = _distance_to(dark)[strokes_px] <= 1.5
+    print(f"Inkscape: {on.mean():.1%} of {strokes_px.sum()} stroke pixels within 1.5 px of the raster's lines")
+    assert strokes_px.sum() > 100 and on.mean() >= 0.9
+
+
 def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     """``render --svg`` and ``[output] svg = true`` write NAME.svg beside NAME.png (turntables: one per
     frame), and the CT head's outline layers stay editable: path and node counts printed."""

@@ -6,10 +6,11 @@
 set -euo pipefail
 
 pkgs=(libx11-6 libxrender1 libxfixes3 libxi6 libxkbcommon0 libsm6 libxext6 libgl1 libegl1 libgl1-mesa-dri)
-# --test: also what the tests need: Cairo (cairosvg rasterises the line art's SVGs) and a real browser
-# (headless Chromium, Debian's package) that opens them
+# --test: also what the tests need: Cairo (cairosvg rasterises the line art's SVGs), a real browser
+# (headless Chromium, Debian's package) and Inkscape (lists the layers, exports PNGs) that open them
+# (Inkscape 1.2 on Debian 12: a 21 MB package, about 100 MB installed)
 if [ "${1:-}" = "--test" ]; then
-  pkgs+=(libcairo2 chromium-headless-shell)
+  pkgs+=(libcairo2 chromium-headless-shell inkscape)
 fi
 
 if ! command -v dpkg-query >/dev/null 2>&1; then
