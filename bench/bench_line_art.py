@@ -2,11 +2,13 @@
 """Line-art benchmark: ``python bench/bench_line_art.py [--size 512] [--quality FINAL] [--repeat 2]
 [--count-size 1024]``.
 
-Renders the bundled CThead with the default look, alternately without and with the SVG (the coverage
-render at 1/8 of the samples, the tracing, the writing), in one process, and prints the medians and
-their ratio (target: the SVG adds at most 25%). Then, at ``--count-size`` (DRAFT: the counts hardly
-depend on the samples), the SVG's path and curve-node counts per layer (target: under 2,000 paths at
-1024²), and writes ``--keep`` (the PNG and the SVG) when asked.
+Renders the bundled CThead with the default look, interleaved in one process: without anything, with
+the SVG (the coverage and line renders at 1/8 of the samples, the strokes, the writing), with the
+labels alone (their coverage render at 1/8 of the samples and half the size, the anchors, the layout,
+the drawing into the PNG) and with both; prints the medians and the ratios to the render (targets: the
+SVG at most 1.25x, the labels at most 0.1x more than the render). Then, at ``--count-size`` (DRAFT: the
+counts hardly depend on the samples), the SVG's path and curve-node counts per layer and its strokes
+(target: under 2,000 paths at 1024²), and writes ``--keep`` (the PNG and the SVG) when asked.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ def main():
     from npr_anatomy_addon import camera as camera_mod
     from npr_anatomy_addon import line_art, pipeline, scan_object
     from npr_anatomy_addon import render as render_mod
-    from npr_anatomy_addon.illustration import Illustration, Output
+    from npr_anatomy_addon.illustration import Illustration, Labels, Output
     from npr_anatomy_addon.import_settings import ImportSettings
     from npr_anatomy_addon.look import Look
     from npr_anatomy_addon.samples import SAMPLES
@@ -63,30 +65,42 @@ def main():
     obj = scan_object.create_scan_object(pipeline.prepare_volume(s.path, ImportSettings(modality=s.modality)))
     tmp = tempfile.mkdtemp(prefix="npr-bench-svg-")
 
-    def run(size, quality, svg):
+    def run(size, quality, svg, labels=False):
         look = Look()
         look.render.quality = quality
-        ill = Illustration(s.path, look=look.validate(), output=Output(size=[size, size], svg=svg))
+        out = Output(size=[size, size], svg=svg, labels=Labels(enabled=labels))
+        ill = Illustration(s.path, look=look.validate(), output=out)
         sc.render.resolution_x = sc.render.resolution_y = size
         camera_mod.frame_camera(sc, obj, "ANTERIOR")
         render_mod.configure_render(sc, obj, quality, "CYCLES", ill.look)
         png = os.path.join(tmp, "head.png")
         t = time.perf_counter()
         render_mod.render_to_file(sc, png)
-        path = line_art.export_svg(sc, obj, ill, os.path.join(tmp, "head.svg"), png) if svg else None
+        path = None
+        if svg or labels:
+            path = line_art.export_svg(sc, obj, ill, os.path.join(tmp, "head.svg") if svg else None, png)
         return time.perf_counter() - t, path
 
-    run(64, args.quality, True)   # shader compilation, untimed
-    plain, with_svg = [], []
+    run(64, args.quality, True, True)   # shader compilation, untimed
+    kinds = {"render": (False, False), "svg": (True, False), "labels": (False, True), "svg+labels": (True, True)}
+    times = {k: [] for k in kinds}
     for _ in range(args.repeat):
-        plain.append(run(args.size, args.quality, False)[0])
-        with_svg.append(run(args.size, args.quality, True)[0])
-    a, b = sorted(plain)[len(plain) // 2], sorted(with_svg)[len(with_svg) // 2]
-    print(f"CT_HEAD {args.size}², {args.quality}, median of {args.repeat}: render {a:.2f} s, with SVG {b:.2f} s, "
-          f"ratio {b / a:.2f}x (target <= 1.25x)")
+        for k, (svg, labels) in kinds.items():
+            times[k].append(run(args.size, args.quality, svg, labels)[0])
+    med = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
+    a = med["render"]
+    print(f"CT_HEAD {args.size}², {args.quality}, median of {args.repeat} (interleaved): render {a:.2f} s, "
+          f"with SVG {med['svg']:.2f} s ({med['svg'] / a:.2f}x, target <= 1.25x), with labels {med['labels']:.2f} s "
+          f"(+{med['labels'] / a - 1:.3f}x, target <= +0.1x), with both {med['svg+labels']:.2f} s "
+          f"(the labels +{(med['svg+labels'] - med['svg']) / a:.3f}x over the SVG)")
     _, svg = run(args.count_size, "DRAFT", True)
     for label, (n, nodes) in counts(svg).items():
         print(f"  {args.count_size}² layer {label}: {n} paths, {nodes} curve nodes")
+    for g in ET.parse(svg).getroot().iter(SVG + "g"):
+        if (g.get("id") or "").endswith("-lines"):
+            n = len(g.findall(f".//{SVG}path"))
+            widths = sorted(float(p.get("stroke-width")) for p in g.iter(SVG + "path"))
+            print(f"  {args.count_size}² {g.get('id')}: {n} strokes, median width {widths[len(widths) // 2]:.2f} px")
     if args.keep:
         os.makedirs(args.keep, exist_ok=True)
         for name in ("head.png", "head.svg"):

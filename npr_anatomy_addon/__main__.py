@@ -53,7 +53,10 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
                           "beside each PNG")
     ren.add_argument("--svg", action="store_true",
                      help="also write the line art beside each PNG: a layered SVG of each level's regions and "
-                          "outlines (NAME.svg)")
+                          "contour-line strokes (NAME.svg)")
+    ren.add_argument("--name-structures", action="store_true",
+                     help="also name the visible structures in columns beside the subject, with leader lines, "
+                          "in the PNG and the SVG (the config's [output.labels])")
     ren.add_argument("--modality", choices=MODALITIES, default=None,
                      help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
                           "looks made for one modality check it")
@@ -241,10 +244,13 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
 
     output, look, camera = ill.output, ill.look, ill.camera
     svg = getattr(args, "svg", False)
-    if args.size or args.exr or svg or args.turntable is not None:
+    named = getattr(args, "name_structures", False)
+    if args.size or args.exr or svg or named or args.turntable is not None:
+        labels = dataclasses.replace(output.labels, enabled=True) if named else output.labels
         output = dataclasses.replace(
             output, size=list(_size(args.size) if args.size else output.size), exr=output.exr or args.exr,
-            svg=output.svg or svg, turntable=output.turntable if args.turntable is None else args.turntable).validate()
+            svg=output.svg or svg, labels=labels,
+            turntable=output.turntable if args.turntable is None else args.turntable).validate()
     if args.engine or args.quality:
         look = dataclasses.replace(look, render=dataclasses.replace(
             look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality))

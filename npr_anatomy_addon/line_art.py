@@ -1,29 +1,32 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Line art for illustrators: a layered SVG of each level's visible regions and outlines (issue 16).
+"""Line art for illustrators: a layered SVG of each level's visible regions and contour-line strokes,
+and the labels' layer.
 
-The route, chosen by measurement (README: Line art): the levels' **coverage images** are rendered
-like the EXR's level layers (an extra render of a material variant, the same camera and extinction,
-each level's emission one colour channel: three levels per render, at an eighth of the samples) and
-traced. A sample's level and its occlusion by nearer tissue are the renderer's own, so the regions
-and lines sit where the raster shows them; Blender's mesh routes (volume to mesh, Line Art, Grease
-Pencil SVG) would draw isosurfaces the volume rendering does not show (translucent skin, levels
-blended over ``level_blend``) and cost a mesh per level.
+The route, chosen by measurement (docs: Strokes and labels): the levels' **coverage images** are
+rendered like the EXR's level layers (an extra render of a material variant, the same camera and
+extinction, each level's emission one colour channel: three levels per render, at an eighth of the
+samples) and traced. A sample's level and its occlusion by nearer tissue are the renderer's own, so
+the regions and lines sit where the raster shows them, also through translucent context; Blender's
+mesh routes (volume to mesh, Line Art, Grease Pencil SVG) would draw isosurfaces the volume rendering
+does not show (translucent skin, levels blended over ``level_blend``) and cost a mesh per level.
 
-- **regions**: the level's visible area, ``contourpy``'s filled contours of its coverage at half its
-  typical (95th percentile) coverage, holes included, as even-odd filled paths in the level's colour;
-- **outlines**: the level's contour lines as the raster draws them, silhouettes and inner lines alike
-  (a second variant render, each level's contour weight in one channel, traced the same way), filled
-  in the contour colour: the lines keep the width and place they have in the image (tested against
-  the raster). The regions' own edges are not stroked: on a translucent context they are no edge the
-  raster shows (on the CT head only 55% of them lay within 1.5 px of one);
+- **regions** (``svg_regions``): the level's visible area, ``contourpy``'s filled contours of its
+  coverage at half its typical (95th percentile) coverage, holes included, as even-odd filled paths in
+  the level's colour, as opaque as the level typically shows (``fill-opacity``);
+- **lines**: the level's contour lines as the raster draws them, silhouettes and inner lines alike (a
+  second variant render, each level's contour weight in one channel), as centre-line strokes
+  (``strokes``: thinned, chained into long strokes, on the line's ridge, at its measured width; with
+  ``svg_varying_width`` a stroke whose width changes is drawn in runs of their own width), no fill,
+  round caps and joins, in the level's contour colour;
 - a label level's labels: one sub-layer each, its part of the level's region (the label read at each
   pixel's depth: ``label_image``);
+- **labels** (``leaders``): the visible structures' names with leader lines, a top layer;
 - the raster image, optionally, embedded at the bottom (``svg_raster``).
 
-Paths are simplified with ``shapely`` (Douglas-Peucker, a quarter pixel) and written as cubic Bezier
-curves through the remaining points (Catmull-Rom; by hand below: no library turns a polyline into SVG
-curves), so they are smooth at any zoom. The SVG is plain SVG 1.1 with Inkscape's layer attributes
-(one ``inkscape:groupmode="layer"`` group per level, named), which Illustrator reads as groups.
+Paths are simplified with ``shapely`` (Douglas-Peucker) and written as cubic Bezier curves through the
+remaining points (Catmull-Rom; by hand below: no library turns a polyline into SVG curves), so they are
+smooth at any zoom. The SVG is plain SVG 1.1 with Inkscape's layer attributes (one
+``inkscape:groupmode="layer"`` group per level, named), which Illustrator reads as groups.
 """
 
 from __future__ import annotations

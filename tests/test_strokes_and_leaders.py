@@ -114,3 +114,37 @@ def test_label_settings_from_a_look_file_choose_text_side_and_which():
     assert abs(liver.anchor[0] - 60) < 3 and abs(liver.anchor[1] - 30) < 3, "anchors in the image's pixels"
     with pytest.raises(Exception, match="side"):
         Output.from_dict({"labels": {"items": [{"name": "liver", "side": "UP"}]}})
+
+
+def test_the_svg_strokes_regions_and_labels_layer_as_written(tmp_path):
+    """Strokes without fill, round, at their width (varying: in runs of their own width); regions optional
+    and translucent as the level shows; the labels layer of editable text and leader paths, the canvas
+    widened for its columns."""
+    import xml.etree.ElementTree as ET
+
+    from npr_anatomy_addon import line_art
+
+    svg_ns, ink = "{http://www.w3.org/2000/svg}", "{http://www.inkscape.org/namespaces/inkscape}"
+    pts = np.stack([np.linspace(10, 90, 9), np.full(9, 50.0)], axis=1)
+    stroke = strokes.Stroke(pts, np.array([1.0] * 4 + [3.0] * 5))
+    art = line_art.LevelArt("bone", (0.9, 0.9, 0.8), (0.1, 0.05, 0.05), opacity=0.4,
+                            regions=[(np.array([[5.0, 5], [95, 5], [95, 95], [5, 95]]), [])], lines=[stroke])
+    subject = np.zeros((100, 100), bool)
+    subject[5:95, 5:95] = True
+    lay = leaders.place([leaders.Label("liver", "Liver", (30.0, 40.0), 100.0)], subject, 10.0)
+    path = line_art.write_svg(str(tmp_path / "a.svg"), (100, 100), [art], varying=True, labels=lay)
+    root = ET.parse(path).getroot()
+    assert root.get("viewBox") == f"{-lay.left} 0 {lay.left + 100 + lay.right} 100" and lay.left > 0
+    lines = root.find(f".//{svg_ns}g[@id='level-bone-lines']")
+    assert lines.get("fill") == "none" and lines.get("stroke-linecap") == "round"
+    runs = [float(p.get("stroke-width")) for p in lines.iter(f"{svg_ns}path")]
+    assert len(runs) == 2 and runs[0] < 1.5 and runs[1] > 2.5, runs
+    assert root.find(f".//{svg_ns}g[@id='level-bone-regions']").get("fill-opacity") == "0.4"
+    labels = root.find(f"{svg_ns}g[@id='labels']")
+    assert labels.get(ink + "groupmode") == "layer"
+    assert [t.text for t in labels.iter(f"{svg_ns}text")] == ["Liver"]
+    assert labels.find(f".//{svg_ns}text").get("text-anchor") == "end", "a left column, right-aligned"
+    plain = ET.parse(line_art.write_svg(str(tmp_path / "b.svg"), (100, 100), [art], regions=False)).getroot()
+    assert plain.find(f".//{svg_ns}g[@id='level-bone-regions']") is None
+    assert [p.get("stroke-width") for p in plain.iter(f"{svg_ns}path")] == ["3.00"], "one stroke, its median width"
+    assert plain.get("viewBox") == "0 0 100 100"

@@ -172,7 +172,7 @@ class NPR_ANATOMY_OT_render_illustration(_Render, bpy.types.Operator):
 
 class NPR_ANATOMY_OT_export_line_art(_Render, bpy.types.Operator):
     """Render this scan's illustration and its line art: a layered SVG beside the output PNG (one layer
-    per level: its visible regions and outlines), for Inkscape or Illustrator"""
+    per level: its visible regions and its contour lines as strokes), for Inkscape or Illustrator"""
 
     bl_idname = "npr_anatomy.export_line_art"
     bl_label = "Export Line Art"
