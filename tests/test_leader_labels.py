@@ -15,11 +15,14 @@ import xml.etree.ElementTree as ET
 import bpy
 import numpy as np
 import pytest
-from phantom import write_phantom
 from PIL import Image
 from test_label_levels import CT, SEG, only
 from test_label_levels import Stage as AbdomenStage
-from test_line_art import _export, _look
+from test_line_art import (
+    _export,
+    _look,
+    phantom,  # noqa: F401  (the phantom fixture, used by name)
+)
 from test_styles import BONE_CENTRE, SOFT_CENTRE, Stage
 
 from npr_anatomy_addon import camera as camera_mod
@@ -31,12 +34,6 @@ from npr_anatomy_addon.pipeline import prepare_volume
 
 SVG = "{http://www.w3.org/2000/svg}"
 INK = "{http://www.inkscape.org/namespaces/inkscape}"
-
-
-@pytest.fixture(scope="module")
-def phantom(tmp_path_factory):
-    d = tmp_path_factory.mktemp("phantom")
-    return prepare_volume(write_phantom(d / "phantom.mha"), ImportSettings(), d / "cache")
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +78,7 @@ def _empty(scene, name, location):
     return ob
 
 
-def test_the_phantoms_levels_and_a_placed_empty_are_named_where_they_show(phantom, tmp_path):
+def test_the_phantoms_levels_and_a_placed_empty_are_named_where_they_show(phantom, tmp_path):  # noqa: F811
     st = Stage(phantom, tmp_path)
     _empty(st.scene, "label: Bone centre", st.world(BONE_CENTRE))
     _empty(st.scene, "label: Nowhere", st.world((32.0, 32.0, 64.0)))   # between the spheres: over nothing
@@ -118,7 +115,7 @@ def test_the_phantoms_levels_and_a_placed_empty_are_named_where_they_show(phanto
         assert {"labels", "label-0", "level-bone-lines"} <= ids, sorted(ids)[:20]
 
 
-def test_a_level_hidden_behind_an_opaque_nearer_one_is_not_named(phantom, tmp_path):
+def test_a_level_hidden_behind_an_opaque_nearer_one_is_not_named(phantom, tmp_path):  # noqa: F811
     """From the patient's left the opaque soft sphere hides the bone sphere: only the soft tissue is named
     (here without an SVG: the labels' own coverage renders, at half the size)."""
     st = Stage(phantom, tmp_path)

@@ -168,20 +168,23 @@ class NPR_ANATOMY_OT_label_level(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class NPR_ANATOMY_OT_label_text_add(bpy.types.Operator):
+class _OnScan:
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context: bpy.types.Context) -> bool:
+        return active_scan(context) is not None
+
+
+class NPR_ANATOMY_OT_label_text_add(_OnScan, bpy.types.Operator):
     """Add a structure's label setting (its text, column, or not labelled) to the output's labels; with
     no name given, one for each structure of the label map and each level not yet listed"""
 
     bl_idname = "npr_anatomy.label_text_add"
     bl_label = "Add Label Texts"
-    bl_options = {"REGISTER", "UNDO"}
 
     name: StringProperty(name="Structure", description="A label map name, a level's name or an empty's label",
                          options={"SKIP_SAVE"})
-
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        return active_scan(context) is not None
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
@@ -198,18 +201,13 @@ class NPR_ANATOMY_OT_label_text_add(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class NPR_ANATOMY_OT_label_text_remove(bpy.types.Operator):
+class NPR_ANATOMY_OT_label_text_remove(_OnScan, bpy.types.Operator):
     """Remove a structure's label setting (the structure is labelled as the labels' defaults say)"""
 
     bl_idname = "npr_anatomy.label_text_remove"
     bl_label = "Remove Label Text"
-    bl_options = {"REGISTER", "UNDO"}
 
     index: IntProperty(name="Index", default=0, min=0)
-
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        return active_scan(context) is not None
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         items = active_scan(context).npr_anatomy.output.labels.items
