@@ -165,6 +165,11 @@ def _width_runs(stroke: Any) -> list:
     return runs
 
 
+def _strength(stroke: Any) -> dict:
+    """A stroke's ``stroke-opacity`` where the raster draws its line faintly (its strength under 1)."""
+    return {"stroke-opacity": f"{max(stroke.strength, 0.1):.2f}"} if stroke.strength < 0.95 else {}
+
+
 def _stroked(parent: Any, attrs: dict, colour: tuple, lines: list, varying: bool = False) -> Any:
     """A group of centre-line strokes (``strokes.Stroke``): no fill, round caps and joins, each path at
     its stroke's measured width; ``varying``: a stroke whose width changes is a group of runs."""
@@ -173,13 +178,13 @@ def _stroked(parent: Any, attrs: dict, colour: tuple, lines: list, varying: bool
     for k, st in enumerate(lines):
         runs = _width_runs(st) if varying and not st.closed else []
         if len(runs) > 1:
-            sub = _group(group, {"id": f"{attrs['id']}-{k}"})
+            sub = _group(group, {"id": f"{attrs['id']}-{k}", **_strength(st)})
             for a, b in runs:
                 ET.SubElement(sub, f"{{{SVG}}}path", {"d": _path(st.points[a:b + 1], closed=False),
                                                       "stroke-width": f"{np.mean(st.widths[a:b + 1]):.2f}"})
             continue
         ET.SubElement(group, f"{{{SVG}}}path", {"d": _path(st.points, closed=st.closed),
-                                                "stroke-width": f"{st.width:.2f}"})
+                                                "stroke-width": f"{st.width:.2f}", **_strength(st)})
     return group
 
 

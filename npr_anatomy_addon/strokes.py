@@ -7,8 +7,8 @@ pixels are chained into long polylines (``shapely.line_merge`` through every pix
 neighbours; short spurs the thinning leaves at a line's side are pruned, and at a junction the two
 branches that continue each other most straightly are joined). Each point is then moved onto the
 line's ridge and given the line's width from the image itself: the line's profile across the
-stroke (sampled along the normal) gives its centre (the profile's centroid) and its width (the
-profile's integral over its peak: a line of full cover w pixels wide integrates to w).
+stroke (sampled along the normal) gives its centre (the centroid of its part above half its peak),
+its width (the full width at half the peak) and its strength (the peak).
 The skeleton chaining, the junction joining and the profile sampling are written here because no
 bundled library does them (skimage is not bundled; shapely merges lines only where two meet).
 """
@@ -22,7 +22,7 @@ import shapely
 import SimpleITK as sitk
 
 SPUR_PX = 3.0           # a branch with a free end shorter than this is a thinning artefact
-MIN_LENGTH_PX = 2.0     # shorter strokes (specks) are dropped
+MIN_LENGTH_PX = 3.0     # shorter strokes (specks of noise, not lines the raster shows) are dropped
 SIMPLIFY_PX = 0.3       # Douglas-Peucker tolerance of the refined centre lines
 PROFILE_PX = 4.0        # how far across the line its profile is sampled, each side
 PROFILE_STEP = 0.25
@@ -31,11 +31,13 @@ PROFILE_STEP = 0.25
 @dataclass
 class Stroke:
     """One centre line: points (n, 2) in pixels (x right, y down, pixel centres at .5), each point's
-    line width in pixels, and whether it is closed (its last point joins its first)."""
+    line width in pixels, whether it is closed (its last point joins its first) and its strength (the
+    line image's typical peak along it: 1 where the raster draws it fully)."""
 
     points: np.ndarray
     widths: np.ndarray
     closed: bool = False
+    strength: float = 1.0
 
     @property
     def length(self) -> float:
@@ -158,9 +160,10 @@ def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def refine(img: np.ndarray, pts: np.ndarray, closed: bool, threshold: float) -> tuple:
-    """(points on the line's ridge, widths): each point moved along its normal to the centroid of the
-    line's profile there, and the profile's width (integral / peak) over the run of samples above
-    half the threshold that holds the point."""
+    """(points on the line's ridge, widths, strengths): the line's profile across each point (the run
+    of samples above half the threshold that holds the point: not a neighbouring line) gives its width
+    (its full width at half its peak) and its strength (the peak: how strongly the raster draws it);
+    the point moves along its normal to the centroid of the profile's part above half the peak."""
     if closed:
         tangent = np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)
     else:
@@ -168,22 +171,23 @@ def refine(img: np.ndarray, pts: np.ndarray, closed: bool, threshold: float) -> 
     tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
     normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
     t = np.arange(-PROFILE_PX, PROFILE_PX + 1e-9, PROFILE_STEP)
-    xs = pts[:, :1] + normal[:, :1] * t[None]
-    ys = pts[:, 1:] + normal[:, 1:] * t[None]
-    prof = _bilinear(img, xs, ys)
+    prof = _bilinear(img, pts[:, :1] + normal[:, :1] * t[None], pts[:, 1:] + normal[:, 1:] * t[None])
     mid = len(t) // 2
-    above = prof >= 0.5 * threshold
-    # the contiguous run of samples above half the threshold through the point (not a neighbouring line)
-    run = np.zeros_like(above)
-    run[:, mid:] = np.cumprod(above[:, mid:], axis=1)
-    run[:, :mid + 1] |= np.cumprod(above[:, :mid + 1][:, ::-1], axis=1)[:, ::-1].astype(bool)
-    v = np.where(run, prof, 0.0)
-    total = v.sum(axis=1)
+
+    def through_mid(above):   # the contiguous run of True samples through the point
+        run = np.zeros_like(above)
+        run[:, mid:] = np.cumprod(above[:, mid:], axis=1)
+        run[:, :mid + 1] |= np.cumprod(above[:, :mid + 1][:, ::-1], axis=1)[:, ::-1].astype(bool)
+        return run
+
+    v = np.where(through_mid(prof >= 0.5 * threshold), prof, 0.0)
+    peak = v.max(axis=1)
+    core = np.where(v >= 0.5 * peak[:, None], v, 0.0) * (peak[:, None] > 0)
+    total = core.sum(axis=1)
     ok = total > 0
-    shift = np.where(ok, (v * t[None]).sum(axis=1) / np.maximum(total, 1e-9), 0.0)
-    peak = np.maximum(v.max(axis=1), 1e-9)
-    widths = np.where(ok, total * PROFILE_STEP / peak, 1.0)
-    return pts + normal * shift[:, None], np.clip(widths, 0.5, 2 * PROFILE_PX)
+    shift = np.where(ok, (core * t[None]).sum(axis=1) / np.maximum(total, 1e-9), 0.0)
+    widths = np.where(ok, (core > 0).sum(axis=1) * PROFILE_STEP, 1.0)
+    return pts + normal * shift[:, None], np.clip(widths, 0.5, 2 * PROFILE_PX), np.clip(peak, 0.0, 1.0)
 
 
 def centre_lines(img: np.ndarray, threshold: float) -> list:
@@ -199,12 +203,12 @@ def centre_lines(img: np.ndarray, threshold: float) -> list:
         pts = np.asarray(ln.coords)[:-1] if closed else np.asarray(ln.coords)
         if len(pts) < 2:
             continue
-        pts, widths = refine(img, pts, closed, threshold)
+        pts, widths, strengths = refine(img, pts, closed, threshold)
         line = shapely.LinearRing(pts) if closed and len(pts) >= 3 else shapely.LineString(pts)
         kept = np.asarray(line.simplify(SIMPLIFY_PX).coords)
         index = {tuple(p): i for i, p in enumerate(pts)}
         keep = [index[tuple(p)] for p in (kept[:-1] if closed else kept) if tuple(p) in index]
         if len(keep) < 2:
             continue
-        out.append(Stroke(pts[keep], widths[keep], closed and len(keep) >= 3))
+        out.append(Stroke(pts[keep], widths[keep], closed and len(keep) >= 3, float(np.median(strengths))))
     return out

@@ -249,7 +249,7 @@ def test_inkscape_lists_the_layers_and_draws_the_strokes_on_the_rasters_lines(ph
     root = ET.parse(svg).getroot()
     lines_only = tmp_path / "lines.svg"
     lines_only.write_text(_only(root, "level-bone-lines"))
-    strokes_px = _inkscape_png(lines_only, tmp_path / "lines.png", (256, 128))[..., 3] > 128
+    strokes_px = _inkscape_png(lines_only, tmp_path / "lines.png", (256, 128))[..., 3] > 16
     dark = (lum(px) < 0.25) & (px[..., 3] > 128)
     on = _distance_to(dark)[strokes_px] <= 1.5
     print(f"Inkscape: {on.mean():.1%} of {strokes_px.sum()} stroke pixels within 1.5 px of the raster's lines")
@@ -285,7 +285,7 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     from test_styles import lum, srgb_to_linear
 
     px = np.asarray(Image.open(tmp_path / "head.png").convert("RGBA"))
-    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 128
+    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 16   # faint strokes too
     light = lum(px)
     dark = (light < 0.5 * np.percentile(light[px[..., 3] > 200], 90)) & (px[..., 3] > 128)
     grey = (srgb_to_linear(px[..., :3]) * (px[..., 3:] / 255.0)).mean(axis=2)
@@ -297,3 +297,9 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     print(f"CT head: {on:.1%} of {drawn.sum()} line pixels within 1.5 px of the raster's lines and edges "
           f"(shifted 4 px: {shifted:.1%})")
     assert drawn.sum() > 50 and on >= 0.9 and on > shifted + 0.15
+    # and the strokes' centre lines themselves
+    centre = np.vstack([_along(p.get("d")) for p in root.find(f".//{SVG}g[@id='level-bone-lines']")
+                        .iter(f"{SVG}path")])
+    near = (_at(dist, centre) <= 1.5).mean()
+    print(f"CT head: {near:.1%} of the strokes' centre lines within 1.5 px of the raster's lines and edges")
+    assert near >= 0.9 and near > (_at(dist, centre + 4.0) <= 1.5).mean() + 0.15
