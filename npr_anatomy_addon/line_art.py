@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import base64
 import os
+import sys
 import xml.etree.ElementTree as ET
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -427,4 +428,8 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
                             varying=out.svg_varying_width, labels=layout)
     if layout is not None:
         leaders.draw_png(raster_png, layout)
+        if layout.dropped:
+            print(f"warning: {raster_png}: no room beside the subject for {len(layout.dropped)} labels "
+                  f"({', '.join(layout.dropped[:5])}{', ...' if len(layout.dropped) > 5 else ''}): a larger image, "
+                  "a smaller [output.labels] font_size or fewer labels", file=sys.stderr)
     return written, layout

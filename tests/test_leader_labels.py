@@ -156,3 +156,29 @@ def test_the_abdomens_organs_are_named_on_their_visible_pixels(abdomen, tmp_path
         assert alone[int(y), int(x)], f"the {organ}'s anchor is on the {organ}'s pixels"
         # away from its edges: every pixel within 2 px of the anchor shows it too
         assert alone[int(y) - 2:int(y) + 3, int(x) - 2:int(x) + 3].all(), organ
+
+
+def test_the_panel_edits_the_labels_as_the_look_file_does(panel_scan):
+    """The Render panel's Labels: on, side, size and a row per structure; Add Label Texts lists the
+    scan's levels (no label map here); what the rows say is what ``props.read`` gives a render."""
+    import layout_check
+
+    from npr_anatomy_addon import props
+    from npr_anatomy_addon.ui import panels
+
+    p = panel_scan.npr_anatomy
+    p.output.labels.enabled = True
+    assert bpy.ops.npr_anatomy.label_text_add() == {"FINISHED"}
+    names = [it.name for it in p.output.labels.items]
+    assert names == [lv.name for lv in p.look.levels], names
+    p.output.labels.items[0].text = "Skull"
+    p.output.labels.items[0].side = "LEFT"
+    p.output.labels.items[1].show = False
+    drawn = layout_check.draw(panels.NPR_ANATOMY_PT_render, bpy.context)
+    assert {"enabled", "side", "font_size", "show", "name", "text", "svg"} <= drawn.props_drawn()
+    assert not drawn.untold(), "every label control has a tooltip"
+    labels = props.read(panel_scan).output.labels
+    assert labels.enabled and (labels.items[0].text, labels.items[0].side) == ("Skull", "LEFT")
+    assert not labels.items[1].show
+    assert bpy.ops.npr_anatomy.label_text_remove(index=1) == {"FINISHED"}
+    assert [it.name for it in p.output.labels.items] == names[:1]
