@@ -148,3 +148,17 @@ def test_the_svg_strokes_regions_and_labels_layer_as_written(tmp_path):
     assert plain.find(f".//{svg_ns}g[@id='level-bone-regions']") is None
     assert [p.get("stroke-width") for p in plain.iter(f"{svg_ns}path")] == ["3.00"], "one stroke, its median width"
     assert plain.get("viewBox") == "0 0 100 100"
+
+
+def test_label_settings_survive_a_look_file(tmp_path):
+    from npr_anatomy_addon import config
+    from npr_anatomy_addon.illustration import Illustration, Labels, LabelText
+
+    labels = Labels(enabled=True, side="LEFT", font_size=9.5,
+                    items=[LabelText("liver", "Liver", "RIGHT"), LabelText("rib_*", show=False)])
+    ill = Illustration(str(tmp_path / "scan.mha"), output=Output(labels=labels, svg=True, svg_varying_width=True))
+    path = config.save(ill, str(tmp_path / "look.toml"))
+    text = open(path).read()
+    assert "[output.labels]" in text and 'name = "liver"' in text
+    back = config.load(path, need_scan=False, allow_outside=True)
+    assert back.output.labels == labels and back.output.svg_varying_width
