@@ -74,26 +74,31 @@ def main():
         camera_mod.frame_camera(sc, obj, "ANTERIOR")
         render_mod.configure_render(sc, obj, quality, "CYCLES", ill.look)
         png = os.path.join(tmp, "head.png")
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         render_mod.render_to_file(sc, png)
         path = None
         if svg or labels:
             path = line_art.export_svg(sc, obj, ill, os.path.join(tmp, "head.svg") if svg else None, png)
-        return time.perf_counter() - t, path
+        return time.perf_counter() - t, path, time.process_time() - c
 
     run(64, args.quality, True, True)   # shader compilation, untimed
     kinds = {"render": (False, False), "svg": (True, False), "labels": (False, True), "svg+labels": (True, True)}
     times = {k: [] for k in kinds}
+    cpu = {k: [] for k in kinds}
     for _ in range(args.repeat):
         for k, (svg, labels) in kinds.items():
-            times[k].append(run(args.size, args.quality, svg, labels)[0])
-    med = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
-    a = med["render"]
-    print(f"CT_HEAD {args.size}², {args.quality}, median of {args.repeat} (interleaved): render {a:.2f} s, "
-          f"with SVG {med['svg']:.2f} s ({med['svg'] / a:.2f}x, target <= 1.25x), with labels {med['labels']:.2f} s "
-          f"(+{med['labels'] / a - 1:.3f}x, target <= +0.1x), with both {med['svg+labels']:.2f} s "
-          f"(the labels +{(med['svg+labels'] - med['svg']) / a:.3f}x over the SVG)")
-    _, svg = run(args.count_size, "DRAFT", True)
+            wall, _, used = run(args.size, args.quality, svg, labels)
+            times[k].append(wall)
+            cpu[k].append(used)
+    # wall time, and the process's CPU time (all its threads: steadier on a shared machine)
+    for what, table in (("wall", times), ("CPU", cpu)):
+        med = {k: sorted(v)[len(v) // 2] for k, v in table.items()}
+        a = med["render"]
+        print(f"CT_HEAD {args.size}², {args.quality}, median of {args.repeat} (interleaved), {what} time: render "
+              f"{a:.2f} s, with SVG {med['svg']:.2f} s ({med['svg'] / a:.2f}x, target <= 1.25x), with labels "
+              f"{med['labels']:.2f} s (+{med['labels'] / a - 1:.3f}x, target <= +0.1x), with both "
+              f"{med['svg+labels']:.2f} s (the labels +{(med['svg+labels'] - med['svg']) / a:.3f}x over the SVG)")
+    _, svg, _ = run(args.count_size, "DRAFT", True)
     for label, (n, nodes) in counts(svg).items():
         print(f"  {args.count_size}² layer {label}: {n} paths, {nodes} curve nodes")
     for g in ET.parse(svg).getroot().iter(SVG + "g"):

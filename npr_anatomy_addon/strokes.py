@@ -110,28 +110,43 @@ def _direction(ln, k: int) -> np.ndarray:
 
 def _join_junctions(lines: list) -> list:
     """At each junction (three or more line ends at one point) join the two branches that continue
-    each other most straightly (their outward directions most opposed) into one line."""
-    changed = True
-    while changed:
-        changed = False
-        for p, members in _ends(lines).items():
-            if len(members) < 3:
-                continue
-            best = min(((a, b) for i, a in enumerate(members) for b in members[i + 1:] if a[0] != b[0]),
-                       key=lambda ab: float(np.dot(_direction(lines[ab[0][0]], ab[0][1]),
-                                                   _direction(lines[ab[1][0]], ab[1][1]))), default=None)
-            if best is None:
-                continue
-            (i, ki), (j, kj) = best
-            a = np.asarray(lines[i].coords)
-            b = np.asarray(lines[j].coords)
-            a = a if ki == -1 else a[::-1]       # a ends at p
-            b = b if kj == 0 else b[::-1]        # b starts at p
-            joined = shapely.LineString(np.vstack([a, b[1:]]))
-            lines = [ln for n, ln in enumerate(lines) if n not in (i, j)] + [joined]
-            changed = True
-            break
-    return lines
+    each other most straightly (their outward directions most opposed) into one line; the joined
+    branches are then walked into chains (each line end joins at most one other)."""
+    partner: dict = {}    # (line, end) -> (line, end) it continues into
+    for members in _ends(lines).values():
+        if len(members) < 3:
+            continue
+        pairs = [(a, b) for i, a in enumerate(members) for b in members[i + 1:] if a[0] != b[0]]
+        if not pairs:
+            continue
+        a, b = min(pairs, key=lambda ab: float(np.dot(_direction(lines[ab[0][0]], ab[0][1]),
+                                                      _direction(lines[ab[1][0]], ab[1][1]))))
+        partner[a], partner[b] = b, a
+    if not partner:
+        return lines
+    out, done = [], set()
+
+    def walk(i, k):   # from line i's end k (its free side) along the joins; the chain's points
+        pts = []
+        while i not in done:
+            done.add(i)
+            c = np.asarray(lines[i].coords)
+            c = c if k == 0 else c[::-1]            # now running away from end k
+            pts.append(c if not pts else c[1:])
+            nxt = partner.get((i, -1 if k == 0 else 0))
+            if nxt is None:
+                break
+            i, k = nxt
+        return np.vstack(pts)
+
+    starts = [(i, k) for i in range(len(lines)) for k in (0, -1)
+              if not lines[i].is_ring and (i, k) not in partner]
+    for i, k in starts + [(i, 0) for i in range(len(lines))]:   # then the closed loops of joins
+        if i not in done:
+            pts = walk(i, k)
+            closed = len(pts) > 3 and np.allclose(pts[0], pts[-1])
+            out.append(shapely.LinearRing(pts[:-1]) if closed and len(pts) > 4 else shapely.LineString(pts))
+    return out
 
 
 def chains(skel: np.ndarray) -> list:
@@ -147,9 +162,9 @@ def chains(skel: np.ndarray) -> list:
     return [ln for ln in _join_junctions(lines) if ln.length >= MIN_LENGTH_PX]
 
 
-def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """``img`` sampled at pixel coordinates (x, y) (pixel centres at .5), 0 outside."""
-    z = np.pad(img.astype(np.float64), 1)
+def _bilinear(z: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """An image sampled at pixel coordinates (x, y) (pixel centres at .5), from ``z``: the image padded
+    with a pixel of 0 each side (0 outside)."""
     fx, fy = x - 0.5 + 1.0, y - 0.5 + 1.0
     x0 = np.clip(np.floor(fx).astype(int), 0, z.shape[1] - 2)
     y0 = np.clip(np.floor(fy).astype(int), 0, z.shape[0] - 2)
@@ -159,7 +174,7 @@ def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return top * (1 - ty) + bottom * ty
 
 
-def refine(img: np.ndarray, pts: np.ndarray, closed: bool, threshold: float) -> tuple:
+def refine(padded: np.ndarray, pts: np.ndarray, closed: bool, threshold: float) -> tuple:
     """(points on the line's ridge, widths, strengths): the line's profile across each point (the run
     of samples above half the threshold that holds the point: not a neighbouring line) gives its width
     (its full width at half its peak) and its strength (the peak: how strongly the raster draws it);
@@ -171,7 +186,7 @@ def refine(img: np.ndarray, pts: np.ndarray, closed: bool, threshold: float) -> 
     tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
     normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
     t = np.arange(-PROFILE_PX, PROFILE_PX + 1e-9, PROFILE_STEP)
-    prof = _bilinear(img, pts[:, :1] + normal[:, :1] * t[None], pts[:, 1:] + normal[:, 1:] * t[None])
+    prof = _bilinear(padded, pts[:, :1] + normal[:, :1] * t[None], pts[:, 1:] + normal[:, 1:] * t[None])
     mid = len(t) // 2
 
     def through_mid(above):   # the contiguous run of True samples through the point
@@ -198,12 +213,13 @@ def centre_lines(img: np.ndarray, threshold: float) -> list:
     if mask.sum() < MIN_LENGTH_PX:
         return []
     out = []
+    padded = np.pad(img.astype(np.float64), 1)
     for ln in chains(skeleton(mask)):
         closed = bool(ln.is_ring)
         pts = np.asarray(ln.coords)[:-1] if closed else np.asarray(ln.coords)
         if len(pts) < 2:
             continue
-        pts, widths, strengths = refine(img, pts, closed, threshold)
+        pts, widths, strengths = refine(padded, pts, closed, threshold)
         line = shapely.LinearRing(pts) if closed and len(pts) >= 3 else shapely.LineString(pts)
         kept = np.asarray(line.simplify(SIMPLIFY_PX).coords)
         index = {tuple(p): i for i, p in enumerate(pts)}
