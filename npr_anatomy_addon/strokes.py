@@ -32,7 +32,8 @@ PROFILE_STEP = 0.25
 class Stroke:
     """One centre line: points (n, 2) in pixels (x right, y down, pixel centres at .5), each point's
     line width in pixels, whether it is closed (its last point joins its first) and its strength (the
-    line image's typical peak along it: 1 where the raster draws it fully)."""
+    line image's typical peak along it, over the image's strongest lines': 1 where the raster draws it as
+    strongly as its strongest)."""
 
     points: np.ndarray
     widths: np.ndarray
@@ -214,6 +215,7 @@ def centre_lines(img: np.ndarray, threshold: float) -> list:
         return []
     out = []
     padded = np.pad(img.astype(np.float64), 1)
+    typical = float(np.percentile(img[mask], 95))   # the level's strongest lines: strength 1
     for ln in chains(skeleton(mask)):
         closed = bool(ln.is_ring)
         pts = np.asarray(ln.coords)[:-1] if closed else np.asarray(ln.coords)
@@ -226,5 +228,6 @@ def centre_lines(img: np.ndarray, threshold: float) -> list:
         keep = [index[tuple(p)] for p in (kept[:-1] if closed else kept) if tuple(p) in index]
         if len(keep) < 2:
             continue
-        out.append(Stroke(pts[keep], widths[keep], closed and len(keep) >= 3, float(np.median(strengths))))
+        strength = min(1.0, float(np.median(strengths)) / max(typical, 1e-6))
+        out.append(Stroke(pts[keep], widths[keep], closed and len(keep) >= 3, strength))
     return out
