@@ -40,10 +40,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from mathutils import Vector
 
+from ..core.files import replaced_atomically
 from ..io import label_maps
+from ..io.scan_info import ScanInfo
+from ..look.model import placed
+from ..scene.scan_object import grid_path, scan_meta
 from ..siblings import filtered, handle
-from . import exr_layers, leaders, strokes
+from ..volume import label_grids
+from ..volume import vdb_grids as vdb
+from ..volume.curvature import index_jacobian
+from . import exr_layers
 
 SVG = "http://www.w3.org/2000/svg"
 INKSCAPE = "http://www.inkscape.org/namespaces/inkscape"
@@ -81,8 +89,8 @@ def coverage_threshold(cov: np.ndarray) -> float:
 def trace(cov: np.ndarray, threshold: float) -> list:
     """The regions of ``cov`` ((h, w), top row first) above ``threshold``: filled contours with their holes,
     [(outer ring, [hole rings])] in pixel coordinates, simplified."""
-    import contourpy
-    import shapely
+    import contourpy  # heavy, and only the SVG output needs them: loaded when line art is traced
+    import shapely  # (see contourpy)
 
     if threshold <= 0.0:
         return []
@@ -230,8 +238,6 @@ def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = Non
         _labels_layer(root, labels)
     tree = ET.ElementTree(root)
     ET.indent(tree)
-    from ..core.files import replaced_atomically
-
     with replaced_atomically(path) as tmp:
         tree.write(tmp, encoding="utf-8", xml_declaration=True)
     return path
@@ -270,6 +276,8 @@ def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
         art.opacity = min(1.0, float(np.percentile(seen, 95))) if seen.size else 1.0
         if line_images is not None and lv.contours.enabled:
             # a pixel is on a line where the line covers at least a quarter of what the level typically does
+            from . import strokes  # shapely, as contourpy in ``trace``: loaded when line art is made
+
             art.lines = strokes.centre_lines(line_images[i], max(0.5 * coverage_threshold(cov), MIN_COVERAGE))
         out.append(art)
     return out
@@ -322,12 +330,6 @@ def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool =
 def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """(h, w) int32: the label id at each pixel of ``mask``, where its ray is ``distance`` from the camera
     (the level's mean distance there), from the scan's label ids (nearest voxel); -1 elsewhere."""
-    from mathutils import Vector
-
-    from ..scene.scan_object import grid_path, scan_meta
-    from ..volume import label_grids
-    from ..volume import vdb_grids as vdb
-
     h, w = distance.shape
     out = np.full((h, w), -1, np.int32)
     rows, cols = np.nonzero(mask)
@@ -357,8 +359,6 @@ def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) ->
     shape = tuple(int(s) for s in meta["size"][::-1])
     flip = bool(ids_grid["npr_flip"]) if "npr_flip" in ids_grid else False
     ids = vdb.read_array(ids_grid, shape, flip, np.int32)
-    from ..volume.curvature import index_jacobian
-
     # object point -> numpy index [z, y, x]: the grid's own index transform, inverted
     origin_obj = np.array(ids_grid.transform.indexToWorld((0, 0, 0)))
     inv = np.linalg.inv(index_jacobian(ids_grid.transform, flip))
@@ -370,8 +370,6 @@ def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) ->
 
 def split_labels(art: LevelArt, level: Any, cov: np.ndarray, labels: np.ndarray, meta: dict) -> None:
     """A label level's regions, one list per label it holds (the label seen at each pixel)."""
-    from ..io.scan_info import ScanInfo
-
     info = ScanInfo(meta)
     names, colours = info.label_names, info.label_colours
     threshold = coverage_threshold(cov)
@@ -392,9 +390,7 @@ def export_svg(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png:
 def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str | None = None) -> tuple:
     """(the SVG written or None, the labels' ``leaders.Layout`` or None): ``export_svg``. Without an
     SVG the labels' coverage renders are at LABEL_SCALE of the size."""
-    from ..io.scan_info import ScanInfo
-    from ..look.model import placed
-    from ..scene.scan_object import scan_meta
+    from . import leaders  # shapely, as contourpy in ``trace``: loaded when line art is made
 
     meta = scan_meta(obj)
     look = placed(ill.look, meta, obj.name)   # the colours as drawn on this scan (label colours)

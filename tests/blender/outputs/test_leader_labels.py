@@ -161,7 +161,7 @@ def test_the_abdomens_organs_are_named_on_their_visible_pixels(abdomen, tmp_path
 
 def test_the_panel_edits_the_labels_as_the_look_file_does(panel_scan):
     """The Render panel's Labels: on, side, size and a row per structure; Add Label Texts lists the
-    scan's levels (no label map here); what the rows say is what ``props.read`` gives a render."""
+    scan's levels (no label map here); what the rows say is what ``props.read_illustration`` gives a render."""
     from support import layout_check
 
     from npr_anatomy_addon.ui import panels, props
@@ -177,7 +177,7 @@ def test_the_panel_edits_the_labels_as_the_look_file_does(panel_scan):
     drawn = layout_check.draw(panels.NPR_ANATOMY_PT_render, bpy.context)
     assert {"enabled", "side", "font_size", "show", "name", "text", "svg"} <= drawn.props_drawn()
     assert not drawn.untold(), "every label control has a tooltip"
-    labels = props.read(panel_scan).output.labels
+    labels = props.read_illustration(panel_scan).output.labels
     assert labels.enabled and (labels.items[0].text, labels.items[0].side) == ("Skull", "LEFT")
     assert not labels.items[1].show
     assert bpy.ops.npr_anatomy.label_text_remove(index=1) == {"FINISHED"}
