@@ -119,10 +119,13 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
     image records."""
     output, look, camera = ill.output, ill.look, ill.camera
     svg = getattr(args, "svg", False)
-    if args.size or args.exr or svg or args.turntable is not None:
+    named = getattr(args, "name_structures", False)
+    if args.size or args.exr or svg or named or args.turntable is not None:
+        labels = dataclasses.replace(output.labels, enabled=True) if named else output.labels
         output = dataclasses.replace(
             output, size=list(_size(args.size) if args.size else output.size), exr=output.exr or args.exr,
-            svg=output.svg or svg, turntable=output.turntable if args.turntable is None else args.turntable).validate()
+            svg=output.svg or svg, labels=labels,
+            turntable=output.turntable if args.turntable is None else args.turntable).validate()
     if args.engine or args.quality:
         look = dataclasses.replace(look, render=dataclasses.replace(
             look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality))

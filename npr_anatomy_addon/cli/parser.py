@@ -55,7 +55,10 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
                           "beside each PNG")
     ren.add_argument("--svg", action="store_true",
                      help="also write the line art beside each PNG: a layered SVG of each level's regions and "
-                          "outlines (NAME.svg)")
+                          "contour-line strokes (NAME.svg)")
+    ren.add_argument("--name-structures", action="store_true",
+                     help="also name the visible structures in columns beside the subject, with leader lines, "
+                          "in the PNG and the SVG (the config's [output.labels])")
     ren.add_argument("--modality", choices=MODALITIES, default=None,
                      help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
                           "looks made for one modality check it")

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Line art: the layered SVG of each level's regions and outlines, checked on renders of the
-phantom: it parses, its viewBox is the render's size, one named layer per level, its outlines lie on the
-raster's edges, and a nearer opaque level hides what is behind it."""
+"""Line art: the layered SVG of each level's regions and line strokes, checked on renders of the phantom
+and the CT head: it parses, its viewBox is the render's size, one named layer per level, its strokes are
+centre lines on the raster's line ridges at their width, long and few, a nearer opaque level hides what
+is behind it, and Chromium and Inkscape draw it as Cairo does."""
 
 from __future__ import annotations
 
@@ -48,16 +49,24 @@ def _look(meta, opaque=False):
     return look.validate()
 
 
-def _export(st, look, tmp_path, name, raster=False):
-    """Render the illustration as the CLI does and write its SVG; (PNG pixels, SVG path)."""
-    ill = Illustration("", look=look, output=Output(size=[256, 128], svg=True, svg_raster=raster))
-    png = tmp_path / f"{name}.png"
-    scan_object.apply_look(st.obj, look)
-    render_mod.configure_render(st.scene, st.obj, "FINAL", "CYCLES", look)
-    st.scene.render.resolution_x, st.scene.render.resolution_y = 256, 128
+def _render(st, ill, png):
+    scan_object.apply_look(st.obj, ill.look)
+    render_mod.configure_render(st.scene, st.obj, "FINAL", "CYCLES", ill.look)
+    st.scene.render.resolution_x, st.scene.render.resolution_y = ill.output.size
     render_mod.render_to_file(st.scene, str(png))
-    svg = line_art.export_svg(st.scene, st.obj, ill, str(tmp_path / f"{name}.svg"), str(png))
-    return np.asarray(Image.open(png).convert("RGBA")), svg
+
+
+def _export(st, look, tmp_path, name, raster=False, out=None, keep=None):
+    """Render the illustration as the CLI does and write its SVG (``out``: the outputs, the SVG, labels);
+    (PNG pixels, SVG path, labels layout); ``keep``: a copy of the PNG before any label is drawn."""
+    ill = Illustration("", look=look, output=out or Output(size=[256, 128], svg=True, svg_raster=raster))
+    png = tmp_path / f"{name}.png"
+    _render(st, ill, png)
+    if keep:
+        shutil.copy(png, keep)
+    svg, layout = line_art.export(st.scene, st.obj, ill, str(tmp_path / f"{name}.svg") if ill.output.svg else None,
+                                  str(png))
+    return np.asarray(Image.open(png).convert("RGBA")), svg, layout
 
 
 def _layers(svg):
@@ -100,35 +109,86 @@ def _distance_to(mask):
 def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
     look = _look(st.meta)
-    px, svg = _export(st, look, tmp_path, "front", raster=True)
+    px, svg, _ = _export(st, look, tmp_path, "front", raster=True)
     root, layers = _layers(svg)
     assert root.get("viewBox") == "0 0 256 128" and root.get("width") == "256"
     assert list(layers) == ["raster", "skin", "bone"], "raster at the bottom, the focus level on top"
     for name in ("bone", "skin"):
         assert layers[name].find(f"{SVG}g[@id='level-{name}-regions']/{SVG}path") is not None
-    bone_lines = root.find(f".//{SVG}g[@id='level-bone-outlines']")
+    bone_lines = root.find(f".//{SVG}g[@id='level-bone-lines']")
     assert bone_lines is not None and len(bone_lines) >= 1
+    assert bone_lines.get("fill") == "none" and bone_lines.get("stroke-linecap") == "round"
+    assert bone_lines.get("stroke-linejoin") == "round" and bone_lines.get("stroke", "").startswith("#")
     assert all(p.get("d").startswith("M ") and " C " in p.get("d") for p in bone_lines), "smooth curves"
-    col, _, rad = st.disc(BONE_CENTRE)
+    col, row, rad = st.disc(BONE_CENTRE)
     # the regions: the bone's filled area is where the raster shows the bone sphere
     region = _raster(_only(root, "level-bone-regions"), (256, 128))[..., 3] > 128
     bone_px = (px[..., 3] > 128) & (np.arange(256)[None, :] < col + 1.3 * rad)
     iou = (region & bone_px).sum() / (region | bone_px).sum()
     assert iou > 0.9, iou
     assert root.find(f"{SVG}g[@id='raster']/{SVG}image") is not None
-    # the outlines (the contour lines, the silhouette's among them): where the raster draws the bone's
-    # contour (its dark pixels), and along the sphere's edge
-    drawn = _raster(_only(root, "level-bone-outlines"), (256, 128))[..., 3] > 128
+    # the strokes' centre lines lie on the ridges of the raster's lines (its dark contour pixels, thinned)
     from support.stage import lum
     dark = (lum(px) < 0.25) & (px[..., 3] > 128) & bone_px
-    edge = _edges(px[..., 3] > 128) & bone_px
-    assert drawn.sum() > 50 and dark.sum() > 50
-    on = _distance_to(dark)[drawn] <= 1.5
-    assert on.mean() >= 0.9, f"{on.mean():.1%} of the outlines' pixels lie within 1.5 px of the raster's lines"
-    covered = _distance_to(drawn)[dark] <= 1.5
-    assert covered.mean() >= 0.8, f"{covered.mean():.1%} of the raster's contour is drawn"
-    along = _distance_to(drawn)[edge] <= 2.0
-    assert along.mean() >= 0.9, f"the silhouette: {along.mean():.1%} of the sphere's edge has its outline"
+    ridge = sitk.GetArrayFromImage(sitk.BinaryThinning(sitk.GetImageFromArray(dark.astype(np.uint8)))) > 0
+    assert dark.sum() > 50 and ridge.sum() > 20
+    pts = np.vstack([_along(p.get("d")) for p in bone_lines])
+    dist = _distance_to(ridge)
+    near = _at(dist, pts) <= 1.0
+    assert near.mean() >= 0.9, f"{near.mean():.1%} of the stroke centre lines within 1 px of the raster's ridges"
+    # and the ridges are drawn: most ridge pixels have a stroke within 1.5 px
+    drawn = np.zeros_like(ridge)
+    ij = np.clip(np.floor(pts[:, ::-1]).astype(int), 0, np.array(ridge.shape) - 1)
+    drawn[ij[:, 0], ij[:, 1]] = True
+    covered = _distance_to(drawn)[ridge] <= 1.5
+    assert covered.mean() >= 0.8, f"{covered.mean():.1%} of the raster's line ridges are stroked"
+    # the width: the raster's dark line is as wide as the strokes (its area / its ridge length)
+    widths = [float(p.get("stroke-width")) for p in bone_lines]
+    raster_width = dark.sum() / ridge.sum()
+    assert 0.5 * raster_width <= np.median(widths) <= 2.0 * raster_width, (widths, raster_width)
+    # chained: the sphere's silhouette (a circle of the disc's radius) is one or two long strokes, not fragments
+    lengths = sorted((_length(p.get("d")) for p in bone_lines), reverse=True)
+    print(f"phantom bone: {len(lengths)} strokes, lengths {[round(v) for v in lengths[:6]]}, "
+          f"circumference {2 * np.pi * rad:.0f} px, widths {np.round(widths[:6], 2)}, raster {raster_width:.2f}")
+    assert len(bone_lines) <= 12, len(bone_lines)
+    assert lengths[0] >= 0.6 * 2 * np.pi * rad, (lengths[:3], 2 * np.pi * rad)
+    assert sum(lengths[:2]) >= 0.85 * sum(lengths), "most of the line art is in the two longest strokes"
+
+
+def _nodes(d):
+    """The on-curve points (end points of each command) of a path's data."""
+    nums = [tuple(map(float, tok.split(","))) for tok in d.replace("M", " ").replace("C", " ").replace("L", " ")
+            .replace("Z", " ").split()]
+    parts, out, k = d.split(), [], 0
+    for tok in parts:
+        if tok == "C":
+            k += 3
+            out.append(nums[k - 1])
+        elif tok in ("M", "L"):
+            k += 1
+            out.append(nums[k - 1])
+    return np.array(out)
+
+
+def _along(d, step=0.5):
+    """Points every ``step`` px along the polyline through a path's nodes (the curve passes through them)."""
+    nodes = _nodes(d)
+    out = [nodes[:1]]
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        n = max(1, int(np.linalg.norm(b - a) / step))
+        out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    return np.vstack(out)
+
+
+def _length(d):
+    nodes = _nodes(d)
+    return float(np.linalg.norm(np.diff(nodes, axis=0), axis=1).sum())
+
+
+def _at(img, pts):
+    """``img`` at the pixels holding the points (x, y)."""
+    ij = np.clip(np.floor(pts[:, ::-1]).astype(int), 0, np.array(img.shape) - 1)
+    return img[ij[:, 0], ij[:, 1]]
 
 
 def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tmp_path):
@@ -136,7 +196,7 @@ def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tm
     bone layer is empty; from the front both are drawn."""
     st = Stage(phantom, tmp_path)
     st.camera = camera_mod.frame_camera(st.scene, st.obj, "LEFT")
-    _, svg = _export(st, _look(st.meta, opaque=True), tmp_path, "left")
+    _, svg, _ = _export(st, _look(st.meta, opaque=True), tmp_path, "left")
     root, layers = _layers(svg)
     assert list(layers) == ["skin", "bone"]
     assert not layers["bone"].findall(f".//{SVG}path"), "the bone is hidden behind the soft sphere"
@@ -147,7 +207,7 @@ def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tm
                     reason="no headless Chromium (Debian: chromium-headless-shell)")
 def test_the_svg_opens_in_a_real_browser_as_cairosvg_draws_it(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
-    _, svg = _export(st, _look(st.meta), tmp_path, "browser")
+    _, svg, _ = _export(st, _look(st.meta), tmp_path, "browser")
     exe = shutil.which("chromium-headless-shell") or shutil.which("chromium")
     shot = tmp_path / "chromium.png"
     subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
@@ -160,6 +220,41 @@ def test_the_svg_opens_in_a_real_browser_as_cairosvg_draws_it(phantom, tmp_path)
     assert (drawn_b & drawn_c).sum() / (drawn_b | drawn_c).sum() > 0.97, "the same shapes"
     both = drawn_b & drawn_c
     assert np.abs(browser[both, :3] - cairo[both, :3]).mean() < 4, "the same colours"
+
+
+def _inkscape_png(svg, out, size):
+    subprocess.run(["inkscape", str(svg), "--export-type=png", f"--export-filename={out}",
+                    f"--export-width={size[0]}", f"--export-height={size[1]}"], check=True, capture_output=True,
+                   timeout=180)
+    return np.asarray(Image.open(out).convert("RGBA")).astype(float)
+
+
+@pytest.mark.skipif(not shutil.which("inkscape"), reason="no Inkscape (Debian: inkscape; tools/setup_system.sh --test)")
+def test_inkscape_lists_the_layers_and_draws_the_strokes_on_the_rasters_lines(phantom, tmp_path):
+    from support.stage import lum
+
+    st = Stage(phantom, tmp_path)
+    px, svg, _ = _export(st, _look(st.meta), tmp_path, "inkscape")
+    listed = subprocess.run(["inkscape", "--query-all", str(svg)], capture_output=True, text=True, check=True,
+                            timeout=180).stdout
+    ids = [line.split(",")[0] for line in listed.splitlines()]
+    assert {"level-bone", "level-skin", "level-bone-lines", "level-bone-regions", "level-skin-regions"} <= set(ids)
+    # Inkscape draws the file as Cairo does
+    ink = _inkscape_png(svg, tmp_path / "ink.png", (256, 128))
+    cairo = _raster(open(svg).read(), (256, 128)).astype(float)
+    drawn_i, drawn_c = ink[..., 3] > 128, cairo[..., 3] > 128
+    assert (drawn_i & drawn_c).sum() / (drawn_i | drawn_c).sum() > 0.95, "the same shapes"
+    both = drawn_i & drawn_c
+    assert np.abs(ink[both, :3] - cairo[both, :3]).mean() < 6, "the same colours"
+    # and its strokes alone lie on the raster's lines (its dark contour pixels)
+    root = ET.parse(svg).getroot()
+    lines_only = tmp_path / "lines.svg"
+    lines_only.write_text(_only(root, "level-bone-lines"))
+    strokes_px = _inkscape_png(lines_only, tmp_path / "lines.png", (256, 128))[..., 3] > 16
+    dark = (lum(px) < 0.25) & (px[..., 3] > 128)
+    on = _distance_to(dark)[strokes_px] <= 1.5
+    print(f"Inkscape: {on.mean():.1%} of {strokes_px.sum()} stroke pixels within 1.5 px of the raster's lines")
+    assert strokes_px.sum() > 100 and on.mean() >= 0.9
 
 
 def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
@@ -185,13 +280,13 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     nodes = sum(p.get("d").count(" C ") + 1 for p in paths)
     print(f"CT head 128²: {len(paths)} paths, {nodes} nodes")
     assert 2 <= len(paths) < 2000
-    # on the CT head too, the bone's outlines (its contour lines) lie where the raster shows lines or
+    # on the CT head too, the bone's strokes (its contour lines) lie where the raster shows lines or
     # edges over the skull: its dark pixels (below half its bright tissue's lightness) or its strongest
     # fifth of colour gradients
     from support.stage import lum, srgb_to_linear
 
     px = np.asarray(Image.open(tmp_path / "head.png").convert("RGBA"))
-    drawn = _raster(_only(root, "level-bone-outlines"), (128, 128))[..., 3] > 128
+    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 16   # faint strokes too
     light = lum(px)
     dark = (light < 0.5 * np.percentile(light[px[..., 3] > 200], 90)) & (px[..., 3] > 128)
     grey = (srgb_to_linear(px[..., :3]) * (px[..., 3:] / 255.0)).mean(axis=2)
@@ -203,3 +298,9 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     print(f"CT head: {on:.1%} of {drawn.sum()} line pixels within 1.5 px of the raster's lines and edges "
           f"(shifted 4 px: {shifted:.1%})")
     assert drawn.sum() > 50 and on >= 0.9 and on > shifted + 0.15
+    # and the strokes' centre lines themselves
+    centre = np.vstack([_along(p.get("d")) for p in root.find(f".//{SVG}g[@id='level-bone-lines']")
+                        .iter(f"{SVG}path")])
+    near = (_at(dist, centre) <= 1.5).mean()
+    print(f"CT head: {near:.1%} of the strokes' centre lines within 1.5 px of the raster's lines and edges")
+    assert near >= 0.9 and near > (_at(dist, centre + 4.0) <= 1.5).mean() + 0.15
