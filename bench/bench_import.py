@@ -1,14 +1,20 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Import benchmark: ``python bench/bench_import.py [--skip-512]`` (or ``make bench``).
+"""Import benchmark: ``python bench/bench_import.py [--size 384] [--repeat 3]`` (or ``make bench``).
 
-For the bundled ``ct_head`` and a synthetic 512^3 int16 CT-like scan, each step in a fresh process:
-- import: ``pipeline.prepare_volume`` (read, normalise, gradients/normals, sparse .vdb write), no cache;
+For the bundled ``ct_head`` and a synthetic ``--size``^3 int16 CT-like scan (0: none), each step in a
+fresh process, the steps of one repeat run one after the other (interleaved, so the machine's load
+touches them alike):
 - floor: SimpleITK read + cast to float + GradientRecursiveGaussian (sigma 1 voxel) on the same file,
-  the least any importer computing smoothed gradients must do.
-Prints wall time, peak memory (the import and its grid writer), bytes per voxel above the memory before
-the import, the longest GIL hold (UI pause), .vdb size and the ratio import/floor measured in this run.
-Targets (2 cores): ratio <= 3.0 for ct_head; 512^3 in <= 90 s; at most 16 bytes per voxel above the baseline;
-no GIL hold over 100 ms; with ``--big``, 512x512x1000 within 8 GB.
+  the least any importer computing smoothed gradients must do;
+- import: ``pipeline.prepare_volume`` (read, normalise, gradients/normals, sparse .vdb write), no cache,
+  as ``python -m npr_anatomy_addon import`` and a batch worker run it;
+- ui: the same as the panel's import job runs it (``responsive=True``: its work where a UI's thread
+  keeps running).
+Prints the median wall time of each, the ratio to the floor, peak memory (the import's process and
+any child it starts), bytes per voxel above the memory before the import, the longest GIL hold (the
+pause a UI in that process would see), the .vdb size, and the load average before and after.
+Targets (2 cores): import and ui at most 2x the floor on ct_head and 384^3; at most 16 bytes per voxel;
+no GIL hold over 100 ms in ui; with ``--big``, 512x512x1000 within 8 GB.
 """
 
 from __future__ import annotations
@@ -58,17 +64,18 @@ def _one(mode: str, path: str, orientation: str) -> dict:
     import SimpleITK as sitk
 
     out = {}
-    if mode == "import":
+    if mode != "floor":
         from npr_anatomy_addon.import_settings import ImportSettings
         from npr_anatomy_addon.pipeline import prepare_volume
         from npr_anatomy_addon.vdb import openvdb_module
 
         openvdb_module()
     t = time.perf_counter()
-    if mode == "import":
+    if mode != "floor":
         watch = Watch()
         with tempfile.TemporaryDirectory() as cache:
-            pv = prepare_volume(path, ImportSettings(orientation=orientation), cache, use_cache=False)
+            pv = prepare_volume(path, ImportSettings(orientation=orientation), cache, use_cache=False,
+                                **({"responsive": True} if mode == "ui" else {}))
             out["wall"] = time.perf_counter() - t
             out.update(watch.stop())
             out["vdb_bytes"] = os.path.getsize(pv.vdb_path)
@@ -130,6 +137,12 @@ class Watch:
         return {"base_rss": self.base, "peak_total": self.peak, "max_pause": self.pause}
 
 
+def _has(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
+
+
 def run(mode, path, orientation=""):
     r = subprocess.run([sys.executable, __file__, "--one", mode, path, "--orientation", orientation],
                        capture_output=True, text=True)
@@ -144,7 +157,8 @@ def main():
     ap.add_argument("--one", nargs=2, metavar=("MODE", "PATH"), help=argparse.SUPPRESS)
     ap.add_argument("--make", nargs=3, metavar=("PATH", "N", "NZ"), help=argparse.SUPPRESS)
     ap.add_argument("--orientation", default="", help=argparse.SUPPRESS)
-    ap.add_argument("--skip-512", action="store_true", help="only ct_head (quick)")
+    ap.add_argument("--size", type=int, default=384, help="edge of the synthetic cube scan (0: only ct_head)")
+    ap.add_argument("--modes", default="import,ui", help="which imports to time, besides the floor: import, ui")
     ap.add_argument("--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within "
                                                        "8 GB here)")
     ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (the median is shown)")
@@ -163,29 +177,41 @@ def main():
 
     cases = [("ct_head 256x256x113", CT_HEAD, "LPI", args.repeat)]
     tmp = tempfile.mkdtemp(prefix="npr-bench-")
-    if not args.skip_512:
-        synth = os.path.join(tmp, "synthetic512.mha")
+    if args.size:
+        synth = os.path.join(tmp, f"synthetic{args.size}.mha")
         t = time.perf_counter()
-        make(synth)
-        print(f"(made synthetic 512^3 int16 scan in {time.perf_counter() - t:.1f} s)")
-        cases.append(("synthetic 512^3 int16", synth, "", 1))
+        make(synth, args.size)
+        print(f"(made synthetic {args.size}^3 int16 scan in {time.perf_counter() - t:.1f} s)")
+        cases.append((f"synthetic {args.size}^3 int16", synth, "", args.repeat))
     if args.big:
         big = os.path.join(tmp, "synthetic512x1000.mha")
         make(big, 512, 1000)
         cases.append(("synthetic 512x512x1000", big, "", 1))
-    print("peak: the import's process and its grid writer together, B/vox: above the process's memory before "
-          "the import; pause: the longest the import held Python's GIL (the UI would freeze)")
-    print(f"{'scan':24} {'import s':>9} {'floor s':>8} {'ratio':>6} {'peak':>7} {'B/vox':>6} {'pause ms':>8} "
-          f"{'floor RSS':>9} {'.vdb MB':>8} {'vdb/dense':>9}")
+    modes = ["floor", *args.modes.split(",")]
+    print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} ({os.cpu_count()} cores)")
+    print("median of the repeats; x floor: wall / floor's wall; peak: the import's process and its children; "
+          "B/vox: above the process's memory before the import; pause: the longest the import held Python's GIL "
+          "(a UI in that process would freeze)")
+    print(f"{'scan':24} {'mode':6} {'wall s':>7} {'x floor':>7} {'peak':>7} {'B/vox':>6} {'pause ms':>8} "
+          f"{'.vdb MB':>8} {'vdb/dense':>9}")
     for name, path, orient, reps in cases:
-        imp = sorted((run("import", path, orient) for _ in range(reps)), key=lambda r: r["wall"])[reps // 2]
-        flo = sorted((run("floor", path) for _ in range(reps)), key=lambda r: r["wall"])[reps // 2]
-        dense = imp["voxels"] * 4 * 5
-        per_voxel = (max(imp["peak_total"], imp["peak_rss"]) - imp["base_rss"]) / imp["voxels"]
-        print(f"{name:24} {imp['wall']:9.2f} {flo['wall']:8.2f} {imp['wall'] / flo['wall']:6.2f} "
-              f"{max(imp['peak_total'], imp['peak_rss']) / 2**30:6.2f}G {per_voxel:6.1f} "
-              f"{imp['max_pause'] * 1e3:8.0f} {flo['peak_rss'] / 2**30:8.2f}G "
-              f"{imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}", flush=True)
+        runs = {m: [] for m in modes}
+        for _ in range(reps):
+            for m in modes:   # interleaved: floor, import, ui, floor, import, ui, ...
+                runs[m].append(run(m, path, orient))
+        med = {m: sorted(r, key=lambda r: r["wall"])[reps // 2] for m, r in runs.items()}
+        flo = med["floor"]
+        print(f"{name:24} {'floor':6} {flo['wall']:7.2f} {1.0:7.2f} {flo['peak_rss'] / 2**30:6.2f}G", flush=True)
+        for m in modes[1:]:
+            imp = med[m]
+            dense = imp["voxels"] * 4 * 5
+            peak = max(imp["peak_total"], imp["peak_rss"])
+            print(f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {peak / 2**30:6.2f}G "
+                  f"{(peak - imp['base_rss']) / imp['voxels']:6.1f} {imp['max_pause'] * 1e3:8.0f} "
+                  f"{imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}", flush=True)
+    print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print("BioxelNodes: " + ("installed, not measured here" if _has("bioxelnodes") else "not installed here, "
+                             "not measured"))
     for f in os.listdir(tmp):
         os.remove(os.path.join(tmp, f))
     os.rmdir(tmp)

@@ -152,7 +152,8 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
 
 def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
                    progress: Progress | None = None, use_cache: bool = True,
-                   memory_limit: float = 0, labels: str = "", label_names: str = "") -> PreparedVolume:
+                   memory_limit: float = 0, labels: str = "", label_names: str = "",
+                   responsive: bool = False) -> PreparedVolume:
     """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
 
     ``labels``: its segmentation, a label map file or a folder of masks (``label_maps``), matched to the
@@ -161,6 +162,9 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
     ``memory_limit``: bytes the import may need (0: three quarters of this machine's memory); a scan
     that needs more is refused before anything is allocated.
+
+    ``responsive``: a UI runs in this process (the import on a thread of its own): the .vdb is then
+    written by a child process, so that the write never holds this process's GIL (``vdb.write_vdb``).
 
     Raises ScanError (bad input), CacheError (cache folder unusable) or Cancelled.
     """
@@ -179,7 +183,8 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
     made_dir = not os.path.isdir(cache_dir)
     cache_dir = ensure_cache_dir(cache_dir)
     try:
-        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names))
+        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names),
+                        responsive)
     except BaseException:
         if made_dir:   # a failed first import leaves no empty cache folder behind
             try:
@@ -190,7 +195,7 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
 
 def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
-             memory_limit: float, labels: tuple = ("", "")) -> PreparedVolume:
+             memory_limit: float, labels: tuple = ("", ""), responsive: bool = False) -> PreparedVolume:
     from .scan_io import read_scan
     from .vdb import write_vdb
 
@@ -224,7 +229,7 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
     meta = _meta(scan, settings, grids, label_map)
     del scan
     progress.stage(0.75, 1.0, "Writing OpenVDB grids")
-    write_vdb(vdb_path, grids, meta, progress)
+    write_vdb(vdb_path, grids, meta, progress, responsive)
     del grids
     with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(meta, fh, indent=1)

@@ -124,27 +124,32 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
     return path
 
 
-def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any = None) -> str:
-    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path.
+def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any = None,
+              responsive: bool = False) -> str:
+    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
+    arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it.
 
-    The grids are built and written by a separate Python process (``vdb_writer``), fed the arrays
-    through a pipe a slab at a time: the write never holds this process's GIL (Blender's UI keeps
-    running) and each array is released here once sent, so the grids never share memory with them.
-    The arrays of ``grids`` are consumed (set to None). Falls back to writing here when no Python
-    can be started (``sys.executable`` is not one)."""
+    ``responsive``: for a UI in this process. ``openvdb.write`` holds Python's GIL for the whole write
+    (seconds on a big scan), so the grids are then built and written by a separate Python process
+    (``vdb_writer``) that reads the arrays from shared memory; this process only waits for it, holding no
+    GIL. Without it (scripts, the command line, batch workers: nobody waits on this process's GIL) or
+    when no Python can be started (``sys.executable`` is not one), the grids are written here."""
     flip = needs_flip(grids.index_to_object)
     names = ["density", "normal", "density_filtered", "normal_filtered", "label_ids"]
     specs = [(n, n.startswith("normal")) for n in names if getattr(grids, n, None) is not None]
     meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     rows = vdb_transform_rows(grids.index_to_object)
     path = os.fspath(path)
-    proc = start_writer()
+    proc = start_writer() if responsive else None
     if proc is None:
         vdb = openvdb_module()
         xform = vdb.createLinearTransform(rows)
-        out = [array_grid(n, getattr(grids, n), xform, flip, half, progress, k / (len(specs) + 1.0),
-                          1 / (len(specs) + 1.0)) for k, (n, half) in enumerate(specs)]
+        out = []
         try:
+            for k, (n, half) in enumerate(specs):
+                out.append(array_grid(n, getattr(grids, n), xform, flip, half, progress, k / (len(specs) + 1.0),
+                                      1 / (len(specs) + 1.0)))
+                setattr(grids, n, None)      # in its grid now: the array's memory goes before the next grid's
             write_grids(path, out, meta)
         finally:
             del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
@@ -177,42 +182,79 @@ def start_writer() -> Any:
     paths = [os.path.dirname(os.path.dirname(np.__file__)), os.path.dirname(openvdb_module().__file__)]
     try:
         return subprocess.Popen([exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     except OSError:
         return None
 
 
-def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
-    import time
+def _shared_copies(grids, specs) -> list:
+    """Each array of ``grids`` copied into a shared memory segment of its own, the array released once
+    copied (a slab at a time: the GIL is released between slabs)."""
+    from multiprocessing import shared_memory
 
+    segments = []
+    try:
+        for n, _ in specs:
+            array = getattr(grids, n)
+            dtype = _stream_dtype(array)
+            seg = shared_memory.SharedMemory(create=True, size=max(1, array.size * dtype.itemsize))
+            segments.append(seg)
+            view = np.ndarray(array.shape, dtype=dtype, buffer=seg.buf)
+            step = max(1, (8 << 20) // max(1, view[0].nbytes))
+            for z in range(0, array.shape[0], step):
+                view[z:z + step] = array[z:z + step]
+            del view, array
+            setattr(grids, n, None)
+    except BaseException:
+        _release(segments)
+        raise
+    return segments
+
+
+def _release(segments, which=None) -> None:
+    """Close and remove the segments (``which``: only those indices); released ones become None."""
+    for k in range(len(segments)) if which is None else which:
+        seg, segments[k] = segments[k], None
+        if seg is not None:
+            seg.close()
+            try:
+                seg.unlink()
+            except FileNotFoundError:
+                pass
+
+
+def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
+    """Hand the arrays to the writer in shared memory and wait for it, reading its progress lines
+    (blocking reads: no GIL held, no polling); cancelling kills it."""
     folder = os.path.dirname(path) or "."
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
     os.close(fd)
-    job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
-           "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str, "shape": list(getattr(grids, n).shape),
-                      "half": half, "flip": flip, "offset": 0} for n, half in specs]}
+    segments, stop = [], None
     try:
+        job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
+               "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str,
+                          "shape": list(getattr(grids, n).shape), "half": half, "flip": flip, "offset": 0}
+                         for n, half in specs]}
+        segments = _shared_copies(grids, specs)
+        for spec, seg in zip(job["grids"], segments):
+            spec["shm"] = seg.name
+        if progress is not None:
+            stop = progress.when_cancelled(proc.kill)
         try:
             head = json.dumps(job).encode()
             proc.stdin.write(len(head).to_bytes(8, "little") + head)
-            for k, (n, _) in enumerate(specs):
-                array = getattr(grids, n)
-                dtype = _stream_dtype(array)
-                step = max(1, (8 << 20) // max(1, array[0].nbytes))
-                for z in range(0, array.shape[0], step):   # a pipe write releases the GIL
-                    proc.stdin.write(memoryview(np.ascontiguousarray(array[z:z + step], dtype=dtype)).cast("B"))
-                    if progress is not None:
-                        progress.update((k + min(1.0, (z + step) / array.shape[0])) / (len(specs) + 1.0))
-                        progress.check()
-                setattr(grids, n, None)      # sent: freed here before the writer's grids grow
-                del array
             proc.stdin.close()
         except BrokenPipeError:
             pass    # the writer stopped: its exit status and message say why
-        while proc.poll() is None:           # waiting on a process holds no GIL
-            if progress is not None:
-                progress.check()
-            time.sleep(0.02)
+        for line in proc.stdout:   # "grid K FRACTION" after each slab, "done K" when grid K is built
+            word, k, *rest = line.decode().split()
+            if word == "done":
+                _release(segments, [int(k)])
+            elif progress is not None:
+                progress.update((int(k) + float(rest[0])) / (len(specs) + 1.0))
+        proc.wait()
+        if progress is not None:
+            progress.check()
         err = proc.stderr.read().decode(errors="replace").strip().splitlines()
         if proc.returncode != 0:
             raise OSError(f"{path}: writing the grids failed: {err[-1] if err else f'exit {proc.returncode}'}")
@@ -225,7 +267,10 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
             os.remove(tmp)
         raise
     finally:
-        for f in (proc.stdin, proc.stderr):
+        if stop is not None:
+            stop()
+        _release(segments)
+        for f in (proc.stdin, proc.stdout, proc.stderr):
             try:
                 f.close()
             except OSError:

@@ -1,21 +1,38 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Build OpenVDB grids from raw arrays and write them to a .vdb file, in a process of its own.
+"""Build OpenVDB grids from arrays in shared memory and write them to a .vdb file, in a process of its own.
 
-``openvdb.write`` holds Python's GIL for the whole write (seconds on a 512^3 scan) and the grids
-hold as much memory again as the arrays: run here, a separate Python, the importing process keeps
-Blender's UI responsive and frees its arrays first. Started by :func:`npr_anatomy_addon.vdb.write_vdb`
-as ``python -I vdb_writer.py FOLDER...`` (where numpy and the ``openvdb`` module are), fed on stdin; a plain
-script (no package imports: it loads ``vdb.py`` beside it as a module of its own, for the grids' layout), so
-it runs under Blender's own Python as well as a venv's. It loads its modules at once, before the job comes.
+``openvdb.write`` holds Python's GIL for the whole write (seconds on a 512^3 scan): run here, a separate
+Python, an import in Blender keeps its UI responsive. Started by :func:`npr_anatomy_addon.vdb.write_vdb`
+as ``python -I vdb_writer.py FOLDER...`` (where numpy and the ``openvdb`` module are), given its job on stdin;
+a plain script (no package imports: it loads ``vdb.py`` beside it as a module of its own, for the grids'
+layout), so it runs under Blender's own Python as well as a venv's. It loads its modules at once, before
+the job comes.
 
 Stdin: 8 bytes (little-endian length), the job as JSON -- ``{"out", "transform" (row-vector 4x4),
-"metadata" {str: str}, "slab", "grids": [{"name", "dtype", "shape", "half", "flip", "offset"}]}`` --
-then each grid's array raw, C order, one after the other. Writes ``out`` and exits 0, or exits non-zero
-with one line on stderr.
+"metadata" {str: str}, "slab", "grids": [{"name", "dtype", "shape", "half", "flip", "offset", "shm"}]}``,
+``shm`` the name of the shared memory segment that holds the grid's array (C order). Stdout: ``grid K
+FRACTION`` after each slab copied, ``done K`` when grid K no longer needs its segment (the importer frees
+it). Writes ``out`` and exits 0, or exits non-zero with one line on stderr.
 """
 
 import json
 import sys
+
+
+def _attach(name):
+    """The importer's shared memory segment ``name``, not tracked here: before Python 3.13 attaching
+    registers it with a resource tracker of this process (one more process, and the segment removed when
+    this one exits); the importer owns it."""
+    from multiprocessing import resource_tracker, shared_memory
+
+    if sys.version_info >= (3, 13):
+        return shared_memory.SharedMemory(name=name, track=False)
+    register = resource_tracker.register
+    resource_tracker.register = lambda *args: None
+    try:
+        return shared_memory.SharedMemory(name=name)
+    finally:
+        resource_tracker.register = register
 
 
 def _read(stream, n):
@@ -41,7 +58,7 @@ def _vdb_module():
     return mod
 
 
-def main(stream, paths):
+def main(stream, paths, report=sys.stdout):
     for p in reversed(paths):
         sys.path.insert(0, p)
     import numpy as np
@@ -52,16 +69,19 @@ def main(stream, paths):
     job = json.loads(bytes(_read(stream, int.from_bytes(head, "little"))))
     xform = ovdb.createLinearTransform(job["transform"])
     grids = []
-    for spec in job["grids"]:
+    for k, spec in enumerate(job["grids"]):
         shape, dtype = tuple(spec["shape"]), np.dtype(spec["dtype"])
         g = vdb.new_grid(spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]),
                          bool(spec["half"]))
         offset, n, slab = int(spec["offset"]), shape[0], int(job["slab"])
-        per_slice = int(np.prod(shape[1:])) * dtype.itemsize
-        for z0 in range(0, n, slab):   # a slab at a time: only the grids are whole in memory
-            z1 = min(n, z0 + slab)
-            buf = np.frombuffer(_read(stream, (z1 - z0) * per_slice), dtype=dtype).reshape((z1 - z0,) + shape[1:])
-            vdb.copy_slab(g, buf, z0, bool(spec["flip"]), offset)
+        seg = _attach(spec["shm"])
+        array = np.ndarray(shape, dtype=dtype, buffer=seg.buf)
+        for z0 in range(0, n, slab):
+            vdb.copy_slab(g, array[z0:z0 + slab], z0, bool(spec["flip"]), offset)
+            print(f"grid {k} {min(n, z0 + slab) / n:.3f}", file=report, flush=True)
+        del array
+        seg.close()
+        print(f"done {k}", file=report, flush=True)   # its memory can go before the next grid grows
         grids.append(g)
     ovdb.write(job["out"], grids=grids, metadata=job["metadata"])
     return 0

@@ -24,6 +24,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .errors import Cancelled
+from .half_floats import to_half
 from .import_settings import ImportSettings
 from .scan_io import Scan, stats_sample
 
@@ -42,6 +43,7 @@ class Progress:
         self.cancelled = False
         self._callback = callback
         self._span = (0.0, 1.0)
+        self._on_cancel: list = []
 
     def stage(self, start: float, end: float, message: str) -> None:
         self._span = (start, end)
@@ -57,6 +59,16 @@ class Progress:
 
     def cancel(self) -> None:
         self.cancelled = True
+        for hook in list(self._on_cancel):
+            hook()
+
+    def when_cancelled(self, hook: Callable) -> Callable:
+        """Call ``hook`` (from the cancelling thread) when cancelled, at once if already; returns the
+        function that takes it back. For work that waits without checking, like a child process."""
+        self._on_cancel.append(hook)
+        if self.cancelled:
+            hook()
+        return lambda: self._on_cancel.remove(hook) if hook in self._on_cancel else None
 
     def check(self) -> None:
         if self.cancelled:
@@ -178,12 +190,8 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.check()
 
     progress.stage(0.2, 0.75, "Computing gradients")
-    raw, prescale, sample = _gradients(density, image, settings, active, progress)
-    g99 = float(np.percentile(sample, 99.5)) if sample.size else 0.0
-    del sample
-    gscale = g99 if g99 > 0 else 1.0
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
-    normal = _finish_normals(raw, np.float32(1.0 / (gscale * prescale)))
+    normal, gscale = _normals(density, image, settings, active, progress)
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -199,7 +207,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = _finish_normals(_gradients(dens_f, image, settings, active, progress)[0], None)
+            norm_f = _normals(dens_f, image, settings, active, progress, clip=False)[0]
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
@@ -241,16 +249,19 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
 # a half-float array, 6 bytes per voxel instead of the 12 + 12 + 8 of whole-volume filtering.
 # The filter's own buffers cost ~40 bytes per slab voxel: 8M voxels keeps them near 0.35 GB (512^3: 15.6 B/voxel
 # peak, bench_import) at ~15% more filtering than 16M slabs (17.4 B/voxel).
+# A scan of one slab (most scans) gets its normals finished from the filter's output in the same pass; a
+# bigger one keeps the prescaled gradient as half floats until the percentile over all slabs is known.
 SLAB_VOXELS = 8 << 20     # voxels per slab, halo included (a small scan is one slab: no halo at all)
 HALO_SIGMAS = 6.0
 PERCENTILE_SAMPLE = 4_000_000   # at most this many active magnitudes for the gradient scale's percentile
+FINISH_VOXELS = 1 << 20   # voxels per step when turning gradients into normals (bounds the temporaries)
 
 
-def _gradients(density, image, settings, active, progress):
-    """-grad(density) in LPS components (0 in air), as half floats times ``prescale`` (a power of two
-    that keeps every possible gradient of a [0, 1] density far inside half range and tiny gradients
-    out of its subnormals), and a sample of |grad| over the active voxels (every k-th in C order, at
-    most PERCENTILE_SAMPLE): ``(raw, prescale, sample)``."""
+def _normals(density, image, settings, active, progress, clip=True):
+    """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
+    direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
+    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE), as half floats: ``(normal, scale)``.
+    Without ``clip``, unit normals (and scale 1)."""
     import SimpleITK as sitk
 
     nz = density.shape[0]
@@ -259,15 +270,13 @@ def _gradients(density, image, settings, active, progress):
     slice_voxels = max(1, density[0].size)
     halo = int(np.ceil(HALO_SIGMAS * sigma_mm / spacing[2])) + 1
     core = nz if nz * slice_voxels <= SLAB_VOXELS else max(8, SLAB_VOXELS // slice_voxels - 2 * halo)
-    prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))   # |grad| <= ~2 / spacing
-    raw = np.empty(density.shape + (3,), dtype=np.float16)
-    n_active = int(np.count_nonzero(active))
-    every = max(1, n_active // PERCENTILE_SAMPLE)
+    # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
+    # gradients out of its subnormals until they are finished
+    prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
+    out = np.empty(density.shape + (3,), dtype=np.float16)
+    every = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE)
     seen, picked = 0, []
-    filt = sitk.GradientRecursiveGaussianImageFilter()
-    filt.SetSigma(sigma_mm)
-    filt.SetUseImageDirection(True)   # components along LPS axes, not index axes
-    filt.SetNormalizeAcrossScale(False)
+    filt, axes = _gradient_filter(image, sigma_mm)
     if core >= nz:
         progress.watch_filter(filt)   # one slab: the filter's own progress, and cancelling aborts it
     for z0 in range(0, nz, core):
@@ -278,40 +287,85 @@ def _gradients(density, image, settings, active, progress):
         dimg.SetDirection(image.GetDirection())
         dimg.SetOrigin(image.TransformIndexToPhysicalPoint((0, 0, a)))
         try:
-            out = filt.Execute(dimg)
+            grad_img = filt.Execute(dimg)
         except RuntimeError:
             progress.check()
             raise
         del dimg
         progress.check()
-        # a view of the filter's buffer (no copy), read once for the magnitudes and once into the half floats
-        grad = sitk.GetArrayViewFromImage(out)[z0 - a:z1 - a]   # [z, y, x, 3] float32
+        # a view of the filter's buffer (no copy), [z, y, x, 3] float32, components along the index axes
+        # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
+        grad = sitk.GetArrayViewFromImage(grad_img)[z0 - a:z1 - a]
         act = active[z0:z1]
-        mags = np.sqrt(np.einsum("...i,...i->...", grad, grad)[act])
-        picked.append(mags[(-seen) % every::every])
-        seen += mags.size
-        dst = raw[z0:z1]
-        np.multiply(grad, -prescale, out=dst, casting="same_kind")
-        dst[~act] = 0.0
-        del grad, mags, out, dst
+        mags = np.sqrt(np.einsum("...i,...i->...", grad, grad))
+        if clip:
+            m = mags[act]
+            picked.append(m[(-seen) % every::every])
+            seen += m.size
+            del m
+        if core >= nz:   # one slab: finished here, from float32
+            scale = _scale(picked) if clip else np.float32(1.0)
+            _finish(grad, mags, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, out)
+            return out, float(scale)
+        _finish(grad, None, act, axes, -prescale, None, out[z0:z1])   # -grad * prescale
+        del grad, mags, grad_img
         progress.update(z1 / nz)
-    return raw, prescale, np.concatenate(picked) if picked else np.zeros(0, np.float32)
+    scale = _scale(picked) if clip else np.float32(1.0)
+    inv = np.float32(1.0 / (scale * prescale)) if clip else None
+    for z in range(0, nz, max(1, FINISH_VOXELS // slice_voxels)):
+        part = out[z:z + max(1, FINISH_VOXELS // slice_voxels)]
+        v = part.astype(np.float32)
+        _finish(v, np.sqrt(np.einsum("...i,...i->...", v, v)), None, None, 1.0, inv, part)
+    return out, float(scale)
 
 
-def _finish_normals(raw, scale):
-    """In place, a slab at a time: ``raw`` (from :func:`_gradients`) -> its direction times
-    min(1, |raw| x ``scale``) (the normalised gradient magnitude), or the unit normal when ``scale`` is None."""
-    step = max(1, (4 << 20) // max(1, raw[0, ..., 0].size))
-    for z in range(0, raw.shape[0], step):
-        v = raw[z:z + step].astype(np.float32)
-        mag = np.sqrt(np.einsum("...i,...i->...", v, v))
-        inv = np.zeros_like(mag)
-        np.divide(np.float32(1.0), mag, out=inv, where=mag > 0)
-        if scale is not None:
-            np.minimum(inv, scale, out=inv)
-        v *= inv[..., None]
-        raw[z:z + step] = v
-    return raw
+def _gradient_filter(image, sigma_mm):
+    """The recursive Gaussian gradient filter, and the signed permutation ``(order, signs)`` that turns its
+    index-axis components into LPS ones (None: the filter applies an oblique direction itself)."""
+    import SimpleITK as sitk
+
+    filt = sitk.GradientRecursiveGaussianImageFilter()
+    filt.SetSigma(sigma_mm)
+    filt.SetNormalizeAcrossScale(False)
+    d = np.array(image.GetDirection(), dtype=np.float64).reshape(3, 3)
+    ones = np.ones(3)
+    if np.array_equal(np.abs(d), np.abs(d).round()) and np.array_equal(np.abs(d).sum(0), ones) \
+            and np.array_equal(np.abs(d).sum(1), ones):
+        # axis-aligned (nearly every scan): index components, permuted and signed while finishing, the same
+        # numbers as the filter's own direction step, without its pass over the image
+        filt.SetUseImageDirection(False)
+        order = np.argmax(np.abs(d), axis=1)           # LPS axis i is index axis order[i]
+        return filt, (order, d[np.arange(3), order].astype(np.float32))
+    filt.SetUseImageDirection(True)   # components along LPS axes, not index axes
+    return filt, None
+
+
+def _scale(picked):
+    """The 99.5th percentile of the sampled magnitudes (1 when there are none or all are 0)."""
+    sample = np.concatenate(picked) if picked else np.zeros(0, np.float32)
+    g99 = float(np.percentile(sample, 99.5)) if sample.size else 0.0
+    return np.float32(g99 if g99 > 0 else 1.0)
+
+
+def _finish(vec, mag, act, axes, sign, inv_scale, out):
+    """``out`` (half floats) = ``vec`` (float32 [z, y, x, 3], its components reordered and signed by ``axes``)
+    times ``sign`` / ``mag`` (``sign`` when ``mag`` is None; 0 where ``mag`` is 0 or outside ``act``), the
+    factor at most ``inv_scale`` in size, a step of FINISH_VOXELS at a time."""
+    step = max(1, FINISH_VOXELS // max(1, vec[0, ..., 0].size))
+    for z in range(0, vec.shape[0], step):
+        inv = np.full(vec[z:z + step].shape[:-1], np.float32(sign), np.float32)
+        if mag is not None:
+            m = mag[z:z + step]
+            np.divide(np.float32(sign), m, out=inv, where=m > 0)
+            inv[m <= 0] = 0.0
+        if inv_scale is not None:
+            np.minimum(inv, inv_scale, out=inv) if sign > 0 else np.maximum(inv, -inv_scale, out=inv)
+        if act is not None:
+            inv[~act[z:z + step]] = 0.0
+        v = vec[z:z + step]
+        if axes is not None:
+            v = v[..., axes[0]] * axes[1]
+        to_half(np.multiply(v, inv[..., None], dtype=np.float32), out[z:z + step])
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:

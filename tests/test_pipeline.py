@@ -133,20 +133,35 @@ def _grid_arrays(path) -> dict:
     return out, dict(meta)
 
 
+def _shm_segments() -> set:
+    return set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
+
+
 def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, monkeypatch):
-    """The grids are built and written by a separate Python (the write then holds no GIL here): the
-    file is the same as writing in this process, which is what happens when no Python can be started."""
+    """For a UI (``responsive``), the grids are built and written by a separate Python that reads the
+    arrays from shared memory (the write then holds no GIL here): the file is the same as writing in this
+    process, which the command line does, and what happens when no Python can be started. No shared
+    memory is left behind."""
     from npr_anatomy_addon import vdb as vdb_mod
 
-    child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
-    monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
+    before = _shm_segments()
+    seen = []
+    child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, Progress(lambda f, m: seen.append((f, m))),
+                           use_cache=False, responsive=True)
+    assert _shm_segments() <= before
+    writing = [f for f, m in seen if m == "Writing OpenVDB grids"]
+    assert len(writing) > 4 and writing == sorted(writing)   # the writer's progress arrives, in order
     here = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "here"), use_cache=False)
+    monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
+    fallback = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "fallback"), use_cache=False,
+                              responsive=True)
     a, meta_a = _grid_arrays(child.vdb_path)
-    b, meta_b = _grid_arrays(here.vdb_path)
-    assert meta_a == meta_b and set(a) == set(b) == {"density", "normal"}
-    for name in a:
-        assert np.array_equal(a[name][0], b[name][0]) and a[name][1:3] == b[name][1:3]
-        assert np.allclose(a[name][3], b[name][3])
+    for other in (here, fallback):
+        b, meta_b = _grid_arrays(other.vdb_path)
+        assert meta_a == meta_b and set(a) == set(b) == {"density", "normal"}
+        for name in a:
+            assert np.array_equal(a[name][0], b[name][0]) and a[name][1:3] == b[name][1:3]
+            assert np.allclose(a[name][3], b[name][3])
 
 
 def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
@@ -158,17 +173,21 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
     def broken():
         return subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.buffer.read(8); "
                                  "sys.stderr.write('MemoryError: no room for the grids\\n'); sys.exit(3)"],
-                                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
+    before = _shm_segments()
     monkeypatch.setattr(vdb_mod, "start_writer", broken)
     with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
-        prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
+        prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=True)
     assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
+    assert _shm_segments() <= before
 
 
-def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir):
+@pytest.mark.parametrize("responsive", [False, True])
+def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir, responsive):
     progress = Progress()
     seen = []
+    before = _shm_segments()
 
     def on(f, msg):
         if msg == "Writing OpenVDB grids" and f > 0.8:
@@ -177,8 +196,8 @@ def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir):
 
     progress._callback = on
     with pytest.raises(Cancelled):
-        prepare_volume(HEAD, ImportSettings(), cache_dir, progress, use_cache=False)
-    assert seen and os.listdir(cache_dir) == []
+        prepare_volume(HEAD, ImportSettings(), cache_dir, progress, use_cache=False, responsive=responsive)
+    assert seen and os.listdir(cache_dir) == [] and _shm_segments() <= before
 
 
 def test_unreadable_cache_entry_is_recomputed(cache_dir):

@@ -43,6 +43,7 @@ class ImportJob:
         self.progress = Progress()
         self.results = []
         self.error: BaseException | None = None
+        self.responsive = False   # on a thread beside Blender's UI: the .vdb is written by a child process
         self.thread = threading.Thread(target=self._run, name="npr-anatomy-import", daemon=True)
 
     def _run(self):
@@ -50,7 +51,8 @@ class ImportJob:
             for path in self.paths:
                 self.progress.check()
                 self.results.append(prepare_volume(path, self.settings, self.cache_dir, self.progress,
-                                                   memory_limit=self.memory_limit, **self.labels))
+                                                   memory_limit=self.memory_limit, responsive=self.responsive,
+                                                   **self.labels))
         except BaseException as exc:  # reported on the main thread
             self.error = exc
             if self.debug:
@@ -58,6 +60,7 @@ class ImportJob:
 
     def start(self) -> Any:
         running_jobs.add(self)
+        self.responsive = True
         self.thread.start()
         return self
 
