@@ -70,6 +70,7 @@ def _one(mode: str, path: str, orientation: str) -> dict:
         from npr_anatomy_addon.vdb import openvdb_module
 
         openvdb_module()
+    cpu = _cpu()
     t = time.perf_counter()
     if mode != "floor":
         watch = Watch()
@@ -85,17 +86,29 @@ def _one(mode: str, path: str, orientation: str) -> dict:
         g = sitk.GradientRecursiveGaussian(img, min(img.GetSpacing()))
         del g, img
         out["wall"] = time.perf_counter() - t
+    out["cpu"] = _cpu() - cpu
     out["peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     return out
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (less touched by the machine's load than
+    the wall time, which is the figure a user feels)."""
+    return sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
+                                                 resource.getrusage(resource.RUSAGE_CHILDREN)))
+
+
 def _rss(pid="self") -> int:
-    """Resident bytes of a process (0 once it is gone)."""
+    """Proportional set size of a process in bytes (resident memory, pages it shares with another process
+    -- the writer's shared memory -- split between them, so they count once; 0 once it is gone)."""
     try:
-        with open(f"/proc/{pid}/statm") as fh:
-            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+        with open(f"/proc/{pid}/smaps_rollup") as fh:
+            for line in fh:
+                if line.startswith("Pss:"):
+                    return int(line.split()[1]) * 1024
     except (OSError, IndexError, ValueError):
-        return 0
+        pass
+    return 0
 
 
 def _children() -> list:
@@ -110,9 +123,9 @@ def _children() -> list:
 
 
 class Watch:
-    """A thread that, every 5 ms, adds up the resident memory of this process and its children (the
-    grid writer) and notes how long it could not run: the longest pause a UI in this process would see
-    (a C call holding Python's GIL). Baseline: this process's memory when started."""
+    """A thread that, every 5 ms, notes how long it could not run: the longest pause a UI in this process
+    would see (a C call holding Python's GIL), and every 20 ms adds up the memory of this process and its
+    children (the grid writer). Baseline: this process's memory when started."""
 
     def __init__(self):
         import threading
@@ -123,13 +136,15 @@ class Watch:
         self.thread.start()
 
     def _run(self):
-        last = time.perf_counter()
+        last, tick = time.perf_counter(), 0
         while self.running:
             time.sleep(0.005)
             now = time.perf_counter()
             self.pause = max(self.pause, now - last - 0.005)
-            last = now
-            self.peak = max(self.peak, _rss() + sum(_rss(p) for p in _children()))
+            tick += 1
+            if tick % 4 == 0:   # memory every 20 ms: reading it costs the kernel a walk of the page tables
+                self.peak = max(self.peak, _rss() + sum(_rss(p) for p in _children()))
+            last = time.perf_counter()
 
     def stop(self) -> dict:
         self.running = False
@@ -158,6 +173,7 @@ def main():
     ap.add_argument("--make", nargs=3, metavar=("PATH", "N", "NZ"), help=argparse.SUPPRESS)
     ap.add_argument("--orientation", default="", help=argparse.SUPPRESS)
     ap.add_argument("--size", type=int, default=384, help="edge of the synthetic cube scan (0: only ct_head)")
+    ap.add_argument("--no-ct-head", action="store_true", help="only the synthetic scan(s)")
     ap.add_argument("--modes", default="import,ui", help="which imports to time, besides the floor: import, ui")
     ap.add_argument("--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within "
                                                        "8 GB here)")
@@ -175,7 +191,7 @@ def main():
         # so a large scan made here would show as every later measurement's peak
         subprocess.run([sys.executable, __file__, "--make", path, str(n), str(nz)], check=True)
 
-    cases = [("ct_head 256x256x113", CT_HEAD, "LPI", args.repeat)]
+    cases = [] if args.no_ct_head else [("ct_head 256x256x113", CT_HEAD, "LPI", args.repeat)]
     tmp = tempfile.mkdtemp(prefix="npr-bench-")
     if args.size:
         synth = os.path.join(tmp, f"synthetic{args.size}.mha")
@@ -192,8 +208,9 @@ def main():
     print("median of the repeats; x floor: wall / floor's wall; peak: the import's process and its children; "
           "B/vox: above the process's memory before the import; pause: the longest the import held Python's GIL "
           "(a UI in that process would freeze)")
-    print(f"{'scan':24} {'mode':6} {'wall s':>7} {'x floor':>7} {'peak':>7} {'B/vox':>6} {'pause ms':>8} "
-          f"{'.vdb MB':>8} {'vdb/dense':>9}")
+    print(f"{'scan':24} {'mode':6} {'wall s':>7} {'x floor':>7} {'cpu s':>6} {'cpu x':>6} {'peak':>7} {'B/vox':>6} "
+          f"{'pause ms':>8} {'.vdb MB':>8} {'vdb/dense':>9}")
+    above = {}   # mode -> [(voxels, bytes above the baseline)] of each case, for the marginal bytes per voxel
     for name, path, orient, reps in cases:
         runs = {m: [] for m in modes}
         for _ in range(reps):
@@ -201,14 +218,23 @@ def main():
                 runs[m].append(run(m, path, orient))
         med = {m: sorted(r, key=lambda r: r["wall"])[reps // 2] for m, r in runs.items()}
         flo = med["floor"]
-        print(f"{name:24} {'floor':6} {flo['wall']:7.2f} {1.0:7.2f} {flo['peak_rss'] / 2**30:6.2f}G", flush=True)
+        cpu_floor = sorted(r["cpu"] for r in runs["floor"])[reps // 2]
+        print(f"{name:24} {'floor':6} {flo['wall']:7.2f} {1.0:7.2f} {cpu_floor:6.2f} {1.0:6.2f} "
+              f"{flo['peak_rss'] / 2**30:6.2f}G", flush=True)
         for m in modes[1:]:
             imp = med[m]
+            cpu = sorted(r["cpu"] for r in runs[m])[reps // 2]
             dense = imp["voxels"] * 4 * 5
             peak = max(imp["peak_total"], imp["peak_rss"])
-            print(f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {peak / 2**30:6.2f}G "
-                  f"{(peak - imp['base_rss']) / imp['voxels']:6.1f} {imp['max_pause'] * 1e3:8.0f} "
-                  f"{imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}", flush=True)
+            above.setdefault(m, []).append((imp["voxels"], peak - imp["base_rss"]))
+            print(f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
+                  f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {(peak - imp['base_rss']) / imp['voxels']:6.1f} "
+                  f"{imp['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
+                  flush=True)
+    for m, sizes in above.items():
+        if len(sizes) > 1:
+            (v0, b0), (v1, b1) = sizes[0], sizes[-1]
+            print(f"{m}: marginal memory {(b1 - b0) / (v1 - v0):.1f} bytes per voxel ({cases[0][0]} -> {cases[-1][0]})")
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print("BioxelNodes: " + ("installed, not measured here" if _has("bioxelnodes") else "not installed here, "
                              "not measured"))

@@ -196,8 +196,7 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
 def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
              memory_limit: float, labels: tuple = ("", ""), responsive: bool = False) -> PreparedVolume:
-    from .scan_io import read_scan
-    from .vdb import write_vdb
+    from .vdb import start_writer, stop_writer, write_vdb
 
     vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
@@ -210,6 +209,24 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
                 return PreparedVolume(vdb_path, meta, from_cache=True, warnings=meta.get("warnings", []))
         except (OSError, ValueError):
             pass  # unreadable cache entry: recompute and overwrite it
+
+    # for a UI, the writer process starts now: its Python loads while the grids are computed
+    writer = start_writer() if responsive else None
+    try:
+        grids, meta = _grids(path, settings, progress, memory_limit, labels)
+        progress.stage(0.75, 1.0, "Writing OpenVDB grids")
+        write_vdb(vdb_path, grids, meta, progress, responsive, writer)
+        del grids
+    finally:
+        stop_writer(writer)   # still waiting for its job when the import failed before the write
+    with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(meta, fh, indent=1)
+    return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
+
+
+def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
+    """The scan's grids and the cache entry's metadata: ``(VolumeGrids, dict)``."""
+    from .scan_io import read_scan
 
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
@@ -226,14 +243,7 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
     grids = compute_grids(scan, settings, grids_progress)
     if label_map is not None:
         grids.label_ids = label_map.ids_array()
-    meta = _meta(scan, settings, grids, label_map)
-    del scan
-    progress.stage(0.75, 1.0, "Writing OpenVDB grids")
-    write_vdb(vdb_path, grids, meta, progress, responsive)
-    del grids
-    with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(meta, fh, indent=1)
-    return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
+    return grids, _meta(scan, settings, grids, label_map)
 
 
 class _SubProgress(Progress):

@@ -125,7 +125,7 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
 
 
 def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any = None,
-              responsive: bool = False) -> str:
+              responsive: bool = False, writer: Any = None) -> str:
     """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
     arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it.
 
@@ -133,14 +133,15 @@ def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any
     (seconds on a big scan), so the grids are then built and written by a separate Python process
     (``vdb_writer``) that reads the arrays from shared memory; this process only waits for it, holding no
     GIL. Without it (scripts, the command line, batch workers: nobody waits on this process's GIL) or
-    when no Python can be started (``sys.executable`` is not one), the grids are written here."""
+    when no Python can be started (``sys.executable`` is not one), the grids are written here. ``writer``:
+    a :func:`start_writer` process started earlier (its Python loaded while the grids were computed)."""
     flip = needs_flip(grids.index_to_object)
     names = ["density", "normal", "density_filtered", "normal_filtered", "label_ids"]
     specs = [(n, n.startswith("normal")) for n in names if getattr(grids, n, None) is not None]
     meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     rows = vdb_transform_rows(grids.index_to_object)
     path = os.fspath(path)
-    proc = start_writer() if responsive else None
+    proc = (writer or start_writer()) if responsive else None
     if proc is None:
         vdb = openvdb_module()
         xform = vdb.createLinearTransform(rows)
@@ -185,6 +186,20 @@ def start_writer() -> Any:
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     except OSError:
         return None
+
+
+def stop_writer(proc: Any) -> None:
+    """End a :func:`start_writer` process that is still waiting for its job (None: nothing)."""
+    if proc is None:
+        return
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    for f in (proc.stdin, proc.stdout, proc.stderr):
+        try:
+            f.close()
+        except OSError:
+            pass
 
 
 def _shared_copies(grids, specs) -> list:
@@ -260,21 +275,15 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
             raise OSError(f"{path}: writing the grids failed: {err[-1] if err else f'exit {proc.returncode}'}")
         os.replace(tmp, path)
     except BaseException:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        stop_writer(proc)   # before its file goes
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
     finally:
         if stop is not None:
             stop()
+        stop_writer(proc)
         _release(segments)
-        for f in (proc.stdin, proc.stdout, proc.stderr):
-            try:
-                f.close()
-            except OSError:
-                pass
 
 
 def _stream_dtype(array: np.ndarray) -> np.dtype:

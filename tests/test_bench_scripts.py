@@ -42,6 +42,18 @@ def test_style_post_and_filter_benchmarks_run_small(fresh, capsys, monkeypatch):
     assert "TOON" in out and "x" in out
 
 
+def test_import_benchmark_runs_small(capsys, monkeypatch):
+    """Each import mode beside its floor, its memory and pause, in fresh processes."""
+    import sys
+
+    monkeypatch.setattr(sys, "argv", ["bench_import", "--size", "40", "--no-ct-head", "--repeat", "1"])
+    _bench("bench_import").main()
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()
+            if line.split() and line.split()[0] in ("import", "ui")}
+    assert set(rows) == {"import", "ui"}
+    assert all(float(r[1]) > 0 and r[5].endswith("G") and float(r[7]) >= 0 for r in rows.values())
+
+
 def test_batch_benchmark_runs_small(capsys):
     from conftest import HEAD_SMALL
 

@@ -183,6 +183,24 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
     assert _shm_segments() <= before
 
 
+def _children() -> list:
+    return [pid for task in os.listdir("/proc/self/task")
+            for pid in open(f"/proc/self/task/{task}/children").read().split()]
+
+
+def test_a_writer_started_early_is_stopped_when_the_import_fails_before_the_write(cache_dir, tmp_path):
+    """For a UI the writer's Python starts with the import (it loads while the grids are computed): a
+    scan that turns out bad stops it too, and the error is the scan's."""
+    from npr_anatomy_addon.errors import ScanError
+
+    bad = tmp_path / "bad.mha"
+    bad.write_bytes(open(HEAD_SMALL, "rb").read()[:4000])   # header and a truncated body
+    before = _children()
+    with pytest.raises(ScanError, match="bad.mha"):
+        prepare_volume(str(bad), ImportSettings(), cache_dir, use_cache=False, responsive=True)
+    assert _children() == before
+
+
 @pytest.mark.parametrize("responsive", [False, True])
 def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir, responsive):
     progress = Progress()
