@@ -131,6 +131,8 @@ class Watch:
         import threading
 
         self.base = _rss()
+        with open("/proc/self/statm") as fh:   # resident now, to compare with the peak RSS at the end
+            self.base_rss = int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
         self.peak, self.pause, self.running = self.base, 0.0, True
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -149,7 +151,7 @@ class Watch:
     def stop(self) -> dict:
         self.running = False
         self.thread.join()
-        return {"base_rss": self.base, "peak_total": self.peak, "max_pause": self.pause}
+        return {"base_pss": self.base, "base_rss": self.base_rss, "peak_total": self.peak, "max_pause": self.pause}
 
 
 def _has(module: str) -> bool:
@@ -225,10 +227,13 @@ def main():
             imp = med[m]
             cpu = sorted(r["cpu"] for r in runs[m])[reps // 2]
             dense = imp["voxels"] * 4 * 5
+            # above the baseline: the sampled PSS of the process and its children, or this process's peak RSS
+            # (which catches what falls between two samples), whichever is more
+            grew = max(imp["peak_total"] - imp["base_pss"], imp["peak_rss"] - imp["base_rss"])
             peak = max(imp["peak_total"], imp["peak_rss"])
-            above.setdefault(m, []).append((imp["voxels"], peak - imp["base_rss"]))
+            above.setdefault(m, []).append((imp["voxels"], grew))
             print(f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
-                  f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {(peak - imp['base_rss']) / imp['voxels']:6.1f} "
+                  f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {grew / imp['voxels']:6.1f} "
                   f"{imp['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
                   flush=True)
     for m, sizes in above.items():

@@ -123,7 +123,8 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
 @dataclass
 class VolumeGrids:
     density: np.ndarray            # [z, y, x] float32 in [0, 1]
-    normal: np.ndarray             # [z, y, x, 3] float16 (as saved), object space, length = gradient (0..1)
+    normal: np.ndarray             # [z, y, x, 3] object space, length = gradient (0..1); float16 (as saved), float32
+    #                                for a scan of one gradient slab (the .vdb save rounds it to half floats)
     index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
     mapping: IntensityMapping
     active_fraction: float
@@ -260,7 +261,8 @@ FINISH_VOXELS = 1 << 20   # voxels per step when turning gradients into normals 
 def _normals(density, image, settings, active, progress, clip=True):
     """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
     direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
-    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE), as half floats: ``(normal, scale)``.
+    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE), as half floats (float32 for a scan of
+    one slab): ``(normal, scale)``.
     Without ``clip``, unit normals (and scale 1)."""
     import SimpleITK as sitk
 
@@ -273,7 +275,9 @@ def _normals(density, image, settings, active, progress, clip=True):
     # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
     # gradients out of its subnormals until they are finished
     prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
-    out = np.empty(density.shape + (3,), dtype=np.float16)
+    # one slab: float32 normals, finished from the filter's output, no more memory than that output and
+    # no half-float cast here (the grid's own save rounds them to half floats, once)
+    out = np.empty(density.shape + (3,), dtype=np.float32 if core >= nz else np.float16)
     every = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE)
     seen, picked = 0, []
     filt, axes = _gradient_filter(image, sigma_mm)
@@ -303,7 +307,7 @@ def _normals(density, image, settings, active, progress, clip=True):
             picked.append(m[(-seen) % every::every])
             seen += m.size
             del m
-        if core >= nz:   # one slab: finished here, from float32
+        if core >= nz:   # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
             _finish(grad, mags, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, out)
             return out, float(scale)
@@ -348,24 +352,29 @@ def _scale(picked):
 
 
 def _finish(vec, mag, act, axes, sign, inv_scale, out):
-    """``out`` (half floats) = ``vec`` (float32 [z, y, x, 3], its components reordered and signed by ``axes``)
-    times ``sign`` / ``mag`` (``sign`` when ``mag`` is None; 0 where ``mag`` is 0 or outside ``act``), the
-    factor at most ``inv_scale`` in size, a step of FINISH_VOXELS at a time."""
+    """``out`` (half floats or float32) = ``vec`` (float32 [z, y, x, 3], its components reordered and signed
+    by ``axes``) times ``sign`` / ``mag`` (``sign`` when ``mag`` is None; 0 where ``mag`` is 0 or outside
+    ``act``), the factor at most ``inv_scale`` in size, a step of FINISH_VOXELS at a time."""
     step = max(1, FINISH_VOXELS // max(1, vec[0, ..., 0].size))
+    order, signs = axes if axes is not None else (range(3), (1.0, 1.0, 1.0))
     for z in range(0, vec.shape[0], step):
-        inv = np.full(vec[z:z + step].shape[:-1], np.float32(sign), np.float32)
-        if mag is not None:
+        v = vec[z:z + step]
+        if mag is None:
+            inv = np.full(v.shape[:-1], np.float32(sign), np.float32)
+        else:
             m = mag[z:z + step]
+            inv = np.zeros(m.shape, np.float32)
             np.divide(np.float32(sign), m, out=inv, where=m > 0)
-            inv[m <= 0] = 0.0
         if inv_scale is not None:
             np.minimum(inv, inv_scale, out=inv) if sign > 0 else np.maximum(inv, -inv_scale, out=inv)
         if act is not None:
-            inv[~act[z:z + step]] = 0.0
-        v = vec[z:z + step]
-        if axes is not None:
-            v = v[..., axes[0]] * axes[1]
-        to_half(np.multiply(v, inv[..., None], dtype=np.float32), out[z:z + step])
+            np.multiply(inv, act[z:z + step], out=inv)
+        neg = np.negative(inv) if min(signs) < 0 else None
+        res = np.empty(v.shape, np.float32) if out.dtype == np.float16 else out[z:z + step]
+        for i in range(3):   # component i (LPS): the filter's component order[i], signed
+            np.multiply(v[..., order[i]], inv if signs[i] > 0 else neg, out=res[..., i])
+        if out.dtype == np.float16:
+            to_half(res, out[z:z + step])
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:

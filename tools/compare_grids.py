@@ -4,8 +4,8 @@
 For a change to the import that must not change its result: per grid, whether the active voxels are the
 same, whether the values are bit-identical, and otherwise the largest difference in half-float steps (one
 step: the spacing of half floats at the larger of the two values; the normal grid is saved as half
-floats, so 1 step is rounding). Exits 1 when the active voxels differ or a value differs by more than
-``--steps`` (default 1) steps.
+floats). Exits 1 when the active voxels differ or a value differs by more than ``--steps`` steps
+(default 2: one rounding on each side, as between a value rounded once and the same value rounded twice).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def half_steps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(a.astype(np.float64) - b) / step
 
 
-def compare(path_a: str, path_b: str, steps: float = 1.0) -> list:
+def compare(path_a: str, path_b: str, steps: float = 2.0) -> list:
     """One line per grid; the first word is OK or DIFFERENT."""
     a, b = _arrays(path_a), _arrays(path_b)
     lines = []
@@ -64,7 +64,7 @@ def main(argv: list | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("a")
     ap.add_argument("b")
-    ap.add_argument("--steps", type=float, default=1.0, help="largest difference allowed, in half-float steps")
+    ap.add_argument("--steps", type=float, default=2.0, help="largest difference allowed, in half-float steps")
     args = ap.parse_args(argv)
     lines = compare(args.a, args.b, args.steps)
     print("\n".join(lines))

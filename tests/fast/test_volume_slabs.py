@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The normals are computed a slab of slices at a time, as half floats (half the import's memory):
+"""The normals are computed a slab of slices at a time, as half floats (half the import's memory; a scan of
+one slab: float32, finished from the filter's output):
 the same grid as filtering the whole volume at once in float32 (the way before), within half-float
 precision -- the precision the grid is saved in -- for any slab size, spacing and direction."""
 
@@ -57,7 +58,8 @@ def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch)
         for slab in (volume.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
             monkeypatch.setattr(volume, "SLAB_VOXELS", slab)
             grids = volume.compute_grids(scan, settings)
-            assert grids.normal.dtype == np.float16
+            # one slab: float32 (rounded to half floats by the .vdb save); slabs: half floats
+            assert grids.normal.dtype == (np.float32 if grids.density.size <= slab else np.float16)
             assert abs(grids.gradient_scale - g99) <= 1e-4 * g99
             err = np.abs(grids.normal.astype(np.float64) - ref)
             # one half-float step at the largest values: the rounding of a value computed in float32
