@@ -65,9 +65,9 @@ def _one(mode: str, path: str, orientation: str) -> dict:
 
     out = {}
     if mode != "floor":
-        from npr_anatomy_addon.import_settings import ImportSettings
-        from npr_anatomy_addon.pipeline import prepare_volume
-        from npr_anatomy_addon.vdb import openvdb_module
+        from npr_anatomy_addon.io.import_settings import ImportSettings
+        from npr_anatomy_addon.volume.pipeline import prepare_volume
+        from npr_anatomy_addon.volume.vdb_grids import openvdb_module
 
         openvdb_module()
     cpu = _cpu()
@@ -169,6 +169,29 @@ def run(mode, path, orientation=""):
     return json.loads(lines[-1][6:])
 
 
+def _report(name, runs, reps, above):
+    """The rows of one scan: the floor, then each import mode (``above`` collects the bytes above the
+    baseline per mode, for the marginal figure)."""
+    med = {m: sorted(r, key=lambda r: r["wall"])[reps // 2] for m, r in runs.items()}
+    flo = med["floor"]
+    cpu_floor = sorted(r["cpu"] for r in runs["floor"])[reps // 2]
+    print(f"{name:24} {'floor':6} {flo['wall']:7.2f} {1.0:7.2f} {cpu_floor:6.2f} {1.0:6.2f} "
+          f"{flo['peak_rss'] / 2**30:6.2f}G", flush=True)
+    for m in [m for m in runs if m != "floor"]:
+        imp = med[m]
+        cpu = sorted(r["cpu"] for r in runs[m])[reps // 2]
+        dense = imp["voxels"] * 4 * 5
+        # above the baseline: the sampled PSS of the process and its children, or this process's peak RSS
+        # (which catches what falls between two samples), whichever is more
+        grew = max(imp["peak_total"] - imp["base_pss"], imp["peak_rss"] - imp["base_rss"])
+        peak = max(imp["peak_total"], imp["peak_rss"])
+        above.setdefault(m, []).append((imp["voxels"], grew))
+        print(f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
+              f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {grew / imp['voxels']:6.1f} "
+              f"{imp['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
+              flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--one", nargs=2, metavar=("MODE", "PATH"), help=argparse.SUPPRESS)
@@ -218,24 +241,7 @@ def main():
         for _ in range(reps):
             for m in modes:   # interleaved: floor, import, ui, floor, import, ui, ...
                 runs[m].append(run(m, path, orient))
-        med = {m: sorted(r, key=lambda r: r["wall"])[reps // 2] for m, r in runs.items()}
-        flo = med["floor"]
-        cpu_floor = sorted(r["cpu"] for r in runs["floor"])[reps // 2]
-        print(f"{name:24} {'floor':6} {flo['wall']:7.2f} {1.0:7.2f} {cpu_floor:6.2f} {1.0:6.2f} "
-              f"{flo['peak_rss'] / 2**30:6.2f}G", flush=True)
-        for m in modes[1:]:
-            imp = med[m]
-            cpu = sorted(r["cpu"] for r in runs[m])[reps // 2]
-            dense = imp["voxels"] * 4 * 5
-            # above the baseline: the sampled PSS of the process and its children, or this process's peak RSS
-            # (which catches what falls between two samples), whichever is more
-            grew = max(imp["peak_total"] - imp["base_pss"], imp["peak_rss"] - imp["base_rss"])
-            peak = max(imp["peak_total"], imp["peak_rss"])
-            above.setdefault(m, []).append((imp["voxels"], grew))
-            print(f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
-                  f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {grew / imp['voxels']:6.1f} "
-                  f"{imp['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
-                  flush=True)
+        _report(name, runs, reps, above)
     for m, sizes in above.items():
         if len(sizes) > 1:
             (v0, b0), (v1, b1) = sizes[0], sizes[-1]

@@ -18,7 +18,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from npr_anatomy_addon.vdb import openvdb_module  # noqa: E402  (after the path)
+from npr_anatomy_addon.volume.vdb_grids import openvdb_module  # noqa: E402  (after the path)
 
 
 def _arrays(path: str) -> dict:

@@ -10,9 +10,13 @@ from typing import Any
 
 import bpy
 
-from .. import marks, outputs, props, render
-from ..errors import NprAnatomyError
-from ..scan_object import apply_look
+from ..core.errors import NprAnatomyError
+from ..core.files import check_writable
+from ..outputs import marks
+from ..outputs import render_outputs as outputs
+from ..render import engine as render
+from ..scene.scan_object import apply_look
+from . import props
 from .look_ops import _ScanOperator
 from .panels import active_scan
 
@@ -61,7 +65,7 @@ def output_file(obj: bpy.types.Object, path: str) -> str:
     path = os.path.abspath(bpy.path.abspath(path))
     if not path.lower().endswith(".png"):
         path += ".png"
-    return outputs.check_writable(path)
+    return check_writable(path)
 
 
 class FrameJob:

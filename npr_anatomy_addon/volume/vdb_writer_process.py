@@ -1,0 +1,99 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Build OpenVDB grids from arrays in shared memory and write them to a .vdb file, in a process of its own.
+
+``openvdb.write`` holds Python's GIL for the whole write (seconds on a 512^3 scan): run here, a separate
+Python, an import in Blender keeps its UI responsive. Started by
+:func:`npr_anatomy_addon.volume.vdb_grids.write_vdb` as ``python -I vdb_writer_process.py FOLDER...`` (where
+numpy and the ``openvdb`` module are), given its job on stdin; a plain script (no package imports: it loads
+``vdb_grids.py`` beside it as a module of its own, for the grids' layout), so it runs under Blender's own
+Python as well as a venv's. It loads its modules at once, before the job comes.
+
+Stdin: 8 bytes (little-endian length), the job as JSON -- ``{"out", "transform" (row-vector 4x4),
+"metadata" {str: str}, "slab", "grids": [{"name", "dtype", "shape", "half", "flip", "offset", "shm"}]}``,
+``shm`` the name of the shared memory segment that holds the grid's array (C order). Stdout: ``grid K
+FRACTION`` after each slab copied, ``done K`` when grid K no longer needs its segment (the importer frees
+it). Writes ``out`` and exits 0, or exits non-zero with one line on stderr.
+"""
+
+import json
+import sys
+
+
+def _attach(name):
+    """The importer's shared memory segment ``name``, not tracked here: before Python 3.13 attaching
+    registers it with a resource tracker of this process (one more process, and the segment removed when
+    this one exits); the importer owns it."""
+    from multiprocessing import resource_tracker, shared_memory
+
+    if sys.version_info >= (3, 13):
+        return shared_memory.SharedMemory(name=name, track=False)
+    register = resource_tracker.register
+    resource_tracker.register = lambda *args: None
+    try:
+        return shared_memory.SharedMemory(name=name)
+    finally:
+        resource_tracker.register = register
+
+
+def _read(stream, n):
+    """Exactly ``n`` bytes of ``stream`` (EOFError if it ends first)."""
+    buf = bytearray(n)
+    view, got = memoryview(buf), 0
+    while got < n:
+        k = stream.readinto(view[got:])
+        if not k:
+            raise EOFError(f"the importer stopped sending after {got} of {n} bytes")
+        got += k
+    return buf
+
+
+def _vdb_module():
+    """``vdb_grids.py`` of this folder, loaded without its package (which would import bpy)."""
+    import importlib.util
+    import os
+
+    path = os.path.join(os.path.dirname(__file__), "vdb_grids.py")
+    spec = importlib.util.spec_from_file_location("npr_anatomy_vdb", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def main(stream, paths, report=sys.stdout):
+    for p in reversed(paths):
+        sys.path.insert(0, p)
+    import numpy as np
+
+    vdb = _vdb_module()
+    ovdb = vdb.openvdb_module()
+    head = _read(stream, 8)
+    job = json.loads(bytes(_read(stream, int.from_bytes(head, "little"))))
+    xform = ovdb.createLinearTransform(job["transform"])
+    grids = []
+    for k, spec in enumerate(job["grids"]):
+        shape, dtype = tuple(spec["shape"]), np.dtype(spec["dtype"])
+        g = vdb.new_grid(spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]),
+                         bool(spec["half"]))
+        offset, n, slab = int(spec["offset"]), shape[0], int(job["slab"])
+        seg = _attach(spec["shm"])
+        array = np.ndarray(shape, dtype=dtype, buffer=seg.buf)
+        for z0 in range(0, n, slab):
+            vdb.copy_slab(g, array[z0:z0 + slab], z0, bool(spec["flip"]), offset)
+            print(f"grid {k} {min(n, z0 + slab) / n:.3f}", file=report, flush=True)
+        del array
+        seg.close()
+        print(f"done {k}", file=report, flush=True)   # its memory can go before the next grid grows
+        grids.append(g)
+    ovdb.write(job["out"], grids=grids, metadata=job["metadata"])
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main(sys.stdin.buffer, sys.argv[1:]))
+    except MemoryError:
+        print("out of memory while building the grids", file=sys.stderr)
+        sys.exit(3)
+    except Exception as e:   # one line for the importing process to report
+        print(f"{type(e).__name__}: {e}", file=sys.stderr)
+        sys.exit(2)
