@@ -18,19 +18,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from npr_anatomy_addon.volume.vdb_grids import openvdb_module  # noqa: E402  (after the path)
-
-
-def _arrays(path: str) -> dict:
-    grids, _meta = openvdb_module().readAll(path)
-    out = {}
-    for g in grids:
-        lo, hi = g.evalActiveVoxelBoundingBox()
-        shape = tuple(b - a + 1 for a, b in zip(lo, hi)) + ((3,) if g.valueTypeName == "vec3s" else ())
-        a = np.zeros(shape, np.float32)
-        g.copyToArray(a, ijk=lo)
-        out[g.name] = (a, int(g.activeVoxelCount()), tuple(lo))
-    return out
+from npr_anatomy_addon.volume.vdb_grids import read_active  # noqa: E402  (after the path)
 
 
 def half_steps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -42,13 +30,13 @@ def half_steps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def compare(path_a: str, path_b: str, steps: float = 2.0) -> list:
     """One line per grid; the first word is OK or DIFFERENT."""
-    a, b = _arrays(path_a), _arrays(path_b)
+    a, b = read_active(path_a)[0], read_active(path_b)[0]
     lines = []
     for name in sorted(set(a) | set(b)):
         if name not in a or name not in b:
             lines.append(f"DIFFERENT {name}: only in {path_a if name in a else path_b}")
             continue
-        (va, na, la), (vb, nb, lb) = a[name], b[name]
+        (va, na, la, _), (vb, nb, lb, _) = a[name], b[name]
         if (na, la, va.shape) != (nb, lb, vb.shape):
             lines.append(f"DIFFERENT {name}: active voxels {na} at {la} {va.shape} vs {nb} at {lb} {vb.shape}")
             continue

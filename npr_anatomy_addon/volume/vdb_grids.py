@@ -106,6 +106,22 @@ def read_array(grid: Any, shape: tuple, flip: bool, dtype: Any = np.float32) -> 
     return out
 
 
+def read_active(path: str) -> tuple[dict, dict]:
+    """Every grid of the .vdb at ``path`` as a float32 array over its active voxels' box, in index
+    order: ``({name: (array, active voxel count, box start (i, j, k), world position of index 0)},
+    file metadata)``. For comparing files (tests, ``tools/compare_grids.py``)."""
+    grids, meta = openvdb_module().readAll(os.fspath(path))
+    out = {}
+    for g in grids:
+        lo, hi = g.evalActiveVoxelBoundingBox()
+        shape = tuple(b - a + 1 for a, b in zip(lo, hi)) + ((3,) if g.valueTypeName == "vec3s" else ())
+        a = np.zeros(shape, np.float32)
+        g.copyToArray(a, ijk=lo)
+        out[g.name] = (a, int(g.activeVoxelCount()), tuple(lo), tuple(g.transform.indexToWorld((0, 0, 0))))
+    del grids   # drop the nanobind objects now (avoids leak warnings at exit)
+    return out, dict(meta)
+
+
 def write_grids(path: str, grids: list, metadata: dict) -> str:
     """Write grids to ``path`` atomically (a temporary name in the same folder, then renamed): the
     file appears only when complete, so a cancelled or failed import leaves no half-written cache entry."""

@@ -16,7 +16,7 @@ from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.ui.import_job import ImportJob
 from npr_anatomy_addon.volume.normalise import Progress
 from npr_anatomy_addon.volume.pipeline import cache_paths, prepare_volume
-from npr_anatomy_addon.volume.vdb_grids import openvdb_module, read_vdb_metadata
+from npr_anatomy_addon.volume.vdb_grids import openvdb_module, read_active, read_vdb_metadata
 
 
 def test_vdb_holds_two_grids_in_object_space(cache_dir):
@@ -118,21 +118,6 @@ def test_worker_thread_keeps_main_thread_free(cache_dir):
     assert np.percentile(gaps, 95) < 0.1, f"main thread starved: 95th percentile gap {np.percentile(gaps, 95):.3f} s"
 
 
-def _grid_arrays(path) -> dict:
-    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
-
-    grids, meta = openvdb_module().readAll(path)
-    out = {}
-    for g in grids:
-        lo, hi = g.evalActiveVoxelBoundingBox()
-        shape = tuple(b - a + 1 for a, b in zip(lo, hi)) + ((3,) if g.valueTypeName == "vec3s" else ())
-        a = np.zeros(shape, np.float32)
-        g.copyToArray(a, ijk=lo)
-        out[g.name] = (a, g.activeVoxelCount(), lo, g.transform.indexToWorld((0, 0, 0)))
-    del grids, vdb_mod
-    return out, dict(meta)
-
-
 def _shm_segments() -> set:
     return set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
 
@@ -155,9 +140,9 @@ def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, 
     monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
     fallback = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "fallback"), use_cache=False,
                               responsive=True)
-    a, meta_a = _grid_arrays(child.vdb_path)
+    a, meta_a = read_active(child.vdb_path)
     for other in (here, fallback):
-        b, meta_b = _grid_arrays(other.vdb_path)
+        b, meta_b = read_active(other.vdb_path)
         assert meta_a == meta_b and set(a) == set(b) == {"density", "normal"}
         for name in a:
             assert np.array_equal(a[name][0], b[name][0]) and a[name][1:3] == b[name][1:3]
