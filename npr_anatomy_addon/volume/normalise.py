@@ -24,8 +24,10 @@ from typing import Any, Callable
 import numpy as np
 
 from ..core.errors import Cancelled
+from ..io.headers import itk
 from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
+from . import filters3d
 from .half_floats import to_half
 
 
@@ -76,8 +78,7 @@ class Progress:
 
     def watch_filter(self, filt: Any) -> Any:
         """Report a SimpleITK filter's progress and abort it when cancelled."""
-        import SimpleITK as sitk
-
+        sitk = itk()
         def on_progress():
             if self.cancelled:
                 filt.Abort()
@@ -174,8 +175,7 @@ def patient_bounds(image: Any) -> np.ndarray:
 
 
 def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | None = None) -> VolumeGrids:
-    import SimpleITK as sitk
-
+    sitk = itk()
     progress = progress or Progress()
     image = scan.image
     mapping = intensity_mapping(scan, settings)
@@ -201,8 +201,6 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
 
     dens_f = norm_f = None
     if settings.filter != "NONE":
-        from . import filters3d
-
         progress.stage(0.95, 0.99, f"3D {settings.filter.lower()} filter")
         dens_f = filters3d.apply(density, settings.filter, settings.filter_radius)
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
@@ -264,8 +262,7 @@ def _normals(density, image, settings, active, progress, clip=True):
     active voxels (every k-th in C order, at most PERCENTILE_SAMPLE), as half floats (float32 for a scan of
     one slab): ``(normal, scale)``.
     Without ``clip``, unit normals (and scale 1)."""
-    import SimpleITK as sitk
-
+    sitk = itk()
     nz = density.shape[0]
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)
@@ -315,8 +312,7 @@ def _normals(density, image, settings, active, progress, clip=True):
 
 def _filter_slab(filt, density, image, a, b, progress):
     """The gradient image of slices ``a:b`` of ``density``, placed where they lie in ``image``."""
-    import SimpleITK as sitk
-
+    sitk = itk()
     dimg = sitk.GetImageFromArray(density[a:b])
     dimg.SetSpacing(image.GetSpacing())
     dimg.SetDirection(image.GetDirection())
@@ -333,8 +329,7 @@ def _filter_slab(filt, density, image, a, b, progress):
 def _gradient_filter(image, sigma_mm):
     """The recursive Gaussian gradient filter, and the signed permutation ``(order, signs)`` that turns its
     index-axis components into LPS ones (None: the filter applies an oblique direction itself)."""
-    import SimpleITK as sitk
-
+    sitk = itk()
     filt = sitk.GradientRecursiveGaussianImageFilter()
     filt.SetSigma(sigma_mm)
     filt.SetNormalizeAcrossScale(False)

@@ -21,7 +21,10 @@ from ..core.errors import CacheError
 from ..core.files import replaced_atomically
 from ..io import tissue_classes
 from ..io.import_settings import ImportSettings
+from ..io.label_maps import read_label_map
+from ..io.readers import check_path, read_scan
 from .normalise import Progress, compute_grids, patient_bounds, patient_to_object
+from .vdb_grids import start_writer, stop_writer, write_vdb
 
 PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
 
@@ -170,8 +173,6 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
     """
     settings = (settings or ImportSettings()).validate()
     progress = progress or Progress()
-    from ..io.readers import check_path
-
     path = os.path.abspath(os.path.expanduser(os.fspath(path)))
     check_path(Path(path))   # before anything opens it: a pipe would block, a link loop is not "missing"
     labels, label_names = (os.path.abspath(os.path.expanduser(os.fspath(p))) if p else ""
@@ -196,8 +197,6 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
 def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
              memory_limit: float, labels: tuple = ("", ""), responsive: bool = False) -> PreparedVolume:
-    from .vdb_grids import start_writer, stop_writer, write_vdb
-
     vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
         try:
@@ -226,16 +225,12 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
 
 def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
     """The scan's grids and the cache entry's metadata: ``(VolumeGrids, dict)``."""
-    from ..io.readers import read_scan
-
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
                      memory_limit=memory_limit, filtered=settings.filter != "NONE")
     progress.check()
     label_map = None
     if labels[0]:
-        from ..io.label_maps import read_label_map
-
         progress.stage(0.15, 0.2, "Reading the label map")
         label_map = read_label_map(labels[0], scan.image, scan.path, labels[1])
         progress.check()

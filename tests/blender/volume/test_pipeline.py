@@ -160,8 +160,11 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
                                  "sys.stderr.write('MemoryError: no room for the grids\\n'); sys.exit(3)"],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
+    from npr_anatomy_addon.volume import pipeline as pipeline_mod
+
     before = _shm_segments()
     monkeypatch.setattr(vdb_mod, "start_writer", broken)
+    monkeypatch.setattr(pipeline_mod, "start_writer", broken)   # the import starts its writer early
     with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
         prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=True)
     assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
