@@ -118,22 +118,44 @@ def test_worker_thread_keeps_main_thread_free(cache_dir):
     assert np.percentile(gaps, 95) < 0.1, f"main thread starved: 95th percentile gap {np.percentile(gaps, 95):.3f} s"
 
 
-def _shm_segments() -> set:
-    return set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
+@pytest.fixture
+def segments(monkeypatch):
+    """The names of the shared memory segments the import makes; ``left()`` those still there (on
+    Linux, where they show in /dev/shm; other processes' segments do not count)."""
+    from multiprocessing import shared_memory
+
+    from npr_anatomy_addon.volume import vdb_grids
+
+    made = []
+
+    class Recorded(shared_memory.SharedMemory):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self.name.lstrip("/"))
+
+    monkeypatch.setattr(vdb_grids.shared_memory, "SharedMemory", Recorded)
+
+    class Segments:
+        names = made
+
+        @staticmethod
+        def left() -> list:
+            return [n for n in made if os.path.exists(os.path.join("/dev/shm", n))]
+
+    return Segments
 
 
-def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, monkeypatch):
+def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, monkeypatch, segments):
     """For a UI (``responsive``), the grids are built and written by a separate Python that reads the
     arrays from shared memory (the write then holds no GIL here): the file is the same as writing in this
     process, which the command line does, and what happens when no Python can be started. No shared
     memory is left behind."""
     from npr_anatomy_addon.volume import vdb_grids as vdb_mod
 
-    before = _shm_segments()
     seen = []
     child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, Progress(lambda f, m: seen.append((f, m))),
                            use_cache=False, responsive=True)
-    assert _shm_segments() <= before
+    assert len(segments.names) == 2 and segments.left() == []   # density and normal, both freed
     writing = [f for f, m in seen if m == "Writing OpenVDB grids"]
     assert len(writing) > 4 and writing == sorted(writing)   # the writer's progress arrives, in order
     here = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "here"), use_cache=False)
@@ -149,7 +171,7 @@ def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, 
             assert np.allclose(a[name][3], b[name][3])
 
 
-def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
+def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, segments):
     import subprocess
     import sys
 
@@ -162,13 +184,12 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
 
     from npr_anatomy_addon.volume import pipeline as pipeline_mod
 
-    before = _shm_segments()
     monkeypatch.setattr(vdb_mod, "start_writer", broken)
     monkeypatch.setattr(pipeline_mod, "start_writer", broken)   # the import starts its writer early
     with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
         prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=True)
     assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
-    assert _shm_segments() <= before
+    assert segments.names and segments.left() == []
 
 
 def _children() -> list:
@@ -190,10 +211,9 @@ def test_a_writer_started_early_is_stopped_when_the_import_fails_before_the_writ
 
 
 @pytest.mark.parametrize("responsive", [False, True])
-def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir, responsive):
+def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir, responsive, segments):
     progress = Progress()
     seen = []
-    before = _shm_segments()
 
     def on(f, msg):
         if msg == "Writing OpenVDB grids" and f > 0.8:
@@ -203,7 +223,8 @@ def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir, resp
     progress._callback = on
     with pytest.raises(Cancelled):
         prepare_volume(HEAD, ImportSettings(), cache_dir, progress, use_cache=False, responsive=responsive)
-    assert seen and os.listdir(cache_dir) == [] and _shm_segments() <= before
+    assert seen and os.listdir(cache_dir) == [] and segments.left() == []
+    assert bool(segments.names) == responsive
 
 
 def test_unreadable_cache_entry_is_recomputed(cache_dir):
