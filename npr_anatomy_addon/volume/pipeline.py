@@ -24,7 +24,7 @@ from ..io.import_settings import ImportSettings
 from ..io.label_maps import read_label_map
 from ..io.readers import check_path, read_scan
 from .normalise import Progress, compute_grids, patient_bounds, patient_to_object
-from .vdb_grids import write_vdb
+from .vdb_grids import start_writer, stop_writer, write_vdb
 
 PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
 
@@ -155,7 +155,8 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
 
 def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
                    progress: Progress | None = None, use_cache: bool = True,
-                   memory_limit: float = 0, labels: str = "", label_names: str = "") -> PreparedVolume:
+                   memory_limit: float = 0, labels: str = "", label_names: str = "",
+                   responsive: bool = False) -> PreparedVolume:
     """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
 
     ``labels``: its segmentation, a label map file or a folder of masks (``label_maps``), matched to the
@@ -164,6 +165,9 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
     ``memory_limit``: bytes the import may need (0: three quarters of this machine's memory); a scan
     that needs more is refused before anything is allocated.
+
+    ``responsive``: a UI runs in this process (the import on a thread of its own): the .vdb is then
+    written by a child process, so that the write never holds this process's GIL (``vdb.write_vdb``).
 
     Raises ScanError (bad input), CacheError (cache folder unusable) or Cancelled.
     """
@@ -180,7 +184,8 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
     made_dir = not os.path.isdir(cache_dir)
     cache_dir = ensure_cache_dir(cache_dir)
     try:
-        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names))
+        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names),
+                        responsive)
     except BaseException:
         if made_dir:   # a failed first import leaves no empty cache folder behind
             try:
@@ -191,7 +196,7 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
 
 
 def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
-             memory_limit: float, labels: tuple = ("", "")) -> PreparedVolume:
+             memory_limit: float, labels: tuple = ("", ""), responsive: bool = False) -> PreparedVolume:
     vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
         try:
@@ -204,6 +209,22 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
         except (OSError, ValueError):
             pass  # unreadable cache entry: recompute and overwrite it
 
+    # for a UI, the writer process starts now: its Python loads while the grids are computed
+    writer = start_writer() if responsive else None
+    try:
+        grids, meta = _grids(path, settings, progress, memory_limit, labels)
+        progress.stage(0.75, 1.0, "Writing OpenVDB grids")
+        write_vdb(vdb_path, grids, meta, progress, responsive, writer)
+        del grids
+    finally:
+        stop_writer(writer)   # still waiting for its job when the import failed before the write
+    with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(meta, fh, indent=1)
+    return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
+
+
+def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
+    """The scan's grids and the cache entry's metadata: ``(VolumeGrids, dict)``."""
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
                      memory_limit=memory_limit, filtered=settings.filter != "NONE")
@@ -217,14 +238,7 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
     grids = compute_grids(scan, settings, grids_progress)
     if label_map is not None:
         grids.label_ids = label_map.ids_array()
-    meta = _meta(scan, settings, grids, label_map)
-    del scan
-    progress.stage(0.75, 1.0, "Writing OpenVDB grids")
-    write_vdb(vdb_path, grids, meta, progress)
-    del grids
-    with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(meta, fh, indent=1)
-    return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
+    return grids, _meta(scan, settings, grids, label_map)
 
 
 class _SubProgress(Progress):

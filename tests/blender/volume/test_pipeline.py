@@ -16,7 +16,7 @@ from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.ui.import_job import ImportJob
 from npr_anatomy_addon.volume.normalise import Progress
 from npr_anatomy_addon.volume.pipeline import cache_paths, prepare_volume
-from npr_anatomy_addon.volume.vdb_grids import openvdb_module, read_vdb_metadata
+from npr_anatomy_addon.volume.vdb_grids import openvdb_module, read_active, read_vdb_metadata
 
 
 def test_vdb_holds_two_grids_in_object_space(cache_dir):
@@ -118,38 +118,60 @@ def test_worker_thread_keeps_main_thread_free(cache_dir):
     assert np.percentile(gaps, 95) < 0.1, f"main thread starved: 95th percentile gap {np.percentile(gaps, 95):.3f} s"
 
 
-def _grid_arrays(path) -> dict:
+@pytest.fixture
+def segments(monkeypatch):
+    """The names of the shared memory segments the import makes; ``left()`` those still there (on
+    Linux, where they show in /dev/shm; other processes' segments do not count)."""
+    from multiprocessing import shared_memory
+
+    from npr_anatomy_addon.volume import vdb_grids
+
+    made = []
+
+    class Recorded(shared_memory.SharedMemory):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self.name.lstrip("/"))
+
+    monkeypatch.setattr(vdb_grids.shared_memory, "SharedMemory", Recorded)
+
+    class Segments:
+        names = made
+
+        @staticmethod
+        def left() -> list:
+            return [n for n in made if os.path.exists(os.path.join("/dev/shm", n))]
+
+    return Segments
+
+
+def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, monkeypatch, segments):
+    """For a UI (``responsive``), the grids are built and written by a separate Python that reads the
+    arrays from shared memory (the write then holds no GIL here): the file is the same as writing in this
+    process, which the command line does, and what happens when no Python can be started. No shared
+    memory is left behind."""
     from npr_anatomy_addon.volume import vdb_grids as vdb_mod
 
-    grids, meta = openvdb_module().readAll(path)
-    out = {}
-    for g in grids:
-        lo, hi = g.evalActiveVoxelBoundingBox()
-        shape = tuple(b - a + 1 for a, b in zip(lo, hi)) + ((3,) if g.valueTypeName == "vec3s" else ())
-        a = np.zeros(shape, np.float32)
-        g.copyToArray(a, ijk=lo)
-        out[g.name] = (a, g.activeVoxelCount(), lo, g.transform.indexToWorld((0, 0, 0)))
-    del grids, vdb_mod
-    return out, dict(meta)
-
-
-def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, monkeypatch):
-    """The grids are built and written by a separate Python (the write then holds no GIL here): the
-    file is the same as writing in this process, which is what happens when no Python can be started."""
-    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
-
-    child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
-    monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
+    seen = []
+    child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, Progress(lambda f, m: seen.append((f, m))),
+                           use_cache=False, responsive=True)
+    assert len(segments.names) == 2 and segments.left() == []   # density and normal, both freed
+    writing = [f for f, m in seen if m == "Writing OpenVDB grids"]
+    assert len(writing) > 4 and writing == sorted(writing)   # the writer's progress arrives, in order
     here = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "here"), use_cache=False)
-    a, meta_a = _grid_arrays(child.vdb_path)
-    b, meta_b = _grid_arrays(here.vdb_path)
-    assert meta_a == meta_b and set(a) == set(b) == {"density", "normal"}
-    for name in a:
-        assert np.array_equal(a[name][0], b[name][0]) and a[name][1:3] == b[name][1:3]
-        assert np.allclose(a[name][3], b[name][3])
+    monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
+    fallback = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "fallback"), use_cache=False,
+                              responsive=True)
+    a, meta_a = read_active(child.vdb_path)
+    for other in (here, fallback):
+        b, meta_b = read_active(other.vdb_path)
+        assert meta_a == meta_b and set(a) == set(b) == {"density", "normal"}
+        for name in a:
+            assert np.array_equal(a[name][0], b[name][0]) and a[name][1:3] == b[name][1:3]
+            assert np.allclose(a[name][3], b[name][3])
 
 
-def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
+def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, segments):
     import subprocess
     import sys
 
@@ -158,15 +180,38 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch):
     def broken():
         return subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.buffer.read(8); "
                                  "sys.stderr.write('MemoryError: no room for the grids\\n'); sys.exit(3)"],
-                                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    from npr_anatomy_addon.volume import pipeline as pipeline_mod
 
     monkeypatch.setattr(vdb_mod, "start_writer", broken)
+    monkeypatch.setattr(pipeline_mod, "start_writer", broken)   # the import starts its writer early
     with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
-        prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False)
+        prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=True)
     assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
+    assert segments.names and segments.left() == []
 
 
-def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir):
+def _children() -> list:
+    return [pid for task in os.listdir("/proc/self/task")
+            for pid in open(f"/proc/self/task/{task}/children").read().split()]
+
+
+def test_a_writer_started_early_is_stopped_when_the_import_fails_before_the_write(cache_dir, tmp_path):
+    """For a UI the writer's Python starts with the import (it loads while the grids are computed): a
+    scan that turns out bad stops it too, and the error is the scan's."""
+    from npr_anatomy_addon.core.errors import ScanError
+
+    bad = tmp_path / "bad.mha"
+    bad.write_bytes(open(HEAD_SMALL, "rb").read()[:4000])   # header and a truncated body
+    before = _children()
+    with pytest.raises(ScanError, match="bad.mha"):
+        prepare_volume(str(bad), ImportSettings(), cache_dir, use_cache=False, responsive=True)
+    assert _children() == before
+
+
+@pytest.mark.parametrize("responsive", [False, True])
+def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir, responsive, segments):
     progress = Progress()
     seen = []
 
@@ -177,8 +222,9 @@ def test_cancelling_while_the_grids_are_written_stops_the_writer(cache_dir):
 
     progress._callback = on
     with pytest.raises(Cancelled):
-        prepare_volume(HEAD, ImportSettings(), cache_dir, progress, use_cache=False)
-    assert seen and os.listdir(cache_dir) == []
+        prepare_volume(HEAD, ImportSettings(), cache_dir, progress, use_cache=False, responsive=responsive)
+    assert seen and os.listdir(cache_dir) == [] and segments.left() == []
+    assert bool(segments.names) == responsive
 
 
 def test_unreadable_cache_entry_is_recomputed(cache_dir):
