@@ -3,14 +3,18 @@
 #   make demo    render the demo illustration (demo/ct_head.png) from the bundled sample scan
 #   make test    run the test suite (real Blender via the bpy module, real scans)
 #   make test-fast  the pure modules' tests only, without Blender (seconds)
-#   make lint    ruff (pyflakes, pycodestyle, import order, naming; settings in pyproject.toml)
+#   make lint    ruff check (pyflakes, pycodestyle, import order, naming) and ruff format --check (settings in
+#                pyproject.toml); the format check fails the target once the tree's format commit is listed in
+#                .git-blame-ignore-revs (before that it only says how many files it would reformat)
+#   make format  ruff format . (the one formatting style; run it before committing)
+#   make typecheck  basedpyright (basic mode) on the pure stages and shader_nodes, bpy typed by fake-bpy-module
 #   make build   build the installable extension zip into dist/
 #   make bench   run the import and panel benchmarks (print timings and ratios)
 
 VENV   := .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: demo test test-fast lint build bench system clean
+.PHONY: demo test test-fast lint format typecheck build bench system clean
 
 $(VENV)/.installed: requirements-dev.txt requirements-batch.txt
 	@bash tools/setup_system.sh
@@ -35,6 +39,15 @@ test-fast: $(VENV)/.installed
 
 lint: $(VENV)/.installed
 	$(VENV)/bin/ruff check .
+	@if grep -qE '^[0-9a-f]{40}' .git-blame-ignore-revs 2>/dev/null; then \
+	  echo "$(VENV)/bin/ruff format --check ."; $(VENV)/bin/ruff format --check .; \
+	else \
+	  $(VENV)/bin/ruff format --check . >/dev/null 2>&1 || echo "make lint: ruff format --check not enforced yet:" \
+	    "$$($(VENV)/bin/ruff format --check . 2>&1 | tail -1) (no format commit in .git-blame-ignore-revs)"; \
+	fi
+
+format: $(VENV)/.installed
+	$(VENV)/bin/ruff format .
 
 build: $(VENV)/.installed
 	$(PY) tools/build_extension.py
