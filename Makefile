@@ -13,6 +13,7 @@
 
 VENV   := .venv
 PY     := $(VENV)/bin/python
+TYPINGS := .typings
 
 .PHONY: demo test test-fast lint format typecheck build bench system clean
 
@@ -49,6 +50,15 @@ lint: $(VENV)/.installed
 format: $(VENV)/.installed
 	$(VENV)/bin/ruff format .
 
+# bpy's stubs beside the tree, not in .venv (see requirements-typing.txt)
+$(TYPINGS)/.installed: requirements-typing.txt
+	rm -rf $(TYPINGS)
+	$(PY) -m pip install --quiet --no-deps --target $(TYPINGS) -r requirements-typing.txt
+	@touch $@
+
+typecheck: $(VENV)/.installed $(TYPINGS)/.installed
+	$(VENV)/bin/basedpyright
+
 build: $(VENV)/.installed
 	$(PY) tools/build_extension.py
 
@@ -57,4 +67,4 @@ bench: $(VENV)/.installed
 	$(PY) bench/bench_panel.py
 
 clean:
-	rm -rf dist build demo .pytest_cache
+	rm -rf dist build demo .pytest_cache $(TYPINGS)
