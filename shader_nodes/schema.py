@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import field
-from typing import Any, Callable
+from typing import Any, Callable, Self
 
 from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector
 from .values import LookError, NprAnatomyError, prefixed, set_if_changed  # noqa: F401  (part of the schema: schema.LookError...)
@@ -285,7 +285,7 @@ def difference(value: dict, default: dict, cls: type | None = None) -> dict:
 class Settings:
     """Mixin of every settings dataclass: validate, to_dict / from_dict, copy."""
 
-    def validate(self) -> Any:
+    def validate(self) -> Self:
         return validate(self)
 
     def to_dict(self) -> dict:

@@ -40,7 +40,7 @@ import tomllib
 from dataclasses import dataclass, field
 
 from ..io.tissue_classes import MODALITIES
-from ..look.illustration import VIEWS
+from ..look.illustration import VIEWS, Illustration
 from ..look.model import ENGINES, QUALITIES
 from ..siblings import schema
 
@@ -257,7 +257,7 @@ def scan_digest(path: str) -> str:
     return _digests[stamp]
 
 
-def content_key(job: Job, ill: object) -> str:
+def content_key(job: Job, ill: Illustration) -> str:
     """16 hex digits of the scan's bytes and the illustration as applied (every setting written out)."""
     import dataclasses
     import json

@@ -18,7 +18,7 @@ LookError = schema.LookError                # a bad key or value in a look, conf
 class ScanError(NprAnatomyError):
     """A scan could not be read or turned into a volume."""
 
-    def __init__(self, path: str, problem: str) -> None:
+    def __init__(self, path: str | os.PathLike[str] | None, problem: str) -> None:
         self.path = os.fspath(path) if path is not None else None
         self.problem = problem
         where = f"{self.path}: " if self.path else ""

@@ -21,7 +21,7 @@ def add_text(path: str, key: str, text: str) -> None:
     text chunks); the file is replaced atomically through a uniquely named temporary file."""
     path = os.fspath(path)
     with Image.open(path) as im:
-        if im.format != "PNG":
+        if not isinstance(im, PngImagePlugin.PngImageFile):
             raise ValueError(f"{path}: not a PNG file")
         im.load()
         info = PngImagePlugin.PngInfo()
@@ -36,6 +36,9 @@ def add_text(path: str, key: str, text: str) -> None:
 
 def read_text(path: str) -> dict:
     """All tEXt/iTXt/zTXt chunks of a PNG as {key: text}."""
-    with Image.open(os.fspath(path)) as im:
+    path = os.fspath(path)
+    with Image.open(path) as im:
+        if not isinstance(im, PngImagePlugin.PngImageFile):
+            raise ValueError(f"{path}: not a PNG file")
         im.load()
         return {k: str(v) for k, v in im.text.items()}

@@ -27,6 +27,7 @@ import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any, BinaryIO
 
 from ..core.errors import ScanError
@@ -73,7 +74,7 @@ class Layout:
         return self.voxels * self.value_bytes
 
 
-def itk() -> object:
+def itk() -> ModuleType:
     """SimpleITK, with its console warnings off: every problem they describe (non-uniform DICOM
     sampling, data not read completely...) is checked here and reported as an error in words."""
     import SimpleITK as sitk  # imported lazily: the add-on registers before the wheel is needed

@@ -27,7 +27,7 @@ FILE_FILTER = ";".join("*" + e for e in SCAN_EXTENSIONS)
 
 # Axis letters of an orientation code: the patient direction an index axis points towards, in
 # LPS patient coordinates (DICOM/ITK): +x = Left, +y = Posterior, +z = Superior.
-_AXIS_LETTERS = {
+_AXIS_LETTERS: dict[str, tuple[float, ...]] = {
     "L": (1.0, 0.0, 0.0), "R": (-1.0, 0.0, 0.0),
     "P": (0.0, 1.0, 0.0), "A": (0.0, -1.0, 0.0),
     "S": (0.0, 0.0, 1.0), "I": (0.0, 0.0, -1.0),
@@ -42,7 +42,7 @@ def _sitk():
     return scan_formats.itk()
 
 
-def has_scan_extension(path: str) -> bool:
+def has_scan_extension(path: str | os.PathLike[str]) -> bool:
     name = os.fspath(path).lower()
     return any(name.endswith(e) for e in SCAN_EXTENSIONS)
 
@@ -51,7 +51,7 @@ def has_scan_extension(path: str) -> bool:
 class Scan:
     """A 3D scan in patient (LPS) coordinates, ready to be normalised."""
 
-    image: object  # SimpleITK.Image, scalar, 3D
+    image: Any  # SimpleITK.Image, scalar, 3D
     path: str
     series_id: str = ""
     calibrated_hu: bool = False  # values are Hounsfield units (CT)
@@ -62,11 +62,13 @@ class Scan:
 
     @property
     def size(self) -> tuple[int, int, int]:
-        return tuple(int(s) for s in self.image.GetSize())
+        x, y, z = self.image.GetSize()
+        return int(x), int(y), int(z)
 
     @property
     def spacing(self) -> tuple[float, float, float]:
-        return tuple(float(s) for s in self.image.GetSpacing())
+        x, y, z = self.image.GetSpacing()
+        return float(x), float(y), float(z)
 
 
 def _scan_error(path, problem):
@@ -245,7 +247,7 @@ def _read_dicom(folder: Path, series_id: str, memory_limit: float, filtered: boo
 
 # --------------------------------------------------------------------------------------------
 
-def read_scan(path: str, series_id: str = "", orientation: str = "", memory_limit: float = 0,
+def read_scan(path: str | os.PathLike[str], series_id: str = "", orientation: str = "", memory_limit: float = 0,
               filtered: bool = False) -> Scan:
     """Read a scan file or DICOM folder into a :class:`Scan`.
 

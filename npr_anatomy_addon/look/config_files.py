@@ -23,6 +23,7 @@ import copy
 import math
 import os
 import tomllib
+from typing import Any
 
 import tomli_w
 
@@ -106,7 +107,7 @@ def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration
     return ill.validate(need_scan)
 
 
-def _plain(value):
+def _plain(value: Any) -> Any:
     """The dict of a settings tree in TOML's types (tuples become arrays; floats rounded to 6 digits)."""
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
@@ -123,18 +124,20 @@ def to_dict(ill: Illustration, base_dir: str | None = None, full: bool = False) 
     """The config tables of ``ill``: only what differs from the defaults (``full``: every setting;
     default levels the look does not have are listed with ``enabled = false``). ``base_dir``: write
     the scan path relative to it. Without a scan there is no ``[scan]`` table (a look file)."""
-    out: dict = {"format": FORMAT_VERSION}
+    out: dict[str, Any] = {"format": FORMAT_VERSION}
+    scan: dict[str, Any] = {}
     tables = {"look": (ill.look, Look), "camera": (ill.camera, Camera), "output": (ill.output, Output)}
     if ill.scan:
-        out["scan"] = {"path": _relative(ill.scan, base_dir)}
+        out["scan"] = scan
+        scan["path"] = _relative(ill.scan, base_dir)
         if ill.labels:
-            out["scan"]["labels"] = _relative(ill.labels, base_dir)
+            scan["labels"] = _relative(ill.labels, base_dir)
         tables["import"] = (ill.import_settings, ImportSettings)
     for key, (value, cls) in tables.items():
         data = value.full_dict() if full else schema.difference(value.to_dict(), cls().to_dict(), cls)
         if data or (full and key != "import"):
             if key == "import":
-                out["scan"]["import"] = data
+                scan["import"] = data
             else:
                 out[key] = data
     return _plain(out)

@@ -28,9 +28,13 @@ import os
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from ..core.errors import LookError
 from ..io.import_settings import ImportSettings
+
+if TYPE_CHECKING:
+    from .model import Look
 
 MAX_BYTES = 4 << 20
 MAX_POINTS = 16
@@ -93,7 +97,7 @@ def read(path: str) -> list[Preset]:
         if not opacity or not colour:
             raise LookError(f"{where}: needs scalarOpacity and colorTransfer points")
 
-        def term(key, default):
+        def term(key: str, default: float) -> float:
             try:
                 return float(el.get(key, default))
             except ValueError:
@@ -108,7 +112,7 @@ def read(path: str) -> list[Preset]:
     return presets
 
 
-def _at(points: list, x: float):
+def _at(points: list, x: float) -> Any:
     """A piecewise-linear function of points [(x, y)] (y a number or a tuple) at x, constant beyond."""
     if x <= points[0][0]:
         return points[0][1]
@@ -149,7 +153,7 @@ def merged(preset: Preset, lo: float, hi: float) -> list:
     return pts
 
 
-def to_look(preset: Preset, settings: ImportSettings | None = None) -> object:
+def to_look(preset: Preset, settings: ImportSettings | None = None) -> Look:
     """A one-level CT look of the preset, in the density of ``settings`` (default: the import's
     default Hounsfield window)."""
     from .model import Look

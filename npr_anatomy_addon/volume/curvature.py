@@ -61,7 +61,7 @@ def tensor(density: np.ndarray, jacobian: np.ndarray, sigma_voxels: float) -> np
         z1 = min(n, z0 + _SLAB)
         a, b = max(0, z0 - 2), min(n, z1 + 2)
         f = smooth[a:b].astype(np.float64)
-        g_idx = np.stack(np.gradient(f), axis=-1) if f.shape[0] > 1 else _flat_gradient(f)
+        g_idx = np.stack(np.gradient(f) if f.shape[0] > 1 else _flat_gradient(f), axis=-1)
         h_idx = np.stack([np.stack(np.gradient(g_idx[..., i]) if f.shape[0] > 1 else
                                    _flat_gradient(g_idx[..., i]), axis=-1) for i in range(3)], axis=-2)
         sl = slice(z0 - a, z0 - a + (z1 - z0))

@@ -78,7 +78,7 @@ def slots(look: Any, meta: dict, scan: str = "") -> dict:
     ``("curvature", k)``, "depth" ({} for a look without labels, width-controlled contours or a level's
     minimum depth). LookError naming the level when the scan has no label map or a level's labels name
     none of its labels."""
-    out = {}
+    out: dict[Any, Slot] = {}
     if curvature.needed(look):
         sigma = max(curvature.MIN_SIGMA, float((meta.get("settings") or {}).get("smoothing", 1.0)))
         out = {("curvature", k): Slot("curvature", (k,), sigma) for k in range(len(curvature.COMPONENTS))}
@@ -170,10 +170,15 @@ def packed(ids: np.ndarray | None, chans: list, spacing: tuple, derived: Any = N
     slot computed from the scan's density (curvature, depth; computed once, by the caller)."""
     out = None
     for c, slot in enumerate(chans):
-        field = derived(slot) if slot.kind in FROM_DENSITY else membership(ids, slot, spacing)
+        if slot.kind in FROM_DENSITY:
+            field = derived(slot)
+        else:
+            assert ids is not None, "a label slot needs the scan's label ids"
+            field = membership(ids, slot, spacing)
         if out is None:
             out = np.zeros(field.shape + (3,), np.float32)
         out[..., c] = field
+    assert out is not None, "packed() needs at least one slot"
     return out
 
 

@@ -84,7 +84,7 @@ class IntensityMapping:
     high: float
     unit: str = ""     # "HU" for calibrated CT, "" for scanner units
 
-    def to_density(self, value: Any) -> float:
+    def to_density(self, value: Any) -> np.ndarray:
         return np.clip((np.asarray(value, dtype=np.float64) - self.low) / (self.high - self.low), 0.0, 1.0)
 
     def to_original(self, density: float) -> Any:

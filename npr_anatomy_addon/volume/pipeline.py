@@ -66,7 +66,7 @@ def source_files(path: Path) -> list[Path]:
     return files
 
 
-def cache_key(path: str, settings: ImportSettings, labels: tuple = ()) -> str:
+def cache_key(path: str | os.PathLike[str], settings: ImportSettings, labels: tuple = ()) -> str:
     """The cache entry's key: the scan's files, the label map's files (``labels``: its paths, the
     names file too) and the settings."""
     path = Path(os.fspath(path)).expanduser().resolve()
@@ -83,7 +83,7 @@ def cache_key(path: str, settings: ImportSettings, labels: tuple = ()) -> str:
     return h.hexdigest()[:20]
 
 
-def cache_paths(path: str, settings: ImportSettings, cache_dir: str | None, labels: tuple = ()) -> tuple[str, str]:
+def cache_paths(path: str, settings: ImportSettings, cache_dir: str, labels: tuple = ()) -> tuple[str, str]:
     stem = Path(os.fspath(path).rstrip("/\\")).name
     for ext in (".gz", ".nii", ".mhd", ".mha", ".nrrd", ".nhdr"):
         if stem.lower().endswith(ext):

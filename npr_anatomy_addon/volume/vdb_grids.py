@@ -23,12 +23,12 @@ _SLAB = 8  # z-slices per copyFromArray call: keeps the GIL free often enough fo
 
 def openvdb_module() -> Any:
     try:
-        import openvdb  # inside Blender
+        import openvdb  # inside Blender  # pyright: ignore[reportMissingImports]  (bpy's, no stubs)
     except ImportError:
         import bpy
 
         bpy.utils.expose_bundled_modules()   # the bpy wheel ships it off sys.path
-        import openvdb
+        import openvdb  # pyright: ignore[reportMissingImports]  (off sys.path until now, no stubs)
     return openvdb
 
 
@@ -200,7 +200,7 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
                 dtype = _stream_dtype(array)
                 step = max(1, (8 << 20) // max(1, array[0].nbytes))
                 for z in range(0, array.shape[0], step):   # a pipe write releases the GIL
-                    proc.stdin.write(memoryview(np.ascontiguousarray(array[z:z + step], dtype=dtype)).cast("B"))
+                    proc.stdin.write(np.ascontiguousarray(array[z:z + step], dtype=dtype).data.cast("B"))
                     if progress is not None:
                         progress.update((k + min(1.0, (z + step) / array.shape[0])) / (len(specs) + 1.0))
                         progress.check()

@@ -37,6 +37,8 @@ def _vdb_module():
 
     path = os.path.join(os.path.dirname(__file__), "vdb_grids.py")
     spec = importlib.util.spec_from_file_location("npr_anatomy_vdb", path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load {path}")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
