@@ -4,9 +4,12 @@ accepted wherever an input goes."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import bpy
+
+if TYPE_CHECKING:
+    from bpy.stub_internal.rna_enums import IdTypeItems
 
 
 class TreeBuilder:
@@ -22,7 +25,9 @@ class TreeBuilder:
         self._col += 1
         self._row = 0
 
-    def node(self, idname: str, name: str | None = None, **props) -> bpy.types.Node:
+    def node(self, idname: str, name: str | None = None, **props) -> Any:
+        """A new node of the type ``idname`` names (typed Any: its properties and sockets depend on that
+        name, and bpy's types know only the base Node's)."""
         n = self.nodes.new(idname)
         if name:
             n.name = n.label = name
@@ -32,7 +37,7 @@ class TreeBuilder:
         self._row += 1
         return n
 
-    def feed(self, socket: bpy.types.NodeSocket, value: Any) -> None:
+    def feed(self, socket: Any, value: Any) -> None:
         """Link ``value`` into ``socket`` when it is a socket, else set it as the socket's value."""
         if isinstance(value, bpy.types.NodeSocket):
             self.links.new(value, socket)
@@ -93,13 +98,13 @@ def new_group(name: str, inputs: list, outputs: list) -> tuple:
     """A shader node group with the given (name, socket_type, default) inputs and (name, type) outputs."""
     tree = bpy.data.node_groups.new(name, "ShaderNodeTree")
     for sock_name, sock_type, default in inputs:
-        s = tree.interface.new_socket(sock_name, in_out="INPUT", socket_type=sock_type)
+        s: Any = interface(tree).new_socket(sock_name, in_out="INPUT", socket_type=sock_type)  # of sock_type
         if default is not None:
             s.default_value = (*default, 1.0) if sock_type == "NodeSocketColor" and len(default) == 3 else default
         if sock_type == "NodeSocketFloat":
             s.min_value, s.max_value = -1e6, 1e6
     for sock_name, sock_type in outputs:
-        tree.interface.new_socket(sock_name, in_out="OUTPUT", socket_type=sock_type)
+        interface(tree).new_socket(sock_name, in_out="OUTPUT", socket_type=sock_type)
     gin = tree.nodes.new("NodeGroupInput")
     gin.location = (-300, 0)
     gout = tree.nodes.new("NodeGroupOutput")
@@ -107,13 +112,35 @@ def new_group(name: str, inputs: list, outputs: list) -> tuple:
     return tree, gin, gout
 
 
-def add_driver(socket: bpy.types.NodeSocket, id_type: str, target: Any, path: str, expression: str | None = None,
-               extra: tuple = ()) -> Any:
-    """Drive ``socket.default_value`` by ``target``'s property ``path`` (variable ``a``; ``extra``:
-    more (name, path) variables of the same target for ``expression``)."""
+def interface(tree: bpy.types.NodeTree) -> bpy.types.NodeTreeInterface:
+    """A group's interface (bpy's types allow None: only a group tree has one)."""
+    if tree.interface is None:
+        raise TypeError(f"node tree {tree.name!r} has no interface")
+    return tree.interface
+
+
+def material_tree(mat: bpy.types.Material) -> bpy.types.ShaderNodeTree:
+    """The material's node tree (Blender < 5 creates it on demand: ``use_nodes``)."""
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    if mat.node_tree is None:
+        raise TypeError(f"material {mat.name!r} has no node tree")
+    return mat.node_tree
+
+
+def _new_driver(socket: bpy.types.NodeSocket) -> tuple[bpy.types.FCurve, bpy.types.Driver]:
+    """A fresh driver of ``socket.default_value``: one property, so one F-curve (with its driver)."""
     socket.driver_remove("default_value")
     fc = socket.driver_add("default_value")
-    d = fc.driver
+    assert isinstance(fc, bpy.types.FCurve) and fc.driver is not None
+    return fc, fc.driver
+
+
+def add_driver(socket: bpy.types.NodeSocket, id_type: IdTypeItems, target: Any, path: str,
+               expression: str | None = None, extra: tuple = ()) -> Any:
+    """Drive ``socket.default_value`` by ``target``'s property ``path`` (variable ``a``; ``extra``:
+    more (name, path) variables of the same target for ``expression``)."""
+    fc, d = _new_driver(socket)
     d.type = "SCRIPTED" if expression else "AVERAGE"
     for var_name, var_path in ((("a", path),) + tuple(extra)):
         var = d.variables.new()
@@ -130,9 +157,7 @@ def add_driver(socket: bpy.types.NodeSocket, id_type: str, target: Any, path: st
 def add_scale_driver(socket: bpy.types.NodeSocket, obj: bpy.types.Object) -> Any:
     """Drive ``socket.default_value`` by ``obj``'s world-space scale (the average of its axes, parents
     included): a plain driver variable, so it evaluates without Python scripts allowed."""
-    socket.driver_remove("default_value")
-    fc = socket.driver_add("default_value")
-    d = fc.driver
+    fc, d = _new_driver(socket)
     d.type = "AVERAGE"
     var = d.variables.new()
     var.name = "s"
@@ -151,12 +176,12 @@ def driver_target(tree: bpy.types.NodeTree, socket: bpy.types.NodeSocket) -> Any
         return None
     path = socket.path_from_id("default_value")
     for fc in ad.drivers:
-        if fc.data_path == path and fc.driver.variables:
+        if fc.data_path == path and fc.driver is not None and fc.driver.variables:
             return fc.driver.variables[0].targets[0].id
     return None
 
 
-def set_socket(socket: bpy.types.NodeSocket, value: Any) -> None:
+def set_socket(socket: Any, value: Any) -> None:
     """Set a socket's value only when it differs (colours take 3 or 4 components)."""
     if socket.type == "RGBA":
         value = (*value, 1.0) if len(value) == 3 else tuple(value)

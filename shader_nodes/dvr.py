@@ -12,7 +12,11 @@ with the voxel size, the step size or the Blender scale.
 
 from __future__ import annotations
 
+from typing import Any
+
 import bpy
+
+from .build import material_tree
 
 # Names of the nodes other code reads or updates (panel, tests).
 DVR_NODE_NAMES = {
@@ -37,12 +41,10 @@ def build_dvr_material(name: str, points: list, opacity_scale: float, scale: flo
     ``scale``: Blender units per millimetre of the scan.
     """
     mat = material or bpy.data.materials.new(name)
-    tree = mat.node_tree
-    if tree is None:  # Blender < 5 creates the tree on demand
-        mat.use_nodes = True
-        tree = mat.node_tree
+    tree = material_tree(mat)
     _clear(tree)
-    nodes, links = tree.nodes, tree.links
+    nodes: Any = tree.nodes   # Any: each node's properties depend on the type name it is made from
+    links = tree.links
 
     attr = nodes.new("ShaderNodeAttribute")
     attr.name = attr.label = DVR_NODE_NAMES["density"]
@@ -108,7 +110,8 @@ def set_transfer_function(ramp: bpy.types.ColorRamp, points: list) -> None:
         # (an RNA update each re-tags the material); then one update of the tree.
         elements.foreach_set("position", [w[0] for w in wanted])
         elements.foreach_set("color", [c for w in wanted for c in w[1]])
-        ramp.id_data.update_tag()
+        if ramp.id_data is not None:   # the node tree holding the ramp (always: bpy's types allow None)
+            ramp.id_data.update_tag()
         if all(abs(e.position - w[0]) < 1e-6 for e, w in zip(elements, wanted)):
             return
     while len(elements) > 1:
@@ -120,6 +123,6 @@ def set_transfer_function(ramp: bpy.types.ColorRamp, points: list) -> None:
 
 def update_dvr_material(mat: bpy.types.Material, points: list, opacity_scale: float, scale: float) -> None:
     """Change the transfer function and opacity scale in place (node values only)."""
-    tree = mat.node_tree
-    set_transfer_function(tree.nodes[DVR_NODE_NAMES["tf"]].color_ramp, points)
-    tree.nodes[DVR_NODE_NAMES["scale"]].outputs[0].default_value = float(opacity_scale) / float(scale)
+    nodes: Any = material_tree(mat).nodes   # as in build_dvr_material
+    set_transfer_function(nodes[DVR_NODE_NAMES["tf"]].color_ramp, points)
+    nodes[DVR_NODE_NAMES["scale"]].outputs[0].default_value = float(opacity_scale) / float(scale)

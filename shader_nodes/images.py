@@ -26,7 +26,8 @@ def load_image(texture: str, what: str = "texture", square: bool = False) -> bpy
     if not shipped:
         check_image(path, what, square)   # an image Pillow reads, of sane size (not any file)
     img = bpy.data.images.load(path, check_existing=True)
-    img.colorspace_settings.name = "sRGB"
+    # fake-bpy-module: colorspace_settings Optional, its name an enum of "NONE" only (the colour spaces are dynamic)
+    img.colorspace_settings.name = "sRGB"  # pyright: ignore[reportAttributeAccessIssue, reportOptionalMemberAccess]
     if shipped and img.packed_file is None:
         img.pack()
     return img

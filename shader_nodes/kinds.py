@@ -21,8 +21,8 @@ class Kind:
     def check(self, name: str, value: Any) -> Any:
         return value
 
-    def prop_args(self, name: str, update: Callable | None) -> dict:
-        args = {"name": self.label or values.label_of(name), "description": self.doc}
+    def prop_args(self, name: str, update: Callable | None) -> dict[str, Any]:
+        args: dict[str, Any] = {"name": self.label or values.label_of(name), "description": self.doc}
         if update is not None:
             args["update"] = update
         return args
@@ -289,10 +289,11 @@ class Texture(Kind):
         from bpy.props import EnumProperty, StringProperty
 
         args = self.prop_args(name, update)
+        upd: dict[str, Any] = {"update": update} if update else {}
         return {name: EnumProperty(items=ctx.texture_items(self.options, self.custom), default=0, **args),
                 name + "_path": StringProperty(name="Texture image", subtype="FILE_PATH",
                                                description="Image file used when the texture is 'Image file'",
-                                               **({"update": update} if update else {}))}
+                                               **upd)}
 
     def read(self, pg: Any, name: str) -> Any:
         value = getattr(pg, name)
@@ -370,7 +371,7 @@ class Background(Kind):
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import BoolProperty, FloatVectorProperty
 
-        upd = {"update": update} if update else {}
+        upd: dict[str, Any] = {"update": update} if update else {}
         return {"transparent": BoolProperty(name="Transparent", default=True, **upd,
                                             description="Transparent background (for compositing)"),
                 "background_color": FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,

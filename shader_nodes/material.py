@@ -34,7 +34,7 @@ import bpy
 from . import cutaway, label_levels, level_opacity
 from . import handle as names
 from .aux_layers import build_aux, needs_aux
-from .build import TreeBuilder, add_driver, add_scale_driver, driver_target, new_group, set_socket
+from .build import TreeBuilder, add_driver, add_scale_driver, driver_target, material_tree, new_group, set_socket
 from .dvr import set_transfer_function
 from .handle import NprMaterial
 from .images import load_image
@@ -83,7 +83,7 @@ def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
     for part in GROUP_PARTS:
         b.column()
         settings = getattr(level, part.attr)
-        if part.active(settings):
+        if part.build is not None and part.active(settings):   # (GROUP_PARTS: all have one)
             col = part.build(b, gi, col, settings)
     b.feed(go.inputs["Color"], col)
     line = tree.nodes.get(contours.LINE)
@@ -182,7 +182,8 @@ def _sample_quantities(b, normal_obj, gradient, meta, chan):
         b.column()
         v_raw = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="OBJECT")
         b.feed(v_raw.inputs[0], v)
-        quantities["View Curvature"] = contours.view_curvature(b, *chan.vectors(lay["curvature"]), v_raw.outputs[0])
+        diagonal, off_diagonal = chan.vectors(lay["curvature"])
+        quantities["View Curvature"] = contours.view_curvature(b, diagonal, off_diagonal, v_raw.outputs[0])
         quantities["Pixel Size"] = contours.pixel_size(b, cam.outputs["View Z Depth"], scale)
     return quantities, n
 
@@ -252,17 +253,14 @@ def _volume_shader(b, colours, weights, exts, visible=None):
 # Material
 # --------------------------------------------------------------------------------------------
 
-def _empty_tree(mat):
-    tree = mat.node_tree
-    if tree is None:
-        mat.use_nodes = True
-        tree = mat.node_tree
+def _empty_tree(mat: bpy.types.Material) -> bpy.types.ShaderNodeTree:
+    tree = material_tree(mat)
     for node in list(tree.nodes):
         tree.nodes.remove(node)
     return tree
 
 
-def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene = None,
+def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene | None = None,
                        material: bpy.types.Material | None = None) -> bpy.types.Material:
     """Create (or rebuild in place) the NPR material of a scan from a look and import metadata."""
     mat = material or bpy.data.materials.new(name)
@@ -328,7 +326,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     for g in old_groups:
         if g.users == 0:
             bpy.data.node_groups.remove(g)
-    scene = scene or bpy.context.scene
+    scene = scene or bpy.context.scene  # pyright: ignore[reportAssignmentType]  (fake-bpy-module: a method)
     for i, axis in enumerate("xy"):
         add_driver(tree.nodes[names.RESOLUTION].inputs[i], "SCENE", scene, f"render.resolution_{axis}",
                    expression="a * p / 100", extra=(("p", "render.resolution_percentage"),))
@@ -351,7 +349,7 @@ def bound_object(mat: bpy.types.Material) -> Any:
     """The object whose scale the material's scan scale follows (None: not bound, or not built yet)."""
     tree = mat.node_tree
     node = tree.nodes.get(names.SCAN_SCALE) if tree is not None else None
-    return driver_target(tree, node.outputs[0]) if node is not None else None
+    return driver_target(tree, node.outputs[0]) if tree is not None and node is not None else None
 
 
 def bind_object(mat: bpy.types.Material, obj: bpy.types.Object) -> None:
@@ -359,8 +357,9 @@ def bind_object(mat: bpy.types.Material, obj: bpy.types.Object) -> None:
     exists, and kept across rebuilds. One object per material: a linked duplicate of the scan at
     another scale (sharing the volume and its material) spans its depth cueing and sizes its
     pixel-width lines by the first object's scale."""
-    node = mat.node_tree.nodes.get(names.SCAN_SCALE)
-    if node is not None and driver_target(mat.node_tree, node.outputs[0]) is not obj:
+    tree = material_tree(mat)
+    node = tree.nodes.get(names.SCAN_SCALE)
+    if node is not None and driver_target(tree, node.outputs[0]) is not obj:
         add_scale_driver(node.outputs[0], obj)
 
 
@@ -431,7 +430,7 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     """
     h = NprMaterial(mat)
     everything = parts is None
-    parts = parts or ()
+    parts = parts or set()
     _check_resources(look, parts, everything)
     if h.level_count != len(look.levels) or h.has_aux != needs_aux(look) \
             or h.tree.get(VERSION_KEY, 1) != VERSION \

@@ -18,6 +18,7 @@ from typing import Any
 
 import bpy
 
+from .build import interface
 from .effects import Inputs
 
 FOCUS_LAYER = "NPR Focus Mask"
@@ -120,7 +121,7 @@ def build_post_tree(name: str, post: Any, background: Any, layers: dict,
     (:func:`denoised_alpha`)."""
     if tree is None:
         tree = bpy.data.node_groups.new(name, "CompositorNodeTree")
-        tree.interface.new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
+        interface(tree).new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
     tree.nodes.clear()
     tree[TREE_KEY] = 1
     c = _C(tree)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import field
-from typing import Any, Callable, Self
+from typing import Any, Callable, ClassVar, Self
 
 from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector
 from .values import LookError, NprAnatomyError, prefixed, set_if_changed  # noqa: F401  (part of the schema: schema.LookError...)
@@ -101,11 +101,11 @@ class Items(Kind):
                 out.append(merge_tables(self.cls().to_dict(), item))
         return sorted(out, key=self.order) if self.order else out
 
-    def difference(self, value: list, default: list) -> list | None:
+    def difference(self, value: list, default: list | None) -> list | None:
         """The tables that make ``value`` from ``default`` (None: no difference)."""
         if self.key is None:
             return None if value == default else value
-        base = {d[self.key]: d for d in default}
+        base = {d[self.key]: d for d in default or ()}
         out = []
         for item in value:
             d = difference(item, base.get(item[self.key], self.cls().to_dict()), self.cls)
@@ -284,6 +284,8 @@ def difference(value: dict, default: dict, cls: type | None = None) -> dict:
 
 class Settings:
     """Mixin of every settings dataclass: validate, to_dict / from_dict, copy."""
+
+    __dataclass_fields__: ClassVar[dict[str, Any]]   # declared for type checkers: every subclass is a dataclass
 
     def validate(self) -> Self:
         return validate(self)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from ..io import tissue_classes
 from ..siblings import effects, schema, styles
@@ -33,7 +34,8 @@ def _level_fields() -> list:
     (edges, stylised shading, abstraction)."""
     edges = [p for p in styles.PARTS if p.box == "Edges"]
     rest = [p for p in styles.PARTS if p.box != "Edges"]
-    tables = [(p.attr, p.params) for p in edges] + [(s.attr, s.params) for s in styles.STYLES.values() if s.attr] \
+    tables = [(p.attr, p.params) for p in edges] \
+        + [(s.attr, s.params) for s in styles.STYLES.values() if s.attr and s.params] \
         + [(p.attr, p.params) for p in rest]
     own = [
         ("name", str, text("bone", "Name of the level (shown on its tab)", required=True)),
@@ -70,12 +72,21 @@ def _level_fields() -> list:
     return own + [(attr, cls, nested(cls, doc=f"{cls.__name__} settings")) for attr, cls in tables]
 
 
-LevelStyle = dataclasses.make_dataclass("LevelStyle", _level_fields(), bases=(Settings,), namespace={
-    "__doc__": "The complete style stack of one level: edges + one stylised shading + abstraction.",
-    "__module__": __name__,
-    "style": property(lambda self: styles.STYLES[self.shading]),
-    "style_settings": property(lambda self: getattr(self, self.style.attr) if self.style.attr else None),
-})
+if TYPE_CHECKING:   # for type checkers: the fields are made at import time from the style and effect registries
+    class LevelStyle(Settings):
+        style: Any
+        style_settings: Any
+
+        def __init__(self, **fields: Any) -> None: ...
+        def __getattr__(self, name: str) -> Any: ...
+        def __setattr__(self, name: str, value: Any) -> None: ...
+else:
+    LevelStyle = dataclasses.make_dataclass("LevelStyle", _level_fields(), bases=(Settings,), namespace={
+        "__doc__": "The complete style stack of one level: edges + one stylised shading + abstraction.",
+        "__module__": __name__,
+        "style": property(lambda self: styles.STYLES[self.shading]),
+        "style_settings": property(lambda self: getattr(self, self.style.attr) if self.style.attr else None),
+    })
 
 
 LIGHT_MODES = ("HEADLIGHT", "OBJECT")
@@ -142,8 +153,13 @@ class _PostStack(Settings):
         return need
 
 
-PostStack = dataclasses.make_dataclass("PostStack", _post_fields(), bases=(_PostStack,),
-                                       namespace={"__module__": __name__, "__doc__": _PostStack.__doc__})
+if TYPE_CHECKING:   # as LevelStyle
+    class PostStack(_PostStack):
+        def __init__(self, **fields: Any) -> None: ...
+        def __getattr__(self, name: str) -> Any: ...
+else:
+    PostStack = dataclasses.make_dataclass("PostStack", _post_fields(), bases=(_PostStack,),
+                                           namespace={"__module__": __name__, "__doc__": _PostStack.__doc__})
 
 
 def default_levels() -> list:
