@@ -34,7 +34,7 @@ import bpy
 from . import cutaway, label_levels, level_opacity
 from . import handle as names
 from .aux_layers import build_aux, needs_aux
-from .build import TreeBuilder, add_driver, add_scale_driver, driver_target, new_group, set_socket
+from .build import TreeBuilder, add_driver, add_scale_driver, driver_target, material_tree, new_group, set_socket
 from .dvr import set_transfer_function
 from .handle import NprMaterial
 from .images import load_image
@@ -84,7 +84,7 @@ def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
     for part in GROUP_PARTS:
         b.column()
         settings = getattr(level, part.attr)
-        if part.active(settings):
+        if part.build is not None and part.active(settings):   # (GROUP_PARTS: all have one)
             col = part.build(b, gi, col, settings)
     b.feed(go.inputs["Color"], col)
     line = tree.nodes.get(contours.LINE)
@@ -103,11 +103,8 @@ def _group_for(mat, level):
 # Material
 # --------------------------------------------------------------------------------------------
 
-def _empty_tree(mat):
-    tree = mat.node_tree
-    if tree is None:
-        mat.use_nodes = True
-        tree = mat.node_tree
+def _empty_tree(mat: bpy.types.Material) -> bpy.types.ShaderNodeTree:
+    tree = material_tree(mat)
     for node in list(tree.nodes):
         tree.nodes.remove(node)
     return tree
@@ -154,7 +151,7 @@ def _add_scene_drivers(tree, scene) -> None:
                    expression=f"o / {pixels} if t == 1 else 0", extra=extra)
 
 
-def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene = None,
+def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene | None = None,
                        material: bpy.types.Material | None = None) -> bpy.types.Material:
     """Create (or rebuild in place) the NPR material of a scan from a look and import metadata."""
     mat = material or bpy.data.materials.new(name)
@@ -219,7 +216,7 @@ def bound_object(mat: bpy.types.Material) -> Any:
     """The object whose scale the material's scan scale follows (None: not bound, or not built yet)."""
     tree = mat.node_tree
     node = tree.nodes.get(names.SCAN_SCALE) if tree is not None else None
-    return driver_target(tree, node.outputs[0]) if node is not None else None
+    return driver_target(tree, node.outputs[0]) if tree is not None and node is not None else None
 
 
 def bind_object(mat: bpy.types.Material, obj: bpy.types.Object) -> None:
@@ -227,8 +224,9 @@ def bind_object(mat: bpy.types.Material, obj: bpy.types.Object) -> None:
     exists, and kept across rebuilds. One object per material: a linked duplicate of the scan at
     another scale (sharing the volume and its material) spans its depth cueing and sizes its
     pixel-width lines by the first object's scale."""
-    node = mat.node_tree.nodes.get(names.SCAN_SCALE)
-    if node is not None and driver_target(mat.node_tree, node.outputs[0]) is not obj:
+    tree = material_tree(mat)
+    node = tree.nodes.get(names.SCAN_SCALE)
+    if node is not None and driver_target(tree, node.outputs[0]) is not obj:
         add_scale_driver(node.outputs[0], obj)
 
 
@@ -299,7 +297,7 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     """
     h = NprMaterial(mat)
     everything = parts is None
-    parts = parts or ()
+    parts = parts or set()
     _check_resources(look, parts, everything)
     if h.level_count != len(look.levels) or h.has_aux != needs_aux(look) \
             or h.tree.get(VERSION_KEY, 1) != VERSION \

@@ -91,7 +91,8 @@ def sample_quantities(b, normal_obj, gradient, meta, chan):
         b.column()
         v_raw = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="OBJECT")
         b.feed(v_raw.inputs[0], v)
-        quantities["View Curvature"] = contours.view_curvature(b, *chan.vectors(lay["curvature"]), v_raw.outputs[0])
+        diagonal, off_diagonal = chan.vectors(lay["curvature"])
+        quantities["View Curvature"] = contours.view_curvature(b, diagonal, off_diagonal, v_raw.outputs[0])
         quantities["Pixel Size"] = contours.pixel_size(b, cam.outputs["View Z Depth"], scale)
     return quantities, n
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import field
-from typing import Any, Callable
+from typing import Any, Callable, ClassVar, Self
 
 from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector
 from .values import (  # noqa: F401  (part of the schema: schema.LookError, schema.blender...)
@@ -107,11 +107,11 @@ class Items(Kind):
                 out.append(merge_tables(self.cls().to_dict(), item))
         return sorted(out, key=self.order) if self.order else out
 
-    def difference(self, value: list, default: list) -> list | None:
+    def difference(self, value: list, default: list | None) -> list | None:
         """The tables that make ``value`` from ``default`` (None: no difference)."""
         if self.key is None:
             return None if value == default else value
-        base = {d[self.key]: d for d in default}
+        base = {d[self.key]: d for d in default or ()}
         out = []
         for item in value:
             d = difference(item, base.get(item[self.key], self.cls().to_dict()), self.cls)
@@ -291,7 +291,9 @@ def difference(value: dict, default: dict, cls: type | None = None) -> dict:
 class Settings:
     """Mixin of every settings dataclass: validate, to_dict / from_dict, copy."""
 
-    def validate(self) -> Any:
+    __dataclass_fields__: ClassVar[dict[str, Any]]   # declared for type checkers: every subclass is a dataclass
+
+    def validate(self) -> Self:
         return validate(self)
 
     def to_dict(self) -> dict:

@@ -255,7 +255,7 @@ def scan_digest(path: str) -> str:
     return _digests[stamp]
 
 
-def content_key(job: Job, ill: object) -> str:
+def content_key(job: Job, ill: Illustration) -> str:
     """16 hex digits of the scan's bytes and the illustration as applied (every setting written out)."""
     text = config.dumps(config.to_dict(dataclasses.replace(ill, scan=""), full=True))
     imp = json.dumps(ill.import_settings.to_dict(), sort_keys=True)

@@ -28,12 +28,12 @@ def openvdb_module() -> Any:
     # openvdb comes with Blender: imported when grids are made (this module also runs in the writer
     # process, a plain Python without the package, and in pure code that only plans the grids)
     try:
-        import openvdb  # inside Blender
+        import openvdb  # inside Blender  # pyright: ignore[reportMissingImports]  (bpy's, no stubs)
     except ImportError:
         import bpy  # the bpy wheel ships openvdb off sys.path: bpy exposes it
 
         bpy.utils.expose_bundled_modules()
-        import openvdb  # now on sys.path
+        import openvdb  # now on sys.path  # pyright: ignore[reportMissingImports]  (no stubs)
     return openvdb
 
 
