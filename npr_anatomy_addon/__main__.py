@@ -42,7 +42,8 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
                           "masks) for looks with label levels; default: the config's [scan] labels for its own scan")
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
-    ren.add_argument("--size", default=None, help="WxH in pixels (default: the config's [output] size)")
+    ren.add_argument("--size", default=None, help="WxH or N (a square) in pixels (default: the config's [output] "
+                     "size)")
     ren.add_argument("--view", default=None, help="view preset (default: the config's [camera] view)",
                      choices=VIEWS)
     ren.add_argument("--turntable", type=int, default=None, metavar="N",
@@ -84,12 +85,12 @@ def _parser():
     demo = sub.add_parser("demo", parents=[common], help="render the demo illustration from a bundled sample scan")
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
-    demo.add_argument("--size", type=int, default=512, help="image width and height in pixels")
+    demo.add_argument("--size", default="512", help="WxH or N (a square) in pixels (default: %(default)s)")
     demo.add_argument("--quality", choices=QUALITIES, default="FINAL")
     demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
     gal = sub.add_parser("gallery", parents=[common], help="render every style into one contact sheet PNG")
     gal.add_argument("--output", default="demo/gallery.png")
-    gal.add_argument("--size", type=int, default=320, help="pixels per panel")
+    gal.add_argument("--size", default="320", help="pixels per panel: N or NxN (the panels are square)")
     gal.add_argument("--engine", choices=("CYCLES", "EEVEE"), default="CYCLES")
     gal.add_argument("--quality", choices=QUALITIES, default="FINAL")
     gal.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
@@ -160,6 +161,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .import_settings import ImportSettings
     from .samples import SAMPLES
 
+    size = _size(args.size)
     _check_output(args.output)
     sample = SAMPLES[args.sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -169,12 +171,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
                                        args.cache_dir, pipeline.Progress(_print_progress),
                                        memory_limit=_memory_limit(args))
     obj = scan_object.create_scan_object(prepared, sc.collection)
-    sc.render.resolution_x = sc.render.resolution_y = args.size
+    sc.render.resolution_x, sc.render.resolution_y = size
     render_mod.configure_render(sc, obj, args.quality)
     camera_mod.frame_camera(sc, obj, "ANTERIOR")
     t1 = time.perf_counter()
     render_mod.render_to_file(sc, os.path.abspath(args.output), scale=render_mod.render_scale(args.quality))
-    print(f"wrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
+    print(f"wrote {args.output} ({size[0]}x{size[1]}; import {t1 - t0:.1f} s, "
           f"render {time.perf_counter() - t1:.1f} s)")
     return 0
 
@@ -189,14 +191,14 @@ def _print_progress(fraction, message):
         print(f"  {fraction * 100:5.1f}%  {message}", flush=True)
 
 
-def _size(text: str):
+def _size(text: str) -> tuple:
+    """(width, height) of ``--size N`` or ``--size WxH`` (the settings' one parser)."""
+    from .siblings import schema
+
     try:
-        w, h = (int(v) for v in text.lower().split("x"))
-        if w < 8 or h < 8 or w > 16384 or h > 16384:
-            raise ValueError
-    except ValueError:
-        raise NprAnatomyError(f"--size {text!r}: expected WxH, e.g. 1024x768 (8 to 16384 pixels)") from None
-    return w, h
+        return tuple(schema.parse_image_size("--size", text))
+    except LookError as exc:
+        raise NprAnatomyError(str(exc)) from None
 
 
 def _jobs(args: argparse.Namespace) -> list:
@@ -313,6 +315,10 @@ def cmd_gallery(args: argparse.Namespace) -> int:
         render_styles2_gallery,
     )
 
+    w, h = _size(args.size)
+    if w != h:
+        raise NprAnatomyError(f"--size {args.size}: the gallery's panels are square: give one number, e.g. --size {w}")
+    args.size = w
     _check_output(args.output)
     if args.labels:
         render_label_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)

@@ -9,7 +9,7 @@ A plan is a TOML file::
     views = ["ANTERIOR", "LEFT"]          # default: each look's own camera view
     labels = "{dir}/{stem}_seg.nii.gz"    # optional: each scan's segmentation, for looks with label levels
                                           # ({dir}: the scan's folder, {stem}: its name without extension)
-    size = [256, 256]                     # optional: overrides the looks' [output] size
+    size = [256, 256]                     # optional: overrides the looks' [output] size (or 256, "256x192")
     quality = "DRAFT"                     # optional: overrides the looks' render quality
     engine = "CYCLES"                     # optional
     modality = "AUTO"                     # what the scans are (looks made for one kind check it)
@@ -179,11 +179,7 @@ def _plan(data: dict, path: str, base: str, output: str | None) -> Plan:
             raise LookError(f"{key}: expected a whole number from {lo} to {hi}, got {value!r}")
         setattr(plan, key, value)
     if "size" in data:
-        size = data["size"]
-        if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and 8 <= v <= 16384
-                                                                    for v in size)):
-            raise LookError(f"size: expected [width, height] in pixels (8 to 16384), got {size!r}")
-        plan.size = size
+        plan.size = schema.parse_image_size("size", data["size"])
     looks = [os.path.abspath(os.path.join(base, p)) for p in data.get("looks", [])] or [""]
     views = [_choice(v, VIEWS, "views") for v in data.get("views", [])] or [""]
     jobs = [Job("", s, lk, v, labels=_labels_for(data.get("labels"), s, base, "labels"))

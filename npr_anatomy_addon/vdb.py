@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from typing import Any
 
 import numpy as np
@@ -111,16 +110,10 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
     file appears only when complete, so a cancelled or failed import leaves no half-written cache entry."""
     vdb = openvdb_module()
     path = os.fspath(path)
-    folder = os.path.dirname(path) or "."
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
-    os.close(fd)
-    try:
+    from .files import replaced_atomically  # here: vdb_writer loads this module without its package
+
+    with replaced_atomically(path, ".vdb") as tmp:
         vdb.write(tmp, grids=grids, metadata=metadata)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
     return path
 
 
@@ -185,9 +178,9 @@ def start_writer() -> Any:
 def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
     import time
 
-    folder = os.path.dirname(path) or "."
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
-    os.close(fd)
+    from .files import new_file_beside  # here: vdb_writer loads this module without its package
+
+    tmp = new_file_beside(path, ".vdb")
     job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
            "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str, "shape": list(getattr(grids, n).shape),
                       "half": half, "flip": flip, "offset": 0} for n, half in specs]}

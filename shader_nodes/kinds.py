@@ -330,7 +330,8 @@ def _loaded_image(path: str) -> Any:
 
 @dataclasses.dataclass
 class ImageSize(Kind):
-    """[width, height] in pixels."""
+    """[width, height] in pixels; also read from ``N`` (a square) or the text ``"WxH"`` / ``"N"``, as users
+    type it (the one size parser: configs, plans and the command line's ``--size``)."""
 
     lo: int = 8
     hi: int = 16384
@@ -338,11 +339,7 @@ class ImageSize(Kind):
     doc: str = "Image width and height in pixels"
 
     def check(self, name: str, value: Any) -> Any:
-        if (not isinstance(value, (list, tuple)) or len(value) != 2
-                or not all(isinstance(v, int) and not isinstance(v, bool) and self.lo <= v <= self.hi for v in value)):
-            raise schema.LookError(f"{name}: expected [width, height] in pixels ({self.lo} to {self.hi}), "
-                                   f"got {value!r}")
-        return list(value)
+        return parse_image_size(name, value, self.lo, self.hi)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         from bpy.props import IntVectorProperty
@@ -355,6 +352,22 @@ class ImageSize(Kind):
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         schema.set_if_changed(pg, name, list(value))
+
+
+def parse_image_size(name: str, value: Any, lo: int = 8, hi: int = 16384) -> list:
+    """[width, height] from [w, h], N, "N" or "WxH" ("1024x768", "512"); LookError naming ``name``."""
+    given = value
+    if isinstance(value, str):
+        parts = value.strip().lower().replace("×", "x").split("x")
+        value = [int(v) if v.strip().isdigit() else v for v in parts] if 1 <= len(parts) <= 2 else value
+        value = value * 2 if isinstance(value, list) and len(value) == 1 else value
+    elif isinstance(value, int) and not isinstance(value, bool):
+        value = [value, value]
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi for v in value)):
+        raise schema.LookError(f"{name}: expected WxH or N (a square) in pixels, e.g. 1024x768 or 512 ({lo} to {hi}), "
+                               f"got {given!r}")
+    return list(value)
 
 
 @dataclasses.dataclass
