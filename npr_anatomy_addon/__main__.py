@@ -193,10 +193,10 @@ def _print_progress(fraction, message):
 
 def _size(text: str) -> tuple:
     """(width, height) of ``--size N`` or ``--size WxH`` (the settings' one parser)."""
-    from .siblings import schema
+    from .siblings import kinds
 
     try:
-        return tuple(schema.parse_image_size("--size", text))
+        return tuple(kinds.parse_image_size("--size", text))
     except LookError as exc:
         raise NprAnatomyError(str(exc)) from None
 

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 from .illustration import VIEWS
 from .look import ENGINES, QUALITIES
-from .siblings import schema
+from .siblings import kinds, schema
 from .tissue_classes import MODALITIES
 
 LookError = schema.LookError
@@ -179,7 +179,7 @@ def _plan(data: dict, path: str, base: str, output: str | None) -> Plan:
             raise LookError(f"{key}: expected a whole number from {lo} to {hi}, got {value!r}")
         setattr(plan, key, value)
     if "size" in data:
-        plan.size = schema.parse_image_size("size", data["size"])
+        plan.size = kinds.parse_image_size("size", data["size"])
     looks = [os.path.abspath(os.path.join(base, p)) for p in data.get("looks", [])] or [""]
     views = [_choice(v, VIEWS, "views") for v in data.get("views", [])] or [""]
     jobs = [Job("", s, lk, v, labels=_labels_for(data.get("labels"), s, base, "labels"))

@@ -28,6 +28,7 @@ def sibling(name: str) -> Any:
 
 shader_nodes = sibling("shader_nodes")
 schema = sibling("shader_nodes.schema")
+kinds = sibling("shader_nodes.kinds")
 styles = sibling("shader_nodes.styles")
 
 

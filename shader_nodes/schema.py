@@ -72,20 +72,7 @@ def set_if_changed(pg: Any, name: str, value: Any) -> None:
 
 
 # Imported here, after the helpers they use: the kinds module reads them from this module.
-from .kinds import (  # noqa: E402
-    Background,
-    Choice,
-    Colour,
-    Flag,
-    ImageSize,
-    Int,
-    Kind,
-    Num,
-    Text,
-    Texture,
-    Vector,
-    parse_image_size,  # noqa: E402,F401 - the one size parser, for the command line and plans
-)
+from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector  # noqa: E402
 
 
 @dataclasses.dataclass

@@ -7,13 +7,13 @@ import pytest
 
 from npr_anatomy_addon import batch_plan
 from npr_anatomy_addon.illustration import Output
-from npr_anatomy_addon.siblings import schema
+from npr_anatomy_addon.siblings import kinds, schema
 
 
 @pytest.mark.parametrize("given, want", [("320", [320, 320]), ("1024x768", [1024, 768]), (" 64 X 32 ", [64, 32]),
                                          (512, [512, 512]), ([300, 200], [300, 200])])
 def test_n_and_wxh_are_read_everywhere(given, want, tmp_path):
-    assert schema.parse_image_size("--size", given) == want
+    assert kinds.parse_image_size("--size", given) == want
     assert Output.from_dict({"size": given}).size == want
     plan = tmp_path / "plan.toml"
     (tmp_path / "a.mha").write_bytes(b"")
@@ -24,4 +24,4 @@ def test_n_and_wxh_are_read_everywhere(given, want, tmp_path):
 @pytest.mark.parametrize("bad", ["abc", "1x2x3", "4", "20000", "64x", True, [64], 0.5])
 def test_a_bad_size_says_what_is_expected(bad):
     with pytest.raises(schema.LookError, match=r"--size: expected WxH or N \(a square\)"):
-        schema.parse_image_size("--size", bad)
+        kinds.parse_image_size("--size", bad)
