@@ -1,5 +1,7 @@
 # NPR Anatomy developer commands. Each target sets up what it needs on first use:
-# Debian packages (tools/setup_system.sh) and the virtual environment .venv/ (requirements-dev.txt).
+# Debian packages (tools/setup_system.sh) and the virtual environment .venv/ (requirements-dev.txt, then the
+# add-on itself installed editable: `npr-anatomy` and `python -m npr_anatomy_addon` from any folder, and
+# importable by Dask's scheduler and workers).
 #   make demo    render the demo illustration (demo/ct_head.png) from the bundled sample scan
 #   make test    run the test suite (real Blender via the bpy module, real scans)
 #   make test-fast  the pure modules' tests only, without Blender (seconds)
@@ -12,12 +14,13 @@ PY     := $(VENV)/bin/python
 
 .PHONY: demo test test-fast lint build bench system clean
 
-$(VENV)/.installed: requirements-dev.txt requirements-batch.txt
+$(VENV)/.installed: requirements-dev.txt requirements-batch.txt pyproject.toml
 	@bash tools/setup_system.sh
 	@py=$$(command -v python3.11 || command -v python3); \
 	  $$py -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else "Python 3.11 is needed (bpy 5.0.1), found " + sys.version)' && \
 	  echo "creating $(VENV) with $$py" && $$py -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements-dev.txt
+	$(PY) -m pip install --quiet -e .
 	@touch $@
 
 system:
