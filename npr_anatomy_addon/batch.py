@@ -145,6 +145,14 @@ def _settle(job: dict, res: dict, attempts: dict, retries: int, pending: list) -
     yield {**res, "attempts": attempts[job["name"]]}
 
 
+def _cluster_error(exc: Exception) -> str:
+    """A failed Dask task in words: the scheduler or a worker that cannot import the add-on says so."""
+    if "different environments" in str(exc) or isinstance(exc, ModuleNotFoundError):
+        return ("the Dask scheduler or a worker cannot import the add-on: install it into the Python they run "
+                "(with bpy and requirements-batch.txt): pip install -e . in the checkout, or pip install .")
+    return f"the worker failed ({exc.__class__.__name__}: {exc})"
+
+
 def dask_results(jobs: list, scheduler: Any, args: tuple, retries: int,
                  runner: Callable = batch_worker.run) -> Iterator[dict]:
     """The same on a Dask cluster: ``scheduler`` is an address (``tcp://host:8786``) or a Client/cluster."""
@@ -160,7 +168,7 @@ def dask_results(jobs: list, scheduler: Any, args: tuple, retries: int,
             try:
                 res = fut.result()
             except Exception as exc:   # noqa: BLE001 - KilledWorker and the like
-                res = _failed(job, f"the worker failed ({exc.__class__.__name__}: {exc})")
+                res = _failed(job, _cluster_error(exc))
             pending: list = []
             yield from _settle(job, res, attempts, retries, pending)
             for again in pending:
