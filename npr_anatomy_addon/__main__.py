@@ -196,7 +196,7 @@ def _size(text: str) -> tuple:
     from .siblings import kinds
 
     try:
-        return tuple(kinds.parse_image_size("--size", text))
+        return tuple(kinds.parse_image_size(f"--size {text!r}", text))
     except LookError as exc:
         raise NprAnatomyError(str(exc)) from None
 
@@ -266,6 +266,11 @@ def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: st
     for w in prepared.warnings:
         print(f"warning: {w}", file=sys.stderr, flush=True)
     made = _as_asked(args, ill, scan, imp)
+    from .look import modality_note
+
+    note = modality_note(made.look, prepared.meta, scan)
+    if note:
+        print(f"note: {note}", file=sys.stderr, flush=True)
     try:
         obj = scan_object.create_scan_object(prepared, sc.collection, look=made.look, validated=True)
         if args.device:
@@ -392,7 +397,7 @@ def cmd_import(args: argparse.Namespace) -> int:
 def cmd_slicer_presets(args: argparse.Namespace) -> int:
     from .slicer_presets import convert
 
-    for path in convert(args.presets, args.output):
+    for path in convert(args.presets, args.output, note=lambda line: print(f"note: {line}", file=sys.stderr)):
         print(path)
     return 0
 

@@ -17,6 +17,7 @@ import time
 import traceback
 
 from .batch_plan import Job, illustration
+from .look import modality_note
 
 JOB_KEY = "npr_anatomy_job"     # PNG text chunk: the job's content key
 TEMP_PREFIX = ".npr-anatomy-job-"
@@ -61,7 +62,7 @@ def _setup_key(ill) -> str:
 
 def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
     """Render one job; never raises: the result says ``done`` or ``failed`` with the error in words."""
-    from . import outputs, pngmeta
+    from . import outputs, pngmeta, scan_object
     from .errors import describe
 
     t0 = time.perf_counter()
@@ -71,6 +72,8 @@ def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_l
     try:
         ill = illustration(job, overrides)
         scene, obj, result["warnings"] = _scan_object(job, ill, cache_dir, memory_limit)
+        note = modality_note(ill.look, scan_object.scan_info(obj).meta, job.scan)
+        result["warnings"] += [note] if note else []
         os.makedirs(os.path.dirname(job.output), exist_ok=True)
         setup = _setup_key(ill)
         # the same scan object set up for the same look and output: only the camera moves

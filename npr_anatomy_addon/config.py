@@ -22,6 +22,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import re
 import tomllib
 
 import tomli_w
@@ -107,7 +108,7 @@ def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration
 
 
 def _plain(value):
-    """The dict of a settings tree in TOML's types (tuples become arrays; floats rounded to 6 digits)."""
+    """The dict of a settings tree in TOML's types (tuples become arrays; floats rounded to 6 digits, no -0.0)."""
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -115,7 +116,7 @@ def _plain(value):
     if isinstance(value, float):
         if not math.isfinite(value):
             raise ValueError(f"cannot write {value!r} to TOML")
-        return round(value, 6)
+        return round(value, 6) + 0.0    # + 0.0: no negative zero (-0.0 + 0.0 is 0.0)
     return value
 
 
@@ -149,8 +150,17 @@ def _relative(path: str, base_dir: str | None) -> str:
     return path.replace(os.sep, "/")
 
 
+# An array of scalars as tomli-w writes it: one element per line (4 spaces in, a comma after), "]" at the start of
+# a line. Elements holding brackets or braces (a nested array, a string with them) are left as written.
+_MULTILINE_ARRAY = re.compile(r"\[\n((?: {4}[^\n\[\]{}]*,\n)+)\]")
+
+
 def dumps(data: dict) -> str:
-    return tomli_w.dumps(_plain(data))
+    """TOML text of ``data``: the one place the project writes TOML (configs, look files, the PNG's record, the
+    batch's content keys). tomli-w writes every array one element per line; a colour or a size reads better on one
+    line, so flat arrays are joined (tomli-w has no option for it: a few lines here)."""
+    return _MULTILINE_ARRAY.sub(lambda m: "[" + ", ".join(line[4:-1] for line in m.group(1).splitlines()) + "]",
+                                tomli_w.dumps(_plain(data)))
 
 
 def save(ill: Illustration, path: str, full: bool = False) -> str:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from . import tissue_classes
 from .siblings import schema, sibling, styles
-from .transfer import AT_DOC, PEAKS, TransferFunction, shift_and_stretch
+from .transfer import AT_DOC, PEAKS, TransferFunction, placed_points, shift_and_stretch
 
 effects = sibling("shader_nodes.effects")
 LookError = schema.LookError
@@ -169,8 +169,28 @@ def _densest_first(level: dict):
 LOOK_MODALITIES = ("ANY", "CT", "CTA", "MRI", "MRI_T1", "MRI_T2", "OTHER")
 
 
+MRI_LOOKS = ("MRI", "MRI_T1", "MRI_T2")
+
+
+def kind_unknown(meta: dict) -> bool:
+    """Whether the scan of ``meta`` is OTHER because nothing said what it is (a NIfTI or MetaImage has no
+    modality tag, and the import's modality was AUTO), not because the user said so."""
+    return meta.get("modality", "OTHER") == "OTHER" and (meta.get("settings") or {}).get("modality", "AUTO") == "AUTO"
+
+
+def modality_note(look: Look, meta: dict, scan: str = "") -> str:
+    """One line when a look made for MRI is applied to a scan whose kind is not known (it applies: such files
+    are mostly MRI, and refusing them would make MRI looks useless on NIfTI files); "" otherwise."""
+    if look.modality in MRI_LOOKS and kind_unknown(meta):
+        return (f"{scan or meta.get('name', 'the scan')}: the look is made for {look.modality} scans and this "
+                "scan's kind is not known (no modality tag): applied as one; if it is not, set the modality when "
+                "importing it")
+    return ""
+
+
 def fits(look_modality: str, scan_modality: str) -> bool:
-    """Whether a look for ``look_modality`` applies to a scan of ``scan_modality``."""
+    """Whether a look for ``look_modality`` applies to a scan of ``scan_modality`` (a scan of unknown kind:
+    ``placed`` also applies MRI looks, with ``modality_note``)."""
     if look_modality in ("ANY", scan_modality):
         return True
     return (look_modality == "MRI" and scan_modality.startswith("MRI")) or (look_modality == "CT"
@@ -298,11 +318,11 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
     scan, when the scan lacks what the look asks for."""
     where = scan or meta.get("name", "the scan")
     scan_modality = meta.get("modality", "OTHER")
-    if not fits(look.modality, scan_modality):
+    if not fits(look.modality, scan_modality) and not modality_note(look, meta):
         raise LookError(f"{where}: the look is made for {look.modality} scans, this one is {scan_modality} "
                         "(if that is wrong, set the modality when importing it)")
     tf = look.transfer_function
-    at = any(p.at for p in tf.peaks()) or any(lv.at for lv in look.levels[:-1])
+    at = any(p.at for p in tf.peaks()) or any(lv.at for lv in look.levels[:-1]) or any(p.at for p in tf.extra_points)
     coloured = any(lv.labels and lv.label_colour for lv in look.levels)
     if not at and not coloured and tf.shift == 0.0 and tf.stretch == 1.0:
         return look
@@ -315,6 +335,9 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
         for name, peak in zip(PEAKS, out.transfer_function.peaks()):
             if peak.at:
                 peak.center = tissue_classes.place(peak.at, meta, centre=True)
+        if any(p.at for p in tf.extra_points):
+            out.transfer_function.extra_points = placed_points(
+                tf.extra_points, lambda spec: tissue_classes.place(spec, meta, centre=True, clip=False))
         for lv in out.levels[:-1]:
             if lv.at and not lv.labels:
                 lv.min_density = tissue_classes.place(lv.at, meta, centre=False)

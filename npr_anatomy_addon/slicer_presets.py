@@ -9,13 +9,19 @@ functions as counted number lists in the data's units (Hounsfield for the CT pre
 - ``gradientOpacity`` (not carried over), ``shade``, ``ambient``, ``diffuse``, ``specular``,
   ``specularPower``.
 
-A preset becomes a one-level look for CT: its opacity and colour points merged on one axis (the union
-of both functions' positions, each evaluated piecewise linearly there, as VTK does) become the
-transfer function's ``extra_points`` (the three peaks off), placed in density by the import's default
-Hounsfield window; VTK's opacity per unit distance (1 mm) a becomes an extinction -ln(1 - a) per mm,
-so ``opacity_scale`` is the largest extinction and each point's opacity its share of it. Shading on
-gives a Phong level with the preset's terms, off an unshaded one. A preset with more merged points
-than a transfer function holds (16) loses the points whose removal changes the functions least.
+A preset becomes a one-level look for its modality (from the name Slicer gives it: ``CT-`` CT, ``MR-``
+MRI (``MR-T2-`` T2), ``US-``, ``uCT-``, ``DTI-`` OTHER; another name: CT when its points reach air in HU,
+else any scan): its opacity and colour points merged on one axis (the union of both functions' positions,
+each evaluated piecewise linearly there, as VTK does) become the transfer function's ``extra_points`` (the
+three peaks off), each placed at its value in the scan's own units (``at = "300 HU"``, ``"120 units"``), as
+Slicer places them; their ``density`` is where they fall in the import's default Hounsfield window (CT) or
+across the preset's own range (the others), for a look not yet on a scan. VTK's opacity per unit distance
+(1 mm) a becomes an extinction -ln(1 - a) per mm, so ``opacity_scale`` is the largest extinction and each
+point's opacity its share of it; its colours, display values in VTK, become linear (``linear``). Shading on
+gives a Phong level with the preset's terms, off an unshaded one. A preset with more merged points than a
+transfer function holds (16) loses the points whose removal changes the functions least. ``notes`` says, in
+one line per preset, what cannot mean the same on another
+scan (raw intensities tuned on one scanner, a gradient opacity, Slicer's MIP and X-ray ray casting).
 
 The file is untrusted input: at most 4 MiB, XML without entities or a DTD (``defusedxml`` is not
 needed for that: such files are refused before parsing).
@@ -27,7 +33,8 @@ import math
 import os
 import re
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 from .errors import LookError
 from .import_settings import ImportSettings
@@ -47,6 +54,7 @@ class Preset:
     diffuse: float = 0.9
     specular: float = 0.2
     specular_power: float = 10.0
+    gradient: list = field(default_factory=list)   # [(gradient magnitude, opacity factor)]: not carried over
 
 
 def _numbers(text: str, per: int, where: str) -> list:
@@ -101,7 +109,8 @@ def read(path: str) -> list[Preset]:
 
         presets.append(Preset(name, opacity, colour, el.get("shade", "1") not in ("0", "false"),
                               term("ambient", 0.1), term("diffuse", 0.9), term("specular", 0.2),
-                              term("specularPower", 10.0)))
+                              term("specularPower", 10.0),
+                              _numbers(el.get("gradientOpacity", ""), 2, f"{where}: gradientOpacity")))
     if not presets:
         raise LookError(f"{path}: holds no VolumeProperty (a 3D Slicer volume-rendering presets file has one "
                         "per preset)")
@@ -149,17 +158,63 @@ def merged(preset: Preset, lo: float, hi: float) -> list:
     return pts
 
 
+def linear(v: float) -> float:
+    """A display (sRGB) colour value as the scene-linear value a look holds. VTK draws a preset's colours as
+    they are on the display, a look's colours are linear light (the render's Standard view encodes them as
+    sRGB): without this a preset's tan skin would render pale. The sRGB curve (IEC 61966-2-1) is two lines;
+    the pure modules have no colour-management library (Blender's is in bpy)."""
+    return v / 12.92 if v <= 0.04045 else ((v + 0.055) / 1.055) ** 2.4
+
+
+# Slicer's name prefixes: the kind of scan a preset is made for, and the unit its points are in.
+_PREFIXES = (("CT-", "CT"), ("MR-T2-", "MRI_T2"), ("MR-", "MRI"), ("US-", "OTHER"), ("uCT-", "OTHER"),
+             ("DTI-", "OTHER"))
+
+
+def modality(preset: Preset) -> str:
+    """The look modality of a preset: from Slicer's name prefix; another name: CT when its points reach air in
+    HU (-500 and below), else ANY."""
+    for prefix, kind in _PREFIXES:
+        if preset.name.startswith(prefix):
+            return kind
+    return "CT" if min(x for x, _ in preset.opacity + preset.colour) <= -500 else "ANY"
+
+
+def notes(preset: Preset) -> str:
+    """What of ``preset`` cannot mean the same on another scan, in one line ("" when it all carries over)."""
+    out = []
+    kind = modality(preset)
+    if kind != "CT":
+        out.append(f"its points are raw {'MRI ' if kind.startswith('MRI') else ''}intensities, tuned on the scans it "
+                   "was made for: on yours another scanner or sequence may put other tissue there (move them with "
+                   "the transfer function's shift and stretch)")
+    if any(abs(a - 1.0) > 1e-6 for _, a in preset.gradient):
+        out.append("its gradient opacity is not carried over (uniform regions render more opaque than in Slicer)")
+    if "MIP" in preset.name or "X-ray" in preset.name:
+        out.append("Slicer's maximum-intensity or X-ray ray casting is a view setting, not the preset's: here it is "
+                   "composited")
+    return f"{preset.name}: " + "; ".join(out) if out else ""
+
+
 def to_look(preset: Preset, settings: ImportSettings | None = None) -> object:
-    """A one-level CT look of the preset, in the density of ``settings`` (default: the import's
-    default Hounsfield window)."""
+    """A one-level look of the preset for its modality, its points placed at the preset's values in the
+    scan's units; ``density`` (before placing) in the Hounsfield window of ``settings`` (default: the
+    import's) for CT, across the preset's own range for the others."""
     from .look import Look
 
-    s = settings or ImportSettings()
-    lo, hi = s.hu_low, s.hu_high
+    kind = modality(preset)
+    if kind == "CT":
+        s = settings or ImportSettings()
+        lo, hi = s.hu_low, s.hu_high
+    else:
+        xs = [x for x, _ in preset.opacity + preset.colour]
+        lo, hi = min(xs), max(max(xs), min(xs) + 1e-6)
     pts = merged(preset, lo, hi)
-    ext = [-math.log(1.0 - min(a, _A_MAX)) for _, _, a in pts]   # per mm
+    ext = [max(0.0, -math.log(1.0 - min(a, _A_MAX))) for _, _, a in pts]   # per mm (max: no -0.0)
     scale = max(ext) or 1.0
-    points = [{"density": (x - lo) / (hi - lo), "color": list(c), "opacity": e / scale}
+    unit = "HU" if kind == "CT" else "units"
+    points = [{"density": (x - lo) / (hi - lo), "color": [linear(v) for v in c], "opacity": e / scale,
+               "at": f"{x:.6g} {unit}"}
               for (x, c, _), e in zip(pts, ext)]
     off = {"opacity": 0.0}
     level = {"name": "tissue", "min_density": 0.0, "contours": {"enabled": False},
@@ -168,7 +223,7 @@ def to_look(preset: Preset, settings: ImportSettings | None = None) -> object:
         level["phong"] = {"ambient": min(2.0, preset.ambient), "diffuse": min(2.0, preset.diffuse),
                           "specular": min(2.0, preset.specular),
                           "shininess": min(512.0, max(1.0, preset.specular_power))}
-    data = {"modality": "CT", "transfer_function": {"skin": off, "bone": off, "other": off, "extra_points": points,
+    data = {"modality": kind, "transfer_function": {"skin": off, "bone": off, "other": off, "extra_points": points,
                                                     "opacity_scale": min(1e4, scale)},
             "levels": [{"name": "bone", "enabled": False}, {"name": "skin", "enabled": False}, level]}
     return Look.from_dict(data)
@@ -178,8 +233,9 @@ def look_file_name(name: str) -> str:
     return (re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_").lower() or "preset") + ".toml"
 
 
-def convert(path: str, folder: str) -> list[str]:
-    """Write every preset of ``path`` as a look file in ``folder``; returns their paths."""
+def convert(path: str, folder: str, note: Any = None) -> list[str]:
+    """Write every preset of ``path`` as a look file in ``folder``; returns their paths. ``note(line)`` is
+    given, in one line, what of a preset cannot mean the same on another scan (``notes``)."""
     from . import config
     from .illustration import Illustration
 
@@ -189,4 +245,7 @@ def convert(path: str, folder: str) -> list[str]:
         target = os.path.join(folder, look_file_name(preset.name))
         config.save(Illustration("", ImportSettings(), to_look(preset)), target)
         out.append(target)
+        line = notes(preset)
+        if line and note:
+            note(line)
     return out

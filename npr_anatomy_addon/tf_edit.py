@@ -73,6 +73,9 @@ def ramp_edit(look: Look, meta: dict, elements: list) -> TransferFunction | None
     def back(d: float) -> float:       # a drawn density -> the look's (through shift and stretch)
         return min(1.0, max(0.0, about + (d - tf.shift - about) / tf.stretch))
 
+    if any(p.at for p in raw.extra_points):   # points placed on this scan: edited as drawn, plain densities now
+        raw.extra_points = [TFPoint(back(p.density), tuple(p.color), p.opacity) for p in shown.extra_points]
+
     tags = _tags(shown, pts)
     if len(elements) == len(pts) + 1:           # added: the element that is not in the look
         k = next((i for i, (e, p) in enumerate(zip(elements, pts)) if not _same(e, p)), len(pts))

@@ -92,20 +92,21 @@ def _number(text: str) -> float | None:
         return None
 
 
-def place(spec: str, meta: dict, centre: bool) -> float:
+def place(spec: str, meta: dict, centre: bool, clip: bool = True) -> float:
     """The density that ``spec`` names on the scan of ``meta`` (import metadata).
 
     ``spec``: a density ("0.45"), a value in the scan's units ("300 HU", "250 units"), a class by
     number ("class 3", "class 3 of 4"), "brightest" / "darkest", or a named class ("bone",
     "soft tissue": CT in HU only), or alternatives separated by "|", the first the scan has
     ("bone | class 4 of 4": CT in HU, else the brightest of four classes). ``centre``: the class's
-    middle (a peak) instead of its lower bound (a level threshold). PlacementError says what the
-    scan lacks."""
+    middle (a peak) instead of its lower bound (a level threshold). ``clip=False``: a value in the scan's units
+    outside its intensity window gives a density below 0 or above 1 (where a transfer function's point lies,
+    to be cut at the window). PlacementError says what the scan lacks."""
     if "|" in spec:   # alternatives: the first that this scan has ("bone | class 4 of 4")
         errors = []
         for alternative in spec.split("|"):
             try:
-                return place(alternative, meta, centre)
+                return place(alternative, meta, centre, clip)
             except PlacementError as exc:
                 errors.append(str(exc))
         raise PlacementError("; ".join(errors))
@@ -121,7 +122,8 @@ def place(spec: str, meta: dict, centre: bool) -> float:
         if words[1] == "hu" and unit != "HU":
             raise PlacementError(f"'{spec}' is in Hounsfield units, but this scan is not (its values are {unit})")
         low, high = float(mapping["low"]), float(mapping["high"])
-        return float(np.clip((float(words[0]) - low) / (high - low), 0.0, 1.0))
+        density = (float(words[0]) - low) / (high - low)
+        return float(np.clip(density, 0.0, 1.0)) if clip else float(density)
     names = info.get("names", [])
     index = _class_index(text, spec, names, info.get("method", ""))
     bounds = [0.0] + list(info.get("density", [])) + [1.0]

@@ -23,6 +23,9 @@ class TFPoint(Settings):
     density: float = num(0.0, 0.0, 1.0, "Where the point sits, in density (0..1)")
     color: tuple = colour((1.0, 1.0, 1.0), "Colour at this density")
     opacity: float = num(0.0, 0.0, 1.0, "Opacity at this density")
+    at: str = schema.text("", "Place the point at a value of each scan instead of a fixed density: '300 HU', "
+                          "'120 units' (the scan's own units; a point outside the scan's intensity window cuts the "
+                          "function there); empty: the density set here", label="At")
 
 
 @dataclass
@@ -147,6 +150,30 @@ STRETCH_PIVOT = 0.5
 def moved(tf: TransferFunction, density: float, about: float) -> float:
     """Where ``shift`` and ``stretch`` put a density (clipped to 0..1)."""
     return min(1.0, max(0.0, about + (density - about) * tf.stretch + tf.shift))
+
+
+def placed_points(points: list, where: Any) -> list:
+    """``points`` with each point that has ``at`` put at ``where(at)`` (a density, perhaps outside 0..1), the
+    piecewise-linear function they make then cut to densities 0..1 (a point is added where a segment crosses 0
+    or 1, so there are never more points than before), sorted; the points are plain densities now (``at``
+    cleared). Beyond its end points the function is constant, as ``evaluate`` is."""
+    raw = sorted(((where(p.at) if p.at else p.density, tuple(p.color), p.opacity) for p in points),
+                 key=lambda q: q[0])
+
+    def cut(a, b, x):
+        t = (x - a[0]) / (b[0] - a[0])
+        return (x, tuple(u + t * (v - u) for u, v in zip(a[1], b[1])), a[2] + t * (b[2] - a[2]))
+
+    out = [q for q in raw if 0.0 <= q[0] <= 1.0]
+    for a, b in zip(raw, raw[1:]):
+        for x in (0.0, 1.0):
+            if a[0] < x < b[0] and not any(q[0] == x for q in out):
+                out.append(cut(a, b, x))
+    if not out:   # the whole function beyond one end of the window: its constant value there
+        end = raw[0] if raw[0][0] > 1.0 else raw[-1]
+        out = [(0.0, end[1], end[2])]
+    out.sort(key=lambda q: q[0])
+    return [TFPoint(d, c, o) for d, c, o in out]
 
 
 def shift_and_stretch(tf: TransferFunction, levels: list) -> None:

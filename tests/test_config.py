@@ -53,7 +53,7 @@ def _bad(tmp_path, old, new):
 
 def test_bad_values_name_the_key(tmp_path):
     assert "look.levels[0].shading: 'TOOM'" in _bad(tmp_path, 'shading = "PHONG"', 'shading = "TOOM"')
-    msg = _bad(tmp_path, "color = [\n    0.06,\n    0.04,\n    0.03,\n]", "color = [0.06, 0.04]")
+    msg = _bad(tmp_path, "color = [0.06, 0.04, 0.03]", "color = [0.06, 0.04]")
     assert "contours.color: expected a colour of 3 components" in msg
     assert "contours.threshold: 1.5 is out of range" in _bad(tmp_path, "threshold = 0.3", "threshold = 1.5")
     assert "unknown key(s) 'colour'" in _bad(tmp_path, "strength = 0.9", "colour = 0.9")

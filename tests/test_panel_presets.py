@@ -30,9 +30,9 @@ def test_shipped_looks_load_and_save_round_trip(scan, tmp_path):
         a, b = got.look.to_dict(), ill.look.to_dict()
         assert _close(a, b), path
         assert _close(dataclasses.asdict(got.camera), dataclasses.asdict(ill.camera))
-        if ill.look.modality in ("ANY", "OTHER"):
+        if ill.look.modality in ("ANY", "OTHER", "MRI", "MRI_T1", "MRI_T2"):   # an MRI look: applied, with a note
             assert props.error(scan) == "", path
-        else:   # a look made for CT or MRI on a scan whose file does not say what it is
+        else:   # a look made for CT on a scan whose file does not say what it is
             assert "the look is made for" in props.error(scan), path
     out = tmp_path / "saved.toml"
     assert bpy.ops.npr_anatomy.save_look(filepath=str(out)) == {"FINISHED"}

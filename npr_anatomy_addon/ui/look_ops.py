@@ -16,7 +16,8 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 from .. import config, image_refs, prefs, props
 from ..errors import NprAnatomyError
 from ..import_settings import ImportSettings
-from ..look import MAX_LEVELS, LevelStyle, LookError
+from ..look import MAX_LEVELS, LevelStyle, LookError, modality_note
+from ..scan_object import scan_info
 from ..transfer import TFPoint
 from .panels import active_scan, look_label
 
@@ -224,8 +225,11 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
         props.store(obj, ill.look, ill.camera, ill.output)
         err = props.error(obj)
         outside = image_refs.outside(ill.look, os.path.dirname(bpy.path.abspath(self.filepath)))
+        note = modality_note(ill.look, scan_info(obj).meta, obj.name)
         if err:
             self.report({"WARNING"}, f"Look loaded, but not applied: {err}")
+        elif note:
+            self.report({"WARNING"}, f"Applied look {look_label(self.filepath)}; {note}")
         elif outside:
             self.report({"WARNING"}, f"Applied look {look_label(self.filepath)}; it uses files outside its folder "
                         f"(allowed in the preferences): {', '.join(outside)}")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 
 import pytest
 
@@ -15,6 +16,9 @@ from npr_anatomy_addon.errors import LookError
 from npr_anatomy_addon.import_settings import ImportSettings
 
 SAMPLE = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data", "slicer_presets_sample.xml")
+SLICER = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data", "slicer", "presets.xml")   # Slicer's own
+MRI_META = {"modality": "OTHER", "settings": {"modality": "AUTO"},
+            "mapping": {"mode": "PERCENTILE", "low": 2.0, "high": 300.0, "unit": ""}}
 
 
 def _density(hu, s=ImportSettings()):
@@ -33,7 +37,8 @@ def test_a_preset_becomes_a_look_with_the_same_functions():
             colour, alpha = tf.evaluate(_density(hu))
             want = -math.log(1 - min(slicer_presets._at(p.opacity, hu), 0.999999))
             assert alpha * tf.opacity_scale == pytest.approx(want, abs=1e-6), (p.name, hu)
-            assert colour == pytest.approx(slicer_presets._at(p.colour, hu), abs=1e-6), (p.name, hu)
+            want = tuple(slicer_presets.linear(c) for c in slicer_presets._at(p.colour, hu))   # display -> linear
+            assert colour == pytest.approx(want, abs=1e-6), (p.name, hu)
         for hu in range(-1000, 1700, 37):   # between points: opacity vs extinction interpolated
             _, alpha = tf.evaluate(_density(hu))
             a = 1 - math.exp(-alpha * tf.opacity_scale)
@@ -81,3 +86,80 @@ def test_bad_presets_files_are_refused_in_words(tmp_path, text, words):
     with pytest.raises(LookError, match=words) as err:
         slicer_presets.read(str(path))
     assert str(path) in str(err.value)
+
+
+def test_all_31_of_slicers_presets_convert_each_for_its_modality(tmp_path):
+    paths = slicer_presets.convert(SLICER, str(tmp_path / "looks"))
+    presets = slicer_presets.read(SLICER)
+    assert len(paths) == len(presets) == 31
+    kinds = {}
+    for p, path in zip(presets, paths):
+        text = open(path, encoding="utf-8").read()
+        assert "-0.0" not in text and not re.search(r"= \[\n {4}[^{]", text), f"{path}: inline arrays, no -0.0"
+        look = config.load(path, need_scan=False).look
+        kinds[p.name] = look.modality
+        unit = "HU" if look.modality == "CT" else "units"
+        assert all(pt.at.endswith(" " + unit) for pt in look.transfer_function.extra_points), p.name
+        assert len(look.transfer_function.extra_points) <= 16
+    assert {k for n, k in kinds.items() if n.startswith("CT-")} == {"CT"}
+    assert kinds["MR-Default"] == kinds["MR-Angio"] == kinds["MR-MIP"] == "MRI" and kinds["MR-T2-Brain"] == "MRI_T2"
+    assert kinds["US-Fetal"] == kinds["uCT-Skull"] == kinds["DTI-FA-Brain"] == "OTHER"
+    notes = {p.name: slicer_presets.notes(p) for p in presets}
+    assert notes["CT-Bone"] == "" and "raw MRI intensities" in notes["MR-Default"]
+    assert "MIP" in notes["CT-MIP"] and "gradient opacity" in notes["US-Fetal"]
+
+
+def test_an_mri_preset_is_placed_in_the_scans_own_units_and_cut_at_its_window():
+    from npr_anatomy_addon.look import modality_note, placed
+
+    mr = slicer_presets.to_look(next(p for p in slicer_presets.read(SLICER) if p.name == "MR-Default"))
+    tf = placed(mr, MRI_META, "t1.nii").transfer_function
+    pts = tf.extra_points
+    assert all(not p.at for p in pts) and len(pts) <= len(mr.transfer_function.extra_points)
+    assert pts[0].density == 0.0 and pts[-1].density == 1.0, "cut at the window's ends"
+    preset = next(p for p in slicer_presets.read(SLICER) if p.name == "MR-Default")
+    for units in (2.0, 20.0, 40.0, 120.0, 220.0, 300.0):     # the preset's functions at the scan's values
+        colour, alpha = tf.evaluate((units - 2.0) / 298.0)
+        want = -math.log(1 - slicer_presets._at(preset.opacity, units))
+        assert alpha * tf.opacity_scale == pytest.approx(want, abs=0.02), units
+        assert colour[0] == pytest.approx(slicer_presets.linear(slicer_presets._at(preset.colour, units)[0]),
+                                          abs=0.02), units
+    assert "kind is not known" in modality_note(mr, MRI_META, "t1.nii")
+
+
+def test_an_mri_look_applies_to_a_scan_of_unknown_kind_and_is_refused_on_a_known_other_kind():
+    from npr_anatomy_addon.look import Look, modality_note, placed
+
+    mr = Look.from_dict({"modality": "MRI"})
+    assert placed(mr, MRI_META) is mr and modality_note(mr, MRI_META).startswith("the scan: the look is made for MRI")
+    assert modality_note(mr, {**MRI_META, "modality": "MRI_T1"}) == ""
+    for meta, kind in (({**MRI_META, "settings": {"modality": "OTHER"}}, "OTHER"), ({**MRI_META, "modality": "CT"},
+                                                                                   "CT")):
+        with pytest.raises(LookError, match=f"t1.nii: the look is made for MRI scans, this one is {kind}"):
+            placed(mr, meta, "t1.nii")
+
+
+def test_placed_points_never_add_points_and_keep_the_function():
+    from npr_anatomy_addon.transfer import TFPoint, evaluate, placed_points
+
+    raw = [TFPoint(0.0, (0, 0, 0), 0.0, at="-1"), TFPoint(0.0, (1, 0, 0), 0.5, at="0.5"),
+           TFPoint(0.0, (1, 1, 1), 1.0, at="2")]
+    out = placed_points(raw, float)
+    assert [p.density for p in out] == [0.0, 0.5, 1.0] and len(out) <= len(raw)
+    assert evaluate(out, 0.0)[1] == pytest.approx(1 / 3) and evaluate(out, 1.0)[1] == pytest.approx(2 / 3)
+    assert [p.density for p in placed_points([TFPoint(0.0, (1, 1, 1), 0.4, at="3")], float)] == [0.0]
+
+
+def test_a_placed_preset_point_dragged_in_the_ramp_lands_where_it_was_dropped():
+    from npr_anatomy_addon import tf_edit
+
+    look = slicer_presets.to_look(next(p for p in slicer_presets.read(SLICER) if p.name == "MR-Default"))
+    _, pts = tf_edit.drawn(look, MRI_META)
+    els = [(p.density, (*p.color, p.opacity)) for p in pts]
+    k = 3
+    els[k] = (els[k][0] + 0.05, els[k][1])
+    look.transfer_function = tf_edit.ramp_edit(look, MRI_META, els)
+    assert all(not p.at for p in look.transfer_function.extra_points), "plain densities after an edit"
+    _, after = tf_edit.drawn(look, MRI_META)
+    assert [v for p in after for v in (p.density, p.opacity)] == pytest.approx(
+        [v for d, rgba in els for v in (d, rgba[3])], abs=1e-6)

@@ -40,7 +40,7 @@ def test_shipped_looks_are_short_portable_and_round_trip_exactly(path, tmp_path)
     what it loads writes the same file again, byte for byte."""
     text = open(path, encoding="utf-8").read()
     data = tomllib.loads(text)
-    assert "scan" not in data and len(text.splitlines()) <= 45   # (tomli-w writes a colour on 5 lines)
+    assert "scan" not in data and len(text.splitlines()) <= 45
     ill = config.load(path, need_scan=False)
     out = tmp_path / "again.toml"
     config.save(ill, out)
