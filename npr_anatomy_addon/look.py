@@ -279,8 +279,9 @@ class Look(Settings):
             raise LookError(f"levels: min_density must strictly decrease from the first density level, "
                             f"got {mins}")
         if mins[-1] != 0.0:
-            raise LookError(f"levels[{len(self.levels) - 1}].min_density: the last level must start at 0, "
-                            f"got {mins[-1]}")
+            raise LookError(f"levels[{len(self.levels) - 1}].min_density: the last level must start at 0 (it holds "
+                            f"every density below the levels before it), got {mins[-1]}: densities below it would "
+                            "belong to no level")
 
     def level(self, name: str) -> LevelStyle:
         for lv in self.levels:

@@ -21,7 +21,7 @@ from . import tissue_classes
 from .errors import CacheError
 from .files import replaced_atomically
 from .import_settings import ImportSettings
-from .volume import Progress, compute_grids, patient_bounds, patient_to_object
+from .volume import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
 
 PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
 
@@ -142,7 +142,8 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
         "filtered_grids": [n for n, a in (("density_filtered", grids.density_filtered),
                                           ("normal_filtered", grids.normal_filtered)) if a is not None],
         "settings": settings.to_dict(),
-        "warnings": list(scan.warnings) + (label_map.warnings if label_map else []),
+        "warnings": list(scan.warnings) + [w for w in [extreme_values_note(scan, grids.mapping)] if w]
+        + (label_map.warnings if label_map else []),
         "labels": {"path": label_map.path, "names_path": label_map.names_path,
                    "names": {str(k): v for k, v in label_map.names.items()},
                    "colours": {str(k): list(v) for k, v in label_map.colours.items()},

@@ -24,7 +24,7 @@ import stat
 import struct
 import zlib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -48,6 +48,7 @@ _NRRD_ENCODINGS = {"raw": "raw", "gzip": "gzip", "gz": "gzip", "bzip2": "bzip2",
 HEADER_LIMIT = 1 << 20        # a text header longer than this is not a header
 _CHUNK = 1 << 20              # bytes read per step while checking a stream
 _OUT_STEP = 1 << 24           # most bytes decoded per step (a small bomb cannot expand at once)
+_DEFLATE_RATIO = 1032         # the most a deflate stream (zlib, gzip) expands: 258 bytes per 2 bits
 
 
 @dataclass
@@ -62,6 +63,7 @@ class Layout:
     offset: int = 0             # where the pixels start in ``data`` (-1: at its end, MetaImage HeaderSize -1)
     encoding: str = "raw"       # raw, zlib, gzip, bzip2, ascii, hex
     what: str = ""              # the header's words for size and type, for messages
+    warnings: list = field(default_factory=list)   # what the header says that was read with an assumption
 
     @property
     def voxels(self) -> int:
@@ -174,11 +176,23 @@ def metaimage(path: Path) -> Layout:
     datafile = fields["elementdatafile"]
     if datafile.upper() == "LOCAL":
         layout.data, layout.offset = path, offset
-    elif not (datafile.upper().startswith("LIST") or "%" in datafile):
+    elif datafile.upper().startswith("LIST"):
+        _check_slice_list(path, head[offset:] if offset >= 0 else b"")
+    elif "%" not in datafile:
         layout.data = path.parent / datafile
         header_size = _numbers(path, "MetaImage", "HeaderSize", fields.get("headersize", "0"), 1, int)[0]
         layout.offset = header_size if header_size >= 0 else -1
     return layout
+
+
+def _check_slice_list(path: Path, rest: bytes) -> None:
+    """``ElementDataFile = LIST``: the slice files named on the lines after it must exist (ITK's message
+    for a missing one does not name it)."""
+    for line in rest.splitlines():
+        name = _decode(line).strip()
+        if name and not (path.parent / name).is_file():
+            raise _error(path, f"its slice file {name} (listed after ElementDataFile = LIST) is missing or not a "
+                               f"file (looked in {path.parent})")
 
 
 def nrrd(path: Path) -> Layout:
@@ -243,9 +257,15 @@ def nifti(path: Path, reader: Any) -> Layout:
         raise _error(path, f"has no usable voxel spacing: its NIfTI pixdim is {list(raw[1:4])!r}")
     spacing = [float(meta(f"pixdim[{i}]", "1")) for i in range(1, min(len(size), 3) + 1)]
     check_spacing(path, spacing, "NIfTI")
-    return Layout("NIfTI", path, tuple(size), max(1, bitpix // 8), data=path, offset=offset,
-                  encoding="gzip" if gz else "raw",
-                  what=f"dim {'x'.join(map(str, size))}, {bitpix}-bit")
+    layout = Layout("NIfTI", path, tuple(size), max(1, bitpix // 8), data=path, offset=offset,
+                    encoding="gzip" if gz else "raw", what=f"dim {'x'.join(map(str, size))}, {bitpix}-bit")
+    zero = [axis for axis, v in zip("xyz", raw[1:4] if raw is not None else ()) if v == 0]
+    if zero:   # niftilib quietly reads a zero pixdim as 1 mm
+        used = [f"{s:g}" for axis, s in zip("xyz", reader.GetSpacing()) if axis in zero]
+        layout.warnings.append(f"{path.name}: its NIfTI header gives the pixel size 0 along {', '.join(zero)} "
+                               f"(pixdim): read as {' x '.join(used)} mm there; if the voxels are not that size the "
+                               "anatomy is stretched: fix the header")
+    return layout
 
 
 def _nifti1_pixdim(path: Path, gz: bool) -> tuple | None:
@@ -265,12 +285,9 @@ def _nifti1_pixdim(path: Path, gz: bool) -> tuple | None:
 # The pixel data holds what the header promises
 # --------------------------------------------------------------------------------------------
 
-def check_data(layout: Layout) -> None:
-    """ScanError when the pixel data is missing, short, or a damaged stream."""
+def _data_size(layout: Layout) -> int:
+    """The size of the file holding the pixels; ScanError when it is missing or not a file."""
     data = layout.data
-    if data is None:
-        return
-    where = layout.header if data == layout.header else data
     try:
         st = os.stat(data)
     except FileNotFoundError:
@@ -279,16 +296,42 @@ def check_data(layout: Layout) -> None:
         raise _error(data, f"its data file cannot be opened ({exc.strerror or exc})") from None
     if not stat.S_ISREG(st.st_mode):
         raise _error(layout.header, f"its data file {data} is not a file (a folder, pipe or device)")
+    return st.st_size
+
+
+def check_sizes(layout: Layout) -> None:
+    """Before the memory check (a header that lies about gigabytes over a small file is a short file, not a
+    large scan): ScanError when the data file cannot hold what the header promises, by its size alone."""
+    if layout.data is None:
+        return
+    size, need = _data_size(layout), layout.nbytes
+    where = layout.header if layout.data == layout.header else layout.data
+    have = size - max(0, layout.offset) if layout.offset >= 0 else size
+    if layout.encoding == "raw" and have < need:
+        raise _error(where, f"is too short for its header (truncated): it holds {max(0, have)} bytes of pixel data "
+                            f"but the header {layout.header.name} ({layout.what}) needs {need}")
+    if layout.encoding in ("zlib", "gzip") and size * _DEFLATE_RATIO < need:
+        raise _error(where, f"is too short for its header: {size} bytes of {layout.encoding} data cannot decode to "
+                            f"the {need} bytes the header {layout.header.name} ({layout.what}) needs")
+
+
+def check_data(layout: Layout) -> list:
+    """ScanError when the pixel data is missing, short, or a damaged stream; the warnings (data the header
+    does not account for, and ``layout.warnings``)."""
+    data = layout.data
+    if data is None:
+        return list(layout.warnings)
+    where = layout.header if data == layout.header else data
+    check_sizes(layout)
     need = layout.nbytes
     if layout.encoding == "raw":
-        have = st.st_size - max(0, layout.offset)
-        if layout.offset >= 0 and have < need:
-            raise _error(where, f"is truncated: it holds {max(0, have)} bytes of pixel data but the header "
-                                f"{layout.header.name} ({layout.what}) needs {need}")
-        if layout.offset < 0 and st.st_size < need:
-            raise _error(where, f"is truncated: it holds {st.st_size} bytes but the header "
-                                f"{layout.header.name} ({layout.what}) needs {need}")
-        return
+        have = _data_size(layout) - max(0, layout.offset)
+        if layout.offset >= 0 and have > need:
+            return layout.warnings + [
+                f"{where.name}: holds {have} bytes of pixel data, more than the {need} the header "
+                f"{layout.header.name} ({layout.what}) needs: the first {need} were read (is the header's size or "
+                "type right?)"]
+        return list(layout.warnings)
     # a .nii.gz compresses its header too: the pixels start at vox_offset inside the stream
     in_stream = layout.format == "NIfTI"
     with open(data, "rb") as fh:
@@ -304,6 +347,7 @@ def check_data(layout: Layout) -> None:
     if have < need:
         raise _error(where, f"is damaged: its {layout.encoding} pixel data decodes to {max(0, have)} {unit} but "
                             f"the header ({layout.what}) needs {need}")
+    return list(layout.warnings)
 
 
 def check_stream(path: Path, encoding: str) -> int:

@@ -209,8 +209,9 @@ def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tu
     elif fmt == "NRRD":
         layout = scan_formats.nrrd(path)
     if layout is not None:   # checked before ITK opens anything (it reads detached data early)
+        scan_formats.check_sizes(layout)
         check_memory(path, layout.voxels, layout.value_bytes, layout.size, memory_limit, filtered)
-        scan_formats.check_data(layout)
+        warnings += scan_formats.check_data(layout)
     reader = sitk.ImageFileReader()
     reader.SetFileName(os.fspath(path))
     if io:
@@ -222,9 +223,12 @@ def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tu
             scan_formats.check_stream(path, "gzip")   # a damaged stream says so, not "not NIfTI"
         raise _unreadable(path, exc, fmt) from None
     size = tuple(int(s) for s in reader.GetSize())
+    layout = scan_formats.nifti(path, reader) if fmt == "NIfTI" else None
+    if layout is not None:
+        scan_formats.check_sizes(layout)
     check_memory(path, math.prod(size), _value_bytes(reader), size, memory_limit, filtered)
-    if fmt == "NIfTI":
-        scan_formats.check_data(scan_formats.nifti(path, reader))
+    if layout is not None:
+        warnings += scan_formats.check_data(layout)
     try:
         return reader.Execute(), warnings
     except RuntimeError as exc:

@@ -18,6 +18,7 @@ Conventions
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -106,6 +107,22 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
     if hi <= lo:  # very peaked histograms: fall back to the full range
         lo, hi = scan.value_min, scan.value_max
     return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
+
+
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+FLT_NEAR = 1e-3      # within a thousandth of the float32 limit: "near"
+
+
+def extreme_values_note(scan: Scan, mapping: IntensityMapping) -> str:
+    """One line when the scan's values come near the float32 limit (3.4e38) or beyond it: the densities are
+    mapped in float64 first, so they are right, but such values are rarely intensities; says the window used."""
+    big = max(abs(scan.value_min), abs(scan.value_max))
+    if big < FLT_NEAR * FLOAT32_MAX:
+        return ""
+    where = "beyond" if big > FLOAT32_MAX else "near"
+    return (f"{os.path.basename(scan.path.rstrip('/'))}: its values reach {big:.3g}, {where} the float32 limit "
+            f"({FLOAT32_MAX:.3g}); read in float64, densities 0..1 from the {mapping.mode.lower()} window "
+            f"{mapping.low:.4g} .. {mapping.high:.4g} (check the scan's value type and scaling)")
 
 
 @dataclass

@@ -131,6 +131,10 @@ class Items(Kind):
     def merge(self, name: str, current: list, over: Any) -> Any:
         if self.key is None or not isinstance(over, (list, tuple)):
             return over
+        if not over and self.lo > 0:   # merging nothing would keep the defaults: not what an empty list says
+            raise LookError(f"{name}: an empty list: tables merge onto the default {name} by {self.key}, so it would "
+                            f"change nothing; list the ones to change, add or drop ({{ {self.key} = \"...\", "
+                            "enabled = false })")
         out = [item.to_dict() for item in current]
         for i, item in enumerate(over):
             if not isinstance(item, dict) or not isinstance(item.get(self.key), str):

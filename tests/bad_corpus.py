@@ -5,7 +5,8 @@ by the functions here (``python tests/bad_corpus.py FOLDER`` writes them all for
 
 A case is ``Case(name, build, words, kind)``: ``build(folder)`` makes the files and returns the command-
 line arguments after the command (``kind`` "scan": ``import``; "render": ``render``); ``words`` must all
-be in the one error line. ``words=None`` marks input that must be *accepted* (a wrong refusal before).
+be in the one error line. ``words=None`` marks input that must be *accepted* (a wrong refusal before),
+``warns`` the words of the warning such input must give (one ``warning:`` line naming the file).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ class Case:
     words: tuple | None
     kind: str = "scan"
     expect_name: bool = True     # the message names the file it was given
+    warns: tuple = ()            # accepted input (words None): the words of the one warning line it gives
 
 
 def volume(dtype=np.int16) -> sitk.Image:
@@ -109,6 +111,34 @@ def _mhd_unicode_data(f):
     os.rename(f / "scan.raw", f / "dätä_µ.raw")
     text = p.read_bytes().replace(b"scan.raw", "dätä_µ.raw".encode("utf-8"))
     p.write_bytes(text)
+    return [str(p)]
+
+
+def _mhd_larger_data(f):
+    p = mhd(f)
+    data = (f / "scan.raw").read_bytes()
+    (f / "scan.raw").write_bytes(data * 2)    # twice what the header needs
+    return [str(p)]
+
+
+def _mhd_gigabytes_over_80kb(f):
+    p = mhd(f)
+    (f / "scan.raw").write_bytes(bytes(80_000))
+    _edit(p, "DimSize = 16 16 12", "DimSize = 4000 4000 3600")   # 115 GB of MET_SHORT
+    return [str(p)]
+
+
+def _mhd_slice_list(f, missing: bool = True):
+    """``ElementDataFile = LIST``: one raw file per slice, named on the lines after it; one missing."""
+    arr = sitk.GetArrayFromImage(volume()).astype("<i2")
+    names = [f"slice_{k:02d}.raw" for k in range(arr.shape[0])]
+    for k, name in enumerate(names):
+        if not (missing and k == 5):
+            (f / name).write_bytes(arr[k].tobytes())
+    p = f / "scan.mhd"
+    p.write_text("ObjectType = Image\nNDims = 3\nDimSize = 16 16 12\nElementSpacing = 1 1 1.5\n"
+                 "ElementType = MET_SHORT\nElementByteOrderMSB = False\nElementDataFile = LIST 2D\n"
+                 + "\n".join(names) + "\n")
     return [str(p)]
 
 
@@ -407,7 +437,7 @@ CASES = [
     Case("mhd_dimsize_count", mhd_edit("DimSize = 16 16 12", "DimSize = 16 16"), ("DimSize", "3 expected")),
     Case("mhd_dimsize_zero", mhd_edit("DimSize = 16 16 12", "DimSize = 16 0 12"), ("below 1",)),
     Case("mhd_dimsize_overflows_64_bits", mhd_edit("DimSize = 16 16 12", "DimSize = 99999999999 99999999999 "
-                                                   "99999999999"), ("too large", "memory")),
+                                                   "99999999999"), ("too short for its header",)),
     Case("mhd_spacing_not_numeric", mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = a b c"),
          ("ElementSpacing", "not a list of numbers")),
     Case("mhd_spacing_nan", mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = nan 1 1.5"),
@@ -425,6 +455,10 @@ CASES = [
     Case("mhd_binary", _mhd_binary, ("binary",)),
     Case("mhd_empty", _empty("scan.mhd"), ("not a valid MetaImage",)),
     Case("mhd_unicode_data_name", _mhd_unicode_data, None),
+    Case("mhd_data_twice_the_header", _mhd_larger_data, None, warns=("scan.raw", "more than", "the first 6144")),
+    Case("mhd_gigabytes_over_80kb", _mhd_gigabytes_over_80kb, ("scan.raw", "too short for its header", "80000")),
+    Case("mhd_slice_list_missing", _mhd_slice_list, ("slice file slice_05.raw", "missing")),
+    Case("mhd_slice_list_complete", lambda f: _mhd_slice_list(f, missing=False), None),
     # MetaImage, one file (compressed or not)
     Case("mha_compressed_cut", _mha(True, lambda p: _cut(p, 0.7)), ("ends early",)),
     Case("mha_compressed_corrupt", _mha(True, lambda p: _flip_bytes(p)), ("damaged",)),
@@ -439,8 +473,10 @@ CASES = [
     Case("mha_vector", _mha_image(_vector_image()), ("values per voxel",)),
     Case("mha_constant", _mha_image(sitk.Image(16, 16, 12, sitk.sitkInt16) + 5), ("same value",)),
     Case("mha_all_nan", _mha_image(_nan_image()), ("only NaN",)),
-    Case("mha_float32_near_max", _mha_image(_float_image(3e38, np.float32)), None),
-    Case("mha_float64_1e300", _mha_image(_float_image(1e300, np.float64)), None),
+    Case("mha_float32_near_max", _mha_image(_float_image(3e38, np.float32)), None,
+         warns=("near the float32 limit", "window")),
+    Case("mha_float64_1e300", _mha_image(_float_image(1e300, np.float64)), None,
+         warns=("beyond the float32 limit", "window")),
     Case("mha_memory_limit", _memory_limit, ("too large", "--memory-limit")),
     Case("dcm_named_metaimage", _named_dcm, None),
     # NRRD
@@ -472,8 +508,13 @@ CASES = [
     # NIfTI
     Case("nii_gz_cut", _nii_gz(lambda p: _cut(p, 0.6)), ("ends early",)),
     Case("nii_gz_corrupt", _nii_gz(lambda p: _flip_bytes(p)), ("damaged",)),
-    Case("nii_gz_claims_300_cubed", _nii_header(_dims(300, 300, 300)), ("damaged", "needs")),
-    Case("nii_gz_claims_1000_cubed", _nii_header(_dims(1000, 1000, 1000), keep_data=False), ("too large",)),
+    Case("nii_gz_claims_300_cubed", _nii_header(_dims(300, 300, 300)), ("too short for its header", "needs")),
+    Case("nii_gz_claims_1000_cubed", _nii_header(_dims(1000, 1000, 1000), keep_data=False),
+         ("too short for its header",)),
+    Case("nii_claims_1000_cubed", _nii_header(_dims(1000, 1000, 1000), gz=False), ("too short for its header",)),
+    Case("nii_pixdim_zero", _nii_header(_pixdim(1, 0.0), gz=False), None,
+         warns=("pixel size 0 along x", "read as 1 mm")),
+    Case("nii_data_twice_the_header", lambda f: [str(_doubled(_nii(f)))], None, warns=("more than",)),
     Case("nii_cut", lambda f: [str(_cut(_nii(f), 0.5))], ("truncated",)),
     Case("nii_spacing_nan", _nii_header(_pixdim_only(1, float("nan")), gz=False), ("spacing",)),
     Case("nii_spacing_absurd", _nii_header(_pixdim(2, 1e30), gz=False), ("implausible",)),
@@ -507,6 +548,12 @@ CASES = [
     Case("config_bad_value", _render("[look.transfer_function.skin]\nopacity = \"lots\"\n"), ("opacity",), "render"),
     Case("config_too_large", _render("# x\n" * 300_000), ("over",), "render"),
     Case("config_too_many_points", _render(TOO_MANY_POINTS), ("extra_points",), "render"),
+    Case("look_no_levels", _render("[look]\nlevels = []\n"), ("levels", "empty list"), "render"),
+    Case("look_one_level_not_from_0", _render('[[look.levels]]\nname = "bone"\nenabled = false\n[[look.levels]]\n'
+                                              'name = "skin"\nmin_density = 0.5\n'), ("must start at 0",), "render"),
+    Case("look_levels_listed_upwards", _render('[[look.levels]]\nname = "skin"\nmin_density = 0.0\n[[look.levels]]\n'
+                                               'name = "bone"\nmin_density = 0.46\n[[look.levels]]\nname = "enamel"\n'
+                                               'min_density = 0.9\n'), None, "render"),   # sorted densest first
     Case("config_missing_light", _render('[look.lighting]\nmode = "OBJECT"\nlight = "Key"\n'),
          ("no light object named 'Key'",), "render"),
     Case("look_image_outside", _texture("/etc/hostname"), ("outside its own folder",), "render"),
@@ -520,6 +567,11 @@ CASES = [
          expect_name=False),
     Case("size_not_a_size", _render("", "--size", "big"), ("--size",), "render", expect_name=False),
 ]
+
+
+def _doubled(p: Path) -> Path:
+    p.write_bytes(p.read_bytes() * 2)
+    return p
 
 
 def _nrrd_no_end(f: Path) -> Path:

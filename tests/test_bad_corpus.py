@@ -39,6 +39,10 @@ def test_command_line(case, tmp_path, capsys, fresh):
     assert "Traceback" not in err, err
     if case.words is None:    # input that must be read, not refused
         assert rc == 0, err
+        warned = [ln for ln in err.splitlines() if ln.startswith("warning:")]
+        if case.warns:
+            assert len(warned) == 1 and all(w in warned[0] for w in case.warns), err
+            assert _named(case, args) in warned[0] or case.kind != "scan", warned
         return
     lines = [ln for ln in err.splitlines() if ln.startswith("npr_anatomy: error:")]
     assert rc == 1 and len(lines) == 1, err
@@ -99,7 +103,7 @@ def test_operator_memory_limit_is_a_preference(tmp_path, addon, monkeypatch):
 
 
 LOOK_CASES = [c for c in CASES if c.kind == "render" and c.name.startswith(("config_", "look_"))
-              and c.name != "config_missing_light"]
+              and c.name != "config_missing_light" and c.words is not None]
 
 
 @pytest.mark.parametrize("case", LOOK_CASES, ids=[c.name for c in LOOK_CASES])
