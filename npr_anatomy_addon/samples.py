@@ -37,3 +37,15 @@ SAMPLES = {
     )
 }
 DEFAULT_SAMPLE = "CT_HEAD_SMALL"
+
+# The shipped look files (the repository's sample_configs/, beside the package) and the example batch plans there
+SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "sample_configs")
+PLAN_PREFIX = "batch_"
+
+
+def shipped_looks() -> list[str]:
+    """The look files in sample_configs/ (not its example batch plans, ``batch_*.toml``), sorted."""
+    if not os.path.isdir(SAMPLE_CONFIGS):
+        return []
+    return sorted(os.path.join(SAMPLE_CONFIGS, n) for n in os.listdir(SAMPLE_CONFIGS)
+                  if n.endswith(".toml") and not n.startswith(PLAN_PREFIX))

@@ -124,3 +124,19 @@ def test_csv_plan_and_plan_errors(tmp_path):
     (tmp_path / "bad.toml").write_text("scans = ['a.mhd']\nworkres = 2\n")
     with pytest.raises(LookError, match="unknown key.*'workres'"):
         batch_plan.load(tmp_path / "bad.toml")
+
+
+def test_the_shipped_example_plan_renders_from_a_fresh_clone(tmp_path):
+    """sample_configs/batch_example.toml names the bundled scans and shipped looks relative to itself: it
+    renders as shipped (here at 64 px into a temporary folder), the cutaway look cutting the skin open."""
+    plan = batch_plan.load(os.path.join(ROOT, "sample_configs", "batch_example.toml"), str(tmp_path / "out"))
+    assert len(plan.jobs) == 6 and plan.size == [256, 256] and all(os.path.isfile(j.scan) for j in plan.jobs)
+    plan.size = [64, 64]
+    summary = batch.run(plan, workers=2, cache_dir=str(tmp_path / "cache"), progress=False)
+    assert summary["failed"] == 0 and len(summary["results"]) == 6, summary
+    assert (tmp_path / "out" / "summary.csv").is_file() and (tmp_path / "out" / "contact_sheet.png").is_file()
+    px = {r["name"]: _pixels(r["output"]).astype(int) for r in summary["results"]}
+    cut, whole = px["headsq-cutaway_skull-anterior"], px["headsq-focus_context_skull-anterior"]
+    assert (cut[..., 3] > 0).sum() > 400, "the head, not an empty frame"
+    # the patient's left is the image's right: cut there, the same as the whole head on the other side
+    assert np.abs(cut[:, 40:] - whole[:, 40:]).mean() > 3 * np.abs(cut[:, :24] - whole[:, :24]).mean()

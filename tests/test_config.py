@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import glob
 import os
 import re
 
@@ -12,8 +11,9 @@ from conftest import ROOT
 
 from npr_anatomy_addon import config
 from npr_anatomy_addon.look import LookError
+from npr_anatomy_addon.samples import shipped_looks
 
-SAMPLES = sorted(glob.glob(os.path.join(ROOT, "sample_configs", "*.toml")))
+SAMPLES = shipped_looks()   # the look files, not the example batch plan
 BASE = os.path.join(ROOT, "sample_configs", "focus_context_skull.toml")
 
 

@@ -33,7 +33,11 @@ def looks():
     bone.matcap.spheres, bone.matcap.at = 3, [0.0, 0.3, 0.7]
     bone.matcap.sphere, bone.matcap.sphere_2, bone.matcap.sphere_3 = "matcap_warm_cool", "matcap_clay", "matcap_metal"
     bone.contours.width_mode, bone.contours.width = "PIXELS", 1.5
+    cutaway = Look()      # the skin cut open on the patient's left: the skull shows there, the skin stays on the right
+    cutaway.transfer_function.skin.opacity = 0.3
+    cutaway.cutaway.enabled, cutaway.cutaway.direction = True, "LEFT"
     return {
+        "cutaway_skull": cutaway.validate(),
         "lit_sphere_skull": lit.validate(),
         "focus_context_skull": Look().validate(),
         "toon_bone": _look("TOON", True, tf__opacity=0.0),

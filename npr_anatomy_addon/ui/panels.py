@@ -14,7 +14,7 @@ from typing import Any
 
 import bpy
 
-from .. import marks, props, scan_object, tissue_classes
+from .. import marks, props, samples, scan_object, tissue_classes
 from ..look import Lighting, LookError, placed
 from ..scan_object import scan_info
 from ..siblings import schema, sibling, styles
@@ -25,8 +25,6 @@ choice_label = sibling("shader_nodes.kinds").choice_label
 filtered_part = sibling("shader_nodes.styles.filtered")
 
 CATEGORY = "NPR Anatomy"
-SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                              "sample_configs")
 BOXES = (("Edges", "MOD_EDGESPLIT"), ("Stylised shading", "SHADING_RENDERED"), ("Abstraction", "MOD_SMOOTH"),
          ("Enhancement", "DRIVER_DISTANCE"))
 
@@ -48,9 +46,7 @@ def plot_preview(obj: bpy.types.Object) -> Any:
 
 
 def shipped_looks() -> list:
-    if not os.path.isdir(SAMPLE_CONFIGS):
-        return []
-    return sorted(os.path.join(SAMPLE_CONFIGS, n) for n in os.listdir(SAMPLE_CONFIGS) if n.endswith(".toml"))
+    return samples.shipped_looks()
 
 
 def look_label(path: str) -> str:

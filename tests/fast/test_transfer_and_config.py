@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import glob
 import os
 import tomllib
 
@@ -12,11 +11,12 @@ import pytest
 
 from npr_anatomy_addon import config
 from npr_anatomy_addon.look import Look
+from npr_anatomy_addon.samples import shipped_looks
 from npr_anatomy_addon.transfer import Peak, TFPoint, TransferFunction, control_points, evaluate, peak_corners
 from npr_anatomy_addon.ui.tf_plot import plot_pixels
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-LOOKS = sorted(glob.glob(os.path.join(ROOT, "sample_configs", "*.toml")))
+LOOKS = shipped_looks()   # the look files, not the example batch plan
 
 
 def test_overlapping_peaks_take_the_maximum():
