@@ -42,8 +42,9 @@ def main(argv=None) -> int:
     from npr_anatomy_addon.import_settings import ImportSettings
     from npr_anatomy_addon.look import SHADING_STYLES, Look
     from npr_anatomy_addon.samples import SAMPLES
+    from npr_anatomy_addon.siblings import kinds
 
-    w, h = (int(v) for v in args.size.lower().split("x"))
+    w, h = kinds.parse_image_size("--size", args.size)
     s = SAMPLES["CT_HEAD"]
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
