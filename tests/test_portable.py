@@ -289,15 +289,21 @@ def prepared_mri(tmp_path):
     return pipeline.prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(), str(tmp_path / "c"))
 
 
-def test_a_look_made_for_mri_needs_an_mri(tmp_path, capsys):
-    """A look marked for MRI on a scan whose file does not say what it is: refused with one line
-    naming the scan, until the command line says it is an MRI (--modality)."""
+def test_a_look_made_for_mri_applies_to_a_scan_of_unknown_kind_with_a_note(tmp_path, capsys):
+    """A look marked for MRI on a scan whose file does not say what it is: applied, with one line saying so;
+    refused with one line naming the scan when the scan is said to be another kind (--modality), silent when
+    it is said to be an MRI."""
     look = tmp_path / "mri.toml"
     look.write_text('[look]\nmodality = "MRI"\n')
     args = ["render", str(look), "--scan", HEAD_SMALL, "--size", "32x32", "--quality", "DRAFT",
             "--output", str(tmp_path / "m.png"), "--cache-dir", str(tmp_path / "c")]
-    assert main(args) == 1
-    assert "headsq: the look is made for MRI scans, this one is OTHER" in capsys.readouterr().err
+    assert main(args) == 0
+    assert "note: " + HEAD_SMALL + ": the look is made for MRI scans and this scan's kind is not known" in \
+        capsys.readouterr().err
+    os.remove(tmp_path / "m.png")
+    assert main(args + ["--modality", "CT"]) == 1
+    assert "headsq: the look is made for MRI scans, this one is CT" in capsys.readouterr().err
     assert not (tmp_path / "m.png").exists()
     assert main(args + ["--modality", "MRI_T1"]) == 0
+    assert "note:" not in capsys.readouterr().err
     assert 'modality = "MRI_T1"' in Image.open(tmp_path / "m.png").text[CONFIG_KEY]
