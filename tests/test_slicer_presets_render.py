@@ -72,3 +72,16 @@ def test_slicers_mr_default_renders_a_t1_mri_in_slicers_colours(tmp_path, capsys
     want = _slicer_colour(mri, preset)
     assert want[0] > want[2] + 0.15, "Slicer's MR-Default: tan skin"
     assert np.abs(drawn - want).max() < 0.04, (drawn, want)   # 0.024 measured; display colours unconverted: 0.049
+
+
+def test_slicers_ct_muscle_renders_the_abdomen_ct_in_slicers_colours(tmp_path, capsys):
+    ct = shared("ct_abdomen", "example_ct.nii.gz")
+    assert main(["slicer-presets", SLICER, "--output", str(tmp_path / "looks")]) == 0
+    out = tmp_path / "muscle.png"
+    assert main(["render", str(tmp_path / "looks" / "ct_muscle.toml"), "--scan", ct, "--size", "96", "--quality",
+                 "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+    px = np.asarray(Image.open(out).convert("RGBA")).astype(float)
+    rgb = px[..., :3][px[..., 3] > 250]
+    drawn = (rgb / np.maximum(rgb.sum(axis=1, keepdims=True), 1)).mean(axis=0)
+    want = _slicer_colour(ct, next(p for p in slicer_presets.read(SLICER) if p.name == "CT-Muscle"))
+    assert np.abs(drawn - want).max() < 0.04, (drawn, want)   # 0.017 measured
