@@ -14,15 +14,15 @@ from typing import Any
 
 import bpy
 
-from .. import marks, props, samples, scan_object, tissue_classes
-from ..look import Lighting, LookError, placed
-from ..scan_object import scan_info
-from ..siblings import schema, sibling, styles
-from . import look_library, tf_plot, tf_widget
-
-effects = sibling("shader_nodes.effects")
-choice_label = sibling("shader_nodes.kinds").choice_label
-filtered_part = sibling("shader_nodes.styles.filtered")
+from ..io import samples, tissue_classes
+from ..look.model import Lighting, LookError, placed
+from ..outputs import marks
+from ..scene import scan_object
+from ..scene.scan_object import scan_info
+from ..siblings import effects, kinds, schema, styles
+from ..siblings import filtered as filtered_part
+from . import look_library, props, tf_plot, tf_widget
+from .panel_state import refused
 
 CATEGORY = "NPR Anatomy"
 BOXES = (("Edges", "MOD_EDGESPLIT"), ("Stylised shading", "SHADING_RENDERED"), ("Abstraction", "MOD_SMOOTH"),
@@ -138,7 +138,7 @@ def _draw_scan_info(layout, obj):
     vmin, vmax = info.value_range
     col.label(text=f"Values: {vmin:.6g} .. {vmax:.6g} {unit}")
     col.label(text=f"Density 0..1 = {m.get('low', 0):.6g} .. {m.get('high', 1):.6g} {unit} ({m.get('mode', '')})")
-    col.label(text=f"Modality: {choice_label(info.meta.get('modality', 'OTHER'))}")
+    col.label(text=f"Modality: {kinds.choice_label(info.meta.get('modality', 'OTHER'))}")
     classes = tissue_classes.describe(info.meta.get("classes", {}), info.unit)
     if classes:
         col.label(text=classes)
@@ -181,8 +181,6 @@ class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
             layout.operator("npr_anatomy.use_settings", icon="MODIFIER")
             return
         _draw_scan_info(layout, obj)
-        from .look_ops import refused
-
         if obj.name in refused:
             col = layout.column(align=True)
             col.alert = True
