@@ -68,7 +68,7 @@ def test_slicers_mr_default_renders_a_t1_mri_in_slicers_colours(tmp_path, capsys
     assert head.sum() > 0.3 * head.size, "the head fills the frame"
     rgb = px[..., :3][head]
     drawn = (rgb / rgb.sum(axis=1, keepdims=True)).mean(axis=0)
-    preset = next(p for p in slicer_presets.read(SLICER) if p.name == "MR-Default")
+    preset = next(p for p in slicer_presets.read_presets(SLICER) if p.name == "MR-Default")
     want = _slicer_colour(mri, preset)
     assert want[0] > want[2] + 0.15, "Slicer's MR-Default: tan skin"
     assert np.abs(drawn - want).max() < 0.04, (drawn, want)   # 0.024 measured; display colours unconverted: 0.049
@@ -83,5 +83,5 @@ def test_slicers_ct_muscle_renders_the_abdomen_ct_in_slicers_colours(tmp_path, c
     px = np.asarray(Image.open(out).convert("RGBA")).astype(float)
     rgb = px[..., :3][px[..., 3] > 250]
     drawn = (rgb / np.maximum(rgb.sum(axis=1, keepdims=True), 1)).mean(axis=0)
-    want = _slicer_colour(ct, next(p for p in slicer_presets.read(SLICER) if p.name == "CT-Muscle"))
+    want = _slicer_colour(ct, next(p for p in slicer_presets.read_presets(SLICER) if p.name == "CT-Muscle"))
     assert np.abs(drawn - want).max() < 0.04, (drawn, want)   # 0.017 measured

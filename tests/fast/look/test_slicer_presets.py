@@ -28,7 +28,7 @@ def _density(hu, s=ImportSettings()):
 
 
 def test_a_preset_becomes_a_look_with_the_same_functions():
-    presets = slicer_presets.read(SAMPLE)
+    presets = slicer_presets.read_presets(SAMPLE)
     assert [p.name for p in presets] == ["Test Bone Ivory", "Test Soft, flat"]
     for p in presets:
         look = slicer_presets.to_look(p)
@@ -53,7 +53,7 @@ def test_the_converter_writes_look_files_that_load(tmp_path):
     paths = slicer_presets.convert(SAMPLE, str(tmp_path / "looks"))
     assert [os.path.basename(p) for p in paths] == ["test_bone_ivory.toml", "test_soft_flat.toml"]
     back = config.load(paths[0], need_scan=False).look
-    made = slicer_presets.to_look(slicer_presets.read(SAMPLE)[0])
+    made = slicer_presets.to_look(slicer_presets.read_presets(SAMPLE)[0])
     assert back.levels[0].to_dict() == made.levels[0].to_dict()
     for a, b in zip(back.transfer_function.points(), made.transfer_function.points(), strict=True):
         assert (a.density, a.opacity, *a.color) == pytest.approx((b.density, b.opacity, *b.color), abs=1e-5)
@@ -86,13 +86,13 @@ def test_bad_presets_files_are_refused_in_words(tmp_path, text, words):
     path = tmp_path / "presets.xml"
     path.write_text(text)
     with pytest.raises(LookError, match=words) as err:
-        slicer_presets.read(str(path))
+        slicer_presets.read_presets(str(path))
     assert str(path) in str(err.value)
 
 
 def test_all_31_of_slicers_presets_convert_each_for_its_modality(tmp_path):
     paths = slicer_presets.convert(SLICER, str(tmp_path / "looks"))
-    presets = slicer_presets.read(SLICER)
+    presets = slicer_presets.read_presets(SLICER)
     assert len(paths) == len(presets) == 31
     kinds = {}
     for p, path in zip(presets, paths):
@@ -114,12 +114,12 @@ def test_all_31_of_slicers_presets_convert_each_for_its_modality(tmp_path):
 def test_an_mri_preset_is_placed_in_the_scans_own_units_and_cut_at_its_window():
     from npr_anatomy_addon.look.model import modality_note, placed
 
-    mr = slicer_presets.to_look(next(p for p in slicer_presets.read(SLICER) if p.name == "MR-Default"))
+    mr = slicer_presets.to_look(next(p for p in slicer_presets.read_presets(SLICER) if p.name == "MR-Default"))
     tf = placed(mr, MRI_META, "t1.nii").transfer_function
     pts = tf.extra_points
     assert all(not p.at for p in pts) and len(pts) <= len(mr.transfer_function.extra_points)
     assert pts[0].density == 0.0 and pts[-1].density == 1.0, "cut at the window's ends"
-    preset = next(p for p in slicer_presets.read(SLICER) if p.name == "MR-Default")
+    preset = next(p for p in slicer_presets.read_presets(SLICER) if p.name == "MR-Default")
     for units in (2.0, 20.0, 40.0, 120.0, 220.0, 300.0):     # the preset's functions at the scan's values
         colour, alpha = tf.evaluate((units - 2.0) / 298.0)
         want = -math.log(1 - slicer_presets._at(preset.opacity, units))
@@ -155,7 +155,7 @@ def test_placed_points_never_add_points_and_keep_the_function():
 def test_a_placed_preset_point_dragged_in_the_ramp_lands_where_it_was_dropped():
     from npr_anatomy_addon.look import transfer_edit as tf_edit
 
-    look = slicer_presets.to_look(next(p for p in slicer_presets.read(SLICER) if p.name == "MR-Default"))
+    look = slicer_presets.to_look(next(p for p in slicer_presets.read_presets(SLICER) if p.name == "MR-Default"))
     _, pts = tf_edit.drawn(look, MRI_META)
     els = [(p.density, (*p.color, p.opacity)) for p in pts]
     k = 3

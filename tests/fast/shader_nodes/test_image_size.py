@@ -18,7 +18,7 @@ def test_n_and_wxh_are_read_everywhere(given, want, tmp_path):
     plan = tmp_path / "plan.toml"
     (tmp_path / "a.mha").write_bytes(b"")
     plan.write_text(f"scans = ['a.mha']\nsize = {given!r}\n")
-    assert batch_plan.load(plan).size == want
+    assert batch_plan.load_plan(plan).size == want
 
 
 @pytest.mark.parametrize("bad", ["abc", "1x2x3", "4", "20000", "64x", True, [64], 0.5])
