@@ -17,16 +17,11 @@ import os
 import time
 import traceback
 
-import bpy
-
 from ..core import png_metadata as pngmeta
 from ..core.errors import describe
 from ..look import config_files as config
 from ..look.illustration import Camera
 from ..look.model import modality_note
-from ..outputs import render_outputs as outputs
-from ..scene import scan_object
-from ..volume import pipeline
 from .plan import Job, illustration
 
 JOB_KEY = "npr_anatomy_job"     # PNG text chunk: the job's content key
@@ -37,6 +32,14 @@ _session: dict = {"key": None, "obj": None, "setup": None}
 
 def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: float) -> tuple:
     """(scene, scan object) for the job's scan, reused when the last job had the same scan."""
+    # bpy (and the stages that import it) here, in the thread that runs the job: a Dask worker unpickles the
+    # task (importing this module) in another thread, and bpy imported there crashes the worker (signal 11);
+    # the scheduler unpickles it too, and has no bpy to spare
+    import bpy
+
+    from ..scene import scan_object
+    from ..volume import pipeline
+
     key = (job.scan, job.labels, json.dumps(ill.import_settings.to_dict(), sort_keys=True))
     obj = _session["obj"]
     try:
@@ -63,6 +66,9 @@ def _setup_key(ill) -> str:
 
 def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
     """Render one job; never raises: the result says ``done`` or ``failed`` with the error in words."""
+    from ..outputs import render_outputs as outputs  # here: see _scan_object
+    from ..scene import scan_object
+
     t0 = time.perf_counter()
     result = {"name": job.name, "scan": job.scan, "look": job.look, "view": job.view, "output": job.output,
               "key": job.key, "status": "failed", "seconds": 0.0, "error": "", "warnings": [], "pid": os.getpid()}
