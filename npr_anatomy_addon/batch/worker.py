@@ -37,8 +37,8 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
     # the scheduler unpickles it too, and has no bpy to spare
     import bpy
 
-    from ..scene import scan_object
-    from ..volume import pipeline
+    from ..scene import scan_object  # (bpy: see above)
+    from ..volume import pipeline  # (bpy: see above)
 
     key = (job.scan, job.labels, json.dumps(ill.import_settings.to_dict(), sort_keys=True))
     obj = _session["obj"]
@@ -66,8 +66,8 @@ def _setup_key(ill) -> str:
 
 def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
     """Render one job; never raises: the result says ``done`` or ``failed`` with the error in words."""
-    from ..outputs import render_outputs as outputs  # here: see _scan_object
-    from ..scene import scan_object
+    from ..outputs import render_outputs as outputs  # here: they import bpy, see _scan_object
+    from ..scene import scan_object  # (the same)
 
     t0 = time.perf_counter()
     result = {"name": job.name, "scan": job.scan, "look": job.look, "view": job.view, "output": job.output,
