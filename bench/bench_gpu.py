@@ -43,9 +43,10 @@ def main(argv=None) -> int:
     from npr_anatomy_addon.look.model import SHADING_STYLES, Look
     from npr_anatomy_addon.render import engine as render
     from npr_anatomy_addon.scene import camera, scan_object
+    from npr_anatomy_addon.siblings import kinds
     from npr_anatomy_addon.volume import pipeline
 
-    w, h = (int(v) for v in args.size.lower().split("x"))
+    w, h = kinds.parse_image_size("--size", args.size)
     s = SAMPLES["CT_HEAD"]
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene

@@ -23,6 +23,7 @@ from ..core import png_metadata as pngmeta
 from ..core.errors import describe
 from ..look import config_files as config
 from ..look.illustration import Camera
+from ..look.model import modality_note
 from ..outputs import render_outputs as outputs
 from ..scene import scan_object
 from ..volume import pipeline
@@ -66,6 +67,8 @@ def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_l
     try:
         ill = illustration(job, overrides)
         scene, obj, result["warnings"] = _scan_object(job, ill, cache_dir, memory_limit)
+        note = modality_note(ill.look, scan_object.scan_info(obj).meta, job.scan)
+        result["warnings"] += [note] if note else []
         os.makedirs(os.path.dirname(job.output), exist_ok=True)
         setup = _setup_key(ill)
         # the same scan object set up for the same look and output: only the camera moves

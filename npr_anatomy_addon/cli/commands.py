@@ -20,6 +20,7 @@ from ..io.import_settings import ImportSettings
 from ..io.samples import SAMPLES
 from ..look import config_files as config
 from ..look import illustration
+from ..look.model import modality_note
 from ..look.slicer_presets import convert
 from ..outputs.gallery import (
     render_filter_gallery,
@@ -31,6 +32,7 @@ from ..outputs.gallery import (
 from ..render import engine as render_mod
 from ..scene import camera as camera_mod
 from ..scene import scan_object
+from ..siblings import kinds
 from ..volume import pipeline
 
 
@@ -45,6 +47,7 @@ def _check_output(path: str):
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    size = _size(args.size)
     _check_output(args.output)
     sample = SAMPLES[args.sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -52,12 +55,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     obj = api.import_scan(sample.path, ImportSettings(modality=sample.modality), scene=sc, cache_dir=args.cache_dir,
                           memory_limit=_memory_limit(args), progress=_print_progress)
-    sc.render.resolution_x = sc.render.resolution_y = args.size
+    sc.render.resolution_x, sc.render.resolution_y = size
     render_mod.configure_render(sc, obj, args.quality)
     camera_mod.frame_camera(sc, obj, "ANTERIOR")
     t1 = time.perf_counter()
     render_mod.render_to_file(sc, os.path.abspath(args.output), scale=render_mod.render_scale(args.quality))
-    print(f"wrote {args.output} ({args.size}x{args.size}; import {t1 - t0:.1f} s, "
+    print(f"wrote {args.output} ({size[0]}x{size[1]}; import {t1 - t0:.1f} s, "
           f"render {time.perf_counter() - t1:.1f} s)")
     return 0
 
@@ -72,14 +75,12 @@ def _print_progress(fraction, message):
         print(f"  {fraction * 100:5.1f}%  {message}", flush=True)
 
 
-def _size(text: str):
+def _size(text: str) -> tuple:
+    """(width, height) of ``--size N`` or ``--size WxH`` (the settings' one parser)."""
     try:
-        w, h = (int(v) for v in text.lower().split("x"))
-        if w < 8 or h < 8 or w > 16384 or h > 16384:
-            raise ValueError
-    except ValueError:
-        raise NprAnatomyError(f"--size {text!r}: expected WxH, e.g. 1024x768 (8 to 16384 pixels)") from None
-    return w, h
+        return tuple(kinds.parse_image_size(f"--size {text!r}", text))
+    except LookError as exc:
+        raise NprAnatomyError(str(exc)) from None
 
 
 def _jobs(args: argparse.Namespace) -> list:
@@ -143,6 +144,9 @@ def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: st
                               memory_limit=_memory_limit(args), warnings=warnings)
         for w in warnings:
             print(f"warning: {w}", file=sys.stderr, flush=True)
+        note = modality_note(made.look, scan_object.scan_info(obj).meta, scan)
+        if note:
+            print(f"note: {note}", file=sys.stderr, flush=True)
         return api.render(obj, out, made, device=args.device, progress=_frame_progress)
     except LookError as exc:   # a look that cannot be applied here (a light object it names is not in the scene)
         raise LookError(f"{cfg}: {exc}") from None
@@ -180,6 +184,10 @@ def _frame_progress(done, total, path):
 
 
 def cmd_gallery(args: argparse.Namespace) -> int:
+    w, h = _size(args.size)
+    if w != h:
+        raise NprAnatomyError(f"--size {args.size}: the gallery's panels are square: give one number, e.g. --size {w}")
+    args.size = w
     _check_output(args.output)
     if args.labels:
         render_label_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
@@ -244,7 +252,7 @@ def cmd_import(args: argparse.Namespace) -> int:
 
 
 def cmd_slicer_presets(args: argparse.Namespace) -> int:
-    for path in convert(args.presets, args.output):
+    for path in convert(args.presets, args.output, note=lambda line: print(f"note: {line}", file=sys.stderr)):
         print(path)
     return 0
 

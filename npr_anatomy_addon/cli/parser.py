@@ -44,7 +44,8 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
                           "masks) for looks with label levels; default: the config's [scan] labels for its own scan")
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
-    ren.add_argument("--size", default=None, help="WxH in pixels (default: the config's [output] size)")
+    ren.add_argument("--size", default=None, help="WxH or N (a square) in pixels (default: the config's [output] "
+                     "size)")
     ren.add_argument("--view", default=None, help="view preset (default: the config's [camera] view)",
                      choices=VIEWS)
     ren.add_argument("--turntable", type=int, default=None, metavar="N",
@@ -78,7 +79,7 @@ def _demo_args(sub: Any, common: argparse.ArgumentParser) -> None:
     demo = sub.add_parser("demo", parents=[common], help="render the demo illustration from a bundled sample scan")
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
-    demo.add_argument("--size", type=int, default=512, help="image width and height in pixels")
+    demo.add_argument("--size", default="512", help="WxH or N (a square) in pixels (default: %(default)s)")
     demo.add_argument("--quality", choices=QUALITIES, default="FINAL")
     demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
 
@@ -87,7 +88,7 @@ def _gallery_args(sub: Any, common: argparse.ArgumentParser) -> None:
     """``gallery``: contact sheets of the styles, filters, labels and modalities."""
     gal = sub.add_parser("gallery", parents=[common], help="render every style into one contact sheet PNG")
     gal.add_argument("--output", default="demo/gallery.png")
-    gal.add_argument("--size", type=int, default=320, help="pixels per panel")
+    gal.add_argument("--size", default="320", help="pixels per panel: N or NxN (the panels are square)")
     gal.add_argument("--engine", choices=("CYCLES", "EEVEE"), default="CYCLES")
     gal.add_argument("--quality", choices=QUALITIES, default="FINAL")
     gal.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")

@@ -14,7 +14,7 @@ from typing import Any
 
 import bpy
 
-from ..io import tissue_classes
+from ..io import samples, tissue_classes
 from ..look.model import Lighting, LookError, placed
 from ..outputs import marks
 from ..scene import scan_object
@@ -25,8 +25,6 @@ from . import look_library, props, tf_plot, tf_widget
 from .panel_state import refused
 
 CATEGORY = "NPR Anatomy"
-SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                              "sample_configs")
 BOXES = (("Edges", "MOD_EDGESPLIT"), ("Stylised shading", "SHADING_RENDERED"), ("Abstraction", "MOD_SMOOTH"),
          ("Enhancement", "DRIVER_DISTANCE"))
 
@@ -48,9 +46,7 @@ def plot_preview(obj: bpy.types.Object) -> Any:
 
 
 def shipped_looks() -> list:
-    if not os.path.isdir(SAMPLE_CONFIGS):
-        return []
-    return sorted(os.path.join(SAMPLE_CONFIGS, n) for n in os.listdir(SAMPLE_CONFIGS) if n.endswith(".toml"))
+    return samples.shipped_looks()
 
 
 def look_label(path: str) -> str:

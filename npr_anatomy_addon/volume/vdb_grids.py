@@ -15,7 +15,6 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from multiprocessing import shared_memory
 from typing import Any
 
@@ -132,16 +131,10 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
     file appears only when complete, so a cancelled or failed import leaves no half-written cache entry."""
     vdb = openvdb_module()
     path = os.fspath(path)
-    folder = os.path.dirname(path) or "."
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
-    os.close(fd)
-    try:
+    from ..core.files import replaced_atomically  # here: vdb_writer_process loads this module without its package
+
+    with replaced_atomically(path, ".vdb") as tmp:
         vdb.write(tmp, grids=grids, metadata=metadata)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
     return path
 
 
@@ -256,9 +249,9 @@ def _release(segments, which=None) -> None:
 def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
     """Hand the arrays to the writer in shared memory and wait for it, reading its progress lines
     (blocking reads: no GIL held, no polling); cancelling kills it."""
-    folder = os.path.dirname(path) or "."
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".vdb", dir=folder)
-    os.close(fd)
+    from ..core.files import new_file_beside  # here: vdb_writer_process loads this module without its package
+
+    tmp = new_file_beside(path, ".vdb")     # the user's umask, as every file the add-on writes
     segments, stop = [], None
     try:
         job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,

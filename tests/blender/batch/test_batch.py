@@ -106,3 +106,19 @@ def test_a_killed_worker_leaves_no_partial_file_and_its_job_is_redone(tmp_path, 
     assert status == {"headsq-hatched_skull-anterior": "done", "headsq-hatched_skull-left": "done"}
     assert not [n for n in os.listdir(out) if n.startswith(".npr-anatomy")], "no half-written image is left"
     assert _pixels(out / "headsq-hatched_skull-left.png")[..., 3].max() > 200
+
+
+def test_the_shipped_example_plan_renders_from_a_fresh_clone(tmp_path):
+    """sample_configs/batch_example.toml names the bundled scans and shipped looks relative to itself: it
+    renders as shipped (here at 64 px into a temporary folder), the cutaway look cutting the skin open."""
+    plan = batch_plan.load_plan(os.path.join(ROOT, "sample_configs", "batch_example.toml"), str(tmp_path / "out"))
+    assert len(plan.jobs) == 6 and plan.size == [256, 256] and all(os.path.isfile(j.scan) for j in plan.jobs)
+    plan.size = [64, 64]
+    summary = batch.run(plan, workers=2, cache_dir=str(tmp_path / "cache"), progress=False)
+    assert summary["failed"] == 0 and len(summary["results"]) == 6, summary
+    assert (tmp_path / "out" / "summary.csv").is_file() and (tmp_path / "out" / "contact_sheet.png").is_file()
+    px = {r["name"]: _pixels(r["output"]).astype(int) for r in summary["results"]}
+    cut, whole = px["headsq-cutaway_skull-anterior"], px["headsq-focus_context_skull-anterior"]
+    assert (cut[..., 3] > 0).sum() > 400, "the head, not an empty frame"
+    # the patient's left is the image's right: cut there, the same as the whole head on the other side
+    assert np.abs(cut[:, 40:] - whole[:, 40:]).mean() > 3 * np.abs(cut[:, :24] - whole[:, :24]).mean()

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import glob
 import os
 import tomllib
 
@@ -11,12 +10,13 @@ import numpy as np
 import pytest
 from support.paths import ROOT
 
+from npr_anatomy_addon.io.samples import shipped_looks
 from npr_anatomy_addon.look import config_files as config
 from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.look.transfer import Peak, TFPoint, TransferFunction, control_points, evaluate, peak_corners
 from npr_anatomy_addon.ui.tf_plot import plot_pixels
 
-LOOKS = sorted(glob.glob(os.path.join(ROOT, "sample_configs", "*.toml")))
+LOOKS = shipped_looks()   # the look files, not the example batch plan
 
 
 def test_overlapping_peaks_take_the_maximum():
@@ -40,7 +40,7 @@ def test_shipped_looks_are_short_portable_and_round_trip_exactly(path, tmp_path)
     what it loads writes the same file again, byte for byte."""
     text = open(path, encoding="utf-8").read()
     data = tomllib.loads(text)
-    assert "scan" not in data and len(text.splitlines()) <= 45   # (tomli-w writes a colour on 5 lines)
+    assert "scan" not in data and len(text.splitlines()) <= 45
     ill = config.load(path, need_scan=False)
     out = tmp_path / "again.toml"
     config.save(ill, out)
