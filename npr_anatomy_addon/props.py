@@ -24,7 +24,7 @@ from bpy.app.handlers import persistent
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 from . import camera as camera_mod
-from . import compositor, render, scan_object
+from . import compositor, live, scan_object
 from .errors import NprAnatomyError
 from .illustration import Camera, Illustration, Output
 from .import_settings import ImportSettings
@@ -103,10 +103,11 @@ def _on_look(self, context, obj):
 
 @_edited
 def _on_render(self, context, obj):
-    """Engine and quality are scene settings: the material does not depend on them (a quality that
-    denoises may add the compositor's alpha denoising, or take it away)."""
+    """Engine and quality are the illustration's (Render Illustration sets them); the scene keeps its live
+    engine, set again for the look (a style drawn in pixels, a sample factor; a quality that denoises may add
+    the compositor's alpha denoising, or take it away)."""
     look = read_look(obj)
-    render.configure_render(context.scene, obj, look.render.quality, look.render.engine, look)
+    live.configure_live(context.scene, obj, look=look)
     post_to_scene(context.scene, obj, look)
 
 

@@ -12,27 +12,29 @@ from typing import Any
 import bpy
 
 from . import camera as camera_mod
-from . import compositor, curvature, marks, pngmeta
+from . import compositor, curvature, eevee, marks, pngmeta
 from .errors import NprAnatomyError
 from .illustration import Illustration
 from .scan_object import apply_look, check_grid, scan_info
 
-# Render quality presets, each the cheapest setting that reaches its image quality (PSNR against a
-# converged render, over the pixels the scan covers) on the CT head, the hatched skull and a brain MRI:
-# PREVIEW >= 30 dB, DRAFT >= 36 dB, FINAL >= 42 dB (bench/bench_quality.py; the README has the figures).
-# Cycles: samples (times the look's styles' sample factor), step (x voxel size), colour and alpha
-# denoising (OpenImageDenoise, "" = none); EEVEE: render (TAA) samples, volumetric samples, froxel tile (px).
-# Cycles' "scale": the share of the image's width and height rendered, the PNG then resampled to its full
-# size (Lanczos): PREVIEW renders 0.65 x 0.65, 42% of the pixels (CT head 512²: 0.82 s and 31.3 dB against
-# 1.7 s and 33.2 dB at full size, 0.71: 0.97 s and 31.8 dB, 0.6: 0.73 s and 30.7 dB; one sample of the
-# plain DVR material at full size already takes 1.1 s here).
+# Render quality presets: one table for both engines.
+# Cycles: each the cheapest setting that reaches its image quality (PSNR against a converged render,
+# over the pixels the scan covers) on the CT head, the hatched skull and a brain MRI: PREVIEW >= 30 dB,
+# DRAFT >= 36 dB, FINAL >= 42 dB (bench/bench_quality.py; the docs have the figures). Samples (times the
+# look's styles' sample factor), step (x voxel size), colour and alpha denoising (OpenImageDenoise, "" =
+# none). Cycles' "scale": the share of the image's width and height rendered, the PNG then resampled to
+# its full size (Lanczos): PREVIEW renders 0.65 x 0.65, 42% of the pixels (CT head 512²: 0.82 s and
+# 31.3 dB against 1.7 s and 33.2 dB at full size, 0.71: 0.97 s and 31.8 dB, 0.6: 0.73 s and 30.7 dB).
+# EEVEE: each the cheapest froxel grid whose picture is as close to Cycles FINAL as Cycles' own at that
+# quality (bench/bench_eevee.py, docs/user/eevee.md): render (TAA) samples, the depth slices
+# (volumetric samples) and the froxels across the image's longer side (the tile follows: ``eevee.py``).
 QUALITY = {
     "PREVIEW": {"samples": 1, "step": 1.5, "denoise": "FAST", "scale": 0.65,
-                "eevee_taa": 8, "eevee_samples": 32, "eevee_tile": "4"},
+                "eevee_taa": 8, "eevee_slices": 128, "eevee_across": 64},
     "DRAFT": {"samples": 3, "step": 1.25, "denoise": "FAST", "scale": 1.0,
-              "eevee_taa": 16, "eevee_samples": 32, "eevee_tile": "4"},
+              "eevee_taa": 16, "eevee_slices": 256, "eevee_across": 128},
     "FINAL": {"samples": 12, "step": 1.0, "denoise": "FAST", "scale": 1.0,
-              "eevee_taa": 64, "eevee_samples": 128, "eevee_tile": "2"},
+              "eevee_taa": 32, "eevee_slices": 256, "eevee_across": 256},
 }
 
 
@@ -77,8 +79,8 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
                      engine: str = "CYCLES", look: Any = None) -> bpy.types.Scene:
     """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size.
 
-    EEVEE evaluates volumes per froxel (``volumetric_tile_size`` pixels): styles that need
-    pixel-exact evaluation (screen-space hatching) get tiles of 1 px (final) or 2 px (draft).
+    EEVEE evaluates volumes per froxel: the quality's froxel grid at the scene's resolution, for the
+    viewport as for renders (``eevee.configure``; call it again after changing the resolution).
     Cycles denoises the colour where the quality (and ``look.render.denoise``) says so, and the
     compositor the alpha: a transparent film's tree is set up here, and ``setup_illustration`` sets
     it up again with the illustration's background. The user's Cycles device is left as it is.
@@ -102,12 +104,7 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
         info = scan_info(obj)
         obj.data.render.step_size = info.voxel_size
         c.volume_max_steps = int(min(4096, max(256, max(info.size) * 1.8 / step)))
-    e = scene.eevee
-    e.taa_render_samples = q["eevee_taa"]
-    e.volumetric_samples = q["eevee_samples"]
-    e.volumetric_tile_size = q["eevee_tile"]
-    if look is not None and "pixel_exact" in look.needs():
-        e.volumetric_tile_size = "1" if quality == "FINAL" else "2"
+    eevee.configure(scene, q, look, quality)
     if look is None or not look.post.enabled:
         # the alpha's denoising (compositor) follows the colour's; a stack's tree is set up with its
         # background by compositor.setup_post (setup_illustration)

@@ -141,11 +141,13 @@ def test_toon_tones_and_hatching_layers_follow_counts(scan):
 
 
 def test_render_settings_and_camera_apply_to_the_scene(scan):
+    """The look's engine and quality are Render Illustration's: the scene keeps its live engine (the
+    panel's switch, tests/test_live_engine.py); the camera follows the panel."""
     p = scan.npr_anatomy
+    bpy.context.scene.npr_anatomy_live_engine = "CYCLES"
     p.look.render.engine = "EEVEE"
-    assert bpy.context.scene.render.engine == "BLENDER_EEVEE"
-    p.look.render.quality = "DRAFT"
-    p.look.render.engine = "CYCLES"
+    assert bpy.context.scene.render.engine == "CYCLES"
+    p.look.render.quality = "FINAL"
     assert bpy.context.scene.cycles.samples == render_mod.QUALITY["DRAFT"]["samples"]
     p.camera.view = "LEFT"
     cam = bpy.context.scene.camera

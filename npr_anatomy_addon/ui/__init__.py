@@ -3,13 +3,25 @@
 transfer-function plot, pure numpy), ``tf_widget`` (the draggable transfer function), ``look_library``
 (the user's looks and their thumbnails), ``look_ops`` (operators that edit a look), ``render_job``
 (Render Illustration), ``import_ops`` (import, re-import, samples, drag and drop), ``missing_cache``
-(scans whose grid file is gone), ``label_panel`` (the labels of a segmentation), ``reporting``
+(scans whose grid file is gone), ``label_panel`` (the labels of a segmentation), ``live_engine`` (the
+Live engine switch), ``reporting``
 (every operator failure reported in words)."""
 
 from __future__ import annotations
 
 
 def modules() -> tuple:
-    from . import import_ops, label_panel, look_library, look_ops, missing_cache, panels, render_job, tf_widget
+    from . import (
+        import_ops,
+        label_panel,
+        live_engine,
+        look_library,
+        look_ops,
+        missing_cache,
+        panels,
+        render_job,
+        tf_widget,
+    )
 
-    return (import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, panels, label_panel)
+    return (import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, live_engine, panels,
+            label_panel)

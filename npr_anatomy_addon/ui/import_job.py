@@ -17,7 +17,7 @@ from typing import Any
 import bpy
 from bpy.props import BoolProperty
 
-from .. import camera, prefs, render, scan_object
+from .. import camera, live, prefs, scan_object
 from ..errors import Cancelled, NprAnatomyError, describe
 from ..illustration import Camera, Output
 from ..import_settings import ImportSettings
@@ -101,7 +101,8 @@ def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: boo
             ob.select_set(True)
         context.view_layer.objects.active = objs[-1]
         if setup_scene:
-            render.configure_render(context.scene, objs[-1], "FINAL")
+            # the viewport is the render: the live engine at its preset (the panel's Live engine switch)
+            live.configure_live(context.scene, objs[-1])
             # the framing camera becomes the scene's camera (a camera the user had stays in the scene)
             camera.frame_camera(context.scene, objs[-1])
     return objs

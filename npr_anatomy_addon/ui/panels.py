@@ -18,7 +18,7 @@ from .. import marks, props, scan_object, tissue_classes
 from ..look import Lighting, LookError, placed
 from ..scan_object import scan_info
 from ..siblings import schema, sibling, styles
-from . import look_library, tf_plot, tf_widget
+from . import live_engine, look_library, tf_plot, tf_widget
 
 effects = sibling("shader_nodes.effects")
 choice_label = sibling("shader_nodes.kinds").choice_label
@@ -178,6 +178,7 @@ class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
         row.operator("npr_anatomy.import_scan", text="Import Scan", icon="IMPORT")
         row.menu("NPR_ANATOMY_MT_add_sample", text="Add Sample", icon="VOLUME_DATA")
         obj = active_scan(context)
+        live_engine.draw(layout, context, obj)
         if obj is None:
             layout.label(text="Select a scan object, or import a scan", icon="INFO")
             return

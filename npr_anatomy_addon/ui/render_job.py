@@ -13,11 +13,22 @@ import bpy
 from .. import marks, outputs, props, render
 from ..errors import NprAnatomyError
 from ..scan_object import apply_look
+from .live_engine import apply_live
 from .look_ops import _ScanOperator
 from .panels import active_scan
 
 _pending_renders: list = []
 _hidden: list = []        # objects hidden from the render in progress (the scan renders alone)
+_rendering: list = []     # the scan whose illustration renders: the live settings come back after it
+
+
+def _back_to_live(scene) -> None:
+    """The scene's live settings again, after rendering with the look's own engine and quality."""
+    while _rendering:
+        try:
+            apply_live(scene, bpy.data.objects.get(_rendering.pop()))
+        except NprAnatomyError as exc:     # the look the render refused: the scene stays as it rendered
+            print(f"NPR Anatomy: live settings not restored: {exc}")
 
 
 def _render_done(scene, *args):
@@ -32,12 +43,14 @@ def _render_done(scene, *args):
         print(f"NPR Anatomy: wrote {path}")
     _remove_render_handlers()
     _show_hidden()
+    _back_to_live(scene)
 
 
 def _render_cancelled(scene, *args):
     _pending_renders.clear()
     _remove_render_handlers()
     _show_hidden()
+    _back_to_live(scene)
 
 
 def _show_hidden():
@@ -97,13 +110,18 @@ class _Render(_ScanOperator):
         try:
             path = output_file(obj, obj.npr_anatomy.output_path)
             ill = self.illustration(obj)
+            _rendering[:] = [obj.name]
             if bpy.app.background or context.window is None:
-                written = outputs.render_outputs(context.scene, obj, ill, path)
+                try:
+                    written = outputs.render_outputs(context.scene, obj, ill, path)
+                finally:
+                    _back_to_live(context.scene)
                 self.report({"INFO"}, f"Wrote {', '.join(written)}")
                 return {"FINISHED"}
             apply_look(obj, ill.look, validated=True)
             render.setup_illustration(context.scene, obj, ill)
         except (NprAnatomyError, ValueError, OSError) as exc:
+            _back_to_live(context.scene)
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         if ill.output.exr or ill.output.svg or ill.output.turntable:
@@ -129,6 +147,7 @@ class _Render(_ScanOperator):
 
     def _end(self, context, text):
         _show_hidden()
+        _back_to_live(context.scene)
         wm = context.window_manager
         wm.event_timer_remove(self._timer)
         wm.progress_end()

@@ -1,0 +1,65 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The viewport is the render: after an import the scene holds the live engine's settings (the DRAFT
+preset), the viewport's samples equal the render's; the panel's Live engine switch (saved in the .blend)
+sets the scene for EEVEE or Cycles; Render Illustration renders with the look's own engine and quality
+and puts the live settings back. Read headless as the scene's settings, before, during and after."""
+
+from __future__ import annotations
+
+import bpy
+
+from npr_anatomy_addon import live
+from npr_anatomy_addon import render as render_mod
+
+DRAFT = render_mod.QUALITY["DRAFT"]
+
+
+def test_an_import_sets_the_scene_for_live_work_in_eevee(panel_scan):
+    sc = bpy.context.scene
+    s = live.settings(sc)
+    assert s["engine"] == "BLENDER_EEVEE"
+    assert s["taa_viewport"] == s["taa_render"] == DRAFT["eevee_taa"]
+    assert s["slices"] == DRAFT["eevee_slices"]
+    # the DRAFT grid's froxels across the 1920 px default resolution: 128 -> 16 px tiles
+    assert s["tile"] == "16" and sc.render.resolution_x == 1920
+    assert not sc.eevee.use_volume_custom_range    # EEVEE fits the slices to the scan's box
+
+
+def test_the_switch_sets_cycles_with_the_viewport_as_the_render(panel_scan):
+    sc = bpy.context.scene
+    sc.npr_anatomy_live_engine = "CYCLES"
+    c = sc.cycles
+    assert sc.render.engine == "CYCLES"
+    assert c.preview_samples == c.samples == DRAFT["samples"]
+    assert c.volume_preview_step_rate == c.volume_step_rate == DRAFT["step"]
+    assert c.use_preview_denoising == c.use_denoising
+    sc.npr_anatomy_live_engine = "EEVEE"
+    assert sc.render.engine == "BLENDER_EEVEE"
+
+
+def test_the_switch_is_saved_in_the_blend(panel_scan, tmp_path):
+    bpy.context.scene.npr_anatomy_live_engine = "CYCLES"
+    path = str(tmp_path / "live.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    assert bpy.context.scene.npr_anatomy_live_engine == "CYCLES"
+    assert bpy.context.scene.render.engine == "CYCLES"
+
+
+def test_render_illustration_uses_the_looks_engine_and_quality_then_goes_back_to_live(panel_scan, tmp_path):
+    sc, p = bpy.context.scene, panel_scan.npr_anatomy
+    p.output.size = (48, 48)
+    p.output_path = str(tmp_path / "ill.png")
+    p.look.render.engine, p.look.render.quality = "CYCLES", "PREVIEW"
+    before = live.settings(sc)
+    seen = []
+    handler = lambda scene, *a: seen.append(live.settings(scene))   # noqa: E731
+    bpy.app.handlers.render_pre.append(handler)
+    try:
+        assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
+    finally:
+        bpy.app.handlers.render_pre.remove(handler)
+    assert seen and seen[0]["engine"] == "CYCLES"
+    assert seen[0]["cycles_samples"] == render_mod.cycles_samples("PREVIEW", None)
+    assert live.settings(sc) == dict(before, tile=live.settings(sc)["tile"])   # the grid follows the new size
+    assert sc.render.engine == "BLENDER_EEVEE" and (tmp_path / "ill.png").exists()
