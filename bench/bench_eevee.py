@@ -11,7 +11,7 @@ pixels either image covers (alpha above 1/255 in one of them, so haze outside th
 wall time (after one untimed render per engine that compiles the shaders) and, for EEVEE, its froxel grid:
 froxels per frame (width / tile x height / tile x slices: what a GPU's frame time scales with), times the
 render samples (TAA: what a final render costs; the viewport spreads them over frames), and per frame at
-1920x1080 with as many froxels across the image (the presets name their grid that way: ``eevee.py``).
+1920x1080 with the same tile and slices (against ``eevee.FROXEL_BUDGET``, the live budget there).
 EEVEE runs on Mesa's software GL here: its pictures are a GPU's, its times are not.
 
 A candidate is ``t<tile>s<slices>a<taa>`` with optional ``d<distribution>`` (0 linear .. 1 exponential),
@@ -54,6 +54,9 @@ def _args(argv=None):
     ap.add_argument("--qualities", default="PREVIEW,DRAFT")
     ap.add_argument("--ref-cache", default="", help="a folder keeping the Cycles FINAL renders between runs")
     ap.add_argument("--shared", default=SHARED)
+    ap.add_argument("--sheet", default="", help="also write a contact sheet PNG: per case (--sheet-cases) the "
+                                                "Cycles FINAL reference, then each setting in Cycles and EEVEE")
+    ap.add_argument("--sheet-cases", default="toon_bone,mri_brain_gyri,ct_labels,style:HATCHING")
     return ap.parse_args(argv)
 
 
@@ -166,20 +169,17 @@ def run_case(name: str, args, settings: list) -> list:
     ref = premultiplied(case.reference())
     covered = int(((ref[..., 3] > 1.0 / 255.0)).sum())
     print(f"{name}: {covered} pixels covered by Cycles FINAL", flush=True)
-    rows = []
+    rows = [{"case": name, "engine": "CYCLES", "setting": "FINAL", "psnr": float("inf"), "png": case.reference()}]
     for label, quality, eevee in settings:
         for engine in ("CYCLES", "EEVEE"):
             if engine == "CYCLES" and eevee is not None:
                 continue
             png, t = case.render(engine, quality, eevee)
             e = case.sc.eevee
-            row = {"case": name, "engine": engine, "setting": label, "psnr": _score(png, ref), "s": t}
+            row = {"case": name, "engine": engine, "setting": label, "psnr": _score(png, ref), "s": t, "png": png}
             if engine == "EEVEE":
-                across = -(-args.size // int(e.volumetric_tile_size))
-                tile_hd = eevee_mod.tile_for(1920, 1080, across)
                 row.update(tile=e.volumetric_tile_size, slices=e.volumetric_samples, taa=e.taa_render_samples,
-                           froxels=eevee_mod.froxels(case.sc),
-                           hd=-(-1920 // tile_hd) * -(-1080 // tile_hd) * e.volumetric_samples)
+                           froxels=eevee_mod.froxels(case.sc), hd=eevee_mod.froxels(case.sc, 1920, 1080))
             rows.append(row)
             _print(row)
     return rows
@@ -205,16 +205,48 @@ def main(argv=None) -> int:
     else:
         settings = [(q, q, None) for q in qualities]
     names = args.cases.split(",") if args.cases else [*CASES, *(f"style:{s}" for s in SHADING_STYLES)]
+    from npr_anatomy_addon.eevee import FROXEL_BUDGET
+
     print(f"{args.size}x{args.size}; reference Cycles FINAL; PSNR dB on premultiplied RGBA over the pixels either "
-          f"image covers; EEVEE on software GL (its seconds are not a GPU's)")
+          f"image covers; EEVEE on software GL (its seconds are not a GPU's); live froxel budget "
+          f"{FROXEL_BUDGET / 1e6:.1f} M per frame")
     print(f"  {'engine':7} {'setting':18} {'tile':>4} {'slices':>6} {'taa':>4} {'Mfroxels':>8} {'x taa (M)':>9} "
           f"{'1080p M':>8}   {'wall s':>8} {'PSNR':>8}")
+    sheet = {}
     for name in names:
         try:
-            run_case(name, args, settings)
+            rows = run_case(name, args, settings)
         except FileNotFoundError as e:
             print(f"{name}: skipped, no file at {e}")
+            continue
+        if name in args.sheet_cases.split(","):
+            sheet[name] = rows
+    if args.sheet and sheet:
+        write_sheet(args.sheet, sheet)
+        print(f"contact sheet: {args.sheet}")
     return 0
+
+
+def write_sheet(path: str, cases: dict) -> None:
+    """One row per case, one column per render (over white), each labelled with its engine, setting and
+    PSNR against the first (Cycles FINAL)."""
+    from PIL import Image, ImageDraw
+
+    rows = list(cases.values())
+    first = Image.open(rows[0][0]["png"])
+    w, h, band = first.width, first.height, 14
+    sheet = Image.new("RGB", (w * max(len(r) for r in rows), (h + band) * len(rows)), (255, 255, 255))
+    draw = ImageDraw.Draw(sheet)
+    for j, row in enumerate(rows):
+        for i, r in enumerate(row):
+            with Image.open(r["png"]) as im:
+                tile = Image.new("RGBA", im.size, (255, 255, 255, 255))
+                tile.alpha_composite(im.convert("RGBA"))
+            sheet.paste(tile.convert("RGB").resize((w, h)), (i * w, j * (h + band) + band))
+            score = "reference" if i == 0 else f"{r['psnr']:.1f} dB"
+            text = f"{r['engine'].title()} {r['setting']} {score}"
+            draw.text((i * w + 2, j * (h + band) + 1), text if i else f"{r['case']}: {text}", fill=(0, 0, 0))
+    sheet.save(path, optimize=True)
 
 
 if __name__ == "__main__":

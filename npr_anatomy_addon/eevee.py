@@ -1,21 +1,20 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""EEVEE's volume settings: the froxel grid a quality asks for, its size (what a GPU frame costs) and
-its depth range.
+"""EEVEE's volume settings: the froxel grid a quality asks for, what it costs a GPU (its froxels per
+frame) and the budget live work keeps to.
 
 EEVEE evaluates a volume's shader once per froxel -- a cell ``volumetric_tile_size`` pixels square and
 one of ``volumetric_samples`` slices deep -- and jitters the cells between its render (TAA) samples.
-Measured against Cycles (``bench/bench_eevee.py``): the slices matter most (with too few, a froxel's one
-shading point lies deep inside the bone, where the gradient's normals are noise: a dark, grainy picture),
-then the tile (a blur of its width), then 8-16 render samples; the depth range needs nothing, because
-EEVEE already clips its slices to the volume objects' boxes (a custom range fitted to the tissue box, or
-the camera's clip range, gave the same picture), and volume shadows and lights add nothing to an
-emission-absorption look. A quality names its grid as froxels across the image's longer side, so the
-viewport's froxels cover the same share of the anatomy at any window size.
+Measured against Cycles (``bench/bench_eevee.py``, docs/user/eevee.md): the tile matters most once there
+are enough slices (2 px tiles blur the contours and band edges, drawn a pixel or two wide, for 5-7 dB),
+then the slices (with too few, a froxel's one shading point lies deep inside the bone, where the gradient's
+normals are noise: a dark, grainy picture), then 8-16 render samples; the depth range needs nothing,
+because EEVEE already clips its slices to the volume objects' boxes (a custom range fitted to the tissue
+box, or the camera's clip range, gave the same picture), and volume shadows and lights add nothing to an
+emission-absorption look.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import bpy
@@ -24,27 +23,32 @@ from mathutils import Vector
 from .camera import world_bounds
 
 TILES = (1, 2, 4, 8, 16)          # the tile sizes EEVEE offers (pixels)
+# Froxels per frame that live work keeps to: 1920x1080 at 2 px tiles and 128 slices (66 million). EEVEE
+# keeps about 40 bytes per froxel (its volume module: three 11-11-10 property textures, two half floats,
+# scattering and extinction for this frame and the last, the integrated pair): 2.7 GB, inside an 8 GB
+# GPU; reading and writing them about twice a frame is ~5 GB of traffic, 5-7 ms at a current GPU's
+# 0.7-1 TB/s, and the material (about 1300 instructions per evaluation) ~3-6 ms at a few tens of
+# TFLOPS, well inside 33 ms (30 fps) with the rest of the frame. An estimate from those figures, not
+# a measurement: bench/bench_gpu.py measures it where a GPU is lent.
+FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * 128
 
 
-def tile_for(width: int, height: int, across: int) -> int:
-    """The tile (pixels) that gives about ``across`` froxels over the longer of ``width`` and ``height``:
-    the power of two nearest ``longer / across`` (in octaves), within EEVEE's tiles."""
-    ratio = max(width, height) / max(1, across)
-    return min(TILES, key=lambda t: abs(math.log2(t) - math.log2(max(ratio, 1e-6))))
-
-
-def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL") -> None:
-    """EEVEE's settings of a quality ``preset`` (a row of ``render.QUALITY``) at the scene's resolution,
-    for render and viewport alike (the viewport's samples are the render's: the viewport is the render).
-    Styles drawn in screen pixels (``needs`` "pixel_exact": hatching) get 1 px froxels at FINAL and 2 px
-    below: their strokes are a pattern in pixels, which a froxel flattens to one value."""
-    e, r = scene.eevee, scene.render
+def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL",
+              budget: int = 0) -> None:
+    """EEVEE's settings of a quality ``preset`` (a row of ``render.QUALITY``), for render and viewport
+    alike (the viewport's samples are the render's: the viewport is the render). Styles drawn in screen
+    pixels (``needs`` "pixel_exact": hatching) get 1 px froxels at FINAL and at most 2 px below. ``budget``
+    (froxels per frame, 0 = none): the tile doubles until the grid at the scene's resolution fits it."""
+    e = scene.eevee
     e.taa_render_samples = e.taa_samples = preset["eevee_taa"]
     e.volumetric_samples = preset["eevee_slices"]
-    tile = tile_for(r.resolution_x, r.resolution_y, preset["eevee_across"])
+    tile = int(preset["eevee_tile"])
     if look is not None and "pixel_exact" in look.needs():
         tile = 1 if quality == "FINAL" else min(tile, 2)
     e.volumetric_tile_size = str(tile)
+    while budget and froxels(scene) > budget and tile < TILES[-1]:
+        tile *= 2
+        e.volumetric_tile_size = str(tile)
     e.volumetric_sample_distribution = 0.8      # Blender's default; linear (0) measured no better
     e.use_volume_custom_range = False           # EEVEE fits the slices to the volume objects' boxes
     e.use_volumetric_shadows = False

@@ -15,11 +15,11 @@ from typing import Any
 
 import bpy
 
-from . import render
+from . import eevee, render
 
 LIVE_QUALITY = "DRAFT"
-ENGINES = (("EEVEE", "EEVEE", "Real time on a GPU: volumes on a froxel grid (the DRAFT preset); hatching is "
-            "drawn at 2 px froxels, slowly"),
+ENGINES = (("EEVEE", "EEVEE", "Real time on a GPU: volumes on a froxel grid (the DRAFT preset, within the "
+            "live froxel budget: 2 px froxels at 1920x1080)"),
            ("CYCLES", "Cycles", "Path tracing, exact per pixel (the DRAFT preset, denoised); slower to refine"))
 PROP = "npr_anatomy_live_engine"
 
@@ -32,9 +32,10 @@ def live_engine(scene: bpy.types.Scene) -> str:
 def configure_live(scene: bpy.types.Scene, obj: bpy.types.Object | None = None, engine: str | None = None,
                    look: Any = None) -> bpy.types.Scene:
     """Set ``scene`` for live work in ``engine`` (default: its live engine) at ``LIVE_QUALITY`` for
-    ``obj``'s ``look``: the render settings, and the viewport's samples and denoising equal to them."""
+    ``obj``'s ``look``: the render settings (EEVEE's froxel grid within ``eevee.FROXEL_BUDGET`` at the
+    scene's resolution), and the viewport's samples and denoising equal to them."""
     engine = engine or live_engine(scene)
-    render.configure_render(scene, obj, LIVE_QUALITY, engine, look)
+    render.configure_render(scene, obj, LIVE_QUALITY, engine, look, froxel_budget=eevee.FROXEL_BUDGET)
     c = scene.cycles
     c.preview_samples = c.samples
     c.volume_preview_step_rate = c.volume_step_rate

@@ -27,14 +27,14 @@ from .scan_object import apply_look, check_grid, scan_info
 # 31.3 dB against 1.7 s and 33.2 dB at full size, 0.71: 0.97 s and 31.8 dB, 0.6: 0.73 s and 30.7 dB).
 # EEVEE: each the cheapest froxel grid whose picture is as close to Cycles FINAL as Cycles' own at that
 # quality (bench/bench_eevee.py, docs/user/eevee.md): render (TAA) samples, the depth slices
-# (volumetric samples) and the froxels across the image's longer side (the tile follows: ``eevee.py``).
+# (volumetric samples) and the froxel tile (pixels); live work keeps to ``eevee.FROXEL_BUDGET``.
 QUALITY = {
     "PREVIEW": {"samples": 1, "step": 1.5, "denoise": "FAST", "scale": 0.65,
-                "eevee_taa": 8, "eevee_slices": 128, "eevee_across": 64},
+                "eevee_taa": 8, "eevee_slices": 96, "eevee_tile": 1},
     "DRAFT": {"samples": 3, "step": 1.25, "denoise": "FAST", "scale": 1.0,
-              "eevee_taa": 16, "eevee_slices": 256, "eevee_across": 128},
+              "eevee_taa": 16, "eevee_slices": 128, "eevee_tile": 1},
     "FINAL": {"samples": 12, "step": 1.0, "denoise": "FAST", "scale": 1.0,
-              "eevee_taa": 32, "eevee_slices": 256, "eevee_across": 256},
+              "eevee_taa": 32, "eevee_slices": 256, "eevee_tile": 1},
 }
 
 
@@ -76,11 +76,11 @@ def _colour_management(scene):
 
 
 def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None, quality: str = "FINAL",
-                     engine: str = "CYCLES", look: Any = None) -> bpy.types.Scene:
+                     engine: str = "CYCLES", look: Any = None, froxel_budget: int = 0) -> bpy.types.Scene:
     """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size.
 
-    EEVEE evaluates volumes per froxel: the quality's froxel grid at the scene's resolution, for the
-    viewport as for renders (``eevee.configure``; call it again after changing the resolution).
+    EEVEE evaluates volumes per froxel: the quality's froxel grid, for the viewport as for renders
+    (``eevee.configure``; ``live.configure_live`` keeps it within the live budget).
     Cycles denoises the colour where the quality (and ``look.render.denoise``) says so, and the
     compositor the alpha: a transparent film's tree is set up here, and ``setup_illustration`` sets
     it up again with the illustration's background. The user's Cycles device is left as it is.
@@ -104,7 +104,7 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
         info = scan_info(obj)
         obj.data.render.step_size = info.voxel_size
         c.volume_max_steps = int(min(4096, max(256, max(info.size) * 1.8 / step)))
-    eevee.configure(scene, q, look, quality)
+    eevee.configure(scene, q, look, quality, froxel_budget)
     if look is None or not look.post.enabled:
         # the alpha's denoising (compositor) follows the colour's; a stack's tree is set up with its
         # background by compositor.setup_post (setup_illustration)

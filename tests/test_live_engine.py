@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import bpy
 
-from npr_anatomy_addon import live
+from npr_anatomy_addon import eevee, live
 from npr_anatomy_addon import render as render_mod
 
 DRAFT = render_mod.QUALITY["DRAFT"]
@@ -20,8 +20,9 @@ def test_an_import_sets_the_scene_for_live_work_in_eevee(panel_scan):
     assert s["engine"] == "BLENDER_EEVEE"
     assert s["taa_viewport"] == s["taa_render"] == DRAFT["eevee_taa"]
     assert s["slices"] == DRAFT["eevee_slices"]
-    # the DRAFT grid's froxels across the 1920 px default resolution: 128 -> 16 px tiles
-    assert s["tile"] == "16" and sc.render.resolution_x == 1920
+    # DRAFT's 1 px froxels at the 1920x1080 default resolution, within the live budget: 2 px
+    assert s["tile"] == "2" and sc.render.resolution_x == 1920
+    assert eevee.froxels(sc) <= eevee.FROXEL_BUDGET < eevee.froxels(sc) * 4
     assert not sc.eevee.use_volume_custom_range    # EEVEE fits the slices to the scan's box
 
 

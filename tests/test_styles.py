@@ -38,13 +38,14 @@ def srgb_to_linear(c):
 class Stage:
     """A fresh file with the phantom, a framing camera and Cycles set up; renders looks."""
 
-    def __init__(self, prepared, tmp_path, engine="CYCLES"):
+    def __init__(self, prepared, tmp_path, engine="CYCLES", quality="FINAL", size=(W, H)):
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.scene = bpy.context.scene
         self.obj = scan_object.create_scan_object(prepared)
-        self.scene.render.resolution_x, self.scene.render.resolution_y = W, H
-        self.engine = engine
-        render_mod.configure_render(self.scene, self.obj, "FINAL", engine)
+        self.w, self.h = size
+        self.scene.render.resolution_x, self.scene.render.resolution_y = size
+        self.engine, self.quality = engine, quality
+        render_mod.configure_render(self.scene, self.obj, quality, engine)
         self.camera = camera_mod.frame_camera(self.scene, self.obj, "ANTERIOR")
         self.tmp = tmp_path
         self.count = 0
@@ -52,7 +53,7 @@ class Stage:
 
     def render(self, look: Look):
         scan_object.apply_look(self.obj, look)
-        render_mod.configure_render(self.scene, self.obj, "FINAL", self.engine, look)
+        render_mod.configure_render(self.scene, self.obj, self.quality, self.engine, look)
         self.count += 1
         path = self.tmp / f"r{self.count}.png"
         render_mod.render_to_file(self.scene, str(path))
@@ -71,12 +72,12 @@ class Stage:
         edge = c + cam_right * RADIUS * 0.001
         pc = world_to_camera_view(self.scene, self.camera, c)
         pe = world_to_camera_view(self.scene, self.camera, edge)
-        col, row = pc.x * W, (1 - pc.y) * H
-        return col, row, abs(pe.x - pc.x) * W
+        col, row = pc.x * self.w, (1 - pc.y) * self.h
+        return col, row, abs(pe.x - pc.x) * self.w
 
     def mask(self, centre_zyx, r0, r1):
         col, row, rad = self.disc(centre_zyx)
-        yy, xx = np.mgrid[0:H, 0:W]
+        yy, xx = np.mgrid[0:self.h, 0:self.w]
         r = np.hypot(xx + 0.5 - col, yy + 0.5 - row) / rad
         return (r >= r0) & (r < r1), r
 
