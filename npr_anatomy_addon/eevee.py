@@ -30,7 +30,8 @@ TILES = (1, 2, 4, 8, 16)          # the tile sizes EEVEE offers (pixels)
 # 0.7-1 TB/s, and the material (about 1300 instructions per evaluation) ~3-6 ms at a few tens of
 # TFLOPS, well inside 33 ms (30 fps) with the rest of the frame. An estimate from those figures, not
 # a measurement: bench/bench_gpu.py measures it where a GPU is lent.
-FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * 128
+LIVE_SLICES = 128
+FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
 
 
 def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL",
@@ -38,7 +39,8 @@ def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: s
     """EEVEE's settings of a quality ``preset`` (a row of ``render.QUALITY``), for render and viewport
     alike (the viewport's samples are the render's: the viewport is the render). Styles drawn in screen
     pixels (``needs`` "pixel_exact": hatching) get 1 px froxels at FINAL and at most 2 px below. ``budget``
-    (froxels per frame, 0 = none): the tile doubles until the grid at the scene's resolution fits it."""
+    (froxels per frame, 0 = none): the slices drop to ``LIVE_SLICES``, then the tile doubles, until the
+    grid at the scene's resolution fits it."""
     e = scene.eevee
     e.taa_render_samples = e.taa_samples = preset["eevee_taa"]
     e.volumetric_samples = preset["eevee_slices"]
@@ -47,6 +49,9 @@ def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: s
         tile = 1 if quality == "FINAL" else min(tile, 2)
     e.volumetric_tile_size = str(tile)
     while budget and froxels(scene) > budget and tile < TILES[-1]:
+        if e.volumetric_samples > LIVE_SLICES:      # slices past 128 gain little at 2 px tiles
+            e.volumetric_samples = LIVE_SLICES
+            continue
         tile *= 2
         e.volumetric_tile_size = str(tile)
     e.volumetric_sample_distribution = 0.8      # Blender's default; linear (0) measured no better

@@ -32,7 +32,7 @@ QUALITY = {
     "PREVIEW": {"samples": 1, "step": 1.5, "denoise": "FAST", "scale": 0.65,
                 "eevee_taa": 8, "eevee_slices": 96, "eevee_tile": 1},
     "DRAFT": {"samples": 3, "step": 1.25, "denoise": "FAST", "scale": 1.0,
-              "eevee_taa": 16, "eevee_slices": 128, "eevee_tile": 1},
+              "eevee_taa": 16, "eevee_slices": 192, "eevee_tile": 1},
     "FINAL": {"samples": 12, "step": 1.0, "denoise": "FAST", "scale": 1.0,
               "eevee_taa": 32, "eevee_slices": 256, "eevee_tile": 1},
 }

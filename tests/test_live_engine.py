@@ -19,8 +19,9 @@ def test_an_import_sets_the_scene_for_live_work_in_eevee(panel_scan):
     s = live.settings(sc)
     assert s["engine"] == "BLENDER_EEVEE"
     assert s["taa_viewport"] == s["taa_render"] == DRAFT["eevee_taa"]
-    assert s["slices"] == DRAFT["eevee_slices"]
-    # DRAFT's 1 px froxels at the 1920x1080 default resolution, within the live budget: 2 px
+    # DRAFT's grid (1 px, 192 slices) at the 1920x1080 default resolution, within the live budget:
+    # 128 slices, 2 px froxels
+    assert DRAFT["eevee_slices"] > s["slices"] == eevee.LIVE_SLICES
     assert s["tile"] == "2" and sc.render.resolution_x == 1920
     assert eevee.froxels(sc) <= eevee.FROXEL_BUDGET < eevee.froxels(sc) * 4
     assert not sc.eevee.use_volume_custom_range    # EEVEE fits the slices to the scan's box
@@ -62,5 +63,9 @@ def test_render_illustration_uses_the_looks_engine_and_quality_then_goes_back_to
         bpy.app.handlers.render_pre.remove(handler)
     assert seen and seen[0]["engine"] == "CYCLES"
     assert seen[0]["cycles_samples"] == render_mod.cycles_samples("PREVIEW", None)
-    assert live.settings(sc) == dict(before, tile=live.settings(sc)["tile"])   # the grid follows the new size
+    after = live.settings(sc)
+    same = ("engine", "cycles_samples", "cycles_preview_samples", "taa_render", "taa_viewport")
+    assert {k: after[k] for k in same} == {k: before[k] for k in same}
+    # the grid follows the illustration's 48x48: DRAFT's own, far inside the live budget
+    assert (after["tile"], after["slices"]) == ("1", DRAFT["eevee_slices"])
     assert sc.render.engine == "BLENDER_EEVEE" and (tmp_path / "ill.png").exists()
