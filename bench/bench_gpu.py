@@ -5,10 +5,13 @@
     .venv/bin/python bench/bench_gpu.py --device CPU --size 96x54 --repeat 1   # the same here, on the CPU
 
 Renders the bundled CT head with the default look, the bone level in each shading style, in EEVEE and
-in Cycles (on ``--device``: GPU = the first back end Cycles finds, see ``render.use_device``), PREVIEW,
-DRAFT and FINAL (the presets as a user gets them, denoising included), and prints milliseconds per frame
-(median of ``--repeat`` after one untimed warm-up render, which compiles the shaders), and each style's ratio
-to plain NONE shading in the same engine and quality. One process, one scene: the import is done once.
+in Cycles (on ``--device``: GPU = the first back end Cycles finds, see ``render.use_device``), PREVIEW
+(Cycles: 1 sample, denoised), DRAFT, FINAL (the presets as a user gets them, denoising included) and LIVE
+(the live engine's settings: DRAFT within the live froxel budget, ``live.configure_live``), and prints
+milliseconds per frame (median of ``--repeat`` after one untimed warm-up render, which compiles the
+shaders), each style's ratio to plain NONE shading in the same engine and quality, and for EEVEE its froxels
+per frame and render (TAA) samples: a frame of the viewport is one of those samples, so ms / samples is what
+one viewport frame costs. One process, one scene: the import is done once.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ def _args(argv=None):
     ap.add_argument("--size", default="1920x1080", help="WxH (default %(default)s)")
     ap.add_argument("--device", choices=("CPU", "GPU"), default="GPU")
     ap.add_argument("--engines", default="EEVEE,CYCLES")
-    ap.add_argument("--qualities", default="PREVIEW,DRAFT,FINAL")
+    ap.add_argument("--qualities", default="PREVIEW,DRAFT,FINAL,LIVE")
     ap.add_argument("--styles", default=None, help="comma-separated subset of the shading styles")
     ap.add_argument("--repeat", type=int, default=3)
     return ap.parse_args(argv)
@@ -38,7 +41,7 @@ def main(argv=None) -> int:
     args = _args(argv)
     import bpy
 
-    from npr_anatomy_addon import camera, pipeline, render, scan_object
+    from npr_anatomy_addon import camera, eevee, live, pipeline, render, scan_object
     from npr_anatomy_addon.import_settings import ImportSettings
     from npr_anatomy_addon.look import SHADING_STYLES, Look
     from npr_anatomy_addon.samples import SAMPLES
@@ -56,7 +59,8 @@ def main(argv=None) -> int:
     if "NONE" not in styles:
         styles.insert(0, "NONE")
     print(f"CT head at {w}x{h}, Cycles device {args.device} ({backend}), median of {args.repeat} after a warm-up")
-    print(f"{'engine':7} {'quality':7} {'style':9} {'ms/frame':>9} {'vs NONE':>8}")
+    print(f"{'engine':7} {'quality':7} {'style':9} {'ms/frame':>9} {'vs NONE':>8} {'Mfroxels':>9} {'samples':>7} "
+          f"{'ms/sample':>9}")
     for engine in args.engines.split(","):
         for quality in args.qualities.split(","):
             base = None
@@ -64,7 +68,10 @@ def main(argv=None) -> int:
                 look = Look()
                 look.levels[0].shading = style
                 scan_object.apply_look(obj, look)
-                render.configure_render(sc, obj, quality, engine, look)
+                if quality == "LIVE":
+                    live.configure_live(sc, obj, engine, look)
+                else:
+                    render.configure_render(sc, obj, quality, engine, look)
                 times = []
                 for i in range(args.repeat + 1):
                     t = time.perf_counter()
@@ -73,7 +80,11 @@ def main(argv=None) -> int:
                         times.append(time.perf_counter() - t)
                 ms = sorted(times)[len(times) // 2] * 1e3
                 base = ms if style == "NONE" else base
-                print(f"{engine:7} {quality:7} {style:9} {ms:9.1f} {ms / base:7.2f}x", flush=True)
+                grid = ""
+                if engine == "EEVEE":
+                    n = sc.eevee.taa_render_samples
+                    grid = f" {eevee.froxels(sc) / 1e6:9.2f} {n:7d} {ms / n:9.1f}"
+                print(f"{engine:7} {quality:7} {style:9} {ms:9.1f} {ms / base:7.2f}x{grid}", flush=True)
     return 0
 
 

@@ -27,9 +27,10 @@ TILES = (1, 2, 4, 8, 16)          # the tile sizes EEVEE offers (pixels)
 # keeps about 40 bytes per froxel (its volume module: three 11-11-10 property textures, two half floats,
 # scattering and extinction for this frame and the last, the integrated pair): 2.7 GB, inside an 8 GB
 # GPU; reading and writing them about twice a frame is ~5 GB of traffic, 5-7 ms at a current GPU's
-# 0.7-1 TB/s, and the material (about 1300 instructions per evaluation) ~3-6 ms at a few tens of
-# TFLOPS, well inside 33 ms (30 fps) with the rest of the frame. An estimate from those figures, not
-# a measurement: bench/bench_gpu.py measures it where a GPU is lent.
+# 0.7-1 TB/s, and the material (Cycles counts ~1300 CPU instructions per evaluation, bench/bench_work.py;
+# take the compiled GPU shader to be of that order) ~3-6 ms at a few tens of TFLOPS: inside 33 ms
+# (30 fps) with the rest of the frame. An estimate from those figures, not a measurement:
+# bench/bench_gpu.py measures it where a GPU is lent.
 LIVE_SLICES = 128
 FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
 

@@ -23,10 +23,24 @@ def _bench(name):
 
 def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
     bench = _bench("bench_gpu")
-    assert bench.main(["--device", "CPU", "--size", "48x27", "--repeat", "1", "--engines", "CYCLES",
-                       "--qualities", "DRAFT", "--styles", "HATCHING"]) == 0
+    assert bench.main(["--device", "CPU", "--size", "48x27", "--repeat", "1", "--engines", "CYCLES,EEVEE",
+                       "--qualities", "LIVE", "--styles", "HATCHING"]) == 0
     out = capsys.readouterr().out
-    assert "Cycles device CPU" in out and "CYCLES  DRAFT   NONE" in out and "HATCHING" in out
+    assert "Cycles device CPU" in out and "CYCLES  LIVE    NONE" in out and "HATCHING" in out
+    eevee = [ln.split() for ln in out.splitlines() if ln.startswith("EEVEE   LIVE")]
+    # froxels per frame: 48 x 27 px at DRAFT's 1 px tiles and 192 slices (far inside the live budget)
+    assert len(eevee) == 2 and all(float(r[5]) == pytest.approx(48 * 27 * 192 / 1e6, abs=0.01) for r in eevee)
+
+
+def test_eevee_benchmark_runs_small_and_writes_its_sheet(fresh, capsys, tmp_path):
+    bench = _bench("bench_eevee")
+    sheet = tmp_path / "sheet.png"
+    assert bench.main(["--size", "24", "--cases", "toon_bone", "--qualities", "PREVIEW", "--candidates", "t4s16a1",
+                       "--sheet", str(sheet), "--sheet-cases", "toon_bone"]) == 0
+    out = capsys.readouterr().out
+    row = next(ln.split() for ln in out.splitlines() if "t4s16a1" in ln)
+    assert row[:6] == ["EEVEE", "t4s16a1", "4", "16", "1", f"{6 * 6 * 16 / 1e6:.3f}"]
+    assert "CYCLES  PREVIEW" in out and sheet.exists()
 
 
 def test_style_post_and_filter_benchmarks_run_small(fresh, capsys, monkeypatch):

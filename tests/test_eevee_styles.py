@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The style property tests of ``test_styles`` in EEVEE, at the live preset (``live.LIVE_QUALITY``:
-DRAFT: 1 px froxels, 128 slices, 16 render samples), on the same phantom and measures, at 192x96.
+DRAFT within the live froxel budget, as on a 1920x1080 viewport: 2 px froxels, 128 slices, 16 render
+samples), on the same phantom and measures, at 192x96.
 
 Where EEVEE differs by design the tolerance says so: a froxel is shaded once over its tile and its
 slice, then jittered between render samples and filtered, so band edges and the silhouette are blurred
-over a pixel or two (toon: fewer pixels sit exactly on a tone; contours: a wider, softer line), and a
+over a tile or two (toon: fewer pixels sit exactly on a tone; contours: a wider, softer line), and a
 screen pattern is sampled per froxel (hatching: the period is kept, the stroke contrast is lower)."""
 
 from __future__ import annotations
@@ -17,13 +18,18 @@ from mathutils import Vector
 from phantom import BONE_CENTRE
 from test_styles import Stage, _spearman, base_look, lum, phantom, srgb_to_linear  # noqa: F401  (fixture)
 
-from npr_anatomy_addon import live
+from npr_anatomy_addon import eevee, live
+
+SIZE = (192, 96)
 
 
 @pytest.fixture
 def stage(phantom, tmp_path):  # noqa: F811
-    """The phantom at 192x96 (software GL is slow; Cycles' tests use 256x128), at the live preset."""
-    return Stage(phantom, tmp_path, engine="EEVEE", quality=live.LIVE_QUALITY, size=(192, 96))
+    """The phantom at 192x96 (software GL is slow; Cycles' tests use 256x128) with the grid live work gets
+    on a 1920x1080 viewport: the live preset within the froxel budget scaled to these pixels (2 px, 128
+    slices)."""
+    budget = eevee.FROXEL_BUDGET * SIZE[0] * SIZE[1] // (1920 * 1080)
+    return Stage(phantom, tmp_path, engine="EEVEE", quality=live.LIVE_QUALITY, size=SIZE, froxel_budget=budget)
 
 
 def test_eevee_toon_keeps_its_tones_in_nl_order(stage):
@@ -63,7 +69,8 @@ def test_eevee_hatching_keeps_its_stroke_period_in_shadow(stage):
     look.levels[0].hatching.spacing = 8.0
     look.lighting.mode, look.lighting.light = "OBJECT", sun.name
     px = stage.render(look.validate())
-    assert stage.scene.eevee.volumetric_tile_size == "1", "the preset's 1 px froxels (at most 2 px for a pattern)"
+    e = stage.scene.eevee
+    assert (e.volumetric_tile_size, e.volumetric_samples) == ("2", eevee.LIVE_SLICES), "the live grid"
     col, row, rad = stage.disc(BONE_CENTRE)
     L = lum(px)
 

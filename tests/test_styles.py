@@ -38,13 +38,13 @@ def srgb_to_linear(c):
 class Stage:
     """A fresh file with the phantom, a framing camera and Cycles set up; renders looks."""
 
-    def __init__(self, prepared, tmp_path, engine="CYCLES", quality="FINAL", size=(W, H)):
+    def __init__(self, prepared, tmp_path, engine="CYCLES", quality="FINAL", size=(W, H), froxel_budget=0):
         bpy.ops.wm.read_factory_settings(use_empty=True)
         self.scene = bpy.context.scene
         self.obj = scan_object.create_scan_object(prepared)
         self.w, self.h = size
         self.scene.render.resolution_x, self.scene.render.resolution_y = size
-        self.engine, self.quality = engine, quality
+        self.engine, self.quality, self.budget = engine, quality, froxel_budget
         render_mod.configure_render(self.scene, self.obj, quality, engine)
         self.camera = camera_mod.frame_camera(self.scene, self.obj, "ANTERIOR")
         self.tmp = tmp_path
@@ -53,7 +53,7 @@ class Stage:
 
     def render(self, look: Look):
         scan_object.apply_look(self.obj, look)
-        render_mod.configure_render(self.scene, self.obj, self.quality, self.engine, look)
+        render_mod.configure_render(self.scene, self.obj, self.quality, self.engine, look, self.budget)
         self.count += 1
         path = self.tmp / f"r{self.count}.png"
         render_mod.render_to_file(self.scene, str(path))
