@@ -15,6 +15,7 @@ emission-absorption look.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import bpy
@@ -43,7 +44,11 @@ def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: s
     (froxels per frame, 0 = none): the slices drop to ``LIVE_SLICES``, then the tile doubles, until the
     grid at the scene's resolution fits it."""
     e = scene.eevee
-    e.taa_render_samples = e.taa_samples = preset["eevee_taa"]
+    # the look's sample factor (thin surfaces, strokes) scales the render samples as it does Cycles': the
+    # froxels' jitter between them is what resolves what is thinner than a froxel (brain MRI's gyri, 128²:
+    # 16 samples 31.4 dB, 64 samples 32.6 dB against Cycles FINAL; 256 slices instead of 192: 31.1 dB)
+    factor = 1.0 if look is None else look.sample_factor()
+    e.taa_render_samples = e.taa_samples = int(math.ceil(preset["eevee_taa"] * factor - 1e-9))
     e.volumetric_samples = preset["eevee_slices"]
     tile = int(preset["eevee_tile"])
     if look is not None and "pixel_exact" in look.needs():
