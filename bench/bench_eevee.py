@@ -45,6 +45,9 @@ CASES = {
 }
 
 
+ENGINE_NAMES = {"CYCLES": "Cycles", "EEVEE": "EEVEE"}
+
+
 def _args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=256)
@@ -244,9 +247,10 @@ def write_sheet(path: str, cases: dict) -> None:
                 tile.alpha_composite(im.convert("RGBA"))
             sheet.paste(tile.convert("RGB").resize((w, h)), (i * w, j * (h + band) + band))
             score = "reference" if i == 0 else f"{r['psnr']:.1f} dB"
-            text = f"{r['engine'].title()} {r['setting']} {score}"
+            text = f"{ENGINE_NAMES[r['engine']]} {r['setting']} {score}"
             draw.text((i * w + 2, j * (h + band) + 1), text if i else f"{r['case']}: {text}", fill=(0, 0, 0))
-    sheet.save(path, optimize=True)
+    # 192 colours, no dithering: the figure in the docs stays small (a third of the full-colour file)
+    sheet.quantize(colors=192, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(path, optimize=True)
 
 
 if __name__ == "__main__":
