@@ -23,13 +23,13 @@ def _bench(name):
 
 def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
     bench = _bench("bench_gpu")
-    assert bench.main(["--device", "CPU", "--size", "48x27", "--repeat", "1", "--engines", "CYCLES,EEVEE",
+    assert bench.main(["--device", "CPU", "--size", "32x18", "--repeat", "1", "--engines", "CYCLES,EEVEE",
                        "--qualities", "LIVE", "--styles", "HATCHING"]) == 0
     out = capsys.readouterr().out
     assert "Cycles device CPU" in out and "CYCLES  LIVE    NONE" in out and "HATCHING" in out
     eevee = [ln.split() for ln in out.splitlines() if ln.startswith("EEVEE   LIVE")]
-    # froxels per frame: 48 x 27 px at DRAFT's 1 px tiles and 192 slices (far inside the live budget)
-    assert len(eevee) == 2 and all(float(r[5]) == pytest.approx(48 * 27 * 192 / 1e6, abs=0.01) for r in eevee)
+    # froxels per frame: 32 x 18 px at DRAFT's 1 px tiles and 192 slices (far inside the live budget)
+    assert len(eevee) == 2 and all(float(r[5]) == pytest.approx(32 * 18 * 192 / 1e6, abs=0.01) for r in eevee)
 
 
 def test_eevee_benchmark_runs_small_and_writes_its_sheet(fresh, capsys, tmp_path):

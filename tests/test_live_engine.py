@@ -7,9 +7,11 @@ and puts the live settings back. Read headless as the scene's settings, before, 
 from __future__ import annotations
 
 import bpy
+import layout_check
 
 from npr_anatomy_addon import eevee, live
 from npr_anatomy_addon import render as render_mod
+from npr_anatomy_addon.ui import panels
 
 DRAFT = render_mod.QUALITY["DRAFT"]
 
@@ -69,3 +71,16 @@ def test_render_illustration_uses_the_looks_engine_and_quality_then_goes_back_to
     # the grid follows the illustration's 48x48: DRAFT's own, far inside the live budget
     assert (after["tile"], after["slices"]) == ("1", DRAFT["eevee_slices"])
     assert sc.render.engine == "BLENDER_EEVEE" and (tmp_path / "ill.png").exists()
+
+
+def test_the_panel_draws_the_switch_and_says_what_hatching_needs_on_froxels(panel_scan):
+    lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
+    assert "npr_anatomy_live_engine" in lay.props_drawn() and not lay.untold()
+    note = [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
+    assert not note, "no note for a look without a pattern in pixels"
+    panel_scan.npr_anatomy.look.levels[0].shading = "HATCHING"
+    lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
+    assert [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
+    bpy.context.scene.npr_anatomy_live_engine = "CYCLES"     # Cycles draws it exactly: no note
+    lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
+    assert not [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
