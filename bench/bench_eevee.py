@@ -79,10 +79,12 @@ class Case:
     def __init__(self, name: str, args):
         import bpy
 
-        from npr_anatomy_addon import camera, config, pipeline, scan_object
-        from npr_anatomy_addon.import_settings import ImportSettings
-        from npr_anatomy_addon.look import Look
-        from npr_anatomy_addon.samples import SAMPLES
+        from npr_anatomy_addon.io.import_settings import ImportSettings
+        from npr_anatomy_addon.io.samples import SAMPLES
+        from npr_anatomy_addon.look import config_files as config
+        from npr_anatomy_addon.look.model import Look
+        from npr_anatomy_addon.scene import camera, scan_object
+        from npr_anatomy_addon.volume import pipeline
 
         style = name.split(":", 1)[1] if name.startswith("style:") else None
         scan, modality, look_file, labels = CASES["toon_bone"] if style else CASES[name]
@@ -113,8 +115,8 @@ class Case:
 
     def render(self, engine: str, quality: str, eevee: dict | None = None) -> tuple[str, float]:
         """Render at a preset, EEVEE's settings replaced by ``eevee`` (a parsed candidate); (png, seconds)."""
-        from npr_anatomy_addon import eevee as eevee_mod
-        from npr_anatomy_addon import render
+        from npr_anatomy_addon.render import eevee as eevee_mod
+        from npr_anatomy_addon.render import engine as render
 
         render.configure_render(self.sc, self.obj, quality, engine, self.look)
         if eevee is not None:
@@ -130,7 +132,7 @@ class Case:
         return self._render(quality, engine)
 
     def _render(self, quality, engine):
-        from npr_anatomy_addon import render
+        from npr_anatomy_addon.render import engine as render
 
         self.n += 1
         out = os.path.join(self.dir, f"{self.n:03d}.png")
@@ -152,7 +154,7 @@ class Case:
         return png
 
     def _render_final(self):
-        from npr_anatomy_addon import render
+        from npr_anatomy_addon.render import engine as render
 
         render.configure_render(self.sc, self.obj, "FINAL", "CYCLES", self.look)
         return self._render("FINAL", "CYCLES")
@@ -166,7 +168,7 @@ def _score(png: str, ref) -> float:
 
 def run_case(name: str, args, settings: list) -> list:
     """Print (and return) one case's rows: Cycles at each quality, then EEVEE at each setting."""
-    from npr_anatomy_addon import eevee as eevee_mod
+    from npr_anatomy_addon.render import eevee as eevee_mod
 
     case = Case(name, args)
     ref = premultiplied(case.reference())
@@ -199,7 +201,7 @@ def _print(row: dict) -> None:
 
 def main(argv=None) -> int:
     args = _args(argv)
-    from npr_anatomy_addon.look import SHADING_STYLES
+    from npr_anatomy_addon.look.model import SHADING_STYLES
 
     qualities = args.qualities.split(",")
     if args.candidates:
@@ -208,7 +210,7 @@ def main(argv=None) -> int:
     else:
         settings = [(q, q, None) for q in qualities]
     names = args.cases.split(",") if args.cases else [*CASES, *(f"style:{s}" for s in SHADING_STYLES)]
-    from npr_anatomy_addon.eevee import FROXEL_BUDGET
+    from npr_anatomy_addon.render.eevee import FROXEL_BUDGET
 
     print(f"{args.size}x{args.size}; reference Cycles FINAL; PSNR dB on premultiplied RGBA over the pixels either "
           f"image covers; EEVEE on software GL (its seconds are not a GPU's); live froxel budget "

@@ -6,50 +6,39 @@ The same package runs as
    the extension's top-level ``__init__.py``),
 2. a plain package under pytest or scripts with the ``bpy`` module (repository root on ``sys.path``),
 3. ``python -m npr_anatomy_addon ...`` (see ``__main__.py``).
-``shader_nodes`` is its sibling package in every case; ``siblings`` finds it (the one place).
+``shader_nodes`` is its sibling package in every case; ``siblings`` imports it (the one place).
+
+Scripts use ``npr_anatomy_addon.api`` (``from npr_anatomy_addon import api``); the package itself
+imports without ``bpy``, the API and the UI import it when they are first used. The layout of the
+stages: docs/developer/layout.md.
 """
 
 from __future__ import annotations
 
+import importlib
+
 __version__ = "0.1.0"
 
-_registered = []
-_extras = []      # modules registered (their unregister_extra runs on unregister)
+
+def __getattr__(name: str):
+    """``npr_anatomy_addon.api`` without importing it first (PEP 562): the API imports bpy, so only
+    when a script first asks for it (``from . import api`` here would ask this function again)."""
+    if name == "api":
+        return importlib.import_module(".api", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _modules() -> tuple:
-    from . import prefs, props, ui
+def _registration():
+    # the UI imports bpy: the package itself imports without it (the fast tests, scripts that only read)
+    from .ui import registration
 
-    return (prefs, props, *ui.modules())
+    return registration
 
 
 def register() -> None:
-    """Register every class of every module (each module's ``CLASSES`` list) and menu entries."""
-    import bpy
-
-    from .ui.reporting import guard
-
-    try:
-        for mod in _modules():
-            for cls in mod.CLASSES:
-                if issubclass(cls, bpy.types.Operator):
-                    guard(cls)
-                bpy.utils.register_class(cls)
-                _registered.append(cls)
-            if hasattr(mod, "register_extra"):
-                mod.register_extra()
-            _extras.append(mod)
-    except BaseException:
-        unregister()   # all or nothing: a half-registered add-on cannot be registered again
-        raise
+    """Register the add-on with Blender (the extension's entry point; also for scripts and tests)."""
+    _registration().register()
 
 
 def unregister() -> None:
-    import bpy
-
-    while _extras:
-        mod = _extras.pop()
-        if hasattr(mod, "unregister_extra"):
-            mod.unregister_extra()
-    while _registered:
-        bpy.utils.unregister_class(_registered.pop())
+    _registration().unregister()

@@ -1,11 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Image files styles use: where the shipped textures are, and whether a file is an image we accept.
-Pure (Pillow), no Blender: the look-file checks (``npr_anatomy_addon.image_refs``) and the material's
+Pure (Pillow), no Blender: the look-file checks (``npr_anatomy_addon.look.image_refs``) and the material's
 image loading (``images``) share it."""
 
 from __future__ import annotations
 
 import os
+
+from PIL import Image, UnidentifiedImageError
 
 from .schema import LookError
 
@@ -17,8 +19,6 @@ MAX_FILE_BYTES = 256 << 20
 def check_image(path: str, key: str, square: bool = False) -> None:
     """LookError unless ``path`` is an image file Pillow decodes, at most MAX_SIDE pixels a side (and
     square, with ``square``: a lit sphere)."""
-    from PIL import Image, UnidentifiedImageError
-
     if not os.path.isfile(path):
         raise LookError(f"{key}: image {path} not found")
     if os.path.getsize(path) > MAX_FILE_BYTES:

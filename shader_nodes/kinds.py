@@ -1,14 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The field kinds of the schema (``schema``): one class per kind of value, each knowing how to
-check, make the Blender property, read, write, draw and feed node-group inputs. Blender is
-imported only inside the methods that make properties."""
+check (with the checks in ``values``), make the Blender property, read, write, draw and feed
+node-group inputs. Blender is imported only inside the methods that make properties."""
 
 from __future__ import annotations
 
 import dataclasses
+import os
 from typing import Any, Callable
 
-from . import schema
+from . import values
+from .values import blender
 
 
 class Kind:
@@ -22,7 +24,7 @@ class Kind:
         return value
 
     def prop_args(self, name: str, update: Callable | None) -> dict:
-        args = {"name": self.label or schema.label_of(name), "description": self.doc}
+        args = {"name": self.label or values.label_of(name), "description": self.doc}
         if update is not None:
             args["update"] = update
         return args
@@ -34,7 +36,7 @@ class Kind:
         return getattr(pg, name)
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, value)
+        values.set_if_changed(pg, name, value)
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.prop(pg, name)
@@ -49,7 +51,7 @@ class Kind:
     def socket_name(self, name: str, prefix: str) -> str:
         if isinstance(self.socket, str):
             return self.socket
-        return f"{prefix} {schema.label_of(name).title()}".strip() if prefix else schema.label_of(name).title()
+        return f"{prefix} {values.label_of(name).title()}".strip() if prefix else values.label_of(name).title()
 
 
 @dataclasses.dataclass
@@ -62,15 +64,15 @@ class Num(Kind):
     socket: str | bool | None = None
 
     def check(self, name: str, value: Any) -> Any:
-        return schema.number(name, value, self.lo, self.hi)
+        return values.number(name, value, self.lo, self.hi)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import FloatProperty
+        props = blender().props
 
         extra = {"subtype": "FACTOR"} if (self.lo, self.hi) == (0.0, 1.0) else {}
         if self.soft:
             extra.update(soft_min=self.soft[0], soft_max=self.soft[1])
-        return {name: FloatProperty(default=default, min=self.lo, max=self.hi, **extra,
+        return {name: props.FloatProperty(default=default, min=self.lo, max=self.hi, **extra,
                                     **self.prop_args(name, update))}
 
     def sockets(self, name: str, default: Any, prefix: str) -> list:
@@ -89,13 +91,13 @@ class Int(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int) or not self.lo <= value <= self.hi:
-            raise schema.LookError(f"{name}: expected a whole number from {self.lo} to {self.hi}, got {value!r}")
+            raise values.LookError(f"{name}: expected a whole number from {self.lo} to {self.hi}, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import IntProperty
+        props = blender().props
 
-        return {name: IntProperty(default=default, min=self.lo, max=self.hi, **self.prop_args(name, update))}
+        return {name: props.IntProperty(default=default, min=self.lo, max=self.hi, **self.prop_args(name, update))}
 
 
 @dataclasses.dataclass
@@ -105,19 +107,19 @@ class Colour(Kind):
     socket: str | bool | None = None
 
     def check(self, name: str, value: Any) -> Any:
-        return schema.colour_value(name, value)
+        return values.colour_value(name, value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import FloatVectorProperty
+        props = blender().props
 
-        return {name: FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR",
+        return {name: props.FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR",
                                           **self.prop_args(name, update))}
 
     def read(self, pg: Any, name: str) -> Any:
         return tuple(getattr(pg, name))
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, list(value))
+        values.set_if_changed(pg, name, list(value))
 
     def sockets(self, name: str, default: Any, prefix: str) -> list:
         return [] if self.socket is False else [(self.socket_name(name, prefix), "NodeSocketColor", tuple(default))]
@@ -133,13 +135,13 @@ class Flag(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, bool):
-            raise schema.LookError(f"{name}: expected true or false, got {value!r}")
+            raise values.LookError(f"{name}: expected true or false, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import BoolProperty
+        props = blender().props
 
-        return {name: BoolProperty(default=default, **self.prop_args(name, update))}
+        return {name: props.BoolProperty(default=default, **self.prop_args(name, update))}
 
 
 def choice_label(c: str) -> str:
@@ -158,16 +160,16 @@ class Choice(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if value not in self.options:
-            raise schema.LookError(f"{name}: {value!r} is not one of {', '.join(self.options)}")
+            raise values.LookError(f"{name}: {value!r} is not one of {', '.join(self.options)}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import EnumProperty
+        props = blender().props
 
         docs = self.docs or {}
-        items = [(c, choice_label(c), docs.get(c, f"{self.label or schema.label_of(name)}: {choice_label(c)}"))
+        items = [(c, choice_label(c), docs.get(c, f"{self.label or values.label_of(name)}: {choice_label(c)}"))
                  + ((self.numbers[c],) if self.numbers else ()) for c in self.options]
-        return {name: EnumProperty(items=items, default=default, **self.prop_args(name, update))}
+        return {name: props.EnumProperty(items=items, default=default, **self.prop_args(name, update))}
 
 
 @dataclasses.dataclass
@@ -178,13 +180,13 @@ class Text(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, str) or (self.required and not value):
-            raise schema.LookError(f"{name}: expected a {'non-empty ' if self.required else ''}string, got {value!r}")
+            raise values.LookError(f"{name}: expected a {'non-empty ' if self.required else ''}string, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import StringProperty
+        props = blender().props
 
-        return {name: StringProperty(default=default, **self.prop_args(name, update))}
+        return {name: props.StringProperty(default=default, **self.prop_args(name, update))}
 
 
 @dataclasses.dataclass
@@ -213,21 +215,21 @@ class Vector(Kind):
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, (list, tuple)) or not self.min_len <= len(value) <= self.size:
             n = f"{self.size}" if self.min_len == self.size else f"{self.min_len} to {self.size}"
-            raise schema.LookError(f"{name}: expected {n} numbers, got {value!r}")
-        vals = [schema.number(name, v, self.lo, self.hi) for v in value]
+            raise values.LookError(f"{name}: expected {n} numbers, got {value!r}")
+        vals = [values.number(name, v, self.lo, self.hi) for v in value]
         return tuple(vals) if self.as_tuple else vals
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import FloatVectorProperty, IntProperty
+        props = blender().props
 
         padded = list(default) + [default[-1]] * (self.size - len(default))
-        out = {name: FloatVectorProperty(default=padded, size=self.size, min=self.lo, max=self.hi,
+        out = {name: props.FloatVectorProperty(default=padded, size=self.size, min=self.lo, max=self.hi,
                                          **self.prop_args(name, update))}
         if self.count:
             cname, clo, chi, shift = self.count
-            args = dict(self.prop_args(cname, update), name=self.count_label or schema.label_of(cname),
+            args = dict(self.prop_args(cname, update), name=self.count_label or values.label_of(cname),
                         description=self.count_doc)
-            out[cname] = IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
+            out[cname] = props.IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
         return out
 
     def read(self, pg: Any, name: str) -> Any:
@@ -238,10 +240,10 @@ class Vector(Kind):
         return tuple(vals) if self.as_tuple else vals
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, list(value) + [value[-1]] * (self.size - len(value)))
+        values.set_if_changed(pg, name, list(value) + [value[-1]] * (self.size - len(value)))
         if self.count:
             cname, _, _, shift = self.count
-            schema.set_if_changed(pg, cname, len(value) - shift)
+            values.set_if_changed(pg, cname, len(value) - shift)
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         if not self.count:
@@ -251,7 +253,7 @@ class Vector(Kind):
         layout.prop(pg, cname)
         sub = layout.column(align=True)
         for i in range(getattr(pg, cname) + shift):
-            sub.prop(pg, name, index=i, text=f"{(self.label or schema.label_of(name)).rstrip('s')} {i + 1}")
+            sub.prop(pg, name, index=i, text=f"{(self.label or values.label_of(name)).rstrip('s')} {i + 1}")
 
     def sockets(self, name: str, default: Any, prefix: str) -> list:
         if self.socket is False:
@@ -282,15 +284,15 @@ class Texture(Kind):
 
     def check(self, name: str, value: Any) -> Any:
         if not isinstance(value, str) or not value:
-            raise schema.LookError(f"{name}: expected one of {', '.join(self.options)} or an image path, got {value!r}")
+            raise values.LookError(f"{name}: expected one of {', '.join(self.options)} or an image path, got {value!r}")
         return value
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import EnumProperty, StringProperty
+        props = blender().props
 
         args = self.prop_args(name, update)
-        return {name: EnumProperty(items=ctx.texture_items(self.options, self.custom), default=0, **args),
-                name + "_path": StringProperty(name="Texture image", subtype="FILE_PATH",
+        return {name: props.EnumProperty(items=ctx.texture_items(self.options, self.custom), default=0, **args),
+                name + "_path": props.StringProperty(name="Texture image", subtype="FILE_PATH",
                                                description="Image file used when the texture is 'Image file'",
                                                **({"update": update} if update else {}))}
 
@@ -300,10 +302,10 @@ class Texture(Kind):
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
         if value in self.options:
-            schema.set_if_changed(pg, name, value)
+            values.set_if_changed(pg, name, value)
         else:
-            schema.set_if_changed(pg, name + "_path", value)
-            schema.set_if_changed(pg, name, self.CUSTOM)
+            values.set_if_changed(pg, name + "_path", value)
+            values.set_if_changed(pg, name, self.CUSTOM)
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.template_icon_view(pg, name, show_labels=True, scale=5.0)
@@ -317,10 +319,7 @@ class Texture(Kind):
 
 def _loaded_image(path: str) -> Any:
     """The image datablock the material loaded from ``path`` (None if none)."""
-    import os
-
-    import bpy
-
+    bpy = blender()
     if not path:
         return None
     full = os.path.normpath(bpy.path.abspath(path))
@@ -340,21 +339,21 @@ class ImageSize(Kind):
     def check(self, name: str, value: Any) -> Any:
         if (not isinstance(value, (list, tuple)) or len(value) != 2
                 or not all(isinstance(v, int) and not isinstance(v, bool) and self.lo <= v <= self.hi for v in value)):
-            raise schema.LookError(f"{name}: expected [width, height] in pixels ({self.lo} to {self.hi}), "
+            raise values.LookError(f"{name}: expected [width, height] in pixels ({self.lo} to {self.hi}), "
                                    f"got {value!r}")
         return list(value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import IntVectorProperty
+        props = blender().props
 
-        return {name: IntVectorProperty(default=default, size=2, min=self.lo, max=self.hi,
+        return {name: props.IntVectorProperty(default=default, size=2, min=self.lo, max=self.hi,
                                         **self.prop_args(name, update))}
 
     def read(self, pg: Any, name: str) -> Any:
         return list(getattr(pg, name))
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, name, list(value))
+        values.set_if_changed(pg, name, list(value))
 
 
 @dataclasses.dataclass
@@ -365,15 +364,15 @@ class Background(Kind):
     doc: str = "Transparent background (for compositing), or a colour"
 
     def check(self, name: str, value: Any) -> Any:
-        return value if value == "TRANSPARENT" else schema.colour_value(name, value)
+        return value if value == "TRANSPARENT" else values.colour_value(name, value)
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import BoolProperty, FloatVectorProperty
+        props = blender().props
 
         upd = {"update": update} if update else {}
-        return {"transparent": BoolProperty(name="Transparent", default=True, **upd,
+        return {"transparent": props.BoolProperty(name="Transparent", default=True, **upd,
                                             description="Transparent background (for compositing)"),
-                "background_color": FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,
+                "background_color": props.FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,
                                                         min=0.0, max=1.0, subtype="COLOR", **upd,
                                                         description="Background colour of the image")}
 
@@ -381,9 +380,9 @@ class Background(Kind):
         return "TRANSPARENT" if pg.transparent else tuple(pg.background_color)
 
     def write(self, pg: Any, name: str, value: Any, ctx: Any) -> None:
-        schema.set_if_changed(pg, "transparent", value == "TRANSPARENT")
+        values.set_if_changed(pg, "transparent", value == "TRANSPARENT")
         if value != "TRANSPARENT":
-            schema.set_if_changed(pg, "background_color", list(value))
+            values.set_if_changed(pg, "background_color", list(value))
 
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         layout.prop(pg, "transparent")

@@ -20,59 +20,17 @@ It sits in ``shader_nodes`` (the lower layer) because the style registry is decl
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import field
 from typing import Any, Callable
 
-
-class NprAnatomyError(Exception):
-    """Base class of the add-on's own, user-facing errors."""
-
-
-class LookError(NprAnatomyError, ValueError):
-    """A description (config file, dict, panel) has a bad key or value."""
-
-
-def prefixed(prefix: str, exc: LookError) -> LookError:
-    return LookError(f"{prefix}.{exc}" if prefix else str(exc))
-
-
-def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -> float:
-    if type(value) is float and lo <= value <= hi and -math.inf < value < math.inf:   # the common case, fast
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise LookError(f"{name}: expected a number, got {value!r}")
-    if not lo <= value <= hi:
-        raise LookError(f"{name}: {value!r} is out of range [{lo:g}, {hi:g}]")
-    return float(value)
-
-
-def colour_value(name: str, value: Any) -> tuple:
-    if type(value) is tuple and len(value) == 3 and all(type(c) is float and 0.0 <= c <= 1.0 for c in value):
-        return value   # the common case, fast
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise LookError(f"{name}: expected a colour of 3 components (r, g, b), got {value!r}")
-    return tuple(number(name, c, 0.0, 1.0) for c in value)
-
-
-def label_of(name: str) -> str:
-    return name.replace("_", " ").capitalize()
-
-
-def _same(current, value) -> bool:
-    if hasattr(current, "__len__") and not isinstance(current, str):
-        return [round(float(c), 7) for c in current] == [round(float(c), 7) for c in value]
-    return current == value
-
-
-def set_if_changed(pg: Any, name: str, value: Any) -> None:
-    """Set a property only when it differs (each set fires an update and an undo step)."""
-    if not _same(getattr(pg, name), value):
-        setattr(pg, name, value)
-
-
-# Imported here, after the helpers they use: the kinds module reads them from this module.
-from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector  # noqa: E402
+from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector
+from .values import (  # noqa: F401  (part of the schema: schema.LookError, schema.blender...)
+    LookError,
+    NprAnatomyError,
+    blender,
+    prefixed,
+    set_if_changed,
+)
 
 
 @dataclasses.dataclass
@@ -97,10 +55,10 @@ class Nested(Kind):
             raise prefixed(name, exc) from None
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import PointerProperty
+        props = blender().props
 
         doc = self.doc or (self.cls.__doc__ or "").strip().split("\n")[0]
-        return {name: PointerProperty(type=ctx.group(self.cls, self.section), description=doc)}
+        return {name: props.PointerProperty(type=ctx.group(self.cls, self.section), description=doc)}
 
     def read(self, pg: Any, name: str) -> Any:
         return to_settings(getattr(pg, name), self.cls)
@@ -172,10 +130,10 @@ class Items(Kind):
         return [item_kind.check(f"{name}[{i}]", item) for i, item in enumerate(value)]
 
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
-        from bpy.props import CollectionProperty
+        props = blender().props
 
         doc = getattr(self, "doc", "") or (self.cls.__doc__ or "").strip().split("\n")[0]
-        return {name: CollectionProperty(type=ctx.group(self.cls, None), description=doc)}
+        return {name: props.CollectionProperty(type=ctx.group(self.cls, None), description=doc)}
 
     def read(self, pg: Any, name: str) -> Any:
         return [to_settings(item, self.cls) for item in getattr(pg, name)]

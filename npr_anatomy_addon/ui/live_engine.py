@@ -7,8 +7,9 @@ from __future__ import annotations
 import bpy
 from bpy.props import EnumProperty
 
-from .. import live, props
-from ..errors import NprAnatomyError
+from ..core.errors import NprAnatomyError
+from ..render import live
+from . import props
 
 
 def _scan(context):
@@ -37,7 +38,7 @@ def draw(layout: bpy.types.UILayout, context: bpy.types.Context, obj: bpy.types.
     row.label(text="Live engine")
     row.prop(context.scene, live.PROP, expand=True)
     if obj is not None and live.live_engine(context.scene) == "EEVEE" and obj.npr_anatomy.initialized:
-        if "pixel_exact" in props.read_look(obj).needs():
+        if "pixel_exact" in props.read_look(obj, validate=False).needs():   # drawn while a look is edited
             layout.label(text="Hatching needs 2 px froxels in EEVEE (slow); Cycles draws it exactly", icon="INFO")
 
 

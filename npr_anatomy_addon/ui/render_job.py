@@ -5,14 +5,19 @@ job, so the UI answers between them."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from typing import Any
 
 import bpy
 
-from .. import marks, outputs, props, render
-from ..errors import NprAnatomyError
-from ..scan_object import apply_look
+from ..core.errors import NprAnatomyError
+from ..core.files import check_writable
+from ..outputs import marks
+from ..outputs import render_outputs as outputs
+from ..render import engine as render
+from ..scene.scan_object import apply_look
+from . import props
 from .live_engine import apply_live
 from .look_ops import _ScanOperator
 from .panels import active_scan
@@ -54,7 +59,7 @@ def _render_cancelled(scene, *args):
 
 
 def _show_hidden():
-    render.restore(_hidden)
+    render.show_hidden(_hidden)
     _hidden.clear()
 
 
@@ -74,7 +79,7 @@ def output_file(obj: bpy.types.Object, path: str) -> str:
     path = os.path.abspath(bpy.path.abspath(path))
     if not path.lower().endswith(".png"):
         path += ".png"
-    return outputs.check_writable(path)
+    return check_writable(path)
 
 
 class FrameJob:
@@ -178,7 +183,7 @@ class _Render(_ScanOperator):
 
 
     def illustration(self, obj: bpy.types.Object) -> Any:
-        return props.read(obj)
+        return props.read_illustration(obj)
 
 
 class NPR_ANATOMY_OT_render_illustration(_Render, bpy.types.Operator):
@@ -197,9 +202,7 @@ class NPR_ANATOMY_OT_export_line_art(_Render, bpy.types.Operator):
     bl_label = "Export Line Art"
 
     def illustration(self, obj: bpy.types.Object) -> Any:
-        import dataclasses
-
-        ill = props.read(obj)
+        ill = props.read_illustration(obj)
         return dataclasses.replace(ill, output=dataclasses.replace(ill.output, svg=True))
 
 

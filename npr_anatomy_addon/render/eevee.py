@@ -1,0 +1,101 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""EEVEE's volume settings: the froxel grid a quality asks for, what it costs a GPU (its froxels per
+frame) and the budget live work keeps to.
+
+EEVEE evaluates a volume's shader once per froxel -- a cell ``volumetric_tile_size`` pixels square and
+one of ``volumetric_samples`` slices deep -- and jitters the cells between its render (TAA) samples.
+Measured against Cycles (``bench/bench_eevee.py``, docs/user/eevee.md): the tile matters most once there
+are enough slices (2 px tiles blur the contours and band edges, drawn a pixel or two wide, for 5-7 dB),
+then the slices (with too few, a froxel's one shading point lies deep inside the bone, where the gradient's
+normals are noise: a dark, grainy picture), then 8-16 render samples; the depth range needs nothing,
+because EEVEE already clips its slices to the volume objects' boxes (a custom range fitted to the tissue
+box, or the camera's clip range, gave the same picture), and volume shadows and lights add nothing to an
+emission-absorption look.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import bpy
+from mathutils import Vector
+
+from ..scene.camera import world_bounds
+
+TILES = (1, 2, 4, 8, 16)          # the tile sizes EEVEE offers (pixels)
+# Froxels per frame that live work keeps to: 1920x1080 at 2 px tiles and 128 slices (66 million). EEVEE
+# keeps about 40 bytes per froxel (its volume module: three 11-11-10 property textures, two half floats,
+# scattering and extinction for this frame and the last, the integrated pair): 2.7 GB, inside an 8 GB
+# GPU; reading and writing them about twice a frame is ~5 GB of traffic, 5-7 ms at a current GPU's
+# 0.7-1 TB/s, and the material (Cycles counts ~1300 CPU instructions per evaluation, bench/bench_work.py;
+# take the compiled GPU shader to be of that order) ~3-6 ms at a few tens of TFLOPS: inside 33 ms
+# (30 fps) with the rest of the frame. An estimate from those figures, not a measurement:
+# bench/bench_gpu.py measures it where a GPU is lent.
+LIVE_SLICES = 128
+FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
+
+
+def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL",
+              budget: int = 0) -> None:
+    """EEVEE's settings of a quality ``preset`` (a row of ``render.QUALITY``), for render and viewport
+    alike (the viewport's samples are the render's: the viewport is the render). Styles drawn in screen
+    pixels (``needs`` "pixel_exact": hatching) get 1 px froxels at FINAL and at most 2 px below. ``budget``
+    (froxels per frame, 0 = none): the slices drop to ``LIVE_SLICES``, then the tile doubles, until the
+    grid at the scene's resolution fits it."""
+    e = scene.eevee
+    # the look's sample factor (thin surfaces, strokes) scales the render samples as it does Cycles': the
+    # froxels' jitter between them is what resolves what is thinner than a froxel (brain MRI's gyri, 128²:
+    # 16 samples 31.4 dB, 64 samples 32.6 dB against Cycles FINAL; 256 slices instead of 192: 31.1 dB)
+    factor = 1.0 if look is None else look.sample_factor()
+    e.taa_render_samples = e.taa_samples = int(math.ceil(preset["eevee_taa"] * factor - 1e-9))
+    e.volumetric_samples = preset["eevee_slices"]
+    tile = int(preset["eevee_tile"])
+    if look is not None and "pixel_exact" in look.needs():
+        tile = 1 if quality == "FINAL" else min(tile, 2)
+    e.volumetric_tile_size = str(tile)
+    while budget and froxels(scene) > budget and tile < TILES[-1]:
+        if e.volumetric_samples > LIVE_SLICES:      # slices past 128 gain little at 2 px tiles
+            e.volumetric_samples = LIVE_SLICES
+            continue
+        tile *= 2
+        e.volumetric_tile_size = str(tile)
+    e.volumetric_sample_distribution = 0.8      # Blender's default; linear (0) measured no better
+    e.use_volume_custom_range = False           # EEVEE fits the slices to the volume objects' boxes
+    e.use_volumetric_shadows = False
+    e.use_taa_reprojection = True
+
+
+def depth_range(scene: bpy.types.Scene, obj: bpy.types.Object, margin: float = 0.02) -> tuple[float, float]:
+    """Near and far distances along the scene camera's view axis of the scan's tissue box (its eight
+    corners), widened by ``margin`` of the depth and kept inside the camera's clip range."""
+    cam = scene.camera
+    lo, hi = world_bounds(obj, "tissue_bounds")
+    forward = cam.matrix_world.to_quaternion() @ Vector((0.0, 0.0, -1.0))
+    origin = cam.matrix_world.translation
+    depths = [forward.dot(Vector((x, y, z)) - origin) for x in (lo.x, hi.x) for y in (lo.y, hi.y)
+              for z in (lo.z, hi.z)]
+    near, far = min(depths), max(depths)
+    pad = (far - near) * margin
+    return max(cam.data.clip_start, near - pad), min(cam.data.clip_end, far + pad)
+
+
+def set_range(scene: bpy.types.Scene, obj: bpy.types.Object, mode: str) -> None:
+    """The froxel grid's depth: "auto" (EEVEE fits the volume objects' boxes), "fit" (the scan's tissue
+    box as the camera sees it, :func:`depth_range`) or "clip" (the camera's clip range)."""
+    e = scene.eevee
+    e.use_volume_custom_range = mode != "auto"
+    if mode == "fit":
+        e.volumetric_start, e.volumetric_end = depth_range(scene, obj)
+    elif mode == "clip":
+        e.volumetric_start, e.volumetric_end = scene.camera.data.clip_start, scene.camera.data.clip_end
+
+
+def froxels(scene: bpy.types.Scene, width: int = 0, height: int = 0) -> int:
+    """Froxels per frame of ``scene``'s EEVEE settings at its render size (or ``width`` x ``height``):
+    tiles across x tiles down x slices."""
+    e, r = scene.eevee, scene.render
+    tile = int(e.volumetric_tile_size)
+    w, h = (width, height) if width else (-(-v * r.resolution_percentage // 100)
+                                          for v in (r.resolution_x, r.resolution_y))
+    return -(-w // tile) * -(-h // tile) * e.volumetric_samples

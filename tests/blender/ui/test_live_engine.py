@@ -1,0 +1,86 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The viewport is the render: after an import the scene holds the live engine's settings (the DRAFT
+preset), the viewport's samples equal the render's; the panel's Live engine switch (saved in the .blend)
+sets the scene for EEVEE or Cycles; Render Illustration renders with the look's own engine and quality
+and puts the live settings back. Read headless as the scene's settings, before, during and after."""
+
+from __future__ import annotations
+
+import bpy
+from support import layout_check
+
+from npr_anatomy_addon.render import eevee, live
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.ui import panels
+
+DRAFT = render_mod.QUALITY["DRAFT"]
+
+
+def test_an_import_sets_the_scene_for_live_work_in_eevee(panel_scan):
+    sc = bpy.context.scene
+    s = live.settings(sc)
+    assert s["engine"] == "BLENDER_EEVEE"
+    assert s["taa_viewport"] == s["taa_render"] == DRAFT["eevee_taa"]
+    # DRAFT's grid (1 px, 192 slices) at the 1920x1080 default resolution, within the live budget:
+    # 128 slices, 2 px froxels
+    assert DRAFT["eevee_slices"] > s["slices"] == eevee.LIVE_SLICES
+    assert s["tile"] == "2" and sc.render.resolution_x == 1920
+    assert eevee.froxels(sc) <= eevee.FROXEL_BUDGET < eevee.froxels(sc) * 4
+    assert not sc.eevee.use_volume_custom_range    # EEVEE fits the slices to the scan's box
+
+
+def test_the_switch_sets_cycles_with_the_viewport_as_the_render(panel_scan):
+    sc = bpy.context.scene
+    sc.npr_anatomy_live_engine = "CYCLES"
+    c = sc.cycles
+    assert sc.render.engine == "CYCLES"
+    assert c.preview_samples == c.samples == DRAFT["samples"]
+    assert c.volume_preview_step_rate == c.volume_step_rate == DRAFT["step"]
+    assert c.use_preview_denoising == c.use_denoising
+    sc.npr_anatomy_live_engine = "EEVEE"
+    assert sc.render.engine == "BLENDER_EEVEE"
+
+
+def test_the_switch_is_saved_in_the_blend(panel_scan, tmp_path):
+    bpy.context.scene.npr_anatomy_live_engine = "CYCLES"
+    path = str(tmp_path / "live.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    assert bpy.context.scene.npr_anatomy_live_engine == "CYCLES"
+    assert bpy.context.scene.render.engine == "CYCLES"
+
+
+def test_render_illustration_uses_the_looks_engine_and_quality_then_goes_back_to_live(panel_scan, tmp_path):
+    sc, p = bpy.context.scene, panel_scan.npr_anatomy
+    p.output.size = (48, 48)
+    p.output_path = str(tmp_path / "ill.png")
+    p.look.render.engine, p.look.render.quality = "CYCLES", "PREVIEW"
+    before = live.settings(sc)
+    seen = []
+    handler = lambda scene, *a: seen.append(live.settings(scene))   # noqa: E731
+    bpy.app.handlers.render_pre.append(handler)
+    try:
+        assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
+    finally:
+        bpy.app.handlers.render_pre.remove(handler)
+    assert seen and seen[0]["engine"] == "CYCLES"
+    assert seen[0]["cycles_samples"] == render_mod.cycles_samples("PREVIEW", None)
+    after = live.settings(sc)
+    same = ("engine", "cycles_samples", "cycles_preview_samples", "taa_render", "taa_viewport")
+    assert {k: after[k] for k in same} == {k: before[k] for k in same}
+    # the grid follows the illustration's 48x48: DRAFT's own, far inside the live budget
+    assert (after["tile"], after["slices"]) == ("1", DRAFT["eevee_slices"])
+    assert sc.render.engine == "BLENDER_EEVEE" and (tmp_path / "ill.png").exists()
+
+
+def test_the_panel_draws_the_switch_and_says_what_hatching_needs_on_froxels(panel_scan):
+    lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
+    assert "npr_anatomy_live_engine" in lay.props_drawn() and not lay.untold()
+    note = [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
+    assert not note, "no note for a look without a pattern in pixels"
+    panel_scan.npr_anatomy.look.levels[0].shading = "HATCHING"
+    lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
+    assert [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
+    bpy.context.scene.npr_anatomy_live_engine = "CYCLES"     # Cycles draws it exactly: no note
+    lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
+    assert not [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
