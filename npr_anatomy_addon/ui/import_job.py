@@ -21,7 +21,7 @@ from ..core.errors import Cancelled, NprAnatomyError, describe
 from ..io.import_settings import ImportSettings
 from ..look.illustration import Camera, Output
 from ..look.model import Look
-from ..render import engine as render
+from ..render import live
 from ..scene import camera, scan_object
 from ..siblings import schema
 from ..volume.normalise import Progress
@@ -104,7 +104,8 @@ def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: boo
             ob.select_set(True)
         context.view_layer.objects.active = objs[-1]
         if setup_scene:
-            render.configure_render(context.scene, objs[-1], "FINAL")
+            # the viewport is the render: the live engine at its preset (the panel's Live engine switch)
+            live.configure_live(context.scene, objs[-1])
             # the framing camera becomes the scene's camera (a camera the user had stays in the scene)
             camera.frame_camera(context.scene, objs[-1])
     return objs

@@ -21,7 +21,7 @@ from ..scene import scan_object
 from ..scene.scan_object import scan_info
 from ..siblings import effects, kinds, schema, styles
 from ..siblings import filtered as filtered_part
-from . import look_library, props, tf_plot, tf_widget
+from . import live_engine, look_library, props, tf_plot, tf_widget
 from .panel_state import refused
 
 CATEGORY = "NPR Anatomy"
@@ -174,6 +174,7 @@ class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
         row.operator("npr_anatomy.import_scan", text="Import Scan", icon="IMPORT")
         row.menu("NPR_ANATOMY_MT_add_sample", text="Add Sample", icon="VOLUME_DATA")
         obj = active_scan(context)
+        live_engine.draw(layout, context, obj)
         if obj is None:
             layout.label(text="Select a scan object, or import a scan", icon="INFO")
             return

@@ -29,7 +29,7 @@ from ..core.errors import NprAnatomyError
 from ..io.import_settings import ImportSettings
 from ..look.illustration import Camera, Illustration, Output
 from ..look.model import LevelStyle, Look, LookError
-from ..render import engine as render
+from ..render import live
 from ..scene import camera as camera_mod
 from ..scene import compositor, scan_object
 from ..scene.scan_object import is_scan, scan_info
@@ -104,10 +104,11 @@ def _on_look(self, context, obj):
 
 @_edited
 def _on_render(self, context, obj):
-    """Engine and quality are scene settings: the material does not depend on them (a quality that
-    denoises may add the compositor's alpha denoising, or take it away)."""
+    """Engine and quality are the illustration's (Render Illustration sets them); the scene keeps its live
+    engine, set again for the look (a style drawn in pixels, a sample factor; a quality that denoises may add
+    the compositor's alpha denoising, or take it away)."""
     look = read_look(obj)
-    render.configure_render(context.scene, obj, look.render.quality, look.render.engine, look)
+    live.configure_live(context.scene, obj, look=look)
     post_to_scene(context.scene, obj, look)
 
 

@@ -9,6 +9,7 @@ import bpy
 from . import (
     import_ops,
     label_panel,
+    live_engine,
     look_library,
     look_ops,
     missing_cache,
@@ -21,8 +22,8 @@ from . import (
 from .reporting import guard
 
 # in registration order: preferences and properties first, the panels after the operators they show
-MODULES = (prefs, props, import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, panels,
-           label_panel)
+MODULES = (prefs, props, import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, live_engine,
+           panels, label_panel)
 
 _registered: list = []
 _extras: list = []      # modules registered (their unregister_extra runs on unregister)
