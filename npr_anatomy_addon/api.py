@@ -70,7 +70,7 @@ def sample_path(name: str = "CT_HEAD_SMALL") -> str:
 def import_scan(path: str | os.PathLike, settings: ImportSettings | None = None, *, labels: str = "",
                 look: Look | None = None, scene: bpy.types.Scene | None = None, cache_dir: str | None = None,
                 memory_limit: float = 0.0, progress: Callable[[float, str], None] | None = None,
-                warnings: list | None = None) -> bpy.types.Object:
+                warnings: list | None = None, validated: bool = False) -> bpy.types.Object:
     """Import a scan (a file or a DICOM folder) as a scan object linked into ``scene``.
 
     Args:
@@ -84,6 +84,7 @@ def import_scan(path: str | os.PathLike, settings: ImportSettings | None = None,
         memory_limit: most bytes the import may need (0: three quarters of this machine's memory).
         progress: called with (fraction, message) as the import goes.
         warnings: a list to append the import's warnings to (NaN values replaced, ...).
+        validated: ``look`` was validated where it entered (a config file just loaded): not again.
 
     Returns:
         The scan object (a volume object with the NPR material).
@@ -98,7 +99,7 @@ def import_scan(path: str | os.PathLike, settings: ImportSettings | None = None,
     if warnings is not None:
         warnings.extend(prepared.warnings)
     scene = scene or bpy.context.scene
-    return scan_object.create_scan_object(prepared, scene.collection, look=look)
+    return scan_object.create_scan_object(prepared, scene.collection, look=look, validated=validated)
 
 
 def load_look(path: str | os.PathLike, *, allow_outside: bool = False) -> Illustration:

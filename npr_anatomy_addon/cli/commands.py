@@ -137,7 +137,7 @@ def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: st
     warnings: list = []
     try:
         obj = api.import_scan(scan, imp, labels=ill.labels, look=made.look, cache_dir=args.cache_dir,
-                              memory_limit=_memory_limit(args), warnings=warnings)
+                              memory_limit=_memory_limit(args), warnings=warnings, validated=True)
         for w in warnings:
             print(f"warning: {w}", file=sys.stderr, flush=True)
         return api.render(obj, out, made, device=args.device, progress=_frame_progress)
