@@ -5,9 +5,8 @@ docs_dir: docs
 site_dir: site
 # Plain .html links, so the built site also reads straight from the disk (file://)
 use_directory_urls: false
-# Notes other branches hand over for these pages, and the gallery's scratch tiles, are not pages
+# The gallery's scratch tiles are not pages
 exclude_docs: |
-  _handoff/
   .gallery-tiles/
 
 # Strict builds fail on a broken link, a missing page or a missing #anchor, not only on missing files
