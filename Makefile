@@ -36,7 +36,7 @@ demo: $(VENV)/.installed
 	$(PY) -m npr_anatomy_addon demo --output demo/ct_head.png
 
 test: $(VENV)/.installed
-	@bash tools/setup_system.sh --test || echo "make test: could not install libcairo2 / chromium-headless-shell (root): the line-art tests need Cairo; the browser test skips without Chromium"
+	@bash tools/setup_system.sh --test || echo "make test: could not install libcairo2 / chromium-headless-shell / inkscape (root): the line-art tests need Cairo; the browser and Inkscape tests skip without them"
 	$(PY) -m pytest
 
 test-fast: $(VENV)/.installed

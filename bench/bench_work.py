@@ -4,7 +4,7 @@
     .venv/bin/python bench/bench_work.py                         # every case of bench_styles, 64², DRAFT's step
     .venv/bin/python bench/bench_work.py --cases DVR,NONE,"+px lines" --size 48
 
-The wall-clock ratios of ``bench_styles.py`` drift on a shared machine (README, *Cost*: the same code
+The wall-clock ratios of ``bench_styles.py`` drift on a shared machine (docs/benchmarks.md, *Cost*: the same code
 measured 1.24x and 1.50x for one case in two sessions). This renders each of its cases (the default
 look with a style or a level part on the bone level, and the plain DVR material) once, on one thread,
 at one sample, under valgrind's callgrind, counting inside Cycles' CPU path-tracing kernel only, and
@@ -18,7 +18,7 @@ prints figures that are the same on every run on the same kind of CPU:
 Instructions are not time: measured beside ``bench_styles.py`` on the development machine, a look's
 wall ratio was about 1.16x its instruction ratio for every case (the shader interpreter's instructions
 run slower than plain DVR's, mostly the integrator's arithmetic), a little more with the curvature
-reads and the most with three lit spheres' image lookups (README, *Cost*). The reads per evaluation
+reads and the most with three lit spheres' image lookups (docs/benchmarks.md, *Cost*). The reads per evaluation
 say what each case asks of the memory; how much they cost depends on the machine.
 
 Needs valgrind (``apt install valgrind``); a case takes about a minute under it at 64². The function

@@ -189,7 +189,7 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     # the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations.
     if own is None:
         shader = volume_shader(b, colours, weights, [ext] * len(colours))
-    else:   # ... and each level's opacity parts too, behind its own closure (measured: README, Cost)
+    else:   # ... and each level's opacity parts too, behind its own closure (measured: docs/benchmarks.md, Cost)
         shader = volume_shader(b, colours, weights, [b.math("MULTIPLY", a, ext) for a in own],
                                 [times(a, keep) for a in own])
         ext = b.math("MULTIPLY", base, ext)   # the auxiliary images' (the opacity before the parts)

@@ -40,7 +40,7 @@ FORMAT_VERSION = 1
 MAX_BYTES = 1 << 20       # a config is a few KiB; anything over 1 MiB is not one
 _TOP = ("format", "scan", "look", "camera", "output")
 HEADER = ("# NPR Anatomy illustration settings. Every table holds only what differs from the defaults;\n"
-          "# levels are changed, added or dropped (enabled = false) by name. See README: Config files.\n")
+          "# levels are changed, added or dropped (enabled = false) by name. See docs/user/config-files.md.\n")
 
 
 def load(path: str, need_scan: bool = True, allow_outside: bool = False) -> Illustration:
