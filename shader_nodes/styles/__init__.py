@@ -3,8 +3,8 @@
 
 ``STYLES`` (key -> :class:`~.base.Style`) and ``PARTS`` (the level parts in stack order) are the
 only tables: the look's schema, the node groups, the panel and the benchmarks all read them.
-Adding a style = one new module with a ``STYLE`` and a line in ``_STYLE_MODULES`` (docs/developer/adding-a-style.md: "How to
-add a style"). Plain Python: importable without Blender.
+Adding a style = one new module with a ``STYLE`` and a line in ``_STYLE_MODULES``
+(docs/developer/adding-a-style.md). Plain Python: importable without Blender.
 """
 
 from __future__ import annotations
