@@ -398,6 +398,7 @@ def _nifti1_pixdim(path: Path, gz: bool) -> tuple | None:
 def _data_size(layout: Layout) -> int:
     """The size of the file holding the pixels; ScanError when it is missing or not a file."""
     data = layout.data
+    assert data is not None, "only a layout with a data file of its own is sized"
     try:
         st = os.stat(data)
     except FileNotFoundError:

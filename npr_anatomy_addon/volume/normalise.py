@@ -406,7 +406,7 @@ def _finish(vec, mag, act, axes, sign, inv_scale, out):
             np.minimum(inv, inv_scale, out=inv) if sign > 0 else np.maximum(inv, -inv_scale, out=inv)
         if act is not None:
             np.multiply(inv, act[z : z + step], out=inv)
-        neg = np.negative(inv) if min(signs) < 0 else None
+        neg = np.negative(inv) if min(signs) < 0 else inv  # inv: never read when no sign is negative
         res = np.empty(v.shape, np.float32) if out.dtype == np.float16 else out[z : z + step]
         for i in range(3):  # component i (LPS): the filter's component order[i], signed
             np.multiply(v[..., order[i]], inv if signs[i] > 0 else neg, out=res[..., i])
