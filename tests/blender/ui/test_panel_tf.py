@@ -16,7 +16,7 @@ from support.paths import ROOT
 
 from npr_anatomy_addon.look import transfer_edit as tf_edit
 from npr_anatomy_addon.scene import scan_object
-from npr_anatomy_addon.ui import look_library, panels, prefs, props
+from npr_anatomy_addon.ui import look_library, panels, prefs, props, registration
 from shader_nodes.handle import NprMaterial
 
 
@@ -158,7 +158,7 @@ def test_every_property_and_operator_of_the_add_on_has_a_tooltip(addon):
     for t in (bpy.types.Operator, bpy.types.PropertyGroup, bpy.types.AddonPreferences):
         base |= {p.identifier for p in t.bl_rna.properties}
     missing = []
-    for cls in addon._registered:
+    for cls in [c for m in registration.MODULES for c in m.CLASSES]:   # every class the add-on registers
         if issubclass(cls, bpy.types.Operator):
             mod, name = cls.bl_idname.split(".")
             rna = getattr(getattr(bpy.ops, mod), name).get_rna_type()
