@@ -322,7 +322,7 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
     """``labels = "{dir}/../segs/{stem}_seg.nii.gz"`` finds each scan's label map; the content key covers it, so an
     edited segmentation renders again; a worker renders the label look."""
     from npr_anatomy_addon.batch import plan as batch_plan
-    from npr_anatomy_addon.batch import worker as batch_worker
+    from npr_anatomy_addon.batch import session as batch_session
     from npr_anatomy_addon.look import config_files as config
     from npr_anatomy_addon.look.illustration import Illustration
 
@@ -352,9 +352,9 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
     sitk.WriteImage(seg_img, str(segs / "abdomen_seg.nii.gz"))
     batch_plan._digests.clear()
     assert batch_plan.content_key(job, ill) != key, "the label map's bytes are in the key"
-    result = batch_worker.render_job(job, plan.overrides(), str(tmp_path / "cache"))
+    result = batch_session.render_job(job, plan.overrides(), str(tmp_path / "cache"))
     assert result["status"] == "done", result["error"]
-    failed = batch_worker.render_job(plan.jobs[1], plan.overrides(), str(tmp_path / "cache"))
+    failed = batch_session.render_job(plan.jobs[1], plan.overrides(), str(tmp_path / "cache"))
     assert failed["status"] == "failed" and "nowhere" in failed["error"]
     with pytest.raises(LookError, match="knows {dir} and {stem} only"):
         batch_plan._labels_for("{scan}_seg.nii.gz", str(scans / "abdomen.nii.gz"), str(tmp_path), "labels")
