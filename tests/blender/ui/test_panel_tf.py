@@ -158,7 +158,7 @@ def test_every_property_and_operator_of_the_add_on_has_a_tooltip(addon):
     for t in (bpy.types.Operator, bpy.types.PropertyGroup, bpy.types.AddonPreferences):
         base |= {p.identifier for p in t.bl_rna.properties}
     missing = []
-    for cls in [c for m in registration.MODULES for c in m.CLASSES]:  # every class the add-on registers
+    for cls in [c for m in registration.MODULES for c in m.CLASSES]:   # every class the add-on registers
         if issubclass(cls, bpy.types.Operator):
             mod, name = cls.bl_idname.split(".")
             rna = getattr(getattr(bpy.ops, mod), name).get_rna_type()
