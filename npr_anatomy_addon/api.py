@@ -50,21 +50,8 @@ from .ui import props
 from .volume import pipeline
 
 __all__ = [
-    "Camera",
-    "Illustration",
-    "ImportSettings",
-    "Look",
-    "NprAnatomyError",
-    "Output",
-    "apply_look",
-    "batch",
-    "illustration_of",
-    "import_scan",
-    "load_look",
-    "look_of",
-    "render",
-    "sample_path",
-    "save_look",
+    "Camera", "Illustration", "ImportSettings", "Look", "NprAnatomyError", "Output", "apply_look", "batch",
+    "illustration_of", "import_scan", "load_look", "look_of", "render", "sample_path", "save_look",
 ]
 
 
@@ -80,19 +67,10 @@ def sample_path(name: str = "CT_HEAD_SMALL") -> str:
     return SAMPLES[name].path
 
 
-def import_scan(
-    path: str | os.PathLike,
-    settings: ImportSettings | None = None,
-    *,
-    labels: str = "",
-    look: Look | None = None,
-    scene: bpy.types.Scene | None = None,
-    cache_dir: str | None = None,
-    memory_limit: float = 0.0,
-    progress: Callable[[float, str], None] | None = None,
-    warnings: list | None = None,
-    validated: bool = False,
-) -> bpy.types.Object:
+def import_scan(path: str | os.PathLike, settings: ImportSettings | None = None, *, labels: str = "",
+                look: Look | None = None, scene: bpy.types.Scene | None = None, cache_dir: str | None = None,
+                memory_limit: float = 0.0, progress: Callable[[float, str], None] | None = None,
+                warnings: list | None = None, validated: bool = False) -> bpy.types.Object:
     """Import a scan (a file or a DICOM folder) as a scan object linked into ``scene``.
 
     Args:
@@ -115,14 +93,9 @@ def import_scan(
 
         obj = api.import_scan("scans/head.nrrd", api.ImportSettings(orientation="LPI"))
     """
-    prepared = pipeline.prepare_volume(
-        os.fspath(path),
-        settings or ImportSettings(),
-        cache_dir,
-        pipeline.Progress(progress) if progress else None,
-        memory_limit=memory_limit,
-        labels=os.fspath(labels) if labels else "",
-    )
+    prepared = pipeline.prepare_volume(os.fspath(path), settings or ImportSettings(), cache_dir,
+                                       pipeline.Progress(progress) if progress else None,
+                                       memory_limit=memory_limit, labels=os.fspath(labels) if labels else "")
     if warnings is not None:
         warnings.extend(prepared.warnings)
     scene = scene or bpy.context.scene
@@ -177,40 +150,23 @@ def apply_look(obj: bpy.types.Object, look: Look | Illustration | str | os.PathL
     return look
 
 
-def illustration_of(
-    obj: bpy.types.Object, look: Look | None = None, camera: Camera | None = None, output: Output | None = None
-) -> Illustration:
+def illustration_of(obj: bpy.types.Object, look: Look | None = None, camera: Camera | None = None,
+                    output: Output | None = None) -> Illustration:
     """The illustration of a scan object: its scan and import settings, and ``look`` / ``camera`` /
     ``output`` (default: what the object has, or the defaults)."""
     if getattr(getattr(obj, props.ROOT, None), "initialized", False):
         ill = props.read_illustration(obj)
     else:
         info = scan_object.scan_info(obj)
-        ill = Illustration(
-            info.source,
-            ImportSettings.from_dict(info.settings, "import"),
-            look_of(obj),
-            Camera(),
-            Output(),
-            labels=info.label_sources.get("labels", ""),
-        )
+        ill = Illustration(info.source, ImportSettings.from_dict(info.settings, "import"), look_of(obj), Camera(),
+                           Output(), labels=info.label_sources.get("labels", ""))
     return dataclasses.replace(ill, look=look or ill.look, camera=camera or ill.camera, output=output or ill.output)
 
 
-def render(
-    obj: bpy.types.Object,
-    path: str | os.PathLike,
-    illustration: Illustration | None = None,
-    *,
-    look: Look | None = None,
-    camera: Camera | None = None,
-    output: Output | None = None,
-    size: tuple[int, int] | None = None,
-    device: str | None = None,
-    scene: bpy.types.Scene | None = None,
-    progress: Callable[[int, int, str], None] | None = None,
-    reuse: bool = False,
-) -> list[str]:
+def render(obj: bpy.types.Object, path: str | os.PathLike, illustration: Illustration | None = None, *,
+           look: Look | None = None, camera: Camera | None = None, output: Output | None = None,
+           size: tuple[int, int] | None = None, device: str | None = None, scene: bpy.types.Scene | None = None,
+           progress: Callable[[int, int, str], None] | None = None, reuse: bool = False) -> list[str]:
     """Render a scan object to ``path`` (a PNG), with every output its settings ask for.
 
     Args:
@@ -236,18 +192,12 @@ def render(
     scene = scene or bpy.context.scene
     if device:
         engine.use_device(scene, device)
-    return render_outputs.render_outputs(
-        scene, obj, ill, os.path.abspath(os.fspath(path)), progress=progress, reuse=reuse
-    )
+    return render_outputs.render_outputs(scene, obj, ill, os.path.abspath(os.fspath(path)), progress=progress,
+                                         reuse=reuse)
 
 
-def save_look(
-    path: str | os.PathLike,
-    look: Look | Illustration | bpy.types.Object,
-    *,
-    camera: Camera | None = None,
-    output: Output | None = None,
-) -> str:
+def save_look(path: str | os.PathLike, look: Look | Illustration | bpy.types.Object, *,
+              camera: Camera | None = None, output: Output | None = None) -> str:
     """Write a look file (TOML) that applies to any scan: a :class:`Look`, an :class:`Illustration`,
     or a scan object's current look, camera and output. Returns the path written.
 
@@ -261,20 +211,13 @@ def save_look(
         ill = dataclasses.replace(look, camera=camera or look.camera, output=output or look.output)
     else:
         ill = Illustration("", ImportSettings(), look, camera or Camera(), output or Output())
-    return config_files.save(dataclasses.replace(ill, scan="", import_settings=ImportSettings()), os.fspath(path))
+    return config_files.save(dataclasses.replace(ill, scan="", import_settings=ImportSettings()),
+                             os.fspath(path))
 
 
-def batch(
-    plan: str | os.PathLike | batch_plan.Plan,
-    *,
-    output: str | None = None,
-    workers: int | None = None,
-    scheduler: Any = None,
-    cache_dir: str | None = None,
-    memory_limit: float = 0.0,
-    retries: int | None = None,
-    progress: bool = False,
-) -> dict:
+def batch(plan: str | os.PathLike | batch_plan.Plan, *, output: str | None = None, workers: int | None = None,
+          scheduler: Any = None, cache_dir: str | None = None, memory_limit: float = 0.0,
+          retries: int | None = None, progress: bool = False) -> dict:
     """Render a batch plan (scans x looks x views) on warm worker processes, or on a Dask cluster.
 
     Args:
@@ -297,6 +240,5 @@ def batch(
         plan = batch_plan.load_plan(os.fspath(plan), output)
     if retries is not None:
         plan.retries = retries
-    return batch_runner.run(
-        plan, workers=workers, scheduler=scheduler, cache_dir=cache_dir, memory_limit=memory_limit, progress=progress
-    )
+    return batch_runner.run(plan, workers=workers, scheduler=scheduler, cache_dir=cache_dir,
+                            memory_limit=memory_limit, progress=progress)

@@ -45,9 +45,8 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
     bpy.ops.wm.read_factory_settings(use_empty=True)
     _session.update(key=None, obj=None, setup=None)
     scene = bpy.context.scene
-    prepared = pipeline.prepare_volume(
-        job.scan, ill.import_settings, cache_dir, memory_limit=memory_limit, labels=job.labels
-    )
+    prepared = pipeline.prepare_volume(job.scan, ill.import_settings, cache_dir, memory_limit=memory_limit,
+                                       labels=job.labels)
     obj = scan_object.create_scan_object(prepared, scene.collection, look=ill.look, validated=True)
     scene.render.use_persistent_data = True
     _session.update(key=key, obj=obj)
@@ -62,19 +61,8 @@ def _setup_key(ill) -> str:
 def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
     """Render one job; never raises: the result says ``done`` or ``failed`` with the error in words."""
     t0 = time.perf_counter()
-    result = {
-        "name": job.name,
-        "scan": job.scan,
-        "look": job.look,
-        "view": job.view,
-        "output": job.output,
-        "key": job.key,
-        "status": "failed",
-        "seconds": 0.0,
-        "error": "",
-        "warnings": [],
-        "pid": os.getpid(),
-    }
+    result = {"name": job.name, "scan": job.scan, "look": job.look, "view": job.view, "output": job.output,
+              "key": job.key, "status": "failed", "seconds": 0.0, "error": "", "warnings": [], "pid": os.getpid()}
     tmp = os.path.join(os.path.dirname(job.output), f"{TEMP_PREFIX}{job.name}-{os.getpid()}.png")
     try:
         ill = illustration(job, overrides)
@@ -89,11 +77,11 @@ def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_l
         pngmeta.add_text(tmp, JOB_KEY, job.key)
         os.replace(tmp, job.output)
         result["status"] = "done"
-    except Exception as exc:  # noqa: BLE001 - a job's failure is its result, the batch goes on
+    except Exception as exc:   # noqa: BLE001 - a job's failure is its result, the batch goes on
         result["error"] = describe(exc)
         if os.environ.get("NPR_ANATOMY_DEBUG"):
             result["error"] += "\n" + traceback.format_exc()
-        _session.update(key=None, obj=None, setup=None)  # start clean after a failure
+        _session.update(key=None, obj=None, setup=None)   # start clean after a failure
         if os.path.exists(tmp):
             os.remove(tmp)
     result["seconds"] = round(time.perf_counter() - t0, 3)

@@ -2,12 +2,5 @@
 """Reading scans: header checks, readers, DICOM, label maps, import settings, scan metadata, tissue classes, samples."""
 
 __all__ = [
-    "dicom",
-    "headers",
-    "import_settings",
-    "label_maps",
-    "readers",
-    "samples",
-    "scan_info",
-    "tissue_classes",
+    "dicom", "headers", "import_settings", "label_maps", "readers", "samples", "scan_info", "tissue_classes",
 ]

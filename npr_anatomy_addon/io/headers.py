@@ -34,87 +34,38 @@ from ..core.errors import ScanError
 
 # Bytes per value of each header's type names.
 MET_TYPES = {
-    "MET_CHAR": 1,
-    "MET_UCHAR": 1,
-    "MET_SHORT": 2,
-    "MET_USHORT": 2,
-    "MET_INT": 4,
-    "MET_UINT": 4,
-    "MET_LONG": 4,
-    "MET_ULONG": 4,
-    "MET_LONG_LONG": 8,
-    "MET_ULONG_LONG": 8,
-    "MET_FLOAT": 4,
-    "MET_DOUBLE": 8,
+    "MET_CHAR": 1, "MET_UCHAR": 1, "MET_SHORT": 2, "MET_USHORT": 2, "MET_INT": 4, "MET_UINT": 4,
+    "MET_LONG": 4, "MET_ULONG": 4, "MET_LONG_LONG": 8, "MET_ULONG_LONG": 8, "MET_FLOAT": 4, "MET_DOUBLE": 8,
 }
 NRRD_TYPES = {
-    "signed char": 1,
-    "int8": 1,
-    "int8_t": 1,
-    "uchar": 1,
-    "unsigned char": 1,
-    "uint8": 1,
-    "uint8_t": 1,
-    "short": 2,
-    "short int": 2,
-    "signed short": 2,
-    "signed short int": 2,
-    "int16": 2,
-    "int16_t": 2,
-    "ushort": 2,
-    "unsigned short": 2,
-    "unsigned short int": 2,
-    "uint16": 2,
-    "uint16_t": 2,
-    "int": 4,
-    "signed int": 4,
-    "int32": 4,
-    "int32_t": 4,
-    "uint": 4,
-    "unsigned int": 4,
-    "uint32": 4,
-    "uint32_t": 4,
-    "longlong": 8,
-    "long long": 8,
-    "int64": 8,
-    "int64_t": 8,
-    "ulonglong": 8,
-    "unsigned long long": 8,
-    "uint64": 8,
-    "uint64_t": 8,
-    "float": 4,
-    "double": 8,
+    "signed char": 1, "int8": 1, "int8_t": 1, "uchar": 1, "unsigned char": 1, "uint8": 1, "uint8_t": 1,
+    "short": 2, "short int": 2, "signed short": 2, "signed short int": 2, "int16": 2, "int16_t": 2,
+    "ushort": 2, "unsigned short": 2, "unsigned short int": 2, "uint16": 2, "uint16_t": 2,
+    "int": 4, "signed int": 4, "int32": 4, "int32_t": 4, "uint": 4, "unsigned int": 4, "uint32": 4,
+    "uint32_t": 4, "longlong": 8, "long long": 8, "int64": 8, "int64_t": 8, "ulonglong": 8,
+    "unsigned long long": 8, "uint64": 8, "uint64_t": 8, "float": 4, "double": 8,
 }
-_NRRD_ENCODINGS = {
-    "raw": "raw",
-    "gzip": "gzip",
-    "gz": "gzip",
-    "bzip2": "bzip2",
-    "bz2": "bzip2",
-    "ascii": "ascii",
-    "txt": "ascii",
-    "text": "ascii",
-    "hex": "hex",
-}
-HEADER_LIMIT = 1 << 20  # a text header longer than this is not a header
-_CHUNK = 1 << 20  # bytes read per step while checking a stream
-_OUT_STEP = 1 << 24  # most bytes decoded per step (a small bomb cannot expand at once)
-_DEFLATE_RATIO = 1032  # the most a deflate stream (zlib, gzip) expands: 258 bytes per 2 bits
+_NRRD_ENCODINGS = {"raw": "raw", "gzip": "gzip", "gz": "gzip", "bzip2": "bzip2", "bz2": "bzip2",
+                   "ascii": "ascii", "txt": "ascii", "text": "ascii", "hex": "hex"}
+HEADER_LIMIT = 1 << 20        # a text header longer than this is not a header
+_CHUNK = 1 << 20              # bytes read per step while checking a stream
+_OUT_STEP = 1 << 24           # most bytes decoded per step (a small bomb cannot expand at once)
+_DEFLATE_RATIO = 1032         # the most a deflate stream (zlib, gzip) expands: 258 bytes per 2 bits
 
 
 @dataclass
 class Layout:
     """Where a file's pixel data is and what it must decode to."""
 
-    format: str  # "MetaImage", "NRRD", "NIfTI"
-    header: Path  # the file the user named
-    size: tuple  # voxels per axis, as the header says (Python ints: no overflow)
-    value_bytes: int  # bytes per voxel (all components)
-    data: Path | None = None  # the file holding the pixels (None: not checked, e.g. slice lists)
-    offset: int = 0  # where the pixels start in ``data`` (-1: at its end, MetaImage HeaderSize -1)
-    encoding: str = "raw"  # raw, zlib, gzip, bzip2, ascii, hex
-    what: str = ""  # the header's words for size and type, for messages
-    warnings: list = field(default_factory=list)  # what the header says that was read with an assumption
+    format: str                 # "MetaImage", "NRRD", "NIfTI"
+    header: Path                # the file the user named
+    size: tuple                 # voxels per axis, as the header says (Python ints: no overflow)
+    value_bytes: int            # bytes per voxel (all components)
+    data: Path | None = None    # the file holding the pixels (None: not checked, e.g. slice lists)
+    offset: int = 0             # where the pixels start in ``data`` (-1: at its end, MetaImage HeaderSize -1)
+    encoding: str = "raw"       # raw, zlib, gzip, bzip2, ascii, hex
+    what: str = ""              # the header's words for size and type, for messages
+    warnings: list = field(default_factory=list)   # what the header says that was read with an assumption
 
     @property
     def voxels(self) -> int:
@@ -133,7 +84,6 @@ def itk() -> ModuleType:
     sitk.ProcessObject.SetGlobalWarningDisplay(False)
     return sitk
 
-
 def itk_message(exc: Exception) -> str:
     """ITK's reason from one of its exceptions, without the source-file noise: the ``ITK ERROR``
     sentence and the lines under it (NRRD's ``[nrrd]`` chain: its innermost reason)."""
@@ -144,7 +94,7 @@ def itk_message(exc: Exception) -> str:
             continue
         ln = re.sub(r"^(?:ITK ERROR|itk::ERROR|sitk::ERROR|Description):\s*(?:\w+\(0x[0-9a-f]+\):\s*)?", "", ln)
         ln = re.sub(r"^\[nrrd\]\s*\w+:\s*", "", ln)
-        if re.match(r"^\w+: Error reading .*:$", ln):  # "ReadImageInformation: Error reading x.nrrd:"
+        if re.match(r"^\w+: Error reading .*:$", ln):   # "ReadImageInformation: Error reading x.nrrd:"
             continue
         if ln and ln not in keep and not ln.startswith("trouble"):
             keep.append(ln)
@@ -172,17 +122,13 @@ def _numbers(path: Path, fmt: str, key: str, text: str, count: int | None, kind:
     try:
         values = [kind(p) for p in parts]
     except ValueError:
-        raise _error(
-            path,
-            f"is not a valid {fmt} header: {key} {text.strip()!r} is not a list of "
-            f"{'whole numbers' if kind is int else 'numbers'}",
-        ) from None
+        raise _error(path, f"is not a valid {fmt} header: {key} {text.strip()!r} is not a list of "
+                           f"{'whole numbers' if kind is int else 'numbers'}") from None
     if count is not None and len(values) != count:
         raise _error(path, f"is not a valid {fmt} header: {key} has {len(values)} values, {count} expected")
     if kind is float and not all(math.isfinite(v) for v in values):
-        raise _error(
-            path, f"is not a valid {fmt} header: {key} {text.strip()!r} holds a value that is not a finite number"
-        )
+        raise _error(path, f"is not a valid {fmt} header: {key} {text.strip()!r} holds a value that is not a "
+                           "finite number")
     return values
 
 
@@ -193,17 +139,11 @@ def check_spacing(path: Path, spacing: Sequence[float], fmt: str) -> None:
             where = f" in its {fmt} header" if fmt else ""
             raise _error(path, f"has no usable voxel spacing along {axis} ({s!r} mm{where})")
         if s < 0:
-            raise _error(
-                path,
-                f"has a negative voxel spacing along {axis} ({s:g} mm); a mirrored axis belongs "
-                "in the direction matrix, not the spacing: fix the header",
-            )
+            raise _error(path, f"has a negative voxel spacing along {axis} ({s:g} mm); a mirrored axis belongs "
+                               "in the direction matrix, not the spacing: fix the header")
         if s < 1e-4 or s > 1000.0:
-            raise _error(
-                path,
-                f"has an implausible voxel spacing along {axis} ({s:g} mm; expected 0.0001 to "
-                "1000 mm): the header is damaged or in other units",
-            )
+            raise _error(path, f"has an implausible voxel spacing along {axis} ({s:g} mm; expected 0.0001 to "
+                               "1000 mm): the header is damaged or in other units")
 
 
 def _fields(text: str, sep: str) -> dict:
@@ -224,7 +164,7 @@ def _decode(raw: bytes) -> str:
 def metaimage(path: Path) -> Layout:
     head = _read_header(path, "MetaImage")
     text, offset, pos = "", -1, 0
-    for line in head.splitlines(keepends=True):  # the header ends at the ElementDataFile line
+    for line in head.splitlines(keepends=True):     # the header ends at the ElementDataFile line
         pos += len(line)
         text += _decode(line)
         if line.split(b"=", 1)[0].strip().lower() == b"elementdatafile":
@@ -247,14 +187,10 @@ def metaimage(path: Path) -> Layout:
             _numbers(path, "MetaImage", key, fields[key.lower()], None)
     etype = fields.get("elementtype", "").upper()
     if etype not in MET_TYPES:
-        raise _error(
-            path,
-            f"is not a valid MetaImage header: ElementType {fields.get('elementtype', '')!r} is not "
-            "one of " + ", ".join(MET_TYPES),
-        )
-    channels = _numbers(
-        path, "MetaImage", "ElementNumberOfChannels", fields.get("elementnumberofchannels", "1"), 1, int
-    )[0]
+        raise _error(path, f"is not a valid MetaImage header: ElementType {fields.get('elementtype', '')!r} is not "
+                           "one of " + ", ".join(MET_TYPES))
+    channels = _numbers(path, "MetaImage", "ElementNumberOfChannels",
+                        fields.get("elementnumberofchannels", "1"), 1, int)[0]
     what = f"DimSize {'x'.join(map(str, size))}, {etype}"
     layout = Layout("MetaImage", path, tuple(size), MET_TYPES[etype] * max(1, channels), what=what)
     layout.encoding = "zlib" if fields.get("compresseddata", "false").lower() == "true" else "raw"
@@ -276,11 +212,8 @@ def _check_slice_list(path: Path, rest: bytes) -> None:
     for line in rest.splitlines():
         name = _decode(line).strip()
         if name and not (path.parent / name).is_file():
-            raise _error(
-                path,
-                f"its slice file {name} (listed after ElementDataFile = LIST) is missing or not a "
-                f"file (looked in {path.parent})",
-            )
+            raise _error(path, f"its slice file {name} (listed after ElementDataFile = LIST) is missing or not a "
+                               f"file (looked in {path.parent})")
 
 
 def nrrd(path: Path) -> Layout:
@@ -292,12 +225,11 @@ def nrrd(path: Path) -> Layout:
     if end < 0 and not detached_header:
         raise _error(path, "is not a valid NRRD file: its header never ends (no blank line before the data)")
     body = head if end < 0 else head[:end]
-    offset = -1 if end < 0 else end + (4 if head[end : end + 4] == b"\r\n\r\n" else 2)
+    offset = -1 if end < 0 else end + (4 if head[end:end + 4] == b"\r\n\r\n" else 2)
     fields = _fields(_decode(body), ":")
     if "sizes" not in fields or "type" not in fields:
-        raise _error(
-            path, "is not a valid NRRD header: no " + " or ".join(k for k in ("sizes", "type") if k not in fields)
-        )
+        raise _error(path, "is not a valid NRRD header: no " + " or ".join(k for k in ("sizes", "type")
+                                                                          if k not in fields))
     size = _numbers(path, "NRRD", "sizes", fields["sizes"], None, int)
     if not size or min(size) < 1:
         raise _error(path, f"is not a valid NRRD header: sizes {fields['sizes']!r} has a size below 1")
@@ -305,7 +237,7 @@ def nrrd(path: Path) -> Layout:
     if ntype not in NRRD_TYPES:
         raise _error(path, f"is not a valid NRRD header: type {fields['type']!r} is not a known NRRD type")
     if "spacings" in fields:
-        values = [v for v in fields["spacings"].split() if v.lower() != "nan"]  # nan: an axis without spacing
+        values = [v for v in fields["spacings"].split() if v.lower() != "nan"]   # nan: an axis without spacing
         check_spacing(path, _numbers(path, "NRRD", "spacings", " ".join(values), None), "NRRD")
     if "space directions" in fields:
         vectors = [v for v in fields["space directions"].split() if v.lower() != "none"]
@@ -314,19 +246,10 @@ def nrrd(path: Path) -> Layout:
         _numbers(path, "NRRD", "space origin", fields["space origin"], None)
     encoding = _NRRD_ENCODINGS.get(fields.get("encoding", "raw").lower())
     if encoding is None:
-        raise _error(
-            path,
-            f"is not a valid NRRD header: encoding {fields.get('encoding')!r} is not one of "
-            "raw, gzip, bzip2, ascii, hex",
-        )
-    layout = Layout(
-        "NRRD",
-        path,
-        tuple(size),
-        NRRD_TYPES[ntype],
-        encoding=encoding,
-        what=f"sizes {'x'.join(map(str, size))}, {ntype}",
-    )
+        raise _error(path, f"is not a valid NRRD header: encoding {fields.get('encoding')!r} is not one of "
+                           "raw, gzip, bzip2, ascii, hex")
+    layout = Layout("NRRD", path, tuple(size), NRRD_TYPES[ntype], encoding=encoding,
+                    what=f"sizes {'x'.join(map(str, size))}, {ntype}")
     datafile = fields.get("data file") or fields.get("datafile")
     skips = fields.get("line skip", "0") not in ("0", "") or fields.get("byte skip", "0") not in ("0", "")
     if datafile and not ("%" in datafile or datafile.upper().startswith("LIST") or skips):
@@ -338,7 +261,6 @@ def nrrd(path: Path) -> Layout:
 
 def nifti(path: Path, reader: Any) -> Layout:
     """A NIfTI file's layout from ITK's reading of its binary header (``reader`` has read the information)."""
-
     def meta(key: str, default: str = "0") -> str:
         return reader.GetMetaData(key) if reader.HasMetaDataKey(key) else default
 
@@ -356,31 +278,21 @@ def nifti(path: Path, reader: Any) -> Layout:
         raise _error(path, f"has no usable voxel spacing: its NIfTI pixdim is {list(raw[1:4])!r}")
     spacing = [float(meta(f"pixdim[{i}]", "1")) for i in range(1, min(len(size), 3) + 1)]
     check_spacing(path, spacing, "NIfTI")
-    layout = Layout(
-        "NIfTI",
-        path,
-        tuple(size),
-        max(1, bitpix // 8),
-        data=path,
-        offset=offset,
-        encoding="gzip" if gz else "raw",
-        what=f"dim {'x'.join(map(str, size))}, {bitpix}-bit",
-    )
+    layout = Layout("NIfTI", path, tuple(size), max(1, bitpix // 8), data=path, offset=offset,
+                    encoding="gzip" if gz else "raw", what=f"dim {'x'.join(map(str, size))}, {bitpix}-bit")
     zero = [axis for axis, v in zip("xyz", raw[1:4] if raw is not None else ()) if v == 0]
-    if zero:  # niftilib quietly reads a zero pixdim as 1 mm
+    if zero:   # niftilib quietly reads a zero pixdim as 1 mm
         used = [f"{s:g}" for axis, s in zip("xyz", reader.GetSpacing()) if axis in zero]
-        layout.warnings.append(
-            f"{path.name}: its NIfTI header gives the pixel size 0 along {', '.join(zero)} "
-            f"(pixdim): read as {' x '.join(used)} mm there; if the voxels are not that size the "
-            "anatomy is stretched: fix the header"
-        )
+        layout.warnings.append(f"{path.name}: its NIfTI header gives the pixel size 0 along {', '.join(zero)} "
+                               f"(pixdim): read as {' x '.join(used)} mm there; if the voxels are not that size the "
+                               "anatomy is stretched: fix the header")
     return layout
 
 
 def _nifti1_pixdim(path: Path, gz: bool) -> tuple | None:
     """The raw pixdim[0..7] of a NIfTI-1 header (either byte order), None for NIfTI-2 or unreadable."""
     try:
-        with gzip.open(path, "rb") if gz else open(path, "rb") as fh:
+        with (gzip.open(path, "rb") if gz else open(path, "rb")) as fh:
             head = fh.read(348)
     except (OSError, EOFError, zlib.error):
         return None
@@ -393,7 +305,6 @@ def _nifti1_pixdim(path: Path, gz: bool) -> tuple | None:
 # --------------------------------------------------------------------------------------------
 # The pixel data holds what the header promises
 # --------------------------------------------------------------------------------------------
-
 
 def _data_size(layout: Layout) -> int:
     """The size of the file holding the pixels; ScanError when it is missing or not a file."""
@@ -419,17 +330,11 @@ def check_sizes(layout: Layout) -> None:
     where = layout.header if layout.data == layout.header else layout.data
     have = size - max(0, layout.offset) if layout.offset >= 0 else size
     if layout.encoding == "raw" and have < need:
-        raise _error(
-            where,
-            f"is too short for its header (truncated): it holds {max(0, have)} bytes of pixel data "
-            f"but the header {layout.header.name} ({layout.what}) needs {need}",
-        )
+        raise _error(where, f"is too short for its header (truncated): it holds {max(0, have)} bytes of pixel data "
+                            f"but the header {layout.header.name} ({layout.what}) needs {need}")
     if layout.encoding in ("zlib", "gzip") and size * _DEFLATE_RATIO < need:
-        raise _error(
-            where,
-            f"is too short for its header: {size} bytes of {layout.encoding} data cannot decode to "
-            f"the {need} bytes the header {layout.header.name} ({layout.what}) needs",
-        )
+        raise _error(where, f"is too short for its header: {size} bytes of {layout.encoding} data cannot decode to "
+                            f"the {need} bytes the header {layout.header.name} ({layout.what}) needs")
 
 
 def check_data(layout: Layout) -> list:
@@ -447,8 +352,7 @@ def check_data(layout: Layout) -> list:
             return layout.warnings + [
                 f"{where.name}: holds {have} bytes of pixel data, more than the {need} the header "
                 f"{layout.header.name} ({layout.what}) needs: the first {need} were read (is the header's size or "
-                "type right?)"
-            ]
+                "type right?)"]
         return list(layout.warnings)
     # a .nii.gz compresses its header too: the pixels start at vox_offset inside the stream
     in_stream = layout.format == "NIfTI"
@@ -463,11 +367,8 @@ def check_data(layout: Layout) -> list:
             have = _decoded_size(fh, layout.encoding, need + skip, where) - skip
             unit = "bytes"
     if have < need:
-        raise _error(
-            where,
-            f"is damaged: its {layout.encoding} pixel data decodes to {max(0, have)} {unit} but "
-            f"the header ({layout.what}) needs {need}",
-        )
+        raise _error(where, f"is damaged: its {layout.encoding} pixel data decodes to {max(0, have)} {unit} but "
+                            f"the header ({layout.what}) needs {need}")
     return list(layout.warnings)
 
 
@@ -480,11 +381,10 @@ def check_stream(path: Path, encoding: str) -> int:
 def _decoded_size(fh: BinaryIO, encoding: str, need: int, where: Path) -> int:
     """Bytes the compressed stream from ``fh`` decodes to (decoded in steps and dropped). The whole
     stream is read, so its checksum is checked, unless it holds far more than ``need``."""
-
     def fresh() -> Any:
         if encoding == "bzip2":
             return bz2.BZ2Decompressor()
-        return zlib.decompressobj(31 if encoding == "gzip" else 47)  # 47: zlib or gzip header
+        return zlib.decompressobj(31 if encoding == "gzip" else 47)   # 47: zlib or gzip header
 
     dec, total, pending = fresh(), 0, b""
     try:
@@ -505,18 +405,15 @@ def _decoded_size(fh: BinaryIO, encoding: str, need: int, where: Path) -> int:
                 total += len(out)
                 if dec.eof:
                     rest = dec.unused_data
-                    if encoding == "gzip" and rest.startswith(b"\x1f\x8b"):  # another gzip member
+                    if encoding == "gzip" and rest.startswith(b"\x1f\x8b"):   # another gzip member
                         dec, chunk = fresh(), rest
                         continue
                     return total
                 if total > need + (16 << 20):
-                    return total  # far more than the header needs: ITK reads the first part
+                    return total        # far more than the header needs: ITK reads the first part
         if not dec.eof:
-            raise _error(
-                where,
-                f"is damaged: its {encoding} pixel data ends early (the stream stops after "
-                f"{total} of the {need} bytes the header needs)",
-            )
+            raise _error(where, f"is damaged: its {encoding} pixel data ends early (the stream stops after "
+                                f"{total} of the {need} bytes the header needs)")
     except (zlib.error, OSError, EOFError, ValueError) as exc:
         raise _error(where, f"is damaged: its {encoding} pixel data cannot be decoded ({exc})") from None
     return total

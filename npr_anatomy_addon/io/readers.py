@@ -29,12 +29,9 @@ FILE_FILTER = ";".join("*" + e for e in SCAN_EXTENSIONS)
 # Axis letters of an orientation code: the patient direction an index axis points towards, in
 # LPS patient coordinates (DICOM/ITK): +x = Left, +y = Posterior, +z = Superior.
 _AXIS_LETTERS: dict[str, tuple[float, ...]] = {
-    "L": (1.0, 0.0, 0.0),
-    "R": (-1.0, 0.0, 0.0),
-    "P": (0.0, 1.0, 0.0),
-    "A": (0.0, -1.0, 0.0),
-    "S": (0.0, 0.0, 1.0),
-    "I": (0.0, 0.0, -1.0),
+    "L": (1.0, 0.0, 0.0), "R": (-1.0, 0.0, 0.0),
+    "P": (0.0, 1.0, 0.0), "A": (0.0, -1.0, 0.0),
+    "S": (0.0, 0.0, 1.0), "I": (0.0, 0.0, -1.0),
 }
 
 # Voxels used for the intensity statistics (percentiles, modality guess): a deterministic stride
@@ -125,19 +122,15 @@ def default_memory_limit() -> int:
         return 16 << 30
 
 
-def check_memory(
-    path: Path, voxels: int, value_bytes: int, size: tuple, limit: float = 0, filtered: bool = False
-) -> None:
+def check_memory(path: Path, voxels: int, value_bytes: int, size: tuple, limit: float = 0,
+                 filtered: bool = False) -> None:
     """ScanError when importing ``voxels`` would need more memory than ``limit`` bytes (0: automatic)."""
     limit = limit or default_memory_limit()
     need = voxels * (value_bytes + BYTES_PER_VOXEL + (BYTES_PER_VOXEL_FILTERED if filtered else 0))
     if need > limit:
-        raise _scan_error(
-            path,
-            f"is too large to import: {'x'.join(map(str, size))} voxels need about "
-            f"{need / 1e9:.3g} GB of memory, above the limit of {limit / 1e9:.3g} GB; raise the limit "
-            "(add-on preferences: Memory limit, or --memory-limit GB) or crop/downsample the scan",
-        )
+        raise _scan_error(path, f"is too large to import: {'x'.join(map(str, size))} voxels need about "
+                          f"{need / 1e9:.3g} GB of memory, above the limit of {limit / 1e9:.3g} GB; raise the limit "
+                          "(add-on preferences: Memory limit, or --memory-limit GB) or crop/downsample the scan")
 
 
 def check_path(path: Path) -> None:
@@ -153,29 +146,18 @@ def check_path(path: Path) -> None:
             raise _scan_error(path, "is a symbolic link loop (it points back to itself)") from None
         raise _scan_error(path, f"cannot be opened ({exc.strerror or exc})") from None
     if not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode)):
-        raise _scan_error(
-            path, "is not a regular file or folder (a pipe, socket or device): it cannot be read as a scan"
-        )
+        raise _scan_error(path, "is not a regular file or folder (a pipe, socket or device): it cannot be "
+                          "read as a scan")
     if not os.access(path, os.R_OK):
         raise _scan_error(path, "cannot be read (permission denied)")
 
 
+
 # Format by content, for files whose name says another (a MetaImage called .dcm).
-_MAGIC = (
-    (b"NRRD000", "NRRD", "NrrdImageIO"),
-    (b"ObjectType", "MetaImage", "MetaImageIO"),
-    (b"NDims", "MetaImage", "MetaImageIO"),
-)
-_BY_SUFFIX = {
-    ".mhd": "MetaImage",
-    ".mha": "MetaImage",
-    ".nrrd": "NRRD",
-    ".nhdr": "NRRD",
-    ".nii": "NIfTI",
-    ".gz": "NIfTI",
-    ".dcm": "DICOM",
-    ".ima": "DICOM",
-}
+_MAGIC = ((b"NRRD000", "NRRD", "NrrdImageIO"), (b"ObjectType", "MetaImage", "MetaImageIO"),
+          (b"NDims", "MetaImage", "MetaImageIO"))
+_BY_SUFFIX = {".mhd": "MetaImage", ".mha": "MetaImage", ".nrrd": "NRRD", ".nhdr": "NRRD", ".nii": "NIfTI",
+              ".gz": "NIfTI", ".dcm": "DICOM", ".ima": "DICOM"}
 
 
 def file_format(path: Path) -> tuple[str, str]:
@@ -190,12 +172,8 @@ def file_format(path: Path) -> tuple[str, str]:
     for magic, fmt, io in _MAGIC:
         if head.lstrip().startswith(magic):
             return fmt, io
-    if head[:2] == b"\x1f\x8b" or head[:4] in (
-        b"\x5c\x01\x00\x00",
-        b"\x00\x00\x01\x5c",
-        b"\x1c\x02\x00\x00",
-        b"\x00\x00\x02\x1c",
-    ):
+    if head[:2] == b"\x1f\x8b" or head[:4] in (b"\x5c\x01\x00\x00", b"\x00\x00\x01\x5c",
+                                                b"\x1c\x02\x00\x00", b"\x00\x00\x02\x1c"):
         return "NIfTI", "NiftiImageIO"
     return _BY_SUFFIX.get(path.suffix.lower(), ""), ""
 
@@ -213,7 +191,7 @@ def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tu
         layout = scan_formats.metaimage(path)
     elif fmt == "NRRD":
         layout = scan_formats.nrrd(path)
-    if layout is not None:  # checked before ITK opens anything (it reads detached data early)
+    if layout is not None:   # checked before ITK opens anything (it reads detached data early)
         scan_formats.check_sizes(layout)
         check_memory(path, layout.voxels, layout.value_bytes, layout.size, memory_limit, filtered)
         warnings += scan_formats.check_data(layout)
@@ -225,7 +203,7 @@ def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tu
         reader.ReadImageInformation()
     except RuntimeError as exc:
         if io == "NiftiImageIO" and path.name.lower().endswith(".gz"):
-            scan_formats.check_stream(path, "gzip")  # a damaged stream says so, not "not NIfTI"
+            scan_formats.check_stream(path, "gzip")   # a damaged stream says so, not "not NIfTI"
         raise _unreadable(path, exc, fmt) from None
     size = tuple(int(s) for s in reader.GetSize())
     layout = scan_formats.nifti(path, reader) if fmt == "NIfTI" else None
@@ -239,9 +217,8 @@ def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tu
     except RuntimeError as exc:
         raise _unreadable(path, exc, fmt) from None
     except MemoryError:
-        raise _scan_error(
-            path, "ran out of memory while reading; raise the memory available or crop the scan"
-        ) from None
+        raise _scan_error(path, "ran out of memory while reading; raise the memory available or crop the "
+                          "scan") from None
 
 
 def _value_bytes(reader: Any) -> int:
@@ -254,13 +231,10 @@ def _unreadable(path: Path, exc: Exception, fmt: str) -> Exception:
     text = str(exc)
     if "Could not create IO object" in text or "Unable to determine ImageIO" in text:
         if has_scan_extension(path) or fmt:
-            return _scan_error(
-                path, f"could not be read: its contents are not a valid {fmt or 'scan'} file (damaged, or not a scan)"
-            )
-        return _scan_error(
-            path,
-            "is not a scan format SimpleITK can read (supported: " + ", ".join(SCAN_EXTENSIONS) + ", DICOM folders)",
-        )
+            return _scan_error(path, f"could not be read: its contents are not a valid {fmt or 'scan'} file "
+                               "(damaged, or not a scan)")
+        return _scan_error(path, "is not a scan format SimpleITK can read (supported: "
+                           + ", ".join(SCAN_EXTENSIONS) + ", DICOM folders)")
     return _scan_error(path, f"could not be read: {itk_message(exc)}")
 
 
@@ -276,14 +250,8 @@ def _read_dicom(folder: Path, series_id: str, memory_limit: float, filtered: boo
 
 # --------------------------------------------------------------------------------------------
 
-
-def read_scan(
-    path: str | os.PathLike[str],
-    series_id: str = "",
-    orientation: str = "",
-    memory_limit: float = 0,
-    filtered: bool = False,
-) -> Scan:
+def read_scan(path: str | os.PathLike[str], series_id: str = "", orientation: str = "", memory_limit: float = 0,
+              filtered: bool = False) -> Scan:
     """Read a scan file or DICOM folder into a :class:`Scan`.
 
     ``orientation``: empty to trust the file, or a 3-letter code (``"LPI"``: index x runs to the patient's
@@ -314,11 +282,9 @@ def read_scan(
             raise _scan_error(path, str(exc)) from None
         own = np.array(image.GetDirection(), dtype=float).reshape(3, 3)
         if not np.allclose(own, direction, atol=1e-3):
-            warnings.append(
-                f"{path.name}: the orientation override {orientation.upper()} replaces the file's own "
-                f"axes ({direction_code(own)}); if the file was right, the picture is now mirrored or "
-                "turned"
-            )
+            warnings.append(f"{path.name}: the orientation override {orientation.upper()} replaces the file's own "
+                            f"axes ({direction_code(own)}); if the file was right, the picture is now mirrored or "
+                            "turned")
         image.SetDirection(tuple(float(x) for x in direction.ravel()))
 
     image, arr = _replace_non_finite(image, path, warnings)
@@ -330,16 +296,9 @@ def read_scan(
     # Hounsfield units: DICOM CT, or data whose air sits near -1000 (no uncalibrated scanner stores
     # negative values there).
     calibrated = modality == "CT" or (float(np.percentile(sample, 0.5)) <= -500.0 and vmin >= -3100)
-    return Scan(
-        image=image,
-        path=os.fspath(path),
-        series_id=series_id,
-        calibrated_hu=calibrated,
-        modality=modality or ("CT" if calibrated else ""),
-        value_min=vmin,
-        value_max=vmax,
-        warnings=warnings,
-    )
+    return Scan(image=image, path=os.fspath(path), series_id=series_id, calibrated_hu=calibrated,
+                modality=modality or ("CT" if calibrated else ""), value_min=vmin, value_max=vmax,
+                warnings=warnings)
 
 
 def _check_geometry(image: Any, path: Path) -> None:
@@ -349,20 +308,11 @@ def _check_geometry(image: Any, path: Path) -> None:
     d = np.array(image.GetDirection(), dtype=float).reshape(3, 3)
     if not np.isfinite(d).all() or not np.allclose(d.T @ d, np.eye(3), atol=1e-3):
         cols = d / np.maximum(np.linalg.norm(d, axis=0), 1e-12)
-        angles = (
-            [
-                float(np.degrees(np.arccos(np.clip(abs(cols[:, i] @ cols[:, j]), 0, 1))))
-                for i, j in ((0, 1), (0, 2), (1, 2))
-            ]
-            if np.isfinite(d).all()
-            else []
-        )
+        angles = [float(np.degrees(np.arccos(np.clip(abs(cols[:, i] @ cols[:, j]), 0, 1))))
+                  for i, j in ((0, 1), (0, 2), (1, 2))] if np.isfinite(d).all() else []
         how = f" (its axes meet at {min(angles):.3g} degrees, not 90)" if angles else ""
-        raise _scan_error(
-            path,
-            f"has a sheared or damaged direction matrix{how}: the voxels are not boxes; "
-            "resample the scan onto a regular grid first",
-        )
+        raise _scan_error(path, f"has a sheared or damaged direction matrix{how}: the voxels are not boxes; "
+                          "resample the scan onto a regular grid first")
 
 
 def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
@@ -382,10 +332,8 @@ def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
             new = sitk.GetImageFromArray(fixed)
             new.CopyInformation(image)
             image = new
-            warnings.append(
-                f"{path.name}: {nbad} NaN/Inf voxels ({100.0 * nbad / arr.size:.2g}%) "
-                f"were treated as the lowest value ({finite_min:g})"
-            )
+            warnings.append(f"{path.name}: {nbad} NaN/Inf voxels ({100.0 * nbad / arr.size:.2g}%) "
+                            f"were treated as the lowest value ({finite_min:g})")
             arr = sitk.GetArrayViewFromImage(image)
     return image, arr
 
@@ -405,28 +353,19 @@ def _as_3d_scalar(image, path):
     dim = image.GetDimension()
     size = list(image.GetSize())
     if image.GetNumberOfComponentsPerPixel() != 1:
-        raise _scan_error(
-            path,
-            f"has {image.GetNumberOfComponentsPerPixel()} values per voxel "
-            "(a colour or vector image); a scalar 3D scan is needed",
-        )
+        raise _scan_error(path, f"has {image.GetNumberOfComponentsPerPixel()} values per voxel "
+                          "(a colour or vector image); a scalar 3D scan is needed")
     if dim == 4:
         if size[3] == 1:
             return sitk.Extract(image, size[:3] + [0], [0, 0, 0, 0])
-        raise _scan_error(
-            path,
-            f"is a 4D series ({'x'.join(map(str, size))}: {size[3]} volumes); "
-            "save the time point you want as a 3D file",
-        )
+        raise _scan_error(path, f"is a 4D series ({'x'.join(map(str, size))}: {size[3]} volumes); "
+                          "save the time point you want as a 3D file")
     if dim == 2 or (dim == 3 and min(size) < 2):
         raise _scan_error(path, f"is a 2D image ({'x'.join(map(str, size))}); a 3D volume is needed")
     if dim == 3 and min(size) < 4:
         axis = "xyz"[size.index(min(size))]
-        raise _scan_error(
-            path,
-            f"is only {min(size)} voxels thick along {axis} ({'x'.join(map(str, size))}); "
-            "the shading gradients need at least 4",
-        )
+        raise _scan_error(path, f"is only {min(size)} voxels thick along {axis} ({'x'.join(map(str, size))}); "
+                          "the shading gradients need at least 4")
     if dim != 3:
         raise _scan_error(path, f"has {dim} dimensions; a 3D volume is needed")
     return image

@@ -56,11 +56,11 @@ from . import exr_layers
 SVG = "http://www.w3.org/2000/svg"
 INKSCAPE = "http://www.inkscape.org/namespaces/inkscape"
 XLINK = "http://www.w3.org/1999/xlink"
-SAMPLE_SHARE = 8  # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
-SIMPLIFY_PX = 0.25  # Douglas-Peucker tolerance, pixels
-MIN_AREA_PX = 4.0  # smaller regions (specks of noise) are dropped
-LABEL_SCALE = 0.5  # without an SVG, the labels' coverage renders are at half the width and height
-MIN_COVERAGE = 0.05  # a level covering less of a pixel is not drawn there (what shows through nearer tissue)
+SAMPLE_SHARE = 8          # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
+SIMPLIFY_PX = 0.25        # Douglas-Peucker tolerance, pixels
+MIN_AREA_PX = 4.0         # smaller regions (specks of noise) are dropped
+LABEL_SCALE = 0.5         # without an SVG, the labels' coverage renders are at half the width and height
+MIN_COVERAGE = 0.05       # a level covering less of a pixel is not drawn there (what shows through nearer tissue)
 
 
 @dataclass
@@ -70,10 +70,10 @@ class LevelArt:
     name: str
     colour: tuple
     line_colour: tuple
-    regions: list = field(default_factory=list)  # [(outer ring, [hole rings])], each ring an (n, 2) array
-    lines: list = field(default_factory=list)  # the contour lines' centre lines: [strokes.Stroke]
-    opacity: float = 1.0  # how opaque the level shows (its typical coverage)
-    labels: list = field(default_factory=list)  # a label level's labels: [(name, colour, regions)]
+    regions: list = field(default_factory=list)     # [(outer ring, [hole rings])], each ring an (n, 2) array
+    lines: list = field(default_factory=list)       # the contour lines' centre lines: [strokes.Stroke]
+    opacity: float = 1.0                             # how opaque the level shows (its typical coverage)
+    labels: list = field(default_factory=list)      # a label level's labels: [(name, colour, regions)]
 
 
 def coverage_threshold(cov: np.ndarray) -> float:
@@ -98,7 +98,7 @@ def trace(cov: np.ndarray, threshold: float) -> list:
     z = np.pad(cov.astype(np.float64), 1)
     gen = contourpy.contour_generator(z=z, name="serial", fill_type=contourpy.FillType.OuterOffset)
 
-    def px(points):  # array index (col, row) of the padded image -> pixel centres of the image
+    def px(points):   # array index (col, row) of the padded image -> pixel centres of the image
         return np.asarray(points, dtype=np.float64) - 1.0 + 0.5
 
     regions = []
@@ -138,11 +138,9 @@ def _path(ring: np.ndarray, closed: bool = True) -> str:
 
 def _hex(c: tuple) -> str:
     """sRGB hex of a linear (scene-referred) colour, as the render's view transform shows it."""
-
     def enc(v):
         v = min(max(float(v), 0.0), 1.0)
         return 12.92 * v if v <= 0.0031308 else 1.055 * v ** (1 / 2.4) - 0.055
-
     return "#" + "".join(f"{int(round(enc(v) * 255)):02x}" for v in c[:3])
 
 
@@ -159,9 +157,8 @@ def _filled(parent: Any, attrs: dict, colour: tuple, regions: list, opacity: flo
     extra = {"fill-opacity": f"{opacity:.3g}"} if opacity < 0.995 else {}
     group = _group(parent, {**attrs, "fill": _hex(colour), "stroke": "none", **extra})
     for outer, holes in regions:
-        ET.SubElement(
-            group, f"{{{SVG}}}path", {"d": " ".join(_path(r) for r in [outer, *holes]), "fill-rule": "evenodd"}
-        )
+        ET.SubElement(group, f"{{{SVG}}}path", {"d": " ".join(_path(r) for r in [outer, *holes]),
+                                                "fill-rule": "evenodd"})
     return group
 
 
@@ -187,41 +184,23 @@ def _strength(stroke: Any) -> dict:
 def _stroked(parent: Any, attrs: dict, colour: tuple, lines: list, varying: bool = False) -> Any:
     """A group of centre-line strokes (``strokes.Stroke``): no fill, round caps and joins, each path at
     its stroke's measured width; ``varying``: a stroke whose width changes is a group of runs."""
-    group = _group(
-        parent, {**attrs, "fill": "none", "stroke": _hex(colour), "stroke-linecap": "round", "stroke-linejoin": "round"}
-    )
+    group = _group(parent, {**attrs, "fill": "none", "stroke": _hex(colour), "stroke-linecap": "round",
+                            "stroke-linejoin": "round"})
     for k, st in enumerate(lines):
         runs = _width_runs(st) if varying and not st.closed else []
         if len(runs) > 1:
             sub = _group(group, {"id": f"{attrs['id']}-{k}", **_strength(st)})
             for a, b in runs:
-                ET.SubElement(
-                    sub,
-                    f"{{{SVG}}}path",
-                    {
-                        "d": _path(st.points[a : b + 1], closed=False),
-                        "stroke-width": f"{np.mean(st.widths[a : b + 1]):.2f}",
-                    },
-                )
+                ET.SubElement(sub, f"{{{SVG}}}path", {"d": _path(st.points[a:b + 1], closed=False),
+                                                      "stroke-width": f"{np.mean(st.widths[a:b + 1]):.2f}"})
             continue
-        ET.SubElement(
-            group,
-            f"{{{SVG}}}path",
-            {"d": _path(st.points, closed=st.closed), "stroke-width": f"{st.width:.2f}", **_strength(st)},
-        )
+        ET.SubElement(group, f"{{{SVG}}}path", {"d": _path(st.points, closed=st.closed),
+                                                "stroke-width": f"{st.width:.2f}", **_strength(st)})
     return group
 
 
-def write_svg(
-    path: str,
-    size: tuple,
-    levels: list,
-    raster_png: str | None = None,
-    title: str = "",
-    regions: bool = True,
-    varying: bool = False,
-    labels: Any = None,
-) -> str:
+def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = None, title: str = "",
+              regions: bool = True, varying: bool = False, labels: Any = None) -> str:
     """The SVG at ``path``: ``size`` = (width, height) pixels = its viewBox; one layer per level of
     ``levels`` (LevelArt, nearest on top: the first level is drawn last), the raster at the bottom;
     ``regions``: the levels' filled regions beneath their lines (translucent as the level shows);
@@ -232,55 +211,29 @@ def write_svg(
     ET.register_namespace("xlink", XLINK)
     w, h = size
     left, right = (labels.left, labels.right) if labels is not None else (0, 0)
-    root = ET.Element(
-        f"{{{SVG}}}svg",
-        {
-            "version": "1.1",
-            "width": f"{left + w + right}",
-            "height": f"{h}",
-            "viewBox": f"{-left} 0 {left + w + right} {h}",
-        },
-    )
+    root = ET.Element(f"{{{SVG}}}svg", {"version": "1.1", "width": f"{left + w + right}", "height": f"{h}",
+                                        "viewBox": f"{-left} 0 {left + w + right} {h}"})
     if title:
         ET.SubElement(root, f"{{{SVG}}}title").text = title
     if raster_png:
         layer = _group(root, {f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": "raster", "id": "raster"})
         with open(raster_png, "rb") as f:
             data = base64.b64encode(f.read()).decode("ascii")
-        ET.SubElement(
-            layer,
-            f"{{{SVG}}}image",
-            {
-                "x": "0",
-                "y": "0",
-                "width": f"{w}",
-                "height": f"{h}",
-                f"{{{XLINK}}}href": f"data:image/png;base64,{data}",
-            },
-        )
+        ET.SubElement(layer, f"{{{SVG}}}image", {"x": "0", "y": "0", "width": f"{w}", "height": f"{h}",
+                                                 f"{{{XLINK}}}href": f"data:image/png;base64,{data}"})
     for art in reversed(levels):
         lid = _layer_id(art.name)
         layer = _group(root, {"id": lid, f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": art.name})
         if regions:
-            _filled(
-                layer, {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions"}, art.colour, art.regions, art.opacity
-            )
-            for label, colour, parts in art.labels:  # a label level: one sub-layer per label
-                _filled(
-                    layer,
-                    {
-                        "id": f"{lid}-label-{_layer_id(label)[len('level-') :]}",
-                        f"{{{INKSCAPE}}}groupmode": "layer",
-                        f"{{{INKSCAPE}}}label": label,
-                    },
-                    colour,
-                    parts,
-                    art.opacity,
-                )
+            _filled(layer, {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions"}, art.colour, art.regions,
+                    art.opacity)
+            for label, colour, parts in art.labels:   # a label level: one sub-layer per label
+                _filled(layer, {"id": f"{lid}-label-{_layer_id(label)[len('level-'):]}",
+                                f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": label}, colour,
+                        parts, art.opacity)
         if art.lines:
-            _stroked(
-                layer, {"id": f"{lid}-lines", f"{{{INKSCAPE}}}label": "lines"}, art.line_colour, art.lines, varying
-            )
+            _stroked(layer, {"id": f"{lid}-lines", f"{{{INKSCAPE}}}label": "lines"}, art.line_colour, art.lines,
+                     varying)
     if labels is not None and labels.labels:
         _labels_layer(root, labels)
     tree = ET.ElementTree(root)
@@ -299,36 +252,16 @@ def _labels_layer(root: Any, lay: Any) -> None:
     for k, lab in enumerate(lay.labels):
         g = _group(layer, {"id": f"label-{k}", f"{{{INKSCAPE}}}label": lab.text})
         (ax, ay), (qx, qy) = lab.anchor, lab.port
-        ET.SubElement(
-            g,
-            f"{{{SVG}}}path",
-            {
-                "d": f"M {ax:.2f},{ay:.2f} L {qx:.2f},{qy:.2f}",
-                "fill": "none",
-                "stroke": ink,
-                "stroke-width": f"{max(1.0, px / 12):.2f}",
-                "stroke-linecap": "round",
-                "class": "leader",
-            },
-        )
-        ET.SubElement(
-            g,
-            f"{{{SVG}}}circle",
-            {"cx": f"{ax:.2f}", "cy": f"{ay:.2f}", "r": f"{max(1.5, px / 7):.2f}", "fill": ink, "class": "anchor"},
-        )
+        ET.SubElement(g, f"{{{SVG}}}path", {"d": f"M {ax:.2f},{ay:.2f} L {qx:.2f},{qy:.2f}", "fill": "none",
+                                            "stroke": ink, "stroke-width": f"{max(1.0, px / 12):.2f}",
+                                            "stroke-linecap": "round", "class": "leader"})
+        ET.SubElement(g, f"{{{SVG}}}circle", {"cx": f"{ax:.2f}", "cy": f"{ay:.2f}", "r": f"{max(1.5, px / 7):.2f}",
+                                              "fill": ink, "class": "anchor"})
         x0, _, x1, _ = lab.box(px)
-        text = ET.SubElement(
-            g,
-            f"{{{SVG}}}text",
-            {
-                "x": f"{(x1 if lab.side == 'LEFT' else x0):.2f}",
-                "y": f"{qy + 0.35 * px:.2f}",
-                "font-size": f"{px:.2f}",
-                "font-family": "Aileron, Helvetica, Arial, sans-serif",
-                "fill": ink,
-                "text-anchor": "end" if lab.side == "LEFT" else "start",
-            },
-        )
+        text = ET.SubElement(g, f"{{{SVG}}}text", {
+            "x": f"{(x1 if lab.side == 'LEFT' else x0):.2f}", "y": f"{qy + 0.35 * px:.2f}", "font-size": f"{px:.2f}",
+            "font-family": "Aileron, Helvetica, Arial, sans-serif", "fill": ink,
+            "text-anchor": "end" if lab.side == "LEFT" else "start"})
         text.text = lab.text
 
 
@@ -363,7 +296,6 @@ def _tf_colour(look: Any, i: int) -> tuple:
 # Rendering the coverage images (Blender)
 # --------------------------------------------------------------------------------------------
 
-
 @contextmanager
 def _fewer_samples(scene: Any, scale: float = 1.0):
     """The scene at 1/SAMPLE_SHARE of its samples and ``scale`` of its size, for the coverage renders."""
@@ -387,9 +319,8 @@ def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool =
     groups = range((n + 2) // 3)
     kinds = ["coverage"] + (["lines"] if lines else []) + (["distance"] if distance else [])
     with _fewer_samples(scene, scale):
-        layers = exr_layers.render_layers(
-            scene, obj, beauty=False, modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups)
-        )
+        layers = exr_layers.render_layers(scene, obj, beauty=False,
+                                          modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups))
     out = {kind: [layers[f"{kind}:{i // 3}"][..., i % 3] for i in range(n)] for kind in kinds}
     if distance:
         out["distance"] = [d / np.maximum(c, 1e-4) for d, c in zip(out["distance"], out["coverage"])]
@@ -405,14 +336,14 @@ def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) ->
     if rows.size == 0:
         return out
     cam = scene.camera
-    frame = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]  # corners: TR, BR, BL, TL
+    frame = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]   # corners: TR, BR, BL, TL
     origin = np.array(cam.matrix_world.translation)
     tr, br, bl, tl = (np.array(v) for v in frame)
     u = (cols + 0.5) / w
     v = (rows + 0.5) / h
     top = tl[None] + (tr - tl)[None] * u[:, None]
     bottom = bl[None] + (br - bl)[None] * u[:, None]
-    pts = top + (bottom - top) * v[:, None]  # on the camera's frame, in world space
+    pts = top + (bottom - top) * v[:, None]                 # on the camera's frame, in world space
     if cam.data.type == "ORTHO":
         fwd = np.array(cam.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0)))
         starts, dirs = pts - fwd * np.dot(pts - origin, fwd)[:, None], np.repeat(fwd[None], len(pts), 0)
@@ -462,57 +393,37 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
     from . import leaders  # shapely, as contourpy in ``trace``: loaded when line art is made
 
     meta = scan_meta(obj)
-    look = placed(ill.look, meta, obj.name)  # the colours as drawn on this scan (label colours)
+    look = placed(ill.look, meta, obj.name)   # the colours as drawn on this scan (label colours)
     by_label = [i for i, lv in enumerate(look.levels) if lv.labels]
     names = ScanInfo(meta).label_names
     labelled = ill.output.labels.enabled and raster_png is not None
     # the labels name the label map's structures wherever a level shows them: every level's labels read
     read = range(len(look.levels)) if labelled and names else by_label
     scale = 1.0 if svg_path else LABEL_SCALE
-    images = render_coverages(
-        scene,
-        obj,
-        lines=bool(svg_path) and any(lv.contours.enabled for lv in look.levels),
-        distance=bool(read),
-        scale=scale,
-    )
+    images = render_coverages(scene, obj, lines=bool(svg_path) and any(lv.contours.enabled for lv in look.levels),
+                              distance=bool(read), scale=scale)
     coverages = images["coverage"]
     ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in read}
     layout = None
     if labelled:
-        masks = leaders.structure_masks(
-            [lv.name for lv in look.levels],
-            coverages,
-            [coverage_threshold(c) for c in coverages],
-            ids,
-            names,
-            {i: label_maps.select(names, look.levels[i].labels) for i in by_label},
-        )
+        masks = leaders.structure_masks([lv.name for lv in look.levels], coverages,
+                                        [coverage_threshold(c) for c in coverages], ids, names,
+                                        {i: label_maps.select(names, look.levels[i].labels) for i in by_label})
         layout = leaders.layout(scene, ill.output.labels, ill.output.dpi, masks, scale, raster_png)
     written = None
-    if svg_path:  # written before the labels are drawn onto the PNG it may embed
+    if svg_path:   # written before the labels are drawn onto the PNG it may embed
         h, w = coverages[0].shape
         levels = arts(look, coverages, images.get("lines"))
-        for i in by_label:  # a label level's layer gets a sub-layer per label it shows
+        for i in by_label:   # a label level's layer gets a sub-layer per label it shows
             split_labels(levels[i], look.levels[i], coverages[i], ids[i], meta)
         out = ill.output
-        written = write_svg(
-            svg_path,
-            (w, h),
-            levels,
-            raster_png if out.svg_raster else None,
-            title=os.path.splitext(os.path.basename(svg_path))[0],
-            regions=out.svg_regions,
-            varying=out.svg_varying_width,
-            labels=layout,
-        )
+        written = write_svg(svg_path, (w, h), levels, raster_png if out.svg_raster else None,
+                            title=os.path.splitext(os.path.basename(svg_path))[0], regions=out.svg_regions,
+                            varying=out.svg_varying_width, labels=layout)
     if layout is not None:
         leaders.draw_png(raster_png, layout)
         if layout.dropped:
-            print(
-                f"warning: {raster_png}: no room beside the subject for {len(layout.dropped)} labels "
-                f"({', '.join(layout.dropped[:5])}{', ...' if len(layout.dropped) > 5 else ''}): a larger image, "
-                "a smaller [output.labels] font_size or fewer labels",
-                file=sys.stderr,
-            )
+            print(f"warning: {raster_png}: no room beside the subject for {len(layout.dropped)} labels "
+                  f"({', '.join(layout.dropped[:5])}{', ...' if len(layout.dropped) > 5 else ''}): a larger image, "
+                  "a smaller [output.labels] font_size or fewer labels", file=sys.stderr)
     return written, layout

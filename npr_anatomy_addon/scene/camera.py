@@ -20,37 +20,23 @@ def world_bounds(obj: bpy.types.Object, key: str = "bounds") -> tuple[Vector, Ve
     ``key``: "bounds" (the whole grid) or "tissue_bounds" (voxels above the air threshold).
     """
     lo, hi = scan_info(obj).box(key)
-    corners = [
-        obj.matrix_world @ Vector((x, y, z)) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])
-    ]
-    return (
-        Vector(tuple(min(c[i] for c in corners) for i in range(3))),
-        Vector(tuple(max(c[i] for c in corners) for i in range(3))),
-    )
-
+    corners = [obj.matrix_world @ Vector((x, y, z)) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+               for z in (lo[2], hi[2])]
+    return (Vector(tuple(min(c[i] for c in corners) for i in range(3))),
+            Vector(tuple(max(c[i] for c in corners) for i in range(3))))
 
 # View directions: where the camera sits, seen from the scan's centre (Blender axes: patient
 # left = +X, posterior = +Y, superior = +Z).
 VIEWS = {
-    "ANTERIOR": Vector((0, -1, 0)),
-    "POSTERIOR": Vector((0, 1, 0)),
-    "LEFT": Vector((1, 0, 0)),
-    "RIGHT": Vector((-1, 0, 0)),
-    "SUPERIOR": Vector((0, 0, 1)),
-    "INFERIOR": Vector((0, 0, -1)),
+    "ANTERIOR": Vector((0, -1, 0)), "POSTERIOR": Vector((0, 1, 0)),
+    "LEFT": Vector((1, 0, 0)), "RIGHT": Vector((-1, 0, 0)),
+    "SUPERIOR": Vector((0, 0, 1)), "INFERIOR": Vector((0, 0, -1)),
 }
 
 
-def frame_camera(
-    scene: bpy.types.Scene,
-    obj: bpy.types.Object,
-    view: str = "ANTERIOR",
-    margin: float = 1.08,
-    camera: bpy.types.Object | None = None,
-    azimuth: float = 0.0,
-    elevation: float = 0.0,
-    zoom: float = 1.0,
-) -> bpy.types.Object:
+def frame_camera(scene: bpy.types.Scene, obj: bpy.types.Object, view: str = "ANTERIOR", margin: float = 1.08,
+                 camera: bpy.types.Object | None = None,
+                 azimuth: float = 0.0, elevation: float = 0.0, zoom: float = 1.0) -> bpy.types.Object:
     """Point a camera at ``obj`` from ``view`` so the whole scan fits the frame; returns the camera.
 
     ``azimuth``/``elevation`` (degrees) orbit from the preset about the vertical axis and upwards;
@@ -105,3 +91,5 @@ def _look_rotation(forward: Vector, up: Vector) -> Matrix:
     r = f.cross(up).normalized()
     u = r.cross(f)
     return Matrix((r, u, -f)).transposed()
+
+

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import numpy as np
 
-CHUNK = 1 << 14  # values per step: the temporaries stay in the processor's cache (measured: 15% faster than 1 << 18)
+CHUNK = 1 << 14     # values per step: the temporaries stay in the processor's cache (measured: 15% faster than 1 << 18)
 
-_HALF_MIN_NORMAL_BITS = np.uint32(113 << 23)  # float32 bits of 2**-14, the smallest normal half
-_DENORM_MAGIC = np.float32(0.5)  # adding it rounds a subnormal half's mantissa in place
+_HALF_MIN_NORMAL_BITS = np.uint32(113 << 23)          # float32 bits of 2**-14, the smallest normal half
+_DENORM_MAGIC = np.float32(0.5)                       # adding it rounds a subnormal half's mantissa in place
 _DENORM_MAGIC_BITS = np.uint32(0x3F000000)
-_REBIAS_TO_HALF = np.uint32((((15 - 127) << 23) + 0xFFF) & 0xFFFFFFFF)  # exponent 127 -> 15, +half an ulp - 1
+_REBIAS_TO_HALF = np.uint32((((15 - 127) << 23) + 0xFFF) & 0xFFFFFFFF)   # exponent 127 -> 15, +half an ulp - 1
 
 
 def to_half(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -29,7 +29,7 @@ def to_half(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         out = np.empty(np.shape(values), dtype=np.float16)
     dst = out.reshape(-1).view(np.uint16)
     for a in range(0, src.size, CHUNK):
-        bits = src[a : a + CHUNK].view(np.uint32)
+        bits = src[a:a + CHUNK].view(np.uint32)
         mag = bits & np.uint32(0x7FFFFFFF)
         sign = (bits >> np.uint32(16)) & np.uint32(0x8000)
         # normal halves: rebias the exponent and round the 13 dropped mantissa bits to nearest even
@@ -39,5 +39,5 @@ def to_half(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         sub = (mag.view(np.float32) + _DENORM_MAGIC).view(np.uint32) - _DENORM_MAGIC_BITS
         half = np.where(mag < _HALF_MIN_NORMAL_BITS, sub, normal)
         half |= sign
-        dst[a : a + CHUNK] = half
+        dst[a:a + CHUNK] = half
     return out

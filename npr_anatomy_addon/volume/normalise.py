@@ -80,7 +80,6 @@ class Progress:
     def watch_filter(self, filt: Any) -> Any:
         """Report a SimpleITK filter's progress and abort it when cancelled."""
         sitk = itk()
-
         def on_progress():
             if self.cancelled:
                 filt.Abort()
@@ -94,10 +93,10 @@ class Progress:
 class IntensityMapping:
     """Original units -> density in [0, 1]: density = (value - low) / (high - low), clipped."""
 
-    mode: str  # "HU" or "PERCENTILE"
+    mode: str          # "HU" or "PERCENTILE"
     low: float
     high: float
-    unit: str = ""  # "HU" for calibrated CT, "" for scanner units
+    unit: str = ""     # "HU" for calibrated CT, "" for scanner units
 
     def to_density(self, value: Any) -> np.ndarray:
         return np.clip((np.asarray(value, dtype=np.float64) - self.low) / (self.high - self.low), 0.0, 1.0)
@@ -124,7 +123,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
 
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
-FLT_NEAR = 1e-3  # within a thousandth of the float32 limit: "near"
+FLT_NEAR = 1e-3      # within a thousandth of the float32 limit: "near"
 
 
 def extreme_values_note(scan: Scan, mapping: IntensityMapping) -> str:
@@ -134,28 +133,26 @@ def extreme_values_note(scan: Scan, mapping: IntensityMapping) -> str:
     if big < FLT_NEAR * FLOAT32_MAX:
         return ""
     where = "beyond" if big > FLOAT32_MAX else "near"
-    return (
-        f"{os.path.basename(scan.path.rstrip('/'))}: its values reach {big:.3g}, {where} the float32 limit "
-        f"({FLOAT32_MAX:.3g}); read in float64, densities 0..1 from the {mapping.mode.lower()} window "
-        f"{mapping.low:.4g} .. {mapping.high:.4g} (check the scan's value type and scaling)"
-    )
+    return (f"{os.path.basename(scan.path.rstrip('/'))}: its values reach {big:.3g}, {where} the float32 limit "
+            f"({FLOAT32_MAX:.3g}); read in float64, densities 0..1 from the {mapping.mode.lower()} window "
+            f"{mapping.low:.4g} .. {mapping.high:.4g} (check the scan's value type and scaling)")
 
 
 @dataclass
 class VolumeGrids:
-    density: np.ndarray  # [z, y, x] float32 in [0, 1]
-    normal: np.ndarray  # [z, y, x, 3] object space, length = gradient (0..1); float16 (as saved), float32
+    density: np.ndarray            # [z, y, x] float32 in [0, 1]
+    normal: np.ndarray             # [z, y, x, 3] object space, length = gradient (0..1); float16 (as saved), float32
     #                                for a scan of one gradient slab (the .vdb save rounds it to half floats)
-    index_to_object: np.ndarray  # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
+    index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
     mapping: IntensityMapping
     active_fraction: float
     histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
     tissue_index_box: tuple = ((0, 0, 0), (0, 0, 0))  # ITK index (x, y, z) min/max of voxels above air
-    tissue_box: np.ndarray | None = None  # object-space (lo, hi) of the voxels above air (2 x 3)
-    gradient_scale: float = 1.0  # |grad| (density per mm) that maps to gradient 1.0
-    density_filtered: np.ndarray | None = None  # the 3D-filtered density (ImportSettings.filter)
-    normal_filtered: np.ndarray | None = None  # normals of the filtered density
-    label_ids: np.ndarray | None = None  # [z, y, x] int32 label ids of a label map on the scan's grid
+    tissue_box: np.ndarray | None = None   # object-space (lo, hi) of the voxels above air (2 x 3)
+    gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
+    density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
+    normal_filtered: np.ndarray | None = None    # normals of the filtered density
+    label_ids: np.ndarray | None = None          # [z, y, x] int32 label ids of a label map on the scan's grid
 
     @property
     def gradient(self) -> np.ndarray:
@@ -188,9 +185,8 @@ def patient_bounds(image: Any) -> np.ndarray:
     """(2, 3) min/max corners, in LPS mm, of the box covered by the voxels (half a voxel beyond centres)."""
     m = index_to_patient(image)
     size = np.array(image.GetSize(), dtype=np.float64)
-    corners = np.array(
-        [[x, y, z, 1.0] for x in (-0.5, size[0] - 0.5) for y in (-0.5, size[1] - 0.5) for z in (-0.5, size[2] - 0.5)]
-    )
+    corners = np.array([[x, y, z, 1.0] for x in (-0.5, size[0] - 0.5) for y in (-0.5, size[1] - 0.5)
+                        for z in (-0.5, size[2] - 0.5)])
     pts = (m @ corners.T).T[:, :3]
     return np.stack([pts.min(axis=0), pts.max(axis=0)])
 
@@ -216,9 +212,8 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     normal, gscale = _normals(density, image, settings, active, progress)
     density[~active] = 0.0
 
-    hist, _ = np.histogram(
-        density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)], bins=64, range=(0.0, 1.0)
-    )
+    hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
+                           bins=64, range=(0.0, 1.0))
     hist = (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
 
     dens_f = norm_f = None
@@ -234,19 +229,9 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     tissue = tissue_box(active, m)
     del active
     progress.update(1.0)
-    return VolumeGrids(
-        density=density,
-        normal=normal,
-        index_to_object=m,
-        mapping=mapping,
-        active_fraction=active_fraction,
-        histogram=hist,
-        gradient_scale=gscale,
-        tissue_index_box=box,
-        tissue_box=tissue,
-        density_filtered=dens_f,
-        normal_filtered=norm_f,
-    )
+    return VolumeGrids(density=density, normal=normal, index_to_object=m, mapping=mapping,
+                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
+                       tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
 
 
 def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
@@ -265,12 +250,12 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
     low, half_span = mapping.low * 0.5, mapping.high * 0.5 - mapping.low * 0.5
     step = max(1, (4 << 20) // max(1, values[0].size))
     for z in range(0, values.shape[0], step):
-        slab = values[z : z + step].astype(np.float64)
+        slab = values[z:z + step].astype(np.float64)
         slab *= 0.5
         slab -= low
         slab /= half_span
         np.clip(slab, 0.0, 1.0, out=slab)
-        out[z : z + step] = slab
+        out[z:z + step] = slab
     return out
 
 
@@ -282,10 +267,10 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
 # peak, bench_import) at ~15% more filtering than 16M slabs (17.4 B/voxel).
 # A scan of one slab (most scans) gets its normals finished from the filter's output in the same pass; a
 # bigger one keeps the prescaled gradient as half floats until the percentile over all slabs is known.
-SLAB_VOXELS = 8 << 20  # voxels per slab, halo included (a small scan is one slab: no halo at all)
+SLAB_VOXELS = 8 << 20     # voxels per slab, halo included (a small scan is one slab: no halo at all)
 HALO_SIGMAS = 6.0
-PERCENTILE_SAMPLE = 4_000_000  # at most this many active magnitudes for the gradient scale's percentile
-FINISH_VOXELS = 1 << 20  # voxels per step when turning gradients into normals (bounds the temporaries)
+PERCENTILE_SAMPLE = 4_000_000   # at most this many active magnitudes for the gradient scale's percentile
+FINISH_VOXELS = 1 << 20   # voxels per step when turning gradients into normals (bounds the temporaries)
 
 
 def _normals(density, image, settings, active, progress, clip=True):
@@ -311,32 +296,32 @@ def _normals(density, image, settings, active, progress, clip=True):
     seen, picked = 0, []
     filt, axes = _gradient_filter(image, sigma_mm)
     if core >= nz:
-        progress.watch_filter(filt)  # one slab: the filter's own progress, and cancelling aborts it
+        progress.watch_filter(filt)   # one slab: the filter's own progress, and cancelling aborts it
     for z0 in range(0, nz, core):
         z1 = min(nz, z0 + core)
         a, b = (max(0, z0 - halo), min(nz, z1 + halo)) if core < nz else (0, nz)
         grad_img = _filter_slab(filt, density, image, a, b, progress)
         # a view of the filter's buffer (no copy), [z, y, x, 3] float32, components along the index axes
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
-        grad = sitk.GetArrayViewFromImage(grad_img)[z0 - a : z1 - a]
+        grad = sitk.GetArrayViewFromImage(grad_img)[z0 - a:z1 - a]
         act = active[z0:z1]
         mags = np.sqrt(np.einsum("...i,...i->...", grad, grad))
         if clip:
             m = mags[act]
-            picked.append(m[(-seen) % every :: every])
+            picked.append(m[(-seen) % every::every])
             seen += m.size
             del m
-        if core >= nz:  # one slab: finished here
+        if core >= nz:   # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
             _finish(grad, mags, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, out)
             return out, float(scale)
-        _finish(grad, None, act, axes, -prescale, None, out[z0:z1])  # -grad * prescale
+        _finish(grad, None, act, axes, -prescale, None, out[z0:z1])   # -grad * prescale
         del grad, mags, grad_img
         progress.update(z1 / nz)
     scale = _scale(picked) if clip else np.float32(1.0)
     inv = np.float32(1.0 / (scale * prescale)) if clip else None
     for z in range(0, nz, max(1, FINISH_VOXELS // slice_voxels)):
-        part = out[z : z + max(1, FINISH_VOXELS // slice_voxels)]
+        part = out[z:z + max(1, FINISH_VOXELS // slice_voxels)]
         v = part.astype(np.float32)
         _finish(v, np.sqrt(np.einsum("...i,...i->...", v, v)), None, None, 1.0, inv, part)
     return out, float(scale)
@@ -367,17 +352,14 @@ def _gradient_filter(image, sigma_mm):
     filt.SetNormalizeAcrossScale(False)
     d = np.array(image.GetDirection(), dtype=np.float64).reshape(3, 3)
     ones = np.ones(3)
-    if (
-        np.array_equal(np.abs(d), np.abs(d).round())
-        and np.array_equal(np.abs(d).sum(0), ones)
-        and np.array_equal(np.abs(d).sum(1), ones)
-    ):
+    if np.array_equal(np.abs(d), np.abs(d).round()) and np.array_equal(np.abs(d).sum(0), ones) \
+            and np.array_equal(np.abs(d).sum(1), ones):
         # axis-aligned (nearly every scan): index components, permuted and signed while finishing, the same
         # numbers as the filter's own direction step, without its pass over the image
         filt.SetUseImageDirection(False)
-        order = np.argmax(np.abs(d), axis=1)  # LPS axis i is index axis order[i]
+        order = np.argmax(np.abs(d), axis=1)           # LPS axis i is index axis order[i]
         return filt, (order, d[np.arange(3), order].astype(np.float32))
-    filt.SetUseImageDirection(True)  # components along LPS axes, not index axes
+    filt.SetUseImageDirection(True)   # components along LPS axes, not index axes
     return filt, None
 
 
@@ -395,23 +377,23 @@ def _finish(vec, mag, act, axes, sign, inv_scale, out):
     step = max(1, FINISH_VOXELS // max(1, vec[0, ..., 0].size))
     order, signs = axes if axes is not None else (range(3), (1.0, 1.0, 1.0))
     for z in range(0, vec.shape[0], step):
-        v = vec[z : z + step]
+        v = vec[z:z + step]
         if mag is None:
             inv = np.full(v.shape[:-1], np.float32(sign), np.float32)
         else:
-            m = mag[z : z + step]
+            m = mag[z:z + step]
             inv = np.zeros(m.shape, np.float32)
             np.divide(np.float32(sign), m, out=inv, where=m > 0)
         if inv_scale is not None:
             np.minimum(inv, inv_scale, out=inv) if sign > 0 else np.maximum(inv, -inv_scale, out=inv)
         if act is not None:
-            np.multiply(inv, act[z : z + step], out=inv)
+            np.multiply(inv, act[z:z + step], out=inv)
         neg = np.negative(inv) if min(signs) < 0 else inv  # inv: never read when no sign is negative
-        res = np.empty(v.shape, np.float32) if out.dtype == np.float16 else out[z : z + step]
-        for i in range(3):  # component i (LPS): the filter's component order[i], signed
+        res = np.empty(v.shape, np.float32) if out.dtype == np.float16 else out[z:z + step]
+        for i in range(3):   # component i (LPS): the filter's component order[i], signed
             np.multiply(v[..., order[i]], inv if signs[i] > 0 else neg, out=res[..., i])
         if out.dtype == np.float16:
-            to_half(res, out[z : z + step])
+            to_half(res, out[z:z + step])
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:
@@ -443,7 +425,7 @@ def tissue_box(mask: np.ndarray, index_to_object: np.ndarray) -> np.ndarray:
     pts = np.stack([np.concatenate([first[z, y], last[z, y]]), np.concatenate([y, y]), np.concatenate([z, z])])
     m = index_to_object[:3, :3]
     obj = m @ pts.astype(np.float64) + index_to_object[:3, 3:4]
-    half = 0.5 * np.abs(m).sum(axis=1)  # half the object-space box of one voxel
+    half = 0.5 * np.abs(m).sum(axis=1)       # half the object-space box of one voxel
     return np.stack([obj.min(axis=1) - half, obj.max(axis=1) + half])
 
 

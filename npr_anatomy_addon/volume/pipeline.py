@@ -26,7 +26,7 @@ from ..io.readers import check_path, read_scan
 from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
 from .vdb_grids import start_writer, stop_writer, write_vdb
 
-PIPELINE_VERSION = 7  # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
+PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
 
 
 def user_cache_dir() -> str:
@@ -47,10 +47,8 @@ def ensure_cache_dir(folder: str) -> str:
         os.close(fd)
         os.remove(probe)
     except OSError as exc:
-        raise CacheError(
-            f"cache folder {folder} is not writable ({exc.strerror or exc}); "
-            "choose another one in the add-on preferences (or pass --cache-dir)"
-        ) from None
+        raise CacheError(f"cache folder {folder} is not writable ({exc.strerror or exc}); "
+                         "choose another one in the add-on preferences (or pass --cache-dir)") from None
     return folder
 
 
@@ -77,17 +75,8 @@ def cache_key(path: str | os.PathLike[str], settings: ImportSettings, labels: tu
     path = Path(os.fspath(path)).expanduser().resolve()
     extra = [Path(os.fspath(p)).expanduser().resolve() for p in labels if p]
     h = hashlib.sha256()
-    h.update(
-        json.dumps(
-            {
-                "v": PIPELINE_VERSION,
-                "source": str(path),
-                "labels": [str(p) for p in extra],
-                "settings": settings.to_dict(),
-            },
-            sort_keys=True,
-        ).encode()
-    )
+    h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path), "labels": [str(p) for p in extra],
+                         "settings": settings.to_dict()}, sort_keys=True).encode())
     for f in [f for p in [path, *extra] for f in source_files(p)]:
         try:
             st = f.stat()
@@ -153,38 +142,22 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
         "gradient_scale": grids.gradient_scale,
         "active_fraction": grids.active_fraction,
         "histogram": grids.histogram,
-        "filtered_grids": [
-            n
-            for n, a in (("density_filtered", grids.density_filtered), ("normal_filtered", grids.normal_filtered))
-            if a is not None
-        ],
+        "filtered_grids": [n for n, a in (("density_filtered", grids.density_filtered),
+                                          ("normal_filtered", grids.normal_filtered)) if a is not None],
         "settings": settings.to_dict(),
-        "warnings": list(scan.warnings)
-        + [w for w in [extreme_values_note(scan, grids.mapping)] if w]
+        "warnings": list(scan.warnings) + [w for w in [extreme_values_note(scan, grids.mapping)] if w]
         + (label_map.warnings if label_map else []),
-        "labels": {
-            "path": label_map.path,
-            "names_path": label_map.names_path,
-            "names": {str(k): v for k, v in label_map.names.items()},
-            "colours": {str(k): list(v) for k, v in label_map.colours.items()},
-            "resampled": label_map.resampled,
-        }
-        if label_map
-        else {},
+        "labels": {"path": label_map.path, "names_path": label_map.names_path,
+                   "names": {str(k): v for k, v in label_map.names.items()},
+                   "colours": {str(k): list(v) for k, v in label_map.colours.items()},
+                   "resampled": label_map.resampled} if label_map else {},
     }
 
 
-def prepare_volume(
-    path: str,
-    settings: ImportSettings | None = None,
-    cache_dir: str | None = None,
-    progress: Progress | None = None,
-    use_cache: bool = True,
-    memory_limit: float = 0,
-    labels: str = "",
-    label_names: str = "",
-    responsive: bool = False,
-) -> PreparedVolume:
+def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
+                   progress: Progress | None = None, use_cache: bool = True,
+                   memory_limit: float = 0, labels: str = "", label_names: str = "",
+                   responsive: bool = False) -> PreparedVolume:
     """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
 
     ``labels``: its segmentation, a label map file or a folder of masks (``label_maps``), matched to the
@@ -202,10 +175,9 @@ def prepare_volume(
     settings = (settings or ImportSettings()).validate()
     progress = progress or Progress()
     path = os.path.abspath(os.path.expanduser(os.fspath(path)))
-    check_path(Path(path))  # before anything opens it: a pipe would block, a link loop is not "missing"
-    labels, label_names = (
-        os.path.abspath(os.path.expanduser(os.fspath(p))) if p else "" for p in (labels, label_names)
-    )
+    check_path(Path(path))   # before anything opens it: a pipe would block, a link loop is not "missing"
+    labels, label_names = (os.path.abspath(os.path.expanduser(os.fspath(p))) if p else ""
+                           for p in (labels, label_names))
     for p in (labels, label_names):
         if p:
             check_path(Path(p))
@@ -213,9 +185,10 @@ def prepare_volume(
     made_dir = not os.path.isdir(cache_dir)
     cache_dir = ensure_cache_dir(cache_dir)
     try:
-        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names), responsive)
+        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names),
+                        responsive)
     except BaseException:
-        if made_dir:  # a failed first import leaves no empty cache folder behind
+        if made_dir:   # a failed first import leaves no empty cache folder behind
             try:
                 os.rmdir(cache_dir)
             except OSError:
@@ -223,16 +196,8 @@ def prepare_volume(
         raise
 
 
-def _prepare(
-    path: str,
-    settings: ImportSettings,
-    cache_dir: str,
-    progress: Progress,
-    use_cache: bool,
-    memory_limit: float,
-    labels: tuple = ("", ""),
-    responsive: bool = False,
-) -> PreparedVolume:
+def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
+             memory_limit: float, labels: tuple = ("", ""), responsive: bool = False) -> PreparedVolume:
     vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
         try:
@@ -253,7 +218,7 @@ def _prepare(
         write_vdb(vdb_path, grids, meta, progress, responsive, writer)
         del grids
     finally:
-        stop_writer(writer)  # still waiting for its job when the import failed before the write
+        stop_writer(writer)   # still waiting for its job when the import failed before the write
     with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(meta, fh, indent=1)
     return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
@@ -262,13 +227,8 @@ def _prepare(
 def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
     """The scan's grids and the cache entry's metadata: ``(VolumeGrids, dict)``."""
     progress.stage(0.0, 0.15, "Reading scan")
-    scan = read_scan(
-        path,
-        series_id=settings.series_id,
-        orientation=settings.orientation,
-        memory_limit=memory_limit,
-        filtered=settings.filter != "NONE",
-    )
+    scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
+                     memory_limit=memory_limit, filtered=settings.filter != "NONE")
     progress.check()
     label_map = None
     if labels[0]:
@@ -302,3 +262,4 @@ class _SubProgress(Progress):
         super().update(local, message)
         self._parent._span = (self._a, self._b)
         self._parent.update(self.fraction, message)
+

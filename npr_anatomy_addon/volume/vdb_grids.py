@@ -54,7 +54,8 @@ def vdb_transform_rows(index_to_object: np.ndarray) -> list[list[float]]:
     """
     m = np.asarray(index_to_object, dtype=np.float64)
     sign = -1.0 if needs_flip(m) else 1.0
-    return [list(sign * m[:3, 2]) + [0.0], list(m[:3, 1]) + [0.0], list(m[:3, 0]) + [0.0], list(m[:3, 3]) + [1.0]]
+    return [list(sign * m[:3, 2]) + [0.0], list(m[:3, 1]) + [0.0], list(m[:3, 0]) + [0.0],
+            list(m[:3, 3]) + [1.0]]
 
 
 def new_grid(name: str, vector: bool, ints: bool, transform: Any, flip: bool, half: bool = False) -> Any:
@@ -65,7 +66,7 @@ def new_grid(name: str, vector: bool, ints: bool, transform: Any, flip: bool, ha
     g.transform = transform
     g.saveFloatAsHalf = half
     if flip:
-        g["npr_flip"] = True  # how to read it back (read_array)
+        g["npr_flip"] = True   # how to read it back (read_array)
     return g
 
 
@@ -84,23 +85,14 @@ def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0, offset: i
     """Copy ``array`` into ``grid`` in z slabs; element (0, 0, 0) goes to index ``offset`` (all axes)."""
     n = array.shape[0]
     for z0 in range(0, n, _SLAB):
-        copy_slab(grid, array[z0 : z0 + _SLAB], z0, flip, offset)
+        copy_slab(grid, array[z0:z0 + _SLAB], z0, flip, offset)
         if progress is not None:
             progress.update(done + share * min(1.0, (z0 + _SLAB) / n))
             progress.check()
 
 
-def array_grid(
-    name: str,
-    array: np.ndarray,
-    transform: Any,
-    flip: bool,
-    half: bool = False,
-    progress=None,
-    done: float = 0.0,
-    share: float = 1.0,
-    offset: int = 0,
-) -> Any:
+def array_grid(name: str, array: np.ndarray, transform: Any, flip: bool, half: bool = False,
+               progress=None, done: float = 0.0, share: float = 1.0, offset: int = 0) -> Any:
     """A grid named ``name`` holding ``array`` ([z, y, x] or [z, y, x, 3]; ints make an Int32Grid), its
     first element at index ``offset`` on every axis (a negative offset: an array padded beyond the scan)."""
     g = new_grid(name, array.ndim == 4, array.dtype.kind in "iu", transform, flip, half)
@@ -130,7 +122,7 @@ def read_active(path: str) -> tuple[dict, dict]:
         a = np.zeros(shape, np.float32)
         g.copyToArray(a, ijk=lo)
         out[g.name] = (a, int(g.activeVoxelCount()), tuple(lo), tuple(g.transform.indexToWorld((0, 0, 0))))
-    del grids  # drop the nanobind objects now (avoids leak warnings at exit)
+    del grids   # drop the nanobind objects now (avoids leak warnings at exit)
     return out, dict(meta)
 
 
@@ -146,14 +138,8 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
     return path
 
 
-def write_vdb(
-    path: str,
-    grids: Any,
-    metadata: dict | None = None,
-    progress: Any = None,
-    responsive: bool = False,
-    writer: Any = None,
-) -> str:
+def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any = None,
+              responsive: bool = False, writer: Any = None) -> str:
     """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
     arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it.
 
@@ -176,22 +162,12 @@ def write_vdb(
         out = []
         try:
             for k, (n, half) in enumerate(specs):
-                out.append(
-                    array_grid(
-                        n,
-                        getattr(grids, n),
-                        xform,
-                        flip,
-                        half,
-                        progress,
-                        k / (len(specs) + 1.0),
-                        1 / (len(specs) + 1.0),
-                    )
-                )
-                setattr(grids, n, None)  # in its grid now: the array's memory goes before the next grid's
+                out.append(array_grid(n, getattr(grids, n), xform, flip, half, progress, k / (len(specs) + 1.0),
+                                      1 / (len(specs) + 1.0)))
+                setattr(grids, n, None)      # in its grid now: the array's memory goes before the next grid's
             write_grids(path, out, meta)
         finally:
-            del out, xform  # drop the nanobind objects now (avoids leak warnings at exit)
+            del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
     else:
         _write_in_child(proc, path, grids, specs, flip, rows, meta, progress)
     for n, _ in specs:
@@ -216,9 +192,8 @@ def start_writer() -> Any:
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vdb_writer_process.py")
     paths = [os.path.dirname(os.path.dirname(np.__file__)), os.path.dirname(openvdb_module().__file__)]
     try:
-        return subprocess.Popen(
-            [exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
-        )
+        return subprocess.Popen([exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     except OSError:
         return None
 
@@ -250,7 +225,7 @@ def _shared_copies(grids, specs) -> list:
             view = np.ndarray(array.shape, dtype=dtype, buffer=seg.buf)
             step = max(1, (8 << 20) // max(1, view[0].nbytes))
             for z in range(0, array.shape[0], step):
-                view[z : z + step] = array[z : z + step]
+                view[z:z + step] = array[z:z + step]
             del view, array
             setattr(grids, n, None)
     except BaseException:
@@ -276,26 +251,13 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
     (blocking reads: no GIL held, no polling); cancelling kills it."""
     from ..core.files import new_file_beside  # here: vdb_writer_process loads this module without its package
 
-    tmp = new_file_beside(path, ".vdb")  # the user's umask, as every file the add-on writes
+    tmp = new_file_beside(path, ".vdb")     # the user's umask, as every file the add-on writes
     segments, stop = [], None
     try:
-        job = {
-            "out": tmp,
-            "transform": rows,
-            "metadata": meta,
-            "slab": _SLAB,
-            "grids": [
-                {
-                    "name": n,
-                    "dtype": _stream_dtype(getattr(grids, n)).str,
-                    "shape": list(getattr(grids, n).shape),
-                    "half": half,
-                    "flip": flip,
-                    "offset": 0,
-                }
-                for n, half in specs
-            ],
-        }
+        job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
+               "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str,
+                          "shape": list(getattr(grids, n).shape), "half": half, "flip": flip, "offset": 0}
+                         for n, half in specs]}
         segments = _shared_copies(grids, specs)
         for spec, seg in zip(job["grids"], segments):
             spec["shm"] = seg.name
@@ -306,8 +268,8 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
             proc.stdin.write(len(head).to_bytes(8, "little") + head)
             proc.stdin.close()
         except BrokenPipeError:
-            pass  # the writer stopped: its exit status and message say why
-        for line in proc.stdout:  # "grid K FRACTION" after each slab, "done K" when grid K is built
+            pass    # the writer stopped: its exit status and message say why
+        for line in proc.stdout:   # "grid K FRACTION" after each slab, "done K" when grid K is built
             word, k, *rest = line.decode().split()
             if word == "done":
                 _release(segments, [int(k)])
@@ -321,7 +283,7 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
             raise OSError(f"{path}: writing the grids failed: {err[-1] if err else f'exit {proc.returncode}'}")
         os.replace(tmp, path)
     except BaseException:
-        stop_writer(proc)  # before its file goes
+        stop_writer(proc)   # before its file goes
         if os.path.exists(tmp):
             os.remove(tmp)
         raise

@@ -73,18 +73,17 @@ def main(stream, paths, report=sys.stdout):
     grids = []
     for k, spec in enumerate(job["grids"]):
         shape, dtype = tuple(spec["shape"]), np.dtype(spec["dtype"])
-        g = vdb.new_grid(
-            spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]), bool(spec["half"])
-        )
+        g = vdb.new_grid(spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]),
+                         bool(spec["half"]))
         offset, n, slab = int(spec["offset"]), shape[0], int(job["slab"])
         seg = _attach(spec["shm"])
         array = np.ndarray(shape, dtype=dtype, buffer=seg.buf)
         for z0 in range(0, n, slab):
-            vdb.copy_slab(g, array[z0 : z0 + slab], z0, bool(spec["flip"]), offset)
+            vdb.copy_slab(g, array[z0:z0 + slab], z0, bool(spec["flip"]), offset)
             print(f"grid {k} {min(n, z0 + slab) / n:.3f}", file=report, flush=True)
         del array
         seg.close()
-        print(f"done {k}", file=report, flush=True)  # its memory can go before the next grid grows
+        print(f"done {k}", file=report, flush=True)   # its memory can go before the next grid grows
         grids.append(g)
     ovdb.write(job["out"], grids=grids, metadata=job["metadata"])
     return 0
@@ -96,6 +95,6 @@ if __name__ == "__main__":
     except MemoryError:
         print("out of memory while building the grids", file=sys.stderr)
         sys.exit(3)
-    except Exception as e:  # one line for the importing process to report
+    except Exception as e:   # one line for the importing process to report
         print(f"{type(e).__name__}: {e}", file=sys.stderr)
         sys.exit(2)

@@ -13,7 +13,7 @@ from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.io.readers import Scan
 from npr_anatomy_addon.volume import normalise as volume
 
-HALF_AT_ONE = 2.0**-10  # a half float's spacing just below 1 (a normal's largest components)
+HALF_AT_ONE = 2.0 ** -10     # a half float's spacing just below 1 (a normal's largest components)
 
 
 def _scan(spacing=(0.8, 0.8, 2.0), oblique=True) -> Scan:
@@ -55,7 +55,7 @@ def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch)
     settings = ImportSettings()
     for scan in (_scan(), _scan((0.5, 0.5, 0.5), oblique=False)):
         ref, g99 = _whole_volume_normals(scan, settings)
-        for slab in (volume.SLAB_VOXELS, 48 * 48 * 12):  # one slab; slabs of 12 slices, halo included
+        for slab in (volume.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
             monkeypatch.setattr(volume, "SLAB_VOXELS", slab)
             grids = volume.compute_grids(scan, settings)
             # one slab: float32 (rounded to half floats by the .vdb save); slabs: half floats
@@ -74,6 +74,6 @@ def test_slabs_cover_every_slice_and_keep_air_empty(monkeypatch):
     length = np.sqrt((grids.normal.astype(np.float32) ** 2).sum(-1))
     shell = grids.density > 0.5
     assert (length[shell].min() > 0) and length.max() <= 1.0 + HALF_AT_ONE
-    assert not np.any(grids.normal[:3, :3, :3]) and not np.any(grids.density[:3, :3, :3])  # air: 0 (inactive)
+    assert not np.any(grids.normal[:3, :3, :3]) and not np.any(grids.density[:3, :3, :3])   # air: 0 (inactive)
     edges = (length > 0.5).sum(axis=(1, 2))
-    assert (edges[(grids.density > 0.5).any(axis=(1, 2))] > 0).all()  # no slab left out
+    assert (edges[(grids.density > 0.5).any(axis=(1, 2))] > 0).all()   # no slab left out
