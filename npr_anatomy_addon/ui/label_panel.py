@@ -208,7 +208,7 @@ class NPR_ANATOMY_OT_label_text_remove(_OnScan, bpy.types.Operator):
     bl_idname = "npr_anatomy.label_text_remove"
     bl_label = "Remove Label Text"
 
-    index: IntProperty(name="Index", default=0, min=0)
+    index: IntProperty(name="Index", default=0, min=0, description="Which label text of the list to remove")
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         items = active_scan(context).npr_anatomy.output.labels.items
