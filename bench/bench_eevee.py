@@ -201,7 +201,7 @@ def _print(row: dict) -> None:
 
 def main(argv=None) -> int:
     args = _args(argv)
-    from npr_anatomy_addon.look.model import SHADING_STYLES
+    from npr_anatomy_addon.look.levels import SHADING_STYLES
 
     qualities = args.qualities.split(",")
     if args.candidates:

@@ -43,7 +43,8 @@ def main(argv=None) -> int:
 
     from npr_anatomy_addon.io.import_settings import ImportSettings
     from npr_anatomy_addon.io.samples import SAMPLES
-    from npr_anatomy_addon.look.model import SHADING_STYLES, Look
+    from npr_anatomy_addon.look.levels import SHADING_STYLES
+    from npr_anatomy_addon.look.model import Look
     from npr_anatomy_addon.render import eevee, live
     from npr_anatomy_addon.render import engine as render
     from npr_anatomy_addon.scene import camera, scan_object

@@ -29,7 +29,7 @@ os.environ.setdefault("XDG_CACHE_HOME", tempfile.mkdtemp(prefix="npr-bench-"))
 import bpy
 
 import npr_anatomy_addon
-from npr_anatomy_addon.look.model import SHADING_STYLES
+from npr_anatomy_addon.look.levels import SHADING_STYLES
 
 
 def sliders(obj):

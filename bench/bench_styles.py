@@ -131,7 +131,7 @@ def _part_looks() -> list:
 
 def main():
     args = _args()
-    from npr_anatomy_addon.look.model import SHADING_STYLES
+    from npr_anatomy_addon.look.levels import SHADING_STYLES
 
     bench = Bench(args)
     print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}, median of {args.repeat}")

@@ -67,7 +67,7 @@ def cases() -> dict:
     """name -> look (None: the plain DVR material), the style benchmark's cases."""
     import bench_styles
 
-    from npr_anatomy_addon.look.model import SHADING_STYLES
+    from npr_anatomy_addon.look.levels import SHADING_STYLES
 
     return {"DVR": None, **{s: bench_styles._styled(s) for s in SHADING_STYLES}, **dict(bench_styles._part_looks())}
 

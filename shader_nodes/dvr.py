@@ -46,6 +46,15 @@ def build_dvr_material(name: str, points: list, opacity_scale: float, scale: flo
     nodes: Any = tree.nodes   # Any: each node's properties depend on the type name it is made from
     links = tree.links
 
+    ramp, ext = _density_to_extinction(nodes, links)
+    _emission_and_absorption(nodes, links, ramp, ext)
+    update_dvr_material(mat, points, opacity_scale, scale)
+    return mat
+
+
+def _density_to_extinction(nodes: Any, links: Any) -> tuple:
+    """The density attribute through the transfer function's ramp, its alpha times the opacity scale:
+    (the ramp, the extinction node)."""
     attr = nodes.new("ShaderNodeAttribute")
     attr.name = attr.label = DVR_NODE_NAMES["density"]
     attr.attribute_type = "GEOMETRY"
@@ -67,7 +76,11 @@ def build_dvr_material(name: str, points: list, opacity_scale: float, scale: flo
     ext.location = (-350, -150)
     links.new(ramp.outputs["Alpha"], ext.inputs[0])
     links.new(k.outputs[0], ext.inputs[1])
+    return ramp, ext
 
+
+def _emission_and_absorption(nodes: Any, links: Any, ramp: Any, ext: Any) -> None:
+    """Emission of the ramp's colour and grey absorption, both at the extinction, into the output."""
     emit = nodes.new("ShaderNodeEmission")
     emit.location = (-150, 100)
     links.new(ramp.outputs["Color"], emit.inputs["Color"])
@@ -86,9 +99,6 @@ def build_dvr_material(name: str, points: list, opacity_scale: float, scale: flo
     out = nodes.new("ShaderNodeOutputMaterial")
     out.location = (300, 0)
     links.new(add.outputs[0], out.inputs["Volume"])
-
-    update_dvr_material(mat, points, opacity_scale, scale)
-    return mat
 
 
 def set_transfer_function(ramp: bpy.types.ColorRamp, points: list) -> None:

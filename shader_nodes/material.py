@@ -167,37 +167,11 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
     ramp = b.node("ShaderNodeValToRGB", names.TRANSFER_FUNCTION)
     b.feed(ramp.inputs["Fac"], density)
     base, own = level_opacity.build(b, look, weights, ramp.outputs["Alpha"], quantities)
-    # hidden labels and ghosting (``keep``), then the cutaway (before the extinction: beauty, aux images
-    # and EXR layers all cut), as factors of the opacity (1.0 when there are none)
-    keep = label_levels.clear(b, look, meta, weights, 1.0, chan)
-    factor = keep
-    if look.cutaway.enabled:
-        factor = b.math("MULTIPLY", factor, cutaway.build_cut(b, look.cutaway, weights))
-
-    def times(x, f):
-        return x if isinstance(f, float) else b.math("MULTIPLY", x, f)
-
-    seen = times(base, keep)
-    scale = b.value(1.0, names.OPACITY_SCALE)
-    # one opacity for every level: one extinction, which emission and absorption share; with the
-    # levels' own (opacity parts), the extinction is the factor of each level's own opacity
-    ext = b.math("MULTIPLY", times(base, factor) if own is None else factor, scale, name=names.EXTINCTION)
+    keep, seen, ext = _extinction(b, look, meta, weights, base, own, chan)
     b.column()
     colours = _level_nodes(b, mat, look, ramp, quantities, density)
     b.column()
-    # Transparent samples (air, clear soft tissue) skip the style stacks: Cycles does not evaluate
-    # the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations.
-    if own is None:
-        shader = volume_shader(b, colours, weights, [ext] * len(colours))
-    else:   # ... and each level's opacity parts too, behind its own closure (measured: docs/benchmarks.md, Cost)
-        shader = volume_shader(b, colours, weights, [b.math("MULTIPLY", a, ext) for a in own],
-                                [times(a, keep) for a in own])
-        ext = b.math("MULTIPLY", base, ext)   # the auxiliary images' (the opacity before the parts)
-    visible = b.math("GREATER_THAN", seen, 0.01, name="NPR Visible")
-    gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
-    b.feed(gate.inputs["Fac"], visible)
-    b.feed(gate.inputs[2], shader)
-    final = gate.outputs[0]
+    final, ext, visible = _skipping_transparent(b, colours, weights, base, own, keep, seen, ext)
     if needs_aux(look):
         final = build_aux(b, final, ext, weights, quantities["Depth"], n, visible)
     b.feed(b.node("ShaderNodeOutputMaterial").inputs["Volume"], final)
@@ -210,6 +184,45 @@ def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene 
         bind_object(mat, bound)
     update_npr_material(mat, look, meta)
     return mat
+
+
+def _times(b: TreeBuilder, x: Any, f: Any) -> Any:
+    """``x`` times the factor ``f`` (a socket), or ``x`` itself when the factor is the constant 1.0."""
+    return x if isinstance(f, float) else b.math("MULTIPLY", x, f)
+
+
+def _extinction(b: TreeBuilder, look: Any, meta: dict, weights: Any, base: Any, own: Any, chan: Any) -> tuple:
+    """(keep, the opacity seen, the extinction): hidden labels and ghosting (``keep``), then the cutaway
+    (before the extinction: beauty, aux images and EXR layers all cut), as factors of the opacity (1.0
+    when there are none)."""
+    keep = label_levels.clear(b, look, meta, weights, 1.0, chan)
+    factor = keep
+    if look.cutaway.enabled:
+        factor = b.math("MULTIPLY", factor, cutaway.build_cut(b, look.cutaway, weights))
+    seen = _times(b, base, keep)
+    scale = b.value(1.0, names.OPACITY_SCALE)
+    # one opacity for every level: one extinction, which emission and absorption share; with the
+    # levels' own (opacity parts), the extinction is the factor of each level's own opacity
+    ext = b.math("MULTIPLY", _times(b, base, factor) if own is None else factor, scale, name=names.EXTINCTION)
+    return keep, seen, ext
+
+
+def _skipping_transparent(b: TreeBuilder, colours: list, weights: Any, base: Any, own: Any, keep: Any, seen: Any,
+                          ext: Any) -> tuple:
+    """(the volume shader behind a gate that skips transparent samples, the auxiliary images' extinction,
+    the visibility): transparent samples (air, clear soft tissue) skip the style stacks, since Cycles does
+    not evaluate the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations."""
+    if own is None:
+        shader = volume_shader(b, colours, weights, [ext] * len(colours))
+    else:   # ... and each level's opacity parts too, behind its own closure (measured: docs/benchmarks.md, Cost)
+        shader = volume_shader(b, colours, weights, [b.math("MULTIPLY", a, ext) for a in own],
+                               [_times(b, a, keep) for a in own])
+        ext = b.math("MULTIPLY", base, ext)   # the auxiliary images' (the opacity before the parts)
+    visible = b.math("GREATER_THAN", seen, 0.01, name="NPR Visible")
+    gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
+    b.feed(gate.inputs["Fac"], visible)
+    b.feed(gate.inputs[2], shader)
+    return gate.outputs[0], ext, visible
 
 
 def bound_object(mat: bpy.types.Material) -> Any:

@@ -23,7 +23,8 @@ import dataclasses
 from dataclasses import field
 from typing import Any, Callable, ClassVar, Self
 
-from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Texture, Vector
+from .kinds import Background, Choice, Colour, Flag, ImageSize, Int, Kind, Num, Text, Vector
+from .texture_kind import Texture
 from .values import (  # noqa: F401  (part of the schema: schema.LookError, schema.blender...)
     LookError,
     NprAnatomyError,

@@ -23,7 +23,7 @@ from ..core import png_metadata as pngmeta
 from ..core.errors import describe
 from ..look import config_files as config
 from ..look.illustration import Camera
-from ..look.model import modality_note
+from ..look.placement import modality_note
 from ..outputs import render_outputs as outputs
 from ..scene import scan_object
 from ..volume import pipeline

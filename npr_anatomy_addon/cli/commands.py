@@ -20,7 +20,7 @@ from ..io.import_settings import ImportSettings
 from ..io.samples import SAMPLES
 from ..look import config_files as config
 from ..look import illustration
-from ..look.model import modality_note
+from ..look.placement import modality_note
 from ..look.slicer_presets import convert
 from ..outputs.gallery import (
     render_filter_gallery,

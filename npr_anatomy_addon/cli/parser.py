@@ -35,6 +35,14 @@ SHARED_DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.pa
 
 
 def _render_args(ren: argparse.ArgumentParser) -> None:
+    """``render``: what to render, the files it writes, how (in this order in ``--help``)."""
+    _render_inputs(ren)
+    _render_files(ren)
+    _render_how(ren)
+
+
+def _render_inputs(ren: argparse.ArgumentParser) -> None:
+    """The configs or looks, and the scans and segmentations they are rendered on."""
     ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
     ren.add_argument("--scan", action="append", default=[], metavar="PATH",
                      help="render this scan (with its own geometry and default import settings) instead of the "
@@ -42,6 +50,10 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--labels", action="append", default=[], metavar="PATH",
                      help="the segmentation of the --scan at the same position (a label map file or a folder of "
                           "masks) for looks with label levels; default: the config's [scan] labels for its own scan")
+
+
+def _render_files(ren: argparse.ArgumentParser) -> None:
+    """Where the pictures go, their size and view, and the files beside them."""
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
     ren.add_argument("--size", default=None, help="WxH or N (a square) in pixels (default: the config's [output] "
@@ -60,6 +72,10 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--name-structures", action="store_true",
                      help="also name the visible structures in columns beside the subject, with leader lines, "
                           "in the PNG and the SVG (the config's [output.labels])")
+
+
+def _render_how(ren: argparse.ArgumentParser) -> None:
+    """The scans' modality, the engine, quality and device, outside files, failures, the cache."""
     ren.add_argument("--modality", choices=MODALITIES, default=None,
                      help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
                           "looks made for one modality check it")

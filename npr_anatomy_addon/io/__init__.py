@@ -2,5 +2,6 @@
 """Reading scans: header checks, readers, DICOM, label maps, import settings, scan metadata, tissue classes, samples."""
 
 __all__ = [
-    "dicom", "headers", "import_settings", "label_maps", "readers", "samples", "scan_info", "tissue_classes",
+    "dicom", "headers", "import_settings", "label_maps", "pixel_data", "readers", "samples", "scan_files", "scan_info",
+    "tissue_classes",
 ]

@@ -90,17 +90,7 @@ def _vector(text: str) -> np.ndarray | None:
 
 def check_slices(folder: str, series_id: str, files: list) -> str:
     """ScanError unless the slices form one evenly spaced stack; returns the series' modality tag."""
-    names = {os.path.basename(f) for f in files}
-    stray = sorted(n for n in os.listdir(folder) if n not in names and has_dicom_magic(os.path.join(folder, n)))
-    if stray:   # files of the folder's other series are fine; the rest must read on their own
-        others = {os.path.basename(f) for sid in (_sitk().ImageSeriesReader.GetGDCMSeriesIDs(folder) or ())
-                  if sid != series_id for f in _sitk().ImageSeriesReader.GetGDCMSeriesFileNames(folder, sid)}
-        stray = [n for n in stray if n not in others and not _readable(os.path.join(folder, n))]
-    damaged = stray
-    if damaged:
-        raise ScanError(folder, f"{len(damaged)} DICOM file(s) could not be read ({', '.join(damaged[:3])}"
-                                f"{', ...' if len(damaged) > 3 else ''}): damaged or truncated; "
-                                f"{_named(series_id)} would have a hole. Remove or replace them")
+    _check_strays(folder, series_id, files)
     positions, normal, modality = [], None, ""
     for f in files:
         try:
@@ -118,7 +108,28 @@ def check_slices(folder: str, series_id: str, files: list) -> str:
             raise ScanError(f, f"this slice is tilted against the other slices of {_named(series_id)} "
                                "(another orientation): the slices do not form one volume")
         positions.append((float(ipp @ normal), os.path.basename(f)))
-    positions.sort()
+    _check_spacing(folder, series_id, sorted(positions))
+    return modality
+
+
+def _check_strays(folder: str, series_id: str, files: list) -> None:
+    """ScanError when DICOM files of the folder that belong to no other series cannot be read (the series
+    would have a hole)."""
+    names = {os.path.basename(f) for f in files}
+    stray = sorted(n for n in os.listdir(folder) if n not in names and has_dicom_magic(os.path.join(folder, n)))
+    if stray:   # files of the folder's other series are fine; the rest must read on their own
+        others = {os.path.basename(f) for sid in (_sitk().ImageSeriesReader.GetGDCMSeriesIDs(folder) or ())
+                  if sid != series_id for f in _sitk().ImageSeriesReader.GetGDCMSeriesFileNames(folder, sid)}
+        stray = [n for n in stray if n not in others and not _readable(os.path.join(folder, n))]
+    if stray:
+        raise ScanError(folder, f"{len(stray)} DICOM file(s) could not be read ({', '.join(stray[:3])}"
+                                f"{', ...' if len(stray) > 3 else ''}): damaged or truncated; "
+                                f"{_named(series_id)} would have a hole. Remove or replace them")
+
+
+def _check_spacing(folder: str, series_id: str, positions: list) -> None:
+    """ScanError when sorted (position along the slice normal, file name) pairs repeat a position or
+    leave a gap (slices missing)."""
     steps = np.diff([p for p, _ in positions])
     same = [(a[1], b[1]) for a, b, d in zip(positions, positions[1:], steps) if d < 1e-3]
     if same:
@@ -134,7 +145,6 @@ def check_slices(folder: str, series_id: str, files: list) -> str:
             raise ScanError(folder, f"{_named(series_id)} is not evenly spaced: {d:.3g} mm between {a} and {b} "
                                     f"where the slices are {typical:.3g} mm apart ({len(gaps)} such gap(s)): "
                                     "slices are missing")
-    return modality
 
 
 def read_folder(folder: str, series_id: str) -> tuple:

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..core.errors import ScanError
 from ..volume.normalise import patient_bounds
-from . import readers as scan_io
+from . import scan_files
 from .headers import itk
 
 
@@ -121,10 +121,10 @@ def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: 
     is not a label map or does not overlap the scan."""
     sitk = _sitk()
     p = Path(os.path.abspath(os.fspath(path)))
-    scan_io.check_path(p)
+    scan_files.check_path(p)
     if p.is_dir():
         return _read_masks(p, scan_image, scan_path)
-    image, _ = scan_io.read_file(p)
+    image, _ = scan_files.read_file(p)
     if image.GetNumberOfComponentsPerPixel() != 1 or image.GetDimension() != 3:
         raise ScanError(p, "is not a 3D label map (one integer label id per voxel)")
     ids = sitk.GetArrayViewFromImage(image)
@@ -183,7 +183,7 @@ def _read_masks(folder: Path, scan_image: Any, scan_path: str) -> LabelMap:
     ids = np.zeros(size[::-1], np.uint16)
     names, warnings, overlap = {}, [], []
     for f in files:
-        image, _ = scan_io.read_file(f)
+        image, _ = scan_files.read_file(f)
         if image.GetNumberOfComponentsPerPixel() != 1 or image.GetDimension() != 3:
             raise ScanError(f, "is not a 3D mask (one value per voxel)")
         lo_l, hi_l = _bounds(image)

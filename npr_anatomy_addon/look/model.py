@@ -2,7 +2,8 @@
 """The typed description of a look: transfer function, levels and their style stacks, lighting,
 render settings, image-space stack.
 
-Plain dataclasses, no Blender: the importer, the material builders, the scripts and the tests all
+Plain dataclasses, no Blender (a level's style stack: ``look.levels``; a look placed on a scan:
+``look.placement``): the importer, the material builders, the scripts and the tests all
 speak these types, and every one of them round-trips through ``to_dict`` / ``from_dict`` (the form
 config files use). Fields are declared once, in the schema (``shader_nodes.schema``); the style
 stack of a level is generated from the style registry (``shader_nodes.styles``), so a new style
@@ -11,85 +12,17 @@ needs no change here. Unknown keys and bad values raise :class:`LookError` namin
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from ..io import tissue_classes
-from ..io.label_maps import select
-from ..io.scan_info import ScanInfo
-from ..siblings import effects, schema, styles
-from .transfer import AT_DOC, PEAKS, TransferFunction, placed_points, shift_and_stretch
+from ..siblings import effects, schema
+from .levels import MAX_LEVELS, LevelStyle, default_levels, densest_first
+from .transfer import TransferFunction
 
 LookError = schema.LookError
-Settings, num, choice, flag, text, vector, nested, items, colour = (
-    schema.Settings, schema.num, schema.choice, schema.flag, schema.text, schema.vector, schema.nested, schema.items,
-    schema.colour)
-
-SHADING_STYLES = styles.SHADING_STYLES
-MAX_LEVELS = 8
-
-
-def _level_fields() -> list:
-    """The LevelStyle fields: its own, then each level part and style's settings, in panel order
-    (edges, stylised shading, abstraction)."""
-    edges = [p for p in styles.PARTS if p.box == "Edges"]
-    rest = [p for p in styles.PARTS if p.box != "Edges"]
-    tables = [(p.attr, p.params) for p in edges] \
-        + [(s.attr, s.params) for s in styles.STYLES.values() if s.attr and s.params] \
-        + [(p.attr, p.params) for p in rest]
-    own = [
-        ("name", str, text("bone", "Name of the level (shown on its tab)", required=True)),
-        ("min_density", float, num(0.46, 0.0, 1.0, "Densities from here up to the next denser level's "
-                                   "threshold belong to this level", label="Threshold")),
-        ("shading", str, choice("PHONG", SHADING_STYLES, "Stylised shading of this level",
-                                docs={k: s.doc for k, s in styles.STYLES.items()})),
-        ("filtered", bool, flag(False, "Use the import's 3D-filtered density and normals in this level")),
-        ("at", str, text("", "Start the level, " + AT_DOC + " (the last level always starts at 0)",
-                         label="Threshold at")),
-        ("labels", str, text("", "A label level: the segmentation labels it shows, by name, id or pattern, | "
-                             "separated (liver | vertebrae_* | 5; 'unlabelled': tissue without a label; '-name' "
-                             "leaves one out); the threshold then does not apply. Empty: a density level",
-                             label="Labels")),
-        ("density_from", float, num(0.0, 0.0, 1.0, "A label level holds only its labels' densities from this "
-                                    "(e.g. 0.46: the bone of the vertebrae, not their marrow); 0: all of them",
-                                    label="Densities from")),
-        ("min_depth", float, num(0.0, 0.0, 300.0, "Only tissue at least this deep below the body's surface, in mm, "
-                                 "belongs to this level; shallower tissue falls to the levels after it (e.g. the "
-                                 "brain without the scalp, whose fat is as bright in T1). 0: any depth",
-                                 label="Min depth (mm)", soft=(0.0, 60.0))),
-        ("own_colour", bool, flag(False, "Colour and opacity from the level (below) instead of the transfer "
-                                  "function", label="Own colour")),
-        ("label_colour", bool, flag(False, "A label level: its own colour from the segmentation (a 3D Slicer "
-                                    ".seg.nrrd's colour of its first label that has one), placed on each scan",
-                                    label="Colour from segmentation")),
-        ("colour", tuple, colour((0.85, 0.32, 0.25), "The level's own colour (with Own colour)")),
-        ("opacity", float, num(0.6, 0.0, 1.0, "The level's own opacity, on the transfer function's scale (with Own "
-                               "colour)")),
-        ("opacity_scale", float, num(1.0, 0.0, 1.0, "This level's opacity (the transfer function's, or its own) "
-                                     "times this: e.g. a faint context of the same densities as the focus",
-                                     label="Opacity scale")),
-    ]
-    return own + [(attr, cls, nested(cls, doc=f"{cls.__name__} settings")) for attr, cls in tables]
-
-
-if TYPE_CHECKING:   # for type checkers: the fields are made at import time from the style and effect registries
-    class LevelStyle(Settings):
-        style: Any
-        style_settings: Any
-
-        def __init__(self, **fields: Any) -> None: ...
-        def __getattr__(self, name: str) -> Any: ...
-        def __setattr__(self, name: str, value: Any) -> None: ...
-else:
-    LevelStyle = dataclasses.make_dataclass("LevelStyle", _level_fields(), bases=(Settings,), namespace={
-        "__doc__": "The complete style stack of one level: edges + one stylised shading + abstraction.",
-        "__module__": __name__,
-        "style": property(lambda self: styles.STYLES[self.shading]),
-        "style_settings": property(lambda self: getattr(self, self.style.attr) if self.style.attr else None),
-    })
-
+Settings, num, choice, flag, text, vector, nested, items = (
+    schema.Settings, schema.num, schema.choice, schema.flag, schema.text, schema.vector, schema.nested, schema.items)
 
 LIGHT_MODES = ("HEADLIGHT", "OBJECT")
 
@@ -164,54 +97,7 @@ else:
                                            namespace={"__module__": __name__, "__doc__": _PostStack.__doc__})
 
 
-def default_levels() -> list:
-    """Focus + context: bone with Phong and contours; skin desaturated, unshaded, no contours."""
-    parts = styles.PARAMETERS
-    # bone surfaces are clean: no gradient gate needed (and the gradient grid is then not read)
-    bone = LevelStyle(name="bone", min_density=0.46, shading="PHONG", contours=parts["contours"](gradient_gate=0.0))
-    skin = LevelStyle(name="skin", min_density=0.0, shading="NONE", contours=parts["contours"](enabled=False),
-                      abstraction=parts["abstraction"](saturation=True, saturation_factor=1.6))
-    return [bone, skin]
-
-
-def _densest_first(level: dict):
-    """Merged levels in their order: label levels first (in their order), then density levels densest
-    first; a bad value sorts last and is reported later."""
-    if level.get("labels"):
-        return (0, 0.0)
-    d = level.get("min_density")
-    return (1, -d if isinstance(d, (int, float)) and not isinstance(d, bool) else 1.0)
-
-
 LOOK_MODALITIES = ("ANY", "CT", "CTA", "MRI", "MRI_T1", "MRI_T2", "OTHER")
-
-
-MRI_LOOKS = ("MRI", "MRI_T1", "MRI_T2")
-
-
-def kind_unknown(meta: dict) -> bool:
-    """Whether the scan of ``meta`` is OTHER because nothing said what it is (a NIfTI or MetaImage has no
-    modality tag, and the import's modality was AUTO), not because the user said so."""
-    return meta.get("modality", "OTHER") == "OTHER" and (meta.get("settings") or {}).get("modality", "AUTO") == "AUTO"
-
-
-def modality_note(look: Look, meta: dict, scan: str = "") -> str:
-    """One line when a look made for MRI is applied to a scan whose kind is not known (it applies: such files
-    are mostly MRI, and refusing them would make MRI looks useless on NIfTI files); "" otherwise."""
-    if look.modality in MRI_LOOKS and kind_unknown(meta):
-        return (f"{scan or meta.get('name', 'the scan')}: the look is made for {look.modality} scans and this "
-                "scan's kind is not known (no modality tag): applied as one; if it is not, set the modality when "
-                "importing it")
-    return ""
-
-
-def fits(look_modality: str, scan_modality: str) -> bool:
-    """Whether a look for ``look_modality`` applies to a scan of ``scan_modality`` (a scan of unknown kind:
-    ``placed`` also applies MRI looks, with ``modality_note``)."""
-    if look_modality in ("ANY", scan_modality):
-        return True
-    return (look_modality == "MRI" and scan_modality.startswith("MRI")) or (look_modality == "CT"
-                                                                            and scan_modality == "CTA")
 
 
 CUT_DIRECTIONS = ("LEFT", "RIGHT", "POSTERIOR", "ANTERIOR", "SUPERIOR", "INFERIOR")
@@ -270,7 +156,7 @@ class Look(Settings):
 
     transfer_function: TransferFunction = nested(TransferFunction, doc="Density -> colour and opacity")
     levels: list = items(LevelStyle, default_levels, 1, MAX_LEVELS, "Levels, focus first (densest first)",
-                         key="name", order=_densest_first)
+                         key="name", order=densest_first)
     level_blend: float = num(0.02, 0.0, 0.2, "Width of the smooth transition between levels, in density")
     lighting: Lighting = nested(Lighting, doc="Where the light comes from")
     render: RenderSettings = nested(RenderSettings, section="render", doc="Engine and quality")
@@ -314,51 +200,3 @@ class Look(Settings):
         """How many times a quality's Cycles samples the look needs: its own factor, or its styles'
         (hatching's strokes need more), whichever is larger."""
         return max([1.0, float(self.render.sample_factor)] + [lv.style.samples for lv in self.levels])
-
-
-def _segmentation_colour(level: LevelStyle, meta: dict) -> None:
-    """A label level's own colour from the segmentation's colour of its first label that has one."""
-    info = ScanInfo(meta)
-    colours = info.label_colours
-    for i in sorted(select(info.label_names, level.labels)):
-        if i in colours:
-            level.colour, level.own_colour = tuple(float(c) for c in colours[i]), True
-            return
-
-
-def placed(look: Look, meta: dict, scan: str = "") -> Look:
-    """``look`` with every peak and level threshold that is placed on a tissue class or value
-    (``at``) put there on the scan of ``meta``, then the transfer function's shift and stretch
-    applied: a copy (the look itself is unchanged), what the material draws. LookError, naming the
-    scan, when the scan lacks what the look asks for."""
-    where = scan or meta.get("name", "the scan")
-    scan_modality = meta.get("modality", "OTHER")
-    if not fits(look.modality, scan_modality) and not modality_note(look, meta):
-        raise LookError(f"{where}: the look is made for {look.modality} scans, this one is {scan_modality} "
-                        "(if that is wrong, set the modality when importing it)")
-    tf = look.transfer_function
-    at = any(p.at for p in tf.peaks()) or any(lv.at for lv in look.levels[:-1]) or any(p.at for p in tf.extra_points)
-    coloured = any(lv.labels and lv.label_colour for lv in look.levels)
-    if not at and not coloured and tf.shift == 0.0 and tf.stretch == 1.0:
-        return look
-    # a copy of what placing changes (the transfer function, the levels' thresholds); the levels' style
-    # tables are shared with ``look``, untouched (a whole deep copy costs more than the edit it serves)
-    out = copy.copy(look)
-    out.transfer_function = copy.deepcopy(look.transfer_function)
-    out.levels = [copy.copy(lv) for lv in look.levels]
-    try:
-        for name, peak in zip(PEAKS, out.transfer_function.peaks()):
-            if peak.at:
-                peak.center = tissue_classes.place(peak.at, meta, centre=True)
-        if any(p.at for p in tf.extra_points):
-            out.transfer_function.extra_points = placed_points(
-                tf.extra_points, lambda spec: tissue_classes.place(spec, meta, centre=True, clip=False))
-        for lv in out.levels[:-1]:
-            if lv.at and not lv.labels:
-                lv.min_density = tissue_classes.place(lv.at, meta, centre=False)
-            if lv.labels and lv.label_colour:
-                _segmentation_colour(lv, meta)
-        shift_and_stretch(out.transfer_function, out.levels)   # after placing: it moves the placed values
-        return out.validate() if at else out    # shift and stretch keep every value in its range
-    except (tissue_classes.PlacementError, LookError) as exc:
-        raise LookError(f"{where}: the look does not fit this scan: {exc}") from None

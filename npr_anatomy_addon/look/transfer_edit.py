@@ -22,7 +22,8 @@ from __future__ import annotations
 import copy
 from typing import Any, Callable
 
-from .model import Look, placed
+from .model import Look
+from .placement import placed
 from .transfer import PEAKS, STRETCH_PIVOT, TFPoint, TransferFunction, control_points, peak_corners
 
 EPS = 1e-5

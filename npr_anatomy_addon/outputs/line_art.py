@@ -23,18 +23,14 @@ does not show (translucent skin, levels blended over ``level_blend``) and cost a
 - **labels** (``leaders``): the visible structures' names with leader lines, a top layer;
 - the raster image, optionally, embedded at the bottom (``svg_raster``).
 
-Paths are simplified with ``shapely`` (Douglas-Peucker) and written as cubic Bezier curves through the
-remaining points (Catmull-Rom; by hand below: no library turns a polyline into SVG curves), so they are
-smooth at any zoom. The SVG is plain SVG 1.1 with Inkscape's layer attributes (one
-``inkscape:groupmode="layer"`` group per level, named), which Illustrator reads as groups.
+Paths are simplified with ``shapely`` (Douglas-Peucker); ``svg_writer`` writes them into the layered
+SVG document.
 """
 
 from __future__ import annotations
 
-import base64
 import os
 import sys
-import xml.etree.ElementTree as ET
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
@@ -42,20 +38,17 @@ from typing import Any
 import numpy as np
 from mathutils import Vector
 
-from ..core.files import replaced_atomically
 from ..io import label_maps
 from ..io.scan_info import ScanInfo
-from ..look.model import placed
+from ..look.placement import placed
 from ..scene.scan_object import grid_path, scan_meta
 from ..siblings import filtered, handle
 from ..volume import label_grids
 from ..volume import vdb_grids as vdb
 from ..volume.curvature import index_jacobian
 from . import exr_layers
+from .svg_writer import write_svg
 
-SVG = "http://www.w3.org/2000/svg"
-INKSCAPE = "http://www.inkscape.org/namespaces/inkscape"
-XLINK = "http://www.w3.org/1999/xlink"
 SAMPLE_SHARE = 8          # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
 SIMPLIFY_PX = 0.25        # Douglas-Peucker tolerance, pixels
 MIN_AREA_PX = 4.0         # smaller regions (specks of noise) are dropped
@@ -112,157 +105,6 @@ def trace(cov: np.ndarray, threshold: float) -> list:
             holes = [np.asarray(h.coords) for h in part.interiors if shapely.Polygon(h).area >= MIN_AREA_PX]
             regions.append((np.asarray(part.exterior.coords), holes))
     return regions
-
-
-def _path(ring: np.ndarray, closed: bool = True) -> str:
-    """SVG path data through the points of ``ring`` (closed, or an open line): cubic Beziers of the
-    Catmull-Rom spline (tangent at a point = (next - previous) / 2, one-sided at an open line's ends,
-    control points a third of the way along it)."""
-    pts = np.asarray(ring, dtype=np.float64)
-    if closed and len(pts) > 1 and np.allclose(pts[0], pts[-1]):
-        pts = pts[:-1]
-    n = len(pts)
-    if n < 3:
-        return "M " + " L ".join(f"{x:.2f},{y:.2f}" for x, y in pts) + (" Z" if closed else "")
-    if closed:
-        tangent = (np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)) / 2.0
-    else:
-        tangent = np.gradient(pts, axis=0)
-    segs = [f"M {pts[0, 0]:.2f},{pts[0, 1]:.2f}"]
-    for i in range(n if closed else n - 1):
-        j = (i + 1) % n
-        c1, c2 = pts[i] + tangent[i] / 3.0, pts[j] - tangent[j] / 3.0
-        segs.append(f"C {c1[0]:.2f},{c1[1]:.2f} {c2[0]:.2f},{c2[1]:.2f} {pts[j, 0]:.2f},{pts[j, 1]:.2f}")
-    return " ".join(segs) + (" Z" if closed else "")
-
-
-def _hex(c: tuple) -> str:
-    """sRGB hex of a linear (scene-referred) colour, as the render's view transform shows it."""
-    def enc(v):
-        v = min(max(float(v), 0.0), 1.0)
-        return 12.92 * v if v <= 0.0031308 else 1.055 * v ** (1 / 2.4) - 0.055
-    return "#" + "".join(f"{int(round(enc(v) * 255)):02x}" for v in c[:3])
-
-
-def _layer_id(name: str) -> str:
-    return "level-" + "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
-
-
-def _group(parent: Any, attrs: dict) -> Any:
-    return ET.SubElement(parent, f"{{{SVG}}}g", attrs)
-
-
-def _filled(parent: Any, attrs: dict, colour: tuple, regions: list, opacity: float = 1.0) -> Any:
-    """A group of even-odd filled paths in ``colour``, one per region (its outer ring and holes)."""
-    extra = {"fill-opacity": f"{opacity:.3g}"} if opacity < 0.995 else {}
-    group = _group(parent, {**attrs, "fill": _hex(colour), "stroke": "none", **extra})
-    for outer, holes in regions:
-        ET.SubElement(group, f"{{{SVG}}}path", {"d": " ".join(_path(r) for r in [outer, *holes]),
-                                                "fill-rule": "evenodd"})
-    return group
-
-
-def _width_runs(stroke: Any) -> list:
-    """(first, last) point index of the runs of a stroke whose widths stay within 20% of the run's
-    first width: a stroke of varying width is drawn as these runs, each at its own width."""
-    runs, start = [], 0
-    w = stroke.widths
-    for i in range(1, len(w)):
-        if abs(w[i] - w[start]) > 0.2 * w[start]:
-            runs.append((start, i))
-            start = i
-    if start < len(w) - 1 or not runs:
-        runs.append((start, len(w) - 1))
-    return runs
-
-
-def _strength(stroke: Any) -> dict:
-    """A stroke's ``stroke-opacity`` where the raster draws its line faintly (its strength under 1)."""
-    return {"stroke-opacity": f"{max(stroke.strength, 0.1):.2f}"} if stroke.strength < 0.95 else {}
-
-
-def _stroked(parent: Any, attrs: dict, colour: tuple, lines: list, varying: bool = False) -> Any:
-    """A group of centre-line strokes (``strokes.Stroke``): no fill, round caps and joins, each path at
-    its stroke's measured width; ``varying``: a stroke whose width changes is a group of runs."""
-    group = _group(parent, {**attrs, "fill": "none", "stroke": _hex(colour), "stroke-linecap": "round",
-                            "stroke-linejoin": "round"})
-    for k, st in enumerate(lines):
-        runs = _width_runs(st) if varying and not st.closed else []
-        if len(runs) > 1:
-            sub = _group(group, {"id": f"{attrs['id']}-{k}", **_strength(st)})
-            for a, b in runs:
-                ET.SubElement(sub, f"{{{SVG}}}path", {"d": _path(st.points[a:b + 1], closed=False),
-                                                      "stroke-width": f"{np.mean(st.widths[a:b + 1]):.2f}"})
-            continue
-        ET.SubElement(group, f"{{{SVG}}}path", {"d": _path(st.points, closed=st.closed),
-                                                "stroke-width": f"{st.width:.2f}", **_strength(st)})
-    return group
-
-
-def write_svg(path: str, size: tuple, levels: list, raster_png: str | None = None, title: str = "",
-              regions: bool = True, varying: bool = False, labels: Any = None) -> str:
-    """The SVG at ``path``: ``size`` = (width, height) pixels = its viewBox; one layer per level of
-    ``levels`` (LevelArt, nearest on top: the first level is drawn last), the raster at the bottom;
-    ``regions``: the levels' filled regions beneath their lines (translucent as the level shows);
-    ``varying``: strokes of varying width; ``labels``: a ``labels.Layout``, drawn in a top ``labels``
-    layer (the canvas widened by its margins)."""
-    ET.register_namespace("", SVG)
-    ET.register_namespace("inkscape", INKSCAPE)
-    ET.register_namespace("xlink", XLINK)
-    w, h = size
-    left, right = (labels.left, labels.right) if labels is not None else (0, 0)
-    root = ET.Element(f"{{{SVG}}}svg", {"version": "1.1", "width": f"{left + w + right}", "height": f"{h}",
-                                        "viewBox": f"{-left} 0 {left + w + right} {h}"})
-    if title:
-        ET.SubElement(root, f"{{{SVG}}}title").text = title
-    if raster_png:
-        layer = _group(root, {f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": "raster", "id": "raster"})
-        with open(raster_png, "rb") as f:
-            data = base64.b64encode(f.read()).decode("ascii")
-        ET.SubElement(layer, f"{{{SVG}}}image", {"x": "0", "y": "0", "width": f"{w}", "height": f"{h}",
-                                                 f"{{{XLINK}}}href": f"data:image/png;base64,{data}"})
-    for art in reversed(levels):
-        lid = _layer_id(art.name)
-        layer = _group(root, {"id": lid, f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": art.name})
-        if regions:
-            _filled(layer, {"id": f"{lid}-regions", f"{{{INKSCAPE}}}label": "regions"}, art.colour, art.regions,
-                    art.opacity)
-            for label, colour, parts in art.labels:   # a label level: one sub-layer per label
-                _filled(layer, {"id": f"{lid}-label-{_layer_id(label)[len('level-'):]}",
-                                f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": label}, colour,
-                        parts, art.opacity)
-        if art.lines:
-            _stroked(layer, {"id": f"{lid}-lines", f"{{{INKSCAPE}}}label": "lines"}, art.line_colour, art.lines,
-                     varying)
-    if labels is not None and labels.labels:
-        _labels_layer(root, labels)
-    tree = ET.ElementTree(root)
-    ET.indent(tree)
-    with replaced_atomically(path) as tmp:
-        tree.write(tmp, encoding="utf-8", xml_declaration=True)
-    return path
-
-
-def _labels_layer(root: Any, lay: Any) -> None:
-    """The top ``labels`` layer: per label a group (named by its text) of its leader line, its anchor dot
-    and its text, editable ``<text>`` in the label font's family (sans-serif where it is missing)."""
-    px = lay.font_px
-    layer = _group(root, {"id": "labels", f"{{{INKSCAPE}}}groupmode": "layer", f"{{{INKSCAPE}}}label": "labels"})
-    ink = "#191919"
-    for k, lab in enumerate(lay.labels):
-        g = _group(layer, {"id": f"label-{k}", f"{{{INKSCAPE}}}label": lab.text})
-        (ax, ay), (qx, qy) = lab.anchor, lab.port
-        ET.SubElement(g, f"{{{SVG}}}path", {"d": f"M {ax:.2f},{ay:.2f} L {qx:.2f},{qy:.2f}", "fill": "none",
-                                            "stroke": ink, "stroke-width": f"{max(1.0, px / 12):.2f}",
-                                            "stroke-linecap": "round", "class": "leader"})
-        ET.SubElement(g, f"{{{SVG}}}circle", {"cx": f"{ax:.2f}", "cy": f"{ay:.2f}", "r": f"{max(1.5, px / 7):.2f}",
-                                              "fill": ink, "class": "anchor"})
-        x0, _, x1, _ = lab.box(px)
-        text = ET.SubElement(g, f"{{{SVG}}}text", {
-            "x": f"{(x1 if lab.side == 'LEFT' else x0):.2f}", "y": f"{qy + 0.35 * px:.2f}", "font-size": f"{px:.2f}",
-            "font-family": "Aileron, Helvetica, Arial, sans-serif", "fill": ink,
-            "text-anchor": "end" if lab.side == "LEFT" else "start"})
-        text.text = lab.text
 
 
 def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
@@ -412,18 +254,30 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
         layout = leaders.layout(scene, ill.output.labels, ill.output.dpi, masks, scale, raster_png)
     written = None
     if svg_path:   # written before the labels are drawn onto the PNG it may embed
-        h, w = coverages[0].shape
-        levels = arts(look, coverages, images.get("lines"))
-        for i in by_label:   # a label level's layer gets a sub-layer per label it shows
-            split_labels(levels[i], look.levels[i], coverages[i], ids[i], meta)
-        out = ill.output
-        written = write_svg(svg_path, (w, h), levels, raster_png if out.svg_raster else None,
-                            title=os.path.splitext(os.path.basename(svg_path))[0], regions=out.svg_regions,
-                            varying=out.svg_varying_width, labels=layout)
+        written = _write(svg_path, look, meta, images, ids, ill.output, raster_png, layout)
     if layout is not None:
         leaders.draw_png(raster_png, layout)
-        if layout.dropped:
-            print(f"warning: {raster_png}: no room beside the subject for {len(layout.dropped)} labels "
-                  f"({', '.join(layout.dropped[:5])}{', ...' if len(layout.dropped) > 5 else ''}): a larger image, "
-                  "a smaller [output.labels] font_size or fewer labels", file=sys.stderr)
+        _warn_dropped(raster_png, layout.dropped)
     return written, layout
+
+
+def _write(svg_path: str, look: Any, meta: dict, images: dict, ids: dict, out: Any, raster_png: str | None,
+           layout: Any) -> str:
+    """The SVG of the traced levels (a label level's layer with a sub-layer per label it shows)."""
+    coverages = images["coverage"]
+    h, w = coverages[0].shape
+    levels = arts(look, coverages, images.get("lines"))
+    for i, lv in enumerate(look.levels):
+        if lv.labels:
+            split_labels(levels[i], lv, coverages[i], ids[i], meta)
+    return write_svg(svg_path, (w, h), levels, raster_png if out.svg_raster else None,
+                     title=os.path.splitext(os.path.basename(svg_path))[0], regions=out.svg_regions,
+                     varying=out.svg_varying_width, labels=layout)
+
+
+def _warn_dropped(raster_png: str, dropped: list) -> None:
+    """One warning line naming the labels no room was found for."""
+    if dropped:
+        print(f"warning: {raster_png}: no room beside the subject for {len(dropped)} labels "
+              f"({', '.join(dropped[:5])}{', ...' if len(dropped) > 5 else ''}): a larger image, "
+              "a smaller [output.labels] font_size or fewer labels", file=sys.stderr)

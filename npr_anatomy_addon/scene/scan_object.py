@@ -17,7 +17,8 @@ import bpy
 
 from ..core.errors import CacheError, ScanError
 from ..io.scan_info import ScanInfo
-from ..look.model import Look, placed
+from ..look.model import Look
+from ..look.placement import placed
 from ..siblings.blender import material as material_nodes
 from ..volume import curvature, label_grids
 

@@ -13,7 +13,8 @@ from bpy_extras.io_utils import ImportHelper
 from ..core.errors import NprAnatomyError
 from ..io import samples
 from ..io.import_settings import ImportSettings
-from ..io.readers import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension, list_dicom_series
+from ..io.readers import list_dicom_series
+from ..io.scan_files import FILE_FILTER, SCAN_EXTENSIONS, has_scan_extension
 from ..scene import scan_object
 from . import prefs
 from .import_job import ImportSettingsProps, ModalImport, ModalReimport, running_jobs

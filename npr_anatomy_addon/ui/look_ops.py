@@ -15,7 +15,9 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 from .. import api
 from ..core.errors import NprAnatomyError
 from ..look import image_refs
-from ..look.model import MAX_LEVELS, LevelStyle, LookError, modality_note
+from ..look.levels import MAX_LEVELS, LevelStyle
+from ..look.model import LookError
+from ..look.placement import modality_note
 from ..look.transfer import TFPoint
 from ..scene import camera
 from ..scene.scan_object import scan_info

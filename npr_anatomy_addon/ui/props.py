@@ -28,7 +28,8 @@ from bpy_extras.anim_utils import action_get_channelbag_for_slot
 from ..core.errors import NprAnatomyError
 from ..io.import_settings import ImportSettings
 from ..look.illustration import Camera, Illustration, Output
-from ..look.model import LevelStyle, Look, LookError
+from ..look.levels import LevelStyle
+from ..look.model import Look, LookError
 from ..render import live
 from ..scene import camera as camera_mod
 from ..scene import compositor, scan_object

@@ -207,18 +207,39 @@ def write_derived_grids(src: str, roles: dict, meta: dict) -> str:
     grids_needed = grid_slots(roles, where)
     if not grids_needed:
         return src
-    ov = vdb.openvdb_module()
-    have = {m["name"] for m in ov.readAllGridMetadata(os.fspath(src))}
-    if set(grids_needed) <= have:
-        return src
     out = derived_path(src, key)
+    found = _holding(src, out, set(grids_needed))
+    if found:
+        return found
+    grids, file_meta = vdb.openvdb_module().readAll(os.fspath(src))
+    keep = [g for g in grids if not g.name.startswith("labels_")] + _label_grids(src, grids, grids_needed, meta)
+    try:
+        vdb.write_grids(out, keep, dict(file_meta))
+    except OSError as exc:
+        raise CacheError(f"{out}: the derived grids (labels, curvature, depth) cannot be written "
+                         f"({exc.strerror or exc}); choose a writable cache folder in the add-on preferences "
+                         "(or pass --cache-dir)") from None
+    return out
+
+
+def _holding(src: str, out: str, names: set) -> str | None:
+    """``src`` when it holds the grids ``names``, else the derived file ``out`` when it exists and does
+    (an unreadable one is written again); None when neither does."""
+    ov = vdb.openvdb_module()
+    if names <= {m["name"] for m in ov.readAllGridMetadata(os.fspath(src))}:
+        return src
     if os.path.isfile(out):
         try:
-            if set(grids_needed) <= {m["name"] for m in ov.readAllGridMetadata(out)}:
+            if names <= {m["name"] for m in ov.readAllGridMetadata(out)}:
                 return out
         except (OSError, RuntimeError, ValueError):
             pass    # unreadable: write it again
-    grids, file_meta = ov.readAll(os.fspath(src))
+    return None
+
+
+def _label_grids(src: str, grids: list, grids_needed: dict, meta: dict) -> list:
+    """The packed label grids ``grids_needed`` names, from the scan's grids ``grids`` (its label ids, its
+    density for curvature and depth)."""
     by_name = {g.name: g for g in grids}
     shape = tuple(int(s) for s in meta["size"][::-1])
     kinds_needed = {s.kind for chans in grids_needed.values() for s in chans}
@@ -245,17 +266,11 @@ def write_derived_grids(src: str, roles: dict, meta: dict) -> str:
             cache["t"] = curvature.tensor(density(), curvature.index_jacobian(transform, flip), slot.sigma_mm)
         return cache["t"][..., slot.ids[0]]
 
-    keep = [g for g in grids if not g.name.startswith("labels_")]
+    out = []
     for name, chans in grids_needed.items():
         # two voxels beyond the scan on every side, as at its edge: the renderers interpolate a grid's last
         # voxel with the empty space beyond, which would let hidden labels show at the scan's faces
         array = np.pad(packed(ids, chans, spacing, derived), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
         half = all(c.kind in FROM_DENSITY for c in chans)   # half floats are plenty (the file's size)
-        keep.append(vdb.array_grid(name, array, transform, flip, half=half, offset=-PAD))
-    try:
-        vdb.write_grids(out, keep, dict(file_meta))
-    except OSError as exc:
-        raise CacheError(f"{out}: the derived grids (labels, curvature, depth) cannot be written "
-                         f"({exc.strerror or exc}); choose a writable cache folder in the add-on preferences "
-                         "(or pass --cache-dir)") from None
+        out.append(vdb.array_grid(name, array, transform, flip, half=half, offset=-PAD))
     return out

@@ -22,7 +22,8 @@ from ..core.files import replaced_atomically
 from ..io import tissue_classes
 from ..io.import_settings import ImportSettings
 from ..io.label_maps import read_label_map
-from ..io.readers import check_path, read_scan
+from ..io.readers import read_scan
+from ..io.scan_files import check_path
 from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
 from .vdb_grids import start_writer, stop_writer, write_vdb
 

@@ -263,18 +263,7 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
             spec["shm"] = seg.name
         if progress is not None:
             stop = progress.when_cancelled(proc.kill)
-        try:
-            head = json.dumps(job).encode()
-            proc.stdin.write(len(head).to_bytes(8, "little") + head)
-            proc.stdin.close()
-        except BrokenPipeError:
-            pass    # the writer stopped: its exit status and message say why
-        for line in proc.stdout:   # "grid K FRACTION" after each slab, "done K" when grid K is built
-            word, k, *rest = line.decode().split()
-            if word == "done":
-                _release(segments, [int(k)])
-            elif progress is not None:
-                progress.update((int(k) + float(rest[0])) / (len(specs) + 1.0))
+        _follow(proc, job, segments, len(specs), progress)
         proc.wait()
         if progress is not None:
             progress.check()
@@ -292,6 +281,23 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
             stop()
         stop_writer(proc)
         _release(segments)
+
+
+def _follow(proc: Any, job: dict, segments: list, count: int, progress: Any) -> None:
+    """Send ``job`` to the writer, then read its progress lines until it exits, releasing each grid's
+    shared memory once it is built."""
+    try:
+        head = json.dumps(job).encode()
+        proc.stdin.write(len(head).to_bytes(8, "little") + head)
+        proc.stdin.close()
+    except BrokenPipeError:
+        pass    # the writer stopped: its exit status and message say why
+    for line in proc.stdout:   # "grid K FRACTION" after each slab, "done K" when grid K is built
+        word, k, *rest = line.decode().split()
+        if word == "done":
+            _release(segments, [int(k)])
+        elif progress is not None:
+            progress.update((int(k) + float(rest[0])) / (count + 1.0))
 
 
 def _stream_dtype(array: np.ndarray) -> np.dtype:

@@ -8,7 +8,8 @@ import pytest
 from support.paths import HEAD_SMALL
 
 from npr_anatomy_addon.io.import_settings import ImportSettings
-from npr_anatomy_addon.look.model import LevelStyle, Look, LookError
+from npr_anatomy_addon.look.levels import LevelStyle
+from npr_anatomy_addon.look.model import Look, LookError
 from npr_anatomy_addon.render import engine as render_mod
 from npr_anatomy_addon.scene import camera as camera_mod
 from npr_anatomy_addon.scene import scan_object

@@ -29,7 +29,7 @@ from blender.scene.test_label_levels import Stage as AbdomenStage
 from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.look.illustration import Illustration, Labels, LabelText, Output
 from npr_anatomy_addon.look.model import Look
-from npr_anatomy_addon.outputs import leaders, line_art, strokes
+from npr_anatomy_addon.outputs import leaders, line_art, strokes, svg_writer
 from npr_anatomy_addon.scene import camera as camera_mod
 from npr_anatomy_addon.volume.pipeline import prepare_volume
 
@@ -197,7 +197,7 @@ def test_the_svg_strokes_regions_and_labels_layer_as_written(tmp_path):
     subject = np.zeros((100, 100), bool)
     subject[5:95, 5:95] = True
     lay = leaders.place([leaders.Label("liver", "Liver", (30.0, 40.0), 100.0)], subject, 10.0)
-    path = line_art.write_svg(str(tmp_path / "a.svg"), (100, 100), [art], varying=True, labels=lay)
+    path = svg_writer.write_svg(str(tmp_path / "a.svg"), (100, 100), [art], varying=True, labels=lay)
     root = ET.parse(path).getroot()
     assert root.get("viewBox") == f"{-lay.left} 0 {lay.left + 100 + lay.right} 100" and lay.left > 0
     lines = root.find(f".//{svg_ns}g[@id='level-bone-lines']")
@@ -209,7 +209,7 @@ def test_the_svg_strokes_regions_and_labels_layer_as_written(tmp_path):
     assert labels.get(ink + "groupmode") == "layer"
     assert [t.text for t in labels.iter(f"{svg_ns}text")] == ["Liver"]
     assert labels.find(f".//{svg_ns}text").get("text-anchor") == "end", "a left column, right-aligned"
-    plain = ET.parse(line_art.write_svg(str(tmp_path / "b.svg"), (100, 100), [art], regions=False)).getroot()
+    plain = ET.parse(svg_writer.write_svg(str(tmp_path / "b.svg"), (100, 100), [art], regions=False)).getroot()
     assert plain.find(f".//{svg_ns}g[@id='level-bone-regions']") is None
     assert [p.get("stroke-width") for p in plain.iter(f"{svg_ns}path")] == ["3.00"], "one stroke, its median width"
     assert plain.get("viewBox") == "0 0 100 100"

@@ -20,7 +20,8 @@ from PIL import Image
 from support.paths import GOLDEN_DIR, HEAD_SMALL
 
 from npr_anatomy_addon.io.import_settings import ImportSettings
-from npr_anatomy_addon.look.model import SHADING_STYLES, Look
+from npr_anatomy_addon.look.levels import SHADING_STYLES
+from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.render import engine as render_mod
 from npr_anatomy_addon.scene import camera as camera_mod
 from npr_anatomy_addon.scene import scan_object

@@ -13,7 +13,8 @@ from support import layout_check
 from support.paths import HEAD_SMALL
 from support.scene import no_post_effects
 
-from npr_anatomy_addon.look.model import SHADING_STYLES, Look
+from npr_anatomy_addon.look.levels import SHADING_STYLES
+from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.render import engine as render_mod
 from npr_anatomy_addon.scene import camera as camera_mod
 from npr_anatomy_addon.scene import scan_object

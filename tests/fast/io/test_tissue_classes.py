@@ -78,7 +78,8 @@ def test_placement_says_what_the_scan_lacks(spec, message):
 
 
 def test_a_placed_look_fits_each_scan_or_says_why():
-    from npr_anatomy_addon.look.model import Look, LookError, placed
+    from npr_anatomy_addon.look.model import Look, LookError
+    from npr_anatomy_addon.look.placement import placed
 
     look = Look.from_dict({"levels": [{"name": "bone", "at": "brightest"}],
                            "transfer_function": {"bone": {"at": "brightest"}}})
@@ -93,7 +94,8 @@ def test_a_placed_look_fits_each_scan_or_says_why():
 
 
 def test_a_look_for_one_modality_is_refused_on_another():
-    from npr_anatomy_addon.look.model import Look, LookError, fits, placed
+    from npr_anatomy_addon.look.model import Look, LookError
+    from npr_anatomy_addon.look.placement import fits, placed
 
     assert fits("MRI", "MRI_T2") and fits("CT", "CTA") and fits("ANY", "OTHER") and not fits("CT", "MRI_T1")
     ct_look = Look.from_dict({"modality": "CT"})

@@ -112,7 +112,7 @@ def test_all_31_of_slicers_presets_convert_each_for_its_modality(tmp_path):
 
 
 def test_an_mri_preset_is_placed_in_the_scans_own_units_and_cut_at_its_window():
-    from npr_anatomy_addon.look.model import modality_note, placed
+    from npr_anatomy_addon.look.placement import modality_note, placed
 
     mr = slicer_presets.to_look(next(p for p in slicer_presets.read_presets(SLICER) if p.name == "MR-Default"))
     tf = placed(mr, MRI_META, "t1.nii").transfer_function
@@ -130,7 +130,8 @@ def test_an_mri_preset_is_placed_in_the_scans_own_units_and_cut_at_its_window():
 
 
 def test_an_mri_look_applies_to_a_scan_of_unknown_kind_and_is_refused_on_a_known_other_kind():
-    from npr_anatomy_addon.look.model import Look, modality_note, placed
+    from npr_anatomy_addon.look.model import Look
+    from npr_anatomy_addon.look.placement import modality_note, placed
 
     mr = Look.from_dict({"modality": "MRI"})
     assert placed(mr, MRI_META) is mr and modality_note(mr, MRI_META).startswith("the scan: the look is made for MRI")

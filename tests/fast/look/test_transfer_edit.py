@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 
 from npr_anatomy_addon.look import transfer_edit as tf_edit
-from npr_anatomy_addon.look.model import Look, placed
+from npr_anatomy_addon.look.model import Look
+from npr_anatomy_addon.look.placement import placed
 
 META = {"modality": "CT", "calibrated_hu": True, "classes": {},
         "mapping": {"mode": "HU", "low": -1024.0, "high": 1700.0, "unit": "HU"}}

@@ -8,7 +8,8 @@ import dataclasses
 
 import pytest
 
-from npr_anatomy_addon.look.model import LevelStyle, Look
+from npr_anatomy_addon.look.levels import LevelStyle
+from npr_anatomy_addon.look.model import Look
 from shader_nodes import schema
 from shader_nodes.effects import EFFECTS
 from shader_nodes.styles import COMMON_INPUTS, PARTS, SHADING_STYLES, STYLES

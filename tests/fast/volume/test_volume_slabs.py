@@ -11,6 +11,7 @@ import SimpleITK as sitk
 
 from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.io.readers import Scan
+from npr_anatomy_addon.volume import gradients
 from npr_anatomy_addon.volume import normalise as volume
 
 HALF_AT_ONE = 2.0 ** -10     # a half float's spacing just below 1 (a normal's largest components)
@@ -55,8 +56,8 @@ def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch)
     settings = ImportSettings()
     for scan in (_scan(), _scan((0.5, 0.5, 0.5), oblique=False)):
         ref, g99 = _whole_volume_normals(scan, settings)
-        for slab in (volume.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
-            monkeypatch.setattr(volume, "SLAB_VOXELS", slab)
+        for slab in (gradients.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
+            monkeypatch.setattr(gradients, "SLAB_VOXELS", slab)
             grids = volume.compute_grids(scan, settings)
             # one slab: float32 (rounded to half floats by the .vdb save); slabs: half floats
             assert grids.normal.dtype == (np.float32 if grids.density.size <= slab else np.float16)
@@ -68,7 +69,7 @@ def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch)
 
 
 def test_slabs_cover_every_slice_and_keep_air_empty(monkeypatch):
-    monkeypatch.setattr(volume, "SLAB_VOXELS", 48 * 48 * 9)
+    monkeypatch.setattr(gradients, "SLAB_VOXELS", 48 * 48 * 9)
     scan = _scan()
     grids = volume.compute_grids(scan, ImportSettings())
     length = np.sqrt((grids.normal.astype(np.float32) ** 2).sum(-1))
