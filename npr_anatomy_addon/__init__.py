@@ -2,14 +2,14 @@
 """NPR Anatomy: non-photorealistic volume rendering of CT/MRI scans in Blender.
 
 The same package runs as
-1. part of the installed extension (``bl_ext.<repo>.npr_anatomy.npr_anatomy_addon``, registered by
-   the extension's top-level ``__init__.py``),
-2. a plain package under pytest or scripts with the ``bpy`` module (repository root on ``sys.path``),
-3. ``python -m npr_anatomy_addon ...`` (see ``__main__.py``).
-``shader_nodes`` is its sibling package in every case; ``siblings`` imports it (the one place).
+1. part of the installed extension (`bl_ext.<repo>.npr_anatomy.npr_anatomy_addon`, registered by
+   the extension's top-level `__init__.py`),
+2. a plain package under pytest or scripts with the `bpy` module (repository root on `sys.path`),
+3. `python -m npr_anatomy_addon ...` (see `__main__.py`).
+`shader_nodes` is its sibling package in every case; `siblings` imports it (the one place).
 
-Scripts use ``npr_anatomy_addon.api`` (``from npr_anatomy_addon import api``); the package itself
-imports without ``bpy``, the API and the UI import it when they are first used. The layout of the
+Scripts use `npr_anatomy_addon.api` (`from npr_anatomy_addon import api`); the package itself
+imports without `bpy`, the API and the UI import it when they are first used. The layout of the
 stages: docs/developer/layout.md.
 """
 

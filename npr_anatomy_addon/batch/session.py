@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The warm ``bpy`` session of a batch worker: one job rendered, the scan object kept for the next.
 
+Each job goes through the scripting API (``api.import_scan``, ``api.render``), as a script's would.
 The session stays warm across a worker's jobs: ``bpy`` is imported once, and the scan object (its
 grids loaded, its material built) is kept while the next job renders the same scan with the same
 import settings, so a job that changes only the view or the look re-renders without re-importing;
@@ -19,14 +20,14 @@ import traceback
 
 import bpy
 
+from ..api.renders import render
+from ..api.scans import import_scan
 from ..core import png_metadata as pngmeta
 from ..core.errors import describe
 from ..look import config_files as config
 from ..look.illustration import Camera
 from ..look.placement import modality_note
-from ..outputs import render_outputs as outputs
 from ..scene import scan_object
-from ..volume import pipeline
 from .plan import JOB_KEY, TEMP_PREFIX, Job, illustration
 
 _session: dict = {"key": None, "obj": None, "setup": None}
@@ -44,13 +45,12 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
         return bpy.context.scene, obj, []
     bpy.ops.wm.read_factory_settings(use_empty=True)
     _session.update(key=None, obj=None, setup=None)
-    scene = bpy.context.scene
-    prepared = pipeline.prepare_volume(job.scan, ill.import_settings, cache_dir, memory_limit=memory_limit,
-                                       labels=job.labels)
-    obj = scan_object.create_scan_object(prepared, scene.collection, look=ill.look, validated=True)
+    scene, warnings = bpy.context.scene, []
+    obj = import_scan(job.scan, ill.import_settings, labels=job.labels, look=ill.look, scene=scene,
+                      cache_dir=cache_dir, memory_limit=memory_limit, warnings=warnings, validated=True)
     scene.render.use_persistent_data = True
     _session.update(key=key, obj=obj)
-    return scene, obj, list(prepared.warnings)
+    return scene, obj, warnings
 
 
 def _setup_key(ill) -> str:
@@ -72,7 +72,7 @@ def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_l
         os.makedirs(os.path.dirname(job.output), exist_ok=True)
         setup = _setup_key(ill)
         # the same scan object set up for the same look and output: only the camera moves
-        outputs.render_outputs(scene, obj, ill, tmp, reuse=_session.get("setup") == setup)
+        render(obj, tmp, ill, scene=scene, reuse=_session.get("setup") == setup)
         _session["setup"] = setup
         pngmeta.add_text(tmp, JOB_KEY, job.key)
         os.replace(tmp, job.output)

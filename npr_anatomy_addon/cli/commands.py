@@ -33,7 +33,6 @@ from ..render import engine as render_mod
 from ..scene import camera as camera_mod
 from ..scene import scan_object
 from ..siblings import kinds
-from ..volume import pipeline
 
 
 def _memory_limit(args: argparse.Namespace) -> float:
@@ -236,8 +235,8 @@ def cmd_import(args: argparse.Namespace) -> int:
                               "belongs to the scan at the same position")
     for k, path in enumerate(args.scans):
         t = time.perf_counter()
-        prepared = pipeline.prepare_volume(path, settings, args.cache_dir, memory_limit=_memory_limit(args),
-                                           labels=args.labels[k] if k < len(args.labels) else "")
+        prepared = api.prepare_scan(path, settings, cache_dir=args.cache_dir, memory_limit=_memory_limit(args),
+                                    labels=args.labels[k] if k < len(args.labels) else "")
         m = prepared.meta
         for w in prepared.warnings:
             print(f"warning: {w}", file=sys.stderr)
@@ -245,7 +244,7 @@ def cmd_import(args: argparse.Namespace) -> int:
               f"{m['mapping']['mode']} {m['mapping']['low']:g}..{m['mapping']['high']:g} "
               f"-> {prepared.vdb_path} ({'cache' if prepared.from_cache else f'{time.perf_counter() - t:.1f} s'})")
         if args.blend:
-            scan_object.create_scan_object(prepared, bpy.context.scene.collection)
+            api.add_scan(prepared)
     if args.blend:
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.blend))
     return 0

@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The import job: ``pipeline.prepare_volume`` on a worker thread while a modal timer shows progress
-in the status bar and the progress cursor (Esc cancels). Only the last, quick step (loading the
-finished .vdb into a new object) touches Blender data, on the main thread. In background mode, and
-when called from a script with ``EXEC_DEFAULT``, the same work runs synchronously.
+"""The import job: the scripting API's ``prepare_scan`` on a worker thread while a modal timer shows
+progress in the status bar and the progress cursor (Esc cancels). Only the last, quick step
+(``add_scan``: the finished .vdb loaded into a new object) touches Blender data, on the main thread.
+In background mode, and when called from a script with ``EXEC_DEFAULT``, the same work runs
+synchronously.
 
 Also the import dialog's properties (generated from the ImportSettings schema), shared by the
 import and re-import operators.
@@ -17,6 +18,7 @@ from typing import Any
 import bpy
 from bpy.props import BoolProperty
 
+from .. import api
 from ..core.errors import Cancelled, NprAnatomyError, describe
 from ..io.import_settings import ImportSettings
 from ..look.illustration import Camera, Output
@@ -25,19 +27,18 @@ from ..render import live
 from ..scene import camera, scan_object
 from ..siblings import schema
 from ..volume.normalise import Progress
-from ..volume.pipeline import prepare_volume
 from . import prefs, props
 
 running_jobs: set = set()
 
 
 class ImportJob:
-    """``prepare_volume`` for one or more paths on a worker thread."""
+    """``api.prepare_scan`` for one or more paths on a worker thread."""
 
     def __init__(self, paths: list, settings: ImportSettings, cache_dir: str, memory_limit: float = 0,
                  debug: bool = False, labels: dict | None = None) -> None:
         self.paths = list(paths)
-        self.labels = labels or {}   # prepare_volume's label keywords (one scan with its label map)
+        self.labels = labels or {}   # prepare_scan's label keywords (one scan with its label map)
         self.settings = settings
         self.cache_dir = cache_dir
         self.memory_limit = memory_limit
@@ -52,9 +53,9 @@ class ImportJob:
         try:
             for path in self.paths:
                 self.progress.check()
-                self.results.append(prepare_volume(path, self.settings, self.cache_dir, self.progress,
-                                                   memory_limit=self.memory_limit, responsive=self.responsive,
-                                                   **self.labels))
+                self.results.append(api.prepare_scan(path, self.settings, cache_dir=self.cache_dir,
+                                                     progress=self.progress, memory_limit=self.memory_limit,
+                                                     responsive=self.responsive, **self.labels))
         except BaseException as exc:  # reported on the main thread
             self.error = exc
             if self.debug:
@@ -90,7 +91,7 @@ def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: boo
     objs = []
     try:
         for prepared in results:
-            obj = scan_object.create_scan_object(prepared, context.collection)
+            obj = api.add_scan(prepared, collection=context.collection)
             objs.append(obj)
             if hasattr(obj, props.ROOT):   # the panel's properties start from the look just built
                 props.store(obj, Look(), Camera(), Output(), apply_now=False)

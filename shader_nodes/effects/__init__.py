@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The image-space effect registry (one module each), in stack order: abstraction, then edges.
-Plain Python; ``shader_nodes.post`` assembles the compositor tree from it."""
+Plain Python; `shader_nodes.post` assembles the compositor tree from it."""
 
 from __future__ import annotations
 

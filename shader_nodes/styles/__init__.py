@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The style registry: every shading style and level part, one module each.
 
-``STYLES`` (key -> :class:`~.base.Style`) and ``PARTS`` (the level parts in stack order) are the
+`STYLES` (key -> `base.Style`) and `PARTS` (the level parts in stack order) are the
 only tables: the look's schema, the node groups, the panel and the benchmarks all read them.
-Adding a style = one new module with a ``STYLE`` and a line in ``_STYLE_MODULES``
+Adding a style = one new module with a `STYLE` and a line in `_STYLE_MODULES`
 (docs/developer/adding-a-style.md). Plain Python: importable without Blender.
 """
 

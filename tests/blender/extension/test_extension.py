@@ -67,6 +67,13 @@ INSTALL_SCRIPT = textwrap.dedent('''
     ob.npr_anatomy.look.levels[0].shading = "TOON"            # the panel's properties drive the material
     handle = sys.modules[mod + ".shader_nodes.handle"]
     out["toon"] = "TOON" in handle.NprMaterial(ob.data.materials[0]).level(0).node_tree.name
+    # the scripting API of the installed copy, reached as docs/reference/api.md says (whatever the repository)
+    import importlib
+    name = next(k for k in bpy.context.preferences.addons.keys() if k.endswith(".npr_anatomy"))
+    api = importlib.import_module(name + ".npr_anatomy_addon.api")
+    out["api"] = api.__name__
+    saved = api.save_look(os.path.join(cache, "mine.toml"), ob)
+    out["api_look"] = [api.look_of(ob).levels[0].shading, api.load_look(saved).look.levels[0].shading]
     ob.npr_anatomy.look.post.edges.method = "SOBEL"            # the image-space stack on the scene
     ob.npr_anatomy.look.post.edges.source = "FOCUS_MASK"
     out["layers"] = [vl.name for vl in bpy.context.scene.view_layers]
@@ -165,6 +172,8 @@ def test_install_enable_import_disable(built_zip, tmp_path):
     assert out["import"] == ["FINISHED"] and out["object"] == "headsq"
     assert out["grids"] == ["density", "normal"]
     assert out["panel"] and out["toon"]
+    assert out["api"] == "bl_ext.user_default.npr_anatomy.npr_anatomy_addon.api", out["api"]
+    assert out["api_look"] == ["TOON", "TOON"], "the installed API reads and saves the panel's look"
     assert out["from_wheels"] == {"PIL": True, "SimpleITK": True, "tomli_w": True, "tqdm": True}, out["from_wheels"]
     assert not out["pytest_visible"]
     assert out["render"] == ["FINISHED"] and out["still"][:2] == [[48, 48], True] and out["still"][2] > 0
