@@ -30,6 +30,7 @@ from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
 from . import filters3d
 from .half_floats import to_half
+from .vdb_grids import finished_normals
 
 
 class Progress:
@@ -116,7 +117,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
         return IntensityMapping("HU", float(settings.hu_low), float(settings.hu_high), "HU")
     sample = stats_sample(scan)
     pct = [settings.percentile_low, settings.percentile_high]
-    lo, hi = (float(v) for v in np.percentile(sample.astype(np.float64), pct))
+    lo, hi = (float(v) for v in np.percentile(sample.astype(np.float64), pct, overwrite_input=True))
     if hi <= lo:  # very peaked histograms: fall back to the full range
         lo, hi = scan.value_min, scan.value_max
     return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
@@ -141,23 +142,30 @@ def extreme_values_note(scan: Scan, mapping: IntensityMapping) -> str:
 @dataclass
 class VolumeGrids:
     density: np.ndarray            # [z, y, x] float32 in [0, 1]
-    normal: np.ndarray             # [z, y, x, 3] object space, length = gradient (0..1); float16 (as saved), float32
-    #                                for a scan of one gradient slab (the .vdb save rounds it to half floats)
+    normal: np.ndarray             # [z, y, x, 3] object space, length = gradient (0..1): float32 for a scan of one
+    #                                gradient slab (the .vdb save rounds it to half floats), else half floats to be
+    #                                finished with ``normal_factor`` (``finished_normal``)
     index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
     mapping: IntensityMapping
     active_fraction: float
     histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
-    tissue_index_box: tuple = ((0, 0, 0), (0, 0, 0))  # ITK index (x, y, z) min/max of voxels above air
+    tissue_index_box: tuple | None = None  # ITK index (x, y, z) min/max of voxels above air (None: all)
     tissue_box: np.ndarray | None = None   # object-space (lo, hi) of the voxels above air (2 x 3)
     gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
     density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
     normal_filtered: np.ndarray | None = None    # normals of the filtered density
     label_ids: np.ndarray | None = None          # [z, y, x] int32 label ids of a label map on the scan's grid
+    normal_factor: float | None = None   # None: ``normal`` holds the normals; else -grad times a power of two
+
+    def finished_normal(self) -> np.ndarray:
+        """[z, y, x, 3] float32: the normal grid's values (before the .vdb's half floats), in one array."""
+        n = self.normal.astype(np.float32)
+        return n if self.normal_factor is None else finished_normals(n, self.normal_factor)
 
     @property
     def gradient(self) -> np.ndarray:
         """[z, y, x] float32 in [0, 1]: the normalised gradient magnitude, the normal vector's length."""
-        n = self.normal.astype(np.float32)
+        n = self.finished_normal()
         return np.minimum(np.sqrt(np.einsum("...i,...i->...", n, n)), np.float32(1.0))
 
 
@@ -209,7 +217,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
 
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
-    normal, gscale = _normals(density, image, settings, active, progress)
+    normal, gscale, factor = _normals(density, image, settings, active, progress)
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -223,14 +231,14 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = _normals(dens_f, image, settings, active, progress, clip=False)[0]
+            norm_f = _normals(dens_f, image, settings, active, progress, clip=False)[0]   # unit: finished
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
     del active
     progress.update(1.0)
     return VolumeGrids(density=density, normal=normal, index_to_object=m, mapping=mapping,
-                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
+                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale, normal_factor=factor,
                        tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
 
 
@@ -266,7 +274,8 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
 # The filter's own buffers cost ~40 bytes per slab voxel: 8M voxels keeps them near 0.35 GB (512^3: 15.6 B/voxel
 # peak, bench_import) at ~15% more filtering than 16M slabs (17.4 B/voxel).
 # A scan of one slab (most scans) gets its normals finished from the filter's output in the same pass; a
-# bigger one keeps the prescaled gradient as half floats until the percentile over all slabs is known.
+# bigger one keeps the prescaled gradient as half floats until the percentile over all slabs is known, and the
+# .vdb writer finishes them as it builds the normal grid (no pass over them of their own).
 SLAB_VOXELS = 8 << 20     # voxels per slab, halo included (a small scan is one slab: no halo at all)
 HALO_SIGMAS = 6.0
 PERCENTILE_SAMPLE = 4_000_000   # at most this many active magnitudes for the gradient scale's percentile
@@ -276,9 +285,11 @@ FINISH_VOXELS = 1 << 20   # voxels per step when turning gradients into normals 
 def _normals(density, image, settings, active, progress, clip=True):
     """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
     direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
-    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE), as half floats (float32 for a scan of
-    one slab): ``(normal, scale)``.
-    Without ``clip``, unit normals (and scale 1)."""
+    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE): ``(normal, scale, factor)``. A scan of
+    one slab: float32 normals (the .vdb save rounds them to half floats, once), factor None. Several slabs:
+    -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
+    (``vdb_grids.finished_normals``, while it builds the grid: the scale is known only once every slab is
+    filtered, and finishing there costs no pass of its own). Without ``clip``, unit normals (scale 1)."""
     sitk = itk()
     nz = density.shape[0]
     spacing = image.GetSpacing()
@@ -289,8 +300,6 @@ def _normals(density, image, settings, active, progress, clip=True):
     # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
     # gradients out of its subnormals until they are finished
     prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
-    # one slab: float32 normals, finished from the filter's output, no more memory than that output and
-    # no half-float cast here (the grid's own save rounds them to half floats, once)
     out = np.empty(density.shape + (3,), dtype=np.float32 if core >= nz else np.float16)
     every = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE)
     seen, picked = 0, []
@@ -305,26 +314,24 @@ def _normals(density, image, settings, active, progress, clip=True):
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
         grad = sitk.GetArrayViewFromImage(grad_img)[z0 - a:z1 - a]
         act = active[z0:z1]
-        mags = np.sqrt(np.einsum("...i,...i->...", grad, grad))
-        if clip:
-            m = mags[act]
-            picked.append(m[(-seen) % every::every])
+        squares = np.einsum("...i,...i->...", grad, grad)
+        if clip:   # the magnitudes of the sampled active voxels
+            m = squares[act]
+            picked.append(np.sqrt(m[(-seen) % every::every]))
             seen += m.size
             del m
         if core >= nz:   # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
-            _finish(grad, mags, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, out)
-            return out, float(scale)
-        _finish(grad, None, act, axes, -prescale, None, out[z0:z1])   # -grad * prescale
-        del grad, mags, grad_img
+            _finish(grad, np.sqrt(squares), act, axes, -1.0, np.float32(1.0 / scale) if clip else None, out)
+            return out, float(scale), None
+        # -grad * prescale, finished by the writer; unit normals need no scale: finished now
+        _finish(grad, None if clip else np.sqrt(squares), act, axes, -prescale if clip else -1.0, None, out[z0:z1])
+        del grad, squares, grad_img
         progress.update(z1 / nz)
-    scale = _scale(picked) if clip else np.float32(1.0)
-    inv = np.float32(1.0 / (scale * prescale)) if clip else None
-    for z in range(0, nz, max(1, FINISH_VOXELS // slice_voxels)):
-        part = out[z:z + max(1, FINISH_VOXELS // slice_voxels)]
-        v = part.astype(np.float32)
-        _finish(v, np.sqrt(np.einsum("...i,...i->...", v, v)), None, None, 1.0, inv, part)
-    return out, float(scale)
+    if not clip:
+        return out, 1.0, None
+    scale = _scale(picked)
+    return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
 
 
 def _filter_slab(filt, density, image, a, b, progress):
@@ -366,7 +373,7 @@ def _gradient_filter(image, sigma_mm):
 def _scale(picked):
     """The 99.5th percentile of the sampled magnitudes (1 when there are none or all are 0)."""
     sample = np.concatenate(picked) if picked else np.zeros(0, np.float32)
-    g99 = float(np.percentile(sample, 99.5)) if sample.size else 0.0
+    g99 = float(np.percentile(sample, 99.5, overwrite_input=True)) if sample.size else 0.0
     return np.float32(g99 if g99 > 0 else 1.0)
 
 

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-_SLAB = 8  # z-slices per copyFromArray call: keeps the GIL free often enough for Blender's UI
+_SLAB = 8  # z-slices per copyFromArray call: one row of leaf nodes; keeps the GIL free often enough for a UI
+GRID_NAMES = ("density", "normal", "density_filtered", "normal_filtered", "label_ids")
 
 
 def openvdb_module() -> Any:
@@ -70,25 +71,47 @@ def new_grid(name: str, vector: bool, ints: bool, transform: Any, flip: bool, ha
     return g
 
 
-def copy_slab(grid: Any, slab: np.ndarray, z0: int, flip: bool, offset: int = 0) -> None:
-    """Copy rows ``z0 ..`` of a [z, y, x] or [z, y, x, 3] array (``slab``, any numeric type) into
-    ``grid``; element (0, 0, 0) of the whole array goes to index ``offset`` (all axes)."""
-    ints = slab.dtype.kind in "iu"
-    tol = (0.0, 0.0, 0.0) if slab.ndim == 4 else 0 if ints else 0.0
-    z1 = z0 + slab.shape[0]
-    # flipped, rows z0..z1-1 go to i = -(z1-1) .. -z0, in that order
-    data = np.ascontiguousarray(slab[::-1] if flip else slab, dtype=np.int32 if ints else np.float32)
-    grid.copyFromArray(data, ijk=(-(z1 - 1 + offset) if flip else z0 + offset, offset, offset), tolerance=tol)
+def finished_normals(vectors: np.ndarray, factor: float) -> np.ndarray:
+    """In place: float32 [..., 3] gradient vectors times ``factor``, each at most 1 long (0 stays 0): the
+    normal grid's values from the gradients a scan of several slabs keeps until all are known
+    (``volume.VolumeGrids.normal_factor``)."""
+    mag = np.sqrt(np.einsum("...i,...i->...", vectors, vectors))
+    inv = np.zeros(mag.shape, np.float32)
+    np.divide(np.float32(1.0), mag, out=inv, where=mag > 0)
+    np.minimum(inv, np.float32(factor), out=inv)
+    vectors *= inv[..., None]
+    return vectors
 
 
-def _fill(grid, array, flip: bool, progress=None, done=0.0, share=1.0, offset: int = 0):
-    """Copy ``array`` into ``grid`` in z slabs; element (0, 0, 0) goes to index ``offset`` (all axes)."""
-    n = array.shape[0]
-    for z0 in range(0, n, _SLAB):
-        copy_slab(grid, array[z0:z0 + _SLAB], z0, flip, offset)
-        if progress is not None:
-            progress.update(done + share * min(1.0, (z0 + _SLAB) / n))
-            progress.check()
+def _slab_starts(n: int, z0: int, flip: bool) -> list:
+    """Where the slabs of rows 0..n-1 of an array whose row 0 is grid row ``z0`` start: every slab one row of
+    the grid's leaf nodes (8 indices along i), so that each leaf is filled by one copyFromArray (a leaf filled
+    from two calls costs a third more). Row z is index i = z (flipped: -z); a leaf holds i = 8m .. 8m + 7."""
+    phase = 1 if flip else 0   # flipped, a leaf's rows are z = -8m - 7 .. -8m: it starts where z % 8 == 1
+    first = (phase - z0) % _SLAB or _SLAB
+    return [0, *range(first, n, _SLAB)]
+
+
+def fill_grid(grid: Any, array: np.ndarray, flip: bool, origin: tuple = (0, 0, 0), factor: float | None = None,
+              report: Any = None) -> None:
+    """Copy ``array`` ([z, y, x] or [z, y, x, 3], any numeric type) into ``grid``, a row of leaf nodes at a time,
+    its element (0, 0, 0) at the grid's (z, y, x) ``origin`` (a part of a bigger array, or one padded beyond
+    the scan). ``factor``: gradients to finish into normals (:func:`finished_normals`); ``report(fraction)``
+    after each slab."""
+    ints = array.dtype.kind in "iu"
+    tol = (0.0, 0.0, 0.0) if array.ndim == 4 else 0 if ints else 0.0
+    n, (z0, y0, x0) = array.shape[0], origin
+    starts = _slab_starts(n, z0, flip)
+    for a, b in zip(starts, starts[1:] + [n]):
+        # flipped, rows a..b-1 go to i = -(z0 + b - 1) .. -(z0 + a), in that order
+        data = np.ascontiguousarray(array[a:b][::-1] if flip else array[a:b], dtype=np.int32 if ints else np.float32)
+        if factor is not None:
+            if np.may_share_memory(data, array):   # finished in place: never in the caller's array
+                data = data.copy()
+            finished_normals(data, factor)
+        grid.copyFromArray(data, ijk=(-(z0 + b - 1) if flip else z0 + a, y0, x0), tolerance=tol)
+        if report is not None:
+            report(b / n)
 
 
 def array_grid(name: str, array: np.ndarray, transform: Any, flip: bool, half: bool = False,
@@ -96,8 +119,20 @@ def array_grid(name: str, array: np.ndarray, transform: Any, flip: bool, half: b
     """A grid named ``name`` holding ``array`` ([z, y, x] or [z, y, x, 3]; ints make an Int32Grid), its
     first element at index ``offset`` on every axis (a negative offset: an array padded beyond the scan)."""
     g = new_grid(name, array.ndim == 4, array.dtype.kind in "iu", transform, flip, half)
-    _fill(g, array, flip, progress, done, share, offset)
+    fill_grid(g, array, flip, (offset,) * 3, report=_reporter(progress, done, share))
     return g
+
+
+def _reporter(progress, done: float, share: float) -> Any:
+    """``report(fraction)`` for :func:`fill_grid`: ``progress`` from ``done`` to ``done + share``, and a check
+    for cancelling (None without a progress)."""
+    if progress is None:
+        return None
+
+    def report(fraction):
+        progress.update(done + share * fraction)
+        progress.check()
+    return report
 
 
 def read_array(grid: Any, shape: tuple, flip: bool, dtype: Any = np.float32) -> np.ndarray:
@@ -150,8 +185,7 @@ def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any
     when no Python can be started (``sys.executable`` is not one), the grids are written here. ``writer``:
     a :func:`start_writer` process started earlier (its Python loaded while the grids were computed)."""
     flip = needs_flip(grids.index_to_object)
-    names = ["density", "normal", "density_filtered", "normal_filtered", "label_ids"]
-    specs = [(n, n.startswith("normal")) for n in names if getattr(grids, n, None) is not None]
+    parts = _grid_parts(grids)
     meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     rows = vdb_transform_rows(grids.index_to_object)
     path = os.fspath(path)
@@ -161,20 +195,45 @@ def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any
         xform = vdb.createLinearTransform(rows)
         out = []
         try:
-            for k, (n, half) in enumerate(specs):
-                out.append(array_grid(n, getattr(grids, n), xform, flip, half, progress, k / (len(specs) + 1.0),
-                                      1 / (len(specs) + 1.0)))
-                setattr(grids, n, None)      # in its grid now: the array's memory goes before the next grid's
+            for k, (array, spec) in enumerate(parts):
+                g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
+                fill_grid(g, array, flip, spec["origin"], spec["factor"],
+                          _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)))
+                out.append(g)
+                del array, g
+                parts[k] = None
+                setattr(grids, spec["name"], None)   # in its grid now: its memory goes before the next grid's
             write_grids(path, out, meta)
         finally:
             del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
     else:
-        _write_in_child(proc, path, grids, specs, flip, rows, meta, progress)
-    for n, _ in specs:
+        _write_in_child(proc, path, grids, parts, flip, rows, meta, progress)
+    for n in GRID_NAMES:
         setattr(grids, n, None)
     if progress is not None:
         progress.update(1.0)
     return path
+
+
+def _grid_parts(grids: Any) -> list:
+    """``(array, spec)`` of each grid to write: the part of its array that can hold values (the density and
+    normal grids: the tissue box, 0 and so inactive beyond it; the label ids: all) and ``{"name", "half",
+    "origin" (the part's first element in the grid, z, y, x), "factor" (normals to finish, or None)}``."""
+    box = getattr(grids, "tissue_index_box", None)
+    (x0, y0, z0), (x1, y1, z1) = box if box is not None else ((0, 0, 0), (-1, -1, -1))
+    parts = []
+    for n in GRID_NAMES:
+        array = getattr(grids, n, None)
+        if array is None:
+            continue
+        if n != "label_ids" and box is not None:   # labels may lie in air (lungs, airways)
+            array, origin = array[z0:z1 + 1, y0:y1 + 1, x0:x1 + 1], [z0, y0, x0]
+        else:
+            origin = [0, 0, 0]
+        factor = getattr(grids, "normal_factor", None) if n == "normal" else None
+        parts.append((array, {"name": n, "half": n.startswith("normal"), "origin": origin,
+                              "factor": None if factor is None else float(factor)}))
+    return parts
 
 
 def _writer_python() -> str | None:
@@ -212,13 +271,12 @@ def stop_writer(proc: Any) -> None:
             pass
 
 
-def _shared_copies(grids, specs) -> list:
-    """Each array of ``grids`` copied into a shared memory segment of its own, the array released once
+def _shared_copies(grids, parts) -> list:
+    """Each part (:func:`_grid_parts`) copied into a shared memory segment of its own, its array released once
     copied (a slab at a time: the GIL is released between slabs)."""
     segments = []
     try:
-        for n, _ in specs:
-            array = getattr(grids, n)
+        for k, (array, spec) in enumerate(parts):
             dtype = _stream_dtype(array)
             seg = shared_memory.SharedMemory(create=True, size=max(1, array.size * dtype.itemsize))
             segments.append(seg)
@@ -227,7 +285,8 @@ def _shared_copies(grids, specs) -> list:
             for z in range(0, array.shape[0], step):
                 view[z:z + step] = array[z:z + step]
             del view, array
-            setattr(grids, n, None)
+            parts[k] = None
+            setattr(grids, spec["name"], None)
     except BaseException:
         _release(segments)
         raise
@@ -246,7 +305,7 @@ def _release(segments, which=None) -> None:
                 pass
 
 
-def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> None:
+def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> None:
     """Hand the arrays to the writer in shared memory and wait for it, reading its progress lines
     (blocking reads: no GIL held, no polling); cancelling kills it."""
     from ..core.files import new_file_beside  # here: vdb_writer_process loads this module without its package
@@ -254,11 +313,10 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
     tmp = new_file_beside(path, ".vdb")     # the user's umask, as every file the add-on writes
     segments, stop = [], None
     try:
-        job = {"out": tmp, "transform": rows, "metadata": meta, "slab": _SLAB,
-               "grids": [{"name": n, "dtype": _stream_dtype(getattr(grids, n)).str,
-                          "shape": list(getattr(grids, n).shape), "half": half, "flip": flip, "offset": 0}
-                         for n, half in specs]}
-        segments = _shared_copies(grids, specs)
+        job = {"out": tmp, "transform": rows, "metadata": meta,
+               "grids": [dict(spec, dtype=_stream_dtype(array).str, shape=list(array.shape), flip=flip)
+                         for array, spec in parts]}
+        segments = _shared_copies(grids, parts)
         for spec, seg in zip(job["grids"], segments):
             spec["shm"] = seg.name
         if progress is not None:
@@ -274,7 +332,7 @@ def _write_in_child(proc, path, grids, specs, flip, rows, meta, progress) -> Non
             if word == "done":
                 _release(segments, [int(k)])
             elif progress is not None:
-                progress.update((int(k) + float(rest[0])) / (len(specs) + 1.0))
+                progress.update((int(k) + float(rest[0])) / (len(segments) + 1.0))
         proc.wait()
         if progress is not None:
             progress.check()

@@ -9,8 +9,9 @@ numpy and the ``openvdb`` module are), given its job on stdin; a plain script (n
 Python as well as a venv's. It loads its modules at once, before the job comes.
 
 Stdin: 8 bytes (little-endian length), the job as JSON -- ``{"out", "transform" (row-vector 4x4),
-"metadata" {str: str}, "slab", "grids": [{"name", "dtype", "shape", "half", "flip", "offset", "shm"}]}``,
-``shm`` the name of the shared memory segment that holds the grid's array (C order). Stdout: ``grid K
+"metadata" {str: str}, "grids": [{"name", "dtype", "shape", "half", "flip", "origin", "factor", "shm"}]}``,
+``shm`` the name of the shared memory segment that holds the grid's array (C order), ``origin`` and
+``factor`` as ``vdb_grids.fill_grid`` takes them. Stdout: ``grid K
 FRACTION`` after each slab copied, ``done K`` when grid K no longer needs its segment (the importer frees
 it). Writes ``out`` and exits 0, or exits non-zero with one line on stderr.
 """
@@ -75,12 +76,10 @@ def main(stream, paths, report=sys.stdout):
         shape, dtype = tuple(spec["shape"]), np.dtype(spec["dtype"])
         g = vdb.new_grid(spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]),
                          bool(spec["half"]))
-        offset, n, slab = int(spec["offset"]), shape[0], int(job["slab"])
         seg = _attach(spec["shm"])
         array = np.ndarray(shape, dtype=dtype, buffer=seg.buf)
-        for z0 in range(0, n, slab):
-            vdb.copy_slab(g, array[z0:z0 + slab], z0, bool(spec["flip"]), offset)
-            print(f"grid {k} {min(n, z0 + slab) / n:.3f}", file=report, flush=True)
+        vdb.fill_grid(g, array, bool(spec["flip"]), tuple(spec["origin"]), spec["factor"],
+                      lambda f, k=k: print(f"grid {k} {f:.3f}", file=report, flush=True))
         del array
         seg.close()
         print(f"done {k}", file=report, flush=True)   # its memory can go before the next grid grows

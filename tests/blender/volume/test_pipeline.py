@@ -171,6 +171,29 @@ def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, 
             assert np.allclose(a[name][3], b[name][3])
 
 
+def test_the_writer_finishes_the_normals_of_a_scan_of_several_slabs(cache_dir, monkeypatch):
+    """A scan bigger than one gradient slab keeps -grad as half floats until the gradient scale is known; the
+    .vdb writer (here, and the writer process for a UI) finishes them while it builds the normal grid, so the
+    grid holds the finished normals rounded to half floats once, and only the tissue's box is copied."""
+    from npr_anatomy_addon.io.readers import read_scan
+    from npr_anatomy_addon.volume import normalise
+    from npr_anatomy_addon.volume.vdb_grids import read_array
+
+    monkeypatch.setattr(normalise, "SLAB_VOXELS", 64 * 64 * 30)   # HEAD_SMALL's 93 slices: four slabs
+    grids = normalise.compute_grids(read_scan(HEAD_SMALL), ImportSettings())
+    assert grids.normal.dtype == np.float16 and grids.normal_factor is not None
+    want = grids.finished_normal().astype(np.float16).astype(np.float32)
+    assert 0.99 < np.sqrt((want ** 2).sum(-1)).max() <= 1.0 + 2.0 ** -10   # at most 1, but for the rounding
+    vdb = openvdb_module()
+    for responsive in (False, True):
+        pv = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=responsive)
+        g = vdb.read(pv.vdb_path, "normal")
+        flip = bool(g["npr_flip"]) if "npr_flip" in g else False
+        assert np.array_equal(read_array(g, want.shape, flip), want), responsive
+        assert g.activeVoxelCount() == np.count_nonzero(want.any(axis=-1))
+        del g
+
+
 def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, segments):
     import subprocess
     import sys

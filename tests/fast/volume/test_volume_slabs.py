@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The normals are computed a slab of slices at a time, as half floats (half the import's memory; a scan of
-one slab: float32, finished from the filter's output):
+one slab: float32, finished from the filter's output; several: finished as the grid is built):
 the same grid as filtering the whole volume at once in float32 (the way before), within half-float
 precision -- the precision the grid is saved in -- for any slab size, spacing and direction."""
 
@@ -58,10 +58,12 @@ def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch)
         for slab in (volume.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
             monkeypatch.setattr(volume, "SLAB_VOXELS", slab)
             grids = volume.compute_grids(scan, settings)
-            # one slab: float32 (rounded to half floats by the .vdb save); slabs: half floats
+            # one slab: float32 normals; slabs: half floats, finished when the grid is built
             assert grids.normal.dtype == (np.float32 if grids.density.size <= slab else np.float16)
+            assert (grids.normal_factor is None) == (grids.density.size <= slab)
             assert abs(grids.gradient_scale - g99) <= 1e-4 * g99
-            err = np.abs(grids.normal.astype(np.float64) - ref)
+            saved = grids.finished_normal().astype(np.float16)   # the grid's values, as the .vdb holds them
+            err = np.abs(saved.astype(np.float64) - ref)
             # one half-float step at the largest values: the rounding of a value computed in float32
             assert err.max() <= HALF_AT_ONE, (scan.spacing, slab, err.max())
             assert np.percentile(err, 99.9) <= HALF_AT_ONE / 2
@@ -71,7 +73,7 @@ def test_slabs_cover_every_slice_and_keep_air_empty(monkeypatch):
     monkeypatch.setattr(volume, "SLAB_VOXELS", 48 * 48 * 9)
     scan = _scan()
     grids = volume.compute_grids(scan, ImportSettings())
-    length = np.sqrt((grids.normal.astype(np.float32) ** 2).sum(-1))
+    length = np.sqrt((grids.finished_normal() ** 2).sum(-1))
     shell = grids.density > 0.5
     assert (length[shell].min() > 0) and length.max() <= 1.0 + HALF_AT_ONE
     assert not np.any(grids.normal[:3, :3, :3]) and not np.any(grids.density[:3, :3, :3])   # air: 0 (inactive)
