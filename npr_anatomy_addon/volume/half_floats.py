@@ -24,6 +24,9 @@ _REBIAS_TO_HALF = np.uint32((((15 - 127) << 23) + 0xFFF) & 0xFFFFFFFF)   # expon
 
 def to_half(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """float32 ``values`` as float16 (into ``out``, float16 of the same shape, when given)."""
+    if out is not None and not out.flags.c_contiguous:   # a part of a bigger array: converted, then copied in
+        out[...] = to_half(values)
+        return out
     src = np.ascontiguousarray(values, dtype=np.float32).reshape(-1)
     if out is None:
         out = np.empty(np.shape(values), dtype=np.float16)

@@ -217,7 +217,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
 
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
-    normal, gscale, factor = _normals(density, image, settings, active, progress)
+    normal, gscale, factor = _normals(density, image, settings, active, box, progress)
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -231,7 +231,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = _normals(dens_f, image, settings, active, progress, clip=False)[0]   # unit: finished
+            norm_f = _normals(dens_f, image, settings, active, box, progress, clip=False)[0]   # unit: finished
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
@@ -282,65 +282,69 @@ PERCENTILE_SAMPLE = 4_000_000   # at most this many active magnitudes for the gr
 FINISH_VOXELS = 1 << 20   # voxels per step when turning gradients into normals (bounds the temporaries)
 
 
-def _normals(density, image, settings, active, progress, clip=True):
+def _normals(density, image, settings, active, box, progress, clip=True):
     """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
     direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
     active voxels (every k-th in C order, at most PERCENTILE_SAMPLE): ``(normal, scale, factor)``. A scan of
     one slab: float32 normals (the .vdb save rounds them to half floats, once), factor None. Several slabs:
     -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
     (``vdb_grids.finished_normals``, while it builds the grid: the scale is known only once every slab is
-    filtered, and finishing there costs no pass of its own). Without ``clip``, unit normals (scale 1)."""
+    filtered, and finishing there costs no pass of its own). Without ``clip``, unit normals (scale 1).
+    Only ``box`` (``_index_box`` of ``active``) and a halo around it are filtered: beyond it all is 0."""
     sitk = itk()
-    nz = density.shape[0]
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)
-    slice_voxels = max(1, density[0].size)
-    halo = int(np.ceil(HALO_SIGMAS * sigma_mm / spacing[2])) + 1
-    core = nz if nz * slice_voxels <= SLAB_VOXELS else max(8, SLAB_VOXELS // slice_voxels - 2 * halo)
+    halo = [int(np.ceil(HALO_SIGMAS * sigma_mm / s)) + 1 for s in spacing[::-1]]   # z, y, x
+    (z_lo, y0, x0), (z_hi, y1, x1) = (box[0][::-1], [h + 1 for h in box[1][::-1]])
+    crop = tuple(slice(max(0, a - h), min(n, b + h)) for a, b, h, n in zip((y0, x0), (y1, x1), halo[1:],
+                                                                             density.shape[1:]))
+    inner = (slice(y0 - crop[0].start, y1 - crop[0].start), slice(x0 - crop[1].start, x1 - crop[1].start))
+    slice_voxels = max(1, (crop[0].stop - crop[0].start) * (crop[1].stop - crop[1].start))
+    one = (min(density.shape[0], z_hi + halo[0]) - max(0, z_lo - halo[0])) * slice_voxels <= SLAB_VOXELS
+    core = z_hi - z_lo if one else max(8, SLAB_VOXELS // slice_voxels - 2 * halo[0])
     # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
     # gradients out of its subnormals until they are finished
     prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
-    out = np.empty(density.shape + (3,), dtype=np.float32 if core >= nz else np.float16)
+    out = np.zeros(density.shape + (3,), dtype=np.float32 if one else np.float16)   # untouched beyond the box
     every = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE)
     seen, picked = 0, []
     filt, axes = _gradient_filter(image, sigma_mm)
-    if core >= nz:
+    if one:
         progress.watch_filter(filt)   # one slab: the filter's own progress, and cancelling aborts it
-    for z0 in range(0, nz, core):
-        z1 = min(nz, z0 + core)
-        a, b = (max(0, z0 - halo), min(nz, z1 + halo)) if core < nz else (0, nz)
-        grad_img = _filter_slab(filt, density, image, a, b, progress)
+    for z0 in range(z_lo, z_hi, core):
+        z1 = min(z_hi, z0 + core)
+        a, b = max(0, z0 - halo[0]), min(density.shape[0], z1 + halo[0])
+        grad_img = _filter_slab(filt, density, image, (slice(a, b), *crop), progress)
         # a view of the filter's buffer (no copy), [z, y, x, 3] float32, components along the index axes
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
-        grad = sitk.GetArrayViewFromImage(grad_img)[z0 - a:z1 - a]
-        act = active[z0:z1]
+        grad = sitk.GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
+        act, part = active[z0:z1, y0:y1, x0:x1], out[z0:z1, y0:y1, x0:x1]
         squares = np.einsum("...i,...i->...", grad, grad)
-        if clip:   # the magnitudes of the sampled active voxels
+        if clip:   # the magnitudes of the sampled active voxels (all of them lie in the box)
             m = squares[act]
             picked.append(np.sqrt(m[(-seen) % every::every]))
-            seen += m.size
-            del m
-        if core >= nz:   # one slab: finished here
+            seen, m = seen + m.size, None
+        if one:   # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
-            _finish(grad, np.sqrt(squares), act, axes, -1.0, np.float32(1.0 / scale) if clip else None, out)
+            _finish(grad, np.sqrt(squares), act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
             return out, float(scale), None
         # -grad * prescale, finished by the writer; unit normals need no scale: finished now
-        _finish(grad, None if clip else np.sqrt(squares), act, axes, -prescale if clip else -1.0, None, out[z0:z1])
+        _finish(grad, None if clip else np.sqrt(squares), act, axes, -prescale if clip else -1.0, None, part)
         del grad, squares, grad_img
-        progress.update(z1 / nz)
+        progress.update((z1 - z_lo) / (z_hi - z_lo))
     if not clip:
         return out, 1.0, None
     scale = _scale(picked)
     return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
 
 
-def _filter_slab(filt, density, image, a, b, progress):
-    """The gradient image of slices ``a:b`` of ``density``, placed where they lie in ``image``."""
+def _filter_slab(filt, density, image, region, progress):
+    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``."""
     sitk = itk()
-    dimg = sitk.GetImageFromArray(density[a:b])
+    dimg = sitk.GetImageFromArray(density[region])
     dimg.SetSpacing(image.GetSpacing())
     dimg.SetDirection(image.GetDirection())
-    dimg.SetOrigin(image.TransformIndexToPhysicalPoint((0, 0, a)))
+    dimg.SetOrigin(image.TransformIndexToPhysicalPoint(tuple(r.start for r in region[::-1])))
     try:
         grad_img = filt.Execute(dimg)
     except RuntimeError:

@@ -33,3 +33,7 @@ def test_into_an_existing_array_of_any_shape():
     v = np.random.default_rng(1).standard_normal((64, 128, 128, 3)).astype(np.float32)
     out = np.empty(v.shape, np.float16)
     assert to_half(v, out) is out and np.array_equal(out, v.astype(np.float16))
+    part = np.zeros((64, 160, 160, 3), np.float16)
+    inner = part[:, 10:138, 20:148]   # a box inside a bigger array (not contiguous)
+    assert to_half(v, inner) is inner and np.array_equal(part[:, 10:138, 20:148], v.astype(np.float16))
+    assert not part[:, :10].any() and not part[:, :, 148:].any()

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The normals are computed a slab of slices at a time, as half floats (half the import's memory; a scan of
-one slab: float32, finished from the filter's output; several: finished as the grid is built):
+one slab: float32, finished from the filter's output; several: finished as the grid is built), over the
+tissue's box and a halo around it (the air beyond is never filtered):
 the same grid as filtering the whole volume at once in float32 (the way before), within half-float
 precision -- the precision the grid is saved in -- for any slab size, spacing and direction."""
 
@@ -16,10 +17,10 @@ from npr_anatomy_addon.volume import normalise as volume
 HALF_AT_ONE = 2.0 ** -10     # a half float's spacing just below 1 (a normal's largest components)
 
 
-def _scan(spacing=(0.8, 0.8, 2.0), oblique=True) -> Scan:
-    """A CT-like ball with a dense shell and noise, on an anisotropic, obliquely oriented grid."""
+def _scan(spacing=(0.8, 0.8, 2.0), oblique=True, n=48, nz=40) -> Scan:
+    """A CT-like ball with a dense shell and noise, on an anisotropic, obliquely oriented grid (``n``: a wider
+    grid leaves air around the ball, which is not filtered)."""
     rng = np.random.default_rng(3)
-    n, nz = 48, 40
     z, y, x = np.indices((nz, n, n), dtype=np.float32)
     r = np.sqrt(((z - nz / 2) * spacing[2]) ** 2 + ((y - n / 2) * spacing[1]) ** 2 + ((x - n / 2) * spacing[0]) ** 2)
     hu = np.where(r < 17, 40.0, -1000.0) + np.where((r > 13) & (r < 16), 1000.0, 0.0)
@@ -53,7 +54,7 @@ def _whole_volume_normals(scan: Scan, settings: ImportSettings) -> tuple:
 
 def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch):
     settings = ImportSettings()
-    for scan in (_scan(), _scan((0.5, 0.5, 0.5), oblique=False)):
+    for scan in (_scan(), _scan((0.5, 0.5, 0.5), oblique=False), _scan((1.0, 1.0, 1.0), False, 64, 56)):
         ref, g99 = _whole_volume_normals(scan, settings)
         for slab in (volume.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
             monkeypatch.setattr(volume, "SLAB_VOXELS", slab)
