@@ -29,7 +29,7 @@ from ..io.headers import itk
 from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
 from . import filters3d
-from .half_floats import to_half
+from .gradients import normals
 from .vdb_grids import finished_normals
 
 
@@ -217,7 +217,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
 
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
-    normal, gscale, factor = _normals(density, image, settings, active, box, progress)
+    normal, gscale, factor = normals(density, image, settings, active, box, progress)
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -231,7 +231,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = _normals(dens_f, image, settings, active, box, progress, clip=False)[0]   # unit: finished
+            norm_f = normals(dens_f, image, settings, active, box, progress, clip=False)[0]   # unit: finished
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
@@ -265,146 +265,6 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
         np.clip(slab, 0.0, 1.0, out=slab)
         out[z:z + step] = slab
     return out
-
-
-# Gradients are computed a slab of z slices at a time (the recursive Gaussian's support is a few sigmas:
-# each slab is padded by HALO_SIGMAS sigmas, which reproduces the whole-volume filter to well within
-# half-float precision, see tests) so that no full-size float32 vector temporaries exist: the result is
-# a half-float array, 6 bytes per voxel instead of the 12 + 12 + 8 of whole-volume filtering.
-# The filter's own buffers cost ~40 bytes per slab voxel: 8M voxels keeps them near 0.35 GB (512^3: 15.6 B/voxel
-# peak, bench_import) at ~15% more filtering than 16M slabs (17.4 B/voxel).
-# A scan of one slab (most scans) gets its normals finished from the filter's output in the same pass; a
-# bigger one keeps the prescaled gradient as half floats until the percentile over all slabs is known, and the
-# .vdb writer finishes them as it builds the normal grid (no pass over them of their own).
-SLAB_VOXELS = 8 << 20     # voxels per slab, halo included (a small scan is one slab: no halo at all)
-HALO_SIGMAS = 6.0
-PERCENTILE_SAMPLE = 4_000_000   # at most this many active magnitudes for the gradient scale's percentile
-FINISH_VOXELS = 1 << 20   # voxels per step when turning gradients into normals (bounds the temporaries)
-
-
-def _normals(density, image, settings, active, box, progress, clip=True):
-    """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
-    direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
-    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE): ``(normal, scale, factor)``. A scan of
-    one slab: float32 normals (the .vdb save rounds them to half floats, once), factor None. Several slabs:
-    -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
-    (``vdb_grids.finished_normals``, while it builds the grid: the scale is known only once every slab is
-    filtered, and finishing there costs no pass of its own). Without ``clip``, unit normals (scale 1).
-    Only ``box`` (``_index_box`` of ``active``) and a halo around it are filtered: beyond it all is 0."""
-    sitk = itk()
-    spacing = image.GetSpacing()
-    sigma_mm = float(settings.smoothing) * min(spacing)
-    halo = [int(np.ceil(HALO_SIGMAS * sigma_mm / s)) + 1 for s in spacing[::-1]]   # z, y, x
-    (z_lo, y0, x0), (z_hi, y1, x1) = (box[0][::-1], [h + 1 for h in box[1][::-1]])
-    crop = tuple(slice(max(0, a - h), min(n, b + h)) for a, b, h, n in zip((y0, x0), (y1, x1), halo[1:],
-                                                                             density.shape[1:]))
-    inner = (slice(y0 - crop[0].start, y1 - crop[0].start), slice(x0 - crop[1].start, x1 - crop[1].start))
-    slice_voxels = max(1, (crop[0].stop - crop[0].start) * (crop[1].stop - crop[1].start))
-    one = (min(density.shape[0], z_hi + halo[0]) - max(0, z_lo - halo[0])) * slice_voxels <= SLAB_VOXELS
-    core = z_hi - z_lo if one else max(8, SLAB_VOXELS // slice_voxels - 2 * halo[0])
-    # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
-    # gradients out of its subnormals until they are finished
-    prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
-    out = np.zeros(density.shape + (3,), dtype=np.float32 if one else np.float16)   # untouched beyond the box
-    every = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE)
-    seen, picked = 0, []
-    filt, axes = _gradient_filter(image, sigma_mm)
-    if one:
-        progress.watch_filter(filt)   # one slab: the filter's own progress, and cancelling aborts it
-    for z0 in range(z_lo, z_hi, core):
-        z1 = min(z_hi, z0 + core)
-        a, b = max(0, z0 - halo[0]), min(density.shape[0], z1 + halo[0])
-        grad_img = _filter_slab(filt, density, image, (slice(a, b), *crop), progress)
-        # a view of the filter's buffer (no copy), [z, y, x, 3] float32, components along the index axes
-        # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
-        grad = sitk.GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
-        act, part = active[z0:z1, y0:y1, x0:x1], out[z0:z1, y0:y1, x0:x1]
-        squares = np.einsum("...i,...i->...", grad, grad)
-        if clip:   # the magnitudes of the sampled active voxels (all of them lie in the box)
-            m = squares[act]
-            picked.append(np.sqrt(m[(-seen) % every::every]))
-            seen, m = seen + m.size, None
-        if one:   # one slab: finished here
-            scale = _scale(picked) if clip else np.float32(1.0)
-            _finish(grad, np.sqrt(squares), act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
-            return out, float(scale), None
-        # -grad * prescale, finished by the writer; unit normals need no scale: finished now
-        _finish(grad, None if clip else np.sqrt(squares), act, axes, -prescale if clip else -1.0, None, part)
-        del grad, squares, grad_img
-        progress.update((z1 - z_lo) / (z_hi - z_lo))
-    if not clip:
-        return out, 1.0, None
-    scale = _scale(picked)
-    return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
-
-
-def _filter_slab(filt, density, image, region, progress):
-    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``."""
-    sitk = itk()
-    dimg = sitk.GetImageFromArray(density[region])
-    dimg.SetSpacing(image.GetSpacing())
-    dimg.SetDirection(image.GetDirection())
-    dimg.SetOrigin(image.TransformIndexToPhysicalPoint(tuple(r.start for r in region[::-1])))
-    try:
-        grad_img = filt.Execute(dimg)
-    except RuntimeError:
-        progress.check()
-        raise
-    progress.check()
-    return grad_img
-
-
-def _gradient_filter(image, sigma_mm):
-    """The recursive Gaussian gradient filter, and the signed permutation ``(order, signs)`` that turns its
-    index-axis components into LPS ones (None: the filter applies an oblique direction itself)."""
-    sitk = itk()
-    filt = sitk.GradientRecursiveGaussianImageFilter()
-    filt.SetSigma(sigma_mm)
-    filt.SetNormalizeAcrossScale(False)
-    d = np.array(image.GetDirection(), dtype=np.float64).reshape(3, 3)
-    ones = np.ones(3)
-    if np.array_equal(np.abs(d), np.abs(d).round()) and np.array_equal(np.abs(d).sum(0), ones) \
-            and np.array_equal(np.abs(d).sum(1), ones):
-        # axis-aligned (nearly every scan): index components, permuted and signed while finishing, the same
-        # numbers as the filter's own direction step, without its pass over the image
-        filt.SetUseImageDirection(False)
-        order = np.argmax(np.abs(d), axis=1)           # LPS axis i is index axis order[i]
-        return filt, (order, d[np.arange(3), order].astype(np.float32))
-    filt.SetUseImageDirection(True)   # components along LPS axes, not index axes
-    return filt, None
-
-
-def _scale(picked):
-    """The 99.5th percentile of the sampled magnitudes (1 when there are none or all are 0)."""
-    sample = np.concatenate(picked) if picked else np.zeros(0, np.float32)
-    g99 = float(np.percentile(sample, 99.5, overwrite_input=True)) if sample.size else 0.0
-    return np.float32(g99 if g99 > 0 else 1.0)
-
-
-def _finish(vec, mag, act, axes, sign, inv_scale, out):
-    """``out`` (half floats or float32) = ``vec`` (float32 [z, y, x, 3], its components reordered and signed
-    by ``axes``) times ``sign`` / ``mag`` (``sign`` when ``mag`` is None; 0 where ``mag`` is 0 or outside
-    ``act``), the factor at most ``inv_scale`` in size, a step of FINISH_VOXELS at a time."""
-    step = max(1, FINISH_VOXELS // max(1, vec[0, ..., 0].size))
-    order, signs = axes if axes is not None else (range(3), (1.0, 1.0, 1.0))
-    for z in range(0, vec.shape[0], step):
-        v = vec[z:z + step]
-        if mag is None:
-            inv = np.full(v.shape[:-1], np.float32(sign), np.float32)
-        else:
-            m = mag[z:z + step]
-            inv = np.zeros(m.shape, np.float32)
-            np.divide(np.float32(sign), m, out=inv, where=m > 0)
-        if inv_scale is not None:
-            np.minimum(inv, inv_scale, out=inv) if sign > 0 else np.maximum(inv, -inv_scale, out=inv)
-        if act is not None:
-            np.multiply(inv, act[z:z + step], out=inv)
-        neg = np.negative(inv) if min(signs) < 0 else inv  # inv: never read when no sign is negative
-        res = np.empty(v.shape, np.float32) if out.dtype == np.float16 else out[z:z + step]
-        for i in range(3):   # component i (LPS): the filter's component order[i], signed
-            np.multiply(v[..., order[i]], inv if signs[i] > 0 else neg, out=res[..., i])
-        if out.dtype == np.float16:
-            to_half(res, out[z:z + step])
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:

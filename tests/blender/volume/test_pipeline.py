@@ -176,10 +176,10 @@ def test_the_writer_finishes_the_normals_of_a_scan_of_several_slabs(cache_dir, m
     .vdb writer (here, and the writer process for a UI) finishes them while it builds the normal grid, so the
     grid holds the finished normals rounded to half floats once, and only the tissue's box is copied."""
     from npr_anatomy_addon.io.readers import read_scan
-    from npr_anatomy_addon.volume import normalise
+    from npr_anatomy_addon.volume import gradients, normalise
     from npr_anatomy_addon.volume.vdb_grids import read_array
 
-    monkeypatch.setattr(normalise, "SLAB_VOXELS", 64 * 64 * 30)   # HEAD_SMALL's 93 slices: four slabs
+    monkeypatch.setattr(gradients, "SLAB_VOXELS", 64 * 64 * 30)   # HEAD_SMALL's 93 slices: four slabs
     grids = normalise.compute_grids(read_scan(HEAD_SMALL), ImportSettings())
     assert grids.normal.dtype == np.float16 and grids.normal_factor is not None
     want = grids.finished_normal().astype(np.float16).astype(np.float32)
