@@ -23,82 +23,93 @@ if TYPE_CHECKING:  # for the annotation only: normalise imports this module
 # The filter's own buffers cost ~40 bytes per slab voxel: 8M voxels keeps them near 0.35 GB (512^3: 15.6 B/voxel
 # peak, bench_import) at ~15% more filtering than 16M slabs (17.4 B/voxel).
 # A scan of one slab (most scans) gets its normals finished from the filter's output in the same pass; a
-# bigger one keeps the prescaled gradient as half floats until the percentile over all slabs is known.
-SLAB_VOXELS = 8 << 20  # voxels per slab, halo included (a small scan is one slab: no halo at all)
+# bigger one keeps the prescaled gradient as half floats until the percentile over all slabs is known, and the
+# .vdb writer finishes them as it builds the normal grid (no pass over them of their own). Only the tissue's
+# box and a halo around it are filtered (the air beyond is 0 in every grid).
+SLAB_VOXELS = 8 << 20  # voxels per slab, halo included (a small scan is one slab)
 HALO_SIGMAS = 6.0
 PERCENTILE_SAMPLE = 4_000_000  # at most this many active magnitudes for the gradient scale's percentile
 FINISH_VOXELS = 1 << 20  # voxels per step when turning gradients into normals (bounds the temporaries)
 
 
 def normals(
-    density: np.ndarray, image: Any, settings: ImportSettings, active: np.ndarray, progress: Progress, clip: bool = True
+    density: np.ndarray,
+    image: Any,
+    settings: ImportSettings,
+    active: np.ndarray,
+    box: tuple,
+    progress: Progress,
+    clip: bool = True,
 ) -> tuple:
     """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
     direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
-    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE), as half floats (float32 for a scan of
-    one slab): ``(normal, scale)``.
-    Without ``clip``, unit normals (and scale 1)."""
+    active voxels (every k-th in C order, at most PERCENTILE_SAMPLE): ``(normal, scale, factor)``. A scan of
+    one slab: float32 normals (the .vdb save rounds them to half floats, once), factor None. Several slabs:
+    -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
+    (``vdb_grids.finished_normals``, while it builds the grid: the scale is known only once every slab is
+    filtered, and finishing there costs no pass of its own). Without ``clip``, unit normals (scale 1).
+    Only ``box`` (ITK index (x, y, z) min/max of ``active``) and a halo around it are filtered: beyond it all is 0."""
     sitk = itk()
-    nz = density.shape[0]
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)
-    slice_voxels = max(1, density[0].size)
-    halo = int(np.ceil(HALO_SIGMAS * sigma_mm / spacing[2])) + 1
-    core = nz if nz * slice_voxels <= SLAB_VOXELS else max(8, SLAB_VOXELS // slice_voxels - 2 * halo)
+    halo = [int(np.ceil(HALO_SIGMAS * sigma_mm / s)) + 1 for s in spacing[::-1]]  # z, y, x
+    z_lo, z_hi, yx, crop = _region(density.shape, box, halo)
+    inner = tuple(slice(s.start - c.start, s.stop - c.start) for s, c in zip(yx, crop))  # the box in the crop
+    slice_voxels = max(1, (crop[0].stop - crop[0].start) * (crop[1].stop - crop[1].start))
+    one = (min(density.shape[0], z_hi + halo[0]) - max(0, z_lo - halo[0])) * slice_voxels <= SLAB_VOXELS
+    core = z_hi - z_lo if one else max(8, SLAB_VOXELS // slice_voxels - 2 * halo[0])
     # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
     # gradients out of its subnormals until they are finished
     prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
-    # one slab: float32 normals, finished from the filter's output, no more memory than that output and
-    # no half-float cast here (the grid's own save rounds them to half floats, once)
-    out = np.empty(density.shape + (3,), dtype=np.float32 if core >= nz else np.float16)
+    out = np.zeros(density.shape + (3,), dtype=np.float32 if one else np.float16)  # untouched beyond the box
     every = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE)
     seen, picked = 0, []
     filt, axes = _gradient_filter(image, sigma_mm)
-    if core >= nz:
+    if one:
         progress.watch_filter(filt)  # one slab: the filter's own progress, and cancelling aborts it
-    for z0 in range(0, nz, core):
-        z1 = min(nz, z0 + core)
-        a, b = (max(0, z0 - halo), min(nz, z1 + halo)) if core < nz else (0, nz)
-        grad_img = _filter_slab(filt, density, image, a, b, progress)
+    for z0 in range(z_lo, z_hi, core):
+        z1 = min(z_hi, z0 + core)
+        a, b = max(0, z0 - halo[0]), min(density.shape[0], z1 + halo[0])
+        grad_img = _filter_slab(filt, density, image, (slice(a, b), *crop), progress)
         # a view of the filter's buffer (no copy), [z, y, x, 3] float32, components along the index axes
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
-        grad = sitk.GetArrayViewFromImage(grad_img)[z0 - a : z1 - a]
-        act = active[z0:z1]
-        mags = np.sqrt(np.einsum("...i,...i->...", grad, grad))
-        if clip:
-            m = mags[act]
-            picked.append(m[(-seen) % every :: every])
-            seen += m.size
-            del m
-        if core >= nz:  # one slab: finished here
+        grad = sitk.GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
+        act, part = active[(slice(z0, z1), *yx)], out[(slice(z0, z1), *yx)]
+        squares = np.einsum("...i,...i->...", grad, grad)
+        if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
+            m = squares[act]
+            picked.append(np.sqrt(m[(-seen) % every :: every]))
+            seen, m = seen + m.size, None
+        if one:  # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
-            _finish(grad, mags, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, out)
-            return out, float(scale)
-        _finish(grad, None, act, axes, -prescale, None, out[z0:z1])  # -grad * prescale
-        del grad, mags, grad_img
-        progress.update(z1 / nz)
-    scale = _scale(picked) if clip else np.float32(1.0)
-    _finish_in_place(out, np.float32(1.0 / (scale * prescale)) if clip else None)
-    return out, float(scale)
+            _finish(grad, np.sqrt(squares), act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
+            return out, float(scale), None
+        # -grad * prescale, finished by the writer; unit normals need no scale: finished now
+        _finish(grad, None if clip else np.sqrt(squares), act, axes, -prescale if clip else -1.0, None, part)
+        del grad, squares, grad_img
+        progress.update((z1 - z_lo) / (z_hi - z_lo))
+    if not clip:
+        return out, 1.0, None
+    scale = _scale(picked)
+    return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
 
 
-def _finish_in_place(out: np.ndarray, inv: Any) -> None:
-    """Slabs' prescaled gradients (half floats) turned into normals in place, FINISH_VOXELS at a time:
-    each direction times min(1, |grad| x ``inv``), unit normals when ``inv`` is None."""
-    step = max(1, FINISH_VOXELS // max(1, out[0, ..., 0].size))
-    for z in range(0, out.shape[0], step):
-        part = out[z : z + step]
-        v = part.astype(np.float32)
-        _finish(v, np.sqrt(np.einsum("...i,...i->...", v, v)), None, None, 1.0, inv, part)
+def _region(shape: tuple, box: tuple, halo: list) -> tuple:
+    """``box`` (ITK index (x, y, z) min/max) in numpy order: ``(z_lo, z_hi, yx, crop)``, its slices z_lo:z_hi,
+    its y and x slices ``yx``, and the y and x slices filtered, ``crop``: with ``halo`` (z, y, x) voxels
+    around the box, within the scan."""
+    (z_lo, y0, x0), (z_hi, y1, x1) = box[0][::-1], [h + 1 for h in box[1][::-1]]
+    crop = tuple(slice(max(0, a - h), min(n, b + h)) for a, b, h, n in zip((y0, x0), (y1, x1), halo[1:], shape[1:]))
+    return z_lo, z_hi, (slice(y0, y1), slice(x0, x1)), crop
 
 
-def _filter_slab(filt, density, image, a, b, progress):
-    """The gradient image of slices ``a:b`` of ``density``, placed where they lie in ``image``."""
+def _filter_slab(filt, density, image, region, progress):
+    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``."""
     sitk = itk()
-    dimg = sitk.GetImageFromArray(density[a:b])
+    dimg = sitk.GetImageFromArray(density[region])
     dimg.SetSpacing(image.GetSpacing())
     dimg.SetDirection(image.GetDirection())
-    dimg.SetOrigin(image.TransformIndexToPhysicalPoint((0, 0, a)))
+    dimg.SetOrigin(image.TransformIndexToPhysicalPoint(tuple(r.start for r in region[::-1])))
     try:
         grad_img = filt.Execute(dimg)
     except RuntimeError:
@@ -134,7 +145,7 @@ def _gradient_filter(image, sigma_mm):
 def _scale(picked):
     """The 99.5th percentile of the sampled magnitudes (1 when there are none or all are 0)."""
     sample = np.concatenate(picked) if picked else np.zeros(0, np.float32)
-    g99 = float(np.percentile(sample, 99.5)) if sample.size else 0.0
+    g99 = float(np.percentile(sample, 99.5, overwrite_input=True)) if sample.size else 0.0
     return np.float32(g99 if g99 > 0 else 1.0)
 
 

@@ -30,6 +30,7 @@ from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
 from . import filters3d
 from .gradients import normals
+from .vdb_grids import finished_normals
 
 
 class Progress:
@@ -116,7 +117,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
         return IntensityMapping("HU", float(settings.hu_low), float(settings.hu_high), "HU")
     sample = stats_sample(scan)
     pct = [settings.percentile_low, settings.percentile_high]
-    lo, hi = (float(v) for v in np.percentile(sample.astype(np.float64), pct))
+    lo, hi = (float(v) for v in np.percentile(sample.astype(np.float64), pct, overwrite_input=True))
     if hi <= lo:  # very peaked histograms: fall back to the full range
         lo, hi = scan.value_min, scan.value_max
     return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
@@ -141,23 +142,30 @@ def extreme_values_note(scan: Scan, mapping: IntensityMapping) -> str:
 @dataclass
 class VolumeGrids:
     density: np.ndarray            # [z, y, x] float32 in [0, 1]
-    normal: np.ndarray             # [z, y, x, 3] object space, length = gradient (0..1); float16 (as saved), float32
-    #                                for a scan of one gradient slab (the .vdb save rounds it to half floats)
+    normal: np.ndarray             # [z, y, x, 3] object space, length = gradient (0..1): float32 for a scan of one
+    #                                gradient slab (the .vdb save rounds it to half floats), else half floats to be
+    #                                finished with ``normal_factor`` (``finished_normal``)
     index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
     mapping: IntensityMapping
     active_fraction: float
     histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
-    tissue_index_box: tuple = ((0, 0, 0), (0, 0, 0))  # ITK index (x, y, z) min/max of voxels above air
+    tissue_index_box: tuple | None = None  # ITK index (x, y, z) min/max of voxels above air (None: all)
     tissue_box: np.ndarray | None = None   # object-space (lo, hi) of the voxels above air (2 x 3)
     gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
     density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
     normal_filtered: np.ndarray | None = None    # normals of the filtered density
     label_ids: np.ndarray | None = None          # [z, y, x] int32 label ids of a label map on the scan's grid
+    normal_factor: float | None = None   # None: ``normal`` holds the normals; else -grad times a power of two
+
+    def finished_normal(self) -> np.ndarray:
+        """[z, y, x, 3] float32: the normal grid's values (before the .vdb's half floats), in one array."""
+        n = self.normal.astype(np.float32)
+        return n if self.normal_factor is None else finished_normals(n, self.normal_factor)
 
     @property
     def gradient(self) -> np.ndarray:
         """[z, y, x] float32 in [0, 1]: the normalised gradient magnitude, the normal vector's length."""
-        n = self.normal.astype(np.float32)
+        n = self.finished_normal()
         return np.minimum(np.sqrt(np.einsum("...i,...i->...", n, n)), np.float32(1.0))
 
 
@@ -209,7 +217,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
 
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
-    normal, gscale = normals(density, image, settings, active, progress)
+    normal, gscale, factor = normals(density, image, settings, active, box, progress)
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -223,14 +231,14 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = normals(dens_f, image, settings, active, progress, clip=False)[0]
+            norm_f = normals(dens_f, image, settings, active, box, progress, clip=False)[0]   # unit: finished
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
     del active
     progress.update(1.0)
     return VolumeGrids(density=density, normal=normal, index_to_object=m, mapping=mapping,
-                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale,
+                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale, normal_factor=factor,
                        tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
 
 
