@@ -39,7 +39,7 @@ from .batch import runner as batch_runner
 from .core.errors import NprAnatomyError
 from .io.import_settings import ImportSettings
 from .io.samples import SAMPLES
-from .look import config_files
+from .look import brain_focus, config_files
 from .look.illustration import Camera, Illustration, Output
 from .look.model import Look
 from .outputs import render_outputs
@@ -93,7 +93,8 @@ def import_scan(path: str | os.PathLike, settings: ImportSettings | None = None,
 
         obj = api.import_scan("scans/head.nrrd", api.ImportSettings(orientation="LPI"))
     """
-    prepared = pipeline.prepare_volume(os.fspath(path), settings or ImportSettings(), cache_dir,
+    settings = brain_focus.import_settings(look, settings or ImportSettings())   # a brain look asks for the mask
+    prepared = pipeline.prepare_volume(os.fspath(path), settings, cache_dir,
                                        pipeline.Progress(progress) if progress else None,
                                        memory_limit=memory_limit, labels=os.fspath(labels) if labels else "")
     if warnings is not None:

@@ -120,20 +120,26 @@ def modality_looks() -> dict:
             # image quality (bench/bench_quality.py: at step 1.5, 3 samples reach 27.9 dB; at step 1, 33.6)
             "render": {"sample_factor": 4.0, "max_step": 1.0},
         },
-        # MRI of a whole head (T1): the brain in focus, the scalp a faint context. The scalp's fat and
-        # skin are as bright as the brain in T1, so the focus keeps only tissue at least 12 mm below the
-        # skin (min_depth); the fat (the brightest class) stays clear; seen from the left. The sulci's lines
+        # MRI of a whole head (T1): the brain in focus, the scalp and the skull ghosted around it. The scalp's
+        # fat and skin are as bright as the brain in T1, so the look asks for the brain mask (the label
+        # "brain", found at import) and its focus level shows that label; ghosting clears the context within
+        # 15 mm of the brain (the scalp and skull over it), fading back in over 7.5 mm more; the fat (the
+        # brightest class) stays clear; seen from the left. Without a brain mask (none found: the import
+        # says why) the focus level falls back to the brain's class 12 mm below the skin. The sulci's lines
         # at |n.v| < 0.4: at the default 0.3 a ray crosses too little of a sulcus's wall for a dark line
         # (1024² DRAFT: 2.7x darker than the brain beside them; at 0.4, 3.9x)
         "mri_head_brain": {
             "modality": "MRI",
+            "brain_mask": True,
             "transfer_function": {
-                "skin": {"name": "scalp", "at": "class 2 of 4", "opacity": 0.0},
+                "skin": {"at": "class 2 of 4", "opacity": 0.0},
                 "bone": {"name": "brain", "at": "class 3 of 4", "width": 0.2, "color": [0.92, 0.78, 0.72]},
-                "other": {"name": "fat", "at": "brightest", "opacity": 0.0}},
-            "levels": [{"name": "bone", "at": "class 3 of 4", "min_depth": 12.0,
+                "other": {"at": "brightest", "opacity": 0.0}},
+            "levels": [{"name": "brain", "labels": "brain", "at": "class 3 of 4",
                         "contours": {**INKED, "threshold": 0.4}},
+                       {"name": "bone", "enabled": False},
                        {"name": "skin", "opacity_scale": 0.05}],
+            "labels": {"ghosting": 1.0},
         },
         # MRI of an abdomen (a thin slab): the organs (class 3 of 4) in focus, the body wall faint, fat
         # nearly clear, seen from above (the slab's face)

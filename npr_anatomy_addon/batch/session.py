@@ -21,6 +21,7 @@ import bpy
 
 from ..core import png_metadata as pngmeta
 from ..core.errors import describe
+from ..look import brain_focus
 from ..look import config_files as config
 from ..look.illustration import Camera
 from ..look.model import modality_note
@@ -34,7 +35,8 @@ _session: dict = {"key": None, "obj": None, "setup": None}
 
 def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: float) -> tuple:
     """(scene, scan object) for the job's scan, reused when the last job had the same scan."""
-    key = (job.scan, job.labels, json.dumps(ill.import_settings.to_dict(), sort_keys=True))
+    settings = brain_focus.import_settings(ill.look, ill.import_settings)   # a brain look asks for the mask
+    key = (job.scan, job.labels, json.dumps(settings.to_dict(), sort_keys=True))
     obj = _session["obj"]
     try:
         alive = obj is not None and obj.name in bpy.data.objects
@@ -45,7 +47,7 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
     bpy.ops.wm.read_factory_settings(use_empty=True)
     _session.update(key=None, obj=None, setup=None)
     scene = bpy.context.scene
-    prepared = pipeline.prepare_volume(job.scan, ill.import_settings, cache_dir, memory_limit=memory_limit,
+    prepared = pipeline.prepare_volume(job.scan, settings, cache_dir, memory_limit=memory_limit,
                                        labels=job.labels)
     obj = scan_object.create_scan_object(prepared, scene.collection, look=ill.look, validated=True)
     scene.render.use_persistent_data = True

@@ -76,6 +76,9 @@ class ImportSettings(schema.Settings):
     class_count: int = schema.integer(4, 2, 8, "Intensity classes found in scans without a physical scale "
                                       "(MRI, scanner numbers): Otsu thresholds on the scan's own histogram",
                                       label="Intensity classes")
+    brain_mask: bool = schema.flag(False, "Find the brain of a whole-head T1 MRI and keep it as the label 'brain' "
+                                   "(looks bring it into focus, ghost or cut away the scalp and skull); a look "
+                                   "that needs it asks for it", label="Brain mask")
     # 3D abstraction filter on the density, computed once: an extra grid ``density_filtered`` (and
     # ``normal_filtered`` from it when filter_normals) that each level can use (LevelStyle.filtered).
     # radius: box / Kuwahara half-size in voxels; bilateral: the spatial sigma in voxels.

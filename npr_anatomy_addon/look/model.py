@@ -20,6 +20,7 @@ from ..io import tissue_classes
 from ..io.label_maps import select
 from ..io.scan_info import ScanInfo
 from ..siblings import effects, schema, styles
+from .brain_focus import fallback
 from .transfer import AT_DOC, PEAKS, TransferFunction, placed_points, shift_and_stretch
 
 LookError = schema.LookError
@@ -280,6 +281,9 @@ class Look(Settings):
     modality: str = choice("ANY", LOOK_MODALITIES, "The kind of scan this look is made for: applying it to another "
                            "kind is refused (ANY: every scan; MRI: T1 or T2)",
                            docs={"ANY": "Every kind of scan", "MRI": "MRI of any weighting"})
+    brain_mask: bool = flag(False, "The look shows a whole-head MRI's brain: importing a scan with it finds the "
+                            "brain (the label 'brain'); where none is found, its brain level falls back to depth "
+                            "below the scalp", label="Brain mask")
 
     def rules(self) -> None:
         names = [lv.name for lv in self.levels]
@@ -332,6 +336,7 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
     applied: a copy (the look itself is unchanged), what the material draws. LookError, naming the
     scan, when the scan lacks what the look asks for."""
     where = scan or meta.get("name", "the scan")
+    look = fallback(look, meta)
     scan_modality = meta.get("modality", "OTHER")
     if not fits(look.modality, scan_modality) and not modality_note(look, meta):
         raise LookError(f"{where}: the look is made for {look.modality} scans, this one is {scan_modality} "

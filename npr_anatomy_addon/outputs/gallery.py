@@ -23,7 +23,7 @@ import bpy
 from ..core.errors import NprAnatomyError
 from ..io.import_settings import ImportSettings
 from ..io.samples import SAMPLES
-from ..look import illustration
+from ..look import brain_focus, illustration
 from ..look.gallery_looks import (
     LABEL_PANELS,
     STYLES2_PANELS,
@@ -50,6 +50,7 @@ def _render_tiles(items: list, size: int, engine: str, quality: str, cache_dir: 
         t = time.perf_counter()
         bpy.ops.wm.read_factory_settings(use_empty=True)
         sc = bpy.context.scene
+        settings = brain_focus.import_settings(look, settings)
         prepared = pipeline.prepare_volume(scan, settings, cache_dir, labels=labels[0] if labels else "")
         look.render.engine, look.render.quality = engine, quality
         obj = scan_object.create_scan_object(prepared, sc.collection, look=look)

@@ -154,6 +154,7 @@ class ImportSettingsProps:
             sub.prop(self, "percentile_low")
             sub.prop(self, "percentile_high")
             col.prop(self, "class_count")
+            col.prop(self, "brain_mask")
         col.prop(self, "air_threshold")
         col.prop(self, "smoothing")
         col.prop(self, "orientation")

@@ -23,10 +23,12 @@ from ..io import tissue_classes
 from ..io.import_settings import ImportSettings
 from ..io.label_maps import read_label_map
 from ..io.readers import check_path, read_scan
+from .brain_mask import LABEL as BRAIN
+from .brain_mask import find_brain, with_brain
 from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
 from .vdb_grids import start_writer, stop_writer, write_vdb
 
-PIPELINE_VERSION = 7   # 7: the gradient magnitude is the normal grid's length (no "gradient" grid)
+PIPELINE_VERSION = 8   # 8: the brain mask (a label "brain") when the settings ask for it
 
 
 def user_cache_dir() -> str:
@@ -109,7 +111,20 @@ class PreparedVolume:
         return self.meta.get("name", "Scan")
 
 
-def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
+def _labels_meta(label_map, brain) -> dict:
+    """The import metadata's ``labels``: the label map's (path, names, colours) and the brain mask's label."""
+    if label_map is None and brain is None:
+        return {}
+    names = dict(label_map.names) if label_map else {}
+    if brain is not None and brain.found:
+        names[max(names, default=0) + 1] = BRAIN
+    return {"path": label_map.path if label_map else "", "names_path": label_map.names_path if label_map else "",
+            "names": {str(k): v for k, v in names.items()},
+            "colours": {str(k): list(v) for k, v in label_map.colours.items()} if label_map else {},
+            "resampled": label_map.resampled if label_map else False}
+
+
+def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> dict:
     image = scan.image
     bounds = patient_bounds(image)
     p2o = patient_to_object(image, settings)
@@ -146,11 +161,10 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None) -> dict:
                                           ("normal_filtered", grids.normal_filtered)) if a is not None],
         "settings": settings.to_dict(),
         "warnings": list(scan.warnings) + [w for w in [extreme_values_note(scan, grids.mapping)] if w]
-        + (label_map.warnings if label_map else []),
-        "labels": {"path": label_map.path, "names_path": label_map.names_path,
-                   "names": {str(k): v for k, v in label_map.names.items()},
-                   "colours": {str(k): list(v) for k, v in label_map.colours.items()},
-                   "resampled": label_map.resampled} if label_map else {},
+        + (label_map.warnings if label_map else [])
+        + ([brain.warning(os.path.basename(scan.path.rstrip("/\\")))] if brain and not brain.found else []),
+        "labels": _labels_meta(label_map, brain),
+        "brain_mask": brain.to_dict() if brain else {},
     }
 
 
@@ -235,11 +249,18 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
         progress.stage(0.15, 0.2, "Reading the label map")
         label_map = read_label_map(labels[0], scan.image, scan.path, labels[1])
         progress.check()
-    grids_progress = _SubProgress(progress, 0.2 if labels[0] else 0.15, 0.75)
+    brain = None
+    if settings.brain_mask and not (label_map and BRAIN in label_map.names.values()):   # the user's own wins
+        progress.stage(0.2 if labels[0] else 0.15, 0.3, "Finding the brain")
+        brain = find_brain(scan.image, scan.calibrated_hu)
+        progress.check()
+    grids_progress = _SubProgress(progress, 0.3 if brain else 0.2 if labels[0] else 0.15, 0.75)
     grids = compute_grids(scan, settings, grids_progress)
-    if label_map is not None:
-        grids.label_ids = label_map.ids_array()
-    return grids, _meta(scan, settings, grids, label_map)
+    ids = label_map.ids_array() if label_map is not None else None
+    if brain is not None and brain.found:
+        ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
+    grids.label_ids = ids
+    return grids, _meta(scan, settings, grids, label_map, brain)
 
 
 class _SubProgress(Progress):
