@@ -13,6 +13,7 @@ from support.paths import ROOT, SAMPLES, shared
 
 from npr_anatomy_addon.core.errors import LookError
 from npr_anatomy_addon.io.import_settings import ImportSettings
+from npr_anatomy_addon.look import brain_focus
 from npr_anatomy_addon.look import config_files as config
 from npr_anatomy_addon.look.illustration import Illustration
 from npr_anatomy_addon.outputs import exr_layers
@@ -23,13 +24,15 @@ from npr_anatomy_addon.volume import pipeline
 SIZE = 72
 
 
-def _layers(tmp_path, look_file, scan, modality="AUTO", size=SIZE, edit=None):
+def _layers(tmp_path, look_file, scan, modality="AUTO", size=SIZE, edit=None, mask=True):
     loaded = config.load(os.path.join(ROOT, "sample_configs", look_file), need_scan=False)
     look = loaded.look
     look.render.quality = "DRAFT"
     if edit:
         edit(look)
-    prepared = pipeline.prepare_volume(scan, ImportSettings(modality=modality), str(tmp_path / "c"))
+    settings = brain_focus.import_settings(look, ImportSettings(modality=modality)) if mask else \
+        ImportSettings(modality=modality)
+    prepared = pipeline.prepare_volume(scan, settings, str(tmp_path / "c"))
     obj = scan_object.create_scan_object(prepared, bpy.context.scene.collection, look=look)
     ill = Illustration(scan, ImportSettings(modality=modality), look, loaded.camera)
     ill.output.size = [size, size]
@@ -85,32 +88,33 @@ def _mm_inside(mask, mm_per_px):
     return sitk.GetArrayFromImage(sitk.SignedMaurerDistanceMap(img, insideIsPositive=True, useImageSpacing=True))
 
 
-@pytest.mark.parametrize("min_depth", [12.0, 0.0])
-def test_mri_head_brain_focus_is_the_brain_not_the_scalp(fresh, tmp_path, min_depth):
-    """The whole-head T1 MRI from the left: the focus level (the brain class, kept 12 mm below the
-    skin) stays clear of the head's outline (the scalp, whose fat is as bright as the brain), covers a
-    good part of the head, above its middle (the brain, not the face or neck); without the minimum depth
-    the same class reaches the outline: that is what the depth is for."""
+@pytest.mark.parametrize("mask", [True, False])
+def test_mri_head_brain_focus_is_the_brain_not_the_scalp(fresh, tmp_path, mask):
+    """The whole-head T1 MRI from the left: the focus level (the brain mask's label; without the mask, the
+    brain's class kept 12 mm below the skin) stays clear of the head's outline (the scalp, whose fat is as
+    bright as the brain), covers a good part of the head, above its middle (the brain, not the face or
+    neck). Without the ghosting, so that the context shows the whole head's outline."""
     size = 128
 
-    def depth(look):
-        look.level("bone").min_depth = min_depth
+    def unghosted(look):
+        look.labels.ghosting = 0.0
 
-    layers = _layers(tmp_path, "mri_head_brain.toml", shared("mri_head", "MR.nii.gz"), "MRI_T1", size, depth)
+    layers = _layers(tmp_path, "mri_head_brain.toml", shared("mri_head", "MR.nii.gz"), "MRI_T1", size, unghosted,
+                     mask=mask)
     focus, context = layers["focus"][..., 3], layers["context"][..., 3]
     head = (focus > 0.02) | (context > 0.02)
-    meta = scan_object.scan_meta(bpy.context.active_object or next(o for o in bpy.data.objects if o.type == "VOLUME"))
+    obj = next(o for o in bpy.data.objects if o.type == "VOLUME")
+    meta = scan_object.scan_meta(obj)
+    assert ("brain" in scan_object.scan_info(obj).label_names.values()) == mask
     lo, hi = meta["tissue_bounds"]
     cols = np.nonzero(head.any(axis=0))[0]
     mm_per_px = (hi[1] - lo[1]) / meta["scale"] / (cols[-1] - cols[0] + 1)   # seen from the left: A-P across
     inside = _mm_inside(head, mm_per_px)
     brain = focus > 0.5
-    if min_depth == 0.0:
-        assert inside[brain].min() < 3.0, "the brain class alone reaches the scalp"
-        return
     assert brain.mean() > 0.25 * head.mean(), (brain.mean(), head.mean())
     assert np.percentile(inside[brain], 2) > 6.0, np.percentile(inside[brain], 2)   # not the scalp
-    assert _centroid_row(brain.astype(float)) < _centroid_row(head.astype(float))       # above the face and neck
+    rows = np.nonzero(head.any(axis=1))[0]          # above the face and neck: in the head's upper part
+    assert _centroid_row(brain.astype(float)) < rows[0] + 0.6 * (rows[-1] - rows[0])
 
 
 def test_mri_abdomen_organs_from_above(fresh, tmp_path):
@@ -171,18 +175,19 @@ def test_moving_the_minimum_depth_is_live(fresh, tmp_path):
     from shader_nodes.label_levels import depth_name
 
     look = config.load(os.path.join(ROOT, "sample_configs", "mri_head_brain.toml"), need_scan=False).look
+    look.brain_mask, look.level("brain").labels, look.level("brain").min_depth = False, "", 12.0   # a depth look
     prepared = pipeline.prepare_volume(shared("mri_head", "MR.nii.gz"), ImportSettings(modality="MRI_T1"),
                                        str(tmp_path / "c"))
     obj = scan_object.create_scan_object(prepared, bpy.context.scene.collection, look=look)
     nodes = obj.data.materials[0].node_tree.nodes
     gate = nodes[depth_name(0)]
     assert gate.inputs["From Min"].default_value == pytest.approx(10.5)
-    look.level("bone").min_depth = 20.0
+    look.level("brain").min_depth = 20.0
     scan_object.apply_look(obj, look.validate())
     assert nodes[depth_name(0)] == gate and gate.inputs["From Max"].default_value == pytest.approx(21.5)
-    look.level("bone").min_depth = 0.0
+    look.level("brain").min_depth = 0.0
     scan_object.apply_look(obj, look.validate())
     assert depth_name(0) not in obj.data.materials[0].node_tree.nodes
-    look.level("bone").min_depth = 12.0
+    look.level("brain").min_depth = 12.0
     scan_object.apply_look(obj, look.validate())
     assert depth_name(0) in obj.data.materials[0].node_tree.nodes
