@@ -10,6 +10,8 @@ from . import label_levels
 from .lighting import build_light
 from .styles import contours, filtered
 
+NO_SURFACE = 1e-3   # of the normalised gradient (1: its 99.5th percentile): below it a sample's normal is the view's
+
 
 def density_and_normal(b, look, meta, chan):
     """Level weights, the density the transfer function reads and the normal (object space)."""
@@ -73,8 +75,14 @@ def sample_quantities(b, normal_obj, gradient, meta, chan):
     vt = b.node("ShaderNodeVectorTransform", "NPR Normal To World", vector_type="VECTOR",
                 convert_from="OBJECT", convert_to="WORLD")
     b.feed(vt.inputs[0], normal_obj)
-    n = b.vmath("NORMALIZE", vt.outputs[0])
     v = geo.outputs["Incoming"]
+    b.column()
+    scale = _scan_scale(b)
+    # where the density is uniform its gradient is 0 and no surface has a direction: there the normal is the
+    # view's (a tiny bias, nothing beside a real gradient), so tissue seen through an open cut (the scan's box
+    # where its field of view ends, a section) reads as a face turned to the viewer, not as a contour
+    bias = b.math("MULTIPLY", scale, NO_SURFACE)
+    n = b.vmath("NORMALIZE", b.vmath("MULTIPLY_ADD", v, b.combine(bias, bias, bias), vt.outputs[0]))
     light = build_light(b, geo, names)
     b.column()
     r = b.vmath("REFLECT", b.vmath("SCALE", light, scale=-1.0), n)
@@ -83,7 +91,6 @@ def sample_quantities(b, normal_obj, gradient, meta, chan):
                   "RdotV": b.vmath("DOT_PRODUCT", r, v), "Gradient": gradient,
                   "Pixel": b.vmath("MULTIPLY", texco.outputs["Window"], res)}
     b.column()
-    scale = _scan_scale(b)
     quantities["Depth"], quantities["Far"] = _scan_depths(b, cam, scale)
     quantities["Normal"] = n
     lay = meta.get("label_layout") or {}

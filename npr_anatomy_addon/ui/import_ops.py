@@ -163,6 +163,9 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
     def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         info = scan_object.scan_info(context.active_object)
         self.set_import_settings(info.settings)
+        look = getattr(context.active_object, "npr_anatomy", None)
+        if look is not None and getattr(look.look, "brain_mask", False):   # the look asks for the brain mask
+            self.brain_mask = True
         self.label_map = info.label_sources.get("labels", "")
         self.setup_scene = False
         return context.window_manager.invoke_props_dialog(self, confirm_text="Re-import")

@@ -409,7 +409,12 @@ class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
     def draw(self, context: bpy.types.Context) -> None:
         layout = self.layout
         layout.menu("NPR_ANATOMY_MT_presets", icon="PRESET")
-        layout.prop(active_scan(context).npr_anatomy.look, "modality", text="Look made for")
+        obj = active_scan(context)
+        layout.prop(obj.npr_anatomy.look, "modality", text="Look made for")
+        layout.prop(obj.npr_anatomy.look, "brain_mask")
+        if obj.npr_anatomy.look.brain_mask and "brain" not in scan_info(obj).label_names.values():
+            # the mask is found at import: the re-import dialog comes with it ticked
+            layout.operator("npr_anatomy.reimport_scan", text="Find the Brain (Re-import)", icon="FILE_REFRESH")
         row = layout.row(align=True)
         row.operator("npr_anatomy.load_look", text="Load Look...", icon="FILEBROWSER").filepath = ""
         row.operator("npr_anatomy.save_look", text="Save Look...", icon="FILE_TICK")

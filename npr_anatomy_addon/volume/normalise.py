@@ -30,6 +30,7 @@ from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
 from . import filters3d
 from .half_floats import to_half
+from .open_faces import open_faces
 
 
 class Progress:
@@ -210,6 +211,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
     normal, gscale = _normals(density, image, settings, active, progress)
+    open_faces(normal)   # where the field of view ends, tissue is cut: no surface there
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -223,7 +225,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = _normals(dens_f, image, settings, active, progress, clip=False)[0]
+            norm_f = open_faces(_normals(dens_f, image, settings, active, progress, clip=False)[0])
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)

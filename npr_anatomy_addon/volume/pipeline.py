@@ -28,7 +28,7 @@ from .brain_mask import find_brain, with_brain
 from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
 from .vdb_grids import start_writer, stop_writer, write_vdb
 
-PIPELINE_VERSION = 8   # 8: the brain mask (a label "brain") when the settings ask for it
+PIPELINE_VERSION = 8   # 8: the brain mask (a label "brain") when asked for; no normals at the box faces
 
 
 def user_cache_dir() -> str:

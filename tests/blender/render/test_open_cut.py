@@ -1,0 +1,75 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Where a scan's field of view cuts through tissue, the cut is drawn as an open section, not as a line:
+the phantom cut through the middle of its bone sphere, seen face-on (from the patient's right, the cut
+towards the camera) and edge-on (from the front), in the default look (bone with contours)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import SimpleITK as sitk
+from PIL import Image
+from support.phantom import BONE_CENTRE, write_phantom
+
+from npr_anatomy_addon.look.model import Look
+from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
+from npr_anatomy_addon.scene import scan_object
+from npr_anatomy_addon.volume import pipeline
+
+SIZE = 96
+DARK = 0.6  # luminance (0..1, on white) below which a pixel reads as a line: the contours are about 0.3
+
+
+@pytest.fixture(scope="module")
+def cut_views(tmp_path_factory):
+    import bpy
+
+    tmp = tmp_path_factory.mktemp("cut")
+    cut = int(BONE_CENTRE[2])  # x from the bone sphere's middle: the box's right face cuts it in half
+    sitk.WriteImage(sitk.ReadImage(write_phantom(tmp / "phantom.mha"))[cut:, :, :], str(tmp / "cut.mha"))
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    obj = scan_object.create_scan_object(pipeline.prepare_volume(str(tmp / "cut.mha"), cache_dir=str(tmp / "c")))
+    scene.render.resolution_x = scene.render.resolution_y = SIZE
+    look = Look()
+    render_mod.configure_render(scene, obj, "DRAFT", "CYCLES", look)
+    scene.render.film_transparent = True
+    views = {}
+    for view in ("RIGHT", "ANTERIOR"):
+        camera_mod.frame_camera(scene, obj, view)
+        render_mod.render_to_file(scene, str(tmp / f"{view}.png"))
+        views[view] = np.asarray(Image.open(tmp / f"{view}.png").convert("RGBA"))
+    yield views
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
+def _luminance(rgba):
+    px = rgba.astype(np.float64) / 255.0
+    on_white = px[..., :3] * px[..., 3:] + (1.0 - px[..., 3:])
+    return on_white @ np.array([0.2126, 0.7152, 0.0722]), px[..., 3]
+
+
+def test_the_cut_seen_face_on_is_a_clean_section(cut_views):
+    """The half sphere's cut face: light bone all over, the sphere's own outline round it, no contour
+    rings or dark patches inside (what the interior's normals drew before)."""
+    lum, alpha = _luminance(cut_views["RIGHT"])
+    disc = alpha > 0.5
+    rows, cols = np.nonzero(disc)
+    radius = np.sqrt(disc.sum() / np.pi)
+    yy, xx = np.mgrid[0:SIZE, 0:SIZE]
+    inner = np.hypot(yy - rows.mean(), xx - cols.mean()) < 0.8 * radius
+    assert radius > 10 and inner.sum() > 100
+    assert lum[inner].min() > DARK, lum[inner].min()
+    assert (lum[disc & ~inner] < DARK).any()  # the sphere's outline is still drawn
+
+
+def test_the_cut_seen_edge_on_has_no_line(cut_views):
+    """From the front, the cut is the half sphere's straight side: no dark column along it."""
+    lum, alpha = _luminance(cut_views["ANTERIOR"])
+    cols = np.nonzero((alpha > 0.5).any(axis=0))[0]
+    rows = np.nonzero(alpha[:, cols].max(axis=1) > 0.5)[0]
+    middle = rows[len(rows) // 4 : -len(rows) // 4]  # away from the silhouette's top and bottom, where it is drawn
+    # the cut is the side of the picture the patient's right is on: the image's left
+    edge = lum[np.ix_(middle, cols[:3])]
+    assert edge.min() > DARK, edge.min()
