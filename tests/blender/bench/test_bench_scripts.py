@@ -11,7 +11,7 @@ import os
 import shutil
 
 import pytest
-from support.paths import ROOT
+from support.paths import HEAD_SMALL, ROOT
 
 
 def _bench(name):
@@ -104,3 +104,10 @@ def test_work_benchmark_counts_the_grid_reads(capsys):
     # contours read the normal and both curvature grids on the bone's samples
     assert rows["DVR"][1:4] == ["1.00", "0.00", "0.00"] and rows["DVR"][5] == "1.00x"
     assert float(rows["+px lines"][2]) > 0 and int(rows["+px lines"][0]) > 0
+
+
+def test_brain_mask_benchmark_times_a_scan(fresh, capsys):
+    """The brain mask's benchmark on the bundled small CT head (no brain there: its time still counts)."""
+    bench = _bench("bench_brain_mask")
+    assert bench.main(["--no-overlap", "--scan", HEAD_SMALL, "--repeat", "1"]) == 0
+    assert "of the import's time" in capsys.readouterr().out
