@@ -96,7 +96,7 @@ MODALITY_PANELS = (
      "AUTO"),
     ("Industrial CT: enamel toon, dentin two-tone", "industrial_tooth.toml", ("shared", "ct_tooth/tooth.nhdr"), "AUTO"),
     ("MRI T2, skull-stripped brain: gyri", "mri_brain_gyri.toml", ("shared", "mri_brain/T2.nii.gz"), "MRI_T2"),
-    ("MRI T1, whole head: brain below the scalp", "mri_head_brain.toml", ("shared", "mri_head/MR.nii.gz"), "MRI_T1"),
+    ("MRI T1, whole head: the brain mask in focus", "mri_head_brain.toml", ("shared", "mri_head/MR.nii.gz"), "MRI_T1"),
     ("MRI abdomen slab from above: organs", "mri_abdomen_organs.toml",
      ("shared", "mri_abdomen/example_mr_sm.nii.gz"), "MRI_T1"),
 )

@@ -12,6 +12,7 @@ import SimpleITK as sitk
 from npr_anatomy_addon.io.import_settings import ImportSettings
 from npr_anatomy_addon.io.readers import Scan
 from npr_anatomy_addon.volume import normalise as volume
+from npr_anatomy_addon.volume.open_faces import open_faces
 
 HALF_AT_ONE = 2.0 ** -10     # a half float's spacing just below 1 (a normal's largest components)
 
@@ -48,7 +49,8 @@ def _whole_volume_normals(scan: Scan, settings: ImportSettings) -> tuple:
     mag = np.sqrt((g.astype(np.float64) ** 2).sum(-1))
     g99 = np.percentile(mag[active], 99.5)
     scale = np.minimum(1.0 / g99, 1.0 / np.maximum(mag, 1e-30))
-    return np.where(active[..., None], g * scale[..., None], 0.0), g99
+    # and no normals at the box's faces (the field of view's end is no surface: ``volume.open_faces``)
+    return open_faces(np.where(active[..., None], g * scale[..., None], 0.0)), g99
 
 
 def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch):
