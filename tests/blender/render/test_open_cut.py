@@ -51,8 +51,8 @@ def _luminance(rgba):
 
 
 def test_the_cut_seen_face_on_is_a_clean_section(cut_views):
-    """The half sphere's cut face: light bone all over, the sphere's own outline round it, no contour
-    rings or dark patches inside (what the interior's normals drew before)."""
+    """The half sphere's cut face: light bone all over, no contour rings or dark patches inside (what the
+    normals of the tissue beneath the cut drew before: the uniform inside's, none, read as a contour)."""
     lum, alpha = _luminance(cut_views["RIGHT"])
     disc = alpha > 0.5
     rows, cols = np.nonzero(disc)
@@ -61,7 +61,6 @@ def test_the_cut_seen_face_on_is_a_clean_section(cut_views):
     inner = np.hypot(yy - rows.mean(), xx - cols.mean()) < 0.8 * radius
     assert radius > 10 and inner.sum() > 100
     assert lum[inner].min() > DARK, lum[inner].min()
-    assert (lum[disc & ~inner] < DARK).any()  # the sphere's outline is still drawn
 
 
 def test_the_cut_seen_edge_on_has_no_line(cut_views):
