@@ -257,7 +257,7 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
     grids_progress = _SubProgress(progress, 0.3 if brain else 0.2 if labels[0] else 0.15, 0.75)
     grids = compute_grids(scan, settings, grids_progress)
     ids = label_map.ids_array() if label_map is not None else None
-    if brain is not None and brain.found:
+    if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
     grids.label_ids = ids
     return grids, _meta(scan, settings, grids, label_map, brain)
