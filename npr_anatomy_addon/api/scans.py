@@ -12,6 +12,7 @@ import bpy
 from ..core.errors import NprAnatomyError
 from ..io.import_settings import ImportSettings
 from ..io.samples import SAMPLES
+from ..look import brain_focus
 from ..look.model import Look
 from ..scene import scan_object
 from ..volume import pipeline
@@ -141,6 +142,7 @@ def import_scan(
         obj = api.import_scan("scans/head.nrrd", api.ImportSettings(orientation="LPI"))
         ```
     """
+    settings = brain_focus.import_settings(look, settings or ImportSettings())  # a brain look asks for the mask
     prepared = prepare_scan(
         path, settings, labels=labels, cache_dir=cache_dir, memory_limit=memory_limit, progress=progress
     )

@@ -24,6 +24,7 @@ from ..api.renders import render
 from ..api.scans import import_scan
 from ..core import png_metadata as pngmeta
 from ..core.errors import describe
+from ..look import brain_focus
 from ..look import config_files as config
 from ..look.illustration import Camera
 from ..look.placement import modality_note
@@ -35,7 +36,8 @@ _session: dict = {"key": None, "obj": None, "setup": None}
 
 def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: float) -> tuple:
     """(scene, scan object) for the job's scan, reused when the last job had the same scan."""
-    key = (job.scan, job.labels, json.dumps(ill.import_settings.to_dict(), sort_keys=True))
+    settings = brain_focus.import_settings(ill.look, ill.import_settings)   # a brain look asks for the mask
+    key = (job.scan, job.labels, json.dumps(settings.to_dict(), sort_keys=True))
     obj = _session["obj"]
     try:
         alive = obj is not None and obj.name in bpy.data.objects

@@ -166,6 +166,9 @@ class Look(Settings):
     modality: str = choice("ANY", LOOK_MODALITIES, "The kind of scan this look is made for: applying it to another "
                            "kind is refused (ANY: every scan; MRI: T1 or T2)",
                            docs={"ANY": "Every kind of scan", "MRI": "MRI of any weighting"})
+    brain_mask: bool = flag(False, "The look shows a whole-head MRI's brain: importing a scan with it finds the "
+                            "brain (the label 'brain'); where none is found, its brain level falls back to depth "
+                            "below the scalp", label="Brain mask")
 
     def rules(self) -> None:
         names = [lv.name for lv in self.levels]

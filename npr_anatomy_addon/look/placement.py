@@ -9,6 +9,7 @@ import copy
 from ..io import tissue_classes
 from ..io.label_maps import select
 from ..io.scan_info import ScanInfo
+from .brain_focus import fallback
 from .levels import LevelStyle
 from .model import Look, LookError
 from .transfer import PEAKS, placed_points, shift_and_stretch
@@ -60,6 +61,7 @@ def placed(look: Look, meta: dict, scan: str = "") -> Look:
     applied: a copy (the look itself is unchanged), what the material draws. LookError, naming the
     scan, when the scan lacks what the look asks for."""
     where = scan or meta.get("name", "the scan")
+    look = fallback(look, meta)
     scan_modality = meta.get("modality", "OTHER")
     if not fits(look.modality, scan_modality) and not modality_note(look, meta):
         raise LookError(

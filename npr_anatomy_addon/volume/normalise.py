@@ -30,6 +30,7 @@ from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
 from . import filters3d
 from .gradients import normals
+from .open_faces import open_faces
 from .vdb_grids import finished_normals
 
 
@@ -218,6 +219,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
     normal, gscale, factor = normals(density, image, settings, active, box, progress)
+    open_faces(normal)   # where the field of view ends, tissue is cut: no surface there
     density[~active] = 0.0
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
@@ -231,7 +233,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = normals(dens_f, image, settings, active, box, progress, clip=False)[0]   # unit: finished
+            norm_f = open_faces(normals(dens_f, image, settings, active, box, progress, clip=False)[0])   # unit
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
