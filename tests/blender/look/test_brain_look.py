@@ -17,7 +17,7 @@ from support.paths import ROOT, shared
 from bench.bench_brain_look import legibility
 from npr_anatomy_addon import api
 from npr_anatomy_addon.look.brain_focus import FALLBACK_DEPTH
-from npr_anatomy_addon.look.model import placed
+from npr_anatomy_addon.look.placement import placed
 from npr_anatomy_addon.scene import scan_object
 
 LOOK = os.path.join(ROOT, "sample_configs", "mri_head_brain.toml")
