@@ -5,6 +5,8 @@ explains the grids). Pure numpy/SimpleITK, no Blender."""
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -82,10 +84,10 @@ def normals(
             seen, m = seen + m.size, None
         if one:  # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
-            _finish(grad, np.sqrt(squares), act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
+            _finish(grad, squares, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
             return out, float(scale), None
         # -grad * prescale, finished by the writer; unit normals need no scale: finished now
-        _finish(grad, None if clip else np.sqrt(squares), act, axes, -prescale if clip else -1.0, None, part)
+        _finish(grad, None if clip else squares, act, axes, -prescale if clip else -1.0, None, part)
         del grad, squares, grad_img
         progress.update((z1 - z_lo) / (z_hi - z_lo))
     if not clip:
@@ -149,18 +151,20 @@ def _scale(picked):
     return np.float32(g99 if g99 > 0 else 1.0)
 
 
-def _finish(vec, mag, act, axes, sign, inv_scale, out):
+def _finish(vec, squares, act, axes, sign, inv_scale, out):
     """``out`` (half floats or float32) = ``vec`` (float32 [z, y, x, 3], its components reordered and signed
-    by ``axes``) times ``sign`` / ``mag`` (``sign`` when ``mag`` is None; 0 where ``mag`` is 0 or outside
-    ``act``), the factor at most ``inv_scale`` in size, a step of FINISH_VOXELS at a time."""
+    by ``axes``) times ``sign`` / |vec| (|vec|: the root of ``squares``; ``sign`` alone when ``squares`` is
+    None; 0 where |vec| is 0 or outside ``act``), the factor at most ``inv_scale`` in size, a step of
+    FINISH_VOXELS at a time, the steps shared among the processor's cores (numpy lets go of the GIL in them)."""
     step = max(1, FINISH_VOXELS // max(1, vec[0, ..., 0].size))
     order, signs = axes if axes is not None else (range(3), (1.0, 1.0, 1.0))
-    for z in range(0, vec.shape[0], step):
+
+    def finish_step(z):
         v = vec[z : z + step]
-        if mag is None:
+        if squares is None:
             inv = np.full(v.shape[:-1], np.float32(sign), np.float32)
         else:
-            m = mag[z : z + step]
+            m = np.sqrt(squares[z : z + step])
             inv = np.zeros(m.shape, np.float32)
             np.divide(np.float32(sign), m, out=inv, where=m > 0)
         if inv_scale is not None:
@@ -173,3 +177,7 @@ def _finish(vec, mag, act, axes, sign, inv_scale, out):
             np.multiply(v[..., order[i]], inv if signs[i] > 0 else neg, out=res[..., i])
         if out.dtype == np.float16:
             to_half(res, out[z : z + step])
+
+    steps = range(0, vec.shape[0], step)
+    with ThreadPoolExecutor(max(1, min(len(steps), os.cpu_count() or 1, 4))) as pool:
+        list(pool.map(finish_step, steps))  # list: a step's exception is raised here

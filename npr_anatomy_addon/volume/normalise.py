@@ -117,7 +117,9 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
         return IntensityMapping("HU", float(settings.hu_low), float(settings.hu_high), "HU")
     sample = stats_sample(scan)
     pct = [settings.percentile_low, settings.percentile_high]
-    lo, hi = (float(v) for v in np.percentile(sample.astype(np.float64), pct, overwrite_input=True))
+    # small integers sort as int32 (the same percentiles as in float64: exact values, interpolated in float64)
+    wide = np.int32 if sample.dtype.kind in "iu" and sample.dtype.itemsize <= 2 else np.float64
+    lo, hi = (float(v) for v in np.percentile(sample.astype(wide), pct, overwrite_input=True))
     if hi <= lo:  # very peaked histograms: fall back to the full range
         lo, hi = scan.value_min, scan.value_max
     return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
