@@ -5,8 +5,6 @@ explains the grids). Pure numpy/SimpleITK, no Blender."""
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -14,6 +12,7 @@ import numpy as np
 from ..io.headers import itk
 from ..io.import_settings import ImportSettings
 from .half_floats import to_half
+from .steps import in_blocks
 
 if TYPE_CHECKING:  # for the annotation only: normalise imports this module
     from .normalise import Progress
@@ -77,7 +76,7 @@ def normals(
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
         grad = sitk.GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
         act, part = active[(slice(z0, z1), *yx)], out[(slice(z0, z1), *yx)]
-        squares = np.einsum("...i,...i->...", grad, grad)
+        squares = _squares(grad)
         if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
             m = squares[act]
             picked.append(np.sqrt(m[(-seen) % every :: every]))
@@ -94,6 +93,13 @@ def normals(
         return out, 1.0, None
     scale = _scale(picked)
     return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
+
+
+def _squares(vec: np.ndarray) -> np.ndarray:
+    """|v|^2 of float32 [z, y, x, 3] vectors, a block of slices per core."""
+    out = np.empty(vec.shape[:-1], np.float32)
+    in_blocks(lambda a, b: np.einsum("...i,...i->...", vec[a:b], vec[a:b], out=out[a:b]), len(vec), vec[0, ..., 0].size)
+    return out
 
 
 def _region(shape: tuple, box: tuple, halo: list) -> tuple:
@@ -156,10 +162,10 @@ def _finish(vec, squares, act, axes, sign, inv_scale, out):
     by ``axes``) times ``sign`` / |vec| (|vec|: the root of ``squares``; ``sign`` alone when ``squares`` is
     None; 0 where |vec| is 0 or outside ``act``), the factor at most ``inv_scale`` in size, a step of
     FINISH_VOXELS at a time, the steps shared among the processor's cores (numpy lets go of the GIL in them)."""
-    step = max(1, FINISH_VOXELS // max(1, vec[0, ..., 0].size))
     order, signs = axes if axes is not None else (range(3), (1.0, 1.0, 1.0))
 
-    def finish_step(z):
+    def finish_step(z, z1):
+        step = z1 - z
         v = vec[z : z + step]
         if squares is None:
             inv = np.full(v.shape[:-1], np.float32(sign), np.float32)
@@ -178,6 +184,4 @@ def _finish(vec, squares, act, axes, sign, inv_scale, out):
         if out.dtype == np.float16:
             to_half(res, out[z : z + step])
 
-    steps = range(0, vec.shape[0], step)
-    with ThreadPoolExecutor(max(1, min(len(steps), os.cpu_count() or 1, 4))) as pool:
-        list(pool.map(finish_step, steps))  # list: a step's exception is raised here
+    in_blocks(finish_step, vec.shape[0], vec[0, ..., 0].size, FINISH_VOXELS)

@@ -30,6 +30,7 @@ from ..io.import_settings import ImportSettings
 from ..io.readers import Scan, stats_sample
 from . import filters3d
 from .gradients import normals
+from .steps import in_blocks
 from .vdb_grids import finished_normals
 
 
@@ -220,7 +221,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
     normal, gscale, factor = normals(density, image, settings, active, box, progress)
-    density[~active] = 0.0
+    _zero_beyond(density, active)
 
     hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
                            bins=64, range=(0.0, 1.0))
@@ -252,10 +253,18 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
     small = max(abs(mapping.low), abs(mapping.high)) < 1e30
     if small and (values.dtype.kind in "iu" and values.dtype.itemsize <= 4 or values.dtype == np.float32):
         # the usual case (int16 CT, float32 MRI of ordinary range): float32 is exact enough, 10x faster
-        out = values.astype(np.float32)
-        out -= np.float32(mapping.low)
-        out *= np.float32(1.0 / (mapping.high - mapping.low))
-        return np.clip(out, 0.0, 1.0, out=out)
+        out = np.empty(values.shape, np.float32)
+        low, inv = np.float32(mapping.low), np.float32(1.0 / (mapping.high - mapping.low))
+
+        def block(z0, z1):
+            part = out[z0:z1]
+            part[...] = values[z0:z1]
+            part -= low
+            part *= inv
+            np.clip(part, 0.0, 1.0, out=part)
+
+        in_blocks(block, values.shape[0], values[0].size)
+        return out
     out = np.empty(values.shape, dtype=np.float32)
     low, half_span = mapping.low * 0.5, mapping.high * 0.5 - mapping.low * 0.5
     step = max(1, (4 << 20) // max(1, values[0].size))
@@ -267,6 +276,11 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
         np.clip(slab, 0.0, 1.0, out=slab)
         out[z:z + step] = slab
     return out
+
+
+def _zero_beyond(density: np.ndarray, active: np.ndarray) -> None:
+    """``density`` 0 outside ``active`` (times the mask: the same numbers), a block of slices per core."""
+    in_blocks(lambda a, b: np.multiply(density[a:b], active[a:b], out=density[a:b]), len(density), density[0].size)
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:
