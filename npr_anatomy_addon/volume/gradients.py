@@ -12,6 +12,7 @@ import numpy as np
 from ..io.headers import itk
 from ..io.import_settings import ImportSettings
 from .half_floats import to_half
+from .steps import in_blocks
 
 if TYPE_CHECKING:  # for the annotation only: normalise imports this module
     from .normalise import Progress
@@ -75,23 +76,30 @@ def normals(
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
         grad = sitk.GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
         act, part = active[(slice(z0, z1), *yx)], out[(slice(z0, z1), *yx)]
-        squares = np.einsum("...i,...i->...", grad, grad)
+        squares = _squares(grad)
         if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
             m = squares[act]
             picked.append(np.sqrt(m[(-seen) % every :: every]))
             seen, m = seen + m.size, None
         if one:  # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
-            _finish(grad, np.sqrt(squares), act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
+            _finish(grad, squares, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
             return out, float(scale), None
         # -grad * prescale, finished by the writer; unit normals need no scale: finished now
-        _finish(grad, None if clip else np.sqrt(squares), act, axes, -prescale if clip else -1.0, None, part)
+        _finish(grad, None if clip else squares, act, axes, -prescale if clip else -1.0, None, part)
         del grad, squares, grad_img
         progress.update((z1 - z_lo) / (z_hi - z_lo))
     if not clip:
         return out, 1.0, None
     scale = _scale(picked)
     return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
+
+
+def _squares(vec: np.ndarray) -> np.ndarray:
+    """|v|^2 of float32 [z, y, x, 3] vectors, a block of slices per core."""
+    out = np.empty(vec.shape[:-1], np.float32)
+    in_blocks(lambda a, b: np.einsum("...i,...i->...", vec[a:b], vec[a:b], out=out[a:b]), len(vec), vec[0, ..., 0].size)
+    return out
 
 
 def _region(shape: tuple, box: tuple, halo: list) -> tuple:
@@ -149,18 +157,20 @@ def _scale(picked):
     return np.float32(g99 if g99 > 0 else 1.0)
 
 
-def _finish(vec, mag, act, axes, sign, inv_scale, out):
+def _finish(vec, squares, act, axes, sign, inv_scale, out):
     """``out`` (half floats or float32) = ``vec`` (float32 [z, y, x, 3], its components reordered and signed
-    by ``axes``) times ``sign`` / ``mag`` (``sign`` when ``mag`` is None; 0 where ``mag`` is 0 or outside
-    ``act``), the factor at most ``inv_scale`` in size, a step of FINISH_VOXELS at a time."""
-    step = max(1, FINISH_VOXELS // max(1, vec[0, ..., 0].size))
+    by ``axes``) times ``sign`` / |vec| (|vec|: the root of ``squares``; ``sign`` alone when ``squares`` is
+    None; 0 where |vec| is 0 or outside ``act``), the factor at most ``inv_scale`` in size, a step of
+    FINISH_VOXELS at a time, the steps shared among the processor's cores (numpy lets go of the GIL in them)."""
     order, signs = axes if axes is not None else (range(3), (1.0, 1.0, 1.0))
-    for z in range(0, vec.shape[0], step):
+
+    def finish_step(z, z1):
+        step = z1 - z
         v = vec[z : z + step]
-        if mag is None:
+        if squares is None:
             inv = np.full(v.shape[:-1], np.float32(sign), np.float32)
         else:
-            m = mag[z : z + step]
+            m = np.sqrt(squares[z : z + step])
             inv = np.zeros(m.shape, np.float32)
             np.divide(np.float32(sign), m, out=inv, where=m > 0)
         if inv_scale is not None:
@@ -173,3 +183,5 @@ def _finish(vec, mag, act, axes, sign, inv_scale, out):
             np.multiply(v[..., order[i]], inv if signs[i] > 0 else neg, out=res[..., i])
         if out.dtype == np.float16:
             to_half(res, out[z : z + step])
+
+    in_blocks(finish_step, vec.shape[0], vec[0, ..., 0].size, FINISH_VOXELS)
