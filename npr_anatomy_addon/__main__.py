@@ -27,9 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         # the commands import Blender: parsing (--help, a mistyped option) answers without it
-        from .cli import commands
+        from .cli import commands, mesh_command
 
-        return commands.COMMANDS[args.command](args)
+        return {**commands.COMMANDS, **mesh_command.COMMANDS}[args.command](args)
     except KeyboardInterrupt:
         return _fail("interrupted")
     except Exception as exc:   # noqa: BLE001 - the one place every failure is turned into a message

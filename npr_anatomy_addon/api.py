@@ -42,7 +42,7 @@ from .io.samples import SAMPLES
 from .look import config_files
 from .look.illustration import Camera, Illustration, Output
 from .look.model import Look
-from .outputs import render_outputs
+from .outputs import meshes, render_outputs
 from .render import engine
 from .scene import scan_object
 from .siblings import handle
@@ -51,7 +51,7 @@ from .volume import pipeline
 
 __all__ = [
     "Camera", "Illustration", "ImportSettings", "Look", "NprAnatomyError", "Output", "apply_look", "batch",
-    "illustration_of", "import_scan", "load_look", "look_of", "render", "sample_path", "save_look",
+    "export_meshes", "illustration_of", "import_scan", "load_look", "look_of", "render", "sample_path", "save_look",
 ]
 
 
@@ -194,6 +194,22 @@ def render(obj: bpy.types.Object, path: str | os.PathLike, illustration: Illustr
         engine.use_device(scene, device)
     return render_outputs.render_outputs(scene, obj, ill, os.path.abspath(os.fspath(path)), progress=progress,
                                          reuse=reuse)
+
+
+def export_meshes(obj: bpy.types.Object, folder: str | os.PathLike, look: Look | None = None, *,
+                  formats: Any = ("glb", "stl", "obj"), faces: int = 50_000,
+                  progress: Callable[[int, int, str], None] | None = None) -> list[str]:
+    """Write each surface ``look`` (default: the object's) shows on a scan object as meshes in millimetres:
+    per visible level (per visible label, for label levels) ``NAME.glb``, ``NAME.stl``, ``NAME.obj`` in
+    ``folder`` (made if missing), smoothed and decimated to at most ``faces`` triangles each, in the scan
+    object's world coordinates. The scene is left as it was. Returns the files written.
+
+    Example::
+
+        api.export_meshes(obj, "meshes", formats=("stl",), faces=20_000)
+    """
+    job = meshes.MeshExport(obj, look or look_of(obj), os.fspath(folder), formats, faces)
+    return job.run(progress)
 
 
 def save_look(path: str | os.PathLike, look: Look | Illustration | bpy.types.Object, *,

@@ -83,10 +83,10 @@ def _size(text: str) -> tuple:
         raise NprAnatomyError(str(exc)) from None
 
 
-def _jobs(args: argparse.Namespace) -> list:
-    """(config, illustration, scan, import settings, output PNG) per image. A config's own
-    ``[scan.import]`` applies to its own ``[scan].path`` only: any other scan is read with its own
-    geometry and the default import settings."""
+def scan_jobs(args: argparse.Namespace) -> list:
+    """[config, illustration, scan, import settings] per config and scan (``parser.scan_options``). A
+    config's own ``[scan.import]`` applies to its own ``[scan].path`` only: any other scan is read with
+    its own geometry and the default import settings."""
     if len(args.labels) > len(args.scan):
         raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scan)} --scan: each --labels belongs "
                               "to the --scan at the same position")
@@ -101,6 +101,12 @@ def _jobs(args: argparse.Namespace) -> list:
             if labels != ill.labels:
                 ill = dataclasses.replace(ill, labels=labels)
             jobs.append([cfg, ill, scan, imp])
+    return jobs
+
+
+def _jobs(args: argparse.Namespace) -> list:
+    """(config, illustration, scan, import settings, output PNG) per image (``scan_jobs``)."""
+    jobs = scan_jobs(args)
     for job in jobs:
         cfg, scan = job[0], job[2]
         stem = os.path.splitext(os.path.basename(cfg))[0]
@@ -135,18 +141,25 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
     return illustration.Illustration(scan, imp, look, camera, output, labels=ill.labels)
 
 
-def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: str) -> list:
+def import_for(args: argparse.Namespace, ill, scan: str, imp):
+    """A fresh, empty file with ``scan`` imported for the illustration ``ill`` (its look and labels);
+    the import's warnings, and a look's note on the scan's modality, printed. The scan object."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    made = _as_asked(args, ill, scan, imp)
     warnings: list = []
+    obj = api.import_scan(scan, imp, labels=ill.labels, look=ill.look, cache_dir=args.cache_dir,
+                          memory_limit=_memory_limit(args), warnings=warnings, validated=True)
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr, flush=True)
+    note = modality_note(ill.look, scan_object.scan_info(obj).meta, scan)
+    if note:
+        print(f"note: {note}", file=sys.stderr, flush=True)
+    return obj
+
+
+def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: str) -> list:
+    made = _as_asked(args, ill, scan, imp)
     try:
-        obj = api.import_scan(scan, imp, labels=ill.labels, look=made.look, cache_dir=args.cache_dir,
-                              memory_limit=_memory_limit(args), warnings=warnings, validated=True)
-        for w in warnings:
-            print(f"warning: {w}", file=sys.stderr, flush=True)
-        note = modality_note(made.look, scan_object.scan_info(obj).meta, scan)
-        if note:
-            print(f"note: {note}", file=sys.stderr, flush=True)
+        obj = import_for(args, made, scan, imp)
         return api.render(obj, out, made, device=args.device, progress=_frame_progress)
     except LookError as exc:   # a look that cannot be applied here (a light object it names is not in the scene)
         raise LookError(f"{cfg}: {exc}") from None

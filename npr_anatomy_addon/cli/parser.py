@@ -26,6 +26,7 @@ Commands
   batch    render a plan (scans x looks x views) on warm worker processes or a Dask cluster; resumable
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
   slicer-presets  convert a 3D Slicer volume-rendering presets.xml into look files (one per preset)
+  export-mesh  write the surfaces a look shows on a scan as meshes in millimetres (glTF binary, STL, OBJ)
 
 Bad input prints one clear line on stderr and exits with status 1; the user's files are not touched.
 """
@@ -34,14 +35,26 @@ SHARED_DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.pa
     __file__))))), "shared", "data")
 
 
+def scan_options(p: argparse.ArgumentParser) -> None:
+    """The options that say which scan a look is applied to, and how it is read (``render`` and the
+    commands that take a look and a scan the way it does)."""
+    p.add_argument("--scan", action="append", default=[], metavar="PATH",
+                   help="render this scan (with its own geometry and default import settings) instead of the "
+                        "config's; needed for look files without [scan]; repeatable: one look, many scans")
+    p.add_argument("--labels", action="append", default=[], metavar="PATH",
+                   help="the segmentation of the --scan at the same position (a label map file or a folder of "
+                        "masks) for looks with label levels; default: the config's [scan] labels for its own scan")
+    p.add_argument("--modality", choices=MODALITIES, default=None,
+                   help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
+                        "looks made for one modality check it")
+    p.add_argument("--allow-outside-files", action="store_true",
+                   help="let the looks use images outside their own folders (off: such a look is refused)")
+    p.add_argument("--cache-dir", default=None)
+
+
 def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
-    ren.add_argument("--scan", action="append", default=[], metavar="PATH",
-                     help="render this scan (with its own geometry and default import settings) instead of the "
-                          "config's; needed for look files without [scan]; repeatable: one look, many scans")
-    ren.add_argument("--labels", action="append", default=[], metavar="PATH",
-                     help="the segmentation of the --scan at the same position (a label map file or a folder of "
-                          "masks) for looks with label levels; default: the config's [scan] labels for its own scan")
+    scan_options(ren)
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
     ren.add_argument("--size", default=None, help="WxH or N (a square) in pixels (default: the config's [output] "
@@ -60,18 +73,12 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--name-structures", action="store_true",
                      help="also name the visible structures in columns beside the subject, with leader lines, "
                           "in the PNG and the SVG (the config's [output.labels])")
-    ren.add_argument("--modality", choices=MODALITIES, default=None,
-                     help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
-                          "looks made for one modality check it")
     ren.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
     ren.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
     ren.add_argument("--device", choices=("CPU", "GPU"), default=None,
                      help="Cycles device: CPU, or GPU (the first GPU back end Cycles finds: OptiX, CUDA, HIP, "
                           "Metal, oneAPI); default: Blender's setting")
-    ren.add_argument("--allow-outside-files", action="store_true",
-                     help="let the looks use images outside their own folders (off: such a look is refused)")
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
-    ren.add_argument("--cache-dir", default=None)
 
 
 def _demo_args(sub: Any, common: argparse.ArgumentParser) -> None:
@@ -143,6 +150,21 @@ def _slicer_args(sub: Any, common: argparse.ArgumentParser) -> None:
     sp.add_argument("--output", default="slicer_looks", help="folder for the look files (default: %(default)s)")
 
 
+def _export_mesh_args(sub: Any, common: argparse.ArgumentParser) -> None:
+    """``export-mesh``: the surfaces a look shows, as meshes."""
+    em = sub.add_parser("export-mesh", parents=[common],
+                        help="write each visible level's and label's surface as a mesh (glTF binary, STL, OBJ)")
+    em.add_argument("configs", nargs=1, metavar="LOOK", help="the look or config file (.toml)")
+    scan_options(em)
+    em.add_argument("--output", required=True, metavar="DIR",
+                    help="folder for the meshes (made if missing): LEVEL.glb, LEVEL.stl, LEVEL.obj per visible level "
+                         "(per label for label levels); a subfolder per scan when --scan is given more than once")
+    em.add_argument("--format", default=None, metavar="LIST",
+                    help="comma-separated formats out of glb, stl, obj (default: all three)")
+    em.add_argument("--faces", type=int, default=None, metavar="N",
+                    help="most triangles per mesh, after smoothing (default 50000)")
+
+
 def parser() -> argparse.ArgumentParser:
     """The parser of ``python -m npr_anatomy_addon`` (and of ``blender_cli.py``)."""
     common = argparse.ArgumentParser(add_help=False)
@@ -154,6 +176,6 @@ def parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     _render_args(sub.add_parser("render", parents=[common],
                                 help="render config files; --scan applies each look to other scans"))
-    for add in (_demo_args, _gallery_args, _batch_args, _import_args, _slicer_args):
+    for add in (_demo_args, _gallery_args, _batch_args, _import_args, _slicer_args, _export_mesh_args):
         add(sub, common)
     return ap

@@ -12,6 +12,7 @@ from . import (
     live_engine,
     look_library,
     look_ops,
+    mesh_export,
     missing_cache,
     panels,
     prefs,
@@ -23,7 +24,7 @@ from .reporting import guard
 
 # in registration order: preferences and properties first, the panels after the operators they show
 MODULES = (prefs, props, import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, live_engine,
-           panels, label_panel)
+           panels, label_panel, mesh_export)
 
 _registered: list = []
 _extras: list = []      # modules registered (their unregister_extra runs on unregister)
