@@ -59,8 +59,7 @@ def _relink(tree, socket, new_socket, skip=None):
 
 def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
     """A copy of the NPR material ``mat`` for an extra layer: "focus", "context", "level:I" (level I
-    alone), "depth", "coverage:K" (levels 3K, 3K+1, 3K+2 as red, green and blue), "lines:K" (their
-    contour lines so) or "distance:K" (their camera distance so)."""
+    alone), "depth", or up to three channels of the line art's (``channel_mode``)."""
     var = mat.copy()
     var.name = f"{mat.name} [{mode}]"
     h = handle.NprMaterial(var)
@@ -80,19 +79,8 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
             tree.links.new(share, mul.inputs[1])
         _relink(tree, ext, mul.outputs[0])
         tree.links.new(ext, mul.inputs[0])
-    elif mode.split(":")[0] in ("coverage", "lines", "distance"):
-        # levels 3k..3k+2 emit red, green, blue (line art), the rest nothing: 1 (their coverage), their
-        # contour weight (the level group's "Line" output) or their camera distance, in that channel
-        kind, first = mode.split(":")[0], 3 * int(mode.split(":")[1])
-        for i, node in enumerate(h.emissions()):
-            for link in list(node.inputs["Color"].links):
-                tree.links.remove(link)
-            channel = i - first
-            node.inputs["Color"].default_value = [float(kind == "coverage" and channel == c) for c in range(3)] + [1.0]
-            if kind != "coverage" and 0 <= channel < 3:
-                comb = tree.nodes.new("ShaderNodeCombineColor")
-                tree.links.new(h.level(i).outputs["Line"] if kind == "lines" else h.view_distance, comb.inputs[channel])
-                tree.links.new(comb.outputs[0], node.inputs["Color"])
+    elif mode.startswith("channels:"):
+        _channels(tree, h, mode)
     elif mode == "depth":
         comb = tree.nodes.new("ShaderNodeCombineColor")
         for i in range(3):
@@ -102,6 +90,37 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
     else:
         raise ValueError(f"unknown layer {mode!r}")
     return var
+
+
+CHANNEL_KINDS = ("coverage", "lines", "distance")
+
+
+def channel_mode(channels: list) -> str:
+    """The variant of up to three line-art channels, red, green, blue in order: each a (kind, level),
+    kind "coverage" (how much of a pixel the level covers), "lines" (its contour lines' weight) or
+    "distance" (its camera distance). One render gives all three."""
+    assert 1 <= len(channels) <= 3 and all(k in CHANNEL_KINDS for k, _ in channels), channels
+    return "channels:" + ",".join(f"{kind}.{level}" for kind, level in channels)
+
+
+def _channels(tree: Any, h: Any, mode: str) -> None:
+    """Every level emits, in each channel given to it, 1 (its coverage), its contour weight (the level
+    group's "Line" output) or its camera distance, and nothing in the others."""
+    spec = [(kind, int(level)) for kind, level in (part.split(".") for part in mode.split(":", 1)[1].split(","))]
+    for i, node in enumerate(h.emissions()):
+        for link in list(node.inputs["Color"].links):
+            tree.links.remove(link)
+        mine = [(c, kind) for c, (kind, level) in enumerate(spec) if level == i]
+        node.inputs["Color"].default_value = [float((c, "coverage") in mine) for c in range(3)] + [1.0]
+        if all(kind == "coverage" for _, kind in mine):
+            continue
+        comb = tree.nodes.new("ShaderNodeCombineColor")
+        for c, kind in mine:
+            if kind == "coverage":
+                comb.inputs[c].default_value = 1.0
+            else:
+                tree.links.new(h.level(i).outputs["Line"] if kind == "lines" else h.view_distance, comb.inputs[c])
+        tree.links.new(comb.outputs[0], node.inputs["Color"])
 
 
 def _math(tree: Any, op: str, a: Any, b: Any) -> Any:

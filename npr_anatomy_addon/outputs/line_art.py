@@ -265,8 +265,9 @@ def _labels_layer(root: Any, lay: Any) -> None:
         text.text = lab.text
 
 
-def arts(look: Any, coverages: list, line_images: list | None = None) -> list:
-    """LevelArt of each level of ``look`` from its coverage image (and its contour lines' image)."""
+def arts(look: Any, coverages: list, line_images: Any = None) -> list:
+    """LevelArt of each level of ``look`` from its coverage image (and, for a level with contours, its
+    contour lines' image: ``line_images[i]``)."""
     out = []
     for i, (lv, cov) in enumerate(zip(look.levels, coverages)):
         colour = tuple(lv.colour) if lv.own_colour else _tf_colour(look, i)
@@ -309,22 +310,26 @@ def _fewer_samples(scene: Any, scale: float = 1.0):
         cy.samples, r.resolution_percentage = saved
 
 
-def render_coverages(scene: Any, obj: Any, lines: bool = False, distance: bool = False, scale: float = 1.0) -> dict:
-    """{"coverage", "lines", "distance"}: lists of (h, w) float32 images, one per level of ``obj``'s
-    material, top row first: how much of each pixel the level covers, after the nearer tissue in front
-    of it; (``lines``) how much its contour lines cover; (``distance``) its coverage-weighted mean
-    distance from the camera; at ``scale`` of the render's size."""
-
+def render_coverages(scene: Any, obj: Any, lines: Any = (), distance: Any = (), scale: float = 1.0) -> dict:
+    """{"coverage": [one per level of ``obj``'s material], "lines": {level: ...}, "distance": {level: ...}}
+    of (h, w) float32 images, top row first: how much of each pixel the level covers, after the nearer
+    tissue in front of it; how much the contour lines of the levels ``lines`` cover; the coverage-weighted
+    mean distance from the camera of the levels ``distance``; at ``scale`` of the render's size. Three
+    images to a render (``exr_layers.channel_mode``), each at 1/SAMPLE_SHARE of the samples (at least 4:
+    fewer made the strokes stray from the raster's lines)."""
     n = handle.NprMaterial(obj.data.materials[0]).level_count
-    groups = range((n + 2) // 3)
-    kinds = ["coverage"] + (["lines"] if lines else []) + (["distance"] if distance else [])
+    wanted = [("coverage", i) for i in range(n)] + [("lines", i) for i in lines] + [("distance", i) for i in distance]
+    packs = [wanted[k:k + 3] for k in range(0, len(wanted), 3)]
+    modes = tuple(exr_layers.channel_mode(p) for p in packs)
     with _fewer_samples(scene, scale):
-        layers = exr_layers.render_layers(scene, obj, beauty=False,
-                                          modes=tuple(f"{kind}:{k}" for kind in kinds for k in groups))
-    out = {kind: [layers[f"{kind}:{i // 3}"][..., i % 3] for i in range(n)] for kind in kinds}
-    if distance:
-        out["distance"] = [d / np.maximum(c, 1e-4) for d, c in zip(out["distance"], out["coverage"])]
-    return out
+        layers = exr_layers.render_layers(scene, obj, beauty=False, modes=modes)
+    out: dict = {kind: {} for kind in exr_layers.CHANNEL_KINDS}
+    for mode, pack in zip(modes, packs):
+        for c, (kind, i) in enumerate(pack):
+            out[kind][i] = layers[mode][..., c]
+    cov = [out["coverage"][i] for i in range(n)]
+    dist = {i: d / np.maximum(cov[i], 1e-4) for i, d in out["distance"].items()}
+    return {"coverage": cov, "lines": out["lines"], "distance": dist}
 
 
 def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -400,8 +405,8 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
     # the labels name the label map's structures wherever a level shows them: every level's labels read
     read = range(len(look.levels)) if labelled and names else by_label
     scale = 1.0 if svg_path else LABEL_SCALE
-    images = render_coverages(scene, obj, lines=bool(svg_path) and any(lv.contours.enabled for lv in look.levels),
-                              distance=bool(read), scale=scale)
+    lined = [i for i, lv in enumerate(look.levels) if lv.contours.enabled] if svg_path else []
+    images = render_coverages(scene, obj, lines=lined, distance=read, scale=scale)
     coverages = images["coverage"]
     ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in read}
     layout = None
