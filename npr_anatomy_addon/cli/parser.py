@@ -53,8 +53,20 @@ def scan_options(p: argparse.ArgumentParser) -> None:
 
 
 def _render_args(ren: argparse.ArgumentParser) -> None:
+    """``render``: what to render, the files it writes, how (in this order in ``--help``)."""
+    _render_inputs(ren)
+    _render_files(ren)
+    _render_how(ren)
+
+
+def _render_inputs(ren: argparse.ArgumentParser) -> None:
+    """The configs or looks, and the scans and segmentations they are rendered on (``scan_options``)."""
     ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
     scan_options(ren)
+
+
+def _render_files(ren: argparse.ArgumentParser) -> None:
+    """Where the pictures go, their size and view, and the files beside them."""
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
     ren.add_argument("--size", default=None, help="WxH or N (a square) in pixels (default: the config's [output] "
@@ -73,6 +85,10 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--name-structures", action="store_true",
                      help="also name the visible structures in columns beside the subject, with leader lines, "
                           "in the PNG and the SVG (the config's [output.labels])")
+
+
+def _render_how(ren: argparse.ArgumentParser) -> None:
+    """The engine, quality and device, failures."""
     ren.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
     ren.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
     ren.add_argument("--device", choices=("CPU", "GPU"), default=None,

@@ -17,7 +17,8 @@ import numpy as np
 from ..core.errors import NprAnatomyError, OutputError
 from ..io.label_maps import select
 from ..io.scan_info import ScanInfo
-from ..look.model import Look, placed
+from ..look.model import Look
+from ..look.placement import placed
 from ..scene.scan_object import grid_path, scan_meta
 from ..siblings import filtered
 from ..volume import label_grids
