@@ -57,21 +57,19 @@ def skeleton(mask: np.ndarray) -> np.ndarray:
     return sitk.GetArrayFromImage(sitk.BinaryThinning(img))[1:-1, 1:-1].astype(bool)
 
 
-def _segments(skel: np.ndarray) -> list:
-    """The skeleton's neighbour links as two-point segments, in pixel centres: 4-neighbours always,
-    a diagonal only where neither pixel beside it is set (so a corner is one link, not a triangle
-    that would make every corner a junction)."""
-    rows, cols = np.nonzero(skel)
-    on = set(zip(rows.tolist(), cols.tolist()))
-    segs = []
-    for r, c in on:
-        for dr, dc in ((0, 1), (1, 0)):
-            if (r + dr, c + dc) in on:
-                segs.append(((c + 0.5, r + 0.5), (c + dc + 0.5, r + dr + 0.5)))
-        for dc in (1, -1):
-            if (r + 1, c + dc) in on and (r + 1, c) not in on and (r, c + dc) not in on:
-                segs.append(((c + 0.5, r + 0.5), (c + dc + 0.5, r + 1.5)))
-    return segs
+def _segments(skel: np.ndarray) -> np.ndarray:
+    """The skeleton's neighbour links as two-point segments ((n, 2, 2), pixel centres): 4-neighbours
+    always, a diagonal only where neither pixel beside it is set (so a corner is one link, not a
+    triangle that would make every corner a junction). Found with array shifts, all at once."""
+    s = skel.astype(bool)
+    links = []
+    for (dr, dc), mask in (((0, 1), s[:, :-1] & s[:, 1:]), ((1, 0), s[:-1, :] & s[1:, :]),
+                           ((1, 1), s[:-1, :-1] & s[1:, 1:] & ~s[1:, :-1] & ~s[:-1, 1:]),
+                           ((1, -1), s[:-1, 1:] & s[1:, :-1] & ~s[1:, 1:] & ~s[:-1, :-1])):
+        r, c = np.nonzero(mask)
+        c = c + (1 if dc < 0 else 0)     # the down-left links start one column right of their mask's
+        links.append(np.stack([c + 0.5, r + 0.5, c + dc + 0.5, r + dr + 0.5], axis=1))
+    return np.concatenate(links).reshape(-1, 2, 2)
 
 
 def _ends(lines: list) -> dict:
@@ -153,12 +151,14 @@ def _join_junctions(lines: list) -> list:
 def chains(skel: np.ndarray) -> list:
     """The skeleton's pixels chained into long shapely LineStrings (rings where a line closes)."""
     segs = _segments(skel)
-    if not segs:
+    if not len(segs):
         return []
-    lines = list(getattr(merged := shapely.line_merge(shapely.MultiLineString(segs)), "geoms", [merged]))
+    # shapely's array functions make the segments' and lines' collections at once (not one by one)
+    merged = shapely.line_merge(shapely.multilinestrings(shapely.linestrings(segs)))
+    lines = list(getattr(merged, "geoms", [merged]))
     for _ in range(2):
         lines = _prune(lines)
-        merged = shapely.line_merge(shapely.MultiLineString([ln for ln in lines]))
+        merged = shapely.line_merge(shapely.multilinestrings(lines))
         lines = list(getattr(merged, "geoms", [merged]))
     return [ln for ln in _join_junctions(lines) if ln.length >= MIN_LENGTH_PX]
 
