@@ -5,8 +5,9 @@
 Renders the bundled CThead with the default look, interleaved in one process: without anything, with
 the SVG (the levels' coverage and line images, three to a render at 1/8 of the samples, at least 4: one
 render for this look; the strokes, the writing), with the labels alone (their coverage render at 1/8 of
-the samples and half the size, the anchors, the layout, the drawing into the PNG) and with both; prints the medians and the ratios to the render (targets: the
-SVG at most 1.25x, the labels at most 0.1x more than the render). Then, at ``--count-size`` (DRAFT: the
+the samples and half the size, the anchors, the layout, the drawing into the PNG) and with both; prints
+the medians and the ratios to the render (targets: the SVG at most 1.25x, the labels at most 0.1x more
+than the render). Then, at ``--count-size`` (DRAFT: the
 counts hardly depend on the samples), the SVG's path and curve-node counts per layer and its strokes
 (target: under 2,000 paths at 1024²), and writes ``--keep`` (the PNG and the SVG) when asked.
 """
