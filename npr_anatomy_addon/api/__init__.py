@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The scripting API: import a scan, load, apply and save looks, render, run a batch (needs `bpy`)."""
+"""The scripting API: import a scan, load, apply and save looks, render, write meshes, run a batch (needs `bpy`)."""
 
 from ..core.errors import NprAnatomyError
 from ..io.import_settings import ImportSettings
@@ -8,6 +8,7 @@ from ..look.model import Look
 from ..volume.normalise import Progress
 from .batches import batch
 from .looks import apply_look, illustration_of, load_look, look_of, save_look
+from .meshes import export_meshes
 from .renders import render
 from .scans import add_scan, import_scan, prepare_scan, sample_path
 
@@ -23,6 +24,7 @@ __all__ = [
     "illustration_of",
     "save_look",
     "render",
+    "export_meshes",
     "batch",
     "Look",
     "ImportSettings",
