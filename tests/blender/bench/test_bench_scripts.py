@@ -2,7 +2,7 @@
 """The benchmark scripts run (small, on the CPU), so they cannot rot between the runs that report
 their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's, the 3D
 filters', the batch benchmark, the quality benchmark (with its floor) and the work benchmark (its
-render everywhere; its counts where valgrind is installed)."""
+render everywhere; its counts under valgrind where asked: NPR_ANATOMY_VALGRIND=1)."""
 
 from __future__ import annotations
 
@@ -95,7 +95,10 @@ def test_work_benchmark_renders_each_kind_of_case(fresh):
         assert bench.main(["--render", case, "--size", "16"]) == 0
 
 
-@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
+# valgrind makes this the suite's longest test (minutes): it counts, a benchmark's job, so it runs where asked
+# (NPR_ANATOMY_VALGRIND=1, e.g. before reporting bench_work's figures); the render path above runs always
+@pytest.mark.skipif(shutil.which("valgrind") is None or os.environ.get("NPR_ANATOMY_VALGRIND") != "1",
+                    reason="needs valgrind and NPR_ANATOMY_VALGRIND=1")
 def test_work_benchmark_counts_the_grid_reads(capsys):
     bench = _bench("bench_work")
     assert bench.main(["--size", "16", "--cases", "DVR,+px lines", "--jobs", "2"]) == 0
