@@ -15,13 +15,17 @@ VIEWS = ("ANTERIOR", "POSTERIOR", "LEFT", "RIGHT", "SUPERIOR", "INFERIOR")
 
 @dataclass
 class Camera(schema.Settings):
-    """A view preset, then an orbit around the scan (degrees) and a zoom (2 = twice as close)."""
+    """A view preset, then an orbit around the scan (degrees), a zoom (2 = twice as close) and the share of
+    the frame the visible subject fills."""
 
     view: str = schema.choice("ANTERIOR", VIEWS, "Where the camera looks from (patient directions)")
     azimuth: float = schema.num(0.0, -360.0, 360.0, "Orbit about the body axis from the view preset, degrees "
                                 "(positive towards the patient's left)")
     elevation: float = schema.num(0.0, -89.0, 89.0, "Orbit upwards from the view preset, degrees")
     zoom: float = schema.num(1.0, 0.1, 20.0, "2 = twice as close", soft=(0.3, 5.0))
+    fill: float = schema.num(0.9, 0.0, 1.0, "Share of the frame's smaller side the visible subject fills, centred "
+                             "(what the look shows, beside the label columns); 0: the scan's whole tissue box",
+                             label="Fill")
 
 
 LABEL_SIDES = ("AUTO", "LEFT", "RIGHT")

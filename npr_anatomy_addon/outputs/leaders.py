@@ -75,6 +75,13 @@ def font(px: float) -> ImageFont.FreeTypeFont:
     return ImageFont.load_default(size=max(4, round(px)))
 
 
+def column_room(texts: list, font_px: float) -> float:
+    """Pixels a column of these label texts needs beside the subject (its gap, the text, the margin)."""
+    fnt = font(font_px)
+    widest = max((fnt.getlength(t.replace("_", " ")) for t in texts), default=0.0)
+    return GAP_PX * font_px + widest + 0.8 * font_px if texts else 0.0
+
+
 def anchor(mask: np.ndarray) -> tuple | None:
     """(x, y, area) of the pixel of ``mask``'s largest connected part farthest from its edges; None
     when that part is smaller than MIN_AREA_PX."""

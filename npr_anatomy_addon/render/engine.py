@@ -20,11 +20,10 @@ from ..look import config_files as config
 from ..look import image_refs
 from ..look.illustration import Illustration
 from ..outputs import marks
-from ..scene import camera as camera_mod
 from ..scene import compositor
 from ..scene.scan_object import apply_look, check_grid, scan_info
 from ..volume import curvature
-from . import eevee
+from . import eevee, framing
 
 # Render quality presets: one table for both engines.
 # Cycles: each the cheapest setting that reaches its image quality (PSNR against a converged render,
@@ -290,7 +289,7 @@ def setup_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Illus
     configure_render(scene, obj, look.render.quality, look.render.engine, look)
     set_background(scene, ill.output.background)
     compositor.setup_post(scene, look, ill.output.background)
-    camera_mod.frame_view(scene, obj, ill.camera)
+    framing.frame_illustration(scene, obj, ill)
     r = scene.render
     r.ppm_factor, r.ppm_base = ill.output.dpi / 0.0254, 1.0
     return scene
@@ -306,7 +305,7 @@ def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any,
     camera (a turntable's next frame, a batch's next view): only the camera moves, so nothing is
     rebuilt and Cycles' persistent data keeps the grids and shaders."""
     if reuse:
-        camera_mod.frame_view(scene, obj, ill.camera)
+        framing.frame_illustration(scene, obj, ill)
     else:
         apply_look(obj, ill.look, validated=True)
         setup_illustration(scene, obj, ill)

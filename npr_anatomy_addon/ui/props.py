@@ -29,8 +29,7 @@ from ..core.errors import NprAnatomyError
 from ..io.import_settings import ImportSettings
 from ..look.illustration import Camera, Illustration, Output
 from ..look.model import LevelStyle, Look, LookError
-from ..render import live
-from ..scene import camera as camera_mod
+from ..render import framing, live
 from ..scene import compositor, scan_object
 from ..scene.scan_object import is_scan, scan_info
 from ..siblings import handle as names
@@ -323,8 +322,7 @@ def error(obj: bpy.types.Object) -> str:
 
 
 def frame(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Object:
-    cam = schema.to_settings(getattr(obj, ROOT).camera, Camera)
-    return camera_mod.frame_view(scene, obj, cam)
+    return framing.frame_illustration(scene, obj, read_illustration(obj))
 
 
 def _animated(obj) -> bool:
