@@ -34,6 +34,7 @@ from ..scene import camera as camera_mod
 from ..scene import scan_object
 from ..siblings import kinds
 from ..volume import pipeline
+from . import plate
 
 
 def _memory_limit(args: argparse.Namespace) -> float:
@@ -96,7 +97,8 @@ def _jobs(args: argparse.Namespace) -> list:
         for k, scan in enumerate(args.scan or [ill.scan]):
             scan = os.path.abspath(scan)
             own = bool(ill.scan) and os.path.normpath(scan) == os.path.normpath(ill.scan)
-            imp = ill.import_settings if own else ImportSettings(modality=args.modality or "AUTO")
+            imp = ill.import_settings if own else ImportSettings(modality=args.modality or "AUTO",
+                                                                 orientation=args.axes).validate()
             labels = os.path.abspath(args.labels[k]) if k < len(args.labels) else ill.labels if own else ""
             if labels != ill.labels:
                 ill = dataclasses.replace(ill, labels=labels)
@@ -258,4 +260,4 @@ def cmd_slicer_presets(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery, "batch": cmd_batch, "import": cmd_import,
-            "slicer-presets": cmd_slicer_presets}
+            "slicer-presets": cmd_slicer_presets, "plate": plate.cmd_plate}

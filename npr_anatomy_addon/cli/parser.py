@@ -12,6 +12,7 @@ from ..io.samples import SAMPLES
 from ..io.tissue_classes import MODALITIES
 from ..look.illustration import VIEWS
 from ..look.model import ENGINES, QUALITIES
+from . import plate
 
 DESCRIPTION = """Non-photorealistic illustrations of CT/MRI scans, with the bpy module.
 
@@ -25,6 +26,8 @@ Commands
   gallery  render every style on the bundled CT head into one contact sheet
   batch    render a plan (scans x looks x views) on warm worker processes or a Dask cluster; resumable
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
+  plate    one to four views of a look on a page (A4, A3, Letter): an SVG in millimetres, a PNG at the
+           dpi and a PDF
   slicer-presets  convert a 3D Slicer volume-rendering presets.xml into look files (one per preset)
 
 Bad input prints one clear line on stderr and exits with status 1; the user's files are not touched.
@@ -34,14 +37,36 @@ SHARED_DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.pa
     __file__))))), "shared", "data")
 
 
-def _render_args(ren: argparse.ArgumentParser) -> None:
-    ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
+def scan_args(ren: argparse.ArgumentParser) -> None:
+    """The scan and engine options of every command that renders a look on a scan (``render``, ``plate``)."""
     ren.add_argument("--scan", action="append", default=[], metavar="PATH",
                      help="render this scan (with its own geometry and default import settings) instead of the "
                           "config's; needed for look files without [scan]; repeatable: one look, many scans")
     ren.add_argument("--labels", action="append", default=[], metavar="PATH",
                      help="the segmentation of the --scan at the same position (a label map file or a folder of "
                           "masks) for looks with label levels; default: the config's [scan] labels for its own scan")
+    ren.add_argument("--name-structures", action="store_true",
+                     help="also name the visible structures in columns beside the subject, with leader lines, "
+                          "in the PNG and the SVG (the config's [output.labels])")
+    ren.add_argument("--modality", choices=MODALITIES, default=None,
+                     help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
+                          "looks made for one modality check it")
+    ren.add_argument("--axes", default="", metavar="CODE",
+                     help="the --scan scans' axes where their header is wrong, e.g. LPI (index x to the patient's "
+                          "left, y to posterior, z to inferior); default: from the file")
+    ren.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
+    ren.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
+    ren.add_argument("--device", choices=("CPU", "GPU"), default=None,
+                     help="Cycles device: CPU, or GPU (the first GPU back end Cycles finds: OptiX, CUDA, HIP, "
+                          "Metal, oneAPI); default: Blender's setting")
+    ren.add_argument("--allow-outside-files", action="store_true",
+                     help="let the looks use images outside their own folders (off: such a look is refused)")
+    ren.add_argument("--cache-dir", default=None)
+
+
+def _render_args(ren: argparse.ArgumentParser) -> None:
+    ren.add_argument("configs", nargs="+", help="config or look files (.toml)")
+    scan_args(ren)
     ren.add_argument("--output", default=None,
                      help="PNG path (one image) or folder (several); default: beside each config")
     ren.add_argument("--size", default=None, help="WxH or N (a square) in pixels (default: the config's [output] "
@@ -57,21 +82,7 @@ def _render_args(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--svg", action="store_true",
                      help="also write the line art beside each PNG: a layered SVG of each level's regions and "
                           "contour-line strokes (NAME.svg)")
-    ren.add_argument("--name-structures", action="store_true",
-                     help="also name the visible structures in columns beside the subject, with leader lines, "
-                          "in the PNG and the SVG (the config's [output.labels])")
-    ren.add_argument("--modality", choices=MODALITIES, default=None,
-                     help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
-                          "looks made for one modality check it")
-    ren.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
-    ren.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
-    ren.add_argument("--device", choices=("CPU", "GPU"), default=None,
-                     help="Cycles device: CPU, or GPU (the first GPU back end Cycles finds: OptiX, CUDA, HIP, "
-                          "Metal, oneAPI); default: Blender's setting")
-    ren.add_argument("--allow-outside-files", action="store_true",
-                     help="let the looks use images outside their own folders (off: such a look is refused)")
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
-    ren.add_argument("--cache-dir", default=None)
 
 
 def _demo_args(sub: Any, common: argparse.ArgumentParser) -> None:
@@ -156,4 +167,5 @@ def parser() -> argparse.ArgumentParser:
                                 help="render config files; --scan applies each look to other scans"))
     for add in (_demo_args, _gallery_args, _batch_args, _import_args, _slicer_args):
         add(sub, common)
+    plate.plate_args(sub, common, scan_args)
     return ap
