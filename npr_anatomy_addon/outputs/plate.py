@@ -92,7 +92,10 @@ def _nested(parent: Any, view: View, prefix: str) -> None:
     """The view's SVG inside its box, its ids (and references to them) prefixed."""
     root = ET.parse(view.svg).getroot()
     x, y, w, h = view.box
-    root.attrib.update({"x": f"{x:.3f}", "y": f"{y:.3f}", "width": f"{w:.3f}", "height": f"{h:.3f}"})
+    # overflow visible: a label's text may run past the view's box where a reader's font is wider than ours
+    root.attrib.update(
+        {"x": f"{x:.3f}", "y": f"{y:.3f}", "width": f"{w:.3f}", "height": f"{h:.3f}", "overflow": "visible"}
+    )
     for el in root.iter():
         if "id" in el.attrib:
             el.attrib["id"] = prefix + el.attrib["id"]
