@@ -11,6 +11,7 @@ import sys
 from typing import Any, Callable
 
 from ..core.errors import NprAnatomyError
+from ..core.files import check_writable
 from ..io.import_settings import ImportSettings
 from ..look.illustration import VIEWS
 from ..outputs import plate as plate_out
@@ -94,9 +95,8 @@ def cmd_plate(args: argparse.Namespace) -> int:
     views = _views(args.views)
     if not 10 <= args.dpi <= 2400:
         raise NprAnatomyError(f"--dpi {args.dpi:g}: expected 10 to 2400")
-    if not args.output.lower().endswith(".svg"):
-        raise NprAnatomyError(f"--output {args.output}: the plate is an SVG (its PNG and PDF go beside it)")
-    plate_out.paper_mm(args.paper, args.orientation)
+    check_writable(os.path.abspath(args.output))
+    plate_out.check(len(views), args.output, args.paper, args.orientation)
     ill, labels = _illustration(args, api.load_look(args.look, allow_outside=args.allow_outside_files))
     warnings: list = []
     obj = api.import_scan(
@@ -115,17 +115,9 @@ def cmd_plate(args: argparse.Namespace) -> int:
     caption = (
         f"{os.path.splitext(os.path.basename(args.look))[0]} on {scan_name}: {', '.join(v.capitalize() for v in views)}"
     )
+    job = plate_out.PlateJob(ill, views, os.path.abspath(args.output), args.paper, args.orientation, args.dpi, caption)
     written = plate_out.render_plate(
-        obj.users_scene[0],
-        obj,
-        ill,
-        views,
-        os.path.abspath(args.output),
-        args.paper,
-        args.orientation,
-        args.dpi,
-        caption,
-        progress=lambda k, n, what: print(f"  [{k}/{n}] {what}", flush=True),
+        obj.users_scene[0], obj, job, progress=lambda k, n, what: print(f"  [{k}/{n}] {what}", flush=True)
     )
     for path in written:
         print(f"wrote {path}")

@@ -181,59 +181,98 @@ def write_png_pdf(svg: str, dpi: float) -> tuple:
     return png, pdf
 
 
-def render_plate(
-    scene: Any,
-    obj: Any,
-    ill: Any,
-    views: list,
-    svg_path: str,
-    paper: str = "A4",
-    orientation: str = "portrait",
-    dpi: float = 300.0,
-    caption: str = "",
-    progress: Callable | None = None,
-) -> list:
-    """Render ``views`` of ``ill`` (its look on ``obj``) and lay them out as a plate at ``svg_path`` (.svg),
-    with its PNG and PDF beside it; returns the files written. ``progress(done, total, what)``."""
-    # the render stages import bpy; this module's layout and writing do not (the fast tests use them)
-    from . import marks, render_outputs
-
+def check(count: int, svg_path: str, paper: str, orientation: str) -> tuple:
+    """The page (w, h) mm of a plate of ``count`` views at ``svg_path``: NprAnatomyError, in words, when any
+    of them is wrong (before anything renders)."""
+    if not os.fspath(svg_path).lower().endswith(".svg"):
+        raise NprAnatomyError(f"{svg_path}: the plate is an SVG (its PNG and PDF go beside it)")
     page = paper_mm(paper, orientation)
-    boxes = layout(len(views), page)
-    done: list = []
-    with tempfile.TemporaryDirectory(prefix="npr-plate-", dir=os.path.dirname(os.path.abspath(svg_path))) as tmp:
-        for k, (view, box) in enumerate(zip(views, boxes)):
-            size = pixels(box, dpi)
-            out = dataclasses.replace(
-                ill.output,
-                size=list(size),
-                dpi=float(dpi),
-                svg=True,
-                svg_raster=True,
-                svg_regions=False,
-                scale_bar=False,
-                orientation_marker=False,
-                exr=False,
-                turntable=0,
+    layout(count, page)
+    return page
+
+
+class PlateJob:
+    """A plate rendered one view per ``step()`` (the panel's job runs a step per timer tick), then laid out:
+    the last step writes the SVG, its PNG and its PDF. ``written``: the files, once ``finished``."""
+
+    def __init__(
+        self,
+        ill: Any,
+        views: list,
+        svg_path: str,
+        paper: str = "A4",
+        orientation: str = "portrait",
+        dpi: float = 300.0,
+        caption: str = "",
+    ) -> None:
+        self.page = check(len(views), svg_path, paper, orientation)
+        self.boxes = layout(len(views), self.page)
+        self.ill, self.views, self.svg, self.dpi, self.caption = ill, views, svg_path, float(dpi), caption
+        self.done: list = []
+        self.written: list = []
+        self._tmp = tempfile.TemporaryDirectory(prefix="npr-plate-", dir=os.path.dirname(os.path.abspath(svg_path)))
+
+    @property
+    def total(self) -> int:
+        return len(self.views) + 1
+
+    @property
+    def finished(self) -> bool:
+        return bool(self.written)
+
+    def step(self, scene: Any, obj: Any) -> str:
+        """Render the next view, or (all rendered) write the plate; returns what was done."""
+        # the render stages import bpy; this module's layout and writing do not (the fast tests use them)
+        from . import marks, render_outputs
+
+        k = len(self.done)
+        if k == len(self.views):
+            write_svg(self.svg, self.page, self.done, self.caption)
+            self._tmp.cleanup()
+            png, pdf = write_png_pdf(self.svg, self.dpi)
+            self.written = [p for p in (self.svg, png, pdf) if p]
+            return self.svg
+        view, box = self.views[k], self.boxes[k]
+        size = pixels(box, self.dpi)
+        out = dataclasses.replace(
+            self.ill.output,
+            size=list(size),
+            dpi=self.dpi,
+            svg=True,
+            svg_raster=True,
+            svg_regions=False,
+            scale_bar=False,
+            orientation_marker=False,
+            exr=False,
+            turntable=0,
+        )
+        made = dataclasses.replace(self.ill, camera=dataclasses.replace(self.ill.camera, view=view), output=out)
+        png = os.path.join(self._tmp.name, f"{view.lower()}.png")
+        render_outputs.render_outputs(scene, obj, made, png, reuse=k > 0)
+        ann = marks.plan(scene, obj, dataclasses.replace(out, scale_bar=True))
+        self.done.append(
+            View(
+                box,
+                render_outputs.svg_path(png),
+                view.capitalize(),
+                ann.px_per_mm if ann else 0.0,
+                ann.bar_mm if ann else 0.0,
+                size[0],
             )
-            made = dataclasses.replace(ill, camera=dataclasses.replace(ill.camera, view=view), output=out)
-            png = os.path.join(tmp, f"{view.lower()}.png")
-            render_outputs.render_outputs(scene, obj, made, png, reuse=k > 0)
-            ann = marks.plan(scene, obj, dataclasses.replace(out, scale_bar=True))
-            done.append(
-                View(
-                    box,
-                    render_outputs.svg_path(png),
-                    view.capitalize(),
-                    ann.px_per_mm if ann else 0.0,
-                    ann.bar_mm if ann else 0.0,
-                    size[0],
-                )
-            )
+        )
+        return view
+
+    def cancel(self) -> None:
+        self._tmp.cleanup()
+
+
+def render_plate(scene: Any, obj: Any, job: PlateJob, progress: Callable | None = None) -> list:
+    """Every step of ``job``; returns the files written. ``progress(done, total, what)``."""
+    try:
+        while not job.finished:
+            what = job.step(scene, obj)
             if progress:
-                progress(k + 1, len(views) + 1, view)
-        write_svg(svg_path, page, done, caption)
-    png, pdf = write_png_pdf(svg_path, dpi)
-    if progress:
-        progress(len(views) + 1, len(views) + 1, svg_path)
-    return [p for p in (svg_path, png, pdf) if p]
+                progress(len(job.done) + job.finished, job.total, what)
+    finally:
+        job.cancel()
+    return job.written

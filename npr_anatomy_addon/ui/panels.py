@@ -359,7 +359,7 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.prop(p.look.render, "max_step")
         col.prop(p.look.render, "denoise")
         col.separator()
-        for name in ("view", "azimuth", "elevation", "zoom"):
+        for name in ("view", "azimuth", "elevation", "zoom", "fill"):
             col.prop(p.camera, name)
         col.separator()
         col.prop(p.output, "size")

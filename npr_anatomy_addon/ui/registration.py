@@ -14,6 +14,7 @@ from . import (
     look_ops,
     missing_cache,
     panels,
+    plate_job,
     prefs,
     props,
     render_job,
@@ -23,7 +24,7 @@ from .reporting import guard
 
 # in registration order: preferences and properties first, the panels after the operators they show
 MODULES = (prefs, props, import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, live_engine,
-           panels, label_panel)
+           panels, label_panel, plate_job)
 
 _registered: list = []
 _extras: list = []      # modules registered (their unregister_extra runs on unregister)
