@@ -8,6 +8,7 @@ import argparse
 import dataclasses
 import os
 import sys
+import tempfile
 import time
 
 import bpy
@@ -17,11 +18,12 @@ from ..batch import plan as batch_plan
 from ..core.errors import LookError, NprAnatomyError
 from ..core.files import check_writable
 from ..io.import_settings import ImportSettings
-from ..io.samples import SAMPLES
+from ..io.samples import SAMPLE_CONFIGS, SAMPLES
 from ..look import config_files as config
 from ..look import illustration
 from ..look.model import modality_note
 from ..look.slicer_presets import convert
+from ..outputs.contact_sheet import side_by_side
 from ..outputs.gallery import (
     render_filter_gallery,
     render_gallery,
@@ -29,8 +31,6 @@ from ..outputs.gallery import (
     render_modality_gallery,
     render_styles2_gallery,
 )
-from ..render import engine as render_mod
-from ..scene import camera as camera_mod
 from ..scene import scan_object
 from ..siblings import kinds
 from ..volume import pipeline
@@ -48,21 +48,30 @@ def _check_output(path: str):
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """The demo: a shipped look on a bundled sample, framed, from each view side by side in one PNG."""
     size = _size(args.size)
+    views = [v.strip().upper() for v in args.views.split(",") if v.strip()]
+    if not views or any(v not in illustration.VIEWS for v in views):
+        raise NprAnatomyError(f"--views {args.views!r}: expected view presets of {', '.join(illustration.VIEWS)}")
     _check_output(args.output)
     sample = SAMPLES[args.sample]
+    look_file = args.look if args.look.endswith(".toml") else os.path.join(SAMPLE_CONFIGS, args.look + ".toml")
+    ill = config.load(look_file, need_scan=False)
+    look = dataclasses.replace(ill.look, render=dataclasses.replace(ill.look.render, quality=args.quality))
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    sc = bpy.context.scene
     t0 = time.perf_counter()
-    obj = api.import_scan(sample.path, ImportSettings(modality=sample.modality), scene=sc, cache_dir=args.cache_dir,
-                          memory_limit=_memory_limit(args), progress=_print_progress)
-    sc.render.resolution_x, sc.render.resolution_y = size
-    render_mod.configure_render(sc, obj, args.quality)
-    camera_mod.frame_camera(sc, obj, "ANTERIOR")
+    imp = ImportSettings(modality=sample.modality)
+    obj = api.import_scan(sample.path, imp, look=look, cache_dir=args.cache_dir, memory_limit=_memory_limit(args),
+                          progress=_print_progress, validated=True)
     t1 = time.perf_counter()
-    render_mod.render_to_file(sc, os.path.abspath(args.output), scale=render_mod.render_scale(args.quality))
-    print(f"wrote {args.output} ({size[0]}x{size[1]}; import {t1 - t0:.1f} s, "
-          f"render {time.perf_counter() - t1:.1f} s)")
+    output = dataclasses.replace(ill.output, size=list(size), turntable=0).validate()
+    with tempfile.TemporaryDirectory(prefix="npr-demo-") as tmp:
+        tiles = [api.render(obj, os.path.join(tmp, f"{v.lower()}.png"), illustration.Illustration(
+            sample.path, imp, look, dataclasses.replace(ill.camera, view=v), output), reuse=k > 0)[0]
+            for k, v in enumerate(views)]
+        side_by_side(tiles, os.path.abspath(args.output))
+    print(f"wrote {args.output} ({os.path.basename(look_file)}, {', '.join(views)}, {size[0]}x{size[1]} each; "
+          f"import {t1 - t0:.1f} s, render {time.perf_counter() - t1:.1f} s)")
     return 0
 
 

@@ -89,9 +89,12 @@ def _demo_args(sub: Any, common: argparse.ArgumentParser) -> None:
     """``demo``: the demo illustration of a bundled sample."""
     demo = sub.add_parser("demo", parents=[common], help="render the demo illustration from a bundled sample scan")
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
+    demo.add_argument("--look", default="toon_bone",
+                      help="a shipped look (its name in sample_configs/) or a look file (default: %(default)s)")
+    demo.add_argument("--views", default="ANTERIOR,LEFT", help="views side by side (default: %(default)s)")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
-    demo.add_argument("--size", default="512", help="WxH or N (a square) in pixels (default: %(default)s)")
-    demo.add_argument("--quality", choices=QUALITIES, default="FINAL")
+    demo.add_argument("--size", default="384", help="WxH or N (a square) in pixels per view (default: %(default)s)")
+    demo.add_argument("--quality", choices=QUALITIES, default="DRAFT")
     demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
 
 

@@ -25,3 +25,17 @@ def contact_sheet(tiles: list, output: str, size: int, columns: int) -> str:
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     sheet.save(output, optimize=True)
     return output
+
+
+def side_by_side(images: list, output: str, background: tuple = (255, 255, 255)) -> str:
+    """The PNGs ``images`` next to each other at ``output``, over ``background`` (their own size, centred in
+    height)."""
+    tiles = [Image.open(p).convert("RGBA") for p in images]
+    sheet = Image.new("RGBA", (sum(t.width for t in tiles), max(t.height for t in tiles)), (*background, 255))
+    x = 0
+    for t in tiles:
+        sheet.alpha_composite(t, (x, (sheet.height - t.height) // 2))
+        x += t.width
+    os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
+    sheet.convert("RGB").save(output, optimize=True)
+    return output
