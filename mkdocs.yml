@@ -38,6 +38,7 @@ nav:
       - Labels and cutaways: user/labels-and-cutaways.md
       - Line art (SVG): user/line-art.md
       - Strokes and labels: user/strokes-and-labels.md
+      - Plates on paper: user/plates.md
       - Image-space effects and 3D filters: user/image-space.md
       - The side panel: user/panel.md
       - Config files: user/config-files.md

@@ -49,8 +49,8 @@ def test_the_command_and_the_module_run_from_any_folder(tmp_path):
     cli = _run([os.path.join(BIN, "npr-anatomy"), "demo", "--sample", "CT_HEAD_SMALL", "--size", "48x40",
                 "--quality", "DRAFT", "--output", "demo.png", "--cache-dir", "cache"], tmp_path)
     assert cli.returncode == 0, cli.stderr
-    assert Image.open(out).size == (48, 40)
-    assert (np.asarray(Image.open(out).convert("RGBA"))[..., 3] > 0).sum() > 100, "the head, not an empty frame"
+    assert Image.open(out).size == (96, 40)    # the front and left views side by side
+    assert (np.asarray(Image.open(out).convert("L")) < 200).sum() > 100, "the head, not an empty frame"
     mod = _run([sys.executable, "-m", "npr_anatomy_addon", "render", os.path.join(ROOT, "sample_configs",
                 "toon_bone.toml"), "--scan", HEAD_SMALL, "--size", "40", "--quality", "DRAFT", "--output", "r.png",
                 "--cache-dir", "cache"], tmp_path)

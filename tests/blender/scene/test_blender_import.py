@@ -218,8 +218,10 @@ def test_demo_command_renders_png(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     from PIL import Image
 
-    im = np.asarray(Image.open(out))
-    assert im.shape == (64, 64, 4) and im[..., 3].max() == 255 and im[0, 0, 3] == 0
+    im = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    assert im.shape == (64, 128, 3) and tuple(im[0, 0]) == (255, 255, 255)   # front and left, on white
+    for half in (im[:, :64], im[:, 64:]):
+        assert (half.min(axis=2) < 200).sum() > 200, "a skull in each view, not an empty frame"
     bad = subprocess.run([sys.executable, "-m", "npr_anatomy_addon", "import", str(tmp_path / "nope.mha")],
                          cwd=ROOT, capture_output=True, text=True)
     assert bad.returncode == 1 and "nope.mha: file not found" in bad.stderr

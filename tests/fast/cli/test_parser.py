@@ -38,5 +38,5 @@ def test_help_answers_without_blender(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=dict(os.environ, PYTHONPATH=ROOT),
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    for command in ("render", "demo", "gallery", "batch", "import", "slicer-presets"):
+    for command in ("render", "demo", "gallery", "batch", "import", "slicer-presets", "plate"):
         assert command in r.stdout
