@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -126,6 +127,12 @@ class _Frame:
         self.half = fill * min(size[0] * (1 - left - right), size[1]) / 2
         self.depth = 1.0
 
+    def turned(self, rot: np.ndarray) -> _Frame:
+        """The same target through a camera of rotation ``rot``."""
+        out = copy.copy(self)
+        out.rot = rot
+        return out
+
     def image(self, points: np.ndarray, location: np.ndarray) -> tuple:
         """(pixel x, pixel y from the middle, depths) of ``points`` seen from ``location``."""
         q = (points - location) @ self.rot
@@ -163,8 +170,7 @@ def _orbit_fit(frame: _Frame, points: np.ndarray, view: str, azimuth: float, ele
     depths = []
     for k in range(16):
         d, up = _direction(view, azimuth + 22.5 * k, elevation)
-        f = _Frame(np.array(_look_rotation(-d, up)), frame.tan, frame.size, 1.0, (0.0, 0.0))
-        f.x0, f.half = frame.x0, frame.half
+        f = frame.turned(np.array(_look_rotation(-d, up)))
         f.fit(points, centre + _np(d) * np.ptp(points, axis=0).max() * 3, aimed=centre)
         depths.append(f.depth)
     d, _ = _direction(view, azimuth, elevation)

@@ -85,7 +85,7 @@ def _read(path: str, meta: dict, with_ids: bool) -> tuple:
     return density, ids, m
 
 
-def _dense(mask: np.ndarray) -> np.ndarray:
+def without_specks(mask: np.ndarray) -> np.ndarray:
     """``mask`` without the voxels of blocks where too few are set (specks)."""
     pad = [(0, -s % BLOCK) for s in mask.shape]
     m = np.pad(mask, pad)
@@ -95,7 +95,7 @@ def _dense(mask: np.ndarray) -> np.ndarray:
     return mask & keep[: mask.shape[0], : mask.shape[1], : mask.shape[2]]
 
 
-def _outline(pts: np.ndarray, count: int = 1500) -> np.ndarray:
+def outline(pts: np.ndarray, count: int = 1500) -> np.ndarray:
     """The points of ``pts`` farthest out in ``count`` directions spread over the sphere: the vertices of
     (nearly) its convex hull, which hold every extreme of any view's image (a perspective image of a
     convex hull is the hull of the image)."""
@@ -129,11 +129,11 @@ def visible_points(path: str, meta: dict, look: Any) -> np.ndarray:
         density = density[::step, ::step, ::step]
         ids = None if ids is None else ids[::step, ::step, ::step]
         index_to_object[:3, :3] *= step
-    shown = _dense(extinction(look, density, ids, names) >= THRESHOLD)
+    shown = without_specks(extinction(look, density, ids, names) >= THRESHOLD)
     idx = np.argwhere(shown)
     if len(idx) > MAX_POINTS:
         idx = idx[:: -(-len(idx) // MAX_POINTS)]
-    pts = _outline(idx.astype(np.float64) @ index_to_object[:3, :3].T + index_to_object[:3, 3])
+    pts = outline(idx.astype(np.float64) @ index_to_object[:3, :3].T + index_to_object[:3, 3])
     if len(pts):  # each voxel's corners: the subject reaches half a voxel beyond the centres
         half = 0.5 * index_to_object[:3, :3].T
         corners = np.array([a * half[0] + b * half[1] + c * half[2] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)])
