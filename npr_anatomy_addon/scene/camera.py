@@ -164,12 +164,12 @@ class _Frame:
 
 
 def _orbit_fit(frame: _Frame, points: np.ndarray, view: str, azimuth: float, elevation: float) -> np.ndarray:
-    """A turntable frame's location: aimed at the points' box centre, at the largest distance any of 16
-    azimuths needs."""
+    """A turntable frame's location: aimed at the points' box centre, at the largest distance any of 24
+    azimuths needs (the same 24 for every frame of the turn, so they share the distance)."""
     centre = (points.min(axis=0) + points.max(axis=0)) / 2
     depths = []
-    for k in range(16):
-        d, up = _direction(view, azimuth + 22.5 * k, elevation)
+    for k in range(24):
+        d, up = _direction(view, 15.0 * k, elevation)
         f = frame.turned(np.array(_look_rotation(-d, up)))
         f.fit(points, centre + _np(d) * np.ptp(points, axis=0).max() * 3, aimed=centre)
         depths.append(f.depth)

@@ -91,3 +91,30 @@ def test_labels_keep_their_columns_free_and_a_users_camera_stays(tmp_path):
     assert (ink > skull.max()).any() or (ink < skull.min()).any()  # a label was written beside the subject
     assert tuple(cam.location) == pytest.approx((1.0, -2.0, 0.5)) and cam.data.lens == 35.0
     assert tuple(cam.rotation_euler) == pytest.approx((1.2, 0.0, 0.3))
+
+
+def test_every_view_preset_and_orbit_centres_the_points_and_a_turntable_keeps_its_distance(tmp_path):
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+
+    from npr_anatomy_addon.render import framing
+    from npr_anatomy_addon.scene import camera as camera_mod
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    sc.render.resolution_x, sc.render.resolution_y = 160, 120
+    look = api.load_look(TOON).look
+    obj = api.import_scan(HEAD, look=look, cache_dir=str(tmp_path / "cache"))
+    pts = framing.visible_world_points(obj, look)
+    for view, az, el in [(v, 0.0, 0.0) for v in camera_mod.VIEWS] + [("ANTERIOR", 30.0, 20.0)]:
+        cam = camera_mod.frame_camera(sc, obj, view, azimuth=az, elevation=el, points=pts, fill=0.9)
+        sc.view_layers[0].update()
+        uv = np.array([tuple(world_to_camera_view(sc, cam, Vector(p)))[:2] for p in pts[::7]])
+        x, y = uv[:, 0] * 160, uv[:, 1] * 120
+        assert abs((x.min() + x.max()) / 2 - 80) < 1.0 and abs((y.min() + y.max()) / 2 - 60) < 1.0, view
+        assert max(x.max() - x.min(), y.max() - y.min()) == pytest.approx(0.9 * 120, abs=1.5), view
+    distances = set()
+    for az in (0.0, 90.0, 200.0):
+        cam = camera_mod.frame_camera(sc, obj, "ANTERIOR", azimuth=az, points=pts, orbit=True)
+        distances.add(round((cam.location - Vector(tuple((pts.min(0) + pts.max(0)) / 2))).length, 6))
+    assert len(distances) == 1
