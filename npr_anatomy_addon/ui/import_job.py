@@ -106,8 +106,12 @@ def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: boo
         if setup_scene:
             # the viewport is the render: the live engine at its preset (the panel's Live engine switch)
             live.configure_live(context.scene, objs[-1])
-            # the framing camera becomes the scene's camera (a camera the user had stays in the scene)
-            camera.frame_camera(context.scene, objs[-1])
+            # the framing camera becomes the scene's camera (a camera the user had stays in the scene), framed
+            # on what the look shows where the panel holds it
+            if getattr(getattr(objs[-1], props.ROOT, None), "initialized", False):
+                props.frame(context.scene, objs[-1])
+            else:
+                camera.frame_camera(context.scene, objs[-1])
     return objs
 
 
