@@ -168,10 +168,15 @@ def test_turntable_numbered_frames_and_preview(tmp_path):
     assert azimuths == [0.0, 90.0, 180.0, -90.0]
     px = [np.asarray(f).astype(int) for f in frames]
     assert np.abs(px[0] - px[1]).max() > 50            # the view turns
-    # frame 1 is the still of the same config
+    # frame 1 is the still's view, from the turntable's one distance (the one that fits every azimuth, so the
+    # subject turns in place): centred as the still is, no larger
     assert _cli("render", str(cfg), "--output", str(tmp_path / "still.png"), "--size", "40x24",
                 "--cache-dir", str(tmp_path / "c")).returncode == 0
-    assert np.abs(np.asarray(Image.open(tmp_path / "still.png")).astype(int) - px[0]).max() <= 1
+    still = np.asarray(Image.open(tmp_path / "still.png"))[..., 3] > 12
+    first = px[0][..., 3] > 12
+    for a, b in ((still.any(axis=0), first.any(axis=0)), (still.any(axis=1), first.any(axis=1))):
+        ia, ib = np.nonzero(a)[0], np.nonzero(b)[0]
+        assert abs((ia[0] + ia[-1]) - (ib[0] + ib[-1])) / 2 <= 1.0 and ib[-1] - ib[0] <= ia[-1] - ia[0]
     gif = Image.open(tmp_path / "turn" / "spin_turntable.gif")
     assert gif.n_frames == 4 and gif.size == (40, 24)
 
