@@ -39,6 +39,7 @@ nav:
       - Line art (SVG): user/line-art.md
       - Strokes and labels: user/strokes-and-labels.md
       - Meshes (3D printing, web): user/meshes.md
+      - Plates on paper: user/plates.md
       - Image-space effects and 3D filters: user/image-space.md
       - The side panel: user/panel.md
       - Config files: user/config-files.md

@@ -12,6 +12,7 @@ from ..io.samples import SAMPLES
 from ..io.tissue_classes import MODALITIES
 from ..look.illustration import VIEWS
 from ..look.model import ENGINES, QUALITIES
+from . import plate
 
 DESCRIPTION = """Non-photorealistic illustrations of CT/MRI scans, with the bpy module.
 
@@ -25,6 +26,8 @@ Commands
   gallery  render every style on the bundled CT head into one contact sheet
   batch    render a plan (scans x looks x views) on warm worker processes or a Dask cluster; resumable
   import   import scans into the cache and print what was made (no render); ``--blend`` saves a .blend
+  plate    one to four views of a look on a page (A4, A3, Letter): an SVG in millimetres, a PNG at the
+           dpi and a PDF
   slicer-presets  convert a 3D Slicer volume-rendering presets.xml into look files (one per preset)
   export-mesh  write the surfaces a look shows on a scan as meshes in millimetres (glTF binary, STL, OBJ)
 
@@ -47,9 +50,34 @@ def scan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--modality", choices=MODALITIES, default=None,
                    help="what the --scan scans are (default: AUTO, from the DICOM tag or Hounsfield units); "
                         "looks made for one modality check it")
+    p.add_argument("--axes", default="", metavar="CODE",
+                   help="the --scan scans' axes where their header is wrong, e.g. LPI (index x to the patient's "
+                        "left, y to posterior, z to inferior); default: from the file")
     p.add_argument("--allow-outside-files", action="store_true",
                    help="let the looks use images outside their own folders (off: such a look is refused)")
     p.add_argument("--cache-dir", default=None)
+
+
+def engine_options(p: argparse.ArgumentParser) -> None:
+    """The engine, quality and device of every command that renders."""
+    p.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
+    p.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
+    p.add_argument("--device", choices=("CPU", "GPU"), default=None,
+                   help="Cycles device: CPU, or GPU (the first GPU back end Cycles finds: OptiX, CUDA, HIP, "
+                        "Metal, oneAPI); default: Blender's setting")
+
+
+def _name_structures(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--name-structures", action="store_true",
+                   help="also name the visible structures in columns beside the subject, with leader lines, "
+                        "in the PNG and the SVG (the config's [output.labels])")
+
+
+def scan_args(p: argparse.ArgumentParser) -> None:
+    """The scan and engine options of every command that renders a look on a scan (``render``, ``plate``)."""
+    scan_options(p)
+    _name_structures(p)
+    engine_options(p)
 
 
 def _render_args(ren: argparse.ArgumentParser) -> None:
@@ -82,18 +110,12 @@ def _render_files(ren: argparse.ArgumentParser) -> None:
     ren.add_argument("--svg", action="store_true",
                      help="also write the line art beside each PNG: a layered SVG of each level's regions and "
                           "contour-line strokes (NAME.svg)")
-    ren.add_argument("--name-structures", action="store_true",
-                     help="also name the visible structures in columns beside the subject, with leader lines, "
-                          "in the PNG and the SVG (the config's [output.labels])")
+    _name_structures(ren)
 
 
 def _render_how(ren: argparse.ArgumentParser) -> None:
     """The engine, quality and device, failures."""
-    ren.add_argument("--engine", choices=ENGINES, default=None, help="render engine (default: the look's)")
-    ren.add_argument("--quality", choices=QUALITIES, default=None, help="render quality (default: the look's)")
-    ren.add_argument("--device", choices=("CPU", "GPU"), default=None,
-                     help="Cycles device: CPU, or GPU (the first GPU back end Cycles finds: OptiX, CUDA, HIP, "
-                          "Metal, oneAPI); default: Blender's setting")
+    engine_options(ren)
     ren.add_argument("--keep-going", action="store_true", help="continue past failures, report them at the end")
 
 
@@ -101,9 +123,12 @@ def _demo_args(sub: Any, common: argparse.ArgumentParser) -> None:
     """``demo``: the demo illustration of a bundled sample."""
     demo = sub.add_parser("demo", parents=[common], help="render the demo illustration from a bundled sample scan")
     demo.add_argument("--sample", choices=sorted(SAMPLES), default="CT_HEAD")
+    demo.add_argument("--look", default="toon_bone",
+                      help="a shipped look (its name in sample_configs/) or a look file (default: %(default)s)")
+    demo.add_argument("--views", default="ANTERIOR,LEFT", help="views side by side (default: %(default)s)")
     demo.add_argument("--output", default="demo/ct_head.png", help="PNG to write (default: %(default)s)")
-    demo.add_argument("--size", default="512", help="WxH or N (a square) in pixels (default: %(default)s)")
-    demo.add_argument("--quality", choices=QUALITIES, default="FINAL")
+    demo.add_argument("--size", default="384", help="WxH or N (a square) in pixels per view (default: %(default)s)")
+    demo.add_argument("--quality", choices=QUALITIES, default="DRAFT")
     demo.add_argument("--cache-dir", default=None, help="where the .vdb cache goes (default: per-user cache)")
 
 
@@ -194,4 +219,5 @@ def parser() -> argparse.ArgumentParser:
                                 help="render config files; --scan applies each look to other scans"))
     for add in (_demo_args, _gallery_args, _batch_args, _import_args, _slicer_args, _export_mesh_args):
         add(sub, common)
+    plate.plate_args(sub, common, scan_args)
     return ap

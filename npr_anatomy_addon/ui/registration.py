@@ -15,6 +15,7 @@ from . import (
     mesh_export,
     missing_cache,
     panels,
+    plate_job,
     prefs,
     props,
     render_job,
@@ -24,7 +25,7 @@ from .reporting import guard
 
 # in registration order: preferences and properties first, the panels after the operators they show
 MODULES = (prefs, props, import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, live_engine,
-           panels, label_panel, mesh_export)
+           panels, label_panel, mesh_export, plate_job)
 
 _registered: list = []
 _extras: list = []      # modules registered (their unregister_extra runs on unregister)
