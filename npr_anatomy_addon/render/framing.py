@@ -10,7 +10,7 @@ import bpy
 import numpy as np
 
 from ..io import label_maps
-from ..look.model import placed
+from ..look.placement import placed
 from ..outputs import leaders
 from ..scene import camera as camera_mod
 from ..scene.scan_object import grid_path, scan_info

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from npr_anatomy_addon.look.model import LevelStyle, Look
+from npr_anatomy_addon.look.levels import LevelStyle
+from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.look.transfer import Peak
 from npr_anatomy_addon.volume import visible
 
