@@ -2,9 +2,10 @@
 """EEVEE against Cycles: how close EEVEE's froxel volumes come to Cycles' picture of the same look.
 
     .venv/bin/python bench/bench_eevee.py --size 256                       # the presets, every case
-    .venv/bin/python bench/bench_eevee.py --size 128 --cases toon_bone --candidates t4s32a16,t2s128a16,t1s256a16rfit
+    .venv/bin/python bench/bench_eevee.py --size 128 --cases toon_bone --candidates t4s32a16,t2s128a16,t1s96a16rown
 
-For each case (a scan, a look, its camera) renders Cycles FINAL (the reference), then, interleaved in one
+For each case (a scan, a look, its camera) renders Cycles FINAL (the reference; ``--ref-step 0.5``: at half a
+voxel's step, converged in depth), then, interleaved in one
 process, Cycles PREVIEW and DRAFT and EEVEE at each preset (or at each ``--candidates`` setting), and prints
 each one's PSNR against the reference -- premultiplied RGBA in [0, 1] (the 8-bit PNG a user gets), over the
 pixels either image covers (alpha above 1/255 in one of them, so haze outside the subject counts) --, its
@@ -15,8 +16,9 @@ render samples (TAA: what a final render costs; the viewport spreads them over f
 EEVEE runs on Mesa's software GL here: its pictures are a GPU's, its times are not.
 
 A candidate is ``t<tile>s<slices>a<taa>`` with optional ``d<distribution>`` (0 linear .. 1 exponential),
-``r<range>`` (``auto``: EEVEE fits the volume objects' boxes; ``fit``: a custom range fitted to the scan's
-tissue box as the camera sees it; ``clip``: the camera's clip range) and ``h`` (volumetric shadows on).
+``r<range>`` (``auto``: what a render gets, the slices fitted to the scan's tissue as the camera sees it,
+``eevee.fitted_range``; ``own``: EEVEE's own range, the volume objects' boxes, as in the viewport; ``clip``:
+the camera's clip range) and ``h`` (volumetric shadows on).
 A case ``style:NAME`` is the CT head's default look with the bone level in shading style NAME.
 """
 
@@ -55,7 +57,12 @@ def _args(argv=None):
                                                   "for every shading style)")
     ap.add_argument("--candidates", default=None, help="comma-separated EEVEE settings instead of the presets")
     ap.add_argument("--qualities", default="PREVIEW,DRAFT")
+    ap.add_argument("--no-warm", action="store_true", help="no untimed first render per engine (half the renders; "
+                                                            "the first one's time then holds the shader compiles)")
     ap.add_argument("--ref-cache", default="", help="a folder keeping the Cycles FINAL renders between runs")
+    ap.add_argument("--ref-step", type=float, default=0.0,
+                    help="the reference's Cycles step (x voxel size; default FINAL's): 0.5 samples depth finely enough "
+                         "for the soft label edges and thin surfaces that FINAL's one-voxel steps skip over")
     ap.add_argument("--shared", default=SHARED)
     ap.add_argument("--sheet", default="", help="also write a contact sheet PNG: per case (--sheet-cases) the "
                                                 "Cycles FINAL reference, then each setting in Cycles and EEVEE")
@@ -64,10 +71,10 @@ def _args(argv=None):
 
 
 def parse_candidate(spec: str) -> dict:
-    """``t2s128a16d0.2rfith`` -> the EEVEE settings it names (see the module's docstring)."""
-    m = re.fullmatch(r"t(\d+)s(\d+)a(\d+)(?:d([\d.]+))?(?:r(auto|fit|clip))?(h?)", spec)
+    """``t2s128a16d0.2rownh`` -> the EEVEE settings it names (see the module's docstring)."""
+    m = re.fullmatch(r"t(\d+)s(\d+)a(\d+)(?:d([\d.]+))?(?:r(auto|own|clip))?(h?)", spec)
     if m is None:
-        raise SystemExit(f"--candidates: {spec!r} is not t<tile>s<slices>a<taa>[d<dist>][r<auto|fit|clip>][h]")
+        raise SystemExit(f"--candidates: {spec!r} is not t<tile>s<slices>a<taa>[d<dist>][r<auto|own|clip>][h]")
     tile, slices, taa, dist, rng, shadows = m.groups()
     return {"tile": tile, "slices": int(slices), "taa": int(taa), "dist": None if dist is None else float(dist),
             "range": rng or "auto", "shadows": bool(shadows)}
@@ -111,7 +118,7 @@ class Case:
         else:
             camera.frame_view(sc, self.obj, view)
         self.dir = tempfile.mkdtemp(prefix="npr-bench-eevee-")
-        self.n, self.warm = 0, set()
+        self.n, self.warm = 0, {"CYCLES", "EEVEE"} if args.no_warm else set()
 
     def render(self, engine: str, quality: str, eevee: dict | None = None) -> tuple[str, float]:
         """Render at a preset, EEVEE's settings replaced by ``eevee`` (a parsed candidate); (png, seconds)."""
@@ -125,26 +132,35 @@ class Case:
             e.taa_render_samples, e.use_volumetric_shadows = eevee["taa"], eevee["shadows"]
             if eevee["dist"] is not None:
                 e.volumetric_sample_distribution = eevee["dist"]
-            eevee_mod.set_range(self.sc, self.obj, eevee["range"])
+            eevee_mod.set_range(self.sc, self.obj, "auto" if eevee["range"] == "own" else eevee["range"])
+        own = eevee is not None and eevee["range"] == "own"
         if engine not in self.warm:      # untimed: compiles the shaders
-            self._render(quality, engine)
+            self._render(quality, engine, own)
             self.warm.add(engine)
-        return self._render(quality, engine)
+        return self._render(quality, engine, own)
 
-    def _render(self, quality, engine):
+    def _render(self, quality, engine, own=False):
+        import bpy
+
         from npr_anatomy_addon.render import engine as render
 
         self.n += 1
         out = os.path.join(self.dir, f"{self.n:03d}.png")
         t = time.perf_counter()
-        render.render_to_file(self.sc, out, scale=render.render_scale(quality, self.look, engine))
+        if own:     # EEVEE's own range: rendered past render_to_file, which fits the slices to the scan
+            render.png_settings(self.sc)
+            self.sc.render.filepath = out
+            bpy.ops.render.render(write_still=True, scene=self.sc.name)
+        else:
+            render.render_to_file(self.sc, out, scale=render.render_scale(quality, self.look, engine))
         return out, time.perf_counter() - t
 
     def reference(self) -> str:
         import shutil
 
+        step = f"_step{self.args.ref_step:g}" if self.args.ref_step else ""
         keep = self.args.ref_cache and os.path.join(
-            self.args.ref_cache, f"{self.name.replace(':', '_')}_{self.args.size}_final.png")
+            self.args.ref_cache, f"{self.name.replace(':', '_')}_{self.args.size}_final{step}.png")
         if keep and os.path.exists(keep):
             return keep
         png, _ = self._render_final()
@@ -157,6 +173,8 @@ class Case:
         from npr_anatomy_addon.render import engine as render
 
         render.configure_render(self.sc, self.obj, "FINAL", "CYCLES", self.look)
+        if self.args.ref_step:
+            self.sc.cycles.volume_step_rate = self.args.ref_step
         return self._render("FINAL", "CYCLES")
 
 
@@ -212,7 +230,8 @@ def main(argv=None) -> int:
     names = args.cases.split(",") if args.cases else [*CASES, *(f"style:{s}" for s in SHADING_STYLES)]
     from npr_anatomy_addon.render.eevee import FROXEL_BUDGET
 
-    print(f"{args.size}x{args.size}; reference Cycles FINAL; PSNR dB on premultiplied RGBA over the pixels either "
+    ref = f"Cycles FINAL at step {args.ref_step:g} voxel" if args.ref_step else "Cycles FINAL"
+    print(f"{args.size}x{args.size}; reference {ref}; PSNR dB on premultiplied RGBA over the pixels either "
           f"image covers; EEVEE on software GL (its seconds are not a GPU's); live froxel budget "
           f"{FROXEL_BUDGET / 1e6:.1f} M per frame")
     print(f"  {'engine':7} {'setting':18} {'tile':>4} {'slices':>6} {'taa':>4} {'Mfroxels':>8} {'x taa (M)':>9} "
@@ -239,7 +258,9 @@ def write_sheet(path: str, cases: dict) -> None:
 
     rows = list(cases.values())
     first = Image.open(rows[0][0]["png"])
-    w, h, band = first.width, first.height, 14
+    # small renders drawn 2x (nearest neighbour: each pixel as rendered), so that their labels fit
+    k = 2 if first.width < 192 else 1
+    w, h, band = first.width * k, first.height * k, 14
     sheet = Image.new("RGB", (w * max(len(r) for r in rows), (h + band) * len(rows)), (255, 255, 255))
     draw = ImageDraw.Draw(sheet)
     for j, row in enumerate(rows):
@@ -247,7 +268,7 @@ def write_sheet(path: str, cases: dict) -> None:
             with Image.open(r["png"]) as im:
                 tile = Image.new("RGBA", im.size, (255, 255, 255, 255))
                 tile.alpha_composite(im.convert("RGBA"))
-            sheet.paste(tile.convert("RGB").resize((w, h)), (i * w, j * (h + band) + band))
+            sheet.paste(tile.convert("RGB").resize((w, h), Image.Resampling.NEAREST), (i * w, j * (h + band) + band))
             score = "reference" if i == 0 else f"{r['psnr']:.1f} dB"
             text = f"{ENGINE_NAMES[r['engine']]} {r['setting']} {score}"
             draw.text((i * w + 2, j * (h + band) + 1), text if i else f"{r['case']}: {text}", fill=(0, 0, 0))

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..core.files import replaced_atomically
 from ..core.png_metadata import CONFIG_KEY
+from ..render import eevee
 from ..render import engine as render_mod
 from ..scene import compositor
 from ..siblings import handle
@@ -142,7 +143,8 @@ def _render_exr(scene, path, render=True):
     scene.render.filepath = path
     try:
         if render:
-            bpy.ops.render.render(write_still=True, scene=scene.name)
+            with eevee.fitted_range(scene):     # as the beauty's (render_to_file)
+                bpy.ops.render.render(write_still=True, scene=scene.name)
         else:
             bpy.data.images["Render Result"].save_render(path, scene=scene)
     finally:

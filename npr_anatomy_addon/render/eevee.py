@@ -6,22 +6,26 @@ EEVEE evaluates a volume's shader once per froxel -- a cell ``volumetric_tile_si
 one of ``volumetric_samples`` slices deep -- and jitters the cells between its render (TAA) samples.
 Measured against Cycles (``bench/bench_eevee.py``, docs/user/eevee.md): the tile matters most once there
 are enough slices (2 px tiles blur the contours and band edges, drawn a pixel or two wide, for 5-7 dB),
-then the slices (with too few, a froxel's one shading point lies deep inside the bone, where the gradient's
-normals are noise: a dark, grainy picture), then 8-16 render samples; the depth range needs nothing,
-because EEVEE already clips its slices to the volume objects' boxes (a custom range fitted to the tissue
-box, or the camera's clip range, gave the same picture), and volume shadows and lights add nothing to an
-emission-absorption look.
+then the depth the slices span and their count (a froxel's one shading point lies anywhere in its slice:
+deep inside the tissue where the gradient's normals are noise, a dark, grainy picture): renders fit the
+slices to the scan's tissue as their camera sees it (:func:`fitted_range`; the brain MRI at 1 px and 96
+slices, 128²: 25.8 dB with EEVEE's own range, the volume objects' boxes, 29.0 dB fitted), live work
+keeps EEVEE's own range (the viewport's view is not the camera's); then 8-16 render samples. Volume
+shadows and lights add nothing to an emission-absorption look.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import bpy
 from mathutils import Vector
 
 from ..scene.camera import world_bounds
+from ..scene.scan_object import is_scan
 
 TILES = (1, 2, 4, 8, 16)          # the tile sizes EEVEE offers (pixels)
 # Froxels per frame that live work keeps to: 1920x1080 at 2 px tiles and 128 slices (66 million). EEVEE
@@ -34,6 +38,25 @@ TILES = (1, 2, 4, 8, 16)          # the tile sizes EEVEE offers (pixels)
 # bench/bench_gpu.py measures it where a GPU is lent.
 LIVE_SLICES = 128
 FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
+
+
+# Styles whose EEVEE DRAFT picture falls short of Cycles DRAFT's closeness to Cycles FINAL (dB short, 128²,
+# bench/bench_eevee.py, docs/user/eevee.md), and why: the panel says so where EEVEE is the live engine.
+SHORT_ON_FROXELS = {
+    "HATCHING": ("Hatching", 0.5, "strokes in screen pixels"),
+    "XTOON": ("X-Toon", 1.6, "a texture read per froxel"),
+    "MATCAP": ("Matcap", 3.6, "images read per froxel"),
+}
+
+
+def froxel_note(look: Any) -> str:
+    """One line for the panel: the look's styles that EEVEE draws short of Cycles (the first, by how
+    much), or "" when there are none."""
+    short = [lv.shading for lv in look.levels if lv.shading in SHORT_ON_FROXELS]
+    if not short:
+        return ""
+    name, db, why = SHORT_ON_FROXELS[short[0]]
+    return f"{name} in EEVEE: {db:.1f} dB short of Cycles DRAFT ({why}, on froxels)"
 
 
 def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL",
@@ -61,7 +84,7 @@ def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: s
         tile *= 2
         e.volumetric_tile_size = str(tile)
     e.volumetric_sample_distribution = 0.8      # Blender's default; linear (0) measured no better
-    e.use_volume_custom_range = False           # EEVEE fits the slices to the volume objects' boxes
+    e.use_volume_custom_range = False           # live: EEVEE's own range; renders: ``fitted_range``
     e.use_volumetric_shadows = False
     e.use_taa_reprojection = True
 
@@ -71,8 +94,10 @@ def depth_range(scene: bpy.types.Scene, obj: bpy.types.Object, margin: float = 0
     corners), widened by ``margin`` of the depth and kept inside the camera's clip range."""
     cam = scene.camera
     lo, hi = world_bounds(obj, "tissue_bounds")
-    forward = cam.matrix_world.to_quaternion() @ Vector((0.0, 0.0, -1.0))
-    origin = cam.matrix_world.translation
+    # a camera just placed (``frame_view``) has its world matrix only after the next depsgraph update
+    m = cam.matrix_basis if cam.parent is None else cam.matrix_world
+    forward = m.to_quaternion() @ Vector((0.0, 0.0, -1.0))
+    origin = m.translation
     depths = [forward.dot(Vector((x, y, z)) - origin) for x in (lo.x, hi.x) for y in (lo.y, hi.y)
               for z in (lo.z, hi.z)]
     near, far = min(depths), max(depths)
@@ -81,14 +106,43 @@ def depth_range(scene: bpy.types.Scene, obj: bpy.types.Object, margin: float = 0
 
 
 def set_range(scene: bpy.types.Scene, obj: bpy.types.Object, mode: str) -> None:
-    """The froxel grid's depth: "auto" (EEVEE fits the volume objects' boxes), "fit" (the scan's tissue
-    box as the camera sees it, :func:`depth_range`) or "clip" (the camera's clip range)."""
+    """The froxel grid's depth: "auto" (renders fit it, :func:`fitted_range`; EEVEE's own range, the
+    volume objects' boxes, in the viewport), "fit" (the scan's tissue box as the camera sees it,
+    :func:`depth_range`) or "clip" (the camera's clip range)."""
     e = scene.eevee
     e.use_volume_custom_range = mode != "auto"
     if mode == "fit":
         e.volumetric_start, e.volumetric_end = depth_range(scene, obj)
     elif mode == "clip":
         e.volumetric_start, e.volumetric_end = scene.camera.data.clip_start, scene.camera.data.clip_end
+
+
+def fit_range(scene: bpy.types.Scene) -> None:
+    """An EEVEE scene's slices fitted to what its camera sees of the scans it renders: from the nearest
+    to the farthest of their tissue boxes' :func:`depth_range` (EEVEE's own range, the volume objects'
+    boxes, spends slices on the air around a scan). Nothing for Cycles, without a camera, or where the
+    scene has a range of its own (``use_volume_custom_range``: ``configure`` turns it off)."""
+    scans = [ob for ob in scene.objects if is_scan(ob) and not ob.hide_render]
+    if (scene.render.engine != "BLENDER_EEVEE" or scene.camera is None or not scans
+            or scene.eevee.use_volume_custom_range):
+        return
+    ranges = [depth_range(scene, ob) for ob in scans]
+    e = scene.eevee
+    e.use_volume_custom_range = True
+    e.volumetric_start, e.volumetric_end = min(r[0] for r in ranges), max(r[1] for r in ranges)
+
+
+@contextmanager
+def fitted_range(scene: bpy.types.Scene) -> Iterator[None]:
+    """:func:`fit_range` for one render (the camera's), then the scene's range as it was (live work
+    keeps EEVEE's own: the viewport's view is not the camera's)."""
+    e = scene.eevee
+    before = (e.use_volume_custom_range, e.volumetric_start, e.volumetric_end)
+    fit_range(scene)
+    try:
+        yield
+    finally:
+        e.use_volume_custom_range, e.volumetric_start, e.volumetric_end = before
 
 
 def froxels(scene: bpy.types.Scene, width: int = 0, height: int = 0) -> int:

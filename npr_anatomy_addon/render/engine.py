@@ -249,7 +249,8 @@ def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None, s
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     r.filepath = path
     try:
-        bpy.ops.render.render(write_still=True, scene=scene.name)
+        with eevee.fitted_range(scene):     # EEVEE's slices over the scan as this camera sees it
+            bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
         r.resolution_percentage = 100
     if scale < 1.0:

@@ -8,7 +8,7 @@ import bpy
 from bpy.props import EnumProperty
 
 from ..core.errors import NprAnatomyError
-from ..render import live
+from ..render import eevee, live
 from . import props
 
 
@@ -33,13 +33,14 @@ def _on_switch(self, context):
 
 
 def draw(layout: bpy.types.UILayout, context: bpy.types.Context, obj: bpy.types.Object | None) -> None:
-    """The switch, and what a style drawn in screen pixels costs on froxels."""
+    """The switch, and what EEVEE's froxels cost the look's styles that they draw short of Cycles."""
     row = layout.row(align=True)
     row.label(text="Live engine")
     row.prop(context.scene, live.PROP, expand=True)
     if obj is not None and live.live_engine(context.scene) == "EEVEE" and obj.npr_anatomy.initialized:
-        if "pixel_exact" in props.read_look(obj, validate=False).needs():   # drawn while a look is edited
-            layout.label(text="Hatching needs 2 px froxels in EEVEE (slow); Cycles draws it exactly", icon="INFO")
+        note = eevee.froxel_note(props.read_look(obj, validate=False))   # drawn while a look is edited
+        if note:
+            layout.label(text=note, icon="INFO")
 
 
 CLASSES: list = []

@@ -15,6 +15,7 @@ from ..core.errors import NprAnatomyError
 from ..core.files import check_writable
 from ..outputs import marks
 from ..outputs import render_outputs as outputs
+from ..render import eevee
 from ..render import engine as render
 from ..scene.scan_object import apply_look
 from . import props
@@ -137,6 +138,7 @@ class _Render(_ScanOperator):
         bpy.app.handlers.render_complete.append(_render_done)
         bpy.app.handlers.render_cancel.append(_render_cancelled)
         _hidden[:] = render.isolate(context.scene, obj)   # shown again when the render ends
+        eevee.fit_range(context.scene)     # for this camera; the live settings come back after
         bpy.ops.render.render("INVOKE_DEFAULT")
         self.report({"INFO"}, f"Rendering to {path}")
         return {"FINISHED"}

@@ -66,8 +66,16 @@ def test_eevee_contours_darken_the_silhouette(stage):
     assert np.abs(on[core] - off[core]).mean() < 0.02, "the interior is untouched"
 
 
+def _sun_look(stage, shading):
+    """``sun_look`` with the sun's shadows off: the looks light the scan in the shader, and EEVEE's
+    shadow maps only cost software GL time."""
+    look, sun = sun_look(stage, shading)
+    sun.data.use_shadow = False
+    return look, sun
+
+
 def test_eevee_hatching_keeps_its_stroke_period_in_shadow(stage):
-    look, _ = sun_look(stage, "HATCHING")
+    look, _ = _sun_look(stage, "HATCHING")
     look.levels[0].hatching.spacing = 8.0
     period, shadow, lit = hatch_measures(stage, stage.render(look.validate()))
     e = stage.scene.eevee
@@ -78,7 +86,7 @@ def test_eevee_hatching_keeps_its_stroke_period_in_shadow(stage):
 
 
 def test_eevee_two_tone_hue_moves_from_cool_to_warm_with_light(stage):
-    look, sun = sun_look(stage, "TWO_TONE")
+    look, sun = _sun_look(stage, "TWO_TONE")
     look.levels[0].two_tone.specular = 0.0
     xs, warmth = warmth_across(stage, stage.render(look.validate()))
     assert _spearman(xs, warmth) < -0.9, "warm on the lit (left) side, cool on the far side"

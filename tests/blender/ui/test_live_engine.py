@@ -11,6 +11,7 @@ from support import layout_check
 
 from npr_anatomy_addon.render import eevee, live
 from npr_anatomy_addon.render import engine as render_mod
+from npr_anatomy_addon.scene import camera as camera_mod
 from npr_anatomy_addon.ui import panels
 
 DRAFT = render_mod.QUALITY["DRAFT"]
@@ -27,6 +28,20 @@ def test_an_import_sets_the_scene_for_live_work_in_eevee(panel_scan):
     assert s["tile"] == "2" and sc.render.resolution_x == 1920
     assert eevee.froxels(sc) <= eevee.FROXEL_BUDGET < eevee.froxels(sc) * 4
     assert not sc.eevee.use_volume_custom_range    # EEVEE fits the slices to the scan's box
+
+
+def test_a_render_fits_the_slices_to_the_scan_as_its_camera_sees_it_then_live_work_has_eevees_own(panel_scan):
+    sc = bpy.context.scene
+    camera_mod.frame_camera(sc, panel_scan, "LEFT")       # just moved: its world matrix not yet updated
+    lo, hi = camera_mod.world_bounds(panel_scan, "tissue_bounds")
+    centre = (sc.camera.location - (lo + hi) / 2).length
+    e = sc.eevee
+    with eevee.fitted_range(sc):
+        assert e.use_volume_custom_range
+        assert sc.camera.data.clip_start <= e.volumetric_start < centre < e.volumetric_end <= sc.camera.data.clip_end
+        # the tissue's depth (a box's corners along the view axis), far less than the camera's clip range
+        assert e.volumetric_end - e.volumetric_start < 0.8 * (sc.camera.data.clip_end - sc.camera.data.clip_start)
+    assert not e.use_volume_custom_range, "the viewport keeps EEVEE's own range"
 
 
 def test_the_switch_sets_cycles_with_the_viewport_as_the_render(panel_scan):
