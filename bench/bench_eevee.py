@@ -132,7 +132,7 @@ class Case:
             e.taa_render_samples, e.use_volumetric_shadows = eevee["taa"], eevee["shadows"]
             if eevee["dist"] is not None:
                 e.volumetric_sample_distribution = eevee["dist"]
-            eevee_mod.set_range(self.sc, self.obj, "auto" if eevee["range"] == "own" else eevee["range"])
+            eevee_mod.set_range(self.sc, "auto" if eevee["range"] == "own" else eevee["range"])
         own = eevee is not None and eevee["range"] == "own"
         if engine not in self.warm:      # untimed: compiles the shaders
             self._render(quality, engine, own)

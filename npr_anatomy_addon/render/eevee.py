@@ -105,15 +105,12 @@ def depth_range(scene: bpy.types.Scene, obj: bpy.types.Object, margin: float = 0
     return max(cam.data.clip_start, near - pad), min(cam.data.clip_end, far + pad)
 
 
-def set_range(scene: bpy.types.Scene, obj: bpy.types.Object, mode: str) -> None:
+def set_range(scene: bpy.types.Scene, mode: str) -> None:
     """The froxel grid's depth: "auto" (renders fit it, :func:`fitted_range`; EEVEE's own range, the
-    volume objects' boxes, in the viewport), "fit" (the scan's tissue box as the camera sees it,
-    :func:`depth_range`) or "clip" (the camera's clip range)."""
+    volume objects' boxes, in the viewport) or "clip" (the camera's clip range)."""
     e = scene.eevee
     e.use_volume_custom_range = mode != "auto"
-    if mode == "fit":
-        e.volumetric_start, e.volumetric_end = depth_range(scene, obj)
-    elif mode == "clip":
+    if mode == "clip":
         e.volumetric_start, e.volumetric_end = scene.camera.data.clip_start, scene.camera.data.clip_end
 
 
