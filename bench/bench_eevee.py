@@ -42,8 +42,7 @@ from bench_quality import premultiplied, psnr  # noqa: E402  (the same PSNR as t
 CASES = {
     "toon_bone": ("bundled:CT_HEAD", "OTHER", "toon_bone.toml", ""),
     "mri_brain_gyri": ("mri_brain/T2.nii.gz", "MRI_T2", "mri_brain_gyri.toml", ""),
-    "ct_labels": ("ct_abdomen/example_ct.nii.gz", "CT", "ct_labels_liver_focus.toml",
-                  "ct_abdomen/example_seg.nii.gz"),
+    "ct_labels": ("ct_abdomen/example_ct.nii.gz", "CT", "ct_labels_liver_focus.toml", "ct_abdomen/example_seg.nii.gz"),
 }
 
 
@@ -53,19 +52,34 @@ ENGINE_NAMES = {"CYCLES": "Cycles", "EEVEE": "EEVEE"}
 def _args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=256)
-    ap.add_argument("--cases", default=None, help="comma-separated (default: the three looks and style:NAME "
-                                                  "for every shading style)")
+    ap.add_argument(
+        "--cases",
+        default=None,
+        help="comma-separated (default: the three looks and style:NAME for every shading style)",
+    )
     ap.add_argument("--candidates", default=None, help="comma-separated EEVEE settings instead of the presets")
     ap.add_argument("--qualities", default="PREVIEW,DRAFT")
-    ap.add_argument("--no-warm", action="store_true", help="no untimed first render per engine (half the renders; "
-                                                            "the first one's time then holds the shader compiles)")
+    ap.add_argument(
+        "--no-warm",
+        action="store_true",
+        help="no untimed first render per engine (half the renders; "
+        "the first one's time then holds the shader compiles)",
+    )
     ap.add_argument("--ref-cache", default="", help="a folder keeping the Cycles FINAL renders between runs")
-    ap.add_argument("--ref-step", type=float, default=0.0,
-                    help="the reference's Cycles step (x voxel size; default FINAL's): 0.5 samples depth finely enough "
-                         "for the soft label edges and thin surfaces that FINAL's one-voxel steps skip over")
+    ap.add_argument(
+        "--ref-step",
+        type=float,
+        default=0.0,
+        help="the reference's Cycles step (x voxel size; default FINAL's): 0.5 samples depth finely enough "
+        "for the soft label edges and thin surfaces that FINAL's one-voxel steps skip over",
+    )
     ap.add_argument("--shared", default=SHARED)
-    ap.add_argument("--sheet", default="", help="also write a contact sheet PNG: per case (--sheet-cases) the "
-                                                "Cycles FINAL reference, then each setting in Cycles and EEVEE")
+    ap.add_argument(
+        "--sheet",
+        default="",
+        help="also write a contact sheet PNG: per case (--sheet-cases) the "
+        "Cycles FINAL reference, then each setting in Cycles and EEVEE",
+    )
     ap.add_argument("--sheet-cases", default="toon_bone,mri_brain_gyri,ct_labels,style:HATCHING")
     return ap.parse_args(argv)
 
@@ -76,8 +90,14 @@ def parse_candidate(spec: str) -> dict:
     if m is None:
         raise SystemExit(f"--candidates: {spec!r} is not t<tile>s<slices>a<taa>[d<dist>][r<auto|own|clip>][h]")
     tile, slices, taa, dist, rng, shadows = m.groups()
-    return {"tile": tile, "slices": int(slices), "taa": int(taa), "dist": None if dist is None else float(dist),
-            "range": rng or "auto", "shadows": bool(shadows)}
+    return {
+        "tile": tile,
+        "slices": int(slices),
+        "taa": int(taa),
+        "dist": None if dist is None else float(dist),
+        "range": rng or "auto",
+        "shadows": bool(shadows),
+    }
 
 
 class Case:
@@ -134,7 +154,7 @@ class Case:
                 e.volumetric_sample_distribution = eevee["dist"]
             eevee_mod.set_range(self.sc, "auto" if eevee["range"] == "own" else eevee["range"])
         own = eevee is not None and eevee["range"] == "own"
-        if engine not in self.warm:      # untimed: compiles the shaders
+        if engine not in self.warm:  # untimed: compiles the shaders
             self._render(quality, engine, own)
             self.warm.add(engine)
         return self._render(quality, engine, own)
@@ -147,7 +167,7 @@ class Case:
         self.n += 1
         out = os.path.join(self.dir, f"{self.n:03d}.png")
         t = time.perf_counter()
-        if own:     # EEVEE's own range: rendered past render_to_file, which fits the slices to the scan
+        if own:  # EEVEE's own range: rendered past render_to_file, which fits the slices to the scan
             render.png_settings(self.sc)
             self.sc.render.filepath = out
             bpy.ops.render.render(write_still=True, scene=self.sc.name)
@@ -160,7 +180,8 @@ class Case:
 
         step = f"_step{self.args.ref_step:g}" if self.args.ref_step else ""
         keep = self.args.ref_cache and os.path.join(
-            self.args.ref_cache, f"{self.name.replace(':', '_')}_{self.args.size}_final{step}.png")
+            self.args.ref_cache, f"{self.name.replace(':', '_')}_{self.args.size}_final{step}.png"
+        )
         if keep and os.path.exists(keep):
             return keep
         png, _ = self._render_final()
@@ -190,7 +211,7 @@ def run_case(name: str, args, settings: list) -> list:
 
     case = Case(name, args)
     ref = premultiplied(case.reference())
-    covered = int(((ref[..., 3] > 1.0 / 255.0)).sum())
+    covered = int((ref[..., 3] > 1.0 / 255.0).sum())
     print(f"{name}: {covered} pixels covered by Cycles FINAL", flush=True)
     rows = [{"case": name, "engine": "CYCLES", "setting": "FINAL", "psnr": float("inf"), "png": case.reference()}]
     for label, quality, eevee in settings:
@@ -201,8 +222,13 @@ def run_case(name: str, args, settings: list) -> list:
             e = case.sc.eevee
             row = {"case": name, "engine": engine, "setting": label, "psnr": _score(png, ref), "s": t, "png": png}
             if engine == "EEVEE":
-                row.update(tile=e.volumetric_tile_size, slices=e.volumetric_samples, taa=e.taa_render_samples,
-                           froxels=eevee_mod.froxels(case.sc), hd=eevee_mod.froxels(case.sc, 1920, 1080))
+                row.update(
+                    tile=e.volumetric_tile_size,
+                    slices=e.volumetric_samples,
+                    taa=e.taa_render_samples,
+                    froxels=eevee_mod.froxels(case.sc),
+                    hd=eevee_mod.froxels(case.sc, 1920, 1080),
+                )
             rows.append(row)
             _print(row)
     return rows
@@ -212,8 +238,10 @@ def _print(row: dict) -> None:
     if row["engine"] == "CYCLES":
         grid = " " * 53
     else:
-        grid = (f"{row['tile']:>4} {row['slices']:>6} {row['taa']:>4} {row['froxels'] / 1e6:8.3f} "
-                f"{row['froxels'] * row['taa'] / 1e6:9.2f} {row['hd'] / 1e6:8.2f}   ")
+        grid = (
+            f"{row['tile']:>4} {row['slices']:>6} {row['taa']:>4} {row['froxels'] / 1e6:8.3f} "
+            f"{row['froxels'] * row['taa'] / 1e6:9.2f} {row['hd'] / 1e6:8.2f}   "
+        )
     print(f"  {row['engine']:7} {row['setting']:18} {grid}{row['s']:8.2f} {row['psnr']:8.2f}", flush=True)
 
 
@@ -231,11 +259,15 @@ def main(argv=None) -> int:
     from npr_anatomy_addon.render.eevee import FROXEL_BUDGET
 
     ref = f"Cycles FINAL at step {args.ref_step:g} voxel" if args.ref_step else "Cycles FINAL"
-    print(f"{args.size}x{args.size}; reference {ref}; PSNR dB on premultiplied RGBA over the pixels either "
-          f"image covers; EEVEE on software GL (its seconds are not a GPU's); live froxel budget "
-          f"{FROXEL_BUDGET / 1e6:.1f} M per frame")
-    print(f"  {'engine':7} {'setting':18} {'tile':>4} {'slices':>6} {'taa':>4} {'Mfroxels':>8} {'x taa (M)':>9} "
-          f"{'1080p M':>8}   {'wall s':>8} {'PSNR':>8}")
+    print(
+        f"{args.size}x{args.size}; reference {ref}; PSNR dB on premultiplied RGBA over the pixels either "
+        f"image covers; EEVEE on software GL (its seconds are not a GPU's); live froxel budget "
+        f"{FROXEL_BUDGET / 1e6:.1f} M per frame"
+    )
+    print(
+        f"  {'engine':7} {'setting':18} {'tile':>4} {'slices':>6} {'taa':>4} {'Mfroxels':>8} {'x taa (M)':>9} "
+        f"{'1080p M':>8}   {'wall s':>8} {'PSNR':>8}"
+    )
     sheet = {}
     for name in names:
         try:

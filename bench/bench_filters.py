@@ -24,8 +24,11 @@ def main():
     s = SAMPLES["CT_HEAD"]
     density = compute_grids(read_scan(s.path), ImportSettings()).density
     print(f"CThead density {density.shape[::-1]} (x, y, z)")
-    for name, fn, radii in (("box", filters3d.box, (1, 2, 3)), ("kuwahara", filters3d.kuwahara, (1, 2, 3)),
-                            ("bilateral", lambda v, r: filters3d.bilateral(v, float(r), 0.08), (1, 2))):
+    for name, fn, radii in (
+        ("box", filters3d.box, (1, 2, 3)),
+        ("kuwahara", filters3d.kuwahara, (1, 2, 3)),
+        ("bilateral", lambda v, r: filters3d.bilateral(v, float(r), 0.08), (1, 2)),
+    ):
         for r in radii:
             t = time.perf_counter()
             fn(density, r)

@@ -64,8 +64,10 @@ def main(argv=None) -> int:
     if "NONE" not in styles:
         styles.insert(0, "NONE")
     print(f"CT head at {w}x{h}, Cycles device {args.device} ({backend}), median of {args.repeat} after a warm-up")
-    print(f"{'engine':7} {'quality':7} {'style':9} {'ms/frame':>9} {'vs NONE':>8} {'Mfroxels':>9} {'samples':>7} "
-          f"{'ms/sample':>9}")
+    print(
+        f"{'engine':7} {'quality':7} {'style':9} {'ms/frame':>9} {'vs NONE':>8} {'Mfroxels':>9} {'samples':>7} "
+        f"{'ms/sample':>9}"
+    )
     for engine in args.engines.split(","):
         for quality in args.qualities.split(","):
             base = None

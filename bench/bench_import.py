@@ -48,10 +48,10 @@ def make_synthetic(path: str, n: int = 512, nz: int = 0):
     yy = ((ax - c) / (0.38 * n))[None, :, None] ** 2
     xx = ((ax - c) / (0.32 * n))[None, None, :] ** 2
     for z in range(nz):
-        r = np.sqrt(zz[z] + yy[0] + xx[0])            # (y, x) slice of the ellipsoid radius
+        r = np.sqrt(zz[z] + yy[0] + xx[0])  # (y, x) slice of the ellipsoid radius
         sl = vol[z]
         sl[r < 1.0] = 40
-        sl[(r < 0.93) & (r > 0.85)] = 1100            # skull
+        sl[(r < 0.93) & (r > 0.85)] = 1100  # skull
         sl[r < 1.0] += rng.normal(0, 25, size=(r < 1.0).sum()).astype(np.int16)
     img = sitk.GetImageFromArray(vol)
     img.SetSpacing((0.5, 0.5, 0.5))
@@ -75,8 +75,13 @@ def _one(mode: str, path: str, orientation: str) -> dict:
     if mode != "floor":
         watch = Watch()
         with tempfile.TemporaryDirectory() as cache:
-            pv = prepare_volume(path, ImportSettings(orientation=orientation), cache, use_cache=False,
-                                **({"responsive": True} if mode == "ui" else {}))
+            pv = prepare_volume(
+                path,
+                ImportSettings(orientation=orientation),
+                cache,
+                use_cache=False,
+                **({"responsive": True} if mode == "ui" else {}),
+            )
             out["wall"] = time.perf_counter() - t
             out.update(watch.stop())
             out["vdb_bytes"] = os.path.getsize(pv.vdb_path)
@@ -94,8 +99,10 @@ def _one(mode: str, path: str, orientation: str) -> dict:
 def _cpu() -> float:
     """CPU seconds of this process and its finished children (less touched by the machine's load than
     the wall time, which is the figure a user feels)."""
-    return sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
-                                                 resource.getrusage(resource.RUSAGE_CHILDREN)))
+    return sum(
+        r.ru_utime + r.ru_stime
+        for r in (resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN))
+    )
 
 
 def _rss(pid="self") -> int:
@@ -131,7 +138,7 @@ class Watch:
         import threading
 
         self.base = _rss()
-        with open("/proc/self/statm") as fh:   # resident now, to compare with the peak RSS at the end
+        with open("/proc/self/statm") as fh:  # resident now, to compare with the peak RSS at the end
             self.base_rss = int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
         self.peak, self.pause, self.running = self.base, 0.0, True
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -144,7 +151,7 @@ class Watch:
             now = time.perf_counter()
             self.pause = max(self.pause, now - last - 0.005)
             tick += 1
-            if tick % 4 == 0:   # memory every 20 ms: reading it costs the kernel a walk of the page tables
+            if tick % 4 == 0:  # memory every 20 ms: reading it costs the kernel a walk of the page tables
                 self.peak = max(self.peak, _rss() + sum(_rss(p) for p in _children()))
             last = time.perf_counter()
 
@@ -161,8 +168,9 @@ def _has(module: str) -> bool:
 
 
 def run(mode, path, orientation=""):
-    r = subprocess.run([sys.executable, __file__, "--one", mode, path, "--orientation", orientation],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, __file__, "--one", mode, path, "--orientation", orientation], capture_output=True, text=True
+    )
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("BENCH ")]
     if r.returncode != 0 or not lines:
         raise SystemExit(f"{mode} of {path} failed:\n{r.stderr[-3000:]}")
@@ -175,8 +183,11 @@ def _report(name, runs, reps, above):
     med = {m: sorted(r, key=lambda r: r["wall"])[reps // 2] for m, r in runs.items()}
     flo = med["floor"]
     cpu_floor = sorted(r["cpu"] for r in runs["floor"])[reps // 2]
-    print(f"{name:24} {'floor':6} {flo['wall']:7.2f} {1.0:7.2f} {cpu_floor:6.2f} {1.0:6.2f} "
-          f"{flo['peak_rss'] / 2**30:6.2f}G", flush=True)
+    print(
+        f"{name:24} {'floor':6} {flo['wall']:7.2f} {1.0:7.2f} {cpu_floor:6.2f} {1.0:6.2f} "
+        f"{flo['peak_rss'] / 2**30:6.2f}G",
+        flush=True,
+    )
     for m in [m for m in runs if m != "floor"]:
         imp = med[m]
         cpu = sorted(r["cpu"] for r in runs[m])[reps // 2]
@@ -186,10 +197,12 @@ def _report(name, runs, reps, above):
         grew = max(imp["peak_total"] - imp["base_pss"], imp["peak_rss"] - imp["base_rss"])
         peak = max(imp["peak_total"], imp["peak_rss"])
         above.setdefault(m, []).append((imp["voxels"], grew))
-        print(f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
-              f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {grew / imp['voxels']:6.1f} "
-              f"{imp['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
-              flush=True)
+        print(
+            f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
+            f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {grew / imp['voxels']:6.1f} "
+            f"{imp['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
+            flush=True,
+        )
 
 
 def main():
@@ -200,8 +213,9 @@ def main():
     ap.add_argument("--size", type=int, default=384, help="edge of the synthetic cube scan (0: only ct_head)")
     ap.add_argument("--no-ct-head", action="store_true", help="only the synthetic scan(s)")
     ap.add_argument("--modes", default="import,ui", help="which imports to time, besides the floor: import, ui")
-    ap.add_argument("--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within "
-                                                       "8 GB here)")
+    ap.add_argument(
+        "--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within 8 GB here)"
+    )
     ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (the median is shown)")
     args = ap.parse_args()
     if args.one:
@@ -230,16 +244,20 @@ def main():
         cases.append(("synthetic 512x512x1000", big, "", 1))
     modes = ["floor", *args.modes.split(",")]
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} ({os.cpu_count()} cores)")
-    print("median of the repeats; x floor: wall / floor's wall; peak: the import's process and its children; "
-          "B/vox: above the process's memory before the import; pause: the longest the import held Python's GIL "
-          "(a UI in that process would freeze)")
-    print(f"{'scan':24} {'mode':6} {'wall s':>7} {'x floor':>7} {'cpu s':>6} {'cpu x':>6} {'peak':>7} {'B/vox':>6} "
-          f"{'pause ms':>8} {'.vdb MB':>8} {'vdb/dense':>9}")
-    above = {}   # mode -> [(voxels, bytes above the baseline)] of each case, for the marginal bytes per voxel
+    print(
+        "median of the repeats; x floor: wall / floor's wall; peak: the import's process and its children; "
+        "B/vox: above the process's memory before the import; pause: the longest the import held Python's GIL "
+        "(a UI in that process would freeze)"
+    )
+    print(
+        f"{'scan':24} {'mode':6} {'wall s':>7} {'x floor':>7} {'cpu s':>6} {'cpu x':>6} {'peak':>7} {'B/vox':>6} "
+        f"{'pause ms':>8} {'.vdb MB':>8} {'vdb/dense':>9}"
+    )
+    above = {}  # mode -> [(voxels, bytes above the baseline)] of each case, for the marginal bytes per voxel
     for name, path, orient, reps in cases:
         runs = {m: [] for m in modes}
         for _ in range(reps):
-            for m in modes:   # interleaved: floor, import, ui, floor, import, ui, ...
+            for m in modes:  # interleaved: floor, import, ui, floor, import, ui, ...
                 runs[m].append(run(m, path, orient))
         _report(name, runs, reps, above)
     for m, sizes in above.items():
@@ -247,8 +265,10 @@ def main():
             (v0, b0), (v1, b1) = sizes[0], sizes[-1]
             print(f"{m}: marginal memory {(b1 - b0) / (v1 - v0):.1f} bytes per voxel ({cases[0][0]} -> {cases[-1][0]})")
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    print("BioxelNodes: " + ("installed, not measured here" if _has("bioxelnodes") else "not installed here, "
-                             "not measured"))
+    print(
+        "BioxelNodes: "
+        + ("installed, not measured here" if _has("bioxelnodes") else "not installed here, not measured")
+    )
     for f in os.listdir(tmp):
         os.remove(os.path.join(tmp, f))
     os.rmdir(tmp)

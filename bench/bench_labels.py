@@ -46,8 +46,9 @@ def main() -> int:
     for k in range(args.runs):
         for name, labels in (("scan", ""), ("scan + labels", seg)):
             t = time.perf_counter()
-            pv = pipeline.prepare_volume(CT, ImportSettings(), tmp / f"c{k}{len(labels)}", use_cache=False,
-                                         labels=labels)
+            pv = pipeline.prepare_volume(
+                CT, ImportSettings(), tmp / f"c{k}{len(labels)}", use_cache=False, labels=labels
+            )
             imports[name].append(time.perf_counter() - t)
     # the label look draws the liver in the transfer function's colours and opacity, as the density look
     # draws its levels: the same opacity along every ray, so the ratio is the cost of the labels
@@ -74,26 +75,36 @@ def main() -> int:
     camera.frame_camera(scene, obj, "ANTERIOR")
     times = {"labels": [], "density": [], "labels, own colour": [], "density, own colour": []}
     for k in range(args.runs + 1):
-        for name, look in (("labels", by_label), ("density", by_density), ("labels, own colour", own),
-                           ("density, own colour", own_density)):
+        for name, look in (
+            ("labels", by_label),
+            ("density", by_density),
+            ("labels, own colour", own),
+            ("density, own colour", own_density),
+        ):
             scan_object.apply_look(obj, look)
             render.configure_render(scene, obj, "DRAFT", "CYCLES", look)
             t = time.perf_counter()
             render.render_to_file(scene, str(tmp / f"{name.replace(', ', '-').replace(' ', '_')}.png"))
-            if k:   # the first round warms up (kernel, grids)
+            if k:  # the first round warms up (kernel, grids)
                 times[name].append(time.perf_counter() - t)
     med = {k: statistics.median(v) for k, v in times.items()}
     imp = {k: statistics.median(v) for k, v in imports.items()}
-    print(f"render {args.size}^2 Cycles DRAFT, median of {args.runs} interleaved: label look {med['labels']:.2f} s, "
-          f"the same by density ranges {med['density']:.2f} s, ratio {med['labels'] / med['density']:.2f} "
-          "(target <= 1.3)")
-    print(f"  with the liver in its own opaque colour: {med['labels, own colour']:.2f} s vs "
-          f"{med['density, own colour']:.2f} s, ratio {med['labels, own colour'] / med['density, own colour']:.2f} "
-          "(the label look then draws more: an opaque liver)")
+    print(
+        f"render {args.size}^2 Cycles DRAFT, median of {args.runs} interleaved: label look {med['labels']:.2f} s, "
+        f"the same by density ranges {med['density']:.2f} s, ratio {med['labels'] / med['density']:.2f} "
+        "(target <= 1.3)"
+    )
+    print(
+        f"  with the liver in its own opaque colour: {med['labels, own colour']:.2f} s vs "
+        f"{med['density, own colour']:.2f} s, ratio {med['labels, own colour'] / med['density, own colour']:.2f} "
+        "(the label look then draws more: an opaque liver)"
+    )
     print(f"  images in {tmp}")
-    print(f"import, median of {args.runs} interleaved: scan {imp['scan']:.2f} s, with the label map "
-          f"{imp['scan + labels']:.2f} s, +{100 * (imp['scan + labels'] / imp['scan'] - 1):.0f}% (target <= 50%); "
-          f"the look's label grids (derived .vdb, once per look): {derived:.2f} s")
+    print(
+        f"import, median of {args.runs} interleaved: scan {imp['scan']:.2f} s, with the label map "
+        f"{imp['scan + labels']:.2f} s, +{100 * (imp['scan + labels'] / imp['scan'] - 1):.0f}% (target <= 50%); "
+        f"the look's label grids (derived .vdb, once per look): {derived:.2f} s"
+    )
     return 0
 
 

@@ -41,7 +41,7 @@ def toon_gap(layers: dict, tones: int) -> float:
     rgb = layers["focus"][..., :3][alpha > 0.95] / alpha[alpha > 0.95, None]
     lum = np.sort(lightness(rgb))
     centres = np.quantile(lum, (np.arange(tones) + 0.5) / tones)
-    for _ in range(50):   # 1-D k-means
+    for _ in range(50):  # 1-D k-means
         groups = np.argmin(np.abs(lum[:, None] - centres[None, :]), axis=1)
         centres = np.array([lum[groups == k].mean() if (groups == k).any() else centres[k] for k in range(tones)])
     return float(np.diff(np.sort(centres)).min())
@@ -72,8 +72,11 @@ def main(argv=None) -> int:
     ap.add_argument("--sample", default="CT_HEAD")
     ap.add_argument("--modalities", action="store_true", help="the looks per kind of scan, on their scans")
     ap.add_argument("--shared-data", default=os.path.join(os.path.dirname(ROOT), "shared", "data"))
-    ap.add_argument("--only", default="", help="with --modalities: the captions that start with one of these "
-                    "(comma-separated), e.g. 'MRI T1,CT abdomen'")
+    ap.add_argument(
+        "--only",
+        default="",
+        help="with --modalities: the captions that start with one of these (comma-separated), e.g. 'MRI T1,CT abdomen'",
+    )
     args = ap.parse_args(argv)
     if args.modalities:
         return modalities(args)
@@ -108,8 +111,11 @@ def main(argv=None) -> int:
     n = len(toon.levels[0].toon.tones)
     gap = toon_gap(layers(toon), n)
     print(f"toon_bone: {n} tones, smallest gap {gap:.1f} L* (target >= 10): {'ok' if gap >= 10 else 'FAINT'}")
-    _report("focus_context_skull", config.load(os.path.join(looks, "focus_context_skull.toml"),
-                                               need_scan=False).look, layers)
+    _report(
+        "focus_context_skull",
+        config.load(os.path.join(looks, "focus_context_skull.toml"), need_scan=False).look,
+        layers,
+    )
     return 0
 
 
@@ -121,12 +127,16 @@ def _report(name: str, look, layers) -> None:
         plain.levels[0].contours.enabled = False
         width, darkness = contour_figures(layers(look), layers(plain))
         ok = width >= 1.5 and darkness >= 3.0
-        print(f"{name}: contours {width:.2f} px wide (>= 1.5), {darkness:.2f}x darker (>= 3): "
-              f"{'ok' if ok else 'FAINT'}", flush=True)
+        print(
+            f"{name}: contours {width:.2f} px wide (>= 1.5), {darkness:.2f}x darker (>= 3): {'ok' if ok else 'FAINT'}",
+            flush=True,
+        )
     if focus.shading == "TOON":
         gap = toon_gap(layers(look), len(focus.toon.tones))
-        print(f"{name}: toon bands of the focus, smallest gap {gap:.1f} L* (>= 10): {'ok' if gap >= 10 else 'FAINT'}",
-              flush=True)
+        print(
+            f"{name}: toon bands of the focus, smallest gap {gap:.1f} L* (>= 10): {'ok' if gap >= 10 else 'FAINT'}",
+            flush=True,
+        )
 
 
 def modalities(args) -> int:

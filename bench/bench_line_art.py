@@ -84,7 +84,7 @@ def main():
             path = line_art.export_svg(sc, obj, ill, os.path.join(tmp, "head.svg") if svg else None, png)
         return time.perf_counter() - t, path, time.process_time() - c
 
-    run(64, args.quality, True, True)   # shader compilation, untimed
+    run(64, args.quality, True, True)  # shader compilation, untimed
     kinds = {"render": (False, False), "svg": (True, False), "labels": (False, True), "svg+labels": (True, True)}
     times = {k: [] for k in kinds}
     cpu = {k: [] for k in kinds}
@@ -97,10 +97,12 @@ def main():
     for what, table in (("wall", times), ("CPU", cpu)):
         med = {k: sorted(v)[len(v) // 2] for k, v in table.items()}
         a = med["render"]
-        print(f"CT_HEAD {args.size}², {args.quality}, median of {args.repeat} (interleaved), {what} time: render "
-              f"{a:.2f} s, with SVG {med['svg']:.2f} s ({med['svg'] / a:.2f}x, target <= 1.25x), with labels "
-              f"{med['labels']:.2f} s (+{med['labels'] / a - 1:.3f}x, target <= +0.1x), with both "
-              f"{med['svg+labels']:.2f} s (the labels +{(med['svg+labels'] - med['svg']) / a:.3f}x over the SVG)")
+        print(
+            f"CT_HEAD {args.size}², {args.quality}, median of {args.repeat} (interleaved), {what} time: render "
+            f"{a:.2f} s, with SVG {med['svg']:.2f} s ({med['svg'] / a:.2f}x, target <= 1.25x), with labels "
+            f"{med['labels']:.2f} s (+{med['labels'] / a - 1:.3f}x, target <= +0.1x), with both "
+            f"{med['svg+labels']:.2f} s (the labels +{(med['svg+labels'] - med['svg']) / a:.3f}x over the SVG)"
+        )
     _, svg, _ = run(args.count_size, "DRAFT", True)
     for label, (n, nodes) in counts(svg).items():
         print(f"  {args.count_size}² layer {label}: {n} paths, {nodes} curve nodes")

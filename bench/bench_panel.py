@@ -79,16 +79,16 @@ def main(argv=None):
 
         for i in range(args.updates // 4):
             shown, _ = tf_edit.drawn(props.read_look(obj), scan_object.scan_meta(obj))
-            edge = shown.bone.center - shown.bone.width / 2       # the bone plateau's lower edge
+            edge = shown.bone.center - shown.bone.width / 2  # the bone plateau's lower edge
             k = min(range(len(ramp.elements)), key=lambda j: abs(ramp.elements[j].position - edge))
-            ramp.elements[k].position += 0.0004 if (i // 50) % 2 == 0 else -0.0004   # a slow drag: new values
+            ramp.elements[k].position += 0.0004 if (i // 50) % 2 == 0 else -0.0004  # a slow drag: new values
             t = time.perf_counter()
             tf_widget.sync(obj)
             drags.append(time.perf_counter() - t)
         tf = obj.npr_anatomy.look.transfer_function
         for i in range(args.updates // 4):
             t = time.perf_counter()
-            tf.shift = (i - args.updates // 8) * 0.0004     # every value new, as in a real drag
+            tf.shift = (i - args.updates // 8) * 0.0004  # every value new, as in a real drag
             shifts.append(time.perf_counter() - t)
         tf.shift = 0.0
         bone = obj.npr_anatomy.look.levels[0]
@@ -104,8 +104,10 @@ def main(argv=None):
     def report(label, xs, target_ms):
         xs = sorted(x * 1e3 for x in xs)
         med, p95 = statistics.median(xs), xs[int(0.95 * (len(xs) - 1))]
-        print(f"{label:<16} n={len(xs):5d}  median {med:7.3f} ms  p95 {p95:7.3f} ms  "
-              f"target {target_ms:g} ms  ratio {med / target_ms:.2f}")
+        print(
+            f"{label:<16} n={len(xs):5d}  median {med:7.3f} ms  p95 {p95:7.3f} ms  "
+            f"target {target_ms:g} ms  ratio {med / target_ms:.2f}"
+        )
 
     print("NPR Anatomy panel benchmark (CT head 256x256x113, Python time per property set)")
     report("slider update", times, 2.0)

@@ -40,12 +40,15 @@ def stacks():
             for part, values in parts.items():
                 for k, v in values.items():
                     setattr(getattr(post, part), k, v)
+
         return apply
 
     return {
         "kuwahara (all)": make(abstraction={"method": "KUWAHARA", "where": "ALL", "size": 6}),
-        "kuwahara ctx + sobel focus": make(abstraction={"method": "KUWAHARA", "where": "CONTEXT", "size": 6},
-                                           edges={"method": "SOBEL", "source": "FOCUS_MASK", "threshold": 0.2}),
+        "kuwahara ctx + sobel focus": make(
+            abstraction={"method": "KUWAHARA", "where": "CONTEXT", "size": 6},
+            edges={"method": "SOBEL", "source": "FOCUS_MASK", "threshold": 0.2},
+        ),
         "DoG on depth": make(edges={"method": "DOG", "source": "DEPTH", "width": 1.5, "threshold": 0.1}),
         "anisotropic kuwahara": make(abstraction={"method": "ANISOTROPIC_KUWAHARA", "where": "ALL", "size": 6}),
         "bilateral (all)": make(abstraction={"method": "BILATERAL", "where": "ALL", "size": 6}),
@@ -75,9 +78,10 @@ def main(argv=None):
         render_mod.render_illustration(sc, obj, ill, os.path.join(out, "img.png"))
         return time.perf_counter() - t
 
-    timed(base)   # warm-up (loads grids, compiles kernels)
-    print(f"image-space stack cost: CThead, {args.engine} {args.quality} {args.size}x{args.size}, "
-          f"median of {args.repeat}")
+    timed(base)  # warm-up (loads grids, compiles kernels)
+    print(
+        f"image-space stack cost: CThead, {args.engine} {args.quality} {args.size}x{args.size}, median of {args.repeat}"
+    )
     for name, apply in stacks().items():
         ill = copy.deepcopy(base)
         apply(ill.look.post)
@@ -86,8 +90,7 @@ def main(argv=None):
             plain.append(timed(base))
             post.append(timed(ill))
         p, q = statistics.median(plain), statistics.median(post)
-        print(f"  {name:<28} plain {p:6.2f} s  with stack {q:6.2f} s  ratio {q / p:.2f}  (target <= 1.5)",
-              flush=True)
+        print(f"  {name:<28} plain {p:6.2f} s  with stack {q:6.2f} s  ratio {q / p:.2f}  (target <= 1.5)", flush=True)
 
 
 if __name__ == "__main__":

@@ -44,19 +44,31 @@ def _args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--cases", default=",".join(CASES))
-    ap.add_argument("--engine", choices=("CYCLES", "EEVEE"), default="CYCLES", help="whose presets (and "
-                    "reference: for EEVEE, --ref-samples render samples at 256 volumetric samples and 1 px froxels, "
-                    "and half as many for the agreement)")
+    ap.add_argument(
+        "--engine",
+        choices=("CYCLES", "EEVEE"),
+        default="CYCLES",
+        help="whose presets (and "
+        "reference: for EEVEE, --ref-samples render samples at 256 volumetric samples and 1 px froxels, "
+        "and half as many for the agreement)",
+    )
     ap.add_argument("--ref-samples", type=int, default=64)
-    ap.add_argument("--candidates", default=None,
-                    help="comma-separated SAMPLESxSTEP[d][aTHRESHOLD] (d: colour-only denoising, a: adaptive "
-                         "sampling) instead of the presets")
+    ap.add_argument(
+        "--candidates",
+        default=None,
+        help="comma-separated SAMPLESxSTEP[d][aTHRESHOLD] (d: colour-only denoising, a: adaptive "
+        "sampling) instead of the presets",
+    )
     ap.add_argument("--ref-cache", default="", help="a folder keeping the reference renders between runs")
     ap.add_argument("--repeat", type=int, default=1, help="timed renders per setting (the median is shown)")
-    ap.add_argument("--floor", action="store_true", help="also time the plain DVR material (Cycles' floor) "
-                                                           "at each preset's samples and step, raw")
-    ap.add_argument("--shared", default=SHARED, help="the shared scans' folder (cases whose scan is missing are "
-                                                     "skipped)")
+    ap.add_argument(
+        "--floor",
+        action="store_true",
+        help="also time the plain DVR material (Cycles' floor) at each preset's samples and step, raw",
+    )
+    ap.add_argument(
+        "--shared", default=SHARED, help="the shared scans' folder (cases whose scan is missing are skipped)"
+    )
     return ap.parse_args(argv)
 
 
@@ -85,10 +97,15 @@ def _parse(spec: str) -> dict:
         return {"engine": "EEVEE", "taa": int(taa), "vol": int(vol), "tile": tile}
     spec, _, adaptive = spec.partition("a")
     flags = spec.lstrip("0123456789x.")
-    samples, step = spec[:len(spec) - len(flags)].split("x")
+    samples, step = spec[: len(spec) - len(flags)].split("x")
     denoise = next((q for f, q in (("d", "HIGH"), ("b", "BALANCED"), ("f", "FAST")) if f in flags), "")
-    return {"samples": int(samples), "step": float(step), "denoise": denoise, "blue_noise": "n" in flags,
-            "adaptive": float(adaptive) if adaptive else 0.0}
+    return {
+        "samples": int(samples),
+        "step": float(step),
+        "denoise": denoise,
+        "blue_noise": "n" in flags,
+        "adaptive": float(adaptive) if adaptive else 0.0,
+    }
 
 
 def _median(times: list) -> float:
@@ -128,8 +145,7 @@ class Case:
         if cam is None:
             camera_mod.frame_camera(sc, self.obj, "ANTERIOR")
         else:
-            camera_mod.frame_camera(sc, self.obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation,
-                                    zoom=cam.zoom)
+            camera_mod.frame_camera(sc, self.obj, cam.view, azimuth=cam.azimuth, elevation=cam.elevation, zoom=cam.zoom)
         self.dir = tempfile.mkdtemp(prefix="npr-bench-quality-")
         self.n, self.warm = 0, False
         self.material = self.obj.data.materials[0]
@@ -144,8 +160,9 @@ class Case:
         from shader_nodes import dvr
 
         tf = self.look.transfer_function
-        plain = dvr.build_dvr_material("NPR bench plain DVR", tf.points(), tf.opacity_scale,
-                                       scan_object.scan_meta(self.obj)["scale"])
+        plain = dvr.build_dvr_material(
+            "NPR bench plain DVR", tf.points(), tf.opacity_scale, scan_object.scan_meta(self.obj)["scale"]
+        )
         samples, step = render_mod.cycles_samples(quality, self.look), render_mod.cycles_step(quality, self.look)
         times = ([], [])
         try:
@@ -160,9 +177,20 @@ class Case:
             bpy.data.materials.remove(plain)
         return _median(times[0]), _median(times[1])
 
-    def render(self, quality: str | None = None, samples: int = 0, step: float = 1.0, denoise: str = "",
-               blue_noise: bool = False, adaptive: float = 0.0, seed: int = 0, engine: str = "CYCLES",
-               taa: int = 0, vol: int = 0, tile: str = "") -> tuple[str, float]:
+    def render(
+        self,
+        quality: str | None = None,
+        samples: int = 0,
+        step: float = 1.0,
+        denoise: str = "",
+        blue_noise: bool = False,
+        adaptive: float = 0.0,
+        seed: int = 0,
+        engine: str = "CYCLES",
+        taa: int = 0,
+        vol: int = 0,
+        tile: str = "",
+    ) -> tuple[str, float]:
         """Render with a preset (``quality``) or explicit settings; (png path, wall seconds)."""
         from npr_anatomy_addon.render import engine as render_mod
         from npr_anatomy_addon.scene import compositor
@@ -181,16 +209,17 @@ class Case:
             if adaptive:
                 c.adaptive_threshold, c.adaptive_min_samples = adaptive, 0
         c.seed = seed
-        compositor.setup_post(self.sc, self.look, "TRANSPARENT")   # denoising: the alpha too
+        compositor.setup_post(self.sc, self.look, "TRANSPARENT")  # denoising: the alpha too
         self.n += 1
         out = os.path.join(self.dir, f"{self.n:03d}.png")
-        t = time.perf_counter()   # a preset at its own scale (PREVIEW: a share of the pixels, resampled)
-        render_mod.render_to_file(self.sc, out, scale=render_mod.render_scale(quality, self.look, engine)
-                                  if quality else 1.0)
+        t = time.perf_counter()  # a preset at its own scale (PREVIEW: a share of the pixels, resampled)
+        render_mod.render_to_file(
+            self.sc, out, scale=render_mod.render_scale(quality, self.look, engine) if quality else 1.0
+        )
         return out, time.perf_counter() - t
 
     def timed(self, repeat: int, **kw) -> tuple[str, float]:
-        if not self.warm:       # untimed: compiles the shaders (the settings change no shader)
+        if not self.warm:  # untimed: compiles the shaders (the settings change no shader)
             self.render(**kw)
             self.warm = True
         runs = [self.render(**kw) for _ in range(repeat)]
@@ -201,11 +230,12 @@ def _reference(case, args, seed) -> str:
     """A reference render (kept in ``--ref-cache`` when given, for reruns with other candidates)."""
     import shutil
 
-    keep = args.ref_cache and os.path.join(args.ref_cache,
-                                           f"{case.name}_{args.engine}_{args.size}_{args.ref_samples}_{seed}.png")
+    keep = args.ref_cache and os.path.join(
+        args.ref_cache, f"{case.name}_{args.engine}_{args.size}_{args.ref_samples}_{seed}.png"
+    )
     if keep and os.path.exists(keep):
         return keep
-    if args.engine == "EEVEE":     # deterministic: one converged render, and one at half its samples
+    if args.engine == "EEVEE":  # deterministic: one converged render, and one at half its samples
         png, _ = case.render(engine="EEVEE", taa=args.ref_samples // seed, vol=256, tile="1")
     else:
         png, _ = case.render(samples=args.ref_samples, seed=seed)
@@ -219,15 +249,22 @@ def main(argv=None) -> int:
     args = _args(argv)
     from npr_anatomy_addon.render import engine as render_mod
 
-    settings = ([(s, _parse(s)) for s in args.candidates.split(",")] if args.candidates
-                else [(q, {"quality": q}) for q in render_mod.QUALITY])
+    settings = (
+        [(s, _parse(s)) for s in args.candidates.split(",")]
+        if args.candidates
+        else [(q, {"quality": q}) for q in render_mod.QUALITY]
+    )
     eevee = args.engine == "EEVEE"
     if eevee:
-        print(f"{args.size}x{args.size}, EEVEE, reference: {args.ref_samples} render samples, 256 volumetric "
-              f"samples, 1 px froxels; PSNR on premultiplied RGBA over the covered pixels")
+        print(
+            f"{args.size}x{args.size}, EEVEE, reference: {args.ref_samples} render samples, 256 volumetric "
+            f"samples, 1 px froxels; PSNR on premultiplied RGBA over the covered pixels"
+        )
     else:
-        print(f"{args.size}x{args.size}, Cycles, reference: mean of 2 renders of {args.ref_samples} samples "
-              f"(seeds 1, 2), step 1; PSNR on premultiplied RGBA over the covered pixels")
+        print(
+            f"{args.size}x{args.size}, Cycles, reference: mean of 2 renders of {args.ref_samples} samples "
+            f"(seeds 1, 2), step 1; PSNR on premultiplied RGBA over the covered pixels"
+        )
     for name in args.cases.split(","):
         try:
             case = Case(name, args)
@@ -252,8 +289,9 @@ def main(argv=None) -> int:
             if eevee:
                 what = f"{e.taa_render_samples:7d} {e.volumetric_samples:5d} {e.volumetric_tile_size:>8}"
             else:
-                what = (f"{c.samples:7d} {c.volume_step_rate:5.2f} "
-                        f"{(c.denoising_quality if c.use_denoising else '-'):>8}")
+                what = (
+                    f"{c.samples:7d} {c.volume_step_rate:5.2f} {(c.denoising_quality if c.use_denoising else '-'):>8}"
+                )
             print(f"  {label:14} {what} {t:7.2f} {p:8.2f} {pa:8.2f}{flag}", flush=True)
         if args.floor and not eevee:
             print("  raw, without denoising (median of --repeat): the look / the plain DVR material (Cycles' floor)")

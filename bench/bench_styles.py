@@ -62,8 +62,9 @@ class Bench:
         camera_mod.frame_camera(sc, self.obj, "ANTERIOR")
         self.npr_mat = self.obj.data.materials[0]
         tf = Look().transfer_function
-        self.dvr_mat = dvr.build_dvr_material("plain DVR", tf.points(), tf.opacity_scale,
-                                              scan_object.scan_meta(self.obj)["scale"])
+        self.dvr_mat = dvr.build_dvr_material(
+            "plain DVR", tf.points(), tf.opacity_scale, scan_object.scan_meta(self.obj)["scale"]
+        )
         self.out = os.path.join(tempfile.mkdtemp(prefix="npr-bench-"), "frame.png")
 
     def setup(self, engine, look, material, apply=True):
@@ -107,8 +108,14 @@ class Bench:
 
         # the ratio is the median of each round's own ratio (a render and the DVR render beside it), which
         # the machine's drift between rounds does not move as it moves the two medians of the times
-        return tuple((median([d[k] for d in dvr_t]), median([n[k] for n in npr_t]),
-                      median([n[k] / d[k] for d, n in zip(dvr_t, npr_t)])) for k in (0, 1))
+        return tuple(
+            (
+                median([d[k] for d in dvr_t]),
+                median([n[k] for n in npr_t]),
+                median([n[k] / d[k] for d, n in zip(dvr_t, npr_t)]),
+            )
+            for k in (0, 1)
+        )
 
 
 def _part_looks() -> list:
@@ -125,8 +132,13 @@ def _part_looks() -> list:
     pixels.levels[0].contours.width_mode = "PIXELS"
     stf.levels[0].shading = "MATCAP"
     stf.levels[0].matcap.spheres = 3
-    return [("+depth cue", cue.validate()), ("+enhance", enhance.validate()), ("+enh. both", both.validate()),
-            ("+px lines", pixels.validate()), ("matcap x3", stf.validate())]
+    return [
+        ("+depth cue", cue.validate()),
+        ("+enhance", enhance.validate()),
+        ("+enh. both", both.validate()),
+        ("+px lines", pixels.validate()),
+        ("matcap x3", stf.validate()),
+    ]
 
 
 def main():
@@ -135,14 +147,19 @@ def main():
 
     bench = Bench(args)
     print(f"{args.sample} at {args.size}x{args.size}, quality {args.quality}, median of {args.repeat}")
-    print(f"{'engine':7} {'style':10} {'DVR s':>7} {'style s':>8} {'ratio':>6}   {'DVR cpu':>8} {'style cpu':>9} "
-          f"{'ratio':>6}")
+    print(
+        f"{'engine':7} {'style':10} {'DVR s':>7} {'style s':>8} {'ratio':>6}   {'DVR cpu':>8} {'style cpu':>9} "
+        f"{'ratio':>6}"
+    )
     cases = [(style, _styled(style)) for style in (args.styles.split(",") if args.styles else SHADING_STYLES)]
     for engine in args.engines.split(","):
         for name, look in cases + ([] if args.no_parts else _part_looks()):
             (base, t, ratio), (base_cpu, t_cpu, ratio_cpu) = bench.compare(engine, look)
-            print(f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {ratio:5.2f}x   {base_cpu:8.2f} {t_cpu:9.2f} "
-                  f"{ratio_cpu:5.2f}x", flush=True)
+            print(
+                f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {ratio:5.2f}x   {base_cpu:8.2f} {t_cpu:9.2f} "
+                f"{ratio_cpu:5.2f}x",
+                flush=True,
+            )
 
 
 def _styled(style):

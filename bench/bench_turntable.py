@@ -81,10 +81,12 @@ def main(argv=None) -> int:
             times.append(time.perf_counter() - t)
         return times
 
-    print(f"{args.sample} at {args.size}x{args.size}, {args.quality}, {args.frames} frames, Cycles "
-          f"(persistent data is {'on' if sc.render.use_persistent_data else 'off'} outside turntables)")
+    print(
+        f"{args.sample} at {args.size}x{args.size}, {args.quality}, {args.frames} frames, Cycles "
+        f"(persistent data is {'on' if sc.render.use_persistent_data else 'off'} outside turntables)"
+    )
     print(f"{'round':5} {'how':26} {'first s':>8} {'later s':>8} {'later/first':>11}")
-    from_scratch()   # untimed: compiles the shaders, fills the caches
+    from_scratch()  # untimed: compiles the shaders, fills the caches
     for r in range(1, args.rounds + 1):
         for name, run in (("turntable (reuse)", reusing), ("each frame from scratch", from_scratch)):
             times = run()

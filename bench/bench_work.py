@@ -43,23 +43,32 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 
-KERNEL = "*integrator_megakernel*"   # Cycles' CPU kernel (one per instruction set): counting starts inside it
+KERNEL = "*integrator_megakernel*"  # Cycles' CPU kernel (one per instruction set): counting starts inside it
 # counted functions: (column, pattern of the function's name in Blender 5.0's Cycles)
-COUNTED = (("evals", re.compile(r"svm_eval_nodes<.*ShaderType\)1\b")),   # 1 = SHADER_TYPE_VOLUME
-           ("attr", re.compile(r"svm_node_attr<")),
-           ("vec3", re.compile(r"trilinear_nanovdb<ccl::float3")),
-           ("img", re.compile(r"svm_node_tex_image\(")))
+COUNTED = (
+    ("evals", re.compile(r"svm_eval_nodes<.*ShaderType\)1\b")),  # 1 = SHADER_TYPE_VOLUME
+    ("attr", re.compile(r"svm_node_attr<")),
+    ("vec3", re.compile(r"trilinear_nanovdb<ccl::float3")),
+    ("img", re.compile(r"svm_node_tex_image\(")),
+)
 
 
 def _args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=64)
-    ap.add_argument("--quality", choices=("PREVIEW", "DRAFT", "FINAL"), default="DRAFT",
-                    help="whose step size (the sample count is always 1)")
-    ap.add_argument("--cases", default=None, help="comma-separated: DVR, shading styles, and the level parts' names "
-                                                  "in bench_styles (default: all)")
+    ap.add_argument(
+        "--quality",
+        choices=("PREVIEW", "DRAFT", "FINAL"),
+        default="DRAFT",
+        help="whose step size (the sample count is always 1)",
+    )
+    ap.add_argument(
+        "--cases",
+        default=None,
+        help="comma-separated: DVR, shading styles, and the level parts' names in bench_styles (default: all)",
+    )
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="cases counted at once")
-    ap.add_argument("--render", default=None, help=argparse.SUPPRESS)   # inside valgrind: render this case once
+    ap.add_argument("--render", default=None, help=argparse.SUPPRESS)  # inside valgrind: render this case once
     return ap.parse_args(argv)
 
 
@@ -82,7 +91,7 @@ def _render_once(args) -> int:
     bench.setup("CYCLES", ref, bench.dvr_mat if look is None else bench.npr_mat, apply=look is not None)
     sc = bench.sc
     sc.cycles.samples = 1
-    sc.render.threads_mode, sc.render.threads = "FIXED", 1   # one thread: the same counts every run
+    sc.render.threads_mode, sc.render.threads = "FIXED", 1  # one thread: the same counts every run
     bench.once()
     return 0
 
@@ -114,9 +123,21 @@ def parse(path: str) -> dict:
 
 def _count(args, name: str, folder: str) -> dict:
     out = os.path.join(folder, re.sub(r"\W+", "_", name) + ".callgrind")
-    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--collect-atstart=no",
-           f"--toggle-collect={KERNEL}", sys.executable, os.path.abspath(__file__), "--render", name,
-           "--size", str(args.size), "--quality", args.quality]
+    cmd = [
+        "valgrind",
+        "--tool=callgrind",
+        f"--callgrind-out-file={out}",
+        "--collect-atstart=no",
+        f"--toggle-collect={KERNEL}",
+        sys.executable,
+        os.path.abspath(__file__),
+        "--render",
+        name,
+        "--size",
+        str(args.size),
+        "--quality",
+        args.quality,
+    ]
     run = subprocess.run(cmd, capture_output=True, text=True)
     if run.returncode != 0 or not os.path.exists(out):
         tail = (run.stderr or run.stdout).strip().splitlines()[-3:]
@@ -139,8 +160,10 @@ def main(argv=None) -> int:
         return 2
     if "DVR" not in names:
         names.insert(0, "DVR")
-    print(f"CT_HEAD at {args.size}x{args.size}, {args.quality}'s step, 1 sample, 1 thread, counted by callgrind "
-          f"inside Cycles' kernel")
+    print(
+        f"CT_HEAD at {args.size}x{args.size}, {args.quality}'s step, 1 sample, 1 thread, counted by callgrind "
+        f"inside Cycles' kernel"
+    )
     with tempfile.TemporaryDirectory(prefix="npr-work-") as folder, ThreadPoolExecutor(max(1, args.jobs)) as pool:
         counts = dict(zip(names, pool.map(lambda n: _count(args, n, folder), names)))
     # every case evaluates the shader and reads the density; vector grids and images only some
@@ -151,8 +174,11 @@ def main(argv=None) -> int:
     print(f"{'case':12} {'evals':>8} {'float':>6} {'vec3':>6} {'img':>6} {'Ir':>7} {'Ir x':>6}")
     for name, c in counts.items():
         ev = max(c["evals"], 1)
-        print(f"{name:12} {c['evals']:8d} {(c['attr'] - c['vec3']) / ev:6.2f} {c['vec3'] / ev:6.2f} "
-              f"{c['img'] / ev:6.2f} {c['Ir'] / ev:7.0f} {c['Ir'] / base:5.2f}x", flush=True)
+        print(
+            f"{name:12} {c['evals']:8d} {(c['attr'] - c['vec3']) / ev:6.2f} {c['vec3'] / ev:6.2f} "
+            f"{c['img'] / ev:6.2f} {c['Ir'] / ev:7.0f} {c['Ir'] / base:5.2f}x",
+            flush=True,
+        )
     return 0
 
 

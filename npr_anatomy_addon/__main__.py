@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
         return {**commands.COMMANDS, **mesh_command.COMMANDS}[args.command](args)
     except KeyboardInterrupt:
         return _fail("interrupted")
-    except Exception as exc:   # noqa: BLE001 - the one place every failure is turned into a message
+    except Exception as exc:  # noqa: BLE001 - the one place every failure is turned into a message
         if args.debug:
             traceback.print_exc()
         return _fail(describe(exc, hint="" if args.debug else "run again with --debug for the details"))

@@ -18,7 +18,7 @@ import bpy
 
 
 def _args():
-    return sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    return sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
 
 
 def _find_simpleitk():
@@ -34,13 +34,15 @@ def _find_simpleitk():
 def main() -> None:
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     here = os.path.dirname(os.path.abspath(__file__))
-    sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != here]   # not the package's own folder
+    sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != here]  # not the package's own folder
     if root not in sys.path:
         sys.path.insert(0, root)
     if not _find_simpleitk():
-        print("npr_anatomy: error: SimpleITK is not available to this Blender: install the NPR Anatomy "
-              "extension (it brings SimpleITK), or run with the bpy module: python -m npr_anatomy_addon",
-              file=sys.stderr)
+        print(
+            "npr_anatomy: error: SimpleITK is not available to this Blender: install the NPR Anatomy "
+            "extension (it brings SimpleITK), or run with the bpy module: python -m npr_anatomy_addon",
+            file=sys.stderr,
+        )
         sys.exit(1)
     # the package is found only now, from this file's folder put on sys.path above
     from npr_anatomy_addon.__main__ import main as run

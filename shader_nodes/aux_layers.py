@@ -13,7 +13,7 @@ from typing import Any
 
 from . import handle as names
 
-LAYER_MODE = "npr_layer_mode"        # view-layer property read by the material
+LAYER_MODE = "npr_layer_mode"  # view-layer property read by the material
 LAYER_MODES = {"BEAUTY": 0, "FOCUS_MASK": 1, "DEPTH": 2, "NORMAL": 3}
 
 
@@ -50,7 +50,7 @@ def build_aux(b: Any, beauty: Any, ext: Any, weights: list, depth: Any, normal: 
     # depth and normal images: 8x the extinction, so they show the first surface the eye meets
     # (a translucent shell's front, not an average of front and back: sharper lines, less noise)
     share = b.mix(b.math("GREATER_THAN", m, 1.5), focus_share, 8.0, data_type="FLOAT")
-    gate = b.node("ShaderNodeMixShader", "NPR Aux Skip Transparent")   # as the beauty: no closure in air
+    gate = b.node("ShaderNodeMixShader", "NPR Aux Skip Transparent")  # as the beauty: no closure in air
     b.feed(gate.inputs["Fac"], visible)
     b.feed(gate.inputs[2], _volume(b, col, b.math("MULTIPLY", ext, share)))
     pick = b.node("ShaderNodeMixShader", "NPR Layer Pick")

@@ -46,8 +46,9 @@ class TreeBuilder:
                 value = (*value, 1.0)
             socket.default_value = value
 
-    def math(self, op: str, a: Any, b: Any = 0.0, c: Any = None, clamp: bool = False,
-             name: str | None = None) -> bpy.types.NodeSocket:
+    def math(
+        self, op: str, a: Any, b: Any = 0.0, c: Any = None, clamp: bool = False, name: str | None = None
+    ) -> bpy.types.NodeSocket:
         n = self.node("ShaderNodeMath", name, operation=op, use_clamp=clamp)
         self.feed(n.inputs[0], a)
         self.feed(n.inputs[1], b)
@@ -66,8 +67,16 @@ class TreeBuilder:
             self.feed(n.inputs["Scale"], scale)
         return n.outputs["Value"] if op in ("DOT_PRODUCT", "LENGTH", "DISTANCE") else n.outputs["Vector"]
 
-    def mix(self, fac: Any, a: Any, b: Any, data_type: str = "RGBA", blend: str = "MIX", clamp: bool = False,
-            name: str | None = None) -> Any:
+    def mix(
+        self,
+        fac: Any,
+        a: Any,
+        b: Any,
+        data_type: str = "RGBA",
+        blend: str = "MIX",
+        clamp: bool = False,
+        name: str | None = None,
+    ) -> Any:
         n = self.node("ShaderNodeMix", name, data_type=data_type, blend_type=blend, clamp_result=clamp)
         sockets = {"RGBA": (0, 6, 7, 2), "VECTOR": (0, 4, 5, 1), "FLOAT": (0, 2, 3, 0)}[data_type]
         self.feed(n.inputs[sockets[0]], fac)
@@ -136,13 +145,19 @@ def _new_driver(socket: bpy.types.NodeSocket) -> tuple[bpy.types.FCurve, bpy.typ
     return fc, fc.driver
 
 
-def add_driver(socket: bpy.types.NodeSocket, id_type: IdTypeItems, target: Any, path: str,
-               expression: str | None = None, extra: tuple = ()) -> Any:
+def add_driver(
+    socket: bpy.types.NodeSocket,
+    id_type: IdTypeItems,
+    target: Any,
+    path: str,
+    expression: str | None = None,
+    extra: tuple = (),
+) -> Any:
     """Drive ``socket.default_value`` by ``target``'s property ``path`` (variable ``a``; ``extra``:
     more (name, path) variables of the same target for ``expression``)."""
     fc, d = _new_driver(socket)
     d.type = "SCRIPTED" if expression else "AVERAGE"
-    for var_name, var_path in ((("a", path),) + tuple(extra)):
+    for var_name, var_path in (("a", path),) + tuple(extra):
         var = d.variables.new()
         var.name = var_name
         var.type = "SINGLE_PROP"

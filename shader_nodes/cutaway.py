@@ -23,9 +23,9 @@ import bpy
 from .build import TreeBuilder, add_driver, set_socket
 from .schema import LookError
 
-CUTTER = "NPR Cutter"           # the Texture Coordinate node whose object is the cutter
-BOX_SIZE = "NPR Cutter Size"    # value node: the empty's display size (driven)
-EDGE = "NPR Cut Edge"           # value node: half the width of the cut's soft edge, in the cutter's units
+CUTTER = "NPR Cutter"  # the Texture Coordinate node whose object is the cutter
+BOX_SIZE = "NPR Cutter Size"  # value node: the empty's display size (driven)
+EDGE = "NPR Cut Edge"  # value node: half the width of the cut's soft edge, in the cutter's units
 
 
 def key(cutaway: Any) -> str:
@@ -39,8 +39,10 @@ def cutter(cutaway: Any) -> Any:
         return None
     obj = bpy.data.objects.get(cutaway.cutter) if cutaway.cutter else None
     if obj is None:
-        raise LookError(f"cutaway.cutter: no object named {cutaway.cutter!r} in this file (add one with the "
-                        "panel's Add Cutter, or name an empty)")
+        raise LookError(
+            f"cutaway.cutter: no object named {cutaway.cutter!r} in this file (add one with the "
+            "panel's Add Cutter, or name an empty)"
+        )
     return obj
 
 
@@ -70,8 +72,12 @@ def build_cut(b: TreeBuilder, cutaway: Any, weights: list) -> Any:
     keep = ramp.outputs["Result"]
     if cutaway.cuts == "ALL" or not weights:
         return keep if cutaway.cuts == "ALL" else 1.0
-    return b.math("SUBTRACT", 1.0, b.math("MULTIPLY", b.math("SUBTRACT", 1.0, weights[0]),
-                                          b.math("SUBTRACT", 1.0, keep)), name="NPR Cut")
+    return b.math(
+        "SUBTRACT",
+        1.0,
+        b.math("MULTIPLY", b.math("SUBTRACT", 1.0, weights[0]), b.math("SUBTRACT", 1.0, keep)),
+        name="NPR Cut",
+    )
 
 
 def apply_cutaway(tree: bpy.types.NodeTree, cutaway: Any, voxel_size: float) -> None:

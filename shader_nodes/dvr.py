@@ -32,8 +32,9 @@ def _clear(tree):
         tree.nodes.remove(node)
 
 
-def build_dvr_material(name: str, points: list, opacity_scale: float, scale: float,
-                       material: bpy.types.Material | None = None) -> bpy.types.Material:
+def build_dvr_material(
+    name: str, points: list, opacity_scale: float, scale: float, material: bpy.types.Material | None = None
+) -> bpy.types.Material:
     """Create (or rebuild in place) the DVR material.
 
     ``points``: iterable of objects with ``density``, ``color`` (r, g, b) and ``opacity`` (the
@@ -43,7 +44,7 @@ def build_dvr_material(name: str, points: list, opacity_scale: float, scale: flo
     mat = material or bpy.data.materials.new(name)
     tree = material_tree(mat)
     _clear(tree)
-    nodes: Any = tree.nodes   # Any: each node's properties depend on the type name it is made from
+    nodes: Any = tree.nodes  # Any: each node's properties depend on the type name it is made from
     links = tree.links
 
     ramp, ext = _density_to_extinction(nodes, links)
@@ -111,16 +112,16 @@ def set_transfer_function(ramp: bpy.types.ColorRamp, points: list) -> None:
     elements = ramp.elements
     current = [(e.position, tuple(e.color)) for e in elements]
     wanted = [(float(p.density), (*map(float, p.color), float(p.opacity))) for p in points]
-    if len(current) == len(wanted) and all(abs(a[0] - b[0]) < 1e-7
-                                           and all(abs(x - y) < 1e-7 for x, y in zip(a[1], b[1]))
-                                           for a, b in zip(current, wanted)):
+    if len(current) == len(wanted) and all(
+        abs(a[0] - b[0]) < 1e-7 and all(abs(x - y) < 1e-7 for x, y in zip(a[1], b[1])) for a, b in zip(current, wanted)
+    ):
         return
     if len(current) == len(wanted):
         # Same count (a slider drag): all positions and colours in one go, without an update per value
         # (an RNA update each re-tags the material); then one update of the tree.
         elements.foreach_set("position", [w[0] for w in wanted])
         elements.foreach_set("color", [c for w in wanted for c in w[1]])
-        if ramp.id_data is not None:   # the node tree holding the ramp (always: bpy's types allow None)
+        if ramp.id_data is not None:  # the node tree holding the ramp (always: bpy's types allow None)
             ramp.id_data.update_tag()
         if all(abs(e.position - w[0]) < 1e-6 for e, w in zip(elements, wanted)):
             return
@@ -133,6 +134,6 @@ def set_transfer_function(ramp: bpy.types.ColorRamp, points: list) -> None:
 
 def update_dvr_material(mat: bpy.types.Material, points: list, opacity_scale: float, scale: float) -> None:
     """Change the transfer function and opacity scale in place (node values only)."""
-    nodes: Any = material_tree(mat).nodes   # as in build_dvr_material
+    nodes: Any = material_tree(mat).nodes  # as in build_dvr_material
     set_transfer_function(nodes[DVR_NODE_NAMES["tf"]].color_ramp, points)
     nodes[DVR_NODE_NAMES["scale"]].outputs[0].default_value = float(opacity_scale) / float(scale)

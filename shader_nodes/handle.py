@@ -30,9 +30,9 @@ LIGHT_POSITION = "NPR Light Position"
 LIGHT_IS_POINT = "NPR Light Is Point"
 USE_LIGHT_OBJECT = "NPR Use Light Object"
 LAYER_MODE = "NPR Layer Mode"
-LOOK_KEY = "npr_anatomy_look"          # the look as applied (JSON), on the material
-STYLE_KEY = "npr_anatomy_style"        # a level group's structure (see material.level_structure)
-AUX_KEY = "npr_anatomy_aux_layers"     # whether the material has the auxiliary-image branch
+LOOK_KEY = "npr_anatomy_look"  # the look as applied (JSON), on the material
+STYLE_KEY = "npr_anatomy_style"  # a level group's structure (see material.level_structure)
+AUX_KEY = "npr_anatomy_aux_layers"  # whether the material has the auxiliary-image branch
 
 
 def level_name(i: int) -> str:
@@ -68,9 +68,11 @@ class NprMaterial:
     light_is_point = _value(LIGHT_IS_POINT, "1: the light object shines from its position, 0: along its axis")
     use_light_object = _value(USE_LIGHT_OBJECT, "1: lit by the light object, 0: by the headlight")
     opacity_scale = _value(OPACITY_SCALE, "The extinction per Blender unit at opacity 1")
-    extinction = property(lambda self: self.nodes[EXTINCTION].outputs[0],
-                          doc="The per-sample extinction that emission and absorption share (with the levels' "
-                              "own opacities, ``level_opacity``: its factor on each level's)")
+    extinction = property(
+        lambda self: self.nodes[EXTINCTION].outputs[0],
+        doc="The per-sample extinction that emission and absorption share (with the levels' "
+        "own opacities, ``level_opacity``: its factor on each level's)",
+    )
 
     def __init__(self, mat: Any) -> None:
         self.material = mat

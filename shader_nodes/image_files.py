@@ -12,7 +12,7 @@ from PIL import Image, UnidentifiedImageError
 from .schema import LookError
 
 TEXTURE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "textures")
-MAX_SIDE = 16384          # pixels per side of a texture image
+MAX_SIDE = 16384  # pixels per side of a texture image
 MAX_FILE_BYTES = 256 << 20
 
 

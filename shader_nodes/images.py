@@ -24,7 +24,7 @@ def load_image(texture: str, what: str = "texture", square: bool = False) -> bpy
     path = texture_path(texture)
     shipped = os.path.dirname(path) == TEXTURE_DIR
     if not shipped:
-        check_image(path, what, square)   # an image Pillow reads, of sane size (not any file)
+        check_image(path, what, square)  # an image Pillow reads, of sane size (not any file)
     img = bpy.data.images.load(path, check_existing=True)
     # fake-bpy-module: colorspace_settings Optional, its name an enum of "NONE" only (the colour spaces are dynamic)
     img.colorspace_settings.name = "sRGB"  # pyright: ignore[reportAttributeAccessIssue, reportOptionalMemberAccess]

@@ -17,7 +17,7 @@ class Kind:
 
     label: str | None = None
     doc: str = ""
-    socket: str | bool | None = None     # node-group input name (None: derived, False: none)
+    socket: str | bool | None = None  # node-group input name (None: derived, False: none)
 
     def check(self, name: str, value: Any) -> Any:
         return value
@@ -71,8 +71,11 @@ class Num(Kind):
         extra = {"subtype": "FACTOR"} if (self.lo, self.hi) == (0.0, 1.0) else {}
         if self.soft:
             extra.update(soft_min=self.soft[0], soft_max=self.soft[1])
-        return {name: props.FloatProperty(default=default, min=self.lo, max=self.hi, **extra,
-                                    **self.prop_args(name, update))}
+        return {
+            name: props.FloatProperty(
+                default=default, min=self.lo, max=self.hi, **extra, **self.prop_args(name, update)
+            )
+        }
 
     def sockets(self, name: str, default: Any, prefix: str) -> list:
         return [] if self.socket is False else [(self.socket_name(name, prefix), "NodeSocketFloat", float(default))]
@@ -111,8 +114,11 @@ class Colour(Kind):
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         props = blender().props
 
-        return {name: props.FloatVectorProperty(default=default, size=3, min=0.0, max=1.0, subtype="COLOR",
-                                          **self.prop_args(name, update))}
+        return {
+            name: props.FloatVectorProperty(
+                default=default, size=3, min=0.0, max=1.0, subtype="COLOR", **self.prop_args(name, update)
+            )
+        }
 
     def read(self, pg: Any, name: str) -> Any:
         return tuple(getattr(pg, name))
@@ -152,7 +158,7 @@ class Choice(Kind):
     options: tuple
     label: str | None = None
     doc: str = ""
-    docs: dict | None = None        # option -> tooltip
+    docs: dict | None = None  # option -> tooltip
     # option -> the number a .blend stores for it, where options were added in front of older ones
     # (the default numbering is the option's index: a saved file would read a later option)
     numbers: dict | None = None
@@ -166,8 +172,11 @@ class Choice(Kind):
         props = blender().props
 
         docs = self.docs or {}
-        items = [(c, choice_label(c), docs.get(c, f"{self.label or values.label_of(name)}: {choice_label(c)}"))
-                 + ((self.numbers[c],) if self.numbers else ()) for c in self.options]
+        items = [
+            (c, choice_label(c), docs.get(c, f"{self.label or values.label_of(name)}: {choice_label(c)}"))
+            + ((self.numbers[c],) if self.numbers else ())
+            for c in self.options
+        ]
         return {name: props.EnumProperty(items=items, default=default, **self.prop_args(name, update))}
 
 
@@ -222,12 +231,18 @@ class Vector(Kind):
         props = blender().props
 
         padded = list(default) + [default[-1]] * (self.size - len(default))
-        out = {name: props.FloatVectorProperty(default=padded, size=self.size, min=self.lo, max=self.hi,
-                                         **self.prop_args(name, update))}
+        out = {
+            name: props.FloatVectorProperty(
+                default=padded, size=self.size, min=self.lo, max=self.hi, **self.prop_args(name, update)
+            )
+        }
         if self.count:
             cname, clo, chi, shift = self.count
-            args = dict(self.prop_args(cname, update), name=self.count_label or values.label_of(cname),
-                        description=self.count_doc)
+            args = dict(
+                self.prop_args(cname, update),
+                name=self.count_label or values.label_of(cname),
+                description=self.count_doc,
+            )
             out[cname] = props.IntProperty(default=len(default) - shift, min=clo, max=chi, **args)
         return out
 
@@ -284,8 +299,11 @@ class ImageSize(Kind):
     def props(self, name: str, default: Any, update: Callable | None, ctx: Any) -> dict:
         props = blender().props
 
-        return {name: props.IntVectorProperty(default=default, size=2, min=self.lo, max=self.hi,
-                                        **self.prop_args(name, update))}
+        return {
+            name: props.IntVectorProperty(
+                default=default, size=2, min=self.lo, max=self.hi, **self.prop_args(name, update)
+            )
+        }
 
     def read(self, pg: Any, name: str) -> Any:
         return list(getattr(pg, name))
@@ -303,16 +321,20 @@ def parse_image_size(name: str, value: Any, lo: int = 8, hi: int = 16384) -> lis
         value = value * 2 if isinstance(value, list) and len(value) == 1 else value
     elif isinstance(value, int) and not isinstance(value, bool):
         value = [value, value]
-    if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or not all(isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi for v in value)):
-        raise values.LookError(f"{name}: expected WxH or N (a square) in pixels, e.g. 1024x768 or 512 ({lo} to {hi}), "
-                               f"got {given!r}")
+    if (
+        not isinstance(value, (list, tuple))
+        or len(value) != 2
+        or not all(isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi for v in value)
+    ):
+        raise values.LookError(
+            f"{name}: expected WxH or N (a square) in pixels, e.g. 1024x768 or 512 ({lo} to {hi}), got {given!r}"
+        )
     return list(value)
 
 
 @dataclasses.dataclass
 class Background(Kind):
-    """"TRANSPARENT" or an (r, g, b) colour; in the panel a flag and a colour."""
+    """ "TRANSPARENT" or an (r, g, b) colour; in the panel a flag and a colour."""
 
     label: str | None = None
     doc: str = "Transparent background (for compositing), or a colour"
@@ -324,11 +346,21 @@ class Background(Kind):
         props = blender().props
 
         upd: dict[str, Any] = {"update": update} if update else {}
-        return {"transparent": props.BoolProperty(name="Transparent", default=True, **upd,
-                                            description="Transparent background (for compositing)"),
-                "background_color": props.FloatVectorProperty(name="Background", default=(1.0, 1.0, 1.0), size=3,
-                                                        min=0.0, max=1.0, subtype="COLOR", **upd,
-                                                        description="Background colour of the image")}
+        return {
+            "transparent": props.BoolProperty(
+                name="Transparent", default=True, **upd, description="Transparent background (for compositing)"
+            ),
+            "background_color": props.FloatVectorProperty(
+                name="Background",
+                default=(1.0, 1.0, 1.0),
+                size=3,
+                min=0.0,
+                max=1.0,
+                subtype="COLOR",
+                **upd,
+                description="Background colour of the image",
+            ),
+        }
 
     def read(self, pg: Any, name: str) -> Any:
         return "TRANSPARENT" if pg.transparent else tuple(pg.background_color)

@@ -21,7 +21,7 @@ from typing import Any
 from .build import TreeBuilder, set_socket
 from .handle import weight_name
 
-KEY = "npr_label_levels"      # the structure the tree was built for (see ``key``)
+KEY = "npr_label_levels"  # the structure the tree was built for (see ``key``)
 GHOSTING = "NPR Ghosting"
 MEMBER_LO, MEMBER_HI = 0.3, 0.7
 
@@ -37,7 +37,7 @@ def depth_name(i: int) -> str:
     return f"NPR Level Depth {i}"
 
 
-DEPTH_BLEND = 1.5   # mm each side of a level's minimum depth: the depth gate's smooth edge
+DEPTH_BLEND = 1.5  # mm each side of a level's minimum depth: the depth gate's smooth edge
 
 
 def key(look: Any, meta: dict) -> str:
@@ -65,8 +65,9 @@ class Channels:
     def vector(self, grid: str) -> Any:
         """The grid's three channels as one vector."""
         name = f"NPR {grid}"
-        attr = self.b.tree.nodes.get(name) or self.b.node("ShaderNodeAttribute", name, attribute_type="GEOMETRY",
-                                                          attribute_name=grid)
+        attr = self.b.tree.nodes.get(name) or self.b.node(
+            "ShaderNodeAttribute", name, attribute_type="GEOMETRY", attribute_name=grid
+        )
         return attr.outputs["Vector"]
 
     def vectors(self, where: list) -> list:
@@ -74,7 +75,7 @@ class Channels:
         three are its channels in order (no Separate / Combine nodes), else combined."""
         out = []
         for k in range(0, len(where), 3):
-            part = where[k:k + 3]
+            part = where[k : k + 3]
             grid = part[0][0]
             if [list(w) for w in part] == [[grid, 0], [grid, 1], [grid, 2]]:
                 out.append(self.vector(grid))
@@ -136,7 +137,7 @@ def apply(tree: Any, look: Any) -> None:
         if w is None:
             continue
         threshold = lv.density_from if lv.labels else lv.min_density
-        if lv.labels and threshold <= 0.0:   # no gate: the whole label
+        if lv.labels and threshold <= 0.0:  # no gate: the whole label
             set_socket(w.inputs["From Min"], -2.0)
             set_socket(w.inputs["From Max"], -1.0)
         else:

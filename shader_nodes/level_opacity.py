@@ -21,7 +21,7 @@ from typing import Any
 from .build import TreeBuilder, set_socket
 from .styles import PARTS
 
-KEY = "npr_level_opacity"     # the structure the tree was built for (see ``key``)
+KEY = "npr_level_opacity"  # the structure the tree was built for (see ``key``)
 OPACITY_PARTS = tuple(p for p in PARTS if p.opacity is not None)
 
 
@@ -56,15 +56,19 @@ def _parts(level: Any) -> list:
 
 def _numbers(part: Any, settings: Any) -> dict:
     """The part's socket values its opacity nodes read (numbers; a colour is the colour part's)."""
-    return {name: float(v) for name, v in part.socket_values(settings).items()
-            if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    return {
+        name: float(v)
+        for name, v in part.socket_values(settings).items()
+        if isinstance(v, (int, float)) and not isinstance(v, bool)
+    }
 
 
 def key(look: Any) -> str:
     """Which levels have their own colour and opacity, and which opacity parts: a change rebuilds."""
-    return "|".join(f"{int(lv.own_colour)}{int(_scaled(lv))}" + "".join(p.structure(getattr(lv, p.attr))
-                                                                        for p in _parts(lv))
-                    for lv in look.levels)
+    return "|".join(
+        f"{int(lv.own_colour)}{int(_scaled(lv))}" + "".join(p.structure(getattr(lv, p.attr)) for p in _parts(lv))
+        for lv in look.levels
+    )
 
 
 def build(b: TreeBuilder, look: Any, weights: list, tf_alpha: Any, quantities: dict) -> tuple:

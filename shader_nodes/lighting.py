@@ -29,8 +29,13 @@ def build_light(b: Any, geo: Any, names: Any) -> Any:
     l_obj = b.vmath("NORMALIZE", b.mix(is_point, sun, to_point, data_type="VECTOR"))
     use_obj = b.value(0.0, names.USE_LIGHT_OBJECT)
     head_cam = b.combine(0.35, -0.45, -1.0, name=names.HEADLIGHT)
-    head = b.node("ShaderNodeVectorTransform", "NPR Headlight To World", vector_type="VECTOR",
-                  convert_from="CAMERA", convert_to="WORLD")
+    head = b.node(
+        "ShaderNodeVectorTransform",
+        "NPR Headlight To World",
+        vector_type="VECTOR",
+        convert_from="CAMERA",
+        convert_to="WORLD",
+    )
     b.feed(head.inputs[0], b.vmath("NORMALIZE", head_cam))
     # both are unit vectors (the camera's transform has no scale: Cycles and EEVEE drop it) and the
     # switch is 0 or 1, so the mix needs no normalising (one node less per lit sample)
@@ -54,4 +59,3 @@ def apply_lighting(handle: Any, lighting: Any) -> None:
         if driver_target(handle.tree, axis.inputs[i]) is not light:
             add_driver(axis.inputs[i], "OBJECT", light, f"matrix_world[2][{i}]")
             add_driver(pos.inputs[i], "OBJECT", light, f"matrix_world[3][{i}]")
-

@@ -42,9 +42,9 @@ from .lighting import apply_lighting, light_object
 from .sample_quantities import density_and_normal, level_position, position_name, sample_quantities, volume_shader
 from .styles import COMMON_INPUTS, PARTS, contours, filtered
 
-GROUP_PARTS = tuple(p for p in PARTS if p.build is not None)   # pure opacity parts act outside the group
+GROUP_PARTS = tuple(p for p in PARTS if p.build is not None)  # pure opacity parts act outside the group
 
-CUT_KEY = "npr_cutaway"   # the cutaway's structure the tree was built for
+CUT_KEY = "npr_cutaway"  # the cutaway's structure the tree was built for
 # what the shared quantities mean (a level group built for other ones would draw wrongly beside them):
 # 2 = the scan's scale as a number per render, the pixel-width contours' quantities without division
 VERSION_KEY, VERSION = "npr_material_version", 2
@@ -57,8 +57,10 @@ VERSION_KEY, VERSION = "npr_material_version", 2
 def level_structure(level: Any) -> str:
     """What a level group's nodes depend on: its style and which level parts are on (parts that
     are off are left out of the group: no cost per sample). Everything else is a socket value."""
-    return "|".join([level.shading + level.style.structure_key(level.style_settings)]
-                    + [p.structure(getattr(level, p.attr)) for p in GROUP_PARTS])
+    return "|".join(
+        [level.shading + level.style.structure_key(level.style_settings)]
+        + [p.structure(getattr(level, p.attr)) for p in GROUP_PARTS]
+    )
 
 
 def level_values(level: Any) -> dict:
@@ -84,7 +86,7 @@ def build_level_group(name: str, level: Any) -> bpy.types.NodeTree:
     for part in GROUP_PARTS:
         b.column()
         settings = getattr(level, part.attr)
-        if part.build is not None and part.active(settings):   # (GROUP_PARTS: all have one)
+        if part.build is not None and part.active(settings):  # (GROUP_PARTS: all have one)
             col = part.build(b, gi, col, settings)
     b.feed(go.inputs["Color"], col)
     line = tree.nodes.get(contours.LINE)
@@ -102,6 +104,7 @@ def _group_for(mat, level):
 # --------------------------------------------------------------------------------------------
 # Material
 # --------------------------------------------------------------------------------------------
+
 
 def _empty_tree(mat: bpy.types.Material) -> bpy.types.ShaderNodeTree:
     tree = material_tree(mat)
@@ -138,21 +141,45 @@ def _add_scene_drivers(tree, scene) -> None:
     """The render resolution and, for contours of a width in pixels, one pixel's width at view depth z
     (a z + c: perspective a, orthographic c), driven by the scene and its camera."""
     for i, axis in enumerate("xy"):
-        add_driver(tree.nodes[names.RESOLUTION].inputs[i], "SCENE", scene, f"render.resolution_{axis}",
-                   expression="a * p / 100", extra=(("p", "render.resolution_percentage"),))
+        add_driver(
+            tree.nodes[names.RESOLUTION].inputs[i],
+            "SCENE",
+            scene,
+            f"render.resolution_{axis}",
+            expression="a * p / 100",
+            extra=(("p", "render.resolution_percentage"),),
+        )
     size = tree.nodes.get(contours.PIXEL_SIZE)
     if size is not None:
-        extra = (("t", "camera.data.type"), ("o", "camera.data.ortho_scale"), ("x", "render.resolution_x"),
-                 ("y", "render.resolution_y"), ("p", "render.resolution_percentage"))
+        extra = (
+            ("t", "camera.data.type"),
+            ("o", "camera.data.ortho_scale"),
+            ("x", "render.resolution_x"),
+            ("y", "render.resolution_y"),
+            ("p", "render.resolution_percentage"),
+        )
         pixels = "(max(x, y) * p / 100)"
-        add_driver(size.inputs[0], "SCENE", scene, "camera.data.angle",
-                   expression=f"2 * tan(a / 2) / {pixels} if t == 0 else 0", extra=extra)
-        add_driver(size.inputs[1], "SCENE", scene, "camera.data.angle",
-                   expression=f"o / {pixels} if t == 1 else 0", extra=extra)
+        add_driver(
+            size.inputs[0],
+            "SCENE",
+            scene,
+            "camera.data.angle",
+            expression=f"2 * tan(a / 2) / {pixels} if t == 0 else 0",
+            extra=extra,
+        )
+        add_driver(
+            size.inputs[1],
+            "SCENE",
+            scene,
+            "camera.data.angle",
+            expression=f"o / {pixels} if t == 1 else 0",
+            extra=extra,
+        )
 
 
-def build_npr_material(name: str, look: Any, meta: dict, scene: bpy.types.Scene | None = None,
-                       material: bpy.types.Material | None = None) -> bpy.types.Material:
+def build_npr_material(
+    name: str, look: Any, meta: dict, scene: bpy.types.Scene | None = None, material: bpy.types.Material | None = None
+) -> bpy.types.Material:
     """Create (or rebuild in place) the NPR material of a scan from a look and import metadata."""
     mat = material or bpy.data.materials.new(name)
     bound = bound_object(mat)
@@ -207,17 +234,19 @@ def _extinction(b: TreeBuilder, look: Any, meta: dict, weights: Any, base: Any, 
     return keep, seen, ext
 
 
-def _skipping_transparent(b: TreeBuilder, colours: list, weights: Any, base: Any, own: Any, keep: Any, seen: Any,
-                          ext: Any) -> tuple:
+def _skipping_transparent(
+    b: TreeBuilder, colours: list, weights: Any, base: Any, own: Any, keep: Any, seen: Any, ext: Any
+) -> tuple:
     """(the volume shader behind a gate that skips transparent samples, the auxiliary images' extinction,
     the visibility): transparent samples (air, clear soft tissue) skip the style stacks, since Cycles does
     not evaluate the nodes behind a closure whose mix weight is 0. Same image, far fewer node evaluations."""
     if own is None:
         shader = volume_shader(b, colours, weights, [ext] * len(colours))
-    else:   # ... and each level's opacity parts too, behind its own closure (measured: docs/benchmarks.md, Cost)
-        shader = volume_shader(b, colours, weights, [b.math("MULTIPLY", a, ext) for a in own],
-                               [_times(b, a, keep) for a in own])
-        ext = b.math("MULTIPLY", base, ext)   # the auxiliary images' (the opacity before the parts)
+    else:  # ... and each level's opacity parts too, behind its own closure (measured: docs/benchmarks.md, Cost)
+        shader = volume_shader(
+            b, colours, weights, [b.math("MULTIPLY", a, ext) for a in own], [_times(b, a, keep) for a in own]
+        )
+        ext = b.math("MULTIPLY", base, ext)  # the auxiliary images' (the opacity before the parts)
     visible = b.math("GREATER_THAN", seen, 0.01, name="NPR Visible")
     gate = b.node("ShaderNodeMixShader", "NPR Skip Transparent")
     b.feed(gate.inputs["Fac"], visible)
@@ -263,7 +292,7 @@ def _apply_scan_geometry(h, meta):
 
 
 def _apply_weights(h, look):
-    label_levels.apply(h.tree, look)   # the thresholds (label levels': density gates), ghosting
+    label_levels.apply(h.tree, look)  # the thresholds (label levels': density gates), ghosting
     for i in range(len(look.levels)):
         pos = h.tree.nodes.get(position_name(i))
         if pos is not None:
@@ -312,11 +341,14 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     everything = parts is None
     parts = parts or set()
     _check_resources(look, parts, everything)
-    if h.level_count != len(look.levels) or h.has_aux != needs_aux(look) \
-            or h.tree.get(VERSION_KEY, 1) != VERSION \
-            or h.tree.get(CUT_KEY, "") != cutaway.key(look.cutaway) \
-            or h.tree.get(label_levels.KEY, "") != label_levels.key(look, meta) \
-            or h.tree.get(level_opacity.KEY, "") != level_opacity.key(look):
+    if (
+        h.level_count != len(look.levels)
+        or h.has_aux != needs_aux(look)
+        or h.tree.get(VERSION_KEY, 1) != VERSION
+        or h.tree.get(CUT_KEY, "") != cutaway.key(look.cutaway)
+        or h.tree.get(label_levels.KEY, "") != label_levels.key(look, meta)
+        or h.tree.get(level_opacity.KEY, "") != level_opacity.key(look)
+    ):
         return build_npr_material(mat.name, look, meta, material=mat)
     if everything or "tf" in parts:
         tf = look.transfer_function
@@ -335,9 +367,9 @@ def update_npr_material(mat: bpy.types.Material, look: Any, meta: dict, parts: s
     if everything or "cutaway" in parts:
         cutaway.apply_cutaway(h.tree, look.cutaway, float(meta["voxel_size"]))
     if everything:
-        mat[names.LOOK_KEY] = json.dumps(look.full_dict())   # read back by Look.from_dict (props.ensure)
+        mat[names.LOOK_KEY] = json.dumps(look.full_dict())  # read back by Look.from_dict (props.ensure)
     if rebuilt:
-        h.tree.update_tag()   # a swapped group is not seen by the depsgraph otherwise
+        h.tree.update_tag()  # a swapped group is not seen by the depsgraph otherwise
     return mat
 
 

@@ -76,7 +76,7 @@ class _C:
     def blur(self, image, sigma):
         n = self.node("CompositorNodeBlur")
         n.inputs["Type"].default_value = "Gaussian"
-        size = max(1.0, 2.0 * float(sigma))      # Blender's Gaussian size ~ 2 sigma (pixels, per axis)
+        size = max(1.0, 2.0 * float(sigma))  # Blender's Gaussian size ~ 2 sigma (pixels, per axis)
         n.inputs["Size"].default_value = (size, size)
         self.feed(n.inputs["Image"], image)
         return n.outputs[0]
@@ -101,7 +101,7 @@ def denoised_alpha(c: _C, image: Any, quality: str) -> tuple:
     dn.inputs["Quality"].default_value = DENOISE_QUALITY[quality]
     grey = c.node("CompositorNodeSeparateColor", "NPR Denoised Alpha")
     c.feed(grey.inputs[0], dn.outputs[0])
-    alpha = c.math("MAXIMUM", grey.outputs["Red"], 0.0, clamp=True)     # clamp: [0, 1]
+    alpha = c.math("MAXIMUM", grey.outputs["Red"], 0.0, clamp=True)  # clamp: [0, 1]
     # the denoiser leaves faint values around the scan: below half an 8-bit step they are clear
     alpha = c.math("MULTIPLY", alpha, c.math("GREATER_THAN", alpha, CLEAR_ALPHA))
     out = c.node("CompositorNodeCombineColor", "NPR Set Alpha")
@@ -111,8 +111,9 @@ def denoised_alpha(c: _C, image: Any, quality: str) -> tuple:
     return out.outputs[0], alpha
 
 
-def build_post_tree(name: str, post: Any, background: Any, layers: dict,
-                    tree: bpy.types.NodeTree | None = None, denoise_alpha: str = "") -> bpy.types.NodeTree:
+def build_post_tree(
+    name: str, post: Any, background: Any, layers: dict, tree: bpy.types.NodeTree | None = None, denoise_alpha: str = ""
+) -> bpy.types.NodeTree:
     """Compositor tree for ``post`` (a ``look.PostStack``, None: no effects): each effect of the registry
     (``effects.EFFECTS``) that is on, in stack order. ``layers``: view-layer names for "BEAUTY",
     and (when the stack needs them) "FOCUS_MASK", "AUX"; ``background``: "TRANSPARENT" or an
@@ -143,7 +144,7 @@ def build_post_tree(name: str, post: Any, background: Any, layers: dict,
         return focus if w == "FOCUS" else c.math("SUBTRACT", 1.0, focus, clamp=True)
 
     inp = Inputs(image, image, aux, mask_image, where)
-    for effect, settings in (post.active() if post is not None else ()):
+    for effect, settings in post.active() if post is not None else ():
         inp.image = effect.build(c, inp, settings)
     image = inp.image
     if background != "TRANSPARENT":

@@ -10,7 +10,7 @@ from . import label_levels
 from .lighting import build_light
 from .styles import contours, filtered
 
-NO_SURFACE = 1e-3   # of the normalised gradient (1: its 99.5th percentile): below it a sample's normal is the view's
+NO_SURFACE = 1e-3  # of the normalised gradient (1: its 99.5th percentile): below it a sample's normal is the view's
 
 
 def density_and_normal(b, look, meta, chan):
@@ -18,8 +18,10 @@ def density_and_normal(b, look, meta, chan):
     # the normal grid's vectors are the outward normal times the normalised gradient magnitude (pipeline
     # 7): one read gives both; scans imported before have a grid of their own for the magnitude
     legacy = int(meta.get("version") or 7) < 7
-    attr = {g: b.node("ShaderNodeAttribute", f"NPR {g}", attribute_type="GEOMETRY", attribute_name=g)
-            for g in ("density", "normal") + (("gradient",) if legacy else ())}
+    attr = {
+        g: b.node("ShaderNodeAttribute", f"NPR {g}", attribute_type="GEOMETRY", attribute_name=g)
+        for g in ("density", "normal") + (("gradient",) if legacy else ())
+    }
     raw = attr["density"].outputs["Factor"]
     n_levels = len(look.levels)
     # level membership from the raw density (and label levels' labels): level 0 = w0, level i =
@@ -28,12 +30,17 @@ def density_and_normal(b, look, meta, chan):
     density, normal = raw, attr["normal"].outputs["Vector"]
     grids = set(meta.get("filtered_grids", []))
     if "density_filtered" in grids:
-        af = b.node("ShaderNodeAttribute", "NPR density_filtered", attribute_type="GEOMETRY",
-                    attribute_name="density_filtered")
+        af = b.node(
+            "ShaderNodeAttribute", "NPR density_filtered", attribute_type="GEOMETRY", attribute_name="density_filtered"
+        )
         density, share = filtered.build_density(b, raw, weights, n_levels, af.outputs["Factor"])
         if "normal_filtered" in grids:
-            nf = b.node("ShaderNodeAttribute", "NPR normal_filtered", attribute_type="GEOMETRY",
-                        attribute_name="normal_filtered")
+            nf = b.node(
+                "ShaderNodeAttribute",
+                "NPR normal_filtered",
+                attribute_type="GEOMETRY",
+                attribute_name="normal_filtered",
+            )
             normal = b.mix(share, normal, nf.outputs["Vector"], data_type="VECTOR")
     gradient = attr["gradient"].outputs["Factor"] if legacy else b.vmath("LENGTH", attr["normal"].outputs["Vector"])
     return weights, density, normal, gradient
@@ -61,8 +68,9 @@ def _scan_depths(b, cam, scale):
     far = b.math("MULTIPLY_ADD", b.math("SUBTRACT", z, dist), b.math("DIVIDE", 0.5, radius), 0.5, clamp=True)
     near_side, far_side = b.math("SUBTRACT", dist, radius), b.math("ADD", dist, radius)
     zmin = b.math("MAXIMUM", near_side, b.math("MULTIPLY", radius, 0.05))
-    depth = b.math("SUBTRACT", 1.0, b.math("LOGARITHM", b.math("DIVIDE", z, zmin),
-                                            b.math("DIVIDE", far_side, zmin)), clamp=True)
+    depth = b.math(
+        "SUBTRACT", 1.0, b.math("LOGARITHM", b.math("DIVIDE", z, zmin), b.math("DIVIDE", far_side, zmin)), clamp=True
+    )
     return depth, far
 
 
@@ -72,8 +80,13 @@ def sample_quantities(b, normal_obj, gradient, meta, chan):
     cam = b.node("ShaderNodeCameraData", names.CAMERA)
     texco = b.node("ShaderNodeTexCoord", "NPR TexCoord")
     b.column()
-    vt = b.node("ShaderNodeVectorTransform", "NPR Normal To World", vector_type="VECTOR",
-                convert_from="OBJECT", convert_to="WORLD")
+    vt = b.node(
+        "ShaderNodeVectorTransform",
+        "NPR Normal To World",
+        vector_type="VECTOR",
+        convert_from="OBJECT",
+        convert_to="WORLD",
+    )
     b.feed(vt.inputs[0], normal_obj)
     v = geo.outputs["Incoming"]
     b.column()
@@ -87,14 +100,18 @@ def sample_quantities(b, normal_obj, gradient, meta, chan):
     b.column()
     r = b.vmath("REFLECT", b.vmath("SCALE", light, scale=-1.0), n)
     res = b.combine(512.0, 512.0, 0.0, name=names.RESOLUTION)
-    quantities = {"NdotL": b.vmath("DOT_PRODUCT", n, light), "NdotV": b.vmath("DOT_PRODUCT", n, v),
-                  "RdotV": b.vmath("DOT_PRODUCT", r, v), "Gradient": gradient,
-                  "Pixel": b.vmath("MULTIPLY", texco.outputs["Window"], res)}
+    quantities = {
+        "NdotL": b.vmath("DOT_PRODUCT", n, light),
+        "NdotV": b.vmath("DOT_PRODUCT", n, v),
+        "RdotV": b.vmath("DOT_PRODUCT", r, v),
+        "Gradient": gradient,
+        "Pixel": b.vmath("MULTIPLY", texco.outputs["Window"], res),
+    }
     b.column()
     quantities["Depth"], quantities["Far"] = _scan_depths(b, cam, scale)
     quantities["Normal"] = n
     lay = meta.get("label_layout") or {}
-    if "curvature" in lay:   # contours of a width in pixels (the derived curvature grids)
+    if "curvature" in lay:  # contours of a width in pixels (the derived curvature grids)
         b.column()
         v_raw = b.node("ShaderNodeVectorTransform", vector_type="VECTOR", convert_from="WORLD", convert_to="OBJECT")
         b.feed(v_raw.inputs[0], v)

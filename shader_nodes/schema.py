@@ -39,8 +39,8 @@ class Nested(Kind):
     """A table of settings of another settings class."""
 
     cls: type
-    section: str | None = None     # panel update section of the nested table (None: the parent's)
-    where: str | None = None       # its name in config files and messages, if not the field's
+    section: str | None = None  # panel update section of the nested table (None: the parent's)
+    where: str | None = None  # its name in config files and messages, if not the field's
     label: str | None = None
     doc: str = ""
 
@@ -90,15 +90,18 @@ class Items(Kind):
     def merge(self, name: str, current: list, over: Any) -> Any:
         if self.key is None or not isinstance(over, (list, tuple)):
             return over
-        if not over and self.lo > 0:   # merging nothing would keep the defaults: not what an empty list says
-            raise LookError(f"{name}: an empty list: tables merge onto the default {name} by {self.key}, so it would "
-                            f"change nothing; list the ones to change, add or drop ({{ {self.key} = \"...\", "
-                            "enabled = false })")
+        if not over and self.lo > 0:  # merging nothing would keep the defaults: not what an empty list says
+            raise LookError(
+                f"{name}: an empty list: tables merge onto the default {name} by {self.key}, so it would "
+                f'change nothing; list the ones to change, add or drop ({{ {self.key} = "...", '
+                "enabled = false })"
+            )
         out = [item.to_dict() for item in current]
         for i, item in enumerate(over):
             if not isinstance(item, dict) or not isinstance(item.get(self.key), str):
-                raise LookError(f"{name}[{i}]: each table needs a {self.key} (the {self.key} of the item "
-                                f"to change, drop or add)")
+                raise LookError(
+                    f"{name}[{i}]: each table needs a {self.key} (the {self.key} of the item to change, drop or add)"
+                )
             item = dict(item)
             enabled = item.pop("enabled", True)
             if not isinstance(enabled, bool):
@@ -155,9 +158,11 @@ class Items(Kind):
     def draw(self, layout: Any, pg: Any, name: str) -> None:
         pass
 
+
 # --------------------------------------------------------------------------------------------
 # Field declarations
 # --------------------------------------------------------------------------------------------
+
 
 def _f(default, kind: Kind, factory=False):
     meta = {"kind": kind}
@@ -217,8 +222,9 @@ def kinds(cls) -> list:
     """(name, kind) of every declared field of settings class ``cls``, in order (cached)."""
     out = _kinds_cache.get(cls)
     if out is None:
-        out = _kinds_cache[cls] = [(f.name, f.metadata["kind"]) for f in dataclasses.fields(cls)
-                                   if "kind" in f.metadata]
+        out = _kinds_cache[cls] = [
+            (f.name, f.metadata["kind"]) for f in dataclasses.fields(cls) if "kind" in f.metadata
+        ]
     return out
 
 
@@ -228,6 +234,7 @@ _kinds_cache: dict = {}
 # --------------------------------------------------------------------------------------------
 # Settings classes
 # --------------------------------------------------------------------------------------------
+
 
 def validate(obj: Any) -> Any:
     """Check and normalise every field of ``obj`` by its kind, then the class's own ``rules()``."""
@@ -243,8 +250,9 @@ def merge_tables(base: dict, over: dict) -> dict:
     """``over`` laid onto ``base``: nested tables merge key by key, everything else replaces."""
     out = dict(base)
     for key, value in over.items():
-        out[key] = merge_tables(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) \
-            else value
+        out[key] = (
+            merge_tables(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+        )
     return out
 
 
@@ -296,7 +304,7 @@ def difference(value: dict, default: dict, cls: type | None = None) -> dict:
 class Settings:
     """Mixin of every settings dataclass: validate, to_dict / from_dict, copy."""
 
-    __dataclass_fields__: ClassVar[dict[str, Any]]   # declared for type checkers: every subclass is a dataclass
+    __dataclass_fields__: ClassVar[dict[str, Any]]  # declared for type checkers: every subclass is a dataclass
 
     def validate(self) -> Self:
         return validate(self)
@@ -312,8 +320,11 @@ class Settings:
         for name, kind in kinds(type(self)):
             if isinstance(kind, Items) and kind.key:
                 keys = {item[kind.key] for item in data[name]}
-                data[name] += [{kind.key: d[kind.key], "enabled": False}
-                               for d in type(self)().to_dict()[name] if d[kind.key] not in keys]
+                data[name] += [
+                    {kind.key: d[kind.key], "enabled": False}
+                    for d in type(self)().to_dict()[name]
+                    if d[kind.key] not in keys
+                ]
         return data
 
     @classmethod
@@ -327,6 +338,7 @@ class Settings:
 # --------------------------------------------------------------------------------------------
 # Settings <-> Blender property groups (the Blender side calls these with its own ``ctx``)
 # --------------------------------------------------------------------------------------------
+
 
 def to_settings(pg: Any, cls: type) -> Any:
     """The settings ``cls`` with the values of property group ``pg`` (not validated)."""

@@ -21,7 +21,7 @@ def prefixed(prefix: str, exc: LookError) -> LookError:
 
 
 def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -> float:
-    if type(value) is float and lo <= value <= hi and -math.inf < value < math.inf:   # the common case, fast
+    if type(value) is float and lo <= value <= hi and -math.inf < value < math.inf:  # the common case, fast
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise LookError(f"{name}: expected a number, got {value!r}")
@@ -32,7 +32,7 @@ def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -
 
 def colour_value(name: str, value: Any) -> tuple:
     if type(value) is tuple and len(value) == 3 and all(type(c) is float and 0.0 <= c <= 1.0 for c in value):
-        return value   # the common case, fast
+        return value  # the common case, fast
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise LookError(f"{name}: expected a colour of 3 components (r, g, b), got {value!r}")
     return tuple(number(name, c, 0.0, 1.0) for c in value)

@@ -22,11 +22,17 @@ import sys
 import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PYTHON_VERSION = "3.11"     # Blender 5.0's Python
+PYTHON_VERSION = "3.11"  # Blender 5.0's Python
 # What the add-on imports beyond Blender's own Python (numpy, OpenImageIO and openvdb ship with
 # Blender): name on PyPI -> version. Kept in step with requirements-dev.txt by tests/fast.
-PACKAGES = {"SimpleITK": "2.5.8", "pillow": "13.0.0", "tomli-w": "1.2.0", "tqdm": "4.70.1", "contourpy": "1.3.3",
-            "shapely": "2.2.0"}
+PACKAGES = {
+    "SimpleITK": "2.5.8",
+    "pillow": "13.0.0",
+    "tomli-w": "1.2.0",
+    "tqdm": "4.70.1",
+    "contourpy": "1.3.3",
+    "shapely": "2.2.0",
+}
 # Blender platform -> (pip --platform tags to accept, what the chosen wheel's file name contains).
 # Blender 5.0 needs glibc 2.28 on Linux and macOS 11 on both Mac architectures. pip accepts older
 # macOS wheels for a newer macOS tag by itself, but not older manylinux ones: those are listed.
@@ -75,15 +81,33 @@ def _wheel_name(package: str) -> str:
 
 def _matching(wheel_dir, package, version, pattern) -> list[str]:
     prefix = f"{_wheel_name(package)}-{version}-"
-    return sorted(n for n in os.listdir(wheel_dir) if n.lower().startswith(prefix) and n.endswith(".whl")
-                  and (n.endswith("-none-any.whl") or re.search(pattern, n)))
+    return sorted(
+        n
+        for n in os.listdir(wheel_dir)
+        if n.lower().startswith(prefix)
+        and n.endswith(".whl")
+        and (n.endswith("-none-any.whl") or re.search(pattern, n))
+    )
 
 
 def _download(wheel_dir: str, package: str, version: str, plat: str, tags: tuple) -> None:
     print(f"downloading {package} {version} for {plat}", flush=True)
     platforms = [arg for tag in tags for arg in ("--platform", tag)]
-    cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
-           "--python-version", PYTHON_VERSION, *platforms, "--dest", wheel_dir, f"{package}=={version}"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pip",
+        "download",
+        "--quiet",
+        "--no-deps",
+        "--only-binary=:all:",
+        "--python-version",
+        PYTHON_VERSION,
+        *platforms,
+        "--dest",
+        wheel_dir,
+        f"{package}=={version}",
+    ]
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     if r.returncode != 0:
         fail(f"pip could not download the {package} wheel for {plat}:\n{r.stdout[-2000:]}")
@@ -112,8 +136,12 @@ def check_manifest(manifest: dict, wheels: list[str]):
         fail(f"manifest platforms {platforms} != build platforms {sorted(PLATFORM_TAGS)}")
     listed = sorted(os.path.basename(w) for w in manifest.get("wheels", []))
     if listed != sorted(wheels):
-        fail("manifest 'wheels' is out of step with the downloaded wheels:\n  manifest: "
-             + "\n            ".join(listed) + "\n  wheels/:  " + "\n            ".join(sorted(wheels)))
+        fail(
+            "manifest 'wheels' is out of step with the downloaded wheels:\n  manifest: "
+            + "\n            ".join(listed)
+            + "\n  wheels/:  "
+            + "\n            ".join(sorted(wheels))
+        )
     perms = manifest.get("permissions", {})
     if set(perms) != {"files"}:
         fail(f"the manifest must ask for the 'files' permission only, not {sorted(perms)}")
@@ -125,8 +153,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--output-dir", default=os.path.join(ROOT, "dist"))
     ap.add_argument("--wheel-dir", default=os.path.join(ROOT, "wheels"))
-    ap.add_argument("--split-platforms", action="store_true",
-                    help="one smaller zip per platform instead of one zip for all")
+    ap.add_argument(
+        "--split-platforms", action="store_true", help="one smaller zip per platform instead of one zip for all"
+    )
     args = ap.parse_args(argv)
 
     manifest = read_manifest()

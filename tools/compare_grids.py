@@ -24,7 +24,7 @@ from npr_anatomy_addon.volume.vdb_grids import read_active  # noqa: E402  (after
 def half_steps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """|a - b| in half-float steps at max(|a|, |b|) (subnormal halves: the smallest step)."""
     big = np.maximum(np.abs(a), np.abs(b)).astype(np.float64)
-    step = np.exp2(np.floor(np.log2(np.maximum(big, 2.0 ** -14))) - 10)
+    step = np.exp2(np.floor(np.log2(np.maximum(big, 2.0**-14))) - 10)
     return np.abs(a.astype(np.float64) - b) / step
 
 
@@ -43,8 +43,10 @@ def compare(path_a: str, path_b: str, steps: float = 2.0) -> list:
         same = int(np.count_nonzero(va == vb))
         worst = float(half_steps(va, vb).max()) if same < va.size else 0.0
         word = "OK" if worst <= steps else "DIFFERENT"
-        lines.append(f"{word} {name}: {na} active voxels, {same}/{va.size} values bit-identical, largest "
-                     f"difference {worst:.2f} half-float steps, {float(np.abs(va - vb).max()):.3g} absolute")
+        lines.append(
+            f"{word} {name}: {na} active voxels, {same}/{va.size} values bit-identical, largest "
+            f"difference {worst:.2f} half-float steps, {float(np.abs(va - vb).max()):.3g} absolute"
+        )
     return lines
 
 

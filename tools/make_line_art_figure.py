@@ -27,9 +27,21 @@ def draw_svg(svg: str, size: tuple) -> Image.Image:
     if exe:
         with tempfile.TemporaryDirectory() as tmp:
             shot = f"{tmp}/shot.png"
-            subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-                            f"--screenshot={shot}", f"--window-size={size[0]},{size[1]}", f"file://{svg}"],
-                           check=True, capture_output=True, timeout=120)
+            subprocess.run(
+                [
+                    exe,
+                    "--headless",
+                    "--no-sandbox",
+                    "--disable-gpu",
+                    "--hide-scrollbars",
+                    f"--screenshot={shot}",
+                    f"--window-size={size[0]},{size[1]}",
+                    f"file://{svg}",
+                ],
+                check=True,
+                capture_output=True,
+                timeout=120,
+            )
             return Image.open(shot).convert("RGB")
     import cairosvg
 
@@ -48,8 +60,11 @@ def main(png: str, svg: str, out: str, tile: int = 512) -> None:
     sheet.paste(right, (tile, 0))
     draw = ImageDraw.Draw(sheet)
     draw.text((6, tile + 5), "PNG (Cycles)", fill=(225, 225, 225))
-    draw.text((tile + 6, tile + 5), "SVG in a browser: layers " + ", ".join(reversed(layers)) + " (top first)",
-              fill=(225, 225, 225))
+    draw.text(
+        (tile + 6, tile + 5),
+        "SVG in a browser: layers " + ", ".join(reversed(layers)) + " (top first)",
+        fill=(225, 225, 225),
+    )
     sheet.save(out, optimize=True)
     print(f"wrote {out}")
 

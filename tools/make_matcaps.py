@@ -20,7 +20,7 @@ from texture_png import write_texture
 
 N = 256
 OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "shader_nodes", "textures")
-KEY = np.array([-0.45, 0.55, 0.70])     # the key light: upper left, in front
+KEY = np.array([-0.45, 0.55, 0.70])  # the key light: upper left, in front
 KEY = KEY / np.linalg.norm(KEY)
 
 
@@ -28,7 +28,7 @@ def _normals():
     """(nx, ny, nz) of every pixel; pixels outside the disc take the rim's normal."""
     c = (np.arange(N) + 0.5) / N * 2.0 - 1.0
     x = c[None, :].repeat(N, 0)
-    y = -c[:, None].repeat(N, 1)        # image row 0 is the top: y = +1
+    y = -c[:, None].repeat(N, 1)  # image row 0 is the top: y = +1
     r = np.hypot(x, y)
     scale = np.where(r > 0.999, 0.999 / np.maximum(r, 1e-9), 1.0)
     x, y = x * scale, y * scale
@@ -54,8 +54,12 @@ def _grain(seed, smooth=2, stretch=(1, 1)):
     rng = np.random.default_rng(seed)
     g = rng.normal(0.0, 1.0, (N, N))
     for _ in range(smooth):
-        g = 0.4 * g + 0.15 * (np.roll(g, stretch[0], 1) + np.roll(g, -stretch[0], 1)
-                              + np.roll(g, stretch[1], 0) + np.roll(g, -stretch[1], 0))
+        g = 0.4 * g + 0.15 * (
+            np.roll(g, stretch[0], 1)
+            + np.roll(g, -stretch[0], 1)
+            + np.roll(g, stretch[1], 0)
+            + np.roll(g, -stretch[1], 0)
+        )
     return g / g.std()
 
 
@@ -64,7 +68,7 @@ def pencil():
     x, y, z = _normals()
     d = _lambert(x, y, z)
     tone = 0.15 + 0.85 * _smoothstep(0.0, 0.9, d)
-    u = (np.arange(N)[None, :] + np.arange(N)[:, None]) / 9.0            # 45 degree strokes, 9 px apart
+    u = (np.arange(N)[None, :] + np.arange(N)[:, None]) / 9.0  # 45 degree strokes, 9 px apart
     strokes = 0.5 + 0.5 * np.sin(u * 2 * np.pi + 0.8 * _grain(3, 3, (2, 2)))
     ink = np.clip((1 - tone) * 1.8 - strokes * 0.6, 0, 1)
     rim = _smoothstep(0.35, 0.0, z) * 0.55
@@ -98,7 +102,7 @@ def clay():
     """Warm terracotta clay: soft wrapped diffuse light, a broad dull sheen, warm bounce from below."""
     x, y, z = _normals()
     wrap = np.clip((x * KEY[0] + y * KEY[1] + z * KEY[2] + 0.35) / 1.35, 0, 1)
-    base = _lerp((0.22, 0.10, 0.07), (0.86, 0.52, 0.38), wrap ** 1.3)
+    base = _lerp((0.22, 0.10, 0.07), (0.86, 0.52, 0.38), wrap**1.3)
     bounce = _smoothstep(0.0, -0.9, y)[..., None] * np.array((0.10, 0.05, 0.02))[None, None, :]
     h = KEY + np.array([0.0, 0.0, 1.0])
     h = h / np.linalg.norm(h)
@@ -109,11 +113,11 @@ def clay():
 def metal():
     """Polished steel: the reflected environment (bright sky above a dark horizon band, warm ground below)."""
     x, y, z = _normals()
-    ry = 2 * z * y            # reflection of the view ray (0, 0, 1) about n, y component
+    ry = 2 * z * y  # reflection of the view ray (0, 0, 1) about n, y component
     sky = _lerp((0.55, 0.6, 0.66), (0.95, 0.97, 1.0), _smoothstep(0.0, 0.9, ry))
     ground = _lerp((0.30, 0.27, 0.24), (0.10, 0.09, 0.09), _smoothstep(0.0, -0.8, ry))
     env = np.where((ry >= 0)[..., None], sky, ground)
-    horizon = np.exp(-((ry + 0.05) / 0.07) ** 2)[..., None] * -0.35
+    horizon = np.exp(-(((ry + 0.05) / 0.07) ** 2))[..., None] * -0.35
     h = KEY + np.array([0.0, 0.0, 1.0])
     h = h / np.linalg.norm(h)
     spec = np.clip(x * h[0] + y * h[1] + z * h[2], 0, 1) ** 90 * 1.0
@@ -132,8 +136,14 @@ def warm_cool():
     return base + spec[..., None]
 
 
-SPHERES = {"pencil": pencil, "ink_wash": ink_wash, "chalk_on_dark": chalk_on_dark, "clay": clay,
-           "metal": metal, "warm_cool": warm_cool}
+SPHERES = {
+    "pencil": pencil,
+    "ink_wash": ink_wash,
+    "chalk_on_dark": chalk_on_dark,
+    "clay": clay,
+    "metal": metal,
+    "warm_cool": warm_cool,
+}
 
 
 def main():

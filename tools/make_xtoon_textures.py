@@ -21,7 +21,7 @@ OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 
 
 def _grid():
     x = np.linspace(0.0, 1.0, W)[None, :].repeat(H, 0)
-    d = np.linspace(1.0, 0.0, H)[:, None].repeat(W, 1)   # image row 0 is the top = near (D = 1)
+    d = np.linspace(1.0, 0.0, H)[:, None].repeat(W, 1)  # image row 0 is the top = near (D = 1)
     return x, d
 
 

@@ -50,23 +50,35 @@ from ..look.model import ENGINES, QUALITIES, Look
 from ..siblings import kinds, schema
 from ..volume.pipeline import PIPELINE_VERSION, source_files
 
-JOB_KEY = "npr_anatomy_job"     # PNG text chunk: the job's content key
-TEMP_PREFIX = ".npr-anatomy-job-"   # a job's image while it is written (a killed worker leaves only this)
+JOB_KEY = "npr_anatomy_job"  # PNG text chunk: the job's content key
+TEMP_PREFIX = ".npr-anatomy-job-"  # a job's image while it is written (a killed worker leaves only this)
 
 LookError = schema.LookError
-_KEYS = {"output", "scans", "looks", "views", "labels", "size", "quality", "engine", "modality", "retries", "workers",
-         "jobs"}
+_KEYS = {
+    "output",
+    "scans",
+    "looks",
+    "views",
+    "labels",
+    "size",
+    "quality",
+    "engine",
+    "modality",
+    "retries",
+    "workers",
+    "jobs",
+}
 
 
 @dataclass
 class Job:
-    name: str            # file name of the image, without .png: SCAN-LOOK-VIEW
-    scan: str            # absolute
-    look: str            # absolute look file, "" for the default look
-    view: str            # "" for the look's own view
-    output: str = ""     # absolute PNG path
-    key: str = ""        # content key (scan bytes + illustration as applied)
-    labels: str = ""     # absolute path of the scan's label map (or folder of masks), "" for none
+    name: str  # file name of the image, without .png: SCAN-LOOK-VIEW
+    scan: str  # absolute
+    look: str  # absolute look file, "" for the default look
+    view: str  # "" for the look's own view
+    output: str = ""  # absolute PNG path
+    key: str = ""  # content key (scan bytes + illustration as applied)
+    labels: str = ""  # absolute path of the scan's label map (or folder of masks), "" for none
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -146,8 +158,9 @@ def _names(jobs: list, output: str) -> list:
     seen: dict = {}
     for j in jobs:
         if j.name in seen:
-            raise LookError(f"the plan renders {j.name}.png twice ({seen[j.name]} and {j.scan}): list each "
-                            "scan, look and view once")
+            raise LookError(
+                f"the plan renders {j.name}.png twice ({seen[j.name]} and {j.scan}): list each scan, look and view once"
+            )
         seen[j.name] = j.scan
     return jobs
 
@@ -179,9 +192,13 @@ def _plan(data: dict, path: str, base: str, output: str | None) -> Plan:
     if unknown:
         raise LookError(f"unknown key(s) {', '.join(map(repr, unknown))}; known keys: {', '.join(sorted(_KEYS))}")
     out = os.path.abspath(output or os.path.join(base, str(data.get("output", "batch"))))
-    plan = Plan(path, out, quality=_choice(data.get("quality"), QUALITIES, "quality"),
-                engine=_choice(data.get("engine"), ENGINES, "engine"),
-                modality=_choice(data.get("modality"), MODALITIES, "modality") or "AUTO")
+    plan = Plan(
+        path,
+        out,
+        quality=_choice(data.get("quality"), QUALITIES, "quality"),
+        engine=_choice(data.get("engine"), ENGINES, "engine"),
+        modality=_choice(data.get("modality"), MODALITIES, "modality") or "AUTO",
+    )
     for key, lo, hi in (("retries", 0, 10), ("workers", 0, 256)):
         value = data.get(key, getattr(plan, key))
         if not isinstance(value, int) or not lo <= value <= hi:
@@ -191,20 +208,32 @@ def _plan(data: dict, path: str, base: str, output: str | None) -> Plan:
         plan.size = kinds.parse_image_size("size", data["size"])
     looks = [os.path.abspath(os.path.join(base, p)) for p in data.get("looks", [])] or [""]
     views = [_choice(v, VIEWS, "views") for v in data.get("views", [])] or [""]
-    jobs = [Job("", s, lk, v, labels=_labels_for(data.get("labels"), s, base, "labels"))
-            for s in _expand_scans(data.get("scans", []), base, "scans") for lk in looks for v in views]
+    jobs = [
+        Job("", s, lk, v, labels=_labels_for(data.get("labels"), s, base, "labels"))
+        for s in _expand_scans(data.get("scans", []), base, "scans")
+        for lk in looks
+        for v in views
+    ]
     for i, row in enumerate(data.get("jobs", [])):
         where = f"jobs[{i}]"
         if not isinstance(row, dict) or not row.get("scan"):
             raise LookError(f"{where}: expected a table (or CSV row) with 'scan' (and 'look', 'view', 'labels')")
         extra = sorted(set(row) - {"scan", "look", "view", "labels"})
         if extra:
-            raise LookError(f"{where}: unknown key(s) {', '.join(map(repr, extra))}; known keys: scan, look, view, "
-                            "labels")
+            raise LookError(
+                f"{where}: unknown key(s) {', '.join(map(repr, extra))}; known keys: scan, look, view, labels"
+            )
         look = os.path.abspath(os.path.join(base, row["look"])) if row.get("look") else ""
-        jobs += [Job("", s, look, _choice(row.get("view"), VIEWS, f"{where}.view"),
-                     labels=_labels_for(row.get("labels"), s, base, f"{where}.labels"))
-                 for s in _expand_scans([row["scan"]], base, f"{where}.scan")]
+        jobs += [
+            Job(
+                "",
+                s,
+                look,
+                _choice(row.get("view"), VIEWS, f"{where}.view"),
+                labels=_labels_for(row.get("labels"), s, base, f"{where}.labels"),
+            )
+            for s in _expand_scans([row["scan"]], base, f"{where}.scan")
+        ]
     if not jobs:
         raise LookError("no jobs: list scans (and looks, views) or [[jobs]]")
     plan.jobs = _names(jobs, out)
@@ -215,6 +244,7 @@ def _plan(data: dict, path: str, base: str, output: str | None) -> Plan:
 # What a job makes, and its content key
 # --------------------------------------------------------------------------------------------
 
+
 def illustration(job: Job, overrides: dict) -> object:
     """The illustration a job renders: its look file (or the default look) with the plan's view, size,
     quality and engine; one PNG (no turntable, no EXR); the scan read with its own geometry."""
@@ -224,17 +254,28 @@ def illustration(job: Job, overrides: dict) -> object:
     else:
         look, camera, output = Look(), Camera(), Output()
     if overrides.get("quality") or overrides.get("engine"):
-        look = dataclasses.replace(look, render=dataclasses.replace(
-            look.render, quality=overrides.get("quality") or look.render.quality,
-            engine=overrides.get("engine") or look.render.engine))
+        look = dataclasses.replace(
+            look,
+            render=dataclasses.replace(
+                look.render,
+                quality=overrides.get("quality") or look.render.quality,
+                engine=overrides.get("engine") or look.render.engine,
+            ),
+        )
     if job.view:
         camera = dataclasses.replace(camera, view=job.view)
     output = dataclasses.replace(output, size=list(overrides.get("size") or output.size), turntable=0, exr=False)
-    return Illustration(job.scan, ImportSettings(modality=overrides.get("modality") or "AUTO"), look, camera,
-                        output.validate(), labels=job.labels)
+    return Illustration(
+        job.scan,
+        ImportSettings(modality=overrides.get("modality") or "AUTO"),
+        look,
+        camera,
+        output.validate(),
+        labels=job.labels,
+    )
 
 
-_digests: dict = {}    # (file, size, mtime)... -> digest: each scan is hashed once per process
+_digests: dict = {}  # (file, size, mtime)... -> digest: each scan is hashed once per process
 
 
 def scan_digest(path: str) -> str:

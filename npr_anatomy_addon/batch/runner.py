@@ -53,7 +53,7 @@ def prepare(plan: Plan) -> tuple[list, list]:
         try:
             job.key = batch_plan.content_key(job, ill)
         except OSError:
-            job.key = ""          # unreadable scan: its jobs run, and fail in words
+            job.key = ""  # unreadable scan: its jobs run, and fail in words
             todo.append(job)
             continue
         try:
@@ -83,17 +83,23 @@ def inside_blender() -> bool:
 
 
 def _failed(job: dict, error: str) -> dict:
-    return {**{k: job.get(k, "") for k in ("name", "scan", "look", "view", "output", "key")},
-            "status": "failed", "seconds": 0.0, "error": error, "warnings": []}
+    return {
+        **{k: job.get(k, "") for k in ("name", "scan", "look", "view", "output", "key")},
+        "status": "failed",
+        "seconds": 0.0,
+        "error": error,
+        "warnings": [],
+    }
 
 
-def local_results(jobs: list, workers: int, args: tuple, retries: int,
-                  runner: Callable = batch_worker.run_job) -> Iterator[dict]:
+def local_results(
+    jobs: list, workers: int, args: tuple, retries: int, runner: Callable = batch_worker.run_job
+) -> Iterator[dict]:
     """Run ``runner(job, *args)`` for each job dict on ``workers`` warm processes; yields final results
     (with ``attempts``). A dead worker fails the jobs in flight; the pool is started again for the rest."""
     pending = list(jobs)
     attempts: dict = {}
-    if inside_blender():   # Blender's own binary cannot spawn bpy workers: one warm session, this one
+    if inside_blender():  # Blender's own binary cannot spawn bpy workers: one warm session, this one
         while pending:
             job = pending.pop(0)
             yield from _settle(job, runner(job, *args), attempts, retries, pending)
@@ -119,8 +125,9 @@ def spawnable_path() -> Iterator[None]:
         sys.path[:] = saved
 
 
-def _pool_results(pending: list, attempts: dict, workers: int, args: tuple, retries: int, runner: Callable,
-                  ctx: Any) -> Iterator[dict]:
+def _pool_results(
+    pending: list, attempts: dict, workers: int, args: tuple, retries: int, runner: Callable, ctx: Any
+) -> Iterator[dict]:
     while pending:
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=batch_worker.quiet) as pool:
             running: dict = {}
@@ -134,13 +141,16 @@ def _pool_results(pending: list, attempts: dict, workers: int, args: tuple, retr
                     job = running.pop(fut)
                     try:
                         res = fut.result()
-                    except Exception as exc:   # noqa: BLE001 - BrokenProcessPool: a worker died
+                    except Exception as exc:  # noqa: BLE001 - BrokenProcessPool: a worker died
                         res, broken = _failed(job, f"the worker died ({exc.__class__.__name__}: {exc})"), True
                     yield from _settle(job, res, attempts, retries, pending)
-            if broken:   # the other jobs in flight died with the pool
+            if broken:  # the other jobs in flight died with the pool
                 for fut, job in running.items():
-                    res = fut.result() if fut.done() and not fut.exception() else \
-                        _failed(job, "the worker died (BrokenProcessPool)")
+                    res = (
+                        fut.result()
+                        if fut.done() and not fut.exception()
+                        else _failed(job, "the worker died (BrokenProcessPool)")
+                    )
                     yield from _settle(job, res, attempts, retries, pending)
 
 
@@ -155,13 +165,16 @@ def _settle(job: dict, res: dict, attempts: dict, retries: int, pending: list) -
 def _cluster_error(exc: Exception) -> str:
     """A failed Dask task in words: the scheduler or a worker that cannot import the add-on says so."""
     if "different environments" in str(exc) or isinstance(exc, ModuleNotFoundError):
-        return ("the Dask scheduler or a worker cannot import the add-on: install it into the Python they run "
-                "(with bpy and requirements-batch.txt): pip install -e . in the checkout, or pip install .")
+        return (
+            "the Dask scheduler or a worker cannot import the add-on: install it into the Python they run "
+            "(with bpy and requirements-batch.txt): pip install -e . in the checkout, or pip install ."
+        )
     return f"the worker failed ({exc.__class__.__name__}: {exc})"
 
 
-def dask_results(jobs: list, scheduler: Any, args: tuple, retries: int,
-                 runner: Callable = batch_worker.run_job) -> Iterator[dict]:
+def dask_results(
+    jobs: list, scheduler: Any, args: tuple, retries: int, runner: Callable = batch_worker.run_job
+) -> Iterator[dict]:
     """The same on a Dask cluster: ``scheduler`` is an address (``tcp://host:8786``) or a Client/cluster."""
     from distributed import Client, as_completed  # optional (requirements-batch.txt): only for a cluster
 
@@ -174,7 +187,7 @@ def dask_results(jobs: list, scheduler: Any, args: tuple, retries: int,
             job = futures.pop(fut)
             try:
                 res = fut.result()
-            except Exception as exc:   # noqa: BLE001 - KilledWorker and the like
+            except Exception as exc:  # noqa: BLE001 - KilledWorker and the like
                 res = _failed(job, _cluster_error(exc))
             pending: list = []
             yield from _settle(job, res, attempts, retries, pending)
@@ -187,8 +200,15 @@ def dask_results(jobs: list, scheduler: Any, args: tuple, retries: int,
             client.close()
 
 
-def run(plan: Plan, workers: int | None = None, scheduler: Any = None, cache_dir: str | None = None,
-        memory_limit: float = 0, progress: bool = True, runner: Callable = batch_worker.run_job) -> dict:
+def run(
+    plan: Plan,
+    workers: int | None = None,
+    scheduler: Any = None,
+    cache_dir: str | None = None,
+    memory_limit: float = 0,
+    progress: bool = True,
+    runner: Callable = batch_worker.run_job,
+) -> dict:
     """Run a plan; returns the summary ``{"results": [...], "skipped": n, "failed": n, "seconds": s}``."""
     t0 = time.perf_counter()
     os.makedirs(plan.output, exist_ok=True)
@@ -198,8 +218,11 @@ def run(plan: Plan, workers: int | None = None, scheduler: Any = None, cache_dir
     args = (plan.overrides(), cache_dir, memory_limit)
     jobs = [j.to_dict() for j in todo]
     results = [{**j.to_dict(), "status": "skipped", "seconds": 0.0, "error": "", "attempts": 0} for j in skipped]
-    stream = (dask_results(jobs, scheduler, args, plan.retries, runner) if scheduler is not None
-              else local_results(jobs, workers, args, plan.retries, runner))
+    stream = (
+        dask_results(jobs, scheduler, args, plan.retries, runner)
+        if scheduler is not None
+        else local_results(jobs, workers, args, plan.retries, runner)
+    )
     bar = _bar(len(plan.jobs), len(skipped), progress)
     for res in stream:
         results.append(res)
@@ -211,8 +234,13 @@ def run(plan: Plan, workers: int | None = None, scheduler: Any = None, cache_dir
     remove_leftovers(plan.output)
     order = {j.name: i for i, j in enumerate(plan.jobs)}
     results.sort(key=lambda r: order.get(r["name"], 0))
-    summary = {"results": results, "skipped": len(skipped), "failed": sum(r["status"] == "failed" for r in results),
-               "seconds": round(time.perf_counter() - t0, 2), "workers": "dask" if scheduler is not None else workers}
+    summary = {
+        "results": results,
+        "skipped": len(skipped),
+        "failed": sum(r["status"] == "failed" for r in results),
+        "seconds": round(time.perf_counter() - t0, 2),
+        "workers": "dask" if scheduler is not None else workers,
+    }
     write_summary(plan.output, summary)
     return summary
 
@@ -227,13 +255,16 @@ def write_summary(folder: str, summary: dict) -> None:
     rows = summary["results"]
     with replaced_atomically(os.path.join(folder, "summary.json"), ".json") as tmp, open(tmp, "w") as fh:
         json.dump(summary, fh, indent=1)
-    with replaced_atomically(os.path.join(folder, "summary.csv"), ".csv") as tmp, \
-            open(tmp, "w", newline="", encoding="utf-8") as fh:
+    with (
+        replaced_atomically(os.path.join(folder, "summary.csv"), ".csv") as tmp,
+        open(tmp, "w", newline="", encoding="utf-8") as fh,
+    ):
         w = csv.DictWriter(fh, SUMMARY_FIELDS, extrasaction="ignore")
         w.writeheader()
         w.writerows({**r, "error": r.get("error", "").splitlines()[0] if r.get("error") else ""} for r in rows)
-    images = [(r["name"], r["output"]) for r in rows if r["status"] in ("done", "skipped") and
-              os.path.isfile(r["output"])]
+    images = [
+        (r["name"], r["output"]) for r in rows if r["status"] in ("done", "skipped") and os.path.isfile(r["output"])
+    ]
     if images:
         with Image.open(images[0][1]) as im:
             tile = min(192, max(im.size))

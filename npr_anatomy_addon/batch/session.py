@@ -36,7 +36,7 @@ _session: dict = {"key": None, "obj": None, "setup": None}
 
 def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: float) -> tuple:
     """(scene, scan object) for the job's scan, reused when the last job had the same scan."""
-    settings = brain_focus.import_settings(ill.look, ill.import_settings)   # a brain look asks for the mask
+    settings = brain_focus.import_settings(ill.look, ill.import_settings)  # a brain look asks for the mask
     key = (job.scan, job.labels, json.dumps(settings.to_dict(), sort_keys=True))
     obj = _session["obj"]
     try:
@@ -48,8 +48,17 @@ def _scan_object(job: Job, ill: object, cache_dir: str | None, memory_limit: flo
     bpy.ops.wm.read_factory_settings(use_empty=True)
     _session.update(key=None, obj=None, setup=None)
     scene, warnings = bpy.context.scene, []
-    obj = import_scan(job.scan, ill.import_settings, labels=job.labels, look=ill.look, scene=scene,
-                      cache_dir=cache_dir, memory_limit=memory_limit, warnings=warnings, validated=True)
+    obj = import_scan(
+        job.scan,
+        ill.import_settings,
+        labels=job.labels,
+        look=ill.look,
+        scene=scene,
+        cache_dir=cache_dir,
+        memory_limit=memory_limit,
+        warnings=warnings,
+        validated=True,
+    )
     scene.render.use_persistent_data = True
     _session.update(key=key, obj=obj)
     return scene, obj, warnings
@@ -63,8 +72,19 @@ def _setup_key(ill) -> str:
 def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_limit: float = 0) -> dict:
     """Render one job; never raises: the result says ``done`` or ``failed`` with the error in words."""
     t0 = time.perf_counter()
-    result = {"name": job.name, "scan": job.scan, "look": job.look, "view": job.view, "output": job.output,
-              "key": job.key, "status": "failed", "seconds": 0.0, "error": "", "warnings": [], "pid": os.getpid()}
+    result = {
+        "name": job.name,
+        "scan": job.scan,
+        "look": job.look,
+        "view": job.view,
+        "output": job.output,
+        "key": job.key,
+        "status": "failed",
+        "seconds": 0.0,
+        "error": "",
+        "warnings": [],
+        "pid": os.getpid(),
+    }
     tmp = os.path.join(os.path.dirname(job.output), f"{TEMP_PREFIX}{job.name}-{os.getpid()}.png")
     try:
         ill = illustration(job, overrides)
@@ -79,11 +99,11 @@ def render_job(job: Job, overrides: dict, cache_dir: str | None = None, memory_l
         pngmeta.add_text(tmp, JOB_KEY, job.key)
         os.replace(tmp, job.output)
         result["status"] = "done"
-    except Exception as exc:   # noqa: BLE001 - a job's failure is its result, the batch goes on
+    except Exception as exc:  # noqa: BLE001 - a job's failure is its result, the batch goes on
         result["error"] = describe(exc)
         if os.environ.get("NPR_ANATOMY_DEBUG"):
             result["error"] += "\n" + traceback.format_exc()
-        _session.update(key=None, obj=None, setup=None)   # start clean after a failure
+        _session.update(key=None, obj=None, setup=None)  # start clean after a failure
         if os.path.exists(tmp):
             os.remove(tmp)
     result["seconds"] = round(time.perf_counter() - t0, 3)

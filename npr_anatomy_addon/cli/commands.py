@@ -60,17 +60,32 @@ def cmd_demo(args: argparse.Namespace) -> int:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     t0 = time.perf_counter()
     imp = ImportSettings(modality=sample.modality)
-    obj = api.import_scan(sample.path, imp, look=look, cache_dir=args.cache_dir, memory_limit=_memory_limit(args),
-                          progress=_print_progress, validated=True)
+    obj = api.import_scan(
+        sample.path,
+        imp,
+        look=look,
+        cache_dir=args.cache_dir,
+        memory_limit=_memory_limit(args),
+        progress=_print_progress,
+        validated=True,
+    )
     t1 = time.perf_counter()
     output = dataclasses.replace(ill.output, size=list(size), turntable=0).validate()
     with tempfile.TemporaryDirectory(prefix="npr-demo-") as tmp:
-        tiles = [api.render(obj, os.path.join(tmp, f"{v.lower()}.png"), illustration.Illustration(
-            sample.path, imp, look, dataclasses.replace(ill.camera, view=v), output), reuse=k > 0)[0]
-            for k, v in enumerate(views)]
+        tiles = [
+            api.render(
+                obj,
+                os.path.join(tmp, f"{v.lower()}.png"),
+                illustration.Illustration(sample.path, imp, look, dataclasses.replace(ill.camera, view=v), output),
+                reuse=k > 0,
+            )[0]
+            for k, v in enumerate(views)
+        ]
         side_by_side(tiles, os.path.abspath(args.output))
-    print(f"wrote {args.output} ({os.path.basename(look_file)}, {', '.join(views)}, {size[0]}x{size[1]} each; "
-          f"import {t1 - t0:.1f} s, render {time.perf_counter() - t1:.1f} s)")
+    print(
+        f"wrote {args.output} ({os.path.basename(look_file)}, {', '.join(views)}, {size[0]}x{size[1]} each; "
+        f"import {t1 - t0:.1f} s, render {time.perf_counter() - t1:.1f} s)"
+    )
     return 0
 
 
@@ -97,16 +112,21 @@ def scan_jobs(args: argparse.Namespace) -> list:
     config's own ``[scan.import]`` applies to its own ``[scan].path`` only: any other scan is read with
     its own geometry and the default import settings."""
     if len(args.labels) > len(args.scan):
-        raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scan)} --scan: each --labels belongs "
-                              "to the --scan at the same position")
+        raise NprAnatomyError(
+            f"--labels: {len(args.labels)} given for {len(args.scan)} --scan: each --labels belongs "
+            "to the --scan at the same position"
+        )
     jobs = []
     for cfg in args.configs:
         ill = config.load(cfg, need_scan=not args.scan, allow_outside=args.allow_outside_files)
         for k, scan in enumerate(args.scan or [ill.scan]):
             scan = os.path.abspath(scan)
             own = bool(ill.scan) and os.path.normpath(scan) == os.path.normpath(ill.scan)
-            imp = ill.import_settings if own else ImportSettings(modality=args.modality or "AUTO",
-                                                                 orientation=args.axes).validate()
+            imp = (
+                ill.import_settings
+                if own
+                else ImportSettings(modality=args.modality or "AUTO", orientation=args.axes).validate()
+            )
             labels = os.path.abspath(args.labels[k]) if k < len(args.labels) else ill.labels if own else ""
             if labels != ill.labels:
                 ill = dataclasses.replace(ill, labels=labels)
@@ -140,12 +160,20 @@ def _as_asked(args: argparse.Namespace, ill, scan: str, imp) -> object:
     if args.size or args.exr or svg or named or args.turntable is not None:
         labels = dataclasses.replace(output.labels, enabled=True) if named else output.labels
         output = dataclasses.replace(
-            output, size=list(_size(args.size) if args.size else output.size), exr=output.exr or args.exr,
-            svg=output.svg or svg, labels=labels,
-            turntable=output.turntable if args.turntable is None else args.turntable).validate()
+            output,
+            size=list(_size(args.size) if args.size else output.size),
+            exr=output.exr or args.exr,
+            svg=output.svg or svg,
+            labels=labels,
+            turntable=output.turntable if args.turntable is None else args.turntable,
+        ).validate()
     if args.engine or args.quality:
-        look = dataclasses.replace(look, render=dataclasses.replace(
-            look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality))
+        look = dataclasses.replace(
+            look,
+            render=dataclasses.replace(
+                look.render, engine=args.engine or look.render.engine, quality=args.quality or look.render.quality
+            ),
+        )
     if args.view:
         camera = dataclasses.replace(camera, view=args.view)
     return illustration.Illustration(scan, imp, look, camera, output, labels=ill.labels)
@@ -156,8 +184,16 @@ def import_for(args: argparse.Namespace, ill, scan: str, imp):
     the import's warnings, and a look's note on the scan's modality, printed. The scan object."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     warnings: list = []
-    obj = api.import_scan(scan, imp, labels=ill.labels, look=ill.look, cache_dir=args.cache_dir,
-                          memory_limit=_memory_limit(args), warnings=warnings, validated=True)
+    obj = api.import_scan(
+        scan,
+        imp,
+        labels=ill.labels,
+        look=ill.look,
+        cache_dir=args.cache_dir,
+        memory_limit=_memory_limit(args),
+        warnings=warnings,
+        validated=True,
+    )
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr, flush=True)
     note = modality_note(ill.look, scan_object.scan_info(obj).meta, scan)
@@ -171,7 +207,7 @@ def _render_job(args: argparse.Namespace, cfg: str, ill, scan: str, imp, out: st
     try:
         obj = import_for(args, made, scan, imp)
         return api.render(obj, out, made, device=args.device, progress=_frame_progress)
-    except LookError as exc:   # a look that cannot be applied here (a light object it names is not in the scene)
+    except LookError as exc:  # a look that cannot be applied here (a light object it names is not in the scene)
         raise LookError(f"{cfg}: {exc}") from None
 
 
@@ -194,10 +230,15 @@ def cmd_render(args: argparse.Namespace) -> int:
             print(f"[{n}/{len(jobs)}] FAILED {cfg} x {scan}: {exc}", file=sys.stderr, flush=True)
             continue
         more = f" + {len(written) - 1} more file(s)" if len(written) > 1 else ""
-        print(f"[{n}/{len(jobs)}] {written[0]}{more} ({os.path.basename(cfg)} x "
-              f"{os.path.basename(scan.rstrip('/'))}, {time.perf_counter() - t:.1f} s)", flush=True)
-    print(f"rendered {len(jobs) - len(failures)} of {len(jobs)} images in {time.perf_counter() - t_all:.1f} s"
-          + (f"; {len(failures)} failed" if failures else ""))
+        print(
+            f"[{n}/{len(jobs)}] {written[0]}{more} ({os.path.basename(cfg)} x "
+            f"{os.path.basename(scan.rstrip('/'))}, {time.perf_counter() - t:.1f} s)",
+            flush=True,
+        )
+    print(
+        f"rendered {len(jobs) - len(failures)} of {len(jobs)} images in {time.perf_counter() - t_all:.1f} s"
+        + (f"; {len(failures)} failed" if failures else "")
+    )
     return 1 if failures else 0
 
 
@@ -219,8 +260,9 @@ def cmd_gallery(args: argparse.Namespace) -> int:
     elif args.modalities:
         render_modality_gallery(args.output, args.size, args.engine, args.quality, args.shared_data, args.cache_dir)
     else:
-        (render_filter_gallery if args.filters else render_gallery)(args.output, args.size, args.engine,
-                                                                    args.quality, args.sample, args.cache_dir)
+        (render_filter_gallery if args.filters else render_gallery)(
+            args.output, args.size, args.engine, args.quality, args.sample, args.cache_dir
+        )
     print(f"wrote {args.output}")
     return 0
 
@@ -233,18 +275,26 @@ def cmd_batch(args: argparse.Namespace) -> int:
         plan.retries = args.retries
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise NprAnatomyError(f"--workers {args.workers}: expected 1 to 256")
-    if args.debug:   # the workers inherit it: a failed job's summary entry holds its traceback
+    if args.debug:  # the workers inherit it: a failed job's summary entry holds its traceback
         os.environ["NPR_ANATOMY_DEBUG"] = "1"
-    summary = api.batch(plan, workers=args.workers, scheduler=args.scheduler, cache_dir=args.cache_dir,
-                        memory_limit=_memory_limit(args), progress=not args.no_progress)
+    summary = api.batch(
+        plan,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        cache_dir=args.cache_dir,
+        memory_limit=_memory_limit(args),
+        progress=not args.no_progress,
+    )
     for r in summary["results"]:
         for w in r.get("warnings", []):
             print(f"warning: {r['name']}: {w}", file=sys.stderr)
         if r["status"] == "failed":
             print(f"FAILED {r['name']}: {r['error']}", file=sys.stderr)
     done = sum(r["status"] == "done" for r in summary["results"])
-    print(f"batch: {done} rendered, {summary['skipped']} already there, {summary['failed']} failed, "
-          f"{summary['seconds']:.1f} s on {summary['workers']} worker(s); summary and contact sheet in {plan.output}")
+    print(
+        f"batch: {done} rendered, {summary['skipped']} already there, {summary['failed']} failed, "
+        f"{summary['seconds']:.1f} s on {summary['workers']} worker(s); summary and contact sheet in {plan.output}"
+    )
     return 1 if summary["failed"] else 0
 
 
@@ -255,18 +305,27 @@ def cmd_import(args: argparse.Namespace) -> int:
         _check_output(args.blend)
         bpy.ops.wm.read_factory_settings(use_empty=True)
     if len(args.labels) > len(args.scans):
-        raise NprAnatomyError(f"--labels: {len(args.labels)} given for {len(args.scans)} scans: each --labels "
-                              "belongs to the scan at the same position")
+        raise NprAnatomyError(
+            f"--labels: {len(args.labels)} given for {len(args.scans)} scans: each --labels "
+            "belongs to the scan at the same position"
+        )
     for k, path in enumerate(args.scans):
         t = time.perf_counter()
-        prepared = api.prepare_scan(path, settings, cache_dir=args.cache_dir, memory_limit=_memory_limit(args),
-                                    labels=args.labels[k] if k < len(args.labels) else "")
+        prepared = api.prepare_scan(
+            path,
+            settings,
+            cache_dir=args.cache_dir,
+            memory_limit=_memory_limit(args),
+            labels=args.labels[k] if k < len(args.labels) else "",
+        )
         m = prepared.meta
         for w in prepared.warnings:
             print(f"warning: {w}", file=sys.stderr)
-        print(f"{path}: {'x'.join(map(str, m['size']))} voxels, spacing {m['spacing']} mm, "
-              f"{m['mapping']['mode']} {m['mapping']['low']:g}..{m['mapping']['high']:g} "
-              f"-> {prepared.vdb_path} ({'cache' if prepared.from_cache else f'{time.perf_counter() - t:.1f} s'})")
+        print(
+            f"{path}: {'x'.join(map(str, m['size']))} voxels, spacing {m['spacing']} mm, "
+            f"{m['mapping']['mode']} {m['mapping']['low']:g}..{m['mapping']['high']:g} "
+            f"-> {prepared.vdb_path} ({'cache' if prepared.from_cache else f'{time.perf_counter() - t:.1f} s'})"
+        )
         if args.blend:
             api.add_scan(prepared)
     if args.blend:
@@ -280,5 +339,12 @@ def cmd_slicer_presets(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"render": cmd_render, "demo": cmd_demo, "gallery": cmd_gallery, "batch": cmd_batch, "import": cmd_import,
-            "slicer-presets": cmd_slicer_presets, "plate": plate.cmd_plate}
+COMMANDS = {
+    "render": cmd_render,
+    "demo": cmd_demo,
+    "gallery": cmd_gallery,
+    "batch": cmd_batch,
+    "import": cmd_import,
+    "slicer-presets": cmd_slicer_presets,
+    "plate": plate.cmd_plate,
+}

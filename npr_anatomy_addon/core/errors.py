@@ -11,8 +11,8 @@ import os
 
 from ..siblings import schema
 
-NprAnatomyError = schema.NprAnatomyError    # the base, declared in the lowest layer (the schema)
-LookError = schema.LookError                # a bad key or value in a look, config or panel
+NprAnatomyError = schema.NprAnatomyError  # the base, declared in the lowest layer (the schema)
+LookError = schema.LookError  # a bad key or value in a look, config or panel
 
 
 class ScanError(NprAnatomyError):
@@ -46,8 +46,10 @@ def describe(exc: BaseException, hint: str = "") -> str:
     if isinstance(exc, NprAnatomyError):
         return str(exc)
     if isinstance(exc, MemoryError):
-        return ("out of memory: the scan or the image is too large for this machine; use a smaller image "
-                "size, crop or downsample the scan, or close other programs")
+        return (
+            "out of memory: the scan or the image is too large for this machine; use a smaller image "
+            "size, crop or downsample the scan, or close other programs"
+        )
     if isinstance(exc, RecursionError):
         return "the input is nested too deeply to be read (thousands of levels): it is damaged or not meant for us"
     if isinstance(exc, OSError):

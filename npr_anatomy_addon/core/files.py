@@ -52,8 +52,9 @@ def check_writable(path: str) -> str:
     """Fail early, before any work, when ``path`` cannot be written: OutputError naming the path or
     the nearest existing folder (folders that do not exist yet are created later)."""
     if os.path.isdir(path):
-        raise OutputError(f"{path}: is an existing folder; name the image file to write (e.g. {path.rstrip('/')}"
-                          "/figure.png)")
+        raise OutputError(
+            f"{path}: is an existing folder; name the image file to write (e.g. {path.rstrip('/')}/figure.png)"
+        )
     folder = os.path.dirname(os.path.abspath(path)) or "."
     probe = folder
     while not os.path.exists(probe):

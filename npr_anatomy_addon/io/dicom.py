@@ -48,7 +48,7 @@ def list_series(folder: str) -> list[tuple[str, int, str]]:
 
 def has_dicom_magic(path: str) -> bool:
     """A DICOM Part 10 file: "DICM" after the 128-byte preamble."""
-    if not os.path.isfile(path):   # a pipe or device in the folder would block the read
+    if not os.path.isfile(path):  # a pipe or device in the folder would block the read
         return False
     try:
         with open(path, "rb") as fh:
@@ -100,13 +100,16 @@ def check_slices(folder: str, series_id: str, files: list) -> str:
         modality = modality or tags.get("0008|0060", "").upper()
         ipp, iop = _vector(tags.get("0020|0032", "")), _vector(tags.get("0020|0037", ""))
         if ipp is None or iop is None or len(ipp) != 3 or len(iop) != 6:
-            return modality      # no patient geometry (secondary capture): GDCM's order is all there is
+            return modality  # no patient geometry (secondary capture): GDCM's order is all there is
         n = np.cross(iop[:3], iop[3:])
         if normal is None:
             normal = n
         elif not np.allclose(n, normal, atol=1e-3):
-            raise ScanError(f, f"this slice is tilted against the other slices of {_named(series_id)} "
-                               "(another orientation): the slices do not form one volume")
+            raise ScanError(
+                f,
+                f"this slice is tilted against the other slices of {_named(series_id)} "
+                "(another orientation): the slices do not form one volume",
+            )
         positions.append((float(ipp @ normal), os.path.basename(f)))
     _check_spacing(folder, series_id, sorted(positions))
     return modality
@@ -117,14 +120,21 @@ def _check_strays(folder: str, series_id: str, files: list) -> None:
     would have a hole)."""
     names = {os.path.basename(f) for f in files}
     stray = sorted(n for n in os.listdir(folder) if n not in names and has_dicom_magic(os.path.join(folder, n)))
-    if stray:   # files of the folder's other series are fine; the rest must read on their own
-        others = {os.path.basename(f) for sid in (_sitk().ImageSeriesReader.GetGDCMSeriesIDs(folder) or ())
-                  if sid != series_id for f in _sitk().ImageSeriesReader.GetGDCMSeriesFileNames(folder, sid)}
+    if stray:  # files of the folder's other series are fine; the rest must read on their own
+        others = {
+            os.path.basename(f)
+            for sid in (_sitk().ImageSeriesReader.GetGDCMSeriesIDs(folder) or ())
+            if sid != series_id
+            for f in _sitk().ImageSeriesReader.GetGDCMSeriesFileNames(folder, sid)
+        }
         stray = [n for n in stray if n not in others and not _readable(os.path.join(folder, n))]
     if stray:
-        raise ScanError(folder, f"{len(stray)} DICOM file(s) could not be read ({', '.join(stray[:3])}"
-                                f"{', ...' if len(stray) > 3 else ''}): damaged or truncated; "
-                                f"{_named(series_id)} would have a hole. Remove or replace them")
+        raise ScanError(
+            folder,
+            f"{len(stray)} DICOM file(s) could not be read ({', '.join(stray[:3])}"
+            f"{', ...' if len(stray) > 3 else ''}): damaged or truncated; "
+            f"{_named(series_id)} would have a hole. Remove or replace them",
+        )
 
 
 def _check_spacing(folder: str, series_id: str, positions: list) -> None:
@@ -133,18 +143,27 @@ def _check_spacing(folder: str, series_id: str, positions: list) -> None:
     steps = np.diff([p for p, _ in positions])
     same = [(a[1], b[1]) for a, b, d in zip(positions, positions[1:], steps) if d < 1e-3]
     if same:
-        raise ScanError(folder, f"{len(same)} slice(s) of {_named(series_id)} share a position with another "
-                                f"({same[0][0]} and {same[0][1]}): duplicated files, or a series without "
-                                "slice positions; a volume needs one slice per position")
+        raise ScanError(
+            folder,
+            f"{len(same)} slice(s) of {_named(series_id)} share a position with another "
+            f"({same[0][0]} and {same[0][1]}): duplicated files, or a series without "
+            "slice positions; a volume needs one slice per position",
+        )
     if steps.size >= 2:
         typical = float(np.median(steps))
-        gaps = [(positions[i][1], positions[i + 1][1], float(d)) for i, d in enumerate(steps)
-                if abs(d - typical) > 0.1 * typical + 1e-3]
+        gaps = [
+            (positions[i][1], positions[i + 1][1], float(d))
+            for i, d in enumerate(steps)
+            if abs(d - typical) > 0.1 * typical + 1e-3
+        ]
         if gaps:
             a, b, d = gaps[0]
-            raise ScanError(folder, f"{_named(series_id)} is not evenly spaced: {d:.3g} mm between {a} and {b} "
-                                    f"where the slices are {typical:.3g} mm apart ({len(gaps)} such gap(s)): "
-                                    "slices are missing")
+            raise ScanError(
+                folder,
+                f"{_named(series_id)} is not evenly spaced: {d:.3g} mm between {a} and {b} "
+                f"where the slices are {typical:.3g} mm apart ({len(gaps)} such gap(s)): "
+                "slices are missing",
+            )
 
 
 def read_folder(folder: str, series_id: str) -> tuple:
@@ -155,14 +174,16 @@ def read_folder(folder: str, series_id: str) -> tuple:
         raise ScanError(folder, "no DICOM series found in this folder (it holds no readable DICOM files)")
     if series_id:
         if series_id not in [s[0] for s in series]:
-            raise ScanError(folder, f"DICOM series {series_id!r} is not in this folder; it holds: "
-                            + ", ".join(f"{s[0]} ({s[1]} files)" for s in series))
+            raise ScanError(
+                folder,
+                f"DICOM series {series_id!r} is not in this folder; it holds: "
+                + ", ".join(f"{s[0]} ({s[1]} files)" for s in series),
+            )
     else:
         series_id = series[0][0]
     files = sitk.ImageSeriesReader.GetGDCMSeriesFileNames(folder, series_id)
     if len(files) < 2:
-        raise ScanError(folder, f"DICOM series {series_id!r} has only {len(files)} slice; a 3D volume needs at "
-                                "least 2")
+        raise ScanError(folder, f"DICOM series {series_id!r} has only {len(files)} slice; a 3D volume needs at least 2")
     modality = check_slices(folder, series_id, files)
     return files, series_id, modality
 

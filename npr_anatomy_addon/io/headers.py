@@ -30,35 +30,84 @@ from ..core.errors import ScanError
 
 # Bytes per value of each header's type names.
 MET_TYPES = {
-    "MET_CHAR": 1, "MET_UCHAR": 1, "MET_SHORT": 2, "MET_USHORT": 2, "MET_INT": 4, "MET_UINT": 4,
-    "MET_LONG": 4, "MET_ULONG": 4, "MET_LONG_LONG": 8, "MET_ULONG_LONG": 8, "MET_FLOAT": 4, "MET_DOUBLE": 8,
+    "MET_CHAR": 1,
+    "MET_UCHAR": 1,
+    "MET_SHORT": 2,
+    "MET_USHORT": 2,
+    "MET_INT": 4,
+    "MET_UINT": 4,
+    "MET_LONG": 4,
+    "MET_ULONG": 4,
+    "MET_LONG_LONG": 8,
+    "MET_ULONG_LONG": 8,
+    "MET_FLOAT": 4,
+    "MET_DOUBLE": 8,
 }
 NRRD_TYPES = {
-    "signed char": 1, "int8": 1, "int8_t": 1, "uchar": 1, "unsigned char": 1, "uint8": 1, "uint8_t": 1,
-    "short": 2, "short int": 2, "signed short": 2, "signed short int": 2, "int16": 2, "int16_t": 2,
-    "ushort": 2, "unsigned short": 2, "unsigned short int": 2, "uint16": 2, "uint16_t": 2,
-    "int": 4, "signed int": 4, "int32": 4, "int32_t": 4, "uint": 4, "unsigned int": 4, "uint32": 4,
-    "uint32_t": 4, "longlong": 8, "long long": 8, "int64": 8, "int64_t": 8, "ulonglong": 8,
-    "unsigned long long": 8, "uint64": 8, "uint64_t": 8, "float": 4, "double": 8,
+    "signed char": 1,
+    "int8": 1,
+    "int8_t": 1,
+    "uchar": 1,
+    "unsigned char": 1,
+    "uint8": 1,
+    "uint8_t": 1,
+    "short": 2,
+    "short int": 2,
+    "signed short": 2,
+    "signed short int": 2,
+    "int16": 2,
+    "int16_t": 2,
+    "ushort": 2,
+    "unsigned short": 2,
+    "unsigned short int": 2,
+    "uint16": 2,
+    "uint16_t": 2,
+    "int": 4,
+    "signed int": 4,
+    "int32": 4,
+    "int32_t": 4,
+    "uint": 4,
+    "unsigned int": 4,
+    "uint32": 4,
+    "uint32_t": 4,
+    "longlong": 8,
+    "long long": 8,
+    "int64": 8,
+    "int64_t": 8,
+    "ulonglong": 8,
+    "unsigned long long": 8,
+    "uint64": 8,
+    "uint64_t": 8,
+    "float": 4,
+    "double": 8,
 }
-_NRRD_ENCODINGS = {"raw": "raw", "gzip": "gzip", "gz": "gzip", "bzip2": "bzip2", "bz2": "bzip2",
-                   "ascii": "ascii", "txt": "ascii", "text": "ascii", "hex": "hex"}
-HEADER_LIMIT = 1 << 20        # a text header longer than this is not a header
+_NRRD_ENCODINGS = {
+    "raw": "raw",
+    "gzip": "gzip",
+    "gz": "gzip",
+    "bzip2": "bzip2",
+    "bz2": "bzip2",
+    "ascii": "ascii",
+    "txt": "ascii",
+    "text": "ascii",
+    "hex": "hex",
+}
+HEADER_LIMIT = 1 << 20  # a text header longer than this is not a header
 
 
 @dataclass
 class Layout:
     """Where a file's pixel data is and what it must decode to."""
 
-    format: str                 # "MetaImage", "NRRD", "NIfTI"
-    header: Path                # the file the user named
-    size: tuple                 # voxels per axis, as the header says (Python ints: no overflow)
-    value_bytes: int            # bytes per voxel (all components)
-    data: Path | None = None    # the file holding the pixels (None: not checked, e.g. slice lists)
-    offset: int = 0             # where the pixels start in ``data`` (-1: at its end, MetaImage HeaderSize -1)
-    encoding: str = "raw"       # raw, zlib, gzip, bzip2, ascii, hex
-    what: str = ""              # the header's words for size and type, for messages
-    warnings: list = field(default_factory=list)   # what the header says that was read with an assumption
+    format: str  # "MetaImage", "NRRD", "NIfTI"
+    header: Path  # the file the user named
+    size: tuple  # voxels per axis, as the header says (Python ints: no overflow)
+    value_bytes: int  # bytes per voxel (all components)
+    data: Path | None = None  # the file holding the pixels (None: not checked, e.g. slice lists)
+    offset: int = 0  # where the pixels start in ``data`` (-1: at its end, MetaImage HeaderSize -1)
+    encoding: str = "raw"  # raw, zlib, gzip, bzip2, ascii, hex
+    what: str = ""  # the header's words for size and type, for messages
+    warnings: list = field(default_factory=list)  # what the header says that was read with an assumption
 
     @property
     def voxels(self) -> int:
@@ -77,6 +126,7 @@ def itk() -> ModuleType:
     sitk.ProcessObject.SetGlobalWarningDisplay(False)
     return sitk
 
+
 def itk_message(exc: Exception) -> str:
     """ITK's reason from one of its exceptions, without the source-file noise: the ``ITK ERROR``
     sentence and the lines under it (NRRD's ``[nrrd]`` chain: its innermost reason)."""
@@ -87,7 +137,7 @@ def itk_message(exc: Exception) -> str:
             continue
         ln = re.sub(r"^(?:ITK ERROR|itk::ERROR|sitk::ERROR|Description):\s*(?:\w+\(0x[0-9a-f]+\):\s*)?", "", ln)
         ln = re.sub(r"^\[nrrd\]\s*\w+:\s*", "", ln)
-        if re.match(r"^\w+: Error reading .*:$", ln):   # "ReadImageInformation: Error reading x.nrrd:"
+        if re.match(r"^\w+: Error reading .*:$", ln):  # "ReadImageInformation: Error reading x.nrrd:"
             continue
         if ln and ln not in keep and not ln.startswith("trouble"):
             keep.append(ln)
@@ -115,13 +165,17 @@ def _numbers(path: Path, fmt: str, key: str, text: str, count: int | None, kind:
     try:
         values = [kind(p) for p in parts]
     except ValueError:
-        raise _error(path, f"is not a valid {fmt} header: {key} {text.strip()!r} is not a list of "
-                           f"{'whole numbers' if kind is int else 'numbers'}") from None
+        raise _error(
+            path,
+            f"is not a valid {fmt} header: {key} {text.strip()!r} is not a list of "
+            f"{'whole numbers' if kind is int else 'numbers'}",
+        ) from None
     if count is not None and len(values) != count:
         raise _error(path, f"is not a valid {fmt} header: {key} has {len(values)} values, {count} expected")
     if kind is float and not all(math.isfinite(v) for v in values):
-        raise _error(path, f"is not a valid {fmt} header: {key} {text.strip()!r} holds a value that is not a "
-                           "finite number")
+        raise _error(
+            path, f"is not a valid {fmt} header: {key} {text.strip()!r} holds a value that is not a finite number"
+        )
     return values
 
 
@@ -132,11 +186,17 @@ def check_spacing(path: Path, spacing: Sequence[float], fmt: str) -> None:
             where = f" in its {fmt} header" if fmt else ""
             raise _error(path, f"has no usable voxel spacing along {axis} ({s!r} mm{where})")
         if s < 0:
-            raise _error(path, f"has a negative voxel spacing along {axis} ({s:g} mm); a mirrored axis belongs "
-                               "in the direction matrix, not the spacing: fix the header")
+            raise _error(
+                path,
+                f"has a negative voxel spacing along {axis} ({s:g} mm); a mirrored axis belongs "
+                "in the direction matrix, not the spacing: fix the header",
+            )
         if s < 1e-4 or s > 1000.0:
-            raise _error(path, f"has an implausible voxel spacing along {axis} ({s:g} mm; expected 0.0001 to "
-                               "1000 mm): the header is damaged or in other units")
+            raise _error(
+                path,
+                f"has an implausible voxel spacing along {axis} ({s:g} mm; expected 0.0001 to "
+                "1000 mm): the header is damaged or in other units",
+            )
 
 
 def _fields(text: str, sep: str) -> dict:
@@ -157,7 +217,7 @@ def _decode(raw: bytes) -> str:
 def metaimage(path: Path) -> Layout:
     head = _read_header(path, "MetaImage")
     text, offset, pos = "", -1, 0
-    for line in head.splitlines(keepends=True):     # the header ends at the ElementDataFile line
+    for line in head.splitlines(keepends=True):  # the header ends at the ElementDataFile line
         pos += len(line)
         text += _decode(line)
         if line.split(b"=", 1)[0].strip().lower() == b"elementdatafile":
@@ -180,10 +240,14 @@ def metaimage(path: Path) -> Layout:
             _numbers(path, "MetaImage", key, fields[key.lower()], None)
     etype = fields.get("elementtype", "").upper()
     if etype not in MET_TYPES:
-        raise _error(path, f"is not a valid MetaImage header: ElementType {fields.get('elementtype', '')!r} is not "
-                           "one of " + ", ".join(MET_TYPES))
-    channels = _numbers(path, "MetaImage", "ElementNumberOfChannels",
-                        fields.get("elementnumberofchannels", "1"), 1, int)[0]
+        raise _error(
+            path,
+            f"is not a valid MetaImage header: ElementType {fields.get('elementtype', '')!r} is not "
+            "one of " + ", ".join(MET_TYPES),
+        )
+    channels = _numbers(
+        path, "MetaImage", "ElementNumberOfChannels", fields.get("elementnumberofchannels", "1"), 1, int
+    )[0]
     what = f"DimSize {'x'.join(map(str, size))}, {etype}"
     layout = Layout("MetaImage", path, tuple(size), MET_TYPES[etype] * max(1, channels), what=what)
     layout.encoding = "zlib" if fields.get("compresseddata", "false").lower() == "true" else "raw"
@@ -205,8 +269,11 @@ def _check_slice_list(path: Path, rest: bytes) -> None:
     for line in rest.splitlines():
         name = _decode(line).strip()
         if name and not (path.parent / name).is_file():
-            raise _error(path, f"its slice file {name} (listed after ElementDataFile = LIST) is missing or not a "
-                               f"file (looked in {path.parent})")
+            raise _error(
+                path,
+                f"its slice file {name} (listed after ElementDataFile = LIST) is missing or not a "
+                f"file (looked in {path.parent})",
+            )
 
 
 def nrrd(path: Path) -> Layout:
@@ -218,11 +285,12 @@ def nrrd(path: Path) -> Layout:
     if end < 0 and not detached_header:
         raise _error(path, "is not a valid NRRD file: its header never ends (no blank line before the data)")
     body = head if end < 0 else head[:end]
-    offset = -1 if end < 0 else end + (4 if head[end:end + 4] == b"\r\n\r\n" else 2)
+    offset = -1 if end < 0 else end + (4 if head[end : end + 4] == b"\r\n\r\n" else 2)
     fields = _fields(_decode(body), ":")
     if "sizes" not in fields or "type" not in fields:
-        raise _error(path, "is not a valid NRRD header: no " + " or ".join(k for k in ("sizes", "type")
-                                                                          if k not in fields))
+        raise _error(
+            path, "is not a valid NRRD header: no " + " or ".join(k for k in ("sizes", "type") if k not in fields)
+        )
     size = _numbers(path, "NRRD", "sizes", fields["sizes"], None, int)
     if not size or min(size) < 1:
         raise _error(path, f"is not a valid NRRD header: sizes {fields['sizes']!r} has a size below 1")
@@ -230,7 +298,7 @@ def nrrd(path: Path) -> Layout:
     if ntype not in NRRD_TYPES:
         raise _error(path, f"is not a valid NRRD header: type {fields['type']!r} is not a known NRRD type")
     if "spacings" in fields:
-        values = [v for v in fields["spacings"].split() if v.lower() != "nan"]   # nan: an axis without spacing
+        values = [v for v in fields["spacings"].split() if v.lower() != "nan"]  # nan: an axis without spacing
         check_spacing(path, _numbers(path, "NRRD", "spacings", " ".join(values), None), "NRRD")
     if "space directions" in fields:
         vectors = [v for v in fields["space directions"].split() if v.lower() != "none"]
@@ -239,10 +307,19 @@ def nrrd(path: Path) -> Layout:
         _numbers(path, "NRRD", "space origin", fields["space origin"], None)
     encoding = _NRRD_ENCODINGS.get(fields.get("encoding", "raw").lower())
     if encoding is None:
-        raise _error(path, f"is not a valid NRRD header: encoding {fields.get('encoding')!r} is not one of "
-                           "raw, gzip, bzip2, ascii, hex")
-    layout = Layout("NRRD", path, tuple(size), NRRD_TYPES[ntype], encoding=encoding,
-                    what=f"sizes {'x'.join(map(str, size))}, {ntype}")
+        raise _error(
+            path,
+            f"is not a valid NRRD header: encoding {fields.get('encoding')!r} is not one of "
+            "raw, gzip, bzip2, ascii, hex",
+        )
+    layout = Layout(
+        "NRRD",
+        path,
+        tuple(size),
+        NRRD_TYPES[ntype],
+        encoding=encoding,
+        what=f"sizes {'x'.join(map(str, size))}, {ntype}",
+    )
     datafile = fields.get("data file") or fields.get("datafile")
     skips = fields.get("line skip", "0") not in ("0", "") or fields.get("byte skip", "0") not in ("0", "")
     if datafile and not ("%" in datafile or datafile.upper().startswith("LIST") or skips):
@@ -254,6 +331,7 @@ def nrrd(path: Path) -> Layout:
 
 def nifti(path: Path, reader: Any) -> Layout:
     """A NIfTI file's layout from ITK's reading of its binary header (``reader`` has read the information)."""
+
     def meta(key: str, default: str = "0") -> str:
         return reader.GetMetaData(key) if reader.HasMetaDataKey(key) else default
 
@@ -271,21 +349,31 @@ def nifti(path: Path, reader: Any) -> Layout:
         raise _error(path, f"has no usable voxel spacing: its NIfTI pixdim is {list(raw[1:4])!r}")
     spacing = [float(meta(f"pixdim[{i}]", "1")) for i in range(1, min(len(size), 3) + 1)]
     check_spacing(path, spacing, "NIfTI")
-    layout = Layout("NIfTI", path, tuple(size), max(1, bitpix // 8), data=path, offset=offset,
-                    encoding="gzip" if gz else "raw", what=f"dim {'x'.join(map(str, size))}, {bitpix}-bit")
+    layout = Layout(
+        "NIfTI",
+        path,
+        tuple(size),
+        max(1, bitpix // 8),
+        data=path,
+        offset=offset,
+        encoding="gzip" if gz else "raw",
+        what=f"dim {'x'.join(map(str, size))}, {bitpix}-bit",
+    )
     zero = [axis for axis, v in zip("xyz", raw[1:4] if raw is not None else ()) if v == 0]
-    if zero:   # niftilib quietly reads a zero pixdim as 1 mm
+    if zero:  # niftilib quietly reads a zero pixdim as 1 mm
         used = [f"{s:g}" for axis, s in zip("xyz", reader.GetSpacing()) if axis in zero]
-        layout.warnings.append(f"{path.name}: its NIfTI header gives the pixel size 0 along {', '.join(zero)} "
-                               f"(pixdim): read as {' x '.join(used)} mm there; if the voxels are not that size the "
-                               "anatomy is stretched: fix the header")
+        layout.warnings.append(
+            f"{path.name}: its NIfTI header gives the pixel size 0 along {', '.join(zero)} "
+            f"(pixdim): read as {' x '.join(used)} mm there; if the voxels are not that size the "
+            "anatomy is stretched: fix the header"
+        )
     return layout
 
 
 def _nifti1_pixdim(path: Path, gz: bool) -> tuple | None:
     """The raw pixdim[0..7] of a NIfTI-1 header (either byte order), None for NIfTI-2 or unreadable."""
     try:
-        with (gzip.open(path, "rb") if gz else open(path, "rb")) as fh:
+        with gzip.open(path, "rb") if gz else open(path, "rb") as fh:
             head = fh.read(348)
     except (OSError, EOFError, zlib.error):
         return None

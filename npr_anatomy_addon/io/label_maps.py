@@ -33,13 +33,13 @@ from .headers import itk
 
 @dataclass
 class LabelMap:
-    image: Any                 # SimpleITK image of uint16 ids on the scan's grid
+    image: Any  # SimpleITK image of uint16 ids on the scan's grid
     path: str
-    names: dict = field(default_factory=dict)   # id -> name, for every id present
+    names: dict = field(default_factory=dict)  # id -> name, for every id present
     resampled: bool = False
     names_path: str = ""
     warnings: list = field(default_factory=list)
-    colours: dict = field(default_factory=dict)   # id -> (r, g, b) the segmentation gives (a .seg.nrrd's)
+    colours: dict = field(default_factory=dict)  # id -> (r, g, b) the segmentation gives (a .seg.nrrd's)
 
     @property
     def ids(self) -> list[int]:
@@ -59,9 +59,12 @@ def _bounds(image: Any) -> np.ndarray:
 
 
 def _same_grid(a: Any, b: Any) -> bool:
-    return (a.GetSize() == b.GetSize() and np.allclose(a.GetOrigin(), b.GetOrigin(), atol=1e-3)
-            and np.allclose(a.GetSpacing(), b.GetSpacing(), rtol=1e-5)
-            and np.allclose(a.GetDirection(), b.GetDirection(), atol=1e-5))
+    return (
+        a.GetSize() == b.GetSize()
+        and np.allclose(a.GetOrigin(), b.GetOrigin(), atol=1e-3)
+        and np.allclose(a.GetSpacing(), b.GetSpacing(), rtol=1e-5)
+        and np.allclose(a.GetDirection(), b.GetDirection(), atol=1e-5)
+    )
 
 
 def names_file(path: str) -> str:
@@ -136,21 +139,26 @@ def read_label_map(path: str, scan_image: Any, scan_path: str = "", names_path: 
     lo_s, hi_s = _bounds(scan_image)
     scan_name = os.path.basename(scan_path) or "its scan"
     if np.any(np.minimum(hi_l, hi_s) <= np.maximum(lo_l, lo_s)):
-        raise ScanError(p, f"does not overlap {scan_name}: the label map covers {_box(lo_l, hi_l)}, the scan "
-                           f"{_box(lo_s, hi_s)} (patient mm): another patient's, or an origin or orientation that "
-                           "does not match")
+        raise ScanError(
+            p,
+            f"does not overlap {scan_name}: the label map covers {_box(lo_l, hi_l)}, the scan "
+            f"{_box(lo_s, hi_s)} (patient mm): another patient's, or an origin or orientation that "
+            "does not match",
+        )
     image, resampled = _on_scan_grid(sitk.Cast(image, sitk.sitkUInt16), scan_image)
     present = sorted(int(v) for v in np.unique(sitk.GetArrayViewFromImage(image)) if v)
     if not present:
-        raise ScanError(p, f"has no labelled voxel inside {scan_name} (the two overlap only where the label map "
-                           "is empty)")
+        raise ScanError(
+            p, f"has no labelled voxel inside {scan_name} (the two overlap only where the label map is empty)"
+        )
     names_path = names_path or names_file(os.fspath(p))
     known, colours = _slicer_segments(os.fspath(p)) if p.name.lower().endswith(".seg.nrrd") else ({}, {})
     if names_path:
         known = _json_names(names_path)
     names = {i: known.get(i, f"label {i}") for i in present}
-    return LabelMap(image, os.fspath(p), names, resampled, names_path,
-                    colours={i: c for i, c in colours.items() if i in names})
+    return LabelMap(
+        image, os.fspath(p), names, resampled, names_path, colours={i: c for i, c in colours.items() if i in names}
+    )
 
 
 def _on_scan_grid(image: Any, scan_image: Any) -> tuple:
@@ -176,8 +184,11 @@ def _read_masks(folder: Path, scan_image: Any, scan_path: str) -> LabelMap:
     sitk = _sitk()
     files = sorted(f for f in folder.iterdir() if f.is_file() and f.name.lower().endswith(MASK_EXTS))
     if not files:
-        raise ScanError(folder, "holds no mask files (.nii.gz, .nii, .nrrd, .mha, .mhd): a folder of masks has one "
-                                "binary image per structure")
+        raise ScanError(
+            folder,
+            "holds no mask files (.nii.gz, .nii, .nrrd, .mha, .mhd): a folder of masks has one "
+            "binary image per structure",
+        )
     lo_s, hi_s = _bounds(scan_image)
     size = scan_image.GetSize()
     ids = np.zeros(size[::-1], np.uint16)
@@ -188,8 +199,11 @@ def _read_masks(folder: Path, scan_image: Any, scan_path: str) -> LabelMap:
             raise ScanError(f, "is not a 3D mask (one value per voxel)")
         lo_l, hi_l = _bounds(image)
         if np.any(np.minimum(hi_l, hi_s) <= np.maximum(lo_l, lo_s)):
-            raise ScanError(f, f"does not overlap {os.path.basename(scan_path) or 'its scan'}: the mask covers "
-                               f"{_box(lo_l, hi_l)}, the scan {_box(lo_s, hi_s)} (patient mm)")
+            raise ScanError(
+                f,
+                f"does not overlap {os.path.basename(scan_path) or 'its scan'}: the mask covers "
+                f"{_box(lo_l, hi_l)}, the scan {_box(lo_s, hi_s)} (patient mm)",
+            )
         binary = sitk.Cast(sitk.NotEqual(image, 0), sitk.sitkUInt16)
         mask = sitk.GetArrayFromImage(_on_scan_grid(binary, scan_image)[0]).astype(bool)
         if not mask.any():
@@ -204,8 +218,10 @@ def _read_masks(folder: Path, scan_image: Any, scan_path: str) -> LabelMap:
     if not names:
         raise ScanError(folder, "has no mask with a voxel inside the scan")
     if overlap:
-        warnings.append(f"{folder.name}: {', '.join(overlap[:5])} overlap earlier masks (the shared voxels "
-                        "keep the first mask's label)")
+        warnings.append(
+            f"{folder.name}: {', '.join(overlap[:5])} overlap earlier masks (the shared voxels "
+            "keep the first mask's label)"
+        )
     image = sitk.GetImageFromArray(ids)
     image.CopyInformation(scan_image)
     return LabelMap(image, os.fspath(folder), names, True, "", warnings)
@@ -238,5 +254,8 @@ def select(names: dict, spec: str) -> set[int]:
 
 def unknown(names: dict, spec: str) -> list[str]:
     """The parts of a label choice that select nothing."""
-    return [part for part in (s.strip() for s in re.split(r"[|,]", spec) if s.strip())
-            if not select(names, part.lstrip("-"))]
+    return [
+        part
+        for part in (s.strip() for s in re.split(r"[|,]", spec) if s.strip())
+        if not select(names, part.lstrip("-"))
+    ]

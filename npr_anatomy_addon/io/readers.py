@@ -22,9 +22,12 @@ from .scan_files import check_path, file_format, read_dicom, read_file
 # Axis letters of an orientation code: the patient direction an index axis points towards, in
 # LPS patient coordinates (DICOM/ITK): +x = Left, +y = Posterior, +z = Superior.
 _AXIS_LETTERS: dict[str, tuple[float, ...]] = {
-    "L": (1.0, 0.0, 0.0), "R": (-1.0, 0.0, 0.0),
-    "P": (0.0, 1.0, 0.0), "A": (0.0, -1.0, 0.0),
-    "S": (0.0, 0.0, 1.0), "I": (0.0, 0.0, -1.0),
+    "L": (1.0, 0.0, 0.0),
+    "R": (-1.0, 0.0, 0.0),
+    "P": (0.0, 1.0, 0.0),
+    "A": (0.0, -1.0, 0.0),
+    "S": (0.0, 0.0, 1.0),
+    "I": (0.0, 0.0, -1.0),
 }
 
 # Voxels used for the intensity statistics (percentiles, modality guess): a deterministic stride
@@ -91,8 +94,13 @@ def direction_code(direction: np.ndarray) -> str:
 list_dicom_series = dicom.list_series
 
 
-def read_scan(path: str | os.PathLike[str], series_id: str = "", orientation: str = "", memory_limit: float = 0,
-              filtered: bool = False) -> Scan:
+def read_scan(
+    path: str | os.PathLike[str],
+    series_id: str = "",
+    orientation: str = "",
+    memory_limit: float = 0,
+    filtered: bool = False,
+) -> Scan:
     """Read a scan file or DICOM folder into a :class:`Scan`.
 
     ``orientation``: empty to trust the file, or a 3-letter code (``"LPI"``: index x runs to the patient's
@@ -128,9 +136,16 @@ def read_scan(path: str | os.PathLike[str], series_id: str = "", orientation: st
     # Hounsfield units: DICOM CT, or data whose air sits near -1000 (no uncalibrated scanner stores
     # negative values there).
     calibrated = modality == "CT" or (float(np.percentile(sample, 0.5)) <= -500.0 and vmin >= -3100)
-    return Scan(image=image, path=os.fspath(path), series_id=series_id, calibrated_hu=calibrated,
-                modality=modality or ("CT" if calibrated else ""), value_min=vmin, value_max=vmax,
-                warnings=warnings)
+    return Scan(
+        image=image,
+        path=os.fspath(path),
+        series_id=series_id,
+        calibrated_hu=calibrated,
+        modality=modality or ("CT" if calibrated else ""),
+        value_min=vmin,
+        value_max=vmax,
+        warnings=warnings,
+    )
 
 
 def _override_orientation(image: Any, path: Path, orientation: str, warnings: list) -> None:
@@ -141,9 +156,11 @@ def _override_orientation(image: Any, path: Path, orientation: str, warnings: li
         raise _scan_error(path, str(exc)) from None
     own = np.array(image.GetDirection(), dtype=float).reshape(3, 3)
     if not np.allclose(own, direction, atol=1e-3):
-        warnings.append(f"{path.name}: the orientation override {orientation.upper()} replaces the file's own "
-                        f"axes ({direction_code(own)}); if the file was right, the picture is now mirrored or "
-                        "turned")
+        warnings.append(
+            f"{path.name}: the orientation override {orientation.upper()} replaces the file's own "
+            f"axes ({direction_code(own)}); if the file was right, the picture is now mirrored or "
+            "turned"
+        )
     image.SetDirection(tuple(float(x) for x in direction.ravel()))
 
 
@@ -154,11 +171,20 @@ def _check_geometry(image: Any, path: Path) -> None:
     d = np.array(image.GetDirection(), dtype=float).reshape(3, 3)
     if not np.isfinite(d).all() or not np.allclose(d.T @ d, np.eye(3), atol=1e-3):
         cols = d / np.maximum(np.linalg.norm(d, axis=0), 1e-12)
-        angles = [float(np.degrees(np.arccos(np.clip(abs(cols[:, i] @ cols[:, j]), 0, 1))))
-                  for i, j in ((0, 1), (0, 2), (1, 2))] if np.isfinite(d).all() else []
+        angles = (
+            [
+                float(np.degrees(np.arccos(np.clip(abs(cols[:, i] @ cols[:, j]), 0, 1))))
+                for i, j in ((0, 1), (0, 2), (1, 2))
+            ]
+            if np.isfinite(d).all()
+            else []
+        )
         how = f" (its axes meet at {min(angles):.3g} degrees, not 90)" if angles else ""
-        raise _scan_error(path, f"has a sheared or damaged direction matrix{how}: the voxels are not boxes; "
-                          "resample the scan onto a regular grid first")
+        raise _scan_error(
+            path,
+            f"has a sheared or damaged direction matrix{how}: the voxels are not boxes; "
+            "resample the scan onto a regular grid first",
+        )
 
 
 def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
@@ -178,8 +204,10 @@ def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
             new = sitk.GetImageFromArray(fixed)
             new.CopyInformation(image)
             image = new
-            warnings.append(f"{path.name}: {nbad} NaN/Inf voxels ({100.0 * nbad / arr.size:.2g}%) "
-                            f"were treated as the lowest value ({finite_min:g})")
+            warnings.append(
+                f"{path.name}: {nbad} NaN/Inf voxels ({100.0 * nbad / arr.size:.2g}%) "
+                f"were treated as the lowest value ({finite_min:g})"
+            )
             arr = sitk.GetArrayViewFromImage(image)
     return image, arr
 
@@ -199,19 +227,28 @@ def _as_3d_scalar(image, path):
     dim = image.GetDimension()
     size = list(image.GetSize())
     if image.GetNumberOfComponentsPerPixel() != 1:
-        raise _scan_error(path, f"has {image.GetNumberOfComponentsPerPixel()} values per voxel "
-                          "(a colour or vector image); a scalar 3D scan is needed")
+        raise _scan_error(
+            path,
+            f"has {image.GetNumberOfComponentsPerPixel()} values per voxel "
+            "(a colour or vector image); a scalar 3D scan is needed",
+        )
     if dim == 4:
         if size[3] == 1:
             return sitk.Extract(image, size[:3] + [0], [0, 0, 0, 0])
-        raise _scan_error(path, f"is a 4D series ({'x'.join(map(str, size))}: {size[3]} volumes); "
-                          "save the time point you want as a 3D file")
+        raise _scan_error(
+            path,
+            f"is a 4D series ({'x'.join(map(str, size))}: {size[3]} volumes); "
+            "save the time point you want as a 3D file",
+        )
     if dim == 2 or (dim == 3 and min(size) < 2):
         raise _scan_error(path, f"is a 2D image ({'x'.join(map(str, size))}); a 3D volume is needed")
     if dim == 3 and min(size) < 4:
         axis = "xyz"[size.index(min(size))]
-        raise _scan_error(path, f"is only {min(size)} voxels thick along {axis} ({'x'.join(map(str, size))}); "
-                          "the shading gradients need at least 4")
+        raise _scan_error(
+            path,
+            f"is only {min(size)} voxels thick along {axis} ({'x'.join(map(str, size))}); "
+            "the shading gradients need at least 4",
+        )
     if dim != 3:
         raise _scan_error(path, f"has {dim} dimensions; a 3D volume is needed")
     return image

@@ -21,7 +21,7 @@ class Sample:
     label: str
     relpath: str
     description: str
-    modality: str = "CT"     # what the scan is (its file cannot say: scanner numbers, no DICOM tag)
+    modality: str = "CT"  # what the scan is (its file cannot say: scanner numbers, no DICOM tag)
 
     @property
     def path(self) -> str:
@@ -29,18 +29,28 @@ class Sample:
 
 
 SAMPLES = {
-    s.key: s for s in (
-        Sample("CT_HEAD_SMALL", "CT head (small, 64x64x93)", "ct_head_small/headsq.mhd",
-               "VTK 'headsq' CT head, quarter resolution, 3.2 x 3.2 x 1.5 mm (BSD-style licence)"),
-        Sample("CT_HEAD", "CT head (256x256x113)", "ct_head/CThead.mha",
-               "UNC/Stanford CThead cadaver CT, voxels 1:1:2 (courtesy of North Carolina Memorial Hospital)"),
+    s.key: s
+    for s in (
+        Sample(
+            "CT_HEAD_SMALL",
+            "CT head (small, 64x64x93)",
+            "ct_head_small/headsq.mhd",
+            "VTK 'headsq' CT head, quarter resolution, 3.2 x 3.2 x 1.5 mm (BSD-style licence)",
+        ),
+        Sample(
+            "CT_HEAD",
+            "CT head (256x256x113)",
+            "ct_head/CThead.mha",
+            "UNC/Stanford CThead cadaver CT, voxels 1:1:2 (courtesy of North Carolina Memorial Hospital)",
+        ),
     )
 }
 DEFAULT_SAMPLE = "CT_HEAD_SMALL"
 
 # The shipped look files (the repository's sample_configs/, beside the package) and the example batch plans there
-SAMPLE_CONFIGS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                              "sample_configs")
+SAMPLE_CONFIGS = os.path.join(
+    os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "sample_configs"
+)
 PLAN_PREFIX = "batch_"
 
 
@@ -48,5 +58,8 @@ def shipped_looks() -> list[str]:
     """The look files in sample_configs/ (not its example batch plans, ``batch_*.toml``), sorted."""
     if not os.path.isdir(SAMPLE_CONFIGS):
         return []
-    return sorted(os.path.join(SAMPLE_CONFIGS, n) for n in os.listdir(SAMPLE_CONFIGS)
-                  if n.endswith(".toml") and not n.startswith(PLAN_PREFIX))
+    return sorted(
+        os.path.join(SAMPLE_CONFIGS, n)
+        for n in os.listdir(SAMPLE_CONFIGS)
+        if n.endswith(".toml") and not n.startswith(PLAN_PREFIX)
+    )

@@ -19,14 +19,22 @@ from .headers import itk
 MODALITIES = ("AUTO", "CT", "CTA", "MRI_T1", "MRI_T2", "OTHER")
 MODALITY_DOCS = {
     "AUTO": "From the DICOM Modality tag (CT, MR), or CT when the values are Hounsfield units; else Other",
-    "CT": "CT (Hounsfield units or scanner numbers)", "CTA": "CT angiography (contrast-filled vessels)",
-    "MRI_T1": "MRI, T1-weighted (fat and white matter bright)", "MRI_T2": "MRI, T2-weighted or FLAIR (fluid bright)",
+    "CT": "CT (Hounsfield units or scanner numbers)",
+    "CTA": "CT angiography (contrast-filled vessels)",
+    "MRI_T1": "MRI, T1-weighted (fat and white matter bright)",
+    "MRI_T2": "MRI, T2-weighted or FLAIR (fluid bright)",
     "OTHER": "Anything else: industrial or micro-CT, microscopy...",
 }
 # Physical CT classes: name and lower bound in HU (the first class starts at -infinity).
-HU_CLASSES = (("air", None), ("fat", -200.0), ("soft tissue", -30.0), ("contrast", 150.0), ("bone", 300.0),
-              ("metal", 2500.0))
-_SAMPLE = 2_000_000      # voxels the histogram classes are computed from (a deterministic stride)
+HU_CLASSES = (
+    ("air", None),
+    ("fat", -200.0),
+    ("soft tissue", -30.0),
+    ("contrast", 150.0),
+    ("bone", 300.0),
+    ("metal", 2500.0),
+)
+_SAMPLE = 2_000_000  # voxels the histogram classes are computed from (a deterministic stride)
 
 
 def modality(settings_modality: str, dicom_modality: str, calibrated_hu: bool, description: str = "") -> str:
@@ -103,7 +111,7 @@ def place(spec: str, meta: dict, centre: bool, clip: bool = True) -> float:
     middle (a peak) instead of its lower bound (a level threshold). ``clip=False``: a value in the scan's units
     outside its intensity window gives a density below 0 or above 1 (where a transfer function's point lies,
     to be cut at the window). PlacementError says what the scan lacks."""
-    if "|" in spec:   # alternatives: the first that this scan has ("bone | class 4 of 4")
+    if "|" in spec:  # alternatives: the first that this scan has ("bone | class 4 of 4")
         errors = []
         for alternative in spec.split("|"):
             try:
@@ -145,8 +153,10 @@ def _class_index(text: str, spec: str, names: list, method: str) -> int:
         if len(words) == 4 and (words[2] != "of" or not words[3].isdigit()):
             raise PlacementError(f"'{spec}': expected 'class K' or 'class K of N'")
         if len(words) == 4 and int(words[3]) != n:
-            raise PlacementError(f"'{spec}' asks for {words[3]} classes, but this scan has {n} "
-                                 f"({'Hounsfield classes' if method == 'hu' else 'set Intensity classes on import'})")
+            raise PlacementError(
+                f"'{spec}' asks for {words[3]} classes, but this scan has {n} "
+                f"({'Hounsfield classes' if method == 'hu' else 'set Intensity classes on import'})"
+            )
         if not 1 <= k <= n:
             raise PlacementError(f"'{spec}': this scan has classes 1 to {n}")
         return k - 1
@@ -154,5 +164,6 @@ def _class_index(text: str, spec: str, names: list, method: str) -> int:
         return names.index(text)
     if text in {name for name, _ in HU_CLASSES}:
         raise PlacementError(f"'{spec}' is a CT class (Hounsfield units); this scan's classes are class 1 to {n}")
-    raise PlacementError(f"'{spec}': not a density, a value with its unit, 'class K of N', 'brightest', "
-                         f"or one of {', '.join(names)}")
+    raise PlacementError(
+        f"'{spec}': not a density, a value with its unit, 'class K of N', 'brightest', or one of {', '.join(names)}"
+    )

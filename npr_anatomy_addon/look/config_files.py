@@ -37,10 +37,12 @@ from .model import Look
 
 LookError = schema.LookError
 FORMAT_VERSION = 1
-MAX_BYTES = 1 << 20       # a config is a few KiB; anything over 1 MiB is not one
+MAX_BYTES = 1 << 20  # a config is a few KiB; anything over 1 MiB is not one
 _TOP = ("format", "scan", "look", "camera", "output")
-HEADER = ("# NPR Anatomy illustration settings. Every table holds only what differs from the defaults;\n"
-          "# levels are changed, added or dropped (enabled = false) by name. See docs/user/config-files.md.\n")
+HEADER = (
+    "# NPR Anatomy illustration settings. Every table holds only what differs from the defaults;\n"
+    "# levels are changed, added or dropped (enabled = false) by name. See docs/user/config-files.md.\n"
+)
 
 
 def load(path: str, need_scan: bool = True, allow_outside: bool = False) -> Illustration:
@@ -85,8 +87,10 @@ def _scan_path(scan: dict, base_dir: str, need_scan: bool) -> str:
     if not isinstance(scan.get("labels", ""), str):
         raise LookError(f"scan.labels: expected a path (a label map file or a folder of masks), got {scan['labels']!r}")
     if need_scan and ("path" not in scan or not isinstance(scan["path"], str) or not scan["path"]):
-        raise LookError("scan.path: missing: a look file has no [scan]; name the scan to render with --scan PATH, "
-                            "or add [scan] path = \"...\" (a scan file or DICOM folder)")
+        raise LookError(
+            "scan.path: missing: a look file has no [scan]; name the scan to render with --scan PATH, "
+            'or add [scan] path = "..." (a scan file or DICOM folder)'
+        )
     if not isinstance(scan.get("path", ""), str):
         raise LookError(f"scan.path: expected a path, got {scan['path']!r}")
     return os.path.normpath(os.path.join(base_dir, os.path.expanduser(scan["path"]))) if scan.get("path") else ""
@@ -102,9 +106,14 @@ def from_dict(data: dict, base_dir: str, need_scan: bool = True) -> Illustration
     scan_path = _scan_path(scan, base_dir, need_scan)
     # tables as read: the illustration validates (and converts) each of them, once
     labels = scan.get("labels", "") if isinstance(scan, dict) else ""
-    ill = Illustration(scan_path, scan.get("import", {}), data.get("look", {}), data.get("camera", {}),
-                       data.get("output", {}),
-                       labels=os.path.normpath(os.path.join(base_dir, os.path.expanduser(labels))) if labels else "")
+    ill = Illustration(
+        scan_path,
+        scan.get("import", {}),
+        data.get("look", {}),
+        data.get("camera", {}),
+        data.get("output", {}),
+        labels=os.path.normpath(os.path.join(base_dir, os.path.expanduser(labels))) if labels else "",
+    )
     return ill.validate(need_scan)
 
 
@@ -117,7 +126,7 @@ def _plain(value: Any) -> Any:
     if isinstance(value, float):
         if not math.isfinite(value):
             raise ValueError(f"cannot write {value!r} to TOML")
-        return round(value, 6) + 0.0    # + 0.0: no negative zero (-0.0 + 0.0 is 0.0)
+        return round(value, 6) + 0.0  # + 0.0: no negative zero (-0.0 + 0.0 is 0.0)
     return value
 
 
@@ -162,8 +171,9 @@ def dumps(data: dict) -> str:
     """TOML text of ``data``: the one place the project writes TOML (configs, look files, the PNG's record, the
     batch's content keys). tomli-w writes every array one element per line; a colour or a size reads better on one
     line, so flat arrays are joined (tomli-w has no option for it: a few lines here)."""
-    return _MULTILINE_ARRAY.sub(lambda m: "[" + ", ".join(line[4:-1] for line in m.group(1).splitlines()) + "]",
-                                tomli_w.dumps(_plain(data)))
+    return _MULTILINE_ARRAY.sub(
+        lambda m: "[" + ", ".join(line[4:-1] for line in m.group(1).splitlines()) + "]", tomli_w.dumps(_plain(data))
+    )
 
 
 def save(ill: Illustration, path: str, full: bool = False) -> str:

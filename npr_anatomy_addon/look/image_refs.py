@@ -42,7 +42,7 @@ def _inside(path: str, folder: str) -> bool:
     path, folder = os.path.realpath(path), os.path.realpath(folder)
     try:
         return os.path.commonpath([path, folder]) == folder
-    except ValueError:   # other drive
+    except ValueError:  # other drive
         return False
 
 
@@ -59,10 +59,12 @@ def resolve(look: Any, base_dir: str, allow_outside: bool = False, source: str =
         path = os.path.normpath(os.path.join(base_dir, rel))
         if not (_inside(path, base_dir) or _inside(path, TEXTURE_DIR)):
             if not allow_outside:
-                raise LookError(f"{key}: the look asks for the image {path}, outside its own folder {base_dir}; "
-                                "a look file may only use images beside it (allow outside files in the add-on "
-                                "preferences, or pass --allow-outside-files, if you trust "
-                                f"{os.path.basename(source) or 'this look'})")
+                raise LookError(
+                    f"{key}: the look asks for the image {path}, outside its own folder {base_dir}; "
+                    "a look file may only use images beside it (allow outside files in the add-on "
+                    "preferences, or pass --allow-outside-files, if you trust "
+                    f"{os.path.basename(source) or 'this look'})"
+                )
             outside.append(path)
         check_image(path, key, kind.square)
         setattr(table, name, path)
@@ -71,8 +73,12 @@ def resolve(look: Any, base_dir: str, allow_outside: bool = False, source: str =
 
 def outside(look: Any, base_dir: str) -> list[str]:
     """The image paths of a look outside ``base_dir`` and the shipped textures."""
-    return [getattr(t, n) for _k, t, n, kind in image_fields(look) if is_path(getattr(t, n), kind)
-            and not (_inside(getattr(t, n), base_dir) or _inside(getattr(t, n), TEXTURE_DIR))]
+    return [
+        getattr(t, n)
+        for _k, t, n, kind in image_fields(look)
+        if is_path(getattr(t, n), kind)
+        and not (_inside(getattr(t, n), base_dir) or _inside(getattr(t, n), TEXTURE_DIR))
+    ]
 
 
 def relative(look: Any, base_dir: str) -> None:

@@ -22,7 +22,15 @@ from .transfer import TransferFunction
 
 LookError = schema.LookError
 Settings, num, choice, flag, text, vector, nested, items = (
-    schema.Settings, schema.num, schema.choice, schema.flag, schema.text, schema.vector, schema.nested, schema.items)
+    schema.Settings,
+    schema.num,
+    schema.choice,
+    schema.flag,
+    schema.text,
+    schema.vector,
+    schema.nested,
+    schema.items,
+)
 
 LIGHT_MODES = ("HEADLIGHT", "OBJECT")
 
@@ -33,13 +41,22 @@ class Lighting(Settings):
     (``headlight_offset`` = (right, up) in units of the view distance; (0, 0) = exactly from the camera).
     OBJECT: from the light object named ``light`` (sun: along its axis; others: from its position)."""
 
-    mode: str = choice("HEADLIGHT", LIGHT_MODES, "Light that follows the camera, or a light object of the scene",
-                       docs={"HEADLIGHT": "A light that follows the camera",
-                             "OBJECT": "The light object named below"})
+    mode: str = choice(
+        "HEADLIGHT",
+        LIGHT_MODES,
+        "Light that follows the camera, or a light object of the scene",
+        docs={"HEADLIGHT": "A light that follows the camera", "OBJECT": "The light object named below"},
+    )
     light: str = text("", "Name of the light object that lights the scan")
-    headlight_offset: tuple = vector(lambda: (-0.35, 0.45), 2, -5.0, 5.0,
-                                     "Light direction offset from the view axis (right, up), in view distances",
-                                     min_len=2, as_tuple=True)
+    headlight_offset: tuple = vector(
+        lambda: (-0.35, 0.45),
+        2,
+        -5.0,
+        5.0,
+        "Light direction offset from the view axis (right, up), in view distances",
+        min_len=2,
+        as_tuple=True,
+    )
 
     def rules(self) -> None:
         if self.mode == "OBJECT" and not self.light:
@@ -53,16 +70,33 @@ QUALITIES = ("PREVIEW", "DRAFT", "FINAL")
 @dataclass
 class RenderSettings(Settings):
     engine: str = choice("CYCLES", ENGINES, "Render engine: Cycles (exact) or EEVEE (fast, froxel volumes)")
-    quality: str = choice("FINAL", QUALITIES, "Render quality, set by measured image quality: PREVIEW (>= 30 dB, "
-                                              "a quick look; Cycles renders 42% of the pixels and resamples), "
-                                              "DRAFT (>= 36 dB), FINAL (>= 42 dB, clean)",
-                          numbers={"DRAFT": 0, "FINAL": 1, "PREVIEW": 2})   # .blend files from before PREVIEW
-    sample_factor: float = num(1.0, 1.0, 16.0, "Times the quality's Cycles samples, for looks whose surfaces "
-                                               "need more to be clean (a hatching level already doubles them)")
-    denoise: bool = flag(True, "Denoise Cycles renders as the quality says (OpenImageDenoise on the colour and the "
-                               "alpha); off: every pixel as sampled, nothing spread to its neighbours")
-    max_step: float = num(2.0, 1.0, 2.0, "The coarsest ray-marching step (x voxel size) any quality may use, for "
-                                         "looks whose thin surfaces need fine steps (1: every quality's finest)")
+    quality: str = choice(
+        "FINAL",
+        QUALITIES,
+        "Render quality, set by measured image quality: PREVIEW (>= 30 dB, "
+        "a quick look; Cycles renders 42% of the pixels and resamples), "
+        "DRAFT (>= 36 dB), FINAL (>= 42 dB, clean)",
+        numbers={"DRAFT": 0, "FINAL": 1, "PREVIEW": 2},
+    )  # .blend files from before PREVIEW
+    sample_factor: float = num(
+        1.0,
+        1.0,
+        16.0,
+        "Times the quality's Cycles samples, for looks whose surfaces "
+        "need more to be clean (a hatching level already doubles them)",
+    )
+    denoise: bool = flag(
+        True,
+        "Denoise Cycles renders as the quality says (OpenImageDenoise on the colour and the "
+        "alpha); off: every pixel as sampled, nothing spread to its neighbours",
+    )
+    max_step: float = num(
+        2.0,
+        1.0,
+        2.0,
+        "The coarsest ray-marching step (x voxel size) any quality may use, for "
+        "looks whose thin surfaces need fine steps (1: every quality's finest)",
+    )
 
 
 def _post_fields() -> list:
@@ -88,13 +122,18 @@ class _PostStack(Settings):
         return need
 
 
-if TYPE_CHECKING:   # as LevelStyle
+if TYPE_CHECKING:  # as LevelStyle
+
     class PostStack(_PostStack):
         def __init__(self, **fields: Any) -> None: ...
         def __getattr__(self, name: str) -> Any: ...
 else:
-    PostStack = dataclasses.make_dataclass("PostStack", _post_fields(), bases=(_PostStack,),
-                                           namespace={"__module__": __name__, "__doc__": _PostStack.__doc__})
+    PostStack = dataclasses.make_dataclass(
+        "PostStack",
+        _post_fields(),
+        bases=(_PostStack,),
+        namespace={"__module__": __name__, "__doc__": _PostStack.__doc__},
+    )
 
 
 LOOK_MODALITIES = ("ANY", "CT", "CTA", "MRI", "MRI_T1", "MRI_T2", "OTHER")
@@ -109,22 +148,38 @@ class Cutaway(Settings):
     levels (the focus stays whole) or every level."""
 
     enabled: bool = flag(False, "Cut the volume open with the cutter empty")
-    cutter: str = text("", "The empty that cuts (Add Cutter makes one at the scan's centre); moving, rotating, "
-                       "scaling or keyframing it moves the cut")
-    shape: str = choice("PLANE", ("PLANE", "BOX"), "PLANE: cut away the side the empty's +Z axis points to; BOX: "
-                        "cut away the inside of the empty's cube (display size x scale)",
-                        docs={"PLANE": "The half space the empty's +Z points into",
-                              "BOX": "The inside of the empty's cube"})
-    cuts: str = choice("CONTEXT", ("CONTEXT", "ALL"), "CONTEXT: cut the levels after the first, the focus stays "
-                       "whole (a cutaway); ALL: cut every level (a section)",
-                       docs={"CONTEXT": "The context levels: the focus stays whole",
-                             "ALL": "Every level: a section through all"})
+    cutter: str = text(
+        "",
+        "The empty that cuts (Add Cutter makes one at the scan's centre); moving, rotating, "
+        "scaling or keyframing it moves the cut",
+    )
+    shape: str = choice(
+        "PLANE",
+        ("PLANE", "BOX"),
+        "PLANE: cut away the side the empty's +Z axis points to; BOX: "
+        "cut away the inside of the empty's cube (display size x scale)",
+        docs={"PLANE": "The half space the empty's +Z points into", "BOX": "The inside of the empty's cube"},
+    )
+    cuts: str = choice(
+        "CONTEXT",
+        ("CONTEXT", "ALL"),
+        "CONTEXT: cut the levels after the first, the focus stays whole (a cutaway); ALL: cut every level (a section)",
+        docs={"CONTEXT": "The context levels: the focus stays whole", "ALL": "Every level: a section through all"},
+    )
     # Without a cutter object (a look file, the command line), the cutaway makes one, parented to the scan:
-    position: tuple = vector(lambda: (0.0, 0.0, 0.0), 3, -1e4, 1e4, "Without a cutter: where it sits, in mm from "
-                             "the middle of the scan's tissue, along the patient's left, posterior and superior",
-                             min_len=3, as_tuple=True)
-    direction: str = choice("LEFT", CUT_DIRECTIONS, "Without a cutter: the patient direction its +Z points to (a "
-                            "plane cuts away that side)")
+    position: tuple = vector(
+        lambda: (0.0, 0.0, 0.0),
+        3,
+        -1e4,
+        1e4,
+        "Without a cutter: where it sits, in mm from "
+        "the middle of the scan's tissue, along the patient's left, posterior and superior",
+        min_len=3,
+        as_tuple=True,
+    )
+    direction: str = choice(
+        "LEFT", CUT_DIRECTIONS, "Without a cutter: the patient direction its +Z points to (a plane cuts away that side)"
+    )
     size: float = num(50.0, 0.1, 1e4, "Without a cutter: half the box's side, in mm", soft=(5.0, 200.0))
 
 
@@ -133,11 +188,20 @@ class LabelSettings(Settings):
     """What the segmentation's labels do besides the label levels: hidden labels and ghosting."""
 
     hidden: str = text("", "Labels not drawn at all (names, ids or patterns, | separated): their voxels are clear")
-    ghosting: float = num(0.0, 0.0, 1.0, "Fade the context levels near the focus (a label level first), so the focus "
-                          "shows through its surroundings: 0 off, 1 clear at the focus")
-    ghost_radius: float = num(15.0, 1.0, 200.0, "How far from the focus the context is faded fully, in mm (it "
-                              "fades back in over half as far again)",
-                              soft=(3.0, 60.0))
+    ghosting: float = num(
+        0.0,
+        0.0,
+        1.0,
+        "Fade the context levels near the focus (a label level first), so the focus "
+        "shows through its surroundings: 0 off, 1 clear at the focus",
+    )
+    ghost_radius: float = num(
+        15.0,
+        1.0,
+        200.0,
+        "How far from the focus the context is faded fully, in mm (it fades back in over half as far again)",
+        soft=(3.0, 60.0),
+    )
 
 
 @dataclass
@@ -155,39 +219,59 @@ class Look(Settings):
     """
 
     transfer_function: TransferFunction = nested(TransferFunction, doc="Density -> colour and opacity")
-    levels: list = items(LevelStyle, default_levels, 1, MAX_LEVELS, "Levels, focus first (densest first)",
-                         key="name", order=densest_first)
+    levels: list = items(
+        LevelStyle,
+        default_levels,
+        1,
+        MAX_LEVELS,
+        "Levels, focus first (densest first)",
+        key="name",
+        order=densest_first,
+    )
     level_blend: float = num(0.02, 0.0, 0.2, "Width of the smooth transition between levels, in density")
     lighting: Lighting = nested(Lighting, doc="Where the light comes from")
     render: RenderSettings = nested(RenderSettings, section="render", doc="Engine and quality")
     post: PostStack = nested(PostStack, section="post", doc="The image-space (compositor) stack")
     cutaway: Cutaway = nested(Cutaway, doc="Cut the volume open with an empty")
     labels: LabelSettings = nested(LabelSettings, doc="Hidden labels and ghosting (scans with a label map)")
-    modality: str = choice("ANY", LOOK_MODALITIES, "The kind of scan this look is made for: applying it to another "
-                           "kind is refused (ANY: every scan; MRI: T1 or T2)",
-                           docs={"ANY": "Every kind of scan", "MRI": "MRI of any weighting"})
-    brain_mask: bool = flag(False, "The look shows a whole-head MRI's brain: importing a scan with it finds the "
-                            "brain (the label 'brain'); where none is found, its brain level falls back to depth "
-                            "below the scalp", label="Brain mask")
+    modality: str = choice(
+        "ANY",
+        LOOK_MODALITIES,
+        "The kind of scan this look is made for: applying it to another "
+        "kind is refused (ANY: every scan; MRI: T1 or T2)",
+        docs={"ANY": "Every kind of scan", "MRI": "MRI of any weighting"},
+    )
+    brain_mask: bool = flag(
+        False,
+        "The look shows a whole-head MRI's brain: importing a scan with it finds the "
+        "brain (the label 'brain'); where none is found, its brain level falls back to depth "
+        "below the scalp",
+        label="Brain mask",
+    )
 
     def rules(self) -> None:
         names = [lv.name for lv in self.levels]
         if len(set(names)) != len(names):
             raise LookError(f"levels: names must differ (a config changes a level by its name), got {names}")
         if self.levels[-1].labels:
-            raise LookError(f"levels[{self.levels[-1].name}].labels: the last level holds what no other level takes: "
-                            "a density level (add one after it, e.g. the unlabelled tissue or the skin)")
+            raise LookError(
+                f"levels[{self.levels[-1].name}].labels: the last level holds what no other level takes: "
+                "a density level (add one after it, e.g. the unlabelled tissue or the skin)"
+            )
         if self.levels[-1].min_depth > 0:
-            raise LookError(f"levels[{self.levels[-1].name}].min_depth: the last level holds what no other level "
-                            "takes, at any depth: give the minimum depth to a level before it")
+            raise LookError(
+                f"levels[{self.levels[-1].name}].min_depth: the last level holds what no other level "
+                "takes, at any depth: give the minimum depth to a level before it"
+            )
         mins = [lv.min_density for lv in self.levels if not lv.labels]
         if mins != sorted(mins, reverse=True) or len(set(mins)) != len(mins):
-            raise LookError(f"levels: min_density must strictly decrease from the first density level, "
-                            f"got {mins}")
+            raise LookError(f"levels: min_density must strictly decrease from the first density level, got {mins}")
         if mins[-1] != 0.0:
-            raise LookError(f"levels[{len(self.levels) - 1}].min_density: the last level must start at 0 (it holds "
-                            f"every density below the levels before it), got {mins[-1]}: densities below it would "
-                            "belong to no level")
+            raise LookError(
+                f"levels[{len(self.levels) - 1}].min_density: the last level must start at 0 (it holds "
+                f"every density below the levels before it), got {mins[-1]}: densities below it would "
+                "belong to no level"
+            )
 
     def level(self, name: str) -> LevelStyle:
         for lv in self.levels:

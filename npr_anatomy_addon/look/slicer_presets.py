@@ -44,20 +44,20 @@ from .model import Look
 
 MAX_BYTES = 4 << 20
 MAX_POINTS = 16
-_A_MAX = 0.999999     # an opacity of 1 per mm would be an infinite extinction
+_A_MAX = 0.999999  # an opacity of 1 per mm would be an infinite extinction
 
 
 @dataclass
 class Preset:
     name: str
-    opacity: list         # [(value, opacity per mm)]
-    colour: list          # [(value, (r, g, b))]
+    opacity: list  # [(value, opacity per mm)]
+    colour: list  # [(value, (r, g, b))]
     shade: bool = True
     ambient: float = 0.1
     diffuse: float = 0.9
     specular: float = 0.2
     specular_power: float = 10.0
-    gradient: list = field(default_factory=list)   # [(gradient magnitude, opacity factor)]: not carried over
+    gradient: list = field(default_factory=list)  # [(gradient magnitude, opacity factor)]: not carried over
 
 
 def _numbers(text: str, per: int, where: str) -> list:
@@ -70,7 +70,7 @@ def _numbers(text: str, per: int, where: str) -> list:
     count, rest = int(values[0]), values[1:]
     if count != len(rest) or count % per or not all(math.isfinite(v) for v in rest):
         raise LookError(f"{where}: says {count:g} numbers in groups of {per}, holds {len(rest)}")
-    points = [tuple(rest[i:i + per]) for i in range(0, count, per)]
+    points = [tuple(rest[i : i + per]) for i in range(0, count, per)]
     xs = [p[0] for p in points]
     if xs != sorted(xs):
         raise LookError(f"{where}: the positions must not decrease")
@@ -97,10 +97,13 @@ def read_presets(path: str) -> list[Preset]:
     for k, el in enumerate(root.iter("VolumeProperty")):
         name = el.get("name") or f"preset {k + 1}"
         where = f"{path}: {name}"
-        opacity = [(v, min(max(a, 0.0), 1.0)) for v, a in _numbers(el.get("scalarOpacity", ""), 2,
-                                                                    f"{where}: scalarOpacity")]
-        colour = [(v, tuple(min(max(c, 0.0), 1.0) for c in rgb)) for v, *rgb in
-                  _numbers(el.get("colorTransfer", ""), 4, f"{where}: colorTransfer")]
+        opacity = [
+            (v, min(max(a, 0.0), 1.0)) for v, a in _numbers(el.get("scalarOpacity", ""), 2, f"{where}: scalarOpacity")
+        ]
+        colour = [
+            (v, tuple(min(max(c, 0.0), 1.0) for c in rgb))
+            for v, *rgb in _numbers(el.get("colorTransfer", ""), 4, f"{where}: colorTransfer")
+        ]
         if not opacity or not colour:
             raise LookError(f"{where}: needs scalarOpacity and colorTransfer points")
 
@@ -110,13 +113,23 @@ def read_presets(path: str) -> list[Preset]:
             except ValueError:
                 raise LookError(f"{where}: {key}: not a number: {el.get(key)!r}") from None
 
-        presets.append(Preset(name, opacity, colour, el.get("shade", "1") not in ("0", "false"),
-                              term("ambient", 0.1), term("diffuse", 0.9), term("specular", 0.2),
-                              term("specularPower", 10.0),
-                              _numbers(el.get("gradientOpacity", ""), 2, f"{where}: gradientOpacity")))
+        presets.append(
+            Preset(
+                name,
+                opacity,
+                colour,
+                el.get("shade", "1") not in ("0", "false"),
+                term("ambient", 0.1),
+                term("diffuse", 0.9),
+                term("specular", 0.2),
+                term("specularPower", 10.0),
+                _numbers(el.get("gradientOpacity", ""), 2, f"{where}: gradientOpacity"),
+            )
+        )
     if not presets:
-        raise LookError(f"{path}: holds no VolumeProperty (a 3D Slicer volume-rendering presets file has one "
-                        "per preset)")
+        raise LookError(
+            f"{path}: holds no VolumeProperty (a 3D Slicer volume-rendering presets file has one per preset)"
+        )
     return presets
 
 
@@ -141,22 +154,24 @@ def merged(preset: Preset, lo: float, hi: float) -> list:
     xs = sorted({lo, hi} | {x for x, _ in preset.opacity + preset.colour if lo < x < hi})
     pts = [(x, _at(preset.colour, x), _at(preset.opacity, x)) for x in xs]
 
-    def gap(i):   # VTK interpolates the opacity, the material the extinction: their difference mid-segment
+    def gap(i):  # VTK interpolates the opacity, the material the extinction: their difference mid-segment
         (x0, _, a0), (x1, _, a1) = pts[i], pts[i + 1]
         e0, e1 = (-math.log(1.0 - min(a, _A_MAX)) for a in (a0, a1))
         return abs(1.0 - math.exp(-(e0 + e1) / 2) - _at(preset.opacity, (x0 + x1) / 2))
 
-    while len(pts) < MAX_POINTS:   # spare points go where the two interpolations differ most
+    while len(pts) < MAX_POINTS:  # spare points go where the two interpolations differ most
         i = max(range(len(pts) - 1), key=gap)
         if gap(i) < 0.005:
             break
         x = (pts[i][0] + pts[i + 1][0]) / 2
         pts.insert(i + 1, (x, _at(preset.colour, x), _at(preset.opacity, x)))
-    while len(pts) > MAX_POINTS:   # drop the inner point whose removal changes the functions least
+    while len(pts) > MAX_POINTS:  # drop the inner point whose removal changes the functions least
+
         def cost(i):
             (x0, c0, a0), (x, c, a), (x1, c1, a1) = pts[i - 1], pts[i], pts[i + 1]
             t = (x - x0) / (x1 - x0) if x1 > x0 else 0.0
             return abs(a - (a0 + t * (a1 - a0))) + max(abs(v - (u + t * (w - u))) for u, v, w in zip(c0, c, c1))
+
         del pts[min(range(1, len(pts) - 1), key=cost)]
     return pts
 
@@ -170,8 +185,14 @@ def linear(v: float) -> float:
 
 
 # Slicer's name prefixes: the kind of scan a preset is made for, and the unit its points are in.
-_PREFIXES = (("CT-", "CT"), ("MR-T2-", "MRI_T2"), ("MR-", "MRI"), ("US-", "OTHER"), ("uCT-", "OTHER"),
-             ("DTI-", "OTHER"))
+_PREFIXES = (
+    ("CT-", "CT"),
+    ("MR-T2-", "MRI_T2"),
+    ("MR-", "MRI"),
+    ("US-", "OTHER"),
+    ("uCT-", "OTHER"),
+    ("DTI-", "OTHER"),
+)
 
 
 def modality(preset: Preset) -> str:
@@ -188,14 +209,17 @@ def notes(preset: Preset) -> str:
     out = []
     kind = modality(preset)
     if kind != "CT":
-        out.append(f"its points are raw {'MRI ' if kind.startswith('MRI') else ''}intensities, tuned on the scans it "
-                   "was made for: on yours another scanner or sequence may put other tissue there (move them with "
-                   "the transfer function's shift and stretch)")
+        out.append(
+            f"its points are raw {'MRI ' if kind.startswith('MRI') else ''}intensities, tuned on the scans it "
+            "was made for: on yours another scanner or sequence may put other tissue there (move them with "
+            "the transfer function's shift and stretch)"
+        )
     if any(abs(a - 1.0) > 1e-6 for _, a in preset.gradient):
         out.append("its gradient opacity is not carried over (uniform regions render more opaque than in Slicer)")
     if "MIP" in preset.name or "X-ray" in preset.name:
-        out.append("Slicer's maximum-intensity or X-ray ray casting is a view setting, not the preset's: here it is "
-                   "composited")
+        out.append(
+            "Slicer's maximum-intensity or X-ray ray casting is a view setting, not the preset's: here it is composited"
+        )
     return f"{preset.name}: " + "; ".join(out) if out else ""
 
 
@@ -211,22 +235,43 @@ def to_look(preset: Preset, settings: ImportSettings | None = None) -> Look:
         xs = [x for x, _ in preset.opacity + preset.colour]
         lo, hi = min(xs), max(max(xs), min(xs) + 1e-6)
     pts = merged(preset, lo, hi)
-    ext = [max(0.0, -math.log(1.0 - min(a, _A_MAX))) for _, _, a in pts]   # per mm (max: no -0.0)
+    ext = [max(0.0, -math.log(1.0 - min(a, _A_MAX))) for _, _, a in pts]  # per mm (max: no -0.0)
     scale = max(ext) or 1.0
     unit = "HU" if kind == "CT" else "units"
-    points = [{"density": (x - lo) / (hi - lo), "color": [linear(v) for v in c], "opacity": e / scale,
-               "at": f"{x:.6g} {unit}"}
-              for (x, c, _), e in zip(pts, ext)]
+    points = [
+        {
+            "density": (x - lo) / (hi - lo),
+            "color": [linear(v) for v in c],
+            "opacity": e / scale,
+            "at": f"{x:.6g} {unit}",
+        }
+        for (x, c, _), e in zip(pts, ext)
+    ]
     off = {"opacity": 0.0}
-    level = {"name": "tissue", "min_density": 0.0, "contours": {"enabled": False},
-             "shading": "PHONG" if preset.shade else "NONE"}
+    level = {
+        "name": "tissue",
+        "min_density": 0.0,
+        "contours": {"enabled": False},
+        "shading": "PHONG" if preset.shade else "NONE",
+    }
     if preset.shade:
-        level["phong"] = {"ambient": min(2.0, preset.ambient), "diffuse": min(2.0, preset.diffuse),
-                          "specular": min(2.0, preset.specular),
-                          "shininess": min(512.0, max(1.0, preset.specular_power))}
-    data = {"modality": kind, "transfer_function": {"skin": off, "bone": off, "other": off, "extra_points": points,
-                                                    "opacity_scale": min(1e4, scale)},
-            "levels": [{"name": "bone", "enabled": False}, {"name": "skin", "enabled": False}, level]}
+        level["phong"] = {
+            "ambient": min(2.0, preset.ambient),
+            "diffuse": min(2.0, preset.diffuse),
+            "specular": min(2.0, preset.specular),
+            "shininess": min(512.0, max(1.0, preset.specular_power)),
+        }
+    data = {
+        "modality": kind,
+        "transfer_function": {
+            "skin": off,
+            "bone": off,
+            "other": off,
+            "extra_points": points,
+            "opacity_scale": min(1e4, scale),
+        },
+        "levels": [{"name": "bone", "enabled": False}, {"name": "skin", "enabled": False}, level],
+    }
     return Look.from_dict(data)
 
 

@@ -14,8 +14,10 @@ from ..siblings import schema
 Settings, num, colour, nested, items = schema.Settings, schema.num, schema.colour, schema.nested, schema.items
 
 PEAKS = ("skin", "bone", "other")
-AT_DOC = ("instead of a fixed density, on a tissue class or value of each scan: 'bone', 'soft tissue' (CT), "
-          "'class 3 of 4', 'brightest', '300 HU', '120 units' or a density; empty: the density set here")
+AT_DOC = (
+    "instead of a fixed density, on a tissue class or value of each scan: 'bone', 'soft tissue' (CT), "
+    "'class 3 of 4', 'brightest', '300 HU', '120 units' or a density; empty: the density set here"
+)
 
 
 @dataclass
@@ -23,9 +25,13 @@ class TFPoint(Settings):
     density: float = num(0.0, 0.0, 1.0, "Where the point sits, in density (0..1)")
     color: tuple = colour((1.0, 1.0, 1.0), "Colour at this density")
     opacity: float = num(0.0, 0.0, 1.0, "Opacity at this density")
-    at: str = schema.text("", "Place the point at a value of each scan instead of a fixed density: '300 HU', "
-                          "'120 units' (the scan's own units; a point outside the scan's intensity window cuts the "
-                          "function there); empty: the density set here", label="At")
+    at: str = schema.text(
+        "",
+        "Place the point at a value of each scan instead of a fixed density: '300 HU', "
+        "'120 units' (the scan's own units; a point outside the scan's intensity window cuts the "
+        "function there); empty: the density set here",
+        label="At",
+    )
 
 
 @dataclass
@@ -37,8 +43,10 @@ class Peak(Settings):
     opacity: float = num(0.5, 0.0, 1.0, "Opacity of the tissue in this peak")
     color: tuple = colour((1.0, 1.0, 1.0), "Colour of the tissue in this peak")
     at: str = schema.text("", "Centre the peak, " + AT_DOC, label="Centre at")
-    name: str = schema.text("", "Your name for the tissue of this peak (brain, vessels, scalp...); empty: the "
-                            "peak's own (skin, bone, other)")
+    name: str = schema.text(
+        "",
+        "Your name for the tissue of this peak (brain, vessels, scalp...); empty: the peak's own (skin, bone, other)",
+    )
 
 
 @dataclass
@@ -57,17 +65,35 @@ class TransferFunction(Settings):
     # (teeth enamel, fillings, contrast agent).
     skin: Peak = nested(Peak, lambda: Peak(0.30, 0.10, 0.05, (0.90, 0.60, 0.50)), "The skin peak")
     bone: Peak = nested(Peak, lambda: Peak(0.74, 0.46, 0.90, (0.96, 0.93, 0.84)), "The bone peak")
-    other: Peak = nested(Peak, lambda: Peak(0.985, 0.015, 1.0, (1.0, 1.0, 0.97)),
-                         "The densest values: enamel, fillings, contrast agent")
+    other: Peak = nested(
+        Peak, lambda: Peak(0.985, 0.015, 1.0, (1.0, 1.0, 0.97)), "The densest values: enamel, fillings, contrast agent"
+    )
     extra_points: list = items(TFPoint, hi=16, doc="Further control points on top of the peaks")
-    opacity_scale: float = num(2.0, 0.0, 1e4, "Extinction per millimetre of a sample of opacity 1 "
-                               "(independent of voxel size)", soft=(0.0, 20.0))
-    shift: float = num(0.0, -1.0, 1.0, "Move the whole transfer function (every peak and point, and the level "
-                       "thresholds) along the density axis: adapts a look to a scan whose tissues sit higher "
-                       "or lower", soft=(-0.3, 0.3))
-    stretch: float = num(1.0, 0.2, 5.0, "Widen (above 1) or narrow (below 1) the whole transfer function about "
-                         "the middle of the density range (0.5): every peak's width and the distances between "
-                         "peaks, points and level thresholds", soft=(0.5, 2.0))
+    opacity_scale: float = num(
+        2.0,
+        0.0,
+        1e4,
+        "Extinction per millimetre of a sample of opacity 1 (independent of voxel size)",
+        soft=(0.0, 20.0),
+    )
+    shift: float = num(
+        0.0,
+        -1.0,
+        1.0,
+        "Move the whole transfer function (every peak and point, and the level "
+        "thresholds) along the density axis: adapts a look to a scan whose tissues sit higher "
+        "or lower",
+        soft=(-0.3, 0.3),
+    )
+    stretch: float = num(
+        1.0,
+        0.2,
+        5.0,
+        "Widen (above 1) or narrow (below 1) the whole transfer function about "
+        "the middle of the density range (0.5): every peak's width and the distances between "
+        "peaks, points and level thresholds",
+        soft=(0.5, 2.0),
+    )
 
     def peaks(self) -> tuple[Peak, ...]:
         return tuple(getattr(self, name) for name in PEAKS)
@@ -86,7 +112,7 @@ def peak_corners(peak: Peak) -> list[tuple[float, float]]:
     lo, hi = peak.center - half, peak.center + half
     left = [(lo - ramp, 0.0), (lo, peak.opacity)] if lo - ramp > 0.0 else [(0.0, peak.opacity)]
     right = [(hi, peak.opacity), (hi + ramp, 0.0)] if hi + ramp < 1.0 else [(1.0, peak.opacity)]
-    return left + right   # a peak that reaches either end stays opaque up to it
+    return left + right  # a peak that reaches either end stays opaque up to it
 
 
 def _interp(x: float, xs, ys) -> float:
@@ -98,6 +124,7 @@ def _interp(x: float, xs, ys) -> float:
 
 def _winner(peaks, corners):
     """opacity(i, d) of peak i, and best(d) = (index of the peak that wins at d, its opacity)."""
+
     def opacity(i, d):
         xs, ys = zip(*corners[i])
         return 0.0 if d < xs[0] or d > xs[-1] else float(_interp(d, xs, ys))
@@ -105,7 +132,7 @@ def _winner(peaks, corners):
     def best(d):
         vals = [opacity(i, d) for i in range(len(peaks))]
         top = max(vals)
-        if top <= 0.0:   # between peaks: the nearest one's colour
+        if top <= 0.0:  # between peaks: the nearest one's colour
             return min(range(len(peaks)), key=lambda i: abs(peaks[i].center - d)), 0.0
         return vals.index(top), top
 
@@ -157,8 +184,7 @@ def placed_points(points: list, where: Any) -> list:
     piecewise-linear function they make then cut to densities 0..1 (a point is added where a segment crosses 0
     or 1, so there are never more points than before), sorted; the points are plain densities now (``at``
     cleared). Beyond its end points the function is constant, as ``evaluate`` is."""
-    raw = sorted(((where(p.at) if p.at else p.density, tuple(p.color), p.opacity) for p in points),
-                 key=lambda q: q[0])
+    raw = sorted(((where(p.at) if p.at else p.density, tuple(p.color), p.opacity) for p in points), key=lambda q: q[0])
 
     def cut(a, b, x):
         t = (x - a[0]) / (b[0] - a[0])
@@ -169,7 +195,7 @@ def placed_points(points: list, where: Any) -> list:
         for x in (0.0, 1.0):
             if a[0] < x < b[0] and not any(q[0] == x for q in out):
                 out.append(cut(a, b, x))
-    if not out:   # the whole function beyond one end of the window: its constant value there
+    if not out:  # the whole function beyond one end of the window: its constant value there
         end = raw[0] if raw[0][0] > 1.0 else raw[-1]
         out = [(0.0, end[1], end[2])]
     out.sort(key=lambda q: q[0])
@@ -192,7 +218,7 @@ def shift_and_stretch(tf: TransferFunction, levels: list) -> None:
     tf.shift, tf.stretch = 0.0, 1.0
 
 
-_cache: dict = {}    # key of (peaks, extra points) -> control points: a drag recomputes them a few times
+_cache: dict = {}  # key of (peaks, extra points) -> control points: a drag recomputes them a few times
 
 
 def control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
@@ -204,8 +230,9 @@ def control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
     the transfer function (a function given by points, e.g. a 3D Slicer preset). (Fresh TFPoint
     objects each call: callers may keep them.)
     """
-    key = tuple((p.center, p.width, p.opacity, tuple(p.color)) for p in peaks) + \
-        tuple((e.density, tuple(e.color), e.opacity) for e in extra_points)
+    key = tuple((p.center, p.width, p.opacity, tuple(p.color)) for p in peaks) + tuple(
+        (e.density, tuple(e.color), e.opacity) for e in extra_points
+    )
     if key not in _cache:
         if len(_cache) > 256:
             _cache.clear()
@@ -214,7 +241,7 @@ def control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
 
 
 def _control_points(peaks: tuple, extra_points: Any = ()) -> list[TFPoint]:
-    if extra_points and all(p.opacity == 0.0 for p in peaks):   # every peak off: the points alone
+    if extra_points and all(p.opacity == 0.0 for p in peaks):  # every peak off: the points alone
         return sorted(extra_points, key=lambda p: p.density)
     corners = [peak_corners(p) for p in peaks]
     opacity, best = _winner(peaks, corners)

@@ -39,7 +39,7 @@ def _tags(tf: TransferFunction, pts: list) -> list:
             tags.append(("extra", extra[0]))
             continue
         tag = ("derived",)
-        for name in PEAKS:   # by position: a foot at opacity 0 may wear the nearest peak's colour
+        for name in PEAKS:  # by position: a foot at opacity 0 may wear the nearest peak's colour
             for c, (d, _op) in enumerate(corners[name]):
                 if abs(min(1.0, max(0.0, d)) - p.density) < EPS:
                     tag = ("peak", name, c, corners[name])
@@ -71,19 +71,19 @@ def ramp_edit(look: Look, meta: dict, elements: list) -> TransferFunction | None
     tf = look.transfer_function
     about = STRETCH_PIVOT
 
-    def back(d: float) -> float:       # a drawn density -> the look's (through shift and stretch)
+    def back(d: float) -> float:  # a drawn density -> the look's (through shift and stretch)
         return min(1.0, max(0.0, about + (d - tf.shift - about) / tf.stretch))
 
-    if any(p.at for p in raw.extra_points):   # points placed on this scan: edited as drawn, plain densities now
+    if any(p.at for p in raw.extra_points):  # points placed on this scan: edited as drawn, plain densities now
         raw.extra_points = [TFPoint(back(p.density), tuple(p.color), p.opacity) for p in shown.extra_points]
 
     tags = _tags(shown, pts)
-    if len(elements) == len(pts) + 1:           # added: the element that is not in the look
+    if len(elements) == len(pts) + 1:  # added: the element that is not in the look
         k = next((i for i, (e, p) in enumerate(zip(elements, pts)) if not _same(e, p)), len(pts))
         pos, rgba = elements[k]
         raw.extra_points.append(TFPoint(back(pos), tuple(rgba[:3]), float(rgba[3])))
         return raw if len(raw.extra_points) <= 16 else None
-    if len(elements) == len(pts) - 1:           # deleted: the look's point that is gone
+    if len(elements) == len(pts) - 1:  # deleted: the look's point that is gone
         k = next((i for i, (e, p) in enumerate(zip(elements, pts)) if not _same(e, p)), len(pts) - 1)
         tag = tags[k]
         if tag[0] == "extra":
@@ -101,13 +101,13 @@ def ramp_edit(look: Look, meta: dict, elements: list) -> TransferFunction | None
             raw.extra_points[tag[1]] = TFPoint(back(pos), tuple(rgba[:3]), float(rgba[3]))
             changed = True
         elif tag[0] == "peak":
-            changed = _peak_edit(getattr(raw, tag[1]), getattr(shown, tag[1]), tag, pos, rgba, p, back, tf) \
-                or changed
+            changed = _peak_edit(getattr(raw, tag[1]), getattr(shown, tag[1]), tag, pos, rgba, p, back, tf) or changed
     return raw if changed else None
 
 
-def _peak_edit(peak: Any, drawn_peak: Any, tag: tuple, pos: float, rgba: tuple, p: TFPoint, back: Callable,
-               tf: TransferFunction) -> bool:
+def _peak_edit(
+    peak: Any, drawn_peak: Any, tag: tuple, pos: float, rgba: tuple, p: TFPoint, back: Callable, tf: TransferFunction
+) -> bool:
     _, _name, c, corners = tag
     if any(abs(a - b) >= EPS for a, b in zip(rgba[:3], p.color)):
         peak.color = tuple(float(v) for v in rgba[:3])
@@ -121,9 +121,9 @@ def _peak_edit(peak: Any, drawn_peak: Any, tag: tuple, pos: float, rgba: tuple, 
             lo = min(pos, hi - 0.005)
         elif c == plateau[-1] and c != plateau[0]:
             hi = max(pos, lo + 0.005)
-        else:                                   # a foot (or a one-corner plateau): the whole peak moves
+        else:  # a foot (or a one-corner plateau): the whole peak moves
             lo, hi = lo + (pos - p.density), hi + (pos - p.density)
-        peak.at = ""                            # dragged: a plain density now
+        peak.at = ""  # dragged: a plain density now
         peak.center = back((lo + hi) / 2)
         peak.width = min(1.0, max(0.005, (hi - lo) / tf.stretch))
     return True

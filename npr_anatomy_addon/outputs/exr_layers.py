@@ -70,7 +70,7 @@ def variant_material(mat: bpy.types.Material, mode: str) -> bpy.types.Material:
         mul = tree.nodes.new("ShaderNodeMath")
         mul.operation = "MULTIPLY"
         mul.name = "NPR Layer Extinction"
-        if mode == "context":   # every level but the first: 1 - its membership
+        if mode == "context":  # every level but the first: 1 - its membership
             share = _inverse(tree, _membership(tree, h, 0))
         else:
             share = _membership(tree, h, 0 if mode == "focus" else int(mode.split(":")[1]))
@@ -162,7 +162,7 @@ def _render_exr(scene, path, render=True):
     scene.render.filepath = path
     try:
         if render:
-            with eevee.fitted_range(scene):     # as the beauty's (render_to_file)
+            with eevee.fitted_range(scene):  # as the beauty's (render_to_file)
                 bpy.ops.render.render(write_still=True, scene=scene.name)
         else:
             bpy.data.images["Render Result"].save_render(path, scene=scene)
@@ -183,8 +183,13 @@ def read_rgba(path: str) -> np.ndarray:
         inp.close()
 
 
-def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered: bool = False,
-                  modes: tuple = ("focus", "context", "depth"), beauty: bool = True) -> dict:
+def render_layers(
+    scene: bpy.types.Scene,
+    obj: bpy.types.Object,
+    beauty_rendered: bool = False,
+    modes: tuple = ("focus", "context", "depth"),
+    beauty: bool = True,
+) -> dict:
     """Beauty and the ``modes`` layers (focus, context, depth: float, scene-linear, premultiplied)
     of ``obj`` as the scene is set up now, without the image-space stage (raw layers are what
     compositing wants). ``beauty_rendered``: the last render (still in Render Result) is the beauty:
@@ -207,8 +212,7 @@ def render_layers(scene: bpy.types.Scene, obj: bpy.types.Object, beauty_rendered
         for vl, _ in aux:
             vl.use = False
         if beauty:
-            out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"),
-                                        render=not beauty_rendered or denoised)
+            out["beauty"] = _render_exr(scene, os.path.join(tmp, "beauty.exr"), render=not beauty_rendered or denoised)
         for mode in modes:
             var = variant_material(mat, mode)
             try:
@@ -292,8 +296,9 @@ def read_multilayer_exr(path: str) -> tuple[dict, dict]:
     return layers, header
 
 
-def render_exr(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str,
-               beauty_rendered: bool = False) -> str:
+def render_exr(
+    scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str, beauty_rendered: bool = False
+) -> str:
     """The multilayer EXR of an illustration (scene set up with ``render_mod.setup_illustration``)."""
     names = [lv.name for lv in ill.look.levels]
     if len(names) > 2:
@@ -302,7 +307,7 @@ def render_exr(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: st
         for i, name in enumerate(names):
             layers[f"level_{name}"] = layers.pop(f"level:{i}")
         layers["focus"] = layers[f"level_{names[0]}"]
-    else:   # focus and context are the levels: the same images under the levels' names, not rendered twice
+    else:  # focus and context are the levels: the same images under the levels' names, not rendered twice
         layers = render_layers(scene, obj, beauty_rendered)
         layers[f"level_{names[0]}"] = layers["focus"]
         if len(names) == 2:

@@ -41,8 +41,9 @@ from ..volume import pipeline
 from .contact_sheet import contact_sheet
 
 
-def _render_tiles(items: list, size: int, engine: str, quality: str, cache_dir: str | None, tmp: str,
-                  log: Callable) -> list:
+def _render_tiles(
+    items: list, size: int, engine: str, quality: str, cache_dir: str | None, tmp: str, log: Callable
+) -> list:
     """[(caption, png)] for items [(caption, scan path, import settings, look, camera or None[, label
     map])], each in a fresh file."""
     tiles = []
@@ -69,19 +70,35 @@ def _tile_dir(output: str) -> str:
     return tmp
 
 
-def render_filter_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                          sample: str = "CT_HEAD", cache_dir: str | None = None, columns: int = 4,
-                          log: Callable = print) -> str:
+def render_filter_gallery(
+    output: str,
+    size: int = 320,
+    engine: str = "CYCLES",
+    quality: str = "FINAL",
+    sample: str = "CT_HEAD",
+    cache_dir: str | None = None,
+    columns: int = 4,
+    log: Callable = print,
+) -> str:
     s = SAMPLES[sample]
-    items = [(caption, s.path, ImportSettings(modality=s.modality, **imp), look, None)
-             for caption, imp, look in filter_panels()]
+    items = [
+        (caption, s.path, ImportSettings(modality=s.modality, **imp), look, None)
+        for caption, imp, look in filter_panels()
+    ]
     tmp = _tile_dir(output)
     return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size, columns, tmp)
 
 
-def render_modality_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                            shared_data: str = "", cache_dir: str | None = None, columns: int = 4,
-                            log: Callable = print) -> str:
+def render_modality_gallery(
+    output: str,
+    size: int = 320,
+    engine: str = "CYCLES",
+    quality: str = "FINAL",
+    shared_data: str = "",
+    cache_dir: str | None = None,
+    columns: int = 4,
+    log: Callable = print,
+) -> str:
     """One panel per look made for a kind of scan, on a real scan of that kind."""
     items = modality_items(shared_data)
     if not items:
@@ -90,34 +107,58 @@ def render_modality_gallery(output: str, size: int = 320, engine: str = "CYCLES"
     return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size, columns, tmp)
 
 
-def render_styles2_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                           shared_data: str = "", cache_dir: str | None = None, log: Callable = print) -> str:
+def render_styles2_gallery(
+    output: str,
+    size: int = 320,
+    engine: str = "CYCLES",
+    quality: str = "FINAL",
+    shared_data: str = "",
+    cache_dir: str | None = None,
+    log: Callable = print,
+) -> str:
     """Lit spheres, enhancement, depth cueing and contours in pixels on the CT head and an MRI, one row of
     panels per scan."""
     items = styles2_items(shared_data)
     tmp = _tile_dir(output)
-    return _contact_sheet(_render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size,
-                          len(STYLES2_PANELS) // 2, tmp)
+    return _contact_sheet(
+        _render_tiles(items, size, engine, quality, cache_dir, tmp, log), output, size, len(STYLES2_PANELS) // 2, tmp
+    )
 
 
-def render_label_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                         shared_data: str = "", cache_dir: str | None = None, columns: int = 3,
-                         log: Callable = print) -> str:
+def render_label_gallery(
+    output: str,
+    size: int = 320,
+    engine: str = "CYCLES",
+    quality: str = "FINAL",
+    shared_data: str = "",
+    cache_dir: str | None = None,
+    columns: int = 3,
+    log: Callable = print,
+) -> str:
     """Label levels, hidden labels, ghosting and a cutaway on the shared abdomen CT and its segmentation."""
     scan = os.path.join(shared_data, "ct_abdomen", "example_ct.nii.gz")
     if not os.path.exists(scan):
         raise NprAnatomyError(f"{shared_data}: the abdomen CT of the label gallery is not there (ct_abdomen/)")
     tmp = _tile_dir(output)
-    seg = os.path.join(shared_data, "ct_abdomen", "example_seg.nii.gz")   # its names file lies beside it
-    items = [(caption, scan, ImportSettings(), Look.from_dict(look), Camera.from_dict(cam), seg)
-             for caption, look, cam in LABEL_PANELS]
+    seg = os.path.join(shared_data, "ct_abdomen", "example_seg.nii.gz")  # its names file lies beside it
+    items = [
+        (caption, scan, ImportSettings(), Look.from_dict(look), Camera.from_dict(cam), seg)
+        for caption, look, cam in LABEL_PANELS
+    ]
     tiles = _render_tiles(items, size, engine, quality, cache_dir, tmp, log)
     return _contact_sheet(tiles, output, size, columns, tmp)
 
 
-def render_gallery(output: str, size: int = 320, engine: str = "CYCLES", quality: str = "FINAL",
-                   sample: str = "CT_HEAD", cache_dir: str | None = None, columns: int = 4,
-                   log: Callable = print) -> str:
+def render_gallery(
+    output: str,
+    size: int = 320,
+    engine: str = "CYCLES",
+    quality: str = "FINAL",
+    sample: str = "CT_HEAD",
+    cache_dir: str | None = None,
+    columns: int = 4,
+    log: Callable = print,
+) -> str:
     s = SAMPLES[sample]
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene

@@ -25,9 +25,9 @@ from PIL import Image, ImageDraw, ImageFont
 
 from ..core.files import replaced_atomically
 
-MIN_AREA_PX = 12        # a structure showing fewer pixels (at the full size) is too small to point at
-GAP_PX = 0.6            # the column's distance from the subject, in font sizes
-LINE_SPACING = 1.3      # a label's height in the column, in font sizes
+MIN_AREA_PX = 12  # a structure showing fewer pixels (at the full size) is too small to point at
+GAP_PX = 0.6  # the column's distance from the subject, in font sizes
+LINE_SPACING = 1.3  # a label's height in the column, in font sizes
 INK = (25, 25, 25, 255)
 HALO = (255, 255, 255, 255)
 
@@ -67,7 +67,7 @@ class Layout:
     labels: list = field(default_factory=list)
     left: int = 0
     right: int = 0
-    dropped: list = field(default_factory=list)    # names with no room in their column
+    dropped: list = field(default_factory=list)  # names with no room in their column
 
 
 def font(px: float) -> ImageFont.FreeTypeFont:
@@ -87,22 +87,30 @@ def anchor(mask: np.ndarray) -> tuple | None:
     when that part is smaller than MIN_AREA_PX."""
     if mask.sum() < MIN_AREA_PX:
         return None
-    comp = sitk.RelabelComponent(sitk.ConnectedComponent(sitk.GetImageFromArray(mask.astype(np.uint8))),
-                                 sortByObjectSize=True)
+    comp = sitk.RelabelComponent(
+        sitk.ConnectedComponent(sitk.GetImageFromArray(mask.astype(np.uint8))), sortByObjectSize=True
+    )
     largest = sitk.GetArrayFromImage(comp) == 1
     area = int(largest.sum())
     if area < MIN_AREA_PX:
         return None
     # distance to the part's outside, inside it (padded: the image's edge counts as an edge too)
-    dist = sitk.GetArrayFromImage(sitk.SignedMaurerDistanceMap(
-        sitk.GetImageFromArray(np.pad(largest, 1).astype(np.uint8)), insideIsPositive=True, squaredDistance=False,
-        useImageSpacing=False, backgroundValue=0))[1:-1, 1:-1]
+    dist = sitk.GetArrayFromImage(
+        sitk.SignedMaurerDistanceMap(
+            sitk.GetImageFromArray(np.pad(largest, 1).astype(np.uint8)),
+            insideIsPositive=True,
+            squaredDistance=False,
+            useImageSpacing=False,
+            backgroundValue=0,
+        )
+    )[1:-1, 1:-1]
     r, c = np.unravel_index(np.argmax(np.where(largest, dist, -np.inf)), dist.shape)
     return float(c) + 0.5, float(r) + 0.5, float(area)
 
 
-def structure_masks(names: list, coverages: list, thresholds: list, ids: dict, label_names: dict,
-                    label_choice: dict) -> list:
+def structure_masks(
+    names: list, coverages: list, thresholds: list, ids: dict, label_names: dict, label_choice: dict
+) -> list:
     """[(name, mask)] of what each pixel shows: level i where its coverage is the largest of the
     levels' and at least ``thresholds[i]``, split by the label read there (``ids[i]``: label id per
     pixel, where the scan has a label map) into the label map's structures; a label level (its ids
@@ -143,15 +151,15 @@ def candidates(masks: list, points: list, scale: float, settings) -> list:
     out = []
     for name, mask in masks:
         a = anchor(mask)
-        if a is not None and a[2] / scale ** 2 >= MIN_AREA_PX:
-            out.append(Label(name, name, (a[0] / scale, a[1] / scale), a[2] / scale ** 2))
-    out += [Label(name, name, tuple(p), 1e9) for name, p in points]   # placed by hand: kept first
+        if a is not None and a[2] / scale**2 >= MIN_AREA_PX:
+            out.append(Label(name, name, (a[0] / scale, a[1] / scale), a[2] / scale**2))
+    out += [Label(name, name, tuple(p), 1e9) for name, p in points]  # placed by hand: kept first
     chosen = []
     for lab in out:
         it = _settings_for(lab.name, settings.items)
         if it is not None and not it.show:
             continue
-        lab.text = (it.text if it is not None and it.text else lab.name.replace("_", " "))
+        lab.text = it.text if it is not None and it.text else lab.name.replace("_", " ")
         side = it.side if it is not None and it.side != "AUTO" else settings.side
         lab.side = side
         chosen.append(lab)
@@ -192,7 +200,7 @@ def _sides(labels: list, mid: float, capacity: int) -> None:
     for side, other, inward in (("LEFT", "RIGHT", -1.0), ("RIGHT", "LEFT", 1.0)):
         count = {s: sum(lab.side == s for lab in labels) for s in (side, other)}
         movable = sorted((lab for lab in auto if lab.side == side), key=lambda lab: inward * lab.anchor[0])
-        for lab in movable[:max(0, min(count[side] - capacity, capacity - count[other]))]:
+        for lab in movable[: max(0, min(count[side] - capacity, capacity - count[other]))]:
             lab.side = other
 
 
@@ -250,8 +258,15 @@ def draw_png(path: str, lay: Layout) -> None:
         ax, ay = at(lab.anchor)
         d.ellipse([ax - dot, ay - dot, ax + dot, ay + dot], fill=INK, outline=HALO)
         x0, _, x1, _ = lab.box(lay.font_px)
-        d.text(at(((x0, lab.port[1]))), lab.text, fill=INK, font=fnt, anchor="lm", stroke_width=max(1, line_w),
-               stroke_fill=HALO)
+        d.text(
+            at(((x0, lab.port[1]))),
+            lab.text,
+            fill=INK,
+            font=fnt,
+            anchor="lm",
+            stroke_width=max(1, line_w),
+            stroke_fill=HALO,
+        )
     with replaced_atomically(path, ".png") as tmp:
         canvas.save(tmp, format="PNG", **({"dpi": dpi} if dpi else {}))
 
@@ -280,7 +295,6 @@ def layout(scene, settings, dpi: float, masks: list, scale: float, png: str) -> 
     with Image.open(png) as im:
         subject = np.asarray(im.convert("RGBA"))[..., 3] > 12
     h, w = subject.shape
-    points = [(n, p) for n, p in placed_points(scene, (w, h))
-              if subject[min(h - 1, int(p[1])), min(w - 1, int(p[0]))]]
+    points = [(n, p) for n, p in placed_points(scene, (w, h)) if subject[min(h - 1, int(p[1])), min(w - 1, int(p[0]))]]
     labels = candidates(masks, points, scale, settings)
     return place(labels, subject, settings.font_size * dpi / 72.0)

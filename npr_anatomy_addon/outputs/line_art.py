@@ -49,11 +49,11 @@ from ..volume.curvature import index_jacobian
 from . import exr_layers
 from .svg_writer import write_svg
 
-SAMPLE_SHARE = 8          # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
-SIMPLIFY_PX = 0.25        # Douglas-Peucker tolerance, pixels
-MIN_AREA_PX = 4.0         # smaller regions (specks of noise) are dropped
-LABEL_SCALE = 0.5         # without an SVG, the labels' coverage renders are at half the width and height
-MIN_COVERAGE = 0.05       # a level covering less of a pixel is not drawn there (what shows through nearer tissue)
+SAMPLE_SHARE = 8  # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
+SIMPLIFY_PX = 0.25  # Douglas-Peucker tolerance, pixels
+MIN_AREA_PX = 4.0  # smaller regions (specks of noise) are dropped
+LABEL_SCALE = 0.5  # without an SVG, the labels' coverage renders are at half the width and height
+MIN_COVERAGE = 0.05  # a level covering less of a pixel is not drawn there (what shows through nearer tissue)
 
 
 @dataclass
@@ -63,10 +63,10 @@ class LevelArt:
     name: str
     colour: tuple
     line_colour: tuple
-    regions: list = field(default_factory=list)     # [(outer ring, [hole rings])], each ring an (n, 2) array
-    lines: list = field(default_factory=list)       # the contour lines' centre lines: [strokes.Stroke]
-    opacity: float = 1.0                             # how opaque the level shows (its typical coverage)
-    labels: list = field(default_factory=list)      # a label level's labels: [(name, colour, regions)]
+    regions: list = field(default_factory=list)  # [(outer ring, [hole rings])], each ring an (n, 2) array
+    lines: list = field(default_factory=list)  # the contour lines' centre lines: [strokes.Stroke]
+    opacity: float = 1.0  # how opaque the level shows (its typical coverage)
+    labels: list = field(default_factory=list)  # a label level's labels: [(name, colour, regions)]
 
 
 def coverage_threshold(cov: np.ndarray) -> float:
@@ -91,7 +91,7 @@ def trace(cov: np.ndarray, threshold: float) -> list:
     z = np.pad(cov.astype(np.float64), 1)
     gen = contourpy.contour_generator(z=z, name="serial", fill_type=contourpy.FillType.OuterOffset)
 
-    def px(points):   # array index (col, row) of the padded image -> pixel centres of the image
+    def px(points):  # array index (col, row) of the padded image -> pixel centres of the image
         return np.asarray(points, dtype=np.float64) - 1.0 + 0.5
 
     regions = []
@@ -139,6 +139,7 @@ def _tf_colour(look: Any, i: int) -> tuple:
 # Rendering the coverage images (Blender)
 # --------------------------------------------------------------------------------------------
 
+
 @contextmanager
 def _fewer_samples(scene: Any, scale: float = 1.0):
     """The scene at 1/SAMPLE_SHARE of its samples and ``scale`` of its size, for the coverage renders."""
@@ -161,7 +162,7 @@ def render_coverages(scene: Any, obj: Any, lines: Any = (), distance: Any = (), 
     fewer made the strokes stray from the raster's lines)."""
     n = handle.NprMaterial(obj.data.materials[0]).level_count
     wanted = [("coverage", i) for i in range(n)] + [("lines", i) for i in lines] + [("distance", i) for i in distance]
-    packs = [wanted[k:k + 3] for k in range(0, len(wanted), 3)]
+    packs = [wanted[k : k + 3] for k in range(0, len(wanted), 3)]
     modes = tuple(exr_layers.channel_mode(p) for p in packs)
     with _fewer_samples(scene, scale):
         layers = exr_layers.render_layers(scene, obj, beauty=False, modes=modes)
@@ -183,14 +184,14 @@ def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) ->
     if rows.size == 0:
         return out
     cam = scene.camera
-    frame = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]   # corners: TR, BR, BL, TL
+    frame = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]  # corners: TR, BR, BL, TL
     origin = np.array(cam.matrix_world.translation)
     tr, br, bl, tl = (np.array(v) for v in frame)
     u = (cols + 0.5) / w
     v = (rows + 0.5) / h
     top = tl[None] + (tr - tl)[None] * u[:, None]
     bottom = bl[None] + (br - bl)[None] * u[:, None]
-    pts = top + (bottom - top) * v[:, None]                 # on the camera's frame, in world space
+    pts = top + (bottom - top) * v[:, None]  # on the camera's frame, in world space
     if cam.data.type == "ORTHO":
         fwd = np.array(cam.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0)))
         starts, dirs = pts - fwd * np.dot(pts - origin, fwd)[:, None], np.repeat(fwd[None], len(pts), 0)
@@ -240,7 +241,7 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
     from . import leaders  # shapely, as contourpy in ``trace``: loaded when line art is made
 
     meta = scan_meta(obj)
-    look = placed(ill.look, meta, obj.name)   # the colours as drawn on this scan (label colours)
+    look = placed(ill.look, meta, obj.name)  # the colours as drawn on this scan (label colours)
     by_label = [i for i, lv in enumerate(look.levels) if lv.labels]
     names = ScanInfo(meta).label_names
     labelled = ill.output.labels.enabled and raster_png is not None
@@ -253,12 +254,17 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
     ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in read}
     layout = None
     if labelled:
-        masks = leaders.structure_masks([lv.name for lv in look.levels], coverages,
-                                        [coverage_threshold(c) for c in coverages], ids, names,
-                                        {i: label_maps.select(names, look.levels[i].labels) for i in by_label})
+        masks = leaders.structure_masks(
+            [lv.name for lv in look.levels],
+            coverages,
+            [coverage_threshold(c) for c in coverages],
+            ids,
+            names,
+            {i: label_maps.select(names, look.levels[i].labels) for i in by_label},
+        )
         layout = leaders.layout(scene, ill.output.labels, ill.output.dpi, masks, scale, raster_png)
     written = None
-    if svg_path:   # written before the labels are drawn onto the PNG it may embed
+    if svg_path:  # written before the labels are drawn onto the PNG it may embed
         written = _write(svg_path, look, meta, images, ids, ill.output, raster_png, layout)
     if layout is not None:
         leaders.draw_png(raster_png, layout)
@@ -266,8 +272,9 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
     return written, layout
 
 
-def _write(svg_path: str, look: Any, meta: dict, images: dict, ids: dict, out: Any, raster_png: str | None,
-           layout: Any) -> str:
+def _write(
+    svg_path: str, look: Any, meta: dict, images: dict, ids: dict, out: Any, raster_png: str | None, layout: Any
+) -> str:
     """The SVG of the traced levels (a label level's layer with a sub-layer per label it shows)."""
     coverages = images["coverage"]
     h, w = coverages[0].shape
@@ -275,14 +282,24 @@ def _write(svg_path: str, look: Any, meta: dict, images: dict, ids: dict, out: A
     for i, lv in enumerate(look.levels):
         if lv.labels:
             split_labels(levels[i], lv, coverages[i], ids[i], meta)
-    return write_svg(svg_path, (w, h), levels, raster_png if out.svg_raster else None,
-                     title=os.path.splitext(os.path.basename(svg_path))[0], regions=out.svg_regions,
-                     varying=out.svg_varying_width, labels=layout)
+    return write_svg(
+        svg_path,
+        (w, h),
+        levels,
+        raster_png if out.svg_raster else None,
+        title=os.path.splitext(os.path.basename(svg_path))[0],
+        regions=out.svg_regions,
+        varying=out.svg_varying_width,
+        labels=layout,
+    )
 
 
 def _warn_dropped(raster_png: str, dropped: list) -> None:
     """One warning line naming the labels no room was found for."""
     if dropped:
-        print(f"warning: {raster_png}: no room beside the subject for {len(dropped)} labels "
-              f"({', '.join(dropped[:5])}{', ...' if len(dropped) > 5 else ''}): a larger image, "
-              "a smaller [output.labels] font_size or fewer labels", file=sys.stderr)
+        print(
+            f"warning: {raster_png}: no room beside the subject for {len(dropped)} labels "
+            f"({', '.join(dropped[:5])}{', ...' if len(dropped) > 5 else ''}): a larger image, "
+            "a smaller [output.labels] font_size or fewer labels",
+            file=sys.stderr,
+        )

@@ -24,8 +24,11 @@ from ..scene.scan_object import scan_info
 
 BAR_STEPS_MM = (1, 2, 5, 10, 20, 50, 100, 200, 500)
 # patient directions (LPS = the scan's object axes in Blender) with the opposite letter and names
-AXES = {"L": ((1.0, 0.0, 0.0), "R", "patient's left"), "P": ((0.0, 1.0, 0.0), "A", "posterior"),
-        "S": ((0.0, 0.0, 1.0), "I", "superior")}
+AXES = {
+    "L": ((1.0, 0.0, 0.0), "R", "patient's left"),
+    "P": ((0.0, 1.0, 0.0), "A", "posterior"),
+    "S": ((0.0, 0.0, 1.0), "I", "superior"),
+}
 
 
 @dataclasses.dataclass
@@ -45,7 +48,7 @@ def screen_axes(obj: Any, camera: Any) -> dict:
     direction in the picture (x right, y up), how much of the axis lies in the picture plane
     (1: fully, 0: along the view) and whether it points towards the viewer (> 0) or away."""
     rot_obj = obj.matrix_world.to_3x3().normalized()
-    to_cam = camera.matrix_world.to_3x3().normalized().inverted()      # camera: x right, y up, +z back
+    to_cam = camera.matrix_world.to_3x3().normalized().inverted()  # camera: x right, y up, +z back
     out = {}
     for letter, (axis, _, _) in AXES.items():
         v = (to_cam @ (rot_obj @ Vector(axis))).normalized()
@@ -74,7 +77,7 @@ def plan(scene: Any, obj: Any, output: Any) -> Annotation | None:
     """The marks ``output`` asks for, measured for ``obj`` seen by the scene's camera (None: none)."""
     if not (output.scale_bar or output.orientation_marker):
         return None
-    scene.view_layers[0].update()       # the camera was just moved: its matrix_world follows on update
+    scene.view_layers[0].update()  # the camera was just moved: its matrix_world follows on update
     cam = scene.camera
     w, h = output.size
     lo, hi = world_bounds(obj, "tissue_bounds")
@@ -85,7 +88,7 @@ def plan(scene: Any, obj: Any, output: Any) -> Annotation | None:
     b = world_to_camera_view(scene, cam, centre + right * ten_mm)
     ann = Annotation(w, h, abs(b.x - a.x) * w / 10.0)
     if output.scale_bar and ann.px_per_mm > 0:
-        target = 0.2 * w / ann.px_per_mm     # about a fifth of the picture's width
+        target = 0.2 * w / ann.px_per_mm  # about a fifth of the picture's width
         ann.bar_mm = float(min(BAR_STEPS_MM, key=lambda s: abs(math.log(s / target))))
     if output.orientation_marker:
         ann.axes = screen_axes(obj, cam)
@@ -110,12 +113,11 @@ def draw(path: str, ann: Annotation | None) -> None:
         x0, y0, thick = pad, ann.height - pad - size // 2, max(2, size // 4)
         d.rectangle([x0 - 1, y0 - 1, x0 + length + 1, y0 + thick + 1], fill=halo)
         d.rectangle([x0, y0, x0 + length, y0 + thick], fill=ink)
-        d.text((x0, y0 - 2), f"{ann.bar_mm:g} mm", fill=ink, font=font, anchor="ld", stroke_width=1,
-               stroke_fill=halo)
+        d.text((x0, y0 - 2), f"{ann.bar_mm:g} mm", fill=ink, font=font, anchor="ld", stroke_width=1, stroke_fill=halo)
     r = 2.5 * size
     cx, cy = ann.width - pad - r - size, ann.height - pad - r - size
     for letter, (dx, dy, share, _) in ann.axes.items():
-        if share < 0.3:      # (nearly) along the view: no line to draw
+        if share < 0.3:  # (nearly) along the view: no line to draw
             continue
         # each axis at its projected length, so axes that share a screen direction stay apart
         tip, tail = (cx + dx * r * share, cy - dy * r * share), (cx - dx * r * share, cy + dy * r * share)

@@ -50,8 +50,9 @@ def preview_path(png_path: str) -> str:
     return os.path.splitext(png_path)[0] + "_turntable.gif"
 
 
-def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str, exr: str | None = None,
-               reuse: bool = False) -> list:
+def render_one(
+    scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str, exr: str | None = None, reuse: bool = False
+) -> list:
     render_mod.render_illustration(scene, obj, ill, png, reuse=reuse)
     if exr:
         # without an image-space stack the PNG's render is the beauty layer: not rendered twice (unless
@@ -62,7 +63,7 @@ def render_one(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png: str
     svg = None
     if ill.output.svg or ill.output.labels.enabled:
         svg = line_art.export_svg(scene, obj, ill, svg_path(png) if ill.output.svg else None, png)
-        if ill.output.labels.enabled:   # the PNG was redrawn with its labels: its config note again
+        if ill.output.labels.enabled:  # the PNG was redrawn with its labels: its config note again
             render_mod.finish_png(png, render_mod.illustration_note(ill))
     return [p for p in (png, exr, svg) if p]
 
@@ -79,8 +80,14 @@ def write_preview(frames: list, path: str, background: Any = None, fps: float = 
     return path
 
 
-def render_outputs(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, png_path: str,
-                   progress: Callable | None = None, reuse: bool = False) -> list:
+def render_outputs(
+    scene: bpy.types.Scene,
+    obj: bpy.types.Object,
+    ill: Any,
+    png_path: str,
+    progress: Callable | None = None,
+    reuse: bool = False,
+) -> list:
     """Everything ``ill.output`` asks for, with ``obj`` alone in the images (other objects of the
     scene are hidden while rendering); returns the files written. ``progress(done, total, path)``.
 

@@ -21,10 +21,10 @@ import numpy as np
 import shapely
 import SimpleITK as sitk
 
-SPUR_PX = 3.0           # a branch with a free end shorter than this is a thinning artefact
-MIN_LENGTH_PX = 3.0     # shorter strokes (specks of noise, not lines the raster shows) are dropped
-SIMPLIFY_PX = 0.3       # Douglas-Peucker tolerance of the refined centre lines
-PROFILE_PX = 4.0        # how far across the line its profile is sampled, each side
+SPUR_PX = 3.0  # a branch with a free end shorter than this is a thinning artefact
+MIN_LENGTH_PX = 3.0  # shorter strokes (specks of noise, not lines the raster shows) are dropped
+SIMPLIFY_PX = 0.3  # Douglas-Peucker tolerance of the refined centre lines
+PROFILE_PX = 4.0  # how far across the line its profile is sampled, each side
 PROFILE_STEP = 0.25
 
 
@@ -63,11 +63,14 @@ def _segments(skel: np.ndarray) -> np.ndarray:
     triangle that would make every corner a junction). Found with array shifts, all at once."""
     s = skel.astype(bool)
     links = []
-    for (dr, dc), mask in (((0, 1), s[:, :-1] & s[:, 1:]), ((1, 0), s[:-1, :] & s[1:, :]),
-                           ((1, 1), s[:-1, :-1] & s[1:, 1:] & ~s[1:, :-1] & ~s[:-1, 1:]),
-                           ((1, -1), s[:-1, 1:] & s[1:, :-1] & ~s[1:, 1:] & ~s[:-1, :-1])):
+    for (dr, dc), mask in (
+        ((0, 1), s[:, :-1] & s[:, 1:]),
+        ((1, 0), s[:-1, :] & s[1:, :]),
+        ((1, 1), s[:-1, :-1] & s[1:, 1:] & ~s[1:, :-1] & ~s[:-1, 1:]),
+        ((1, -1), s[:-1, 1:] & s[1:, :-1] & ~s[1:, 1:] & ~s[:-1, :-1]),
+    ):
         r, c = np.nonzero(mask)
-        c = c + (1 if dc < 0 else 0)     # the down-left links start one column right of their mask's
+        c = c + (1 if dc < 0 else 0)  # the down-left links start one column right of their mask's
         links.append(np.stack([c + 0.5, r + 0.5, c + dc + 0.5, r + dr + 0.5], axis=1))
     return np.concatenate(links).reshape(-1, 2, 2)
 
@@ -111,26 +114,28 @@ def _join_junctions(lines: list) -> list:
     """At each junction (three or more line ends at one point) join the two branches that continue
     each other most straightly (their outward directions most opposed) into one line; the joined
     branches are then walked into chains (each line end joins at most one other)."""
-    partner: dict = {}    # (line, end) -> (line, end) it continues into
+    partner: dict = {}  # (line, end) -> (line, end) it continues into
     for members in _ends(lines).values():
         if len(members) < 3:
             continue
-        pairs = [(a, b) for i, a in enumerate(members) for b in members[i + 1:] if a[0] != b[0]]
+        pairs = [(a, b) for i, a in enumerate(members) for b in members[i + 1 :] if a[0] != b[0]]
         if not pairs:
             continue
-        a, b = min(pairs, key=lambda ab: float(np.dot(_direction(lines[ab[0][0]], ab[0][1]),
-                                                      _direction(lines[ab[1][0]], ab[1][1]))))
+        a, b = min(
+            pairs,
+            key=lambda ab: float(np.dot(_direction(lines[ab[0][0]], ab[0][1]), _direction(lines[ab[1][0]], ab[1][1]))),
+        )
         partner[a], partner[b] = b, a
     if not partner:
         return lines
     out, done = [], set()
 
-    def walk(i, k):   # from line i's end k (its free side) along the joins; the chain's points
+    def walk(i, k):  # from line i's end k (its free side) along the joins; the chain's points
         pts = []
         while i not in done:
             done.add(i)
             c = np.asarray(lines[i].coords)
-            c = c if k == 0 else c[::-1]            # now running away from end k
+            c = c if k == 0 else c[::-1]  # now running away from end k
             pts.append(c if not pts else c[1:])
             nxt = partner.get((i, -1 if k == 0 else 0))
             if nxt is None:
@@ -138,9 +143,8 @@ def _join_junctions(lines: list) -> list:
             i, k = nxt
         return np.vstack(pts)
 
-    starts = [(i, k) for i in range(len(lines)) for k in (0, -1)
-              if not lines[i].is_ring and (i, k) not in partner]
-    for i, k in starts + [(i, 0) for i in range(len(lines))]:   # then the closed loops of joins
+    starts = [(i, k) for i in range(len(lines)) for k in (0, -1) if not lines[i].is_ring and (i, k) not in partner]
+    for i, k in starts + [(i, 0) for i in range(len(lines))]:  # then the closed loops of joins
         if i not in done:
             pts = walk(i, k)
             closed = len(pts) > 3 and np.allclose(pts[0], pts[-1])
@@ -190,10 +194,10 @@ def refine(padded: np.ndarray, pts: np.ndarray, closed: bool, threshold: float) 
     prof = _bilinear(padded, pts[:, :1] + normal[:, :1] * t[None], pts[:, 1:] + normal[:, 1:] * t[None])
     mid = len(t) // 2
 
-    def through_mid(above):   # the contiguous run of True samples through the point
+    def through_mid(above):  # the contiguous run of True samples through the point
         run = np.zeros_like(above)
         run[:, mid:] = np.cumprod(above[:, mid:], axis=1)
-        run[:, :mid + 1] |= np.cumprod(above[:, :mid + 1][:, ::-1], axis=1)[:, ::-1].astype(bool)
+        run[:, : mid + 1] |= np.cumprod(above[:, : mid + 1][:, ::-1], axis=1)[:, ::-1].astype(bool)
         return run
 
     v = np.where(through_mid(prof >= 0.5 * threshold), prof, 0.0)
@@ -215,7 +219,7 @@ def centre_lines(img: np.ndarray, threshold: float) -> list:
         return []
     out = []
     padded = np.pad(img.astype(np.float64), 1)
-    typical = float(np.percentile(img[mask], 95))   # the level's strongest lines: strength 1
+    typical = float(np.percentile(img[mask], 95))  # the level's strongest lines: strength 1
     for ln in chains(skeleton(mask)):
         closed = bool(ln.is_ring)
         pts = np.asarray(ln.coords)[:-1] if closed else np.asarray(ln.coords)

@@ -27,7 +27,7 @@ from mathutils import Vector
 from ..scene.camera import world_bounds
 from ..scene.scan_object import is_scan
 
-TILES = (1, 2, 4, 8, 16)          # the tile sizes EEVEE offers (pixels)
+TILES = (1, 2, 4, 8, 16)  # the tile sizes EEVEE offers (pixels)
 # Froxels per frame that live work keeps to: 1920x1080 at 2 px tiles and 128 slices (66 million). EEVEE
 # keeps about 40 bytes per froxel (its volume module: three 11-11-10 property textures, two half floats,
 # scattering and extinction for this frame and the last, the integrated pair): 2.7 GB, inside an 8 GB
@@ -59,8 +59,7 @@ def froxel_note(look: Any) -> str:
     return f"{name} in EEVEE: {db:.1f} dB short of Cycles DRAFT ({why}, on froxels)"
 
 
-def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL",
-              budget: int = 0) -> None:
+def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL", budget: int = 0) -> None:
     """EEVEE's settings of a quality ``preset`` (a row of ``render.QUALITY``), for render and viewport
     alike (the viewport's samples are the render's: the viewport is the render). Styles drawn in screen
     pixels (``needs`` "pixel_exact": hatching) get 1 px froxels at FINAL and at most 2 px below. ``budget``
@@ -78,13 +77,13 @@ def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: s
         tile = 1 if quality == "FINAL" else min(tile, 2)
     e.volumetric_tile_size = str(tile)
     while budget and froxels(scene) > budget and tile < TILES[-1]:
-        if e.volumetric_samples > LIVE_SLICES:      # slices past 128 gain little at 2 px tiles
+        if e.volumetric_samples > LIVE_SLICES:  # slices past 128 gain little at 2 px tiles
             e.volumetric_samples = LIVE_SLICES
             continue
         tile *= 2
         e.volumetric_tile_size = str(tile)
-    e.volumetric_sample_distribution = 0.8      # Blender's default; linear (0) measured no better
-    e.use_volume_custom_range = False           # live: EEVEE's own range; renders: ``fitted_range``
+    e.volumetric_sample_distribution = 0.8  # Blender's default; linear (0) measured no better
+    e.use_volume_custom_range = False  # live: EEVEE's own range; renders: ``fitted_range``
     e.use_volumetric_shadows = False
     e.use_taa_reprojection = True
 
@@ -98,8 +97,7 @@ def depth_range(scene: bpy.types.Scene, obj: bpy.types.Object, margin: float = 0
     m = cam.matrix_basis if cam.parent is None else cam.matrix_world
     forward = m.to_quaternion() @ Vector((0.0, 0.0, -1.0))
     origin = m.translation
-    depths = [forward.dot(Vector((x, y, z)) - origin) for x in (lo.x, hi.x) for y in (lo.y, hi.y)
-              for z in (lo.z, hi.z)]
+    depths = [forward.dot(Vector((x, y, z)) - origin) for x in (lo.x, hi.x) for y in (lo.y, hi.y) for z in (lo.z, hi.z)]
     near, far = min(depths), max(depths)
     pad = (far - near) * margin
     return max(cam.data.clip_start, near - pad), min(cam.data.clip_end, far + pad)
@@ -120,8 +118,12 @@ def fit_range(scene: bpy.types.Scene) -> None:
     boxes, spends slices on the air around a scan). Nothing for Cycles, without a camera, or where the
     scene has a range of its own (``use_volume_custom_range``: ``configure`` turns it off)."""
     scans = [ob for ob in scene.objects if is_scan(ob) and not ob.hide_render]
-    if (scene.render.engine != "BLENDER_EEVEE" or scene.camera is None or not scans
-            or scene.eevee.use_volume_custom_range):
+    if (
+        scene.render.engine != "BLENDER_EEVEE"
+        or scene.camera is None
+        or not scans
+        or scene.eevee.use_volume_custom_range
+    ):
         return
     ranges = [depth_range(scene, ob) for ob in scans]
     e = scene.eevee
@@ -147,6 +149,7 @@ def froxels(scene: bpy.types.Scene, width: int = 0, height: int = 0) -> int:
     tiles across x tiles down x slices."""
     e, r = scene.eevee, scene.render
     tile = int(e.volumetric_tile_size)
-    w, h = (width, height) if width else (-(-v * r.resolution_percentage // 100)
-                                          for v in (r.resolution_x, r.resolution_y))
+    w, h = (
+        (width, height) if width else (-(-v * r.resolution_percentage // 100) for v in (r.resolution_x, r.resolution_y))
+    )
     return -(-w // tile) * -(-h // tile) * e.volumetric_samples

@@ -37,12 +37,33 @@ from . import eevee, framing
 # quality (bench/bench_eevee.py, docs/user/eevee.md): render (TAA) samples, the depth slices
 # (volumetric samples) and the froxel tile (pixels); live work keeps to ``eevee.FROXEL_BUDGET``.
 QUALITY = {
-    "PREVIEW": {"samples": 1, "step": 1.5, "denoise": "FAST", "scale": 0.65,
-                "eevee_taa": 8, "eevee_slices": 96, "eevee_tile": 1},
-    "DRAFT": {"samples": 3, "step": 1.25, "denoise": "FAST", "scale": 1.0,
-              "eevee_taa": 16, "eevee_slices": 192, "eevee_tile": 1},
-    "FINAL": {"samples": 12, "step": 1.0, "denoise": "FAST", "scale": 1.0,
-              "eevee_taa": 32, "eevee_slices": 256, "eevee_tile": 1},
+    "PREVIEW": {
+        "samples": 1,
+        "step": 1.5,
+        "denoise": "FAST",
+        "scale": 0.65,
+        "eevee_taa": 8,
+        "eevee_slices": 96,
+        "eevee_tile": 1,
+    },
+    "DRAFT": {
+        "samples": 3,
+        "step": 1.25,
+        "denoise": "FAST",
+        "scale": 1.0,
+        "eevee_taa": 16,
+        "eevee_slices": 192,
+        "eevee_tile": 1,
+    },
+    "FINAL": {
+        "samples": 12,
+        "step": 1.0,
+        "denoise": "FAST",
+        "scale": 1.0,
+        "eevee_taa": 32,
+        "eevee_slices": 256,
+        "eevee_tile": 1,
+    },
 }
 
 
@@ -81,8 +102,14 @@ def _colour_management(scene):
     scene.sequencer_colorspace_settings.name = "sRGB"
 
 
-def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None, quality: str = "FINAL",
-                     engine: str = "CYCLES", look: Any = None, froxel_budget: int = 0) -> bpy.types.Scene:
+def configure_render(
+    scene: bpy.types.Scene,
+    obj: bpy.types.Object | None = None,
+    quality: str = "FINAL",
+    engine: str = "CYCLES",
+    look: Any = None,
+    froxel_budget: int = 0,
+) -> bpy.types.Scene:
     """Render settings for NPR volume rendering, with step sizes tied to the scan's voxel size.
 
     EEVEE evaluates volumes per froxel: the quality's froxel grid, for the viewport as for renders
@@ -94,12 +121,12 @@ def configure_render(scene: bpy.types.Scene, obj: bpy.types.Object | None = None
     q = QUALITY[quality]
     scene.render.engine = "CYCLES" if engine == "CYCLES" else "BLENDER_EEVEE"
     _colour_management(scene)
-    c = scene.cycles            # the device (CPU or GPU) is the user's choice: left as it is
+    c = scene.cycles  # the device (CPU or GPU) is the user's choice: left as it is
     c.samples = cycles_samples(quality, look)
-    c.use_adaptive_sampling = False     # measured: no gain on these volumes
+    c.use_adaptive_sampling = False  # measured: no gain on these volumes
     c.sampling_pattern = "TABULATED_SOBOL"
     set_denoising(scene, q["denoise"] if look is None or look.render.denoise else "")
-    c.volume_biased = True          # ray marching: 5-8x faster and far less noisy than null scattering
+    c.volume_biased = True  # ray marching: 5-8x faster and far less noisy than null scattering
     step = cycles_step(quality, look)
     c.volume_step_rate = step
     c.volume_bounces = 0
@@ -176,7 +203,7 @@ def use_device(scene: bpy.types.Scene, device: str) -> str:
     for backend in GPU_BACKENDS:
         try:
             prefs.compute_device_type = backend
-        except TypeError:   # not built into this Blender
+        except TypeError:  # not built into this Blender
             continue
         prefs.get_devices()
         found = [d for d in prefs.devices if d.type == backend]
@@ -185,8 +212,10 @@ def use_device(scene: bpy.types.Scene, device: str) -> str:
                 d.use = d.type == backend
             scene.cycles.device = "GPU"
             return backend
-    raise NprAnatomyError("--device GPU: Cycles finds no GPU on this machine (OptiX, CUDA, HIP, Metal, oneAPI); "
-                          "render on the CPU (--device CPU)")
+    raise NprAnatomyError(
+        "--device GPU: Cycles finds no GPU on this machine (OptiX, CUDA, HIP, Metal, oneAPI); "
+        "render on the CPU (--device CPU)"
+    )
 
 
 @contextmanager
@@ -202,7 +231,7 @@ def persistent_data(scene: bpy.types.Scene, on: bool = True) -> Iterator[None]:
 
 
 def set_background(scene: bpy.types.Scene, background: Any) -> None:
-    """"TRANSPARENT" (film transparency, for compositing) or an (r, g, b) colour, exact in the image."""
+    """ "TRANSPARENT" (film transparency, for compositing) or an (r, g, b) colour, exact in the image."""
     if background == "TRANSPARENT":
         scene.render.film_transparent = True
         return
@@ -248,7 +277,7 @@ def render_to_file(scene: bpy.types.Scene, path: str, note: str | None = None, s
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     r.filepath = path
     try:
-        with eevee.fitted_range(scene):     # EEVEE's slices over the scan as this camera sees it
+        with eevee.fitted_range(scene):  # EEVEE's slices over the scan as this camera sees it
             bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
         r.resolution_percentage = 100
@@ -296,8 +325,7 @@ def setup_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Illus
     return scene
 
 
-def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str,
-                        reuse: bool = False) -> str:
+def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any, path: str, reuse: bool = False) -> str:
     """Apply ``ill``'s look to ``obj`` (validated where the illustration came in: a config file or
     the panel), set up the scene for it and render an RGBA PNG to ``path`` that records the
     illustration in its metadata. The panel, the CLI and scripts all come here.
@@ -312,7 +340,8 @@ def render_illustration(scene: bpy.types.Scene, obj: bpy.types.Object, ill: Any,
         setup_illustration(scene, obj, ill)
     planned = marks.plan(scene, obj, ill.output)
     look = ill.look
-    path = render_to_file(scene, os.path.abspath(path),
-                          scale=render_scale(look.render.quality, look, look.render.engine))
+    path = render_to_file(
+        scene, os.path.abspath(path), scale=render_scale(look.render.quality, look, look.render.engine)
+    )
     marks.draw(path, planned)
     return finish_png(path, illustration_note(ill))

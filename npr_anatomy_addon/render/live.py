@@ -19,9 +19,15 @@ from . import eevee
 from . import engine as render
 
 LIVE_QUALITY = "DRAFT"
-ENGINES = (("EEVEE", "EEVEE", "Real time on a GPU: volumes on a froxel grid (the DRAFT preset, within the "
-            "live froxel budget: 2 px froxels at 1920x1080)"),
-           ("CYCLES", "Cycles", "Path tracing, exact per pixel (the DRAFT preset, denoised); slower to refine"))
+ENGINES = (
+    (
+        "EEVEE",
+        "EEVEE",
+        "Real time on a GPU: volumes on a froxel grid (the DRAFT preset, within the "
+        "live froxel budget: 2 px froxels at 1920x1080)",
+    ),
+    ("CYCLES", "Cycles", "Path tracing, exact per pixel (the DRAFT preset, denoised); slower to refine"),
+)
 PROP = "npr_anatomy_live_engine"
 
 
@@ -30,8 +36,9 @@ def live_engine(scene: bpy.types.Scene) -> str:
     return getattr(scene, PROP, "EEVEE")
 
 
-def configure_live(scene: bpy.types.Scene, obj: bpy.types.Object | None = None, engine: str | None = None,
-                   look: Any = None) -> bpy.types.Scene:
+def configure_live(
+    scene: bpy.types.Scene, obj: bpy.types.Object | None = None, engine: str | None = None, look: Any = None
+) -> bpy.types.Scene:
     """Set ``scene`` for live work in ``engine`` (default: its live engine) at ``LIVE_QUALITY`` for
     ``obj``'s ``look``: the render settings (EEVEE's froxel grid within ``eevee.FROXEL_BUDGET`` at the
     scene's resolution), and the viewport's samples and denoising equal to them."""
@@ -53,6 +60,12 @@ def configure_live(scene: bpy.types.Scene, obj: bpy.types.Object | None = None, 
 def settings(scene: bpy.types.Scene) -> dict:
     """What live work and renders read from ``scene``: engine, samples, froxel grid (for tests and reports)."""
     e, c = scene.eevee, scene.cycles
-    return {"engine": scene.render.engine, "cycles_samples": c.samples, "cycles_preview_samples": c.preview_samples,
-            "taa_render": e.taa_render_samples, "taa_viewport": e.taa_samples, "tile": e.volumetric_tile_size,
-            "slices": e.volumetric_samples}
+    return {
+        "engine": scene.render.engine,
+        "cycles_samples": c.samples,
+        "cycles_preview_samples": c.preview_samples,
+        "taa_render": e.taa_render_samples,
+        "taa_viewport": e.taa_samples,
+        "tile": e.volumetric_tile_size,
+        "slices": e.volumetric_samples,
+    }

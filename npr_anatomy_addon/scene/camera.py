@@ -22,25 +22,41 @@ def world_bounds(obj: bpy.types.Object, key: str = "bounds") -> tuple[Vector, Ve
     ``key``: "bounds" (the whole grid) or "tissue_bounds" (voxels above the air threshold).
     """
     lo, hi = scan_info(obj).box(key)
-    corners = [obj.matrix_world @ Vector((x, y, z)) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-               for z in (lo[2], hi[2])]
-    return (Vector(tuple(min(c[i] for c in corners) for i in range(3))),
-            Vector(tuple(max(c[i] for c in corners) for i in range(3))))
+    corners = [
+        obj.matrix_world @ Vector((x, y, z)) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])
+    ]
+    return (
+        Vector(tuple(min(c[i] for c in corners) for i in range(3))),
+        Vector(tuple(max(c[i] for c in corners) for i in range(3))),
+    )
+
 
 # View directions: where the camera sits, seen from the scan's centre (Blender axes: patient
 # left = +X, posterior = +Y, superior = +Z).
 VIEWS = {
-    "ANTERIOR": Vector((0, -1, 0)), "POSTERIOR": Vector((0, 1, 0)),
-    "LEFT": Vector((1, 0, 0)), "RIGHT": Vector((-1, 0, 0)),
-    "SUPERIOR": Vector((0, 0, 1)), "INFERIOR": Vector((0, 0, -1)),
+    "ANTERIOR": Vector((0, -1, 0)),
+    "POSTERIOR": Vector((0, 1, 0)),
+    "LEFT": Vector((1, 0, 0)),
+    "RIGHT": Vector((-1, 0, 0)),
+    "SUPERIOR": Vector((0, 0, 1)),
+    "INFERIOR": Vector((0, 0, -1)),
 }
 
 
-def frame_camera(scene: bpy.types.Scene, obj: bpy.types.Object, view: str = "ANTERIOR", margin: float = 1.08,
-                 camera: bpy.types.Object | None = None,
-                 azimuth: float = 0.0, elevation: float = 0.0, zoom: float = 1.0,
-                 points: np.ndarray | None = None, fill: float = 0.9, reserve: tuple = (0.0, 0.0),
-                 orbit: bool = False) -> bpy.types.Object:
+def frame_camera(
+    scene: bpy.types.Scene,
+    obj: bpy.types.Object,
+    view: str = "ANTERIOR",
+    margin: float = 1.08,
+    camera: bpy.types.Object | None = None,
+    azimuth: float = 0.0,
+    elevation: float = 0.0,
+    zoom: float = 1.0,
+    points: np.ndarray | None = None,
+    fill: float = 0.9,
+    reserve: tuple = (0.0, 0.0),
+    orbit: bool = False,
+) -> bpy.types.Object:
     """Point a camera at ``obj`` from ``view``; returns the camera.
 
     Without ``points`` the whole tissue box fits the frame (``margin``). With ``points`` (world space: what
@@ -123,7 +139,7 @@ class _Frame:
     def __init__(self, rot: np.ndarray, tan: tuple, size: tuple, fill: float, reserve: tuple) -> None:
         self.rot, self.tan, self.size = rot, tan, size
         left, right = reserve
-        self.x0 = (left - right) * size[0] / 2          # the free part's centre, pixels right of the middle
+        self.x0 = (left - right) * size[0] / 2  # the free part's centre, pixels right of the middle
         self.half = fill * min(size[0] * (1 - left - right), size[1]) / 2
         self.depth = 1.0
 
@@ -137,8 +153,11 @@ class _Frame:
         """(pixel x, pixel y from the middle, depths) of ``points`` seen from ``location``."""
         q = (points - location) @ self.rot
         depth = np.maximum(-q[:, 2], 1e-9)
-        return (q[:, 0] / depth / self.tan[0] * self.size[0] / 2, q[:, 1] / depth / self.tan[1] * self.size[1] / 2,
-                depth)
+        return (
+            q[:, 0] / depth / self.tan[0] * self.size[0] / 2,
+            q[:, 1] / depth / self.tan[1] * self.size[1] / 2,
+            depth,
+        )
 
     def fit(self, points: np.ndarray, location: np.ndarray, aimed: np.ndarray | None = None) -> np.ndarray:
         """The camera location (from the start ``location``) that centres the points' image and makes it fill
@@ -153,8 +172,9 @@ class _Frame:
             else:
                 mx = my = 0.0
                 scale = max(np.abs(x - self.x0).max(), np.abs(y).max()) / self.half
-            shift = (mx * self.tan[0] / (self.size[0] / 2) * right + my * self.tan[1] / (self.size[1] / 2) * up) \
-                * mid_depth
+            shift = (
+                mx * self.tan[0] / (self.size[0] / 2) * right + my * self.tan[1] / (self.size[1] / 2) * up
+            ) * mid_depth
             location = location + shift + back * mid_depth * (scale - 1.0)
             if abs(scale - 1.0) < 1e-4 and abs(mx) < 1e-3 and abs(my) < 1e-3:
                 break
@@ -188,5 +208,3 @@ def _look_rotation(forward: Vector, up: Vector) -> Matrix:
     r = f.cross(up).normalized()
     u = r.cross(f)
     return Matrix((r, u, -f)).transposed()
-
-

@@ -69,7 +69,7 @@ def setup_post(scene: bpy.types.Scene, look: Any, background: Any = "TRANSPARENT
     if not enabled and not denoise:
         return _remove_post(scene, tree, ours)
     if not enabled and tree is not None and not ours:
-        return None     # the user's own compositor tree is left alone (its alpha then is as rendered)
+        return None  # the user's own compositor tree is left alone (its alpha then is as rendered)
     want = _wanted_layers(post) if enabled else {}
     for vl in aux_layers(scene):
         if vl.name not in want:
@@ -85,10 +85,11 @@ def setup_post(scene: bpy.types.Scene, look: Any, background: Any = "TRANSPARENT
         # masks and depth need few samples: a quarter of the beauty's, 1 to 4 (PREVIEW and DRAFT 1, FINAL 3;
         # Cycles only: EEVEE renders every view layer with the scene's samples)
         vl.samples = min(4, max(1, scene.cycles.samples // 4))
-        vl.cycles.use_denoising = False     # masks and data images: a denoiser's smoothing is not theirs
+        vl.cycles.use_denoising = False  # masks and data images: a denoiser's smoothing is not theirs
         layers["FOCUS_MASK" if name == post_nodes.FOCUS_LAYER else "AUX"] = name
-    tree = post_nodes.build_post_tree("NPR Anatomy Post", post if enabled else None, background, layers,
-                                      tree if ours else None, denoise)
+    tree = post_nodes.build_post_tree(
+        "NPR Anatomy Post", post if enabled else None, background, layers, tree if ours else None, denoise
+    )
     scene.compositing_node_group = tree
     scene.render.use_compositing = True
     scene.render.film_transparent = True

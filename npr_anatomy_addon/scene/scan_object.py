@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from ..volume.pipeline import PreparedVolume
 
 
-META_KEY = "npr_anatomy"          # JSON of the import metadata, on the volume datablock
+META_KEY = "npr_anatomy"  # JSON of the import metadata, on the volume datablock
 GRIDS = ("density", "normal")
 _EMPTY = ScanInfo({})
 
@@ -65,11 +65,15 @@ def missing_grid_text(obj: bpy.types.Object) -> str:
     if not path:
         return ""
     source = scan_info(obj).source
-    fix = (f"re-import it from {source} (NPR Anatomy panel: Re-import Missing Grids)"
-           if source and os.path.exists(source)
-           else f"its scan {source or '(unknown)'} is not there either: import the scan again")
-    return (f"{obj.name}: its grid file {path} is missing (the .blend was moved without its cache folder, or "
-            f"the cache was deleted); {fix}")
+    fix = (
+        f"re-import it from {source} (NPR Anatomy panel: Re-import Missing Grids)"
+        if source and os.path.exists(source)
+        else f"its scan {source or '(unknown)'} is not there either: import the scan again"
+    )
+    return (
+        f"{obj.name}: its grid file {path} is missing (the .blend was moved without its cache folder, or "
+        f"the cache was deleted); {fix}"
+    )
 
 
 def check_grid(obj: bpy.types.Object) -> None:
@@ -89,8 +93,13 @@ def _blend_relative(path: str) -> str:
     return path
 
 
-def create_scan_object(prepared: PreparedVolume, collection: bpy.types.Collection | None = None,
-                       name: str | None = None, look: Look | None = None, validated: bool = False) -> bpy.types.Object:
+def create_scan_object(
+    prepared: PreparedVolume,
+    collection: bpy.types.Collection | None = None,
+    name: str | None = None,
+    look: Look | None = None,
+    validated: bool = False,
+) -> bpy.types.Object:
     """Make a volume object for a :class:`~.pipeline.PreparedVolume` and link it into ``collection``.
 
     Its material is the NPR material of ``look`` (validated here, a script's entry point, unless the
@@ -156,14 +165,16 @@ def replace_scan_data(obj: bpy.types.Object, prepared: PreparedVolume, look: Loo
         bpy.data.volumes.remove(old)
     # the new grids may differ (a 3D filter added or dropped): rebuild the material for them
     look = _with_cutter(placed(look, prepared.meta, obj.name), prepared.meta, obj.name, obj)
-    material_nodes.build_npr_material(vol.materials[0].name, look,
-                                      label_grid_meta(vol, look, prepared.meta, obj.name), material=vol.materials[0])
+    material_nodes.build_npr_material(
+        vol.materials[0].name, look, label_grid_meta(vol, look, prepared.meta, obj.name), material=vol.materials[0]
+    )
     material_nodes.bind_object(vol.materials[0], obj)
     return obj
 
 
-def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
-               validated: bool = False) -> bpy.types.Material:
+def apply_look(
+    obj: bpy.types.Object, look: Look, parts: set | None = None, validated: bool = False
+) -> bpy.types.Material:
     """Apply a look to a scan object's material (values only; a changed style rebuilds its level).
     ``parts``: only what an edit touched (see ``material.update_npr_material``). The look is
     validated here unless the caller did at its entry (``validated=True``: a config just loaded,
@@ -174,7 +185,7 @@ def apply_look(obj: bpy.types.Object, look: Look, parts: set | None = None,
     meta = scan_meta(obj)
     look = _with_cutter(placed(look, meta, obj.name), meta, obj.name, obj)
     material_nodes.update_npr_material(mat, look, label_grid_meta(obj.data, look, meta, obj.name), parts)
-    material_nodes.bind_object(mat, obj)   # a material built before this version, or without its object
+    material_nodes.bind_object(mat, obj)  # a material built before this version, or without its object
     return mat
 
 
@@ -196,18 +207,25 @@ def label_grid_meta(vol: bpy.types.Volume, look: Look, meta: dict, name: str) ->
             raise ScanError(path, f"Blender could not load the derived grids: {vol.grids.error_message}")
     layout = {"key": key, "levels": {str(r[1]): list(w) for r, w in where.items() if r[0] == "level"}}
     layout.update({r: list(w) for r, w in where.items() if isinstance(r, str)})
-    if ("curvature", 0) in where:   # the tensor's components, in curvature.COMPONENTS order
+    if ("curvature", 0) in where:  # the tensor's components, in curvature.COMPONENTS order
         layout["curvature"] = [list(where[("curvature", k)]) for k in range(len(curvature.COMPONENTS))]
     return dict(meta, label_layout=layout)
 
 
 # the rotation that points an empty's +Z to a patient direction (object space = LPS: +X left, +Y posterior)
-_CUT_ROTATION = {"LEFT": (0.0, 90.0, 0.0), "RIGHT": (0.0, -90.0, 0.0), "POSTERIOR": (-90.0, 0.0, 0.0),
-                 "ANTERIOR": (90.0, 0.0, 0.0), "SUPERIOR": (0.0, 0.0, 0.0), "INFERIOR": (180.0, 0.0, 0.0)}
+_CUT_ROTATION = {
+    "LEFT": (0.0, 90.0, 0.0),
+    "RIGHT": (0.0, -90.0, 0.0),
+    "POSTERIOR": (-90.0, 0.0, 0.0),
+    "ANTERIOR": (90.0, 0.0, 0.0),
+    "SUPERIOR": (0.0, 0.0, 0.0),
+    "INFERIOR": (180.0, 0.0, 0.0),
+}
 
 
-def _with_cutter(look: Look, meta: dict, name: str, parent: bpy.types.Object | None,
-                 created: list | None = None) -> Look:
+def _with_cutter(
+    look: Look, meta: dict, name: str, parent: bpy.types.Object | None, created: list | None = None
+) -> Look:
     """A cutaway without a cutter object (a look file, the command line) gets one: the empty
     "NAME Cutter", parented to the scan, placed by the look's position, direction and size (in mm about
     the tissue's middle, patient axes); the look returned names it. Other looks are returned as they are."""
@@ -218,8 +236,11 @@ def _with_cutter(look: Look, meta: dict, name: str, parent: bpy.types.Object | N
     empty = bpy.data.objects.get(ename)
     if empty is None:
         empty = bpy.data.objects.new(ename, None)
-        (bpy.context.scene.collection if parent is None or not parent.users_collection
-         else parent.users_collection[0]).objects.link(empty)
+        (
+            bpy.context.scene.collection
+            if parent is None or not parent.users_collection
+            else parent.users_collection[0]
+        ).objects.link(empty)
         if created is not None:
             created.insert(0, empty)
     lo, hi = meta.get("tissue_bounds") or meta["bounds"]

@@ -19,11 +19,11 @@ from ..siblings.blender import material         # node builders (import bpy)
 package, so there is no cycle.
 """
 
-if __name__.count(".") > 1:   # installed: <extension package>.npr_anatomy_addon.siblings
+if __name__.count(".") > 1:  # installed: <extension package>.npr_anatomy_addon.siblings
     from ... import shader_nodes
     from ...shader_nodes import effects, handle, image_files, kinds, schema, styles
     from ...shader_nodes.styles import filtered
-else:                          # the repository root on sys.path
+else:  # the repository root on sys.path
     import shader_nodes
     from shader_nodes import effects, handle, image_files, kinds, schema, styles
     from shader_nodes.styles import filtered

@@ -9,6 +9,21 @@ Live engine switch), `reporting`
 it registered with Blender)."""
 
 __all__ = [
-    "import_job", "import_ops", "label_panel", "level_draw", "live_engine", "look_library", "look_ops", "missing_cache",
-    "panel_state", "panels", "prefs", "props", "registration", "render_job", "reporting", "tf_plot", "tf_widget",
+    "import_job",
+    "import_ops",
+    "label_panel",
+    "level_draw",
+    "live_engine",
+    "look_library",
+    "look_ops",
+    "missing_cache",
+    "panel_state",
+    "panels",
+    "prefs",
+    "props",
+    "registration",
+    "render_job",
+    "reporting",
+    "tf_plot",
+    "tf_widget",
 ]

@@ -35,10 +35,17 @@ running_jobs: set = set()
 class ImportJob:
     """``api.prepare_scan`` for one or more paths on a worker thread."""
 
-    def __init__(self, paths: list, settings: ImportSettings, cache_dir: str, memory_limit: float = 0,
-                 debug: bool = False, labels: dict | None = None) -> None:
+    def __init__(
+        self,
+        paths: list,
+        settings: ImportSettings,
+        cache_dir: str,
+        memory_limit: float = 0,
+        debug: bool = False,
+        labels: dict | None = None,
+    ) -> None:
         self.paths = list(paths)
-        self.labels = labels or {}   # prepare_scan's label keywords (one scan with its label map)
+        self.labels = labels or {}  # prepare_scan's label keywords (one scan with its label map)
         self.settings = settings
         self.cache_dir = cache_dir
         self.memory_limit = memory_limit
@@ -46,16 +53,24 @@ class ImportJob:
         self.progress = Progress()
         self.results = []
         self.error: BaseException | None = None
-        self.responsive = False   # on a thread beside Blender's UI: the .vdb is written by a child process
+        self.responsive = False  # on a thread beside Blender's UI: the .vdb is written by a child process
         self.thread = threading.Thread(target=self._run, name="npr-anatomy-import", daemon=True)
 
     def _run(self):
         try:
             for path in self.paths:
                 self.progress.check()
-                self.results.append(api.prepare_scan(path, self.settings, cache_dir=self.cache_dir,
-                                                     progress=self.progress, memory_limit=self.memory_limit,
-                                                     responsive=self.responsive, **self.labels))
+                self.results.append(
+                    api.prepare_scan(
+                        path,
+                        self.settings,
+                        cache_dir=self.cache_dir,
+                        progress=self.progress,
+                        memory_limit=self.memory_limit,
+                        responsive=self.responsive,
+                        **self.labels,
+                    )
+                )
         except BaseException as exc:  # reported on the main thread
             self.error = exc
             if self.debug:
@@ -93,7 +108,7 @@ def add_scan_objects(context: bpy.types.Context, results: list, setup_scene: boo
         for prepared in results:
             obj = api.add_scan(prepared, collection=context.collection)
             objs.append(obj)
-            if hasattr(obj, props.ROOT):   # the panel's properties start from the look just built
+            if hasattr(obj, props.ROOT):  # the panel's properties start from the look just built
                 props.store(obj, Look(), Camera(), Output(), apply_now=False)
     except BaseException:
         scan_object.remove_datablocks([b for o in objs for b in (o.data.materials[0], o.data, o)])
@@ -124,9 +139,11 @@ def _import_annotations() -> dict:
     series, which each operator offers in its own way, and the scene set-up switch."""
     ann = schema.make_props(ImportSettings, None, None)
     del ann["series_id"]
-    ann["setup_scene"] = BoolProperty(name="Set up scene", default=True,
-                                      description="Set render settings for volume NPR and add a framing camera "
-                                                  "if there is none")
+    ann["setup_scene"] = BoolProperty(
+        name="Set up scene",
+        default=True,
+        description="Set render settings for volume NPR and add a framing camera if there is none",
+    )
     return ann
 
 
@@ -200,13 +217,14 @@ class ModalImport:
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel()
             self._status(context, "Cancelling import...")
-            return {"RUNNING_MODAL"}   # Esc is ours while importing
+            return {"RUNNING_MODAL"}  # Esc is ours while importing
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         if not job.done:
             context.window_manager.progress_update(int(job.progress.fraction * 100))
-            self._status(context, f"NPR Anatomy: {job.progress.message} "
-                         f"({job.progress.fraction * 100:.0f}%)  -  Esc to cancel")
+            self._status(
+                context, f"NPR Anatomy: {job.progress.message} ({job.progress.fraction * 100:.0f}%)  -  Esc to cancel"
+            )
             return {"RUNNING_MODAL"}
         self._end_modal(context)
         return self._complete(context, job)

@@ -46,15 +46,20 @@ def _series_items(self, context):
             series = []
         largest = f"Largest series ({series[0][1]} slices)" if series else "No series found"
         _series_cache[folder] = [("LARGEST", largest, "")] + [
-            (sid, f"{n} slices {desc}".strip(), sid) for sid, n, desc in series]
+            (sid, f"{n} slices {desc}".strip(), sid) for sid, n, desc in series
+        ]
     return _series_cache[folder]
 
 
 def _label_map_prop(extra: str = "") -> object:
-    return StringProperty(name="Label map", subtype="FILE_PATH", options={"SKIP_SAVE"},
-                          description="The scan's segmentation, for label levels: a label map (NIfTI, NRRD, "
-                                      "MetaImage; names from the JSON beside it or a .seg.nrrd header) or a "
-                                      "folder of masks, one structure per file" + extra)
+    return StringProperty(
+        name="Label map",
+        subtype="FILE_PATH",
+        options={"SKIP_SAVE"},
+        description="The scan's segmentation, for label levels: a label map (NIfTI, NRRD, "
+        "MetaImage; names from the JSON beside it or a .seg.nrrd header) or a "
+        "folder of masks, one structure per file" + extra,
+    )
 
 
 class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Operator, ImportHelper):
@@ -66,15 +71,23 @@ class NPR_ANATOMY_OT_import_scan(ModalImport, ImportSettingsProps, bpy.types.Ope
 
     filename_ext = ""
     filter_glob: StringProperty(default=FILE_FILTER, options={"HIDDEN"})
-    filepath: StringProperty(subtype="FILE_PATH", options={"SKIP_SAVE"},
-                             description="The scan file (a file of a DICOM series reads its folder)")
-    directory: StringProperty(subtype="DIR_PATH", options={"SKIP_SAVE"},
-                              description="A DICOM folder (its largest series, or the one chosen)")
+    filepath: StringProperty(
+        subtype="FILE_PATH",
+        options={"SKIP_SAVE"},
+        description="The scan file (a file of a DICOM series reads its folder)",
+    )
+    directory: StringProperty(
+        subtype="DIR_PATH", options={"SKIP_SAVE"}, description="A DICOM folder (its largest series, or the one chosen)"
+    )
     files: CollectionProperty(type=bpy.types.OperatorFileListElement, options={"HIDDEN", "SKIP_SAVE"})
-    series: EnumProperty(name="DICOM series", items=_series_items,
-                         description="Which series to import when the folder holds several")
-    series_id: StringProperty(name="Series ID", description="DICOM series to import (scripts); empty: the "
-                              "one chosen above, or the largest", options={"SKIP_SAVE"})
+    series: EnumProperty(
+        name="DICOM series", items=_series_items, description="Which series to import when the folder holds several"
+    )
+    series_id: StringProperty(
+        name="Series ID",
+        description="DICOM series to import (scripts); empty: the one chosen above, or the largest",
+        options={"SKIP_SAVE"},
+    )
     label_map: _label_map_prop()
 
     def dicom_folder(self) -> str:
@@ -135,10 +148,15 @@ class NPR_ANATOMY_OT_add_sample(ModalImport, bpy.types.Operator):
     bl_label = "Add Sample Scan"
     bl_options = {"REGISTER", "UNDO"}
 
-    sample: EnumProperty(name="Sample", default=samples.DEFAULT_SAMPLE, description="Which bundled scan",
-                         items=[(s.key, s.label, s.description) for s in samples.SAMPLES.values()])
-    setup_scene: BoolProperty(name="Set up scene", default=True,
-                              description="Set render settings for volume NPR and add a framing camera")
+    sample: EnumProperty(
+        name="Sample",
+        default=samples.DEFAULT_SAMPLE,
+        description="Which bundled scan",
+        items=[(s.key, s.label, s.description) for s in samples.SAMPLES.values()],
+    )
+    setup_scene: BoolProperty(
+        name="Set up scene", default=True, description="Set render settings for volume NPR and add a framing camera"
+    )
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         s = samples.SAMPLES[self.sample]
@@ -165,7 +183,7 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
         info = scan_object.scan_info(context.active_object)
         self.set_import_settings(info.settings)
         look = getattr(context.active_object, "npr_anatomy", None)
-        if look is not None and getattr(look.look, "brain_mask", False):   # the look asks for the brain mask
+        if look is not None and getattr(look.look, "brain_mask", False):  # the look asks for the brain mask
             self.brain_mask = True
         self.label_map = info.label_sources.get("labels", "")
         self.setup_scene = False
@@ -185,10 +203,9 @@ class NPR_ANATOMY_OT_reimport_scan(ModalReimport, ImportSettingsProps, bpy.types
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         labels = scan_object.scan_info(obj).label_sources
-        if self.label_map and bpy.path.abspath(self.label_map) != labels.get("labels", ""):   # another one
+        if self.label_map and bpy.path.abspath(self.label_map) != labels.get("labels", ""):  # another one
             labels = {"labels": bpy.path.abspath(self.label_map)}
         return self.start(context, [meta["source"]], settings, labels)
-
 
 
 class NPR_ANATOMY_FH_scan(bpy.types.FileHandler):
@@ -220,8 +237,13 @@ def _menu_add(self, context):
     self.layout.menu(NPR_ANATOMY_MT_add_sample.bl_idname, icon="VOLUME_DATA")
 
 
-CLASSES = [NPR_ANATOMY_OT_import_scan, NPR_ANATOMY_OT_add_sample, NPR_ANATOMY_OT_reimport_scan, NPR_ANATOMY_FH_scan,
-           NPR_ANATOMY_MT_add_sample]
+CLASSES = [
+    NPR_ANATOMY_OT_import_scan,
+    NPR_ANATOMY_OT_add_sample,
+    NPR_ANATOMY_OT_reimport_scan,
+    NPR_ANATOMY_FH_scan,
+    NPR_ANATOMY_MT_add_sample,
+]
 
 
 def register_extra() -> None:

@@ -20,7 +20,7 @@ from ..scene.scan_object import scan_info
 from . import props
 from .panels import _ScanPanel, active_scan
 
-DENSITY = -1    # "level" of a label no label level takes: the density levels draw it
+DENSITY = -1  # "level" of a label no label level takes: the density levels draw it
 
 
 def level_of(levels: object, names: dict, label_id: int) -> int:
@@ -68,8 +68,9 @@ class NPR_ANATOMY_PT_labels(_ScanPanel, bpy.types.Panel):
         for label_id, name in sorted(names.items(), key=lambda kv: kv[1]):
             row = col.row(align=True)
             shown = label_id not in hidden
-            op = row.operator("npr_anatomy.label_visibility", text="", emboss=False,
-                              icon="HIDE_OFF" if shown else "HIDE_ON")
+            op = row.operator(
+                "npr_anatomy.label_visibility", text="", emboss=False, icon="HIDE_OFF" if shown else "HIDE_ON"
+            )
             op.label = name
             row.label(text=name)
             i = level_of(look.levels, names, label_id)
@@ -108,11 +109,11 @@ class NPR_ANATOMY_OT_label_visibility(bpy.types.Operator):
         spec = look.labels.hidden
         if ids <= hidden:
             spec = _without(spec, self.label)
-            if ids & label_maps.select(names, spec):   # a pattern still hides it: leave it out explicitly
+            if ids & label_maps.select(names, spec):  # a pattern still hides it: leave it out explicitly
                 spec = _with(spec, f"-{self.label}")
         else:
             spec = _with(_without(spec, f"-{self.label}"), self.label)
-        look.labels.hidden = spec   # applies the look
+        look.labels.hidden = spec  # applies the look
         return {"FINISHED"}
 
 
@@ -120,8 +121,11 @@ def _level_items(self, context):
     obj = active_scan(context)
     items = [("-1", "Density levels", "No label level: the density levels draw it")]
     if obj is not None:
-        items += [(str(i), lv.name, f"Show it in the label level {lv.name}")
-                  for i, lv in enumerate(obj.npr_anatomy.look.levels) if lv.labels]
+        items += [
+            (str(i), lv.name, f"Show it in the label level {lv.name}")
+            for i, lv in enumerate(obj.npr_anatomy.look.levels)
+            if lv.labels
+        ]
     return items
 
 
@@ -134,8 +138,12 @@ class NPR_ANATOMY_OT_label_level(bpy.types.Operator):
 
     label: StringProperty(name="Label", description="The label's name")
     level: bpy.props.EnumProperty(name="Level", items=_level_items, description="The level that shows it")
-    index: IntProperty(name="Level index", default=-2, description="Scripts: the level's index (-1: density levels)",
-                       options={"SKIP_SAVE"})
+    index: IntProperty(
+        name="Level index",
+        default=-2,
+        description="Scripts: the level's index (-1: density levels)",
+        options={"SKIP_SAVE"},
+    )
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
@@ -149,20 +157,21 @@ class NPR_ANATOMY_OT_label_level(bpy.types.Operator):
             self.report({"ERROR"}, f"{obj.name}: level {target} is not a label level")
             return {"CANCELLED"}
         names = scan_info(obj).label_names
-        specs = {}   # every level's new choice first: nothing changes when one would be left empty
+        specs = {}  # every level's new choice first: nothing changes when one would be left empty
         for i, lv in enumerate(levels):
             if lv.labels and i != target:
                 spec = _without(lv.labels, self.label)
                 if label_maps.select(names, self.label) & label_maps.select(names, spec):
-                    spec = _with(spec, f"-{self.label}")   # a pattern still takes it
+                    spec = _with(spec, f"-{self.label}")  # a pattern still takes it
                 if not label_maps.select(names, spec):
-                    self.report({"ERROR"}, f"{lv.name} would hold no label: move another label there first, "
-                                           "or remove the level")
+                    self.report(
+                        {"ERROR"}, f"{lv.name} would hold no label: move another label there first, or remove the level"
+                    )
                     return {"CANCELLED"}
                 specs[i] = spec
         if target >= 0:
             specs[target] = _with(_without(levels[target].labels, f"-{self.label}"), self.label)
-        with props.suspended():   # one application at the end
+        with props.suspended():  # one application at the end
             for i, spec in specs.items():
                 levels[i].labels = spec
         props.apply(obj)
@@ -184,8 +193,9 @@ class NPR_ANATOMY_OT_label_text_add(_OnScan, bpy.types.Operator):
     bl_idname = "npr_anatomy.label_text_add"
     bl_label = "Add Label Texts"
 
-    name: StringProperty(name="Structure", description="A label map name, a level's name or an empty's label",
-                         options={"SKIP_SAVE"})
+    name: StringProperty(
+        name="Structure", description="A label map name, a level's name or an empty's label", options={"SKIP_SAVE"}
+    )
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         obj = active_scan(context)
@@ -218,5 +228,10 @@ class NPR_ANATOMY_OT_label_text_remove(_OnScan, bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = [NPR_ANATOMY_PT_labels, NPR_ANATOMY_OT_label_visibility, NPR_ANATOMY_OT_label_level,
-           NPR_ANATOMY_OT_label_text_add, NPR_ANATOMY_OT_label_text_remove]
+CLASSES = [
+    NPR_ANATOMY_PT_labels,
+    NPR_ANATOMY_OT_label_visibility,
+    NPR_ANATOMY_OT_label_level,
+    NPR_ANATOMY_OT_label_text_add,
+    NPR_ANATOMY_OT_label_text_remove,
+]

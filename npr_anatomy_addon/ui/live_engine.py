@@ -28,7 +28,7 @@ def apply_live(scene: bpy.types.Scene, obj: bpy.types.Object | None) -> None:
 def _on_switch(self, context):
     try:
         apply_live(context.scene, _scan(context))
-    except NprAnatomyError as exc:     # a look the panel cannot read: the scene keeps its engine
+    except NprAnatomyError as exc:  # a look the panel cannot read: the scene keeps its engine
         print(f"NPR Anatomy: live engine: {exc}")
 
 
@@ -38,7 +38,7 @@ def draw(layout: bpy.types.UILayout, context: bpy.types.Context, obj: bpy.types.
     row.label(text="Live engine")
     row.prop(context.scene, live.PROP, expand=True)
     if obj is not None and live.live_engine(context.scene) == "EEVEE" and obj.npr_anatomy.initialized:
-        note = eevee.froxel_note(props.read_look(obj, validate=False))   # drawn while a look is edited
+        note = eevee.froxel_note(props.read_look(obj, validate=False))  # drawn while a look is edited
         if note:
             layout.label(text=note, icon="INFO")
 
@@ -47,10 +47,18 @@ CLASSES: list = []
 
 
 def register_extra() -> None:
-    setattr(bpy.types.Scene, live.PROP, EnumProperty(
-        name="Live engine", items=live.ENGINES, default="EEVEE", update=_on_switch,
-        description="The engine of the viewport's Material Preview and Rendered views, at the DRAFT preset; "
-                    "Render Illustration uses the look's own engine and quality"))
+    setattr(
+        bpy.types.Scene,
+        live.PROP,
+        EnumProperty(
+            name="Live engine",
+            items=live.ENGINES,
+            default="EEVEE",
+            update=_on_switch,
+            description="The engine of the viewport's Material Preview and Rendered views, at the DRAFT preset; "
+            "Render Illustration uses the look's own engine and quality",
+        ),
+    )
 
 
 def unregister_extra() -> None:

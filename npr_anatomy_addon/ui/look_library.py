@@ -23,8 +23,8 @@ from ..io.samples import SAMPLES
 from . import prefs
 
 THUMB_SIZE = 96
-_running: dict = {}      # thumbnail path -> Popen of the render making it
-_icons = None            # previews collection of the thumbnails
+_running: dict = {}  # thumbnail path -> Popen of the render making it
+_icons = None  # previews collection of the thumbnails
 
 
 def folder(context: bpy.types.Context | None = None) -> str:
@@ -35,7 +35,7 @@ def folder(context: bpy.types.Context | None = None) -> str:
     else:
         try:
             path = bpy.utils.extension_path_user(prefs.ADDON_ID, path="looks", create=True)
-        except (ValueError, AttributeError, KeyError):   # not installed as an extension (scripts, tests)
+        except (ValueError, AttributeError, KeyError):  # not installed as an extension (scripts, tests)
             path = os.path.join(os.path.expanduser("~"), ".config", "npr_anatomy", "looks")
     os.makedirs(path, exist_ok=True)
     return path
@@ -54,8 +54,20 @@ def thumbnail_path(look: str) -> str:
 
 
 def _command(look: str, out: str) -> list:
-    args = ["render", look, "--scan", SAMPLES["CT_HEAD_SMALL"].path, "--modality", "CT", "--size",
-            f"{THUMB_SIZE}x{THUMB_SIZE}", "--quality", "PREVIEW", "--output", out]
+    args = [
+        "render",
+        look,
+        "--scan",
+        SAMPLES["CT_HEAD_SMALL"].path,
+        "--modality",
+        "CT",
+        "--size",
+        f"{THUMB_SIZE}x{THUMB_SIZE}",
+        "--quality",
+        "PREVIEW",
+        "--output",
+        out,
+    ]
     if getattr(bpy.app, "module", False):
         return [sys.executable, "-m", "npr_anatomy_addon", *args]
     cli = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "blender_cli.py")
@@ -74,11 +86,18 @@ def ensure_thumbnail(look: str, wait: bool = False) -> str:
     proc = _running.get(out)
     if proc is None:
         os.makedirs(os.path.dirname(out), exist_ok=True)
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-            [os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-             os.environ.get("PYTHONPATH", "")]))
-        proc = _running[out] = subprocess.Popen(_command(look, out), stdout=subprocess.DEVNULL,
-                                                stderr=subprocess.DEVNULL, env=env)
+        env = dict(
+            os.environ,
+            PYTHONPATH=os.pathsep.join(
+                [
+                    os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                    os.environ.get("PYTHONPATH", ""),
+                ]
+            ),
+        )
+        proc = _running[out] = subprocess.Popen(
+            _command(look, out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env
+        )
     if wait:
         proc.wait()
     if proc.poll() is not None:

@@ -70,7 +70,7 @@ class NPR_ANATOMY_OT_use_settings(_ScanOperator, bpy.types.Operator):
         return {"FINISHED"}
 
 
-ISOLATED_KEY = "npr_anatomy_isolated"   # scene property: the objects Isolate hid in the viewport
+ISOLATED_KEY = "npr_anatomy_isolated"  # scene property: the objects Isolate hid in the viewport
 
 
 class NPR_ANATOMY_OT_frame_scan(_ScanOperator, bpy.types.Operator):
@@ -190,7 +190,7 @@ class NPR_ANATOMY_OT_add_cutter(_ScanOperator, bpy.types.Operator):
             coll.objects.link(empty)
         with props.suspended():
             cut.cutter = empty.name
-        cut.enabled = True          # applies the look (the material is rebuilt with the cut)
+        cut.enabled = True  # applies the look (the material is rebuilt with the cut)
         self.report({"INFO"}, f"Added {empty.name}: move it to move the cut")
         return {"FINISHED"}
 
@@ -214,7 +214,7 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
         try:
             ill = api.load_look(bpy.path.abspath(self.filepath), allow_outside=prefs.allow_outside_files(context))
         except NprAnatomyError as exc:
-            if "outside its own folder" in str(exc):   # the panel says so until a look loads
+            if "outside its own folder" in str(exc):  # the panel says so until a look loads
                 refused[obj.name] = str(exc)
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
@@ -228,8 +228,11 @@ class NPR_ANATOMY_OT_load_look(_ScanOperator, bpy.types.Operator, ImportHelper):
         elif note:
             self.report({"WARNING"}, f"Applied look {look_label(self.filepath)}; {note}")
         elif outside:
-            self.report({"WARNING"}, f"Applied look {look_label(self.filepath)}; it uses files outside its folder "
-                        f"(allowed in the preferences): {', '.join(outside)}")
+            self.report(
+                {"WARNING"},
+                f"Applied look {look_label(self.filepath)}; it uses files outside its folder "
+                f"(allowed in the preferences): {', '.join(outside)}",
+            )
         else:
             self.report({"INFO"}, f"Applied look {look_label(self.filepath)}")
         return {"FINISHED"}
@@ -247,7 +250,7 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
     filter_glob: StringProperty(default="*.toml", options={"HIDDEN"})
 
     def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
-        if not self.filepath:   # the user's look library (the presets menu lists it)
+        if not self.filepath:  # the user's look library (the presets menu lists it)
             name = bpy.path.clean_name(active_scan(context).name) + "_look.toml"
             self.filepath = os.path.join(look_library.folder(context), name)
         context.window_manager.fileselect_add(self)
@@ -265,15 +268,23 @@ class NPR_ANATOMY_OT_save_look(_ScanOperator, bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
-CLASSES = [NPR_ANATOMY_OT_use_settings, NPR_ANATOMY_OT_frame_scan, NPR_ANATOMY_OT_isolate_scan,
-           NPR_ANATOMY_OT_point_add, NPR_ANATOMY_OT_point_remove, NPR_ANATOMY_OT_level_add,
-           NPR_ANATOMY_OT_level_remove, NPR_ANATOMY_OT_load_look, NPR_ANATOMY_OT_save_look,
-           NPR_ANATOMY_OT_add_cutter]
+CLASSES = [
+    NPR_ANATOMY_OT_use_settings,
+    NPR_ANATOMY_OT_frame_scan,
+    NPR_ANATOMY_OT_isolate_scan,
+    NPR_ANATOMY_OT_point_add,
+    NPR_ANATOMY_OT_point_remove,
+    NPR_ANATOMY_OT_level_add,
+    NPR_ANATOMY_OT_level_remove,
+    NPR_ANATOMY_OT_load_look,
+    NPR_ANATOMY_OT_save_look,
+    NPR_ANATOMY_OT_add_cutter,
+]
 
 
 @persistent
 def _forget_refusals(*_args: object) -> None:
-    refused.clear()   # another file: its objects are not the ones refused
+    refused.clear()  # another file: its objects are not the ones refused
 
 
 def register_extra() -> None:

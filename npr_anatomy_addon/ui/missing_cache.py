@@ -27,8 +27,11 @@ from .import_job import ModalReimport, replace_keeping_look
 
 def missing(objects: object = None) -> list:
     """Scan objects (of ``objects``, default every object) whose grid file is missing."""
-    return [o for o in (bpy.data.objects if objects is None else objects)
-            if scan_object.is_scan(o) and scan_object.missing_grid(o)]
+    return [
+        o
+        for o in (bpy.data.objects if objects is None else objects)
+        if scan_object.is_scan(o) and scan_object.missing_grid(o)
+    ]
 
 
 def reimport_missing(obj: bpy.types.Object, cache_dir: str | None = None) -> bpy.types.Object:
@@ -36,8 +39,13 @@ def reimport_missing(obj: bpy.types.Object, cache_dir: str | None = None) -> bpy
     place and name (synchronously: scripts and background mode)."""
     info = scan_object.scan_info(obj)
     settings = ImportSettings.from_dict(info.settings)
-    prepared = prepare_volume(info.source, settings, cache_dir or prefs.cache_dir_for(),
-                              memory_limit=prefs.memory_limit(), **info.label_sources)
+    prepared = prepare_volume(
+        info.source,
+        settings,
+        cache_dir or prefs.cache_dir_for(),
+        memory_limit=prefs.memory_limit(),
+        **info.label_sources,
+    )
     return replace_keeping_look(obj, prepared)
 
 
@@ -60,8 +68,11 @@ def _on_load(_filepath: str = "", *_args: object) -> None:
 def _on_render(scene: bpy.types.Scene, *_args: object) -> None:
     for obj in missing(scene.objects):
         if not obj.hide_render:
-            print(f"npr_anatomy: error: {scan_object.missing_grid_text(obj)}: it renders as empty space",
-                  file=sys.stderr, flush=True)
+            print(
+                f"npr_anatomy: error: {scan_object.missing_grid_text(obj)}: it renders as empty space",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 class NPR_ANATOMY_OT_restore_grids(ModalReimport, bpy.types.Operator):
@@ -87,7 +98,6 @@ class NPR_ANATOMY_OT_restore_grids(ModalReimport, bpy.types.Operator):
             return {"CANCELLED"}
         self._target = obj.name
         return self.start(context, [info.source], ImportSettings.from_dict(info.settings), info.label_sources)
-
 
 
 CLASSES: list = [NPR_ANATOMY_OT_restore_grids]

@@ -38,7 +38,7 @@ def plot_preview(obj: bpy.types.Object) -> Any:
     info = scan_info(obj)
     look = props.read_look(obj, validate=False)
     try:
-        look = placed(look, info.meta, obj.name)      # where the classes put the peaks and levels
+        look = placed(look, info.meta, obj.name)  # where the classes put the peaks and levels
     except LookError:
         pass
     return tf_plot.plot_preview(props.previews(), obj.name, look, info.histogram)
@@ -92,8 +92,11 @@ def _draw_scan_info(layout, obj):
     row = box.row(align=True)
     row.operator("npr_anatomy.frame_scan", icon="VIEW_CAMERA")
     isolated = bool(obj.users_scene and obj.users_scene[0].get("npr_anatomy_isolated"))
-    row.operator("npr_anatomy.isolate_scan", text="Show All" if isolated else "Isolate",
-                 icon="HIDE_OFF" if isolated else "HIDE_ON")
+    row.operator(
+        "npr_anatomy.isolate_scan",
+        text="Show All" if isolated else "Isolate",
+        icon="HIDE_OFF" if isolated else "HIDE_ON",
+    )
     gone = scan_object.missing_grid_text(obj)
     if gone:
         col = box.column(align=True)
@@ -138,8 +141,17 @@ class NPR_ANATOMY_PT_main(_Panel, bpy.types.Panel):
 
 
 class NPR_ANATOMY_UL_points(bpy.types.UIList):
-    def draw_item(self, context: bpy.types.Context, layout: bpy.types.UILayout, data: Any, item: Any, icon: int,
-                  active_data: Any, active_propname: str, index: int = 0) -> None:
+    def draw_item(
+        self,
+        context: bpy.types.Context,
+        layout: bpy.types.UILayout,
+        data: Any,
+        item: Any,
+        icon: int,
+        active_data: Any,
+        active_propname: str,
+        index: int = 0,
+    ) -> None:
         row = layout.row(align=True)
         row.prop(item, "density", text="")
         row.prop(item, "opacity", text="")
@@ -157,7 +169,7 @@ class NPR_ANATOMY_PT_transfer(_ScanPanel, bpy.types.Panel):
         preview = plot_preview(obj)
         if preview is not None:
             layout.template_icon(icon_value=preview.icon_id, scale=8.0)
-        tf_widget.draw(layout, obj)   # drag the points: the peaks and extra points follow
+        tf_widget.draw(layout, obj)  # drag the points: the peaks and extra points follow
         info = scan_info(obj)
         col = layout.column(align=True)
         col.prop(tf, "shift", slider=True)
@@ -245,7 +257,7 @@ class NPR_ANATOMY_PT_cutaway(_ScanPanel, bpy.types.Panel):
         row.operator("npr_anatomy.add_cutter", text="", icon="ADD")
         col.prop(cut, "shape")
         col.prop(cut, "cuts")
-        if not cut.cutter:   # a look file's cutter: placed by the look (an empty "NAME Cutter" is made)
+        if not cut.cutter:  # a look file's cutter: placed by the look (an empty "NAME Cutter" is made)
             col.prop(cut, "position")
             col.prop(cut, "direction")
             if cut.shape == "BOX":
@@ -340,8 +352,9 @@ class NPR_ANATOMY_MT_presets(bpy.types.Menu):
         layout.separator()
         layout.label(text="Yours" if mine else "Yours: Save Look... puts them here")
         for path in mine:
-            layout.operator("npr_anatomy.load_look", text=look_label(path),
-                            icon_value=look_library.icon(path)).filepath = path
+            layout.operator(
+                "npr_anatomy.load_look", text=look_label(path), icon_value=look_library.icon(path)
+            ).filepath = path
 
 
 class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
@@ -361,10 +374,18 @@ class NPR_ANATOMY_PT_presets(_ScanPanel, bpy.types.Panel):
         row.operator("npr_anatomy.save_look", text="Save Look...", icon="FILE_TICK")
 
 
-CLASSES = [NPR_ANATOMY_UL_points, NPR_ANATOMY_MT_presets, NPR_ANATOMY_PT_main, NPR_ANATOMY_PT_transfer,
-           NPR_ANATOMY_PT_levels, NPR_ANATOMY_PT_lighting, NPR_ANATOMY_PT_cutaway, NPR_ANATOMY_PT_post,
-           NPR_ANATOMY_PT_render,
-           NPR_ANATOMY_PT_presets]
+CLASSES = [
+    NPR_ANATOMY_UL_points,
+    NPR_ANATOMY_MT_presets,
+    NPR_ANATOMY_PT_main,
+    NPR_ANATOMY_PT_transfer,
+    NPR_ANATOMY_PT_levels,
+    NPR_ANATOMY_PT_lighting,
+    NPR_ANATOMY_PT_cutaway,
+    NPR_ANATOMY_PT_post,
+    NPR_ANATOMY_PT_render,
+    NPR_ANATOMY_PT_presets,
+]
 
 
 def unregister_extra() -> None:

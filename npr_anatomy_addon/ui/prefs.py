@@ -12,13 +12,19 @@ from ..volume.pipeline import user_cache_dir
 
 # The add-on's module name as Blender knows it: the extension package (parent of this package) when
 # installed, or this package itself when registered directly (tests, scripts).
-ADDON_ID = __package__.rsplit(".", 2)[0]   # bl_ext.<repo>.npr_anatomy installed
+ADDON_ID = __package__.rsplit(".", 2)[0]  # bl_ext.<repo>.npr_anatomy installed
 BLEND_CACHE = "//npr_anatomy_cache"
 
 
 # One place for the defaults: the properties below and ``value`` (add-on not registered) use them.
-DEFAULTS = {"cache_dir": "", "scale": 0.001, "memory_limit": 0.0, "look_library": "",
-            "allow_outside_files": False, "debug": False}
+DEFAULTS = {
+    "cache_dir": "",
+    "scale": 0.001,
+    "memory_limit": 0.0,
+    "look_library": "",
+    "allow_outside_files": False,
+    "debug": False,
+}
 
 
 class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
@@ -27,27 +33,47 @@ class NPR_ANATOMY_AddonPreferences(bpy.types.AddonPreferences):
     cache_dir: bpy.props.StringProperty(
         name="Cache folder",
         description="Where imported scans are stored as .vdb grids. Empty: a folder 'npr_anatomy_cache' "
-                    "beside the saved .blend, or the per-user cache folder for unsaved files",
-        subtype="DIR_PATH", default=DEFAULTS["cache_dir"])
+        "beside the saved .blend, or the per-user cache folder for unsaved files",
+        subtype="DIR_PATH",
+        default=DEFAULTS["cache_dir"],
+    )
     scale: bpy.props.FloatProperty(
-        name="Default scale", description="Blender units per millimetre for new imports "
-        "(0.001: real size, 1 mm = 1 mm)", default=DEFAULTS["scale"], min=1e-6, max=1000.0, precision=4)
+        name="Default scale",
+        description="Blender units per millimetre for new imports (0.001: real size, 1 mm = 1 mm)",
+        default=DEFAULTS["scale"],
+        min=1e-6,
+        max=1000.0,
+        precision=4,
+    )
 
     memory_limit: bpy.props.FloatProperty(
-        name="Memory limit (GB)", description="Most memory an import may need; a larger scan is refused before "
-        "anything is read (0: three quarters of this machine's memory)", default=DEFAULTS["memory_limit"],
-        min=0.0, max=1e5, soft_max=512.0, precision=1)
+        name="Memory limit (GB)",
+        description="Most memory an import may need; a larger scan is refused before "
+        "anything is read (0: three quarters of this machine's memory)",
+        default=DEFAULTS["memory_limit"],
+        min=0.0,
+        max=1e5,
+        soft_max=512.0,
+        precision=1,
+    )
     allow_outside_files: bpy.props.BoolProperty(
-        name="Looks may use outside files", default=DEFAULTS["allow_outside_files"],
+        name="Looks may use outside files",
+        default=DEFAULTS["allow_outside_files"],
         description="Let a look file use images outside its own folder and the shipped textures. Off: such a "
-        "look is refused, so a shared look cannot pull a private file into your .blend")
+        "look is refused, so a shared look cannot pull a private file into your .blend",
+    )
     look_library: bpy.props.StringProperty(
-        name="Look library", subtype="DIR_PATH", default=DEFAULTS["look_library"],
+        name="Look library",
+        subtype="DIR_PATH",
+        default=DEFAULTS["look_library"],
         description="Folder of your own looks: Save Look offers it, the presets menu lists its looks (with "
-        "thumbnails) after the shipped ones. Empty: the extension's user folder 'looks'")
+        "thumbnails) after the shipped ones. Empty: the extension's user folder 'looks'",
+    )
     debug: bpy.props.BoolProperty(
-        name="Debug", default=DEFAULTS["debug"],
-        description="Print the traceback of a failure to the system console, not only its message")
+        name="Debug",
+        default=DEFAULTS["debug"],
+        description="Print the traceback of a failure to the system console, not only its message",
+    )
 
     def draw(self, context: bpy.types.Context) -> None:
         col = self.layout.column()

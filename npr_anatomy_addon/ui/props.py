@@ -37,13 +37,13 @@ from ..siblings import handle as names
 from ..siblings import schema, styles
 from ..siblings.blender import images
 
-ROOT = "npr_anatomy"            # Object.npr_anatomy
+ROOT = "npr_anatomy"  # Object.npr_anatomy
 CUSTOM_TEXTURE = schema.Texture.CUSTOM
 
 _suspended = [0]
-_errors: dict = {}        # object name -> message of the last look that could not be applied
-_item_cache: dict = {}    # keeps enum item strings alive (Blender requires it)
-_generated: dict = {}     # settings class -> PropertyGroup class
+_errors: dict = {}  # object name -> message of the last look that could not be applied
+_item_cache: dict = {}  # keeps enum item strings alive (Blender requires it)
+_generated: dict = {}  # settings class -> PropertyGroup class
 _previews = None
 CLASSES: list = []
 
@@ -62,6 +62,7 @@ def suspended() -> Iterator[None]:
 # Update callbacks
 # --------------------------------------------------------------------------------------------
 
+
 def _owner(pg):
     obj = pg.id_data
     return obj if isinstance(obj, bpy.types.Object) and scan_info(obj) else None
@@ -71,13 +72,13 @@ def _parts(path: str):
     """What an edit of the property group at ``path`` touches in the material (None: all)."""
     look = ROOT + ".look"
     if path == look + ".transfer_function":
-        return {"tf", "weights"}   # shift and stretch (on this group) move the level thresholds too
+        return {"tf", "weights"}  # shift and stretch (on this group) move the level thresholds too
     if path.startswith(look + ".transfer_function"):
         return {"tf"}
     if path.startswith(look + ".lighting"):
         return {"lighting"}
     if path.startswith(look + ".levels["):
-        i = int(path[len(look) + 8:].split("]", 1)[0])
+        i = int(path[len(look) + 8 :].split("]", 1)[0])
         return {("level", i), "weights"}
     if path == look:
         return {"weights"}
@@ -86,14 +87,16 @@ def _parts(path: str):
 
 def _edited(fn):
     """An update callback that runs for scan objects only, and not while properties are stored."""
+
     def update(self, context):
         if not _suspended[0]:
             obj = _owner(self)
             if obj is not None:
                 try:
                     fn(self, context, obj)
-                except NprAnatomyError as exc:   # the panel shows it (props.error)
+                except NprAnatomyError as exc:  # the panel shows it (props.error)
                     _errors[obj.name] = str(exc)
+
     return update
 
 
@@ -115,14 +118,14 @@ def _on_render(self, context, obj):
 @_edited
 def _on_post(self, context, obj):
     look = read_look(obj)
-    apply(obj, look=look)      # the material gains or loses its auxiliary-image branch
+    apply(obj, look=look)  # the material gains or loses its auxiliary-image branch
     post_to_scene(context.scene, obj, look)
 
 
 @_edited
 def _on_output(self, context, obj):
     look = read_look(obj)
-    if look.post.enabled:      # the stack composites a coloured background
+    if look.post.enabled:  # the stack composites a coloured background
         post_to_scene(context.scene, obj, look)
 
 
@@ -144,6 +147,7 @@ def post_to_scene(scene: bpy.types.Scene, obj: bpy.types.Object, look: Look | No
 # Property groups from the schema
 # --------------------------------------------------------------------------------------------
 
+
 class _Context:
     """What the kinds ask of the Blender side while making properties."""
 
@@ -161,11 +165,11 @@ class _Context:
                 cached = []
                 for i, name in enumerate(options):
                     icon = _previews[name].icon_id if _previews is not None and name in _previews else "IMAGE_DATA"
-                    cached.append((name, name.replace("_", " ").capitalize(),
-                                   f"Shipped image {name}", icon, i))
+                    cached.append((name, name.replace("_", " ").capitalize(), f"Shipped image {name}", icon, i))
                 cached.append((CUSTOM_TEXTURE, "Image file", custom, "FILE_IMAGE", len(options)))
                 _item_cache[("texture", options)] = cached
             return cached
+
         return items
 
 
@@ -183,18 +187,25 @@ def make_group(cls, section: str) -> type:
         ann = schema.make_props(cls, _UPDATES[section], _Context(section))
         if cls is LevelStyle:
             ann["threshold_value"] = FloatProperty(
-                name="Threshold", description="The level's threshold in the scan's original units",
-                get=_threshold_get, set=_threshold_set)
-        pg = type(f"NPR_ANATOMY_PG_{cls.__name__}", (bpy.types.PropertyGroup,),
-                  {"__annotations__": ann, "schema": cls, "__doc__": cls.__doc__})
+                name="Threshold",
+                description="The level's threshold in the scan's original units",
+                get=_threshold_get,
+                set=_threshold_set,
+            )
+        pg = type(
+            f"NPR_ANATOMY_PG_{cls.__name__}",
+            (bpy.types.PropertyGroup,),
+            {"__annotations__": ann, "schema": cls, "__doc__": cls.__doc__},
+        )
         _generated[cls] = pg
         CLASSES.append(pg)
     return _generated[cls]
 
 
 def _level_tabs(self, context):
-    names_ = [(str(i), lv.name or f"Level {i + 1}", f"Style of level {lv.name}")
-              for i, lv in enumerate(self.look.levels)]
+    names_ = [
+        (str(i), lv.name or f"Level {i + 1}", f"Style of level {lv.name}") for i, lv in enumerate(self.look.levels)
+    ]
     return _item_cache.setdefault(("tabs", tuple(names_)), names_)
 
 
@@ -208,22 +219,32 @@ def _tab_set(self, value):
 
 def _root_class():
     ann = {
-        "look": PointerProperty(type=make_group(Look, "look"), description="The look: transfer function, levels, "
-                                "lighting, render and image effects"),
-        "camera": PointerProperty(type=make_group(Camera, "camera"), description="The view the illustration is "
-                                  "rendered from"),
+        "look": PointerProperty(
+            type=make_group(Look, "look"),
+            description="The look: transfer function, levels, lighting, render and image effects",
+        ),
+        "camera": PointerProperty(
+            type=make_group(Camera, "camera"), description="The view the illustration is rendered from"
+        ),
         "output": PointerProperty(type=make_group(Output, "output"), description="Image size and extra outputs"),
         "initialized": BoolProperty(default=False, options={"HIDDEN"}),
         "active_level": IntProperty(default=0, min=0, options={"HIDDEN"}),
-        "level_tab": EnumProperty(name="Level", items=_level_tabs, get=_tab_get, set=_tab_set,
-                                  description="Which level's style to edit"),
+        "level_tab": EnumProperty(
+            name="Level", items=_level_tabs, get=_tab_get, set=_tab_set, description="Which level's style to edit"
+        ),
         "active_point": IntProperty(default=0, min=0, options={"HIDDEN"}),
-        "output_path": StringProperty(name="Output", subtype="FILE_PATH", default="",
-                                      description="PNG that Render Illustration writes (empty: the object's "
-                                                  "name beside the .blend)"),
+        "output_path": StringProperty(
+            name="Output",
+            subtype="FILE_PATH",
+            default="",
+            description="PNG that Render Illustration writes (empty: the object's name beside the .blend)",
+        ),
     }
-    cls = type("NPR_ANATOMY_PG_Scan", (bpy.types.PropertyGroup,),
-               {"__annotations__": ann, "__doc__": "NPR Anatomy settings of a scan object"})
+    cls = type(
+        "NPR_ANATOMY_PG_Scan",
+        (bpy.types.PropertyGroup,),
+        {"__annotations__": ann, "__doc__": "NPR Anatomy settings of a scan object"},
+    )
     CLASSES.append(cls)
     return cls
 
@@ -235,12 +256,13 @@ ScanProps = _root_class()
 # Properties <-> settings
 # --------------------------------------------------------------------------------------------
 
+
 def _repair(look: Look) -> Look:
     """What dragging sliders can produce but the schema forbids, put right the obvious way:
     toon thresholds out of order are sorted; level thresholds keep their order; the last is 0."""
     for lv in look.levels:
         lv.toon.thresholds = sorted(lv.toon.thresholds)
-    density = [lv for lv in look.levels if not lv.labels]   # label levels' thresholds do not apply
+    density = [lv for lv in look.levels if not lv.labels]  # label levels' thresholds do not apply
     for prev, lv in zip(density, density[1:]):
         if lv.min_density >= prev.min_density:
             lv.min_density = max(0.0, prev.min_density - 0.001)
@@ -261,13 +283,23 @@ def read_illustration(obj: bpy.types.Object) -> Illustration:
     info = scan_info(obj)
     p = getattr(obj, ROOT)
     imp = ImportSettings.from_dict(info.settings, "import")
-    return Illustration(info.source, imp, read_look(obj), schema.to_settings(p.camera, Camera).validate(),
-                        schema.to_settings(p.output, Output).validate(),
-                        labels=info.label_sources.get("labels", ""))
+    return Illustration(
+        info.source,
+        imp,
+        read_look(obj),
+        schema.to_settings(p.camera, Camera).validate(),
+        schema.to_settings(p.output, Output).validate(),
+        labels=info.label_sources.get("labels", ""),
+    )
 
 
-def store(obj: bpy.types.Object, look: Look | None = None, camera: Camera | None = None, output: Output | None = None,
-          apply_now: bool = True) -> None:
+def store(
+    obj: bpy.types.Object,
+    look: Look | None = None,
+    camera: Camera | None = None,
+    output: Output | None = None,
+    apply_now: bool = True,
+) -> None:
     """Write settings into the object's properties (and apply the look once, at the end)."""
     p = getattr(obj, ROOT)
     with suspended():
@@ -303,7 +335,7 @@ def apply(obj: bpy.types.Object, parts: set | None = None, look: Look | None = N
     """Apply the properties' look (or ``look``, already read from them) to the material; False (and
     a message for the panel) if it can't. ``parts``: only what an edit touched (None: everything)."""
     if parts is not None and obj.name in _errors:
-        parts = None   # the last edit failed: the material may lag behind in any part
+        parts = None  # the last edit failed: the material may lag behind in any part
     try:
         scan_object.apply_look(obj, look or read_look(obj), parts, validated=True)
     except (LookError, NprAnatomyError, ValueError, FileNotFoundError) as exc:
@@ -348,6 +380,7 @@ def _on_frame_change(scene, depsgraph=None):
 
 # --------------------------------------------------------------------------------------------
 
+
 def register_extra() -> None:
     global _previews
     _previews = bpy.utils.previews.new()
@@ -370,5 +403,19 @@ def unregister_extra() -> None:
     _errors.clear()
 
 
-__all__ = ["ROOT", "CUSTOM_TEXTURE", "read_illustration", "read_look", "store", "ensure", "apply", "error", "frame",
-           "is_scan", "previews", "post_to_scene", "suspended", "make_group"]
+__all__ = [
+    "ROOT",
+    "CUSTOM_TEXTURE",
+    "read_illustration",
+    "read_look",
+    "store",
+    "ensure",
+    "apply",
+    "error",
+    "frame",
+    "is_scan",
+    "previews",
+    "post_to_scene",
+    "suspended",
+    "make_group",
+]

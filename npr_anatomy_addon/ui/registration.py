@@ -24,11 +24,24 @@ from . import (
 from .reporting import guard
 
 # in registration order: preferences and properties first, the panels after the operators they show
-MODULES = (prefs, props, import_ops, look_ops, render_job, missing_cache, tf_widget, look_library, live_engine,
-           panels, label_panel, mesh_export, plate_job)
+MODULES = (
+    prefs,
+    props,
+    import_ops,
+    look_ops,
+    render_job,
+    missing_cache,
+    tf_widget,
+    look_library,
+    live_engine,
+    panels,
+    label_panel,
+    mesh_export,
+    plate_job,
+)
 
 _registered: list = []
-_extras: list = []      # modules registered (their unregister_extra runs on unregister)
+_extras: list = []  # modules registered (their unregister_extra runs on unregister)
 
 
 def register() -> None:
@@ -44,7 +57,7 @@ def register() -> None:
                 mod.register_extra()
             _extras.append(mod)
     except BaseException:
-        unregister()   # all or nothing: a half-registered add-on cannot be registered again
+        unregister()  # all or nothing: a half-registered add-on cannot be registered again
         raise
 
 

@@ -24,8 +24,8 @@ from .look_ops import _ScanOperator
 from .panels import active_scan
 
 _pending_renders: list = []
-_hidden: list = []        # objects hidden from the render in progress (the scan renders alone)
-_rendering: list = []     # the scan whose illustration renders: the live settings come back after it
+_hidden: list = []  # objects hidden from the render in progress (the scan renders alone)
+_rendering: list = []  # the scan whose illustration renders: the live settings come back after it
 
 
 def _back_to_live(scene) -> None:
@@ -33,7 +33,7 @@ def _back_to_live(scene) -> None:
     while _rendering:
         try:
             apply_live(scene, bpy.data.objects.get(_rendering.pop()))
-        except NprAnatomyError as exc:     # the look the render refused: the scene stays as it rendered
+        except NprAnatomyError as exc:  # the look the render refused: the scene stays as it rendered
             print(f"NPR Anatomy: live settings not restored: {exc}")
 
 
@@ -65,8 +65,10 @@ def _show_hidden():
 
 
 def _remove_render_handlers():
-    for lst, fn in ((bpy.app.handlers.render_complete, _render_done),
-                    (bpy.app.handlers.render_cancel, _render_cancelled)):
+    for lst, fn in (
+        (bpy.app.handlers.render_complete, _render_done),
+        (bpy.app.handlers.render_cancel, _render_cancelled),
+    ):
         if fn in lst:
             lst.remove(fn)
 
@@ -75,8 +77,9 @@ def output_file(obj: bpy.types.Object, path: str) -> str:
     """The PNG a 'Render Illustration' writes: ``path`` (``//`` = beside the .blend), default name."""
     path = path or f"//{bpy.path.clean_name(obj.name)}.png"
     if path.startswith("//") and not bpy.data.filepath:
-        raise NprAnatomyError(f"{path} is relative to the .blend file: save the .blend first, "
-                              "or choose an absolute output path")
+        raise NprAnatomyError(
+            f"{path} is relative to the .blend file: save the .blend first, or choose an absolute output path"
+        )
     path = os.path.abspath(bpy.path.abspath(path))
     if not path.lower().endswith(".png"):
         path += ".png"
@@ -102,8 +105,11 @@ class FrameJob:
         self.written += outputs.render_one(scene, obj, frame, png, exr)
         self.done += 1
         if self.finished and self.ill.output.turntable and self.ill.output.preview:
-            self.written.append(outputs.write_preview([p for _, p, _ in self.plan], outputs.preview_path(self.path),
-                                                      self.ill.output.background))
+            self.written.append(
+                outputs.write_preview(
+                    [p for _, p, _ in self.plan], outputs.preview_path(self.path), self.ill.output.background
+                )
+            )
 
 
 class _Render(_ScanOperator):
@@ -137,8 +143,8 @@ class _Render(_ScanOperator):
         _pending_renders[:] = [(path, render.illustration_note(ill), marks.plan(context.scene, obj, ill.output))]
         bpy.app.handlers.render_complete.append(_render_done)
         bpy.app.handlers.render_cancel.append(_render_cancelled)
-        _hidden[:] = render.isolate(context.scene, obj)   # shown again when the render ends
-        eevee.fit_range(context.scene)     # for this camera; the live settings come back after
+        _hidden[:] = render.isolate(context.scene, obj)  # shown again when the render ends
+        eevee.fit_range(context.scene)  # for this camera; the live settings come back after
         bpy.ops.render.render("INVOKE_DEFAULT")
         self.report({"INFO"}, f"Rendering to {path}")
         return {"FINISHED"}
@@ -176,13 +182,13 @@ class _Render(_ScanOperator):
             return {"CANCELLED"}
         context.window_manager.progress_update(job.done)
         if context.workspace is not None:
-            context.workspace.status_text_set(f"NPR Anatomy: rendered {job.done} of {len(job.plan)} "
-                                              "images  -  Esc to stop")
+            context.workspace.status_text_set(
+                f"NPR Anatomy: rendered {job.done} of {len(job.plan)} images  -  Esc to stop"
+            )
         if not job.finished:
             return {"RUNNING_MODAL"}
         self._end(context, f"Wrote {len(job.written)} files: {job.written[0]} ...")
         return {"FINISHED"}
-
 
     def illustration(self, obj: bpy.types.Object) -> Any:
         return props.read_illustration(obj)

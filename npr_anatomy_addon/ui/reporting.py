@@ -26,19 +26,22 @@ def _report(op: Any, context: Any, exc: Exception) -> set[str]:
 def _guarded(method: Callable, name: str) -> Callable:
     # Blender checks the argument count of execute (self, context) and invoke (self, context, event)
     if name == "invoke":
+
         @functools.wraps(method)
         def run(self: Any, context: Any, event: Any) -> set[str]:
             try:
                 return method(self, context, event)
-            except Exception as exc:   # noqa: BLE001 - the one place an operator's failure becomes words
+            except Exception as exc:  # noqa: BLE001 - the one place an operator's failure becomes words
                 return _report(self, context, exc)
     else:
+
         @functools.wraps(method)
         def run(self: Any, context: Any) -> set[str]:
             try:
                 return method(self, context)
-            except Exception as exc:   # noqa: BLE001
+            except Exception as exc:  # noqa: BLE001
                 return _report(self, context, exc)
+
     run.npr_guarded = True
     return run
 
@@ -52,7 +55,10 @@ def guard(cls: type) -> type:
                 if name in base.__dict__:
                     method = base.__dict__[name]
                     break
-        if method is not None and not getattr(method, "npr_guarded", False) and \
-                getattr(method, "__module__", "").startswith(__package__.rpartition(".")[0]):
+        if (
+            method is not None
+            and not getattr(method, "npr_guarded", False)
+            and getattr(method, "__module__", "").startswith(__package__.rpartition(".")[0])
+        ):
             setattr(cls, name, _guarded(method, name))
     return cls

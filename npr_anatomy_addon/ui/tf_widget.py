@@ -22,7 +22,7 @@ from ..scene import scan_object
 from ..siblings import handle, schema
 from . import props
 
-_seen: dict = {}      # material name -> the ramp elements last seen (what the look drew)
+_seen: dict = {}  # material name -> the ramp elements last seen (what the look drew)
 
 
 def ramp_elements(obj: bpy.types.Object) -> list:
@@ -44,11 +44,11 @@ def sync(obj: bpy.types.Object) -> bool:
     if new is not None:
         with props.suspended():
             schema.write_settings(getattr(obj, props.ROOT).look.transfer_function, new)
-        try:   # a ramp edit changes the transfer function only (not shift, stretch or the thresholds)
+        try:  # a ramp edit changes the transfer function only (not shift, stretch or the thresholds)
             look.transfer_function = new.validate()
             props.apply(obj, {"tf"}, look=look)
         except props.LookError:
-            props.apply(obj, {"tf"})   # reports what is wrong in the panel
+            props.apply(obj, {"tf"})  # reports what is wrong in the panel
         elements = ramp_elements(obj)
     _seen[key] = elements
     return new is not None
@@ -59,8 +59,12 @@ def _on_depsgraph(scene: bpy.types.Scene, depsgraph: Any = None) -> None:
     if depsgraph is None or not depsgraph.id_type_updated("MATERIAL"):
         return
     for obj in scene.objects:
-        if obj.type == "VOLUME" and obj.data.materials and getattr(obj, props.ROOT).initialized \
-                and scan_object.is_scan(obj):
+        if (
+            obj.type == "VOLUME"
+            and obj.data.materials
+            and getattr(obj, props.ROOT).initialized
+            and scan_object.is_scan(obj)
+        ):
             try:
                 sync(obj)
             except (KeyError, AttributeError, ReferenceError, ValueError, props.NprAnatomyError) as exc:
@@ -68,8 +72,10 @@ def _on_depsgraph(scene: bpy.types.Scene, depsgraph: Any = None) -> None:
                 # said once per material, not on every update
                 key = obj.data.materials[0].name if obj.data.materials else obj.name
                 if _seen.get(key) != "failed":
-                    print(f"npr_anatomy: the transfer function widget of {obj.name} cannot follow its material "
-                          f"({exc.__class__.__name__}: {exc})")
+                    print(
+                        f"npr_anatomy: the transfer function widget of {obj.name} cannot follow its material "
+                        f"({exc.__class__.__name__}: {exc})"
+                    )
                 _seen[key] = "failed"
 
 
@@ -81,8 +87,9 @@ def draw(layout: bpy.types.UILayout, obj: bpy.types.Object) -> None:
     layout.template_color_ramp(handle.NprMaterial(mat).transfer_function_node, "color_ramp", expand=True)
     info = scan_object.scan_info(obj)
     unit = info.unit or "units"
-    layout.label(text=f"Left end = {info.to_units(0.0):.0f} {unit}, right end = {info.to_units(1.0):.0f} {unit}; "
-                      "drag the points")
+    layout.label(
+        text=f"Left end = {info.to_units(0.0):.0f} {unit}, right end = {info.to_units(1.0):.0f} {unit}; drag the points"
+    )
 
 
 CLASSES: list = []

@@ -2,6 +2,13 @@
 """Scan -> normalised volume -> OpenVDB grids (filters, curvature, depth, labels) and the cached import pipeline."""
 
 __all__ = [
-    "curvature", "filters3d", "gradients", "label_grids", "normalise", "pipeline", "surface_depth", "vdb_grids",
+    "curvature",
+    "filters3d",
+    "gradients",
+    "label_grids",
+    "normalise",
+    "pipeline",
+    "surface_depth",
+    "vdb_grids",
     "vdb_writer_process",
 ]

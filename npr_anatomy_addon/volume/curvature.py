@@ -23,7 +23,7 @@ import numpy as np
 from ..io.headers import itk
 
 COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
-MIN_GRADIENT = 0.02      # of the density per voxel: weaker gradients have no meaningful isosurface
+MIN_GRADIENT = 0.02  # of the density per voxel: weaker gradients have no meaningful isosurface
 # Voxels of smoothing, at least: central differences across a sharp edge overestimate the curvature
 # (measured on spheres of 10 and 20 voxels: +24% at 1 voxel, +10% at 1.5, +5% at 2), by the same factor
 # at every radius, so lines keep one width; 1.5 keeps small structures.
@@ -41,7 +41,7 @@ def index_jacobian(transform, flip: bool) -> np.ndarray:
     grid written by ``vdb.array_grid``."""
     o = np.array(transform.indexToWorld((0, 0, 0)))
     cols = [np.array(transform.indexToWorld(e)) - o for e in ((1, 0, 0), (0, 1, 0), (0, 0, 1))]
-    if flip:    # the grid's first index runs -z (vdb.needs_flip)
+    if flip:  # the grid's first index runs -z (vdb.needs_flip)
         cols[0] = -cols[0]
     return np.stack(cols, axis=1)
 
@@ -52,7 +52,7 @@ def tensor(density: np.ndarray, jacobian: np.ndarray, sigma_voxels: float) -> np
     img = sitk.GetImageFromArray(density.astype(np.float32, copy=False))
     smooth = sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(img, max(float(sigma_voxels), 0.5)))
     del img
-    inv = np.linalg.inv(jacobian)            # index step per object step: d/dobj = inv^T d/didx
+    inv = np.linalg.inv(jacobian)  # index step per object step: d/dobj = inv^T d/didx
     out = np.zeros(density.shape + (6,), np.float32)
     n = density.shape[0]
     # object units per voxel step: |g| x step is the density's change per voxel
@@ -62,11 +62,16 @@ def tensor(density: np.ndarray, jacobian: np.ndarray, sigma_voxels: float) -> np
         a, b = max(0, z0 - 2), min(n, z1 + 2)
         f = smooth[a:b].astype(np.float64)
         g_idx = np.stack(np.gradient(f) if f.shape[0] > 1 else _flat_gradient(f), axis=-1)
-        h_idx = np.stack([np.stack(np.gradient(g_idx[..., i]) if f.shape[0] > 1 else
-                                   _flat_gradient(g_idx[..., i]), axis=-1) for i in range(3)], axis=-2)
+        h_idx = np.stack(
+            [
+                np.stack(np.gradient(g_idx[..., i]) if f.shape[0] > 1 else _flat_gradient(g_idx[..., i]), axis=-1)
+                for i in range(3)
+            ],
+            axis=-2,
+        )
         sl = slice(z0 - a, z0 - a + (z1 - z0))
         g_idx, h_idx = g_idx[sl], h_idx[sl]
-        g = g_idx @ inv                               # row vectors: g_obj = inv^T g_idx
+        g = g_idx @ inv  # row vectors: g_obj = inv^T g_idx
         h = np.einsum("ji,...jk,kl->...il", inv, 0.5 * (h_idx + np.swapaxes(h_idx, -1, -2)), inv)
         mag = np.linalg.norm(g, axis=-1)
         ok = mag * step > MIN_GRADIENT
@@ -75,8 +80,7 @@ def tensor(density: np.ndarray, jacobian: np.ndarray, sigma_voxels: float) -> np
         p = np.eye(3) - nrm[..., :, None] * nrm[..., None, :]
         geo = np.zeros_like(h)
         geo[ok] = -(p[ok] @ h[ok] @ p[ok]) / mag[ok, None, None]
-        out[z0:z1] = np.stack([geo[..., i, j] for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))],
-                              axis=-1)
+        out[z0:z1] = np.stack([geo[..., i, j] for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))], axis=-1)
     return out
 
 

@@ -48,7 +48,7 @@ def _box_sum(t, lo, hi, shape):
                 y0 = hi[1] if cy else lo[1]
                 x0 = hi[2] if cx else lo[2]
                 sign = -1.0 if (3 - cz - cy - cx) % 2 else 1.0
-                total = total + sign * t[z0:z0 + shape[0], y0:y0 + shape[1], x0:x0 + shape[2]]
+                total = total + sign * t[z0 : z0 + shape[0], y0 : y0 + shape[1], x0 : x0 + shape[2]]
     return total
 
 
@@ -67,7 +67,7 @@ def kuwahara(volume: np.ndarray, radius: int) -> np.ndarray:
     for octant in OCTANTS:
         # box of voxel i along one axis, in padded coordinates: [i + r - r*(1-s), i + r + r*s]
         lo = [r - r * (1 - s) for s in octant]
-        hi = [lo_i + r + 1 for lo_i in lo]   # exclusive upper bound in the summed table
+        hi = [lo_i + r + 1 for lo_i in lo]  # exclusive upper bound in the summed table
 
         mean = _box_sum(s1, lo, hi, shape) / n
         var = _box_sum(s2, lo, hi, shape) / n - mean * mean
@@ -87,8 +87,9 @@ def kuwahara_reference(volume: np.ndarray, radius: int) -> np.ndarray:
             for x in range(volume.shape[2]):
                 best = (np.inf, 0.0)
                 for octant in OCTANTS:
-                    sl = tuple(slice(c + r - r * (1 - s), c + r - r * (1 - s) + r + 1)
-                               for c, s in zip((z, y, x), octant))
+                    sl = tuple(
+                        slice(c + r - r * (1 - s), c + r - r * (1 - s) + r + 1) for c, s in zip((z, y, x), octant)
+                    )
                     region = f[sl]
                     var = region.var()
                     if var < best[0]:

@@ -14,17 +14,17 @@ from __future__ import annotations
 
 import numpy as np
 
-CHUNK = 1 << 14     # values per step: the temporaries stay in the processor's cache (measured: 15% faster than 1 << 18)
+CHUNK = 1 << 14  # values per step: the temporaries stay in the processor's cache (measured: 15% faster than 1 << 18)
 
-_HALF_MIN_NORMAL_BITS = np.uint32(113 << 23)          # float32 bits of 2**-14, the smallest normal half
-_DENORM_MAGIC = np.float32(0.5)                       # adding it rounds a subnormal half's mantissa in place
+_HALF_MIN_NORMAL_BITS = np.uint32(113 << 23)  # float32 bits of 2**-14, the smallest normal half
+_DENORM_MAGIC = np.float32(0.5)  # adding it rounds a subnormal half's mantissa in place
 _DENORM_MAGIC_BITS = np.uint32(0x3F000000)
-_REBIAS_TO_HALF = np.uint32((((15 - 127) << 23) + 0xFFF) & 0xFFFFFFFF)   # exponent 127 -> 15, +half an ulp - 1
+_REBIAS_TO_HALF = np.uint32((((15 - 127) << 23) + 0xFFF) & 0xFFFFFFFF)  # exponent 127 -> 15, +half an ulp - 1
 
 
 def to_half(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """float32 ``values`` as float16 (into ``out``, float16 of the same shape, when given)."""
-    if out is not None and not out.flags.c_contiguous:   # a part of a bigger array: converted, then copied in
+    if out is not None and not out.flags.c_contiguous:  # a part of a bigger array: converted, then copied in
         out[...] = to_half(values)
         return out
     src = np.ascontiguousarray(values, dtype=np.float32).reshape(-1)
@@ -32,7 +32,7 @@ def to_half(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         out = np.empty(np.shape(values), dtype=np.float16)
     dst = out.reshape(-1).view(np.uint16)
     for a in range(0, src.size, CHUNK):
-        bits = src[a:a + CHUNK].view(np.uint32)
+        bits = src[a : a + CHUNK].view(np.uint32)
         mag = bits & np.uint32(0x7FFFFFFF)
         sign = (bits >> np.uint32(16)) & np.uint32(0x8000)
         # normal halves: rebias the exponent and round the 13 dropped mantissa bits to nearest even
@@ -42,5 +42,5 @@ def to_half(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         sub = (mag.view(np.float32) + _DENORM_MAGIC).view(np.uint32) - _DENORM_MAGIC_BITS
         half = np.where(mag < _HALF_MIN_NORMAL_BITS, sub, normal)
         half |= sign
-        dst[a:a + CHUNK] = half
+        dst[a : a + CHUNK] = half
     return out

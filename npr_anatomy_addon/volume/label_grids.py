@@ -44,19 +44,19 @@ from . import vdb_grids as vdb
 
 LookError = schema.LookError
 IDS_GRID = "label_ids"
-VERSION = 2                 # of how the fields are computed: part of the derived files' names
-MEMBER_SIGMA = 0.8          # voxels: the membership's smoothing (a smooth surface, no stair-steps)
-EPS = 1e-3                  # memberships below this are inactive voxels (the grids stay sparse)
-PAD = 2                     # voxels the label grids reach beyond the scan (see write_derived_grids)
-FROM_DENSITY = ("curvature", "depth")   # slot kinds computed from the scan's density, not its label ids
+VERSION = 2  # of how the fields are computed: part of the derived files' names
+MEMBER_SIGMA = 0.8  # voxels: the membership's smoothing (a smooth surface, no stair-steps)
+EPS = 1e-3  # memberships below this are inactive voxels (the grids stay sparse)
+PAD = 2  # voxels the label grids reach beyond the scan (see write_derived_grids)
+FROM_DENSITY = ("curvature", "depth")  # slot kinds computed from the scan's density, not its label ids
 
 
 @dataclass(frozen=True)
 class Slot:
-    kind: str               # "member" (a level's labels, hidden labels), "ghost" (near the focus), "curvature",
+    kind: str  # "member" (a level's labels, hidden labels), "ghost" (near the focus), "curvature",
     #                         "depth" (below the body's surface)
-    ids: tuple              # the label ids (0 = unlabelled); curvature: (the tensor component's index,)
-    sigma_mm: float = 0.0   # ghost: the radius, in mm; curvature: the smoothing, in voxels
+    ids: tuple  # the label ids (0 = unlabelled); curvature: (the tensor component's index,)
+    sigma_mm: float = 0.0  # ghost: the radius, in mm; curvature: the smoothing, in voxels
 
 
 def _ids(names: dict, spec: str, where: str, scan: str) -> tuple:
@@ -94,8 +94,10 @@ def _label_slots(look: Any, meta: dict, scan: str) -> dict:
     names = ScanInfo(meta).label_names
     if not names:
         first = next((f"levels[{lv.name}].labels" for lv in look.levels if lv.labels), "labels.hidden")
-        raise LookError(f"{first}: {scan} has no label map: import it with its segmentation (Import dialog: Label "
-                        "map; command line: --labels FILE)")
+        raise LookError(
+            f"{first}: {scan} has no label map: import it with its segmentation (Import dialog: Label "
+            "map; command line: --labels FILE)"
+        )
     out = {}
     hidden = label_maps.select(names, look.labels.hidden) if look.labels.hidden else set()
     for i, lv in enumerate(look.levels):
@@ -105,7 +107,7 @@ def _label_slots(look: Any, meta: dict, scan: str) -> dict:
             # hidden liver's pixels)
             ids = set(_ids(names, lv.labels, f"levels[{lv.name}].labels", scan)) - hidden
             out[("level", i)] = Slot("member", tuple(sorted(ids)))
-    if hidden:   # hiding a label this segmentation lacks hides nothing
+    if hidden:  # hiding a label this segmentation lacks hides nothing
         out["hidden"] = Slot("member", tuple(sorted(hidden)))
     focus = out.get(("level", 0))
     if look.labels.ghosting > 0.0 and focus is not None:
@@ -134,6 +136,7 @@ def grid_slots(roles: dict, where: dict) -> dict:
 # Computing the memberships (numpy + SimpleITK)
 # --------------------------------------------------------------------------------------------
 
+
 def membership(ids: np.ndarray, slot: Slot, spacing: tuple) -> np.ndarray:
     """A slot's field on the label grid ``ids`` ([z, y, x]), float32 in 0..1; ``spacing`` (x, y, z) mm."""
     sitk = itk()
@@ -153,12 +156,13 @@ def membership(ids: np.ndarray, slot: Slot, spacing: tuple) -> np.ndarray:
     pad = [(max(0, d - b.start), max(0, d - (n - b.stop))) for b, d, n in zip(box, margin, ids.shape)]
     img = sitk.GetImageFromArray(np.pad(mask[box].astype(np.uint8), pad, mode="edge"))
     img.SetSpacing(tuple(float(s) for s in spacing))
-    if slot.kind == "ghost":   # 1 in the focus and up to the radius, fading to 0 at 1.5 radii
+    if slot.kind == "ghost":  # 1 in the focus and up to the radius, fading to 0 at 1.5 radii
         dist = sitk.SignedMaurerDistanceMap(img, insideIsPositive=False, squaredDistance=False, useImageSpacing=True)
         field = np.clip((reach - sitk.GetArrayFromImage(dist)) / (reach - slot.sigma_mm), 0.0, 1.0)
     else:
-        field = sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(sitk.Cast(img, sitk.sitkFloat32),
-                                                                        [MEMBER_SIGMA * s for s in spacing]))
+        field = sitk.GetArrayFromImage(
+            sitk.SmoothingRecursiveGaussian(sitk.Cast(img, sitk.sitkFloat32), [MEMBER_SIGMA * s for s in spacing])
+        )
     field = field[tuple(slice(a, field.shape[k] - b) for k, (a, b) in enumerate(pad))]
     field[field < EPS] = 0.0
     out[box] = np.clip(field, 0.0, 1.0)
@@ -216,9 +220,11 @@ def write_derived_grids(src: str, roles: dict, meta: dict) -> str:
     try:
         vdb.write_grids(out, keep, dict(file_meta))
     except OSError as exc:
-        raise CacheError(f"{out}: the derived grids (labels, curvature, depth) cannot be written "
-                         f"({exc.strerror or exc}); choose a writable cache folder in the add-on preferences "
-                         "(or pass --cache-dir)") from None
+        raise CacheError(
+            f"{out}: the derived grids (labels, curvature, depth) cannot be written "
+            f"({exc.strerror or exc}); choose a writable cache folder in the add-on preferences "
+            "(or pass --cache-dir)"
+        ) from None
     return out
 
 
@@ -233,7 +239,7 @@ def _holding(src: str, out: str, names: set) -> str | None:
             if names <= {m["name"] for m in ov.readAllGridMetadata(out)}:
                 return out
         except (OSError, RuntimeError, ValueError):
-            pass    # unreadable: write it again
+            pass  # unreadable: write it again
     return None
 
 
@@ -271,6 +277,6 @@ def _label_grids(src: str, grids: list, grids_needed: dict, meta: dict) -> list:
         # two voxels beyond the scan on every side, as at its edge: the renderers interpolate a grid's last
         # voxel with the empty space beyond, which would let hidden labels show at the scan's faces
         array = np.pad(packed(ids, chans, spacing, derived), [(PAD, PAD)] * 3 + [(0, 0)], mode="edge")
-        half = all(c.kind in FROM_DENSITY for c in chans)   # half floats are plenty (the file's size)
+        half = all(c.kind in FROM_DENSITY for c in chans)  # half floats are plenty (the file's size)
         out.append(vdb.array_grid(name, array, transform, flip, half=half, offset=-PAD))
     return out

@@ -83,6 +83,7 @@ class Progress:
     def watch_filter(self, filt: Any) -> Any:
         """Report a SimpleITK filter's progress and abort it when cancelled."""
         sitk = itk()
+
         def on_progress():
             if self.cancelled:
                 filt.Abort()
@@ -96,10 +97,10 @@ class Progress:
 class IntensityMapping:
     """Original units -> density in [0, 1]: density = (value - low) / (high - low), clipped."""
 
-    mode: str          # "HU" or "PERCENTILE"
+    mode: str  # "HU" or "PERCENTILE"
     low: float
     high: float
-    unit: str = ""     # "HU" for calibrated CT, "" for scanner units
+    unit: str = ""  # "HU" for calibrated CT, "" for scanner units
 
     def to_density(self, value: Any) -> np.ndarray:
         return np.clip((np.asarray(value, dtype=np.float64) - self.low) / (self.high - self.low), 0.0, 1.0)
@@ -128,7 +129,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
 
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
-FLT_NEAR = 1e-3      # within a thousandth of the float32 limit: "near"
+FLT_NEAR = 1e-3  # within a thousandth of the float32 limit: "near"
 
 
 def extreme_values_note(scan: Scan, mapping: IntensityMapping) -> str:
@@ -138,28 +139,30 @@ def extreme_values_note(scan: Scan, mapping: IntensityMapping) -> str:
     if big < FLT_NEAR * FLOAT32_MAX:
         return ""
     where = "beyond" if big > FLOAT32_MAX else "near"
-    return (f"{os.path.basename(scan.path.rstrip('/'))}: its values reach {big:.3g}, {where} the float32 limit "
-            f"({FLOAT32_MAX:.3g}); read in float64, densities 0..1 from the {mapping.mode.lower()} window "
-            f"{mapping.low:.4g} .. {mapping.high:.4g} (check the scan's value type and scaling)")
+    return (
+        f"{os.path.basename(scan.path.rstrip('/'))}: its values reach {big:.3g}, {where} the float32 limit "
+        f"({FLOAT32_MAX:.3g}); read in float64, densities 0..1 from the {mapping.mode.lower()} window "
+        f"{mapping.low:.4g} .. {mapping.high:.4g} (check the scan's value type and scaling)"
+    )
 
 
 @dataclass
 class VolumeGrids:
-    density: np.ndarray            # [z, y, x] float32 in [0, 1]
-    normal: np.ndarray             # [z, y, x, 3] object space, length = gradient (0..1): float32 for a scan of one
+    density: np.ndarray  # [z, y, x] float32 in [0, 1]
+    normal: np.ndarray  # [z, y, x, 3] object space, length = gradient (0..1): float32 for a scan of one
     #                                gradient slab (the .vdb save rounds it to half floats), else half floats to be
     #                                finished with ``normal_factor`` (``finished_normal``)
-    index_to_object: np.ndarray    # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
+    index_to_object: np.ndarray  # 4x4, column vectors: object = M @ (x, y, z, 1), x/y/z = ITK index
     mapping: IntensityMapping
     active_fraction: float
     histogram: list = field(default_factory=list)  # 64 bins of density over the active region, max = 1
     tissue_index_box: tuple | None = None  # ITK index (x, y, z) min/max of voxels above air (None: all)
-    tissue_box: np.ndarray | None = None   # object-space (lo, hi) of the voxels above air (2 x 3)
-    gradient_scale: float = 1.0    # |grad| (density per mm) that maps to gradient 1.0
-    density_filtered: np.ndarray | None = None   # the 3D-filtered density (ImportSettings.filter)
-    normal_filtered: np.ndarray | None = None    # normals of the filtered density
-    label_ids: np.ndarray | None = None          # [z, y, x] int32 label ids of a label map on the scan's grid
-    normal_factor: float | None = None   # None: ``normal`` holds the normals; else -grad times a power of two
+    tissue_box: np.ndarray | None = None  # object-space (lo, hi) of the voxels above air (2 x 3)
+    gradient_scale: float = 1.0  # |grad| (density per mm) that maps to gradient 1.0
+    density_filtered: np.ndarray | None = None  # the 3D-filtered density (ImportSettings.filter)
+    normal_filtered: np.ndarray | None = None  # normals of the filtered density
+    label_ids: np.ndarray | None = None  # [z, y, x] int32 label ids of a label map on the scan's grid
+    normal_factor: float | None = None  # None: ``normal`` holds the normals; else -grad times a power of two
 
     def finished_normal(self) -> np.ndarray:
         """[z, y, x, 3] float32: the normal grid's values (before the .vdb's half floats), in one array."""
@@ -197,8 +200,9 @@ def patient_bounds(image: Any) -> np.ndarray:
     """(2, 3) min/max corners, in LPS mm, of the box covered by the voxels (half a voxel beyond centres)."""
     m = index_to_patient(image)
     size = np.array(image.GetSize(), dtype=np.float64)
-    corners = np.array([[x, y, z, 1.0] for x in (-0.5, size[0] - 0.5) for y in (-0.5, size[1] - 0.5)
-                        for z in (-0.5, size[2] - 0.5)])
+    corners = np.array(
+        [[x, y, z, 1.0] for x in (-0.5, size[0] - 0.5) for y in (-0.5, size[1] - 0.5) for z in (-0.5, size[2] - 0.5)]
+    )
     pts = (m @ corners.T).T[:, :3]
     return np.stack([pts.min(axis=0), pts.max(axis=0)])
 
@@ -222,11 +226,12 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.stage(0.2, 0.75, "Computing gradients")
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
     normal, gscale, factor = normals(density, image, settings, active, box, progress)
-    open_faces(normal)   # where the field of view ends, tissue is cut: no surface there
+    open_faces(normal)  # where the field of view ends, tissue is cut: no surface there
     _zero_beyond(density, active)
 
-    hist, _ = np.histogram(density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)],
-                           bins=64, range=(0.0, 1.0))
+    hist, _ = np.histogram(
+        density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)], bins=64, range=(0.0, 1.0)
+    )
     hist = (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
 
     dens_f = norm_f = None
@@ -236,15 +241,26 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         np.clip(dens_f, 0.0, 1.0, out=dens_f)
         progress.check()
         if settings.filter_normals:
-            norm_f = open_faces(normals(dens_f, image, settings, active, box, progress, clip=False)[0])   # unit
+            norm_f = open_faces(normals(dens_f, image, settings, active, box, progress, clip=False)[0])  # unit
         dens_f[~active] = 0.0
     m = patient_to_object(image, settings) @ index_to_patient(image)
     tissue = tissue_box(active, m)
     del active
     progress.update(1.0)
-    return VolumeGrids(density=density, normal=normal, index_to_object=m, mapping=mapping,
-                       active_fraction=active_fraction, histogram=hist, gradient_scale=gscale, normal_factor=factor,
-                       tissue_index_box=box, tissue_box=tissue, density_filtered=dens_f, normal_filtered=norm_f)
+    return VolumeGrids(
+        density=density,
+        normal=normal,
+        index_to_object=m,
+        mapping=mapping,
+        active_fraction=active_fraction,
+        histogram=hist,
+        gradient_scale=gscale,
+        normal_factor=factor,
+        tissue_index_box=box,
+        tissue_box=tissue,
+        density_filtered=dens_f,
+        normal_filtered=norm_f,
+    )
 
 
 def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
@@ -271,12 +287,12 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
     low, half_span = mapping.low * 0.5, mapping.high * 0.5 - mapping.low * 0.5
     step = max(1, (4 << 20) // max(1, values[0].size))
     for z in range(0, values.shape[0], step):
-        slab = values[z:z + step].astype(np.float64)
+        slab = values[z : z + step].astype(np.float64)
         slab *= 0.5
         slab -= low
         slab /= half_span
         np.clip(slab, 0.0, 1.0, out=slab)
-        out[z:z + step] = slab
+        out[z : z + step] = slab
     return out
 
 
@@ -314,7 +330,7 @@ def tissue_box(mask: np.ndarray, index_to_object: np.ndarray) -> np.ndarray:
     pts = np.stack([np.concatenate([first[z, y], last[z, y]]), np.concatenate([y, y]), np.concatenate([z, z])])
     m = index_to_object[:3, :3]
     obj = m @ pts.astype(np.float64) + index_to_object[:3, 3:4]
-    half = 0.5 * np.abs(m).sum(axis=1)       # half the object-space box of one voxel
+    half = 0.5 * np.abs(m).sum(axis=1)  # half the object-space box of one voxel
     return np.stack([obj.min(axis=1) - half, obj.max(axis=1) + half])
 
 

@@ -29,7 +29,7 @@ from .brain_mask import find_brain, with_brain
 from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
 from .vdb_grids import start_writer, stop_writer, write_vdb
 
-PIPELINE_VERSION = 8   # 8: the brain mask (a label "brain") when asked for; no normals at the box faces
+PIPELINE_VERSION = 8  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces
 
 
 def user_cache_dir() -> str:
@@ -50,8 +50,10 @@ def ensure_cache_dir(folder: str) -> str:
         os.close(fd)
         os.remove(probe)
     except OSError as exc:
-        raise CacheError(f"cache folder {folder} is not writable ({exc.strerror or exc}); "
-                         "choose another one in the add-on preferences (or pass --cache-dir)") from None
+        raise CacheError(
+            f"cache folder {folder} is not writable ({exc.strerror or exc}); "
+            "choose another one in the add-on preferences (or pass --cache-dir)"
+        ) from None
     return folder
 
 
@@ -78,8 +80,17 @@ def cache_key(path: str | os.PathLike[str], settings: ImportSettings, labels: tu
     path = Path(os.fspath(path)).expanduser().resolve()
     extra = [Path(os.fspath(p)).expanduser().resolve() for p in labels if p]
     h = hashlib.sha256()
-    h.update(json.dumps({"v": PIPELINE_VERSION, "source": str(path), "labels": [str(p) for p in extra],
-                         "settings": settings.to_dict()}, sort_keys=True).encode())
+    h.update(
+        json.dumps(
+            {
+                "v": PIPELINE_VERSION,
+                "source": str(path),
+                "labels": [str(p) for p in extra],
+                "settings": settings.to_dict(),
+            },
+            sort_keys=True,
+        ).encode()
+    )
     for f in [f for p in [path, *extra] for f in source_files(p)]:
         try:
             st = f.stat()
@@ -119,10 +130,13 @@ def _labels_meta(label_map, brain) -> dict:
     names = dict(label_map.names) if label_map else {}
     if brain is not None and brain.found:
         names[max(names, default=0) + 1] = BRAIN
-    return {"path": label_map.path if label_map else "", "names_path": label_map.names_path if label_map else "",
-            "names": {str(k): v for k, v in names.items()},
-            "colours": {str(k): list(v) for k, v in label_map.colours.items()} if label_map else {},
-            "resampled": label_map.resampled if label_map else False}
+    return {
+        "path": label_map.path if label_map else "",
+        "names_path": label_map.names_path if label_map else "",
+        "names": {str(k): v for k, v in names.items()},
+        "colours": {str(k): list(v) for k, v in label_map.colours.items()} if label_map else {},
+        "resampled": label_map.resampled if label_map else False,
+    }
 
 
 def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> dict:
@@ -158,10 +172,14 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> 
         "gradient_scale": grids.gradient_scale,
         "active_fraction": grids.active_fraction,
         "histogram": grids.histogram,
-        "filtered_grids": [n for n, a in (("density_filtered", grids.density_filtered),
-                                          ("normal_filtered", grids.normal_filtered)) if a is not None],
+        "filtered_grids": [
+            n
+            for n, a in (("density_filtered", grids.density_filtered), ("normal_filtered", grids.normal_filtered))
+            if a is not None
+        ],
         "settings": settings.to_dict(),
-        "warnings": list(scan.warnings) + [w for w in [extreme_values_note(scan, grids.mapping)] if w]
+        "warnings": list(scan.warnings)
+        + [w for w in [extreme_values_note(scan, grids.mapping)] if w]
         + (label_map.warnings if label_map else [])
         + ([brain.warning(os.path.basename(scan.path.rstrip("/\\")))] if brain and not brain.found else []),
         "labels": _labels_meta(label_map, brain),
@@ -169,10 +187,17 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> 
     }
 
 
-def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir: str | None = None,
-                   progress: Progress | None = None, use_cache: bool = True,
-                   memory_limit: float = 0, labels: str = "", label_names: str = "",
-                   responsive: bool = False) -> PreparedVolume:
+def prepare_volume(
+    path: str,
+    settings: ImportSettings | None = None,
+    cache_dir: str | None = None,
+    progress: Progress | None = None,
+    use_cache: bool = True,
+    memory_limit: float = 0,
+    labels: str = "",
+    label_names: str = "",
+    responsive: bool = False,
+) -> PreparedVolume:
     """Read, normalise and grid a scan; reuse the cached .vdb when source and settings are unchanged.
 
     ``labels``: its segmentation, a label map file or a folder of masks (``label_maps``), matched to the
@@ -190,9 +215,10 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
     settings = (settings or ImportSettings()).validate()
     progress = progress or Progress()
     path = os.path.abspath(os.path.expanduser(os.fspath(path)))
-    check_path(Path(path))   # before anything opens it: a pipe would block, a link loop is not "missing"
-    labels, label_names = (os.path.abspath(os.path.expanduser(os.fspath(p))) if p else ""
-                           for p in (labels, label_names))
+    check_path(Path(path))  # before anything opens it: a pipe would block, a link loop is not "missing"
+    labels, label_names = (
+        os.path.abspath(os.path.expanduser(os.fspath(p))) if p else "" for p in (labels, label_names)
+    )
     for p in (labels, label_names):
         if p:
             check_path(Path(p))
@@ -200,10 +226,9 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
     made_dir = not os.path.isdir(cache_dir)
     cache_dir = ensure_cache_dir(cache_dir)
     try:
-        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names),
-                        responsive)
+        return _prepare(path, settings, cache_dir, progress, use_cache, memory_limit, (labels, label_names), responsive)
     except BaseException:
-        if made_dir:   # a failed first import leaves no empty cache folder behind
+        if made_dir:  # a failed first import leaves no empty cache folder behind
             try:
                 os.rmdir(cache_dir)
             except OSError:
@@ -211,8 +236,16 @@ def prepare_volume(path: str, settings: ImportSettings | None = None, cache_dir:
         raise
 
 
-def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Progress, use_cache: bool,
-             memory_limit: float, labels: tuple = ("", ""), responsive: bool = False) -> PreparedVolume:
+def _prepare(
+    path: str,
+    settings: ImportSettings,
+    cache_dir: str,
+    progress: Progress,
+    use_cache: bool,
+    memory_limit: float,
+    labels: tuple = ("", ""),
+    responsive: bool = False,
+) -> PreparedVolume:
     vdb_path, meta_path = cache_paths(path, settings, cache_dir, labels)
     if use_cache and os.path.isfile(vdb_path) and os.path.isfile(meta_path):
         try:
@@ -233,7 +266,7 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
         write_vdb(vdb_path, grids, meta, progress, responsive, writer)
         del grids
     finally:
-        stop_writer(writer)   # still waiting for its job when the import failed before the write
+        stop_writer(writer)  # still waiting for its job when the import failed before the write
     with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(meta, fh, indent=1)
     return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
@@ -242,8 +275,13 @@ def _prepare(path: str, settings: ImportSettings, cache_dir: str, progress: Prog
 def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
     """The scan's grids and the cache entry's metadata: ``(VolumeGrids, dict)``."""
     progress.stage(0.0, 0.15, "Reading scan")
-    scan = read_scan(path, series_id=settings.series_id, orientation=settings.orientation,
-                     memory_limit=memory_limit, filtered=settings.filter != "NONE")
+    scan = read_scan(
+        path,
+        series_id=settings.series_id,
+        orientation=settings.orientation,
+        memory_limit=memory_limit,
+        filtered=settings.filter != "NONE",
+    )
     progress.check()
     label_map = None
     if labels[0]:
@@ -251,7 +289,7 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
         label_map = read_label_map(labels[0], scan.image, scan.path, labels[1])
         progress.check()
     brain = None
-    if settings.brain_mask and not (label_map and BRAIN in label_map.names.values()):   # the user's own wins
+    if settings.brain_mask and not (label_map and BRAIN in label_map.names.values()):  # the user's own wins
         progress.stage(0.2 if labels[0] else 0.15, 0.3, "Finding the brain")
         brain = find_brain(scan.image, scan.calibrated_hu)
         progress.check()
@@ -284,4 +322,3 @@ class _SubProgress(Progress):
         super().update(local, message)
         self._parent._span = (self._a, self._b)
         self._parent.update(self.fraction, message)
-

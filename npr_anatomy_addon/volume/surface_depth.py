@@ -17,7 +17,7 @@ import numpy as np
 
 from ..io.headers import itk
 
-MAX_DEPTH = 300.0   # mm: deeper is stored as this (no body is thicker than 60 cm)
+MAX_DEPTH = 300.0  # mm: deeper is stored as this (no body is thicker than 60 cm)
 
 
 def depth_below_surface(density: np.ndarray, spacing: tuple, air_threshold: float) -> np.ndarray:

@@ -55,8 +55,7 @@ def vdb_transform_rows(index_to_object: np.ndarray) -> list[list[float]]:
     """
     m = np.asarray(index_to_object, dtype=np.float64)
     sign = -1.0 if needs_flip(m) else 1.0
-    return [list(sign * m[:3, 2]) + [0.0], list(m[:3, 1]) + [0.0], list(m[:3, 0]) + [0.0],
-            list(m[:3, 3]) + [1.0]]
+    return [list(sign * m[:3, 2]) + [0.0], list(m[:3, 1]) + [0.0], list(m[:3, 0]) + [0.0], list(m[:3, 3]) + [1.0]]
 
 
 def new_grid(name: str, vector: bool, ints: bool, transform: Any, flip: bool, half: bool = False) -> Any:
@@ -67,7 +66,7 @@ def new_grid(name: str, vector: bool, ints: bool, transform: Any, flip: bool, ha
     g.transform = transform
     g.saveFloatAsHalf = half
     if flip:
-        g["npr_flip"] = True   # how to read it back (read_array)
+        g["npr_flip"] = True  # how to read it back (read_array)
     return g
 
 
@@ -87,13 +86,14 @@ def _slab_starts(n: int, z0: int, flip: bool) -> list:
     """Where the slabs of rows 0..n-1 of an array whose row 0 is grid row ``z0`` start: every slab one row of
     the grid's leaf nodes (8 indices along i), so that each leaf is filled by one copyFromArray (a leaf filled
     from two calls costs a third more). Row z is index i = z (flipped: -z); a leaf holds i = 8m .. 8m + 7."""
-    phase = 1 if flip else 0   # flipped, a leaf's rows are z = -8m - 7 .. -8m: it starts where z % 8 == 1
+    phase = 1 if flip else 0  # flipped, a leaf's rows are z = -8m - 7 .. -8m: it starts where z % 8 == 1
     first = (phase - z0) % _SLAB or _SLAB
     return [0, *range(first, n, _SLAB)]
 
 
-def fill_grid(grid: Any, array: np.ndarray, flip: bool, origin: tuple = (0, 0, 0), factor: float | None = None,
-              report: Any = None) -> None:
+def fill_grid(
+    grid: Any, array: np.ndarray, flip: bool, origin: tuple = (0, 0, 0), factor: float | None = None, report: Any = None
+) -> None:
     """Copy ``array`` ([z, y, x] or [z, y, x, 3], any numeric type) into ``grid``, a row of leaf nodes at a time,
     its element (0, 0, 0) at the grid's (z, y, x) ``origin`` (a part of a bigger array, or one padded beyond
     the scan). ``factor``: gradients to finish into normals (:func:`finished_normals`); ``report(fraction)``
@@ -106,7 +106,7 @@ def fill_grid(grid: Any, array: np.ndarray, flip: bool, origin: tuple = (0, 0, 0
         # flipped, rows a..b-1 go to i = -(z0 + b - 1) .. -(z0 + a), in that order
         data = np.ascontiguousarray(array[a:b][::-1] if flip else array[a:b], dtype=np.int32 if ints else np.float32)
         if factor is not None:
-            if np.may_share_memory(data, array):   # finished in place: never in the caller's array
+            if np.may_share_memory(data, array):  # finished in place: never in the caller's array
                 data = data.copy()
             finished_normals(data, factor)
         grid.copyFromArray(data, ijk=(-(z0 + b - 1) if flip else z0 + a, y0, x0), tolerance=tol)
@@ -114,8 +114,17 @@ def fill_grid(grid: Any, array: np.ndarray, flip: bool, origin: tuple = (0, 0, 0
             report(b / n)
 
 
-def array_grid(name: str, array: np.ndarray, transform: Any, flip: bool, half: bool = False,
-               progress=None, done: float = 0.0, share: float = 1.0, offset: int = 0) -> Any:
+def array_grid(
+    name: str,
+    array: np.ndarray,
+    transform: Any,
+    flip: bool,
+    half: bool = False,
+    progress=None,
+    done: float = 0.0,
+    share: float = 1.0,
+    offset: int = 0,
+) -> Any:
     """A grid named ``name`` holding ``array`` ([z, y, x] or [z, y, x, 3]; ints make an Int32Grid), its
     first element at index ``offset`` on every axis (a negative offset: an array padded beyond the scan)."""
     g = new_grid(name, array.ndim == 4, array.dtype.kind in "iu", transform, flip, half)
@@ -132,6 +141,7 @@ def _reporter(progress, done: float, share: float) -> Any:
     def report(fraction):
         progress.update(done + share * fraction)
         progress.check()
+
     return report
 
 
@@ -157,7 +167,7 @@ def read_active(path: str) -> tuple[dict, dict]:
         a = np.zeros(shape, np.float32)
         g.copyToArray(a, ijk=lo)
         out[g.name] = (a, int(g.activeVoxelCount()), tuple(lo), tuple(g.transform.indexToWorld((0, 0, 0))))
-    del grids   # drop the nanobind objects now (avoids leak warnings at exit)
+    del grids  # drop the nanobind objects now (avoids leak warnings at exit)
     return out, dict(meta)
 
 
@@ -173,8 +183,14 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
     return path
 
 
-def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any = None,
-              responsive: bool = False, writer: Any = None) -> str:
+def write_vdb(
+    path: str,
+    grids: Any,
+    metadata: dict | None = None,
+    progress: Any = None,
+    responsive: bool = False,
+    writer: Any = None,
+) -> str:
     """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
     arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it.
 
@@ -197,15 +213,21 @@ def write_vdb(path: str, grids: Any, metadata: dict | None = None, progress: Any
         try:
             for k, (array, spec) in enumerate(parts):
                 g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
-                fill_grid(g, array, flip, spec["origin"], spec["factor"],
-                          _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)))
+                fill_grid(
+                    g,
+                    array,
+                    flip,
+                    spec["origin"],
+                    spec["factor"],
+                    _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)),
+                )
                 out.append(g)
                 del array, g
                 parts[k] = None
-                setattr(grids, spec["name"], None)   # in its grid now: its memory goes before the next grid's
+                setattr(grids, spec["name"], None)  # in its grid now: its memory goes before the next grid's
             write_grids(path, out, meta)
         finally:
-            del out, xform   # drop the nanobind objects now (avoids leak warnings at exit)
+            del out, xform  # drop the nanobind objects now (avoids leak warnings at exit)
     else:
         _write_in_child(proc, path, grids, parts, flip, rows, meta, progress)
     for n in GRID_NAMES:
@@ -226,13 +248,22 @@ def _grid_parts(grids: Any) -> list:
         array = getattr(grids, n, None)
         if array is None:
             continue
-        if n != "label_ids" and box is not None:   # labels may lie in air (lungs, airways)
-            array, origin = array[z0:z1 + 1, y0:y1 + 1, x0:x1 + 1], [z0, y0, x0]
+        if n != "label_ids" and box is not None:  # labels may lie in air (lungs, airways)
+            array, origin = array[z0 : z1 + 1, y0 : y1 + 1, x0 : x1 + 1], [z0, y0, x0]
         else:
             origin = [0, 0, 0]
         factor = getattr(grids, "normal_factor", None) if n == "normal" else None
-        parts.append((array, {"name": n, "half": n.startswith("normal"), "origin": origin,
-                              "factor": None if factor is None else float(factor)}))
+        parts.append(
+            (
+                array,
+                {
+                    "name": n,
+                    "half": n.startswith("normal"),
+                    "origin": origin,
+                    "factor": None if factor is None else float(factor),
+                },
+            )
+        )
     return parts
 
 
@@ -251,8 +282,9 @@ def start_writer() -> Any:
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vdb_writer_process.py")
     paths = [os.path.dirname(os.path.dirname(np.__file__)), os.path.dirname(openvdb_module().__file__)]
     try:
-        return subprocess.Popen([exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        return subprocess.Popen(
+            [exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        )
     except OSError:
         return None
 
@@ -283,7 +315,7 @@ def _shared_copies(grids, parts) -> list:
             view = np.ndarray(array.shape, dtype=dtype, buffer=seg.buf)
             step = max(1, (8 << 20) // max(1, view[0].nbytes))
             for z in range(0, array.shape[0], step):
-                view[z:z + step] = array[z:z + step]
+                view[z : z + step] = array[z : z + step]
             del view, array
             parts[k] = None
             setattr(grids, spec["name"], None)
@@ -310,12 +342,17 @@ def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> Non
     (blocking reads: no GIL held, no polling); cancelling kills it."""
     from ..core.files import new_file_beside  # here: vdb_writer_process loads this module without its package
 
-    tmp = new_file_beside(path, ".vdb")     # the user's umask, as every file the add-on writes
+    tmp = new_file_beside(path, ".vdb")  # the user's umask, as every file the add-on writes
     segments, stop = [], None
     try:
-        job = {"out": tmp, "transform": rows, "metadata": meta,
-               "grids": [dict(spec, dtype=_stream_dtype(array).str, shape=list(array.shape), flip=flip)
-                         for array, spec in parts]}
+        job = {
+            "out": tmp,
+            "transform": rows,
+            "metadata": meta,
+            "grids": [
+                dict(spec, dtype=_stream_dtype(array).str, shape=list(array.shape), flip=flip) for array, spec in parts
+            ],
+        }
         segments = _shared_copies(grids, parts)
         for spec, seg in zip(job["grids"], segments):
             spec["shm"] = seg.name
@@ -330,7 +367,7 @@ def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> Non
             raise OSError(f"{path}: writing the grids failed: {err[-1] if err else f'exit {proc.returncode}'}")
         os.replace(tmp, path)
     except BaseException:
-        stop_writer(proc)   # before its file goes
+        stop_writer(proc)  # before its file goes
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
@@ -349,8 +386,8 @@ def _follow(proc: Any, job: dict, segments: list, count: int, progress: Any) -> 
         proc.stdin.write(len(head).to_bytes(8, "little") + head)
         proc.stdin.close()
     except BrokenPipeError:
-        pass    # the writer stopped: its exit status and message say why
-    for line in proc.stdout:   # "grid K FRACTION" after each slab, "done K" when grid K is built
+        pass  # the writer stopped: its exit status and message say why
+    for line in proc.stdout:  # "grid K FRACTION" after each slab, "done K" when grid K is built
         word, k, *rest = line.decode().split()
         if word == "done":
             _release(segments, [int(k)])

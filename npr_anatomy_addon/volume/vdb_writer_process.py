@@ -74,15 +74,22 @@ def main(stream, paths, report=sys.stdout):
     grids = []
     for k, spec in enumerate(job["grids"]):
         shape, dtype = tuple(spec["shape"]), np.dtype(spec["dtype"])
-        g = vdb.new_grid(spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]),
-                         bool(spec["half"]))
+        g = vdb.new_grid(
+            spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]), bool(spec["half"])
+        )
         seg = _attach(spec["shm"])
         array = np.ndarray(shape, dtype=dtype, buffer=seg.buf)
-        vdb.fill_grid(g, array, bool(spec["flip"]), tuple(spec["origin"]), spec["factor"],
-                      lambda f, k=k: print(f"grid {k} {f:.3f}", file=report, flush=True))
+        vdb.fill_grid(
+            g,
+            array,
+            bool(spec["flip"]),
+            tuple(spec["origin"]),
+            spec["factor"],
+            lambda f, k=k: print(f"grid {k} {f:.3f}", file=report, flush=True),
+        )
         del array
         seg.close()
-        print(f"done {k}", file=report, flush=True)   # its memory can go before the next grid grows
+        print(f"done {k}", file=report, flush=True)  # its memory can go before the next grid grows
         grids.append(g)
     ovdb.write(job["out"], grids=grids, metadata=job["metadata"])
     return 0
@@ -94,6 +101,6 @@ if __name__ == "__main__":
     except MemoryError:
         print("out of memory while building the grids", file=sys.stderr)
         sys.exit(3)
-    except Exception as e:   # one line for the importing process to report
+    except Exception as e:  # one line for the importing process to report
         print(f"{type(e).__name__}: {e}", file=sys.stderr)
         sys.exit(2)

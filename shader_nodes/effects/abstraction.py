@@ -21,8 +21,9 @@ class ImageAbstraction(Settings):
     method: str = choice("NONE", METHODS, "Filter that flattens the rendered image's colours")
     size: float = num(6.0, 1.0, 50.0, "Filter size in pixels")
     threshold: float = num(0.1, 0.01, 1.0, "Bilateral: colour difference that still counts as one region")
-    where: str = choice("CONTEXT", POST_WHERE, "Where to apply it: everywhere, the focus level's pixels, "
-                        "or the context levels'")
+    where: str = choice(
+        "CONTEXT", POST_WHERE, "Where to apply it: everywhere, the focus level's pixels, or the context levels'"
+    )
 
 
 def build(c: Any, inp: Any, a: ImageAbstraction) -> Any:
@@ -39,6 +40,12 @@ def build(c: Any, inp: Any, a: ImageAbstraction) -> Any:
     return c.mix(inp.where(a.where), inp.image, f.outputs["Image"])
 
 
-EFFECT = Effect(attr="abstraction", params=ImageAbstraction, title="Abstraction (image space)", icon="MOD_SMOOTH",
-                build=build, aux_modes=lambda a: {"FOCUS_MASK"} if a.where != "ALL" else set(),
-                hidden=lambda a: () if a.method == "BILATERAL" else ("threshold",))
+EFFECT = Effect(
+    attr="abstraction",
+    params=ImageAbstraction,
+    title="Abstraction (image space)",
+    icon="MOD_SMOOTH",
+    build=build,
+    aux_modes=lambda a: {"FOCUS_MASK"} if a.where != "ALL" else set(),
+    hidden=lambda a: () if a.method == "BILATERAL" else ("threshold",),
+)

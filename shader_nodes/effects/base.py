@@ -29,13 +29,13 @@ class Inputs:
 
 @dataclasses.dataclass(frozen=True)
 class Effect:
-    attr: str                     # the PostStack field
+    attr: str  # the PostStack field
     params: type
     title: str
     icon: str
-    build: Callable               # (compositor builder, Inputs, settings) -> image socket
-    aux_modes: Callable           # settings -> set of "FOCUS_MASK" / "DEPTH" / "NORMAL"
-    hidden: Callable              # settings -> fields the panel leaves out (besides the method)
+    build: Callable  # (compositor builder, Inputs, settings) -> image socket
+    aux_modes: Callable  # settings -> set of "FOCUS_MASK" / "DEPTH" / "NORMAL"
+    hidden: Callable  # settings -> fields the panel leaves out (besides the method)
 
     def enabled(self, settings: Any) -> bool:
         return settings.method != "NONE"

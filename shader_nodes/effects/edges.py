@@ -21,16 +21,23 @@ class ImageEdges(Settings):
     ``where`` says."""
 
     method: str = choice("NONE", METHODS, "Edge detector run on the rendered images")
-    source: str = choice("IMAGE", SOURCES, "Image the edges are found on: the render, its depth, its normals, "
-                         "or the focus level's mask")
+    source: str = choice(
+        "IMAGE", SOURCES, "Image the edges are found on: the render, its depth, its normals, or the focus level's mask"
+    )
     width: float = num(1.0, 0.3, 10.0, "Difference of Gaussians: the inner Gaussian's width, pixels")
-    width_ratio: float = num(1.6, 1.1, 5.0, "Difference of Gaussians: the outer Gaussian's width over the "
-                             "inner one's", label="Outer width ratio")
+    width_ratio: float = num(
+        1.6,
+        1.1,
+        5.0,
+        "Difference of Gaussians: the outer Gaussian's width over the inner one's",
+        label="Outer width ratio",
+    )
     threshold: float = num(0.1, 0.0, 1.0, "Edge response above which a line is drawn")
     color: tuple = colour((0.05, 0.03, 0.02), "Colour of the lines")
     strength: float = num(1.0, 0.0, 1.0, "Opacity of the lines")
-    where: str = choice("ALL", POST_WHERE, "Where lines are drawn: everywhere, over the focus level, or over "
-                        "the context levels")
+    where: str = choice(
+        "ALL", POST_WHERE, "Where lines are drawn: everywhere, over the focus level, or over the context levels"
+    )
 
 
 def _response(c, src, e: ImageEdges):
@@ -71,5 +78,12 @@ def _aux(e: ImageEdges) -> set:
     return need | ({e.source} if e.source != "IMAGE" else set())
 
 
-EFFECT = Effect(attr="edges", params=ImageEdges, title="Edges (image space)", icon="MOD_EDGESPLIT", build=build,
-                aux_modes=_aux, hidden=lambda e: () if e.method == "DOG" else ("width", "width_ratio"))
+EFFECT = Effect(
+    attr="edges",
+    params=ImageEdges,
+    title="Edges (image space)",
+    icon="MOD_EDGESPLIT",
+    build=build,
+    aux_modes=_aux,
+    hidden=lambda e: () if e.method == "DOG" else ("width", "width_ratio"),
+)

@@ -21,7 +21,8 @@ SHADING_STYLES = tuple(STYLES)
 PARTS: tuple[LevelPart, ...] = (contours.PART, saturation.PART, depth_cue.PART, enhance.PART)
 PARAMETERS = {s.attr: s.params for s in STYLES.values() if s.attr and s.params} | {p.attr: p.params for p in PARTS}
 # every shipped image a style offers (shader_nodes/textures/NAME.png): the panel's previews
-SHIPPED_IMAGES = tuple(dict.fromkeys(o for cls in PARAMETERS.values() for _n, k in kinds(cls)
-                                     if isinstance(k, Texture) for o in k.options))
+SHIPPED_IMAGES = tuple(
+    dict.fromkeys(o for cls in PARAMETERS.values() for _n, k in kinds(cls) if isinstance(k, Texture) for o in k.options)
+)
 
 __all__ = ["COMMON_INPUTS", "PARAMETERS", "PARTS", "SHADING_STYLES", "SHIPPED_IMAGES", "STYLES", "LevelPart", "Style"]

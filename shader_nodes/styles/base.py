@@ -20,18 +20,24 @@ from ..schema import Texture, draw_settings, kinds
 
 # Per-sample quantities every level group receives (name, socket type, default).
 COMMON_INPUTS = [
-    ("Color", "NodeSocketColor", (1.0, 1.0, 1.0)), ("NdotL", "NodeSocketFloat", 0.0),
-    ("NdotV", "NodeSocketFloat", 1.0), ("RdotV", "NodeSocketFloat", 0.0), ("Gradient", "NodeSocketFloat", 0.0),
-    ("Pixel", "NodeSocketVector", (0.0, 0.0, 0.0)), ("Depth", "NodeSocketFloat", 0.5),
+    ("Color", "NodeSocketColor", (1.0, 1.0, 1.0)),
+    ("NdotL", "NodeSocketFloat", 0.0),
+    ("NdotV", "NodeSocketFloat", 1.0),
+    ("RdotV", "NodeSocketFloat", 0.0),
+    ("Gradient", "NodeSocketFloat", 0.0),
+    ("Pixel", "NodeSocketVector", (0.0, 0.0, 0.0)),
+    ("Depth", "NodeSocketFloat", 0.5),
     # 0 at the near side of the scan's bounding sphere, 1 at its far side, linear in distance
     ("Far", "NodeSocketFloat", 0.5),
     # the world normal n (facing any way), and where the sample's density lies in the level's densities
     # (0 at its threshold, 1 at the top of its range: ``filtered.level_range``)
-    ("Normal", "NodeSocketVector", (0.0, 0.0, 1.0)), ("Level Position", "NodeSocketFloat", 0.0),
+    ("Normal", "NodeSocketVector", (0.0, 0.0, 1.0)),
+    ("Level Position", "NodeSocketFloat", 0.0),
     # with width-controlled contours (``contours``): the curvature form along the view direction and
     # the width of a pixel at the sample, each scaled so that their product needs no division
     # (``contours.view_curvature``, ``contours.pixel_size``)
-    ("View Curvature", "NodeSocketFloat", 0.0), ("Pixel Size", "NodeSocketFloat", 0.0),
+    ("View Curvature", "NodeSocketFloat", 0.0),
+    ("Pixel Size", "NodeSocketFloat", 0.0),
 ]
 
 
@@ -61,17 +67,17 @@ class Style:
     """One stylised shading. ``attr``: the LevelStyle field that holds its parameters."""
 
     key: str
-    build: Callable                      # (TreeBuilder, group input node, settings) -> colour socket
+    build: Callable  # (TreeBuilder, group input node, settings) -> colour socket
     params: type | None = None
     attr: str | None = None
-    note: str = ""                       # the panel's line for a style without parameters
+    note: str = ""  # the panel's line for a style without parameters
     doc: str = ""
-    needs: frozenset = frozenset()       # scene needs, e.g. {"pixel_exact"} (EEVEE 1-2 px froxels)
-    samples: float = 1.0                 # Cycles samples it needs, times a quality's (bench/bench_quality.py)
-    images: Callable | None = None       # settings -> {node name: image reference} (textures)
-    image_what: str = "texture"          # what its images are, in messages
-    structure: Callable | None = None    # settings -> str: what its nodes depend on besides the style
-    panel: Callable | None = None        # (layout, pg) -> None: its panel rows (default: every field)
+    needs: frozenset = frozenset()  # scene needs, e.g. {"pixel_exact"} (EEVEE 1-2 px froxels)
+    samples: float = 1.0  # Cycles samples it needs, times a quality's (bench/bench_quality.py)
+    images: Callable | None = None  # settings -> {node name: image reference} (textures)
+    image_what: str = "texture"  # what its images are, in messages
+    structure: Callable | None = None  # settings -> str: what its nodes depend on besides the style
+    panel: Callable | None = None  # (layout, pg) -> None: its panel rows (default: every field)
 
     def sockets(self) -> list:
         return derived_sockets(self.params)
@@ -103,12 +109,12 @@ class LevelPart:
 
     attr: str
     params: type
-    build: Callable | None               # (TreeBuilder, group input node, colour, settings) -> colour
-    active: Callable                     # settings -> bool
-    structure: Callable                  # settings -> str (what the group's nodes depend on)
+    build: Callable | None  # (TreeBuilder, group input node, colour, settings) -> colour
+    active: Callable  # settings -> bool
+    structure: Callable  # settings -> str (what the group's nodes depend on)
     box: str
-    values: Callable | None = None       # settings -> socket values (default: derived from the fields)
-    draw: Callable | None = None         # (layout, pg) -> None
+    values: Callable | None = None  # settings -> socket values (default: derived from the fields)
+    draw: Callable | None = None  # (layout, pg) -> None
     prefix: str = ""
     # A part that scales the level's opacity (``level_opacity``, outside the group): (TreeBuilder,
     # {socket: value node}, shared quantities, settings) -> factor socket. One without ``build`` has no

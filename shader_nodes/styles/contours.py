@@ -23,9 +23,9 @@ from ..schema import Settings, choice, colour, draw_settings, flag, num
 from .base import LevelPart, derived_values
 
 WIDTH_MODES = ("ANGLE", "PIXELS")
-PIXEL_SIZE = "NPR Pixel Size"     # (per unit of view depth, constant) of one pixel: drivers on the camera
-LINE = "NPR Contour Line"         # in a level's group: the contour's weight (the group's "Line" output)
-INK = 20.0                        # the opacity factor on a line of weight 1 at ink 1, minus 1
+PIXEL_SIZE = "NPR Pixel Size"  # (per unit of view depth, constant) of one pixel: drivers on the camera
+LINE = "NPR Contour Line"  # in a level's group: the contour's weight (the group's "Line" output)
+INK = 20.0  # the opacity factor on a line of weight 1 at ink 1, minus 1
 
 
 @dataclass
@@ -33,21 +33,45 @@ class Contours(Settings):
     """Darken samples whose normal turns away from the viewer: |n.v| <= threshold."""
 
     enabled: bool = flag(True, "Draw contour lines where the surface turns away from the viewer")
-    width_mode: str = choice("ANGLE", WIDTH_MODES, "How wide the lines are", label="Width",
-                             docs={"ANGLE": "Where |n.v| is below the threshold: wider where the surface curves "
-                                            "gently, thinner where it curves tightly",
-                                   "PIXELS": "A width in pixels everywhere, from the surface's curvature "
-                                             "(computed once per scan, beside its grids)"})
+    width_mode: str = choice(
+        "ANGLE",
+        WIDTH_MODES,
+        "How wide the lines are",
+        label="Width",
+        docs={
+            "ANGLE": "Where |n.v| is below the threshold: wider where the surface curves "
+            "gently, thinner where it curves tightly",
+            "PIXELS": "A width in pixels everywhere, from the surface's curvature "
+            "(computed once per scan, beside its grids)",
+        },
+    )
     threshold: float = num(0.3, 0.0, 1.0, "Samples with |n.v| below this are on a contour: higher = wider lines")
-    width: float = num(2.0, 0.25, 32.0, "Line width in pixels (width Pixels)", label="Width (px)",
-                       soft=(0.5, 8.0), socket="Contour Width")
+    width: float = num(
+        2.0,
+        0.25,
+        32.0,
+        "Line width in pixels (width Pixels)",
+        label="Width (px)",
+        soft=(0.5, 8.0),
+        socket="Contour Width",
+    )
     color: tuple = colour((0.06, 0.04, 0.03), "Colour of the contour lines")
     strength: float = num(0.9, 0.0, 1.0, "Opacity of the contour lines")
-    gradient_gate: float = num(0.12, 0.0, 1.0,
-                               "Draw contours only where the gradient magnitude exceeds this (0: everywhere)",
-                               socket="Contour Gate")
-    ink: float = num(0.0, 0.0, 1.0, "How much the lines hide what lies behind them: 0 = drawn in the tissue's "
-                     "own opacity (faint on translucent tissue), 1 = an opaque stroke", socket="Contour Ink")
+    gradient_gate: float = num(
+        0.12,
+        0.0,
+        1.0,
+        "Draw contours only where the gradient magnitude exceeds this (0: everywhere)",
+        socket="Contour Gate",
+    )
+    ink: float = num(
+        0.0,
+        0.0,
+        1.0,
+        "How much the lines hide what lies behind them: 0 = drawn in the tissue's "
+        "own opacity (faint on translucent tissue), 1 = an opaque stroke",
+        socket="Contour Ink",
+    )
 
 
 def _values(c: Contours) -> dict:
@@ -77,7 +101,7 @@ def line_weight(b, get, c: Contours, name: str | None = None):
         edge = b.math("GREATER_THAN", lhs, rhs)
     else:
         edge = b.math("LESS_THAN", b.math("ABSOLUTE", ndv), get("Contour Threshold"))
-    if _gated(c):   # with gate 0 the gradient is not even computed
+    if _gated(c):  # with gate 0 the gradient is not even computed
         gate = b.smoothstep(get("Gradient"), get("Contour Gate"), b.math("ADD", get("Contour Gate"), 0.1))
         edge = b.math("MULTIPLY", edge, gate)
     return b.math("MULTIPLY", edge, get("Contour Strength"), name=name)
@@ -126,10 +150,21 @@ def pixel_size(b: Any, view_z: Any, scale: Any) -> Any:
     per = b.combine(0.0, 0.0, 0.0, name=PIXEL_SIZE)
     sep = b.node("ShaderNodeSeparateXYZ")
     b.feed(sep.inputs[0], per)
-    return b.math("MULTIPLY_ADD", view_z, b.math("MULTIPLY", sep.outputs[0], scale),
-                  b.math("MULTIPLY", sep.outputs[1], scale))
+    return b.math(
+        "MULTIPLY_ADD", view_z, b.math("MULTIPLY", sep.outputs[0], scale), b.math("MULTIPLY", sep.outputs[1], scale)
+    )
 
 
-PART = LevelPart(attr="contours", params=Contours, build=_build, active=lambda c: c.enabled,
-                 structure=lambda c: f"contours={int(c.enabled)}|gate={int(_gated(c))}|{c.width_mode}", box="Edges",
-                 values=_values, draw=_draw, prefix="Contour", opacity=_ink, opacity_active=_inked)
+PART = LevelPart(
+    attr="contours",
+    params=Contours,
+    build=_build,
+    active=lambda c: c.enabled,
+    structure=lambda c: f"contours={int(c.enabled)}|gate={int(_gated(c))}|{c.width_mode}",
+    box="Edges",
+    values=_values,
+    draw=_draw,
+    prefix="Contour",
+    opacity=_ink,
+    opacity_active=_inked,
+)

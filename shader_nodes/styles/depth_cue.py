@@ -24,12 +24,15 @@ from .base import LevelPart, derived_values
 class DepthCue(Settings):
     """Depth cueing towards a colour, and a cool-far / warm-near tint."""
 
-    cue: bool = flag(False, "Fade this level towards the cue colour with distance from the camera",
-                     label="Depth cueing")
-    cue_color: tuple = colour((1.0, 1.0, 1.0), "The colour far samples fade towards (usually the background)",
-                              label="Cue colour")
-    cue_strength: float = num(0.7, 0.0, 1.0, "How far the farthest samples go towards the cue colour",
-                              label="Cue strength")
+    cue: bool = flag(
+        False, "Fade this level towards the cue colour with distance from the camera", label="Depth cueing"
+    )
+    cue_color: tuple = colour(
+        (1.0, 1.0, 1.0), "The colour far samples fade towards (usually the background)", label="Cue colour"
+    )
+    cue_strength: float = num(
+        0.7, 0.0, 1.0, "How far the farthest samples go towards the cue colour", label="Cue strength"
+    )
     shift: bool = flag(False, "Tint near samples warm and far ones cool", label="Warm near, cool far")
     warm: tuple = colour((1.0, 0.86, 0.7), "The tint of the nearest samples")
     cool: tuple = colour((0.7, 0.8, 1.0), "The tint of the farthest samples")
@@ -50,9 +53,9 @@ def _values(d: DepthCue) -> dict:
 
 def _build(b, gi, col, d: DepthCue):
     far = gi.outputs["Far"]
-    if d.shift:   # times the tint, its strength folded in (``_values``)
+    if d.shift:  # times the tint, its strength folded in (``_values``)
         col = b.vmath("MULTIPLY", col, b.mix(far, gi.outputs["Depth Warm"], gi.outputs["Depth Cool"]))
-    if d.cue:     # towards the cue colour by strength x far
+    if d.cue:  # towards the cue colour by strength x far
         col = b.mix(b.math("MULTIPLY", far, gi.outputs["Depth Cue Strength"]), col, gi.outputs["Depth Cue Color"])
     return col
 
@@ -66,6 +69,14 @@ def _draw(layout, pg):
         draw_settings(layout, pg, DepthCue, skip=("cue", "cue_color", "cue_strength", "shift"))
 
 
-PART = LevelPart(attr="depth_cue", params=DepthCue, build=_build, active=lambda d: d.cue or d.shift,
-                 structure=lambda d: f"cue={int(d.cue)}|shift={int(d.shift)}", box="Enhancement",
-                 values=_values, draw=_draw, prefix="Depth")
+PART = LevelPart(
+    attr="depth_cue",
+    params=DepthCue,
+    build=_build,
+    active=lambda d: d.cue or d.shift,
+    structure=lambda d: f"cue={int(d.cue)}|shift={int(d.shift)}",
+    box="Enhancement",
+    values=_values,
+    draw=_draw,
+    prefix="Depth",
+)

@@ -24,18 +24,34 @@ from .base import LevelPart, derived_values
 class Enhancement(Settings):
     """Opacity scaled by the gradient magnitude (boundaries) and by 1 - |n.v| (silhouettes)."""
 
-    boundary: bool = flag(False, "Keep the opacity at boundaries between tissues, clear it inside (by the "
-                          "gradient magnitude)", label="Boundary enhancement")
-    boundary_power: float = num(1.0, 0.1, 8.0, "Exponent of the gradient magnitude: higher keeps only the "
-                                "sharpest boundaries", label="Boundary power", soft=(0.25, 4.0))
-    boundary_blend: float = num(1.0, 0.0, 1.0, "How much of the enhancement is applied (0: none)",
-                                label="Boundary blend")
-    silhouette: bool = flag(False, "Keep the opacity where the surface turns away from the viewer, clear it "
-                            "where it faces the viewer (outlines of glass)", label="Silhouette enhancement")
-    silhouette_power: float = num(2.0, 0.1, 8.0, "Exponent of 1 - |n.v|: higher keeps only a thin rim",
-                                  label="Silhouette power", soft=(0.25, 6.0))
-    silhouette_blend: float = num(1.0, 0.0, 1.0, "How much of the enhancement is applied (0: none)",
-                                  label="Silhouette blend")
+    boundary: bool = flag(
+        False,
+        "Keep the opacity at boundaries between tissues, clear it inside (by the gradient magnitude)",
+        label="Boundary enhancement",
+    )
+    boundary_power: float = num(
+        1.0,
+        0.1,
+        8.0,
+        "Exponent of the gradient magnitude: higher keeps only the sharpest boundaries",
+        label="Boundary power",
+        soft=(0.25, 4.0),
+    )
+    boundary_blend: float = num(
+        1.0, 0.0, 1.0, "How much of the enhancement is applied (0: none)", label="Boundary blend"
+    )
+    silhouette: bool = flag(
+        False,
+        "Keep the opacity where the surface turns away from the viewer, clear it "
+        "where it faces the viewer (outlines of glass)",
+        label="Silhouette enhancement",
+    )
+    silhouette_power: float = num(
+        2.0, 0.1, 8.0, "Exponent of 1 - |n.v|: higher keeps only a thin rim", label="Silhouette power", soft=(0.25, 6.0)
+    )
+    silhouette_blend: float = num(
+        1.0, 0.0, 1.0, "How much of the enhancement is applied (0: none)", label="Silhouette blend"
+    )
 
 
 def _values(e: Enhancement) -> dict:
@@ -56,8 +72,9 @@ def opacity(b, values: dict, q: dict, e: Enhancement):
     """The level's opacity factor (a socket) from the shared quantities ``q`` and the part's value nodes."""
     factor = None
     if e.boundary:
-        factor = _factor(b, q["Gradient"], values["Enhance Boundary Power"], values["Enhance Boundary Blend"],
-                         clamp=True)   # the gradient magnitude clamped to 0..1
+        factor = _factor(
+            b, q["Gradient"], values["Enhance Boundary Power"], values["Enhance Boundary Blend"], clamp=True
+        )  # the gradient magnitude clamped to 0..1
     if e.silhouette:
         # 1 - |n.v| on a surface; 0 where there is none (inside homogeneous tissue the normals are the
         # directions of noise, not a silhouette: the glass stays clear inside)
@@ -70,14 +87,21 @@ def opacity(b, values: dict, q: dict, e: Enhancement):
 def _draw(layout, pg):
     layout.prop(pg, "boundary")
     if pg.boundary:
-        draw_settings(layout, pg, Enhancement, skip=("boundary", "silhouette", "silhouette_power",
-                                                     "silhouette_blend"))
+        draw_settings(layout, pg, Enhancement, skip=("boundary", "silhouette", "silhouette_power", "silhouette_blend"))
     layout.prop(pg, "silhouette")
     if pg.silhouette:
         draw_settings(layout, pg, Enhancement, skip=("boundary", "boundary_power", "boundary_blend", "silhouette"))
 
 
-PART = LevelPart(attr="enhancement", params=Enhancement, build=None,   # it acts on the opacity, not the colour
-                 active=lambda e: e.boundary or e.silhouette,
-                 structure=lambda e: f"b{int(e.boundary)}s{int(e.silhouette)}", box="Enhancement",
-                 values=_values, draw=_draw, prefix="Enhance", opacity=opacity)
+PART = LevelPart(
+    attr="enhancement",
+    params=Enhancement,
+    build=None,  # it acts on the opacity, not the colour
+    active=lambda e: e.boundary or e.silhouette,
+    structure=lambda e: f"b{int(e.boundary)}s{int(e.silhouette)}",
+    box="Enhancement",
+    values=_values,
+    draw=_draw,
+    prefix="Enhance",
+    opacity=opacity,
+)

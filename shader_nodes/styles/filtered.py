@@ -55,7 +55,10 @@ def level_range(levels: list, i: int) -> tuple[float, float]:
 def draw(layout: Any, level_pg: Any, filtered_grids: list, settings: dict) -> None:
     """The level's switch, when the scan has a filtered grid (else how to get one)."""
     if "density_filtered" in filtered_grids:
-        layout.prop(level_pg, "filtered",
-                    text=f"3D-filtered ({settings.get('filter', '').lower()} r={settings.get('filter_radius', 0):g})")
+        layout.prop(
+            level_pg,
+            "filtered",
+            text=f"3D-filtered ({settings.get('filter', '').lower()} r={settings.get('filter_radius', 0):g})",
+        )
     else:
         layout.label(text="3D filter: re-import with a 3D filter to use one", icon="INFO")

@@ -22,8 +22,14 @@ from typing import Any
 from ..schema import LookError, Settings, draw_settings, integer, num, texture, vector
 from .base import Style
 
-SPHERES = ("matcap_clay", "matcap_pencil", "matcap_ink_wash", "matcap_chalk_on_dark", "matcap_metal",
-           "matcap_warm_cool")   # shipped in shader_nodes/textures (tools/make_matcaps.py)
+SPHERES = (
+    "matcap_clay",
+    "matcap_pencil",
+    "matcap_ink_wash",
+    "matcap_chalk_on_dark",
+    "matcap_metal",
+    "matcap_warm_cool",
+)  # shipped in shader_nodes/textures (tools/make_matcaps.py)
 MAX_SPHERES = 3
 FIELDS = ("sphere", "sphere_2", "sphere_3")
 CUSTOM = "Your own lit sphere: a square image of a shaded sphere (the picture's right = the image's right)"
@@ -34,8 +40,14 @@ def node_name(k: int) -> str:
 
 
 def _sphere(default: str, which: str) -> Any:
-    return texture(default, SPHERES, f"{which}: an image of a shaded sphere; each sample takes the colour where "
-                   "the sphere faces the way the sample's surface faces the camera", square=True, custom=CUSTOM)
+    return texture(
+        default,
+        SPHERES,
+        f"{which}: an image of a shaded sphere; each sample takes the colour where "
+        "the sphere faces the way the sample's surface faces the camera",
+        square=True,
+        custom=CUSTOM,
+    )
 
 
 @dataclass
@@ -47,18 +59,36 @@ class Matcap(Settings):
     """
 
     sphere: str = _sphere("matcap_clay", "Lit sphere (at the level's lowest densities)")
-    spheres: int = integer(1, 1, MAX_SPHERES, "How many lit spheres across the level's densities (2 or 3: a style "
-                         "transfer function)", label="Spheres")
+    spheres: int = integer(
+        1,
+        1,
+        MAX_SPHERES,
+        "How many lit spheres across the level's densities (2 or 3: a style transfer function)",
+        label="Spheres",
+    )
     sphere_2: str = _sphere("matcap_metal", "Second lit sphere")
     sphere_3: str = _sphere("matcap_chalk_on_dark", "Third lit sphere")
-    at: list = vector(lambda: [0.0, 0.5, 1.0], 3, 0.0, 1.0, "Where each sphere is used alone: 0 = the level's "
-                      "threshold, 1 = the top of its densities (blended linearly between)", min_len=3,
-                      socket="Sphere At")
-    tint: float = num(0.0, 0.0, 1.0, "0: the spheres' colours; 1: multiplied by the tissue colour",
-                      label="Tissue tint", socket="Sphere Tint")
+    at: list = vector(
+        lambda: [0.0, 0.5, 1.0],
+        3,
+        0.0,
+        1.0,
+        "Where each sphere is used alone: 0 = the level's "
+        "threshold, 1 = the top of its densities (blended linearly between)",
+        min_len=3,
+        socket="Sphere At",
+    )
+    tint: float = num(
+        0.0,
+        0.0,
+        1.0,
+        "0: the spheres' colours; 1: multiplied by the tissue colour",
+        label="Tissue tint",
+        socket="Sphere Tint",
+    )
 
     def rules(self) -> None:
-        used = self.at[:self.spheres]
+        used = self.at[: self.spheres]
         if any(b <= a for a, b in zip(used, used[1:])):
             raise LookError(f"at: the spheres' positions must rise, got {used!r}")
 
@@ -90,12 +120,19 @@ def build(b: Any, gi: Any, s: Matcap) -> Any:
 
 
 def _panel(layout: Any, pg: Any) -> None:
-    skip = tuple(FIELDS[pg.spheres:]) + (() if pg.spheres > 1 else ("at",))
+    skip = tuple(FIELDS[pg.spheres :]) + (() if pg.spheres > 1 else ("at",))
     draw_settings(layout, pg, Matcap, skip=skip)
 
 
-STYLE = Style(key="MATCAP", build=build, params=Matcap, attr="matcap",
-              images=lambda s: {node_name(k): getattr(s, FIELDS[k]) for k in range(s.spheres)},
-              image_what="lit sphere", structure=lambda s: f"spheres={s.spheres}",
-              panel=_panel, doc="Lit spheres (matcaps): shading and brush work painted on a sphere, "
-                                "a style transfer function across the level's densities")
+STYLE = Style(
+    key="MATCAP",
+    build=build,
+    params=Matcap,
+    attr="matcap",
+    images=lambda s: {node_name(k): getattr(s, FIELDS[k]) for k in range(s.spheres)},
+    image_what="lit sphere",
+    structure=lambda s: f"spheres={s.spheres}",
+    panel=_panel,
+    doc="Lit spheres (matcaps): shading and brush work painted on a sphere, "
+    "a style transfer function across the level's densities",
+)

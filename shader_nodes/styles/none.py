@@ -5,6 +5,9 @@ from __future__ import annotations
 
 from .base import Style
 
-STYLE = Style(key="NONE", build=lambda b, gi, s=None: gi.outputs["Color"],
-              note="Unshaded: the transfer-function colour",
-              doc="Unshaded: the transfer function's colour")
+STYLE = Style(
+    key="NONE",
+    build=lambda b, gi, s=None: gi.outputs["Color"],
+    note="Unshaded: the transfer-function colour",
+    doc="Unshaded: the transfer function's colour",
+)

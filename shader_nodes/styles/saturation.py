@@ -13,11 +13,18 @@ from .base import LevelPart
 class Abstraction(Settings):
     """Saturation variation: HSV saturation divided by ``saturation_factor``."""
 
-    saturation: bool = flag(False, "Desaturate this level's colours (context levels recede)",
-                            label="Saturation variation")
-    saturation_factor: float = num(2.0, 1.0, 100.0, "HSV saturation is divided by this", label="Factor",
-                                   socket="Saturation Scale",
-                                   soft=(1.0, 10.0))
+    saturation: bool = flag(
+        False, "Desaturate this level's colours (context levels recede)", label="Saturation variation"
+    )
+    saturation_factor: float = num(
+        2.0,
+        1.0,
+        100.0,
+        "HSV saturation is divided by this",
+        label="Factor",
+        socket="Saturation Scale",
+        soft=(1.0, 10.0),
+    )
 
 
 def _values(a: Abstraction) -> dict:
@@ -40,6 +47,13 @@ def _draw(layout, pg):
         draw_settings(layout, pg, Abstraction, skip=("saturation",))
 
 
-PART = LevelPart(attr="abstraction", params=Abstraction, build=_build, active=lambda a: a.saturation,
-                 structure=lambda a: f"saturation={int(a.saturation)}", box="Abstraction",
-                 values=_values, draw=_draw)
+PART = LevelPart(
+    attr="abstraction",
+    params=Abstraction,
+    build=_build,
+    active=lambda a: a.saturation,
+    structure=lambda a: f"saturation={int(a.saturation)}",
+    box="Abstraction",
+    values=_values,
+    draw=_draw,
+)

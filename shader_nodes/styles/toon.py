@@ -21,16 +21,30 @@ class Toon(Settings):
     thresholds sit high in n.l, and the tones are about evenly spaced in lightness.
     """
 
-    thresholds: list = vector(lambda: [0.35, 0.55, 0.72, 0.88], 4, 0.0, 1.0,
-                              "n.l values where one tone band ends and the next begins (ascending)",
-                              count=("bands", 2, 5, -1), count_label="Tones",
-                              count_doc="Number of tones (bands of n.l)",
-                              socket="Threshold", pad=2.0)
-    tones: list = vector(lambda: [0.1, 0.22, 0.4, 0.65, 1.0], 5, 0.0, 2.0,
-                         "Brightness of each band, darkest first (multiplies the tissue colour)",
-                         count=("bands", 2, 5, 0), count_label="Tones",
-                         count_doc="Number of tones (bands of n.l)",
-                         socket="Tone", first=0)
+    thresholds: list = vector(
+        lambda: [0.35, 0.55, 0.72, 0.88],
+        4,
+        0.0,
+        1.0,
+        "n.l values where one tone band ends and the next begins (ascending)",
+        count=("bands", 2, 5, -1),
+        count_label="Tones",
+        count_doc="Number of tones (bands of n.l)",
+        socket="Threshold",
+        pad=2.0,
+    )
+    tones: list = vector(
+        lambda: [0.1, 0.22, 0.4, 0.65, 1.0],
+        5,
+        0.0,
+        2.0,
+        "Brightness of each band, darkest first (multiplies the tissue colour)",
+        count=("bands", 2, 5, 0),
+        count_label="Tones",
+        count_doc="Number of tones (bands of n.l)",
+        socket="Tone",
+        first=0,
+    )
 
     def rules(self) -> None:
         if self.thresholds != sorted(self.thresholds):

@@ -18,8 +18,9 @@ class TwoTone(Settings):
     cool: tuple = colour((0.12, 0.25, 0.78), "Colour of the surfaces facing away from the light")
     warm: tuple = colour((0.98, 0.62, 0.18), "Colour of the surfaces facing the light")
     specular: float = num(0.25, 0.0, 2.0, "Weight of the white highlight")
-    shininess: float = num(24.0, 1.0, 512.0, "Highlight exponent: higher = smaller, sharper highlight",
-                           soft=(1.0, 128.0))
+    shininess: float = num(
+        24.0, 1.0, 512.0, "Highlight exponent: higher = smaller, sharper highlight", soft=(1.0, 128.0)
+    )
 
 
 def build(b: Any, gi: Any, s: Any = None) -> Any:
@@ -27,5 +28,10 @@ def build(b: Any, gi: Any, s: Any = None) -> Any:
     return add_specular(b, gi, b.mix(k, gi.outputs["Cool"], gi.outputs["Warm"]))
 
 
-STYLE = Style(key="TWO_TONE", build=build, params=TwoTone, attr="two_tone",
-              doc="Two-tone (Gooch) shading: cool in shadow, warm in light")
+STYLE = Style(
+    key="TWO_TONE",
+    build=build,
+    params=TwoTone,
+    attr="two_tone",
+    doc="Two-tone (Gooch) shading: cool in shadow, warm in light",
+)

@@ -9,7 +9,7 @@ from typing import Any
 from ..schema import Settings, num, texture
 from .base import Style
 
-TEXTURES = ("warm_depth", "charcoal", "cool_warm", "banded")   # shipped in shader_nodes/textures
+TEXTURES = ("warm_depth", "charcoal", "cool_warm", "banded")  # shipped in shader_nodes/textures
 TEXTURE_NODE = "NPR XToon Texture"
 
 
@@ -21,10 +21,15 @@ class XToon(Settings):
     ``tint``: 0 = the texture's colours, 1 = multiplied by the tissue colour.
     """
 
-    texture: str = texture("warm_depth", TEXTURES, "2D tone texture: x = n.l (light), y = depth (near at the top)",
-                           custom="Your own 2D tone texture (x: n.l, y: depth)")
-    tint: float = num(0.0, 0.0, 1.0, "0: the texture's colours; 1: multiplied by the tissue colour",
-                      label="Tissue tint")
+    texture: str = texture(
+        "warm_depth",
+        TEXTURES,
+        "2D tone texture: x = n.l (light), y = depth (near at the top)",
+        custom="Your own 2D tone texture (x: n.l, y: depth)",
+    )
+    tint: float = num(
+        0.0, 0.0, 1.0, "0: the texture's colours; 1: multiplied by the tissue colour", label="Tissue tint"
+    )
 
 
 def build(b: Any, gi: Any, s: Any = None) -> Any:
@@ -36,6 +41,11 @@ def build(b: Any, gi: Any, s: Any = None) -> Any:
     return b.mix(gi.outputs["Tint"], tex.outputs["Color"], tinted)
 
 
-STYLE = Style(key="XTOON", build=build, params=XToon, attr="xtoon",
-              images=lambda s: {TEXTURE_NODE: s.texture},
-              doc="X-Toon: a 2D tone texture looked up by light and depth")
+STYLE = Style(
+    key="XTOON",
+    build=build,
+    params=XToon,
+    attr="xtoon",
+    images=lambda s: {TEXTURE_NODE: s.texture},
+    doc="X-Toon: a 2D tone texture looked up by light and depth",
+)

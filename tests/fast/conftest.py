@@ -16,4 +16,4 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 if "bpy" not in sys.modules:
-    sys.modules["bpy"] = None   # import bpy -> ImportError
+    sys.modules["bpy"] = None  # import bpy -> ImportError

@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 import SimpleITK as sitk
 
-SIZE = (16, 16, 12)   # x, y, z
+SIZE = (16, 16, 12)  # x, y, z
 
 
 @dataclass
@@ -32,15 +32,15 @@ class Case:
     build: Callable
     words: tuple | None
     kind: str = "scan"
-    expect_name: bool = True     # the message names the file it was given
-    warns: tuple = ()            # accepted input (words None): the words of the one warning line it gives
+    expect_name: bool = True  # the message names the file it was given
+    warns: tuple = ()  # accepted input (words None): the words of the one warning line it gives
 
 
 def volume(dtype=np.int16) -> sitk.Image:
     """A sphere of dense tissue in air, -1000..1000 (Hounsfield-like), 16x16x12 voxels."""
-    z, y, x = np.mgrid[:SIZE[2], :SIZE[1], :SIZE[0]]
+    z, y, x = np.mgrid[: SIZE[2], : SIZE[1], : SIZE[0]]
     r = np.sqrt((x - 7.5) ** 2 + (y - 7.5) ** 2 + ((z - 5.5) * 1.3) ** 2)
-    noise = np.random.default_rng(7).integers(-60, 60, r.shape)   # texture: compressed data is not tiny
+    noise = np.random.default_rng(7).integers(-60, 60, r.shape)  # texture: compressed data is not tiny
     arr = (np.where(r < 5, 1000, -1000) + noise).astype(dtype)
     img = sitk.GetImageFromArray(arr)
     img.SetSpacing((1.0, 1.0, 1.5))
@@ -77,6 +77,7 @@ def _flip_bytes(path: Path, start_fraction: float = 0.75, count: int = 16) -> Pa
 # --------------------------------------------------------------------------------------------
 # MetaImage
 # --------------------------------------------------------------------------------------------
+
 
 def mhd(folder: Path, name: str = "scan") -> Path:
     return _write(volume(), folder / f"{name}.mhd")
@@ -117,14 +118,14 @@ def _mhd_unicode_data(f):
 def _mhd_larger_data(f):
     p = mhd(f)
     data = (f / "scan.raw").read_bytes()
-    (f / "scan.raw").write_bytes(data * 2)    # twice what the header needs
+    (f / "scan.raw").write_bytes(data * 2)  # twice what the header needs
     return [str(p)]
 
 
 def _mhd_gigabytes_over_80kb(f):
     p = mhd(f)
     (f / "scan.raw").write_bytes(bytes(80_000))
-    _edit(p, "DimSize = 16 16 12", "DimSize = 4000 4000 3600")   # 115 GB of MET_SHORT
+    _edit(p, "DimSize = 16 16 12", "DimSize = 4000 4000 3600")  # 115 GB of MET_SHORT
     return [str(p)]
 
 
@@ -136,9 +137,10 @@ def _mhd_slice_list(f, missing: bool = True):
         if not (missing and k == 5):
             (f / name).write_bytes(arr[k].tobytes())
     p = f / "scan.mhd"
-    p.write_text("ObjectType = Image\nNDims = 3\nDimSize = 16 16 12\nElementSpacing = 1 1 1.5\n"
-                 "ElementType = MET_SHORT\nElementByteOrderMSB = False\nElementDataFile = LIST 2D\n"
-                 + "\n".join(names) + "\n")
+    p.write_text(
+        "ObjectType = Image\nNDims = 3\nDimSize = 16 16 12\nElementSpacing = 1 1 1.5\n"
+        "ElementType = MET_SHORT\nElementByteOrderMSB = False\nElementDataFile = LIST 2D\n" + "\n".join(names) + "\n"
+    )
     return [str(p)]
 
 
@@ -154,6 +156,7 @@ def _mha(compress: bool, damage: Callable | None = None) -> Callable:
         if damage:
             damage(p)
         return [str(p)]
+
     return build
 
 
@@ -174,7 +177,7 @@ def _vector_image():
 
 
 def _float_image(scale: float, dtype) -> sitk.Image:
-    base = sitk.GetArrayFromImage(volume()).astype(np.float64) / 1000.0   # -1 .. 1
+    base = sitk.GetArrayFromImage(volume()).astype(np.float64) / 1000.0  # -1 .. 1
     img = sitk.GetImageFromArray((base * scale).astype(dtype))
     img.SetSpacing((1.0, 1.0, 1.5))
     return img
@@ -199,8 +202,7 @@ def _named_dcm(f):
 # NRRD (attached and detached, every encoding)
 # --------------------------------------------------------------------------------------------
 
-NRRD_HEAD = ("NRRD0004\ntype: short\ndimension: 3\nsizes: 16 16 12\nspacings: 1 1 1.5\n"
-             "encoding: {enc}\nendian: little\n")
+NRRD_HEAD = "NRRD0004\ntype: short\ndimension: 3\nsizes: 16 16 12\nspacings: 1 1 1.5\nencoding: {enc}\nendian: little\n"
 
 
 def _raw_bytes() -> bytes:
@@ -212,6 +214,7 @@ def _nrrd(enc: str, payload: Callable, header_extra: str = "", head: str = NRRD_
         p = f / "scan.nrrd"
         p.write_bytes((head.format(enc=enc) + header_extra + "\n").encode() + payload(_raw_bytes()))
         return [str(p)]
+
     return build
 
 
@@ -222,6 +225,7 @@ def _nhdr(data: Callable | None, header_extra: str = "") -> Callable:
         if data is not None:
             (f / "scan.raw").write_bytes(data(_raw_bytes()))
         return [str(p)]
+
     return build
 
 
@@ -238,12 +242,14 @@ def _ascii_values(raw: bytes) -> bytes:
 # NIfTI
 # --------------------------------------------------------------------------------------------
 
+
 def _nii(f, name="scan.nii") -> Path:
     return _write(volume(), f / name)
 
 
 def _nii_header(edit: Callable, gz: bool = True, keep_data: bool = True) -> Callable:
     """A NIfTI-1 file whose 348-byte header ``edit`` changes (dim, pixdim...), gzipped or not."""
+
     def build(f):
         raw = bytearray(_nii(f).read_bytes())
         os.remove(f / "scan.nii")
@@ -252,26 +258,31 @@ def _nii_header(edit: Callable, gz: bool = True, keep_data: bool = True) -> Call
         p = f / ("scan.nii.gz" if gz else "scan.nii")
         p.write_bytes(gzip.compress(data) if gz else data)
         return [str(p)]
+
     return build
 
 
 def _dims(*dims: int) -> Callable:
     def edit(raw):
         struct.pack_into("<8h", raw, 40, len(dims), *dims, *([1] * (7 - len(dims))))
+
     return edit
 
 
 def _pixdim(i: int, value: float) -> Callable:
     def edit(raw):
         struct.pack_into("<f", raw, 76 + 4 * i, value)
+
     return edit
 
 
 def _pixdim_only(i: int, value: float) -> Callable:
     """pixdim[i] = value in a header whose qform and sform are off (so pixdim is the spacing)."""
+
     def edit(raw):
         struct.pack_into("<f", raw, 76 + 4 * i, value)
         struct.pack_into("<hh", raw, 252, 0, 0)
+
     return edit
 
 
@@ -280,6 +291,7 @@ def _nii_gz(damage: Callable) -> Callable:
         p = _write(volume(), f / "scan.nii.gz")
         damage(p)
         return [str(p)]
+
     return build
 
 
@@ -287,16 +299,27 @@ def _nii_gz(damage: Callable) -> Callable:
 # DICOM folders (a synthetic CT series, 8 slices of 16x16)
 # --------------------------------------------------------------------------------------------
 
-def dicom_series(folder: Path, n: int = 8, z: Callable = lambda i: 2.0 * i,
-                 iop: Callable = lambda i: "1\\0\\0\\0\\1\\0") -> Path:
+
+def dicom_series(
+    folder: Path, n: int = 8, z: Callable = lambda i: 2.0 * i, iop: Callable = lambda i: "1\\0\\0\\0\\1\\0"
+) -> Path:
     folder.mkdir(exist_ok=True)
     vol = sitk.Cast(sitk.Tile([volume()[:, :, :1]] * max(n, 1), (1, 1, max(n, 1))), sitk.sitkInt16)
     uid = "1.2.826.0.1.3680043.2.1125.77"
     for i in range(n):
         sl = vol[:, :, i]
-        tags = {"0008|0060": "CT", "0020|000d": uid, "0020|000e": uid + ".1", "0020|0013": str(i + 1),
-                "0020|0032": f"0\\0\\{z(i)}", "0020|0037": iop(i), "0008|0016": "1.2.840.10008.5.1.4.1.1.2",
-                "0008|0018": f"{uid}.1.{i + 1}", "0028|0030": "1\\1", "0018|0050": "2"}
+        tags = {
+            "0008|0060": "CT",
+            "0020|000d": uid,
+            "0020|000e": uid + ".1",
+            "0020|0013": str(i + 1),
+            "0020|0032": f"0\\0\\{z(i)}",
+            "0020|0037": iop(i),
+            "0008|0016": "1.2.840.10008.5.1.4.1.1.2",
+            "0008|0018": f"{uid}.1.{i + 1}",
+            "0028|0030": "1\\1",
+            "0018|0050": "2",
+        }
         for k, v in tags.items():
             sl.SetMetaData(k, v)
         w = sitk.ImageFileWriter()
@@ -312,6 +335,7 @@ def _dicom(damage: Callable | None = None, **kw) -> Callable:
         if damage:
             damage(d)
         return [str(d)]
+
     return build
 
 
@@ -326,6 +350,7 @@ def _dicom_copy_one(d):
 # --------------------------------------------------------------------------------------------
 # Paths that are not files
 # --------------------------------------------------------------------------------------------
+
 
 def _missing(f):
     return [str(f / "nothing.mha")]
@@ -362,6 +387,7 @@ def _empty(name: str) -> Callable:
     def build(f):
         (f / name).write_bytes(b"")
         return [str(f / name)]
+
     return build
 
 
@@ -373,6 +399,7 @@ def _memory_limit(f):
 # Configs, looks and outputs (run through ``render``)
 # --------------------------------------------------------------------------------------------
 
+
 def _render(config_text: str | bytes | None, *extra: str, name: str = "look.toml") -> Callable:
     def build(f):
         scan = _write(volume(), f / "scan.mha")
@@ -381,8 +408,17 @@ def _render(config_text: str | bytes | None, *extra: str, name: str = "look.toml
             cfg.write_bytes(config_text)
         elif config_text is not None:
             cfg.write_text(config_text)
-        return [str(cfg), "--scan", str(scan), "--size", "16x16", "--output", str(f / "out.png"),
-                *[e.format(f=f) for e in extra]]
+        return [
+            str(cfg),
+            "--scan",
+            str(scan),
+            "--size",
+            "16x16",
+            "--output",
+            str(f / "out.png"),
+            *[e.format(f=f) for e in extra],
+        ]
+
     return build
 
 
@@ -397,6 +433,7 @@ def _texture(target: str, make: Callable | None = None) -> Callable:
             make(f)
         text = f'[[look.levels]]\nname = "bone"\nshading = "XTOON"\n[look.levels.xtoon]\ntexture = "{target}"\n'
         return _render(text)(f)
+
     return build
 
 
@@ -423,8 +460,7 @@ def _output_under_file(f):
     return args
 
 
-TOO_MANY_POINTS = "".join(f"[[look.transfer_function.extra_points]]\ndensity = {0.05 * i:.2f}\n"
-                          for i in range(17))
+TOO_MANY_POINTS = "".join(f"[[look.transfer_function.extra_points]]\ndensity = {0.05 * i:.2f}\n" for i in range(17))
 
 CASES = [
     # MetaImage, detached data
@@ -436,19 +472,34 @@ CASES = [
     Case("mhd_dimsize_not_numeric", mhd_edit("DimSize = 16 16 12", "DimSize = 16 x 12"), ("DimSize", "whole numbers")),
     Case("mhd_dimsize_count", mhd_edit("DimSize = 16 16 12", "DimSize = 16 16"), ("DimSize", "3 expected")),
     Case("mhd_dimsize_zero", mhd_edit("DimSize = 16 16 12", "DimSize = 16 0 12"), ("below 1",)),
-    Case("mhd_dimsize_overflows_64_bits", mhd_edit("DimSize = 16 16 12", "DimSize = 99999999999 99999999999 "
-                                                   "99999999999"), ("too short for its header",)),
-    Case("mhd_spacing_not_numeric", mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = a b c"),
-         ("ElementSpacing", "not a list of numbers")),
-    Case("mhd_spacing_nan", mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = nan 1 1.5"),
-         ("ElementSpacing", "not a finite number")),
+    Case(
+        "mhd_dimsize_overflows_64_bits",
+        mhd_edit("DimSize = 16 16 12", "DimSize = 99999999999 99999999999 99999999999"),
+        ("too short for its header",),
+    ),
+    Case(
+        "mhd_spacing_not_numeric",
+        mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = a b c"),
+        ("ElementSpacing", "not a list of numbers"),
+    ),
+    Case(
+        "mhd_spacing_nan",
+        mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = nan 1 1.5"),
+        ("ElementSpacing", "not a finite number"),
+    ),
     Case("mhd_spacing_zero", mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = 0 1 1.5"), ("no usable",)),
     Case("mhd_spacing_negative", mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = -1 1 1.5"), ("negative",)),
     Case("mhd_spacing_absurd", mhd_edit("ElementSpacing = 1 1 1.5", "ElementSpacing = 1e30 1 1.5"), ("implausible",)),
-    Case("mhd_sheared_direction", mhd_edit("TransformMatrix = 1 0 0 0 1 0 0 0 1", "TransformMatrix = 1 0 0 0.5 1 0 0 "
-                                           "0 1"), ("sheared",)),
-    Case("mhd_matrix_not_numeric", mhd_edit("TransformMatrix = 1 0 0 0 1 0 0 0 1", "TransformMatrix = 1 0 0 0 one 0 0 "
-                                            "0 1"), ("TransformMatrix",)),
+    Case(
+        "mhd_sheared_direction",
+        mhd_edit("TransformMatrix = 1 0 0 0 1 0 0 0 1", "TransformMatrix = 1 0 0 0.5 1 0 0 0 1"),
+        ("sheared",),
+    ),
+    Case(
+        "mhd_matrix_not_numeric",
+        mhd_edit("TransformMatrix = 1 0 0 0 1 0 0 0 1", "TransformMatrix = 1 0 0 0 one 0 0 0 1"),
+        ("TransformMatrix",),
+    ),
     Case("mhd_offset_inf", mhd_edit("Offset = 0 0 0", "Offset = inf 0 0"), ("Offset", "finite")),
     Case("mhd_unknown_type", mhd_edit("MET_SHORT", "MET_COMPLEX"), ("ElementType",)),
     Case("mhd_no_dimsize", mhd_edit("DimSize = 16 16 12", "Dim = 16 16 12"), ("no DimSize",)),
@@ -473,10 +524,18 @@ CASES = [
     Case("mha_vector", _mha_image(_vector_image()), ("values per voxel",)),
     Case("mha_constant", _mha_image(sitk.Image(16, 16, 12, sitk.sitkInt16) + 5), ("same value",)),
     Case("mha_all_nan", _mha_image(_nan_image()), ("only NaN",)),
-    Case("mha_float32_near_max", _mha_image(_float_image(3e38, np.float32)), None,
-         warns=("near the float32 limit", "window")),
-    Case("mha_float64_1e300", _mha_image(_float_image(1e300, np.float64)), None,
-         warns=("beyond the float32 limit", "window")),
+    Case(
+        "mha_float32_near_max",
+        _mha_image(_float_image(3e38, np.float32)),
+        None,
+        warns=("near the float32 limit", "window"),
+    ),
+    Case(
+        "mha_float64_1e300",
+        _mha_image(_float_image(1e300, np.float64)),
+        None,
+        warns=("beyond the float32 limit", "window"),
+    ),
     Case("mha_memory_limit", _memory_limit, ("too large", "--memory-limit")),
     Case("dcm_named_metaimage", _named_dcm, None),
     # NRRD
@@ -487,20 +546,37 @@ CASES = [
     Case("nrrd_raw_cut", _nrrd("raw", lambda b: b[: len(b) // 2]), ("truncated",)),
     Case("nrrd_ascii_short", _nrrd("ascii", _ascii_values), ("decodes to", "values")),
     Case("nrrd_no_blank_line", lambda f: [str(_nrrd_no_end(f))], ("never ends",)),
-    Case("nrrd_sizes_not_numeric", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("16 16 12", "16 sixteen 12")),
-         ("sizes", "whole numbers")),
-    Case("nrrd_spacing_negative", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("1 1 1.5", "1 -1 1.5")),
-         ("negative",)),
+    Case(
+        "nrrd_sizes_not_numeric",
+        _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("16 16 12", "16 sixteen 12")),
+        ("sizes", "whole numbers"),
+    ),
+    Case(
+        "nrrd_spacing_negative", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("1 1 1.5", "1 -1 1.5")), ("negative",)
+    ),
     Case("nrrd_unknown_type", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("short", "quaternion")), ("type",)),
     Case("nrrd_unknown_encoding", _nrrd("zstd", lambda b: b), ("encoding",)),
-    Case("nrrd_directions_not_numeric", _nrrd("raw", lambda b: b, header_extra="space: left-posterior-superior\n"
-                                              "space directions: (1,0,0) (0,x,0) (0,0,1.5)\n"), ("space directions",)),
+    Case(
+        "nrrd_directions_not_numeric",
+        _nrrd(
+            "raw",
+            lambda b: b,
+            header_extra="space: left-posterior-superior\nspace directions: (1,0,0) (0,x,0) (0,0,1.5)\n",
+        ),
+        ("space directions",),
+    ),
     Case("nrrd_not_nrrd", lambda f: [_text_as(f, "scan.nrrd")], ("NRRD",)),
     # headers only ITK rejects: its own reason, not its first line
-    Case("nrrd_no_dimension", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("dimension: 3\n", "")),
-         ("valid dimension",)),
-    Case("nrrd_dimension_mismatch", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("dimension: 3", "dimension: 4")),
-         ("dimension is 4",)),
+    Case(
+        "nrrd_no_dimension",
+        _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("dimension: 3\n", "")),
+        ("valid dimension",),
+    ),
+    Case(
+        "nrrd_dimension_mismatch",
+        _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("dimension: 3", "dimension: 4")),
+        ("dimension is 4",),
+    ),
     Case("nrrd_bad_endian", _nrrd("raw", lambda b: b, head=NRRD_HEAD.replace("little", "middle")), ("endian",)),
     Case("nrrd_kinds_short", _nrrd("raw", lambda b: b, header_extra="kinds: domain domain\n"), ("kind 3 of 3",)),
     Case("nhdr_missing_data", _nhdr(None), ("missing", "scan.raw")),
@@ -509,11 +585,13 @@ CASES = [
     Case("nii_gz_cut", _nii_gz(lambda p: _cut(p, 0.6)), ("ends early",)),
     Case("nii_gz_corrupt", _nii_gz(lambda p: _flip_bytes(p)), ("damaged",)),
     Case("nii_gz_claims_300_cubed", _nii_header(_dims(300, 300, 300)), ("too short for its header", "needs")),
-    Case("nii_gz_claims_1000_cubed", _nii_header(_dims(1000, 1000, 1000), keep_data=False),
-         ("too short for its header",)),
+    Case(
+        "nii_gz_claims_1000_cubed", _nii_header(_dims(1000, 1000, 1000), keep_data=False), ("too short for its header",)
+    ),
     Case("nii_claims_1000_cubed", _nii_header(_dims(1000, 1000, 1000), gz=False), ("too short for its header",)),
-    Case("nii_pixdim_zero", _nii_header(_pixdim(1, 0.0), gz=False), None,
-         warns=("pixel size 0 along x", "read as 1 mm")),
+    Case(
+        "nii_pixdim_zero", _nii_header(_pixdim(1, 0.0), gz=False), None, warns=("pixel size 0 along x", "read as 1 mm")
+    ),
     Case("nii_data_twice_the_header", lambda f: [str(_doubled(_nii(f)))], None, warns=("more than",)),
     Case("nii_cut", lambda f: [str(_cut(_nii(f), 0.5))], ("truncated",)),
     Case("nii_spacing_nan", _nii_header(_pixdim_only(1, float("nan")), gz=False), ("spacing",)),
@@ -526,8 +604,12 @@ CASES = [
     Case("dicom_duplicate_slice", _dicom(_dicom_copy_one), ("share a position",)),
     Case("dicom_all_at_one_position", _dicom(z=lambda i: 0.0), ("share a position",)),
     Case("dicom_uneven_spacing", _dicom(z=lambda i: [0, 2, 4, 6, 9, 11, 13, 15][i]), ("not evenly spaced",)),
-    Case("dicom_tilted_slice", _dicom(iop=lambda i: "1\\0\\0\\0\\0.8\\0.6" if i == 5 else "1\\0\\0\\0\\1\\0"),
-         ("tilted",), expect_name=False),
+    Case(
+        "dicom_tilted_slice",
+        _dicom(iop=lambda i: "1\\0\\0\\0\\0.8\\0.6" if i == 5 else "1\\0\\0\\0\\1\\0"),
+        ("tilted",),
+        expect_name=False,
+    ),
     Case("dicom_one_slice", _dicom(n=1), ("only 1 slice",)),
     Case("dicom_empty_folder", lambda f: [str(_mkdir(f / "series"))], ("no DICOM series",)),
     Case("dicom_text_folder", _text_folder, ("no DICOM series",)),
@@ -545,17 +627,32 @@ CASES = [
     Case("config_nested_deep", _render("a = " + "[" * 5000 + "]" * 5000), ("nested",), "render"),
     Case("config_not_toml", _render("[look\nopacity = "), ("not valid TOML",), "render"),
     Case("config_unknown_key", _render("[look]\nopacty = 1\n"), ("opacty",), "render"),
-    Case("config_bad_value", _render("[look.transfer_function.skin]\nopacity = \"lots\"\n"), ("opacity",), "render"),
+    Case("config_bad_value", _render('[look.transfer_function.skin]\nopacity = "lots"\n'), ("opacity",), "render"),
     Case("config_too_large", _render("# x\n" * 300_000), ("over",), "render"),
     Case("config_too_many_points", _render(TOO_MANY_POINTS), ("extra_points",), "render"),
     Case("look_no_levels", _render("[look]\nlevels = []\n"), ("levels", "empty list"), "render"),
-    Case("look_one_level_not_from_0", _render('[[look.levels]]\nname = "bone"\nenabled = false\n[[look.levels]]\n'
-                                              'name = "skin"\nmin_density = 0.5\n'), ("must start at 0",), "render"),
-    Case("look_levels_listed_upwards", _render('[[look.levels]]\nname = "skin"\nmin_density = 0.0\n[[look.levels]]\n'
-                                               'name = "bone"\nmin_density = 0.46\n[[look.levels]]\nname = "enamel"\n'
-                                               'min_density = 0.9\n'), None, "render"),   # sorted densest first
-    Case("config_missing_light", _render('[look.lighting]\nmode = "OBJECT"\nlight = "Key"\n'),
-         ("no light object named 'Key'",), "render"),
+    Case(
+        "look_one_level_not_from_0",
+        _render('[[look.levels]]\nname = "bone"\nenabled = false\n[[look.levels]]\nname = "skin"\nmin_density = 0.5\n'),
+        ("must start at 0",),
+        "render",
+    ),
+    Case(
+        "look_levels_listed_upwards",
+        _render(
+            '[[look.levels]]\nname = "skin"\nmin_density = 0.0\n[[look.levels]]\n'
+            'name = "bone"\nmin_density = 0.46\n[[look.levels]]\nname = "enamel"\n'
+            "min_density = 0.9\n"
+        ),
+        None,
+        "render",
+    ),  # sorted densest first
+    Case(
+        "config_missing_light",
+        _render('[look.lighting]\nmode = "OBJECT"\nlight = "Key"\n'),
+        ("no light object named 'Key'",),
+        "render",
+    ),
     Case("look_image_outside", _texture("/etc/hostname"), ("outside its own folder",), "render"),
     Case("look_image_outside_relative", _texture("../../secret.png"), ("outside its own folder",), "render"),
     Case("look_image_not_an_image", _texture("tone.png", _text_png), ("not an image",), "render"),
@@ -563,8 +660,7 @@ CASES = [
     Case("look_image_too_wide", _texture("wide.png", _wide_png), ("20000x1",), "render"),
     # (these name the output path, not the config)
     Case("output_is_a_folder", _output_folder, ("out.png", "existing folder"), "render", expect_name=False),
-    Case("output_under_a_file", _output_under_file, ("afile", "is a file, not a folder"), "render",
-         expect_name=False),
+    Case("output_under_a_file", _output_under_file, ("afile", "is a file, not a folder"), "render", expect_name=False),
     Case("size_not_a_size", _render("", "--size", "big"), ("--size",), "render", expect_name=False),
 ]
 
@@ -576,7 +672,7 @@ def _doubled(p: Path) -> Path:
 
 def _nrrd_no_end(f: Path) -> Path:
     p = f / "scan.nrrd"
-    p.write_bytes(NRRD_HEAD.format(enc="raw").encode())   # no blank line, no data
+    p.write_bytes(NRRD_HEAD.format(enc="raw").encode())  # no blank line, no data
     return p
 
 

@@ -20,6 +20,6 @@ def run(job: dict, overrides: dict, cache_dir: str | None = None, memory_limit: 
         with open(marker, "w") as fh:
             fh.write(job["name"])
         with open(os.path.join(folder, f"{TEMP_PREFIX}{job['name']}-{os.getpid()}.png"), "wb") as fh:
-            fh.write(b"\x89PNG half an image")      # what a render cut short leaves
+            fh.write(b"\x89PNG half an image")  # what a render cut short leaves
         os._exit(9)
     return batch_worker.run_job(job, overrides, cache_dir, memory_limit)

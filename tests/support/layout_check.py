@@ -48,9 +48,19 @@ class Layout:
     def __init__(self, calls=None):
         object.__setattr__(self, "calls", [] if calls is None else calls)
 
-    def __setattr__(self, key, value):   # use_property_split, alert, enabled, scale_y, ...
-        if key not in {"use_property_split", "use_property_decorate", "alert", "enabled", "active",
-                       "scale_x", "scale_y", "alignment", "operator_context", "emboss"}:
+    def __setattr__(self, key, value):  # use_property_split, alert, enabled, scale_y, ...
+        if key not in {
+            "use_property_split",
+            "use_property_decorate",
+            "alert",
+            "enabled",
+            "active",
+            "scale_x",
+            "scale_y",
+            "alignment",
+            "operator_context",
+            "emboss",
+        }:
             raise LayoutError(f"UILayout has no attribute {key!r}")
         object.__setattr__(self, key, value)
 

@@ -24,7 +24,7 @@ HEAD = os.path.join(SAMPLES, "ct_head", "CThead.mha")
 def shared(*parts):
     path = os.path.join(SHARED_DATA, *parts)
     if not os.path.exists(path):
-        pytest.skip(f"shared scan not available: {path}", allow_module_level=True)   # also at import
+        pytest.skip(f"shared scan not available: {path}", allow_module_level=True)  # also at import
     return path
 
 
@@ -35,7 +35,7 @@ def tree_digest(folder) -> dict:
         for n in names:
             p = os.path.join(dirpath, n)
             st = os.lstat(p)
-            if not stat.S_ISREG(st.st_mode):   # links, pipes: their kind and target, never opened
+            if not stat.S_ISREG(st.st_mode):  # links, pipes: their kind and target, never opened
                 out[os.path.relpath(p, folder)] = (stat.S_IFMT(st.st_mode), os.readlink(p) if os.path.islink(p) else "")
                 continue
             with open(p, "rb") as fh:

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import SimpleITK as sitk
 
-SHAPE = (64, 64, 128)        # z, y, x voxels of 1 mm
+SHAPE = (64, 64, 128)  # z, y, x voxels of 1 mm
 RADIUS = 24.0
-BONE_CENTRE = (32.0, 32.0, 33.0)    # z, y, x
+BONE_CENTRE = (32.0, 32.0, 33.0)  # z, y, x
 SOFT_CENTRE = (32.0, 32.0, 95.0)
 
 
@@ -27,7 +27,7 @@ def write_phantom(path) -> str:
     return str(path)
 
 
-TWO_SPHERES = (((32.0, 32.0, 34.0), 24.0), ((32.0, 32.0, 100.0), 12.0))   # (z, y, x) centre, radius in mm
+TWO_SPHERES = (((32.0, 32.0, 34.0), 24.0), ((32.0, 32.0, 100.0), 12.0))  # (z, y, x) centre, radius in mm
 
 
 def write_two_spheres(path) -> str:
@@ -42,7 +42,7 @@ def write_two_spheres(path) -> str:
     return str(path)
 
 
-CTA_VESSEL, CTA_BONE = (32.0, 40.0), (32.0, 88.0)   # (y, x) axes of two tubes along z, in mm
+CTA_VESSEL, CTA_BONE = (32.0, 40.0), (32.0, 88.0)  # (y, x) axes of two tubes along z, in mm
 
 
 def write_cta_phantom(path) -> str:
@@ -52,7 +52,7 @@ def write_cta_phantom(path) -> str:
     vol = np.full(SHAPE, -1000.0, dtype=np.float32)
     vol[4:60, 12:52, 8:120] = 40.0
     for (cy, cx), radius, hu in ((CTA_VESSEL, 4.0, 350.0), (CTA_BONE, 6.0, 1300.0)):
-        vol[(4 <= z) & (z < 60) & ((y - cy) ** 2 + (x - cx) ** 2 <= radius ** 2)] = hu
+        vol[(4 <= z) & (z < 60) & ((y - cy) ** 2 + (x - cx) ** 2 <= radius**2)] = hu
     img = sitk.Cast(sitk.Round(sitk.SmoothingRecursiveGaussian(sitk.GetImageFromArray(vol), 0.7)), sitk.sitkInt16)
     img.SetSpacing((1.0, 1.0, 1.0))
     sitk.WriteImage(img, str(path))

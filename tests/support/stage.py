@@ -68,7 +68,7 @@ class Stage:
 
     def mask(self, centre_zyx, r0, r1):
         col, row, rad = self.disc(centre_zyx)
-        yy, xx = np.mgrid[0:self.h, 0:self.w]
+        yy, xx = np.mgrid[0 : self.h, 0 : self.w]
         r = np.hypot(xx + 0.5 - col, yy + 0.5 - row) / rad
         return (r >= r0) & (r < r1), r
 
@@ -76,7 +76,7 @@ class Stage:
         """A transparent film (alpha is the opacity), and the masks of the soft sphere's middle (r < inner
         of its radius) and rim (outer .. 1)."""
         self.scene.render.film_transparent = True
-        bpy.context.view_layer.update()   # the camera's matrix, for the masks
+        bpy.context.view_layer.update()  # the camera's matrix, for the masks
         return self.mask(SOFT_CENTRE, 0.0, inner)[0], self.mask(SOFT_CENTRE, outer[0], outer[1])[0]
 
     def add_sun(self, direction):
@@ -103,6 +103,7 @@ def base_look(**bone) -> Look:
 def lum(px):
     lin = srgb_to_linear(px[..., :3])
     return lin @ np.array([0.2126, 0.7152, 0.0722])
+
 
 TOON_TONES = np.array([0.35, 0.6, 0.8, 1.0])
 
@@ -146,11 +147,11 @@ def hatch_measures(st, px):
     L = lum(px)
 
     def patch(cx, half=16):
-        p = L[int(row) - half:int(row) + half, int(cx) - half:int(cx) + half]
+        p = L[int(row) - half : int(row) + half, int(cx) - half : int(cx) + half]
         return p - p.mean()
 
     shadow = patch(col + 0.42 * rad)
-    lit = patch(col - 0.72 * rad, half=6)       # n.l > 0.75 there: above every hatch threshold
+    lit = patch(col - 0.72 * rad, half=6)  # n.l > 0.75 there: above every hatch threshold
     win = np.hanning(shadow.shape[0])[:, None] * np.hanning(shadow.shape[1])[None, :]
     f = np.abs(np.fft.fftshift(np.fft.fft2(shadow * win)))
     f[shadow.shape[0] // 2, shadow.shape[1] // 2] = 0

@@ -17,7 +17,7 @@ from support.paths import ROOT
 
 from npr_anatomy_addon.look import config_files
 
-SCRIPT = textwrap.dedent('''
+SCRIPT = textwrap.dedent("""
     import sys
     from npr_anatomy_addon import api
 
@@ -27,7 +27,7 @@ SCRIPT = textwrap.dedent('''
     written = api.render(obj, "head.png", camera=ill.camera, size=(64, 64))
     api.save_look("my_look.toml", obj)
     print("wrote", *written)
-''')
+""")
 
 
 def test_a_script_outside_the_repository_imports_renders_and_saves_a_look(tmp_path):
@@ -36,8 +36,14 @@ def test_a_script_outside_the_repository_imports_renders_and_saves_a_look(tmp_pa
     (work / "figure.py").write_text(SCRIPT)
     look = os.path.join(ROOT, "sample_configs", "hatched_skull.toml")
     env = dict(os.environ, PYTHONPATH=ROOT)
-    r = subprocess.run([sys.executable, "figure.py", str(tmp_path / "cache"), look], cwd=work, env=env,
-                       capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "figure.py", str(tmp_path / "cache"), look],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     assert f"wrote {work / 'head.png'}" in r.stdout
     img = np.asarray(Image.open(work / "head.png").convert("RGBA")).astype(float)

@@ -22,9 +22,11 @@ LOOKS = [os.path.join(ROOT, "sample_configs", n) for n in ("hatched_skull.toml",
 
 
 def _plan(tmp_path, scans, looks=LOOKS, views=("ANTERIOR", "LEFT"), name="plan.toml", **extra):
-    text = (f"output = 'out'\nscans = {json.dumps([str(s) for s in scans])}\nlooks = {json.dumps(looks)}\n"
-            f"views = {json.dumps(list(views))}\nsize = [64, 64]\nquality = 'DRAFT'\n"
-            + "".join(f"{k} = {json.dumps(v)}\n" for k, v in extra.items()))
+    text = (
+        f"output = 'out'\nscans = {json.dumps([str(s) for s in scans])}\nlooks = {json.dumps(looks)}\n"
+        f"views = {json.dumps(list(views))}\nsize = [64, 64]\nquality = 'DRAFT'\n"
+        + "".join(f"{k} = {json.dumps(v)}\n" for k, v in extra.items())
+    )
     path = tmp_path / name
     path.write_text(text)
     return batch_plan.load_plan(path)
@@ -42,7 +44,7 @@ def two_scans(tmp_path):
     import SimpleITK as sitk
 
     img = sitk.ReadImage(HEAD_SMALL)
-    sitk.WriteImage(img[8:56, 8:56, 10:80], str(other / "cropped.nii.gz"))   # a second, different scan
+    sitk.WriteImage(img[8:56, 8:56, 10:80], str(other / "cropped.nii.gz"))  # a second, different scan
     return [src / "headsq.mhd", other / "cropped.nii.gz"]
 
 
@@ -65,7 +67,7 @@ def test_local_pool_and_dask_cluster_give_the_same_images_and_reruns_do_nothing(
     assert again["skipped"] == 8 and {r["status"] for r in again["results"]} == {"skipped"}
     # the same plan on a Dask cluster of two worker processes, into another folder
     dask_plan = batch_plan.load_plan(plan.path, str(tmp_path / "dask_out"))
-    with batch.spawnable_path():   # this test process has imported bpy: workers must not see its script paths
+    with batch.spawnable_path():  # this test process has imported bpy: workers must not see its script paths
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     with cluster, Client(cluster) as client:
         remote = batch.run(dask_plan, scheduler=client, cache_dir=cache, progress=False)
@@ -82,7 +84,7 @@ def test_a_bad_scan_fails_only_its_jobs(tmp_path, two_scans, capsys):
     from npr_anatomy_addon.__main__ import main
 
     bad = tmp_path / "broken.nii.gz"
-    bad.write_bytes(open(two_scans[1], "rb").read()[:400])      # cut: a damaged file
+    bad.write_bytes(open(two_scans[1], "rb").read()[:400])  # cut: a damaged file
     plan = _plan(tmp_path, [two_scans[0], bad, tmp_path / "gone.mha"], looks=LOOKS[:1], views=["ANTERIOR"])
     rc = main(["batch", plan.path, "--workers", "1", "--cache-dir", str(tmp_path / "cache"), "--no-progress"])
     err = capsys.readouterr().err
@@ -90,8 +92,11 @@ def test_a_bad_scan_fails_only_its_jobs(tmp_path, two_scans, capsys):
     assert "FAILED gone-hatched_skull-anterior" in err and "file not found" in err, err
     summary = json.load(open(tmp_path / "out" / "summary.json"))
     status = {r["name"]: (r["status"], r["attempts"]) for r in summary["results"]}
-    assert status == {"headsq-hatched_skull-anterior": ("done", 1), "broken-hatched_skull-anterior": ("failed", 2),
-                      "gone-hatched_skull-anterior": ("failed", 2)}
+    assert status == {
+        "headsq-hatched_skull-anterior": ("done", 1),
+        "broken-hatched_skull-anterior": ("failed", 2),
+        "gone-hatched_skull-anterior": ("failed", 2),
+    }
     assert not (tmp_path / "out" / "broken-hatched_skull-anterior.png").exists()
 
 

@@ -23,8 +23,25 @@ def _bench(name):
 
 def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
     bench = _bench("bench_gpu")
-    assert bench.main(["--device", "CPU", "--size", "32x18", "--repeat", "1", "--engines", "CYCLES,EEVEE",
-                       "--qualities", "LIVE", "--styles", "HATCHING"]) == 0
+    assert (
+        bench.main(
+            [
+                "--device",
+                "CPU",
+                "--size",
+                "32x18",
+                "--repeat",
+                "1",
+                "--engines",
+                "CYCLES,EEVEE",
+                "--qualities",
+                "LIVE",
+                "--styles",
+                "HATCHING",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "Cycles device CPU" in out and "CYCLES  LIVE    NONE" in out and "HATCHING" in out
     eevee = [ln.split() for ln in out.splitlines() if ln.startswith("EEVEE   LIVE")]
@@ -35,8 +52,25 @@ def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
 def test_eevee_benchmark_runs_small_and_writes_its_sheet(fresh, capsys, tmp_path):
     bench = _bench("bench_eevee")
     sheet = tmp_path / "sheet.png"
-    assert bench.main(["--size", "24", "--cases", "toon_bone", "--qualities", "PREVIEW", "--candidates", "t4s16a1",
-                       "--sheet", str(sheet), "--sheet-cases", "toon_bone"]) == 0
+    assert (
+        bench.main(
+            [
+                "--size",
+                "24",
+                "--cases",
+                "toon_bone",
+                "--qualities",
+                "PREVIEW",
+                "--candidates",
+                "t4s16a1",
+                "--sheet",
+                str(sheet),
+                "--sheet-cases",
+                "toon_bone",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     row = next(ln.split() for ln in out.splitlines() if "t4s16a1" in ln)
     assert row[:6] == ["EEVEE", "t4s16a1", "4", "16", "1", f"{6 * 6 * 16 / 1e6:.3f}"]
@@ -46,9 +80,13 @@ def test_eevee_benchmark_runs_small_and_writes_its_sheet(fresh, capsys, tmp_path
 def test_style_post_and_filter_benchmarks_run_small(fresh, capsys, monkeypatch):
     import sys
 
-    for name, argv in (("bench_styles", ["--size", "32", "--quality", "DRAFT", "--engines", "CYCLES", "--repeat",
-                                         "1", "--styles", "TOON"]),
-                       ("bench_post", ["--size", "32", "--repeat", "1"])):
+    for name, argv in (
+        (
+            "bench_styles",
+            ["--size", "32", "--quality", "DRAFT", "--engines", "CYCLES", "--repeat", "1", "--styles", "TOON"],
+        ),
+        ("bench_post", ["--size", "32", "--repeat", "1"]),
+    ):
         monkeypatch.setattr(sys, "argv", [name, *argv])
         bench = _bench(name)
         bench.main()
@@ -62,8 +100,11 @@ def test_import_benchmark_runs_small(capsys, monkeypatch):
 
     monkeypatch.setattr(sys, "argv", ["bench_import", "--size", "40", "--no-ct-head", "--repeat", "1"])
     _bench("bench_import").main()
-    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()
-            if line.split() and line.split()[0] in ("import", "ui")}
+    rows = {
+        line.split()[0]: line.split()
+        for line in capsys.readouterr().out.splitlines()
+        if line.split() and line.split()[0] in ("import", "ui")
+    }
     assert set(rows) == {"import", "ui"}
     assert all(float(r[1]) > 0 and r[5].endswith("G") and float(r[7]) >= 0 for r in rows.values())
 
@@ -72,16 +113,34 @@ def test_batch_benchmark_runs_small(capsys):
     from support.paths import HEAD_SMALL
 
     bench = _bench("bench_batch")
-    assert bench.main(["--size", "32", "--views", "ANTERIOR", "--workers", "1", "--rounds", "1",
-                       "--scans", HEAD_SMALL]) == 0
+    assert (
+        bench.main(["--size", "32", "--views", "ANTERIOR", "--workers", "1", "--rounds", "1", "--scans", HEAD_SMALL])
+        == 0
+    )
     out = capsys.readouterr().out
     assert "2 jobs (1 scans x 2 looks x 1 views)" in out and "x" in out.splitlines()[-1]
 
 
 def test_quality_benchmark_runs_small_with_its_floor(fresh, capsys):
     bench = _bench("bench_quality")
-    assert bench.main(["--size", "32", "--cases", "ct_head", "--ref-samples", "2", "--candidates", "1x1.5f",
-                       "--floor", "--repeat", "1"]) == 0
+    assert (
+        bench.main(
+            [
+                "--size",
+                "32",
+                "--cases",
+                "ct_head",
+                "--ref-samples",
+                "2",
+                "--candidates",
+                "1x1.5f",
+                "--floor",
+                "--repeat",
+                "1",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "1x1.5f" in out and "plain DVR material" in out
     floors = [line.split() for line in out.splitlines() if line.strip().startswith(("PREVIEW ", "DRAFT ", "FINAL "))]
@@ -97,8 +156,10 @@ def test_work_benchmark_renders_each_kind_of_case(fresh):
 
 # valgrind makes this the suite's longest test (minutes): it counts, a benchmark's job, so it runs where asked
 # (NPR_ANATOMY_VALGRIND=1, e.g. before reporting bench_work's figures); the render path above runs always
-@pytest.mark.skipif(shutil.which("valgrind") is None or os.environ.get("NPR_ANATOMY_VALGRIND") != "1",
-                    reason="needs valgrind and NPR_ANATOMY_VALGRIND=1")
+@pytest.mark.skipif(
+    shutil.which("valgrind") is None or os.environ.get("NPR_ANATOMY_VALGRIND") != "1",
+    reason="needs valgrind and NPR_ANATOMY_VALGRIND=1",
+)
 def test_work_benchmark_counts_the_grid_reads(capsys):
     bench = _bench("bench_work")
     assert bench.main(["--size", "16", "--cases", "DVR,+px lines", "--jobs", "2"]) == 0

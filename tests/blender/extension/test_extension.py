@@ -17,7 +17,7 @@ import zipfile
 import pytest
 from support.paths import ROOT
 
-INSTALL_SCRIPT = textwrap.dedent('''
+INSTALL_SCRIPT = textwrap.dedent("""
     import json, os, sys
     import bpy, addon_utils
     zip_path, cache = sys.argv[1], sys.argv[2]
@@ -93,7 +93,7 @@ INSTALL_SCRIPT = textwrap.dedent('''
                                for f in getattr(m.draw, "_draw_funcs", [])
                                if str(getattr(f, "__module__", "")).startswith(mod)]
     print("RESULT " + json.dumps(out))
-''')
+""")
 
 
 def _bpy_only(folder) -> str:
@@ -115,8 +115,11 @@ def _bpy_only(folder) -> str:
         tops = (dist.read_text("top_level.txt") or "").split() or [dist.metadata["Name"].lower().replace("-", "_")]
         for f in dist.files or []:
             top = str(f).split("/")[0]
-            if (top.split(".")[0] in tops or top.endswith(".libs") or top.endswith(".py")) \
-                    and not top.endswith(".dist-info") and not (folder / top).exists():
+            if (
+                (top.split(".")[0] in tops or top.endswith(".libs") or top.endswith(".py"))
+                and not top.endswith(".dist-info")
+                and not (folder / top).exists()
+            ):
                 src = os.path.join(site, top)
                 if os.path.exists(src):
                     os.symlink(src, folder / top)
@@ -126,8 +129,12 @@ def _bpy_only(folder) -> str:
 @pytest.fixture(scope="module")
 def built_zip(tmp_path_factory):
     out = tmp_path_factory.mktemp("dist")
-    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "build_extension.py"), "--output-dir", str(out)],
-                       capture_output=True, text=True, timeout=900)
+    r = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "tools", "build_extension.py"), "--output-dir", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     with open(os.path.join(ROOT, "blender_manifest.toml"), "rb") as fh:
         manifest = tomllib.load(fh)
@@ -160,8 +167,14 @@ def test_install_enable_import_disable(built_zip, tmp_path):
     script = tmp_path / "install.py"
     script.write_text(INSTALL_SCRIPT)
     # -S: no site-packages of the venv; PYTHONPATH: bpy and its own dependencies only
-    r = subprocess.run([sys.executable, "-S", str(script), str(path), str(tmp_path / "cache")], env=env,
-                       capture_output=True, text=True, timeout=600, cwd=str(tmp_path))
+    r = subprocess.run(
+        [sys.executable, "-S", str(script), str(path), str(tmp_path / "cache")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=str(tmp_path),
+    )
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("RESULT ")]
     assert r.returncode == 0 and lines, r.stdout[-3000:] + r.stderr[-3000:]
     out = json.loads(lines[-1][7:])

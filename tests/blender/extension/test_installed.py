@@ -41,19 +41,57 @@ def _run(args: list, cwd, timeout: float = 300) -> subprocess.CompletedProcess:
 
 def test_the_command_and_the_module_run_from_any_folder(tmp_path):
     _installed()
-    where = _run([sys.executable, "-c", "import npr_anatomy_addon, shader_nodes; print(npr_anatomy_addon.__file__, "
-                  "shader_nodes.__file__)"], tmp_path)
+    where = _run(
+        [
+            sys.executable,
+            "-c",
+            "import npr_anatomy_addon, shader_nodes; print(npr_anatomy_addon.__file__, shader_nodes.__file__)",
+        ],
+        tmp_path,
+    )
     assert where.returncode == 0, where.stderr
     assert all(p.startswith(ROOT + os.sep) for p in where.stdout.split()), "imports this checkout"
     out = tmp_path / "demo.png"
-    cli = _run([os.path.join(BIN, "npr-anatomy"), "demo", "--sample", "CT_HEAD_SMALL", "--size", "48x40",
-                "--quality", "DRAFT", "--output", "demo.png", "--cache-dir", "cache"], tmp_path)
+    cli = _run(
+        [
+            os.path.join(BIN, "npr-anatomy"),
+            "demo",
+            "--sample",
+            "CT_HEAD_SMALL",
+            "--size",
+            "48x40",
+            "--quality",
+            "DRAFT",
+            "--output",
+            "demo.png",
+            "--cache-dir",
+            "cache",
+        ],
+        tmp_path,
+    )
     assert cli.returncode == 0, cli.stderr
-    assert Image.open(out).size == (96, 40)    # the front and left views side by side
+    assert Image.open(out).size == (96, 40)  # the front and left views side by side
     assert (np.asarray(Image.open(out).convert("L")) < 200).sum() > 100, "the head, not an empty frame"
-    mod = _run([sys.executable, "-m", "npr_anatomy_addon", "render", os.path.join(ROOT, "sample_configs",
-                "toon_bone.toml"), "--scan", HEAD_SMALL, "--size", "40", "--quality", "DRAFT", "--output", "r.png",
-                "--cache-dir", "cache"], tmp_path)
+    mod = _run(
+        [
+            sys.executable,
+            "-m",
+            "npr_anatomy_addon",
+            "render",
+            os.path.join(ROOT, "sample_configs", "toon_bone.toml"),
+            "--scan",
+            HEAD_SMALL,
+            "--size",
+            "40",
+            "--quality",
+            "DRAFT",
+            "--output",
+            "r.png",
+            "--cache-dir",
+            "cache",
+        ],
+        tmp_path,
+    )
     assert mod.returncode == 0, mod.stderr
     assert Image.open(tmp_path / "r.png").size == (40, 40)
 
@@ -92,27 +130,79 @@ def test_a_batch_on_a_real_dask_scheduler_and_two_workers(tmp_path):
     for name in ("headsq.mhd", "headsq.raw"):
         os.symlink(os.path.join(os.path.dirname(HEAD_SMALL), name), tmp_path / "scans" / name)
     plan = tmp_path / "plan.toml"
-    plan.write_text('output = "figures"\nscans = ["scans/headsq.mhd"]\nviews = ["ANTERIOR", "LEFT"]\n'
-                    'size = "64"\nquality = "DRAFT"\n')
+    plan.write_text(
+        'output = "figures"\nscans = ["scans/headsq.mhd"]\nviews = ["ANTERIOR", "LEFT"]\n'
+        'size = "64"\nquality = "DRAFT"\n'
+    )
     cluster = tmp_path / "cluster"
     cluster.mkdir()
-    log = lambda name: open(cluster / name, "w")   # noqa: E731 - the processes' output, read on failure
+    log = lambda name: open(cluster / name, "w")  # noqa: E731 - the processes' output, read on failure
     procs = []
     try:
-        procs.append(subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port",
-                                       "0", "--no-dashboard", "--scheduler-file", "scheduler.json"], cwd=cluster,
-                                      env=_env(), stdout=log("scheduler.log"), stderr=subprocess.PIPE, text=True))
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "dask",
+                    "scheduler",
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    "0",
+                    "--no-dashboard",
+                    "--scheduler-file",
+                    "scheduler.json",
+                ],
+                cwd=cluster,
+                env=_env(),
+                stdout=log("scheduler.log"),
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+        )
         address = _wait_for(cluster / "scheduler.json", procs[0], 60)["address"]
         assert address.startswith("tcp://127.0.0.1:")
         for k in range(2):
-            procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", address, "--nthreads", "1",
-                                           "--no-dashboard", "--name", f"w{k}"], cwd=cluster, env=_env(),
-                                          stdout=log(f"w{k}.out"), stderr=log(f"w{k}.log")))
+            procs.append(
+                subprocess.Popen(
+                    [
+                        sys.executable,
+                        "-m",
+                        "dask",
+                        "worker",
+                        address,
+                        "--nthreads",
+                        "1",
+                        "--no-dashboard",
+                        "--name",
+                        f"w{k}",
+                    ],
+                    cwd=cluster,
+                    env=_env(),
+                    stdout=log(f"w{k}.out"),
+                    stderr=log(f"w{k}.log"),
+                )
+            )
         with Client(address, timeout=30) as client:
             client.wait_for_workers(2, timeout=120)
             workers = set(client.run(os.getpid).values())
-        batch = _run([sys.executable, "-m", "npr_anatomy_addon", "batch", str(plan), "--scheduler", address,
-                      "--no-progress", "--cache-dir", "cache"], tmp_path, timeout=400)
+        batch = _run(
+            [
+                sys.executable,
+                "-m",
+                "npr_anatomy_addon",
+                "batch",
+                str(plan),
+                "--scheduler",
+                address,
+                "--no-progress",
+                "--cache-dir",
+                "cache",
+            ],
+            tmp_path,
+            timeout=400,
+        )
         assert batch.returncode == 0, batch.stdout + batch.stderr
     finally:
         _stop(procs)

@@ -38,7 +38,7 @@ def _run_cli(case, tmp_path, capsys):
 def test_command_line(case, tmp_path, capsys, fresh):
     rc, err, args, src, cache, before = _run_cli(case, tmp_path, capsys)
     assert "Traceback" not in err, err
-    if case.words is None:    # input that must be read, not refused
+    if case.words is None:  # input that must be read, not refused
         assert rc == 0, err
         warned = [ln for ln in err.splitlines() if ln.startswith("warning:")]
         if case.warns:
@@ -65,8 +65,11 @@ def test_corpus_is_large_enough():
     assert len(CASES) >= 60 and len({c.name for c in CASES}) == len(CASES)
 
 
-@pytest.mark.parametrize("case", [c for c in SCAN_CASES if c.words and c.name != "mha_memory_limit"],
-                         ids=[c.name for c in SCAN_CASES if c.words and c.name != "mha_memory_limit"])
+@pytest.mark.parametrize(
+    "case",
+    [c for c in SCAN_CASES if c.words and c.name != "mha_memory_limit"],
+    ids=[c.name for c in SCAN_CASES if c.words and c.name != "mha_memory_limit"],
+)
 def test_import_operator(case, tmp_path, addon, capfd, monkeypatch):
     from npr_anatomy_addon.ui import prefs
 
@@ -103,8 +106,14 @@ def test_operator_memory_limit_is_a_preference(tmp_path, addon, monkeypatch):
     assert bpy.ops.npr_anatomy.import_scan(filepath=str(path)) == {"FINISHED"}
 
 
-LOOK_CASES = [c for c in CASES if c.kind == "render" and c.name.startswith(("config_", "look_"))
-              and c.name != "config_missing_light" and c.words is not None]
+LOOK_CASES = [
+    c
+    for c in CASES
+    if c.kind == "render"
+    and c.name.startswith(("config_", "look_"))
+    and c.name != "config_missing_light"
+    and c.words is not None
+]
 
 
 @pytest.mark.parametrize("case", LOOK_CASES, ids=[c.name for c in LOOK_CASES])

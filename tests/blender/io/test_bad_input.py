@@ -54,12 +54,6 @@ def test_operator_reports_and_leaves_scene_and_files_alone(addon, tmp_path, dama
     assert bpy.context.scene.camera is None
 
 
-
-
-
-
-
-
 def test_debug_flag_shows_the_traceback_of_an_unexpected_failure(tmp_path, capsys, monkeypatch):
     from npr_anatomy_addon import __main__ as cli
     from npr_anatomy_addon.volume import pipeline
@@ -70,8 +64,9 @@ def test_debug_flag_shows_the_traceback_of_an_unexpected_failure(tmp_path, capsy
     monkeypatch.setattr(pipeline, "prepare_volume", broken)
     assert cli.main(["import", HEAD_SMALL, "--cache-dir", str(tmp_path)]) == 1
     err = capsys.readouterr().err
-    assert err.strip().splitlines() == ["npr_anatomy: error: unexpected error: TypeError: a bug (run again with "
-                                        "--debug for the details)"]
+    assert err.strip().splitlines() == [
+        "npr_anatomy: error: unexpected error: TypeError: a bug (run again with --debug for the details)"
+    ]
     assert cli.main(["import", HEAD_SMALL, "--cache-dir", str(tmp_path), "--debug"]) == 1
     err = capsys.readouterr().err
     assert "Traceback" in err and err.strip().endswith("npr_anatomy: error: unexpected error: TypeError: a bug")
@@ -98,10 +93,6 @@ def test_an_operator_reports_an_unexpected_failure_in_words(addon, tmp_path, cap
     assert "Traceback" in capfd.readouterr().err
 
 
-
-
-
-
 def test_a_lit_sphere_must_be_a_square_image(tmp_path):
     """A look file's sphere that is not square, and the same image chosen in the panel (the material's
     loader): one line naming the field, the file and why."""
@@ -114,10 +105,15 @@ def test_a_lit_sphere_must_be_a_square_image(tmp_path):
     Image.new("RGB", (64, 32), (200, 100, 50)).save(tmp_path / "wide.png")
     Image.new("RGB", (32, 32), (200, 100, 50)).save(tmp_path / "square.png")
     look = tmp_path / "look.toml"
-    look.write_text('[[look.levels]]\nname = "bone"\nshading = "MATCAP"\n[look.levels.matcap]\nspheres = 2\n'
-                    'sphere = "square.png"\nsphere_2 = "wide.png"\n')
-    with pytest.raises(LookError, match=r"levels.bone.matcap.sphere_2: .*wide.png is 64x32 pixels; a lit sphere is "
-                                        "a square image"):
+    look.write_text(
+        '[[look.levels]]\nname = "bone"\nshading = "MATCAP"\n[look.levels.matcap]\nspheres = 2\n'
+        'sphere = "square.png"\nsphere_2 = "wide.png"\n'
+    )
+    with pytest.raises(
+        LookError,
+        match=r"levels.bone.matcap.sphere_2: .*wide.png is 64x32 pixels; a lit sphere is "
+        "a square image",
+    ):
         config.load(look, need_scan=False)
     with pytest.raises(LookError, match="lit sphere: .*wide.png is 64x32"):
         load_image(str(tmp_path / "wide.png"), "lit sphere", square=True)
@@ -125,8 +121,7 @@ def test_a_lit_sphere_must_be_a_square_image(tmp_path):
     assert config.load(look, need_scan=False).look.levels[0].matcap.sphere_2 == str(tmp_path / "square.png")
 
 
-def test_user_images_are_linked_not_packed_and_outside_looks_are_refused_by_load_look(addon, tmp_path,
-                                                                                       monkeypatch):
+def test_user_images_are_linked_not_packed_and_outside_looks_are_refused_by_load_look(addon, tmp_path, monkeypatch):
     from PIL import Image
 
     from npr_anatomy_addon.ui import prefs

@@ -13,7 +13,7 @@ from npr_anatomy_addon.io.samples import shipped_looks
 from npr_anatomy_addon.look import config_files as config
 from npr_anatomy_addon.look.model import LookError
 
-SAMPLES = shipped_looks()   # the look files, not the example batch plan
+SAMPLES = shipped_looks()  # the look files, not the example batch plan
 BASE = os.path.join(ROOT, "sample_configs", "focus_context_skull.toml")
 
 
@@ -22,8 +22,11 @@ def _base(tmp_path):
     from npr_anatomy_addon.look.illustration import Illustration
 
     path = tmp_path / "base.toml"
-    config.save(Illustration(os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha")),
-                path, full=True)
+    config.save(
+        Illustration(os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha")),
+        path,
+        full=True,
+    )
     return path
 
 
@@ -31,7 +34,7 @@ def test_samples_exist_load_and_round_trip(tmp_path):
     assert len(SAMPLES) >= 8
     for path in SAMPLES:
         ill = config.load(path, need_scan=False)
-        assert ill.scan == ""          # a look file: the scan is named when rendering (--scan)
+        assert ill.scan == ""  # a look file: the scan is named when rendering (--scan)
         copy = tmp_path / os.path.basename(path)
         config.save(ill, copy)
         again = config.load(copy, need_scan=False)
@@ -78,8 +81,9 @@ def _cli(*args, cwd=ROOT):
     import subprocess
     import sys
 
-    return subprocess.run([sys.executable, "-m", "npr_anatomy_addon", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "npr_anatomy_addon", *args], cwd=cwd, capture_output=True, text=True, timeout=600
+    )
 
 
 def test_render_batch_two_configs_two_scans(tmp_path):
@@ -93,13 +97,29 @@ def test_render_batch_two_configs_two_scans(tmp_path):
 
     sitk.WriteImage(sitk.ReadImage(HEAD_SMALL)[:, :, 10:80], str(head_copy))
     configs = [os.path.join(ROOT, "sample_configs", n) for n in ("toon_bone.toml", "two_tone_head.toml")]
-    r = _cli("render", *configs, "--scan", HEAD_SMALL, "--scan", str(head_copy), "--output", str(tmp_path / "out"),
-             "--size", "48x40", "--cache-dir", str(tmp_path / "cache"))
+    r = _cli(
+        "render",
+        *configs,
+        "--scan",
+        HEAD_SMALL,
+        "--scan",
+        str(head_copy),
+        "--output",
+        str(tmp_path / "out"),
+        "--size",
+        "48x40",
+        "--cache-dir",
+        str(tmp_path / "cache"),
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     assert "[4/4]" in r.stdout and "rendered 4 of 4 images" in r.stdout
     names = sorted(os.listdir(tmp_path / "out"))
-    assert names == ["toon_bone-head2.png", "toon_bone-headsq.png", "two_tone_head-head2.png",
-                     "two_tone_head-headsq.png"]
+    assert names == [
+        "toon_bone-head2.png",
+        "toon_bone-headsq.png",
+        "two_tone_head-head2.png",
+        "two_tone_head-headsq.png",
+    ]
     im = np.asarray(Image.open(tmp_path / "out" / "toon_bone-headsq.png"))
     assert im.shape == (40, 48, 4) and im[..., 3].max() == 255 and im[0, 0, 3] == 0
 
@@ -107,12 +127,27 @@ def test_render_batch_two_configs_two_scans(tmp_path):
 def test_render_bad_input_exits_non_zero_with_message(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('[[look.levels]]\nname = "bone"\nshading = "TOOM"\n')
-    r = _cli("render", str(bad), "--scan", os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head",
-                                                          "CThead.mha"), "--output", str(tmp_path / "x.png"))
+    r = _cli(
+        "render",
+        str(bad),
+        "--scan",
+        os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha"),
+        "--output",
+        str(tmp_path / "x.png"),
+    )
     assert r.returncode == 1 and "bad.toml" in r.stderr and "'TOOM'" in r.stderr
     assert not (tmp_path / "x.png").exists()
-    r = _cli("render", BASE, "--scan", str(tmp_path / "missing.mha"), "--output", str(tmp_path / "o"),
-             "--size", "32x32", "--keep-going")
+    r = _cli(
+        "render",
+        BASE,
+        "--scan",
+        str(tmp_path / "missing.mha"),
+        "--output",
+        str(tmp_path / "o"),
+        "--size",
+        "32x32",
+        "--keep-going",
+    )
     assert r.returncode == 1 and "missing.mha: file not found" in r.stderr and "0 of 1" in r.stdout
     r = _cli("render", BASE, "--size", "big")
     assert r.returncode == 1 and "--size 'big'" in r.stderr
@@ -139,7 +174,7 @@ def test_rendered_png_records_its_config_dpi_and_background(tmp_path):
     assert np.abs(px[0, 0].astype(int) - (124, 170, 203, 255)).max() <= 1, "sRGB of (0.2, 0.4, 0.6), opaque"
     from npr_anatomy_addon.core.png_metadata import CONFIG_KEY, read_text
 
-    assert im.text[CONFIG_KEY] == read_text(out)[CONFIG_KEY]   # a standard chunk other tools read
+    assert im.text[CONFIG_KEY] == read_text(out)[CONFIG_KEY]  # a standard chunk other tools read
     made = config.from_dict(tomllib.loads(read_text(out)[CONFIG_KEY]), str(tmp_path))
     again = config.load(cfg)
     # by default the image names the scan's file, not its folders (a shared image leaks no paths)
@@ -188,8 +223,23 @@ def test_a_look_is_validated_once_per_render(tmp_path, monkeypatch, fresh):
     calls = []
     rules = Look.rules
     monkeypatch.setattr(Look, "rules", lambda self: (calls.append(1), rules(self))[1])
-    assert main(["render", BASE, "--scan", HEAD_SMALL, "--size", "24x24", "--output", str(tmp_path / "o.png"),
-                 "--cache-dir", str(tmp_path / "c")]) == 0
+    assert (
+        main(
+            [
+                "render",
+                BASE,
+                "--scan",
+                HEAD_SMALL,
+                "--size",
+                "24x24",
+                "--output",
+                str(tmp_path / "o.png"),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    )
     assert len(calls) == 1
 
 
@@ -206,7 +256,24 @@ def test_a_short_look_and_its_full_form_render_the_same_pixels(tmp_path):
     config.save(config.load(short, need_scan=False), full, full=True)
     assert len(full.read_text().splitlines()) > 10 * len(open(short).read().splitlines())
     for cfg, out in ((short, "short.png"), (str(full), "full.png")):
-        assert main(["render", cfg, "--scan", HEAD_SMALL, "--size", "64x64", "--quality", "DRAFT",
-                     "--output", str(tmp_path / out), "--cache-dir", str(tmp_path / "c")]) == 0
+        assert (
+            main(
+                [
+                    "render",
+                    cfg,
+                    "--scan",
+                    HEAD_SMALL,
+                    "--size",
+                    "64x64",
+                    "--quality",
+                    "DRAFT",
+                    "--output",
+                    str(tmp_path / out),
+                    "--cache-dir",
+                    str(tmp_path / "c"),
+                ]
+            )
+            == 0
+        )
     a, b = (np.asarray(Image.open(tmp_path / n)) for n in ("short.png", "full.png"))
     assert np.array_equal(a, b) and a[..., 3].max() == 255

@@ -27,10 +27,12 @@ def _oblique(img: sitk.Image, degrees: float) -> sitk.Image:
     rot = sitk.Euler3DTransform()
     rot.SetRotation(np.radians(10.0), 0.0, np.radians(degrees))
     direction = np.array(rot.GetMatrix()).reshape(3, 3) @ np.array(img.GetDirection()).reshape(3, 3)
-    lo_hi = [img.TransformContinuousIndexToPhysicalPoint([c * (s - 1) for c, s in zip(corner, img.GetSize())])
-             for corner in np.ndindex(2, 2, 2)]
+    lo_hi = [
+        img.TransformContinuousIndexToPhysicalPoint([c * (s - 1) for c, s in zip(corner, img.GetSize())])
+        for corner in np.ndindex(2, 2, 2)
+    ]
     spacing = np.array(img.GetSpacing())
-    pts = np.array(lo_hi) @ direction            # physical corners in the new index axes (x spacing)
+    pts = np.array(lo_hi) @ direction  # physical corners in the new index axes (x spacing)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     size = [int(np.ceil((h - low) / s)) + 1 for low, h, s in zip(lo, hi, spacing)]
     ref = sitk.Image(size, img.GetPixelID())
@@ -44,7 +46,7 @@ def _mark(img: sitk.Image) -> sitk.Image:
     """The head with a bone-dense block by the patient's left temple (this file's index x runs to
     the left and z downwards), so a mirrored picture of the nearly symmetric head is told apart."""
     arr = sitk.GetArrayFromImage(img)
-    arr[18:26, 26:36, 50:58] = np.percentile(arr, 98.0)   # bone, inside the intensity window
+    arr[18:26, 26:36, 50:58] = np.percentile(arr, 98.0)  # bone, inside the intensity window
     marked = sitk.GetImageFromArray(arr)
     marked.CopyInformation(img)
     return marked
@@ -64,7 +66,7 @@ def variants(tmp_path_factory):
             if name == "oblique":
                 img, ext = _oblique(img, 25.0), "nrrd"
             elif name != "file":
-                img, ext = sitk.DICOMOrient(img, name), "nii.gz"   # exact: axes permuted and flipped
+                img, ext = sitk.DICOMOrient(img, name), "nii.gz"  # exact: axes permuted and flipped
             else:
                 ext = "mha"
             path = str(d / f"head_{name}_{tag}.{ext}")
@@ -76,15 +78,33 @@ def variants(tmp_path_factory):
 
 def _render(tmp_path, scan, name, *extra):
     out = tmp_path / f"{name}.png"
-    assert main(["render", LOOK, "--scan", scan, "--size", "72x72", "--quality", "DRAFT", "--output", str(out),
-                 "--cache-dir", str(tmp_path / "cache"), *extra]) == 0
+    assert (
+        main(
+            [
+                "render",
+                LOOK,
+                "--scan",
+                scan,
+                "--size",
+                "72x72",
+                "--quality",
+                "DRAFT",
+                "--output",
+                str(out),
+                "--cache-dir",
+                str(tmp_path / "cache"),
+                *extra,
+            ]
+        )
+        == 0
+    )
     return np.asarray(Image.open(out)).astype(np.float64) / 255.0
 
 
 def test_files_declare_their_axes(variants):
     codes = {name: sitk.ReadImage(pair[0]).GetDirection() for name, pair in variants.items()}
     assert codes["LPS"] == (1, 0, 0, 0, 1, 0, 0, 0, 1) and codes["file"] == (1, 0, 0, 0, 1, 0, 0, 0, -1)
-    assert sitk.ReadImage(HEAD_SMALL).GetDirection() == codes["file"]     # the bundled file says L, P, I
+    assert sitk.ReadImage(HEAD_SMALL).GetDirection() == codes["file"]  # the bundled file says L, P, I
     assert codes["RAS"] == (-1, 0, 0, 0, -1, 0, 0, 0, 1) and codes["RPS"] == (-1, 0, 0, 0, 1, 0, 0, 0, 1)
     assert min(abs(v) for v in codes["oblique"] if abs(v) > 1e-6) < 0.95
 
@@ -93,18 +113,21 @@ def _difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     """(silhouette IoU, mean difference of the 5x5-averaged premultiplied images): a picture-level
     comparison. Two renders of one anatomy from differently ordered voxel grids differ pixel by
     pixel in their sampling noise (DRAFT), not in what they show."""
+
     def pre(x):
         rgba = np.concatenate([x[..., :3] * x[..., 3:], x[..., 3:]], axis=-1)
         k = 5
         pad = np.pad(rgba, ((k // 2, k // 2), (k // 2, k // 2), (0, 0)), mode="edge")
-        return sum(pad[i:i + x.shape[0], j:j + x.shape[1]] for i in range(k) for j in range(k)) / k**2
+        return sum(pad[i : i + x.shape[0], j : j + x.shape[1]] for i in range(k) for j in range(k)) / k**2
+
     sa, sb = a[..., 3] > 0.5, b[..., 3] > 0.5
     return float((sa & sb).sum() / (sa | sb).sum()), float(np.abs(pre(a) - pre(b)).mean())
 
 
 def _marker(img: np.ndarray, unmarked: np.ndarray) -> np.ndarray:
     """(row, column) centroid of where the picture shows the marker block."""
-    def pre(x):    # premultiplied: faint pixels' colours (noisy once denoised) count as faintly as they show
+
+    def pre(x):  # premultiplied: faint pixels' colours (noisy once denoised) count as faintly as they show
         return np.concatenate([x[..., :3] * x[..., 3:], x[..., 3:]], axis=-1)
 
     ys, xs = np.nonzero(np.abs(pre(img) - pre(unmarked)).sum(-1) > 0.6)
@@ -121,8 +144,8 @@ def test_one_look_gives_the_same_picture_whatever_the_file_axes(variants, tmp_pa
     # seen from the front, the patient's left is on the image's right; the temple is in the upper half
     assert where[1] > 36 + 8 and where[0] < 36, where
     rows = np.nonzero(ref[..., 3].max(axis=1) > 0.5)[0]
-    assert rows[0] < 72 - rows[-1] + 8                         # the top of the skull at the top
-    assert np.linalg.norm(_marker(ref[:, ::-1], plain) - where) > 10   # a mirror image would be caught
+    assert rows[0] < 72 - rows[-1] + 8  # the top of the skull at the top
+    assert np.linalg.norm(_marker(ref[:, ::-1], plain) - where) > 10  # a mirror image would be caught
     for name in ("file", "RAS", "RPS", "oblique"):
         img = _render(tmp_path, variants[name][0], name)
         img_plain = _render(tmp_path, variants[name][1], name + "_plain")
@@ -138,7 +161,7 @@ def test_an_override_that_contradicts_the_file_warns(variants, tmp_path, capsys)
     err = capsys.readouterr().err
     assert "orientation override LPI replaces the file's own axes (RAS)" in err
     assert main(["import", HEAD_SMALL, "--orientation", "LPI", "--cache-dir", str(tmp_path / "c")]) == 0
-    assert "override" not in capsys.readouterr().err         # the file says LPI itself: no warning
+    assert "override" not in capsys.readouterr().err  # the file says LPI itself: no warning
 
 
 def test_command_line_engine_and_quality_are_recorded(tmp_path):
@@ -163,7 +186,7 @@ def test_first_render_in_a_scene_with_a_cube_camera_and_gpu_setting(addon, cache
     scan = bpy.context.active_object
     assert sc.camera.name == "NPR Anatomy Camera" and "Camera" in bpy.data.objects
     assert sc.cycles.device == "GPU"
-    sc.cycles.device = "CPU"       # no GPU on this machine to render with
+    sc.cycles.device = "CPU"  # no GPU on this machine to render with
     p = scan.npr_anatomy
     p.look.render.quality = "DRAFT"
     p.output.size = (48, 48)
@@ -244,8 +267,8 @@ def test_scale_bar_is_real_millimetres_and_the_marker_points_the_right_way(fresh
     assert dx > 0.99 and share > 0.99
     assert planned.axes["S"][1] > 0.99 and planned.axes["P"][2] < 0.1 and planned.axes["P"][3] < 0
     assert marks.words(planned.axes) == ["patient's left: right", "posterior: away from you", "superior: up"]
-    assert ink[100:, 170:].sum() > 20                       # drawn in the bottom right corner
-    assert Image.open(tmp_path / "marked.png").text[CONFIG_KEY]   # the note is still there
+    assert ink[100:, 170:].sum() > 20  # drawn in the bottom right corner
+    assert Image.open(tmp_path / "marked.png").text[CONFIG_KEY]  # the note is still there
 
 
 def test_panel_says_where_the_patient_directions_point(panel_scan):
@@ -278,7 +301,7 @@ def test_a_level_placed_on_a_class_follows_each_scan(fresh, tmp_path):
         start = prepared.meta["classes"]["density"][1]
         w = NprMaterial(obj.data.materials[0]).weight(0)
         assert w.inputs["From Min"].default_value == pytest.approx(start - look.level_blend / 2, abs=1e-6)
-        assert abs(start - Look().levels[0].min_density) > 0.05     # not the look's fixed density
+        assert abs(start - Look().levels[0].min_density) > 0.05  # not the look's fixed density
     before = scene_counts()
     ct_look = Look.from_dict({"levels": [{"name": "bone", "at": "bone"}]})
     with pytest.raises(LookError, match=r"MR: the look does not fit this scan: 'bone' is a CT class"):
@@ -301,11 +324,25 @@ def test_a_look_made_for_mri_applies_to_a_scan_of_unknown_kind_with_a_note(tmp_p
     it is said to be an MRI."""
     look = tmp_path / "mri.toml"
     look.write_text('[look]\nmodality = "MRI"\n')
-    args = ["render", str(look), "--scan", HEAD_SMALL, "--size", "32x32", "--quality", "DRAFT",
-            "--output", str(tmp_path / "m.png"), "--cache-dir", str(tmp_path / "c")]
+    args = [
+        "render",
+        str(look),
+        "--scan",
+        HEAD_SMALL,
+        "--size",
+        "32x32",
+        "--quality",
+        "DRAFT",
+        "--output",
+        str(tmp_path / "m.png"),
+        "--cache-dir",
+        str(tmp_path / "c"),
+    ]
     assert main(args) == 0
-    assert "note: " + HEAD_SMALL + ": the look is made for MRI scans and this scan's kind is not known" in \
-        capsys.readouterr().err
+    assert (
+        "note: " + HEAD_SMALL + ": the look is made for MRI scans and this scan's kind is not known"
+        in capsys.readouterr().err
+    )
     os.remove(tmp_path / "m.png")
     assert main(args + ["--modality", "CT"]) == 1
     assert "headsq: the look is made for MRI scans, this one is CT" in capsys.readouterr().err

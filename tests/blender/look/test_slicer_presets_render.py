@@ -15,7 +15,7 @@ from npr_anatomy_addon.__main__ import main
 from npr_anatomy_addon.look import slicer_presets
 
 SAMPLE = os.path.join(TEST_DATA, "slicer_presets_sample.xml")
-SLICER = os.path.join(TEST_DATA, "slicer", "presets.xml")   # 3D Slicer's own file
+SLICER = os.path.join(TEST_DATA, "slicer", "presets.xml")  # 3D Slicer's own file
 
 
 def test_the_command_line_converts_presets_and_a_look_renders(tmp_path, capsys):
@@ -24,10 +24,27 @@ def test_the_command_line_converts_presets_and_a_look_renders(tmp_path, capsys):
     looks = capsys.readouterr().out.split()
     assert [os.path.basename(p) for p in looks] == ["test_bone_ivory.toml", "test_soft_flat.toml"]
     out = tmp_path / "ivory.png"
-    assert main(["render", looks[0], "--scan", ct, "--size", "64x64", "--quality", "DRAFT", "--output", str(out),
-                 "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+    assert (
+        main(
+            [
+                "render",
+                looks[0],
+                "--scan",
+                ct,
+                "--size",
+                "64x64",
+                "--quality",
+                "DRAFT",
+                "--output",
+                str(out),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    ), capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    bone = (px.sum(axis=2) < 700) & (px[..., 0] > px[..., 2] + 20)   # warm, not the white background
+    bone = (px.sum(axis=2) < 700) & (px[..., 0] > px[..., 2] + 20)  # warm, not the white background
     assert bone.sum() > 40, "the skeleton in the preset's ivory"
     assert main(["slicer-presets", str(tmp_path / "none.xml")]) == 1
     assert "none.xml: cannot be read" in capsys.readouterr().err
@@ -37,7 +54,7 @@ def _slicer_colour(scan: str, preset) -> np.ndarray:
     """The mean chromaticity (r, g, b over their sum) of the preset composited as VTK does it, on the scan seen
     from the front: its colour and opacity (per mm) functions at each voxel's value, front to back, unshaded
     (shading changes brightness, not chromaticity) in display colours. Pixels at least 90% opaque."""
-    img = sitk.DICOMOrient(sitk.ReadImage(scan), "LPS")          # array [S..., P..., L...]: rays along +P
+    img = sitk.DICOMOrient(sitk.ReadImage(scan), "LPS")  # array [S..., P..., L...]: rays along +P
     arr = sitk.GetArrayFromImage(img).astype(np.float32)
     step = img.GetSpacing()[1]
     ox, oy = zip(*preset.opacity)
@@ -59,9 +76,25 @@ def test_slicers_mr_default_renders_a_t1_mri_in_slicers_colours(tmp_path, capsys
     err = capsys.readouterr().err
     assert "note: MR-Default: its points are raw MRI intensities" in err and "note: CT-Bone" not in err
     out = tmp_path / "mr.png"
-    assert main(["render", str(tmp_path / "looks" / "mr_default.toml"), "--scan", mri, "--size", "96",
-                 "--quality", "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, \
-        capsys.readouterr().err
+    assert (
+        main(
+            [
+                "render",
+                str(tmp_path / "looks" / "mr_default.toml"),
+                "--scan",
+                mri,
+                "--size",
+                "96",
+                "--quality",
+                "DRAFT",
+                "--output",
+                str(out),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    ), capsys.readouterr().err
     assert "the look is made for MRI scans and this scan's kind is not known" in capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGBA")).astype(float)
     head = px[..., 3] > 250
@@ -71,17 +104,34 @@ def test_slicers_mr_default_renders_a_t1_mri_in_slicers_colours(tmp_path, capsys
     preset = next(p for p in slicer_presets.read_presets(SLICER) if p.name == "MR-Default")
     want = _slicer_colour(mri, preset)
     assert want[0] > want[2] + 0.15, "Slicer's MR-Default: tan skin"
-    assert np.abs(drawn - want).max() < 0.04, (drawn, want)   # 0.024 measured; display colours unconverted: 0.049
+    assert np.abs(drawn - want).max() < 0.04, (drawn, want)  # 0.024 measured; display colours unconverted: 0.049
 
 
 def test_slicers_ct_muscle_renders_the_abdomen_ct_in_slicers_colours(tmp_path, capsys):
     ct = shared("ct_abdomen", "example_ct.nii.gz")
     assert main(["slicer-presets", SLICER, "--output", str(tmp_path / "looks")]) == 0
     out = tmp_path / "muscle.png"
-    assert main(["render", str(tmp_path / "looks" / "ct_muscle.toml"), "--scan", ct, "--size", "96", "--quality",
-                 "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+    assert (
+        main(
+            [
+                "render",
+                str(tmp_path / "looks" / "ct_muscle.toml"),
+                "--scan",
+                ct,
+                "--size",
+                "96",
+                "--quality",
+                "DRAFT",
+                "--output",
+                str(out),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    ), capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGBA")).astype(float)
     rgb = px[..., :3][px[..., 3] > 250]
     drawn = (rgb / np.maximum(rgb.sum(axis=1, keepdims=True), 1)).mean(axis=0)
     want = _slicer_colour(ct, next(p for p in slicer_presets.read_presets(SLICER) if p.name == "CT-Muscle"))
-    assert np.abs(drawn - want).max() < 0.04, (drawn, want)   # 0.017 measured
+    assert np.abs(drawn - want).max() < 0.04, (drawn, want)  # 0.017 measured

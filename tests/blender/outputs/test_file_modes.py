@@ -37,13 +37,34 @@ def test_every_output_gets_the_users_umask(tmp_path, umask, capsys):
         out, cache = tmp_path / "out", tmp_path / "cache"
         look = tmp_path / "look.toml"
         config.save(Illustration("", ImportSettings(), Look()), str(look))
-        assert main(["render", str(look), "--scan", HEAD_SMALL, "--size", "48", "--quality", "DRAFT", "--exr",
-                     "--svg", "--turntable", "2", "--output", str(out), "--cache-dir", str(cache)]) == 0, \
-            capsys.readouterr().err
+        assert (
+            main(
+                [
+                    "render",
+                    str(look),
+                    "--scan",
+                    HEAD_SMALL,
+                    "--size",
+                    "48",
+                    "--quality",
+                    "DRAFT",
+                    "--exr",
+                    "--svg",
+                    "--turntable",
+                    "2",
+                    "--output",
+                    str(out),
+                    "--cache-dir",
+                    str(cache),
+                ]
+            )
+            == 0
+        ), capsys.readouterr().err
         pngs = sorted(str(p) for p in out.glob("*.png"))
         assert Image.open(pngs[0]).size == (48, 48), "--size N: a square"
-        batch.write_summary(str(out), {"results": [{"name": os.path.basename(p), "output": p, "status": "done"}
-                                                   for p in pngs]})
+        batch.write_summary(
+            str(out), {"results": [{"name": os.path.basename(p), "output": p, "status": "done"} for p in pngs]}
+        )
         with replaced_atomically(str(tmp_path / "plain.txt")) as tmp, open(tmp, "w") as fh:
             fh.write("x")
         os.unlink(new_file_beside(str(tmp_path / "x")))

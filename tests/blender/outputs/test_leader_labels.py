@@ -82,10 +82,14 @@ def _empty(scene, name, location):
 def test_the_phantoms_levels_and_a_placed_empty_are_named_where_they_show(phantom, tmp_path):  # noqa: F811
     st = Stage(phantom, tmp_path)
     _empty(st.scene, "label: Bone centre", st.world(BONE_CENTRE))
-    _empty(st.scene, "label: Nowhere", st.world((32.0, 32.0, 64.0)))   # between the spheres: over nothing
+    _empty(st.scene, "label: Nowhere", st.world((32.0, 32.0, 64.0)))  # between the spheres: over nothing
     look = _look(st.meta)
-    out = Output(size=[256, 128], svg=True, dpi=96.0, labels=Labels(enabled=True, font_size=7.0,
-                 items=[LabelText("skin", text="Soft tissue")]))
+    out = Output(
+        size=[256, 128],
+        svg=True,
+        dpi=96.0,
+        labels=Labels(enabled=True, font_size=7.0, items=[LabelText("skin", text="Soft tissue")]),
+    )
     plain = tmp_path / "plain.png"
     px, svg, _ = _export(st, look, tmp_path, "front", out=out, keep=plain)
     root, labels = _labels(svg)
@@ -103,15 +107,16 @@ def test_the_phantoms_levels_and_a_placed_empty_are_named_where_they_show(phanto
     # the PNG: widened as the SVG is, the render unchanged in it, the text drawn where the SVG has it
     left = -float(root.get("viewBox").split()[0])
     assert px.shape[1] == int(root.get("width")) and px.shape[0] == 128
-    inside = px[:, int(left):int(left) + 256]
+    inside = px[:, int(left) : int(left) + 256]
     changed = np.abs(inside.astype(int) - raster.astype(int)).max(axis=2) > 40
     assert changed.mean() < 0.05, "the labels are beside the subject, the render as it was"
     for text, _, _, (x0, y0, x1, y1) in labels:
-        box = px[int(y0):int(y1) + 1, int(x0 + left):int(x1 + left) + 1]
+        box = px[int(y0) : int(y1) + 1, int(x0 + left) : int(x1 + left) + 1]
         assert (box[..., 3] > 128).any() and (box[..., :3].mean(axis=2) < 80).any(), f"{text} drawn in the PNG"
     if shutil.which("inkscape"):
-        listed = subprocess.run(["inkscape", "--query-all", str(svg)], capture_output=True, text=True,
-                                timeout=120).stdout
+        listed = subprocess.run(
+            ["inkscape", "--query-all", str(svg)], capture_output=True, text=True, timeout=120
+        ).stdout
         ids = {line.split(",")[0] for line in listed.splitlines()}
         assert {"labels", "label-0", "level-bone-lines"} <= ids, sorted(ids)[:20]
 
@@ -130,15 +135,28 @@ def test_a_level_hidden_behind_an_opaque_nearer_one_is_not_named(phantom, tmp_pa
 
 
 def test_the_abdomens_organs_are_named_on_their_visible_pixels(abdomen, tmp_path):
-    look = Look.from_dict({"levels": [
-        {"name": "organs", "labels": "liver | spleen | kidney_*", "own_colour": True, "colour": [0.7, 0.3, 0.25],
-         "opacity": 1.0, "shading": "PHONG"}], "transfer_function": {"skin": {"opacity": 0.0}}}).validate()
+    look = Look.from_dict(
+        {
+            "levels": [
+                {
+                    "name": "organs",
+                    "labels": "liver | spleen | kidney_*",
+                    "own_colour": True,
+                    "colour": [0.7, 0.3, 0.25],
+                    "opacity": 1.0,
+                    "shading": "PHONG",
+                }
+            ],
+            "transfer_function": {"skin": {"opacity": 0.0}},
+        }
+    ).validate()
     st = AbdomenStage(abdomen, tmp_path, look, size=160)
     png = tmp_path / "organs.png"
     raster = st.render(look)
     Image.fromarray(raster.astype(np.uint8)).save(png)
-    ill = Illustration("", look=look, output=Output(size=[160, 160], svg=True, dpi=72.0,
-                                                    labels=Labels(enabled=True, font_size=6.0)))
+    ill = Illustration(
+        "", look=look, output=Output(size=[160, 160], svg=True, dpi=72.0, labels=Labels(enabled=True, font_size=6.0))
+    )
     svg = line_art.export_svg(st.scene, st.obj, ill, str(tmp_path / "organs.svg"), str(png))
     root, labels = _labels(svg)
     names = [t for t, *_ in labels]
@@ -156,7 +174,7 @@ def test_the_abdomens_organs_are_named_on_their_visible_pixels(abdomen, tmp_path
         x, y = anchors[organ]
         assert alone[int(y), int(x)], f"the {organ}'s anchor is on the {organ}'s pixels"
         # away from its edges: every pixel within 2 px of the anchor shows it too
-        assert alone[int(y) - 2:int(y) + 3, int(x) - 2:int(x) + 3].all(), organ
+        assert alone[int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3].all(), organ
 
 
 def test_the_panel_edits_the_labels_as_the_look_file_does(panel_scan):
@@ -184,7 +202,6 @@ def test_the_panel_edits_the_labels_as_the_look_file_does(panel_scan):
     assert [it.name for it in p.output.labels.items] == names[:1]
 
 
-
 def test_the_svg_strokes_regions_and_labels_layer_as_written(tmp_path):
     """Strokes without fill, round, at their width (varying: in runs of their own width); regions optional
     and translucent as the level shows; the labels layer of editable text and leader paths, the canvas
@@ -192,8 +209,14 @@ def test_the_svg_strokes_regions_and_labels_layer_as_written(tmp_path):
     svg_ns, ink = "{http://www.w3.org/2000/svg}", "{http://www.inkscape.org/namespaces/inkscape}"
     pts = np.stack([np.linspace(10, 90, 9), np.full(9, 50.0)], axis=1)
     stroke = strokes.Stroke(pts, np.array([1.0] * 4 + [3.0] * 5))
-    art = line_art.LevelArt("bone", (0.9, 0.9, 0.8), (0.1, 0.05, 0.05), opacity=0.4,
-                            regions=[(np.array([[5.0, 5], [95, 5], [95, 95], [5, 95]]), [])], lines=[stroke])
+    art = line_art.LevelArt(
+        "bone",
+        (0.9, 0.9, 0.8),
+        (0.1, 0.05, 0.05),
+        opacity=0.4,
+        regions=[(np.array([[5.0, 5], [95, 5], [95, 95], [5, 95]]), [])],
+        lines=[stroke],
+    )
     subject = np.zeros((100, 100), bool)
     subject[5:95, 5:95] = True
     lay = leaders.place([leaders.Label("liver", "Liver", (30.0, 40.0), 100.0)], subject, 10.0)
@@ -213,4 +236,3 @@ def test_the_svg_strokes_regions_and_labels_layer_as_written(tmp_path):
     assert plain.find(f".//{svg_ns}g[@id='level-bone-regions']") is None
     assert [p.get("stroke-width") for p in plain.iter(f"{svg_ns}path")] == ["3.00"], "one stroke, its median width"
     assert plain.get("viewBox") == "0 0 100 100"
-

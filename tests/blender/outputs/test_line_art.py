@@ -64,8 +64,9 @@ def _export(st, look, tmp_path, name, raster=False, out=None, keep=None):
     _render(st, ill, png)
     if keep:
         shutil.copy(png, keep)
-    svg, layout = line_art.export(st.scene, st.obj, ill, str(tmp_path / f"{name}.svg") if ill.output.svg else None,
-                                  str(png))
+    svg, layout = line_art.export(
+        st.scene, st.obj, ill, str(tmp_path / f"{name}.svg") if ill.output.svg else None, str(png)
+    )
     return np.asarray(Image.open(png).convert("RGBA")), svg, layout
 
 
@@ -102,8 +103,9 @@ def _edges(mask):
 
 def _distance_to(mask):
     img = sitk.GetImageFromArray(mask.astype(np.uint8))
-    return sitk.GetArrayFromImage(sitk.SignedMaurerDistanceMap(img, insideIsPositive=False, squaredDistance=False,
-                                                               useImageSpacing=False))
+    return sitk.GetArrayFromImage(
+        sitk.SignedMaurerDistanceMap(img, insideIsPositive=False, squaredDistance=False, useImageSpacing=False)
+    )
 
 
 def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phantom, tmp_path):
@@ -129,6 +131,7 @@ def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phan
     assert root.find(f"{SVG}g[@id='raster']/{SVG}image") is not None
     # the strokes' centre lines lie on the ridges of the raster's lines (its dark contour pixels, thinned)
     from support.stage import lum
+
     dark = (lum(px) < 0.25) & (px[..., 3] > 128) & bone_px
     ridge = sitk.GetArrayFromImage(sitk.BinaryThinning(sitk.GetImageFromArray(dark.astype(np.uint8)))) > 0
     assert dark.sum() > 50 and ridge.sum() > 20
@@ -148,8 +151,10 @@ def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phan
     assert 0.5 * raster_width <= np.median(widths) <= 2.0 * raster_width, (widths, raster_width)
     # chained: the sphere's silhouette (a circle of the disc's radius) is one or two long strokes, not fragments
     lengths = sorted((_length(p.get("d")) for p in bone_lines), reverse=True)
-    print(f"phantom bone: {len(lengths)} strokes, lengths {[round(v) for v in lengths[:6]]}, "
-          f"circumference {2 * np.pi * rad:.0f} px, widths {np.round(widths[:6], 2)}, raster {raster_width:.2f}")
+    print(
+        f"phantom bone: {len(lengths)} strokes, lengths {[round(v) for v in lengths[:6]]}, "
+        f"circumference {2 * np.pi * rad:.0f} px, widths {np.round(widths[:6], 2)}, raster {raster_width:.2f}"
+    )
     assert len(bone_lines) <= 12, len(bone_lines)
     assert lengths[0] >= 0.6 * 2 * np.pi * rad, (lengths[:3], 2 * np.pi * rad)
     assert sum(lengths[:2]) >= 0.85 * sum(lengths), "most of the line art is in the two longest strokes"
@@ -157,8 +162,10 @@ def test_svg_has_a_layer_per_level_and_its_outlines_lie_on_the_raster_edges(phan
 
 def _nodes(d):
     """The on-curve points (end points of each command) of a path's data."""
-    nums = [tuple(map(float, tok.split(","))) for tok in d.replace("M", " ").replace("C", " ").replace("L", " ")
-            .replace("Z", " ").split()]
+    nums = [
+        tuple(map(float, tok.split(",")))
+        for tok in d.replace("M", " ").replace("C", " ").replace("L", " ").replace("Z", " ").split()
+    ]
     parts, out, k = d.split(), [], 0
     for tok in parts:
         if tok == "C":
@@ -203,16 +210,31 @@ def test_a_nearer_opaque_level_hides_the_lines_and_regions_behind_it(phantom, tm
     assert layers["skin"].findall(f".//{SVG}path")
 
 
-@pytest.mark.skipif(not (shutil.which("chromium-headless-shell") or shutil.which("chromium")),
-                    reason="no headless Chromium (Debian: chromium-headless-shell)")
+@pytest.mark.skipif(
+    not (shutil.which("chromium-headless-shell") or shutil.which("chromium")),
+    reason="no headless Chromium (Debian: chromium-headless-shell)",
+)
 def test_the_svg_opens_in_a_real_browser_as_cairosvg_draws_it(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
     _, svg, _ = _export(st, _look(st.meta), tmp_path, "browser")
     exe = shutil.which("chromium-headless-shell") or shutil.which("chromium")
     shot = tmp_path / "chromium.png"
-    subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-                    "--default-background-color=00000000", f"--screenshot={shot}", "--window-size=256,128",
-                    f"file://{svg}"], check=True, capture_output=True, timeout=120)
+    subprocess.run(
+        [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            "--default-background-color=00000000",
+            f"--screenshot={shot}",
+            "--window-size=256,128",
+            f"file://{svg}",
+        ],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
     browser = np.asarray(Image.open(shot).convert("RGBA")).astype(float)
     cairo = _raster(open(svg).read(), (256, 128)).astype(float)
     assert browser.shape == cairo.shape
@@ -223,9 +245,19 @@ def test_the_svg_opens_in_a_real_browser_as_cairosvg_draws_it(phantom, tmp_path)
 
 
 def _inkscape_png(svg, out, size):
-    subprocess.run(["inkscape", str(svg), "--export-type=png", f"--export-filename={out}",
-                    f"--export-width={size[0]}", f"--export-height={size[1]}"], check=True, capture_output=True,
-                   timeout=180)
+    subprocess.run(
+        [
+            "inkscape",
+            str(svg),
+            "--export-type=png",
+            f"--export-filename={out}",
+            f"--export-width={size[0]}",
+            f"--export-height={size[1]}",
+        ],
+        check=True,
+        capture_output=True,
+        timeout=180,
+    )
     return np.asarray(Image.open(out).convert("RGBA")).astype(float)
 
 
@@ -235,8 +267,9 @@ def test_inkscape_lists_the_layers_and_draws_the_strokes_on_the_rasters_lines(ph
 
     st = Stage(phantom, tmp_path)
     px, svg, _ = _export(st, _look(st.meta), tmp_path, "inkscape")
-    listed = subprocess.run(["inkscape", "--query-all", str(svg)], capture_output=True, text=True, check=True,
-                            timeout=180).stdout
+    listed = subprocess.run(
+        ["inkscape", "--query-all", str(svg)], capture_output=True, text=True, check=True, timeout=180
+    ).stdout
     ids = [line.split(",")[0] for line in listed.splitlines()]
     assert {"level-bone", "level-skin", "level-bone-lines", "level-bone-regions", "level-skin-regions"} <= set(ids)
     # Inkscape draws the file as Cairo does
@@ -265,16 +298,48 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     from npr_anatomy_addon.__main__ import main
 
     look = tmp_path / "look.toml"
-    look.write_text("[output]\nsize = [96, 96]\nsvg = true\nturntable = 2\npreview = false\n"
-                    "[look.render]\nquality = \"DRAFT\"\n")
-    assert main(["render", str(look), "--scan", HEAD_SMALL, "--output", str(tmp_path / "spin.png"),
-                 "--cache-dir", str(tmp_path / "c")]) == 0
-    assert sorted(p.name for p in tmp_path.glob("spin_*")) == ["spin_0001.png", "spin_0001.svg", "spin_0002.png",
-                                                              "spin_0002.svg"]
+    look.write_text(
+        '[output]\nsize = [96, 96]\nsvg = true\nturntable = 2\npreview = false\n[look.render]\nquality = "DRAFT"\n'
+    )
+    assert (
+        main(
+            [
+                "render",
+                str(look),
+                "--scan",
+                HEAD_SMALL,
+                "--output",
+                str(tmp_path / "spin.png"),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    )
+    assert sorted(p.name for p in tmp_path.glob("spin_*")) == [
+        "spin_0001.png",
+        "spin_0001.svg",
+        "spin_0002.png",
+        "spin_0002.svg",
+    ]
     plain = tmp_path / "plain.toml"
-    plain.write_text("[output]\nsize = [128, 128]\n[look.render]\nquality = \"DRAFT\"\n")
-    assert main(["render", str(plain), "--scan", HEAD_SMALL, "--output", str(tmp_path / "head.png"), "--svg",
-                 "--cache-dir", str(tmp_path / "c")]) == 0
+    plain.write_text('[output]\nsize = [128, 128]\n[look.render]\nquality = "DRAFT"\n')
+    assert (
+        main(
+            [
+                "render",
+                str(plain),
+                "--scan",
+                HEAD_SMALL,
+                "--output",
+                str(tmp_path / "head.png"),
+                "--svg",
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    )
     root = ET.parse(tmp_path / "head.svg").getroot()
     paths = root.findall(f".//{SVG}path")
     nodes = sum(p.get("d").count(" C ") + 1 for p in paths)
@@ -286,7 +351,7 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     from support.stage import lum, srgb_to_linear
 
     px = np.asarray(Image.open(tmp_path / "head.png").convert("RGBA"))
-    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 16   # faint strokes too
+    drawn = _raster(_only(root, "level-bone-lines"), (128, 128))[..., 3] > 16  # faint strokes too
     light = lum(px)
     dark = (light < 0.5 * np.percentile(light[px[..., 3] > 200], 90)) & (px[..., 3] > 128)
     grey = (srgb_to_linear(px[..., :3]) * (px[..., 3:] / 255.0)).mean(axis=2)
@@ -294,13 +359,14 @@ def test_cli_svg_and_config_switch_write_the_line_art(tmp_path):
     shown = dark | (grad > np.percentile(grad[px[..., 3] > 50], 80))
     dist = _distance_to(shown)
     on = (dist[drawn] <= 1.5).mean()
-    shifted = (dist[np.roll(drawn, (4, 4), axis=(0, 1))] <= 1.5).mean()   # the same lines 4 px off: a control
-    print(f"CT head: {on:.1%} of {drawn.sum()} line pixels within 1.5 px of the raster's lines and edges "
-          f"(shifted 4 px: {shifted:.1%})")
+    shifted = (dist[np.roll(drawn, (4, 4), axis=(0, 1))] <= 1.5).mean()  # the same lines 4 px off: a control
+    print(
+        f"CT head: {on:.1%} of {drawn.sum()} line pixels within 1.5 px of the raster's lines and edges "
+        f"(shifted 4 px: {shifted:.1%})"
+    )
     assert drawn.sum() > 50 and on >= 0.9 and on > shifted + 0.15
     # and the strokes' centre lines themselves
-    centre = np.vstack([_along(p.get("d")) for p in root.find(f".//{SVG}g[@id='level-bone-lines']")
-                        .iter(f"{SVG}path")])
+    centre = np.vstack([_along(p.get("d")) for p in root.find(f".//{SVG}g[@id='level-bone-lines']").iter(f"{SVG}path")])
     near = (_at(dist, centre) <= 1.5).mean()
     print(f"CT head: {near:.1%} of the strokes' centre lines within 1.5 px of the raster's lines and edges")
     assert near >= 0.9 and near > (_at(dist, centre + 4.0) <= 1.5).mean() + 0.15

@@ -31,12 +31,12 @@ def _phantom_config(tmp_path, denoise=True, **output):
     ill = illustration.Illustration(scan)
     ill.look.render.quality = "DRAFT"
     ill.look.render.denoise = denoise
-    ill.look.transfer_function.skin.opacity = 0.3       # the soft-tissue sphere reads as context
+    ill.look.transfer_function.skin.opacity = 0.3  # the soft-tissue sphere reads as context
     ill.output.size = [96, 48]
     for k, v in output.items():
         setattr(ill.output, k, v)
     path = tmp_path / "phantom.toml"
-    config.save(ill, path, full=True)    # every setting written out: the tests edit them in the text
+    config.save(ill, path, full=True)  # every setting written out: the tests edit them in the text
     return path
 
 
@@ -87,10 +87,25 @@ def test_three_levels_get_a_layer_each_that_split_the_beauty(tmp_path):
     from npr_anatomy_addon.outputs import exr_layers
 
     cfg = tmp_path / "three.toml"
-    cfg.write_text('[[look.levels]]\nname = "teeth"\nmin_density = 0.85\nshading = "TOON"\n'
-                   "[look.transfer_function.skin]\nopacity = 0.3\n")
-    r = _cli("render", str(cfg), "--scan", HEAD_SMALL, "--size", "64x64", "--quality", "DRAFT", "--exr",
-             "--output", str(tmp_path / "three.png"), "--cache-dir", str(tmp_path / "c"))
+    cfg.write_text(
+        '[[look.levels]]\nname = "teeth"\nmin_density = 0.85\nshading = "TOON"\n'
+        "[look.transfer_function.skin]\nopacity = 0.3\n"
+    )
+    r = _cli(
+        "render",
+        str(cfg),
+        "--scan",
+        HEAD_SMALL,
+        "--size",
+        "64x64",
+        "--quality",
+        "DRAFT",
+        "--exr",
+        "--output",
+        str(tmp_path / "three.png"),
+        "--cache-dir",
+        str(tmp_path / "c"),
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     layers, _ = exr_layers.read_multilayer_exr(str(tmp_path / "three.exr"))
     assert {"level_teeth", "level_bone", "level_skin", "focus", "context"} <= set(layers)
@@ -111,7 +126,7 @@ def test_focus_layer_is_empty_where_only_skin_is(exr_render):
     soft_half = halves[1] if bone_half == halves[0] else halves[0]
     assert a_f[:, bone_half].max() > 0.9
     assert a_c[:, soft_half].max() > 0.3
-    assert a_f[:, soft_half].max() < 0.01          # no focus where only skin is
+    assert a_f[:, soft_half].max() < 0.01  # no focus where only skin is
     # (over the bone the context layer is not empty: the bone's partial-volume boundary passes
     # through skin densities, a shell that belongs to the skin level by definition)
 
@@ -150,7 +165,7 @@ def test_exr_is_a_multilayer_image_for_blender(exr_render, tmp_path):
     img = bpy.data.images.load(path)
     try:
         img.update()
-    except RuntimeError:   # multilayer images have no single buffer: Blender says so
+    except RuntimeError:  # multilayer images have no single buffer: Blender says so
         pass
     assert img.type == "MULTILAYER"
     bpy.data.images.remove(img)
@@ -158,8 +173,16 @@ def test_exr_is_a_multilayer_image_for_blender(exr_render, tmp_path):
 
 def test_turntable_numbered_frames_and_preview(tmp_path):
     cfg = _phantom_config(tmp_path, size=[40, 24])
-    r = _cli("render", str(cfg), "--turntable", "4", "--output", str(tmp_path / "turn" / "spin.png"),
-             "--cache-dir", str(tmp_path / "c"))
+    r = _cli(
+        "render",
+        str(cfg),
+        "--turntable",
+        "4",
+        "--output",
+        str(tmp_path / "turn" / "spin.png"),
+        "--cache-dir",
+        str(tmp_path / "c"),
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     names = sorted(os.listdir(tmp_path / "turn"))
     assert names == ["spin_0001.png", "spin_0002.png", "spin_0003.png", "spin_0004.png", "spin_turntable.gif"]
@@ -167,11 +190,22 @@ def test_turntable_numbered_frames_and_preview(tmp_path):
     azimuths = [config.from_dict(tomllib.loads(f.text[CONFIG_KEY]), str(tmp_path)).camera.azimuth for f in frames]
     assert azimuths == [0.0, 90.0, 180.0, -90.0]
     px = [np.asarray(f).astype(int) for f in frames]
-    assert np.abs(px[0] - px[1]).max() > 50            # the view turns
+    assert np.abs(px[0] - px[1]).max() > 50  # the view turns
     # frame 1 is the still's view, from the turntable's one distance (the one that fits every azimuth, so the
     # subject turns in place): centred as the still is, no larger
-    assert _cli("render", str(cfg), "--output", str(tmp_path / "still.png"), "--size", "40x24",
-                "--cache-dir", str(tmp_path / "c")).returncode == 0
+    assert (
+        _cli(
+            "render",
+            str(cfg),
+            "--output",
+            str(tmp_path / "still.png"),
+            "--size",
+            "40x24",
+            "--cache-dir",
+            str(tmp_path / "c"),
+        ).returncode
+        == 0
+    )
     still = np.asarray(Image.open(tmp_path / "still.png"))[..., 3] > 12
     first = px[0][..., 3] > 12
     for a, b in ((still.any(axis=0), first.any(axis=0)), (still.any(axis=1), first.any(axis=1))):
@@ -184,8 +218,11 @@ def test_turntable_numbered_frames_and_preview(tmp_path):
 def test_output_settings_are_validated(tmp_path):
     base = _phantom_config(tmp_path)
     text = base.read_text()
-    for old, new, key in (("turntable = 0", "turntable = -3", "turntable"), ("exr = false", 'exr = "yes"', "exr"),
-                          ("turntable = 0", "turntable = 2.5", "turntable")):
+    for old, new, key in (
+        ("turntable = 0", "turntable = -3", "turntable"),
+        ("exr = false", 'exr = "yes"', "exr"),
+        ("turntable = 0", "turntable = 2.5", "turntable"),
+    ):
         bad = tmp_path / f"bad_{key}.toml"
         bad.write_text(text.replace(old, new))
         with pytest.raises(LookError, match=f"output.{key}"):
@@ -203,8 +240,15 @@ def test_blender_script_entry_renders_and_reports(tmp_path):
     ill.look.render.quality = "DRAFT"
     ill.output.size = [32, 32]
     config.save(ill, tmp_path / "head.toml")
-    r = _cli("render", str(tmp_path / "head.toml"), "--output", str(tmp_path / "head.png"),
-             "--cache-dir", str(tmp_path / "c"), script=script)
+    r = _cli(
+        "render",
+        str(tmp_path / "head.toml"),
+        "--output",
+        str(tmp_path / "head.png"),
+        "--cache-dir",
+        str(tmp_path / "c"),
+        script=script,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     assert Image.open(tmp_path / "head.png").size == (32, 32)
     r = _cli("render", str(tmp_path / "nope.toml"), script=script)

@@ -37,7 +37,7 @@ def golden_look(style: str) -> Look:
     look = Look()
     look.levels[0].shading = style
     look.levels[0].hatching.spacing = 5.0
-    look.levels[0].matcap.spheres = 2     # a style transfer function: clay, then metal in the densest bone
+    look.levels[0].matcap.spheres = 2  # a style transfer function: clay, then metal in the densest bone
     return look.validate()
 
 

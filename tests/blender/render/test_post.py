@@ -83,19 +83,23 @@ def test_sobel_of_the_focus_mask_outlines_only_the_bone(phantom):
     e.method, e.source, e.color, e.threshold = "SOBEL", "FOCUS_MASK", (1.0, 0.0, 0.0), 0.2
     img = render(ill)
     red = _red(img)
-    assert _ring_coverage(red, bone_d, bone_r) > 0.95    # a line of the set colour along the silhouette
-    assert not red[bone_d < 0.7 * bone_r].any()          # not inside the bone
-    assert not red[soft_d < 1.3 * soft_r].any()          # and not around the soft tissue (only skin)
+    assert _ring_coverage(red, bone_d, bone_r) > 0.95  # a line of the set colour along the silhouette
+    assert not red[bone_d < 0.7 * bone_r].any()  # not inside the bone
+    assert not red[soft_d < 1.3 * soft_r].any()  # and not around the soft tissue (only skin)
     inside = bone_d < 0.7 * bone_r
-    assert np.abs(img[inside] - base[inside]).max() <= 2     # the rest of the image is untouched
+    assert np.abs(img[inside] - base[inside]).max() <= 2  # the rest of the image is untouched
 
 
 def test_edges_on_depth_and_image_mark_both_silhouettes(phantom):
     ill, render = phantom
     base = render(ill)
     (bone_d, bone_r), (soft_d, soft_r) = _disks(base)
-    for method, source, thr in (("SOBEL", "DEPTH", 0.2), ("DOG", "DEPTH", 0.1), ("PREWITT", "IMAGE", 0.35),
-                                ("SOBEL", "NORMAL", 0.3)):
+    for method, source, thr in (
+        ("SOBEL", "DEPTH", 0.2),
+        ("DOG", "DEPTH", 0.1),
+        ("PREWITT", "IMAGE", 0.35),
+        ("SOBEL", "NORMAL", 0.3),
+    ):
         look = copy.deepcopy(ill)
         e = look.look.post.edges
         e.method, e.source, e.color, e.threshold, e.width = method, source, (1.0, 0.0, 0.0), thr, 1.0
@@ -107,7 +111,7 @@ def test_edges_on_depth_and_image_mark_both_silhouettes(phantom):
 
 def _local_variance(lum, mask):
     pad = np.pad(lum, 1, mode="edge")
-    stack = np.stack([pad[dy:dy + lum.shape[0], dx:dx + lum.shape[1]] for dy in range(3) for dx in range(3)])
+    stack = np.stack([pad[dy : dy + lum.shape[0], dx : dx + lum.shape[1]] for dy in range(3) for dx in range(3)])
     return stack.var(axis=0)[mask].mean()
 
 
@@ -122,7 +126,7 @@ def _edge_width(alpha_row):
 def test_kuwahara_flattens_inside_and_keeps_the_silhouette(phantom):
     ill, render = phantom
     ill.look.render.quality = "DRAFT"
-    ill.look.levels[0].shading = "HATCHING"          # a textured inside to flatten
+    ill.look.levels[0].shading = "HATCHING"  # a textured inside to flatten
     base = render(ill)
     (bone_d, bone_r), _ = _disks(base)
     a = ill.look.post.abstraction
@@ -132,7 +136,7 @@ def test_kuwahara_flattens_inside_and_keeps_the_silhouette(phantom):
     lum = lambda im: im[..., :3].mean(axis=2)  # noqa: E731
     assert _local_variance(lum(img), inside) < 0.5 * _local_variance(lum(base), inside)
     y = int(round(np.mean(np.nonzero(inside)[0])))
-    assert _edge_width(img[y, :, 3]) <= _edge_width(base[y, :, 3]) + 1    # sharp silhouette, measured across
+    assert _edge_width(img[y, :, 3]) <= _edge_width(base[y, :, 3]) + 1  # sharp silhouette, measured across
 
 
 def test_abstraction_on_the_context_only_leaves_the_bone(phantom):
@@ -160,7 +164,7 @@ def test_stack_off_leaves_no_trace(phantom):
     ill.look.post.edges.method = "NONE"
     again = render(ill)
     assert [vl.name for vl in sc.view_layers] == ["ViewLayer"]
-    assert no_post_effects(sc)           # (the alpha's denoiser may stay: it was there before the stack)
+    assert no_post_effects(sc)  # (the alpha's denoiser may stay: it was there before the stack)
     assert np.array_equal(again, base)
 
 

@@ -27,7 +27,7 @@ from npr_anatomy_addon.scene import compositor, scan_object
 from npr_anatomy_addon.volume import pipeline
 
 SIZE = 160
-ZOOM = 1.8      # the skull fills the frame
+ZOOM = 1.8  # the skull fills the frame
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,7 @@ def _reference(h, look):
 
 def _skin() -> Look:
     look = Look()
-    look.transfer_function.skin.opacity = 0.08       # a thin translucent veil: where alpha speckles
+    look.transfer_function.skin.opacity = 0.08  # a thin translucent veil: where alpha speckles
     return look.validate()
 
 
@@ -76,7 +76,7 @@ def test_presets_denoise_the_alpha_so_translucent_skin_does_not_speckle(head, tm
     h = Head(head, tmp_path, zoom=1.0)
     look = _skin()
     ref = _reference(h, look)
-    veil = (ref[..., 3] > 0.05) & (ref[..., 3] < 0.7)          # translucent pixels only
+    veil = (ref[..., 3] > 0.05) & (ref[..., 3] < 0.7)  # translucent pixels only
     assert veil.sum() > 500
     raw = h.render(look, samples=2, denoise="")
     clean = h.render(look, samples=2, denoise="HIGH")
@@ -87,7 +87,7 @@ def test_presets_denoise_the_alpha_so_translucent_skin_does_not_speckle(head, tm
         deviation from the converged render (a smooth deviation, the denoiser's bias, is no speckle)."""
         e = img[..., 3] - ref[..., 3]
         pad = np.pad(e, 1, mode="edge")
-        win = np.stack([pad[i:i + e.shape[0], j:j + e.shape[1]] for i in range(3) for j in range(3)])
+        win = np.stack([pad[i : i + e.shape[0], j : j + e.shape[1]] for i in range(3) for j in range(3)])
         return float(win.var(axis=0)[veil].mean())
 
     # measured: 0.39x (what is left is mostly the veil's edges, a little softened, not speckle)
@@ -112,7 +112,7 @@ def test_denoising_keeps_contours_and_hatching(head, tmp_path):
     lined.validate()
     ref = _reference(h, lined)
     crop = np.zeros(ref.shape[:2], bool)
-    crop[SIZE // 5: 4 * SIZE // 5, SIZE // 5: 4 * SIZE // 5] = True
+    crop[SIZE // 5 : 4 * SIZE // 5, SIZE // 5 : 4 * SIZE // 5] = True
     covered = crop & (ref[..., 3] > 0.5)
     n_ref, dark_ref = _lines(ref, covered)
     assert n_ref > 100
@@ -135,7 +135,7 @@ def test_denoising_keeps_contours_and_hatching(head, tmp_path):
 
 def test_presets_keep_the_users_cycles_device(fresh):
     sc = bpy.context.scene
-    sc.cycles.device = "GPU"        # the user's choice (without a GPU Cycles falls back by itself)
+    sc.cycles.device = "GPU"  # the user's choice (without a GPU Cycles falls back by itself)
     for q in QUALITIES:
         render_mod.configure_render(sc, None, q, "CYCLES")
         assert sc.cycles.device == "GPU"
@@ -151,8 +151,7 @@ def test_a_look_raises_its_own_sample_floor_and_fines_its_step(fresh):
     mri = config.load(os.path.join(ROOT, "sample_configs", "mri_brain_gyri.toml"), need_scan=False).look
     for q in QUALITIES:
         preset = render_mod.QUALITY[q]
-        for look, factor, step in ((Look().validate(), 1, preset["step"]), (hatched, 2, preset["step"]),
-                                   (mri, 4, 1.0)):
+        for look, factor, step in ((Look().validate(), 1, preset["step"]), (hatched, 2, preset["step"]), (mri, 4, 1.0)):
             render_mod.configure_render(sc, None, q, "CYCLES", look)
             assert sc.cycles.samples == factor * preset["samples"], (q, factor)
             assert sc.cycles.volume_step_rate == pytest.approx(step), q

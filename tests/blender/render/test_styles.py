@@ -75,7 +75,7 @@ def test_ink_makes_the_lines_of_a_translucent_level_an_opaque_stroke(phantom, tm
 
     def look(ink):
         lk = _glass()
-        lk.render.denoise = False   # the middle is compared pixel for pixel
+        lk.render.denoise = False  # the middle is compared pixel for pixel
         ct = lk.levels[0].contours
         ct.enabled, ct.threshold, ct.strength, ct.color, ct.gradient_gate, ct.ink = True, 0.4, 1.0, (0, 0, 0), 0.05, ink
         return lk.validate()
@@ -156,7 +156,7 @@ def test_depth_cueing_moves_the_far_sphere_towards_the_cue_colour(phantom, tmp_p
     cam = st.camera.matrix_world.translation
     near, far = sorted((BONE_CENTRE, SOFT_CENTRE), key=lambda c: (st.world(c) - cam).length)
 
-    def look(**cue):   # both spheres in the bone level, one flat colour and opacity
+    def look(**cue):  # both spheres in the bone level, one flat colour and opacity
         lk = base_look(no_skin=True, min_density=0.3, own_colour=True, colour=(0.6, 0.6, 0.6), opacity=1.0)
         for k, v in cue.items():
             setattr(lk.levels[0].depth_cue, k, v)
@@ -164,15 +164,16 @@ def test_depth_cueing_moves_the_far_sphere_towards_the_cue_colour(phantom, tmp_p
 
     def mean(px, centre):
         col, row, rad = st.disc(centre)
-        return srgb_to_linear(px[int(row) - 3:int(row) + 4, int(col) - 3:int(col) + 4, :3]).reshape(-1, 3).mean(0)
+        return srgb_to_linear(px[int(row) - 3 : int(row) + 4, int(col) - 3 : int(col) + 4, :3]).reshape(-1, 3).mean(0)
 
     plain = st.render(look())
     cued = st.render(look(cue=True, cue_color=(0.0, 0.0, 0.0), cue_strength=1.0))
     kept = {c: mean(cued, c).sum() / mean(plain, c).sum() for c in (near, far)}
     assert kept[far] < kept[near] - 0.2, f"far kept {kept[far]:.2f} of its colour, near {kept[near]:.2f}"
     shifted = st.render(look(shift=True, warm=(1.0, 0.3, 0.1), cool=(0.1, 0.3, 1.0), shift_strength=1.0))
-    warmth = {c: (mean(shifted, c)[0] / mean(shifted, c)[2]) / (mean(plain, c)[0] / mean(plain, c)[2])
-              for c in (near, far)}
+    warmth = {
+        c: (mean(shifted, c)[0] / mean(shifted, c)[2]) / (mean(plain, c)[0] / mean(plain, c)[2]) for c in (near, far)
+    }
     assert warmth[near] > 1.2 * warmth[far], warmth
 
 
@@ -210,7 +211,7 @@ def test_silhouette_and_boundary_enhancement_keep_the_outlines_and_clear_the_ins
 def test_levels_have_independent_style_stacks(phantom, tmp_path):
     st = Stage(phantom, tmp_path)
 
-    def raw(lk):   # undenoised: the test compares each pixel's own samples (a denoiser mixes in its neighbours')
+    def raw(lk):  # undenoised: the test compares each pixel's own samples (a denoiser mixes in its neighbours')
         lk.render.denoise = False
         return lk.validate()
 
@@ -276,9 +277,9 @@ def test_a_scaled_scan_keeps_its_depth_cueing_and_line_widths(phantom, tmp_path)
     cam = st.camera.data
     cam.clip_start, cam.clip_end = cam.clip_start * 2, cam.clip_end * 2
     mat = st.obj.data.materials[0]
-    material_nodes.build_npr_material(mat.name, look, st.meta, material=mat)   # a rebuild keeps the binding
+    material_nodes.build_npr_material(mat.name, look, st.meta, material=mat)  # a rebuild keeps the binding
     assert material_nodes.bound_object(mat) is st.obj
-    del mat.node_tree[material_nodes.VERSION_KEY]   # as built before: rebuilt, and bound, on the next look
+    del mat.node_tree[material_nodes.VERSION_KEY]  # as built before: rebuilt, and bound, on the next look
     scaled = st.render(look).astype(int)
     assert mat.node_tree[material_nodes.VERSION_KEY] == material_nodes.VERSION
     assert material_nodes.bound_object(mat) is st.obj
@@ -291,7 +292,7 @@ def test_xtoon_reads_texture_at_light_and_depth(phantom, tmp_path):
     """A texture black on the far half (D < 0.5) and white near: near tissue white, far tissue black."""
     st = Stage(phantom, tmp_path)
     img = np.zeros((32, 32, 3), dtype=np.uint8)
-    img[:16] = 255              # top rows = D near 1 (near side)
+    img[:16] = 255  # top rows = D near 1 (near side)
     path = tmp_path / "near_white.png"
     Image.fromarray(img).save(path)
     # look from the right: the soft-tissue sphere is nearer to the camera than the bone sphere
@@ -334,9 +335,15 @@ def _halves(st, px):
     dx, dy = xx + 0.5 - col, yy + 0.5 - row
     inside = (np.hypot(dx, dy) < 0.85 * rad) & (px[..., 3] > 200)
     rgb = px[..., :3].astype(float)
-    return {k: rgb[inside & m].mean(axis=0) for k, m in
-            (("left", dx < -0.15 * rad), ("right", dx > 0.15 * rad), ("top", dy < -0.15 * rad),
-             ("bottom", dy > 0.15 * rad))}
+    return {
+        k: rgb[inside & m].mean(axis=0)
+        for k, m in (
+            ("left", dx < -0.15 * rad),
+            ("right", dx > 0.15 * rad),
+            ("top", dy < -0.15 * rad),
+            ("bottom", dy > 0.15 * rad),
+        )
+    }
 
 
 def test_matcap_looks_up_the_camera_space_normal(phantom, tmp_path):

@@ -77,7 +77,7 @@ def test_look_does_not_change_with_blender_scale(fresh, tmp_path):
         sc = bpy.context.scene
         obj = scan_object.create_scan_object(prepare_volume(HEAD_SMALL, ImportSettings(scale=scale, orientation="LPI")))
         sc.render.resolution_x = sc.render.resolution_y = 96
-        render_mod.configure_render(sc, obj, "FINAL")   # less noise than DRAFT: the comparison is of looks
+        render_mod.configure_render(sc, obj, "FINAL")  # less noise than DRAFT: the comparison is of looks
         cam = camera_mod.frame_camera(sc, obj, "LEFT")
         assert obj.data.render.step_size == pytest.approx(1.5 * scale)
         assert cam.data.clip_end > (cam.location - obj.location).length
@@ -116,7 +116,7 @@ def test_every_orientation_renders(fresh, tmp_path, scan):
         path = shared("ct_abdomen", "dicom_slab")
     else:
         path = str(tmp_path / "identity.mha")
-        sitk.WriteImage(sitk.ReadImage(HEAD_SMALL), path)   # identity direction, no override
+        sitk.WriteImage(sitk.ReadImage(HEAD_SMALL), path)  # identity direction, no override
     obj = scan_object.create_scan_object(prepare_volume(path, ImportSettings()))
     sc = bpy.context.scene
     sc.render.resolution_x = sc.render.resolution_y = 64
@@ -189,13 +189,21 @@ def test_unregister_leaves_nothing_behind(fresh):
 
     before_import = menu_funcs(bpy.types.TOPBAR_MT_file_import)
     before_add = menu_funcs(bpy.types.VIEW3D_MT_add)
-    handlers = {k: len(getattr(bpy.app.handlers, k)) for k in dir(bpy.app.handlers)
-                if isinstance(getattr(bpy.app.handlers, k), list)}
+    handlers = {
+        k: len(getattr(bpy.app.handlers, k))
+        for k in dir(bpy.app.handlers)
+        if isinstance(getattr(bpy.app.handlers, k), list)
+    }
     npr_anatomy_addon.register()
     assert hasattr(bpy.types, "NPR_ANATOMY_OT_import_scan")
     npr_anatomy_addon.unregister()
-    for name in ("NPR_ANATOMY_OT_import_scan", "NPR_ANATOMY_OT_add_sample", "NPR_ANATOMY_FH_scan",
-                 "NPR_ANATOMY_MT_add_sample", "NPR_ANATOMY_AddonPreferences"):
+    for name in (
+        "NPR_ANATOMY_OT_import_scan",
+        "NPR_ANATOMY_OT_add_sample",
+        "NPR_ANATOMY_FH_scan",
+        "NPR_ANATOMY_MT_add_sample",
+        "NPR_ANATOMY_AddonPreferences",
+    ):
         assert not hasattr(bpy.types, name), name
     assert menu_funcs(bpy.types.TOPBAR_MT_file_import) == before_import
     assert menu_funcs(bpy.types.VIEW3D_MT_add) == before_add
@@ -212,16 +220,38 @@ def test_demo_command_renders_png(tmp_path):
     from support.paths import ROOT
 
     out = tmp_path / "demo.png"
-    r = subprocess.run([sys.executable, "-m", "npr_anatomy_addon", "demo", "--sample", "CT_HEAD_SMALL",
-                        "--size", "64", "--quality", "DRAFT", "--output", str(out),
-                        "--cache-dir", str(tmp_path / "c")], cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "npr_anatomy_addon",
+            "demo",
+            "--sample",
+            "CT_HEAD_SMALL",
+            "--size",
+            "64",
+            "--quality",
+            "DRAFT",
+            "--output",
+            str(out),
+            "--cache-dir",
+            str(tmp_path / "c"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     from PIL import Image
 
     im = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    assert im.shape == (64, 128, 3) and tuple(im[0, 0]) == (255, 255, 255)   # front and left, on white
+    assert im.shape == (64, 128, 3) and tuple(im[0, 0]) == (255, 255, 255)  # front and left, on white
     for half in (im[:, :64], im[:, 64:]):
         assert (half.min(axis=2) < 200).sum() > 200, "a skull in each view, not an empty frame"
-    bad = subprocess.run([sys.executable, "-m", "npr_anatomy_addon", "import", str(tmp_path / "nope.mha")],
-                         cwd=ROOT, capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, "-m", "npr_anatomy_addon", "import", str(tmp_path / "nope.mha")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 1 and "nope.mha: file not found" in bad.stderr

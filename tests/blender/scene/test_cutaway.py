@@ -37,7 +37,7 @@ class Stage:
         camera_mod.frame_camera(self.scene, self.obj, "ANTERIOR")
         self.cutter = bpy.data.objects.new("Cutter", None)
         self.scene.collection.objects.link(self.cutter)
-        self.cutter.rotation_euler = (0.0, math.radians(90.0), 0.0)   # +Z -> world +X: the patient's left
+        self.cutter.rotation_euler = (0.0, math.radians(90.0), 0.0)  # +Z -> world +X: the patient's left
         self.tmp, self.count = tmp_path, 0
 
     def render(self, look):
@@ -74,7 +74,7 @@ def test_a_plane_cuts_the_context_away_on_one_side_and_keeps_the_focus(head, tmp
     # keyframed: two frames, two cuts
     st.cutter.location.x = 0.0
     st.cutter.keyframe_insert("location", frame=1)
-    st.cutter.location.x = 1.0                    # beyond the head: nothing cut
+    st.cutter.location.x = 1.0  # beyond the head: nothing cut
     st.cutter.keyframe_insert("location", frame=10)
     st.scene.frame_set(10)
     at10 = st.render(_look())
@@ -86,17 +86,19 @@ def test_a_plane_cuts_the_context_away_on_one_side_and_keeps_the_focus(head, tmp
 def test_all_cuts_the_focus_too_and_a_box_cuts_its_inside(head, tmp_path):
     st = Stage(head, tmp_path)
     section = st.render(_look(cuts="ALL"))
-    assert section[:, SIZE // 2 + 3:, 3].max() <= 1, "a section: nothing on the cut side"
+    assert section[:, SIZE // 2 + 3 :, 3].max() <= 1, "a section: nothing on the cut side"
     whole = st.render(_look(cut=False))
     st.cutter.rotation_euler = (0.0, 0.0, 0.0)
-    st.cutter.empty_display_size = 0.03           # a 6 cm cube at the head's centre
-    st.cutter.location.y = -0.09                  # at the face (Blender -Y is anterior): it opens the face
+    st.cutter.empty_display_size = 0.03  # a 6 cm cube at the head's centre
+    st.cutter.location.y = -0.09  # at the face (Blender -Y is anterior): it opens the face
     box = st.render(_look(shape="BOX", cuts="ALL"))
     c = SIZE // 2
-    assert np.abs(box[c - 4:c + 4, c - 4:c + 4, :3] - whole[c - 4:c + 4, c - 4:c + 4, :3]).max() > 20, \
+    assert np.abs(box[c - 4 : c + 4, c - 4 : c + 4, :3] - whole[c - 4 : c + 4, c - 4 : c + 4, :3]).max() > 20, (
         "inside the box's outline: what lies behind the cut face shows"
-    assert np.abs(box[:8] - whole[:8]).max() <= 1 and np.abs(box[-8:] - whole[-8:]).max() <= 1, \
+    )
+    assert np.abs(box[:8] - whole[:8]).max() <= 1 and np.abs(box[-8:] - whole[-8:]).max() <= 1, (
         "outside the box: untouched"
+    )
 
 
 def test_a_missing_cutter_is_named(head, tmp_path):
@@ -115,15 +117,33 @@ def test_a_look_file_cuts_without_a_cutter_object(tmp_path, capsys):
 
     plain, cut = tmp_path / "plain.toml", tmp_path / "cut.toml"
     plain.write_text("[look.transfer_function.skin]\nopacity = 0.3\n[look.render]\ndenoise = false\n")
-    cut.write_text(plain.read_text() + '[look.cutaway]\nenabled = true\ndirection = "LEFT"\n'
-                   'position = [5.0, 0.0, 0.0]\n')
+    cut.write_text(
+        plain.read_text() + '[look.cutaway]\nenabled = true\ndirection = "LEFT"\nposition = [5.0, 0.0, 0.0]\n'
+    )
     ill = config.load(cut, need_scan=False)
     assert ill.look.cutaway.enabled and ill.look.cutaway.position == (5.0, 0.0, 0.0)
     images = {}
     for cfg in (plain, cut):
         out = tmp_path / f"{cfg.stem}.png"
-        assert main(["render", str(cfg), "--scan", HEAD_SMALL, "--size", f"{SIZE}x{SIZE}", "--quality", "DRAFT",
-                     "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+        assert (
+            main(
+                [
+                    "render",
+                    str(cfg),
+                    "--scan",
+                    HEAD_SMALL,
+                    "--size",
+                    f"{SIZE}x{SIZE}",
+                    "--quality",
+                    "DRAFT",
+                    "--output",
+                    str(out),
+                    "--cache-dir",
+                    str(tmp_path / "c"),
+                ]
+            )
+            == 0
+        ), capsys.readouterr().err
         images[cfg.stem] = np.asarray(Image.open(out).convert("RGBA")).astype(int)
     assert bpy.data.objects["headsq Cutter"].parent == bpy.data.objects["headsq"]
     left, right = slice(0, SIZE // 2 - 3), slice(SIZE // 2 + 8, SIZE)
@@ -144,8 +164,22 @@ def test_eevee_cuts_too_and_the_exr_layers_are_cut_alike(tmp_path, capsys):
         cfg = tmp_path / f"{name}.toml"
         cfg.write_text(text)
         out = tmp_path / f"{name}.png"
-        args = ["render", str(cfg), "--scan", HEAD_SMALL, "--size", f"{SIZE}x{SIZE}", "--quality", "DRAFT",
-                "--engine", "EEVEE", "--output", str(out), "--cache-dir", str(tmp_path / "c")]
+        args = [
+            "render",
+            str(cfg),
+            "--scan",
+            HEAD_SMALL,
+            "--size",
+            f"{SIZE}x{SIZE}",
+            "--quality",
+            "DRAFT",
+            "--engine",
+            "EEVEE",
+            "--output",
+            str(out),
+            "--cache-dir",
+            str(tmp_path / "c"),
+        ]
         assert main(args + (["--exr"] if name == "cut" else [])) == 0, capsys.readouterr().err
         images[name] = np.asarray(Image.open(out).convert("RGBA")).astype(int)
     left, right = slice(0, SIZE // 2 - 6), slice(SIZE // 2 + 8, SIZE)

@@ -74,12 +74,30 @@ class Stage:
 
 
 def label_look(skin: float = 0.02, **hidden) -> Look:
-    look = Look.from_dict({"levels": [
-        {"name": "liver", "labels": "liver", "own_colour": True, "colour": list(GREEN), "opacity": 1.0,
-         "shading": "NONE", "contours": {"enabled": False}},
-        {"name": "vertebrae", "labels": "vertebrae_*", "density_from": 0.46, "shading": "HATCHING",
-         "hatching": {"spacing": 8.0, "angle": 90.0, "thresholds": [1.0]}},
-    ], "transfer_function": {"skin": {"opacity": skin}}, "labels": hidden})
+    look = Look.from_dict(
+        {
+            "levels": [
+                {
+                    "name": "liver",
+                    "labels": "liver",
+                    "own_colour": True,
+                    "colour": list(GREEN),
+                    "opacity": 1.0,
+                    "shading": "NONE",
+                    "contours": {"enabled": False},
+                },
+                {
+                    "name": "vertebrae",
+                    "labels": "vertebrae_*",
+                    "density_from": 0.46,
+                    "shading": "HATCHING",
+                    "hatching": {"spacing": 8.0, "angle": 90.0, "thresholds": [1.0]},
+                },
+            ],
+            "transfer_function": {"skin": {"opacity": skin}},
+            "labels": hidden,
+        }
+    )
     return look
 
 
@@ -99,7 +117,7 @@ def test_the_shared_segmentation_lies_over_its_anatomy(tmp_path):
     seg = sitk.ReadImage(SEG)
     misplaced = sitk.Image(seg)
     origin = list(seg.GetOrigin())
-    origin[2] -= 82 * seg.GetSpacing()[2]                 # where the old header put it: over the scan's slice 0
+    origin[2] -= 82 * seg.GetSpacing()[2]  # where the old header put it: over the scan's slice 0
     misplaced.SetOrigin(origin)
     path = tmp_path / "misplaced.nii.gz"
     sitk.WriteImage(misplaced, str(path))
@@ -108,7 +126,7 @@ def test_the_shared_segmentation_lies_over_its_anatomy(tmp_path):
 
 
 def test_the_liver_is_drawn_in_the_focus_colour(abdomen, tmp_path):
-    look = label_look(skin=0.0).validate()   # nothing in front of it: its own colour, unmixed
+    look = label_look(skin=0.0).validate()  # nothing in front of it: its own colour, unmixed
     st = Stage(abdomen, tmp_path, look)
     px = st.render(look)
     alone = st.render(only(look, "liver"))
@@ -132,7 +150,7 @@ def test_hiding_a_label_removes_exactly_its_pixels(abdomen, tmp_path):
     alone = st.render(only(look, "liver"), denoise=False)
     changed = np.abs(shown - gone).max(axis=2) > 3
     core, reach = alone[..., 3] > 200, alone[..., 3] > 0
-    for _ in range(2):   # within two pixels: a voxel's soft edge
+    for _ in range(2):  # within two pixels: a voxel's soft edge
         reach = reach | np.roll(reach, 1, 0) | np.roll(reach, -1, 0) | np.roll(reach, 1, 1) | np.roll(reach, -1, 1)
     assert changed[core].mean() > 0.97, "every liver pixel changes"
     assert changed[~reach].sum() == 0, f"{changed[~reach].sum()} pixels outside the liver changed"
@@ -147,11 +165,11 @@ def test_the_vertebrae_are_hatched_at_the_set_period(abdomen, tmp_path):
     assert spine.sum() > 400
     n = 32
 
-    def spectrum(lum):   # strokes at angle 90 run along image x: their period shows down the spine's columns
+    def spectrum(lum):  # strokes at angle 90 run along image x: their period shows down the spine's columns
         out = np.zeros(n // 2 + 1)
         for c in cols:
             rows = np.nonzero(spine[:, c])[0]
-            seg = lum[rows[0]:rows[0] + n, c]
+            seg = lum[rows[0] : rows[0] + n, c]
             out += np.abs(np.fft.rfft((seg - seg.mean()) * np.hanning(n)))
         return out
 
@@ -170,16 +188,18 @@ def test_ghosting_clears_the_context_in_front_of_the_focus(abdomen, tmp_path):
     from npr_anatomy_addon.look.gallery_looks import organ_levels
 
     plain = Look.from_dict(organ_levels(transfer_function={"skin": {"opacity": 0.03}})).validate()
-    ghosted = Look.from_dict(organ_levels(transfer_function={"skin": {"opacity": 0.03}},
-                                     labels={"ghosting": 1.0, "ghost_radius": 40.0})).validate()
+    ghosted = Look.from_dict(
+        organ_levels(transfer_function={"skin": {"opacity": 0.03}}, labels={"ghosting": 1.0, "ghost_radius": 40.0})
+    ).validate()
     st = Stage(abdomen, tmp_path, plain)
     a, b = st.render(plain), st.render(ghosted)
     liver = st.render(only(plain, "liver"))[..., 3] > 200
     far = ~st.render(only(ghosted, "liver"))[..., 3].astype(bool)
-    red = lambda px: (px[..., 0] - px[..., 1]).astype(float)   # noqa: E731
+    red = lambda px: (px[..., 0] - px[..., 1]).astype(float)  # noqa: E731
     assert red(b)[liver].mean() > red(a)[liver].mean() + 15, "the liver shows through its cleared surroundings"
-    assert np.abs(b - a)[far & (np.abs(np.indices(far.shape)[0] - 100) < 10)].mean() < 2, \
+    assert np.abs(b - a)[far & (np.abs(np.indices(far.shape)[0] - 100) < 10)].mean() < 2, (
         "the context far from the focus is as it was"
+    )
 
 
 def test_label_grids_are_smooth_memberships_three_to_a_grid(abdomen, tmp_path):
@@ -246,8 +266,12 @@ def test_the_panel_label_list_hides_and_moves_labels(addon, abdomen, tmp_path):
     bpy.context.view_layer.objects.active = st.obj
     assert bpy.ops.npr_anatomy.label_visibility(label="liver") == {"FINISHED"}
     assert st.obj.npr_anatomy.look.labels.hidden == "liver"
-    assert "hidden" in scan_object.label_grid_meta(st.obj.data, props.read_look(st.obj), st.obj.data and
-                                                    scan_object.scan_meta(st.obj), st.obj.name)["label_layout"]
+    assert (
+        "hidden"
+        in scan_object.label_grid_meta(
+            st.obj.data, props.read_look(st.obj), st.obj.data and scan_object.scan_meta(st.obj), st.obj.name
+        )["label_layout"]
+    )
     assert bpy.ops.npr_anatomy.label_visibility(label="liver") == {"FINISHED"}
     assert st.obj.npr_anatomy.look.labels.hidden == ""
     names = scan_object.scan_info(st.obj).label_names
@@ -274,7 +298,7 @@ def test_a_config_names_its_labels_and_keeps_them_relative(tmp_path):
     from npr_anatomy_addon.look import config_files as config
     from npr_anatomy_addon.look.illustration import Illustration
 
-    seg = str(tmp_path / "example_seg.nii.gz")       # beside the look file: written relative to it
+    seg = str(tmp_path / "example_seg.nii.gz")  # beside the look file: written relative to it
     shutil.copy(SEG, seg)
     ill = Illustration(CT, ImportSettings(), label_look().validate(), labels=seg)
     path = config.save(ill, tmp_path / "abdomen.toml")
@@ -303,8 +327,25 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
     look_file = tmp_path / "look.toml"
     config.save(Illustration("", ImportSettings(), label_look(skin=0.0).validate()), look_file)
     out = tmp_path / "abdomen.png"
-    args = ["render", str(look_file), "--scan", CT, "--labels", SEG, "--size", "64x64", "--quality",
-            "DRAFT", "--engine", "EEVEE", "--exr", "--output", str(out), "--cache-dir", str(tmp_path / "c")]
+    args = [
+        "render",
+        str(look_file),
+        "--scan",
+        CT,
+        "--labels",
+        SEG,
+        "--size",
+        "64x64",
+        "--quality",
+        "DRAFT",
+        "--engine",
+        "EEVEE",
+        "--exr",
+        "--output",
+        str(out),
+        "--cache-dir",
+        str(tmp_path / "c"),
+    ]
     assert main(args) == 0, capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGBA")).astype(int)
     green = (px[..., 1] - np.maximum(px[..., 0], px[..., 2])) > 40
@@ -314,7 +355,7 @@ def test_the_command_line_renders_a_label_look_in_eevee_with_a_layer_per_level(t
     assert liver.sum() > 50 and green[liver].mean() > 0.5, f"the liver in its colour: {green[liver].mean():.0%}"
     near = layers["level_liver"][..., 3] >= 0.02
     near = near | np.roll(near, 1, 0) | np.roll(near, -1, 0) | np.roll(near, 1, 1) | np.roll(near, -1, 1)
-    stray = green & ~near   # within a pixel: EEVEE's froxels blur edges differently in the two renders
+    stray = green & ~near  # within a pixel: EEVEE's froxels blur edges differently in the two renders
     assert stray.sum() <= 0.02 * green.sum(), f"and nowhere else ({stray.sum()} of {green.sum()} green pixels)"
     from npr_anatomy_addon.core.png_metadata import CONFIG_KEY, read_text
 
@@ -343,18 +384,29 @@ def test_a_batch_plan_renders_each_scan_with_its_own_segmentation(tmp_path):
     look = label_look(skin=0.0).validate()
     config.save(Illustration("", ImportSettings(), look), look_file)
     plan_file = tmp_path / "plan.toml"
-    plan_file.write_text("\n".join([
-        'scans = ["scans/*.nii.gz"]', 'looks = ["liver.toml"]', 'labels = "{dir}/../segs/{stem}_seg.nii.gz"',
-        "size = [64, 64]", 'quality = "DRAFT"', "[[jobs]]", 'scan = "scans/abdomen.nii.gz"',
-        'labels = "nowhere/{stem}.nii.gz"', 'view = "LEFT"']) + "\n")
+    plan_file.write_text(
+        "\n".join(
+            [
+                'scans = ["scans/*.nii.gz"]',
+                'looks = ["liver.toml"]',
+                'labels = "{dir}/../segs/{stem}_seg.nii.gz"',
+                "size = [64, 64]",
+                'quality = "DRAFT"',
+                "[[jobs]]",
+                'scan = "scans/abdomen.nii.gz"',
+                'labels = "nowhere/{stem}.nii.gz"',
+                'view = "LEFT"',
+            ]
+        )
+        + "\n"
+    )
     plan = batch_plan.load_plan(str(plan_file))
-    assert [j.labels for j in plan.jobs] == [str(segs / "abdomen_seg.nii.gz"),
-                                             str(tmp_path / "nowhere/abdomen.nii.gz")]
+    assert [j.labels for j in plan.jobs] == [str(segs / "abdomen_seg.nii.gz"), str(tmp_path / "nowhere/abdomen.nii.gz")]
     job = plan.jobs[0]
     ill = batch_plan.illustration(job, plan.overrides())
     key = batch_plan.content_key(job, ill)
     seg_img = sitk.ReadImage(str(segs / "abdomen_seg.nii.gz"))
-    seg_img[0, 0, 0] = 7                                # an edited segmentation
+    seg_img[0, 0, 0] = 7  # an edited segmentation
     sitk.WriteImage(seg_img, str(segs / "abdomen_seg.nii.gz"))
     batch_plan._digests.clear()
     assert batch_plan.content_key(job, ill) != key, "the label map's bytes are in the key"
@@ -376,7 +428,7 @@ def test_the_import_dialog_takes_a_label_map_and_re_imports_keep_it(addon, cache
     obj = bpy.context.active_object
     meta = scan_object.scan_meta(obj)
     assert meta["settings"]["smoothing"] == 2.0 and meta["labels"]["path"] == seg, "the label map stays"
-    obj.npr_anatomy.look.levels[0].labels = "liver"     # the panel makes the bone level a label level
+    obj.npr_anatomy.look.levels[0].labels = "liver"  # the panel makes the bone level a label level
     assert not props.error(obj) and any(g.name.startswith("labels_") for g in obj.data.grids)
     before = len(bpy.data.objects)
     with pytest.raises(RuntimeError, match="none.nii.gz: file not found"):
@@ -401,14 +453,45 @@ def test_a_slicer_seg_nrrd_brings_its_names_and_colours(tmp_path, capsys):
     lm = read_label_map(path, sitk.ReadImage(CT), CT)
     assert lm.names[5] == "Liver" and lm.names[1] == "Spleen" and lm.names[2] == "label 2"
     assert lm.colours == {5: (0.1, 0.8, 0.2), 1: (0.9, 0.5, 0.1)}
-    look = Look.from_dict({"levels": [{"name": "liver", "labels": "liver", "label_colour": True, "opacity": 1.0,
-                                       "shading": "NONE", "contours": {"enabled": False}}],
-                           "transfer_function": {"skin": {"opacity": 0.0}}})
+    look = Look.from_dict(
+        {
+            "levels": [
+                {
+                    "name": "liver",
+                    "labels": "liver",
+                    "label_colour": True,
+                    "opacity": 1.0,
+                    "shading": "NONE",
+                    "contours": {"enabled": False},
+                }
+            ],
+            "transfer_function": {"skin": {"opacity": 0.0}},
+        }
+    )
     look_file = tmp_path / "look.toml"
     config.save(Illustration("", ImportSettings(), look), look_file)
     out = tmp_path / "seg.png"
-    assert main(["render", str(look_file), "--scan", CT, "--labels", str(path), "--size", "96x96", "--quality",
-                 "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+    assert (
+        main(
+            [
+                "render",
+                str(look_file),
+                "--scan",
+                CT,
+                "--labels",
+                str(path),
+                "--size",
+                "96x96",
+                "--quality",
+                "DRAFT",
+                "--output",
+                str(out),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    ), capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGB")).astype(int)
     green = (px[..., 1] - np.maximum(px[..., 0], px[..., 2])) > 60
     assert green.sum() > 150, "the liver in the segment's green"
@@ -423,8 +506,27 @@ def test_the_shipped_label_look_applies_to_a_totalsegmentator_segmentation(tmp_p
 
     look = os.path.join(ROOT, "sample_configs", "ct_labels_liver_focus.toml")
     out = tmp_path / "liver.png"
-    assert main(["render", look, "--scan", CT, "--labels", SEG, "--size", "96x96", "--quality",
-                 "DRAFT", "--output", str(out), "--cache-dir", str(tmp_path / "c")]) == 0, capsys.readouterr().err
+    assert (
+        main(
+            [
+                "render",
+                look,
+                "--scan",
+                CT,
+                "--labels",
+                SEG,
+                "--size",
+                "96x96",
+                "--quality",
+                "DRAFT",
+                "--output",
+                str(out),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    ), capsys.readouterr().err
     px = np.asarray(Image.open(out).convert("RGB")).astype(int)
     red = (px[..., 0] - np.maximum(px[..., 1], px[..., 2])) > 50
     ys, xs = np.nonzero(red)
@@ -443,9 +545,21 @@ def test_line_art_of_a_label_level_has_a_sub_layer_per_label_where_it_is_drawn(a
     from npr_anatomy_addon.outputs import line_art
 
     ink = "{http://www.inkscape.org/namespaces/inkscape}"
-    look = Look.from_dict({"levels": [
-        {"name": "organs", "labels": "liver | spleen | kidney_*", "own_colour": True, "colour": [0.7, 0.3, 0.25],
-         "opacity": 1.0, "shading": "PHONG"}], "transfer_function": {"skin": {"opacity": 0.0}}}).validate()
+    look = Look.from_dict(
+        {
+            "levels": [
+                {
+                    "name": "organs",
+                    "labels": "liver | spleen | kidney_*",
+                    "own_colour": True,
+                    "colour": [0.7, 0.3, 0.25],
+                    "opacity": 1.0,
+                    "shading": "PHONG",
+                }
+            ],
+            "transfer_function": {"skin": {"opacity": 0.0}},
+        }
+    ).validate()
     st = Stage(abdomen, tmp_path, look)
     st.render(look)
     ill = Illustration("", look=look, output=Output(size=[128, 128], svg=True))
@@ -457,9 +571,9 @@ def test_line_art_of_a_label_level_has_a_sub_layer_per_label_where_it_is_drawn(a
     for name in ("liver", "spleen"):
         keep = ET.fromstring(ET.tostring(root))
         for other in [g for g in keep if g.get(ink + "label") not in (None, "organs")]:
-            keep.remove(other)     # the skin level's layer (the skeleton, here) too
+            keep.remove(other)  # the skin level's layer (the skeleton, here) too
         layer = next(g for g in keep if g.get(ink + "label") == "organs")
-        for child in [c for c in layer if c.get(ink + "label") != name]:   # the organ's sub-layer alone
+        for child in [c for c in layer if c.get(ink + "label") != name]:  # the organ's sub-layer alone
             layer.remove(child)
         drawn = np.asarray(Image.open(io.BytesIO(cairosvg.svg2png(bytestring=ET.tostring(keep)))).convert("RGBA"))
         drawn = drawn[..., 3] > 128

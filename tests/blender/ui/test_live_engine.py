@@ -27,12 +27,12 @@ def test_an_import_sets_the_scene_for_live_work_in_eevee(panel_scan):
     assert DRAFT["eevee_slices"] > s["slices"] == eevee.LIVE_SLICES
     assert s["tile"] == "2" and sc.render.resolution_x == 1920
     assert eevee.froxels(sc) <= eevee.FROXEL_BUDGET < eevee.froxels(sc) * 4
-    assert not sc.eevee.use_volume_custom_range    # EEVEE fits the slices to the scan's box
+    assert not sc.eevee.use_volume_custom_range  # EEVEE fits the slices to the scan's box
 
 
 def test_a_render_fits_the_slices_to_the_scan_as_its_camera_sees_it_then_live_work_has_eevees_own(panel_scan):
     sc = bpy.context.scene
-    camera_mod.frame_camera(sc, panel_scan, "LEFT")       # just moved: its world matrix not yet updated
+    camera_mod.frame_camera(sc, panel_scan, "LEFT")  # just moved: its world matrix not yet updated
     lo, hi = camera_mod.world_bounds(panel_scan, "tissue_bounds")
     centre = (sc.camera.location - (lo + hi) / 2).length
     e = sc.eevee
@@ -72,7 +72,7 @@ def test_render_illustration_uses_the_looks_engine_and_quality_then_goes_back_to
     p.look.render.engine, p.look.render.quality = "CYCLES", "PREVIEW"
     before = live.settings(sc)
     seen = []
-    handler = lambda scene, *a: seen.append(live.settings(scene))   # noqa: E731
+    handler = lambda scene, *a: seen.append(live.settings(scene))  # noqa: E731
     bpy.app.handlers.render_pre.append(handler)
     try:
         assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
@@ -96,6 +96,6 @@ def test_the_panel_draws_the_switch_and_says_what_hatching_needs_on_froxels(pane
     panel_scan.npr_anatomy.look.levels[0].shading = "HATCHING"
     lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
     assert [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
-    bpy.context.scene.npr_anatomy_live_engine = "CYCLES"     # Cycles draws it exactly: no note
+    bpy.context.scene.npr_anatomy_live_engine = "CYCLES"  # Cycles draws it exactly: no note
     lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
     assert not [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]

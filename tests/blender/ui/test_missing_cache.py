@@ -50,7 +50,7 @@ def test_blend_moved_without_its_cache_reimports_in_background(addon, tmp_path, 
     src, folder = _saved_scene(tmp_path)
     moved = tmp_path / "b"
     moved.mkdir()
-    shutil.copy(folder / "scene.blend", moved / "scene.blend")     # the cache stays behind in a/
+    shutil.copy(folder / "scene.blend", moved / "scene.blend")  # the cache stays behind in a/
     shutil.rmtree(folder)
     capfd.readouterr()
     bpy.ops.wm.open_mainfile(filepath=str(moved / "scene.blend"))

@@ -76,8 +76,14 @@ def test_every_level_property_drives_its_node_value(scan):
                     setattr(pg, name, (0.2, 0.5, 0.9))
                     assert_level_nodes_follow(scan, 0)
                 elif rna.type == "FLOAT":
-                    setattr(pg, name, [rna.soft_min + (rna.soft_max - rna.soft_min) * k / rna.array_length
-                                       for k in range(rna.array_length)])
+                    setattr(
+                        pg,
+                        name,
+                        [
+                            rna.soft_min + (rna.soft_max - rna.soft_min) * k / rna.array_length
+                            for k in range(rna.array_length)
+                        ],
+                    )
                     assert_level_nodes_follow(scan, 0)
                 elif rna.type in {"BOOLEAN", "INT"}:
                     old = getattr(pg, name)
@@ -132,7 +138,7 @@ def test_toon_tones_and_hatching_layers_follow_counts(scan):
     level.toon.bands = 3
     look = props.read_look(scan)
     assert len(look.levels[0].toon.thresholds) == 2 and len(look.levels[0].toon.tones) == 3
-    assert handle(scan).level(0).inputs["Threshold 3"].default_value == 2.0   # unused band off
+    assert handle(scan).level(0).inputs["Threshold 3"].default_value == 2.0  # unused band off
     # dragging a threshold past the next one keeps them ordered instead of failing
     level.toon.thresholds[0] = 0.9
     assert props.read_look(scan).levels[0].toon.thresholds == sorted(props.read_look(scan).levels[0].toon.thresholds)
@@ -237,7 +243,7 @@ def test_keyframed_skin_opacity_animates_the_material(scan):
 def test_every_panel_draws_for_every_style(scan):
     p = scan.npr_anatomy
     classes = [c for c in panel.CLASSES if issubclass(c, (bpy.types.Panel, bpy.types.Menu))]
-    untold = set()    # drawn properties and operators without a tooltip
+    untold = set()  # drawn properties and operators without a tooltip
     for i in range(len(p.look.levels)):
         p.active_level = i
         for style in SHADING_STYLES:
@@ -252,23 +258,40 @@ def test_every_panel_draws_for_every_style(scan):
                     lay = layout_check.draw(cls, bpy.context)
                     drawn |= lay.props_drawn()
                     untold |= lay.untold()
-                expected = {"PHONG": {"ambient", "diffuse"}, "TOON": {"bands", "tones"},
-                            "TWO_TONE": {"cool", "warm"}, "HATCHING": {"spacing", "angle", "layers"},
-                            "XTOON": {"texture"}, "MATCAP": {"sphere", "spheres"}, "NONE": set()}
+                expected = {
+                    "PHONG": {"ambient", "diffuse"},
+                    "TOON": {"bands", "tones"},
+                    "TWO_TONE": {"cool", "warm"},
+                    "HATCHING": {"spacing", "angle", "layers"},
+                    "XTOON": {"texture"},
+                    "MATCAP": {"sphere", "spheres"},
+                    "NONE": set(),
+                }
                 assert expected[style] <= drawn, (style, drawn)
                 for other, names in expected.items():
                     if other != style:
                         assert not names & drawn, (style, other)
                 assert ("gradient_gate" in drawn) == flag
                 assert ("saturation_factor" in drawn) == flag
-                assert {"opacity", "center", "width", "opacity_scale", "engine", "quality", "view", "size", "exr",
-                        "turntable",
-                        "level_tab", "threshold_value" if i == 0 else "name"} <= drawn
+                assert {
+                    "opacity",
+                    "center",
+                    "width",
+                    "opacity_scale",
+                    "engine",
+                    "quality",
+                    "view",
+                    "size",
+                    "exr",
+                    "turntable",
+                    "level_tab",
+                    "threshold_value" if i == 0 else "name",
+                } <= drawn
     p.look.levels[0].xtoon.texture = props.CUSTOM_TEXTURE
     p.look.levels[0].shading = "XTOON"
     p.active_level = 0
     assert "texture_path" in layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
-    assert not untold, sorted(untold)      # every property and operator the panel draws has a tooltip
+    assert not untold, sorted(untold)  # every property and operator the panel draws has a tooltip
 
 
 def test_image_effects_panel_and_scene_follow_the_properties(scan):
@@ -280,7 +303,7 @@ def test_image_effects_panel_and_scene_follow_the_properties(scan):
         assert {"size", "where"} <= drawn and (("threshold" in drawn) == (method == "BILATERAL"))
     assert sc.compositing_node_group is not None and sc.render.use_compositing
     post.abstraction.where = "ALL"
-    assert [vl.name for vl in sc.view_layers] == ["ViewLayer"]        # no mask needed
+    assert [vl.name for vl in sc.view_layers] == ["ViewLayer"]  # no mask needed
     for method in ("SOBEL", "PREWITT", "DOG"):
         post.edges.method = method
         post.edges.source = "DEPTH"
@@ -288,7 +311,7 @@ def test_image_effects_panel_and_scene_follow_the_properties(scan):
         assert {"source", "threshold", "color", "strength", "where"} <= drawn
         assert ("width" in drawn) == (method == "DOG")
     assert "NPR Aux" in sc.view_layers and sc.view_layers["NPR Aux"]["npr_layer_mode"] == 2
-    assert handle(scan).layer_mode is not None          # the material reads the layer mode
+    assert handle(scan).layer_mode is not None  # the material reads the layer mode
     post.edges.method = post.abstraction.method = "NONE"
     assert [vl.name for vl in sc.view_layers] == ["ViewLayer"] and no_post_effects(sc)
     assert handle(scan).layer_mode is None
@@ -306,7 +329,7 @@ def test_scan_info_is_shown(scan):
     meta = scan_object.scan_meta(scan)
     assert any("x".join(map(str, meta["size"])) in t.replace(" ", "") for t in texts)
     assert any("mm" in t for t in texts) and any("headsq" in t for t in texts)
-    assert "Modality: Other" in texts                      # scanner numbers, no DICOM tag
+    assert "Modality: Other" in texts  # scanner numbers, no DICOM tag
     assert any(t.startswith("Otsu: 4 classes, bounds") for t in texts), texts
 
 
@@ -356,8 +379,9 @@ def test_reimport_with_other_settings_keeps_look_and_object(scan, cache_dir):
     drawn = layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()
     assert "filtered" not in drawn
     # on demand: a 3D filter by re-importing; then each level can use it
-    assert bpy.ops.npr_anatomy.reimport_scan("EXEC_DEFAULT", filter="BOX", filter_radius=2.0,
-                                             orientation="LPI") == {"FINISHED"}
+    assert bpy.ops.npr_anatomy.reimport_scan("EXEC_DEFAULT", filter="BOX", filter_radius=2.0, orientation="LPI") == {
+        "FINISHED"
+    }
     obj = bpy.data.objects["headsq"]
     assert "density_filtered" in {g.name for g in obj.data.grids}
     assert "filtered" in layout_check.draw(panel.NPR_ANATOMY_PT_levels, bpy.context).props_drawn()

@@ -32,20 +32,20 @@ def test_shipped_looks_load_and_save_round_trip(scan, tmp_path):
         a, b = got.look.to_dict(), ill.look.to_dict()
         assert _close(a, b), path
         assert _close(dataclasses.asdict(got.camera), dataclasses.asdict(ill.camera))
-        if ill.look.modality in ("ANY", "OTHER", "MRI", "MRI_T1", "MRI_T2"):   # an MRI look: applied, with a note
+        if ill.look.modality in ("ANY", "OTHER", "MRI", "MRI_T1", "MRI_T2"):  # an MRI look: applied, with a note
             assert props.error(scan) == "", path
-        else:   # a look made for CT on a scan whose file does not say what it is
+        else:  # a look made for CT on a scan whose file does not say what it is
             assert "the look is made for" in props.error(scan), path
     out = tmp_path / "saved.toml"
     assert bpy.ops.npr_anatomy.save_look(filepath=str(out)) == {"FINISHED"}
     again = config.load(out, need_scan=False)
     assert _close(again.look.to_dict(), props.read_illustration(scan).look.to_dict())
-    assert again.scan == "" and "[scan" not in out.read_text()   # a look file: portable to any scan
+    assert again.scan == "" and "[scan" not in out.read_text()  # a look file: portable to any scan
 
 
 def test_load_look_reports_a_bad_file(scan, tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text('[look.render]\nengine = "POVRAY"\n')   # a look-only file: no [scan] needed
+    bad.write_text('[look.render]\nengine = "POVRAY"\n')  # a look-only file: no [scan] needed
     before = props.read_illustration(scan).look.to_dict()
     with pytest.raises(RuntimeError, match="engine"):
         bpy.ops.npr_anatomy.load_look(filepath=str(bad))
@@ -82,9 +82,21 @@ def test_panel_render_equals_script_render_of_saved_look(scan, tmp_path):
     panel_img = Image.open(tmp_path / "panel.png")
     assert panel_img.size == (64, 48)
     assert "TWO_TONE" in panel_img.text[CONFIG_KEY]
-    assert main(["render", str(tmp_path / "look.toml"), "--scan", scan_object.scan_meta(scan)["source"],
-                 "--output", str(tmp_path / "cli.png"),
-                 "--cache-dir", str(tmp_path / "c")]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(tmp_path / "look.toml"),
+                "--scan",
+                scan_object.scan_meta(scan)["source"],
+                "--output",
+                str(tmp_path / "cli.png"),
+                "--cache-dir",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    )
     a = np.asarray(panel_img).astype(int)
     b = np.asarray(Image.open(tmp_path / "cli.png")).astype(int)
     assert np.abs(a - b).max() <= 2
@@ -98,16 +110,19 @@ def test_panel_renders_exr_and_turntable(scan, tmp_path):
     p.output.turntable = 2
     p.output_path = str(tmp_path / "out" / "spin.png")
     assert bpy.ops.npr_anatomy.render_illustration() == {"FINISHED"}
-    assert sorted(os.listdir(tmp_path / "out")) == ["spin_0001.exr", "spin_0001.png", "spin_0002.exr", "spin_0002.png",
-                                            "spin_turntable.gif"]
+    assert sorted(os.listdir(tmp_path / "out")) == [
+        "spin_0001.exr",
+        "spin_0001.png",
+        "spin_0002.exr",
+        "spin_0002.png",
+        "spin_turntable.gif",
+    ]
 
 
 def test_render_illustration_needs_a_writable_place(scan):
     scan.npr_anatomy.output_path = ""
     with pytest.raises(RuntimeError, match="save the .blend"):
         bpy.ops.npr_anatomy.render_illustration()
-
-
 
 
 def test_panel_exports_line_art_beside_the_png(scan, tmp_path):

@@ -59,8 +59,8 @@ def test_dragging_a_point_moves_the_peak_and_the_material_and_undo_restores_both
     bpy.ops.ed.undo_push(message="before drag")
     k = _edge(scan)
     old = _ramp(scan).elements[k].position
-    _ramp(scan).elements[k].position = old - 0.05       # drag the bone plateau's lower edge left
-    bpy.context.view_layer.update()                      # what Blender does after a widget edit
+    _ramp(scan).elements[k].position = old - 0.05  # drag the bone plateau's lower edge left
+    bpy.context.view_layer.update()  # what Blender does after a widget edit
     tf = bpy.data.objects["headsq"].npr_anatomy.look.transfer_function
     assert tf.bone.width == pytest.approx(before[1] + 0.05, abs=1e-4)
     assert tf.bone.center == pytest.approx(before[0] - 0.025, abs=1e-4)
@@ -77,12 +77,12 @@ def test_dragging_a_point_moves_the_peak_and_the_material_and_undo_restores_both
 def test_colour_opacity_add_and_remove_on_the_widget(scan):
     ramp = _ramp(scan)
     k = _edge(scan)
-    ramp.elements[k].color = (0.2, 0.4, 0.9, 0.5)          # recolour the bone plateau, half opaque
+    ramp.elements[k].color = (0.2, 0.4, 0.9, 0.5)  # recolour the bone plateau, half opaque
     bpy.context.view_layer.update()
     bone = scan.npr_anatomy.look.transfer_function.bone
     assert tuple(bone.color) == pytest.approx((0.2, 0.4, 0.9)) and bone.opacity == pytest.approx(0.5)
     n = len(ramp.elements)
-    ramp.elements.new(0.43).color = (1.0, 0.0, 0.0, 0.3)   # a new point between skin and bone
+    ramp.elements.new(0.43).color = (1.0, 0.0, 0.0, 0.3)  # a new point between skin and bone
     bpy.context.view_layer.update()
     extra = scan.npr_anatomy.look.transfer_function.extra_points
     assert len(extra) == 1 and extra[0].density == pytest.approx(0.43, abs=1e-5)
@@ -90,7 +90,7 @@ def test_colour_opacity_add_and_remove_on_the_widget(scan):
     ramp = _ramp(scan)
     idx = next(i for i, e in enumerate(ramp.elements) if abs(e.position - 0.43) < 1e-5)
     ramp.elements.remove(ramp.elements[idx])
-    ramp.id_data.update_tag()          # the widget's delete button tags the material (RNA remove does not)
+    ramp.id_data.update_tag()  # the widget's delete button tags the material (RNA remove does not)
     bpy.context.view_layer.update()
     assert len(scan.npr_anatomy.look.transfer_function.extra_points) == 0
     assert _elements(scan) == _drawn(scan)
@@ -158,7 +158,7 @@ def test_every_property_and_operator_of_the_add_on_has_a_tooltip(addon):
     for t in (bpy.types.Operator, bpy.types.PropertyGroup, bpy.types.AddonPreferences):
         base |= {p.identifier for p in t.bl_rna.properties}
     missing = []
-    for cls in [c for m in registration.MODULES for c in m.CLASSES]:   # every class the add-on registers
+    for cls in [c for m in registration.MODULES for c in m.CLASSES]:  # every class the add-on registers
         if issubclass(cls, bpy.types.Operator):
             mod, name = cls.bl_idname.split(".")
             rna = getattr(getattr(bpy.ops, mod), name).get_rna_type()
@@ -168,14 +168,17 @@ def test_every_property_and_operator_of_the_add_on_has_a_tooltip(addon):
             rna = cls.bl_rna
         else:
             continue
-        missing += [f"{cls.__name__}.{p.identifier}" for p in rna.properties
-                    if p.identifier not in base and not p.is_hidden and not p.description]
+        missing += [
+            f"{cls.__name__}.{p.identifier}"
+            for p in rna.properties
+            if p.identifier not in base and not p.is_hidden and not p.description
+        ]
     assert not missing, missing
 
 
 def test_the_widget_handler_survives_a_material_that_is_not_an_npr_material(scan, capfd):
     tree = scan.data.materials[0].node_tree
-    tree.nodes.remove(tree.nodes["NPR Transfer Function"])   # e.g. a user edited the material by hand
+    tree.nodes.remove(tree.nodes["NPR Transfer Function"])  # e.g. a user edited the material by hand
     tree.nodes.new("ShaderNodeValToRGB")
     scan.data.materials[0].diffuse_color = (1, 0, 0, 1)
     bpy.context.view_layer.update()

@@ -35,8 +35,7 @@ def _edge_width(vol):
 def test_kuwahara_and_bilateral_keep_a_step_box_blurs_it():
     vol = _step()
     noise = vol[:, :, :8].std()
-    for name, out in (("kuwahara", filters3d.kuwahara(vol, 2)),
-                      ("bilateral", filters3d.bilateral(vol, 2.0, 0.1))):
+    for name, out in (("kuwahara", filters3d.kuwahara(vol, 2)), ("bilateral", filters3d.bilateral(vol, 2.0, 0.1))):
         assert _edge_width(out) <= 1, name
         assert out[2:-2, 2:-2, 2:8].std() < 0.6 * noise, f"{name} smooths flat regions"
     blurred = filters3d.box(vol, 2)
@@ -45,6 +44,7 @@ def test_kuwahara_and_bilateral_keep_a_step_box_blurs_it():
 
 
 # --- wired into the import and the levels ---------------------------------------------------
+
 
 def test_import_filter_writes_extra_grids(tmp_path):
     from support.phantom import write_phantom
@@ -60,15 +60,15 @@ def test_import_filter_writes_extra_grids(tmp_path):
         g = volume.compute_grids(scan, ImportSettings(filter=method, filter_radius=2, filter_normals=False))
         assert g.normal_filtered is None
         expect = np.clip(filters3d.apply(g.density, method, 2), 0, 1)
-        expect[g.density == 0] = 0   # air stays inactive
+        expect[g.density == 0] = 0  # air stays inactive
         assert np.allclose(g.density_filtered, expect, atol=1e-6)
-        assert np.array_equal(g.density, plain.density)   # the raw grid is untouched
+        assert np.array_equal(g.density, plain.density)  # the raw grid is untouched
     g = volume.compute_grids(scan, ImportSettings(filter="BOX", filter_radius=3))
     # normals of the filtered field: outward (towards air) on the bone sphere's shell, unit length
-    z, y, x = 32, 32, 33 + 24          # on the bone sphere's +x surface
+    z, y, x = 32, 32, 33 + 24  # on the bone sphere's +x surface
     n = g.normal_filtered[z, y, x]
     assert abs(np.linalg.norm(n) - 1) < 1e-3
-    assert abs(abs(n[0]) - 1) < 0.05   # along x (LPS components; sign depends on the axis convention)
+    assert abs(abs(n[0]) - 1) < 0.05  # along x (LPS components; sign depends on the axis convention)
     assert np.sign(n[0]) == np.sign(g.normal[z, y, x][0])
 
 
@@ -86,8 +86,9 @@ def test_level_uses_filtered_density_only_where_asked(fresh, tmp_path):
     from npr_anatomy_addon.scene import scan_object
     from npr_anatomy_addon.volume import pipeline
 
-    prep = pipeline.prepare_volume(write_phantom(tmp_path / "ph.mha"), ImportSettings(filter="BOX", filter_radius=3),
-                                   str(tmp_path / "c"))
+    prep = pipeline.prepare_volume(
+        write_phantom(tmp_path / "ph.mha"), ImportSettings(filter="BOX", filter_radius=3), str(tmp_path / "c")
+    )
     assert prep.meta["filtered_grids"] == ["density_filtered", "normal_filtered"]
     look = Look()
     look.render.quality = "DRAFT"

@@ -24,7 +24,7 @@ def test_vdb_holds_two_grids_in_object_space(cache_dir):
     vdb = openvdb_module()
     grids, meta = vdb.readAll(pv.vdb_path)
     by_name = {g.name: g for g in grids}
-    assert set(by_name) == {"density", "normal"}   # the gradient magnitude: the normal's length
+    assert set(by_name) == {"density", "normal"}  # the gradient magnitude: the normal's length
     assert by_name["density"].valueTypeName == "float"
     assert by_name["normal"].valueTypeName == "vec3s"
     lo, hi = by_name["density"].evalMinMax()
@@ -153,15 +153,22 @@ def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, 
     from npr_anatomy_addon.volume import vdb_grids as vdb_mod
 
     seen = []
-    child = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, Progress(lambda f, m: seen.append((f, m))),
-                           use_cache=False, responsive=True)
-    assert len(segments.names) == 2 and segments.left() == []   # density and normal, both freed
+    child = prepare_volume(
+        HEAD_SMALL,
+        ImportSettings(),
+        cache_dir,
+        Progress(lambda f, m: seen.append((f, m))),
+        use_cache=False,
+        responsive=True,
+    )
+    assert len(segments.names) == 2 and segments.left() == []  # density and normal, both freed
     writing = [f for f, m in seen if m == "Writing OpenVDB grids"]
-    assert len(writing) > 4 and writing == sorted(writing)   # the writer's progress arrives, in order
+    assert len(writing) > 4 and writing == sorted(writing)  # the writer's progress arrives, in order
     here = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "here"), use_cache=False)
     monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
-    fallback = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "fallback"), use_cache=False,
-                              responsive=True)
+    fallback = prepare_volume(
+        HEAD_SMALL, ImportSettings(), str(tmp_path / "fallback"), use_cache=False, responsive=True
+    )
     a, meta_a = read_active(child.vdb_path)
     for other in (here, fallback):
         b, meta_b = read_active(other.vdb_path)
@@ -179,11 +186,11 @@ def test_the_writer_finishes_the_normals_of_a_scan_of_several_slabs(cache_dir, m
     from npr_anatomy_addon.volume import gradients, normalise
     from npr_anatomy_addon.volume.vdb_grids import read_array
 
-    monkeypatch.setattr(gradients, "SLAB_VOXELS", 64 * 64 * 30)   # HEAD_SMALL's 93 slices: four slabs
+    monkeypatch.setattr(gradients, "SLAB_VOXELS", 64 * 64 * 30)  # HEAD_SMALL's 93 slices: four slabs
     grids = normalise.compute_grids(read_scan(HEAD_SMALL), ImportSettings())
     assert grids.normal.dtype == np.float16 and grids.normal_factor is not None
     want = grids.finished_normal().astype(np.float16).astype(np.float32)
-    assert 0.99 < np.sqrt((want ** 2).sum(-1)).max() <= 1.0 + 2.0 ** -10   # at most 1, but for the rounding
+    assert 0.99 < np.sqrt((want**2).sum(-1)).max() <= 1.0 + 2.0**-10  # at most 1, but for the rounding
     vdb = openvdb_module()
     for responsive in (False, True):
         pv = prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=responsive)
@@ -201,14 +208,22 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, se
     from npr_anatomy_addon.volume import vdb_grids as vdb_mod
 
     def broken():
-        return subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.buffer.read(8); "
-                                 "sys.stderr.write('MemoryError: no room for the grids\\n'); sys.exit(3)"],
-                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        return subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "import sys; sys.stdin.buffer.read(8); "
+                "sys.stderr.write('MemoryError: no room for the grids\\n'); sys.exit(3)",
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
 
     from npr_anatomy_addon.volume import pipeline as pipeline_mod
 
     monkeypatch.setattr(vdb_mod, "start_writer", broken)
-    monkeypatch.setattr(pipeline_mod, "start_writer", broken)   # the import starts its writer early
+    monkeypatch.setattr(pipeline_mod, "start_writer", broken)  # the import starts its writer early
     with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
         prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=True)
     assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
@@ -216,8 +231,9 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, se
 
 
 def _children() -> list:
-    return [pid for task in os.listdir("/proc/self/task")
-            for pid in open(f"/proc/self/task/{task}/children").read().split()]
+    return [
+        pid for task in os.listdir("/proc/self/task") for pid in open(f"/proc/self/task/{task}/children").read().split()
+    ]
 
 
 def test_a_writer_started_early_is_stopped_when_the_import_fails_before_the_write(cache_dir, tmp_path):
@@ -226,7 +242,7 @@ def test_a_writer_started_early_is_stopped_when_the_import_fails_before_the_writ
     from npr_anatomy_addon.core.errors import ScanError
 
     bad = tmp_path / "bad.mha"
-    bad.write_bytes(open(HEAD_SMALL, "rb").read()[:4000])   # header and a truncated body
+    bad.write_bytes(open(HEAD_SMALL, "rb").read()[:4000])  # header and a truncated body
     before = _children()
     with pytest.raises(ScanError, match="bad.mha"):
         prepare_volume(str(bad), ImportSettings(), cache_dir, use_cache=False, responsive=True)

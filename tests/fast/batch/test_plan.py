@@ -32,7 +32,6 @@ def test_csv_plan_and_plan_errors(tmp_path):
         batch_plan.load_plan(tmp_path / "bad.toml")
 
 
-
 def test_a_jobs_content_key_follows_its_look_and_view(tmp_path):
     shutil.copy(HEAD_SMALL, tmp_path / "a.mhd")
     (tmp_path / "plan.toml").write_text(f"scans = ['a.mhd']\nlooks = {LOOKS!r}\nviews = ['LEFT', 'ANTERIOR']\n")
@@ -45,6 +44,7 @@ def test_a_jobs_content_key_follows_its_look_and_view(tmp_path):
     first = keys(plan)
     assert len(set(first)) == 4, "every image its own key"
     assert keys(batch_plan.load_plan(tmp_path / "plan.toml")) == first, "the same plan, the same keys: a rerun skips"
-    (tmp_path / "plan.toml").write_text(f"scans = ['a.mhd']\nlooks = {LOOKS!r}\nviews = ['LEFT', 'ANTERIOR']\n"
-                                        "size = [64, 64]\n")
+    (tmp_path / "plan.toml").write_text(
+        f"scans = ['a.mhd']\nlooks = {LOOKS!r}\nviews = ['LEFT', 'ANTERIOR']\nsize = [64, 64]\n"
+    )
     assert not set(keys(batch_plan.load_plan(tmp_path / "plan.toml"))) & set(first), "another size, other images"

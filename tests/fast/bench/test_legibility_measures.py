@@ -22,7 +22,7 @@ def _linear(lstar: float) -> float:
 def test_toon_gap_of_three_known_tones():
     img = np.zeros((30, 90, 4))
     for k, lstar in enumerate((30.0, 55.0, 85.0)):
-        img[:, 30 * k:30 * (k + 1), :3] = _linear(lstar)
+        img[:, 30 * k : 30 * (k + 1), :3] = _linear(lstar)
     img[..., 3] = 1.0
     assert abs(bench.toon_gap({"focus": img}, 3) - 25.0) < 0.5
 
@@ -35,6 +35,6 @@ def test_contour_width_and_darkness_of_a_drawn_ring():
     plain = np.zeros((size, size, 4))
     plain[disk] = (0.8, 0.8, 0.8, 1.0)
     lined = plain.copy()
-    lined[disk & (dist > r - 2.0)] = (0.2, 0.2, 0.2, 1.0)     # a 2 px line, 4x darker
+    lined[disk & (dist > r - 2.0)] = (0.2, 0.2, 0.2, 1.0)  # a 2 px line, 4x darker
     width, darkness = bench.contour_figures({"focus": lined}, {"focus": plain})
     assert abs(width - 2.0) < 0.5 and abs(darkness - 4.0) < 0.01

@@ -35,8 +35,13 @@ def test_a_mistyped_choice_is_refused_by_name(capsys):
 
 def test_help_answers_without_blender(tmp_path):
     code = "import sys; sys.modules['bpy'] = None; from npr_anatomy_addon.__main__ import main; main(['--help'])"
-    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=dict(os.environ, PYTHONPATH=ROOT),
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=dict(os.environ, PYTHONPATH=ROOT),
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     for command in ("render", "demo", "gallery", "batch", "import", "slicer-presets", "plate"):
         assert command in r.stdout

@@ -17,10 +17,10 @@ def test_text_is_added_and_read_back_keeping_pixels_dpi_and_other_chunks(tmp_pat
     info = PngImagePlugin.PngInfo()
     info.add_text("Note", "from Blender")
     Image.fromarray(pixels).save(path, pnginfo=info, dpi=(300, 300))
-    config = "[look]\n" + "x = 1\n" * 400                 # longer than Blender's 768-character stamp
+    config = "[look]\n" + "x = 1\n" * 400  # longer than Blender's 768-character stamp
     add_text(path, CONFIG_KEY, config)
     add_text(path, "npr_anatomy_job", "key-1")
-    add_text(path, "npr_anatomy_job", "key-2")             # replaced, not added twice
+    add_text(path, "npr_anatomy_job", "key-2")  # replaced, not added twice
     text = read_text(path)
     assert text == {"Note": "from Blender", CONFIG_KEY: config, "npr_anatomy_job": "key-2"}
     with Image.open(path) as im:

@@ -14,7 +14,7 @@ from support.paths import ROOT
 PACKAGES = ("npr_anatomy_addon", "shader_nodes")
 MAX_MODULE_LINES = 450
 MAX_FUNCTION_LINES = 60
-MAX_LOCAL_IMPORTS = 15       # of the project's own modules, inside functions, in all
+MAX_LOCAL_IMPORTS = 15  # of the project's own modules, inside functions, in all
 
 
 def _sources(*tops):
@@ -36,7 +36,7 @@ def _absolute(mod: str, is_pkg: bool, node: ast.ImportFrom) -> str:
     if not node.level:
         return node.module or ""
     base = mod.split(".") if is_pkg else mod.split(".")[:-1]
-    base = base[:len(base) - (node.level - 1)] if node.level > 1 else base
+    base = base[: len(base) - (node.level - 1)] if node.level > 1 else base
     return ".".join(base + ([node.module] if node.module else []))
 
 
@@ -46,6 +46,7 @@ def _type_checking(node: ast.AST) -> bool:
 
 def _imports(tree: ast.AST):
     """(node, inside a function) for every import, skipping ``if TYPE_CHECKING:`` blocks."""
+
     def walk(node, in_func):
         for child in ast.iter_child_nodes(node):
             if _type_checking(child):
@@ -53,6 +54,7 @@ def _imports(tree: ast.AST):
             if isinstance(child, (ast.Import, ast.ImportFrom)):
                 yield child, in_func
             yield from walk(child, in_func or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)))
+
     yield from walk(tree, False)
 
 
@@ -88,7 +90,7 @@ def _graph():
             targets = _own_targets(mod, rel.endswith("__init__.py"), node, known)
             if in_func and targets:
                 local.append((rel, node.lineno, lines[node.lineno - 1].strip(), lines[node.lineno - 2].strip()))
-            edges[mod].update(t for t in targets if t != mod)   # inside a function or not: a dependency
+            edges[mod].update(t for t in targets if t != mod)  # inside a function or not: a dependency
     return files, edges, local
 
 
@@ -114,7 +116,7 @@ def test_no_import_cycles():
         state[mod] = "open"
         for dep in sorted(edges.get(mod, ())):
             if state.get(dep) == "open":
-                cycles.append(" -> ".join(stack[stack.index(dep):] + [dep]))
+                cycles.append(" -> ".join(stack[stack.index(dep) :] + [dep]))
             elif dep not in state:
                 visit(dep, stack + [dep])
         state[mod] = "done"
@@ -123,15 +125,21 @@ def test_no_import_cycles():
         if mod not in state:
             visit(mod, [mod])
     # a package's __init__ importing its own modules is no cycle of meaning; anything else is
-    real = [c for c in cycles if not all(p == c.split(" -> ")[0].rpartition(".")[0] or
-                                         p.startswith(c.split(" -> ")[0]) for p in c.split(" -> ")[1:])]
+    real = [
+        c
+        for c in cycles
+        if not all(
+            p == c.split(" -> ")[0].rpartition(".")[0] or p.startswith(c.split(" -> ")[0]) for p in c.split(" -> ")[1:]
+        )
+    ]
     assert not real, real
 
 
 def test_imports_inside_functions_are_few_and_say_why():
     _, _, local = _graph()
-    unexplained = [f"{rel}:{line} {text}" for rel, line, text, above in local
-                   if "#" not in text and not above.startswith("#")]
+    unexplained = [
+        f"{rel}:{line} {text}" for rel, line, text, above in local if "#" not in text and not above.startswith("#")
+    ]
     assert len(local) <= MAX_LOCAL_IMPORTS, [f"{rel}:{line} {text}" for rel, line, text, _ in local]
     assert not unexplained, unexplained
 
@@ -141,9 +149,13 @@ def test_no_test_tool_or_benchmark_imports_a_private_name_of_the_product():
     for rel, src in _sources("tests", "tools", "bench"):
         for node in ast.walk(ast.parse(src)):
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(PACKAGES):
-                private += [f"{rel}:{node.lineno} {node.module}.{a.name}" for a in node.names
-                            if a.name.startswith("_") and not a.name.endswith("__")]
-                if any(part.startswith("_") and part not in ("__main__", "__init__")
-                       for part in node.module.split(".")):
+                private += [
+                    f"{rel}:{node.lineno} {node.module}.{a.name}"
+                    for a in node.names
+                    if a.name.startswith("_") and not a.name.endswith("__")
+                ]
+                if any(
+                    part.startswith("_") and part not in ("__main__", "__init__") for part in node.module.split(".")
+                ):
                     private.append(f"{rel}:{node.lineno} {node.module}")
     assert not private, private

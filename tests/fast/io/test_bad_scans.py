@@ -43,8 +43,10 @@ def test_header_that_lies_about_sizes(tmp_path):
     _expect_scan_error(hdr, "truncated", "128x128x93")
     # NRRD detached header with a wrong type (4-byte ints over 2-byte data)
     nhdr = src / "head.nhdr"
-    nhdr.write_text("NRRD0004\ntype: int\ndimension: 3\nsizes: 64 64 93\nspacings: 3.2 3.2 1.5\n"
-                    "encoding: raw\nendian: little\ndata file: headsq.raw\n")
+    nhdr.write_text(
+        "NRRD0004\ntype: int\ndimension: 3\nsizes: 64 64 93\nspacings: 3.2 3.2 1.5\n"
+        "encoding: raw\nendian: little\ndata file: headsq.raw\n"
+    )
     _expect_scan_error(nhdr, "truncated", "int")
 
 

@@ -40,7 +40,7 @@ def test_a_shifted_label_map_lands_shifted(scan, tmp_path):
     seg = sitk.ReadImage(SEG)
     moved = sitk.Image(seg)
     origin = list(seg.GetOrigin())
-    origin[0] -= 30.0                     # direction (-1, -1, 1): -30 mm in x is +10 voxels of index x
+    origin[0] -= 30.0  # direction (-1, -1, 1): -30 mm in x is +10 voxels of index x
     moved.SetOrigin(origin)
     path = tmp_path / "moved.nii.gz"
     sitk.WriteImage(moved, str(path))

@@ -23,11 +23,17 @@ def _write_dicom_series(image, folder, series_uid, description):
         sl = image[:, :, z]
         pos = image.TransformIndexToPhysicalPoint((0, 0, z))
         tags = {
-            "0008|0060": "CT", "0020|000e": series_uid, "0008|103e": description,
-            "0020|0013": str(z + 1), "0020|0032": "\\".join(map(str, pos)),
+            "0008|0060": "CT",
+            "0020|000e": series_uid,
+            "0008|103e": description,
+            "0020|0013": str(z + 1),
+            "0020|0032": "\\".join(map(str, pos)),
             "0020|0037": "\\".join(map(str, direction[0:3] + direction[3:6])),
-            "0018|0050": str(image.GetSpacing()[2]), "0028|1052": "0", "0028|1053": "1",
-            "0008|0018": f"{series_uid}.{z + 1}", "0020|000d": "1.2.826.0.1.3680043.2.1125.1",
+            "0018|0050": str(image.GetSpacing()[2]),
+            "0028|1052": "0",
+            "0028|1053": "1",
+            "0008|0018": f"{series_uid}.{z + 1}",
+            "0020|000d": "1.2.826.0.1.3680043.2.1125.1",
         }
         for k, v in tags.items():
             sl.SetMetaData(k, v)
@@ -149,7 +155,7 @@ def test_normals_point_out_of_dense_tissue():
     grids = compute_grids(scan, ImportSettings(orientation="LPI"))
     edge = grids.gradient > 0.5
     pts = _object_points(grids, edge)
-    n = grids.normal[edge].astype(np.float32)   # stored as half floats, like the grid
+    n = grids.normal[edge].astype(np.float32)  # stored as half floats, like the grid
     # the normal vector's length is the normalised gradient magnitude (pipeline 7)
     assert np.allclose(np.minimum(np.linalg.norm(n, axis=1), 1.0), grids.gradient[edge], atol=1e-6)
     assert grids.gradient[edge].min() > 0.5
@@ -158,7 +164,7 @@ def test_normals_point_out_of_dense_tissue():
     outward = np.einsum("ij,ij->i", n, pts - centre) > 0
     assert outward.mean() > 0.6
     # at the first tissue met coming in from either side (the outer skin), the normal faces the air
-    d, nx = grids.density, grids.normal[..., 0]   # object +X = index +x (LPI keeps x)
+    d, nx = grids.density, grids.normal[..., 0]  # object +X = index +x (LPI keeps x)
     hit = d > 0.3
     rows = hit.any(axis=2)
     rows[:4], rows[-4:] = False, False

@@ -17,7 +17,7 @@ def test_look_images_resolve_against_the_look_folder_and_stay_inside(tmp_path, m
     Image.new("RGB", (64, 32), (200, 100, 50)).save(looks / "tones" / "mine.png")
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    monkeypatch.chdir(elsewhere)       # not the working folder: the look's own
+    monkeypatch.chdir(elsewhere)  # not the working folder: the look's own
     ill = config.load(xtoon_look(looks, "tones/mine.png"), need_scan=False)
     assert ill.look.levels[0].xtoon.texture == str(looks / "tones" / "mine.png")
     # saved again, the path is relative to the new look's folder
@@ -29,6 +29,6 @@ def test_look_images_resolve_against_the_look_folder_and_stay_inside(tmp_path, m
         config.load(outside, need_scan=False)
     ill = config.load(outside, need_scan=False, allow_outside=True)
     assert ill.look.levels[0].xtoon.texture == str(tmp_path / "private.png")
-    (looks / "link.png").symlink_to(tmp_path / "private.png")    # a link out of the folder is outside too
+    (looks / "link.png").symlink_to(tmp_path / "private.png")  # a link out of the folder is outside too
     with pytest.raises(LookError, match="outside its own folder"):
         config.load(xtoon_look(looks, "link.png"), need_scan=False)

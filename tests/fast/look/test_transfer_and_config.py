@@ -16,7 +16,7 @@ from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.look.transfer import Peak, TFPoint, TransferFunction, control_points, evaluate, peak_corners
 from npr_anatomy_addon.ui.tf_plot import plot_pixels
 
-LOOKS = shipped_looks()   # the look files, not the example batch plan
+LOOKS = shipped_looks()  # the look files, not the example batch plan
 
 
 def test_overlapping_peaks_take_the_maximum():
@@ -77,20 +77,22 @@ def test_plot_shows_histogram_curve_and_thresholds():
     img = plot_pixels(look, [0, 10, 100, 10, 0] * 20, size=(200, 100))
     assert img.shape == (100, 200, 4)
     x = int(look.levels[0].min_density * 200)
-    assert np.all(img[::2, x, :3] == 1.0)                   # the level threshold, dotted
+    assert np.all(img[::2, x, :3] == 1.0)  # the level threshold, dotted
     bone = int(look.transfer_function.bone.center * 200)
-    assert img[50, bone, 0] > 0.4                            # the bone peak filled in its colour
+    assert img[50, bone, 0] > 0.4  # the bone peak filled in its colour
 
 
 def test_pure_modules_import_without_blender():
     import subprocess
     import sys
 
-    code = ("import sys; sys.modules['bpy'] = None; sys.path.insert(0, %r)\n"
-            "import npr_anatomy_addon.look.config_files, npr_anatomy_addon.look.model, "
-            "npr_anatomy_addon.look.transfer, npr_anatomy_addon.look.illustration, "
-            "npr_anatomy_addon.io.import_settings, npr_anatomy_addon.io.scan_info, "
-            "npr_anatomy_addon.ui.tf_plot, shader_nodes.styles, shader_nodes.effects, shader_nodes.schema" % ROOT)
+    code = (
+        "import sys; sys.modules['bpy'] = None; sys.path.insert(0, %r)\n"
+        "import npr_anatomy_addon.look.config_files, npr_anatomy_addon.look.model, "
+        "npr_anatomy_addon.look.transfer, npr_anatomy_addon.look.illustration, "
+        "npr_anatomy_addon.io.import_settings, npr_anatomy_addon.io.scan_info, "
+        "npr_anatomy_addon.ui.tf_plot, shader_nodes.styles, shader_nodes.effects, shader_nodes.schema" % ROOT
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
 

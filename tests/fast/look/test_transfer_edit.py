@@ -9,8 +9,12 @@ from npr_anatomy_addon.look import transfer_edit as tf_edit
 from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.look.placement import placed
 
-META = {"modality": "CT", "calibrated_hu": True, "classes": {},
-        "mapping": {"mode": "HU", "low": -1024.0, "high": 1700.0, "unit": "HU"}}
+META = {
+    "modality": "CT",
+    "calibrated_hu": True,
+    "classes": {},
+    "mapping": {"mode": "HU", "low": -1024.0, "high": 1700.0, "unit": "HU"},
+}
 
 
 def _elements(look):
@@ -65,6 +69,5 @@ def test_shift_and_stretch_move_peaks_points_and_thresholds_about_the_middle():
     assert out.transfer_function.shift == 0.0 and out.transfer_function.stretch == 1.0
     assert out.transfer_function.skin.center == pytest.approx(about + (tf.skin.center - about) * 2 + 0.05)
     assert out.transfer_function.skin.width == pytest.approx(tf.skin.width * 2)
-    assert out.levels[0].min_density == pytest.approx(min(1.0, about + (look.levels[0].min_density - about) * 2
-                                                         + 0.05))
+    assert out.levels[0].min_density == pytest.approx(min(1.0, about + (look.levels[0].min_density - about) * 2 + 0.05))
     assert look.levels[0].min_density == Look().levels[0].min_density, "the look itself is unchanged"

@@ -57,8 +57,8 @@ def test_two_parallel_lines_are_two_strokes_each_on_its_own_ridge():
 
 def test_the_anchor_is_in_the_largest_part_farthest_from_its_edges():
     mask = np.zeros((100, 100), bool)
-    mask[10:90, 10:30] = True      # the largest part: a bar 20 px wide
-    mask[60:70, 60:70] = True      # a smaller part
+    mask[10:90, 10:30] = True  # the largest part: a bar 20 px wide
+    mask[60:70, 60:70] = True  # a smaller part
     x, y, area = leaders.anchor(mask)
     assert 10 < x < 30 and 10 < y < 90 and area == 80 * 20
     assert min(x - 10, 30 - x) >= 9, "away from the edges: in the middle of the bar"
@@ -70,8 +70,11 @@ def _crossings(labels):
 
 
 def _overlaps(boxes):
-    return [(i, j) for (i, a), (j, b) in itertools.combinations(enumerate(boxes), 2)
-            if a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]]
+    return [
+        (i, j)
+        for (i, a), (j, b) in itertools.combinations(enumerate(boxes), 2)
+        if a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+    ]
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -79,10 +82,12 @@ def test_labels_overlap_neither_each_other_nor_the_subject_and_leaders_never_cro
     rng = np.random.default_rng(seed)
     h, w = 300, 300
     yy, xx = np.mgrid[0:h, 0:w]
-    subject = ((xx - 150) / 110.0) ** 2 + ((yy - 150) / 140.0) ** 2 < 1.0   # fills most of the frame
+    subject = ((xx - 150) / 110.0) ** 2 + ((yy - 150) / 140.0) ** 2 < 1.0  # fills most of the frame
     pts = [(x, y) for x, y in rng.uniform(40, 260, (60, 2)) if subject[int(y), int(x)]][:24]
-    labels = [leaders.Label(f"structure {k}", f"Structure number {k}", p, float(rng.uniform(20, 500)))
-              for k, p in enumerate(pts)]
+    labels = [
+        leaders.Label(f"structure {k}", f"Structure number {k}", p, float(rng.uniform(20, 500)))
+        for k, p in enumerate(pts)
+    ]
     lay = leaders.place(labels, subject, 11.0)
     assert len(lay.labels) + len(lay.dropped) == len(labels)
     assert len(lay.labels) >= min(len(labels), 2 * int(h // (leaders.LINE_SPACING * 11.0)) - 2)
@@ -98,15 +103,22 @@ def test_labels_overlap_neither_each_other_nor_the_subject_and_leaders_never_cro
 
 
 def test_label_settings_from_a_look_file_choose_text_side_and_which():
-    out = Output.from_dict({"labels": {"enabled": True, "side": "RIGHT", "items": [
-        {"name": "liver", "text": "Liver (hepar)", "side": "LEFT"}, {"name": "rib_*", "show": False}]}})
+    out = Output.from_dict(
+        {
+            "labels": {
+                "enabled": True,
+                "side": "RIGHT",
+                "items": [{"name": "liver", "text": "Liver (hepar)", "side": "LEFT"}, {"name": "rib_*", "show": False}],
+            }
+        }
+    )
     assert out.labels.enabled and out.labels.items[0].text == "Liver (hepar)"
     subject = np.zeros((100, 100), bool)
     subject[20:80, 30:70] = True
     masks = []
     for name, (r, c) in (("liver", (30, 60)), ("rib_left_5", (50, 40)), ("spleen", (70, 35))):
-        m = np.zeros((50, 50), bool)           # at half the image's size
-        m[r // 2 - 3:r // 2 + 3, c // 2 - 3:c // 2 + 3] = True
+        m = np.zeros((50, 50), bool)  # at half the image's size
+        m[r // 2 - 3 : r // 2 + 3, c // 2 - 3 : c // 2 + 3] = True
         masks.append((name, m))
     cands = leaders.candidates(masks, [("Foramen magnum", (50.0, 25.0))], 0.5, out.labels)
     assert {c.text: c.side for c in cands} == {"Liver (hepar)": "LEFT", "spleen": "RIGHT", "Foramen magnum": "RIGHT"}
@@ -120,8 +132,12 @@ def test_label_settings_survive_a_look_file(tmp_path):
     from npr_anatomy_addon.look import config_files as config
     from npr_anatomy_addon.look.illustration import Illustration, Labels, LabelText
 
-    labels = Labels(enabled=True, side="LEFT", font_size=9.5,
-                    items=[LabelText("liver", "Liver", "RIGHT"), LabelText("rib_*", show=False)])
+    labels = Labels(
+        enabled=True,
+        side="LEFT",
+        font_size=9.5,
+        items=[LabelText("liver", "Liver", "RIGHT"), LabelText("rib_*", show=False)],
+    )
     ill = Illustration(str(tmp_path / "scan.mha"), output=Output(labels=labels, svg=True, svg_varying_width=True))
     path = config.save(ill, str(tmp_path / "look.toml"))
     text = open(path).read()

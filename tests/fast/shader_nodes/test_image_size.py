@@ -10,8 +10,16 @@ from npr_anatomy_addon.look.illustration import Output
 from npr_anatomy_addon.siblings import kinds, schema
 
 
-@pytest.mark.parametrize("given, want", [("320", [320, 320]), ("1024x768", [1024, 768]), (" 64 X 32 ", [64, 32]),
-                                         (512, [512, 512]), ([300, 200], [300, 200])])
+@pytest.mark.parametrize(
+    "given, want",
+    [
+        ("320", [320, 320]),
+        ("1024x768", [1024, 768]),
+        (" 64 X 32 ", [64, 32]),
+        (512, [512, 512]),
+        ([300, 200], [300, 200]),
+    ],
+)
 def test_n_and_wxh_are_read_everywhere(given, want, tmp_path):
     assert kinds.parse_image_size("--size", given) == want
     assert Output.from_dict({"size": given}).size == want

@@ -42,7 +42,7 @@ def test_group_inputs_come_from_the_parameters_with_their_defaults(key):
 def test_known_socket_values():
     toon = STYLES["TOON"]
     vals = toon.values(toon.params(thresholds=[0.5], tones=[0.4, 1.0]))
-    assert [vals[f"Threshold {i}"] for i in range(1, 5)] == [0.5, 2.0, 2.0, 2.0]   # unused bands off
+    assert [vals[f"Threshold {i}"] for i in range(1, 5)] == [0.5, 2.0, 2.0, 2.0]  # unused bands off
     assert [vals[f"Tone {i}"] for i in range(5)] == [0.4, 1.0, 1.0, 1.0, 1.0]
     hatch = STYLES["HATCHING"]
     vals = hatch.values(hatch.params(thresholds=[0.6, 0.3]))
@@ -58,8 +58,9 @@ def test_known_socket_values():
     assert {"Depth Cue Color", "Depth Warm", "Depth Cool"} <= set(cue)
     off = contours.socket_values(contours.params(enabled=False))
     assert off["Contour Strength"] == 0.0 and "Contour Gate" in off
-    assert saturation.socket_values(saturation.params(saturation=True, saturation_factor=4.0)) == \
-        {"Saturation Scale": 0.25}
+    assert saturation.socket_values(saturation.params(saturation=True, saturation_factor=4.0)) == {
+        "Saturation Scale": 0.25
+    }
 
 
 def _all_settings_classes():
@@ -79,8 +80,9 @@ def _all_settings_classes():
 
 def test_every_field_has_a_tooltip():
     """The schema's docs are the panel's tooltips: none may be missing."""
-    missing = [f"{cls.__name__}.{name}" for cls in _all_settings_classes()
-               for name, doc in schema.docs(cls).items() if not doc]
+    missing = [
+        f"{cls.__name__}.{name}" for cls in _all_settings_classes() for name, doc in schema.docs(cls).items() if not doc
+    ]
     assert not missing, missing
 
 

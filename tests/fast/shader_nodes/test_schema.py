@@ -21,18 +21,21 @@ class Sample(schema.Settings):
     v: list = schema.vector(lambda: [0.1, 0.2], 3, 0.0, 1.0, "v")
 
 
-@pytest.mark.parametrize("key, value, message", [
-    ("x", 1.5, "x: 1.5 is out of range [0, 1]"),
-    ("x", "a", "x: expected a number, got 'a'"),
-    ("x", float("nan"), "x: expected a number"),
-    ("x", True, "x: expected a number, got True"),
-    ("n", 2.0, "n: expected a whole number from 1 to 4, got 2.0"),
-    ("c", [1, 2], "c: expected a colour of 3 components"),
-    ("c", [0.1, 0.2, 3], "c: 3 is out of range"),
-    ("f", 1, "f: expected true or false, got 1"),
-    ("k", "C", "k: 'C' is not one of A, B"),
-    ("v", [0.1, 0.2, 0.3, 0.4], "v: expected 1 to 3 numbers"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("x", 1.5, "x: 1.5 is out of range [0, 1]"),
+        ("x", "a", "x: expected a number, got 'a'"),
+        ("x", float("nan"), "x: expected a number"),
+        ("x", True, "x: expected a number, got True"),
+        ("n", 2.0, "n: expected a whole number from 1 to 4, got 2.0"),
+        ("c", [1, 2], "c: expected a colour of 3 components"),
+        ("c", [0.1, 0.2, 3], "c: 3 is out of range"),
+        ("f", 1, "f: expected true or false, got 1"),
+        ("k", "C", "k: 'C' is not one of A, B"),
+        ("v", [0.1, 0.2, 0.3, 0.4], "v: expected 1 to 3 numbers"),
+    ],
+)
 def test_bad_values_are_named(key, value, message):
     with pytest.raises(LookError) as err:
         Sample.from_dict({key: value}, "sample")
@@ -66,8 +69,9 @@ def test_a_short_table_changes_only_what_it_names():
     from npr_anatomy_addon.look.model import Look
 
     default = Look()
-    look = Look.from_dict({"transfer_function": {"skin": {"opacity": 0.15}},
-                           "levels": [{"name": "bone", "shading": "TOON"}]})
+    look = Look.from_dict(
+        {"transfer_function": {"skin": {"opacity": 0.15}}, "levels": [{"name": "bone", "shading": "TOON"}]}
+    )
     assert look.transfer_function.skin.opacity == 0.15
     assert look.transfer_function.skin.center == default.transfer_function.skin.center
     assert [lv.name for lv in look.levels] == ["bone", "skin"]
@@ -84,11 +88,22 @@ def test_a_short_table_changes_only_what_it_names():
 def test_difference_is_what_a_short_file_holds():
     from npr_anatomy_addon.look.model import Look
 
-    look = Look.from_dict({"levels": [{"name": "teeth", "min_density": 0.9}, {"name": "skin", "enabled": False},
-                                      {"name": "bone", "min_density": 0.0, "shading": "TOON"}]})
+    look = Look.from_dict(
+        {
+            "levels": [
+                {"name": "teeth", "min_density": 0.9},
+                {"name": "skin", "enabled": False},
+                {"name": "bone", "min_density": 0.0, "shading": "TOON"},
+            ]
+        }
+    )
     diff = schema.difference(look.to_dict(), Look().to_dict(), Look)
-    assert diff == {"levels": [{"name": "teeth", "min_density": 0.9},
-                               {"name": "bone", "min_density": 0.0, "shading": "TOON"},
-                               {"name": "skin", "enabled": False}]}
+    assert diff == {
+        "levels": [
+            {"name": "teeth", "min_density": 0.9},
+            {"name": "bone", "min_density": 0.0, "shading": "TOON"},
+            {"name": "skin", "enabled": False},
+        ]
+    }
     assert Look.from_dict(diff).to_dict() == look.to_dict()
     assert schema.difference(Look().to_dict(), Look().to_dict(), Look) == {}

@@ -22,7 +22,7 @@ def test_the_cache_key_follows_the_data_file_and_the_settings(tmp_path):
     assert pipeline.cache_key(head, ImportSettings()) == key
     assert pipeline.cache_key(head, ImportSettings(orientation="LPI")) != key
     st = os.stat(src / "headsq.raw")
-    os.utime(src / "headsq.raw", ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))   # the data file changed
+    os.utime(src / "headsq.raw", ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))  # the data file changed
     assert pipeline.cache_key(head, ImportSettings()) != key
     vdb, meta = pipeline.cache_paths(head, ImportSettings(), str(tmp_path / "cache"))
     assert os.path.basename(vdb).startswith("headsq-") and vdb.endswith(".vdb") and meta.endswith(".json")

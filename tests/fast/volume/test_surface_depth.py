@@ -25,7 +25,7 @@ def test_depth_is_the_distance_from_the_surface_in_millimetres():
         # within two voxels (the depth runs from the outermost tissue voxels' centres, on a voxel sphere)
         assert abs(depth[c, c, c] - radius * spacing[0]) < 2 * spacing[0], (spacing, depth[c, c, c])
         assert abs(depth[c, c, c + 10] - (radius - 10) * spacing[0]) < 2 * spacing[0]
-        assert depth[0, 0, 0] == 0.0 and depth[c, c, c + int(radius) + 2] == 0.0   # the air around it
+        assert depth[0, 0, 0] == 0.0 and depth[c, c, c + int(radius) + 2] == 0.0  # the air around it
 
 
 def test_enclosed_air_is_inside_the_body():
@@ -39,7 +39,7 @@ def test_enclosed_air_is_inside_the_body():
 def test_anisotropic_voxels_count_in_millimetres():
     """Slices 3 mm apart, pixels 1 mm: the depth along z is three times the voxel count."""
     d = np.zeros((20, 40, 40), np.float32)
-    d[2:18, 2:38, 2:38] = 0.5            # a slab, thinnest along z (16 slices = 48 mm; 36 px = 36 mm)
+    d[2:18, 2:38, 2:38] = 0.5  # a slab, thinnest along z (16 slices = 48 mm; 36 px = 36 mm)
     depth = depth_below_surface(d, (1.0, 1.0, 3.0), 0.1)
-    assert abs(depth[10, 20, 20] - 18.0) < 2.0, depth[10, 20, 20]   # nearest surface: the sides, 18 mm
-    assert depth[3, 20, 20] == 3.0 and depth[2, 20, 20] == 0.0     # one slice in from the bottom slice: 3 mm
+    assert abs(depth[10, 20, 20] - 18.0) < 2.0, depth[10, 20, 20]  # nearest surface: the sides, 18 mm
+    assert depth[3, 20, 20] == 3.0 and depth[2, 20, 20] == 0.0  # one slice in from the bottom slice: 3 mm

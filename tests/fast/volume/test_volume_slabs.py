@@ -16,7 +16,7 @@ from npr_anatomy_addon.volume import gradients
 from npr_anatomy_addon.volume import normalise as volume
 from npr_anatomy_addon.volume.open_faces import open_faces
 
-HALF_AT_ONE = 2.0 ** -10     # a half float's spacing just below 1 (a normal's largest components)
+HALF_AT_ONE = 2.0**-10  # a half float's spacing just below 1 (a normal's largest components)
 
 
 def _scan(spacing=(0.8, 0.8, 2.0), oblique=True, n=48, nz=40) -> Scan:
@@ -59,14 +59,14 @@ def test_normals_match_whole_volume_filtering_within_half_precision(monkeypatch)
     settings = ImportSettings()
     for scan in (_scan(), _scan((0.5, 0.5, 0.5), oblique=False), _scan((1.0, 1.0, 1.0), False, 64, 56)):
         ref, g99 = _whole_volume_normals(scan, settings)
-        for slab in (gradients.SLAB_VOXELS, 48 * 48 * 12):     # one slab; slabs of 12 slices, halo included
+        for slab in (gradients.SLAB_VOXELS, 48 * 48 * 12):  # one slab; slabs of 12 slices, halo included
             monkeypatch.setattr(gradients, "SLAB_VOXELS", slab)
             grids = volume.compute_grids(scan, settings)
             # one slab: float32 normals; slabs: half floats, finished when the grid is built
             assert grids.normal.dtype == (np.float32 if grids.density.size <= slab else np.float16)
             assert (grids.normal_factor is None) == (grids.density.size <= slab)
             assert abs(grids.gradient_scale - g99) <= 1e-4 * g99
-            saved = grids.finished_normal().astype(np.float16)   # the grid's values, as the .vdb holds them
+            saved = grids.finished_normal().astype(np.float16)  # the grid's values, as the .vdb holds them
             err = np.abs(saved.astype(np.float64) - ref)
             # one half-float step at the largest values: the rounding of a value computed in float32
             assert err.max() <= HALF_AT_ONE, (scan.spacing, slab, err.max())
@@ -80,6 +80,6 @@ def test_slabs_cover_every_slice_and_keep_air_empty(monkeypatch):
     length = np.sqrt((grids.finished_normal() ** 2).sum(-1))
     shell = grids.density > 0.5
     assert (length[shell].min() > 0) and length.max() <= 1.0 + HALF_AT_ONE
-    assert not np.any(grids.normal[:3, :3, :3]) and not np.any(grids.density[:3, :3, :3])   # air: 0 (inactive)
+    assert not np.any(grids.normal[:3, :3, :3]) and not np.any(grids.density[:3, :3, :3])  # air: 0 (inactive)
     edges = (length > 0.5).sum(axis=(1, 2))
-    assert (edges[(grids.density > 0.5).any(axis=(1, 2))] > 0).all()   # no slab left out
+    assert (edges[(grids.density > 0.5).any(axis=(1, 2))] > 0).all()  # no slab left out
