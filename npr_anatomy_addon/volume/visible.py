@@ -60,7 +60,7 @@ def extinction(look: Any, density: np.ndarray, ids: np.ndarray | None, names: di
         mask &= free
         free &= ~mask
         out[mask] = (lv.opacity if lv.own_colour else tf[mask]) * lv.opacity_scale
-    if hidden:
+    if hidden and ids is not None:  # (hidden is only set where there are label ids)
         out[np.isin(ids, sorted(hidden))] = 0.0
     return out * float(look.transfer_function.opacity_scale)
 
