@@ -6,7 +6,7 @@ Compared with Blender's render-test tolerance: a pixel fails when any channel di
 
 Regenerate after an intended change of the look (then look at the new PNGs before committing):
 
-    NPR_ANATOMY_UPDATE_GOLDENS=1 .venv/bin/python -m pytest tests/test_goldens.py
+    NPR_ANATOMY_UPDATE_GOLDENS=1 .venv/bin/python -m pytest tests/blender/render/test_goldens.py
 """
 
 from __future__ import annotations

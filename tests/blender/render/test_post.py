@@ -31,6 +31,8 @@ def phantom(fresh, tmp_path):
     ill.look.render.quality = "DRAFT"
     ill.look.transfer_function.skin.opacity = 0.3
     ill.output.size = [W, H]
+    # the scan's box framed (fill 0), as these thresholds were measured: the spheres about 40 px across
+    ill.camera.fill = 0.0
     obj = scan_object.create_scan_object(prep, look=ill.look)
     n = [0]
 
