@@ -76,13 +76,24 @@ def variants(tmp_path_factory):
     return files
 
 
+def _box_framed_look(tmp_path) -> str:
+    """The shipped look with the scan's box framed (`[camera] fill = 0`): framed on what it shows, the
+    marked and the unmarked files would be framed apart (the marker is visible), and the marker's place
+    in the picture, which these tests compare, would move with the frame."""
+    path = tmp_path / "two_tone_head_box.toml"
+    if not path.exists():
+        with open(LOOK) as f:
+            path.write_text(f.read() + "\n[camera]\nfill = 0.0\n")
+    return str(path)
+
+
 def _render(tmp_path, scan, name, *extra):
     out = tmp_path / f"{name}.png"
     assert (
         main(
             [
                 "render",
-                LOOK,
+                _box_framed_look(tmp_path),
                 "--scan",
                 scan,
                 "--size",
