@@ -112,8 +112,7 @@ def arts(look: Any, coverages: list, line_images: Any = None) -> list:
     contour lines' image: ``line_images[i]``)."""
     out = []
     for i, (lv, cov) in enumerate(zip(look.levels, coverages)):
-        colour = tuple(lv.colour) if lv.own_colour else _tf_colour(look, i)
-        art = LevelArt(lv.name, colour, tuple(lv.contours.color))
+        art = LevelArt(lv.name, level_colour(look, i), tuple(lv.contours.color))
         art.regions = trace(cov, coverage_threshold(cov))
         seen = cov[cov > MIN_COVERAGE]
         art.opacity = min(1.0, float(np.percentile(seen, 95))) if seen.size else 1.0
@@ -124,6 +123,12 @@ def arts(look: Any, coverages: list, line_images: Any = None) -> list:
             art.lines = strokes.centre_lines(line_images[i], max(0.5 * coverage_threshold(cov), MIN_COVERAGE))
         out.append(art)
     return out
+
+
+def level_colour(look: Any, i: int) -> tuple:
+    """The colour level ``i`` shows in: its own, else the transfer function's where it is most opaque."""
+    lv = look.levels[i]
+    return tuple(lv.colour[:3]) if lv.own_colour else _tf_colour(look, i)
 
 
 def _tf_colour(look: Any, i: int) -> tuple:

@@ -23,7 +23,7 @@ from ..scene.scan_object import grid_path, scan_meta
 from ..siblings import filtered
 from ..volume import label_grids
 from ..volume import vdb_grids as vdb
-from .line_art import _tf_colour
+from .line_art import level_colour
 
 FORMATS = ("glb", "stl", "obj")
 DEFAULT_FACES = 50_000
@@ -66,12 +66,6 @@ def level_threshold(look: Look, i: int) -> float:
     a, b = op[k - 1], op[k]
     t = (0.5 * op.max() - a) / (b - a) if b > a else 1.0
     return max(float(d[k - 1] + t * (d[k] - d[k - 1])), MIN_THRESHOLD)
-
-
-def level_colour(look: Look, i: int) -> tuple:
-    """The colour level ``i`` shows in: its own, else the transfer function's where it is most opaque."""
-    lv = look.levels[i]
-    return tuple(lv.colour[:3]) if lv.own_colour else _tf_colour(look, i)
 
 
 def _present_labels(obj: Any, meta: dict) -> set:
