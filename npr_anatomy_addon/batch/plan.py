@@ -37,11 +37,11 @@ import glob
 import hashlib
 import json
 import os
-import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..core import names
 from ..io.import_settings import ImportSettings
 from ..io.tissue_classes import MODALITIES
 from ..look import config_files as config
@@ -101,15 +101,6 @@ class Plan:
         return {"size": self.size, "quality": self.quality, "engine": self.engine, "modality": self.modality}
 
 
-def _stem(path: str) -> str:
-    name = os.path.basename(os.path.normpath(path))
-    for ext in (".nii.gz", ".toml", ".mhd", ".mha", ".nrrd", ".nhdr", ".nii", ".dcm"):
-        if name.lower().endswith(ext):
-            name = name[: -len(ext)]
-            break
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name) or "scan"
-
-
 def _expand_scans(patterns: list, base: str, where: str) -> list:
     out = []
     for pattern in patterns:
@@ -130,7 +121,7 @@ def _labels_for(pattern: object, scan: str, base: str, where: str) -> str:
     if not isinstance(pattern, str):
         raise LookError(f"{where}: expected a path or a pattern such as '{{dir}}/{{stem}}_seg.nii.gz', got {pattern!r}")
     try:
-        path = pattern.format(dir=os.path.dirname(scan), stem=_stem(scan))
+        path = pattern.format(dir=os.path.dirname(scan), stem=names.stem(scan))
     except (KeyError, IndexError, ValueError):
         raise LookError(f"{where}: {pattern!r}: the pattern knows {{dir}} and {{stem}} only") from None
     return os.path.abspath(os.path.join(base, path))
@@ -146,14 +137,9 @@ def _choice(value: object, options: tuple, where: str) -> str:
 
 def _names(jobs: list, output: str) -> list:
     """SCAN-LOOK-VIEW names, unique: scans of one name in different folders get a short path hash."""
-    stems: dict = {}
+    scans = names.unique_stems([j.scan for j in jobs])
     for j in jobs:
-        stems.setdefault(_stem(j.scan), set()).add(j.scan)
-    for j in jobs:
-        scan = _stem(j.scan)
-        if len(stems[scan]) > 1:
-            scan += "_" + hashlib.sha1(j.scan.encode()).hexdigest()[:6]
-        j.name = "-".join([scan, _stem(j.look) if j.look else "default", (j.view or "view").lower()])
+        j.name = "-".join([scans[j.scan], names.stem(j.look) if j.look else "default", (j.view or "view").lower()])
         j.output = os.path.join(output, j.name + ".png")
     seen: dict = {}
     for j in jobs:

@@ -15,6 +15,7 @@ import bpy
 
 from .. import api
 from ..batch import plan as batch_plan
+from ..core import names
 from ..core.errors import LookError, NprAnatomyError
 from ..core.files import check_writable
 from ..io.import_settings import ImportSettings
@@ -137,11 +138,12 @@ def scan_jobs(args: argparse.Namespace) -> list:
 def _jobs(args: argparse.Namespace) -> list:
     """(config, illustration, scan, import settings, output PNG) per image (``scan_jobs``)."""
     jobs = scan_jobs(args)
+    scans = names.unique_stems([job[2] for job in jobs])  # two patients' CT.nii.gz: two PNGs
     for job in jobs:
         cfg, scan = job[0], job[2]
         stem = os.path.splitext(os.path.basename(cfg))[0]
         if args.scan:
-            stem += "-" + os.path.basename(scan.rstrip("/\\")).split(".")[0]
+            stem += "-" + scans[scan]
         if args.output and (len(jobs) == 1 and args.output.lower().endswith(".png")):
             out = args.output
         else:

@@ -7,6 +7,7 @@ import argparse
 import os
 import time
 
+from ..core import names
 from ..core.errors import LookError, NprAnatomyError
 from ..outputs import mesh_surfaces, meshes
 from . import commands
@@ -18,10 +19,8 @@ def cmd_export_mesh(args: argparse.Namespace) -> int:
     formats = mesh_surfaces.parse_formats(args.format) if args.format else mesh_surfaces.FORMATS
     faces = mesh_surfaces.check_faces(args.faces if args.faces is not None else mesh_surfaces.DEFAULT_FACES)
     jobs = commands.scan_jobs(args)
-    folders = [
-        args.output if len(jobs) == 1 else os.path.join(args.output, os.path.basename(scan.rstrip("/\\")).split(".")[0])
-        for _, _, scan, _ in jobs
-    ]
+    scans = names.unique_stems([scan for _, _, scan, _ in jobs])
+    folders = [args.output if len(jobs) == 1 else os.path.join(args.output, scans[scan]) for _, _, scan, _ in jobs]
     for folder in folders:  # before any import: a folder that cannot be written is said at once
         mesh_surfaces.check_folder(folder)
     written = []

@@ -87,11 +87,13 @@ def _cli(*args, cwd=ROOT):
 
 
 def test_render_batch_two_configs_two_scans(tmp_path):
+    """Two configs x two scans: four images; the second scan has the first's file name in another
+    folder (two patients' scans), so each output name carries a short hash of its scan's path."""
     import numpy as np
     from PIL import Image
     from support.paths import HEAD_SMALL
 
-    head_copy = tmp_path / "other" / "head2.mha"
+    head_copy = tmp_path / "other" / "headsq.mha"
     head_copy.parent.mkdir()
     import SimpleITK as sitk
 
@@ -114,14 +116,13 @@ def test_render_batch_two_configs_two_scans(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert "[4/4]" in r.stdout and "rendered 4 of 4 images" in r.stdout
     names = sorted(os.listdir(tmp_path / "out"))
-    assert names == [
-        "toon_bone-head2.png",
-        "toon_bone-headsq.png",
-        "two_tone_head-head2.png",
-        "two_tone_head-headsq.png",
-    ]
-    im = np.asarray(Image.open(tmp_path / "out" / "toon_bone-headsq.png"))
-    assert im.shape == (40, 48, 4) and im[..., 3].max() == 255 and im[0, 0, 3] == 0
+    assert len(names) == 4 and all(re.fullmatch(r"(toon_bone|two_tone_head)-headsq_[0-9a-f]{6}\.png", n) for n in names)
+    assert len({n.split("-")[1] for n in names}) == 2  # one suffix per scan, the same for both looks
+    ims = {n: np.asarray(Image.open(tmp_path / "out" / n)) for n in names}
+    toon = [im for n, im in ims.items() if n.startswith("toon_bone")]
+    assert not np.array_equal(toon[0], toon[1])  # two scans, two pictures: neither overwrote the other
+    for im in ims.values():
+        assert im.shape == (40, 48, 4) and im[..., 3].max() == 255 and im[0, 0, 3] == 0
 
 
 def test_render_bad_input_exits_non_zero_with_message(tmp_path):
