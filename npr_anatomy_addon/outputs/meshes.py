@@ -50,6 +50,8 @@ from .mesh_surfaces import (
 
 SCRATCH = ".NPR Anatomy mesh export"  # the scratch scene and its datablocks
 SMOOTH_FACTOR, SMOOTH_ITERATIONS = 0.5, 6  # the Smooth modifier's: the voxel steps gone, the shape kept
+# Loose parts below this many faces of Grid to Mesh (at the voxel size: a blob a few voxels across) are noise
+MIN_PART_FACES = 100
 
 
 # --------------------------------------------------------------------------------------------
@@ -113,10 +115,39 @@ def _surface_tree(source: Any, surface: Surface, box: list) -> Any:
     low.inputs[1].default_value, high.inputs[1].default_value = box[1], box[0]
     links.new(low.outputs[0], high.inputs[0])
     inside = nodes.new("GeometryNodeSetPosition")
-    links.new(to_mesh.outputs["Mesh"], inside.inputs["Geometry"])
+    links.new(_without_specks(tree, to_mesh.outputs["Mesh"]), inside.inputs["Geometry"])
     links.new(high.outputs[0], inside.inputs["Position"])
     links.new(inside.outputs["Geometry"], nodes.new("NodeGroupOutput").inputs[0])
     return tree
+
+
+def _without_specks(tree: Any, mesh: Any) -> Any:
+    """``mesh`` (a socket) without its loose parts of fewer than ``MIN_PART_FACES`` faces (its largest part
+    kept, however small): the specks the scan's noise leaves around a threshold (hundreds on the abdomen
+    CT's bone), which a print would carry as loose crumbs and which would take the decimation's triangles
+    from the real surface."""
+    nodes, links = tree.nodes, tree.links
+    per_part = nodes.new("GeometryNodeAccumulateField")
+    per_part.data_type, per_part.domain = "INT", "FACE"
+    per_part.inputs["Value"].default_value = 1
+    links.new(nodes.new("GeometryNodeInputMeshIsland").outputs["Island Index"], per_part.inputs["Group ID"])
+    largest = nodes.new("GeometryNodeAttributeStatistic")
+    largest.data_type, largest.domain = "FLOAT", "FACE"
+    links.new(mesh, largest.inputs["Geometry"])
+    links.new(per_part.outputs["Total"], largest.inputs["Attribute"])
+    bar = nodes.new("ShaderNodeMath")  # the largest part always stays: a small structure is not a speck
+    bar.operation = "MINIMUM"
+    bar.inputs[0].default_value = MIN_PART_FACES
+    links.new(largest.outputs["Max"], bar.inputs[1])
+    small = nodes.new("ShaderNodeMath")
+    small.operation = "LESS_THAN"
+    links.new(per_part.outputs["Total"], small.inputs[0])
+    links.new(bar.outputs[0], small.inputs[1])
+    drop = nodes.new("GeometryNodeDeleteGeometry")
+    drop.domain = "FACE"
+    links.new(mesh, drop.inputs["Geometry"])
+    links.new(small.outputs[0], drop.inputs["Selection"])
+    return drop.outputs["Geometry"]
 
 
 def _decimated(obj: Any, faces: int) -> Any:

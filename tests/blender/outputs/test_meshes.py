@@ -39,6 +39,23 @@ def read_stl(path) -> np.ndarray:
     return rec["v"].reshape(n, 3, 3).astype(np.float64)
 
 
+def part_sizes(tris: np.ndarray) -> np.ndarray:
+    """Faces per loose part (connected through shared vertices) of a triangle soup, largest first."""
+    _, corner = np.unique(np.round(tris.reshape(-1, 3), 4), axis=0, return_inverse=True)
+    faces = corner.reshape(-1, 3)
+    parent = np.arange(corner.max() + 1)
+    a, b = np.r_[faces[:, 0], faces[:, 1]], np.r_[faces[:, 1], faces[:, 2]]
+    while True:  # union by the smaller root, then pointer jumping, until no edge joins two roots
+        pa, pb = parent[a], parent[b]
+        if np.array_equal(pa, pb):
+            break
+        np.minimum.at(parent, pa, pb)
+        np.minimum.at(parent, pb, pa)
+        while not np.array_equal(parent, parent[parent]):
+            parent = parent[parent]
+    return np.sort(np.unique(parent[faces[:, 0]], return_counts=True)[1])[::-1]
+
+
 def grid_world_points(obj, grid_name, shape, keep, dtype=np.float32) -> np.ndarray:
     """World positions, in mm, of the voxels of a scan object's grid where ``keep(values)`` holds."""
     ov = vdb.openvdb_module()
@@ -172,6 +189,9 @@ def test_the_abdomen_label_looks_liver_mesh_sits_over_the_liver(tmp_path, capsys
     assert np.mean(near) > 0.95, np.mean(near)
     lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)
     assert np.all(np.abs(lo - voxels.min(0)) <= 2 * spacing) and np.all(np.abs(hi - voxels.max(0)) <= 2 * spacing)
+    # the bone's surface without the noise's specks (1239 loose parts, 1167 of them under 50 faces, before)
+    parts = part_sizes(read_stl(out / "bone.stl"))
+    assert len(parts) < 60 and parts[-1] >= 50, (len(parts), parts[-5:])
 
 
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):
