@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Reading scans: header checks, readers, DICOM, label maps, import settings, scan metadata, tissue classes, samples."""
+"""Reading scans: headers, readers, DICOM, label maps, settings, metadata, tissue classes, value stats, samples."""
 
 __all__ = [
     "dicom",
@@ -12,4 +12,5 @@ __all__ = [
     "scan_files",
     "scan_info",
     "tissue_classes",
+    "value_stats",
 ]

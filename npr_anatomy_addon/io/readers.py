@@ -18,6 +18,7 @@ from ..core.errors import ScanError
 from . import dicom
 from . import headers as scan_formats
 from .scan_files import check_path, file_format, read_dicom, read_file
+from .value_stats import ValueStats
 
 # Axis letters of an orientation code: the patient direction an index axis points towards, in
 # LPS patient coordinates (DICOM/ITK): +x = Left, +y = Posterior, +z = Superior.
@@ -29,10 +30,6 @@ _AXIS_LETTERS: dict[str, tuple[float, ...]] = {
     "S": (0.0, 0.0, 1.0),
     "I": (0.0, 0.0, -1.0),
 }
-
-# Voxels used for the intensity statistics (percentiles, modality guess): a deterministic stride
-# sample keeps the cost flat for 512^3 scans.
-_STATS_SAMPLE = 4_000_000
 
 
 def _sitk():
@@ -51,6 +48,13 @@ class Scan:
     value_min: float = 0.0
     value_max: float = 0.0
     warnings: list[str] = field(default_factory=list)
+    stats: ValueStats | None = field(default=None, repr=False, compare=False)  # made at the first percentile
+
+    def percentiles(self, q: list) -> np.ndarray:
+        """``np.percentile`` of a sample of the values (``value_stats``), float64, one per ``q``."""
+        if self.stats is None:
+            self.stats = ValueStats(_sitk().GetArrayViewFromImage(self.image))
+        return self.stats.percentiles(q)
 
     @property
     def size(self) -> tuple[int, int, int]:
@@ -128,24 +132,16 @@ def read_scan(
         _override_orientation(image, path, orientation, warnings)
 
     image, arr = _replace_non_finite(image, path, warnings)
-    sample = _stats_sample(arr)
     vmin, vmax = float(arr.min()), float(arr.max())
     if vmin == vmax:
         raise _scan_error(path, f"all voxels have the same value ({vmin:g}): nothing to show")
 
+    scan = Scan(image, os.fspath(path), series_id, False, modality, vmin, vmax, warnings, ValueStats(arr))
     # Hounsfield units: DICOM CT, or data whose air sits near -1000 (no uncalibrated scanner stores
     # negative values there).
-    calibrated = modality == "CT" or (float(np.percentile(sample, 0.5)) <= -500.0 and vmin >= -3100)
-    return Scan(
-        image=image,
-        path=os.fspath(path),
-        series_id=series_id,
-        calibrated_hu=calibrated,
-        modality=modality or ("CT" if calibrated else ""),
-        value_min=vmin,
-        value_max=vmax,
-        warnings=warnings,
-    )
+    scan.calibrated_hu = modality == "CT" or (float(scan.percentiles([0.5])[0]) <= -500.0 and vmin >= -3100)
+    scan.modality = modality or ("CT" if scan.calibrated_hu else "")
+    return scan
 
 
 def _override_orientation(image: Any, path: Path, orientation: str, warnings: list) -> None:
@@ -210,16 +206,6 @@ def _replace_non_finite(image: Any, path: Path, warnings: list) -> tuple:
             )
             arr = sitk.GetArrayViewFromImage(image)
     return image, arr
-
-
-def _stats_sample(arr: np.ndarray) -> np.ndarray:
-    flat = arr.reshape(-1)
-    step = max(1, flat.size // _STATS_SAMPLE)
-    return flat[::step]
-
-
-def stats_sample(scan: Scan) -> np.ndarray:
-    return _stats_sample(_sitk().GetArrayViewFromImage(scan.image))
 
 
 def _as_3d_scalar(image, path):

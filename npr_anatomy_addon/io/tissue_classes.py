@@ -49,16 +49,17 @@ def modality(settings_modality: str, dicom_modality: str, calibrated_hu: bool, d
     return "OTHER"
 
 
-def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any) -> dict:
+def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any, otsu: list | None = None) -> dict:
     """The intensity classes: ``{"method": "hu" | "otsu", "names": [...], "bounds": [...],
     "density": [...]}``; ``bounds`` are the lower bounds of classes 2..N in the scan's units,
-    ``density`` the same in the volume's density (0..1, clipped)."""
+    ``density`` the same in the volume's density (0..1, clipped). ``otsu``: ``otsu_bounds(image, count)``
+    when already computed (the import runs it beside its other work)."""
     if calibrated_hu:
         names = [n for n, _ in HU_CLASSES]
         bounds = [b for _, b in HU_CLASSES[1:]]
         method = "hu"
     else:
-        bounds = otsu_bounds(image, count)
+        bounds = otsu_bounds(image, count) if otsu is None else list(otsu)
         names = [f"class {i + 1}" for i in range(len(bounds) + 1)]
         method = "otsu"
     span = float(mapping.high) - float(mapping.low)

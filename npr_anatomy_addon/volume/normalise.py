@@ -27,7 +27,7 @@ import numpy as np
 from ..core.errors import Cancelled
 from ..io.headers import itk
 from ..io.import_settings import ImportSettings
-from ..io.readers import Scan, stats_sample
+from ..io.readers import Scan
 from . import filters3d
 from .gradients import normals
 from .open_faces import open_faces
@@ -118,11 +118,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
         mode = "HU" if scan.calibrated_hu else "PERCENTILE"
     if mode == "HU":
         return IntensityMapping("HU", float(settings.hu_low), float(settings.hu_high), "HU")
-    sample = stats_sample(scan)
-    pct = [settings.percentile_low, settings.percentile_high]
-    # small integers sort as int32 (the same percentiles as in float64: exact values, interpolated in float64)
-    wide = np.int32 if sample.dtype.kind in "iu" and sample.dtype.itemsize <= 2 else np.float64
-    lo, hi = (float(v) for v in np.percentile(sample.astype(wide), pct, overwrite_input=True))
+    lo, hi = (float(v) for v in scan.percentiles([settings.percentile_low, settings.percentile_high]))
     if hi <= lo:  # very peaked histograms: fall back to the full range
         lo, hi = scan.value_min, scan.value_max
     return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")

@@ -27,6 +27,7 @@ from ..io.scan_files import check_path
 from .brain_mask import LABEL as BRAIN
 from .brain_mask import find_brain, with_brain
 from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
+from .steps import in_background
 from .vdb_grids import start_writer, stop_writer, write_vdb
 
 PIPELINE_VERSION = 8  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces
@@ -139,7 +140,7 @@ def _labels_meta(label_map, brain) -> dict:
     }
 
 
-def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> dict:
+def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None, otsu=None) -> dict:
     image = scan.image
     bounds = patient_bounds(image)
     p2o = patient_to_object(image, settings)
@@ -156,7 +157,7 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> 
         "source": os.path.abspath(scan.path),
         "series_id": scan.series_id,
         "modality": tissue_classes.modality(settings.modality, scan.modality, scan.calibrated_hu),
-        "classes": tissue_classes.classes(image, scan.calibrated_hu, settings.class_count, grids.mapping),
+        "classes": tissue_classes.classes(image, scan.calibrated_hu, settings.class_count, grids.mapping, otsu),
         "size": [int(s) for s in image.GetSize()],
         "spacing": spacing,
         "origin": [float(s) for s in image.GetOrigin()],
@@ -283,6 +284,8 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
         filtered=settings.filter != "NONE",
     )
     progress.check()
+    # the scan's Otsu classes on a core of their own (SimpleITK lets go of the GIL), beside the steps below
+    otsu = None if scan.calibrated_hu else in_background(tissue_classes.otsu_bounds, scan.image, settings.class_count)
     label_map = None
     if labels[0]:
         progress.stage(0.15, 0.2, "Reading the label map")
@@ -299,7 +302,7 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
     if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
     grids.label_ids = ids
-    return grids, _meta(scan, settings, grids, label_map, brain)
+    return grids, _meta(scan, settings, grids, label_map, brain, otsu.result() if otsu else None)
 
 
 class _SubProgress(Progress):

@@ -1,11 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Whole-array numpy work shared among the processor's cores, a block of z slices per task: numpy lets go
-of Python's GIL inside its loops, so the threads run at once (and a UI thread beside them keeps running)."""
+of Python's GIL inside its loops, so the threads run at once (and a UI thread beside them keeps running);
+and work that lets go of the GIL (a SimpleITK filter) run on a thread of its own beside the caller's."""
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Callable
 
 BLOCK_VOXELS = 1 << 20  # voxels per task: its temporaries stay small
@@ -23,3 +24,13 @@ def in_blocks(work: Callable[[int, int], object], n: int, slice_voxels: int, blo
         return
     with ThreadPoolExecutor(workers) as pool:
         list(pool.map(lambda z: work(z, min(n, z + step)), starts))  # list: a block's exception is raised here
+
+
+def in_background(work: Callable[..., object], *args: object) -> Future:
+    """``work(*args)`` started on a thread of its own (a core the caller's single-threaded steps leave idle);
+    ``.result()`` waits for it and raises its exception. Only for work that lets go of the GIL."""
+    pool = ThreadPoolExecutor(1, thread_name_prefix="npr-anatomy-background")
+    try:
+        return pool.submit(work, *args)
+    finally:
+        pool.shutdown(wait=False)  # the thread ends with its work
