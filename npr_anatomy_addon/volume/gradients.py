@@ -76,18 +76,18 @@ def normals(
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
         grad = sitk.GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
         act, part = active[(slice(z0, z1), *yx)], out[(slice(z0, z1), *yx)]
-        squares = _squares(grad)
+        lengths = _lengths(grad)
         if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
-            m = squares[act]
-            picked.append(np.sqrt(m[(-seen) % every :: every]))
+            m = lengths[act]
+            picked.append(m[(-seen) % every :: every])
             seen, m = seen + m.size, None
         if one:  # one slab: finished here
             scale = _scale(picked) if clip else np.float32(1.0)
-            _finish(grad, squares, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
+            _finish(grad, lengths, act, axes, -1.0, np.float32(1.0 / scale) if clip else None, part)
             return out, float(scale), None
         # -grad * prescale, finished by the writer; unit normals need no scale: finished now
-        _finish(grad, None if clip else squares, act, axes, -prescale if clip else -1.0, None, part)
-        del grad, squares, grad_img
+        _finish(grad, None if clip else lengths, act, axes, -prescale if clip else -1.0, None, part)
+        del grad, lengths, grad_img
         progress.update((z1 - z_lo) / (z_hi - z_lo))
     if not clip:
         return out, 1.0, None
@@ -95,10 +95,15 @@ def normals(
     return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
 
 
-def _squares(vec: np.ndarray) -> np.ndarray:
-    """|v|^2 of float32 [z, y, x, 3] vectors, a block of slices per core."""
+def _lengths(vec: np.ndarray) -> np.ndarray:
+    """|v| of float32 [z, y, x, 3] vectors (the root of the float32 sum of squares), a block of slices per core."""
     out = np.empty(vec.shape[:-1], np.float32)
-    in_blocks(lambda a, b: np.einsum("...i,...i->...", vec[a:b], vec[a:b], out=out[a:b]), len(vec), vec[0, ..., 0].size)
+
+    def block(a, b):
+        np.einsum("...i,...i->...", vec[a:b], vec[a:b], out=out[a:b])
+        np.sqrt(out[a:b], out=out[a:b])  # while the block is in the cache
+
+    in_blocks(block, len(vec), vec[0, ..., 0].size)
     return out
 
 
@@ -157,9 +162,9 @@ def _scale(picked):
     return np.float32(g99 if g99 > 0 else 1.0)
 
 
-def _finish(vec, squares, act, axes, sign, inv_scale, out):
+def _finish(vec, lengths, act, axes, sign, inv_scale, out):
     """``out`` (half floats or float32) = ``vec`` (float32 [z, y, x, 3], its components reordered and signed
-    by ``axes``) times ``sign`` / |vec| (|vec|: the root of ``squares``; ``sign`` alone when ``squares`` is
+    by ``axes``) times ``sign`` / |vec| (|vec|: ``lengths``; ``sign`` alone when ``lengths`` is
     None; 0 where |vec| is 0 or outside ``act``), the factor at most ``inv_scale`` in size, a step of
     FINISH_VOXELS at a time, the steps shared among the processor's cores (numpy lets go of the GIL in them)."""
     order, signs = axes if axes is not None else (range(3), (1.0, 1.0, 1.0))
@@ -167,10 +172,10 @@ def _finish(vec, squares, act, axes, sign, inv_scale, out):
     def finish_step(z, z1):
         step = z1 - z
         v = vec[z : z + step]
-        if squares is None:
+        if lengths is None:
             inv = np.full(v.shape[:-1], np.float32(sign), np.float32)
         else:
-            m = np.sqrt(squares[z : z + step])
+            m = lengths[z : z + step]
             inv = np.zeros(m.shape, np.float32)
             np.divide(np.float32(sign), m, out=inv, where=m > 0)
         if inv_scale is not None:

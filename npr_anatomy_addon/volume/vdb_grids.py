@@ -22,6 +22,7 @@ import numpy as np
 
 _SLAB = 8  # z-slices per copyFromArray call: one row of leaf nodes; keeps the GIL free often enough for a UI
 GRID_NAMES = ("density", "normal", "density_filtered", "normal_filtered", "label_ids")
+WHOLE_SLICES = 0.75  # a tissue box covering this share of each slice: grids built from whole slices
 
 
 def openvdb_module() -> Any:
@@ -243,6 +244,11 @@ def _grid_parts(grids: Any) -> list:
     "origin" (the part's first element in the grid, z, y, x), "factor" (normals to finish, or None)}``."""
     box = getattr(grids, "tissue_index_box", None)
     (x0, y0, z0), (x1, y1, z1) = box if box is not None else ((0, 0, 0), (-1, -1, -1))
+    ny, nx = grids.density.shape[1:3] if box is not None else (0, 0)
+    if (y1 + 1 - y0) * (x1 + 1 - x0) >= WHOLE_SLICES * ny * nx:
+        # most of every slice: whole slices, contiguous, are copied into the grid as they are (a crop of them
+        # costs a copy of its own, more than the grid saves on the few voxels left out: 0 and inactive anyway)
+        y0, x0, y1, x1 = 0, 0, ny - 1, nx - 1
     parts = []
     for n in GRID_NAMES:
         array = getattr(grids, n, None)
