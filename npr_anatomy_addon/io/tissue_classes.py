@@ -70,10 +70,18 @@ def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any, otsu: lis
 def otsu_bounds(image: Any, count: int) -> list[float]:
     """``count - 1`` ascending thresholds that split the scan's values into ``count`` classes
     (SimpleITK's OtsuMultipleThresholds on a sample of the voxels)."""
+    return sample_otsu_bounds(otsu_sample(image), count)
+
+
+def otsu_sample(image: Any) -> Any:
+    """The voxels the classes are computed from: every k-th along each axis, at most about ``_SAMPLE``."""
+    stride = max(1, round((np.prod(image.GetSize()) / _SAMPLE) ** (1.0 / 3.0)))
+    return image[::stride, ::stride, ::stride] if stride > 1 else image
+
+
+def sample_otsu_bounds(sample: Any, count: int) -> list[float]:
+    """:func:`otsu_bounds` of an :func:`otsu_sample`."""
     sitk = itk()
-    size = image.GetSize()
-    stride = max(1, round((np.prod(size) / _SAMPLE) ** (1.0 / 3.0)))
-    sample = image[::stride, ::stride, ::stride] if stride > 1 else image
     f = sitk.OtsuMultipleThresholdsImageFilter()
     f.SetNumberOfThresholds(count - 1)
     f.SetNumberOfHistogramBins(256)

@@ -16,6 +16,7 @@ import re
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from ..core.errors import CacheError
 from ..core.files import replaced_atomically
@@ -140,7 +141,7 @@ def _labels_meta(label_map, brain) -> dict:
     }
 
 
-def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None, otsu=None) -> dict:
+def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> dict:
     image = scan.image
     bounds = patient_bounds(image)
     p2o = patient_to_object(image, settings)
@@ -157,7 +158,7 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None, ots
         "source": os.path.abspath(scan.path),
         "series_id": scan.series_id,
         "modality": tissue_classes.modality(settings.modality, scan.modality, scan.calibrated_hu),
-        "classes": tissue_classes.classes(image, scan.calibrated_hu, settings.class_count, grids.mapping, otsu),
+        "classes": {},  # filled in by _with_classes
         "size": [int(s) for s in image.GetSize()],
         "spacing": spacing,
         "origin": [float(s) for s in image.GetOrigin()],
@@ -264,17 +265,19 @@ def _prepare(
     try:
         grids, meta = _grids(path, settings, progress, memory_limit, labels)
         progress.stage(0.75, 1.0, "Writing OpenVDB grids")
-        write_vdb(vdb_path, grids, meta, progress, responsive, writer)
+        write_vdb(vdb_path, grids, meta, progress, responsive, writer)  # the classes computed meanwhile
         del grids
     finally:
         stop_writer(writer)  # still waiting for its job when the import failed before the write
+    meta = meta()
     with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(meta, fh, indent=1)
     return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
 
 
 def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
-    """The scan's grids and the cache entry's metadata: ``(VolumeGrids, dict)``."""
+    """The scan's grids and the cache entry's metadata: ``(VolumeGrids, the function that gives it)``
+    (:func:`_with_classes`)."""
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(
         path,
@@ -284,8 +287,6 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
         filtered=settings.filter != "NONE",
     )
     progress.check()
-    # the scan's Otsu classes on a core of their own (SimpleITK lets go of the GIL), beside the steps below
-    otsu = None if scan.calibrated_hu else in_background(tissue_classes.otsu_bounds, scan.image, settings.class_count)
     label_map = None
     if labels[0]:
         progress.stage(0.15, 0.2, "Reading the label map")
@@ -302,7 +303,22 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
     if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
     grids.label_ids = ids
-    return grids, _meta(scan, settings, grids, label_map, brain, otsu.result() if otsu else None)
+    return grids, _with_classes(scan, settings, grids.mapping, _meta(scan, settings, grids, label_map, brain))
+
+
+def _with_classes(scan, settings: ImportSettings, mapping, meta: dict) -> Callable[[], dict]:
+    """The function that gives ``meta`` with the scan's tissue classes: their Otsu thresholds are computed from
+    now on, on a thread of their own (SimpleITK lets go of the GIL) beside the building of the .vdb's grids, and
+    waited for when the file's metadata is written. Only the classes' sample is kept, not the scan."""
+    count, calibrated, otsu = settings.class_count, scan.calibrated_hu, None
+    if not calibrated:
+        otsu = in_background(tissue_classes.sample_otsu_bounds, tissue_classes.otsu_sample(scan.image), count)
+
+    def completed() -> dict:
+        meta["classes"] = tissue_classes.classes(None, calibrated, count, mapping, otsu.result() if otsu else None)
+        return meta
+
+    return completed
 
 
 class _SubProgress(Progress):

@@ -16,7 +16,7 @@ import os
 import subprocess
 import sys
 from multiprocessing import shared_memory
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -187,13 +187,14 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
 def write_vdb(
     path: str,
     grids: Any,
-    metadata: dict | None = None,
+    metadata: dict | Callable[[], dict] | None = None,
     progress: Any = None,
     responsive: bool = False,
     writer: Any = None,
 ) -> str:
     """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
-    arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it.
+    arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it. ``metadata``: the
+    file's, or the function that gives it, called once the grids are built (what is computed meanwhile).
 
     ``responsive``: for a UI in this process. ``openvdb.write`` holds Python's GIL for the whole write
     (seconds on a big scan), so the grids are then built and written by a separate Python process
@@ -203,7 +204,6 @@ def write_vdb(
     a :func:`start_writer` process started earlier (its Python loaded while the grids were computed)."""
     flip = needs_flip(grids.index_to_object)
     parts = _grid_parts(grids)
-    meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     rows = vdb_transform_rows(grids.index_to_object)
     path = os.fspath(path)
     proc = (writer or start_writer()) if responsive else None
@@ -226,16 +226,21 @@ def write_vdb(
                 del array, g
                 parts[k] = None
                 setattr(grids, spec["name"], None)  # in its grid now: its memory goes before the next grid's
-            write_grids(path, out, meta)
+            write_grids(path, out, _file_metadata(metadata))
         finally:
             del out, xform  # drop the nanobind objects now (avoids leak warnings at exit)
     else:
-        _write_in_child(proc, path, grids, parts, flip, rows, meta, progress)
+        _write_in_child(proc, path, grids, parts, flip, rows, metadata, progress)
     for n in GRID_NAMES:
         setattr(grids, n, None)
     if progress is not None:
         progress.update(1.0)
     return path
+
+
+def _file_metadata(metadata: dict | Callable[[], dict] | None) -> dict:
+    """The .vdb file's own metadata: the import's (:func:`write_vdb`'s ``metadata``) as one JSON string."""
+    return {"npr_anatomy": json.dumps((metadata() if callable(metadata) else metadata) or {}, sort_keys=True)}
 
 
 def _grid_parts(grids: Any) -> list:
@@ -343,9 +348,10 @@ def _release(segments, which=None) -> None:
                 pass
 
 
-def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> None:
+def _write_in_child(proc, path, grids, parts, flip, rows, metadata, progress) -> None:
     """Hand the arrays to the writer in shared memory and wait for it, reading its progress lines
-    (blocking reads: no GIL held, no polling); cancelling kills it."""
+    (blocking reads: no GIL held, no polling); cancelling kills it. ``metadata``: as :func:`write_vdb` takes
+    it, called once the arrays are in shared memory."""
     from ..core.files import new_file_beside  # here: vdb_writer_process loads this module without its package
 
     tmp = new_file_beside(path, ".vdb")  # the user's umask, as every file the add-on writes
@@ -354,7 +360,6 @@ def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> Non
         job = {
             "out": tmp,
             "transform": rows,
-            "metadata": meta,
             "grids": [
                 dict(spec, dtype=_stream_dtype(array).str, shape=list(array.shape), flip=flip) for array, spec in parts
             ],
@@ -362,6 +367,7 @@ def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> Non
         segments = _shared_copies(grids, parts)
         for spec, seg in zip(job["grids"], segments):
             spec["shm"] = seg.name
+        job["metadata"] = _file_metadata(metadata)
         if progress is not None:
             stop = progress.when_cancelled(proc.kill)
         _follow(proc, job, segments, len(segments), progress)
