@@ -5,14 +5,15 @@ explains the grids). Pure numpy/SimpleITK, no Blender."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from concurrent.futures import wait
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from ..io.headers import itk
 from ..io.import_settings import ImportSettings
 from .half_floats import to_half
-from .steps import in_blocks
+from .steps import in_background, in_blocks
 
 if TYPE_CHECKING:  # for the annotation only: normalise imports this module
     from .normalise import Progress
@@ -41,16 +42,17 @@ def normals(
     box: tuple,
     progress: Progress,
     clip: bool = True,
+    beside: Callable[[], object] | None = None,
 ) -> tuple:
     """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
     direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
     active voxels (every k-th in C order, at most PERCENTILE_SAMPLE): ``(normal, scale, factor)``. A scan of
     one slab: float32 normals (the .vdb save rounds them to half floats, once), factor None. Several slabs:
     -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
-    (``vdb_grids.finished_normals``, while it builds the grid: the scale is known only once every slab is
-    filtered, and finishing there costs no pass of its own). Without ``clip``, unit normals (scale 1).
-    Only ``box`` (ITK index (x, y, z) min/max of ``active``) and a halo around it are filtered: beyond it all is 0."""
-    sitk = itk()
+    (``vdb_grids.finished_normals``, while it builds the grid: no pass of their own; the scale is known only
+    once every slab is filtered). Without ``clip``, unit normals (scale 1). Only ``box`` (ITK index (x, y, z)
+    min/max of ``active``) and a halo around it are filtered: beyond it all is 0. ``beside()``: run while a
+    one-slab scan is filtered on other threads (``density`` may change then)."""
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)
     halo = [int(np.ceil(HALO_SIGMAS * sigma_mm / s)) + 1 for s in spacing[::-1]]  # z, y, x
@@ -63,18 +65,17 @@ def normals(
     # gradients out of its subnormals until they are finished
     prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
     out = np.zeros(density.shape + (3,), dtype=np.float32 if one else np.float16)  # untouched beyond the box
-    every = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE)
-    seen, picked = 0, []
+    every, seen, picked = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE), 0, []
     filt, axes = _gradient_filter(image, sigma_mm)
     if one:
         progress.watch_filter(filt)  # one slab: the filter's own progress, and cancelling aborts it
     for z0 in range(z_lo, z_hi, core):
         z1 = min(z_hi, z0 + core)
         a, b = max(0, z0 - halo[0]), min(density.shape[0], z1 + halo[0])
-        grad_img = _filter_slab(filt, density, image, (slice(a, b), *crop), progress)
+        grad_img = _filter_slab(filt, density, image, (slice(a, b), *crop), progress, beside if one else None)
         # a view of the filter's buffer (no copy), [z, y, x, 3] float32, components along the index axes
         # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
-        grad = sitk.GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
+        grad = itk().GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
         act, part = active[(slice(z0, z1), *yx)], out[(slice(z0, z1), *yx)]
         lengths = _lengths(grad)
         if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
@@ -116,15 +117,26 @@ def _region(shape: tuple, box: tuple, halo: list) -> tuple:
     return z_lo, z_hi, (slice(y0, y1), slice(x0, x1)), crop
 
 
-def _filter_slab(filt, density, image, region, progress):
-    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``."""
+def _filter_slab(filt, density, image, region, progress, beside=None):
+    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``; with
+    ``beside``, the filter runs on another thread (SimpleITK lets go of the GIL) while ``beside()`` runs here."""
     sitk = itk()
-    dimg = sitk.GetImageFromArray(density[region])
+    dimg = sitk.GetImageFromArray(density[region])  # a copy: ``density`` is free from here on
     dimg.SetSpacing(image.GetSpacing())
     dimg.SetDirection(image.GetDirection())
     dimg.SetOrigin(image.TransformIndexToPhysicalPoint(tuple(r.start for r in region[::-1])))
     try:
-        grad_img = filt.Execute(dimg)
+        if beside is None:
+            grad_img = filt.Execute(dimg)
+        else:
+            job = in_background(filt.Execute, dimg)
+            try:
+                beside()
+            except BaseException:
+                filt.Abort()
+                wait([job])  # its own error (aborted) is not the one to report
+                raise
+            grad_img = job.result()
     except RuntimeError:
         progress.check()
         raise

@@ -203,11 +203,17 @@ def patient_bounds(image: Any) -> np.ndarray:
     return np.stack([pts.min(axis=0), pts.max(axis=0)])
 
 
-def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | None = None) -> VolumeGrids:
+def compute_grids(
+    scan: Scan, settings: ImportSettings, progress: Progress | None = None, density_done: Callable | None = None
+) -> VolumeGrids:
+    """The scan's grids. ``density_done(density, tissue_index_box, index_to_object)``: called as soon as the
+    density grid's values are final (a scan of one gradient slab: while its gradients are filtered on other
+    threads; the import builds the density's OpenVDB grid then), not at all for a bigger scan."""
     sitk = itk()
     progress = progress or Progress()
     image = scan.image
     mapping = intensity_mapping(scan, settings)
+    m = patient_to_object(image, settings) @ index_to_patient(image)
 
     progress.stage(0.0, 0.1, "Normalising intensities")
     density = normalised(sitk.GetArrayViewFromImage(image), mapping)
@@ -220,16 +226,47 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
     progress.check()
 
     progress.stage(0.2, 0.75, "Computing gradients")
-    # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
-    normal, gscale, factor = normals(density, image, settings, active, box, progress)
-    open_faces(normal)  # where the field of view ends, tissue is cut: no surface there
-    _zero_beyond(density, active)
+    found = {}
 
+    def beside(done=density_done):  # what needs only the density and the air: while one slab is filtered
+        _zero_beyond(density, active)  # (the filter has its own copy of the density)
+        found.update(hist=_histogram(density, active, active_fraction), tissue=tissue_box(active, m))
+        if done is not None:
+            done(density, box, m)
+
+    # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
+    normal, gscale, factor = normals(density, image, settings, active, box, progress, beside=beside)
+    open_faces(normal)  # where the field of view ends, tissue is cut: no surface there
+    if not found:  # several slabs: after the last
+        beside(None)
+    dens_f, norm_f = _filtered(density, image, settings, active, box, progress)
+    progress.update(1.0)
+    return VolumeGrids(
+        density=density,
+        normal=normal,
+        index_to_object=m,
+        mapping=mapping,
+        active_fraction=active_fraction,
+        histogram=found["hist"],
+        gradient_scale=gscale,
+        normal_factor=factor,
+        tissue_index_box=box,
+        tissue_box=found["tissue"],
+        density_filtered=dens_f,
+        normal_filtered=norm_f,
+    )
+
+
+def _histogram(density: np.ndarray, active: np.ndarray, active_fraction: float) -> list:
+    """64 bins of the density over the active voxels (a sample of at most 4M), the largest 1."""
     hist, _ = np.histogram(
         density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)], bins=64, range=(0.0, 1.0)
     )
-    hist = (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
+    return (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
 
+
+def _filtered(density, image, settings: ImportSettings, active, box, progress: Progress) -> tuple:
+    """``(density_filtered, normal_filtered)`` of the 3D filter the settings ask for (None: none)."""
     dens_f = norm_f = None
     if settings.filter != "NONE":
         progress.stage(0.95, 0.99, f"3D {settings.filter.lower()} filter")
@@ -239,24 +276,7 @@ def compute_grids(scan: Scan, settings: ImportSettings, progress: Progress | Non
         if settings.filter_normals:
             norm_f = open_faces(normals(dens_f, image, settings, active, box, progress, clip=False)[0])  # unit
         dens_f[~active] = 0.0
-    m = patient_to_object(image, settings) @ index_to_patient(image)
-    tissue = tissue_box(active, m)
-    del active
-    progress.update(1.0)
-    return VolumeGrids(
-        density=density,
-        normal=normal,
-        index_to_object=m,
-        mapping=mapping,
-        active_fraction=active_fraction,
-        histogram=hist,
-        gradient_scale=gscale,
-        normal_factor=factor,
-        tissue_index_box=box,
-        tissue_box=tissue,
-        density_filtered=dens_f,
-        normal_filtered=norm_f,
-    )
+    return dens_f, norm_f
 
 
 def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:

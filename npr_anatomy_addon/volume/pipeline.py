@@ -29,7 +29,7 @@ from .brain_mask import LABEL as BRAIN
 from .brain_mask import find_brain, with_brain
 from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
 from .steps import in_background
-from .vdb_grids import start_writer, stop_writer, write_vdb
+from .vdb_grids import built_grid, start_writer, stop_writer, write_vdb
 
 PIPELINE_VERSION = 8  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces
 
@@ -263,11 +263,13 @@ def _prepare(
     # for a UI, the writer process starts now: its Python loads while the grids are computed
     writer = start_writer() if responsive else None
     try:
-        grids, meta = _grids(path, settings, progress, memory_limit, labels)
+        built: dict = {}  # here, not for a UI: the grids built as soon as their values are final
+        grids, meta = _grids(path, settings, progress, memory_limit, labels, None if responsive else built)
         progress.stage(0.75, 1.0, "Writing OpenVDB grids")
-        write_vdb(vdb_path, grids, meta, progress, responsive, writer)  # the classes computed meanwhile
+        write_vdb(vdb_path, grids, meta, progress, responsive, writer, built)  # the classes computed meanwhile
         del grids
     finally:
+        built.clear()  # drop the nanobind objects now (avoids leak warnings at exit)
         stop_writer(writer)  # still waiting for its job when the import failed before the write
     meta = meta()
     with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
@@ -275,9 +277,12 @@ def _prepare(
     return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
 
 
-def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
+def _grids(
+    path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple, built: dict | None
+) -> tuple:
     """The scan's grids and the cache entry's metadata: ``(VolumeGrids, the function that gives it)``
-    (:func:`_with_classes`)."""
+    (:func:`_with_classes`). ``built``: where the density's OpenVDB grid goes when it is built beside the
+    gradients' filter (``compute_grids``'s ``density_done``); None: not built here."""
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(
         path,
@@ -298,12 +303,22 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
         brain = find_brain(scan.image, scan.calibrated_hu)
         progress.check()
     grids_progress = _SubProgress(progress, 0.3 if brain else 0.2 if labels[0] else 0.15, 0.75)
-    grids = compute_grids(scan, settings, grids_progress)
+    grids = compute_grids(scan, settings, grids_progress, None if built is None else _density_done(built))
     ids = label_map.ids_array() if label_map is not None else None
     if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
     grids.label_ids = ids
     return grids, _with_classes(scan, settings, grids.mapping, _meta(scan, settings, grids, label_map, brain))
+
+
+def _density_done(built: dict) -> Callable:
+    """``compute_grids``'s ``density_done``: the density's grid built into ``built`` (the filter meanwhile
+    runs on other threads: the grid's building holds the GIL, SimpleITK does not)."""
+
+    def done(density, box, index_to_object):
+        built["density"] = built_grid("density", density, box, index_to_object)
+
+    return done
 
 
 def _with_classes(scan, settings: ImportSettings, mapping, meta: dict) -> Callable[[], dict]:

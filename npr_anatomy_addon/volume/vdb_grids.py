@@ -191,6 +191,7 @@ def write_vdb(
     progress: Any = None,
     responsive: bool = False,
     writer: Any = None,
+    built: dict | None = None,
 ) -> str:
     """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
     arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it. ``metadata``: the
@@ -201,7 +202,8 @@ def write_vdb(
     (``vdb_writer_process``) that reads the arrays from shared memory; this process only waits for it, holding no
     GIL. Without it (scripts, the command line, batch workers: nobody waits on this process's GIL) or
     when no Python can be started (``sys.executable`` is not one), the grids are written here. ``writer``:
-    a :func:`start_writer` process started earlier (its Python loaded while the grids were computed)."""
+    a :func:`start_writer` process started earlier (its Python loaded while the grids were computed).
+    ``built``: grids already built (:func:`built_grid`) by name, written here with the others (emptied)."""
     flip = needs_flip(grids.index_to_object)
     parts = _grid_parts(grids)
     rows = vdb_transform_rows(grids.index_to_object)
@@ -213,15 +215,17 @@ def write_vdb(
         out = []
         try:
             for k, (array, spec) in enumerate(parts):
-                g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
-                fill_grid(
-                    g,
-                    array,
-                    flip,
-                    spec["origin"],
-                    spec["factor"],
-                    _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)),
-                )
+                g = (built or {}).pop(spec["name"], None)
+                if g is None:
+                    g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
+                    fill_grid(
+                        g,
+                        array,
+                        flip,
+                        spec["origin"],
+                        spec["factor"],
+                        _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)),
+                    )
                 out.append(g)
                 del array, g
                 parts[k] = None
@@ -244,38 +248,44 @@ def _file_metadata(metadata: dict | Callable[[], dict] | None) -> dict:
 
 
 def _grid_parts(grids: Any) -> list:
-    """``(array, spec)`` of each grid to write: the part of its array that can hold values (the density and
-    normal grids: the tissue box, 0 and so inactive beyond it; the label ids: all) and ``{"name", "half",
-    "origin" (the part's first element in the grid, z, y, x), "factor" (normals to finish, or None)}``."""
+    """``(array, spec)`` of each grid to write (:func:`_part`)."""
     box = getattr(grids, "tissue_index_box", None)
-    (x0, y0, z0), (x1, y1, z1) = box if box is not None else ((0, 0, 0), (-1, -1, -1))
-    ny, nx = grids.density.shape[1:3] if box is not None else (0, 0)
+    factor = getattr(grids, "normal_factor", None)
+    return [
+        _part(n, array, box, factor if n == "normal" else None)
+        for n in GRID_NAMES
+        if (array := getattr(grids, n, None)) is not None
+    ]
+
+
+def _part(name: str, array: np.ndarray, box: tuple | None, factor: float | None = None) -> tuple:
+    """``(part, spec)``: the part of grid ``name``'s array that can hold values (the density and normal grids:
+    the tissue ``box``, ITK index (x, y, z) min/max, 0 and so inactive beyond it; the label ids: all) and
+    ``{"name", "half", "origin" (the part's first element in the grid, z, y, x), "factor" (normals to
+    finish, or None)}``."""
+    spec = {"name": name, "half": name.startswith("normal"), "origin": [0, 0, 0], "factor": None}
+    spec["factor"] = None if factor is None else float(factor)
+    if name == "label_ids" or box is None:  # labels may lie in air (lungs, airways)
+        return array, spec
+    (x0, y0, z0), (x1, y1, z1) = box
+    ny, nx = array.shape[1:3]
     if (y1 + 1 - y0) * (x1 + 1 - x0) >= WHOLE_SLICES * ny * nx:
         # most of every slice: whole slices, contiguous, are copied into the grid as they are (a crop of them
         # costs a copy of its own, more than the grid saves on the few voxels left out: 0 and inactive anyway)
         y0, x0, y1, x1 = 0, 0, ny - 1, nx - 1
-    parts = []
-    for n in GRID_NAMES:
-        array = getattr(grids, n, None)
-        if array is None:
-            continue
-        if n != "label_ids" and box is not None:  # labels may lie in air (lungs, airways)
-            array, origin = array[z0 : z1 + 1, y0 : y1 + 1, x0 : x1 + 1], [z0, y0, x0]
-        else:
-            origin = [0, 0, 0]
-        factor = getattr(grids, "normal_factor", None) if n == "normal" else None
-        parts.append(
-            (
-                array,
-                {
-                    "name": n,
-                    "half": n.startswith("normal"),
-                    "origin": origin,
-                    "factor": None if factor is None else float(factor),
-                },
-            )
-        )
-    return parts
+    spec["origin"] = [z0, y0, x0]
+    return array[z0 : z1 + 1, y0 : y1 + 1, x0 : x1 + 1], spec
+
+
+def built_grid(name: str, array: np.ndarray, box: tuple | None, index_to_object: np.ndarray) -> Any:
+    """The grid :func:`write_vdb` builds from ``array``, the final values of grid ``name`` (not normals to
+    finish), built now: for its ``built``, when the array is final before the others are."""
+    part, spec = _part(name, array, box)
+    flip = needs_flip(index_to_object)
+    xform = openvdb_module().createLinearTransform(vdb_transform_rows(index_to_object))
+    g = new_grid(name, part.ndim == 4, part.dtype.kind in "iu", xform, flip, spec["half"])
+    fill_grid(g, part, flip, spec["origin"])
+    return g
 
 
 def _writer_python() -> str | None:
