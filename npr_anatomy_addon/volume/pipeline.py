@@ -14,6 +14,7 @@ import json
 import os
 import re
 import tempfile
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -292,6 +293,7 @@ def _grids(
         filtered=settings.filter != "NONE",
     )
     progress.check()
+    otsu = _otsu_beside(scan, settings)
     label_map = None
     if labels[0]:
         progress.stage(0.15, 0.2, "Reading the label map")
@@ -308,7 +310,8 @@ def _grids(
     if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
     grids.label_ids = ids
-    return grids, _with_classes(scan, settings, grids.mapping, _meta(scan, settings, grids, label_map, brain))
+    meta = _meta(scan, settings, grids, label_map, brain)
+    return grids, _with_classes(settings, scan.calibrated_hu, grids.mapping, meta, otsu)
 
 
 def _density_done(built: dict) -> Callable:
@@ -321,16 +324,25 @@ def _density_done(built: dict) -> Callable:
     return done
 
 
-def _with_classes(scan, settings: ImportSettings, mapping, meta: dict) -> Callable[[], dict]:
-    """The function that gives ``meta`` with the scan's tissue classes: their Otsu thresholds are computed from
-    now on, on a thread of their own (SimpleITK lets go of the GIL) beside the building of the .vdb's grids, and
-    waited for when the file's metadata is written. Only the classes' sample is kept, not the scan."""
-    count, calibrated, otsu = settings.class_count, scan.calibrated_hu, None
-    if not calibrated:
-        otsu = in_background(tissue_classes.sample_otsu_bounds, tissue_classes.otsu_sample(scan.image), count)
+def _otsu_beside(scan, settings: ImportSettings) -> Future | None:
+    """The Otsu thresholds of a scan without Hounsfield units, computed from now on on a thread of their own
+    (SimpleITK lets go of the GIL: on a core the import's single-threaded steps leave idle); only their sample
+    is kept, not the scan."""
+    if scan.calibrated_hu:
+        return None
+    return in_background(
+        tissue_classes.sample_otsu_bounds, tissue_classes.otsu_sample(scan.image), settings.class_count
+    )
+
+
+def _with_classes(settings: ImportSettings, calibrated: bool, mapping, meta: dict, otsu) -> Callable[[], dict]:
+    """The function that gives ``meta`` with the scan's tissue classes (``otsu``: :func:`_otsu_beside`'s), waited
+    for only when the .vdb's metadata is written, once its grids are built."""
 
     def completed() -> dict:
-        meta["classes"] = tissue_classes.classes(None, calibrated, count, mapping, otsu.result() if otsu else None)
+        meta["classes"] = tissue_classes.classes(
+            None, calibrated, settings.class_count, mapping, otsu.result() if otsu else None
+        )
         return meta
 
     return completed
