@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The pixel data of a scan file holds what its header promises (a ``headers.Layout``), checked before
-ITK decodes it: the byte count of raw data; for compressed data the whole stream, decoded in chunks and
-thrown away (zlib/gzip/bzip2 from the standard library check their own checksums and ends); the count
-of text values. Nothing here allocates the volume.
+"""The pixel data of a scan file holds what its header promises (a ``headers.Layout``): the sizes checked
+before ITK opens the file, the data itself while ITK decodes it (``scan_files`` runs the check on a thread
+beside ITK's reading; its error is the one reported): the byte count of raw data; for compressed data the
+whole stream, decoded in chunks and thrown away (zlib/gzip/bzip2 from the standard library check their own
+checksums and ends); the count of text values. Nothing here allocates the volume.
 
 Written by hand because no library the add-on ships does it: SimpleITK reports these problems as
 console warnings, not errors, and offers no way to check a stream without decoding into the image.

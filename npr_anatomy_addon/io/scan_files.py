@@ -11,6 +11,7 @@ import errno
 import math
 import os
 import stat
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -124,15 +125,15 @@ def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tu
     named = _BY_SUFFIX.get(path.suffix.lower())
     if io and named and named != fmt:
         warnings.append(f"{path.name}: is a {fmt} file although its name says {named}; read as {fmt}")
-    layout = None
+    layout, checked = None, None
     if fmt == "MetaImage":
         layout = headers.metaimage(path)
     elif fmt == "NRRD":
         layout = headers.nrrd(path)
-    if layout is not None:  # checked before ITK opens anything (it reads detached data early)
+    if layout is not None:  # sized before ITK opens anything (it reads detached data early)
         pixel_data.check_sizes(layout)
         check_memory(path, layout.voxels, layout.value_bytes, layout.size, memory_limit, filtered)
-        warnings += pixel_data.check_data(layout)
+        checked = _checking(layout)
     reader = sitk.ImageFileReader()
     reader.SetFileName(os.fspath(path))
     if io:
@@ -140,22 +141,41 @@ def read_file(path: Path, memory_limit: float = 0, filtered: bool = False) -> tu
     try:
         reader.ReadImageInformation()
     except RuntimeError as exc:
+        _checked(checked)  # a damaged stream says so, not what ITK made of it
         if io == "NiftiImageIO" and path.name.lower().endswith(".gz"):
             pixel_data.check_stream(path, "gzip")  # a damaged stream says so, not "not NIfTI"
         raise _unreadable(path, exc, fmt) from None
     size = tuple(int(s) for s in reader.GetSize())
-    layout = headers.nifti(path, reader) if fmt == "NIfTI" else None
-    if layout is not None:
+    layout = headers.nifti(path, reader) if fmt == "NIfTI" else layout
+    if fmt == "NIfTI" and layout is not None:
         pixel_data.check_sizes(layout)
     check_memory(path, math.prod(size), _value_bytes(reader), size, memory_limit, filtered)
-    if layout is not None:
-        warnings += pixel_data.check_data(layout)
+    if fmt == "NIfTI" and layout is not None:
+        checked = _checking(layout)
     try:
-        return reader.Execute(), warnings
+        image = reader.Execute()
     except RuntimeError as exc:
+        _checked(checked)
         raise _unreadable(path, exc, fmt) from None
     except MemoryError:
+        _checked(checked)
         raise ScanError(path, "ran out of memory while reading; raise the memory available or crop the scan") from None
+    return image, warnings + _checked(checked)
+
+
+def _checking(layout: Any) -> Future:
+    """``pixel_data.check_data(layout)`` on a thread of its own: a compressed stream is decoded there while ITK
+    decodes it for the image (both let go of the GIL: two cores at once); its error wins over ITK's."""
+    pool = ThreadPoolExecutor(1, thread_name_prefix="npr-anatomy-check")
+    try:
+        return pool.submit(pixel_data.check_data, layout)
+    finally:
+        pool.shutdown(wait=False)
+
+
+def _checked(checked: Future | None) -> list:
+    """The warnings of a :func:`_checking` (ScanError: the pixel data is missing, short or damaged)."""
+    return [] if checked is None else checked.result()
 
 
 def _value_bytes(reader: Any) -> int:
