@@ -16,12 +16,13 @@ import os
 import subprocess
 import sys
 from multiprocessing import shared_memory
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 _SLAB = 8  # z-slices per copyFromArray call: one row of leaf nodes; keeps the GIL free often enough for a UI
 GRID_NAMES = ("density", "normal", "density_filtered", "normal_filtered", "label_ids")
+WHOLE_SLICES = 0.75  # a tissue box covering this share of each slice: grids built from whole slices
 
 
 def openvdb_module() -> Any:
@@ -186,23 +187,25 @@ def write_grids(path: str, grids: list, metadata: dict) -> str:
 def write_vdb(
     path: str,
     grids: Any,
-    metadata: dict | None = None,
+    metadata: dict | Callable[[], dict] | None = None,
     progress: Any = None,
     responsive: bool = False,
     writer: Any = None,
+    built: dict | None = None,
 ) -> str:
     """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
-    arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it.
+    arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it. ``metadata``: the
+    file's, or the function that gives it, called once the grids are built (what is computed meanwhile).
 
     ``responsive``: for a UI in this process. ``openvdb.write`` holds Python's GIL for the whole write
     (seconds on a big scan), so the grids are then built and written by a separate Python process
     (``vdb_writer_process``) that reads the arrays from shared memory; this process only waits for it, holding no
     GIL. Without it (scripts, the command line, batch workers: nobody waits on this process's GIL) or
     when no Python can be started (``sys.executable`` is not one), the grids are written here. ``writer``:
-    a :func:`start_writer` process started earlier (its Python loaded while the grids were computed)."""
+    a :func:`start_writer` process started earlier (its Python loaded while the grids were computed).
+    ``built``: grids already built (:func:`built_grid`) by name, written here with the others (emptied)."""
     flip = needs_flip(grids.index_to_object)
     parts = _grid_parts(grids)
-    meta = {"npr_anatomy": json.dumps(metadata or {}, sort_keys=True)}
     rows = vdb_transform_rows(grids.index_to_object)
     path = os.fspath(path)
     proc = (writer or start_writer()) if responsive else None
@@ -212,24 +215,26 @@ def write_vdb(
         out = []
         try:
             for k, (array, spec) in enumerate(parts):
-                g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
-                fill_grid(
-                    g,
-                    array,
-                    flip,
-                    spec["origin"],
-                    spec["factor"],
-                    _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)),
-                )
+                g = (built or {}).pop(spec["name"], None)
+                if g is None:
+                    g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
+                    fill_grid(
+                        g,
+                        array,
+                        flip,
+                        spec["origin"],
+                        spec["factor"],
+                        _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)),
+                    )
                 out.append(g)
                 del array, g
                 parts[k] = None
                 setattr(grids, spec["name"], None)  # in its grid now: its memory goes before the next grid's
-            write_grids(path, out, meta)
+            write_grids(path, out, _file_metadata(metadata))
         finally:
             del out, xform  # drop the nanobind objects now (avoids leak warnings at exit)
     else:
-        _write_in_child(proc, path, grids, parts, flip, rows, meta, progress)
+        _write_in_child(proc, path, grids, parts, flip, rows, metadata, progress)
     for n in GRID_NAMES:
         setattr(grids, n, None)
     if progress is not None:
@@ -237,34 +242,50 @@ def write_vdb(
     return path
 
 
+def _file_metadata(metadata: dict | Callable[[], dict] | None) -> dict:
+    """The .vdb file's own metadata: the import's (:func:`write_vdb`'s ``metadata``) as one JSON string."""
+    return {"npr_anatomy": json.dumps((metadata() if callable(metadata) else metadata) or {}, sort_keys=True)}
+
+
 def _grid_parts(grids: Any) -> list:
-    """``(array, spec)`` of each grid to write: the part of its array that can hold values (the density and
-    normal grids: the tissue box, 0 and so inactive beyond it; the label ids: all) and ``{"name", "half",
-    "origin" (the part's first element in the grid, z, y, x), "factor" (normals to finish, or None)}``."""
+    """``(array, spec)`` of each grid to write (:func:`_part`)."""
     box = getattr(grids, "tissue_index_box", None)
-    (x0, y0, z0), (x1, y1, z1) = box if box is not None else ((0, 0, 0), (-1, -1, -1))
-    parts = []
-    for n in GRID_NAMES:
-        array = getattr(grids, n, None)
-        if array is None:
-            continue
-        if n != "label_ids" and box is not None:  # labels may lie in air (lungs, airways)
-            array, origin = array[z0 : z1 + 1, y0 : y1 + 1, x0 : x1 + 1], [z0, y0, x0]
-        else:
-            origin = [0, 0, 0]
-        factor = getattr(grids, "normal_factor", None) if n == "normal" else None
-        parts.append(
-            (
-                array,
-                {
-                    "name": n,
-                    "half": n.startswith("normal"),
-                    "origin": origin,
-                    "factor": None if factor is None else float(factor),
-                },
-            )
-        )
-    return parts
+    factor = getattr(grids, "normal_factor", None)
+    return [
+        _part(n, array, box, factor if n == "normal" else None)
+        for n in GRID_NAMES
+        if (array := getattr(grids, n, None)) is not None
+    ]
+
+
+def _part(name: str, array: np.ndarray, box: tuple | None, factor: float | None = None) -> tuple:
+    """``(part, spec)``: the part of grid ``name``'s array that can hold values (the density and normal grids:
+    the tissue ``box``, ITK index (x, y, z) min/max, 0 and so inactive beyond it; the label ids: all) and
+    ``{"name", "half", "origin" (the part's first element in the grid, z, y, x), "factor" (normals to
+    finish, or None)}``."""
+    spec = {"name": name, "half": name.startswith("normal"), "origin": [0, 0, 0], "factor": None}
+    spec["factor"] = None if factor is None else float(factor)
+    if name == "label_ids" or box is None:  # labels may lie in air (lungs, airways)
+        return array, spec
+    (x0, y0, z0), (x1, y1, z1) = box
+    ny, nx = array.shape[1:3]
+    if (y1 + 1 - y0) * (x1 + 1 - x0) >= WHOLE_SLICES * ny * nx:
+        # most of every slice: whole slices, contiguous, are copied into the grid as they are (a crop of them
+        # costs a copy of its own, more than the grid saves on the few voxels left out: 0 and inactive anyway)
+        y0, x0, y1, x1 = 0, 0, ny - 1, nx - 1
+    spec["origin"] = [z0, y0, x0]
+    return array[z0 : z1 + 1, y0 : y1 + 1, x0 : x1 + 1], spec
+
+
+def built_grid(name: str, array: np.ndarray, box: tuple | None, index_to_object: np.ndarray) -> Any:
+    """The grid :func:`write_vdb` builds from ``array``, the final values of grid ``name`` (not normals to
+    finish), built now: for its ``built``, when the array is final before the others are."""
+    part, spec = _part(name, array, box)
+    flip = needs_flip(index_to_object)
+    xform = openvdb_module().createLinearTransform(vdb_transform_rows(index_to_object))
+    g = new_grid(name, part.ndim == 4, part.dtype.kind in "iu", xform, flip, spec["half"])
+    fill_grid(g, part, flip, spec["origin"])
+    return g
 
 
 def _writer_python() -> str | None:
@@ -337,9 +358,10 @@ def _release(segments, which=None) -> None:
                 pass
 
 
-def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> None:
+def _write_in_child(proc, path, grids, parts, flip, rows, metadata, progress) -> None:
     """Hand the arrays to the writer in shared memory and wait for it, reading its progress lines
-    (blocking reads: no GIL held, no polling); cancelling kills it."""
+    (blocking reads: no GIL held, no polling); cancelling kills it. ``metadata``: as :func:`write_vdb` takes
+    it, called once the arrays are in shared memory."""
     from ..core.files import new_file_beside  # here: vdb_writer_process loads this module without its package
 
     tmp = new_file_beside(path, ".vdb")  # the user's umask, as every file the add-on writes
@@ -348,7 +370,6 @@ def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> Non
         job = {
             "out": tmp,
             "transform": rows,
-            "metadata": meta,
             "grids": [
                 dict(spec, dtype=_stream_dtype(array).str, shape=list(array.shape), flip=flip) for array, spec in parts
             ],
@@ -356,6 +377,7 @@ def _write_in_child(proc, path, grids, parts, flip, rows, meta, progress) -> Non
         segments = _shared_copies(grids, parts)
         for spec, seg in zip(job["grids"], segments):
             spec["shm"] = seg.name
+        job["metadata"] = _file_metadata(metadata)
         if progress is not None:
             stop = progress.when_cancelled(proc.kill)
         _follow(proc, job, segments, len(segments), progress)
