@@ -3,10 +3,14 @@
 [--shared-data DIR] [--scan MR.nii.gz ...]``.
 
 Overlap: the mask found (``volume.brain_mask.find_brain``) against a reference mask, as the Dice
-coefficient 2|A and B| / (|A| + |B|), on the whole-head T1 MRIs of ``mri_head_spm/`` (SPM's single subject
-and its average of 152 heads, in MNI space) against that space's intracranial mask (``mask_ICV.nii``, the
-brain with its fluid, resampled onto each MRI's grid). The reference is the space's, not the subject's: the
-figure is a lower bound of the overlap with the subject's own brain.
+coefficient 2|A and B| / (|A| + |B|), with the share of the mask inside the reference (what it holds that
+the reference does not: scalp, skull, eyes) and the share of the reference it covers, on each reference of
+the shared data that is there (resampled onto the MRI's grid in patient space, no registration):
+
+- ``mri_head_philips/``: a whole-head 3T T1 MPRAGE and HD-BET's brain mask of that same head (the
+  subject's own reference: the brain with the fluid around it, up to the inner table of the skull);
+- ``mri_head_spm/``: SPM's single subject and its average of 152 heads, in MNI space, against that space's
+  intracranial mask (``mask_ICV.nii``: a population's, not the subject's, so a lower bound).
 
 Time: the mask's seconds against the import's own (``prepare_volume`` without the mask, no cache, the
 .vdb written) on each ``--scan``, interleaved (import, mask, import, mask, ...) so that both see the same
@@ -34,7 +38,11 @@ from npr_anatomy_addon.volume.brain_mask import find_brain  # noqa: E402
 from npr_anatomy_addon.volume.pipeline import prepare_volume  # noqa: E402
 
 SHARED = os.path.join(os.path.dirname(ROOT), "shared", "data")
-REFERENCE = ("mri_head_spm", "mask_ICV.nii", ("single_subj_T1.nii", "avg152T1.nii"))
+# (folder, reference mask, the whole-head T1s it is the reference of, what it is)
+REFERENCES = (
+    ("mri_head_philips", "brain_mask_hdbet.nii.gz", ("T1.nii.gz",), "HD-BET's mask of the same head"),
+    ("mri_head_spm", "mask_ICV.nii", ("single_subj_T1.nii", "avg152T1.nii"), "MNI space's intracranial mask"),
+)
 
 
 def dice(a: np.ndarray, b: np.ndarray) -> float:
@@ -49,26 +57,29 @@ def reference_on(image, reference) -> np.ndarray:
 
 
 def overlaps(shared: str) -> None:
-    folder, mask_name, scans = REFERENCE
-    path = os.path.join(shared, folder, mask_name)
-    if not os.path.isfile(path):
-        print(f"overlap: {path} not found (the shared data's {folder}/); skipped")
-        return
     sitk = itk()
-    reference = sitk.ReadImage(path)
-    for name in scans:
-        image = sitk.ReadImage(os.path.join(shared, folder, name))
-        found = find_brain(image)
-        if not found.found:
-            print(f"{folder}/{name}: no brain found: {found.problem}")
+    for folder, mask_name, scans, what in REFERENCES:
+        path = os.path.join(shared, folder, mask_name)
+        if not os.path.isfile(path):
+            print(f"overlap: {path} not found (the shared data's {folder}/); skipped")
             continue
-        ref = reference_on(image, reference)
-        voxel_ml = float(np.prod(image.GetSpacing())) / 1000.0
-        print(
-            f"{folder}/{name}: Dice {dice(found.mask, ref):.3f} against {mask_name} (mask {found.volume_ml:.0f} mL, "
-            f"reference {ref.sum() * voxel_ml:.0f} mL)",
-            flush=True,
-        )
+        reference = sitk.ReadImage(path)
+        for name in scans:
+            image = sitk.ReadImage(os.path.join(shared, folder, name))
+            found = find_brain(image)
+            if not found.found:
+                print(f"{folder}/{name}: no brain found: {found.problem}")
+                continue
+            ref = reference_on(image, reference)
+            both = int(np.count_nonzero(found.mask & ref))
+            voxel_ml = float(np.prod(image.GetSpacing())) / 1000.0
+            print(
+                f"{folder}/{name}: Dice {dice(found.mask, ref):.3f} against {mask_name} ({what}); "
+                f"{100 * both / max(1, int(found.mask.sum())):.1f}% of the mask inside it, "
+                f"{100 * both / max(1, int(ref.sum())):.1f}% of it covered (mask {found.volume_ml:.0f} mL, "
+                f"reference {ref.sum() * voxel_ml:.0f} mL)",
+                flush=True,
+            )
 
 
 def timings(scans: list, repeat: int) -> None:
@@ -109,6 +120,7 @@ def main(argv=None) -> int:
         else [
             os.path.join(args.shared_data, "mri_head", "MR.nii.gz"),
             os.path.join(args.shared_data, "mri_head_chris", "chris_t1.nii.gz"),
+            os.path.join(args.shared_data, "mri_head_philips", "T1.nii.gz"),
         ]
     )
     timings(scans, max(1, args.repeat))

@@ -112,3 +112,20 @@ def test_the_brain_label_joins_a_label_maps_labels():
     assert (out[0] == 3).all() and (out[1] == 4).all() and (out[2:] == 0).all()  # the label map's own stay
     alone, names = with_brain(None, {}, brain)
     assert names == {1: LABEL} and alone.sum() == brain.sum()
+
+
+def test_on_a_head_with_a_reference_mask_it_lies_within_the_brain_and_overlaps_it():
+    """A 3T T1 MPRAGE with HD-BET's mask of the same head (shared ``mri_head_philips/``): the mask found lies
+    within the reference (no scalp, skull or eyes) and overlaps it (Dice 0.81 measured: the reference also
+    holds the fluid around the brain, and the mask misses the cortex's outer millimetres and, on this scan,
+    the inferior temporal lobes, which 3T's fall-off leaves dark)."""
+    sitk = itk()
+    image = sitk.ReadImage(shared("mri_head_philips", "T1.nii.gz"))
+    reference = sitk.ReadImage(shared("mri_head_philips", "brain_mask_hdbet.nii.gz"))
+    moved = sitk.Resample(sitk.Cast(reference, sitk.sitkFloat32), image, sitk.Transform(), sitk.sitkLinear, 0.0)
+    ref = sitk.GetArrayFromImage(moved) >= 0.5
+    found = find_brain(image)
+    assert found.found, found.problem
+    both = np.count_nonzero(found.mask & ref)
+    assert both > 0.98 * found.mask.sum(), both / found.mask.sum()
+    assert 2.0 * both / (found.mask.sum() + ref.sum()) > 0.78
