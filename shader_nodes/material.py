@@ -31,7 +31,7 @@ from typing import Any
 
 import bpy
 
-from . import cutaway, label_levels, level_opacity
+from . import cutaway, label_levels, level_opacity, scan_box
 from . import handle as names
 from .aux_layers import build_aux, needs_aux
 from .build import TreeBuilder, add_driver, add_scale_driver, driver_target, material_tree, new_group, set_socket
@@ -46,8 +46,9 @@ GROUP_PARTS = tuple(p for p in PARTS if p.build is not None)  # pure opacity par
 
 CUT_KEY = "npr_cutaway"  # the cutaway's structure the tree was built for
 # what the shared quantities mean (a level group built for other ones would draw wrongly beside them):
-# 2 = the scan's scale as a number per render, the pixel-width contours' quantities without division
-VERSION_KEY, VERSION = "npr_material_version", 2
+# 2 = the scan's scale as a number per render, the pixel-width contours' quantities without division;
+# 3 = the extinction kept within the scan's voxel centres (``scan_box``)
+VERSION_KEY, VERSION = "npr_material_version", 3
 
 # --------------------------------------------------------------------------------------------
 # Level groups
@@ -223,7 +224,7 @@ def _extinction(b: TreeBuilder, look: Any, meta: dict, weights: Any, base: Any, 
     (before the extinction: beauty, aux images and EXR layers all cut), as factors of the opacity (1.0
     when there are none)."""
     keep = label_levels.clear(b, look, meta, weights, 1.0, chan)
-    factor = keep
+    factor = _times(b, scan_box.build_in_box(b), keep)  # the box's faces a clean cut (no density ramp)
     if look.cutaway.enabled:
         factor = b.math("MULTIPLY", factor, cutaway.build_cut(b, look.cutaway, weights))
     seen = _times(b, base, keep)
@@ -289,6 +290,7 @@ def _apply_scan_geometry(h, meta):
     for i, v in enumerate((a + c) / 2 for a, c in zip(lo, hi)):
         set_socket(h.scan_centre.inputs[i], v)
     set_socket(h.scan_radius.inputs[0], math.dist(lo, hi) / 2)
+    scan_box.apply_scan_box(h.tree, meta)
 
 
 def _apply_weights(h, look):

@@ -26,10 +26,11 @@ from ..io.readers import read_scan
 from ..io.scan_files import check_path
 from .brain_mask import LABEL as BRAIN
 from .brain_mask import find_brain, with_brain
-from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
+from .normalise import Progress, compute_grids, extreme_values_note, index_to_patient, patient_bounds, patient_to_object
 from .vdb_grids import start_writer, stop_writer, write_vdb
 
-PIPELINE_VERSION = 8  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces
+PIPELINE_VERSION = 9  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces;
+# 9: index_to_object (the material keeps the extinction within the voxel centres)
 
 
 def user_cache_dir() -> str:
@@ -164,6 +165,8 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> 
         "scale": settings.scale,
         "voxel_size": min(spacing) * settings.scale,
         "bounds": [list(map(float, obj_bounds.min(axis=0))), list(map(float, obj_bounds.max(axis=0)))],
+        # ITK voxel index (x, y, z, 1) -> object space, column vectors (the material's clean cut at the box)
+        "index_to_object": (p2o @ index_to_patient(image)).tolist(),
         "tissue_bounds": [list(map(float, tissue.min(axis=0))), list(map(float, tissue.max(axis=0)))],
         "value_min": scan.value_min,
         "value_max": scan.value_max,

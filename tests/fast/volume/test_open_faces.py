@@ -29,9 +29,13 @@ def test_a_cut_phantom_keeps_its_normals_inside_and_none_at_the_cut(tmp_path):
     full = compute_grids(read_scan(full_path), settings)
     cut = compute_grids(read_scan(str(tmp_path / "cut.mha")), settings)
     k = FACE_VOXELS
-    inside_cut = cut.normal[:, :, k:-k].astype(np.float32)
-    inside_full = full.normal[:, :, 20 + k : 96 - k].astype(np.float32)
-    # the gradient is the scan's own up to the faces (the filter replicates the edge; no jump to empty space)
+    # the gradient is the scan's own up to the faces (the filter replicates the edge; no jump to empty space):
+    # within the filter's reach (2 voxels) the replicated edge bends it a little, beyond it not at all
+    near_cut = cut.normal[:, :, k : k + 1].astype(np.float32)
+    near_full = full.normal[:, :, 20 + k : 21 + k].astype(np.float32)
+    assert np.abs(near_cut - near_full).max() < 0.12
+    inside_cut = cut.normal[:, :, 2:-2].astype(np.float32)
+    inside_full = full.normal[:, :, 22:94].astype(np.float32)
     assert np.abs(inside_cut - inside_full).max() < 0.02
     assert not cut.normal[:, :, :k].any() and not cut.normal[:, :, -k:].any()
     # the uncut scan has a surface's normal where the cut's face lies (the soft sphere's top, cut at its middle):
