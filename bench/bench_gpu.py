@@ -34,6 +34,11 @@ def _args(argv=None):
     ap.add_argument("--qualities", default="PREVIEW,DRAFT,FINAL,LIVE")
     ap.add_argument("--styles", default=None, help="comma-separated subset of the shading styles")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument(
+        "--no-warm",
+        action="store_true",
+        help="no untimed warm-up render per case (half the renders: the times then hold the shader compiles)",
+    )
     return ap.parse_args(argv)
 
 
@@ -63,7 +68,8 @@ def main(argv=None) -> int:
     styles = args.styles.split(",") if args.styles else list(SHADING_STYLES)
     if "NONE" not in styles:
         styles.insert(0, "NONE")
-    print(f"CT head at {w}x{h}, Cycles device {args.device} ({backend}), median of {args.repeat} after a warm-up")
+    warm = "" if args.no_warm else " after a warm-up"
+    print(f"CT head at {w}x{h}, Cycles device {args.device} ({backend}), median of {args.repeat}{warm}")
     print(
         f"{'engine':7} {'quality':7} {'style':9} {'ms/frame':>9} {'vs NONE':>8} {'Mfroxels':>9} {'samples':>7} "
         f"{'ms/sample':>9}"
@@ -80,10 +86,11 @@ def main(argv=None) -> int:
                 else:
                     render.configure_render(sc, obj, quality, engine, look)
                 times = []
-                for i in range(args.repeat + 1):
+                warm = 0 if args.no_warm else 1
+                for i in range(args.repeat + warm):
                     t = time.perf_counter()
                     render.render_to_file(sc, out)
-                    if i:
+                    if i >= warm:
                         times.append(time.perf_counter() - t)
                 ms = sorted(times)[len(times) // 2] * 1e3
                 base = ms if style == "NONE" else base

@@ -61,7 +61,14 @@ def main(argv=None):
     ap.add_argument("--quality", default="DRAFT", choices=("DRAFT", "FINAL"))
     ap.add_argument("--engine", default="CYCLES", choices=("CYCLES", "EEVEE"))
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--stacks", default=None, help="comma-separated subset of the stacks' names")
     args = ap.parse_args(argv)
+    chosen = stacks()
+    if args.stacks:
+        names = args.stacks.split(",")
+        if set(names) - set(chosen):
+            raise SystemExit(f"--stacks: no stack {sorted(set(names) - set(chosen))}; the stacks are {list(chosen)}")
+        chosen = {name: chosen[name] for name in names}
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
@@ -82,7 +89,7 @@ def main(argv=None):
     print(
         f"image-space stack cost: CThead, {args.engine} {args.quality} {args.size}x{args.size}, median of {args.repeat}"
     )
-    for name, apply in stacks().items():
+    for name, apply in chosen.items():
         ill = copy.deepcopy(base)
         apply(ill.look.post)
         plain, post = [], []

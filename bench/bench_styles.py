@@ -35,6 +35,7 @@ def _args():
     ap.add_argument("--repeat", type=int, default=3, help="timed renders per case (the median is shown)")
     ap.add_argument("--styles", default=None, help="comma-separated subset of the shading styles")
     ap.add_argument("--no-parts", action="store_true", help="only the shading styles, not the level parts")
+    ap.add_argument("--parts", default=None, help="comma-separated subset of the level parts (e.g. '+px lines')")
     return ap.parse_args()
 
 
@@ -118,10 +119,10 @@ class Bench:
         )
 
 
-def _part_looks() -> list:
+def _part_looks(only: str | None = None) -> list:
     """(name, look): the default look with each new level part on the bone level (the focus, as the
     shading styles are measured), and enhancement on both levels too (the skin then reads normals and
-    gradients it does not need otherwise)."""
+    gradients it does not need otherwise); ``only``: the comma-separated names to keep."""
     from npr_anatomy_addon.look.model import Look
 
     cue, enhance, both, pixels, stf = Look(), Look(), Look(), Look(), Look()
@@ -132,13 +133,20 @@ def _part_looks() -> list:
     pixels.levels[0].contours.width_mode = "PIXELS"
     stf.levels[0].shading = "MATCAP"
     stf.levels[0].matcap.spheres = 3
-    return [
+    parts = [
         ("+depth cue", cue.validate()),
         ("+enhance", enhance.validate()),
         ("+enh. both", both.validate()),
         ("+px lines", pixels.validate()),
         ("matcap x3", stf.validate()),
     ]
+    if only is None:
+        return parts
+    names = only.split(",")
+    unknown = set(names) - {name for name, _ in parts}
+    if unknown:
+        raise SystemExit(f"--parts: no part {sorted(unknown)}; the parts are {[name for name, _ in parts]}")
+    return [(name, look) for name, look in parts if name in names]
 
 
 def main():
@@ -153,7 +161,7 @@ def main():
     )
     cases = [(style, _styled(style)) for style in (args.styles.split(",") if args.styles else SHADING_STYLES)]
     for engine in args.engines.split(","):
-        for name, look in cases + ([] if args.no_parts else _part_looks()):
+        for name, look in cases + ([] if args.no_parts else _part_looks(args.parts)):
             (base, t, ratio), (base_cpu, t_cpu, ratio_cpu) = bench.compare(engine, look)
             print(
                 f"{engine:7} {name:10} {base:7.2f} {t:8.2f} {ratio:5.2f}x   {base_cpu:8.2f} {t_cpu:9.2f} "

@@ -67,6 +67,7 @@ def _args(argv=None):
         default=None,
         help="comma-separated: DVR, shading styles, and the level parts' names in bench_styles (default: all)",
     )
+    ap.add_argument("--sample", choices=("CT_HEAD", "CT_HEAD_SMALL"), default="CT_HEAD", help="the bundled scan")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="cases counted at once")
     ap.add_argument("--render", default=None, help=argparse.SUPPRESS)  # inside valgrind: render this case once
     return ap.parse_args(argv)
@@ -86,7 +87,7 @@ def _render_once(args) -> int:
     import bench_styles
 
     look = cases()[args.render]
-    bench = bench_styles.Bench(argparse.Namespace(size=args.size, quality=args.quality, sample="CT_HEAD"))
+    bench = bench_styles.Bench(argparse.Namespace(size=args.size, quality=args.quality, sample=args.sample))
     ref = look if look is not None else bench_styles._styled("NONE")
     bench.setup("CYCLES", ref, bench.dvr_mat if look is None else bench.npr_mat, apply=look is not None)
     sc = bench.sc
@@ -137,6 +138,8 @@ def _count(args, name: str, folder: str) -> dict:
         str(args.size),
         "--quality",
         args.quality,
+        "--sample",
+        args.sample,
     ]
     run = subprocess.run(cmd, capture_output=True, text=True)
     if run.returncode != 0 or not os.path.exists(out):
@@ -161,7 +164,7 @@ def main(argv=None) -> int:
     if "DVR" not in names:
         names.insert(0, "DVR")
     print(
-        f"CT_HEAD at {args.size}x{args.size}, {args.quality}'s step, 1 sample, 1 thread, counted by callgrind "
+        f"{args.sample} at {args.size}x{args.size}, {args.quality}'s step, 1 sample, 1 thread, counted by callgrind "
         f"inside Cycles' kernel"
     )
     with tempfile.TemporaryDirectory(prefix="npr-work-") as folder, ThreadPoolExecutor(max(1, args.jobs)) as pool:

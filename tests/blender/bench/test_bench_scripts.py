@@ -1,8 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The benchmark scripts run (small, on the CPU), so they cannot rot between the runs that report
-their figures: the prepared GPU benchmark, the style benchmark, the image-space stack's, the 3D
-filters', the batch benchmark, the quality benchmark (with its floor) and the work benchmark (its
-render everywhere; its counts under valgrind where asked: NPR_ANATOMY_VALGRIND=1)."""
+their figures: the prepared GPU benchmark, EEVEE's against Cycles, the style benchmark, the image-space
+stack's, the import, batch and brain mask benchmarks, the quality benchmark (with its floor) and the work
+benchmark (its render everywhere; its counts under valgrind where asked: NPR_ANATOMY_VALGRIND=1). Each
+runs its code path once, at a small size, on the fewest cases, without warm-up renders where it has the
+option."""
 
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ def test_gpu_benchmark_runs_on_the_cpu_at_a_small_size(fresh, capsys):
                 "LIVE",
                 "--styles",
                 "HATCHING",
+                "--no-warm",
             ]
         )
         == 0
@@ -67,6 +70,7 @@ def test_eevee_benchmark_runs_small_and_writes_its_sheet(fresh, capsys, tmp_path
                 str(sheet),
                 "--sheet-cases",
                 "toon_bone",
+                "--no-warm",
             ]
         )
         == 0
@@ -77,21 +81,26 @@ def test_eevee_benchmark_runs_small_and_writes_its_sheet(fresh, capsys, tmp_path
     assert "CYCLES  PREVIEW" in out and sheet.exists()
 
 
-def test_style_post_and_filter_benchmarks_run_small(fresh, capsys, monkeypatch):
+def test_style_and_post_benchmarks_run_small(fresh, capsys, monkeypatch):
+    """One shading style and one level part beside plain DVR; one image-space stack (with its auxiliary
+    layer) beside the plain render."""
     import sys
 
     for name, argv in (
         (
             "bench_styles",
-            ["--size", "32", "--quality", "DRAFT", "--engines", "CYCLES", "--repeat", "1", "--styles", "TOON"],
+            ["--size", "32", "--quality", "DRAFT", "--engines", "CYCLES", "--repeat", "1", "--styles", "TOON"]
+            + ["--parts", "+px lines", "--sample", "CT_HEAD_SMALL"],
         ),
-        ("bench_post", ["--size", "32", "--repeat", "1"]),
+        ("bench_post", ["--size", "32", "--repeat", "1", "--stacks", "kuwahara ctx + sobel focus"]),
     ):
         monkeypatch.setattr(sys, "argv", [name, *argv])
         bench = _bench(name)
         bench.main()
-    out = capsys.readouterr().out
-    assert "TOON" in out and "x" in out
+    rows = [ln.split() for ln in capsys.readouterr().out.splitlines()]
+    assert [r[1] for r in rows if r[:1] == ["CYCLES"]] == ["TOON", "+px"], rows
+    stack = next(r for r in rows if r[:3] == ["kuwahara", "ctx", "+"])
+    assert float(stack[stack.index("ratio") + 1]) > 0, stack
 
 
 def test_import_benchmark_runs_small(capsys, monkeypatch):
@@ -151,7 +160,7 @@ def test_work_benchmark_renders_each_kind_of_case(fresh):
     """What the work benchmark runs under valgrind: one frame of a case, without valgrind here."""
     bench = _bench("bench_work")
     for case in ("DVR", "+px lines"):
-        assert bench.main(["--render", case, "--size", "16"]) == 0
+        assert bench.main(["--render", case, "--size", "16", "--sample", "CT_HEAD_SMALL"]) == 0
 
 
 # valgrind makes this the suite's longest test (minutes): it counts, a benchmark's job, so it runs where asked
@@ -162,7 +171,7 @@ def test_work_benchmark_renders_each_kind_of_case(fresh):
 )
 def test_work_benchmark_counts_the_grid_reads(capsys):
     bench = _bench("bench_work")
-    assert bench.main(["--size", "16", "--cases", "DVR,+px lines", "--jobs", "2"]) == 0
+    assert bench.main(["--size", "16", "--cases", "DVR,+px lines", "--jobs", "2", "--sample", "CT_HEAD_SMALL"]) == 0
     rows = {line[:12].strip(): line[12:].split() for line in capsys.readouterr().out.splitlines()[2:]}
     # evals, float, vec3, img, Ir per eval, Ir ratio: plain DVR reads the density only; the pixel-width
     # contours read the normal and both curvature grids on the bone's samples
