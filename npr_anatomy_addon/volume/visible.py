@@ -27,6 +27,7 @@ THRESHOLD = 0.02  # extinction per mm above which a voxel shows (about 10% opaci
 BLOCK = 4  # voxels per side of the blocks sparse specks are judged in
 MIN_SHARE = 0.1  # a block counts when at least this share of its voxels is visible
 MAX_POINTS = 60_000  # points kept for the projection (an even subsample of the visible voxels)
+DIRECTION_BLOCK = 128  # directions projected at once in ``outline`` (a block's products stay in the cache)
 MAX_VOXELS = 4_000_000  # larger scans are read at every n-th voxel (framing needs no finer detail)
 IDS_GRID = "label_ids"
 _cache: OrderedDict = OrderedDict()
@@ -106,8 +107,12 @@ def outline(pts: np.ndarray, count: int = 1500) -> np.ndarray:
     r, phi = np.sqrt(1 - z * z), np.pi * (1 + 5**0.5) * k
     dirs = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
     centred = pts - pts.mean(axis=0)
-    far = np.unique(np.argmax(centred @ dirs.T, axis=0))
-    return pts[far]
+    # a block of directions at a time, each a row: the whole points x directions matrix is hundreds of MB
+    # (90 M products at the most), and numpy's argmax down its columns copies it; 20x faster, the same points
+    far = [
+        np.argmax(block @ centred.T, axis=1) for block in np.split(dirs, range(DIRECTION_BLOCK, count, DIRECTION_BLOCK))
+    ]
+    return pts[np.unique(np.concatenate(far))]
 
 
 def visible_points(path: str, meta: dict, look: Any) -> np.ndarray:
