@@ -19,7 +19,8 @@ A candidate is ``t<tile>s<slices>a<taa>`` with optional ``d<distribution>`` (0 l
 ``r<range>`` (``auto``: what a render gets, the slices fitted to the scan's tissue as the camera sees it,
 ``eevee.fitted_range``; ``own``: EEVEE's own range, the volume objects' boxes, as in the viewport; ``clip``:
 the camera's clip range) and ``h`` (volumetric shadows on).
-A case ``style:NAME`` is the CT head's default look with the bone level in shading style NAME.
+A case ``style:NAME`` is the CT head's default look with the bone level in shading style NAME (and its
+contours: every style case draws them); ``looks`` is every other shipped look, each on its scan (``LOOKS``).
 """
 
 from __future__ import annotations
@@ -44,6 +45,32 @@ CASES = {
     "mri_brain_gyri": ("mri_brain/T2.nii.gz", "MRI_T2", "mri_brain_gyri.toml", ""),
     "ct_labels": ("ct_abdomen/example_ct.nii.gz", "CT", "ct_labels_liver_focus.toml", "ct_abdomen/example_seg.nii.gz"),
 }
+# every other shipped look (sample_configs/), on the scan it was made for: the head looks on the bundled CT
+# head, the looks per kind of scan on the shared scan of that kind (the vessels look on the abdomen CT:
+# there is no angiogram among them)
+HEAD_LOOKS = (
+    "focus_context_skull",
+    "hatched_skull",
+    "two_tone_head",
+    "phong_bone_xtoon_skin",
+    "xtoon_skin_opacity_0.02",
+    "xtoon_skin_opacity_0.08",
+    "xtoon_skin_opacity_0.25",
+    "lit_sphere_skull",
+    "cutaway_skull",
+    "outlined_skull_abstract_skin",
+)
+LOOKS = {name: ("bundled:CT_HEAD", "OTHER", f"{name}.toml", "") for name in HEAD_LOOKS}
+LOOKS.update(
+    {
+        "ct_head_skull": ("bundled:CT_HEAD", "CT", "ct_head_skull.toml", ""),
+        "ct_abdomen_bones": ("ct_abdomen/example_ct.nii.gz", "CT", "ct_abdomen_bones.toml", ""),
+        "cta_vessels": ("ct_abdomen/example_ct.nii.gz", "CT", "cta_vessels.toml", ""),
+        "industrial_tooth": ("ct_tooth/tooth.nhdr", "OTHER", "industrial_tooth.toml", ""),
+        "mri_head_brain": ("mri_head/MR.nii.gz", "MRI_T1", "mri_head_brain.toml", ""),
+        "mri_abdomen_organs": ("mri_abdomen/example_mr_sm.nii.gz", "MRI_T1", "mri_abdomen_organs.toml", ""),
+    }
+)
 
 
 ENGINE_NAMES = {"CYCLES": "Cycles", "EEVEE": "EEVEE"}
@@ -55,7 +82,8 @@ def _args(argv=None):
     ap.add_argument(
         "--cases",
         default=None,
-        help="comma-separated (default: the three looks and style:NAME for every shading style)",
+        help="comma-separated (default: the three looks and style:NAME for every shading style; "
+        "'looks': every other shipped look, each on its scan)",
     )
     ap.add_argument("--candidates", default=None, help="comma-separated EEVEE settings instead of the presets")
     ap.add_argument("--qualities", default="PREVIEW,DRAFT")
@@ -114,7 +142,7 @@ class Case:
         from npr_anatomy_addon.volume import pipeline
 
         style = name.split(":", 1)[1] if name.startswith("style:") else None
-        scan, modality, look_file, labels = CASES["toon_bone"] if style else CASES[name]
+        scan, modality, look_file, labels = CASES["toon_bone"] if style else {**CASES, **LOOKS}[name]
         path = SAMPLES[scan.split(":")[1]].path if scan.startswith("bundled:") else os.path.join(args.shared, scan)
         labels = os.path.join(args.shared, labels) if labels else ""
         for p in (path, labels):
@@ -256,6 +284,8 @@ def main(argv=None) -> int:
     else:
         settings = [(q, q, None) for q in qualities]
     names = args.cases.split(",") if args.cases else [*CASES, *(f"style:{s}" for s in SHADING_STYLES)]
+    names = [n for name in names for n in (LOOKS if name == "looks" else [name])]
+    from npr_anatomy_addon.core.errors import NprAnatomyError
     from npr_anatomy_addon.render.eevee import FROXEL_BUDGET
 
     ref = f"Cycles FINAL at step {args.ref_step:g} voxel" if args.ref_step else "Cycles FINAL"
@@ -274,6 +304,9 @@ def main(argv=None) -> int:
             rows = run_case(name, args, settings)
         except FileNotFoundError as e:
             print(f"{name}: skipped, no file at {e}")
+            continue
+        except NprAnatomyError as e:  # one case that cannot be set up: the others still run
+            print(f"{name}: skipped, {e}")
             continue
         if name in args.sheet_cases.split(","):
             sheet[name] = rows

@@ -14,6 +14,15 @@ from .schema import LookError
 TEXTURE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "textures")
 MAX_SIDE = 16384  # pixels per side of a texture image
 MAX_FILE_BYTES = 256 << 20
+# How styles read their images (X-Toon's tone texture, the lit spheres): the nearest texel, in both engines.
+# EEVEE shades a volume's material one froxel a fragment, and its "Linear" lookup picks the texture's mip
+# level from the derivatives of the lookup's coordinates between neighbouring froxels, whose normals differ
+# far more than a surface's neighbouring pixels do: a blurred level changing from one pair of columns to
+# the next, stripes across the picture (matcap, CT head, 128², EEVEE DRAFT against Cycles FINAL: 27.6 dB
+# Linear, 32.0 dB Closest, Cycles DRAFT 31.2 dB). "Closest" reads the full-size level without derivatives;
+# Cycles' picture does not move (68.6 dB between its Linear and Closest renders): the shipped images are
+# 256 texels across, finer than the steps of n.l or of a sphere's normal a render resolves.
+LOOKUP = "Closest"
 
 
 def check_image(path: str, key: str, square: bool = False) -> None:

@@ -40,22 +40,32 @@ LIVE_SLICES = 128
 FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
 
 
-# Styles whose EEVEE DRAFT picture falls short of Cycles DRAFT's closeness to Cycles FINAL (dB short, 128²,
+# What EEVEE DRAFT draws short of Cycles DRAFT's closeness to Cycles FINAL (dB short, 128²,
 # bench/bench_eevee.py, docs/user/eevee.md), and why: the panel says so where EEVEE is the live engine.
+# X-Toon and the lit spheres are not here: read at the nearest texel (``shader_nodes.image_files.LOOKUP``)
+# they are above Cycles DRAFT.
 SHORT_ON_FROXELS = {
     "HATCHING": ("Hatching", 0.5, "strokes in screen pixels"),
-    "XTOON": ("X-Toon", 1.6, "a texture read per froxel"),
-    "MATCAP": ("Matcap", 3.6, "images read per froxel"),
 }
+# Looks whose Cycles reference shares a bias with Cycles DRAFT that EEVEE's slices do not: thin surfaces
+# whose step the look holds at one voxel (``render.max_step`` at its least, 1: Cycles DRAFT then steps as
+# FINAL does; the brain MRI's gyri), and label levels (soft label edges that Cycles' steps of a voxel or more
+# skip over; the abdomen CT's liver). Against a Cycles render at half a voxel's step, converged in depth,
+# EEVEE DRAFT is the closer of the two in both.
+SHORT_LOOKS = (
+    (lambda look: look.render.max_step <= 1.0, "Thin surfaces", 3.4, "Cycles' one-voxel steps"),
+    (lambda look: any(lv.labels for lv in look.levels), "Label levels", 1.4, "soft label edges"),
+)
 
 
 def froxel_note(look: Any) -> str:
-    """One line for the panel: the look's styles that EEVEE draws short of Cycles (the first, by how
-    much), or "" when there are none."""
-    short = [lv.shading for lv in look.levels if lv.shading in SHORT_ON_FROXELS]
+    """One line for the panel: what of the look EEVEE draws short of Cycles DRAFT (the first, by how
+    much), or "" when nothing is."""
+    short = [SHORT_ON_FROXELS[lv.shading] for lv in look.levels if lv.shading in SHORT_ON_FROXELS]
+    short += [(name, db, why) for test, name, db, why in SHORT_LOOKS if test(look)]
     if not short:
         return ""
-    name, db, why = SHORT_ON_FROXELS[short[0]]
+    name, db, why = short[0]
     return f"{name} in EEVEE: {db:.1f} dB short of Cycles DRAFT ({why}, on froxels)"
 
 

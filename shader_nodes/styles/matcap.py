@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from ..image_files import LOOKUP
 from ..schema import LookError, Settings, draw_settings, integer, num, texture, vector
 from .base import Style
 
@@ -103,7 +104,7 @@ def build(b: Any, gi: Any, s: Matcap) -> Any:
     uv = b.vmath("MULTIPLY_ADD", cam.outputs[0], half, b.combine(0.5, 0.5, 0.0))
     col = None
     for k in range(s.spheres):
-        tex = b.node("ShaderNodeTexImage", node_name(k), extension="EXTEND", interpolation="Linear")
+        tex = b.node("ShaderNodeTexImage", node_name(k), extension="EXTEND", interpolation=LOOKUP)
         b.feed(tex.inputs["Vector"], uv)
         if col is None:
             col = tex.outputs["Color"]

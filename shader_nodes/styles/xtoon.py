@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from ..image_files import LOOKUP
 from ..schema import Settings, num, texture
 from .base import Style
 
@@ -35,7 +36,7 @@ class XToon(Settings):
 def build(b: Any, gi: Any, s: Any = None) -> Any:
     x = b.math("MAXIMUM", gi.outputs["NdotL"], 0.0, clamp=True)
     y = b.math("MAXIMUM", gi.outputs["Depth"], 0.0, clamp=True)
-    tex = b.node("ShaderNodeTexImage", TEXTURE_NODE, extension="EXTEND", interpolation="Linear")
+    tex = b.node("ShaderNodeTexImage", TEXTURE_NODE, extension="EXTEND", interpolation=LOOKUP)
     b.feed(tex.inputs["Vector"], b.combine(x, y, 0.0))
     tinted = b.mix(1.0, tex.outputs["Color"], gi.outputs["Color"], blend="MULTIPLY")
     return b.mix(gi.outputs["Tint"], tex.outputs["Color"], tinted)

@@ -105,3 +105,23 @@ def test_cycles_and_eevee_agree(renders, style):
     assert diff <= 0.08, f"mean premultiplied colour difference {diff:.3f}"
     both = ma & mb
     assert np.abs(pa[both].mean(axis=0) - pb[both].mean(axis=0)).max() < 0.08, "overall colour"
+
+
+def roughness_across(img: np.ndarray) -> float:
+    """How much rougher the picture is across (from column to column) than down (row to row): the mean
+    second difference of the premultiplied colour along rows over that along columns, inside the subject.
+    Stripes running down the picture raise it; a picture without them is about as rough either way."""
+    a = img.astype(np.float64) / 255
+    p, cov = a[..., :3] * a[..., 3:], a[..., 3] > 0.5
+    across = np.abs(p[:, 1:-1] - (p[:, :-2] + p[:, 2:]) / 2).sum(-1)[cov[:, 1:-1] & cov[:, :-2] & cov[:, 2:]]
+    down = np.abs(p[1:-1] - (p[:-2] + p[2:]) / 2).sum(-1)[cov[1:-1] & cov[:-2] & cov[2:]]
+    return float(across.mean() / down.mean())
+
+
+@pytest.mark.parametrize("style", ("XTOON", "MATCAP"))
+def test_eevee_image_lookups_draw_no_stripes(renders, style):
+    """X-Toon's texture and the lit spheres read per froxel: with a mip-mapped (Linear) lookup EEVEE
+    drew fine stripes down the picture (matcap, CT head 128², EEVEE DRAFT: 1.44 times as rough across
+    as down, Cycles 1.05-1.12); the nearest-texel lookup reads the full-size image (1.14)."""
+    eevee, cycles = roughness_across(renders("EEVEE", style)), roughness_across(renders("CYCLES", style))
+    assert eevee < 1.2 * cycles, f"EEVEE {eevee:.2f} times as rough across as down, Cycles {cycles:.2f}"

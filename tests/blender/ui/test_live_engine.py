@@ -9,6 +9,7 @@ from __future__ import annotations
 import bpy
 from support import layout_check
 
+from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.render import eevee, live
 from npr_anatomy_addon.render import engine as render_mod
 from npr_anatomy_addon.scene import camera as camera_mod
@@ -99,3 +100,21 @@ def test_the_panel_draws_the_switch_and_says_what_hatching_needs_on_froxels(pane
     bpy.context.scene.npr_anatomy_live_engine = "CYCLES"  # Cycles draws it exactly: no note
     lay = layout_check.draw(panels.NPR_ANATOMY_PT_main, bpy.context)
     assert not [c for c in lay.calls if c[0] == "label" and "froxels" in c[1]]
+
+
+def test_the_froxel_note_names_only_what_eevee_draws_short_of_cycles():
+    """X-Toon and the lit spheres, read at the nearest texel, are above Cycles DRAFT in EEVEE: no note;
+    hatching, a look that holds its step at one voxel and a label level are under it: a note each."""
+    look = Look()
+    assert eevee.froxel_note(look) == ""
+    for style in ("XTOON", "MATCAP", "TOON", "TWO_TONE"):
+        look.levels[0].shading = style
+        assert eevee.froxel_note(look) == "", style
+    look.levels[0].shading = "HATCHING"
+    assert eevee.froxel_note(look).startswith("Hatching in EEVEE: 0.5 dB short")
+    look.levels[0].shading = "PHONG"
+    look.render.max_step = 1.0
+    assert eevee.froxel_note(look).startswith("Thin surfaces in EEVEE")
+    look.render.max_step = 2.0
+    look.levels[0].labels = "liver"
+    assert eevee.froxel_note(look).startswith("Label levels in EEVEE")
