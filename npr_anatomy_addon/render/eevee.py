@@ -42,10 +42,12 @@ FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
 
 # What EEVEE DRAFT draws short of Cycles DRAFT's closeness to Cycles FINAL (dB short, 128²,
 # bench/bench_eevee.py, docs/user/eevee.md), and why: the panel says so where EEVEE is the live engine.
-# X-Toon and the lit spheres are not here: read at the nearest texel (``shader_nodes.image_files.LOOKUP``)
-# they are above Cycles DRAFT.
+# The lit spheres are not here: read at the nearest texel (``shader_nodes.image_files.LOOKUP``) they are
+# above Cycles DRAFT, and so is X-Toon on the bone; X-Toon on a translucent skin (opacity 0.25) is 0.3 dB
+# under (0.5 against a converged Cycles render: the froxels' slices in the depth it reads).
 SHORT_ON_FROXELS = {
     "HATCHING": ("Hatching", 0.5, "strokes in screen pixels"),
+    "XTOON": ("X-Toon", 0.3, "on a translucent level"),
 }
 # Looks whose Cycles reference shares a bias with Cycles DRAFT that EEVEE's slices do not: thin surfaces
 # whose step the look holds at one voxel (``render.max_step`` at its least, 1: Cycles DRAFT then steps as

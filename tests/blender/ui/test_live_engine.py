@@ -103,13 +103,16 @@ def test_the_panel_draws_the_switch_and_says_what_hatching_needs_on_froxels(pane
 
 
 def test_the_froxel_note_names_only_what_eevee_draws_short_of_cycles():
-    """X-Toon and the lit spheres, read at the nearest texel, are above Cycles DRAFT in EEVEE: no note;
-    hatching, a look that holds its step at one voxel and a label level are under it: a note each."""
+    """The lit spheres, read at the nearest texel, are above Cycles DRAFT in EEVEE: no note; hatching,
+    X-Toon (on a translucent level), a look that holds its step at one voxel and a label level are under
+    it: a note each."""
     look = Look()
     assert eevee.froxel_note(look) == ""
-    for style in ("XTOON", "MATCAP", "TOON", "TWO_TONE"):
+    for style in ("MATCAP", "TOON", "TWO_TONE"):
         look.levels[0].shading = style
         assert eevee.froxel_note(look) == "", style
+    look.levels[0].shading = "XTOON"
+    assert eevee.froxel_note(look).startswith("X-Toon in EEVEE: 0.3 dB short")
     look.levels[0].shading = "HATCHING"
     assert eevee.froxel_note(look).startswith("Hatching in EEVEE: 0.5 dB short")
     look.levels[0].shading = "PHONG"
