@@ -49,16 +49,17 @@ def modality(settings_modality: str, dicom_modality: str, calibrated_hu: bool, d
     return "OTHER"
 
 
-def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any) -> dict:
+def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any, otsu: list | None = None) -> dict:
     """The intensity classes: ``{"method": "hu" | "otsu", "names": [...], "bounds": [...],
     "density": [...]}``; ``bounds`` are the lower bounds of classes 2..N in the scan's units,
-    ``density`` the same in the volume's density (0..1, clipped)."""
+    ``density`` the same in the volume's density (0..1, clipped). ``otsu``: ``otsu_bounds(image, count)``
+    when already computed (the import runs it beside its other work)."""
     if calibrated_hu:
         names = [n for n, _ in HU_CLASSES]
         bounds = [b for _, b in HU_CLASSES[1:]]
         method = "hu"
     else:
-        bounds = otsu_bounds(image, count)
+        bounds = otsu_bounds(image, count) if otsu is None else list(otsu)
         names = [f"class {i + 1}" for i in range(len(bounds) + 1)]
         method = "otsu"
     span = float(mapping.high) - float(mapping.low)
@@ -69,10 +70,18 @@ def classes(image: Any, calibrated_hu: bool, count: int, mapping: Any) -> dict:
 def otsu_bounds(image: Any, count: int) -> list[float]:
     """``count - 1`` ascending thresholds that split the scan's values into ``count`` classes
     (SimpleITK's OtsuMultipleThresholds on a sample of the voxels)."""
+    return sample_otsu_bounds(otsu_sample(image), count)
+
+
+def otsu_sample(image: Any) -> Any:
+    """The voxels the classes are computed from: every k-th along each axis, at most about ``_SAMPLE``."""
+    stride = max(1, round((np.prod(image.GetSize()) / _SAMPLE) ** (1.0 / 3.0)))
+    return image[::stride, ::stride, ::stride] if stride > 1 else image
+
+
+def sample_otsu_bounds(sample: Any, count: int) -> list[float]:
+    """:func:`otsu_bounds` of an :func:`otsu_sample`."""
     sitk = itk()
-    size = image.GetSize()
-    stride = max(1, round((np.prod(size) / _SAMPLE) ** (1.0 / 3.0)))
-    sample = image[::stride, ::stride, ::stride] if stride > 1 else image
     f = sitk.OtsuMultipleThresholdsImageFilter()
     f.SetNumberOfThresholds(count - 1)
     f.SetNumberOfHistogramBins(256)

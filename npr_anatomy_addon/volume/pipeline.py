@@ -14,8 +14,10 @@ import json
 import os
 import re
 import tempfile
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from ..core.errors import CacheError
 from ..core.files import replaced_atomically
@@ -26,10 +28,19 @@ from ..io.readers import read_scan
 from ..io.scan_files import check_path
 from .brain_mask import LABEL as BRAIN
 from .brain_mask import find_brain, with_brain
-from .normalise import Progress, compute_grids, extreme_values_note, patient_bounds, patient_to_object
-from .vdb_grids import start_writer, stop_writer, write_vdb
+from .normalise import (
+    Progress,
+    compute_grids,
+    extreme_values_note,
+    index_to_patient,
+    patient_bounds,
+    patient_to_object,
+)
+from .steps import in_background
+from .vdb_grids import built_grid, start_writer, stop_writer, write_vdb
 
-PIPELINE_VERSION = 8  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces
+PIPELINE_VERSION = 9  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces;
+# 9: index_to_object (the material keeps the extinction within the voxel centres)
 
 
 def user_cache_dir() -> str:
@@ -156,7 +167,7 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> 
         "source": os.path.abspath(scan.path),
         "series_id": scan.series_id,
         "modality": tissue_classes.modality(settings.modality, scan.modality, scan.calibrated_hu),
-        "classes": tissue_classes.classes(image, scan.calibrated_hu, settings.class_count, grids.mapping),
+        "classes": {},  # filled in by _with_classes
         "size": [int(s) for s in image.GetSize()],
         "spacing": spacing,
         "origin": [float(s) for s in image.GetOrigin()],
@@ -164,6 +175,8 @@ def _meta(scan, settings: ImportSettings, grids, label_map=None, brain=None) -> 
         "scale": settings.scale,
         "voxel_size": min(spacing) * settings.scale,
         "bounds": [list(map(float, obj_bounds.min(axis=0))), list(map(float, obj_bounds.max(axis=0)))],
+        # ITK voxel index (x, y, z, 1) -> object space, column vectors (the material's clean cut at the box)
+        "index_to_object": (p2o @ index_to_patient(image)).tolist(),
         "tissue_bounds": [list(map(float, tissue.min(axis=0))), list(map(float, tissue.max(axis=0)))],
         "value_min": scan.value_min,
         "value_max": scan.value_max,
@@ -261,19 +274,26 @@ def _prepare(
     # for a UI, the writer process starts now: its Python loads while the grids are computed
     writer = start_writer() if responsive else None
     try:
-        grids, meta = _grids(path, settings, progress, memory_limit, labels)
+        built: dict = {}  # here, not for a UI: the grids built as soon as their values are final
+        grids, meta = _grids(path, settings, progress, memory_limit, labels, None if responsive else built)
         progress.stage(0.75, 1.0, "Writing OpenVDB grids")
-        write_vdb(vdb_path, grids, meta, progress, responsive, writer)
+        write_vdb(vdb_path, grids, meta, progress, responsive, writer, built)  # the classes computed meanwhile
         del grids
     finally:
+        built.clear()  # drop the nanobind objects now (avoids leak warnings at exit)
         stop_writer(writer)  # still waiting for its job when the import failed before the write
+    meta = meta()
     with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(meta, fh, indent=1)
     return PreparedVolume(vdb_path, meta, from_cache=False, warnings=meta["warnings"])
 
 
-def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple) -> tuple:
-    """The scan's grids and the cache entry's metadata: ``(VolumeGrids, dict)``."""
+def _grids(
+    path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple, built: dict | None
+) -> tuple:
+    """The scan's grids and the cache entry's metadata: ``(VolumeGrids, the function that gives it)``
+    (:func:`_with_classes`). ``built``: where the density's OpenVDB grid goes when it is built beside the
+    gradients' filter (``compute_grids``'s ``density_done``); None: not built here."""
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(
         path,
@@ -283,6 +303,7 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
         filtered=settings.filter != "NONE",
     )
     progress.check()
+    otsu = _otsu_beside(scan, settings)
     label_map = None
     if labels[0]:
         progress.stage(0.15, 0.2, "Reading the label map")
@@ -294,12 +315,47 @@ def _grids(path: str, settings: ImportSettings, progress: Progress, memory_limit
         brain = find_brain(scan.image, scan.calibrated_hu)
         progress.check()
     grids_progress = _SubProgress(progress, 0.3 if brain else 0.2 if labels[0] else 0.15, 0.75)
-    grids = compute_grids(scan, settings, grids_progress)
+    grids = compute_grids(scan, settings, grids_progress, None if built is None else _density_done(built))
     ids = label_map.ids_array() if label_map is not None else None
     if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
     grids.label_ids = ids
-    return grids, _meta(scan, settings, grids, label_map, brain)
+    meta = _meta(scan, settings, grids, label_map, brain)
+    return grids, _with_classes(settings, scan.calibrated_hu, grids.mapping, meta, otsu)
+
+
+def _density_done(built: dict) -> Callable:
+    """``compute_grids``'s ``density_done``: the density's grid built into ``built`` (the filter meanwhile
+    runs on other threads: the grid's building holds the GIL, SimpleITK does not)."""
+
+    def done(density, box, index_to_object):
+        built["density"] = built_grid("density", density, box, index_to_object)
+
+    return done
+
+
+def _otsu_beside(scan, settings: ImportSettings) -> Future | None:
+    """The Otsu thresholds of a scan without Hounsfield units, computed from now on on a thread of their own
+    (SimpleITK lets go of the GIL: on a core the import's single-threaded steps leave idle); only their sample
+    is kept, not the scan."""
+    if scan.calibrated_hu:
+        return None
+    return in_background(
+        tissue_classes.sample_otsu_bounds, tissue_classes.otsu_sample(scan.image), settings.class_count
+    )
+
+
+def _with_classes(settings: ImportSettings, calibrated: bool, mapping, meta: dict, otsu) -> Callable[[], dict]:
+    """The function that gives ``meta`` with the scan's tissue classes (``otsu``: :func:`_otsu_beside`'s), waited
+    for only when the .vdb's metadata is written, once its grids are built."""
+
+    def completed() -> dict:
+        meta["classes"] = tissue_classes.classes(
+            None, calibrated, settings.class_count, mapping, otsu.result() if otsu else None
+        )
+        return meta
+
+    return completed
 
 
 class _SubProgress(Progress):
