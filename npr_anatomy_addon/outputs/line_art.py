@@ -49,7 +49,11 @@ from ..volume.curvature import index_jacobian
 from . import exr_layers
 from .svg_writer import write_svg
 
-SAMPLE_SHARE = 8  # the coverage renders use 1/8 of the render's Cycles samples (at least 4)
+SAMPLE_SHARE = 8  # the coverage renders use 1/8 of the render's Cycles samples, at least MIN_SAMPLES
+# The fewest samples per quality whose strokes were measured as close to the raster's lines as more
+# (docs: Strokes and labels): a FINAL raster's line art from 2 samples is as close to a 32-sample one's
+# as from 4; DRAFT's and PREVIEW's coarser steps are noisier per sample, their strokes stray below 4.
+MIN_SAMPLES = {"PREVIEW": 4, "DRAFT": 4, "FINAL": 2}
 SIMPLIFY_PX = 0.25  # Douglas-Peucker tolerance, pixels
 MIN_AREA_PX = 4.0  # smaller regions (specks of noise) are dropped
 LABEL_SCALE = 0.5  # without an SVG, the labels' coverage renders are at half the width and height
@@ -146,11 +150,12 @@ def _tf_colour(look: Any, i: int) -> tuple:
 
 
 @contextmanager
-def _fewer_samples(scene: Any, scale: float = 1.0):
-    """The scene at 1/SAMPLE_SHARE of its samples and ``scale`` of its size, for the coverage renders."""
+def _fewer_samples(scene: Any, quality: str, scale: float = 1.0):
+    """The scene at 1/SAMPLE_SHARE of its samples (at least ``quality``'s MIN_SAMPLES) and ``scale`` of
+    its size, for the coverage renders."""
     cy, r = scene.cycles, scene.render
     saved = cy.samples, r.resolution_percentage
-    cy.samples = max(4, saved[0] // SAMPLE_SHARE)
+    cy.samples = max(MIN_SAMPLES.get(quality, 4), saved[0] // SAMPLE_SHARE)
     r.resolution_percentage = max(1, round(saved[1] * scale))
     try:
         yield
@@ -158,18 +163,20 @@ def _fewer_samples(scene: Any, scale: float = 1.0):
         cy.samples, r.resolution_percentage = saved
 
 
-def render_coverages(scene: Any, obj: Any, lines: Any = (), distance: Any = (), scale: float = 1.0) -> dict:
+def render_coverages(
+    scene: Any, obj: Any, lines: Any = (), distance: Any = (), scale: float = 1.0, quality: str = "DRAFT"
+) -> dict:
     """{"coverage": [one per level of ``obj``'s material], "lines": {level: ...}, "distance": {level: ...}}
     of (h, w) float32 images, top row first: how much of each pixel the level covers, after the nearer
     tissue in front of it; how much the contour lines of the levels ``lines`` cover; the coverage-weighted
     mean distance from the camera of the levels ``distance``; at ``scale`` of the render's size. Three
-    images to a render (``exr_layers.channel_mode``), each at 1/SAMPLE_SHARE of the samples (at least 4:
-    fewer made the strokes stray from the raster's lines)."""
+    images to a render (``exr_layers.channel_mode``), each at 1/SAMPLE_SHARE of the samples (at least
+    MIN_SAMPLES of the render's ``quality``: fewer made the strokes stray from the raster's lines)."""
     n = handle.NprMaterial(obj.data.materials[0]).level_count
     wanted = [("coverage", i) for i in range(n)] + [("lines", i) for i in lines] + [("distance", i) for i in distance]
     packs = [wanted[k : k + 3] for k in range(0, len(wanted), 3)]
     modes = tuple(exr_layers.channel_mode(p) for p in packs)
-    with _fewer_samples(scene, scale):
+    with _fewer_samples(scene, quality, scale):
         layers = exr_layers.render_layers(scene, obj, beauty=False, modes=modes)
     out: dict = {kind: {} for kind in exr_layers.CHANNEL_KINDS}
     for mode, pack in zip(modes, packs):
@@ -254,7 +261,7 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
     read = range(len(look.levels)) if labelled and names else by_label
     scale = 1.0 if svg_path else LABEL_SCALE
     lined = [i for i, lv in enumerate(look.levels) if lv.contours.enabled] if svg_path else []
-    images = render_coverages(scene, obj, lines=lined, distance=read, scale=scale)
+    images = render_coverages(scene, obj, lines=lined, distance=read, scale=scale, quality=look.render.quality)
     coverages = images["coverage"]
     ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in read}
     layout = None
