@@ -98,11 +98,11 @@ def _report(args, times: dict, cpu: dict) -> None:
         print(
             f"{args.scan} {args.size}², {args.quality}, median of {args.repeat} (interleaved), {what} time: render "
             f"{a:.2f} s, with SVG {med['svg']:.2f} s ({med['svg'] / a:.2f}x, target <= 1.25x), with labels "
-            f"{med['labels']:.2f} s (+{med['labels'] / a - 1:.3f}x, target <= +0.1x), with both "
-            f"{med['svg+labels']:.2f} s (the labels +{(med['svg+labels'] - med['svg']) / a:.3f}x over the SVG)"
+            f"{med['labels']:.2f} s ({med['labels'] / a - 1:+.3f}x, target <= +0.1x), with both "
+            f"{med['svg+labels']:.2f} s (the labels {(med['svg+labels'] - med['svg']) / a:+.3f}x over the SVG)"
         )
         rounds = [
-            f"{s / r:.2f}x, +{lab / r - 1:.3f}x" for r, s, lab in zip(table["render"], table["svg"], table["labels"])
+            f"{s / r:.2f}x, {lab / r - 1:+.3f}x" for r, s, lab in zip(table["render"], table["svg"], table["labels"])
         ]
         print(f"  {what}, each round (SVG, labels): {'; '.join(rounds)}")
 
