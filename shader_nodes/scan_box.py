@@ -60,7 +60,7 @@ def apply_scan_box(tree: Any, meta: dict) -> None:
     for k, name in enumerate(ROW_NAMES):
         cut = matrix is not None and int(size[k]) > 1
         # an open axis: the index is OPEN / 2 everywhere, OPEN / 2 from either face
-        row, offset = (matrix[k, :3], matrix[k, 3]) if cut else ((0.0, 0.0, 0.0), OPEN / 2)
+        row, offset = ((0.0, 0.0, 0.0), OPEN / 2) if matrix is None or not cut else (matrix[k, :3], matrix[k, 3])
         for i in range(3):
             set_socket(nodes[name].inputs[i], float(row[i]))
         set_socket(nodes[OFFSET].inputs[k], float(offset))

@@ -43,7 +43,8 @@ class ValueStats:
             return np.atleast_1d(np.percentile(wide, q, overwrite_input=True)).astype(np.float64)
         if self._counts is None:
             self._counts = counts(self.sample)
-        return counted_percentiles(*self._counts, q)
+        low, counted = self._counts
+        return counted_percentiles(low, counted, q)
 
 
 def counts(values: np.ndarray) -> tuple:
