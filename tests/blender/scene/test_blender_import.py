@@ -48,7 +48,8 @@ def test_add_sample_makes_a_ready_to_render_scan(addon, tmp_path):
     assert alpha[40:56, 40:56].mean() > 0.9, "the head is opaque in the middle of the frame"
     assert alpha[:6, :6].max() < 0.02 and alpha[-6:, -6:].max() < 0.02, "background is transparent"
     covered = alpha > 0.5
-    assert 0.15 < covered.mean() < 0.8, "the camera frames the scan"
+    # 0.150 before the scan's box ended at its outermost voxel centres (half a voxel less on every face)
+    assert 0.12 < covered.mean() < 0.8, "the camera frames the scan"
     rgb = px[..., :3][covered]
     assert rgb.mean() > 0.5 and (rgb[:, 0] >= rgb[:, 2]).mean() > 0.9, "warm skin/bone colours"
 
