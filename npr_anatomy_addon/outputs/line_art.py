@@ -50,10 +50,10 @@ from . import exr_layers
 from .svg_writer import write_svg
 
 SAMPLE_SHARE = 8  # the coverage renders use 1/8 of the render's Cycles samples, at least MIN_SAMPLES
-# The fewest samples per quality whose strokes were measured as close to the raster's lines as more
-# (docs: Strokes and labels): a FINAL raster's line art from 2 samples is as close to a 32-sample one's
-# as from 4; DRAFT's and PREVIEW's coarser steps are noisier per sample, their strokes stray below 4.
-MIN_SAMPLES = {"PREVIEW": 4, "DRAFT": 4, "FINAL": 2}
+# The fewest samples per quality whose images were measured as good as more (docs: Strokes and labels):
+# below 4 the DRAFT strokes stray from the raster's lines, and at 2 a FINAL label level's regions lose
+# small organs' edges (the spleen's sub-layer against the spleen rendered alone: IoU 0.56, 4 samples > 0.6).
+MIN_SAMPLES = {"PREVIEW": 4, "DRAFT": 4, "FINAL": 4}
 SIMPLIFY_PX = 0.25  # Douglas-Peucker tolerance, pixels
 MIN_AREA_PX = 4.0  # smaller regions (specks of noise) are dropped
 LABEL_SCALE = 0.5  # without an SVG, the labels' coverage renders are at half the width and height
