@@ -49,11 +49,17 @@ from ..volume.curvature import index_jacobian
 from . import exr_layers
 from .svg_writer import write_svg
 
-SAMPLE_SHARE = 8  # the coverage renders use 1/8 of the render's Cycles samples, at least MIN_SAMPLES
+# The coverage renders use 1/8 of the quality's Cycles samples (a look's sample factor, for its styles'
+# noise, left out), at least MIN_SAMPLES
+SAMPLE_SHARE = 8
 # The fewest samples per quality whose images were measured as good as more (docs: Strokes and labels):
-# below 4 the DRAFT strokes stray from the raster's lines, and at 2 a FINAL label level's regions lose
-# small organs' edges (the spleen's sub-layer against the spleen rendered alone: IoU 0.56, 4 samples > 0.6).
-MIN_SAMPLES = {"PREVIEW": 4, "DRAFT": 4, "FINAL": 4}
+# below 4 the DRAFT strokes stray from the raster's lines; a FINAL picture's strokes at 2 lie on its
+# lines as well as at 4 or 32.
+MIN_SAMPLES = {"PREVIEW": 4, "DRAFT": 4, "FINAL": 2}
+# The coverage and distance images are smoothed (a Gaussian of this sigma, pixels) before they are
+# traced: their sampling noise had eroded small organs' regions (a label level's spleen at 2 samples:
+# IoU 0.56 against the spleen rendered alone unsmoothed, 0.63 smoothed; at 4 samples 0.64 and 0.67).
+SMOOTH_PX = 0.7
 SIMPLIFY_PX = 0.25  # Douglas-Peucker tolerance, pixels
 MIN_AREA_PX = 4.0  # smaller regions (specks of noise) are dropped
 LABEL_SCALE = 0.5  # without an SVG, the labels' coverage renders are at half the width and height
@@ -150,12 +156,12 @@ def _tf_colour(look: Any, i: int) -> tuple:
 
 
 @contextmanager
-def _fewer_samples(scene: Any, quality: str, scale: float = 1.0):
-    """The scene at 1/SAMPLE_SHARE of its samples (at least ``quality``'s MIN_SAMPLES) and ``scale`` of
-    its size, for the coverage renders."""
+def _fewer_samples(scene: Any, quality: str, scale: float = 1.0, sample_factor: float = 1.0):
+    """The scene at 1/SAMPLE_SHARE of its samples over the look's ``sample_factor`` (at least
+    ``quality``'s MIN_SAMPLES) and ``scale`` of its size, for the coverage renders."""
     cy, r = scene.cycles, scene.render
     saved = cy.samples, r.resolution_percentage
-    cy.samples = max(MIN_SAMPLES.get(quality, 4), saved[0] // SAMPLE_SHARE)
+    cy.samples = max(MIN_SAMPLES.get(quality, 4), int(saved[0] / (SAMPLE_SHARE * max(1.0, sample_factor))))
     r.resolution_percentage = max(1, round(saved[1] * scale))
     try:
         yield
@@ -164,27 +170,43 @@ def _fewer_samples(scene: Any, quality: str, scale: float = 1.0):
 
 
 def render_coverages(
-    scene: Any, obj: Any, lines: Any = (), distance: Any = (), scale: float = 1.0, quality: str = "DRAFT"
+    scene: Any,
+    obj: Any,
+    lines: Any = (),
+    distance: Any = (),
+    scale: float = 1.0,
+    quality: str = "DRAFT",
+    sample_factor: float = 1.0,
 ) -> dict:
     """{"coverage": [one per level of ``obj``'s material], "lines": {level: ...}, "distance": {level: ...}}
     of (h, w) float32 images, top row first: how much of each pixel the level covers, after the nearer
     tissue in front of it; how much the contour lines of the levels ``lines`` cover; the coverage-weighted
     mean distance from the camera of the levels ``distance``; at ``scale`` of the render's size. Three
-    images to a render (``exr_layers.channel_mode``), each at 1/SAMPLE_SHARE of the samples (at least
-    MIN_SAMPLES of the render's ``quality``: fewer made the strokes stray from the raster's lines)."""
+    images to a render (``exr_layers.channel_mode``), each at 1/SAMPLE_SHARE of the samples over the
+    look's ``sample_factor`` (at least MIN_SAMPLES of the render's ``quality``: fewer made the strokes
+    stray from the raster's lines); the coverage and distances smoothed (``smoothed``)."""
     n = handle.NprMaterial(obj.data.materials[0]).level_count
     wanted = [("coverage", i) for i in range(n)] + [("lines", i) for i in lines] + [("distance", i) for i in distance]
     packs = [wanted[k : k + 3] for k in range(0, len(wanted), 3)]
     modes = tuple(exr_layers.channel_mode(p) for p in packs)
-    with _fewer_samples(scene, quality, scale):
+    with _fewer_samples(scene, quality, scale, sample_factor):
         layers = exr_layers.render_layers(scene, obj, beauty=False, modes=modes)
     out: dict = {kind: {} for kind in exr_layers.CHANNEL_KINDS}
     for mode, pack in zip(modes, packs):
         for c, (kind, i) in enumerate(pack):
             out[kind][i] = layers[mode][..., c]
-    cov = [out["coverage"][i] for i in range(n)]
-    dist = {i: d / np.maximum(cov[i], 1e-4) for i, d in out["distance"].items()}
+    cov = [smoothed(out["coverage"][i]) for i in range(n)]
+    # the coverage-weighted mean distance over the same neighbourhood: the smoothed sums' ratio
+    dist = {i: smoothed(d) / np.maximum(cov[i], 1e-4) for i, d in out["distance"].items()}
     return {"coverage": cov, "lines": out["lines"], "distance": dist}
+
+
+def smoothed(image: np.ndarray) -> np.ndarray:
+    """``image`` ((h, w) float32) under a Gaussian of SMOOTH_PX pixels: less sampling noise at a region's
+    edge, the edge itself where it was (at half its height)."""
+    import SimpleITK as sitk  # heavy, and only the line art needs it: loaded when line art is made
+
+    return sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(sitk.GetImageFromArray(image), SMOOTH_PX))
 
 
 def label_image(obj: Any, scene: Any, distance: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -261,7 +283,7 @@ def export(scene: Any, obj: Any, ill: Any, svg_path: str | None, raster_png: str
     read = range(len(look.levels)) if labelled and names else by_label
     scale = 1.0 if svg_path else LABEL_SCALE
     lined = [i for i, lv in enumerate(look.levels) if lv.contours.enabled] if svg_path else []
-    images = render_coverages(scene, obj, lines=lined, distance=read, scale=scale, quality=look.render.quality)
+    images = render_coverages(scene, obj, lined, read, scale, look.render.quality, look.sample_factor())
     coverages = images["coverage"]
     ids = {i: label_image(obj, scene, images["distance"][i], coverages[i] > MIN_COVERAGE) for i in read}
     layout = None
