@@ -11,8 +11,8 @@ mesh routes (volume to mesh, Line Art, Grease Pencil SVG) would draw isosurfaces
 does not show (translucent skin, levels blended over ``level_blend``) and cost a mesh per level.
 
 - **regions** (``svg_regions``): the level's visible area, ``contourpy``'s filled contours of its
-  coverage at half its typical (95th percentile) coverage, holes included, as even-odd filled paths in
-  the level's colour, as opaque as the level typically shows (``fill-opacity``);
+  coverage (smoothed: ``smoothed``) at half its typical (95th percentile) coverage, holes included, as
+  even-odd filled paths in the level's colour, as opaque as the level typically shows (``fill-opacity``);
 - **lines**: the level's contour lines as the raster draws them, silhouettes and inner lines alike (a
   second variant render, each level's contour weight in one channel), as centre-line strokes
   (``strokes``: thinned, chained into long strokes, on the line's ridge, at its measured width; with
@@ -206,6 +206,8 @@ def smoothed(image: np.ndarray) -> np.ndarray:
     edge, the edge itself where it was (at half its height)."""
     import SimpleITK as sitk  # heavy, and only the line art needs it: loaded when line art is made
 
+    if SMOOTH_PX <= 0.0 or min(image.shape) < 4:  # (ITK's recursive Gaussian needs 4 pixels a side)
+        return image
     return sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(sitk.GetImageFromArray(image), SMOOTH_PX))
 
 
