@@ -5,12 +5,12 @@
 Renders the bundled CThead with the default look (``--scan abdomen``: the shared abdomen CT with its
 segmentation and ``sample_configs/ct_labels_liver_focus.toml``, labelled from its label map),
 interleaved in one process: without anything, with the SVG (the levels' coverage and line images,
-three to a render at 1/8 of the samples, at least the quality's ``line_art.MIN_SAMPLES``: one render
-for the head's look; the strokes, the writing), with the labels alone (their coverage render at 1/8 of
-the samples and half the size, the anchors, the layout, the drawing into the PNG) and with both; prints
-the medians and the ratios to the render (targets: the SVG at most 1.25x, the labels at most 0.1x more
-than the render), in wall time and in CPU time (user and system, the process and its children), and
-the load average. Then, at ``--count-size`` (DRAFT: the
+three to a render at 1/8 of the quality's samples, at least its ``line_art.MIN_SAMPLES``: one render
+for the head's look, three for the abdomen's; the strokes, the writing), with the labels alone (their
+coverage renders at as many samples and half the size, the anchors, the layout, the drawing into the
+PNG) and with both; prints the medians and the ratios to the render (targets: the SVG at most 1.25x,
+the labels at most 0.1x more than the render), in wall time and in CPU time (user and system, the
+process and its children), and the load average. Then, at ``--count-size`` (DRAFT: the
 counts hardly depend on the samples), the SVG's path and curve-node counts per layer and its strokes
 (target: under 2,000 paths at 1024²), and writes ``--keep`` (the PNG and the SVG) when asked.
 """
