@@ -159,8 +159,10 @@ def modality_looks() -> dict:
                 },
                 "levels": [{"name": "bone", "at": "class 2 of 4"}],
                 # the thin translucent gyri need 4x the samples and the finest step for each quality's
-                # image quality (bench/bench_quality.py: at step 1.5, 3 samples reach 27.9 dB; at step 1, 33.6)
-                "render": {"sample_factor": 4.0, "max_step": 1.0},
+                # image quality (bench/bench_quality.py: at step 1.5, 3 samples reach 27.9 dB; at step 1, 33.6),
+                # and FINAL half a voxel's step: at one voxel it is 34.2 dB from a render at a quarter voxel's
+                # step, at half a voxel 48.8 dB, converged in depth (docs/user/eevee.md)
+                "render": {"sample_factor": 4.0, "max_step": 1.0, "final_step": 0.5},
             },
             # MRI of a whole head (T1): the brain in focus, the scalp and the skull ghosted around it. The scalp's
             # fat and skin are as bright as the brain in T1, so the look asks for the brain mask (the label
@@ -226,6 +228,10 @@ def modality_looks() -> dict:
                     },
                 ],
                 "labels": {"ghosting": 1.0, "ghost_radius": 30.0},
+                # a label's soft edge (a voxel or two over which the level's weight rises) is what one-voxel
+                # steps skip over: FINAL at half a voxel's step (one voxel: 38.1 dB from a render at a quarter
+                # voxel's step, half a voxel: 49.0 dB, converged in depth; docs/user/eevee.md)
+                "render": {"final_step": 0.5},
             },
         }.items()
     }

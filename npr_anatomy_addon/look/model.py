@@ -97,6 +97,13 @@ class RenderSettings(Settings):
         "The coarsest ray-marching step (x voxel size) any quality may use, for "
         "looks whose thin surfaces need fine steps (1: every quality's finest)",
     )
+    final_step: float = num(
+        1.0,
+        0.25,
+        1.0,
+        "FINAL's ray-marching step (x voxel size), for looks whose thin surfaces or soft label edges "
+        "one-voxel steps draw biased (0.5: converged in depth, at twice FINAL's render time)",
+    )
 
 
 def _post_fields() -> list:
@@ -287,3 +294,8 @@ class Look(Settings):
         """How many times a quality's Cycles samples the look needs: its own factor, or its styles'
         (hatching's strokes need more), whichever is larger."""
         return max([1.0, float(self.render.sample_factor)] + [lv.style.samples for lv in self.levels])
+
+    def eevee_sample_factor(self) -> float:
+        """How many times a quality's EEVEE render samples the look needs: :meth:`sample_factor`, times
+        what its styles need beyond it on froxels (X-Toon's depth steps with the slices)."""
+        return self.sample_factor() * max([1.0] + [lv.style.eevee_samples for lv in self.levels])

@@ -42,21 +42,32 @@ FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
 
 # What EEVEE DRAFT draws short of Cycles DRAFT's closeness to Cycles FINAL (dB short, 128²,
 # bench/bench_eevee.py, docs/user/eevee.md), and why: the panel says so where EEVEE is the live engine.
-# The lit spheres are not here: read at the nearest texel (``shader_nodes.image_files.LOOKUP``) they are
-# above Cycles DRAFT, and so is X-Toon on the bone; X-Toon on a translucent skin (opacity 0.25) is 0.3 dB
-# under (0.5 against a converged Cycles render: the froxels' slices in the depth it reads).
+# Hatching's strokes are drawn in screen pixels, a froxel's shading is jittered over its pixel: twice the
+# render samples (a style's ``eevee_samples``) lift it 0.2 dB, short of Cycles DRAFT still. X-Toon is not
+# here: with twice the render samples (its ``eevee_samples``) it is above Cycles DRAFT on the bone and on
+# a translucent skin; the lit spheres, read at the nearest texel (``shader_nodes.image_files.LOOKUP``), are.
 SHORT_ON_FROXELS = {
-    "HATCHING": ("Hatching", 0.5, "strokes in screen pixels"),
-    "XTOON": ("X-Toon", 0.3, "on a translucent level"),
+    "HATCHING": ("Hatching", 0.3, "strokes in screen pixels, on froxels"),
 }
-# Looks whose Cycles reference shares a bias with Cycles DRAFT that EEVEE's slices do not: thin surfaces
-# whose step the look holds at one voxel (``render.max_step`` at its least, 1: Cycles DRAFT then steps as
-# FINAL does; the brain MRI's gyri), and label levels (soft label edges that Cycles' steps of a voxel or more
-# skip over; the abdomen CT's liver). Against a Cycles render at half a voxel's step, converged in depth,
-# EEVEE DRAFT is the closer of the two in both.
+# Looks whose Cycles FINAL, at one voxel's step, shares a bias with Cycles DRAFT that EEVEE's slices do not:
+# thin surfaces whose step the look holds at one voxel (``render.max_step`` at its least, 1: Cycles DRAFT
+# then steps as FINAL does; the brain MRI's gyri), and label levels (soft label edges that steps of a voxel
+# or more skip over; the abdomen CT's liver). A look whose FINAL steps half a voxel (``render.final_step``
+# 0.5, as the shipped brain MRI and label looks do) is converged in depth, and EEVEE DRAFT is closer to it
+# than Cycles DRAFT: no note.
 SHORT_LOOKS = (
-    (lambda look: look.render.max_step <= 1.0, "Thin surfaces", 3.4, "Cycles' one-voxel steps"),
-    (lambda look: any(lv.labels for lv in look.levels), "Label levels", 1.4, "soft label edges"),
+    (
+        lambda look: look.render.max_step <= 1.0 and look.render.final_step >= 1.0,
+        "Thin surfaces",
+        3.4,
+        "against FINAL's one-voxel steps; a Final Step of 0.5 converges them",
+    ),
+    (
+        lambda look: any(lv.labels for lv in look.levels) and look.render.final_step >= 1.0,
+        "Label levels",
+        1.4,
+        "against FINAL's one-voxel steps over soft label edges; a Final Step of 0.5 converges them",
+    ),
 )
 
 
@@ -68,7 +79,7 @@ def froxel_note(look: Any) -> str:
     if not short:
         return ""
     name, db, why = short[0]
-    return f"{name} in EEVEE: {db:.1f} dB short of Cycles DRAFT ({why}, on froxels)"
+    return f"{name} in EEVEE: {db:.1f} dB short of Cycles DRAFT ({why})"
 
 
 def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: str = "FINAL", budget: int = 0) -> None:
@@ -81,7 +92,7 @@ def configure(scene: bpy.types.Scene, preset: dict, look: Any = None, quality: s
     # the look's sample factor (thin surfaces, strokes) scales the render samples as it does Cycles': the
     # froxels' jitter between them is what resolves what is thinner than a froxel (brain MRI's gyri, 128²:
     # 16 samples 31.4 dB, 64 samples 32.6 dB against Cycles FINAL; 256 slices instead of 192: 31.1 dB)
-    factor = 1.0 if look is None else look.sample_factor()
+    factor = 1.0 if look is None else look.eevee_sample_factor()
     e.taa_render_samples = e.taa_samples = int(math.ceil(preset["eevee_taa"] * factor - 1e-9))
     e.volumetric_samples = preset["eevee_slices"]
     tile = int(preset["eevee_tile"])

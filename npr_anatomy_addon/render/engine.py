@@ -76,9 +76,15 @@ def cycles_samples(quality: str, look: Any = None) -> int:
 
 def cycles_step(quality: str, look: Any = None) -> float:
     """The ray-marching step (x voxel size) of ``quality`` for ``look``: the preset's, at most the
-    look's ``render.max_step`` (thin surfaces, such as a brain MRI's gyri, lose contours to coarse steps)."""
+    look's ``render.max_step`` (thin surfaces, such as a brain MRI's gyri, lose contours to coarse steps),
+    and at FINAL at most its ``render.final_step`` (the brain MRI's gyri, the soft edges of label levels:
+    one-voxel steps draw them biased, half a voxel converged in depth; docs/user/eevee.md)."""
     step = QUALITY[quality]["step"]
-    return step if look is None else min(step, float(look.render.max_step))
+    if look is None:
+        return step
+    if quality == "FINAL":
+        step = min(step, float(look.render.final_step))
+    return min(step, float(look.render.max_step))
 
 
 def render_scale(quality: str, look: Any = None, engine: str = "CYCLES") -> float:

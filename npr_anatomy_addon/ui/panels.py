@@ -310,6 +310,7 @@ class NPR_ANATOMY_PT_render(_ScanPanel, bpy.types.Panel):
         col.prop(p.look.render, "quality")
         col.prop(p.look.render, "sample_factor")
         col.prop(p.look.render, "max_step")
+        col.prop(p.look.render, "final_step")
         col.prop(p.look.render, "denoise")
         col.separator()
         for name in ("view", "azimuth", "elevation", "zoom", "fill"):

@@ -74,6 +74,9 @@ class Style:
     doc: str = ""
     needs: frozenset = frozenset()  # scene needs, e.g. {"pixel_exact"} (EEVEE 1-2 px froxels)
     samples: float = 1.0  # Cycles samples it needs, times a quality's (bench/bench_quality.py)
+    # EEVEE render samples it needs beyond ``samples``, times a quality's (bench/bench_eevee.py): the froxels'
+    # jitter between them resolves what is finer than a slice; the frame's froxels, a GPU's cost, stay the same
+    eevee_samples: float = 1.0
     images: Callable | None = None  # settings -> {node name: image reference} (textures)
     image_what: str = "texture"  # what its images are, in messages
     structure: Callable | None = None  # settings -> str: what its nodes depend on besides the style

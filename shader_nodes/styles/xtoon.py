@@ -48,5 +48,8 @@ STYLE = Style(
     params=XToon,
     attr="xtoon",
     images=lambda s: {TEXTURE_NODE: s.texture},
+    # the depth it reads steps with EEVEE's slices: on a translucent level (a skin at opacity 0.25, CT head
+    # 128², DRAFT) 16 render samples scored 0.3 dB under Cycles DRAFT, 32 samples 0.4 dB above
+    eevee_samples=2.0,
     doc="X-Toon: a 2D tone texture looked up by light and depth",
 )

@@ -143,18 +143,33 @@ def test_presets_keep_the_users_cycles_device(fresh):
 
 def test_a_look_raises_its_own_sample_floor_and_fines_its_step(fresh):
     """Hatching doubles every preset's samples; the brain MRI look asks for 4x and the finest step
-    (its thin gyri: bench/bench_quality.py); the default look takes the presets as they are."""
+    (its thin gyri: bench/bench_quality.py), and at FINAL half a voxel's step, as the label look does
+    (one-voxel steps draw its gyri and the labels' soft edges biased: docs/user/eevee.md); the default
+    look takes the presets as they are. X-Toon doubles EEVEE's render samples alone (the depth it reads
+    steps with the slices), not Cycles'."""
     sc = bpy.context.scene
-    hatched = Look()
-    hatched.levels[0].shading = "HATCHING"
-    hatched.validate()
-    mri = config.load(os.path.join(ROOT, "sample_configs", "mri_brain_gyri.toml"), need_scan=False).look
+    hatched, xtoon = Look(), Look()
+    hatched.levels[0].shading, xtoon.levels[0].shading = "HATCHING", "XTOON"
+    hatched.validate(), xtoon.validate()
+    mri, labels = (
+        config.load(os.path.join(ROOT, "sample_configs", name), need_scan=False).look
+        for name in ("mri_brain_gyri.toml", "ct_labels_liver_focus.toml")
+    )
     for q in QUALITIES:
         preset = render_mod.QUALITY[q]
-        for look, factor, step in ((Look().validate(), 1, preset["step"]), (hatched, 2, preset["step"]), (mri, 4, 1.0)):
+        final = q == "FINAL"
+        cases = (
+            (Look().validate(), 1, preset["step"], 1),
+            (hatched, 2, preset["step"], 2),
+            (xtoon, 1, preset["step"], 2),
+            (mri, 4, 0.5 if final else 1.0, 4),
+            (labels, 2, 0.5 if final else preset["step"], 2),
+        )
+        for look, factor, step, eevee_factor in cases:
             render_mod.configure_render(sc, None, q, "CYCLES", look)
             assert sc.cycles.samples == factor * preset["samples"], (q, factor)
             assert sc.cycles.volume_step_rate == pytest.approx(step), q
+            assert sc.eevee.taa_render_samples == eevee_factor * preset["eevee_taa"], (q, eevee_factor)
 
 
 def test_preview_renders_a_share_of_the_pixels_into_a_full_size_png(head, tmp_path):

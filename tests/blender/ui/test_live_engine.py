@@ -6,9 +6,13 @@ and puts the live settings back. Read headless as the scene's settings, before, 
 
 from __future__ import annotations
 
+import os
+
 import bpy
 from support import layout_check
+from support.paths import ROOT
 
+from npr_anatomy_addon.look import config_files as config
 from npr_anatomy_addon.look.model import Look
 from npr_anatomy_addon.render import eevee, live
 from npr_anatomy_addon.render import engine as render_mod
@@ -103,21 +107,30 @@ def test_the_panel_draws_the_switch_and_says_what_hatching_needs_on_froxels(pane
 
 
 def test_the_froxel_note_names_only_what_eevee_draws_short_of_cycles():
-    """The lit spheres, read at the nearest texel, are above Cycles DRAFT in EEVEE: no note; hatching,
-    X-Toon (on a translucent level), a look that holds its step at one voxel and a label level are under
-    it: a note each."""
+    """The lit spheres (read at the nearest texel) and X-Toon (at twice the render samples) are above
+    Cycles DRAFT in EEVEE: no note; hatching is under it, and so is a look that holds its step at one
+    voxel or has a label level while its FINAL steps one voxel: a note each; the shipped brain MRI and
+    label looks, whose FINAL steps half a voxel, get none for that (the label look's is for its hatching)."""
     look = Look()
     assert eevee.froxel_note(look) == ""
-    for style in ("MATCAP", "TOON", "TWO_TONE"):
+    for style in ("MATCAP", "TOON", "TWO_TONE", "XTOON"):
         look.levels[0].shading = style
         assert eevee.froxel_note(look) == "", style
-    look.levels[0].shading = "XTOON"
-    assert eevee.froxel_note(look).startswith("X-Toon in EEVEE: 0.3 dB short")
     look.levels[0].shading = "HATCHING"
-    assert eevee.froxel_note(look).startswith("Hatching in EEVEE: 0.5 dB short")
+    assert eevee.froxel_note(look).startswith("Hatching in EEVEE: 0.3 dB short")
     look.levels[0].shading = "PHONG"
     look.render.max_step = 1.0
     assert eevee.froxel_note(look).startswith("Thin surfaces in EEVEE")
-    look.render.max_step = 2.0
+    look.render.final_step = 0.5
+    assert eevee.froxel_note(look) == ""
+    look.render.max_step, look.render.final_step = 2.0, 1.0
     look.levels[0].labels = "liver"
     assert eevee.froxel_note(look).startswith("Label levels in EEVEE")
+    look.render.final_step = 0.5
+    assert eevee.froxel_note(look) == ""
+    shipped = {
+        name: config.load(os.path.join(ROOT, "sample_configs", f"{name}.toml"), need_scan=False).look
+        for name in ("mri_brain_gyri", "ct_labels_liver_focus")
+    }
+    assert eevee.froxel_note(shipped["mri_brain_gyri"]) == ""
+    assert eevee.froxel_note(shipped["ct_labels_liver_focus"]).startswith("Hatching"), "its hatched vertebrae"
