@@ -65,7 +65,7 @@ SHORT_LOOKS = (
     (
         lambda look: any(lv.labels for lv in look.levels) and look.render.final_step >= 1.0,
         "Label levels",
-        1.4,
+        1.3,
         "against FINAL's one-voxel steps over soft label edges; a Final Step of 0.5 converges them",
     ),
 )
