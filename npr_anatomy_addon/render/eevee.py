@@ -42,8 +42,9 @@ FROXEL_BUDGET = 1920 // 2 * (1080 // 2) * LIVE_SLICES
 
 # What EEVEE DRAFT draws short of Cycles DRAFT's closeness to Cycles FINAL (dB short, 128²,
 # bench/bench_eevee.py, docs/user/eevee.md), and why: the panel says so where EEVEE is the live engine.
-# Hatching's strokes are drawn in screen pixels, a froxel's shading is jittered over its pixel: twice the
-# render samples (a style's ``eevee_samples``) lift it 0.2 dB, short of Cycles DRAFT still. X-Toon is not
+# Hatching's strokes are drawn in screen pixels, a froxel's shading is jittered over its pixel: two or four
+# times the render samples (a style's ``eevee_samples``) lift it 0.2-0.3 dB and level off short of Cycles
+# DRAFT; 256 slices do not help. X-Toon is not
 # here: with twice the render samples (its ``eevee_samples``) it is above Cycles DRAFT on the bone and on
 # a translucent skin; the lit spheres, read at the nearest texel (``shader_nodes.image_files.LOOKUP``), are.
 SHORT_ON_FROXELS = {
