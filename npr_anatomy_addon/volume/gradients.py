@@ -50,9 +50,8 @@ def normals(
     one slab: float32 normals (the .vdb save rounds them to half floats, once), factor None. Several slabs:
     -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
     (``vdb_grids.finished_normals``, while it builds the grid: no pass of their own; the scale is known only
-    once every slab is filtered). Without ``clip``, unit normals (scale 1). Only ``box`` (ITK index (x, y, z)
-    min/max of ``active``) and a halo around it are filtered: beyond it all is 0. ``beside()``: run while a
-    one-slab scan is filtered on other threads (``density`` may change then)."""
+    once every slab is filtered). Without ``clip``, unit normals (scale 1). Only ``box`` (ITK index (x, y, z) min/max
+    of ``active``) and a halo are filtered: beyond, all is 0. ``beside()``: run while one slab is filtered."""
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)
     halo = [int(np.ceil(HALO_SIGMAS * sigma_mm / s)) + 1 for s in spacing[::-1]]  # z, y, x
@@ -64,7 +63,7 @@ def normals(
     # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
     # gradients out of its subnormals until they are finished
     prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
-    out = np.zeros(density.shape + (3,), dtype=np.float32 if one else np.float16)  # untouched beyond the box
+    out = None if one else np.zeros(density.shape + (3,), dtype=np.float16)  # untouched beyond the box
     every, seen, picked = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE), 0, []
     filt, axes = _gradient_filter(image, sigma_mm)
     if one:
@@ -72,12 +71,13 @@ def normals(
     for z0 in range(z_lo, z_hi, core):
         z1 = min(z_hi, z0 + core)
         a, b = max(0, z0 - halo[0]), min(density.shape[0], z1 + halo[0])
-        grad_img = _filter_slab(filt, density, image, (slice(a, b), *crop), progress, beside if one else None)
-        # a view of the filter's buffer (no copy), [z, y, x, 3] float32, components along the index axes
-        # when ``axes`` gives their LPS signs (a signed permutation, applied while finishing)
-        grad = itk().GetArrayViewFromImage(grad_img)[(slice(z0 - a, z1 - a), *inner)]
-        act, part = active[(slice(z0, z1), *yx)], out[(slice(z0, z1), *yx)]
-        lengths = _lengths(grad)
+        region = (slice(a, b), *crop)
+        grad_img, dens_img = _filter_slab(filt, density, image, region, progress, beside if one else None)
+        parts = (slice(z0, z1), *yx), (slice(z0 - a, z1 - a), *inner)  # the box's part: in the scan, the output
+        out, grad, act, part, lengths = _slab_arrays(
+            grad_img, dens_img, out, active, *parts, one and _covers(density.shape, region)
+        )
+        del dens_img
         if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
             m = lengths[act]
             picked.append(m[(-seen) % every :: every])
@@ -96,9 +96,26 @@ def normals(
     return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
 
 
-def _lengths(vec: np.ndarray) -> np.ndarray:
-    """|v| of float32 [z, y, x, 3] vectors (the root of the float32 sum of squares), a block of slices per core."""
-    out = np.empty(vec.shape[:-1], np.float32)
+def _slab_arrays(grad_img, dens_img, out, active, box: tuple, inner: tuple, whole: bool) -> tuple:
+    """``(out, grad, act, part, lengths)`` of a filtered slab (its gradient image and the filter's input image):
+    the normal array (``out``: that of the slabs before, None: a scan of one slab), the slab's gradients
+    over the tissue box's part of it (float32 [z, y, x, 3], components along the index axes, which
+    ``_gradient_filter``'s ``axes`` turn into LPS ones while finishing), their voxels of ``active``, their part
+    of ``out`` and their lengths. ``box``: the box's part as slices of the scan, ``inner``: of the filter's
+    output. ``whole``: the filter's output covers the scan (one slab): its buffer becomes the normals and its
+    input's the lengths (no arrays of their own: less memory, none of it new to the process)."""
+    if whole:
+        grad = writable_array(grad_img)  # finished in place: 0 beyond ``active``
+        return grad, grad, active, grad, _lengths(grad, writable_array(dens_img))
+    grad = itk().GetArrayViewFromImage(grad_img)[inner]  # a view of the filter's buffer (no copy)
+    out = np.zeros(active.shape + (3,), np.float32) if out is None else out  # one slab: float32
+    return out, grad, active[box], out[box], _lengths(grad)
+
+
+def _lengths(vec: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """|v| of float32 [z, y, x, 3] vectors (the root of the float32 sum of squares), a block of slices per core,
+    into ``out`` (float32 [z, y, x]; None: a new array)."""
+    out = np.empty(vec.shape[:-1], np.float32) if out is None else out
 
     def block(a, b):
         np.einsum("...i,...i->...", vec[a:b], vec[a:b], out=out[a:b])
@@ -117,9 +134,33 @@ def _region(shape: tuple, box: tuple, halo: list) -> tuple:
     return z_lo, z_hi, (slice(y0, y1), slice(x0, x1)), crop
 
 
+def _covers(shape: tuple, region: tuple) -> bool:
+    """Whether ``region`` (slices z, y, x) is the whole of an array of ``shape``."""
+    return all((r.start, r.stop) == (0, n) for r, n in zip(region, shape))
+
+
+def writable_array(image: Any) -> np.ndarray:
+    """A numpy array over a SimpleITK image's own pixel buffer that may be written to (the array keeps the
+    image alive). SimpleITK's view is read-only because copies of an image share its buffer until one is
+    changed; the filter's output and input images here have no copies (``GetArrayViewFromImage`` makes the
+    buffer the image's alone), so writing to it changes nothing else. Written by hand: SimpleITK has no
+    writable view, and its copy (``GetArrayFromImage``) is the new memory this saves."""
+    return np.asarray(_Buffer(image))
+
+
+class _Buffer:
+    """What numpy needs to view ``image``'s buffer (``__array_interface__``, writable), holding the image."""
+
+    def __init__(self, image: Any) -> None:
+        view = itk().GetArrayViewFromImage(image)
+        self.image = image
+        self.__array_interface__ = dict(view.__array_interface__, data=(view.__array_interface__["data"][0], False))
+
+
 def _filter_slab(filt, density, image, region, progress, beside=None):
-    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``; with
-    ``beside``, the filter runs on another thread (SimpleITK lets go of the GIL) while ``beside()`` runs here."""
+    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``, and the
+    filter's input image (a float32 copy of ``density[region]``, free once filtered); with ``beside``, the
+    filter runs on another thread (SimpleITK lets go of the GIL) while ``beside()`` runs here."""
     sitk = itk()
     dimg = sitk.GetImageFromArray(density[region])  # a copy: ``density`` is free from here on
     dimg.SetSpacing(image.GetSpacing())
@@ -141,7 +182,7 @@ def _filter_slab(filt, density, image, region, progress, beside=None):
         progress.check()
         raise
     progress.check()
-    return grad_img
+    return grad_img, dimg
 
 
 def _gradient_filter(image, sigma_mm):
@@ -196,6 +237,8 @@ def _finish(vec, lengths, act, axes, sign, inv_scale, out):
             np.multiply(inv, act[z : z + step], out=inv)
         neg = np.negative(inv) if min(signs) < 0 else inv  # inv: never read when no sign is negative
         res = np.empty(v.shape, np.float32) if out.dtype == np.float16 else out[z : z + step]
+        if tuple(order) != (0, 1, 2) and np.may_share_memory(v, res):  # in place, components reordered
+            v = v.copy()
         for i in range(3):  # component i (LPS): the filter's component order[i], signed
             np.multiply(v[..., order[i]], inv if signs[i] > 0 else neg, out=res[..., i])
         if out.dtype == np.float16:

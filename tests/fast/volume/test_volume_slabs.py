@@ -83,3 +83,27 @@ def test_slabs_cover_every_slice_and_keep_air_empty(monkeypatch):
     assert not np.any(grids.normal[:3, :3, :3]) and not np.any(grids.density[:3, :3, :3])  # air: 0 (inactive)
     edges = (length > 0.5).sum(axis=(1, 2))
     assert (edges[(grids.density > 0.5).any(axis=(1, 2))] > 0).all()  # no slab left out
+
+
+def test_normals_of_a_scan_its_tissue_fills_match_whole_volume_filtering():
+    """Tissue up to every face of the scan (the filter's output covers the scan and becomes the normals, its
+    input the lengths): the same normals as the whole-volume reference, the air between the ball and the box's
+    corners 0, for index axes along the patient's and for index axes swapped and turned (a permutation
+    applied in place)."""
+    settings = ImportSettings()
+    for direction in (
+        None,
+        (0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0),
+        (0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0),
+    ):
+        scan = _scan((0.8, 0.8, 0.8), oblique=False, n=40, nz=36)  # the ball (17 mm) reaches every face
+        if direction is not None:
+            scan.image.SetDirection(direction)
+        ref, g99 = _whole_volume_normals(scan, settings)
+        grids = volume.compute_grids(scan, settings)
+        assert grids.normal.dtype == np.float32 and grids.normal.shape == scan.image.GetSize()[::-1] + (3,)
+        assert abs(grids.gradient_scale - g99) <= 1e-4 * g99
+        err = np.abs(grids.normal.astype(np.float16).astype(np.float64) - ref)
+        assert err.max() <= HALF_AT_ONE, (direction, err.max())
+        air = ~volume._dilate(grids.density > 0)
+        assert air[0, 0, 0] and not np.any(grids.normal[air])
