@@ -15,6 +15,7 @@ import numpy as np
 
 SAMPLE = 4_000_000  # values the statistics are taken from: a deterministic stride keeps 512^3 scans cheap
 COUNT_CHUNK = 1 << 18  # values counted per step: their int64 copy stays in the processor's cache
+TOP_PROBE = 1 << 16  # values of the stride sample a high percentile's bound is read off (``top_percentile``)
 
 
 def sample(values: np.ndarray) -> np.ndarray:
@@ -69,11 +70,38 @@ def counted_percentiles(low: int, counted: np.ndarray, q: list) -> np.ndarray:
     previous[virtual < 0], following[virtual < 0] = 0, 0
     previous, following = previous.astype(np.intp), following.astype(np.intp)
     a, b = (_order_statistic(cumulative, low, n, k) for k in (previous, following))
-    gamma = np.asanyarray(virtual - previous)
+    return _lerp(a, b, np.asanyarray(virtual - previous))
+
+
+def _lerp(a: np.ndarray, b: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+    """numpy's linear interpolation between the order statistics ``a`` and ``b`` (``numpy.lib.function_base._lerp``)."""
     diff_b_a = np.subtract(b, a)
     lerp = np.asanyarray(np.add(a, diff_b_a * gamma))
     np.subtract(b, diff_b_a * (1 - gamma), out=lerp, where=gamma >= 0.5, casting="unsafe", dtype=type(lerp.dtype))
     return lerp
+
+
+def top_percentile(values: np.ndarray, q: float) -> float:
+    """``float(np.percentile(values, q))`` of a 1-d float array (``values`` unchanged), bit for bit, for a ``q``
+    near 100: only the values above a bound read off a stride sample of them are partially sorted, not all of
+    them (the import's gradient scale: its 99.5th percentile of millions of magnitudes). Any bound that
+    leaves the two order statistics numpy interpolates between among the values above it gives numpy's
+    number; one that does not (a sample unlike the whole) falls back to sorting all of them."""
+    n = values.size
+    virtual = np.asanyarray((n - 1) * np.true_divide(np.atleast_1d(np.float64(q)), 100))
+    previous = np.floor(virtual)
+    if n < TOP_PROBE or not 0.5 * (n - 1) <= virtual[0] < n - 1:  # small, low or at the end: numpy's own way
+        return float(np.percentile(values, q))
+    k = int(previous[0])
+    probe = values[:: n // TOP_PROBE].copy()
+    j = int((2.0 * k / (n - 1) - 1.0) * (probe.size - 1))  # twice as far from the top as the k-th value
+    bound = np.partition(probe, j)[j]
+    below, top = int(np.count_nonzero(values < bound)), values[values >= bound]
+    if below > k or below + top.size < n:  # the bound too high, or NaNs (neither above nor below: numpy's NaN)
+        return float(np.percentile(values, q))
+    top.partition([k - below, k + 1 - below])
+    a, b = top[k - below : k - below + 1], top[k + 1 - below : k + 2 - below]
+    return float(_lerp(a, b, np.asanyarray(virtual - previous))[0])
 
 
 def _order_statistic(cumulative: np.ndarray, low: int, n: int, k: np.ndarray) -> np.ndarray:

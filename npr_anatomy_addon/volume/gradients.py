@@ -12,6 +12,7 @@ import numpy as np
 
 from ..io.headers import itk
 from ..io.import_settings import ImportSettings
+from ..io.value_stats import top_percentile
 from .half_floats import to_half
 from .steps import in_background, in_blocks
 
@@ -210,8 +211,8 @@ def _gradient_filter(image, sigma_mm):
 
 def _scale(picked):
     """The 99.5th percentile of the sampled magnitudes (1 when there are none or all are 0)."""
-    sample = np.concatenate(picked) if picked else np.zeros(0, np.float32)
-    g99 = float(np.percentile(sample, 99.5, overwrite_input=True)) if sample.size else 0.0
+    sample = picked[0] if len(picked) == 1 else np.concatenate(picked) if picked else np.zeros(0, np.float32)
+    g99 = top_percentile(sample, 99.5) if sample.size else 0.0  # np.percentile's number
     return np.float32(g99 if g99 > 0 else 1.0)
 
 

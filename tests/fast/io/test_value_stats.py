@@ -45,3 +45,32 @@ def test_the_head_counted_once(monkeypatch):
     values = sitk.GetArrayViewFromImage(scan.image).astype(np.int32)
     assert np.array_equal(scan.percentiles([0.5, 99.5]), np.percentile(values, [0.5, 99.5]))
     assert calls == [values.size]  # once, by the Hounsfield check; the whole scan (under the sample's size)
+
+
+def test_top_percentile_is_numpys():
+    """The gradient scale's percentile, read off the values above a sampled bound: np.percentile's number bit
+    for bit, for smooth, tied, constant, sorted (the stride sample unlike the whole: the bound falls back) and
+    mostly-zero magnitudes, a NaN among them, sizes around the sample's, high and low percentiles; the values
+    left as they were."""
+    rng = np.random.default_rng(4)
+    for n in (1, 3, value_stats.TOP_PROBE - 1, value_stats.TOP_PROBE + 1, 300_007):
+        sorted_ = np.sort(rng.random(n).astype(np.float32))
+        cases = [
+            rng.exponential(size=n).astype(np.float32),
+            rng.integers(0, 4, n).astype(np.float32),
+            np.full(n, 0.25, np.float32),
+            sorted_,
+            sorted_[::-1].copy(),
+            np.where(np.arange(n) % 50 == 0, rng.random(n), 0.0).astype(np.float32),
+        ]
+        with_nan = rng.random(n).astype(np.float32)
+        with_nan[n // 2] = np.nan
+        for values in [*cases, with_nan]:
+            before = values.copy()
+            for q in (99.5, 99.99, 99.0, 90.0, 50.0, 100.0, 0.0):
+                want, got = float(np.percentile(values, q)), value_stats.top_percentile(values, q)
+                assert want == got or (np.isnan(want) and np.isnan(got)), (n, q, want, got)
+            assert np.array_equal(values, before, equal_nan=True)
+    n = 16 * value_stats.TOP_PROBE  # every 16th value 10, the stride sample's every one: its bound above the 90th
+    unlike = np.where(np.arange(n) % 16 == 0, 10.0, rng.random(n)).astype(np.float32)
+    assert value_stats.top_percentile(unlike, 90.0) == float(np.percentile(unlike, 90.0)) < 1.0
