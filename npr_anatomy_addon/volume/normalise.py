@@ -31,7 +31,7 @@ from ..io.readers import Scan
 from . import filters3d
 from .gradients import normals
 from .open_faces import open_faces
-from .steps import in_blocks
+from .steps import BLOCK_VOXELS, in_blocks
 from .vdb_grids import finished_normals
 
 
@@ -124,6 +124,7 @@ def intensity_mapping(scan: Scan, settings: ImportSettings) -> IntensityMapping:
     return IntensityMapping("PERCENTILE", lo, hi, "HU" if scan.calibrated_hu else "")
 
 
+HISTOGRAM_SAMPLE = 4_000_000  # at most this many active densities in the metadata's histogram
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 FLT_NEAR = 1e-3  # within a thousandth of the float32 limit: "near"
 
@@ -230,7 +231,7 @@ def compute_grids(
 
     def beside(done=density_done):  # what needs only the density and the air: while one slab is filtered
         _zero_beyond(density, active)  # (the filter has its own copy of the density)
-        found.update(hist=_histogram(density, active, active_fraction), tissue=tissue_box(active, m))
+        found.update(hist=density_histogram(density, active, active_fraction), tissue=tissue_box(active, m))
         if done is not None:
             done(density, box, m)
 
@@ -257,12 +258,20 @@ def compute_grids(
     )
 
 
-def _histogram(density: np.ndarray, active: np.ndarray, active_fraction: float) -> list:
-    """64 bins of the density over the active voxels (a sample of at most 4M), the largest 1."""
-    hist, _ = np.histogram(
-        density[active][:: max(1, int(active_fraction * density.size) // 4_000_000)], bins=64, range=(0.0, 1.0)
-    )
-    return (hist / hist.max()).round(4).tolist() if hist.max() > 0 else [0.0] * 64
+def density_histogram(density: np.ndarray, active: np.ndarray, active_fraction: float) -> list:
+    """64 bins of the density over the active voxels (every k-th in C order, at most HISTOGRAM_SAMPLE), the
+    largest 1: ``np.histogram(..., 64, (0, 1))``'s counts, a block of slices at a time (no copy of the active
+    voxels' densities). For densities in [0, 1] numpy's bin of a value is floor(64 x), 63 for 1: its edges
+    k / 64 and the products 64 x are exact in binary floating point."""
+    every = max(1, int(active_fraction * density.size) // HISTOGRAM_SAMPLE)
+    counts, seen = np.zeros(64, np.int64), 0
+    step = max(1, BLOCK_VOXELS // max(1, density[0].size))
+    for z in range(0, len(density), step):
+        values = density[z : z + step][active[z : z + step]]
+        bins = (values[(-seen) % every :: every] * np.float32(64.0)).astype(np.intp)
+        counts += np.bincount(np.minimum(bins, 63, out=bins), minlength=64)
+        seen += values.size
+    return (counts / counts.max()).round(4).tolist() if counts.max() > 0 else [0.0] * 64
 
 
 def _filtered(density, image, settings: ImportSettings, active, box, progress: Progress) -> tuple:
