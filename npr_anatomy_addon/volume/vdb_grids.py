@@ -20,7 +20,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-_SLAB = 8  # z-slices per copyFromArray call: one row of leaf nodes; keeps the GIL free often enough for a UI
+_LEAF = 8  # z-slices of one row of OpenVDB leaf nodes
+FILL_VOXELS = 1 << 20  # voxels per copyFromArray call at most for two rows of leaf nodes in one (else one row)
 GRID_NAMES = ("density", "normal", "density_filtered", "normal_filtered", "label_ids")
 WHOLE_SLICES = 0.75  # a tissue box covering this share of each slice: grids built from whole slices
 
@@ -83,26 +84,30 @@ def finished_normals(vectors: np.ndarray, factor: float) -> np.ndarray:
     return vectors
 
 
-def _slab_starts(n: int, z0: int, flip: bool) -> list:
-    """Where the slabs of rows 0..n-1 of an array whose row 0 is grid row ``z0`` start: every slab one row of
+def _slab_starts(n: int, z0: int, flip: bool, slice_voxels: int) -> list:
+    """Where the slabs of rows 0..n-1 of an array whose row 0 is grid row ``z0`` start: every slab whole rows of
     the grid's leaf nodes (8 indices along i), so that each leaf is filled by one copyFromArray (a leaf filled
-    from two calls costs a third more). Row z is index i = z (flipped: -z); a leaf holds i = 8m .. 8m + 7."""
+    from two calls costs a third more); two rows where they hold at most FILL_VOXELS (``slice_voxels``: a
+    slice's voxels), else one: fewer, bigger calls keep OpenVDB's threads busier (a 256 x 256 scan's normals
+    fill in a quarter less time with two rows than with one; more rows gain nothing, and a writer's progress
+    comes after each call). Row z is index i = z (flipped: -z); a leaf holds i = 8m .. 8m + 7."""
+    rows = 2 * _LEAF if 2 * _LEAF * slice_voxels <= FILL_VOXELS else _LEAF
     phase = 1 if flip else 0  # flipped, a leaf's rows are z = -8m - 7 .. -8m: it starts where z % 8 == 1
-    first = (phase - z0) % _SLAB or _SLAB
-    return [0, *range(first, n, _SLAB)]
+    first = (phase - z0) % _LEAF  # the rows before the first whole row of leaves
+    return [0, *range(first or rows, n, rows)]
 
 
 def fill_grid(
     grid: Any, array: np.ndarray, flip: bool, origin: tuple = (0, 0, 0), factor: float | None = None, report: Any = None
 ) -> None:
-    """Copy ``array`` ([z, y, x] or [z, y, x, 3], any numeric type) into ``grid``, a row of leaf nodes at a time,
+    """Copy ``array`` ([z, y, x] or [z, y, x, 3], any numeric type) into ``grid``, rows of leaf nodes at a time,
     its element (0, 0, 0) at the grid's (z, y, x) ``origin`` (a part of a bigger array, or one padded beyond
     the scan). ``factor``: gradients to finish into normals (:func:`finished_normals`); ``report(fraction)``
     after each slab."""
     ints = array.dtype.kind in "iu"
     tol = (0.0, 0.0, 0.0) if array.ndim == 4 else 0 if ints else 0.0
     n, (z0, y0, x0) = array.shape[0], origin
-    starts = _slab_starts(n, z0, flip)
+    starts = _slab_starts(n, z0, flip, int(np.prod(array.shape[1:3])))
     for a, b in zip(starts, starts[1:] + [n]):
         # flipped, rows a..b-1 go to i = -(z0 + b - 1) .. -(z0 + a), in that order
         data = np.ascontiguousarray(array[a:b][::-1] if flip else array[a:b], dtype=np.int32 if ints else np.float32)

@@ -201,6 +201,26 @@ def test_the_writer_finishes_the_normals_of_a_scan_of_several_slabs(cache_dir, m
         del g
 
 
+def test_grids_filled_in_rows_of_leaves_hold_the_array(monkeypatch):
+    """An array copied into a grid several rows of leaf nodes per call (fewer at the start when its first slice
+    is not a leaf's first), mirrored or not, reads back as it was, its zeros inactive."""
+    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
+
+    monkeypatch.setattr(vdb_mod, "FILL_VOXELS", 16 * 20 * 24)  # two rows of leaves (16 slices) per call
+    values = np.random.default_rng(6).random((45, 20, 24, 3), dtype=np.float32)
+    values[values[..., 0] < 0.3] = 0.0
+    xform = openvdb_module().createLinearTransform([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    for flip in (False, True):
+        for z0 in (0, 3):
+            grid = vdb_mod.new_grid("normal", True, False, xform, flip)
+            vdb_mod.fill_grid(grid, values, flip, (z0, 0, 0))
+            back = vdb_mod.read_array(grid, (45 + z0, 20, 24, 3), flip)[z0:]
+            assert np.array_equal(back, values), (flip, z0)
+            assert grid.activeVoxelCount() == np.count_nonzero(values.any(axis=-1))
+            del grid
+    del xform
+
+
 def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, segments):
     import subprocess
     import sys
