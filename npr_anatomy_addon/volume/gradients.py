@@ -73,12 +73,10 @@ def normals(
         z1 = min(z_hi, z0 + core)
         a, b = max(0, z0 - halo[0]), min(density.shape[0], z1 + halo[0])
         region = (slice(a, b), *crop)
-        grad_img, dens_img = _filter_slab(filt, density, image, region, progress, beside if one else None)
+        whole = one and _covers(density.shape, region)
+        grad_img, dens_img = _filter_slab(filt, density, image, region, progress, beside if one else None, whole)
         parts = (slice(z0, z1), *yx), (slice(z0 - a, z1 - a), *inner)  # the box's part: in the scan, the output
-        out, grad, act, part, lengths = _slab_arrays(
-            grad_img, dens_img, out, active, *parts, one and _covers(density.shape, region)
-        )
-        del dens_img
+        out, grad, act, part, lengths = _slab_arrays(grad_img, dens_img, out, active, *parts, whole)
         if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
             m = lengths[act]
             picked.append(m[(-seen) % every :: every])
@@ -158,10 +156,11 @@ class _Buffer:
         self.__array_interface__ = dict(view.__array_interface__, data=(view.__array_interface__["data"][0], False))
 
 
-def _filter_slab(filt, density, image, region, progress, beside=None):
-    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``, and the
-    filter's input image (a float32 copy of ``density[region]``, free once filtered); with ``beside``, the
-    filter runs on another thread (SimpleITK lets go of the GIL) while ``beside()`` runs here."""
+def _filter_slab(filt, density, image, region, progress, beside=None, keep=False):
+    """The gradient image of ``density[region]`` (slices z, y, x), placed where it lies in ``image``, and with
+    ``keep`` the filter's input image (a float32 copy of ``density[region]``, free once filtered; else None,
+    its memory gone); with ``beside``, the filter runs on another thread (SimpleITK lets go of the GIL) while
+    ``beside()`` runs here."""
     sitk = itk()
     dimg = sitk.GetImageFromArray(density[region])  # a copy: ``density`` is free from here on
     dimg.SetSpacing(image.GetSpacing())
@@ -183,7 +182,7 @@ def _filter_slab(filt, density, image, region, progress, beside=None):
         progress.check()
         raise
     progress.check()
-    return grad_img, dimg
+    return grad_img, dimg if keep else None
 
 
 def _gradient_filter(image, sigma_mm):
