@@ -14,9 +14,21 @@ import tempfile
 
 import pytest
 
-# Keep every cache the tests make out of the user's folders.
-_CACHE_HOME = tempfile.mkdtemp(prefix="npr-anatomy-test-cache-")
+# Keep every cache the tests make out of the user's folders: the add-on's default cache and Mesa's
+# shader cache (software GL compiles EEVEE's shaders once per cache) in a temporary folder. Under
+# pytest-xdist the workers inherit the controller's folder: each worker gets its own cache home in it
+# (a test that imports into the default cache sees only its own process's entries), and all share one
+# Mesa shader cache (Mesa's disk cache is safe for concurrent processes), so a shader compiled by
+# one worker, or by a Blender subprocess, is not compiled again by the other.
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
+_RUN_CACHE = os.environ.get("NPR_ANATOMY_TEST_CACHE") if _WORKER else None
+if not _RUN_CACHE or not os.path.isdir(_RUN_CACHE):
+    _RUN_CACHE = tempfile.mkdtemp(prefix="npr-anatomy-test-cache-")
+    os.environ["NPR_ANATOMY_TEST_CACHE"] = _RUN_CACHE
+_CACHE_HOME = os.path.join(_RUN_CACHE, _WORKER) if _WORKER else _RUN_CACHE
+os.makedirs(_CACHE_HOME, exist_ok=True)
 os.environ["XDG_CACHE_HOME"] = _CACHE_HOME
+os.environ["MESA_SHADER_CACHE_DIR"] = _RUN_CACHE  # Mesa adds its mesa_shader_cache/
 
 import bpy  # noqa: E402
 from support.paths import HEAD_SMALL  # noqa: E402
@@ -58,4 +70,4 @@ def cache_dir(tmp_path):
 
 
 def pytest_sessionfinish(session, exitstatus):
-    shutil.rmtree(_CACHE_HOME, ignore_errors=True)
+    shutil.rmtree(_CACHE_HOME, ignore_errors=True)  # a worker's own; the controller's (or a serial run's): all

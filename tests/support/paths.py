@@ -28,6 +28,12 @@ def shared(*parts):
     return path
 
 
+def inkscape_env(folder) -> dict:
+    """The environment for an Inkscape a test runs: its profile (preferences, which it rewrites on exit)
+    in ``folder``, neither the user's ``~/.config/inkscape`` nor one that tests in parallel processes share."""
+    return {**os.environ, "INKSCAPE_PROFILE_DIR": os.path.join(os.fspath(folder), "inkscape-profile")}
+
+
 def tree_digest(folder) -> dict:
     """Name -> (size, mtime, sha1) of every file under ``folder``: proves nothing was modified."""
     out = {}

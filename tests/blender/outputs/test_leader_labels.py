@@ -16,6 +16,7 @@ import bpy
 import numpy as np
 import pytest
 from PIL import Image
+from support.paths import inkscape_env
 from support.phantom import BONE_CENTRE, SOFT_CENTRE
 from support.stage import Stage
 
@@ -115,7 +116,11 @@ def test_the_phantoms_levels_and_a_placed_empty_are_named_where_they_show(phanto
         assert (box[..., 3] > 128).any() and (box[..., :3].mean(axis=2) < 80).any(), f"{text} drawn in the PNG"
     if shutil.which("inkscape"):
         listed = subprocess.run(
-            ["inkscape", "--query-all", str(svg)], capture_output=True, text=True, timeout=120
+            ["inkscape", "--query-all", str(svg)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env=inkscape_env(tmp_path),
         ).stdout
         ids = {line.split(",")[0] for line in listed.splitlines()}
         assert {"labels", "label-0", "level-bone-lines"} <= ids, sorted(ids)[:20]

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import SimpleITK as sitk
 from PIL import Image
+from support.paths import inkscape_env
 from support.phantom import BONE_CENTRE, write_phantom
 from support.stage import Stage, base_look
 
@@ -229,6 +230,7 @@ def test_the_svg_opens_in_a_real_browser_as_cairosvg_draws_it(phantom, tmp_path)
             "--default-background-color=00000000",
             f"--screenshot={shot}",
             "--window-size=256,128",
+            f"--user-data-dir={tmp_path / 'chromium-profile'}",  # not the user's, nor a parallel test's
             f"file://{svg}",
         ],
         check=True,
@@ -257,6 +259,7 @@ def _inkscape_png(svg, out, size):
         check=True,
         capture_output=True,
         timeout=180,
+        env=inkscape_env(out.parent),
     )
     return np.asarray(Image.open(out).convert("RGBA")).astype(float)
 
@@ -268,7 +271,12 @@ def test_inkscape_lists_the_layers_and_draws_the_strokes_on_the_rasters_lines(ph
     st = Stage(phantom, tmp_path)
     px, svg, _ = _export(st, _look(st.meta), tmp_path, "inkscape")
     listed = subprocess.run(
-        ["inkscape", "--query-all", str(svg)], capture_output=True, text=True, check=True, timeout=180
+        ["inkscape", "--query-all", str(svg)],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=180,
+        env=inkscape_env(tmp_path),
     ).stdout
     ids = [line.split(",")[0] for line in listed.splitlines()]
     assert {"level-bone", "level-skin", "level-bone-lines", "level-bone-regions", "level-skin-regions"} <= set(ids)
