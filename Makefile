@@ -3,7 +3,9 @@
 # add-on itself installed editable: `npr-anatomy` and `python -m npr_anatomy_addon` from any folder, and
 # importable by Dask's scheduler and workers).
 #   make demo    render the demo illustration (demo/ct_head.png) from the bundled sample scan
-#   make test    run the test suite (real Blender via the bpy module, real scans)
+#   make test    run the test suite (real Blender via the bpy module, real scans) on every core (pytest-xdist:
+#                one worker process per logical CPU, at most TEST_MAX_WORKERS; a test module's tests in one
+#                worker, so its module-scoped renders run once); `make test TEST_WORKERS=0` runs it serially
 #   make test-fast  the pure modules' tests only, without Blender (seconds)
 #   make lint    ruff check (pyflakes, pycodestyle, import order, naming) and ruff format --check (settings in
 #                pyproject.toml); the format check fails the target once the tree's format commit is listed in
@@ -17,6 +19,8 @@
 VENV   := .venv
 PY     := $(VENV)/bin/python
 TYPINGS := .typings
+TEST_WORKERS ?= logical
+TEST_MAX_WORKERS ?= 4
 
 .PHONY: demo test test-fast lint format typecheck build bench docs system clean
 
@@ -37,7 +41,7 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	@bash tools/setup_system.sh --test || echo "make test: could not install libcairo2 / chromium-headless-shell / inkscape (root): the line-art tests need Cairo; the browser and Inkscape tests skip without them"
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --maxprocesses $(TEST_MAX_WORKERS) --dist loadfile
 
 test-fast: $(VENV)/.installed
 	$(PY) -m pytest tests/fast --confcutdir=tests/fast -p no:cacheprovider
