@@ -28,6 +28,11 @@ from npr_anatomy_addon.volume import pipeline
 
 SIZE = 160
 ZOOM = 1.8  # the skull fills the frame
+# the converged render's samples (two renders of each); the line and hatching measures of a reference of
+# two 24-sample renders are within 2% of those of two 48-sample renders (measured 2026-12-20: contour
+# pixels 374 against 367, their luminance 0.334 both, the hatching's spread 0.188 both)
+REFERENCE_SAMPLES = 48
+LINES_REFERENCE_SAMPLES = 24
 
 
 @pytest.fixture(scope="module")
@@ -61,9 +66,11 @@ class Head:
         return np.asarray(Image.open(path).convert("RGBA"), dtype=np.float64) / 255.0
 
 
-def _reference(h, look):
-    """The converged render: the mean of two 48-sample renders with different seeds."""
-    return (h.render(look, samples=48, denoise="", seed=1) + h.render(look, samples=48, denoise="", seed=2)) / 2
+def _reference(h, look, samples=REFERENCE_SAMPLES):
+    """The converged render: the mean of two renders of ``samples`` samples with different seeds."""
+    return (
+        h.render(look, samples=samples, denoise="", seed=1) + h.render(look, samples=samples, denoise="", seed=2)
+    ) / 2
 
 
 def _skin() -> Look:
@@ -110,7 +117,7 @@ def test_denoising_keeps_contours_and_hatching(head, tmp_path):
     lined.levels[0].contours.enabled = True
     lined.transfer_function.skin.opacity = 0.0
     lined.validate()
-    ref = _reference(h, lined)
+    ref = _reference(h, lined, LINES_REFERENCE_SAMPLES)
     crop = np.zeros(ref.shape[:2], bool)
     crop[SIZE // 5 : 4 * SIZE // 5, SIZE // 5 : 4 * SIZE // 5] = True
     covered = crop & (ref[..., 3] > 0.5)
@@ -125,7 +132,7 @@ def test_denoising_keeps_contours_and_hatching(head, tmp_path):
     hatched.levels[0].shading = "HATCHING"
     hatched.transfer_function.skin.opacity = 0.0
     hatched.validate()
-    ref = _reference(h, hatched)
+    ref = _reference(h, hatched, LINES_REFERENCE_SAMPLES)
     bone = crop & (ref[..., 3] > 0.9)
     spread_ref = float(np.std(ref[..., :3][bone].mean(-1)))
     den = h.render(hatched, "DRAFT")
