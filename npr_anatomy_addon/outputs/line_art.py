@@ -39,6 +39,7 @@ import numpy as np
 from mathutils import Vector
 
 from ..io import label_maps
+from ..io.headers import itk
 from ..io.scan_info import ScanInfo
 from ..look.placement import placed
 from ..scene.scan_object import grid_path, scan_meta
@@ -204,10 +205,9 @@ def render_coverages(
 def smoothed(image: np.ndarray) -> np.ndarray:
     """``image`` ((h, w) float32) under a Gaussian of SMOOTH_PX pixels: less sampling noise at a region's
     edge, the edge itself where it was (at half its height)."""
-    import SimpleITK as sitk  # heavy, and only the line art needs it: loaded when line art is made
-
     if SMOOTH_PX <= 0.0 or min(image.shape) < 4:  # (ITK's recursive Gaussian needs 4 pixels a side)
         return image
+    sitk = itk()
     return sitk.GetArrayFromImage(sitk.SmoothingRecursiveGaussian(sitk.GetImageFromArray(image), SMOOTH_PX))
 
 
