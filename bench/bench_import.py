@@ -13,6 +13,9 @@ touches them alike):
 Prints the median wall time of each, the ratio to the floor, peak memory (the import's process and
 any child it starts), bytes per voxel above the memory before the import, the longest GIL hold (the
 pause a UI in that process would see), the .vdb size, and the load average before and after.
+The times come from runs with nothing watching them; the memory and the pause from one more run of each
+mode after the timed ones, watched by a thread (``Watch``: sampling the memory of the process and its
+children costs the import itself some 0.5 s of CPU on CThead, which the floor would not pay).
 Targets (2 cores): import and ui at most 2x the floor on ct_head and 384^3; at most 16 bytes per voxel;
 no GIL hold over 100 ms in ui; with ``--big``, 512x512x1000 within 8 GB.
 """
@@ -58,7 +61,7 @@ def make_synthetic(path: str, n: int = 512, nz: int = 0):
     sitk.WriteImage(img, path)
 
 
-def _one(mode: str, path: str, orientation: str) -> dict:
+def _one(mode: str, path: str, orientation: str, watched: bool = False) -> dict:
     # Modules are loaded before the clock starts (inside Blender they already are): both sides time
     # the work only.
     import SimpleITK as sitk
@@ -73,7 +76,7 @@ def _one(mode: str, path: str, orientation: str) -> dict:
     cpu = _cpu()
     t = time.perf_counter()
     if mode != "floor":
-        watch = Watch()
+        watch = Watch() if watched else None
         with tempfile.TemporaryDirectory() as cache:
             pv = prepare_volume(
                 path,
@@ -83,7 +86,8 @@ def _one(mode: str, path: str, orientation: str) -> dict:
                 **({"responsive": True} if mode == "ui" else {}),
             )
             out["wall"] = time.perf_counter() - t
-            out.update(watch.stop())
+            if watch is not None:
+                out.update(watch.stop())
             out["vdb_bytes"] = os.path.getsize(pv.vdb_path)
             out["voxels"] = int(pv.meta["size"][0] * pv.meta["size"][1] * pv.meta["size"][2])
     else:
@@ -167,9 +171,12 @@ def _has(module: str) -> bool:
     return importlib.util.find_spec(module) is not None
 
 
-def run(mode, path, orientation=""):
+def run(mode, path, orientation="", watched=False):
     r = subprocess.run(
-        [sys.executable, __file__, "--one", mode, path, "--orientation", orientation], capture_output=True, text=True
+        [sys.executable, __file__, "--one", mode, path, "--orientation", orientation]
+        + (["--watched"] if watched else []),
+        capture_output=True,
+        text=True,
     )
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("BENCH ")]
     if r.returncode != 0 or not lines:
@@ -177,9 +184,10 @@ def run(mode, path, orientation=""):
     return json.loads(lines[-1][6:])
 
 
-def _report(name, runs, reps, above):
-    """The rows of one scan: the floor, then each import mode (``above`` collects the bytes above the
-    baseline per mode, for the marginal figure)."""
+def _report(name, runs, watched, reps, above):
+    """The rows of one scan: the floor, then each import mode, its times the medians of ``runs``, its memory
+    and pause those of its ``watched`` run (``above`` collects the bytes above the baseline per mode, for
+    the marginal figure)."""
     med = {m: sorted(r, key=lambda r: r["wall"])[reps // 2] for m, r in runs.items()}
     flo = med["floor"]
     cpu_floor = sorted(r["cpu"] for r in runs["floor"])[reps // 2]
@@ -189,18 +197,18 @@ def _report(name, runs, reps, above):
         flush=True,
     )
     for m in [m for m in runs if m != "floor"]:
-        imp = med[m]
+        imp, mem = med[m], watched[m]
         cpu = sorted(r["cpu"] for r in runs[m])[reps // 2]
         dense = imp["voxels"] * 4 * 5
         # above the baseline: the sampled PSS of the process and its children, or this process's peak RSS
         # (which catches what falls between two samples), whichever is more
-        grew = max(imp["peak_total"] - imp["base_pss"], imp["peak_rss"] - imp["base_rss"])
-        peak = max(imp["peak_total"], imp["peak_rss"])
+        grew = max(mem["peak_total"] - mem["base_pss"], mem["peak_rss"] - mem["base_rss"])
+        peak = max(mem["peak_total"], mem["peak_rss"])
         above.setdefault(m, []).append((imp["voxels"], grew))
         print(
             f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
             f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {grew / imp['voxels']:6.1f} "
-            f"{imp['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
+            f"{mem['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
             flush=True,
         )
 
@@ -210,6 +218,7 @@ def main():
     ap.add_argument("--one", nargs=2, metavar=("MODE", "PATH"), help=argparse.SUPPRESS)
     ap.add_argument("--make", nargs=3, metavar=("PATH", "N", "NZ"), help=argparse.SUPPRESS)
     ap.add_argument("--orientation", default="", help=argparse.SUPPRESS)
+    ap.add_argument("--watched", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--size", type=int, default=384, help="edge of the synthetic cube scan (0: only ct_head)")
     ap.add_argument("--no-ct-head", action="store_true", help="only the synthetic scan(s)")
     ap.add_argument("--modes", default="import,ui", help="which imports to time, besides the floor: import, ui")
@@ -219,7 +228,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (the median is shown)")
     args = ap.parse_args()
     if args.one:
-        print("BENCH " + json.dumps(_one(args.one[0], args.one[1], args.orientation)))
+        print("BENCH " + json.dumps(_one(args.one[0], args.one[1], args.orientation, args.watched)))
         return
     if args.make:
         make_synthetic(args.make[0], int(args.make[1]), int(args.make[2]))
@@ -245,9 +254,9 @@ def main():
     modes = ["floor", *args.modes.split(",")]
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} ({os.cpu_count()} cores)")
     print(
-        "median of the repeats; x floor: wall / floor's wall; peak: the import's process and its children; "
-        "B/vox: above the process's memory before the import; pause: the longest the import held Python's GIL "
-        "(a UI in that process would freeze)"
+        "median of the repeats; x floor: wall / floor's wall; then, from one more (watched) run of each mode: "
+        "peak: the import's process and its children; B/vox: above the process's memory before the import; "
+        "pause: the longest the import held Python's GIL (a UI in that process would freeze)"
     )
     print(
         f"{'scan':24} {'mode':6} {'wall s':>7} {'x floor':>7} {'cpu s':>6} {'cpu x':>6} {'peak':>7} {'B/vox':>6} "
@@ -259,7 +268,8 @@ def main():
         for _ in range(reps):
             for m in modes:  # interleaved: floor, import, ui, floor, import, ui, ...
                 runs[m].append(run(m, path, orient))
-        _report(name, runs, reps, above)
+        watched = {m: run(m, path, orient, watched=True) for m in modes if m != "floor"}  # memory and pause
+        _report(name, runs, watched, reps, above)
     for m, sizes in above.items():
         if len(sizes) > 1:
             (v0, b0), (v1, b1) = sizes[0], sizes[-1]
