@@ -5,6 +5,7 @@ __all__ = [
     "curvature",
     "filters3d",
     "gradients",
+    "grid_writer",
     "label_grids",
     "normalise",
     "pipeline",

@@ -28,6 +28,7 @@ from ..io.readers import read_scan
 from ..io.scan_files import check_path
 from .brain_mask import LABEL as BRAIN
 from .brain_mask import find_brain, with_brain
+from .grid_writer import GridWriter, send_final, write_in_child
 from .normalise import (
     Progress,
     compute_grids,
@@ -37,7 +38,7 @@ from .normalise import (
     patient_to_object,
 )
 from .steps import in_background
-from .vdb_grids import built_grid, start_writer, stop_writer, write_vdb
+from .vdb_grids import built_grid, write_vdb
 
 PIPELINE_VERSION = 9  # 8: the brain mask (a label "brain") when asked for; no normals at the box faces;
 # 9: index_to_object (the material keeps the extinction within the voxel centres)
@@ -220,8 +221,9 @@ def prepare_volume(
     ``memory_limit``: bytes the import may need (0: three quarters of this machine's memory); a scan
     that needs more is refused before anything is allocated.
 
-    ``responsive``: a UI runs in this process (the import on a thread of its own): the .vdb is then
-    written by a child process, so that the write never holds this process's GIL (``vdb.write_vdb``).
+    ``responsive``: a UI runs in this process (the import on a thread of its own): the grids are then
+    built and written by a child process, so that no grid's building or writing holds this process's GIL
+    (``grid_writer``).
 
     Raises ScanError (bad input), CacheError (cache folder unusable) or Cancelled.
     """
@@ -272,16 +274,20 @@ def _prepare(
             pass  # unreadable cache entry: recompute and overwrite it
 
     # for a UI, the writer process starts now: its Python loads while the grids are computed
-    writer = start_writer() if responsive else None
+    writer = GridWriter.start() if responsive else None
     try:
         built: dict = {}  # here, not for a UI: the grids built as soon as their values are final
-        grids, meta = _grids(path, settings, progress, memory_limit, labels, None if responsive else built)
+        grids, meta = _grids(path, settings, progress, memory_limit, labels, _density_done(built, writer))
         progress.stage(0.75, 1.0, "Writing OpenVDB grids")
-        write_vdb(vdb_path, grids, meta, progress, responsive, writer, built)  # the classes computed meanwhile
+        if writer is None:
+            write_vdb(vdb_path, grids, meta, progress, built)  # the classes computed meanwhile
+        else:
+            write_in_child(writer, vdb_path, grids, meta, progress)
         del grids
     finally:
         built.clear()  # drop the nanobind objects now (avoids leak warnings at exit)
-        stop_writer(writer)  # still waiting for its job when the import failed before the write
+        if writer is not None:
+            writer.stop()  # still waiting for its grids when the import failed before the write
     meta = meta()
     with replaced_atomically(meta_path, ".json") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(meta, fh, indent=1)
@@ -289,11 +295,10 @@ def _prepare(
 
 
 def _grids(
-    path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple, built: dict | None
+    path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple, density_done: Callable
 ) -> tuple:
     """The scan's grids and the cache entry's metadata: ``(VolumeGrids, the function that gives it)``
-    (:func:`_with_classes`). ``built``: where the density's OpenVDB grid goes when it is built beside the
-    gradients' filter (``compute_grids``'s ``density_done``); None: not built here."""
+    (:func:`_with_classes`). ``density_done``: ``compute_grids``'s (:func:`_density_done`)."""
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(
         path,
@@ -315,7 +320,7 @@ def _grids(
         brain = find_brain(scan.image, scan.calibrated_hu)
         progress.check()
     grids_progress = _SubProgress(progress, 0.3 if brain else 0.2 if labels[0] else 0.15, 0.75)
-    grids = compute_grids(scan, settings, grids_progress, None if built is None else _density_done(built))
+    grids = compute_grids(scan, settings, grids_progress, density_done)
     ids = label_map.ids_array() if label_map is not None else None
     if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)
@@ -324,12 +329,16 @@ def _grids(
     return grids, _with_classes(settings, scan.calibrated_hu, grids.mapping, meta, otsu)
 
 
-def _density_done(built: dict) -> Callable:
-    """``compute_grids``'s ``density_done``: the density's grid built into ``built`` (the filter meanwhile
-    runs on other threads: the grid's building holds the GIL, SimpleITK does not)."""
+def _density_done(built: dict, writer: GridWriter | None) -> Callable:
+    """``compute_grids``'s ``density_done``: the density's grid built into ``built``, or for a UI handed to its
+    ``writer``, whose child builds it (the filter meanwhile runs on other threads: building a grid holds the
+    GIL, SimpleITK does not)."""
 
     def done(density, box, index_to_object):
-        built["density"] = built_grid("density", density, box, index_to_object)
+        if writer is None:
+            built["density"] = built_grid("density", density, box, index_to_object)
+        else:
+            send_final(writer, "density", density, box, index_to_object)
 
     return done
 

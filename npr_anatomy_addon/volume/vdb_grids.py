@@ -13,9 +13,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
-from multiprocessing import shared_memory
 from typing import Any, Callable
 
 import numpy as np
@@ -194,52 +191,41 @@ def write_vdb(
     grids: Any,
     metadata: dict | Callable[[], dict] | None = None,
     progress: Any = None,
-    responsive: bool = False,
-    writer: Any = None,
     built: dict | None = None,
 ) -> str:
-    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically; returns the path. The
-    arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it. ``metadata``: the
+    """Write ``grids`` (a :class:`~.volume.VolumeGrids`) to ``path`` atomically, in this process; returns the path.
+    The arrays of ``grids`` are consumed (set to None), each as soon as its grid holds it. ``metadata``: the
     file's, or the function that gives it, called once the grids are built (what is computed meanwhile).
+    ``built``: grids already built (:func:`built_grid`) by name, written here with the others (emptied).
 
-    ``responsive``: for a UI in this process. ``openvdb.write`` holds Python's GIL for the whole write
-    (seconds on a big scan), so the grids are then built and written by a separate Python process
-    (``vdb_writer_process``) that reads the arrays from shared memory; this process only waits for it, holding no
-    GIL. Without it (scripts, the command line, batch workers: nobody waits on this process's GIL) or
-    when no Python can be started (``sys.executable`` is not one), the grids are written here. ``writer``:
-    a :func:`start_writer` process started earlier (its Python loaded while the grids were computed).
-    ``built``: grids already built (:func:`built_grid`) by name, written here with the others (emptied)."""
+    ``openvdb.write`` holds Python's GIL for the whole write: an import beside a UI writes through
+    ``grid_writer`` (a child process) instead; scripts, the command line and batch workers write here."""
     flip = needs_flip(grids.index_to_object)
-    parts = _grid_parts(grids)
-    rows = vdb_transform_rows(grids.index_to_object)
+    parts = grid_parts(grids)
     path = os.fspath(path)
-    proc = (writer or start_writer()) if responsive else None
-    if proc is None:
-        vdb = openvdb_module()
-        xform = vdb.createLinearTransform(rows)
-        out = []
-        try:
-            for k, (array, spec) in enumerate(parts):
-                g = (built or {}).pop(spec["name"], None)
-                if g is None:
-                    g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
-                    fill_grid(
-                        g,
-                        array,
-                        flip,
-                        spec["origin"],
-                        spec["factor"],
-                        _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)),
-                    )
-                out.append(g)
-                del array, g
-                parts[k] = None
-                setattr(grids, spec["name"], None)  # in its grid now: its memory goes before the next grid's
-            write_grids(path, out, _file_metadata(metadata))
-        finally:
-            del out, xform  # drop the nanobind objects now (avoids leak warnings at exit)
-    else:
-        _write_in_child(proc, path, grids, parts, flip, rows, metadata, progress)
+    vdb = openvdb_module()
+    xform = vdb.createLinearTransform(vdb_transform_rows(grids.index_to_object))
+    out = []
+    try:
+        for k, (array, spec) in enumerate(parts):
+            g = (built or {}).pop(spec["name"], None)
+            if g is None:
+                g = new_grid(spec["name"], array.ndim == 4, array.dtype.kind in "iu", xform, flip, spec["half"])
+                fill_grid(
+                    g,
+                    array,
+                    flip,
+                    spec["origin"],
+                    spec["factor"],
+                    _reporter(progress, k / (len(parts) + 1.0), 1 / (len(parts) + 1.0)),
+                )
+            out.append(g)
+            del array, g
+            parts[k] = None
+            setattr(grids, spec["name"], None)  # in its grid now: its memory goes before the next grid's
+        write_grids(path, out, file_metadata(metadata))
+    finally:
+        del out, xform  # drop the nanobind objects now (avoids leak warnings at exit)
     for n in GRID_NAMES:
         setattr(grids, n, None)
     if progress is not None:
@@ -247,23 +233,23 @@ def write_vdb(
     return path
 
 
-def _file_metadata(metadata: dict | Callable[[], dict] | None) -> dict:
+def file_metadata(metadata: dict | Callable[[], dict] | None) -> dict:
     """The .vdb file's own metadata: the import's (:func:`write_vdb`'s ``metadata``) as one JSON string."""
     return {"npr_anatomy": json.dumps((metadata() if callable(metadata) else metadata) or {}, sort_keys=True)}
 
 
-def _grid_parts(grids: Any) -> list:
-    """``(array, spec)`` of each grid to write (:func:`_part`)."""
+def grid_parts(grids: Any) -> list:
+    """``(array, spec)`` of each grid to write (:func:`grid_part`)."""
     box = getattr(grids, "tissue_index_box", None)
     factor = getattr(grids, "normal_factor", None)
     return [
-        _part(n, array, box, factor if n == "normal" else None)
+        grid_part(n, array, box, factor if n == "normal" else None)
         for n in GRID_NAMES
         if (array := getattr(grids, n, None)) is not None
     ]
 
 
-def _part(name: str, array: np.ndarray, box: tuple | None, factor: float | None = None) -> tuple:
+def grid_part(name: str, array: np.ndarray, box: tuple | None, factor: float | None = None) -> tuple:
     """``(part, spec)``: the part of grid ``name``'s array that can hold values (the density and normal grids:
     the tissue ``box``, ITK index (x, y, z) min/max, 0 and so inactive beyond it; the label ids: all) and
     ``{"name", "half", "origin" (the part's first element in the grid, z, y, x), "factor" (normals to
@@ -285,149 +271,12 @@ def _part(name: str, array: np.ndarray, box: tuple | None, factor: float | None 
 def built_grid(name: str, array: np.ndarray, box: tuple | None, index_to_object: np.ndarray) -> Any:
     """The grid :func:`write_vdb` builds from ``array``, the final values of grid ``name`` (not normals to
     finish), built now: for its ``built``, when the array is final before the others are."""
-    part, spec = _part(name, array, box)
+    part, spec = grid_part(name, array, box)
     flip = needs_flip(index_to_object)
     xform = openvdb_module().createLinearTransform(vdb_transform_rows(index_to_object))
     g = new_grid(name, part.ndim == 4, part.dtype.kind in "iu", xform, flip, spec["half"])
     fill_grid(g, part, flip, spec["origin"])
     return g
-
-
-def _writer_python() -> str | None:
-    """The Python to run ``vdb_writer_process`` with: this one (Blender's bundled Python inside Blender,
-    the venv's with the ``bpy`` module), unless ``sys.executable`` is not a Python."""
-    exe = sys.executable or ""
-    return exe if os.path.basename(exe).lower().startswith("python") and os.path.isfile(exe) else None
-
-
-def start_writer() -> Any:
-    """A ``vdb_writer_process`` process (None: none can be started; :func:`write_vdb` then writes here)."""
-    exe = _writer_python()
-    if exe is None:
-        return None
-    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vdb_writer_process.py")
-    paths = [os.path.dirname(os.path.dirname(np.__file__)), os.path.dirname(openvdb_module().__file__)]
-    try:
-        return subprocess.Popen(
-            [exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
-        )
-    except OSError:
-        return None
-
-
-def stop_writer(proc: Any) -> None:
-    """End a :func:`start_writer` process that is still waiting for its job (None: nothing)."""
-    if proc is None:
-        return
-    if proc.poll() is None:
-        proc.kill()
-        proc.wait()
-    for f in (proc.stdin, proc.stdout, proc.stderr):
-        try:
-            f.close()
-        except OSError:
-            pass
-
-
-def _shared_copies(grids, parts) -> list:
-    """Each part (:func:`_grid_parts`) copied into a shared memory segment of its own, its array released once
-    copied (a slab at a time: the GIL is released between slabs)."""
-    segments = []
-    try:
-        for k, (array, spec) in enumerate(parts):
-            dtype = _stream_dtype(array)
-            seg = shared_memory.SharedMemory(create=True, size=max(1, array.size * dtype.itemsize))
-            segments.append(seg)
-            view = np.ndarray(array.shape, dtype=dtype, buffer=seg.buf)
-            step = max(1, (8 << 20) // max(1, view[0].nbytes))
-            for z in range(0, array.shape[0], step):
-                view[z : z + step] = array[z : z + step]
-            del view, array
-            parts[k] = None
-            setattr(grids, spec["name"], None)
-    except BaseException:
-        _release(segments)
-        raise
-    return segments
-
-
-def _release(segments, which=None) -> None:
-    """Close and remove the segments (``which``: only those indices); released ones become None."""
-    for k in range(len(segments)) if which is None else which:
-        seg, segments[k] = segments[k], None
-        if seg is not None:
-            seg.close()
-            try:
-                seg.unlink()
-            except FileNotFoundError:
-                pass
-
-
-def _write_in_child(proc, path, grids, parts, flip, rows, metadata, progress) -> None:
-    """Hand the arrays to the writer in shared memory and wait for it, reading its progress lines
-    (blocking reads: no GIL held, no polling); cancelling kills it. ``metadata``: as :func:`write_vdb` takes
-    it, called once the arrays are in shared memory."""
-    from ..core.files import new_file_beside  # here: vdb_writer_process loads this module without its package
-
-    tmp = new_file_beside(path, ".vdb")  # the user's umask, as every file the add-on writes
-    segments, stop = [], None
-    try:
-        job = {
-            "out": tmp,
-            "transform": rows,
-            "grids": [
-                dict(spec, dtype=_stream_dtype(array).str, shape=list(array.shape), flip=flip) for array, spec in parts
-            ],
-        }
-        segments = _shared_copies(grids, parts)
-        for spec, seg in zip(job["grids"], segments):
-            spec["shm"] = seg.name
-        job["metadata"] = _file_metadata(metadata)
-        if progress is not None:
-            stop = progress.when_cancelled(proc.kill)
-        _follow(proc, job, segments, len(segments), progress)
-        proc.wait()
-        if progress is not None:
-            progress.check()
-        err = proc.stderr.read().decode(errors="replace").strip().splitlines()
-        if proc.returncode != 0:
-            raise OSError(f"{path}: writing the grids failed: {err[-1] if err else f'exit {proc.returncode}'}")
-        os.replace(tmp, path)
-    except BaseException:
-        stop_writer(proc)  # before its file goes
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
-    finally:
-        if stop is not None:
-            stop()
-        stop_writer(proc)
-        _release(segments)
-
-
-def _follow(proc: Any, job: dict, segments: list, count: int, progress: Any) -> None:
-    """Send ``job`` to the writer, then read its progress lines until it exits, releasing each grid's
-    shared memory once it is built."""
-    try:
-        head = json.dumps(job).encode()
-        proc.stdin.write(len(head).to_bytes(8, "little") + head)
-        proc.stdin.close()
-    except BrokenPipeError:
-        pass  # the writer stopped: its exit status and message say why
-    for line in proc.stdout:  # "grid K FRACTION" after each slab, "done K" when grid K is built
-        word, k, *rest = line.decode().split()
-        if word == "done":
-            _release(segments, [int(k)])
-        elif progress is not None:
-            progress.update((int(k) + float(rest[0])) / (count + 1.0))
-
-
-def _stream_dtype(array: np.ndarray) -> np.dtype:
-    """What an array travels to the writer as: half floats stay half (the grid is saved as half),
-    other floats float32, ints int32."""
-    if array.dtype == np.float16:
-        return np.dtype(np.float16)
-    return np.dtype(np.int32 if array.dtype.kind in "iu" else np.float32)
 
 
 def read_vdb_metadata(path: str) -> dict:

@@ -1,19 +1,20 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Build OpenVDB grids from arrays in shared memory and write them to a .vdb file, in a process of its own.
 
-``openvdb.write`` holds Python's GIL for the whole write (seconds on a 512^3 scan): run here, a separate
-Python, an import in Blender keeps its UI responsive. Started by
-:func:`npr_anatomy_addon.volume.vdb_grids.write_vdb` as ``python -I vdb_writer_process.py FOLDER...`` (where
-numpy and the ``openvdb`` module are), given its job on stdin; a plain script (no package imports: it loads
+``openvdb.write`` and ``copyFromArray`` hold Python's GIL for as long as they run (a second or more on a big
+scan): run here, a separate Python, an import in Blender keeps its UI responsive. Started by
+:class:`npr_anatomy_addon.volume.grid_writer.GridWriter` as ``python -I vdb_writer_process.py FOLDER...`` (where
+numpy and the ``openvdb`` module are) when the import starts; a plain script (no package imports: it loads
 ``vdb_grids.py`` beside it as a module of its own, for the grids' layout), so it runs under Blender's own
-Python as well as a venv's. It loads its modules at once, before the job comes.
+Python as well as a venv's. It loads its modules at once, before its first grid comes.
 
-Stdin: 8 bytes (little-endian length), the job as JSON -- ``{"out", "transform" (row-vector 4x4),
-"metadata" {str: str}, "grids": [{"name", "dtype", "shape", "half", "flip", "origin", "factor", "shm"}]}``,
-``shm`` the name of the shared memory segment that holds the grid's array (C order), ``origin`` and
-``factor`` as ``vdb_grids.fill_grid`` takes them. Stdout: ``grid K
-FRACTION`` after each slab copied, ``done K`` when grid K no longer needs its segment (the importer frees
-it). Writes ``out`` and exits 0, or exits non-zero with one line on stderr.
+Stdin: messages, each 8 bytes (little-endian length) and a JSON object. A grid to build, as soon as the
+importer has its final values: ``{"grid": {"name", "dtype", "shape", "half", "flip", "origin", "factor", "shm"},
+"transform" (row-vector 4x4)}``, ``shm`` the name of the shared memory segment that holds the grid's array
+(C order), ``origin`` and ``factor`` as ``vdb_grids.fill_grid`` takes them; the last message, the write:
+``{"out", "metadata" {str: str}}``. Stdout: ``grid K FRACTION`` after each slab copied, ``done K`` when grid K
+(the K-th sent) no longer needs its segment (the importer frees it). Writes ``out`` and exits 0, or exits
+non-zero with one line on stderr.
 """
 
 import importlib.util
@@ -68,14 +69,20 @@ def main(stream, paths, report=sys.stdout):
 
     vdb = _vdb_module()
     ovdb = vdb.openvdb_module()
-    head = _read(stream, 8)
-    job = json.loads(bytes(_read(stream, int.from_bytes(head, "little"))))
-    xform = ovdb.createLinearTransform(job["transform"])
     grids = []
-    for k, spec in enumerate(job["grids"]):
+    while True:
+        job = json.loads(bytes(_read(stream, int.from_bytes(_read(stream, 8), "little"))))
+        if "grid" not in job:
+            break
+        spec, k = job["grid"], len(grids)
         shape, dtype = tuple(spec["shape"]), np.dtype(spec["dtype"])
         g = vdb.new_grid(
-            spec["name"], len(shape) == 4, dtype.kind in "iu", xform, bool(spec["flip"]), bool(spec["half"])
+            spec["name"],
+            len(shape) == 4,
+            dtype.kind in "iu",
+            ovdb.createLinearTransform(job["transform"]),
+            bool(spec["flip"]),
+            bool(spec["half"]),
         )
         seg = _attach(spec["shm"])
         array = np.ndarray(shape, dtype=dtype, buffer=seg.buf)

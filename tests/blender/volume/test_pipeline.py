@@ -124,7 +124,7 @@ def segments(monkeypatch):
     Linux, where they show in /dev/shm; other processes' segments do not count)."""
     from multiprocessing import shared_memory
 
-    from npr_anatomy_addon.volume import vdb_grids
+    from npr_anatomy_addon.volume import grid_writer
 
     made = []
 
@@ -133,7 +133,7 @@ def segments(monkeypatch):
             super().__init__(*args, **kwargs)
             made.append(self.name.lstrip("/"))
 
-    monkeypatch.setattr(vdb_grids.shared_memory, "SharedMemory", Recorded)
+    monkeypatch.setattr(grid_writer.shared_memory, "SharedMemory", Recorded)
 
     class Segments:
         names = made
@@ -150,7 +150,7 @@ def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, 
     arrays from shared memory (the write then holds no GIL here): the file is the same as writing in this
     process, which the command line does, and what happens when no Python can be started. No shared
     memory is left behind."""
-    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
+    from npr_anatomy_addon.volume import grid_writer
 
     seen = []
     child = prepare_volume(
@@ -165,7 +165,7 @@ def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, 
     writing = [f for f, m in seen if m == "Writing OpenVDB grids"]
     assert len(writing) > 4 and writing == sorted(writing)  # the writer's progress arrives, in order
     here = prepare_volume(HEAD_SMALL, ImportSettings(), str(tmp_path / "here"), use_cache=False)
-    monkeypatch.setattr(vdb_mod, "_writer_python", lambda: None)
+    monkeypatch.setattr(grid_writer, "writer_python", lambda: None)
     fallback = prepare_volume(
         HEAD_SMALL, ImportSettings(), str(tmp_path / "fallback"), use_cache=False, responsive=True
     )
@@ -225,7 +225,7 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, se
     import subprocess
     import sys
 
-    from npr_anatomy_addon.volume import vdb_grids as vdb_mod
+    from npr_anatomy_addon.volume import grid_writer
 
     def broken():
         return subprocess.Popen(
@@ -240,10 +240,7 @@ def test_a_failing_writer_leaves_nothing_and_says_why(cache_dir, monkeypatch, se
             stderr=subprocess.PIPE,
         )
 
-    from npr_anatomy_addon.volume import pipeline as pipeline_mod
-
-    monkeypatch.setattr(vdb_mod, "start_writer", broken)
-    monkeypatch.setattr(pipeline_mod, "start_writer", broken)  # the import starts its writer early
+    monkeypatch.setattr(grid_writer, "start_process", broken)
     with pytest.raises(OSError, match="writing the grids failed: MemoryError: no room for the grids"):
         prepare_volume(HEAD_SMALL, ImportSettings(), cache_dir, use_cache=False, responsive=True)
     assert [f for f in os.listdir(cache_dir) if f.endswith(".vdb") or f.startswith(".tmp")] == []
