@@ -44,6 +44,7 @@ def normals(
     progress: Progress,
     clip: bool = True,
     beside: Callable[[], object] | None = None,
+    zeros: Callable | None = None,
 ) -> tuple:
     """The normal grid of ``density``: -grad(density) in LPS components, 0 outside ``active``, its
     direction times min(1, |grad| / scale) with scale the 99.5th percentile of |grad| over a sample of the
@@ -52,7 +53,8 @@ def normals(
     -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
     (``vdb_grids.finished_normals``, while it builds the grid: no pass of their own; the scale is known only
     once every slab is filtered). Without ``clip``, unit normals (scale 1). Only ``box`` (ITK index (x, y, z) min/max
-    of ``active``) and a halo are filtered: beyond, all is 0. ``beside()``: run while one slab is filtered."""
+    of ``active``) and a halo are filtered: beyond, all is 0. ``beside()``: run while one slab is filtered.
+    ``zeros(shape, dtype)``: where several slabs' half floats go (``compute_grids``'s; None: ``np.zeros``)."""
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)
     halo = [int(np.ceil(HALO_SIGMAS * sigma_mm / s)) + 1 for s in spacing[::-1]]  # z, y, x
@@ -64,7 +66,7 @@ def normals(
     # |grad| <= ~2 / spacing: a power of two keeps the half floats of a slab far inside half range and tiny
     # gradients out of its subnormals until they are finished
     prescale = np.float32(2.0 ** np.floor(np.log2(8192.0 * min(spacing))))
-    out = None if one else np.zeros(density.shape + (3,), dtype=np.float16)  # untouched beyond the box
+    out = None if one else (zeros or np.zeros)(density.shape + (3,), np.float16)  # untouched beyond the box
     every, seen, picked = max(1, int(np.count_nonzero(active)) // PERCENTILE_SAMPLE), 0, []
     filt, axes = _gradient_filter(image, sigma_mm)
     if one:

@@ -65,6 +65,7 @@ class GridWriter:
         self.proc = proc
         self.names: list[str] = []  # the grids sent, in order (the child's "grid K" is names[K])
         self.segments: list = []  # their shared memory, None once released
+        self.made: list = []  # shared memory of :meth:`zeros`, not sent yet
         self.gone = False  # the child stopped reading: its exit status and message say why
 
     @classmethod
@@ -73,20 +74,53 @@ class GridWriter:
         proc = start_process()
         return None if proc is None else cls(proc)
 
-    def send(self, array: np.ndarray, spec: dict, flip: bool, rows: list) -> None:
-        """Copy grid ``spec["name"]``'s ``array`` (``vdb_grids.grid_part``'s part and spec) into shared memory and
-        tell the child to build it (``rows``: the grids' transform, ``vdb_grids.vdb_transform_rows``)."""
+    def zeros(self, shape: tuple, dtype: Any) -> np.ndarray:
+        """An array of zeros in shared memory of its own, for a grid's values to be computed into: :meth:`send`
+        then hands the child that memory, or a part of it, without a copy. (New shared memory reads as zeros:
+        POSIX's ftruncate and Windows' page-file mappings both promise it.)"""
+        dtype = np.dtype(dtype)
+        seg = shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(shape)) * dtype.itemsize))
+        self.made.append(seg)
+        return np.ndarray(shape, dtype=dtype, buffer=seg.buf)
+
+    def send(self, array: np.ndarray, spec: dict, flip: bool, rows: list, free: bool = False) -> None:
+        """Tell the child to build grid ``spec["name"]`` from ``array`` (``vdb_grids.grid_part``'s part and spec):
+        from the :meth:`zeros` memory it lies in, else from a copy of it in shared memory of its own (``rows``:
+        the grids' transform, ``vdb_grids.vdb_transform_rows``). ``free``: this process reads that memory no
+        more (the child gives its pages back as it fills the grid from them)."""
         dtype = stream_dtype(array)
-        seg = shared_memory.SharedMemory(create=True, size=max(1, array.size * dtype.itemsize))
+        seg, offset = self._holding(array)
+        strides = list(array.strides)  # of the part in the whole array (a box of it) or of its own copy
+        if seg is None:
+            seg, offset = shared_memory.SharedMemory(create=True, size=max(1, array.size * dtype.itemsize)), 0
+            view = np.ndarray(array.shape, dtype=dtype, buffer=seg.buf)
+            step = max(1, COPY_BYTES // max(1, view[0].nbytes))
+            for z in range(0, array.shape[0], step):
+                view[z : z + step] = array[z : z + step]
+            strides = list(view.strides)
+            del view
         self.segments.append(seg)
         self.names.append(spec["name"])
-        view = np.ndarray(array.shape, dtype=dtype, buffer=seg.buf)
-        step = max(1, COPY_BYTES // max(1, view[0].nbytes))
-        for z in range(0, array.shape[0], step):
-            view[z : z + step] = array[z : z + step]
-        del view
-        grid = dict(spec, dtype=dtype.str, shape=list(array.shape), flip=flip, shm=seg.name)
+        shape = list(array.shape)
+        grid = dict(
+            spec, dtype=dtype.str, shape=shape, strides=strides, flip=flip, shm=seg.name, offset=offset, free=free
+        )
         self._message({"grid": grid, "transform": rows})
+
+    def _holding(self, array: np.ndarray) -> tuple:
+        """``(segment, byte offset)`` of the :meth:`zeros` memory ``array`` (a part of such an array, its rows in
+        order) lies in, if it has the type it travels as (the segment taken out of ``made``), or ``(None, 0)``."""
+        if array.dtype != stream_dtype(array) or any(st < 0 for st in array.strides) or not array.size:
+            return None, 0
+        start = array.__array_interface__["data"][0]
+        end = start + sum((n - 1) * st for n, st in zip(array.shape, array.strides)) + array.itemsize
+        for k, seg in enumerate(self.made):
+            base = np.frombuffer(seg.buf, np.uint8)
+            offset = start - base.__array_interface__["data"][0]
+            del base
+            if 0 <= offset and offset + (end - start) <= seg.size:
+                return self.made.pop(k), offset
+        return None, 0
 
     def write(self, path: str, metadata: dict | Callable[[], dict] | None, progress: Any = None) -> None:
         """Tell the child to write the grids sent to ``path`` (atomically, with the user's umask) and wait for it,
@@ -127,6 +161,9 @@ class GridWriter:
             except OSError:
                 pass
         self._release(range(len(self.segments)))
+        self.segments.extend(self.made)  # never sent
+        self.made = []
+        self._release(range(len(self.segments)))
 
     def _message(self, job: dict) -> None:
         """One message to the child: 8 bytes (little-endian length), then the JSON."""
@@ -160,7 +197,10 @@ class GridWriter:
         for k in which:
             seg, self.segments[k] = self.segments[k], None
             if seg is not None:
-                seg.close()
+                try:
+                    seg.close()
+                except BufferError:  # an array of this process still views it: its memory goes with that array
+                    pass
                 try:
                     seg.unlink()
                 except FileNotFoundError:
@@ -182,8 +222,8 @@ def write_in_child(writer: GridWriter, path: str, grids: Any, metadata: Any = No
     flip, rows = needs_flip(grids.index_to_object), vdb_transform_rows(grids.index_to_object)
     parts = grid_parts(grids)
     for k, (array, spec) in enumerate(parts):
-        if spec["name"] not in writer.names:
-            writer.send(array, spec, flip, rows)
+        if spec["name"] not in writer.names:  # the last reader of it here: the child may free it as it goes
+            writer.send(array, spec, flip, rows, free=True)
         del array
         parts[k] = None
         setattr(grids, spec["name"], None)  # in shared memory now: its memory goes before the next grid's copy

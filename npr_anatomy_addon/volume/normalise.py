@@ -205,11 +205,17 @@ def patient_bounds(image: Any) -> np.ndarray:
 
 
 def compute_grids(
-    scan: Scan, settings: ImportSettings, progress: Progress | None = None, density_done: Callable | None = None
+    scan: Scan,
+    settings: ImportSettings,
+    progress: Progress | None = None,
+    density_done: Callable | None = None,
+    zeros: Callable | None = None,
 ) -> VolumeGrids:
     """The scan's grids. ``density_done(density, tissue_index_box, index_to_object)``: called as soon as the
     density grid's values are final (a scan of one gradient slab: while its gradients are filtered on other
-    threads; the import builds the density's OpenVDB grid then), not at all for a bigger scan."""
+    threads; the import builds the density's OpenVDB grid then), not at all for a bigger scan.
+    ``zeros(shape, dtype)``: where the density and a big scan's normals are computed into (a UI's import:
+    shared memory its writer process reads them from; None: arrays of this process)."""
     sitk = itk()
     progress = progress or Progress()
     image = scan.image
@@ -217,7 +223,8 @@ def compute_grids(
     m = patient_to_object(image, settings) @ index_to_patient(image)
 
     progress.stage(0.0, 0.1, "Normalising intensities")
-    density = normalised(sitk.GetArrayViewFromImage(image), mapping)
+    values = sitk.GetArrayViewFromImage(image)
+    density = normalised(values, mapping, None if zeros is None else zeros(values.shape, np.float32))
     progress.check()
 
     progress.stage(0.1, 0.2, "Finding air")
@@ -236,7 +243,7 @@ def compute_grids(
             done(density, box, m)
 
     # unit normal x normalised magnitude, clipped to 1: one vec3 grid for both (half floats, as saved)
-    normal, gscale, factor = normals(density, image, settings, active, box, progress, beside=beside)
+    normal, gscale, factor = normals(density, image, settings, active, box, progress, beside=beside, zeros=zeros)
     open_faces(normal)  # where the field of view ends, tissue is cut: no surface there
     if not found:  # several slabs: after the last
         beside(None)
@@ -288,15 +295,15 @@ def _filtered(density, image, settings: ImportSettings, active, box, progress: P
     return dens_f, norm_f
 
 
-def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
-    """float32 density in [0, 1] of values in any type. Wide types and extreme values are mapped in
-    float64, a slab at a time, before the cast: values beyond float32's range (1e38, float64 1e300)
-    keep their order instead of turning into inf (halves keep ``high - low`` finite for the widest
-    float64 ranges); ordinary int16/float32 scans take the float32 path."""
+def normalised(values: np.ndarray, mapping: IntensityMapping, out: np.ndarray | None = None) -> np.ndarray:
+    """float32 density in [0, 1] of values in any type (into ``out``, float32 of their shape, when given).
+    Wide types and extreme values are mapped in float64, a slab at a time, before the cast: values beyond
+    float32's range (1e38, float64 1e300) keep their order instead of turning into inf (halves keep
+    ``high - low`` finite for the widest float64 ranges); ordinary int16/float32 scans take the float32 path."""
+    out = np.empty(values.shape, np.float32) if out is None else out
     small = max(abs(mapping.low), abs(mapping.high)) < 1e30
     if small and (values.dtype.kind in "iu" and values.dtype.itemsize <= 4 or values.dtype == np.float32):
         # the usual case (int16 CT, float32 MRI of ordinary range): float32 is exact enough, 10x faster
-        out = np.empty(values.shape, np.float32)
         low, inv = np.float32(mapping.low), np.float32(1.0 / (mapping.high - mapping.low))
 
         def block(z0, z1):
@@ -308,7 +315,6 @@ def normalised(values: np.ndarray, mapping: IntensityMapping) -> np.ndarray:
 
         in_blocks(block, values.shape[0], values[0].size)
         return out
-    out = np.empty(values.shape, dtype=np.float32)
     low, half_span = mapping.low * 0.5, mapping.high * 0.5 - mapping.low * 0.5
     step = max(1, (4 << 20) // max(1, values[0].size))
     for z in range(0, values.shape[0], step):

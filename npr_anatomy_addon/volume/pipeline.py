@@ -277,7 +277,8 @@ def _prepare(
     writer = GridWriter.start() if responsive else None
     try:
         built: dict = {}  # here, not for a UI: the grids built as soon as their values are final
-        grids, meta = _grids(path, settings, progress, memory_limit, labels, _density_done(built, writer))
+        zeros = None if writer is None else writer.zeros  # for a UI: computed where the writer reads them
+        grids, meta = _grids(path, settings, progress, memory_limit, labels, _density_done(built, writer), zeros)
         progress.stage(0.75, 1.0, "Writing OpenVDB grids")
         if writer is None:
             write_vdb(vdb_path, grids, meta, progress, built)  # the classes computed meanwhile
@@ -295,10 +296,16 @@ def _prepare(
 
 
 def _grids(
-    path: str, settings: ImportSettings, progress: Progress, memory_limit: float, labels: tuple, density_done: Callable
+    path: str,
+    settings: ImportSettings,
+    progress: Progress,
+    memory_limit: float,
+    labels: tuple,
+    density_done: Callable,
+    zeros: Callable | None = None,
 ) -> tuple:
     """The scan's grids and the cache entry's metadata: ``(VolumeGrids, the function that gives it)``
-    (:func:`_with_classes`). ``density_done``: ``compute_grids``'s (:func:`_density_done`)."""
+    (:func:`_with_classes`). ``density_done``, ``zeros``: ``compute_grids``'s (:func:`_density_done`)."""
     progress.stage(0.0, 0.15, "Reading scan")
     scan = read_scan(
         path,
@@ -320,7 +327,7 @@ def _grids(
         brain = find_brain(scan.image, scan.calibrated_hu)
         progress.check()
     grids_progress = _SubProgress(progress, 0.3 if brain else 0.2 if labels[0] else 0.15, 0.75)
-    grids = compute_grids(scan, settings, grids_progress, density_done)
+    grids = compute_grids(scan, settings, grids_progress, density_done, zeros)
     ids = label_map.ids_array() if label_map is not None else None
     if brain is not None and brain.mask is not None:
         ids, _ = with_brain(ids, label_map.names if label_map else {}, brain.mask)

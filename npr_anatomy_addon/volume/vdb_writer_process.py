@@ -9,16 +9,18 @@ numpy and the ``openvdb`` module are) when the import starts; a plain script (no
 Python as well as a venv's. It loads its modules at once, before its first grid comes.
 
 Stdin: messages, each 8 bytes (little-endian length) and a JSON object. A grid to build, as soon as the
-importer has its final values: ``{"grid": {"name", "dtype", "shape", "half", "flip", "origin", "factor", "shm"},
-"transform" (row-vector 4x4)}``, ``shm`` the name of the shared memory segment that holds the grid's array
-(C order), ``origin`` and ``factor`` as ``vdb_grids.fill_grid`` takes them; the last message, the write:
-``{"out", "metadata" {str: str}}``. Stdout: ``grid K FRACTION`` after each slab copied, ``done K`` when grid K
-(the K-th sent) no longer needs its segment (the importer frees it). Writes ``out`` and exits 0, or exits
-non-zero with one line on stderr.
+importer has its final values: ``{"grid": {"name", "dtype", "shape", "half", "flip", "origin", "factor", "shm",
+"offset", "strides", "free"}, "transform" (row-vector 4x4)}``: ``shm`` the name of the shared memory segment
+that holds the grid's array (from byte ``offset`` on, with byte ``strides``: it may be a box of a bigger array;
+``free``: the importer reads it no more, its rows' pages go as the grid is filled), ``origin`` and ``factor`` as
+``vdb_grids.fill_grid`` takes them. The last message, the write: ``{"out", "metadata" {str: str}}``. Stdout:
+``grid K FRACTION`` after each slab copied, ``done K`` when grid K (the K-th sent) no longer needs its segment
+(the importer frees it). Writes ``out`` and exits 0, or exits non-zero with one line on stderr.
 """
 
 import importlib.util
 import json
+import mmap
 import os
 import sys
 
@@ -37,6 +39,27 @@ def _attach(name):
         return shared_memory.SharedMemory(name=name)
     finally:
         resource_tracker.register = register
+
+
+def _giver(seg, offset, row_bytes):
+    """``give(rows)``: the shared memory of an array's rows 0..rows-1 (the array at byte ``offset`` of ``seg``,
+    ``row_bytes`` a row) given back to the system, whole pages at a time, as the grid is filled from them: the
+    segment shrinks while the grid grows (their sum, not both whole, is the import's peak). None where the
+    system cannot (``MADV_REMOVE``: Linux). Written by hand: ``SharedMemory`` has no public way to free part of
+    a segment; its own ``mmap`` (``_mmap``) does."""
+    mm = getattr(seg, "_mmap", None)
+    if mm is None or not hasattr(mmap, "MADV_REMOVE"):
+        return None
+    page = mmap.PAGESIZE
+    done = [-(-offset // page) * page]  # the first whole page of the array
+
+    def give(rows):
+        end = (offset + rows * row_bytes) // page * page
+        if end > done[0]:
+            mm.madvise(mmap.MADV_REMOVE, done[0], end - done[0])
+            done[0] = end
+
+    return give
 
 
 def _read(stream, n):
@@ -84,16 +107,16 @@ def main(stream, paths, report=sys.stdout):
             bool(spec["flip"]),
             bool(spec["half"]),
         )
-        seg = _attach(spec["shm"])
-        array = np.ndarray(shape, dtype=dtype, buffer=seg.buf)
-        vdb.fill_grid(
-            g,
-            array,
-            bool(spec["flip"]),
-            tuple(spec["origin"]),
-            spec["factor"],
-            lambda f, k=k: print(f"grid {k} {f:.3f}", file=report, flush=True),
-        )
+        seg, offset = _attach(spec["shm"]), int(spec.get("offset", 0))
+        array = np.ndarray(shape, dtype=dtype, buffer=seg.buf, offset=offset, strides=spec.get("strides"))
+        give = _giver(seg, offset, array.strides[0]) if spec.get("free") and len(array) else None
+
+        def filled(f, k=k, n=len(array), give=give):  # after each slab: f = rows filled / n
+            print(f"grid {k} {f:.3f}", file=report, flush=True)
+            if give is not None:
+                give(round(f * n))
+
+        vdb.fill_grid(g, array, bool(spec["flip"]), tuple(spec["origin"]), spec["factor"], filled)
         del array
         seg.close()
         print(f"done {k}", file=report, flush=True)  # its memory can go before the next grid grows

@@ -178,10 +178,11 @@ def test_the_writer_process_writes_what_writing_here_would(cache_dir, tmp_path, 
             assert np.allclose(a[name][3], b[name][3])
 
 
-def test_the_writer_finishes_the_normals_of_a_scan_of_several_slabs(cache_dir, monkeypatch):
+def test_the_writer_finishes_the_normals_of_a_scan_of_several_slabs(cache_dir, monkeypatch, segments):
     """A scan bigger than one gradient slab keeps -grad as half floats until the gradient scale is known; the
     .vdb writer (here, and the writer process for a UI) finishes them while it builds the normal grid, so the
-    grid holds the finished normals rounded to half floats once, and only the tissue's box is copied."""
+    grid holds the finished normals rounded to half floats once, and only the tissue's box is copied. For a UI
+    the density and the normals are computed into the shared memory the writer reads (no copies of them)."""
     from npr_anatomy_addon.io.readers import read_scan
     from npr_anatomy_addon.volume import gradients, normalise
     from npr_anatomy_addon.volume.vdb_grids import read_array
@@ -199,6 +200,7 @@ def test_the_writer_finishes_the_normals_of_a_scan_of_several_slabs(cache_dir, m
         assert np.array_equal(read_array(g, want.shape, flip), want), responsive
         assert g.activeVoxelCount() == np.count_nonzero(want.any(axis=-1))
         del g
+    assert len(segments.names) == 2 and segments.left() == []  # the density's and the normals', freed
 
 
 def test_grids_filled_in_rows_of_leaves_hold_the_array(monkeypatch):
