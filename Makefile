@@ -14,6 +14,9 @@
 #   make typecheck  basedpyright (basic mode) on the pure stages and shader_nodes, bpy typed by fake-bpy-module
 #   make build   build the installable extension zip into dist/
 #   make bench   run the import and panel benchmarks (print timings and ratios)
+#   make bench-bioxelnodes-setup  fetch BioxelNodes 2.0.3 (GitHub, PyPI: needs the network) into
+#                .bench-bioxelnodes for the import benchmark's comparison (BIOXELNODES_DIR=DIR elsewhere);
+#                then: .venv/bin/python bench/bench_import.py --bioxelnodes .bench-bioxelnodes
 #   make docs    build the documentation site into site/ (mkdocs build --strict; mkdocs.yml)
 
 VENV   := .venv
@@ -22,7 +25,7 @@ TYPINGS := .typings
 TEST_WORKERS ?= logical
 TEST_MAX_WORKERS ?= 4
 
-.PHONY: demo test test-fast lint format typecheck build bench docs system clean
+.PHONY: demo test test-fast lint format typecheck build bench bench-bioxelnodes-setup docs system clean
 
 $(VENV)/.installed: requirements-dev.txt requirements-batch.txt pyproject.toml
 	@bash tools/setup_system.sh
@@ -76,6 +79,10 @@ docs: $(VENV)/.installed
 bench: $(VENV)/.installed
 	$(PY) bench/bench_import.py
 	$(PY) bench/bench_panel.py
+
+BIOXELNODES_DIR ?= .bench-bioxelnodes
+bench-bioxelnodes-setup: $(VENV)/.installed
+	bench/setup_bioxelnodes.sh $(BIOXELNODES_DIR)
 
 clean:
 	rm -rf dist build demo site .pytest_cache $(TYPINGS)

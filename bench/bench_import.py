@@ -9,7 +9,10 @@ touches them alike):
 - import: ``pipeline.prepare_volume`` (read, normalise, gradients/normals, sparse .vdb write), no cache,
   as ``python -m npr_anatomy_addon import`` and a batch worker run it;
 - ui: the same as the panel's import job runs it (``responsive=True``: its work where a UI's thread
-  keeps running).
+  keeps running);
+- bioxel, where ``--bioxelnodes DIR`` (or ``NPR_BENCH_BIOXELNODES``) names a folder made by
+  ``bench/setup_bioxelnodes.sh``: BioxelNodes 2.0.3's own import of the same file, its dialogs' defaults
+  (``bioxel_baseline.py`` says which of its functions run), and the ratio of ours to it.
 Prints the median wall time of each, the ratio to the floor, peak memory (the import's process and
 any child it starts), bytes per voxel above the memory before the import, the longest GIL hold (the
 pause a UI in that process would see), the .vdb size, and the load average before and after.
@@ -33,6 +36,9 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+import bioxel_baseline  # noqa: E402  (BioxelNodes' import, the bioxel mode)
+
 CT_HEAD = os.path.join(ROOT, "npr_anatomy_addon", "data", "samples", "ct_head", "CThead.mha")
 
 
@@ -65,6 +71,11 @@ def _one(mode: str, path: str, orientation: str, watched: bool = False) -> dict:
     # Modules are loaded before the clock starts (inside Blender they already are): both sides time
     # the work only.
     import SimpleITK as sitk
+
+    if mode == "bioxel":
+        out = bioxel_baseline.run_one(path, bioxel_baseline.folder(None), _cpu, Watch if watched else None)
+        out["peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        return out
 
     out = {}
     if mode != "floor":
@@ -199,7 +210,7 @@ def _report(name, runs, watched, reps, above):
     for m in [m for m in runs if m != "floor"]:
         imp, mem = med[m], watched[m]
         cpu = sorted(r["cpu"] for r in runs[m])[reps // 2]
-        dense = imp["voxels"] * 4 * 5
+        dense = imp.get("dense_bytes", imp["voxels"] * 4 * 5)
         # above the baseline: the sampled PSS of the process and its children, or this process's peak RSS
         # (which catches what falls between two samples), whichever is more
         grew = max(mem["peak_total"] - mem["base_pss"], mem["peak_rss"] - mem["base_rss"])
@@ -208,9 +219,29 @@ def _report(name, runs, watched, reps, above):
         print(
             f"{'':24} {m:6} {imp['wall']:7.2f} {imp['wall'] / flo['wall']:7.2f} {cpu:6.2f} "
             f"{cpu / cpu_floor:6.2f} {peak / 2**30:6.2f}G {grew / imp['voxels']:6.1f} "
-            f"{mem['max_pause'] * 1e3:8.0f} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
+            f"{_pause(m, mem)} {imp['vdb_bytes'] / 1e6:8.1f} {imp['vdb_bytes'] / dense:9.3f}",
             flush=True,
         )
+    if "bioxel" in med:
+        _versus_bioxel(med, {m: sorted(r["cpu"] for r in runs[m])[reps // 2] for m in runs})
+
+
+def _pause(mode, mem) -> str:
+    # BioxelNodes runs its import in a second Blender (here in the measured process): no UI waits on it
+    return f"{'(worker)':>8}" if mode == "bioxel" else f"{mem['max_pause'] * 1e3:8.0f}"
+
+
+def _versus_bioxel(med, cpu):
+    """The line comparing our imports with BioxelNodes' (medians of one scan), and the layer it made."""
+    bx = med["bioxel"]
+    ours = [m for m in med if m not in ("floor", "bioxel")]
+    shape = "x".join(str(v) for v in bx["layer_shape"])
+    print(
+        f"{'':24} ours / BioxelNodes: "
+        + ", ".join(f"{m} {med[m]['wall'] / bx['wall']:.2f} (cpu {cpu[m] / cpu['bioxel']:.2f})" for m in ours)
+        + f"; its layer {shape} (Bioxel Size {bx['bioxel_size']:g}, its dialog's default)",
+        flush=True,
+    )
 
 
 def main():
@@ -221,7 +252,17 @@ def main():
     ap.add_argument("--watched", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--size", type=int, default=384, help="edge of the synthetic cube scan (0: only ct_head)")
     ap.add_argument("--no-ct-head", action="store_true", help="only the synthetic scan(s)")
-    ap.add_argument("--modes", default="import,ui", help="which imports to time, besides the floor: import, ui")
+    ap.add_argument(
+        "--modes",
+        default="import,ui",
+        help="which imports to time, besides the floor: import, ui (and bioxel, added with --bioxelnodes)",
+    )
+    ap.add_argument(
+        "--bioxelnodes",
+        metavar="DIR",
+        help="also time BioxelNodes 2.0.3's import, from DIR (made by bench/setup_bioxelnodes.sh; "
+        f"default: ${bioxel_baseline.ENV})",
+    )
     ap.add_argument(
         "--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within 8 GB here)"
     )
@@ -233,6 +274,11 @@ def main():
     if args.make:
         make_synthetic(args.make[0], int(args.make[1]), int(args.make[2]))
         return
+    bioxel = bioxel_baseline.folder(args.bioxelnodes)
+    if bioxel:  # the fresh processes find it in their environment
+        os.environ[bioxel_baseline.ENV] = bioxel
+    elif "bioxel" in args.modes.split(","):
+        raise SystemExit(f"mode bioxel: give --bioxelnodes DIR or ${bioxel_baseline.ENV} (bench/setup_bioxelnodes.sh)")
 
     def make(path, n=512, nz=0):
         # in a process of its own: Linux carries a process's peak RSS (ru_maxrss) over fork and exec,
@@ -252,6 +298,7 @@ def main():
         make(big, 512, 1000)
         cases.append(("synthetic 512x512x1000", big, "", 1))
     modes = ["floor", *args.modes.split(",")]
+    modes += ["bioxel"] if bioxel and "bioxel" not in modes else []
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} ({os.cpu_count()} cores)")
     print(
         "median of the repeats; x floor: wall / floor's wall; then, from one more (watched) run of each mode: "
@@ -275,10 +322,7 @@ def main():
             (v0, b0), (v1, b1) = sizes[0], sizes[-1]
             print(f"{m}: marginal memory {(b1 - b0) / (v1 - v0):.1f} bytes per voxel ({cases[0][0]} -> {cases[-1][0]})")
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    print(
-        "BioxelNodes: "
-        + ("installed, not measured here" if _has("bioxelnodes") else "not installed here, not measured")
-    )
+    print(bioxel_baseline.describe(bioxel, _has("bioxelnodes")))
     for f in os.listdir(tmp):
         os.remove(os.path.join(tmp, f))
     os.rmdir(tmp)

@@ -118,6 +118,41 @@ def test_import_benchmark_runs_small(capsys, monkeypatch):
     assert all(float(r[1]) > 0 and r[5].endswith("G") and float(r[7]) >= 0 for r in rows.values())
 
 
+def test_import_benchmark_asks_for_bioxelnodes_where_its_mode_is_named(monkeypatch, tmp_path):
+    """The bioxel mode without BioxelNodes' folder, or with a folder that lacks it: one line that says so."""
+    import sys
+
+    bench = _bench("bench_import")
+    monkeypatch.delenv(bench.bioxel_baseline.ENV, raising=False)
+    monkeypatch.setattr(sys, "argv", ["bench_import", "--size", "0", "--no-ct-head", "--modes", "import,bioxel"])
+    with pytest.raises(SystemExit, match="mode bioxel: give --bioxelnodes DIR"):
+        bench.main()
+    monkeypatch.setattr(sys, "argv", ["bench_import", "--size", "0", "--no-ct-head", "--bioxelnodes", str(tmp_path)])
+    with pytest.raises(SystemExit, match="no BioxelNodes package there"):
+        bench.main()
+
+
+@pytest.mark.skipif(
+    not os.environ.get("NPR_BENCH_BIOXELNODES"),
+    reason="BioxelNodes 2.0.3 not set up (bench/setup_bioxelnodes.sh DIR; NPR_BENCH_BIOXELNODES=DIR)",
+)
+def test_import_benchmark_times_bioxelnodes_beside_ours(capsys, monkeypatch):
+    """BioxelNodes' own import of the same scan, interleaved with ours, and the ratio of the two."""
+    import sys
+
+    monkeypatch.setattr(
+        sys, "argv", ["bench_import", "--size", "40", "--no-ct-head", "--repeat", "1", "--modes", "import"]
+    )
+    _bench("bench_import").main()
+    lines = capsys.readouterr().out.splitlines()
+    bioxel = next(ln.split() for ln in lines if ln.split()[:1] == ["bioxel"])
+    assert float(bioxel[1]) > 0 and bioxel[5].endswith("G") and float(bioxel[9]) > 0  # wall, peak, .vdb written
+    versus = next(ln for ln in lines if "ours / BioxelNodes: import" in ln)
+    # its dialog's default Bioxel Size of 1 mm halves the synthetic scan's 0.5 mm voxels
+    assert "its layer 20x20x20 (Bioxel Size 1," in versus
+    assert lines[-1].startswith("BioxelNodes 2.0.3: measured")
+
+
 def test_batch_benchmark_runs_small(capsys):
     from support.paths import HEAD_SMALL
 
