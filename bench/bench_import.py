@@ -239,7 +239,8 @@ def _versus_bioxel(med, cpu):
     print(
         f"{'':24} ours / BioxelNodes: "
         + ", ".join(f"{m} {med[m]['wall'] / bx['wall']:.2f} (cpu {cpu[m] / cpu['bioxel']:.2f})" for m in ours)
-        + f"; its layer {shape} (Bioxel Size {bx['bioxel_size']:g}, its dialog's default)",
+        + f"; its layer {shape} (Bioxel Size {bx['bioxel_size']:g}"
+        + (", given)" if bx.get("size_given") else ", its dialog's default)"),
         flush=True,
     )
 
@@ -264,6 +265,13 @@ def main():
         f"default: ${bioxel_baseline.ENV})",
     )
     ap.add_argument(
+        "--bioxelnodes-size",
+        metavar="MM",
+        type=float,
+        help="BioxelNodes' Bioxel Size (the voxel edge it resamples the scan to; default: its dialog's, the "
+        "scan's smallest spacing but at least 1 mm)",
+    )
+    ap.add_argument(
         "--big", action="store_true", help="also a synthetic 512x512x1000 int16 scan (target: within 8 GB here)"
     )
     ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (the median is shown)")
@@ -277,6 +285,8 @@ def main():
     bioxel = bioxel_baseline.folder(args.bioxelnodes)
     if bioxel:  # the fresh processes find it in their environment
         os.environ[bioxel_baseline.ENV] = bioxel
+        if args.bioxelnodes_size:
+            os.environ[bioxel_baseline.SIZE_ENV] = repr(args.bioxelnodes_size)
     elif "bioxel" in args.modes.split(","):
         raise SystemExit(f"mode bioxel: give --bioxelnodes DIR or ${bioxel_baseline.ENV} (bench/setup_bioxelnodes.sh)")
 

@@ -27,6 +27,9 @@ of it runs here, in this order, all of it timed:
 Not timed: the second Blender's own start and its loading of the add-on (the bpy module cannot start
 one: ``bpy.app.binary_path`` is empty), the dialogs' waits for the user, its first import's render
 preset (scene settings, not the import). So the figure is the least a user of it waits.
+
+Its default Bioxel Size resamples the scan to cubes of at least 1 mm (CThead's 2 mm slices to 1 mm: twice
+the voxels; a 0.5 mm scan to 1 mm: an eighth); ``--bioxelnodes-size MM`` types another into the dialog.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ import time
 from pathlib import Path
 
 ENV = "NPR_BENCH_BIOXELNODES"
+SIZE_ENV = "NPR_BENCH_BIOXELNODES_SIZE"  # a Bioxel Size (mm) in place of its dialog's default
 VERSION = "2.0.3"
 
 
@@ -106,6 +110,7 @@ def import_one(path: str, modules, job: str) -> dict:
     label_count = int(np.max(data))
     del data
     spacing, bioxel_size = default_size(meta["spacing"])
+    bioxel_size = float(os.environ.get(SIZE_ENV) or bioxel_size)  # as a user would type it in the dialog
     # the dialog holds them as Blender float properties (32-bit), and so hands them to the worker
     spacing, bioxel_size = [float(np.float32(v)) for v in spacing], float(np.float32(bioxel_size))
     jobdir = Path(job)
@@ -141,6 +146,7 @@ def import_one(path: str, modules, job: str) -> dict:
         "wall": wall,
         "label_count": label_count,
         "bioxel_size": bioxel_size,
+        "size_given": bool(os.environ.get(SIZE_ENV)),
         "layer_shape": info["shape"],
         "vdb_bytes": sum(f.stat().st_size for f in Path(info["path"]).glob("*.vdb")),
         "voxels": int(math.prod(meta["xyz_shape"])),
