@@ -42,6 +42,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ENV = "NPR_BENCH_BIOXELNODES"
 SIZE_ENV = "NPR_BENCH_BIOXELNODES_SIZE"  # a Bioxel Size (mm) in place of its dialog's default
 VERSION = "2.0.3"
@@ -102,8 +104,6 @@ def load(path: str):
 def import_one(path: str, modules, job: str) -> dict:
     """Its whole import of the scan at ``path`` (steps 1-3 above) into the folder ``job``: the wall time,
     the layer's shape, the .vdb's bytes; raises SystemExit with its error when it fails."""
-    import numpy as np
-
     parse_volumetric_data, io_worker, get_layer_caches, set_layer_caches = modules
     t = time.perf_counter()
     data, meta = parse_volumetric_data(data_file=path, series_id="")  # 1. the metadata dialog's read
