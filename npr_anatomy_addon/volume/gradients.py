@@ -53,8 +53,8 @@ def normals(
     -grad times a power of two as half floats, and the ``factor`` that the grid's writer finishes them with
     (``vdb_grids.finished_normals``, while it builds the grid: no pass of their own; the scale is known only
     once every slab is filtered). Without ``clip``, unit normals (scale 1). Only ``box`` (ITK index (x, y, z) min/max
-    of ``active``) and a halo are filtered: beyond, all is 0. ``beside()``: run while one slab is filtered.
-    ``zeros(shape, dtype)``: where several slabs' half floats go (``compute_grids``'s; None: ``np.zeros``)."""
+    of ``active``) and a halo are filtered: beyond, all is 0. ``beside()``: run while one slab is filtered. ``zeros``:
+    where the normals go (``compute_grids``'s; None: ``np.zeros``, or for one slab the filter's own output)."""
     spacing = image.GetSpacing()
     sigma_mm = float(settings.smoothing) * min(spacing)
     halo = [int(np.ceil(HALO_SIGMAS * sigma_mm / s)) + 1 for s in spacing[::-1]]  # z, y, x
@@ -78,7 +78,7 @@ def normals(
         whole = one and _covers(density.shape, region)
         grad_img, dens_img = _filter_slab(filt, density, image, region, progress, beside if one else None, whole)
         parts = (slice(z0, z1), *yx), (slice(z0 - a, z1 - a), *inner)  # the box's part: in the scan, the output
-        out, grad, act, part, lengths = _slab_arrays(grad_img, dens_img, out, active, *parts, whole)
+        out, grad, act, part, lengths = _slab_arrays(grad_img, dens_img, out, active, *parts, whole, zeros)
         if clip:  # the magnitudes of the sampled active voxels (all of them lie in the box)
             m = lengths[act]
             picked.append(m[(-seen) % every :: every])
@@ -97,19 +97,21 @@ def normals(
     return out, float(scale), float(np.float32(1.0 / (scale * prescale)))
 
 
-def _slab_arrays(grad_img, dens_img, out, active, box: tuple, inner: tuple, whole: bool) -> tuple:
+def _slab_arrays(grad_img, dens_img, out, active, box: tuple, inner: tuple, whole: bool, zeros=None) -> tuple:
     """``(out, grad, act, part, lengths)`` of a filtered slab (its gradient image and the filter's input image):
     the normal array (``out``: that of the slabs before, None: a scan of one slab), the slab's gradients
     over the tissue box's part of it (float32 [z, y, x, 3], components along the index axes, which
     ``_gradient_filter``'s ``axes`` turn into LPS ones while finishing), their voxels of ``active``, their part
     of ``out`` and their lengths. ``box``: the box's part as slices of the scan, ``inner``: of the filter's
     output. ``whole``: the filter's output covers the scan (one slab): its buffer becomes the normals and its
-    input's the lengths (no arrays of their own: less memory, none of it new to the process)."""
+    input's the lengths (no arrays of their own: less memory, none of it new to the process), unless
+    ``zeros`` (``normals``'s) gives the one-slab normals' array (a UI's: the memory its writer reads)."""
     if whole:
-        grad = writable_array(grad_img)  # finished in place: 0 beyond ``active``
-        return grad, grad, active, grad, _lengths(grad, writable_array(dens_img))
+        grad = writable_array(grad_img)  # finished in place (or into ``zeros``'): 0 beyond ``active``
+        out = grad if zeros is None else zeros(grad.shape, np.float32)
+        return out, grad, active, out, _lengths(grad, writable_array(dens_img))
     grad = itk().GetArrayViewFromImage(grad_img)[inner]  # a view of the filter's buffer (no copy)
-    out = np.zeros(active.shape + (3,), np.float32) if out is None else out  # one slab: float32
+    out = (zeros or np.zeros)(active.shape + (3,), np.float32) if out is None else out  # one slab: float32
     return out, grad, active[box], out[box], _lengths(grad)
 
 

@@ -356,7 +356,10 @@ def tissue_box(mask: np.ndarray, index_to_object: np.ndarray) -> np.ndarray:
         first, last = np.zeros(mask.shape[:2], int), np.full(mask.shape[:2], mask.shape[2] - 1)
     else:
         first = np.argmax(mask, axis=2)
-        last = mask.shape[2] - 1 - np.argmax(mask[:, :, ::-1], axis=2)
+        last = np.empty_like(first)
+        step = max(1, BLOCK_VOXELS // max(1, mask[0].size))
+        for z in range(0, len(mask), step):  # a block at a time: argmax copies a reversed view whole
+            last[z : z + step] = mask.shape[2] - 1 - np.argmax(mask[z : z + step, :, ::-1], axis=2)
     z, y = np.nonzero(rows)
     pts = np.stack([np.concatenate([first[z, y], last[z, y]]), np.concatenate([y, y]), np.concatenate([z, z])])
     m = index_to_object[:3, :3]
