@@ -145,9 +145,12 @@ def _children() -> list:
 
 
 class Watch:
-    """A thread that, every 5 ms, notes how long it could not run: the longest pause a UI in this process
-    would see (a C call holding Python's GIL), and every 20 ms adds up the memory of this process and its
-    children (the grid writer). Baseline: this process's memory when started."""
+    """Two threads: one that every 5 ms notes how long it could not run (the longest pause a UI in this process
+    would see: a C call holding Python's GIL; it does nothing else, so no pause hides in a read of its own), one
+    that every 5 ms adds up the memory of this process and its children (the grid writer), so that a short peak
+    is caught (sampled every 20 ms, the 384^3 ui import's peak read 16.1 bytes per voxel where every 5 ms read
+    19.3). Their runs are not timed: reading the memory costs the kernel a walk of the page tables. Baseline:
+    this process's memory when started."""
 
     def __init__(self):
         import threading
@@ -156,23 +159,27 @@ class Watch:
         with open("/proc/self/statm") as fh:  # resident now, to compare with the peak RSS at the end
             self.base_rss = int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
         self.peak, self.pause, self.running = self.base, 0.0, True
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
+        self.threads = [threading.Thread(target=f, daemon=True) for f in (self._pauses, self._memory)]
+        for t in self.threads:
+            t.start()
 
-    def _run(self):
-        last, tick = time.perf_counter(), 0
+    def _pauses(self):
+        last = time.perf_counter()
         while self.running:
             time.sleep(0.005)
             now = time.perf_counter()
             self.pause = max(self.pause, now - last - 0.005)
-            tick += 1
-            if tick % 4 == 0:  # memory every 20 ms: reading it costs the kernel a walk of the page tables
-                self.peak = max(self.peak, _rss() + sum(_rss(p) for p in _children()))
-            last = time.perf_counter()
+            last = now
+
+    def _memory(self):
+        while self.running:
+            time.sleep(0.005)
+            self.peak = max(self.peak, _rss() + sum(_rss(p) for p in _children()))
 
     def stop(self) -> dict:
         self.running = False
-        self.thread.join()
+        for t in self.threads:
+            t.join()
         return {"base_pss": self.base, "base_rss": self.base_rss, "peak_total": self.peak, "max_pause": self.pause}
 
 
