@@ -125,12 +125,22 @@ def main(stream, paths, report=sys.stdout):
     return 0
 
 
-if __name__ == "__main__":
+def _run(stream, paths) -> int:
+    """:func:`main`'s exit status: 0, or after one line on stderr 3 (out of memory) or 2 (any other error)."""
     try:
-        sys.exit(main(sys.stdin.buffer, sys.argv[1:]))
+        return main(stream, paths)
     except MemoryError:
         print("out of memory while building the grids", file=sys.stderr)
-        sys.exit(3)
+        return 3
     except Exception as e:  # one line for the importing process to report
         print(f"{type(e).__name__}: {e}", file=sys.stderr)
-        sys.exit(2)
+        return 2
+
+
+if __name__ == "__main__":
+    status = _run(sys.stdin.buffer, sys.argv[1:])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # The file is complete and closed, and the importer waits for this exit: skip the interpreter's teardown
+    # (freeing every grid object, OpenVDB's thread pool), 0.05-0.07 s on CThead, by exiting at once.
+    os._exit(status)
