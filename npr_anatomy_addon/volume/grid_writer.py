@@ -43,7 +43,10 @@ def start_process() -> Any:
     paths = [os.path.dirname(os.path.dirname(np.__file__)), os.path.dirname(openvdb_module().__file__)]
     try:
         return subprocess.Popen(
-            [exe, "-I", "-B", script, *paths], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+            [exe, "-I", "-B", "-S", script, *paths],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
         )
     except OSError:
         return None
