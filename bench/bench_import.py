@@ -17,8 +17,9 @@ Prints the median wall time of each, the ratio to the floor, peak memory (the im
 any child it starts), bytes per voxel above the memory before the import, the longest GIL hold (the
 pause a UI in that process would see), the .vdb size, and the load average before and after.
 The times come from runs with nothing watching them; the memory and the pause from one more run of each
-mode after the timed ones, watched by a thread (``Watch``: sampling the memory of the process and its
-children costs the import itself some 0.5 s of CPU on CThead, which the floor would not pay).
+mode after the timed ones, watched by two threads (``Watch``: sampling the memory of the process and its
+children cost the import itself 0.75-0.85 s of CPU on CThead when it ran in the timed runs, which the
+floor did not pay).
 Targets (2 cores): import and ui at most 2x the floor on ct_head and 384^3; at most 16 bytes per voxel;
 no GIL hold over 100 ms in ui; with ``--big``, 512x512x1000 within 8 GB.
 """
