@@ -6,8 +6,9 @@ are final, built there while this process computes the next, and written there.
 scan), so an import beside Blender's UI has them run in a separate Python, ``vdb_writer_process``. It is started
 with the import (its modules load while the scan is read and filtered); the density goes to it while the
 gradients are still being filtered (its grid is built meanwhile, as the in-process import builds it beside the
-filter), the normals once finished; then the write. This process only copies arrays into shared memory (a slab
-at a time) and reads the child's progress lines (blocking reads: no GIL held, no polling); cancelling kills it.
+filter), the normals once finished; then the write. The arrays are computed into the shared memory the child
+reads (:meth:`GridWriter.zeros`; others are copied in, a slab at a time); this process then only reads the
+child's progress lines (blocking reads: no GIL held, no polling); cancelling kills it.
 """
 
 from __future__ import annotations
@@ -163,7 +164,6 @@ class GridWriter:
                 f.close()
             except OSError:
                 pass
-        self._release(range(len(self.segments)))
         self.segments.extend(self.made)  # never sent
         self.made = []
         self._release(range(len(self.segments)))
